@@ -1,0 +1,7 @@
+"""``python -m flypath`` runs the command line."""
+
+import sys
+
+from flypath.cli import main
+
+sys.exit(main())

@@ -1,0 +1,268 @@
+"""Collision and curvature checks of points and cubic segments, shared by every planner.
+
+Two levels:
+
+* **Sampled checks** (the paper's §3.2): a segment is accepted when its ``N + 1`` points
+  ``t_k = k / N`` are inside the map and outside every obstacle, and the curvature at those points
+  is ``<= kappa_max``. :class:`SegmentChecker` does this for one candidate at a time (the planners'
+  hot path, compiled with numba when available) and for batches.
+* **Exact verification** (:func:`verify_path`): dense resampling (default 2000 points per
+  segment, never fewer than 1000) against the exact rectangles and circles, plus the signed
+  clearance. This is what tests, metrics and the benchmark's collision rate use; it does not
+  trust the planner's own samples.
+
+Names say what True means: :func:`points_collide` is True for a point in collision.
+Points on an obstacle's boundary collide (rectangles inclusive, circles ``d <= r``); leaving the
+map collides; a point exactly on the map border is inside the map.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from flypath.checking import _kernels
+from flypath.geometry import bezier
+from flypath.world.obstacles import World
+
+__all__ = [
+    "OK",
+    "OUT_OF_MAP",
+    "COLLISION",
+    "CURVATURE",
+    "REASONS",
+    "points_outside_map",
+    "points_in_obstacles",
+    "points_collide",
+    "clearance",
+    "sample_parameters",
+    "SegmentChecker",
+    "Verification",
+    "verify_path",
+    "MIN_VERIFY_SAMPLES",
+]
+
+OK, OUT_OF_MAP, COLLISION, CURVATURE = _kernels.OK, _kernels.OUT_OF_MAP, _kernels.COLLISION, \
+    _kernels.CURVATURE
+REASONS = dict(_kernels.REASONS)
+MIN_VERIFY_SAMPLES = 1000
+
+BoolArray = NDArray[np.bool_]
+FloatArray = NDArray[np.float64]
+
+
+def points_outside_map(world: World, pts: ArrayLike) -> BoolArray:
+    """True where a point ``(..., 2)`` lies outside the map bounds."""
+    p = np.asarray(pts, dtype=float)
+    return np.asarray(((p < world.lo) | (p > world.hi)).any(axis=-1))
+
+
+def points_in_obstacles(world: World, pts: ArrayLike) -> BoolArray:
+    """True where a point ``(..., 2)`` is inside or on an obstacle (rect inclusive, ``d <= r``)."""
+    p = np.asarray(pts, dtype=float)[..., None, :]  # (..., 1, 2)
+    hit = np.zeros(p.shape[:-2], dtype=bool)
+    if world.rect_min.shape[0]:
+        hit |= ((p >= world.rect_min) & (p <= world.rect_max)).all(axis=-1).any(axis=-1)
+    if world.circle_radius.shape[0]:
+        d = p - world.circle_center
+        hit |= (
+            (d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]) <= world.circle_radius**2
+        ).any(axis=-1)
+    return hit
+
+
+def points_collide(world: World, pts: ArrayLike) -> BoolArray:
+    """True where a point ``(..., 2)`` is outside the map or inside/on an obstacle."""
+    return points_outside_map(world, pts) | points_in_obstacles(world, pts)
+
+
+def clearance(world: World, pts: ArrayLike) -> FloatArray:
+    """Signed distance (m) from each point ``(..., 2)`` to the nearest obstacle: positive outside,
+    zero on a boundary, negative inside. ``inf`` when the map has no obstacles. Exact for
+    rectangles and circles; the map border is not an obstacle here."""
+    p = np.asarray(pts, dtype=float)
+    best = np.full(p.shape[:-1], np.inf)
+    q = p[..., None, :]
+    if world.rect_min.shape[0]:
+        # signed distance to a box: outside part + inside part
+        lo_gap = world.rect_min - q
+        hi_gap = q - world.rect_max
+        gap = np.maximum(lo_gap, hi_gap)  # (..., R, 2): > 0 outside along that axis
+        outside = np.hypot(*np.moveaxis(np.maximum(gap, 0.0), -1, 0))
+        inside = np.minimum(gap.max(axis=-1), 0.0)
+        best = np.minimum(best, (outside + inside).min(axis=-1))
+    if world.circle_radius.shape[0]:
+        d = q - world.circle_center
+        dist = np.hypot(d[..., 0], d[..., 1]) - world.circle_radius
+        best = np.minimum(best, dist.min(axis=-1))
+    return best
+
+
+def sample_parameters(samples: int) -> FloatArray:
+    """The paper's sample parameters ``t_k = k / N``, ``k = 0..N`` (shape ``(N + 1,)``)."""
+    if samples < 1:
+        raise ValueError(f"number of samples must be >= 1, got {samples!r}")
+    return np.linspace(0.0, 1.0, samples + 1)
+
+
+@dataclass(frozen=True, eq=False)
+class SegmentChecker:
+    """The paper's sampled segment check over a fixed world, precomputed for speed.
+
+    Parameters
+    ----------
+    world : World
+        The planning world (obstacles already inflated by any safety margin).
+    samples : int
+        ``N``: the segment is tested at ``t_k = k/N``, ``k = 0..N`` (paper default 30).
+    kappa_max : float
+        Curvature limit (1/m), paper default 0.5.
+    backend : {"auto", "numba", "numpy"}
+        ``auto`` uses the compiled kernel when numba is installed.
+
+    Examples
+    --------
+    >>> from flypath.world import World
+    >>> w = World.from_obstacles([0, 0], [10, 10])
+    >>> SegmentChecker(w).check([[1, 1], [2, 2], [3, 3], [4, 4]])
+    0
+    """
+
+    world: World
+    samples: int = 30
+    kappa_max: float = 0.5
+    backend: str = "auto"
+    _basis: FloatArray = field(init=False, repr=False)
+    _bounds: FloatArray = field(init=False, repr=False)
+    _rects: FloatArray = field(init=False, repr=False)
+    _circles: FloatArray = field(init=False, repr=False)
+    _kernel: object = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if not self.kappa_max > 0:
+            raise ValueError(f"kappa_max must be > 0, got {self.kappa_max!r}")
+        t = sample_parameters(self.samples)
+        basis = np.ascontiguousarray(
+            np.vstack([bezier.bernstein_matrix(t, r) for r in (0, 1, 2)])
+        )
+        w = self.world
+        bounds = np.array([w.lo[0], w.lo[1], w.hi[0], w.hi[1]], dtype=float)
+        rects = np.ascontiguousarray(np.hstack([w.rect_min, w.rect_max]).reshape(-1, 4))
+        circles = np.ascontiguousarray(
+            np.column_stack([w.circle_center, w.circle_radius**2]).reshape(-1, 3)
+        )
+        object.__setattr__(self, "_basis", basis)
+        object.__setattr__(self, "_bounds", bounds)
+        object.__setattr__(self, "_rects", rects)
+        object.__setattr__(self, "_circles", circles)
+        object.__setattr__(self, "_kernel", _kernels.get_kernel(self.backend))
+
+    def check(self, ctrl: ArrayLike) -> int:
+        """Reason code for one segment ``(4, 2)``: ``OK`` (0), ``OUT_OF_MAP``, ``COLLISION`` or
+        ``CURVATURE`` (checked in that order)."""
+        c = np.ascontiguousarray(ctrl, dtype=float)
+        return int(
+            self._kernel(  # type: ignore[operator]
+                c, self._basis, self._bounds, self._rects, self._circles, self.kappa_max**2
+            )
+        )
+
+    def kernel(self) -> tuple[Any, tuple[Any, ...]]:
+        """``(fn, args)`` for planners' hot loops: ``fn(ctrl, *args)`` is :meth:`check` without
+        the argument conversion (``ctrl`` must be a C-contiguous float64 ``(4, 2)`` array)."""
+        return self._kernel, (self._basis, self._bounds, self._rects, self._circles,
+                              self.kappa_max**2)
+
+    def segment_is_free(self, ctrl: ArrayLike) -> bool:
+        """True when the segment passes the sampled collision *and* curvature checks."""
+        return self.check(ctrl) == OK
+
+    def check_batch(self, ctrls: ArrayLike) -> NDArray[np.int8]:
+        """Reason codes ``(m,)`` for a batch ``(m, 4, 2)``, vectorised over segments, samples
+        and obstacles (same answers as :meth:`check`)."""
+        c = np.asarray(ctrls, dtype=float)
+        if c.ndim != 3 or c.shape[1:] != (4, 2):
+            raise ValueError(f"expected segments of shape (m, 4, 2), got {c.shape}")
+        k = self.samples + 1
+        v = np.einsum("kj,mjd->mkd", self._basis, c)
+        p, d1, d2 = v[:, :k], v[:, k : 2 * k], v[:, 2 * k :]
+        codes = np.zeros(c.shape[0], dtype=np.int8)
+        out = points_outside_map(self.world, p).any(axis=1)
+        hit = points_in_obstacles(self.world, p).any(axis=1)
+        cross = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
+        s2 = d1[..., 0] ** 2 + d1[..., 1] ** 2
+        bad_k = ((s2 <= 0) | (cross * cross > self.kappa_max**2 * s2**3)).any(axis=1)
+        codes[bad_k] = CURVATURE
+        codes[hit] = COLLISION
+        codes[out] = OUT_OF_MAP
+        return codes
+
+
+@dataclass(frozen=True)
+class Verification:
+    """Result of :func:`verify_path` on exact geometry."""
+
+    collides: bool
+    """True when any dense sample is in an obstacle or outside the map."""
+    out_of_map: bool
+    min_clearance_m: float
+    """Smallest signed clearance over the dense samples (negative: penetration depth)."""
+    kappa_max: float
+    """Largest curvature over the dense samples (inside segments; joints not included)."""
+    first_hit_segment: int | None = None
+    first_hit_point: tuple[float, float] | None = None
+    samples_per_segment: int = 0
+
+    @property
+    def ok(self) -> bool:
+        return not self.collides
+
+
+def verify_path(world: World, segments: ArrayLike, samples: int = 2000) -> Verification:
+    """Check a chain of cubic segments ``(m, 4, 2)`` on exact geometry by dense resampling.
+
+    ``samples`` parameters per segment (at least :data:`MIN_VERIFY_SAMPLES`), uniformly in
+    ``t``, against the exact rectangles and circles of ``world``. Memory is bounded by
+    processing the segments in chunks.
+    """
+    if samples < MIN_VERIFY_SAMPLES:
+        raise ValueError(f"verification needs >= {MIN_VERIFY_SAMPLES} samples per segment, "
+                         f"got {samples}")
+    segs = np.asarray(segments, dtype=float)
+    if segs.ndim != 3 or segs.shape[1:] != (4, 2):
+        raise ValueError(f"expected segments of shape (m, 4, 2), got {segs.shape}")
+    t = np.linspace(0.0, 1.0, samples + 1)
+    collides = out = False
+    first_seg: int | None = None
+    first_pt: tuple[float, float] | None = None
+    min_clear = np.inf
+    kmax = 0.0
+    chunk = max(1, 200_000 // (samples + 1))
+    for start in range(0, segs.shape[0], chunk):
+        block = segs[start : start + chunk]
+        pts = bezier.evaluate(block, t)  # (b, k, 2)
+        outside = points_outside_map(world, pts)
+        inside = points_in_obstacles(world, pts)
+        bad = outside | inside
+        if bad.any() and first_seg is None:
+            i, j = np.argwhere(bad)[0]
+            first_seg = int(start + i)
+            first_pt = (float(pts[i, j, 0]), float(pts[i, j, 1]))
+        collides |= bool(bad.any())
+        out |= bool(outside.any())
+        if block.shape[0]:
+            min_clear = min(min_clear, float(clearance(world, pts).min()))
+            k = bezier.curvature(block, t)
+            kmax = max(kmax, float(np.max(k)))
+    return Verification(
+        collides=collides,
+        out_of_map=out,
+        min_clearance_m=float(min_clear),
+        kappa_max=kmax,
+        first_hit_segment=first_seg,
+        first_hit_point=first_pt,
+        samples_per_segment=samples,
+    )

@@ -1,0 +1,5 @@
+"""Pure, vectorised geometry over numpy arrays."""
+
+from flypath.geometry import bezier
+
+__all__ = ["bezier"]

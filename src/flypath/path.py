@@ -1,0 +1,141 @@
+"""Routes as chains of cubic segments, and the path file of SPEC §5.
+
+A route is a ``(m, 4, 2)`` array of cubic Bézier segments whose consecutive segments share end
+points (``segments[i, 3] == segments[i + 1, 0]``). Straight edges are the cubic with inner
+control points at 1/3 and 2/3 (:func:`flypath.geometry.bezier.straight`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from flypath.errors import FlypathError
+from flypath.geometry import bezier
+from flypath.metrics import PathMetrics
+from flypath.planners.base import PlanResult
+
+__all__ = [
+    "as_chain",
+    "from_polyline",
+    "path_record",
+    "write_path",
+    "read_path",
+    "PathFile",
+    "PathFileError",
+]
+
+_JOIN_TOL = 1e-9
+
+
+class PathFileError(FlypathError, ValueError):
+    """A path file or segment chain is malformed."""
+
+
+def as_chain(segments: ArrayLike) -> NDArray[np.float64]:
+    """Validate a chain of cubic segments ``(m, 4, 2)``: finite, joined end to start."""
+    s = np.asarray(segments, dtype=float)
+    if s.ndim != 3 or s.shape[1:] != (4, 2):
+        raise PathFileError(f"segments: expected shape (m, 4, 2), got {s.shape}")
+    if not np.isfinite(s).all():
+        raise PathFileError("segments: contain NaN or infinite coordinates")
+    if s.shape[0] > 1:
+        gap = np.hypot(*(s[1:, 0] - s[:-1, 3]).T)
+        scale = max(1.0, float(np.abs(s).max()))
+        bad = np.nonzero(gap > _JOIN_TOL * scale)[0]
+        if bad.size:
+            i = int(bad[0])
+            raise PathFileError(
+                f"segments[{i + 1}]: starts at {s[i + 1, 0].tolist()} but segments[{i}] ends "
+                f"at {s[i, 3].tolist()}"
+            )
+    return s
+
+
+def from_polyline(points: ArrayLike) -> NDArray[np.float64]:
+    """Straight cubics along a polyline ``(n, 2)`` -> ``(n - 1, 4, 2)``."""
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 2:
+        raise ValueError(f"a polyline needs shape (n >= 2, 2), got {p.shape}")
+    return bezier.straight(p[:-1], p[1:])
+
+
+def _clean(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def path_record(
+    result: PlanResult,
+    *,
+    scenario: str,
+    seed: int | None,
+    params: Mapping[str, Any],
+    metrics: PathMetrics | None,
+    extra: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The path file (SPEC §5) for a planning result, as JSON-ready data.
+
+    ``metrics`` is ``None`` when there is no route (then they are written as ``null``).
+    """
+    keys = ("length_m", "kappa_max", "smoothness_rad", "c1_jump", "c2_jump")
+    if metrics is None:
+        m: dict[str, Any] = dict.fromkeys(keys)
+    else:
+        md = metrics.to_dict()
+        m = {k: _clean(md[k]) for k in md}
+    record: dict[str, Any] = {
+        "scenario": scenario,
+        "planner": result.planner,
+        "seed": seed,
+        "success": result.success,
+        "status": result.status.value,
+        "segments": result.segments.tolist(),
+        "metrics": m,
+        "timing_ms": result.timing.to_dict(),
+        "params": dict(params),
+        "iterations": result.iterations,
+        "nodes": result.nodes,
+        "rejections": dict(result.rejections),
+    }
+    if extra:
+        record.update(extra)
+    return record
+
+
+def write_path(path: str | os.PathLike[str], record: Mapping[str, Any]) -> None:
+    """Write a path record as JSON (strict: no NaN)."""
+    with open(path, "w", encoding="utf-8") as fh:
+        json.dump(record, fh, indent=1, allow_nan=False)
+        fh.write("\n")
+
+
+@dataclass(frozen=True, eq=False)
+class PathFile:
+    record: Mapping[str, Any]
+    segments: NDArray[np.float64]
+
+
+def read_path(path: str | os.PathLike[str]) -> PathFile:
+    """Read a path file and validate its segment chain."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            record = json.load(fh)
+    except FileNotFoundError:
+        raise PathFileError(f"{path}: no such file") from None
+    except ValueError as exc:
+        raise PathFileError(f"{path}: not valid JSON: {exc}") from None
+    if not isinstance(record, dict):
+        raise PathFileError(f"{path}: expected a JSON object")
+    for key in ("scenario", "planner", "success", "segments", "metrics", "timing_ms", "params"):
+        if key not in record:
+            raise PathFileError(f"{path}: missing key {key!r}")
+    raw = record["segments"]
+    segs = np.zeros((0, 4, 2)) if raw == [] else as_chain(raw)
+    return PathFile(record, segs)

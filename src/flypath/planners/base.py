@@ -1,0 +1,290 @@
+"""The one planner interface: problem, budget, result, status, and the registry by name.
+
+A planner is a small object built from a frozen options dataclass. It sees a :class:`Problem`
+(the inflated world, start, goal, curvature limit) and nothing else, and returns a frozen
+:class:`PlanResult` with a :class:`PlanStatus`. Expected failures (no path in budget, start in
+an obstacle) are statuses; exceptions are for bad input and bugs.
+
+    >>> from flypath.planners import make_planner
+    >>> planner = make_planner("bezier-rrt", continuity="c1")
+    >>> planner.name
+    'bezier-rrt'
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Protocol, TypeVar, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from flypath.errors import OptionError
+from flypath.world.obstacles import World
+from flypath.world.scenario import Scenario
+
+__all__ = [
+    "PlanStatus",
+    "Budget",
+    "Problem",
+    "Tree",
+    "Timing",
+    "PlanResult",
+    "Planner",
+    "PlannerInfo",
+    "PLANNERS",
+    "register_planner",
+    "make_planner",
+    "normalize_rng",
+    "DEFAULT_KAPPA_MAX",
+]
+
+DEFAULT_KAPPA_MAX = 0.5
+"""Paper default curvature limit (1/m): a 2 m turning radius."""
+
+
+class PlanStatus(enum.Enum):
+    SOLVED = "solved"
+    NO_PATH = "no_path"
+    """No route within the budget."""
+    INVALID_START = "invalid_start"
+    INVALID_GOAL = "invalid_goal"
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How long a planner may search. Iteration budgets make runs deterministic.
+
+    Attributes
+    ----------
+    max_iter : int or None
+        Iterations of the planner's main loop (the paper's ``max_try``).
+    time_limit_s : float or None
+        Wall-clock limit (s), for re-planning in flight.
+    stop_at_first : bool
+        Return the first route found (the paper), or keep improving until the budget ends.
+    """
+
+    max_iter: int | None = 5000
+    time_limit_s: float | None = None
+    stop_at_first: bool = True
+
+    def __post_init__(self) -> None:
+        if self.max_iter is None and self.time_limit_s is None:
+            raise OptionError("budget", self, "needs max_iter or time_limit_s (or both)")
+        if self.max_iter is not None and (
+            isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int)
+            or self.max_iter < 1
+        ):
+            raise OptionError("max_iter", self.max_iter, "must be an integer >= 1")
+        if self.time_limit_s is not None and not (
+            math.isfinite(self.time_limit_s) and self.time_limit_s > 0
+        ):
+            raise OptionError("time_limit_s", self.time_limit_s, "must be a finite number > 0")
+
+
+def _point(p: ArrayLike, name: str) -> NDArray[np.float64]:
+    a = np.array(p, dtype=float).reshape(-1)
+    if a.shape != (2,) or not np.isfinite(a).all():
+        raise OptionError(name, p, "must be a finite point (x, y)")
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """What a planner solves: reach ``goal`` from ``start`` in ``world`` within ``kappa_max``.
+
+    ``world`` already carries any safety margin. ``start_heading`` (rad, from +x, counter-
+    clockwise), when given, is the heading the route must leave the start with.
+    """
+
+    world: World
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
+    kappa_max: float = DEFAULT_KAPPA_MAX
+    start_heading: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start", _point(self.start, "start"))
+        object.__setattr__(self, "goal", _point(self.goal, "goal"))
+        if not (math.isfinite(self.kappa_max) and self.kappa_max > 0):
+            raise OptionError("kappa_max", self.kappa_max, "must be a finite number > 0 (1/m)")
+        if self.start_heading is not None and not math.isfinite(self.start_heading):
+            raise OptionError("start_heading", self.start_heading, "must be finite (rad)")
+
+    @classmethod
+    def from_scenario(
+        cls,
+        scenario: Scenario,
+        *,
+        kappa_max: float | None = None,
+        safety_margin: float | None = None,
+        start_heading: float | None = None,
+    ) -> Problem:
+        """The scenario's problem; arguments override the scenario's own values."""
+        if safety_margin is not None and not (math.isfinite(safety_margin) and safety_margin >= 0):
+            raise OptionError("safety_margin", safety_margin, "must be a finite number >= 0 (m)")
+        k = kappa_max if kappa_max is not None else scenario.kappa_max
+        h = start_heading if start_heading is not None else scenario.start_heading
+        return cls(
+            world=scenario.world(safety_margin),
+            start=np.asarray(scenario.start, dtype=float),
+            goal=np.asarray(scenario.goal, dtype=float),
+            kappa_max=DEFAULT_KAPPA_MAX if k is None else k,
+            start_heading=h,
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Tree:
+    """A search tree: ``nodes`` ``(n, 2)``, ``parents`` ``(n,)`` (-1 for the root) and the edge
+    into each node as a cubic ``edges`` ``(n, 4, 2)`` (NaN for the root)."""
+
+    nodes: NDArray[np.float64]
+    parents: NDArray[np.int64]
+    edges: NDArray[np.float64]
+
+    def __len__(self) -> int:
+        return int(self.nodes.shape[0])
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Planning time (ms), split into tree building and Bézier fitting + curvature checks."""
+
+    total_ms: float
+    tree_ms: float
+    bezier_ms: float
+
+    def to_dict(self) -> dict[str, float]:
+        return {"total": self.total_ms, "tree": self.tree_ms, "bezier": self.bezier_ms}
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """What every planner returns."""
+
+    status: PlanStatus
+    planner: str
+    segments: NDArray[np.float64]
+    """The route as cubic segments ``(m, 4, 2)``; ``(0, 4, 2)`` when there is none."""
+    timing: Timing
+    iterations: int = 0
+    tree: Tree | None = None
+    rejections: Mapping[str, int] = field(default_factory=dict)
+    """Rejected candidates by reason (``collision``, ``curvature``, ``out_of_map``, ...)."""
+    stats: Mapping[str, Any] = field(default_factory=dict)
+    options: Mapping[str, Any] = field(default_factory=dict)
+    message: str = ""
+
+    @property
+    def success(self) -> bool:
+        return self.status is PlanStatus.SOLVED
+
+    @property
+    def nodes(self) -> int:
+        return 0 if self.tree is None else len(self.tree)
+
+
+@runtime_checkable
+class Planner(Protocol):
+    """A planner: built from options, solves problems. Stateless between calls."""
+
+    name: ClassVar[str]
+
+    def solve(
+        self,
+        problem: Problem,
+        *,
+        budget: Budget | None = None,
+        rng: int | np.random.Generator | np.random.SeedSequence | None = None,
+    ) -> PlanResult: ...
+
+
+@dataclass(frozen=True)
+class PlannerInfo:
+    name: str
+    summary: str
+    options_type: type
+    factory: Callable[..., Planner]
+
+    def option_fields(self) -> list[dataclasses.Field[Any]]:
+        return list(dataclasses.fields(self.options_type))
+
+
+class _Registry(Mapping[str, PlannerInfo]):
+    """Planners by name. Filled when :mod:`flypath.planners` is imported."""
+
+    def __init__(self) -> None:
+        self._items: dict[str, PlannerInfo] = {}
+
+    def add(self, info: PlannerInfo) -> None:
+        if info.name in self._items:
+            raise ValueError(f"planner {info.name!r} is registered twice")
+        self._items[info.name] = info
+
+    def __getitem__(self, name: str) -> PlannerInfo:
+        try:
+            return self._items[name]
+        except KeyError:
+            raise OptionError("planner", name, f"unknown planner (have: {sorted(self._items)})")\
+                from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._items)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+
+PLANNERS = _Registry()
+
+P = TypeVar("P")
+
+
+def register_planner(name: str, summary: str, options: type) -> Callable[[type[P]], type[P]]:
+    """Class decorator: register a planner class whose ``__init__`` takes one options object."""
+
+    def deco(cls: type[P]) -> type[P]:
+        cls.name = name  # type: ignore[attr-defined]
+
+        def factory(**kwargs: Any) -> Planner:
+            return cls(make_options(options, **kwargs))  # type: ignore[call-arg,return-value]
+
+        PLANNERS.add(PlannerInfo(name, summary, options, factory))
+        return cls
+
+    return deco
+
+
+def make_options(options_type: type, **kwargs: Any) -> Any:
+    """Build an options dataclass, naming any unknown option."""
+    names = {f.name for f in dataclasses.fields(options_type)}
+    unknown = sorted(set(kwargs) - names)
+    if unknown:
+        raise OptionError(unknown[0], kwargs[unknown[0]],
+                          f"unknown option for {options_type.__name__} (have: {sorted(names)})")
+    return options_type(**kwargs)
+
+
+def make_planner(name: str, **options: Any) -> Planner:
+    """Build the registered planner ``name`` with ``options`` (see its options dataclass)."""
+    return PLANNERS[name].factory(**options)
+
+
+def normalize_rng(
+    rng: int | np.random.Generator | np.random.SeedSequence | None,
+) -> np.random.Generator:
+    """``int | SeedSequence | Generator | None`` -> ``Generator`` (a Generator is used as is)."""
+    if isinstance(rng, np.random.Generator):
+        return rng
+    if isinstance(rng, bool):
+        raise OptionError("rng", rng, "expected an int seed, a SeedSequence or a Generator")
+    return np.random.default_rng(rng)
+
+

@@ -1,0 +1,363 @@
+"""Scenario files (SPEC §5): load, validate, reduce footprints, write back.
+
+Every problem raises :class:`flypath.errors.ScenarioError` naming the field path
+(``obstacles[3].radius``) and the offending value. Unknown keys are errors that name them.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+
+from flypath.errors import ScenarioError
+from flypath.world.obstacles import Circle, Obstacle, Rect, World, reduce_polygon
+
+__all__ = [
+    "Scenario",
+    "Event",
+    "load_scenario",
+    "scenario_from_dict",
+    "bundled_scenario",
+    "bundled_scenario_names",
+    "DEFAULT_SCENARIO",
+]
+
+DEFAULT_SCENARIO = "medium"
+
+_TOP_REQUIRED = ("name", "bounds", "start", "goal", "obstacles")
+_TOP_OPTIONAL = (
+    "units",
+    "description",
+    "events",
+    "kappa_max",
+    "safety_margin",
+    "start_heading",
+    "geo",
+)
+
+
+@dataclass(frozen=True)
+class Event:
+    """An obstacle unknown at take-off (SPEC §5 ``events``)."""
+
+    obstacle: Obstacle
+    detected_at: tuple[float, float] | None = None
+    footprint: tuple[tuple[float, float], ...] | None = None
+    """The original polygon when the obstacle was given as one (``obstacle`` is its reduction)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A validated scenario. ``obstacles`` are the reduced shapes (polygons already replaced by
+    their bounding rectangle or circle), *not* yet inflated by ``safety_margin``."""
+
+    name: str
+    lo: tuple[float, float]
+    hi: tuple[float, float]
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    obstacles: tuple[Obstacle, ...]
+    footprints: tuple[tuple[tuple[float, float], ...] | None, ...] = ()
+    """Per obstacle, the polygon it was reduced from, or ``None``."""
+    events: tuple[Event, ...] = ()
+    description: str = ""
+    units: str = "m"
+    kappa_max: float | None = None
+    safety_margin: float = 0.0
+    start_heading: float | None = None
+    geo: Mapping[str, Any] | None = None
+    source: str | None = field(default=None, compare=False)
+
+    def world(self, safety_margin: float | None = None) -> World:
+        """The planning world: obstacles inflated by ``safety_margin`` (default: the scenario's)."""
+        margin = self.safety_margin if safety_margin is None else safety_margin
+        return World.from_obstacles(self.lo, self.hi, self.obstacles).inflated(margin)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scenario as SPEC §5 JSON data (polygons written back as polygons)."""
+        obstacles = []
+        for obs, fp in zip(self.obstacles, self.footprints or (None,) * len(self.obstacles),
+                           strict=True):
+            obstacles.append(
+                {"type": "polygon", "points": [list(p) for p in fp]} if fp else obs.to_dict()
+            )
+        out: dict[str, Any] = {
+            "name": self.name,
+            "units": self.units,
+            "bounds": {"min": list(self.lo), "max": list(self.hi)},
+            "start": list(self.start),
+            "goal": list(self.goal),
+            "obstacles": obstacles,
+        }
+        if self.description:
+            out["description"] = self.description
+        if self.events:
+            evs = []
+            for ev in self.events:
+                d: dict[str, Any] = {
+                    "type": "obstacle_appears",
+                    "obstacle": (
+                        {"type": "polygon", "points": [list(p) for p in ev.footprint]}
+                        if ev.footprint
+                        else ev.obstacle.to_dict()
+                    ),
+                }
+                if ev.detected_at is not None:
+                    d["detected_at"] = list(ev.detected_at)
+                evs.append(d)
+            out["events"] = evs
+        if self.kappa_max is not None:
+            out["kappa_max"] = self.kappa_max
+        if self.safety_margin:
+            out["safety_margin"] = self.safety_margin
+        if self.start_heading is not None:
+            out["start_heading"] = self.start_heading
+        if self.geo is not None:
+            out["geo"] = dict(self.geo)
+        return out
+
+
+# --------------------------------------------------------------------------- validation helpers
+
+
+def _require_mapping(value: Any, path: str) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise ScenarioError(path, value, f"expected an object, got {type(value).__name__}")
+    return value
+
+
+def _check_keys(
+    obj: Mapping[str, Any], path: str, required: tuple[str, ...], optional: tuple[str, ...] = ()
+) -> None:
+    prefix = f"{path}." if path else ""
+    for key in required:
+        if key not in obj:
+            raise ScenarioError(f"{prefix}{key}", None, "missing required key")
+    unknown = sorted(set(obj) - set(required) - set(optional))
+    if unknown:
+        allowed = ", ".join(required + optional)
+        raise ScenarioError(
+            f"{prefix}{unknown[0]}", obj[unknown[0]],
+            f"unknown key{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}"
+            f" (allowed: {allowed})",
+        )
+
+
+def _number(value: Any, path: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ScenarioError(path, value, f"expected a number, got {type(value).__name__}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise ScenarioError(path, value, "expected a finite number")
+    return x
+
+
+def _point(value: Any, path: str) -> tuple[float, float]:
+    if not isinstance(value, list | tuple) or len(value) != 2:
+        raise ScenarioError(path, value, "expected a point [x, y]")
+    return (_number(value[0], f"{path}[0]"), _number(value[1], f"{path}[1]"))
+
+
+def _string(value: Any, path: str) -> str:
+    if not isinstance(value, str):
+        raise ScenarioError(path, value, f"expected a string, got {type(value).__name__}")
+    return value
+
+
+def _obstacle(
+    value: Any, path: str
+) -> tuple[Obstacle, tuple[tuple[float, float], ...] | None]:
+    obj = _require_mapping(value, path)
+    if "type" not in obj:
+        raise ScenarioError(f"{path}.type", None, "missing required key")
+    kind = obj["type"]
+    if kind == "rect":
+        _check_keys(obj, path, ("type", "min", "max"))
+        lo = _point(obj["min"], f"{path}.min")
+        hi = _point(obj["max"], f"{path}.max")
+        for axis, name in enumerate("xy"):
+            if not lo[axis] < hi[axis]:
+                raise ScenarioError(
+                    f"{path}.max[{axis}]", hi[axis],
+                    f"rectangle max {name} must be greater than min {name} = {lo[axis]}",
+                )
+        return Rect(lo, hi), None
+    if kind == "circle":
+        _check_keys(obj, path, ("type", "center", "radius"))
+        center = _point(obj["center"], f"{path}.center")
+        radius = _number(obj["radius"], f"{path}.radius")
+        if radius <= 0:
+            raise ScenarioError(f"{path}.radius", obj["radius"], "radius must be > 0")
+        return Circle(center, radius), None
+    if kind == "polygon":
+        _check_keys(obj, path, ("type", "points"))
+        raw = obj["points"]
+        if not isinstance(raw, list):
+            raise ScenarioError(f"{path}.points", raw, "expected a list of points")
+        if len(raw) < 3:
+            raise ScenarioError(f"{path}.points", raw, "a polygon needs at least 3 points")
+        pts = tuple(_point(p, f"{path}.points[{i}]") for i, p in enumerate(raw))
+        poly = shapely.Polygon(pts)
+        if not poly.is_valid:
+            reason = shapely.is_valid_reason(poly)
+            raise ScenarioError(f"{path}.points", raw, f"invalid polygon ({reason})")
+        if poly.area <= 0:
+            raise ScenarioError(f"{path}.points", raw, "polygon has zero area")
+        return reduce_polygon(np.array(pts)), pts
+    raise ScenarioError(f"{path}.type", kind, "expected 'rect', 'circle' or 'polygon'")
+
+
+def _inside_which(world: World, p: tuple[float, float]) -> int | None:
+    x, y = p
+    for i, obs in enumerate(world.obstacles):
+        if isinstance(obs, Rect):
+            if obs.min[0] <= x <= obs.max[0] and obs.min[1] <= y <= obs.max[1]:
+                return i
+        elif math.hypot(x - obs.center[0], y - obs.center[1]) <= obs.radius:
+            return i
+    return None
+
+
+def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
+    """Validate JSON data (already parsed) and build a :class:`Scenario`."""
+    obj = _require_mapping(data, "<scenario>")
+    _check_keys(obj, "", _TOP_REQUIRED, _TOP_OPTIONAL)
+    name = _string(obj["name"], "name")
+    if not name:
+        raise ScenarioError("name", name, "must not be empty")
+    units = _string(obj.get("units", "m"), "units")
+    if units != "m":
+        raise ScenarioError("units", units, "only 'm' (metres) is supported")
+    description = _string(obj.get("description", ""), "description")
+
+    bounds = _require_mapping(obj["bounds"], "bounds")
+    _check_keys(bounds, "bounds", ("min", "max"))
+    lo = _point(bounds["min"], "bounds.min")
+    hi = _point(bounds["max"], "bounds.max")
+    for axis in (0, 1):
+        if not lo[axis] < hi[axis]:
+            raise ScenarioError(
+                f"bounds.max[{axis}]", hi[axis], f"must be greater than bounds.min[{axis}]"
+            )
+
+    raw_obs = obj["obstacles"]
+    if not isinstance(raw_obs, list):
+        raise ScenarioError("obstacles", raw_obs, "expected a list")
+    reduced = [_obstacle(o, f"obstacles[{i}]") for i, o in enumerate(raw_obs)]
+    obstacles = tuple(o for o, _ in reduced)
+    footprints = tuple(fp for _, fp in reduced)
+
+    kappa_max = None
+    if "kappa_max" in obj:
+        kappa_max = _number(obj["kappa_max"], "kappa_max")
+        if kappa_max <= 0:
+            raise ScenarioError("kappa_max", obj["kappa_max"], "must be > 0 (1/m)")
+    margin = 0.0
+    if "safety_margin" in obj:
+        margin = _number(obj["safety_margin"], "safety_margin")
+        if margin < 0:
+            raise ScenarioError("safety_margin", obj["safety_margin"], "must be >= 0 (m)")
+    heading = None
+    if "start_heading" in obj:
+        heading = _number(obj["start_heading"], "start_heading")
+
+    geo = None
+    if "geo" in obj:
+        g = _require_mapping(obj["geo"], "geo")
+        _check_keys(g, "geo", ("origin",))
+        lat, lon = _point(g["origin"], "geo.origin")
+        if not -90 <= lat <= 90:
+            raise ScenarioError("geo.origin[0]", lat, "latitude must lie in [-90, 90]")
+        if not -180 <= lon <= 180:
+            raise ScenarioError("geo.origin[1]", lon, "longitude must lie in [-180, 180]")
+        geo = {"origin": [lat, lon]}
+
+    events: list[Event] = []
+    raw_events = obj.get("events", [])
+    if not isinstance(raw_events, list):
+        raise ScenarioError("events", raw_events, "expected a list")
+    for i, ev in enumerate(raw_events):
+        path = f"events[{i}]"
+        e = _require_mapping(ev, path)
+        _check_keys(e, path, ("type", "obstacle"), ("detected_at",))
+        if e["type"] != "obstacle_appears":
+            raise ScenarioError(f"{path}.type", e["type"], "expected 'obstacle_appears'")
+        obs, fp = _obstacle(e["obstacle"], f"{path}.obstacle")
+        det = _point(e["detected_at"], f"{path}.detected_at") if "detected_at" in e else None
+        if det is not None and not all(lo[a] <= det[a] <= hi[a] for a in (0, 1)):
+            raise ScenarioError(f"{path}.detected_at", list(det), "must lie inside the bounds")
+        events.append(Event(obs, det, fp))
+
+    start = _point(obj["start"], "start")
+    goal = _point(obj["goal"], "goal")
+    world = World.from_obstacles(lo, hi, obstacles).inflated(margin)
+    for key, p in (("start", start), ("goal", goal)):
+        if not all(lo[a] <= p[a] <= hi[a] for a in (0, 1)):
+            raise ScenarioError(key, list(p), f"must lie inside the bounds {list(lo)}-{list(hi)}")
+        hit = _inside_which(world, p)
+        if hit is not None:
+            extra = f" inflated by safety_margin {margin} m" if margin else ""
+            raise ScenarioError(key, list(p), f"lies inside obstacles[{hit}]{extra}")
+
+    return Scenario(
+        name=name, lo=lo, hi=hi, start=start, goal=goal, obstacles=obstacles,
+        footprints=footprints, events=tuple(events), description=description, units=units,
+        kappa_max=kappa_max, safety_margin=margin, start_heading=heading, geo=geo, source=source,
+    )
+
+
+def _reject_constant(token: str) -> float:
+    raise ValueError(f"non-finite number {token} is not valid JSON")
+
+
+def load_scenario(source: str | os.PathLike[str] | Mapping[str, Any]) -> Scenario:
+    """Load and validate a scenario from a JSON file path, or from already-parsed data.
+
+    A bare name of a bundled scene (``"medium"``) that is not an existing file loads that scene.
+
+    Raises
+    ------
+    ScenarioError
+        For a missing or unreadable file, text that is not JSON, or any invalid field.
+    """
+    if isinstance(source, Mapping):
+        return scenario_from_dict(source)
+    path = Path(source)
+    if not path.exists() and str(source) in bundled_scenario_names():
+        return bundled_scenario(str(source))
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError("<file>", str(path), "no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError("<file>", str(path), f"cannot read file: {exc}") from None
+    try:
+        data = json.loads(text, parse_constant=_reject_constant)
+    except ValueError as exc:
+        raise ScenarioError("<file>", str(path), f"not valid JSON: {exc}") from None
+    return scenario_from_dict(data, source=str(path))
+
+
+def bundled_scenario_names() -> list[str]:
+    """Names of the reference scenes shipped as package data."""
+    root = resources.files("flypath") / "data" / "scenarios"
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".json"))
+
+
+def bundled_scenario(name: str = DEFAULT_SCENARIO) -> Scenario:
+    """A reference scene shipped with the package (``low``, ``medium``, ``high``, ...)."""
+    names = bundled_scenario_names()
+    if name not in names:
+        raise ScenarioError("<scenario>", name, f"no bundled scene of that name (have: {names})")
+    res = resources.files("flypath") / "data" / "scenarios" / f"{name}.json"
+    data = json.loads(res.read_text(encoding="utf-8"), parse_constant=_reject_constant)
+    return scenario_from_dict(data, source=f"bundled:{name}")

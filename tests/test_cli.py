@@ -1,0 +1,142 @@
+"""The command line, in process (``main(argv)``) and once as the installed console script."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from flypath.cli import main
+from flypath.path import read_path
+from flypath.world import load_scenario
+
+SPEC_KEYS = {"scenario", "planner", "seed", "success", "segments", "metrics", "timing_ms", "params"}
+
+
+@pytest.fixture
+def in_tmp(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def test_default_plan_writes_route_and_figure(in_tmp, capsys):
+    assert main(["plan"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("\n") == 1 and "route found" in out and "collision-free" in out
+    record = json.loads((in_tmp / "route.json").read_text())
+    assert SPEC_KEYS <= set(record)
+    assert record["scenario"] == "medium" and record["planner"] == "bezier-rrt"
+    assert record["success"] is True and record["seed"] == 0
+    assert set(record["metrics"]) >= {"length_m", "kappa_max", "smoothness_rad", "c1_jump",
+                                      "c2_jump"}
+    assert set(record["timing_ms"]) == {"total", "tree", "bezier"}
+    assert record["params"]["kappa_max"] == 0.5 and record["params"]["samples"] == 30
+    assert record["params"]["step"] == 20 and record["params"]["max_iter"] == 5000
+    assert record["params"]["continuity"] == "c1"
+    segs = read_path(in_tmp / "route.json").segments
+    np.testing.assert_allclose(segs[0, 0], [10, 10])
+    np.testing.assert_allclose(segs[-1, 3], [90, 90])
+    assert record["metrics"]["length_m"] > 113  # longer than the straight line
+    assert record["verification"]["collides"] is False
+    png = (in_tmp / "route.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000
+
+
+def test_same_seed_same_file(in_tmp):
+    assert main(["plan", "low", "--seed", "3", "--out", "a.json", "--no-plot"]) == 0
+    assert main(["plan", "low", "--seed", "3", "--out", "b.json", "--no-plot"]) == 0
+    a = json.loads((in_tmp / "a.json").read_text())
+    b = json.loads((in_tmp / "b.json").read_text())
+    assert a["segments"] == b["segments"]
+
+
+def test_flags_reach_the_planner(in_tmp):
+    code = main(["plan", "low", "--planner", "bezier-rrt", "--continuity", "c1", "--samples", "40",
+                 "--kappa-max", "0.8", "--step", "15", "--max-iter", "3000", "--no-plot",
+                 "--safety-margin", "0.5"])
+    assert code in (0, 1)
+    params = json.loads((in_tmp / "route.json").read_text())["params"]
+    assert params["samples"] == 40 and params["kappa_max"] == 0.8 and params["step"] == 15
+    assert params["max_iter"] == 3000 and params["safety_margin"] == 0.5
+
+
+def test_no_route_exits_1_with_the_reasons(in_tmp, capsys):
+    code = main(["plan", "--planner", "bezier-rrt", "--continuity", "c2", "--max-iter", "500",
+                 "--plot", "stall.png"])
+    assert code == 1
+    out = capsys.readouterr().out
+    assert out.count("\n") == 1
+    assert "no route" in out and "collision" in out and "curvature" in out
+    record = json.loads((in_tmp / "route.json").read_text())
+    assert record["success"] is False and record["segments"] == []
+    assert record["metrics"]["length_m"] is None
+    assert (in_tmp / "stall.png").stat().st_size > 10_000
+
+
+def test_c2_formula_flag(in_tmp):
+    assert main(["plan", "--planner", "bezier-rrt", "--c2-formula", "paper", "--max-iter", "200",
+                 "--no-plot"]) == 1
+    assert json.loads((in_tmp / "route.json").read_text())["params"]["c2_formula"] == "paper"
+
+
+def _run(argv):
+    """``main(argv)``'s exit status, whether it returns it or argparse exits with it."""
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return exc.code
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["plan", "missing.json"], "no such file"),
+        (["plan", "--planner", "nope"], "planner"),
+        (["plan", "--kappa-max", "-1"], "kappa-max"),
+        (["plan", "--max-iter", "0"], "max-iter"),
+        (["plan", "--continuity", "c9"], "continuity"),
+        (["plan", "--goal-bias", "2"], "goal_bias"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(in_tmp, capsys, argv, needle):
+    assert _run(argv) == 2
+    err = capsys.readouterr().err
+    assert needle in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_bad_scenario_names_the_field(in_tmp, capsys):
+    data = load_scenario("medium").to_dict()
+    data["obstacles"][2]["radius"] = -3
+    data["obstacles"][2]["type"] = "circle"
+    data["obstacles"][2].pop("min")
+    data["obstacles"][2].pop("max")
+    data["obstacles"][2]["center"] = [50, 50]
+    (in_tmp / "bad.json").write_text(json.dumps(data))
+    assert main(["plan", "bad.json"]) == 2
+    err = capsys.readouterr().err
+    assert "obstacles[2].radius" in err and "-3" in err
+
+
+def test_not_json(in_tmp, capsys):
+    (in_tmp / "x.json").write_text("{")
+    assert main(["plan", "x.json"]) == 2
+    assert "not valid JSON" in capsys.readouterr().err
+
+
+def test_planners_lists_the_registry(capsys):
+    assert main(["planners"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert any(line.startswith("bezier-rrt ") for line in lines)
+
+
+def test_console_script(in_tmp):
+    exe = shutil.which("flypath") or sys.executable
+    cmd = [exe, "planners"] if exe.endswith("flypath") else [exe, "-m", "flypath", "planners"]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+    assert "bezier-rrt" in out
+    bad = subprocess.run(cmd[:-1] + ["plan", "nowhere.json"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
