@@ -36,11 +36,12 @@ SEEDS = range(10)
 
 CONFORMANCE: dict[str, Row] = {
     # The paper's method as printed (C2) finds no routes; its C1 variant is the one that runs.
-    # Measured over 50 seeds (docs/results/bezier-rrt.md): medium 0.7, low 0.94, high 0.5.
+    # Measured over 50 seeds (docs/results/bezier-rrt.md): low 0.84, medium 0.68, high 0.26;
+    # seeds 0..9 give 10, 8 and 2 routes.
     "bezier-rrt": Row(
         options={"continuity": "c1"},
         max_iter=5000,
-        scenes={"low": 0.6, "medium": 0.4, "high": 0.2},
+        scenes={"low": 0.7, "medium": 0.5, "high": 0.1},
         exact=False,
         joint_c1=True,
     ),

@@ -115,7 +115,7 @@ def _check_segment_loops(ctrl, basis, bounds, rects, circles, kappa_max2):  # ty
     return OK
 
 
-try:  # pragma: no cover - exercised when numba is installed (it is in the test extra)
+try:  # numba is a dependency; the numpy fallback serves platforms without a numba build
     import numba
 
     check_segment_numba = numba.njit(cache=True, nogil=True)(_check_segment_loops)
@@ -144,6 +144,6 @@ def get_kernel(backend: str = "auto"):  # type: ignore[no-untyped-def]
             return check_segment_numba
         if backend == "numba":
             raise ImportError("backend 'numba' asked for but numba is not installed "
-                              "(pip install 'flypath[fast]')")
+                              "(pip install numba)")
         return check_segment_numpy
     raise ValueError(f"backend must be 'auto', 'numba' or 'numpy', got {backend!r}")

@@ -132,8 +132,11 @@ _GL_W = 0.5 * _GL_W
 def arc_length(ctrl: ArrayLike, pieces: int = 8) -> FloatArray:
     r"""Arc length :math:`\int_0^1 |B'(t)|\,dt`, shape ``(...)``.
 
-    Composite 16-point Gauss-Legendre quadrature over ``pieces`` equal parameter intervals:
-    relative error below 1e-12 for ordinary segments; exact for straight cubics at 1/3, 2/3.
+    Composite 16-point Gauss-Legendre quadrature over ``pieces`` equal parameter intervals;
+    exact for straight cubics at 1/3, 2/3. The relative error stays below 1e-12 while the
+    slowest speed on the segment is at least a fifth of the fastest; near a cusp the speed
+    ``|B'|`` is not smooth and convergence slows (errors up to 2e-4 seen with the default 8
+    pieces on random segments), so pass more ``pieces`` for such segments.
     """
     p = _as_ctrl(ctrl)
     edges = np.linspace(0.0, 1.0, pieces + 1)

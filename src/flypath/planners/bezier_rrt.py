@@ -328,9 +328,11 @@ class BezierRRT:
         }
         if best is None:
             shown = ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in rej.items())
-            budget_txt = (f"{max_iter} iterations" if max_iter is not None
-                          else f"{budget.time_limit_s} s")
-            message = (f"no route within {budget_txt} ({it} run): rejected candidates: {shown}; "
+            if max_iter is not None and it >= max_iter:
+                budget_txt = f"{max_iter} iterations"
+            else:
+                budget_txt = f"the time limit of {budget.time_limit_s} s ({it} iterations)"
+            message = (f"no route within {budget_txt}: rejected candidates: {shown}; "
                        f"tree has {n} nodes; {goal_attempts} goal connections tried")
             segments = np.zeros((0, 4, 2))
         else:

@@ -26,6 +26,7 @@ __all__ = [
     "curvature_profile",
     "plot_curvature",
     "plan_figure",
+    "plot_rejections",
 ]
 
 
@@ -192,7 +193,23 @@ def plan_figure(scenario: Scenario, result: PlanResult, *, world: World | None =
         ax.text(0.5, 0.01, f"{result.iterations} iterations, tree of {len(result.tree)} nodes",
                 transform=ax.transAxes, ha="center", va="bottom", fontsize=9)
     axk = fig.add_subplot(gs[1])
-    plot_curvature(result.segments, axk, kappa_max=kappa_max)
-    if not result.segments.shape[0]:
-        axk.text(0.5, 0.5, "no route", transform=axk.transAxes, ha="center", va="center")
+    if result.segments.shape[0]:
+        plot_curvature(result.segments, axk, kappa_max=kappa_max)
+    else:
+        plot_rejections(result, axk)
     return fig
+
+
+def plot_rejections(result: PlanResult, ax: Any = None) -> list[Any]:
+    """Bar chart of rejected candidates by reason (what stopped a search)."""
+    ax = ax if ax is not None else new_axes((7, 2.5))
+    items = [(k.replace("_", " "), v) for k, v in result.rejections.items()]
+    if "expansions" in result.stats:
+        items.append(("accepted", int(result.stats["expansions"])))
+    names = [k for k, _ in items]
+    values = [v for _, v in items]
+    bars = ax.barh(names, values, color="tab:gray")
+    ax.bar_label(bars, fmt="%d", fontsize=8, padding=2)
+    ax.set_xlabel(f"candidate edges ({result.iterations} iterations, no route)")
+    ax.invert_yaxis()
+    return [bars]

@@ -315,10 +315,6 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
     )
 
 
-def _reject_constant(token: str) -> float:
-    raise ValueError(f"non-finite number {token} is not valid JSON")
-
-
 def load_scenario(source: str | os.PathLike[str] | Mapping[str, Any]) -> Scenario:
     """Load and validate a scenario from a JSON file path, or from already-parsed data.
 
@@ -341,7 +337,8 @@ def load_scenario(source: str | os.PathLike[str] | Mapping[str, Any]) -> Scenari
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError("<file>", str(path), f"cannot read file: {exc}") from None
     try:
-        data = json.loads(text, parse_constant=_reject_constant)
+        # NaN / Infinity tokens parse to floats here so that validation names their field
+        data = json.loads(text)
     except ValueError as exc:
         raise ScenarioError("<file>", str(path), f"not valid JSON: {exc}") from None
     return scenario_from_dict(data, source=str(path))
@@ -359,5 +356,5 @@ def bundled_scenario(name: str = DEFAULT_SCENARIO) -> Scenario:
     if name not in names:
         raise ScenarioError("<scenario>", name, f"no bundled scene of that name (have: {names})")
     res = resources.files("flypath") / "data" / "scenarios" / f"{name}.json"
-    data = json.loads(res.read_text(encoding="utf-8"), parse_constant=_reject_constant)
+    data = json.loads(res.read_text(encoding="utf-8"))
     return scenario_from_dict(data, source=f"bundled:{name}")
