@@ -18,13 +18,14 @@ map collides; a point exactly on the map border is inside the map.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flypath.checking import _kernels
+from flypath.checking import _kernels, certified
 from flypath.geometry import bezier
 from flypath.world.obstacles import World
 
@@ -122,6 +123,14 @@ class SegmentChecker:
         Curvature limit (1/m), paper default 0.5.
     backend : {"auto", "numba", "numpy"}
         ``auto`` uses the compiled kernel when numba is installed.
+    mode : {"sampled", "certified"}
+        ``sampled``: the paper's check at ``t_k = k/N`` (misses what lies between samples).
+        ``certified``: a proof over the whole segment (:mod:`flypath.checking.certified`): an
+        accepted segment never touches an obstacle or leaves the map, and its curvature is
+        ``<= kappa_max`` everywhere; ``samples`` is not used.
+    tolerance : float
+        ``certified`` only: a free segment may be rejected only when it passes within this
+        distance (m) of an obstacle or of the map border.
 
     Examples
     --------
@@ -135,6 +144,8 @@ class SegmentChecker:
     samples: int = 30
     kappa_max: float = 0.5
     backend: str = "auto"
+    mode: str = "sampled"
+    tolerance: float = 1e-3
     _basis: FloatArray = field(init=False, repr=False)
     _bounds: FloatArray = field(init=False, repr=False)
     _rects: FloatArray = field(init=False, repr=False)
@@ -144,6 +155,10 @@ class SegmentChecker:
     def __post_init__(self) -> None:
         if not self.kappa_max > 0:
             raise ValueError(f"kappa_max must be > 0, got {self.kappa_max!r}")
+        if self.mode not in ("sampled", "certified"):
+            raise ValueError(f"mode must be 'sampled' or 'certified', got {self.mode!r}")
+        if not (math.isfinite(self.tolerance) and self.tolerance > 0):
+            raise ValueError(f"tolerance must be a finite number > 0 (m), got {self.tolerance!r}")
         t = sample_parameters(self.samples)
         basis = np.ascontiguousarray(
             np.vstack([bezier.bernstein_matrix(t, r) for r in (0, 1, 2)])
@@ -158,34 +173,44 @@ class SegmentChecker:
         object.__setattr__(self, "_bounds", bounds)
         object.__setattr__(self, "_rects", rects)
         object.__setattr__(self, "_circles", circles)
-        object.__setattr__(self, "_kernel", _kernels.get_kernel(self.backend))
+        if self.mode == "certified":
+            object.__setattr__(self, "_kernel", certified.get_kernel(self.backend))
+        else:
+            object.__setattr__(self, "_kernel", _kernels.get_kernel(self.backend))
+
+    def _args(self) -> tuple[Any, ...]:
+        if self.mode == "certified":
+            return (self._bounds, self._rects, self._circles, float(self.kappa_max),
+                    self.tolerance**2)
+        return (self._basis, self._bounds, self._rects, self._circles, self.kappa_max**2)
 
     def check(self, ctrl: ArrayLike) -> int:
         """Reason code for one segment ``(4, 2)``: ``OK`` (0), ``OUT_OF_MAP``, ``COLLISION`` or
         ``CURVATURE`` (checked in that order)."""
         c = np.ascontiguousarray(ctrl, dtype=float)
-        return int(
-            self._kernel(  # type: ignore[operator]
-                c, self._basis, self._bounds, self._rects, self._circles, self.kappa_max**2
-            )
-        )
+        if c.shape != (4, 2):
+            raise ValueError(f"expected one segment of shape (4, 2), got {c.shape}")
+        return int(self._kernel(c, *self._args()))  # type: ignore[operator]
 
     def kernel(self) -> tuple[Any, tuple[Any, ...]]:
         """``(fn, args)`` for planners' hot loops: ``fn(ctrl, *args)`` is :meth:`check` without
         the argument conversion (``ctrl`` must be a C-contiguous float64 ``(4, 2)`` array)."""
-        return self._kernel, (self._basis, self._bounds, self._rects, self._circles,
-                              self.kappa_max**2)
+        return self._kernel, self._args()
 
     def segment_is_free(self, ctrl: ArrayLike) -> bool:
         """True when the segment passes the sampled collision *and* curvature checks."""
         return self.check(ctrl) == OK
 
     def check_batch(self, ctrls: ArrayLike) -> NDArray[np.int8]:
-        """Reason codes ``(m,)`` for a batch ``(m, 4, 2)``, vectorised over segments, samples
-        and obstacles (same answers as :meth:`check`)."""
+        """Reason codes ``(m,)`` for a batch ``(m, 4, 2)`` (same answers as :meth:`check`);
+        the sampled mode is vectorised over segments, samples and obstacles."""
         c = np.asarray(ctrls, dtype=float)
         if c.ndim != 3 or c.shape[1:] != (4, 2):
             raise ValueError(f"expected segments of shape (m, 4, 2), got {c.shape}")
+        if self.mode == "certified":
+            args = self._args()
+            return np.array([self._kernel(np.ascontiguousarray(s), *args)  # type: ignore
+                             for s in c], dtype=np.int8)
         k = self.samples + 1
         v = np.einsum("kj,mjd->mkd", self._basis, c)
         p, d1, d2 = v[:, :k], v[:, k : 2 * k], v[:, 2 * k :]

@@ -99,8 +99,10 @@ def _point(p: ArrayLike, name: str) -> NDArray[np.float64]:
 class Problem:
     """What a planner solves: reach ``goal`` from ``start`` in ``world`` within ``kappa_max``.
 
-    ``world`` already carries any safety margin. ``start_heading`` (rad, from +x, counter-
-    clockwise), when given, is the heading the route must leave the start with.
+    ``world`` already carries any safety margin. ``start_heading`` and ``goal_heading`` (rad,
+    from +x, counter-clockwise), when given, are the headings the route must leave the start and
+    arrive at the goal with. A planner that cannot honour a heading it is given raises
+    :class:`OptionError` rather than ignoring it.
     """
 
     world: World
@@ -108,14 +110,17 @@ class Problem:
     goal: NDArray[np.float64]
     kappa_max: float = DEFAULT_KAPPA_MAX
     start_heading: float | None = None
+    goal_heading: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", _point(self.start, "start"))
         object.__setattr__(self, "goal", _point(self.goal, "goal"))
         if not (math.isfinite(self.kappa_max) and self.kappa_max > 0):
             raise OptionError("kappa_max", self.kappa_max, "must be a finite number > 0 (1/m)")
-        if self.start_heading is not None and not math.isfinite(self.start_heading):
-            raise OptionError("start_heading", self.start_heading, "must be finite (rad)")
+        for key in ("start_heading", "goal_heading"):
+            value = getattr(self, key)
+            if value is not None and not math.isfinite(value):
+                raise OptionError(key, value, "must be finite (rad)")
 
     @classmethod
     def from_scenario(
@@ -125,6 +130,7 @@ class Problem:
         kappa_max: float | None = None,
         safety_margin: float | None = None,
         start_heading: float | None = None,
+        goal_heading: float | None = None,
     ) -> Problem:
         """The scenario's problem; arguments override the scenario's own values."""
         if safety_margin is not None and not (math.isfinite(safety_margin) and safety_margin >= 0):
@@ -137,6 +143,7 @@ class Problem:
             goal=np.asarray(scenario.goal, dtype=float),
             kappa_max=DEFAULT_KAPPA_MAX if k is None else k,
             start_heading=h,
+            goal_heading=goal_heading,
         )
 
 

@@ -79,6 +79,9 @@ class BezierRRTOptions:
         ``P1 - 5P2 + 5P3``.
     goal_bias : float
         Probability of sampling the goal instead of a uniform point (paper: 0).
+    check : {"sampled", "certified"}
+        ``sampled``: the paper's test at the N + 1 points; ``certified``: a proof over the
+        whole segment (:mod:`flypath.checking.certified`), for comparison.
     backend : {"auto", "numba", "numpy"}
         Segment-check implementation (same answers; numba is faster).
     """
@@ -88,6 +91,7 @@ class BezierRRTOptions:
     continuity: Literal["c2", "c1"] = "c2"
     c2_formula: Literal["corrected", "paper"] = "corrected"
     goal_bias: float = 0.0
+    check: Literal["sampled", "certified"] = "sampled"
     backend: Literal["auto", "numba", "numpy"] = "auto"
 
     def __post_init__(self) -> None:
@@ -101,6 +105,8 @@ class BezierRRTOptions:
             raise OptionError("c2_formula", self.c2_formula, "must be 'corrected' or 'paper'")
         if not (isinstance(self.goal_bias, int | float) and 0.0 <= self.goal_bias <= 1.0):
             raise OptionError("goal_bias", self.goal_bias, "must lie in [0, 1]")
+        if self.check not in ("sampled", "certified"):
+            raise OptionError("check", self.check, "must be 'sampled' or 'certified'")
         if self.backend not in ("auto", "numba", "numpy"):
             raise OptionError("backend", self.backend, "must be 'auto', 'numba' or 'numpy'")
 
@@ -132,7 +138,13 @@ class BezierRRT:
         world = problem.world
         # set-up that does not depend on the query (precomputed sample bases, compiled kernel)
         # is kept out of the planning time
-        checker = SegmentChecker(world, opts.samples, problem.kappa_max, opts.backend)
+        if problem.goal_heading is not None and opts.continuity == "c2":
+            raise OptionError("goal_heading", problem.goal_heading,
+                              "bezier-rrt with continuity c2 fixes both inner control points of "
+                              "the goal edge, so it cannot arrive along a given heading; use "
+                              "continuity c1 or g2-bezier-rrt")
+        checker = SegmentChecker(world, opts.samples, problem.kappa_max, opts.backend,
+                                 mode=opts.check)
         t_start = time.perf_counter_ns()
 
         def empty(status: PlanStatus, message: str) -> PlanResult:
@@ -178,6 +190,9 @@ class BezierRRT:
         heading = problem.start_heading
         hx = math.cos(heading) if heading is not None else 0.0
         hy = math.sin(heading) if heading is not None else 0.0
+        goal_heading = problem.goal_heading
+        ghx = math.cos(goal_heading) if goal_heading is not None else 0.0
+        ghy = math.sin(goal_heading) if goal_heading is not None else 0.0
 
         rej = {"duplicate": 0, "out_of_map": 0, "collision": 0, "curvature": 0}
         goal_rej = {"out_of_map": 0, "collision": 0, "curvature": 0}
@@ -294,6 +309,10 @@ class BezierRRT:
             else:
                 continuation(new, nx, ny, gx, gy, float(u[7]), float(u[8]), float(u[7]),
                              float(u[8]), gctrl)
+                if goal_heading is not None:  # c1: arrive along the goal heading
+                    lam = float(u[8]) * gd
+                    gctrl[2, 0] = gx - lam * ghx
+                    gctrl[2, 1] = gy - lam * ghy
                 gcode = kernel(gctrl, basis, bounds, rects, circles, kmax2)
                 if gcode != OK:
                     goal_rej[REASONS[gcode]] += 1

@@ -1,0 +1,286 @@
+"""Loops of the certified checks (see :mod:`flypath.checking.certified` for what they prove).
+
+Plain Python over floats and small arrays. :mod:`flypath.checking.certified` loads this file
+twice: once as is (the reference, and the fallback without numba) and once with every function
+compiled by numba. Keep it free of anything numba cannot compile.
+"""
+
+# mypy: ignore-errors
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+OK, OUT_OF_MAP, COLLISION, CURVATURE = 0, 1, 2, 3
+KAPPA_RTOL = 1e-3
+MAX_DEPTH = 30
+STACK = 512
+
+FUNCTIONS = (
+    "_seg_dist2", "_in_triangle", "_hull_dist2", "_hull_meets_rect", "_point_hits",
+    "_split_into", "_diameter2", "_collision_certified", "_kappa_at", "_kappa_bound",
+    "_curvature_certified", "certified_check",
+)
+
+
+def _seg_dist2(px, py, ax, ay, bx, by):  # type: ignore[no-untyped-def]
+    """Squared distance from point p to segment ab."""
+    dx = bx - ax
+    dy = by - ay
+    L = dx * dx + dy * dy
+    if L > 0.0:
+        t = ((px - ax) * dx + (py - ay) * dy) / L
+        if t < 0.0:
+            t = 0.0
+        elif t > 1.0:
+            t = 1.0
+    else:
+        t = 0.0
+    qx = ax + t * dx - px
+    qy = ay + t * dy - py
+    return qx * qx + qy * qy
+
+
+def _in_triangle(px, py, ax, ay, bx, by, cx, cy):  # type: ignore[no-untyped-def]
+    """Closed point-in-triangle test (degenerate triangles: False; edges handle them)."""
+    d1 = (px - bx) * (ay - by) - (ax - bx) * (py - by)
+    d2 = (px - cx) * (by - cy) - (bx - cx) * (py - cy)
+    d3 = (px - ax) * (cy - ay) - (cx - ax) * (py - ay)
+    neg = d1 < 0.0 or d2 < 0.0 or d3 < 0.0
+    pos = d1 > 0.0 or d2 > 0.0 or d3 > 0.0
+    return not (neg and pos)
+
+
+def _hull_dist2(px, py, q):  # type: ignore[no-untyped-def]
+    """Squared distance from p to the convex hull of the 4 points q (4, 2); 0 inside."""
+    # inside one of the four triangles?
+    for a in range(4):
+        b = (a + 1) % 4
+        c = (a + 2) % 4
+        if _in_triangle(px, py, q[a, 0], q[a, 1], q[b, 0], q[b, 1], q[c, 0], q[c, 1]):
+            return 0.0
+    best = np.inf
+    for a in range(4):
+        for b in range(a + 1, 4):
+            d = _seg_dist2(px, py, q[a, 0], q[a, 1], q[b, 0], q[b, 1])
+            if d < best:
+                best = d
+    return best
+
+
+def _hull_meets_rect(q, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
+    """True unless a separating axis proves the hull of q (4, 2) and the closed rectangle
+    disjoint. Touching counts as meeting."""
+    qx0 = min(q[0, 0], q[1, 0], q[2, 0], q[3, 0])
+    qx1 = max(q[0, 0], q[1, 0], q[2, 0], q[3, 0])
+    qy0 = min(q[0, 1], q[1, 1], q[2, 1], q[3, 1])
+    qy1 = max(q[0, 1], q[1, 1], q[2, 1], q[3, 1])
+    if qx1 < x0 or qx0 > x1 or qy1 < y0 or qy0 > y1:
+        return False
+    for a in range(4):
+        for b in range(a + 1, 4):
+            nx = q[a, 1] - q[b, 1]
+            ny = q[b, 0] - q[a, 0]
+            if nx == 0.0 and ny == 0.0:
+                continue
+            pmin = np.inf
+            pmax = -np.inf
+            for k in range(4):
+                v = nx * q[k, 0] + ny * q[k, 1]
+                pmin = min(pmin, v)
+                pmax = max(pmax, v)
+            c0 = nx * x0 + ny * y0
+            c1 = nx * x1 + ny * y0
+            c2 = nx * x1 + ny * y1
+            c3 = nx * x0 + ny * y1
+            rmin = min(c0, c1, c2, c3)
+            rmax = max(c0, c1, c2, c3)
+            if pmax < rmin or pmin > rmax:
+                return False
+    return True
+
+
+def _point_hits(px, py, bounds, rects, circles):  # type: ignore[no-untyped-def]
+    """Reason code for a single point on the curve."""
+    if px < bounds[0] or px > bounds[2] or py < bounds[1] or py > bounds[3]:
+        return OUT_OF_MAP
+    for r in range(rects.shape[0]):
+        if rects[r, 0] <= px <= rects[r, 2] and rects[r, 1] <= py <= rects[r, 3]:
+            return COLLISION
+    for c in range(circles.shape[0]):
+        dx = px - circles[c, 0]
+        dy = py - circles[c, 1]
+        if dx * dx + dy * dy <= circles[c, 2]:
+            return COLLISION
+    return OK
+
+
+def _split_into(q, lo, hi):  # type: ignore[no-untyped-def]
+    """De Casteljau split at 1/2 of q (4, 2) into lo and hi (4, 2)."""
+    for d in range(2):
+        p0 = q[0, d]
+        p1 = q[1, d]
+        p2 = q[2, d]
+        p3 = q[3, d]
+        a = 0.5 * (p0 + p1)
+        b = 0.5 * (p1 + p2)
+        c = 0.5 * (p2 + p3)
+        e = 0.5 * (a + b)
+        f = 0.5 * (b + c)
+        m = 0.5 * (e + f)
+        lo[0, d] = p0
+        lo[1, d] = a
+        lo[2, d] = e
+        lo[3, d] = m
+        hi[0, d] = m
+        hi[1, d] = f
+        hi[2, d] = c
+        hi[3, d] = p3
+
+
+def _diameter2(q):  # type: ignore[no-untyped-def]
+    best = 0.0
+    for a in range(4):
+        for b in range(a + 1, 4):
+            dx = q[a, 0] - q[b, 0]
+            dy = q[a, 1] - q[b, 1]
+            d = dx * dx + dy * dy
+            if d > best:
+                best = d
+    return best
+
+
+def _collision_certified(ctrl, bounds, rects, circles, tol2):  # type: ignore[no-untyped-def]
+    code = _point_hits(ctrl[0, 0], ctrl[0, 1], bounds, rects, circles)
+    if code != OK:
+        return code
+    code = _point_hits(ctrl[3, 0], ctrl[3, 1], bounds, rects, circles)
+    if code != OK:
+        return code
+    stack = np.empty((STACK, 4, 2))
+    stack[0] = ctrl
+    top = 1
+    while top > 0:
+        top -= 1
+        q = stack[top].copy()
+        # map: all control points inside the (convex) map
+        inside = True
+        for k in range(4):
+            if (q[k, 0] < bounds[0] or q[k, 0] > bounds[2] or q[k, 1] < bounds[1]
+                    or q[k, 1] > bounds[3]):
+                inside = False
+                break
+        touching = -1  # 0 map, 1 obstacle
+        if not inside:
+            touching = 0
+        else:
+            for r in range(rects.shape[0]):
+                if _hull_meets_rect(q, rects[r, 0], rects[r, 1], rects[r, 2], rects[r, 3]):
+                    touching = 1
+                    break
+            if touching < 0:
+                for c in range(circles.shape[0]):
+                    if _hull_dist2(circles[c, 0], circles[c, 1], q) <= circles[c, 2]:
+                        touching = 1
+                        break
+        if touching < 0:
+            continue
+        if _diameter2(q) <= tol2 or top + 2 > STACK:
+            return OUT_OF_MAP if touching == 0 else COLLISION
+        lo = np.empty((4, 2))
+        hi = np.empty((4, 2))
+        _split_into(q, lo, hi)
+        code = _point_hits(lo[3, 0], lo[3, 1], bounds, rects, circles)
+        if code != OK:
+            return code
+        stack[top] = hi
+        stack[top + 1] = lo
+        top += 2
+    return OK
+
+
+def _kappa_at(q, t):  # type: ignore[no-untyped-def]
+    """Exact unsigned curvature of the cubic q at t (inf at zero speed)."""
+    s = 1.0 - t
+    d1x = 3.0 * (s * s * (q[1, 0] - q[0, 0]) + 2.0 * s * t * (q[2, 0] - q[1, 0])
+                 + t * t * (q[3, 0] - q[2, 0]))
+    d1y = 3.0 * (s * s * (q[1, 1] - q[0, 1]) + 2.0 * s * t * (q[2, 1] - q[1, 1])
+                 + t * t * (q[3, 1] - q[2, 1]))
+    d2x = 6.0 * (s * (q[2, 0] - 2.0 * q[1, 0] + q[0, 0]) + t * (q[3, 0] - 2.0 * q[2, 0] + q[1, 0]))
+    d2y = 6.0 * (s * (q[2, 1] - 2.0 * q[1, 1] + q[0, 1]) + t * (q[3, 1] - 2.0 * q[2, 1] + q[1, 1]))
+    sp2 = d1x * d1x + d1y * d1y
+    den = sp2 * math.sqrt(sp2)
+    if den <= 0.0:
+        return np.inf
+    return abs(d1x * d2y - d1y * d2x) / den
+
+
+def _kappa_bound(q):  # type: ignore[no-untyped-def]
+    """Upper bound of the curvature over the whole cubic q (4, 2); inf if |B'| may vanish."""
+    h0x = 3.0 * (q[1, 0] - q[0, 0])
+    h0y = 3.0 * (q[1, 1] - q[0, 1])
+    h1x = 3.0 * (q[2, 0] - q[1, 0])
+    h1y = 3.0 * (q[2, 1] - q[1, 1])
+    h2x = 3.0 * (q[3, 0] - q[2, 0])
+    h2y = 3.0 * (q[3, 1] - q[2, 1])
+    g0x = 2.0 * (h1x - h0x)
+    g0y = 2.0 * (h1y - h0y)
+    g1x = 2.0 * (h2x - h1x)
+    g1y = 2.0 * (h2y - h1y)
+    # Bernstein coefficients of B' x B'' (degree 3)
+    c0 = h0x * g0y - h0y * g0x
+    c1 = (2.0 * (h1x * g0y - h1y * g0x) + (h0x * g1y - h0y * g1x)) / 3.0
+    c2 = ((h2x * g0y - h2y * g0x) + 2.0 * (h1x * g1y - h1y * g1x)) / 3.0
+    c3 = h2x * g1y - h2y * g1x
+    cross = max(abs(c0), abs(c1), abs(c2), abs(c3))
+    # |B'| >= distance from the origin to the triangle H0 H1 H2
+    if _in_triangle(0.0, 0.0, h0x, h0y, h1x, h1y, h2x, h2y):
+        return np.inf
+    d2 = min(_seg_dist2(0.0, 0.0, h0x, h0y, h1x, h1y),
+             _seg_dist2(0.0, 0.0, h1x, h1y, h2x, h2y),
+             _seg_dist2(0.0, 0.0, h0x, h0y, h2x, h2y))
+    if cross == 0.0:
+        return 0.0
+    den = d2 * math.sqrt(d2)
+    if den <= 0.0:
+        return np.inf
+    return cross / den
+
+
+def _curvature_certified(ctrl, kappa_max):  # type: ignore[no-untyped-def]
+    if not kappa_max < np.inf:  # no curvature limit asked for
+        return OK
+    near = kappa_max * (1.0 - KAPPA_RTOL)
+    stack = np.empty((MAX_DEPTH * 2 + 4, 4, 2))
+    depth = np.empty(MAX_DEPTH * 2 + 4, dtype=np.int64)
+    stack[0] = ctrl
+    depth[0] = 0
+    top = 1
+    while top > 0:
+        top -= 1
+        q = stack[top].copy()
+        dq = depth[top]
+        if _kappa_bound(q) <= kappa_max * (1.0 - 1e-12):  # margin for rounding in the bound
+            continue
+        worst = max(_kappa_at(q, 0.0), _kappa_at(q, 0.5), _kappa_at(q, 1.0))
+        if worst > kappa_max:
+            return CURVATURE  # a real violation
+        if worst >= near or dq >= MAX_DEPTH:
+            return CURVATURE  # undecidable within the stated tolerance
+        lo = np.empty((4, 2))
+        hi = np.empty((4, 2))
+        _split_into(q, lo, hi)
+        stack[top] = hi
+        depth[top] = dq + 1
+        stack[top + 1] = lo
+        depth[top + 1] = dq + 1
+        top += 2
+    return OK
+
+
+def certified_check(ctrl, bounds, rects, circles, kappa_max, tol2):  # type: ignore[no-untyped-def]
+    code = _collision_certified(ctrl, bounds, rects, circles, tol2)
+    if code != OK:
+        return code
+    return _curvature_certified(ctrl, kappa_max)

@@ -1,0 +1,128 @@
+r"""Curvature-continuous corners made of cubic Béziers, and polylines smoothed with them.
+
+Two corner primitives, both with **zero curvature at their ends**, so any chain of corners and
+straight pieces along a polyline is G2 (position, heading and curvature continuous) exactly:
+
+* :func:`single_corner` — one cubic ``(A, W, W, B)`` with both inner control points at the
+  corner ``W``. Zero curvature at both ends because ``P1 = P2``. Cheap, one segment, but its
+  peak curvature is high: ``kappa = f(gamma) / L`` with ``f(90°) = 3.77`` for equal legs ``L``.
+* :func:`spiral_corner` — the pair of cubic Bézier spirals of Yang & Sukkarieh ("An analytical
+  continuous-curvature path-smoothing algorithm", IEEE T-RO 26(3), 2010). With deflection
+  ``gamma`` and half-angle ``beta = gamma / 2``, legs of length ``d`` from ``W``:
+
+  .. math::
+     c_1 = 7.2364,\ c_2 = \tfrac25(\sqrt6 - 1),\ c_3 = \frac{c_2 + 4}{c_1 + 6},\
+     c_4 = \frac{(c_2 + 4)^2}{54 c_3},
+
+     h = c_3 d,\ g = c_2 c_3 d,\ k = \frac{6 c_3 \cos\beta}{c_2 + 4} d,
+
+  ``B0 = W - d t_in``, ``B1 = B0 + g t_in``, ``B2 = B1 + h t_in``, ``B3 = B2 + k u_d`` and
+  mirrored ``E0 = W + d t_out``, ``E1 = E0 - g t_out``, ``E2 = E1 - h t_out``, ``E3 = B3``,
+  with ``u_d`` the unit vector from ``B2`` to ``E2`` (we place ``B3 = E3`` at the midpoint of
+  ``B2 E2``, which the constants give to 1e-4, so the two halves mirror each other exactly).
+  The curvature rises from 0 at ``B0`` to its maximum
+  :math:`\kappa = c_4 \sin\beta / (d \cos^2\beta)` (0.9996 of it with our apex) at ``B3``,
+  where the two halves meet with equal heading and curvature, and falls back to 0 at ``E0``.
+  The curve lies inside the triangle ``B0, W, E0``. For a limit ``kappa_max`` the shortest legs
+  are :func:`spiral_min_leg` ``= c_4 sin(beta) / (kappa_max cos^2 beta)`` (3.18 m for a 90°
+  corner at 0.5 1/m, against 7.5 m for the single cubic).
+
+Shapes: points ``(2,)``, polylines ``(n, 2)``; corners return ``(k, 4, 2)`` segments.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from flypath.geometry.bezier import straight
+
+__all__ = [
+    "C1", "C2", "C3", "C4",
+    "deflection",
+    "spiral_min_leg",
+    "spiral_max_curvature",
+    "spiral_corner",
+    "single_corner",
+    "COLLINEAR_RAD",
+]
+
+C1 = 7.2364
+C2 = 0.4 * (math.sqrt(6.0) - 1.0)
+C3 = (C2 + 4.0) / (C1 + 6.0)
+C4 = (C2 + 4.0) ** 2 / (54.0 * C3)
+COLLINEAR_RAD = 1e-9
+"""Deflections below this are treated as straight (no corner)."""
+
+Float = NDArray[np.float64]
+
+
+def _unit(v: Float) -> Float:
+    n = float(np.hypot(v[0], v[1]))
+    if n == 0.0:
+        raise ValueError("zero-length leg")
+    return v / n
+
+
+def deflection(prev: ArrayLike, corner: ArrayLike, nxt: ArrayLike) -> float:
+    """Turning angle ``gamma`` in ``[0, pi]`` at ``corner`` (0 = straight on)."""
+    a = np.asarray(corner, float) - np.asarray(prev, float)
+    b = np.asarray(nxt, float) - np.asarray(corner, float)
+    return abs(math.atan2(a[0] * b[1] - a[1] * b[0], a[0] * b[0] + a[1] * b[1]))
+
+
+def spiral_min_leg(gamma: float, kappa_max: float) -> float:
+    """Shortest leg ``d`` (m) for which the spiral pair of a ``gamma`` corner stays within
+    ``kappa_max``; ``inf`` for a reversal (``gamma >= pi``)."""
+    beta = 0.5 * gamma
+    c = math.cos(beta)
+    if c <= 1e-12:
+        return math.inf
+    return C4 * math.sin(beta) / (kappa_max * c * c)
+
+
+def spiral_max_curvature(gamma: float, d: float) -> float:
+    """Peak curvature (1/m) of the spiral pair of a ``gamma`` corner with legs ``d``."""
+    beta = 0.5 * gamma
+    c = math.cos(beta)
+    return math.inf if c <= 1e-12 else C4 * math.sin(beta) / (d * c * c)
+
+
+def spiral_corner(prev: ArrayLike, corner: ArrayLike, nxt: ArrayLike, d: float) -> Float:
+    """The Yang–Sukkarieh spiral pair ``(2, 4, 2)`` smoothing ``corner`` with legs ``d``.
+
+    The first segment runs from ``corner - d t_in`` to the apex, the second from the apex to
+    ``corner + d t_out``. A straight-on corner (deflection below :data:`COLLINEAR_RAD`) gives two
+    straight cubics through ``corner``.
+    """
+    w = np.asarray(corner, float)
+    t_in = _unit(w - np.asarray(prev, float))
+    t_out = _unit(np.asarray(nxt, float) - w)
+    b0 = w - d * t_in
+    e0 = w + d * t_out
+    gamma = abs(math.atan2(t_in[0] * t_out[1] - t_in[1] * t_out[0], float(t_in @ t_out)))
+    if gamma < COLLINEAR_RAD:
+        return np.stack([straight(b0, w), straight(w, e0)])
+    beta = 0.5 * gamma
+    h = C3 * d
+    g = C2 * C3 * d
+    k = 6.0 * C3 * math.cos(beta) / (C2 + 4.0) * d  # the published apex leg (see below)
+    b1 = b0 + g * t_in
+    b2 = b1 + h * t_in
+    e1 = e0 - g * t_out
+    e2 = e1 - h * t_out
+    # With the published (rounded) c1, |E2 - B2| is 2k only to ~1e-4; the apex is put at the
+    # midpoint of B2 E2 so the halves are exact mirror images about the bisector, which makes
+    # heading and curvature at the apex equal to rounding (the peak moves by ~1e-4 relative).
+    del k
+    b3 = 0.5 * (b2 + e2)
+    return np.stack([np.stack([b0, b1, b2, b3]), np.stack([b3, e2, e1, e0])])
+
+
+def single_corner(corner: ArrayLike, start: ArrayLike, end: ArrayLike) -> Float:
+    """The one-cubic corner ``(start, corner, corner, end)`` ``(4, 2)``: zero curvature at both
+    ends, heading ``corner - start`` at the start and ``end - corner`` at the end."""
+    w = np.asarray(corner, float)
+    return np.stack([np.asarray(start, float), w, w, np.asarray(end, float)])

@@ -1,0 +1,111 @@
+"""g2-bezier-rrt: the paper's promise kept — G2 joints, certified collision and curvature."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from flypath.checking import SegmentChecker, verify_path
+from flypath.errors import OptionError
+from flypath.metrics import path_metrics
+from flypath.planners import Budget, PlanStatus, Problem, make_planner
+from flypath.world import bundled_scenario
+
+
+@pytest.mark.parametrize("scene", ["low", "medium", "high", "irregular"])
+def test_routes_are_certified_g2_and_within_kappa(scene):
+    problem = Problem.from_scenario(bundled_scenario(scene))
+    planner = make_planner("g2-bezier-rrt")
+    cert = SegmentChecker(problem.world, kappa_max=problem.kappa_max, mode="certified")
+    for seed in range(4):
+        res = planner.solve(problem, budget=Budget(5000), rng=seed)
+        assert res.success, res.message
+        segs = res.segments
+        v = verify_path(problem.world, segs, samples=3000)
+        assert not v.collides and v.kappa_max <= problem.kappa_max
+        m = path_metrics(segs)
+        assert m.kappa_jump <= 1e-9 and m.heading_jump_rad <= 1e-9
+        assert (cert.check_batch(segs) == 0).all()
+        assert m.length_m <= res.stats["tree_route_length_m"] + 1e-9
+
+
+def test_tree_edges_are_g2_with_their_parents(medium):
+    res = make_planner("g2-bezier-rrt").solve(Problem.from_scenario(medium), rng=1)
+    tree = res.tree
+    for i in range(1, len(tree)):
+        e = tree.edges[i]
+        p = tree.parents[i]
+        if p == 0:
+            continue  # children of a headingless root are straight
+        np.testing.assert_array_equal(e[1], e[2])  # zero curvature at both ends
+        parent = tree.edges[p]
+        a = parent[3] - parent[2]
+        b = e[1] - e[0]
+        cross = a[0] * b[1] - a[1] * b[0]
+        assert abs(cross) <= 1e-9 * np.hypot(*a) * np.hypot(*b) and a @ b > 0
+
+
+@pytest.mark.parametrize("start, goal", [(0.5, None), (None, 2.0), (-1.0, 1.5)])
+def test_start_and_goal_headings_are_met(medium, start, goal):
+    problem = Problem.from_scenario(medium, start_heading=start, goal_heading=goal)
+    res = make_planner("g2-bezier-rrt").solve(problem, budget=Budget(5000), rng=3)
+    assert res.success, res.message
+    segs = res.segments
+    if start is not None:
+        d = next(s[k] - s[0] for s in segs[:1] for k in (1, 2, 3) if np.hypot(*(s[k] - s[0])))
+        assert math.atan2(d[1], d[0]) == pytest.approx(start, abs=1e-9)
+    if goal is not None:
+        last = segs[-1]
+        d = next(last[3] - last[k] for k in (2, 1, 0) if np.hypot(*(last[3] - last[k])))
+        assert math.atan2(d[1], d[0]) == pytest.approx(goal, abs=1e-9)
+    assert verify_path(problem.world, segs).ok
+
+
+def test_shortcut_shortens_and_keeps_the_guarantees(medium):
+    problem = Problem.from_scenario(medium)
+    raw = make_planner("g2-bezier-rrt", shortcut=False).solve(problem, rng=5)
+    cut = make_planner("g2-bezier-rrt").solve(problem, rng=5)
+    assert raw.success and cut.success
+    np.testing.assert_array_equal(raw.tree.nodes, cut.tree.nodes)  # same search
+    lr = path_metrics(raw.segments).length_m
+    lc = path_metrics(cut.segments).length_m
+    assert lc < lr and cut.stats["shortcut_moves"] > 0
+    assert raw.stats["tree_route_length_m"] == pytest.approx(lr)
+
+
+def test_sampled_check_variant_runs(medium):
+    res = make_planner("g2-bezier-rrt", check="sampled").solve(Problem.from_scenario(medium),
+                                                                rng=0)
+    assert res.success and res.options["check"] == "sampled"
+
+
+def test_impossible_turn_at_the_goal_is_a_status():
+    """A goal heading pointing back at the whole map cannot be met within budget: no route."""
+    problem = Problem.from_scenario(bundled_scenario("low"), goal_heading=math.pi * 1.25)
+    res = make_planner("g2-bezier-rrt").solve(problem, budget=Budget(300), rng=0)
+    assert res.status in (PlanStatus.SOLVED, PlanStatus.NO_PATH)
+    if res.success:
+        assert verify_path(problem.world, res.segments).ok
+
+
+@pytest.mark.parametrize("option, value", [("step", 0), ("goal_bias", -0.1), ("alpha_min", 0),
+                                           ("alpha_max", 1.5), ("check", "exact"),
+                                           ("tolerance", -1.0), ("retries", -1), ("parents", 0),
+                                           ("shortcut", "yes")])
+def test_bad_options(option, value):
+    with pytest.raises(OptionError) as err:
+        make_planner("g2-bezier-rrt", **{option: value})
+    assert err.value.option == option
+
+
+def test_bezier_rrt_refuses_a_goal_heading_it_cannot_meet(medium):
+    problem = Problem.from_scenario(medium, goal_heading=0.3)
+    with pytest.raises(OptionError, match="goal_heading"):
+        make_planner("bezier-rrt").solve(problem, rng=0)
+    res = make_planner("bezier-rrt", continuity="c1").solve(problem, budget=Budget(5000), rng=0)
+    if res.success:
+        last = res.segments[-1]
+        d = last[3] - last[2]
+        assert math.atan2(d[1], d[0]) == pytest.approx(0.3, abs=1e-9)
