@@ -50,6 +50,8 @@ OK, OUT_OF_MAP, COLLISION, CURVATURE = _kernels.OK, _kernels.OUT_OF_MAP, _kernel
     _kernels.CURVATURE
 REASONS = dict(_kernels.REASONS)
 MIN_VERIFY_SAMPLES = 1000
+CERTIFIED_EPS_M = 1e-9
+"""Certified checks prove a clearance of at least this (m), not just of zero."""
 
 BoolArray = NDArray[np.bool_]
 FloatArray = NDArray[np.float64]
@@ -130,7 +132,9 @@ class SegmentChecker:
         ``<= kappa_max`` everywhere; ``samples`` is not used.
     tolerance : float
         ``certified`` only: a free segment may be rejected only when it passes within this
-        distance (m) of an obstacle or of the map border.
+        distance (m) of an obstacle or of the map border. Accepted segments keep at least
+        :data:`CERTIFIED_EPS_M` (1e-9 m) from every obstacle, so no proof rests on a rounding
+        tie.
 
     Examples
     --------
@@ -151,6 +155,7 @@ class SegmentChecker:
     _rects: FloatArray = field(init=False, repr=False)
     _circles: FloatArray = field(init=False, repr=False)
     _kernel: object = field(init=False, repr=False)
+    _call_args: tuple[Any, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if not self.kappa_max > 0:
@@ -177,11 +182,22 @@ class SegmentChecker:
             object.__setattr__(self, "_kernel", certified.get_kernel(self.backend))
         else:
             object.__setattr__(self, "_kernel", _kernels.get_kernel(self.backend))
+        object.__setattr__(self, "_call_args", self._make_args())
 
     def _args(self) -> tuple[Any, ...]:
+        return self._call_args
+
+    def _make_args(self) -> tuple[Any, ...]:
         if self.mode == "certified":
-            return (self._bounds, self._rects, self._circles, float(self.kappa_max),
-                    self.tolerance**2)
+            # obstacles grown by CERTIFIED_EPS_M, so that a proof never rests on a
+            # floating-point tie: an accepted segment keeps that far from every obstacle
+            # (the map border is not an obstacle: a point on it is inside the map)
+            e = CERTIFIED_EPS_M
+            bounds = self._bounds
+            rects = np.ascontiguousarray(self._rects + np.array([-e, -e, e, e]))
+            circles = self._circles.copy()
+            circles[:, 2] = (np.sqrt(circles[:, 2]) + e) ** 2
+            return (bounds, rects, circles, float(self.kappa_max), self.tolerance**2)
         return (self._basis, self._bounds, self._rects, self._circles, self.kappa_max**2)
 
     def check(self, ctrl: ArrayLike) -> int:

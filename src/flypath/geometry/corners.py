@@ -11,17 +11,18 @@ straight pieces along a polyline is G2 (position, heading and curvature continuo
   ``gamma`` and half-angle ``beta = gamma / 2``, legs of length ``d`` from ``W``:
 
   .. math::
-     c_1 = 7.2364,\ c_2 = \tfrac25(\sqrt6 - 1),\ c_3 = \frac{c_2 + 4}{c_1 + 6},\
-     c_4 = \frac{(c_2 + 4)^2}{54 c_3},
+     c_2 = \tfrac25(\sqrt6 - 1),\ c_1 = (1 + c_2)(c_2 + 4) \approx 7.2351,\
+     c_3 = \frac{c_2 + 4}{c_1 + 6},\ c_4 = \frac{(c_2 + 4)^2}{54 c_3},
 
      h = c_3 d,\ g = c_2 c_3 d,\ k = \frac{6 c_3 \cos\beta}{c_2 + 4} d,
 
   ``B0 = W - d t_in``, ``B1 = B0 + g t_in``, ``B2 = B1 + h t_in``, ``B3 = B2 + k u_d`` and
   mirrored ``E0 = W + d t_out``, ``E1 = E0 - g t_out``, ``E2 = E1 - h t_out``, ``E3 = B3``,
-  with ``u_d`` the unit vector from ``B2`` to ``E2`` (we place ``B3 = E3`` at the midpoint of
-  ``B2 E2``, which the constants give to 1e-4, so the two halves mirror each other exactly).
+  with ``u_d`` the unit vector from ``B2`` to ``E2``. The published ``c1 = 7.2364`` is rounded;
+  with the exact ``c1 = (1 + c2)(c2 + 4)``, ``B3`` is exactly the midpoint of ``B2 E2``, which is
+  how we place it, so the two halves mirror each other about the bisector.
   The curvature rises from 0 at ``B0`` to its maximum
-  :math:`\kappa = c_4 \sin\beta / (d \cos^2\beta)` (0.9996 of it with our apex) at ``B3``,
+  :math:`\kappa = c_4 \sin\beta / (d \cos^2\beta)` at ``B3``,
   where the two halves meet with equal heading and curvature, and falls back to 0 at ``E0``.
   The curve lies inside the triangle ``B0, W, E0``. For a limit ``kappa_max`` the shortest legs
   are :func:`spiral_min_leg` ``= c_4 sin(beta) / (kappa_max cos^2 beta)`` (3.18 m for a 90°
@@ -49,8 +50,11 @@ __all__ = [
     "COLLINEAR_RAD",
 ]
 
-C1 = 7.2364
 C2 = 0.4 * (math.sqrt(6.0) - 1.0)
+C1 = (1.0 + C2) * (C2 + 4.0)
+"""7.23514...: the value that makes ``|E2 - B2| = 2k`` hold exactly (the apex legs of both
+halves meet at the bisector), derived from ``k = (d - g - h) cos(beta)``; the paper prints the
+rounded 7.2364, which leaves a curvature jump of about 4e-4 at every apex."""
 C3 = (C2 + 4.0) / (C1 + 6.0)
 C4 = (C2 + 4.0) ** 2 / (54.0 * C3)
 COLLINEAR_RAD = 1e-9
@@ -113,9 +117,8 @@ def spiral_corner(prev: ArrayLike, corner: ArrayLike, nxt: ArrayLike, d: float) 
     b2 = b1 + h * t_in
     e1 = e0 - g * t_out
     e2 = e1 - h * t_out
-    # With the published (rounded) c1, |E2 - B2| is 2k only to ~1e-4; the apex is put at the
-    # midpoint of B2 E2 so the halves are exact mirror images about the bisector, which makes
-    # heading and curvature at the apex equal to rounding (the peak moves by ~1e-4 relative).
+    # with the exact c1, B2 + k u_d is the midpoint of B2 E2; computing it as the midpoint
+    # makes the halves mirror images to rounding (equal heading and curvature at the apex)
     del k
     b3 = 0.5 * (b2 + e2)
     return np.stack([np.stack([b0, b1, b2, b3]), np.stack([b3, e2, e1, e0])])

@@ -73,7 +73,9 @@ __all__ = ["G2BezierRRTOptions", "G2BezierRRT"]
 _DRAWS = 4  # uniforms per iteration: x_rand (2), goal bias (1), alpha (1)
 _CHUNK = 2048
 _GOAL_ALPHAS = (0.5, 0.35, 0.65, 0.2, 0.8)  # corner positions tried for the goal edge
-_SPIRAL_MARGIN = 1.002  # legs a little longer than the minimum (apex peak is 0.9996 kappa_max)
+_SPIRAL_MARGIN = 1.002  # legs a little longer than the minimum, for rounding
+LEG_FLOOR_M = 0.5  # see flypath.planners.flyable.LEG_FLOOR_M
+MIN_PIECE_M = 0.05
 
 
 @dataclass(frozen=True)
@@ -204,6 +206,8 @@ def _spiral(prev: np.ndarray, w: np.ndarray, nxt: np.ndarray, kappa_max: float,
     d = spiral_min_leg(gamma, kappa_max) * _SPIRAL_MARGIN
     if not (d <= room_in and d <= room_out):
         return None
+    # longer legs where there is room: tiny corners show rounding as curvature at their ends
+    d = max(d, min(LEG_FLOOR_M, room_in - MIN_PIECE_M, room_out - MIN_PIECE_M))
     segs = spiral_corner(prev, w, nxt, d)
     return _Corner("spiral", segs[0, 0].copy(), segs[-1, 3].copy(), segs)
 

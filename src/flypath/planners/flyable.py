@@ -1,0 +1,423 @@
+r"""``flyable``: the near-shortest flyable route — visibility graph, then spiral corners.
+
+Why this construction
+    The shortest collision-free route among polygons is a polyline through obstacle vertices,
+    found exactly by a visibility graph (Lozano-Pérez & Wesley 1979); sampling planners (RRT*,
+    Informed RRT*) only approach it asymptotically. A polyline is not flyable, so every corner is
+    replaced by the cubic Bézier spiral pair of Yang & Sukkarieh (T-RO 2010,
+    :func:`flypath.geometry.corners.spiral_corner`): zero curvature where it meets the straight
+    legs, ``kappa_max`` exactly at its apex, inside the triangle of its corner. Straight legs and
+    spirals join with equal heading and zero curvature, so the route is G2, and the corner
+    cutting makes it *shorter* than the polyline. Dubins-style routes (OMPL's Dubins RRT*) are
+    length-optimal for bounded curvature but jump between curvature 0 and ``kappa_max`` at every
+    arc; the spirals pay a little length for continuous curvature.
+
+Steps
+    1. Obstacles become convex polygons, inflated by ``inflation`` (m) beyond the safety margin
+       (rectangles on every side; circles as circumscribed ``sides``-gons, which contain them), so
+       that corners can be cut without touching them. Inflation is capped per obstacle so that
+       the start and goal stay outside.
+    2. Visibility graph over start, goal and the polygon vertices; Dijkstra gives the shortest
+       polyline.
+    3. Each interior vertex gets a spiral with the shortest legs that keep ``kappa <= kappa_max``
+       (``d = c4 sin(beta) / (kappa_max cos^2 beta)``, a hair longer for rounding). Where two
+       corners do not fit on their common leg they are *merged* into one corner at the
+       intersection of the outer legs (the turn is taken in one place).
+    4. Every segment passes the **certified** check (collision with the exact, margin-inflated
+       obstacles and the map, curvature over the whole segment). A segment that fails names the
+       obstacle it comes closest to; that obstacle's inflation grows and the search runs again
+       (*local* inflation: only the obstacles that need room get it).
+    5. If no certified route comes out of ``max_repairs`` rounds, the planner falls back to
+       ``g2-bezier-rrt`` (also certified). It never returns an unchecked route.
+
+Anytime
+    With ``Budget(stop_at_first=False)`` (``flypath plan --time-budget S``) the first route is
+    returned as found and then improved until the budget ends: each obstacle's extra inflation is
+    halved in turn (tighter corners, shorter legs), and kept when the result is certified and
+    shorter.
+
+Headings
+    Start and goal headings are not part of a visibility-graph search; with either given, the
+    planner delegates to ``g2-bezier-rrt`` (stated in the result's ``stats["delegated"]``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass
+from typing import Literal
+
+import numpy as np
+
+from flypath.checking import OK, SegmentChecker
+from flypath.checking.checks import points_collide
+from flypath.errors import OptionError
+from flypath.geometry import bezier
+from flypath.geometry.corners import COLLINEAR_RAD, deflection, spiral_corner, spiral_min_leg
+from flypath.geometry.visibility import (
+    circle_polygon,
+    rect_polygon,
+    shortest_path,
+    visibility_graph,
+)
+from flypath.planners.base import (
+    Budget,
+    PlanResult,
+    PlanStatus,
+    Problem,
+    Timing,
+    normalize_rng,
+    register_planner,
+)
+from flypath.planners.g2_bezier_rrt import G2BezierRRT
+from flypath.world.obstacles import Circle, Rect, World
+
+__all__ = ["FlyableOptions", "Flyable"]
+
+_LEG_MARGIN = 1.002
+LEG_FLOOR_M = 0.5
+"""Spiral legs are made at least this long where the legs have room: a tiny corner's control
+points are so close together that floating-point rounding of the absolute coordinates shows as
+curvature at its ends (1e-14 m / g^2), which would spoil the curvature continuity."""
+MIN_PIECE_M = 0.05
+MIN_INFLATION_M = 0.02
+"""The anytime loop never takes an obstacle's extra inflation below this (legs that slide
+along an obstacle would touch it)."""
+"""Straight pieces left between corners are either absent or at least this long, for the same
+reason."""
+
+
+@dataclass(frozen=True)
+class FlyableOptions:
+    """Options of ``flyable``.
+
+    Attributes
+    ----------
+    inflation : float
+        Extra inflation (m) of every obstacle for the search, beyond the safety margin.
+    sides : int
+        Sides of the circumscribed polygons standing in for circles (>= 6).
+    max_repairs : int
+        Rounds of local inflation before falling back to ``g2-bezier-rrt``.
+    tolerance : float
+        Certified collision tolerance (m).
+    backend : {"auto", "numba", "numpy"}
+        Check implementation.
+    """
+
+    inflation: float = 0.3
+    sides: int = 16
+    max_repairs: int = 12
+    tolerance: float = 1e-3
+    backend: Literal["auto", "numba", "numpy"] = "auto"
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.inflation, int | float) and math.isfinite(self.inflation)
+                and self.inflation >= 0):
+            raise OptionError("inflation", self.inflation, "must be a finite number >= 0 (m)")
+        if isinstance(self.sides, bool) or not isinstance(self.sides, int) or self.sides < 6:
+            raise OptionError("sides", self.sides, "must be an integer >= 6")
+        if isinstance(self.max_repairs, bool) or not isinstance(self.max_repairs, int) \
+                or self.max_repairs < 0:
+            raise OptionError("max_repairs", self.max_repairs, "must be an integer >= 0")
+        if not (isinstance(self.tolerance, int | float) and math.isfinite(self.tolerance)
+                and self.tolerance > 0):
+            raise OptionError("tolerance", self.tolerance, "must be a finite number > 0 (m)")
+        if self.backend not in ("auto", "numba", "numpy"):
+            raise OptionError("backend", self.backend, "must be 'auto', 'numba' or 'numpy'")
+
+
+def _caps(world: World, points: list[np.ndarray], sides: int) -> np.ndarray:
+    """Per obstacle, the largest inflation that keeps every point outside its polygon."""
+    caps = np.full(len(world.obstacles), np.inf)
+    sec = 1.0 / math.cos(math.pi / sides)
+    for i, o in enumerate(world.obstacles):
+        for p in points:
+            if isinstance(o, Rect):
+                c = max(o.min[0] - p[0], p[0] - o.max[0], o.min[1] - p[1], p[1] - o.max[1])
+            else:
+                c = math.hypot(p[0] - o.center[0], p[1] - o.center[1]) / sec - o.radius
+            caps[i] = min(caps[i], 0.9 * c)
+    return caps
+
+
+def _polygons(world: World, infl: np.ndarray, sides: int) -> list[np.ndarray]:
+    out = []
+    for o, d in zip(world.obstacles, infl, strict=True):
+        if isinstance(o, Rect):
+            out.append(rect_polygon(np.subtract(o.min, d), np.add(o.max, d)))
+        else:
+            assert isinstance(o, Circle)
+            out.append(circle_polygon(o.center, o.radius + d, sides, inscribed=False))
+    return out
+
+
+def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float
+                   ) -> tuple[list[np.ndarray], list[int], list[float]] | None:
+    """Legs per corner; merge neighbouring corners that do not fit on their common leg.
+    Returns (vertices, owners, legs) with legs[k] for interior vertex k+1, or None."""
+    while True:
+        n = len(pts)
+        legs = []
+        for k in range(1, n - 1):
+            g = deflection(pts[k - 1], pts[k], pts[k + 1])
+            legs.append(0.0 if g < COLLINEAR_RAD else spiral_min_leg(g, kappa_max) * _LEG_MARGIN)
+        bad = -1
+        for k in range(n - 1):  # leg from vertex k to k + 1
+            need = (legs[k - 1] if k >= 1 else 0.0) + (legs[k] if k < n - 2 else 0.0)
+            if need > float(np.hypot(*(pts[k + 1] - pts[k]))):
+                bad = k
+                break
+        if bad < 0:
+            return pts, owners, _widen(pts, legs)
+        if bad == 0 or bad == n - 2:
+            return None  # a corner next to the start or goal has no room: cannot merge
+        # merge vertices bad and bad+1 at the intersection of the outer legs
+        a0, a1 = pts[bad - 1], pts[bad]
+        b0, b1 = pts[bad + 1], pts[bad + 2]
+        da = a1 - a0
+        db = b1 - b0
+        det = da[0] * db[1] - da[1] * db[0]
+        if abs(det) < 1e-12:
+            return None
+        r = b0 - a0
+        s = (r[0] * db[1] - r[1] * db[0]) / det
+        t = (r[0] * da[1] - r[1] * da[0]) / det
+        if s <= 1.0 or t >= 0.0:  # intersection not beyond a1 and before b0
+            return None
+        x = a0 + s * da
+        pts = pts[:bad] + [x] + pts[bad + 2 :]
+        owners = owners[:bad] + [-2] + owners[bad + 2 :]
+
+
+def _widen(pts: list[np.ndarray], legs: list[float]) -> list[float]:
+    """Grow each corner's legs towards :data:`LEG_FLOOR_M` within the room its neighbours leave
+    (greedy, in order, so the result always fits; straight pieces stay >= MIN_PIECE_M)."""
+    out = list(legs)
+    n = len(pts)
+    for k in range(1, n - 1):
+        d = out[k - 1]
+        if d == 0.0 or d >= LEG_FLOOR_M:
+            continue
+        len_in = float(np.hypot(*(pts[k] - pts[k - 1])))
+        len_out = float(np.hypot(*(pts[k + 1] - pts[k])))
+        used_in = out[k - 2] if k >= 2 else 0.0
+        used_out = out[k] if k <= n - 3 else 0.0
+        room = min(len_in - used_in, len_out - used_out) - MIN_PIECE_M
+        out[k - 1] = max(d, min(LEG_FLOOR_M, room))
+    return out
+
+
+def _smooth(pts: list[np.ndarray], legs: list[float]) -> np.ndarray:
+    """Straight legs and spiral corners along the polyline, as cubic segments."""
+    n = len(pts)
+    corners: list[np.ndarray | None] = []
+    for k in range(1, n - 1):
+        d = legs[k - 1]
+        if d == 0.0:
+            corners.append(None)
+        else:
+            corners.append(spiral_corner(pts[k - 1], pts[k], pts[k + 1], d))
+    out = []
+    cur = pts[0]
+    for k in range(1, n):
+        c = corners[k - 1] if k < n - 1 else None
+        nxt = c[0, 0] if c is not None else pts[k]
+        if float(np.hypot(*(nxt - cur))) > 1e-9:
+            out.append(bezier.straight(cur, nxt)[None])
+        if c is not None:
+            out.append(c)
+            cur = c[-1, 3]
+        else:
+            cur = nxt
+    return np.concatenate(out)
+
+
+def _closest_obstacle(world: World, seg: np.ndarray) -> int:
+    pts = bezier.evaluate(seg, np.linspace(0.0, 1.0, 65))
+    best, arg = math.inf, -1
+    for i, o in enumerate(world.obstacles):
+        if isinstance(o, Rect):
+            gap = np.maximum(np.maximum(np.subtract(o.min, pts), np.subtract(pts, o.max)), 0.0)
+            dmin = float(np.hypot(gap[:, 0], gap[:, 1]).min())
+        else:
+            dmin = float((np.hypot(*(pts - np.asarray(o.center)).T) - o.radius).min())
+        if dmin < best:
+            best, arg = dmin, i
+    return arg
+
+
+@register_planner(
+    "flyable",
+    "near-shortest G2 route: visibility graph on inflated obstacles + Bezier spiral corners",
+    FlyableOptions,
+)
+class Flyable:
+    """The house planner. See the module docstring."""
+
+    name = "flyable"
+
+    def __init__(self, options: FlyableOptions | None = None) -> None:
+        self.options = options or FlyableOptions()
+
+    def solve(
+        self,
+        problem: Problem,
+        *,
+        budget: Budget | None = None,
+        rng: int | np.random.Generator | np.random.SeedSequence | None = None,
+    ) -> PlanResult:
+        opts = self.options
+        budget = budget or Budget()
+        record = asdict(opts)
+        if problem.start_heading is not None or problem.goal_heading is not None:
+            res = G2BezierRRT().solve(problem, budget=budget, rng=rng)
+            return PlanResult(
+                status=res.status, planner=self.name, segments=res.segments,
+                timing=res.timing, iterations=res.iterations, tree=res.tree,
+                rejections=res.rejections,
+                stats={**res.stats, "delegated": "g2-bezier-rrt (start/goal heading given)"},
+                options=record, message=f"delegated to g2-bezier-rrt: {res.message}",
+            )
+        world = problem.world
+        checker = SegmentChecker(world, kappa_max=problem.kappa_max, backend=opts.backend,
+                                 mode="certified", tolerance=opts.tolerance)
+        kernel, kargs = checker.kernel()
+        perf = time.perf_counter_ns
+        t_start = perf()
+        deadline = None if budget.time_limit_s is None else \
+            t_start + int(budget.time_limit_s * 1e9)
+
+        def empty(status: PlanStatus, message: str) -> PlanResult:
+            total = (perf() - t_start) * 1e-6
+            return PlanResult(status=status, planner=self.name, segments=np.zeros((0, 4, 2)),
+                              timing=Timing(total, total, 0.0), options=record, message=message)
+
+        if points_collide(world, problem.start):
+            return empty(PlanStatus.INVALID_START,
+                         f"start {problem.start.tolist()} is outside the map or in an obstacle")
+        if points_collide(world, problem.goal):
+            return empty(PlanStatus.INVALID_GOAL,
+                         f"goal {problem.goal.tolist()} is outside the map or in an obstacle")
+
+        caps = _caps(world, [problem.start, problem.goal], opts.sides)
+        caps = np.maximum(caps, 0.0)
+        search_ns = smooth_ns = 0
+        rounds = 0
+        rej = {"collision": 0, "curvature": 0, "out_of_map": 0, "no_room": 0, "no_path": 0}
+
+        def attempt(infl: np.ndarray, sides: int = opts.sides
+                    ) -> tuple[np.ndarray | None, int]:
+            """One search + smoothing + certification: (segments or None, obstacle to grow)."""
+            nonlocal search_ns, smooth_ns, rounds
+            rounds += 1
+            t0 = perf()
+            graph = visibility_graph(problem.start, problem.goal,
+                                     _polygons(world, infl, sides), world.lo, world.hi)
+            length, idx = shortest_path(graph)
+            t1 = perf()
+            search_ns += t1 - t0
+            if not idx:
+                rej["no_path"] += 1
+                return None, -1
+            pts = [graph.nodes[i].copy() for i in idx]
+            owners = [int(graph.owner[i]) for i in idx]
+            merged = _merge_corners(pts, owners, problem.kappa_max)
+            if merged is None:
+                rej["no_room"] += 1
+                smooth_ns += perf() - t1
+                # grow the obstacle at the first vertex: pushes the corner away from the leg
+                own = [o for o in owners if o >= 0]
+                return None, own[0] if own else -1
+            pts, owners, legs = merged
+            segs = _smooth(pts, legs)
+            for seg in segs:
+                code = kernel(np.ascontiguousarray(seg), *kargs)
+                if code != OK:
+                    rej[{1: "out_of_map", 2: "collision", 3: "curvature"}[code]] += 1
+                    smooth_ns += perf() - t1
+                    return None, _closest_obstacle(world, seg)
+            smooth_ns += perf() - t1
+            return segs, -1
+
+        infl = np.minimum(np.full(len(world.obstacles), float(opts.inflation)), caps)
+        segs: np.ndarray | None = None
+        for _ in range(opts.max_repairs + 1):
+            if budget.max_iter is not None and rounds >= budget.max_iter:
+                break
+            if deadline is not None and perf() >= deadline:
+                break
+            segs, grow = attempt(infl)
+            if segs is not None or grow < 0:
+                break
+            new = min(caps[grow], 2.0 * infl[grow] + 0.25)
+            if new <= infl[grow]:
+                break
+            infl[grow] = new
+        if segs is None and rej["no_path"] and rounds < (budget.max_iter or math.inf):
+            # no polyline at all: try the tightest polygons before deciding
+            infl = np.zeros_like(infl)
+            segs, _ = attempt(infl, 64)
+            if segs is None and rej["no_path"] >= 2 and all(
+                    isinstance(o, Rect) for o in world.obstacles):
+                # with rectangles only the visibility graph is exact: no route exists
+                total = (perf() - t_start) * 1e-6
+                return PlanResult(
+                    status=PlanStatus.NO_PATH, planner=self.name,
+                    segments=np.zeros((0, 4, 2)),
+                    timing=Timing(total, search_ns * 1e-6, smooth_ns * 1e-6),
+                    iterations=rounds, rejections=rej, stats={"rounds": rounds},
+                    options=record,
+                    message="no route: the visibility graph connects start and goal by no "
+                            "polyline (exact for rectangles)")
+        stats: dict[str, object] = {"rounds": rounds, "inflation_m": infl.tolist()}
+        if segs is None:
+            # never an unchecked route: fall back to the certified tree planner
+            left = None if deadline is None else max(1e-3, (deadline - perf()) * 1e-9)
+            fb_iter = None if budget.max_iter is None else max(1, budget.max_iter - rounds)
+            fb_budget = Budget(max_iter=fb_iter if fb_iter is not None or left is not None
+                               else 5000, time_limit_s=left, stop_at_first=True)
+            res = G2BezierRRT().solve(problem, budget=fb_budget, rng=normalize_rng(rng))
+            total = (perf() - t_start) * 1e-6
+            return PlanResult(
+                status=res.status, planner=self.name, segments=res.segments,
+                timing=Timing(total, search_ns * 1e-6 + res.timing.tree_ms,
+                              smooth_ns * 1e-6 + res.timing.bezier_ms),
+                iterations=rounds + res.iterations, tree=res.tree, rejections=rej,
+                stats={**stats, "fallback": "g2-bezier-rrt", **res.stats}, options=record,
+                message=f"visibility route not certified after {rounds} rounds; "
+                        f"g2-bezier-rrt: {res.message}",
+            )
+        first_ms = (perf() - t_start) * 1e-6
+        stats["first_route_ms"] = first_ms
+        best_len = float(bezier.arc_length(segs).sum())
+        stats["first_length_m"] = best_len
+        if not budget.stop_at_first:
+            improved = True
+            while improved:
+                improved = False
+                for i in np.argsort(-infl):
+                    if infl[i] <= MIN_INFLATION_M:
+                        continue
+                    if (deadline is not None and perf() >= deadline) or (
+                            budget.max_iter is not None and rounds >= budget.max_iter):
+                        improved = False
+                        break
+                    trial = infl.copy()
+                    trial[i] = max(0.5 * infl[i], MIN_INFLATION_M)
+                    cand, _ = attempt(trial)
+                    if cand is not None:
+                        length = float(bezier.arc_length(cand).sum())
+                        if length < best_len - 1e-9:
+                            segs, best_len, infl = cand, length, trial
+                            improved = True
+            stats["inflation_m"] = infl.tolist()
+            stats["rounds"] = rounds
+        total = (perf() - t_start) * 1e-6
+        return PlanResult(
+            status=PlanStatus.SOLVED, planner=self.name, segments=segs,
+            timing=Timing(total, search_ns * 1e-6, smooth_ns * 1e-6), iterations=rounds,
+            tree=None, rejections=rej, stats=stats, options=record,
+            message=f"route of {len(segs)} segments, {best_len:.1f} m, {rounds} search rounds",
+        )

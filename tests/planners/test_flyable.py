@@ -1,0 +1,90 @@
+"""flyable: near-shortest certified G2 routes."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from flypath.checking import SegmentChecker, verify_path
+from flypath.errors import OptionError
+from flypath.geometry.visibility import lower_bound
+from flypath.metrics import path_metrics
+from flypath.planners import Budget, PlanStatus, Problem, make_planner
+from flypath.world import Circle, Rect, World, bundled_scenario
+
+
+@pytest.mark.parametrize("scene", ["low", "medium", "high", "irregular", "popup"])
+def test_reference_scenes(scene):
+    problem = Problem.from_scenario(bundled_scenario(scene))
+    res = make_planner("flyable").solve(problem, rng=0)
+    assert res.success and "fallback" not in res.stats
+    segs = res.segments
+    v = verify_path(problem.world, segs, samples=3000)
+    assert not v.collides and v.kappa_max <= problem.kappa_max
+    m = path_metrics(segs)
+    assert m.kappa_jump <= 1e-9 and m.heading_jump_rad <= 1e-9
+    cert = SegmentChecker(problem.world, kappa_max=problem.kappa_max, mode="certified")
+    assert (cert.check_batch(segs) == 0).all()
+    lb, _ = lower_bound(problem.world.obstacles, problem.start, problem.goal, problem.world.lo,
+                        problem.world.hi)
+    assert lb <= m.length_m <= 1.02 * lb
+
+
+def test_safety_margin_is_respected(medium):
+    problem = Problem.from_scenario(medium, safety_margin=1.0)
+    res = make_planner("flyable").solve(problem, rng=0)
+    assert res.success
+    # exact check against the unmargined map: at least the margin away everywhere
+    v = verify_path(medium.world(), res.segments)
+    assert v.min_clearance_m >= 1.0 - 1e-9
+
+
+def test_tight_corners_get_repaired():
+    """A slalom whose polyline corners hug the obstacles: the first smoothing cuts into them and
+    local inflation must repair it (or the fallback must run); never an unsafe route."""
+    obstacles = [Rect((20, 0), (24, 60)), Rect((40, 40), (44, 100)), Circle((60, 45), 6),
+                 Rect((75, 0), (79, 55))]
+    world = World.from_obstacles([0, 0], [100, 100], obstacles)
+    problem = Problem(world, [5, 5], [95, 95])
+    res = make_planner("flyable", inflation=0.0).solve(problem, rng=0)
+    assert res.success
+    assert verify_path(world, res.segments).ok
+    m = path_metrics(res.segments)
+    assert m.kappa_jump <= 1e-9 and verify_path(world, res.segments).kappa_max <= 0.5
+
+
+def test_anytime_improves_or_keeps(medium):
+    problem = Problem.from_scenario(medium)
+    first = make_planner("flyable").solve(problem, rng=0)
+    better = make_planner("flyable").solve(
+        problem, budget=Budget(max_iter=None, time_limit_s=0.3, stop_at_first=False), rng=0)
+    assert better.success and verify_path(problem.world, better.segments).ok
+    l1 = path_metrics(first.segments).length_m
+    l2 = path_metrics(better.segments).length_m
+    assert l2 <= l1 + 1e-9
+    assert better.stats["first_length_m"] == pytest.approx(l1)
+
+
+def test_headings_delegate_to_g2(medium):
+    problem = Problem.from_scenario(medium, start_heading=0.0, goal_heading=math.pi / 2)
+    res = make_planner("flyable").solve(problem, rng=0)
+    assert res.success and "delegated" in res.stats
+    d = res.segments[-1, 3] - res.segments[-1, 2]
+    assert math.atan2(d[1], d[0]) == pytest.approx(math.pi / 2, abs=1e-9)
+
+
+def test_start_hugging_an_obstacle():
+    world = World.from_obstacles([0, 0], [50, 50], [Circle((10, 10), 3.0), Rect((20, 0), (25, 30))])
+    problem = Problem(world, [10, 13.05], [45, 45])
+    res = make_planner("flyable").solve(problem, rng=0)
+    assert res.status is PlanStatus.SOLVED
+    assert verify_path(world, res.segments).ok
+
+
+@pytest.mark.parametrize("option, value", [("inflation", -1.0), ("sides", 4), ("max_repairs", -1),
+                                           ("tolerance", 0.0), ("backend", "x")])
+def test_bad_options(option, value):
+    with pytest.raises(OptionError) as err:
+        make_planner("flyable", **{option: value})
+    assert err.value.option == option
