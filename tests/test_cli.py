@@ -29,18 +29,18 @@ def test_default_plan_writes_route_and_figure(in_tmp, capsys):
     assert out.count("\n") == 1 and "route found" in out and "collision-free" in out
     record = json.loads((in_tmp / "route.json").read_text())
     assert SPEC_KEYS <= set(record)
-    assert record["scenario"] == "medium" and record["planner"] == "bezier-rrt"
+    assert record["scenario"] == "medium" and record["planner"] == "flyable"
     assert record["success"] is True and record["seed"] == 0
     assert set(record["metrics"]) >= {"length_m", "kappa_max", "smoothness_rad", "c1_jump",
                                       "c2_jump"}
     assert set(record["timing_ms"]) == {"total", "tree", "bezier"}
-    assert record["params"]["kappa_max"] == 0.5 and record["params"]["samples"] == 30
-    assert record["params"]["step"] == 20 and record["params"]["max_iter"] == 5000
-    assert record["params"]["continuity"] == "c1"
+    assert record["params"]["kappa_max"] == 0.5 and record["params"]["max_iter"] == 5000
+    assert record["params"]["inflation"] == 0.3
+    assert record["metrics"]["kappa_max"] <= 0.5
     segs = read_path(in_tmp / "route.json").segments
     np.testing.assert_allclose(segs[0, 0], [10, 10])
     np.testing.assert_allclose(segs[-1, 3], [90, 90])
-    assert record["metrics"]["length_m"] > 113  # longer than the straight line
+    assert 113.2 < record["metrics"]["length_m"] < 1.02 * 116.25  # near the lower bound
     assert record["verification"]["collides"] is False
     png = (in_tmp / "route.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000

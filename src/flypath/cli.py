@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from typing import Any, NoReturn
 
 from flypath.checking import verify_path
-from flypath.errors import FlypathError
+from flypath.errors import FlypathError, OptionError
 from flypath.metrics import path_metrics
 from flypath.path import path_record, write_path
 from flypath.planners import PLANNERS, Budget, Problem, make_planner
@@ -20,10 +20,9 @@ from flypath.world import DEFAULT_SCENARIO, bundled_scenario, load_scenario
 
 EXIT_OK, EXIT_NO_PATH, EXIT_BAD_INPUT = 0, 1, 2
 
-DEFAULT_PLANNER = "bezier-rrt"
-DEFAULT_PLANNER_OPTIONS: dict[str, Any] = {"continuity": "c1"}
-"""Used when ``--planner`` is not given: the best working planner registered today (the paper's
-Algorithm 1 as printed, C2, finds no route; its C1 variant does)."""
+DEFAULT_PLANNER = "flyable"
+DEFAULT_PLANNER_OPTIONS: dict[str, Any] = {}
+"""Used when ``--planner`` is not given: the house planner (near-shortest G2 route, certified)."""
 DEFAULT_SEED = 0
 
 # CLI flag destination -> planner option name
@@ -34,6 +33,7 @@ _OPTION_FLAGS = {
     "c2_formula": "c2_formula",
     "goal_bias": "goal_bias",
     "backend": "backend",
+    "check": "check",
 }
 
 
@@ -77,8 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="plan a route on a scenario and write the route file and a figure",
         description=(
             "Plan a route. Without SCENARIO, plans the bundled 'medium' scene. Without "
-            f"--planner, uses {DEFAULT_PLANNER} with continuity "
-            f"{DEFAULT_PLANNER_OPTIONS['continuity']} (the best working planner registered)."
+            f"--planner, uses {DEFAULT_PLANNER} (the best working planner registered)."
         ),
     )
     p.add_argument("scenario", nargs="?", default=None,
@@ -98,8 +97,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="iteration budget, the paper's max_try (default 5000)")
     p.add_argument("--time-limit", type=_finite("time-limit", 0.0), default=None,
                    help="wall-clock budget (s), in addition to --max-iter")
+    p.add_argument("--time-budget", type=_finite("time-budget", 0.0), default=None,
+                   help="anytime: keep improving the route until this many seconds are spent "
+                        "(the first route still comes as fast as possible)")
     p.add_argument("--safety-margin", type=_finite("safety-margin", 0.0, strict=False),
                    default=None, help="inflate obstacles by this (m; default: the scenario's)")
+    p.add_argument("--goal-heading", type=_finite("goal-heading"), default=None,
+                   help="heading at the goal (rad from +x); planners that cannot honour it say so")
+    p.add_argument("--check", choices=("sampled", "certified"), default=None,
+                   help="Bezier planners: segment check (bezier-rrt default sampled, "
+                        "g2-bezier-rrt default certified)")
     p.add_argument("--start-heading", type=_finite("start-heading"), default=None,
                    help="heading at the start (rad from +x; default: the scenario's)")
     p.add_argument("--goal-bias", type=_finite("goal-bias", 0.0, strict=False), default=None,
@@ -110,10 +117,45 @@ def build_parser() -> argparse.ArgumentParser:
                    help="bezier-rrt: C2 rule Q2 = P1-4P2+4P3 (corrected) or the printed P1-5P2+5P3")
     p.add_argument("--backend", choices=("auto", "numba", "numpy"), default=None,
                    help="segment-check implementation (default auto)")
+    p.add_argument("-o", "--option", action="append", default=[], metavar="KEY=VALUE",
+                   help="any option of the planner (repeatable), typed by its options, e.g. "
+                        "-o alpha_min=0.3 -o shortcut=false")
 
     sub.add_parser("planners", help="list the registered planners")
+    sh = sub.add_parser(
+        "shortest",
+        help="length of the shortest collision-free route ignoring curvature (a lower bound)",
+        description="Visibility graph over the obstacles (with the safety margin), circles "
+                    "replaced by inscribed polygons, so the length is a true lower bound for "
+                    "every route.",
+    )
+    sh.add_argument("scenario", nargs="?", default=None,
+                    help="scenario JSON file or bundled scene name (default: medium)")
+    sh.add_argument("--safety-margin", type=_finite("safety-margin", 0.0, strict=False),
+                    default=None, help="inflate obstacles by this (m; default: the scenario's)")
+    sh.add_argument("--sides", type=_positive_int, default=64,
+                    help="sides of the polygons inscribed in circles (default 64)")
     sub.add_parser("scenes", help="list the bundled scenes")
+    _add_bench_parser(sub)
     return parser
+
+
+def _cmd_shortest(args: argparse.Namespace) -> int:
+    from flypath.geometry.visibility import lower_bound
+
+    scenario = bundled_scenario(DEFAULT_SCENARIO) if args.scenario is None \
+        else load_scenario(args.scenario)
+    if args.sides < 3:
+        raise OptionError("sides", args.sides, "must be >= 3")
+    world = scenario.world(args.safety_margin)
+    length, pts = lower_bound(world.obstacles, scenario.start, scenario.goal, world.lo,
+                              world.hi, sides=args.sides)
+    if not math.isfinite(length):
+        print(f"no route: {scenario.name}: start and goal are not connected")
+        return EXIT_NO_PATH
+    print(f"shortest route (lower bound): {scenario.name}: {length:.3f} m through "
+          f"{len(pts) - 2} obstacle vertices (circles as inscribed {args.sides}-gons)")
+    return EXIT_OK
 
 
 def _cmd_planners() -> int:
@@ -139,12 +181,21 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         value = getattr(args, dest)
         if value is not None:
             options[opt] = value
+    if args.option:
+        from flypath.benchmark.specs import parse_spec
+
+        options.update(parse_spec(f"{name}:{','.join(args.option)}").options)
     planner = make_planner(name, **options)
     problem = Problem.from_scenario(
         scenario, kappa_max=args.kappa_max, safety_margin=args.safety_margin,
-        start_heading=args.start_heading,
+        start_heading=args.start_heading, goal_heading=args.goal_heading,
     )
-    budget = Budget(max_iter=args.max_iter, time_limit_s=args.time_limit)
+    if args.time_budget is not None:
+        budget = Budget(max_iter=None, time_limit_s=args.time_budget, stop_at_first=False)
+    else:
+        # optimising planners (anytime = True: rrt-star, rrt-star-fn) use their whole budget
+        budget = Budget(max_iter=args.max_iter, time_limit_s=args.time_limit,
+                        stop_at_first=not getattr(planner, "anytime", False))
     result = planner.solve(problem, budget=budget, rng=args.seed)
 
     params: dict[str, Any] = {
@@ -154,6 +205,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         "time_limit_s": budget.time_limit_s,
         "safety_margin": scenario.safety_margin if args.safety_margin is None
         else args.safety_margin,
+        "start_heading": problem.start_heading,
+        "goal_heading": problem.goal_heading,
     }
     metrics = verification = None
     if result.success:
@@ -198,6 +251,95 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return EXIT_NO_PATH
 
 
+def _add_bench_parser(sub: Any) -> None:
+    def seed(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if n < 0:
+            raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text}")
+        return n
+
+    b = sub.add_parser(
+        "bench",
+        help="benchmark planners over scenarios and seeds: runs.csv, summary.md, figures",
+        description=(
+            "Run each planner RUNS times on each scenario and write DIR/runs.csv (one row per "
+            "run, with the 'flypath plan' command that re-runs it), DIR/summary.md (the paper's "
+            "Table 1 layout) and figures; with --sweep, a parameter sweep (sweep.md, sweep.csv, "
+            "plots). See docs/bench.md."
+        ),
+    )
+    b.add_argument("scenarios", nargs="+", metavar="SCENARIO",
+                   help="scenario JSON files or bundled scene names")
+    b.add_argument("--planners", nargs="+", default=None, metavar="SPEC",
+                   help="'all', or planner specs NAME[:key=value,...] separated by spaces or "
+                        "commas (default: all; with --sweep: bezier-rrt with continuity c2 and c1)")
+    b.add_argument("--runs", type=_positive_int, default=50, help="runs per planner and scene "
+                   "(default 50)")
+    b.add_argument("--seed", type=seed, default=0,
+                   help="base seed; run i's seed comes from SeedSequence(seed) (default 0)")
+    b.add_argument("--jobs", type=_positive_int, default=1, help="local worker processes")
+    b.add_argument("--out", default="bench", metavar="DIR", help="output folder (default bench)")
+    b.add_argument("--max-iter", type=_positive_int, default=None,
+                   help="iteration budget per run (default 5000)")
+    b.add_argument("--kappa-max", type=_finite("kappa-max", 0.0), default=None,
+                   help="curvature limit 1/m (default: each scenario's, else 0.5)")
+    b.add_argument("--sweep", default=None, metavar="KEY=V1,V2,...",
+                   help="sweep a planner option (samples, step, ...) or kappa_max")
+    b.add_argument("--check-segments", type=_positive_int, default=2000,
+                   help="--sweep samples: random segments per scene for the check error "
+                        "(default 2000)")
+    b.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on a Dask cluster (needs the 'distributed' extra)")
+    b.add_argument("--no-figures", action="store_true", help="tables only")
+    b.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _cmd_bench(args: argparse.Namespace, argv: Sequence[str]) -> int:
+    import shlex
+
+    from flypath import benchmark
+
+    command = "flypath " + " ".join(shlex.quote(a) for a in argv)
+    common: dict[str, Any] = {
+        "runs": args.runs, "seed": args.seed, "jobs": args.jobs, "out": args.out,
+        "max_iter": args.max_iter, "scheduler": args.scheduler,
+        "progress": not args.no_progress, "figures": not args.no_figures, "command": command,
+    }
+    if args.sweep is not None:
+        if args.kappa_max is not None:
+            print("flypath: error: --kappa-max: cannot be combined with --sweep (sweep "
+                  "kappa_max=... instead)", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        res = benchmark.sweep(args.scenarios, args.sweep, args.planners,
+                              check_segments=args.check_segments, **common)
+    else:
+        res = benchmark.bench(args.scenarios, args.planners or "all", kappa_max=args.kappa_max,
+                              **common)
+    where = args.scheduler or f"{args.jobs} process{'es' if args.jobs > 1 else ''}"
+    print(f"bench: {len(res.records)} runs in {res.wall_s:.1f} s ({where})")
+    if args.sweep is None:
+        for s in benchmark.summarize(res.records):
+            length = s.stats.get("length")
+            total = s.stats.get("total_ms")
+            print(f"  {s.scenario:<10} {s.planner:<28} SR {s.sr:5.1f} %"
+                  + (f"  CR {s.cr:5.1f} %  length {length[0]:6.1f} m" if length else "")
+                  + (f"  total {total[0]:8.1f} ms" if total else ""))
+    for skipped in res.skipped:
+        print(f"  left out (no option in the sweep): {skipped}")
+    pngs = sum(1 for f in res.files if f.endswith(".png"))
+    tables = [f for f in res.files if not f.endswith(".png")]
+    print(f"wrote {', '.join(str(res.out / f) for f in tables)}"
+          + (f" and {pngs} figures" if pngs else ""))
+    if res.errors:
+        print(f"flypath: error: {res.errors} runs raised an exception (status 'error' in "
+              f"{res.out / 'runs.csv'})", file=sys.stderr)
+        return EXIT_NO_PATH
+    return EXIT_OK
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -210,6 +352,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             for n in bundled_scenario_names():
                 print(n)
             return EXIT_OK
+        if args.command == "bench":
+            return _cmd_bench(args, sys.argv[1:] if argv is None else list(argv))
+        if args.command == "shortest":
+            return _cmd_shortest(args)
         return _cmd_plan(args)
     except FlypathError as exc:
         print(f"flypath: error: {exc}", file=sys.stderr)

@@ -8,6 +8,7 @@ row fails ``test_every_planner_has_a_conformance_row``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -29,7 +30,18 @@ class Row:
     exact: bool
     """Routes must pass exact verification (False: the planner only promises its own samples)."""
     joint_c1: bool = False
+    joint_g2: bool = False
+    """Heading and curvature continuous at every joint (jumps <= 1e-9) and kappa <= kappa_max
+    on the dense samples of exact verification."""
     extra: dict[str, Any] = field(default_factory=dict)
+    deterministic: bool = False
+    """The route does not depend on the seed (and the planner builds no tree)."""
+    complete: bool = False
+    """Decides infeasible problems exactly (may stop before its budget)."""
+    own_check: str = "kappa"
+    """What each segment promises at the planner's own N samples: ``kappa``: free and within
+    the problem's kappa_max; ``free``: free (curvature unconstrained, the options' ``check``
+    mode); ``none``: nothing (smoothing that is not re-checked by design)."""
 
 
 SEEDS = range(10)
@@ -45,6 +57,32 @@ CONFORMANCE: dict[str, Row] = {
         exact=False,
         joint_c1=True,
     ),
+    # The six baselines (SPEC §3). Measured with 1000 iterations over seeds 0..49: each solves
+    # all 50 runs on low, medium, high and irregular (with 400 iterations: high 0.94, theta-rrt
+    # 1.0; with 150: high 0.58, theta-rrt 0.82), so 0.9 on high leaves room for a changed stream.
+    "rrt": Row(options={}, max_iter=1000, scenes={"low": 1.0, "medium": 1.0, "high": 0.9},
+               exact=True),
+    "rrt-star": Row(options={}, max_iter=1000, scenes={"low": 1.0, "medium": 1.0, "high": 0.9},
+                    exact=True),
+    "rrt-star-fn": Row(options={}, max_iter=1000,
+                       scenes={"low": 1.0, "medium": 1.0, "high": 0.9}, exact=True),
+    "theta-rrt": Row(options={}, max_iter=1000, scenes={"low": 1.0, "medium": 1.0, "high": 0.9},
+                     exact=True),
+    # the smoothed curve is not re-checked (it collides: the point of the baseline); it is C1
+    "rrt-global-bezier": Row(options={}, max_iter=1000,
+                             scenes={"low": 1.0, "medium": 1.0, "high": 0.9}, exact=False,
+                             joint_c1=True, own_check="none"),
+    # visibility graph + spiral corners: deterministic, complete on rectangles
+    "flyable": Row(options={}, max_iter=5000, scenes={"low": 1.0, "medium": 1.0, "high": 1.0},
+                   exact=True, joint_g2=True, deterministic=True, complete=True),
+    # G2 joints, certified checks; measured 50/50 on low, medium, high, irregular (5000 its)
+    "g2-bezier-rrt": Row(options={}, max_iter=5000,
+                         scenes={"low": 1.0, "medium": 1.0, "high": 0.9}, exact=True,
+                         joint_g2=True),
+    # random cubics checked at N samples, curvature unconstrained
+    "rrt-piecewise-bezier": Row(options={}, max_iter=1000,
+                                scenes={"low": 1.0, "medium": 1.0, "high": 0.9}, exact=False,
+                                own_check="free"),
 }
 
 
@@ -59,8 +97,11 @@ def test_success_rate_and_routes(name, scene_name):
     scenario = bundled_scenario(scene_name)
     problem = Problem.from_scenario(scenario)
     planner = make_planner(name, **row.options)
-    checker = SegmentChecker(problem.world, samples=row.options.get("samples", 30),
-                             kappa_max=problem.kappa_max)
+    checker = SegmentChecker(
+        problem.world, samples=row.options.get("samples", 30),
+        kappa_max=problem.kappa_max if row.own_check == "kappa" else math.inf,
+        mode=row.options.get("check", "sampled"),
+    )
     solved = 0
     for seed in SEEDS:
         res = planner.solve(problem, budget=Budget(max_iter=row.max_iter), rng=seed)
@@ -75,13 +116,20 @@ def test_success_rate_and_routes(name, scene_name):
         np.testing.assert_allclose(segs[-1, 3], problem.goal)
         np.testing.assert_allclose(segs[1:, 0], segs[:-1, 3])
         # every segment passes the planner's own check (re-run independently here)
-        assert all(checker.segment_is_free(s) for s in segs)
-        verification = verify_path(problem.world, segs)
+        if row.own_check != "none":
+            assert all(checker.segment_is_free(s) for s in segs)
+        # dense verification only where it is asserted (it costs ~1 s for a 100-piece route)
+        verification = verify_path(problem.world, segs) if row.exact or row.joint_g2 else None
         if row.exact:
+            assert verification is not None
             assert verification.ok, f"seed {seed}: collides at {verification.first_hit_point}"
         m = path_metrics(segs)
         if row.joint_c1:
             assert m.c1_jump < 1e-9 * max(1.0, float(np.abs(segs).max()))
+        if row.joint_g2:
+            assert m.kappa_jump <= 1e-9 and m.heading_jump_rad <= 1e-9
+            assert verification is not None
+            assert verification.kappa_max <= problem.kappa_max
     assert solved / len(SEEDS) >= row.scenes[scene_name]
 
 
@@ -94,6 +142,9 @@ def test_same_seed_same_route(name, medium):
     c = make_planner(name, **row.options).solve(problem, budget=Budget(row.max_iter), rng=5)
     assert a.status == b.status
     np.testing.assert_array_equal(a.segments, b.segments)
+    if row.deterministic:
+        np.testing.assert_array_equal(a.segments, c.segments)
+        return
     np.testing.assert_array_equal(a.tree.nodes, b.tree.nodes)
     assert not np.array_equal(a.tree.nodes, c.tree.nodes)
 
@@ -111,7 +162,10 @@ def test_impossible_problem_stops_within_budget(name):
     row = CONFORMANCE[name]
     res = make_planner(name, **row.options).solve(_walled_goal(), budget=Budget(1500), rng=0)
     assert res.status is PlanStatus.NO_PATH
-    assert res.iterations == 1500
+    if row.complete:
+        assert 0 < res.iterations <= 1500
+    else:
+        assert res.iterations == 1500
     assert res.segments.shape == (0, 4, 2)
     assert res.message
 

@@ -1,0 +1,250 @@
+r"""Exact collision tests of straight segments, for the straight-edge planners.
+
+A straight edge ``a -> b`` is ``p(t) = a + t (b - a)``, ``t`` in ``[0, 1]``. The tests are exact
+(up to floating-point rounding), not sampled:
+
+* **map**: the map is a convex rectangle, so the segment stays inside it exactly when both end
+  points do; a point on the map border is inside (as :func:`~flypath.checking.points_outside_map`).
+* **rectangle** (slab / Liang–Barsky): per axis the parameters where the segment is inside the
+  closed slab ``[min, max]`` form an interval ``[(min - a)/d, (max - a)/d]`` (ordered); the segment
+  touches the closed rectangle iff the intersection of the two intervals with ``[0, 1]`` is not
+  empty. An axis with ``d = 0`` keeps ``[0, 1]`` when ``min <= a <= max`` and empties it otherwise.
+* **circle**: the closest point of the segment to the centre ``c`` is ``p(t*)`` with
+  :math:`t^* = \mathrm{clip}((c - a)\cdot d / |d|^2, 0, 1)`; the segment touches the closed disc iff
+  :math:`|p(t^*) - c|^2 \le r^2`.
+
+Boundary contact is a collision (SPEC §1: rectangles inclusive, circles ``d <= r``), as in the
+point tests of :mod:`flypath.checking.checks`. Reason codes are the shared ones: ``OK`` (0),
+``OUT_OF_MAP`` (1), ``COLLISION`` (2).
+
+Two implementations with the same floating-point tests: :func:`segment_codes` (numpy, vectorised
+over segments and obstacles; the reference) and :class:`LineChecker` (one segment, or one end
+point against many, compiled with numba: the planners' hot path).
+
+Examples
+--------
+>>> from flypath.world import Rect, World
+>>> w = World.from_obstacles([0, 0], [10, 10], [Rect((4, 4), (6, 6))])
+>>> segment_codes(w, [[1, 1], [1, 1], [1, 5]], [[9, 1], [9, 9], [4, 5]]).tolist()
+[0, 2, 2]
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from flypath.checking._kernels import COLLISION, OK, OUT_OF_MAP
+from flypath.world.obstacles import World
+
+__all__ = ["segment_codes", "segments_collide", "LineChecker"]
+
+
+def segment_codes(world: World, a: ArrayLike, b: ArrayLike) -> NDArray[np.int8]:
+    """Reason codes ``(m,)`` of the straight segments ``a[i] -> b[i]`` (``a``, ``b``: ``(m, 2)``):
+    ``OK``, ``OUT_OF_MAP`` (an end point outside the map) or ``COLLISION`` (touches an obstacle).
+    Exact; see the module docstring."""
+    p = np.atleast_2d(np.asarray(a, dtype=float))
+    q = np.atleast_2d(np.asarray(b, dtype=float))
+    if p.shape != q.shape or p.ndim != 2 or p.shape[1] != 2:
+        raise ValueError(f"expected end points of shape (m, 2) and (m, 2), got {p.shape}, "
+                         f"{q.shape}")
+    codes = np.zeros(p.shape[0], dtype=np.int8)
+    d = q - p
+    hit = np.zeros(p.shape[0], dtype=bool)
+    if world.rect_min.shape[0]:
+        pa = p[:, None, :]  # (m, 1, 2)
+        da = d[:, None, :]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_lo = (world.rect_min - pa) / da  # (m, R, 2)
+            t_hi = (world.rect_max - pa) / da
+        zero = da == 0.0
+        inside = (pa >= world.rect_min) & (pa <= world.rect_max)
+        enter = np.where(zero, np.where(inside, 0.0, np.inf), np.minimum(t_lo, t_hi))
+        leave = np.where(zero, np.where(inside, 1.0, -np.inf), np.maximum(t_lo, t_hi))
+        t0 = np.maximum(enter.max(axis=-1), 0.0)
+        t1 = np.minimum(leave.min(axis=-1), 1.0)
+        # the bounding-box pre-test of the compiled kernel, so both give the same answers
+        qa = q[:, None, :]
+        near = ((np.maximum(pa, qa) >= world.rect_min)
+                & (np.minimum(pa, qa) <= world.rect_max)).all(axis=-1)
+        hit |= ((t0 <= t1) & near).any(axis=-1)
+    if world.circle_radius.shape[0]:
+        l2 = (d * d).sum(axis=-1)[:, None]  # (m, 1)
+        rel = world.circle_center - p[:, None, :]  # (m, C, 2)
+        dot = (rel * d[:, None, :]).sum(axis=-1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(l2 > 0.0, dot / l2, 0.0)
+        t = np.clip(t, 0.0, 1.0)
+        cx = p[:, None, 0] + t * d[:, None, 0] - world.circle_center[:, 0]
+        cy = p[:, None, 1] + t * d[:, None, 1] - world.circle_center[:, 1]
+        hit |= (cx * cx + cy * cy <= world.circle_radius**2).any(axis=-1)
+    out = (
+        ((p < world.lo) | (p > world.hi)).any(axis=-1)
+        | ((q < world.lo) | (q > world.hi)).any(axis=-1)
+    )
+    codes[hit] = COLLISION
+    codes[out] = OUT_OF_MAP
+    return codes
+
+
+def segments_collide(world: World, a: ArrayLike, b: ArrayLike) -> NDArray[np.bool_]:
+    """True where the straight segment ``a[i] -> b[i]`` leaves the map or touches an obstacle."""
+    return segment_codes(world, a, b) != OK
+
+
+# -- compiled kernels --------------------------------------------------------------------------
+
+
+def _code_loops(ax, ay, bx, by, bounds, rects, circles):  # type: ignore[no-untyped-def]
+    """Reason code of one segment; same tests as :func:`segment_codes`."""
+    if (ax < bounds[0] or ax > bounds[2] or ay < bounds[1] or ay > bounds[3]
+            or bx < bounds[0] or bx > bounds[2] or by < bounds[1] or by > bounds[3]):
+        return OUT_OF_MAP
+    dx = bx - ax
+    dy = by - ay
+    lox = min(ax, bx)
+    hix = max(ax, bx)
+    loy = min(ay, by)
+    hiy = max(ay, by)
+    for r in range(rects.shape[0]):
+        x0 = rects[r, 0]
+        y0 = rects[r, 1]
+        x1 = rects[r, 2]
+        y1 = rects[r, 3]
+        # bounding boxes apart: no contact (a cheap pre-test, exact)
+        if hix < x0 or lox > x1 or hiy < y0 or loy > y1:
+            continue
+        t0 = 0.0
+        t1 = 1.0
+        if dx == 0.0:
+            if ax < x0 or ax > x1:
+                continue
+        else:
+            ta = (x0 - ax) / dx
+            tb = (x1 - ax) / dx
+            if ta > tb:
+                ta, tb = tb, ta
+            t0 = max(t0, ta)
+            t1 = min(t1, tb)
+            if t0 > t1:
+                continue
+        if dy == 0.0:
+            if ay < y0 or ay > y1:
+                continue
+        else:
+            ta = (y0 - ay) / dy
+            tb = (y1 - ay) / dy
+            if ta > tb:
+                ta, tb = tb, ta
+            t0 = max(t0, ta)
+            t1 = min(t1, tb)
+            if t0 > t1:
+                continue
+        return COLLISION
+    l2 = dx * dx + dy * dy
+    for c in range(circles.shape[0]):
+        rx = circles[c, 0] - ax
+        ry = circles[c, 1] - ay
+        t = (rx * dx + ry * dy) / l2 if l2 > 0.0 else 0.0
+        if t < 0.0:
+            t = 0.0
+        elif t > 1.0:
+            t = 1.0
+        px = ax + t * dx - circles[c, 0]
+        py = ay + t * dy - circles[c, 1]
+        if px * px + py * py <= circles[c, 2]:
+            return COLLISION
+    return OK
+
+
+def _codes_from_loops(ax, ay, xs, ys, idx, bounds, rects, circles, out):  # type: ignore[no-untyped-def]
+    """``out[k]`` = code of the segment from ``(ax, ay)`` to node ``idx[k]``."""
+    for k in range(idx.shape[0]):
+        j = idx[k]
+        out[k] = _code_jit(ax, ay, xs[j], ys[j], bounds, rects, circles)
+
+
+try:  # numba is a dependency; the plain-Python fallback gives the same answers, slower
+    import numba
+
+    _code_jit = numba.njit(cache=True, nogil=True)(_code_loops)
+    _codes_from_jit = numba.njit(cache=True, nogil=True)(_codes_from_loops)
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover
+    _code_jit = _code_loops  # type: ignore[assignment]
+    _codes_from_jit = _codes_from_loops  # type: ignore[assignment]
+    HAVE_NUMBA = False
+
+
+@functools.cache
+def _warm() -> None:
+    """Load (or compile, on the first run ever) the kernels once per process, so that planning
+    times do not include it."""
+    b = np.array([0.0, 0.0, 1.0, 1.0])
+    r = np.zeros((1, 4))
+    c = np.zeros((1, 3))
+    _code_jit(0.0, 0.0, 1.0, 1.0, b, r, c)
+    _codes_from_jit(0.0, 0.0, np.zeros(1), np.zeros(1), np.zeros(1, dtype=np.int64), b, r, c,
+                    np.zeros(1, dtype=np.int8))
+
+
+@dataclass(frozen=True, eq=False)
+class LineChecker:
+    """Exact straight-segment checks over a fixed world, for planners' hot loops.
+
+    Same answers as :func:`segment_codes`, one segment at a time, compiled with numba.
+
+    Examples
+    --------
+    >>> from flypath.world import Circle, World
+    >>> lc = LineChecker(World.from_obstacles([0, 0], [10, 10], [Circle((5, 5), 1)]))
+    >>> lc.code(0, 4, 10, 4), lc.code(0, 3.9, 10, 3.9), lc.code(0, 0, 11, 0)
+    (2, 0, 1)
+    """
+
+    world: World
+    _bounds: NDArray[np.float64] = field(init=False, repr=False)
+    _rects: NDArray[np.float64] = field(init=False, repr=False)
+    _circles: NDArray[np.float64] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        w = self.world
+        object.__setattr__(self, "_bounds",
+                           np.array([w.lo[0], w.lo[1], w.hi[0], w.hi[1]], dtype=float))
+        object.__setattr__(self, "_rects", np.ascontiguousarray(
+            np.hstack([w.rect_min, w.rect_max]).reshape(-1, 4), dtype=float))
+        object.__setattr__(self, "_circles", np.ascontiguousarray(
+            np.column_stack([w.circle_center, w.circle_radius**2]).reshape(-1, 3), dtype=float))
+        _warm()
+
+    def code(self, ax: float, ay: float, bx: float, by: float) -> int:
+        """Reason code of the segment ``(ax, ay) -> (bx, by)``."""
+        return int(_code_jit(float(ax), float(ay), float(bx), float(by), self._bounds,
+                             self._rects, self._circles))
+
+    def segment_is_free(self, a: ArrayLike, b: ArrayLike) -> bool:
+        """True when the straight segment ``a -> b`` stays in the map and touches no obstacle."""
+        pa = np.asarray(a, dtype=float)
+        pb = np.asarray(b, dtype=float)
+        return self.code(pa[0], pa[1], pb[0], pb[1]) == OK
+
+    def codes_from(
+        self, ax: float, ay: float, xs: NDArray[np.float64], ys: NDArray[np.float64],
+        idx: NDArray[np.int64],
+    ) -> NDArray[np.int8]:
+        """Codes ``(k,)`` of the segments from ``(ax, ay)`` to the points ``(xs[j], ys[j])`` for
+        ``j`` in ``idx`` (segments are symmetric: the same codes hold in the other direction)."""
+        out = np.empty(idx.shape[0], dtype=np.int8)
+        _codes_from_jit(float(ax), float(ay), xs, ys, idx, self._bounds, self._rects,
+                        self._circles, out)
+        return out
+
+    def kernel(self) -> tuple[Any, tuple[Any, ...]]:
+        """``(fn, args)``: ``fn(ax, ay, bx, by, *args)`` is :meth:`code` without conversions
+        (arguments must be Python or numpy floats)."""
+        return _code_jit, (self._bounds, self._rects, self._circles)
