@@ -27,11 +27,24 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from flypath.checking import OK, REASONS, points_collide
+from flypath.checking import OK, REASONS
 from flypath.checking.lines import LineChecker
 from flypath.errors import OptionError
 from flypath.geometry import bezier
-from flypath.planners.base import Budget, PlanResult, PlanStatus, Problem, Timing, Tree
+from flypath.planners.base import (  # noqa: F401  (re-exported for the planner modules)
+    Budget,
+    PlanResult,
+    PlanStatus,
+    Problem,
+    Timing,
+    Tree,
+    check_count,
+    check_positive,
+    check_probability,
+    empty_result,
+    endpoint_status,
+    no_route_message,
+)
 
 __all__ = [
     "CHUNK",
@@ -313,18 +326,6 @@ def grow_rrt(
     )
 
 
-def endpoint_status(problem: Problem) -> tuple[PlanStatus, str] | None:
-    """``INVALID_START`` / ``INVALID_GOAL`` with a message, or ``None`` when both are free."""
-    world = problem.world
-    if points_collide(world, problem.start):
-        return (PlanStatus.INVALID_START,
-                f"start {problem.start.tolist()} is outside the map or in an obstacle")
-    if points_collide(world, problem.goal):
-        return (PlanStatus.INVALID_GOAL,
-                f"goal {problem.goal.tolist()} is outside the map or in an obstacle")
-    return None
-
-
 def refuse_headings(problem: Problem, planner: str) -> None:
     """Straight-edge planners cannot leave or arrive with a prescribed heading: refuse one."""
     for key in ("start_heading", "goal_heading"):
@@ -332,42 +333,4 @@ def refuse_headings(problem: Problem, planner: str) -> None:
         if value is not None:
             raise OptionError(key, value, f"{planner} cannot honour a heading (its edges are "
                                           f"straight lines or unconstrained curves); leave it "
-                                          f"unset or use bezier-rrt")
-
-
-def empty_result(planner: str, status: PlanStatus, message: str, t_start: int,
-                 options: dict[str, object]) -> PlanResult:
-    """A result without a route (invalid start or goal)."""
-    total = (time.perf_counter_ns() - t_start) * 1e-6
-    return PlanResult(status=status, planner=planner, segments=np.zeros((0, 4, 2)),
-                      timing=Timing(total, total, 0.0), options=options, message=message)
-
-
-def no_route_message(budget: Budget, iterations: int, rejections: dict[str, int],
-                     nodes: int, goal_attempts: int) -> str:
-    shown = ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in rejections.items())
-    if budget.max_iter is not None and iterations >= budget.max_iter:
-        budget_txt = f"{budget.max_iter} iterations"
-    else:
-        budget_txt = f"the time limit of {budget.time_limit_s} s ({iterations} iterations)"
-    return (f"no route within {budget_txt}: rejected candidates: {shown}; "
-            f"tree has {nodes} nodes; {goal_attempts} goal connections tried")
-
-
-def check_positive(name: str, value: object, unit: str, allow_zero: bool = False) -> None:
-    ok = (isinstance(value, int | float) and not isinstance(value, bool)
-          and math.isfinite(value) and (value >= 0 if allow_zero else value > 0))
-    if not ok:
-        raise OptionError(name, value, f"must be a finite number {'>=' if allow_zero else '>'} 0"
-                                       f"{f' ({unit})' if unit else ''}")
-
-
-def check_probability(name: str, value: object) -> None:
-    if not (isinstance(value, int | float) and not isinstance(value, bool)
-            and 0.0 <= value <= 1.0):
-        raise OptionError(name, value, "must lie in [0, 1]")
-
-
-def check_count(name: str, value: object, minimum: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise OptionError(name, value, f"must be an integer >= {minimum}")
+                                          f"unset or use g2-bezier-rrt")

@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
+import time
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Protocol, TypeVar, runtime_checkable
@@ -23,6 +24,7 @@ from typing import Any, ClassVar, Protocol, TypeVar, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from flypath.checking.checks import points_collide
 from flypath.errors import OptionError
 from flypath.world.obstacles import World
 from flypath.world.scenario import Scenario
@@ -41,6 +43,13 @@ __all__ = [
     "make_planner",
     "normalize_rng",
     "DEFAULT_KAPPA_MAX",
+    "endpoint_status",
+    "empty_result",
+    "no_route_message",
+    "check_positive",
+    "check_probability",
+    "check_count",
+    "check_choice",
 ]
 
 DEFAULT_KAPPA_MAX = 0.5
@@ -295,3 +304,59 @@ def normalize_rng(
     return np.random.default_rng(rng)
 
 
+# ----------------------------------------------------------------- helpers shared by planners
+
+
+def endpoint_status(problem: Problem) -> tuple[PlanStatus, str] | None:
+    """``INVALID_START`` / ``INVALID_GOAL`` with a message, or ``None`` when both are free."""
+    world = problem.world
+    if points_collide(world, problem.start):
+        return (PlanStatus.INVALID_START,
+                f"start {problem.start.tolist()} is outside the map or in an obstacle")
+    if points_collide(world, problem.goal):
+        return (PlanStatus.INVALID_GOAL,
+                f"goal {problem.goal.tolist()} is outside the map or in an obstacle")
+    return None
+
+
+def empty_result(planner: str, status: PlanStatus, message: str, t_start: int,
+                 options: dict[str, object]) -> PlanResult:
+    """A result without a route (invalid start or goal)."""
+    total = (time.perf_counter_ns() - t_start) * 1e-6
+    return PlanResult(status=status, planner=planner, segments=np.zeros((0, 4, 2)),
+                      timing=Timing(total, total, 0.0), options=options, message=message)
+
+
+def no_route_message(budget: Budget, iterations: int, rejections: dict[str, int],
+                     nodes: int, goal_attempts: int) -> str:
+    shown = ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in rejections.items())
+    if budget.max_iter is not None and iterations >= budget.max_iter:
+        budget_txt = f"{budget.max_iter} iterations"
+    else:
+        budget_txt = f"the time limit of {budget.time_limit_s} s ({iterations} iterations)"
+    return (f"no route within {budget_txt}: rejected candidates: {shown}; "
+            f"tree has {nodes} nodes; {goal_attempts} goal connections tried")
+
+
+def check_positive(name: str, value: object, unit: str, allow_zero: bool = False) -> None:
+    ok = (isinstance(value, int | float) and not isinstance(value, bool)
+          and math.isfinite(value) and (value >= 0 if allow_zero else value > 0))
+    if not ok:
+        raise OptionError(name, value, f"must be a finite number {'>=' if allow_zero else '>'} 0"
+                                       f"{f' ({unit})' if unit else ''}")
+
+
+def check_probability(name: str, value: object) -> None:
+    if not (isinstance(value, int | float) and not isinstance(value, bool)
+            and 0.0 <= value <= 1.0):
+        raise OptionError(name, value, "must lie in [0, 1]")
+
+
+def check_count(name: str, value: object, minimum: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise OptionError(name, value, f"must be an integer >= {minimum}")
+
+
+def check_choice(name: str, value: object, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise OptionError(name, value, "must be " + " or ".join(repr(c) for c in choices))

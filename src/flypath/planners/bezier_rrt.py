@@ -41,7 +41,6 @@ from typing import Literal
 import numpy as np
 
 from flypath.checking import OK, REASONS, SegmentChecker
-from flypath.checking.checks import points_collide
 from flypath.errors import OptionError
 from flypath.geometry import bezier
 from flypath.planners.base import (
@@ -51,6 +50,13 @@ from flypath.planners.base import (
     Problem,
     Timing,
     Tree,
+    check_choice,
+    check_count,
+    check_positive,
+    check_probability,
+    empty_result,
+    endpoint_status,
+    no_route_message,
     normalize_rng,
     register_planner,
 )
@@ -95,20 +101,13 @@ class BezierRRTOptions:
     backend: Literal["auto", "numba", "numpy"] = "auto"
 
     def __post_init__(self) -> None:
-        if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 1:
-            raise OptionError("samples", self.samples, "must be an integer >= 1")
-        if not (isinstance(self.step, int | float) and math.isfinite(self.step) and self.step > 0):
-            raise OptionError("step", self.step, "must be a finite number > 0 (m)")
-        if self.continuity not in ("c1", "c2"):
-            raise OptionError("continuity", self.continuity, "must be 'c1' or 'c2'")
-        if self.c2_formula not in ("corrected", "paper"):
-            raise OptionError("c2_formula", self.c2_formula, "must be 'corrected' or 'paper'")
-        if not (isinstance(self.goal_bias, int | float) and 0.0 <= self.goal_bias <= 1.0):
-            raise OptionError("goal_bias", self.goal_bias, "must lie in [0, 1]")
-        if self.check not in ("sampled", "certified"):
-            raise OptionError("check", self.check, "must be 'sampled' or 'certified'")
-        if self.backend not in ("auto", "numba", "numpy"):
-            raise OptionError("backend", self.backend, "must be 'auto', 'numba' or 'numpy'")
+        check_count("samples", self.samples, 1)
+        check_positive("step", self.step, "m")
+        check_choice("continuity", self.continuity, ("c1", "c2"))
+        check_choice("c2_formula", self.c2_formula, ("corrected", "paper"))
+        check_probability("goal_bias", self.goal_bias)
+        check_choice("check", self.check, ("sampled", "certified"))
+        check_choice("backend", self.backend, ("auto", "numba", "numpy"))
 
 
 @register_planner(
@@ -147,19 +146,9 @@ class BezierRRT:
                                  mode=opts.check)
         t_start = time.perf_counter_ns()
 
-        def empty(status: PlanStatus, message: str) -> PlanResult:
-            total = (time.perf_counter_ns() - t_start) * 1e-6
-            return PlanResult(
-                status=status, planner=self.name, segments=np.zeros((0, 4, 2)),
-                timing=Timing(total, total, 0.0), options=option_record, message=message,
-            )
-
-        if points_collide(world, problem.start):
-            return empty(PlanStatus.INVALID_START,
-                         f"start {problem.start.tolist()} is outside the map or in an obstacle")
-        if points_collide(world, problem.goal):
-            return empty(PlanStatus.INVALID_GOAL,
-                         f"goal {problem.goal.tolist()} is outside the map or in an obstacle")
+        bad = endpoint_status(problem)
+        if bad is not None:
+            return empty_result(self.name, *bad, t_start, option_record)
 
         kernel, (basis, bounds, rects, circles, kmax2) = checker.kernel()
 
@@ -346,13 +335,7 @@ class BezierRRT:
             "goal_connections": n - 1 - expansions,
         }
         if best is None:
-            shown = ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in rej.items())
-            if max_iter is not None and it >= max_iter:
-                budget_txt = f"{max_iter} iterations"
-            else:
-                budget_txt = f"the time limit of {budget.time_limit_s} s ({it} iterations)"
-            message = (f"no route within {budget_txt}: rejected candidates: {shown}; "
-                       f"tree has {n} nodes; {goal_attempts} goal connections tried")
+            message = no_route_message(budget, it, rej, n, goal_attempts)
             segments = np.zeros((0, 4, 2))
         else:
             message = f"route of {len(best[1])} segments, {best[0]:.1f} m, after {it} iterations"

@@ -51,8 +51,6 @@ from typing import Literal
 import numpy as np
 
 from flypath.checking import OK, SegmentChecker
-from flypath.checking.checks import points_collide
-from flypath.errors import OptionError
 from flypath.geometry import bezier
 from flypath.geometry.corners import COLLINEAR_RAD, deflection, spiral_corner, spiral_min_leg
 from flypath.geometry.visibility import (
@@ -67,6 +65,11 @@ from flypath.planners.base import (
     PlanStatus,
     Problem,
     Timing,
+    check_choice,
+    check_count,
+    check_positive,
+    empty_result,
+    endpoint_status,
     normalize_rng,
     register_planner,
 )
@@ -113,19 +116,11 @@ class FlyableOptions:
     backend: Literal["auto", "numba", "numpy"] = "auto"
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.inflation, int | float) and math.isfinite(self.inflation)
-                and self.inflation >= 0):
-            raise OptionError("inflation", self.inflation, "must be a finite number >= 0 (m)")
-        if isinstance(self.sides, bool) or not isinstance(self.sides, int) or self.sides < 6:
-            raise OptionError("sides", self.sides, "must be an integer >= 6")
-        if isinstance(self.max_repairs, bool) or not isinstance(self.max_repairs, int) \
-                or self.max_repairs < 0:
-            raise OptionError("max_repairs", self.max_repairs, "must be an integer >= 0")
-        if not (isinstance(self.tolerance, int | float) and math.isfinite(self.tolerance)
-                and self.tolerance > 0):
-            raise OptionError("tolerance", self.tolerance, "must be a finite number > 0 (m)")
-        if self.backend not in ("auto", "numba", "numpy"):
-            raise OptionError("backend", self.backend, "must be 'auto', 'numba' or 'numpy'")
+        check_positive("inflation", self.inflation, "m", allow_zero=True)
+        check_count("sides", self.sides, 6)
+        check_count("max_repairs", self.max_repairs, 0)
+        check_positive("tolerance", self.tolerance, "m")
+        check_choice("backend", self.backend, ("auto", "numba", "numpy"))
 
 
 def _caps(world: World, points: list[np.ndarray], sides: int) -> np.ndarray:
@@ -289,17 +284,9 @@ class Flyable:
         deadline = None if budget.time_limit_s is None else \
             t_start + int(budget.time_limit_s * 1e9)
 
-        def empty(status: PlanStatus, message: str) -> PlanResult:
-            total = (perf() - t_start) * 1e-6
-            return PlanResult(status=status, planner=self.name, segments=np.zeros((0, 4, 2)),
-                              timing=Timing(total, total, 0.0), options=record, message=message)
-
-        if points_collide(world, problem.start):
-            return empty(PlanStatus.INVALID_START,
-                         f"start {problem.start.tolist()} is outside the map or in an obstacle")
-        if points_collide(world, problem.goal):
-            return empty(PlanStatus.INVALID_GOAL,
-                         f"goal {problem.goal.tolist()} is outside the map or in an obstacle")
+        bad = endpoint_status(problem)
+        if bad is not None:
+            return empty_result(self.name, *bad, t_start, record)
 
         caps = _caps(world, [problem.start, problem.goal], opts.sides)
         caps = np.maximum(caps, 0.0)

@@ -47,7 +47,6 @@ from typing import Literal
 import numpy as np
 
 from flypath.checking import OK, REASONS, SegmentChecker
-from flypath.checking.checks import points_collide
 from flypath.errors import OptionError
 from flypath.geometry import bezier
 from flypath.geometry.corners import (
@@ -64,6 +63,13 @@ from flypath.planners.base import (
     Problem,
     Timing,
     Tree,
+    check_choice,
+    check_count,
+    check_positive,
+    check_probability,
+    empty_result,
+    endpoint_status,
+    no_route_message,
     normalize_rng,
     register_planner,
 )
@@ -124,31 +130,22 @@ class G2BezierRRTOptions:
     backend: Literal["auto", "numba", "numpy"] = "auto"
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.step, int | float) and math.isfinite(self.step) and self.step > 0):
-            raise OptionError("step", self.step, "must be a finite number > 0 (m)")
-        if not (isinstance(self.goal_bias, int | float) and 0.0 <= self.goal_bias <= 1.0):
-            raise OptionError("goal_bias", self.goal_bias, "must lie in [0, 1]")
+        check_positive("step", self.step, "m")
+        check_probability("goal_bias", self.goal_bias)
         for name in ("alpha_min", "alpha_max"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and 0.0 < v <= 1.0):
                 raise OptionError(name, v, "must lie in (0, 1]")
         if self.alpha_min > self.alpha_max:
             raise OptionError("alpha_min", self.alpha_min, "must not exceed alpha_max")
-        if self.check not in ("certified", "sampled"):
-            raise OptionError("check", self.check, "must be 'certified' or 'sampled'")
-        if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 1:
-            raise OptionError("samples", self.samples, "must be an integer >= 1")
-        if not (isinstance(self.tolerance, int | float) and math.isfinite(self.tolerance)
-                and self.tolerance > 0):
-            raise OptionError("tolerance", self.tolerance, "must be a finite number > 0 (m)")
-        if isinstance(self.retries, bool) or not isinstance(self.retries, int) or self.retries < 0:
-            raise OptionError("retries", self.retries, "must be an integer >= 0")
-        if isinstance(self.parents, bool) or not isinstance(self.parents, int) or self.parents < 1:
-            raise OptionError("parents", self.parents, "must be an integer >= 1")
+        check_choice("check", self.check, ("certified", "sampled"))
+        check_count("samples", self.samples, 1)
+        check_positive("tolerance", self.tolerance, "m")
+        check_count("retries", self.retries, 0)
+        check_count("parents", self.parents, 1)
         if not isinstance(self.shortcut, bool):
             raise OptionError("shortcut", self.shortcut, "must be true or false")
-        if self.backend not in ("auto", "numba", "numpy"):
-            raise OptionError("backend", self.backend, "must be 'auto', 'numba' or 'numpy'")
+        check_choice("backend", self.backend, ("auto", "numba", "numpy"))
 
 
 # ----------------------------------------------------------------------------- route model
@@ -335,17 +332,9 @@ class G2BezierRRT:
         t_start = time.perf_counter_ns()
         perf = time.perf_counter_ns
 
-        def empty(status: PlanStatus, message: str) -> PlanResult:
-            total = (perf() - t_start) * 1e-6
-            return PlanResult(status=status, planner=self.name, segments=np.zeros((0, 4, 2)),
-                              timing=Timing(total, total, 0.0), options=record, message=message)
-
-        if points_collide(world, problem.start):
-            return empty(PlanStatus.INVALID_START,
-                         f"start {problem.start.tolist()} is outside the map or in an obstacle")
-        if points_collide(world, problem.goal):
-            return empty(PlanStatus.INVALID_GOAL,
-                         f"goal {problem.goal.tolist()} is outside the map or in an obstacle")
+        bad = endpoint_status(problem)
+        if bad is not None:
+            return empty_result(self.name, *bad, t_start, record)
 
         max_iter = budget.max_iter
         deadline = None if budget.time_limit_s is None else \
@@ -538,13 +527,7 @@ class G2BezierRRT:
             message = (f"route of {len(segments)} segments, {length:.1f} m "
                        f"(tree route {best[0]:.1f} m), after {it} iterations")
         else:
-            shown = ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in rej.items())
-            if max_iter is not None and it >= max_iter:
-                budget_txt = f"{max_iter} iterations"
-            else:
-                budget_txt = f"the time limit of {budget.time_limit_s} s ({it} iterations)"
-            message = (f"no route within {budget_txt}: rejected candidates: {shown}; "
-                       f"tree has {n} nodes; {goal_attempts} goal connections tried")
+            message = no_route_message(budget, it, rej, n, goal_attempts)
         total = (perf() - t_start) * 1e-6
         return PlanResult(
             status=status, planner=self.name, segments=segments,
