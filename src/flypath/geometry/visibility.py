@@ -16,6 +16,7 @@ The loops run compiled with numba (a project dependency), as plain Python withou
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -32,6 +33,7 @@ __all__ = [
     "visibility_graph",
     "shortest_path",
     "lower_bound",
+    "warm",
 ]
 
 Float = NDArray[np.float64]
@@ -251,3 +253,10 @@ def lower_bound(obstacles: tuple[Obstacle, ...] | list[Obstacle], start: ArrayLi
     graph = visibility_graph(start, goal, polys, lo, hi)
     length, idx = shortest_path(graph)
     return length, graph.nodes[idx] if idx else np.zeros((0, 2))
+
+
+@functools.cache
+def warm() -> None:
+    """Load (or compile) the numba loops once per process, outside any planning time."""
+    visibility_graph([0.0, 0.0], [3.0, 0.0], [rect_polygon([1.0, -1.0], [2.0, 1.0])],
+                     [-5.0, -5.0], [5.0, 5.0])

@@ -59,6 +59,7 @@ from flypath.geometry.visibility import (
     shortest_path,
     visibility_graph,
 )
+from flypath.geometry.visibility import warm as warm_visibility
 from flypath.planners.base import (
     Budget,
     PlanResult,
@@ -279,6 +280,7 @@ class Flyable:
         checker = SegmentChecker(world, kappa_max=problem.kappa_max, backend=opts.backend,
                                  mode="certified", tolerance=opts.tolerance)
         kernel, kargs = checker.kernel()
+        warm_visibility()  # compiled loops loaded before the clock starts
         perf = time.perf_counter_ns
         t_start = perf()
         deadline = None if budget.time_limit_s is None else \
