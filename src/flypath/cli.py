@@ -11,6 +11,8 @@ import sys
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
+import numpy as np
+
 from flypath.checking import verify_path
 from flypath.errors import FlypathError, OptionError
 from flypath.metrics import path_metrics
@@ -122,6 +124,34 @@ def build_parser() -> argparse.ArgumentParser:
                         "-o alpha_min=0.3 -o shortcut=false")
 
     sub.add_parser("planners", help="list the registered planners")
+    fl = sub.add_parser(
+        "fly",
+        help="fly a route in simulation, detect pop-up obstacles and re-plan",
+        description="Simulated flight at cruise speed; the scenario's events are unknown at "
+                    "take-off and detected by range or at their detected_at point; the route is "
+                    "re-planned from a point ahead with the same position, heading and "
+                    "curvature (docs/replanning.md).",
+    )
+    fl.add_argument("scenario", nargs="?", default="popup",
+                    help="scenario JSON file or bundled scene name (default: popup)")
+    fl.add_argument("--planner", default=DEFAULT_PLANNER, help="registered planner")
+    fl.add_argument("--seed", type=int, default=DEFAULT_SEED, help="random seed (default 0)")
+    fl.add_argument("--out", default="flight.json", help="flight record (default flight.json)")
+    fl.add_argument("--plot", default="flight.png", help="figure (default flight.png)")
+    fl.add_argument("--no-plot", action="store_true", help="do not write a figure")
+    fl.add_argument("--gif", default=None, help="also write an animation (GIF)")
+    fl.add_argument("--speed", type=_finite("speed", 0.0), default=5.0,
+                    help="cruise speed (m/s, default 5)")
+    fl.add_argument("--sensor-range", type=_finite("sensor-range", 0.0), default=15.0,
+                    help="detection range (m, default 15)")
+    fl.add_argument("--replan-budget", type=_finite("replan-budget", 0.0), default=0.1,
+                    help="time budget of one re-plan (s, default 0.1)")
+    fl.add_argument("--safety-margin", type=_finite("safety-margin", 0.0, strict=False),
+                    default=None, help="inflate obstacles by this (m; default: the scenario's)")
+    fl.add_argument("--kappa-max", type=_finite("kappa-max", 0.0), default=None,
+                    help="curvature limit 1/m (default: the scenario's, else 0.5)")
+    fl.add_argument("-o", "--option", action="append", default=[], metavar="KEY=VALUE",
+                    help="any option of the planner (repeatable)")
     sh = sub.add_parser(
         "shortest",
         help="length of the shortest collision-free route ignoring curvature (a lower bound)",
@@ -138,6 +168,82 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("scenes", help="list the bundled scenes")
     _add_bench_parser(sub)
     return parser
+
+
+def _cmd_fly(args: argparse.Namespace) -> int:
+    import json
+
+    from flypath.checking import verify_path
+    from flypath.metrics import path_metrics
+    from flypath.replanning import simulate_flight
+    from flypath.world import World
+
+    scenario = load_scenario(args.scenario)
+    PLANNERS[args.planner]
+    options: dict[str, Any] = {}
+    if args.option:
+        from flypath.benchmark.specs import parse_spec
+
+        options = dict(parse_spec(f"{args.planner}:{','.join(args.option)}").options)
+    res = simulate_flight(scenario, args.planner, seed=args.seed, speed=args.speed,
+                          sensor_range=args.sensor_range, replan_budget_s=args.replan_budget,
+                          safety_margin=args.safety_margin, kappa_max=args.kappa_max,
+                          planner_options=options)
+    world = scenario.world(args.safety_margin)
+    everything = World.from_obstacles(world.lo, world.hi,
+                                      (*world.obstacles, *(o.inflated(world_margin(scenario, args))
+                                                           for o in res.popups)))
+    check = verify_path(everything, res.segments) if res.segments.shape[0] else None
+    metrics = path_metrics(res.segments) if res.segments.shape[0] else None
+    record = {
+        "scenario": scenario.name, "planner": args.planner, "seed": args.seed,
+        "status": res.status.value, "message": res.message,
+        "segments": res.segments.tolist(), "plans": res.plans, "events": res.events,
+        "joins": res.joins, "flight_time_s": res.flight_time_s,
+        "metrics": None if metrics is None else metrics.to_dict(),
+        "verification": None if check is None else {
+            "collides": check.collides, "min_clearance_m": check.min_clearance_m,
+            "kappa_max": check.kappa_max, "includes_popups": True},
+        "params": {"speed": args.speed, "sensor_range": args.sensor_range,
+                   "replan_budget_s": args.replan_budget, **options},
+    }
+    with open(args.out, "w", encoding="utf-8") as fh:
+        json.dump(record, fh, indent=1, allow_nan=False, default=_json_default)
+    wrote = [args.out]
+    if not args.no_plot and args.plot:
+        from flypath.plotting.flight import flight_figure
+
+        flight_figure(scenario, res, kappa_max=args.kappa_max or scenario.kappa_max or 0.5
+                      ).savefig(args.plot, dpi=110)
+        wrote.append(args.plot)
+    if args.gif:
+        from flypath.plotting.flight import flight_animation
+
+        flight_animation(scenario, res, args.gif, speed=args.speed)
+        wrote.append(args.gif)
+    lat = [p["latency_ms"] for p in res.plans[1:]]
+    worst = max((max(j["position"], j["heading"], j["curvature"]) for j in res.joins),
+                default=0.0)
+    checked = "no route" if check is None else (
+        "collision-free (pop-ups included)" if not check.collides else "COLLIDES")
+    print(f"flight {res.status.value}: {scenario.name}, {args.planner} (seed {args.seed}): "
+          f"{len(res.events)} detections, {len(res.joins)} re-plans"
+          + (f" (latency max {max(lat):.1f} ms)" if lat else "")
+          + f", largest join jump {worst:.1e}; flown route {checked}; {res.message}; "
+          f"wrote {', '.join(wrote)}")
+    return EXIT_OK if res.reached else EXIT_NO_PATH
+
+
+def world_margin(scenario: Any, args: argparse.Namespace) -> float:
+    return float(scenario.safety_margin if args.safety_margin is None else args.safety_margin)
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.floating | np.integer):
+        return value.item()
+    raise TypeError(f"cannot write {type(value).__name__} to JSON")
 
 
 def _cmd_shortest(args: argparse.Namespace) -> int:
@@ -356,6 +462,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_bench(args, sys.argv[1:] if argv is None else list(argv))
         if args.command == "shortest":
             return _cmd_shortest(args)
+        if args.command == "fly":
+            return _cmd_fly(args)
         return _cmd_plan(args)
     except FlypathError as exc:
         print(f"flypath: error: {exc}", file=sys.stderr)

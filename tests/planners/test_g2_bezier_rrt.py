@@ -109,3 +109,35 @@ def test_bezier_rrt_refuses_a_goal_heading_it_cannot_meet(medium):
         last = res.segments[-1]
         d = last[3] - last[2]
         assert math.atan2(d[1], d[0]) == pytest.approx(0.3, abs=1e-9)
+
+
+@pytest.mark.parametrize("k0", [0.3, -0.45])
+def test_start_on_a_curve(medium, k0):
+    """Re-planning from a point inside a turn: the first edge starts with the given curvature
+    (and heading) and ends with zero curvature; the rest stays G2 and certified."""
+    from flypath.geometry import bezier
+
+    base = Problem.from_scenario(medium)
+    problem = Problem(base.world, base.start, base.goal, start_heading=0.5, start_curvature=k0)
+    for planner in ("g2-bezier-rrt", "flyable"):
+        res = make_planner(planner).solve(problem, budget=Budget(5000), rng=1)
+        assert res.success, res.message
+        segs = res.segments
+        assert float(bezier.curvature(segs[0], [0.0], signed=True)[0]) == pytest.approx(k0,
+                                                                                        abs=1e-9)
+        d = segs[0, 1] - segs[0, 0]
+        assert math.atan2(d[1], d[0]) == pytest.approx(0.5, abs=1e-12)
+        m = path_metrics(segs)
+        assert m.kappa_jump <= 1e-9
+        v = verify_path(problem.world, segs)
+        assert v.ok and v.kappa_max <= problem.kappa_max
+
+
+def test_start_curvature_needs_a_heading_and_is_refused_where_unsupported(medium):
+    base = Problem.from_scenario(medium)
+    with pytest.raises(OptionError, match="start heading"):
+        Problem(base.world, base.start, base.goal, start_curvature=0.2)
+    curved = Problem(base.world, base.start, base.goal, start_heading=0.1, start_curvature=0.2)
+    with pytest.raises(OptionError) as err:
+        make_planner("bezier-rrt", continuity="c1").solve(curved, rng=0)
+    assert err.value.option == "start_curvature"

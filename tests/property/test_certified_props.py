@@ -60,12 +60,12 @@ def test_curvature_bound_is_never_below_the_dense_maximum(seg):
     bound = curvature_bound(seg)
     k = bezier.curvature(seg, DENSE_T)
     if np.isfinite(k).all():
-        assert bound >= k.max() * (1 - 1e-6) - 1e-9  # rounding: huge or near-zero kappa
+        assert bound >= k.max() * (1 - 1e-6) - 1e-6  # rounding: huge kappa, or cm-long legs
     # and on both halves of a split (the bound the subdivision uses)
     for half in bezier.split(seg, 0.5):
         kh = bezier.curvature(half, DENSE_T)
         if np.isfinite(kh).all():
-            assert curvature_bound(half) >= kh.max() * (1 - 1e-6) - 1e-9
+            assert curvature_bound(half) >= kh.max() * (1 - 1e-6) - 1e-6
 
 
 @settings(max_examples=500, deadline=None)

@@ -112,3 +112,19 @@ def test_false_reject_rate_on_random_segments(medium):
     false_rejects = (~accepted & truly_ok).sum()
     assert truly_ok.sum() > 100
     assert false_rejects / truly_ok.sum() < 0.02
+
+
+def test_exactly_straight_segments_pass_the_curvature_proof():
+    """Three (nearly) equal hodograph points, a degenerate triangle, must not read as 'the speed
+    may vanish': a straight cubic has zero curvature."""
+    world = World.from_obstacles([0, 0], [100, 100], [Rect((40, 10), (50, 30)),
+                                                     Circle((70, 20), 3)])
+    seg = bezier.straight([10, 10], [90, 90])
+    h = np.diff(seg, axis=0)
+    np.testing.assert_allclose(h, h[[0, 0, 0]], rtol=1e-14)  # the degenerate case itself
+    assert SegmentChecker(world, kappa_max=0.5, mode="certified").check(seg) == OK
+    assert SegmentChecker(world, kappa_max=0.5, mode="certified", backend="numpy").check(seg) \
+        == OK
+    # and a single-corner cubic (P1 = P2) near a circle is still decided exactly
+    corner = np.array([[60.0, 10.0], [70.0, 10.0], [70.0, 10.0], [80.0, 20.0]])
+    assert SegmentChecker(world, kappa_max=np.inf, mode="certified").check(corner) == OK

@@ -43,7 +43,14 @@ def _seg_dist2(px, py, ax, ay, bx, by):  # type: ignore[no-untyped-def]
 
 
 def _in_triangle(px, py, ax, ay, bx, by, cx, cy):  # type: ignore[no-untyped-def]
-    """Closed point-in-triangle test (degenerate triangles: False; edges handle them)."""
+    """Closed point-in-triangle test. Degenerate and sliver triangles (area below 1e-12 of the
+    squared longest edge) contain nothing here: every caller also measures the distance to the
+    triangle's edges, which is then at most the sliver's width, so nothing is missed."""
+    area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    scale = max((bx - ax) ** 2 + (by - ay) ** 2, (cx - ax) ** 2 + (cy - ay) ** 2,
+                (cx - bx) ** 2 + (cy - by) ** 2)
+    if abs(area) <= 1e-12 * scale:
+        return False
     d1 = (px - bx) * (ay - by) - (ax - bx) * (py - by)
     d2 = (px - cx) * (by - cy) - (bx - cx) * (py - cy)
     d3 = (px - ax) * (cy - ay) - (cx - ax) * (py - ay)
@@ -240,11 +247,13 @@ def _kappa_bound(q):  # type: ignore[no-untyped-def]
     d2 = min(_seg_dist2(0.0, 0.0, h0x, h0y, h1x, h1y),
              _seg_dist2(0.0, 0.0, h1x, h1y, h2x, h2y),
              _seg_dist2(0.0, 0.0, h0x, h0y, h2x, h2y))
+    hscale2 = max(h0x * h0x + h0y * h0y, h1x * h1x + h1y * h1y, h2x * h2x + h2y * h2y)
+    den = d2 * math.sqrt(d2)
+    if den <= 0.0 or d2 <= 1e-20 * hscale2:
+        # the speed may vanish (to rounding): a cusp, even a straight reversal, is never flyable
+        return np.inf
     if cross == 0.0:
         return 0.0
-    den = d2 * math.sqrt(d2)
-    if den <= 0.0:
-        return np.inf
     return cross / den
 
 

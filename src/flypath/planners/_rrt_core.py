@@ -327,7 +327,8 @@ def grow_rrt(
 
 
 def refuse_headings(problem: Problem, planner: str) -> None:
-    """Straight-edge planners cannot leave or arrive with a prescribed heading: refuse one."""
+    """Straight-edge planners cannot leave or arrive with a prescribed heading (or curvature):
+    refuse one."""
     for key in ("start_heading", "goal_heading"):
         value = getattr(problem, key)
         if value is not None:

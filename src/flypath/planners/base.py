@@ -44,6 +44,7 @@ __all__ = [
     "normalize_rng",
     "DEFAULT_KAPPA_MAX",
     "endpoint_status",
+    "refuse_start_curvature",
     "empty_result",
     "no_route_message",
     "check_positive",
@@ -120,6 +121,9 @@ class Problem:
     kappa_max: float = DEFAULT_KAPPA_MAX
     start_heading: float | None = None
     goal_heading: float | None = None
+    start_curvature: float = 0.0
+    """Signed curvature (1/m) the route must start with (re-planning from a point on a curve);
+    needs ``start_heading``. Planners that cannot start on a curve refuse a non-zero value."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", _point(self.start, "start"))
@@ -130,6 +134,11 @@ class Problem:
             value = getattr(self, key)
             if value is not None and not math.isfinite(value):
                 raise OptionError(key, value, "must be finite (rad)")
+        if not math.isfinite(self.start_curvature):
+            raise OptionError("start_curvature", self.start_curvature, "must be finite (1/m)")
+        if self.start_curvature != 0.0 and self.start_heading is None:
+            raise OptionError("start_curvature", self.start_curvature,
+                              "a start curvature needs a start heading")
 
     @classmethod
     def from_scenario(
@@ -305,6 +314,13 @@ def normalize_rng(
 
 
 # ----------------------------------------------------------------- helpers shared by planners
+
+
+def refuse_start_curvature(problem: Problem, planner: str) -> None:
+    """For planners whose routes start with zero curvature."""
+    if problem.start_curvature != 0.0:
+        raise OptionError("start_curvature", problem.start_curvature,
+                          f"{planner} starts routes with zero curvature; use g2-bezier-rrt")
 
 
 def endpoint_status(problem: Problem) -> tuple[PlanStatus, str] | None:

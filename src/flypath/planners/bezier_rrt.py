@@ -58,6 +58,7 @@ from flypath.planners.base import (
     endpoint_status,
     no_route_message,
     normalize_rng,
+    refuse_start_curvature,
     register_planner,
 )
 
@@ -137,6 +138,7 @@ class BezierRRT:
         world = problem.world
         # set-up that does not depend on the query (precomputed sample bases, compiled kernel)
         # is kept out of the planning time
+        refuse_start_curvature(problem, self.name)
         if problem.goal_heading is not None and opts.continuity == "c2":
             raise OptionError("goal_heading", problem.goal_heading,
                               "bezier-rrt with continuity c2 fixes both inner control points of "

@@ -37,8 +37,11 @@ Anytime
     shorter.
 
 Headings
-    Start and goal headings are not part of a visibility-graph search; with either given, the
-    planner delegates to ``g2-bezier-rrt`` (stated in the result's ``stats["delegated"]``).
+    With a start heading (re-planning in flight), the route leaves along it on a straight
+    lead-in of 1, 2.5, 5 or 10 m (the first that gives a certified route) and continues with the
+    visibility route from the lead point, its first corner smoothed like any other: zero
+    curvature and the given heading at the start. With a goal heading, or when no lead-in works,
+    the planner delegates to ``g2-bezier-rrt`` (stated in ``stats["delegated"]``).
 """
 
 from __future__ import annotations
@@ -46,11 +49,11 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
-from flypath.checking import OK, SegmentChecker
+from flypath.checking import OK, SegmentChecker, points_collide
 from flypath.geometry import bezier
 from flypath.geometry.corners import COLLINEAR_RAD, deflection, spiral_corner, spiral_min_leg
 from flypath.geometry.visibility import (
@@ -85,6 +88,8 @@ LEG_FLOOR_M = 0.5
 points are so close together that floating-point rounding of the absolute coordinates shows as
 curvature at its ends (1e-14 m / g^2), which would spoil the curvature continuity."""
 MIN_PIECE_M = 0.05
+LEADS_M = (1.0, 2.5, 5.0, 10.0)
+"""Straight lead-in lengths tried, shortest first, when a start heading is given."""
 MIN_INFLATION_M = 0.02
 """The anytime loop never takes an obstacle's extra inflation below this (legs that slide
 along an obstacle would touch it)."""
@@ -267,7 +272,13 @@ class Flyable:
         opts = self.options
         budget = budget or Budget()
         record = asdict(opts)
+        if problem.start_heading is not None and problem.goal_heading is None \
+                and problem.start_curvature == 0.0:
+            led = self._solve_with_lead(problem, budget, rng, record)
+            if led is not None:
+                return led
         if problem.start_heading is not None or problem.goal_heading is not None:
+            # a goal heading, a start on a curve, or no lead-in: the G2 tree planner
             res = G2BezierRRT().solve(problem, budget=budget, rng=rng)
             return PlanResult(
                 status=res.status, planner=self.name, segments=res.segments,
@@ -276,6 +287,45 @@ class Flyable:
                 stats={**res.stats, "delegated": "g2-bezier-rrt (start/goal heading given)"},
                 options=record, message=f"delegated to g2-bezier-rrt: {res.message}",
             )
+        return self._solve_from(problem, budget, rng, record)
+
+    def _solve_with_lead(self, problem: Problem, budget: Budget, rng: Any,
+                         record: dict[str, Any]) -> PlanResult | None:
+        """A start heading: leave along it on a straight lead-in of ``L`` m, then the
+        visibility route from the lead point, whose first corner is smoothed like any other
+        (zero curvature and the given heading at the start). ``None`` if no lead works."""
+        assert problem.start_heading is not None
+        h = np.array([math.cos(problem.start_heading), math.sin(problem.start_heading)])
+        lead_check = SegmentChecker(problem.world, kappa_max=math.inf, mode="certified",
+                                    backend=self.options.backend)
+        t0 = time.perf_counter()
+        for lead in LEADS_M:
+            if budget.time_limit_s is not None and \
+                    time.perf_counter() - t0 >= budget.time_limit_s:
+                return None
+            point = problem.start + lead * h
+            if points_collide(problem.world, point) or \
+                    lead_check.check(bezier.straight(problem.start, point)) != OK:
+                continue
+            left = None if budget.time_limit_s is None else \
+                max(1e-3, budget.time_limit_s - (time.perf_counter() - t0))
+            sub = Problem(problem.world, point, problem.goal, kappa_max=problem.kappa_max)
+            res = self._solve_from(sub, Budget(max_iter=budget.max_iter, time_limit_s=left,
+                                               stop_at_first=budget.stop_at_first),
+                                   rng, record, prefix=problem.start.copy())
+            if res.success:
+                return PlanResult(
+                    status=res.status, planner=self.name, segments=res.segments,
+                    timing=res.timing, iterations=res.iterations, tree=None,
+                    rejections=res.rejections, stats={**res.stats, "lead_m": lead},
+                    options=record, message=f"{res.message} (lead-in {lead:g} m)")
+        return None
+
+    def _solve_from(self, problem: Problem, budget: Budget, rng: Any, record: dict[str, Any],
+                    prefix: np.ndarray | None = None) -> PlanResult:
+        """The search from ``problem.start``; with ``prefix``, the route starts there instead
+        with a straight lead to ``problem.start`` (no fallback then: the caller decides)."""
+        opts = self.options
         world = problem.world
         checker = SegmentChecker(world, kappa_max=problem.kappa_max, backend=opts.backend,
                                  mode="certified", tolerance=opts.tolerance)
@@ -312,6 +362,9 @@ class Flyable:
                 return None, -1
             pts = [graph.nodes[i].copy() for i in idx]
             owners = [int(graph.owner[i]) for i in idx]
+            if prefix is not None:
+                pts = [prefix] + pts
+                owners = [-1] + owners
             merged = _merge_corners(pts, owners, problem.kappa_max)
             if merged is None:
                 rej["no_room"] += 1
@@ -361,6 +414,13 @@ class Flyable:
                     message="no route: the visibility graph connects start and goal by no "
                             "polyline (exact for rectangles)")
         stats: dict[str, object] = {"rounds": rounds, "inflation_m": infl.tolist()}
+        if segs is None and prefix is not None:
+            total = (perf() - t_start) * 1e-6
+            return PlanResult(status=PlanStatus.NO_PATH, planner=self.name,
+                              segments=np.zeros((0, 4, 2)),
+                              timing=Timing(total, search_ns * 1e-6, smooth_ns * 1e-6),
+                              iterations=rounds, rejections=rej, stats=stats, options=record,
+                              message="no certified route from this lead point")
         if segs is None:
             # never an unchecked route: fall back to the certified tree planner
             left = None if deadline is None else max(1e-3, (deadline - perf()) * 1e-9)

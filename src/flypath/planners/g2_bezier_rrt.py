@@ -210,10 +210,12 @@ def _spiral(prev: np.ndarray, w: np.ndarray, nxt: np.ndarray, kappa_max: float,
 
 
 def _shortcut(route: _Route, check, kappa_max: float, keep_first: bool,  # type: ignore[no-untyped-def]
-              keep_last: bool) -> tuple[_Route, int]:
-    """Greedy vertex removal with spiral re-smoothing; every accepted move is certified."""
+              keep_last: bool, keep_first_corner: bool = False) -> tuple[_Route, int]:
+    """Greedy vertex removal with spiral re-smoothing; every accepted move is certified.
+    ``keep_first`` keeps the first leg's direction, ``keep_first_corner`` the whole first
+    corner (a start on a curve)."""
     moves = 0
-    i = 1 if keep_first else 0
+    i = 2 if keep_first_corner else (1 if keep_first else 0)
     while i < len(route.v) - 2:
         n = len(route.v)
         last = n - 2 if keep_last else n - 1
@@ -350,6 +352,7 @@ class G2BezierRRT:
         gx, gy = float(problem.goal[0]), float(problem.goal[1])
         xs[0], ys[0] = sx, sy
         root_heading = problem.start_heading is not None
+        k0 = float(problem.start_curvature)
         if root_heading:
             ux[0] = math.cos(problem.start_heading)  # type: ignore[arg-type]
             uy[0] = math.sin(problem.start_heading)  # type: ignore[arg-type]
@@ -393,6 +396,19 @@ class G2BezierRRT:
                 return False
             out[1, 0] = out[2, 0] = vx
             out[1, 1] = out[2, 1] = vy
+            if j == 0 and k0 != 0.0:
+                # the root starts on a curve: P2 = P1 + lam (P3 - P1) with the normal offset
+                # 1.5 k0 |P1 - P0|^2 that gives curvature k0 at t = 0; P1, P2, P3 collinear
+                # gives 0 at t = 1 (lam = 0 is the single corner of a zero-curvature start)
+                a = alpha * chord
+                off = (x3 - vx) * (-uy[0]) + (y3 - vy) * ux[0]
+                if off == 0.0:
+                    return False
+                lam = 1.5 * k0 * a * a / off
+                if not 0.0 < lam < 1.0:
+                    return False
+                out[2, 0] = vx + lam * (x3 - vx)
+                out[2, 1] = vy + lam * (y3 - vy)
             return True
 
         def add(j: int, seg: np.ndarray) -> int:
@@ -518,6 +534,7 @@ class G2BezierRRT:
                 route, moves = _shortcut(
                     route, lambda s: kernel(s, *kargs), problem.kappa_max,
                     keep_first=root_heading, keep_last=goal_heading is not None,
+                    keep_first_corner=k0 != 0.0,
                 )
                 segments = route.segments()
                 stats["shortcut_moves"] = moves

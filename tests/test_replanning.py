@@ -1,0 +1,143 @@
+"""Re-planning in flight: pop-ups on and off the route, a sealed goal, the G2 join, the API."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from flypath.checking import verify_path
+from flypath.cli import main
+from flypath.errors import OptionError
+from flypath.geometry import bezier
+from flypath.metrics import path_metrics
+from flypath.replanning import FlightStatus, Replanner, RouteChain, simulate_flight
+from flypath.world import Circle, Event, Rect, World, bundled_scenario, scenario_from_dict
+
+
+def _scene(events):
+    data = {"name": "t", "bounds": {"min": [0, 0], "max": [100, 100]}, "start": [10, 10],
+            "goal": [90, 90], "obstacles": [{"type": "rect", "min": [40, 10], "max": [50, 30]}],
+            "events": events}
+    return scenario_from_dict(data)
+
+
+def _all_obstacles(scene, result):
+    w = scene.world()
+    return World.from_obstacles(w.lo, w.hi, (*w.obstacles, *result.popups))
+
+
+@pytest.mark.parametrize("planner", ["flyable", "g2-bezier-rrt"])
+def test_popup_on_the_route_forces_a_replan_and_is_avoided(planner):
+    ev = {"type": "obstacle_appears", "obstacle": {"type": "circle", "center": [50, 50],
+                                                   "radius": 4}}
+    scene = _scene([ev])
+    res = simulate_flight(scene, planner, seed=0)
+    assert res.status is FlightStatus.REACHED
+    assert len(res.events) == 1 and res.events[0]["blocks_route"] and res.events[0]["replanned"]
+    assert len(res.joins) == 1
+    v = verify_path(_all_obstacles(scene, res), res.segments)
+    assert not v.collides and v.kappa_max <= 0.5
+    j = res.joins[0]
+    assert j["position"] <= 1e-9 and j["heading"] <= 1e-9 and j["curvature"] <= 1e-9
+    np.testing.assert_allclose(res.segments[0, 0], [10, 10])
+    np.testing.assert_allclose(res.segments[-1, 3], [90, 90])
+    np.testing.assert_allclose(res.segments[1:, 0], res.segments[:-1, 3])
+    assert path_metrics(res.segments).kappa_jump <= 1e-9
+
+
+def test_popup_off_the_route_causes_no_replan():
+    ev = {"type": "obstacle_appears", "obstacle": {"type": "rect", "min": [80, 5],
+                                                   "max": [90, 12]}, "detected_at": [60, 60]}
+    scene = _scene([ev])
+    res = simulate_flight(scene, "flyable", seed=0)
+    assert res.status is FlightStatus.REACHED
+    assert res.events and not res.events[0]["blocks_route"] and not res.joins
+    assert len(res.plans) == 1
+
+
+def test_undetected_obstacle_is_not_avoided_but_checked():
+    # sensor range 0.5 m and no detected_at: a pop-up just off the straight line is never seen
+    ev = Event(Circle((70, 75), 2.0))
+    scene = _scene([])
+    res = simulate_flight(scene, "flyable", seed=0, sensor_range=0.5, events=[ev])
+    assert res.status is FlightStatus.REACHED and not res.events
+    assert res.popups == (ev.obstacle,)
+
+
+def test_sealed_goal_ends_in_the_stated_safe_manoeuvre():
+    walls = [{"type": "rect", "min": [84, 84], "max": [96, 85]},
+             {"type": "rect", "min": [84, 95], "max": [96, 96]},
+             {"type": "rect", "min": [84, 84], "max": [85, 96]},
+             {"type": "rect", "min": [95, 84], "max": [96, 96]}]
+    events = [{"type": "obstacle_appears", "obstacle": w, "detected_at": [50, 50]}
+              for w in walls]
+    scene = _scene(events)
+    res = simulate_flight(scene, "flyable", seed=0, hold_s=3.0)
+    assert res.status is FlightStatus.HELD and not res.reached
+    assert "holding" in res.message
+    # it stopped on the still-free part, before any obstacle
+    v = verify_path(_all_obstacles(scene, res), res.segments)
+    assert not v.collides
+    assert len(res.plans) > 2  # it kept trying while holding
+
+
+def test_popup_scene_both_events():
+    scene = bundled_scenario("popup")
+    res = simulate_flight(scene, "flyable", seed=0)
+    assert res.reached and len(res.events) == 2
+    assert not verify_path(_all_obstacles(scene, res), res.segments).collides
+
+
+def test_replanner_api_map_updates():
+    scene = bundled_scenario("medium")
+    rp = Replanner(scene.world(), scene.goal, "flyable", time_budget_s=0.5)
+    first, _ = rp.plan_from(np.array(scene.start, float), None)
+    chain = RouteChain(first.segments)
+    popup = Rect((48, 33), (52, 37))
+    assert rp.first_blocked(chain, 0.0) is None
+    rp.add_obstacle(popup)
+    assert rp.first_blocked(chain, 0.0) is not None
+    out = rp.replan(chain, s_now=5.0, speed=5.0)
+    assert out.success and out.kept.shape[0] >= 1
+    new = out.result.segments
+    assert verify_path(rp.world, new).ok
+    d = new[0, 1] - new[0, 0]
+    assert math.atan2(d[1], d[0]) == pytest.approx(out.heading, abs=1e-12)
+    rp.remove_obstacle(popup)
+    assert rp.first_blocked(chain, 0.0) is None
+    with pytest.raises(OptionError):
+        rp.remove_obstacle(popup)
+
+
+def test_zero_curvature_points():
+    straight = bezier.straight([0, 0], [10, 0])
+    curve = np.array([[10.0, 0.0], [12.0, 0.0], [12.0, 0.0], [14.0, 2.0]])  # single corner
+    chain = RouteChain(np.stack([straight, curve]))
+    k, t, s = chain.zero_curvature_point(3.0)
+    assert k == 0 and s == pytest.approx(3.0) and 0 < t < 1
+    k, t, s = chain.zero_curvature_point(11.0)
+    assert k == 1 and t == 1.0 and s == pytest.approx(chain.length)
+
+
+def test_fly_cli(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["fly", "popup", "--seed", "0", "--gif", "f.gif"]) == 0
+    rec = json.loads((tmp_path / "flight.json").read_text())
+    assert rec["status"] == "reached_goal" and rec["segments"] and rec["plans"]
+    assert rec["events"] and all("latency_ms" in e for e in rec["events"])
+    assert rec["verification"]["collides"] is False
+    for f in ("flight.png", "f.gif"):
+        assert (tmp_path / f).stat().st_size > 10_000
+    assert "flight reached_goal" in capsys.readouterr().out
+
+
+def test_fly_cli_bad_input(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        main(["fly", "popup", "--speed", "-1"])
+    assert exc.value.code == 2
+    assert main(["fly", "popup", "--planner", "nope"]) == 2
+    assert "planner" in capsys.readouterr().err
