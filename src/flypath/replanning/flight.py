@@ -512,9 +512,11 @@ def simulate_flight(
             ok = try_replan("obstacle detected")
             entry["replanned"] = ok
             entry["latency_ms"] = plans[-1]["latency_ms"]
-            if not ok and stop_at is None:
+            if not ok:
                 hit = replanner.first_hit(chain, s)
                 stop = (chain.length if hit is None else hit) - STOP_MARGIN_M
+                if stop_at is not None and stop >= stop_at:
+                    continue  # already holding short of this one
                 if stop < s + v * v / (2.0 * decel):
                     return FlightResult(FlightStatus.UNAVOIDABLE,
                                         chain.split(*chain.locate(s))[0], plans, events_out,
