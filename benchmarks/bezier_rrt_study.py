@@ -26,7 +26,7 @@ from tqdm import tqdm
 from flypath.checking import verify_path
 from flypath.metrics import path_metrics
 from flypath.planners import Budget, PlanResult, Problem, make_planner
-from flypath.world import Scenario, World, bundled_scenario
+from flypath.world import World, bundled_scenario
 
 SCENES = ["low", "medium", "high", "irregular", "popup"]
 VARIANTS = [
@@ -75,10 +75,6 @@ def tree_c2_jump(result: PlanResult) -> tuple[float, float]:
     jump = np.hypot(*(dda - ddb).T)
     rel = jump / np.maximum(1.0, np.hypot(*dda.T))
     return float(jump.max()), float(rel.max())
-
-
-def scene(name: str) -> Scenario | World:
-    return bundled_scenario(name)
 
 
 def problem_for(name: str) -> Problem:
@@ -191,7 +187,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=50)
     ap.add_argument("--out", default="docs/results")
-    ap.add_argument("--no-extra", action="store_true", help="skip the 20 000-try and empty-map rows")
+    ap.add_argument("--no-extra", action="store_true",
+                    help="skip the 20 000-try and empty-map rows")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -159,7 +159,8 @@ def main(argv: list[str] | None = None) -> int:
         "Lower bound = `flypath shortest` (visibility graph, circles as inscribed 64-gons).",
         "",
         "| scene | planner | SR | failing exact check | kappa_max (max) | curvature jump (max) "
-        "| length (m) | ratio to lower bound | smoothness (rad) | median ms | mean ms | fallbacks |",
+        "| length (m) | ratio to lower bound | smoothness (rad) | median ms | mean ms "
+        "| fallbacks |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in SCENES:

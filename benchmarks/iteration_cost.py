@@ -56,7 +56,8 @@ def main(argv: list[str] | None = None) -> int:
         fn, fargs = chk.kernel()
         segs_c = [np.ascontiguousarray(s) for s in segs]
         reps = 5
-        t = min(timeit.repeat(lambda: [fn(s, *fargs) for s in segs_c], number=1, repeat=reps))
+        t = min(timeit.repeat(lambda fn=fn, fargs=fargs, segs_c=segs_c:
+                              [fn(s, *fargs) for s in segs_c], number=1, repeat=reps))
         check_rows.append((backend, t / len(segs) * 1e6))
 
     lines = [
