@@ -46,6 +46,24 @@ def test_default_plan_writes_route_and_figure(in_tmp, capsys):
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000
 
 
+def test_trajectory_and_flyability(in_tmp):
+    assert main(["plan", "--trajectory", "traj.csv", "--v-max", "8", "--a-lat-max", "4",
+                 "--a-long-max", "1.5", "--no-plot"]) == 0
+    record = json.loads((in_tmp / "route.json").read_text())
+    fl = record["flyability"]
+    assert fl["cruise_speed_mps"] == 5.0 and fl["polyline_corners"] is False
+    assert fl["a_lat_max_at_cruise_mps2"] == pytest.approx(25 * record["metrics"]["kappa_max"],
+                                                           rel=1e-3)
+    rows = (in_tmp / "traj.csv").read_text().splitlines()
+    assert rows[0].startswith("t,s,x,y,vx,vy")
+    last = [float(v) for v in rows[-1].split(",")]
+    assert last[0] == pytest.approx(fl["flight_time_s"], rel=1e-6)
+    speeds = [float(r.split(",")[8]) for r in rows[1:]]
+    assert max(speeds) <= 8.0 + 1e-9
+    assert main(["plan", "--planner", "rrt", "--no-plot"]) == 0
+    assert json.loads((in_tmp / "route.json").read_text())["flyability"]["polyline_corners"]
+
+
 def test_same_seed_same_file(in_tmp):
     assert main(["plan", "low", "--seed", "3", "--out", "a.json", "--no-plot"]) == 0
     assert main(["plan", "low", "--seed", "3", "--out", "b.json", "--no-plot"]) == 0

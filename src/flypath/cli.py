@@ -122,6 +122,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--option", action="append", default=[], metavar="KEY=VALUE",
                    help="any option of the planner (repeatable), typed by its options, e.g. "
                         "-o alpha_min=0.3 -o shortcut=false")
+    p.add_argument("--trajectory", default=None, metavar="CSV",
+                   help="also write the time-stamped trajectory (speed profile) as CSV")
+    p.add_argument("--v-max", type=_finite("v-max", 0.0), default=10.0,
+                   help="trajectory: cruise ceiling (m/s, default 10)")
+    p.add_argument("--a-lat-max", type=_finite("a-lat-max", 0.0), default=5.0,
+                   help="trajectory: lateral acceleration limit (m/s^2, default 5)")
+    p.add_argument("--a-long-max", type=_finite("a-long-max", 0.0), default=2.0,
+                   help="trajectory: longitudinal acceleration limit (m/s^2, default 2)")
+    p.add_argument("--cruise-speed", type=_finite("cruise-speed", 0.0), default=5.0,
+                   help="speed of the paper's lateral-acceleration check (m/s, default 5)")
 
     sub.add_parser("planners", help="list the registered planners")
     fl = sub.add_parser(
@@ -168,6 +178,14 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("scenes", help="list the bundled scenes")
     _add_bench_parser(sub)
     return parser
+
+
+def _flyability_text(extra: dict[str, Any] | None) -> str:
+    fl = (extra or {}).get("flyability", {})
+    a = fl.get("a_lat_max_at_cruise_mps2")
+    lat = ("polyline corners (unbounded lateral acceleration)" if a is None
+           else f"a_lat {a:.2f} m/s^2 at {fl['cruise_speed_mps']:g} m/s")
+    return f"{lat}, flight time {fl.get('flight_time_s', float('nan')):.1f} s"
 
 
 def _cmd_fly(args: argparse.Namespace) -> int:
@@ -318,17 +336,38 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if result.success:
         metrics = path_metrics(result.segments)
         verification = verify_path(problem.world, result.segments)
-    extra = None
+    extra: dict[str, Any] | None = None
+    trajectory = None
     if verification is not None:
-        extra = {"verification": {
-            "collides": verification.collides,
-            "min_clearance_m": verification.min_clearance_m,
-            "samples_per_segment": verification.samples_per_segment,
-        }}
+        from flypath.trajectory import SpeedLimits, lateral_acceleration_at, speed_profile
+
+        limits = SpeedLimits(v_max=args.v_max, a_lat_max=args.a_lat_max,
+                             a_long_max=args.a_long_max)
+        trajectory = speed_profile(result.segments, limits)
+        a_lat = lateral_acceleration_at(result.segments, args.cruise_speed)
+        extra = {
+            "verification": {
+                "collides": verification.collides,
+                "min_clearance_m": verification.min_clearance_m,
+                "samples_per_segment": verification.samples_per_segment,
+            },
+            "flyability": {
+                "cruise_speed_mps": args.cruise_speed,
+                "a_lat_max_at_cruise_mps2": a_lat if math.isfinite(a_lat) else None,
+                "polyline_corners": not math.isfinite(a_lat),
+                "flight_time_s": trajectory.duration_s,
+                "limits": {"v_max": args.v_max, "a_lat_max": args.a_lat_max,
+                           "a_long_max": args.a_long_max},
+            },
+        }
+        if args.trajectory:
+            trajectory.write_csv(args.trajectory)
     record = path_record(result, scenario=scenario.name, seed=args.seed, params=params,
                          metrics=metrics, extra=extra)
     write_path(args.out, record)
     wrote = [args.out]
+    if trajectory is not None and args.trajectory:
+        wrote.append(args.trajectory)
     if not args.no_plot and args.plot:
         from flypath.plotting import plan_figure
 
@@ -349,7 +388,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             f"kappa_max {metrics.kappa_max:.3f} 1/m, {t.total_ms:.1f} ms "
             f"(tree {t.tree_ms:.1f}, bezier {t.bezier_ms:.1f}), {result.iterations} iterations; "
             f"exact check: {check}, min clearance {verification.min_clearance_m:.2f} m; "
-            f"wrote {', '.join(wrote)}"
+            f"{_flyability_text(extra)}; wrote {', '.join(wrote)}"
         )
         return EXIT_OK
     print(f"no route: {scenario.name}, {name} (seed {args.seed}): {result.status.value}: "
