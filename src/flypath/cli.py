@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from collections.abc import Sequence
 from typing import Any, NoReturn
@@ -134,6 +135,33 @@ def build_parser() -> argparse.ArgumentParser:
                    help="speed of the paper's lateral-acceleration check (m/s, default 5)")
 
     sub.add_parser("planners", help="list the registered planners")
+    ex = sub.add_parser("export", help="write a route as a mission: QGC .plan, WPL, GeoJSON, CSV")
+    ex.add_argument("route", help="route file written by 'flypath plan --out'")
+    ex.add_argument("--format", choices=("plan", "wpl", "geojson", "csv"), default="plan")
+    ex.add_argument("--origin", default=None, metavar="LAT,LON",
+                    help="WGS84 origin of the local metres (default: the scenario's geo.origin)")
+    ex.add_argument("--alt", type=_finite("alt", 0.0), default=30.0,
+                    help="altitude above home (m, default 30)")
+    ex.add_argument("--tolerance", type=_finite("tolerance", 0.0), default=0.05,
+                    help="largest distance of the waypoint polyline from the curve (m)")
+    ex.add_argument("--out", default=None, help="output file (default: route.<format>)")
+    up = sub.add_parser("upload", help="upload a route as a MAVLink mission")
+    up.add_argument("route", help="route file written by 'flypath plan --out'")
+    up.add_argument("--mavlink", required=True, metavar="ADDRESS",
+                    help="pymavlink connection string, e.g. udpout:127.0.0.1:14550")
+    up.add_argument("--origin", default=None, metavar="LAT,LON")
+    up.add_argument("--alt", type=_finite("alt", 0.0), default=30.0)
+    up.add_argument("--tolerance", type=_finite("tolerance", 0.0), default=0.05)
+    up.add_argument("--timeout", type=_finite("timeout", 0.0), default=10.0)
+    im = sub.add_parser("import", help="make a scenario from GeoJSON footprints or a grid map")
+    im.add_argument("map", help=".geojson (buildings), .yaml (ROS map_server) or .map (Moving AI)")
+    im.add_argument("--origin", default=None, metavar="LAT,LON", help="GeoJSON: local origin")
+    im.add_argument("--start", required=True, metavar="X,Y", help="start in metres")
+    im.add_argument("--goal", required=True, metavar="X,Y", help="goal in metres")
+    im.add_argument("--cell", type=_finite("cell", 0.0), default=1.0,
+                    help="grid cell size (m) where the file does not give it (default 1)")
+    im.add_argument("--name", default=None, help="scenario name (default: the file name)")
+    im.add_argument("--out", default="scene.json", help="scenario file (default scene.json)")
     fl = sub.add_parser(
         "fly",
         help="fly a route in simulation, detect pop-up obstacles and re-plan",
@@ -178,6 +206,69 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("scenes", help="list the bundled scenes")
     _add_bench_parser(sub)
     return parser
+
+
+def _origin_for(args: argparse.Namespace, record: Any) -> Any:
+    from flypath.export import LocalFrame
+
+    if args.origin:
+        return LocalFrame.parse(args.origin)
+    scene = record.get("scenario")
+    try:
+        geo = load_scenario(scene).geo if scene else None
+    except FlypathError:
+        geo = None
+    if not geo:
+        raise OptionError("origin", None, "give --origin LAT,LON (the scenario has no geo)")
+    return LocalFrame(*geo["origin"])
+
+
+def _pair(text: str, name: str) -> tuple[float, float]:
+    try:
+        a, b = (float(v) for v in text.split(","))
+    except ValueError:
+        raise OptionError(name, text, "expected two numbers X,Y") from None
+    return a, b
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from flypath.export import upload_mission, waypoints, write_mission
+    from flypath.path import read_path
+
+    pf = read_path(args.route)
+    if pf.segments.shape[0] == 0:
+        raise OptionError("route", args.route, "holds no route (success is false)")
+    frame = _origin_for(args, pf.record)
+    if args.command == "upload":
+        pts = waypoints(pf.segments, args.tolerance)
+        lonlat = frame.to_lonlat(pts)
+        n = upload_mission([(float(lat), float(lon)) for lon, lat in lonlat], args.mavlink,
+                           alt=args.alt, timeout_s=args.timeout)
+        print(f"uploaded {n} mission items to {args.mavlink} (acknowledged)")
+        return EXIT_OK
+    out = args.out or f"{os.path.splitext(args.route)[0]}.{args.format}"
+    pts = write_mission(pf.segments, out, args.format, origin=frame, alt=args.alt,
+                        tolerance=args.tolerance)
+    print(f"wrote {out}: {len(pts)} waypoints within {args.tolerance:g} m of the route, "
+          f"origin ({frame.lat}, {frame.lon}), altitude {args.alt:g} m")
+    return EXIT_OK
+
+
+def _cmd_import(args: argparse.Namespace) -> int:
+    import json
+
+    from flypath.world import scenario_from_dict
+    from flypath.world.importers import import_map
+
+    origin = _pair(args.origin, "origin") if args.origin else None
+    data = import_map(args.map, origin=origin, start=_pair(args.start, "start"),
+                      goal=_pair(args.goal, "goal"), cell=args.cell, name=args.name)
+    scene = scenario_from_dict(data, source=args.map)  # validates before anything is written
+    with open(args.out, "w", encoding="utf-8") as fh:
+        json.dump(data, fh, indent=1)
+    print(f"wrote {args.out}: {scene.name}, {len(scene.obstacles)} obstacles, bounds "
+          f"{list(scene.lo)}-{list(scene.hi)}")
+    return EXIT_OK
 
 
 def _flyability_text(extra: dict[str, Any] | None) -> str:
@@ -503,6 +594,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_shortest(args)
         if args.command == "fly":
             return _cmd_fly(args)
+        if args.command in ("export", "upload"):
+            return _cmd_export(args)
+        if args.command == "import":
+            return _cmd_import(args)
         return _cmd_plan(args)
     except FlypathError as exc:
         print(f"flypath: error: {exc}", file=sys.stderr)

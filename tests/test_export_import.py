@@ -1,0 +1,263 @@
+"""Mission export (plan, WPL, GeoJSON, CSV, MAVLink upload) and map import (GeoJSON, ROS, Moving
+AI), with round trips that can fail."""
+
+from __future__ import annotations
+
+import json
+import socket
+import threading
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from flypath.cli import main
+from flypath.errors import ScenarioError
+from flypath.export import LocalFrame, read_plan, read_wpl, upload_mission, waypoints
+from flypath.geometry import bezier
+from flypath.world import scenario_from_dict
+from flypath.world.importers import grid_rectangles, import_map
+
+ORIGIN = "47.3769,8.5417"
+FRAME = LocalFrame(47.3769, 8.5417)
+
+
+@pytest.fixture
+def route_file(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["plan", "--out", "route.json", "--no-plot"]) == 0
+    return tmp_path / "route.json"
+
+
+def _segs(path):
+    return np.array(json.loads(path.read_text())["segments"], dtype=float)
+
+
+def _dist_to_polyline(pts, poly):
+    a, b = poly[:-1], poly[1:]
+    d = b - a
+    L2 = np.maximum((d * d).sum(1), 1e-300)
+    t = np.clip(((pts[:, None, :] - a) * d).sum(-1) / L2, 0, 1)
+    q = a + t[..., None] * d
+    return np.hypot(*(pts[:, None, :] - q).transpose(2, 0, 1)).min(axis=1)
+
+
+@pytest.mark.parametrize("tol", [0.01, 0.05, 0.5])
+def test_waypoints_stay_within_tolerance(route_file, tol):
+    segs = _segs(route_file)
+    poly = waypoints(segs, tol)
+    dense = bezier.evaluate(segs, np.linspace(0, 1, 400)).reshape(-1, 2)
+    assert _dist_to_polyline(dense, poly).max() <= tol * (1 + 1e-9)
+    np.testing.assert_allclose(poly[0], segs[0, 0])
+    np.testing.assert_allclose(poly[-1], segs[-1, 3])
+    assert len(waypoints(segs, tol / 10)) >= len(poly)
+
+
+def test_wpl_and_plan_round_trip(route_file, tmp_path):
+    assert main(["export", str(route_file), "--format", "wpl", "--origin", ORIGIN,
+                 "--out", "m.wpl"]) == 0
+    assert main(["export", str(route_file), "--format", "plan", "--origin", ORIGIN,
+                 "--out", "m.plan"]) == 0
+    poly = waypoints(_segs(route_file), 0.05)
+    expected = FRAME.to_lonlat(poly)
+    wpl = read_wpl(tmp_path / "m.wpl")  # pymavlink's MAVWPLoader
+    assert len(wpl) == len(poly)
+    np.testing.assert_allclose([(lon, lat) for lat, lon, _ in wpl], expected, atol=1e-7)
+    assert all(alt == 30.0 for *_, alt in wpl)
+    plan = read_plan(tmp_path / "m.plan")
+    np.testing.assert_allclose([(lon, lat) for lat, lon, _ in plan], expected, atol=1e-7)
+    # and the plan's items load into pymavlink's MAVWPLoader unchanged
+    from pymavlink import mavwp
+    from pymavlink.dialects.v20 import common as mav
+
+    loader = mavwp.MAVWPLoader()
+    for i, (lat, lon, alt) in enumerate(plan):
+        loader.add(mav.MAVLink_mission_item_message(1, 1, i, 3, 16, 0, 1, 0, 0, 0, 0,
+                                                    lat, lon, alt))
+    assert loader.count() == len(wpl)
+    for w, (lat, lon, alt) in zip(loader.wpoints, wpl, strict=True):
+        assert abs(w.x - lat) <= 1e-7 and abs(w.y - lon) <= 1e-7 and w.z == alt
+
+
+def test_geojson_reprojects_onto_the_route(route_file, tmp_path):
+    assert main(["export", str(route_file), "--format", "geojson", "--origin", ORIGIN,
+                 "--out", "m.geojson", "--tolerance", "0.05"]) == 0
+    doc = json.loads((tmp_path / "m.geojson").read_text())
+    line = doc["features"][0]["geometry"]
+    assert line["type"] == "LineString"
+    lonlat = np.array(line["coordinates"])[:, :2]
+    xy = FRAME.to_xy(lonlat)
+    segs = _segs(route_file)
+    dense = bezier.evaluate(segs, np.linspace(0, 1, 400)).reshape(-1, 2)
+    assert _dist_to_polyline(dense, xy).max() <= 0.05 + 1e-6
+
+
+def test_csv_export(route_file, tmp_path):
+    assert main(["export", str(route_file), "--format", "csv", "--origin", ORIGIN,
+                 "--out", "m.csv"]) == 0
+    rows = (tmp_path / "m.csv").read_text().splitlines()
+    assert rows[0] == "seq,x,y,lat,lon,alt" and len(rows) == len(waypoints(_segs(route_file))) + 1
+
+
+def test_export_needs_an_origin(route_file, capsys):
+    assert main(["export", str(route_file)]) == 2
+    assert "origin" in capsys.readouterr().err
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_mavlink_upload_to_a_loopback_vehicle():
+    from pymavlink import mavutil
+
+    port = _free_port()
+    vehicle = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=1,
+                                         source_component=1)
+    points = [(47.3769 + 1e-4 * i, 8.5417 + 2e-4 * i) for i in range(5)]
+    got: dict[int, tuple[float, float]] = {}
+
+    def fly() -> None:
+        msg = vehicle.recv_match(type="MISSION_COUNT", blocking=True, timeout=5)
+        assert msg is not None
+        for seq in range(msg.count):
+            vehicle.mav.mission_request_int_send(255, 190, seq)
+            item = vehicle.recv_match(type="MISSION_ITEM_INT", blocking=True, timeout=5)
+            assert item is not None and item.seq == seq
+            got[seq] = (item.x / 1e7, item.y / 1e7)
+        vehicle.mav.mission_ack_send(255, 190, 0)
+
+    t = threading.Thread(target=fly, daemon=True)
+    t.start()
+    n = upload_mission(points, f"udpout:127.0.0.1:{port}", alt=25.0, timeout_s=8)
+    t.join(timeout=8)
+    vehicle.close()
+    assert n == 5 and len(got) == 5
+    for seq, (lat, lon) in got.items():
+        assert abs(lat - points[seq][0]) < 1e-7 and abs(lon - points[seq][1]) < 1e-7
+
+
+# ------------------------------------------------------------------ import
+
+def _square(cx, cy, half):
+    return [[cx - half, cy - half], [cx + half, cy - half], [cx + half, cy + half],
+            [cx - half, cy + half], [cx - half, cy - half]]
+
+
+def test_geojson_import_and_plan(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    lat0, lon0 = 47.3769, 8.5417
+
+    def ll(ring):  # footprints drawn in metres, written in lon/lat
+        return FRAME.to_lonlat(np.array(ring, dtype=float)).tolist()
+
+    b1 = [ll(_square(40, 40, 8))]
+    b2 = [[ll(_square(70, 20, 5))],
+          [ll([[60, 60], [80, 60], [80, 70], [70, 70], [70, 80], [60, 80], [60, 60]])]]
+    doc = {"type": "FeatureCollection", "features": [
+        {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": b1}},
+        {"type": "Feature", "geometry": {"type": "MultiPolygon", "coordinates": b2}},
+        {"type": "Feature", "geometry": {"type": "Point", "coordinates": [lon0, lat0]}}]}
+    (tmp_path / "b.geojson").write_text(json.dumps(doc))
+    assert main(["import", "b.geojson", "--origin", ORIGIN, "--start", "5,5", "--goal",
+                 "95,95", "--out", "s.json"]) == 0
+    data = json.loads((tmp_path / "s.json").read_text())
+    assert len(data["obstacles"]) == 3 and data["geo"]["origin"] == [lat0, lon0]
+    # the first footprint lands where it was drawn (lon/lat and back)
+    pts = np.array(data["obstacles"][0]["points"])
+    np.testing.assert_allclose(pts, np.array(_square(40, 40, 8))[:-1], atol=1e-3)
+    assert main(["plan", "s.json", "--no-plot"]) == 0
+
+
+def test_geojson_bad_input(tmp_path):
+    (tmp_path / "x.geojson").write_text("{nope")
+    with pytest.raises(ScenarioError, match="not valid JSON"):
+        import_map(tmp_path / "x.geojson", origin=(47, 8), start=(0, 0), goal=(1, 1))
+    (tmp_path / "y.geojson").write_text(json.dumps({"type": "Topology"}))
+    with pytest.raises(ScenarioError, match="not GeoJSON"):
+        import_map(tmp_path / "y.geojson", origin=(47, 8), start=(0, 0), goal=(1, 1))
+    two = {"type": "Polygon", "coordinates": [[[8.0, 47.0], [8.001, 47.0], [8.0, 47.0]]]}
+    (tmp_path / "z.geojson").write_text(json.dumps(two))
+    with pytest.raises(ScenarioError, match="at least 3") as err:
+        import_map(tmp_path / "z.geojson", origin=(47, 8), start=(0, 0), goal=(1, 1))
+    assert "coordinates" in err.value.field
+
+
+def _grid():
+    occ = np.zeros((40, 60), dtype=bool)
+    occ[5:15, 10:20] = True
+    occ[25:35, 30:50] = True
+    occ[10:30, 45:48] = True
+    return occ
+
+
+def test_ros_map_import_and_plan(tmp_path, monkeypatch):
+    from PIL import Image
+
+    monkeypatch.chdir(tmp_path)
+    occ = _grid()
+    img = np.where(occ, 0, 254).astype(np.uint8)
+    Image.fromarray(img).save(tmp_path / "m.pgm")
+    (tmp_path / "m.yaml").write_text("image: m.pgm\nresolution: 0.5\norigin: [-5.0, 2.0, 0.0]\n"
+                                     "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    assert main(["import", "m.yaml", "--start=-3,4", "--goal", "24,20", "--out",
+                 "s.json"]) == 0
+    data = json.loads((tmp_path / "s.json").read_text())
+    assert data["bounds"] == {"min": [-5.0, 2.0], "max": [25.0, 22.0]}
+    area = sum((o["max"][0] - o["min"][0]) * (o["max"][1] - o["min"][1])
+               for o in data["obstacles"])
+    assert area == pytest.approx(occ.sum() * 0.25)
+    # the cell at image row 5, column 10 (top-left of the first block) is occupied in metres
+    scene = scenario_from_dict(data)
+    x, y = -5 + 10.25 * 0.5, 2 + (40 - 5 - 0.5) * 0.5
+    assert any(o.min[0] <= x <= o.max[0] and o.min[1] <= y <= o.max[1] for o in scene.obstacles)
+    assert main(["plan", "s.json", "--no-plot"]) == 0
+
+
+def test_ros_map_bad_input(tmp_path):
+    from PIL import Image
+
+    Image.fromarray(np.full((10, 12), 254, np.uint8)).save(tmp_path / "m.pgm")
+    (tmp_path / "m.yaml").write_text("image: m.pgm\nresolution: 1\norigin: [0, 0, 0]\n"
+                                     "width: 20\nheight: 10\n")
+    with pytest.raises(ScenarioError, match="12 x 10") as err:
+        import_map(tmp_path / "m.yaml", start=(1, 1), goal=(5, 5))
+    assert err.value.field == "width"
+    raw = (tmp_path / "m.pgm").read_bytes()
+    (tmp_path / "t.pgm").write_bytes(raw[: len(raw) // 2])  # truncated data
+    (tmp_path / "t.yaml").write_text("image: t.pgm\nresolution: 1\norigin: [0, 0, 0]\n")
+    with pytest.raises(ScenarioError, match="cannot read the image"):
+        import_map(tmp_path / "t.yaml", start=(1, 1), goal=(5, 5))
+    (tmp_path / "n.yaml").write_text("resolution: 1\norigin: [0, 0, 0]\n")
+    with pytest.raises(ScenarioError, match="missing") as err:
+        import_map(tmp_path / "n.yaml", start=(1, 1), goal=(5, 5))
+    assert err.value.field == "image"
+
+
+def test_movingai_import_and_plan(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    occ = _grid()
+    rows = ["".join("@" if c else "." for c in r) for r in occ]
+    (tmp_path / "c.map").write_text("type octile\nheight 40\nwidth 60\nmap\n"
+                                    + "\n".join(rows) + "\n")
+    assert main(["import", "c.map", "--cell", "2", "--start", "2,2", "--goal", "110,70",
+                 "--out", "s.json"]) == 0
+    data = json.loads((tmp_path / "s.json").read_text())
+    assert data["bounds"]["max"] == [120.0, 80.0]
+    assert main(["plan", "s.json", "--no-plot"]) == 0
+    (tmp_path / "bad.map").write_text("type grid\nheight 1\nwidth 1\nmap\n.\n")
+    with pytest.raises(ScenarioError, match="octile"):
+        import_map(tmp_path / "bad.map", start=(0, 0), goal=(1, 1))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.lists(st.booleans(), min_size=7, max_size=7), min_size=1, max_size=9))
+def test_grid_rectangles_cover_exactly(cells):
+    occ = np.array(cells, dtype=bool)
+    cover = np.zeros(occ.shape, dtype=int)
+    for r0, c0, r1, c1 in grid_rectangles(occ):
+        cover[r0 : r1 + 1, c0 : c1 + 1] += 1
+    np.testing.assert_array_equal(cover, occ.astype(int))  # exact, no overlaps
