@@ -1,6 +1,8 @@
 """The ``flypath`` command line: thin; parses, calls the library, prints.
 
-Exit status: 0 route found, 1 no route within the budget, 2 bad input.
+Exit status: 0 success (a route found, a flight that reached the goal, a simulation flown, a file
+written), 1 no route within the budget / a flight that did not reach the goal / a simulated
+flight that lost control or touched an obstacle, 2 bad input (one line naming it).
 """
 
 from __future__ import annotations
@@ -204,6 +206,38 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("--sides", type=_positive_int, default=64,
                     help="sides of the polygons inscribed in circles (default 64)")
     sub.add_parser("scenes", help="list the bundled scenes")
+    si = sub.add_parser(
+        "simulate",
+        help="fly a route in RotorPy (rigid-body quadrotor, SE3 controller) and measure it",
+        description="Flight check: the route and its speed profile fly at a fixed altitude in "
+                    "RotorPy (needs the 'sim' extra) with its SE3 controller and the PX4 SIH "
+                    "quadrotor parameters; reports cross-track error, clearance, tilt and rotor "
+                    "saturation. A rigid-body simulation, not PX4 SITL (docs/simulate.md).",
+    )
+    si.add_argument("route", help="route file written by 'flypath plan --out'")
+    si.add_argument("--scenario", default=None,
+                    help="scenario JSON file or bundled scene (default: the route's 'scenario')")
+    si.add_argument("--v-max", type=_finite("v-max", 0.0), default=5.0,
+                    help="cruise ceiling (m/s, default 5)")
+    si.add_argument("--a-lat-max", type=_finite("a-lat-max", 0.0), default=5.0,
+                    help="lateral acceleration limit (m/s^2, default 5)")
+    si.add_argument("--a-long-max", type=_finite("a-long-max", 0.0), default=2.0,
+                    help="longitudinal acceleration limit (m/s^2, default 2)")
+    si.add_argument("--profile", choices=("limits", "constant"), default="limits",
+                    help="limits: the speed profile (stops at polyline corners); constant: "
+                         "v-max through corners and turns (default limits)")
+    si.add_argument("--altitude", type=_finite("altitude"), default=30.0,
+                    help="flight altitude (m, default 30)")
+    si.add_argument("--tilt-max", type=_finite("tilt-max", 0.0), default=None,
+                    help="clip the controller's desired force to this tilt (deg), as PX4's "
+                         "position controller does (default: SE3 as it is)")
+    si.add_argument("--vehicle", default="px4_sihsim_quadx",
+                    help="RotorPy parameter set (default px4_sihsim_quadx)")
+    si.add_argument("--rate", type=_finite("rate", 0.0), default=100.0,
+                    help="simulator and controller rate (Hz, default 100)")
+    si.add_argument("--out", default="sim.json", help="results (default sim.json)")
+    si.add_argument("--plot", default="sim.png", help="figure (default sim.png)")
+    si.add_argument("--no-plot", action="store_true", help="do not write a figure")
     _add_bench_parser(sub)
     return parser
 
@@ -269,6 +303,63 @@ def _cmd_import(args: argparse.Namespace) -> int:
     print(f"wrote {args.out}: {scene.name}, {len(scene.obstacles)} obstacles, bounds "
           f"{list(scene.lo)}-{list(scene.hi)}")
     return EXIT_OK
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    import json
+
+    from flypath.errors import ScenarioError
+    from flypath.path import read_path
+    from flypath.sim import require_rotorpy, sim_figure, simulate_route
+    from flypath.trajectory import SpeedLimits
+
+    require_rotorpy()  # one line naming `pip install 'flypath[sim]'`, exit 2
+    pf = read_path(args.route)
+    if pf.segments.shape[0] == 0:
+        raise OptionError("route", args.route, "holds no route (success is false)")
+    name = args.scenario or str(pf.record["scenario"])
+    try:
+        scenario = load_scenario(name)
+    except ScenarioError:
+        if args.scenario is not None:
+            raise
+        raise OptionError("scenario", name, "the route's scenario is neither a bundled scene "
+                          "nor a file: pass --scenario FILE") from None
+    limits = SpeedLimits(v_max=args.v_max, a_lat_max=args.a_lat_max, a_long_max=args.a_long_max)
+    world = scenario.world(0.0)  # clearance to the real obstacles, not the inflated ones
+    res = simulate_route(pf.segments, world, limits=limits, altitude=args.altitude,
+                         profile=args.profile, vehicle=args.vehicle, rate_hz=args.rate,
+                         tilt_max_deg=args.tilt_max)
+    record = {"route": args.route, "scenario": scenario.name,
+              "planner": pf.record.get("planner"), "seed": pf.record.get("seed"),
+              **res.to_dict()}
+    with open(args.out, "w", encoding="utf-8") as fh:
+        json.dump(record, fh, indent=1, allow_nan=False)
+    wrote = [args.out]
+    if not args.no_plot and args.plot:
+        sim_figure(scenario, pf.segments, res).savefig(args.plot, dpi=110)
+        wrote.append(args.plot)
+    clr = (f"min clearance {res.min_clearance_m:.2f} m (route {res.route_clearance_m:.2f} m)"
+           if math.isfinite(res.min_clearance_m) else "no obstacles")
+    outcome = "flight completed" if res.completed else \
+        f"LOST CONTROL ({res.status} at {res.time[-1]:.1f} s)"
+    if res.collides:
+        outcome += ", flown track ENTERS AN OBSTACLE"
+    control = "SE3 control" + ("" if args.tilt_max is None
+                               else f" (force clipped to {args.tilt_max:g} deg tilt)")
+    seen = [c for c in res.corners if math.isfinite(c["overshoot_m"])]
+    worst = max(seen, key=lambda c: c["overshoot_m"]) if seen else None
+    corners = "" if worst is None else (
+        f"; {len(res.corners)} polyline corners, largest overshoot {worst['overshoot_m']:.2f} m "
+        f"at a {abs(worst['turn_deg']):.0f} deg turn")
+    print(f"simulated: {scenario.name}, {pf.record.get('planner')} route, RotorPy "
+          f"{args.vehicle} with {control}, {args.profile} profile v_max {args.v_max:g} m/s at "
+          f"{args.altitude:g} m: {outcome}; cross-track max {res.cross_track_max_m:.3f} m, "
+          f"mean {res.cross_track_mean_m:.3f} m; {clr}; max tilt {res.tilt_max_deg:.1f} deg; "
+          f"rotors at a limit {100 * res.saturation_share:.1f} % of the time (largest command "
+          f"{res.cmd_max_ratio:.2f} x max){corners}; flight time {res.flight_time_s:.1f} s; "
+          f"wrote {', '.join(wrote)}")
+    return EXIT_OK if res.completed and not res.collides else EXIT_NO_PATH
 
 
 def _flyability_text(extra: dict[str, Any] | None) -> str:
@@ -594,6 +685,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_shortest(args)
         if args.command == "fly":
             return _cmd_fly(args)
+        if args.command == "simulate":
+            return _cmd_simulate(args)
         if args.command in ("export", "upload"):
             return _cmd_export(args)
         if args.command == "import":

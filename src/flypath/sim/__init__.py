@@ -1,0 +1,38 @@
+"""Flight check in a multirotor simulator (RotorPy, optional extra ``sim``).
+
+:mod:`flypath.sim.reference` turns a route and a speed profile into position and its first four
+time derivatives (pure numpy); :mod:`flypath.sim.rotorpy_check` flies it in RotorPy with its SE3
+controller. RotorPy is imported only when a flight is simulated.
+"""
+
+from flypath.sim.reference import (
+    ArcLengthCurve,
+    FlightReference,
+    TimeLaw,
+    flight_reference,
+)
+from flypath.sim.rotorpy_check import (
+    VEHICLE,
+    SimResult,
+    SimulatorMissing,
+    cross_track,
+    require_rotorpy,
+    sim_figure,
+    simulate_route,
+    vehicle_params,
+)
+
+__all__ = [
+    "VEHICLE",
+    "ArcLengthCurve",
+    "FlightReference",
+    "SimResult",
+    "SimulatorMissing",
+    "TimeLaw",
+    "cross_track",
+    "flight_reference",
+    "require_rotorpy",
+    "sim_figure",
+    "simulate_route",
+    "vehicle_params",
+]

@@ -1,0 +1,391 @@
+"""Fly a route in RotorPy: rigid-body multirotor dynamics with its geometric (SE3) controller.
+
+This is **not** PX4 SITL: no autopilot firmware, estimator or mixer runs. RotorPy integrates the
+rigid-body dynamics of a quadrotor (rotor thrust and drag moments, first-order motor lag, rotor
+speed limits, parasitic drag) and its ``SE3Control`` (Lee, Leok & McClamroch 2010) computes rotor
+speed commands from the true state and the reference of :mod:`flypath.sim.reference`. The
+vehicle is RotorPy's ``px4_sihsim_quadx`` parameter set (it copies PX4's SIH quadrotor: 1 kg,
+arm 0.17 m, 5 N per rotor at 1000 rad/s, motor time constant 0.05 s). Sensors are not simulated
+(the controller sees the true state), there is no wind. Optionally (``tilt_max_deg``) the
+controller's desired force is clipped to a tilt and thrust limit, as a PX4-style position
+controller would; by default RotorPy's SE3 controller runs as it is.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import pkgutil
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from flypath.checking.checks import clearance
+from flypath.errors import FlypathError, OptionError
+from flypath.sim.reference import FlightReference, Profile, flight_reference
+from flypath.trajectory import SpeedLimits
+from flypath.world.obstacles import World
+from flypath.world.scenario import Scenario
+
+__all__ = ["VEHICLE", "SimResult", "SimulatorMissing", "cross_track", "require_rotorpy",
+           "sim_figure", "simulate_route", "vehicle_params"]
+
+Float = NDArray[np.float64]
+VEHICLE = "px4_sihsim_quadx"
+"""Default vehicle: ``rotorpy.vehicles.px4_sihsim_quadx_params`` (PX4 SIH quadrotor)."""
+INSTALL_HINT = "pip install 'flypath[sim]'"
+
+
+class SimulatorMissing(FlypathError, ImportError):
+    """RotorPy (the optional ``sim`` extra) is not installed."""
+
+
+def require_rotorpy() -> None:
+    """Raise :class:`SimulatorMissing` (one line, with the install command) without RotorPy."""
+    try:
+        importlib.import_module("rotorpy.simulate")
+    except ImportError:
+        raise SimulatorMissing(f"the flight check needs RotorPy, which is not installed: "
+                               f"{INSTALL_HINT}") from None
+
+
+def vehicle_params(name: str = VEHICLE) -> dict[str, Any]:
+    """RotorPy's ``quad_params`` of the vehicle ``name`` (a ``rotorpy.vehicles.<name>_params``
+    module: ``px4_sihsim_quadx``, ``hummingbird``, ``crazyflie``, ...)."""
+    require_rotorpy()
+    import rotorpy.vehicles as vehicles
+
+    have = sorted(m.name[:-7] for m in pkgutil.iter_modules(vehicles.__path__)
+                  if m.name.endswith("_params"))
+    if name not in have:
+        raise OptionError("vehicle", name, f"no RotorPy parameter set of that name (have: {have})")
+    return dict(importlib.import_module(f"rotorpy.vehicles.{name}_params").quad_params)
+
+
+def cross_track(polyline: ArrayLike, points: ArrayLike, *, chunk: int = 512) -> Float:
+    """Distance (m) from each point ``(k, 2)`` to the polyline ``(n, 2)`` (nearest piece)."""
+    line = np.asarray(polyline, dtype=float)
+    pts = np.asarray(points, dtype=float)
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    ab2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
+    out = np.empty(pts.shape[0])
+    for lo in range(0, pts.shape[0], chunk):
+        p = pts[lo:lo + chunk, None, :]
+        w = np.clip(((p - a) * ab).sum(axis=-1) / ab2, 0.0, 1.0)
+        d = p - (a + w[..., None] * ab)
+        out[lo:lo + chunk] = np.sqrt((d * d).sum(axis=-1).min(axis=1))
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class SimResult:
+    """One simulated flight. Arrays are per simulator step ``(n,)`` / ``(n, 3)`` / ``(n, r)``.
+
+    Scalars: ``cross_track_max_m`` / ``cross_track_mean_m`` (horizontal distance of the flown
+    position to the route, over the whole flight), ``min_clearance_m`` (flown position to the
+    obstacles, ``inf`` without any), ``route_clearance_m`` (the route's own, for comparison),
+    ``tilt_max_deg`` (body z axis from vertical), ``saturation_share`` (share of steps with any
+    rotor command at or beyond a rotor speed limit), ``cmd_max_ratio`` (largest rotor speed
+    command / the maximum rotor speed), ``flight_time_s`` (duration of the reference),
+    ``altitude_error_max_m``, ``goal_error_m`` (horizontal distance to the goal at the end),
+    ``status`` (RotorPy's exit status; ``TIMEOUT`` is the normal end of a flight run for a
+    fixed time), ``worst_index`` (the step of the largest cross-track error), ``corners``
+    (per polyline corner: ``s_m``, ``turn_deg`` and ``overshoot_m``, the largest cross-track
+    error while the reference is nearer that corner than any other).
+    """
+
+    time: Float
+    position: Float
+    velocity: Float
+    reference: Float
+    cross_track: Float
+    clearance: Float
+    tilt_deg: Float
+    rotor_cmd: Float
+    cross_track_max_m: float
+    cross_track_mean_m: float
+    min_clearance_m: float
+    route_clearance_m: float
+    tilt_max_deg: float
+    saturation_share: float
+    cmd_max_ratio: float
+    flight_time_s: float
+    altitude_error_max_m: float
+    goal_error_m: float
+    status: str
+    worst_index: int
+    corners: list[dict[str, float]] = field(default_factory=list)
+    params: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def completed(self) -> bool:
+        """The simulator ran to the end (no loss of control)."""
+        return self.status == "TIMEOUT"
+
+    @property
+    def collides(self) -> bool:
+        return bool(self.min_clearance_m < 0.0)
+
+    def summary(self) -> dict[str, Any]:
+        """The scalar results (JSON-ready; ``inf`` clearance written as ``None``)."""
+        keys = ("cross_track_max_m", "cross_track_mean_m", "min_clearance_m",
+                "route_clearance_m", "tilt_max_deg", "saturation_share", "cmd_max_ratio",
+                "flight_time_s", "altitude_error_max_m", "goal_error_m")
+        out: dict[str, Any] = {k: (float(getattr(self, k)) if math.isfinite(getattr(self, k))
+                                   else None) for k in keys}
+        out["status"] = self.status
+        out["completed"] = self.completed
+        out["collides"] = self.collides
+        out["worst_point"] = self.position[self.worst_index, :2].tolist()
+        out["worst_time_s"] = float(self.time[self.worst_index])
+        out["end_time_s"] = float(self.time[-1])
+        out["corners"] = [{k: (v if math.isfinite(v) else None) for k, v in c.items()}
+                          for c in self.corners]
+        return out
+
+    def to_dict(self, track_hz: float = 10.0) -> dict[str, Any]:
+        """Summary, parameters and the flown track (``t, x, y, z, cross_track``) at ``track_hz``."""
+        dt = float(self.time[1] - self.time[0]) if self.time.size > 1 else 1.0
+        step = max(1, int(round(1.0 / (track_hz * dt))))
+        idx = np.unique(np.r_[np.arange(0, self.time.size, step), self.worst_index,
+                              self.time.size - 1])
+        track = np.column_stack([self.time[idx], self.position[idx], self.cross_track[idx]])
+        return {"result": self.summary(), "params": dict(self.params),
+                "track_columns": ["t", "x", "y", "z", "cross_track"],
+                "track": np.round(track, 5).tolist()}
+
+
+class _NoSensor:
+    """Stands in for RotorPy's IMU, motion capture and estimator: the controller gets the true
+    state, so nothing needs measuring."""
+
+    with_artifacts = False
+
+    def measurement(self, *args: Any, **kwargs: Any) -> dict[str, Any]:
+        return {}
+
+    def step(self, *args: Any, **kwargs: Any) -> dict[str, Any]:
+        return {}
+
+
+class _TiltLimited:
+    """RotorPy's SE3 controller with the desired force clipped as a position controller such as
+    PX4's does (``MPC_TILTMAX_AIR``): at most ``tilt_max_deg`` from vertical and at most
+    ``headroom`` of the vehicle's maximum thrust (the rest is left for the attitude moments).
+
+    SE3Control itself is unchanged: the reference acceleration it is handed is shifted so that
+    its desired force ``m (-kp e - kd e' + a_ref + g)`` comes out as the clipped force.
+    """
+
+    def __init__(self, inner: Any, params: dict[str, Any], tilt_max_deg: float,
+                 headroom: float = 0.9) -> None:
+        self.inner = inner
+        self.tan = math.tan(math.radians(tilt_max_deg))
+        self.thrust_max = headroom * params["num_rotors"] * params["k_eta"] \
+            * params["rotor_speed_max"] ** 2
+
+    def update(self, t: float, state: dict[str, Any], flat: dict[str, Any]) -> dict[str, Any]:
+        c = self.inner
+        force = c.mass * (-c.kp_pos * (state["x"] - flat["x"])
+                          - c.kd_pos * (state["v"] - flat["x_dot"])
+                          + flat["x_ddot"] + np.array([0.0, 0.0, c.g]))
+        fz = min(max(float(force[2]), 0.1 * c.mass * c.g), self.thrust_max)
+        room = min(fz * self.tan, math.sqrt(max(self.thrust_max**2 - fz * fz, 0.0)))
+        fxy = math.hypot(float(force[0]), float(force[1]))
+        scale = min(1.0, room / fxy) if fxy > 0 else 1.0
+        clipped = np.array([force[0] * scale, force[1] * scale, fz])
+        shifted = dict(flat)
+        shifted["x_ddot"] = np.asarray(flat["x_ddot"]) + (clipped - force) / c.mass
+        return dict(c.update(t, state, shifted))
+
+
+def _corner_overshoot(ref: FlightReference, time: Float, xte: Float) -> list[dict[str, float]]:
+    """For each polyline corner: its arc length, turn (deg) and the largest cross-track error
+    while the reference is between the midpoints of the legs before and after it."""
+    s_c, turn = ref.curve.corners()
+    if s_c.size == 0:
+        return []
+    s_ref = ref.law(time)[0]
+    edges = np.concatenate([[-np.inf], 0.5 * (s_c[1:] + s_c[:-1]), [np.inf]])
+    out = []
+    for k in range(s_c.size):
+        inside = (s_ref >= edges[k]) & (s_ref < edges[k + 1])
+        worst = float(xte[inside].max()) if inside.any() else math.nan
+        out.append({"s_m": float(s_c[k]), "turn_deg": float(np.degrees(turn[k])),
+                    "overshoot_m": worst})
+    return out
+
+
+def simulate_route(segments: ArrayLike, world: World | None = None, *,
+                   limits: SpeedLimits | None = None, altitude: float = 30.0,
+                   profile: Profile = "limits", vehicle: str = VEHICLE,
+                   rate_hz: float = 100.0, settle_s: float = 2.0, smoothing_s: float = 0.5,
+                   aero: bool = True, tilt_max_deg: float | None = None,
+                   reference: FlightReference | None = None) -> SimResult:
+    """Fly the route ``segments`` ``(m, 4, 2)`` at ``altitude`` in RotorPy and measure it.
+
+    Parameters
+    ----------
+    world
+        Obstacles for the clearance (not inflated: the real obstacles); ``None``: none.
+    limits
+        Speed profile limits (default :class:`~flypath.trajectory.SpeedLimits`).
+    profile
+        ``"limits"`` (the speed profile; stops at polyline corners) or ``"constant"``
+        (``v_max`` through corners and turns); see :func:`flypath.sim.flight_reference`.
+    vehicle
+        RotorPy parameter set (default ``px4_sihsim_quadx``).
+    rate_hz
+        Simulator and controller rate (default 100 Hz).
+    settle_s
+        Simulated time after the reference has come to rest at the goal.
+    smoothing_s
+        Half-width of the time-law smoothing kernel (s).
+    aero
+        RotorPy's parasitic drag on (the PX4 SIH parameters carry a drag coefficient).
+    tilt_max_deg
+        ``None`` (default): RotorPy's SE3 controller as it is. A number: the desired force is
+        first clipped to this tilt and to 90 % of the maximum thrust, as a PX4-style position
+        controller does (PX4's ``MPC_TILTMAX_AIR`` defaults to 45).
+    reference
+        A ready :class:`~flypath.sim.FlightReference` (then ``limits``, ``altitude``,
+        ``profile`` and ``smoothing_s`` are taken from it).
+    """
+    require_rotorpy()
+    if not (math.isfinite(rate_hz) and rate_hz > 0):
+        raise OptionError("rate_hz", rate_hz, "must be a finite number > 0 (Hz)")
+    if not (math.isfinite(settle_s) and settle_s >= 0):
+        raise OptionError("settle_s", settle_s, "must be a finite number >= 0 (s)")
+    if tilt_max_deg is not None and not (math.isfinite(tilt_max_deg)
+                                         and 0 < tilt_max_deg < 90):
+        raise OptionError("tilt_max_deg", tilt_max_deg, "must lie in (0, 90) degrees")
+    from rotorpy.controllers.quadrotor_control import SE3Control
+    from rotorpy.simulate import simulate
+    from rotorpy.vehicles.multirotor import Multirotor
+    from rotorpy.wind.default_winds import NoWind
+    from rotorpy.world import World as RotorpyWorld
+
+    ref = reference or flight_reference(segments, limits, altitude=altitude, profile=profile,
+                                        smoothing_s=smoothing_s)
+    params = vehicle_params(vehicle)
+    x0 = ref.update(0.0)["x"]
+    hover = math.sqrt(params["mass"] * 9.81 / (params["num_rotors"] * params["k_eta"]))
+    state0 = {"x": np.array(x0, dtype=float), "v": np.zeros(3), "q": np.array([0, 0, 0, 1.0]),
+              "w": np.zeros(3), "wind": np.zeros(3),
+              "rotor_speeds": np.full(params["num_rotors"], hover)}
+    quad = Multirotor(params, initial_state=state0, control_abstraction="cmd_motor_speeds",
+                      aero=aero)
+    controller: Any = SE3Control(params)
+    if tilt_max_deg is not None:
+        controller = _TiltLimited(controller, params, tilt_max_deg)
+    pts = ref.curve.sample(0.05)
+    lo, hi = pts.min(axis=0) - 1000.0, pts.max(axis=0) + 1000.0
+    # empty world (flypath measures the clearance itself): bounds only, no blocks
+    rworld = RotorpyWorld.empty((lo[0], hi[0], lo[1], hi[1], ref.altitude - 1000.0,
+                                 ref.altitude + 1000.0))
+    none = _NoSensor()
+    t_final = ref.duration + settle_s
+    time, state, control, flat, *_rest, exit_status, _camera = simulate(
+        rworld, state0, quad, controller, ref, NoWind(), none, none, none, t_final,
+        1.0 / rate_hz, 0.25, False, terminate=False)
+
+    pos = np.asarray(state["x"], dtype=float)
+    q = np.asarray(state["q"], dtype=float)
+    r22 = 1.0 - 2.0 * (q[:, 0] ** 2 + q[:, 1] ** 2)
+    tilt = np.degrees(np.arccos(np.clip(r22, -1.0, 1.0)))
+    cmd = np.asarray(control["cmd_motor_speeds"], dtype=float)
+    w_max, w_min = float(params["rotor_speed_max"]), float(params["rotor_speed_min"])
+    at_limit = ((cmd >= w_max) | (cmd <= w_min)).any(axis=1)
+    xte = cross_track(pts, pos[:, :2])
+    if world is not None:
+        clr = clearance(world, pos[:, :2])
+        route_clr = float(clearance(world, pts).min())
+    else:
+        clr = np.full(pos.shape[0], np.inf)
+        route_clr = math.inf
+    worst = int(np.argmax(xte))
+    goal = pts[-1]
+    times = np.asarray(time, dtype=float)
+    return SimResult(
+        time=times, position=pos,
+        velocity=np.asarray(state["v"], dtype=float),
+        reference=np.asarray(flat["x"], dtype=float), cross_track=xte, clearance=clr,
+        tilt_deg=tilt, rotor_cmd=cmd,
+        cross_track_max_m=float(xte.max()), cross_track_mean_m=float(xte.mean()),
+        min_clearance_m=float(clr.min()), route_clearance_m=route_clr,
+        tilt_max_deg=float(tilt.max()), saturation_share=float(at_limit.mean()),
+        cmd_max_ratio=float(cmd.max() / w_max), flight_time_s=float(ref.duration),
+        altitude_error_max_m=float(np.abs(pos[:, 2] - ref.altitude).max()),
+        goal_error_m=float(np.hypot(*(pos[-1, :2] - goal))),
+        status=getattr(exit_status, "name", str(exit_status)), worst_index=worst,
+        corners=_corner_overshoot(ref, times, xte),
+        params={"vehicle": vehicle, "mass_kg": float(params["mass"]),
+                "thrust_to_weight": float(params["num_rotors"] * params["k_eta"]
+                                          * params["rotor_speed_max"] ** 2
+                                          / (params["mass"] * 9.81)),
+                "controller": "rotorpy SE3Control" + ("" if tilt_max_deg is None
+                                                      else f", force clipped to "
+                                                           f"{tilt_max_deg:g} deg tilt"),
+                "profile": ref.profile,
+                "v_max": ref.limits.v_max, "a_lat_max": ref.limits.a_lat_max,
+                "a_long_max": ref.limits.a_long_max, "altitude_m": ref.altitude,
+                "rate_hz": rate_hz, "settle_s": settle_s,
+                "smoothing_s": ref.law.smoothing_s, "aero": aero, "yaw": 0.0,
+                "tilt_max_deg": tilt_max_deg,
+                "route_length_m": ref.curve.length},
+    )
+
+
+def sim_figure(scenario: Scenario | None, segments: ArrayLike, result: SimResult, *,
+               world: World | None = None, zoom_m: float | None = None) -> Any:
+    """The flown track over the route on the map; an enlarged view around the largest
+    cross-track error; cross-track error and tilt over time."""
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
+
+    from flypath.plotting import plot_path, plot_world
+
+    segs = np.asarray(segments, dtype=float)
+    fig = Figure(figsize=(12, 8.5), layout="constrained")
+    gs = fig.add_gridspec(2, 2, width_ratios=[1.6, 1], height_ratios=[2.6, 1])
+    worst = result.position[result.worst_index, :2]
+    half = zoom_m if zoom_m is not None else \
+        min(15.0, max(1.0, 5.0 * result.cross_track_max_m))
+    axes = [fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[0, 1])]
+    for k, ax in enumerate(axes):
+        if scenario is not None:
+            plot_world(scenario, ax, world=world)
+        plot_path(segs, ax, samples=200 if k else 60, linewidth=2.0 if k == 0 else 3.0,
+                  label="route")
+        ax.plot(result.position[:, 0], result.position[:, 1], color="tab:blue",
+                linewidth=1.0 if k == 0 else 1.5, label="flown (RotorPy)")
+        ax.plot(*worst, "x", color="tab:red", markersize=9,
+                label=f"largest cross-track error {result.cross_track_max_m:.3f} m")
+        ax.set_aspect("equal")
+    main, zoom = axes
+    main.add_patch(Rectangle((float(worst[0] - half), float(worst[1] - half)), 2 * half,
+                             2 * half, fill=False, edgecolor="tab:red", linewidth=0.8))
+    main.legend(loc="upper left", fontsize=8)
+    p = result.params
+    main.set_title(f"RotorPy {p.get('vehicle', '')}, SE3 controller, "
+                   f"{p.get('profile', '')} profile, v_max {p.get('v_max', float('nan')):g} m/s")
+    zoom.set_xlim(worst[0] - half, worst[0] + half)
+    zoom.set_ylim(worst[1] - half, worst[1] + half)
+    zoom.set_title(f"enlarged: ±{half:.2f} m around the largest cross-track error")
+    ax3 = fig.add_subplot(gs[1, :])
+    ax3.plot(result.time, 100.0 * result.cross_track, color="tab:blue")
+    ax3.set_xlabel("time (s)")
+    ax3.set_ylabel("cross-track error (cm)", color="tab:blue")
+    tw = ax3.twinx()
+    tw.plot(result.time, result.tilt_deg, color="tab:gray", linewidth=0.8)
+    tw.set_ylabel("tilt (deg)", color="tab:gray")
+    clr = "none" if not math.isfinite(result.min_clearance_m) else \
+        f"{result.min_clearance_m:.2f} m"
+    ax3.set_title(f"cross-track max {result.cross_track_max_m:.3f} m, mean "
+                  f"{result.cross_track_mean_m:.3f} m; min clearance {clr}; max tilt "
+                  f"{result.tilt_max_deg:.1f} deg; rotor limit {100 * result.saturation_share:.1f}"
+                  f" % of the time")
+    return fig
