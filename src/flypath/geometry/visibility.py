@@ -198,8 +198,9 @@ def visibility_graph(start: ArrayLike, goal: ArrayLike, polys: list[Float], lo: 
     verts = [np.asarray(start, float)[None], np.asarray(goal, float)[None]] + list(polys)
     owner = np.concatenate([[-1, -1]] + [np.full(p.shape[0], i) for i, p in enumerate(polys)])
     nodes = np.ascontiguousarray(np.vstack(verts))
-    lo_a = np.asarray(lo, float)
-    hi_a = np.asarray(hi, float)
+    # fresh writable copies: numba compiles a read-only array (World's bounds are) as another type
+    lo_a = np.array(lo, dtype=float)
+    hi_a = np.array(hi, dtype=float)
     keep = _free_nodes(nodes, packed, counts, lo_a, hi_a)
     keep[:2] = True
     nodes = np.ascontiguousarray(nodes[keep])
