@@ -51,6 +51,8 @@ __all__ = [
     "check_probability",
     "check_count",
     "check_choice",
+    "route_edges",
+    "grow_arrays",
 ]
 
 DEFAULT_KAPPA_MAX = 0.5
@@ -376,3 +378,25 @@ def check_count(name: str, value: object, minimum: int) -> None:
 def check_choice(name: str, value: object, choices: tuple[str, ...]) -> None:
     if value not in choices:
         raise OptionError(name, value, "must be " + " or ".join(repr(c) for c in choices))
+
+
+def route_edges(parents: NDArray[np.int64], edges: NDArray[np.float64], node: int
+                ) -> NDArray[np.float64]:
+    """The tree's edges from the root to ``node``, in order, as ``(m, 4, 2)``."""
+    chain = []
+    while parents[node] >= 0:
+        chain.append(node)
+        node = int(parents[node])
+    return edges[np.array(chain[::-1], dtype=np.int64)].copy()
+
+
+def grow_arrays(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Node arrays with twice the capacity: int arrays padded with -1 (no parent), edge arrays
+    ``(n, 4, 2)`` with NaN, others with 0."""
+    out = []
+    for a in arrays:
+        fill = -1 if a.dtype == np.int64 else (np.nan if a.ndim == 3 else 0.0)
+        b = np.full((a.shape[0] * 2, *a.shape[1:]), fill, dtype=a.dtype)
+        b[: a.shape[0]] = a
+        out.append(b)
+    return tuple(out)

@@ -56,10 +56,12 @@ from flypath.planners.base import (
     check_probability,
     empty_result,
     endpoint_status,
+    grow_arrays,
     no_route_message,
     normalize_rng,
     refuse_start_curvature,
     register_planner,
+    route_edges,
 )
 
 __all__ = ["BezierRRTOptions", "BezierRRT"]
@@ -278,7 +280,7 @@ class BezierRRT:
                 continue
             # accept x_new
             if n >= xs.shape[0]:
-                xs, ys, parents, edges = _grow(xs, ys, parents, edges)
+                xs, ys, parents, edges = grow_arrays(xs, ys, parents, edges)
             xs[n] = nx
             ys[n] = ny
             parents[n] = j
@@ -310,7 +312,7 @@ class BezierRRT:
                     bez_ns += perf() - t3
                     continue
                 if n >= xs.shape[0]:
-                    xs, ys, parents, edges = _grow(xs, ys, parents, edges)
+                    xs, ys, parents, edges = grow_arrays(xs, ys, parents, edges)
                 xs[n] = gx
                 ys[n] = gy
                 parents[n] = new
@@ -320,7 +322,7 @@ class BezierRRT:
                 reached = n
                 n += 1
             bez_ns += perf() - t3
-            route = _extract(parents, edges, reached)
+            route = route_edges(parents, edges, reached)
             length = float(bezier.arc_length(route).sum())
             if best is None or length < best[0]:
                 best = (length, route)
@@ -354,25 +356,3 @@ class BezierRRT:
             options=option_record,
             message=message,
         )
-
-
-def _grow(
-    xs: np.ndarray, ys: np.ndarray, parents: np.ndarray, edges: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    cap = xs.shape[0] * 2
-    nxs = np.empty(cap)
-    nys = np.empty(cap)
-    npar = np.full(cap, -1, dtype=np.int64)
-    ned = np.full((cap, 4, 2), np.nan)
-    m = xs.shape[0]
-    nxs[:m], nys[:m], npar[:m], ned[:m] = xs, ys, parents, edges
-    return nxs, nys, npar, ned
-
-
-def _extract(parents: np.ndarray, edges: np.ndarray, node: int) -> np.ndarray:
-    """Edges from the root to ``node``, in order, as ``(m, 4, 2)``."""
-    chain = []
-    while parents[node] >= 0:
-        chain.append(node)
-        node = int(parents[node])
-    return edges[np.array(chain[::-1], dtype=np.int64)].copy()

@@ -69,9 +69,11 @@ from flypath.planners.base import (
     check_probability,
     empty_result,
     endpoint_status,
+    grow_arrays,
     no_route_message,
     normalize_rng,
     register_planner,
+    route_edges,
 )
 
 __all__ = ["G2BezierRRTOptions", "G2BezierRRT"]
@@ -414,7 +416,7 @@ class G2BezierRRT:
         def add(j: int, seg: np.ndarray) -> int:
             nonlocal n, xs, ys, ux, uy, parents, edges
             if n >= xs.shape[0]:
-                xs, ys, ux, uy, parents, edges = _grow(xs, ys, ux, uy, parents, edges)
+                xs, ys, ux, uy, parents, edges = grow_arrays(xs, ys, ux, uy, parents, edges)
             xs[n] = seg[3, 0]
             ys[n] = seg[3, 1]
             dx = seg[3, 0] - seg[2, 0]
@@ -526,7 +528,7 @@ class G2BezierRRT:
         status = PlanStatus.NO_PATH
         if best is not None:
             t4 = perf()
-            tree_route = _extract(parents, edges, best[1])
+            tree_route = route_edges(parents, edges, best[1])
             segments = tree_route
             stats["tree_route_length_m"] = best[0]
             if opts.shortcut:
@@ -610,23 +612,4 @@ def _route_from_edges(edges: np.ndarray, root_has_heading: bool) -> _Route:
 
 
 def _route_length(parents: np.ndarray, edges: np.ndarray, node: int) -> float:
-    return float(bezier.arc_length(_extract(parents, edges, node)).sum())
-
-
-def _extract(parents: np.ndarray, edges: np.ndarray, node: int) -> np.ndarray:
-    chain = []
-    while parents[node] >= 0:
-        chain.append(node)
-        node = int(parents[node])
-    return edges[np.array(chain[::-1], dtype=np.int64)].copy()
-
-
-def _grow(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
-    out = []
-    for a in arrays:
-        shape = (a.shape[0] * 2,) + a.shape[1:]
-        fill = -1 if a.dtype == np.int64 else (np.nan if a.ndim == 3 else 0.0)
-        b = np.full(shape, fill, dtype=a.dtype)
-        b[: a.shape[0]] = a
-        out.append(b)
-    return tuple(out)
+    return float(bezier.arc_length(route_edges(parents, edges, node)).sum())
