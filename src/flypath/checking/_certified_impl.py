@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from flypath.checking._grid import subset as _subset
+
 OK, OUT_OF_MAP, COLLISION, CURVATURE = 0, 1, 2, 3
 KAPPA_RTOL = 1e-3
 MAX_DEPTH = 30
@@ -288,8 +290,15 @@ def _curvature_certified(ctrl, kappa_max):  # type: ignore[no-untyped-def]
     return OK
 
 
-def certified_check(ctrl, bounds, rects, circles, kappa_max, tol2):  # type: ignore[no-untyped-def]
-    code = _collision_certified(ctrl, bounds, rects, circles, tol2)
+def certified_check(ctrl, bounds, rects, circles, geo, gidx, kappa_max, tol2):  # type: ignore[no-untyped-def]
+    # only the obstacles that may meet the control points' box (the curve and every piece of
+    # its subdivision lie in it): the same answer as over all obstacles
+    x0 = min(ctrl[0, 0], ctrl[1, 0], ctrl[2, 0], ctrl[3, 0])
+    x1 = max(ctrl[0, 0], ctrl[1, 0], ctrl[2, 0], ctrl[3, 0])
+    y0 = min(ctrl[0, 1], ctrl[1, 1], ctrl[2, 1], ctrl[3, 1])
+    y1 = max(ctrl[0, 1], ctrl[1, 1], ctrl[2, 1], ctrl[3, 1])
+    sub_r, sub_c = _subset(geo, gidx, rects, circles, x0, y0, x1, y1)
+    code = _collision_certified(ctrl, bounds, sub_r, sub_c, tol2)
     if code != OK:
         return code
     return _curvature_certified(ctrl, kappa_max)

@@ -3,7 +3,7 @@
 Both backends implement the same function with the same floating-point tests, so they give the
 same answers; the numpy one is the reference and the fallback.
 
-``check_segment(ctrl, basis, bounds, rects, circles, kappa_max2) -> int``
+``check_segment(ctrl, basis, bounds, rects, circles, geo, gidx, kappa_max2) -> int``
 
 - ``ctrl`` ``(4, 2)`` control points;
 - ``basis`` ``(3k, 4)``: rows ``0..k-1`` position, ``k..2k-1`` first and ``2k..3k-1`` second
@@ -11,6 +11,9 @@ same answers; the numpy one is the reference and the fallback.
 - ``bounds`` ``(4,)``: ``xmin, ymin, xmax, ymax``;
 - ``rects`` ``(R, 4)``: ``xmin, ymin, xmax, ymax`` per rectangle (boundary inside);
 - ``circles`` ``(C, 3)``: ``cx, cy, r**2`` per circle (``d**2 <= r**2`` inside);
+- ``geo``, ``gidx``: the grid index (:mod:`flypath.checking._grid`); the compiled kernel
+  tests only the obstacles registered in the cells that the box of the control points meets
+  (every sample lies in that box), the numpy reference ignores it and tests all of them;
 - ``kappa_max2``: ``kappa_max**2``; curvature passes when ``cross**2 <= kappa_max2 * speed2**3``
   and the speed is not zero.
 
@@ -26,6 +29,8 @@ import functools
 import numpy as np
 from numpy.typing import NDArray
 
+from flypath.checking import _grid
+
 OK, OUT_OF_MAP, COLLISION, CURVATURE = 0, 1, 2, 3
 REASONS = {OUT_OF_MAP: "out_of_map", COLLISION: "collision", CURVATURE: "curvature"}
 
@@ -36,6 +41,8 @@ def check_segment_numpy(
     bounds: NDArray[np.float64],
     rects: NDArray[np.float64],
     circles: NDArray[np.float64],
+    geo: NDArray[np.float64],
+    gidx: NDArray[np.int64],
     kappa_max2: float,
 ) -> int:
     k = basis.shape[0] // 3
@@ -115,10 +122,20 @@ def _check_segment_loops(ctrl, basis, bounds, rects, circles, kappa_max2):  # ty
     return OK
 
 
+def _check_segment_indexed(ctrl, basis, bounds, rects, circles, geo, gidx, kappa_max2):  # type: ignore[no-untyped-def]
+    x0 = min(ctrl[0, 0], ctrl[1, 0], ctrl[2, 0], ctrl[3, 0])
+    x1 = max(ctrl[0, 0], ctrl[1, 0], ctrl[2, 0], ctrl[3, 0])
+    y0 = min(ctrl[0, 1], ctrl[1, 1], ctrl[2, 1], ctrl[3, 1])
+    y1 = max(ctrl[0, 1], ctrl[1, 1], ctrl[2, 1], ctrl[3, 1])
+    sub_r, sub_c = _grid.subset(geo, gidx, rects, circles, x0, y0, x1, y1)
+    return _check_loops_jit(ctrl, basis, bounds, sub_r, sub_c, kappa_max2)
+
+
 try:  # numba is a dependency; the numpy fallback serves platforms without a numba build
     import numba
 
-    check_segment_numba = numba.njit(cache=True, nogil=True)(_check_segment_loops)
+    _check_loops_jit = numba.njit(cache=True, nogil=True)(_check_segment_loops)
+    check_segment_numba = numba.njit(cache=True, nogil=True)(_check_segment_indexed)
     HAVE_NUMBA = True
 except ImportError:  # pragma: no cover
     check_segment_numba = None  # type: ignore[assignment]
@@ -131,7 +148,7 @@ def _warm_numba() -> None:
     planning times do not include it."""
     assert check_segment_numba is not None
     check_segment_numba(np.zeros((4, 2)), np.zeros((3, 4)), np.zeros(4), np.zeros((0, 4)),
-                        np.zeros((0, 3)), 1.0)
+                        np.zeros((0, 3)), np.zeros(4), np.zeros(6, dtype=np.int64), 1.0)
 
 
 def get_kernel(backend: str = "auto"):  # type: ignore[no-untyped-def]

@@ -86,16 +86,18 @@ def _compiled_copy() -> ModuleType | None:
 _jit = _compiled_copy()
 HAVE_NUMBA = _jit is not None
 certified_check: Any = _jit.certified_check if _jit is not None else _py.certified_check
-"""``certified_check(ctrl, bounds, rects, circles, kappa_max, tol2) -> int``: reason code
-(0 ok, 1 out of map, 2 collision, 3 curvature), arrays laid out as in
-:mod:`flypath.checking._kernels`; ``tol2`` is the squared tolerance (m²)."""
+"""``certified_check(ctrl, bounds, rects, circles, geo, gidx, kappa_max, tol2) -> int``: reason
+code (0 ok, 1 out of map, 2 collision, 3 curvature), arrays laid out as in
+:mod:`flypath.checking._kernels` (``geo``, ``gidx``: the grid index); ``tol2`` is the squared
+tolerance (m²)."""
 
 
 @functools.cache
 def _warm() -> None:
     certified_check(np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 1.0], [3.0, 1.0]]),
                     np.array([-1.0, -1.0, 4.0, 4.0]), np.array([[1.0, 2.0, 2.0, 3.0]]),
-                    np.array([[0.0, 3.0, 0.25]]), 0.5, 1e-6)
+                    np.array([[0.0, 3.0, 0.25]]), np.zeros(4),
+                    np.array([0, 0, 2, 1, 0, 0], dtype=np.int64), 0.5, 1e-6)
 
 
 def get_kernel(backend: str = "auto") -> Any:

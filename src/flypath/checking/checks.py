@@ -25,7 +25,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flypath.checking import _kernels, certified
+from flypath.checking import _grid, _kernels, certified
+from flypath.checking.index import GridIndex
 from flypath.geometry import bezier
 from flypath.world.obstacles import World
 
@@ -63,17 +64,40 @@ def points_outside_map(world: World, pts: ArrayLike) -> BoolArray:
     return np.asarray(((p < world.lo) | (p > world.hi)).any(axis=-1))
 
 
-def points_in_obstacles(world: World, pts: ArrayLike) -> BoolArray:
-    """True where a point ``(..., 2)`` is inside or on an obstacle (rect inclusive, ``d <= r``)."""
-    p = np.asarray(pts, dtype=float)[..., None, :]  # (..., 1, 2)
-    hit = np.zeros(p.shape[:-2], dtype=bool)
-    if world.rect_min.shape[0]:
-        hit |= ((p >= world.rect_min) & (p <= world.rect_max)).all(axis=-1).any(axis=-1)
-    if world.circle_radius.shape[0]:
-        d = p - world.circle_center
-        hit |= (
-            (d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]) <= world.circle_radius**2
-        ).any(axis=-1)
+def _use_index(world: World, indexed: bool | None) -> bool:
+    if indexed is None:
+        return _grid.HAVE_NUMBA and world.index.enabled
+    return bool(indexed)
+
+
+def points_in_obstacles(world: World, pts: ArrayLike, *, indexed: bool | None = None
+                        ) -> BoolArray:
+    """True where a point ``(..., 2)`` is inside or on an obstacle (rect inclusive, ``d <= r``).
+
+    ``indexed``: look each point up in the world's grid index (compiled; the default when numba
+    is installed and the world has an index), or test every obstacle (``False``: the
+    vectorised brute-force reference). Both give the same answers."""
+    p = np.asarray(pts, dtype=float)
+    if _use_index(world, indexed):
+        flat = np.ascontiguousarray(p.reshape(-1, 2))
+        out = np.empty(flat.shape[0], dtype=bool)
+        _grid.points_hit(flat, _rect_rows(world), _circle_rows(world, squared=True),
+                         world.index.geo, world.index.gidx, out)
+        return out.reshape(p.shape[:-1])
+    hit = np.zeros(p.shape[:-1], dtype=bool)
+    flat = p.reshape(-1, 2)
+    chunk = _chunk(world)
+    flat_hit = hit.reshape(-1)
+    for a in range(0, flat.shape[0], chunk):  # bounded memory: points x obstacles per block
+        q = flat[a : a + chunk, None, :]
+        h = np.zeros(q.shape[0], dtype=bool)
+        if world.rect_min.shape[0]:
+            h |= ((q >= world.rect_min) & (q <= world.rect_max)).all(axis=-1).any(axis=-1)
+        if world.circle_radius.shape[0]:
+            d = q - world.circle_center
+            h |= ((d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1])
+                  <= world.circle_radius**2).any(axis=-1)
+        flat_hit[a : a + chunk] = h
     return hit
 
 
@@ -82,26 +106,56 @@ def points_collide(world: World, pts: ArrayLike) -> BoolArray:
     return points_outside_map(world, pts) | points_in_obstacles(world, pts)
 
 
-def clearance(world: World, pts: ArrayLike) -> FloatArray:
+def clearance(world: World, pts: ArrayLike, *, indexed: bool | None = None) -> FloatArray:
     """Signed distance (m) from each point ``(..., 2)`` to the nearest obstacle: positive outside,
     zero on a boundary, negative inside. ``inf`` when the map has no obstacles. Exact for
-    rectangles and circles; the map border is not an obstacle here."""
+    rectangles and circles; the map border is not an obstacle here.
+
+    ``indexed`` as in :func:`points_in_obstacles`: a ring search over the grid cells around each
+    point (it stops once no unseen obstacle can be nearer), or every obstacle (``False``)."""
     p = np.asarray(pts, dtype=float)
+    if _use_index(world, indexed):
+        flat = np.ascontiguousarray(p.reshape(-1, 2))
+        out = np.empty(flat.shape[0])
+        _grid.clearance_points(flat, _rect_rows(world), _circle_rows(world, squared=False),
+                               world.index.geo, world.index.gidx, out)
+        return out.reshape(p.shape[:-1])
     best = np.full(p.shape[:-1], np.inf)
-    q = p[..., None, :]
-    if world.rect_min.shape[0]:
-        # signed distance to a box: outside part + inside part
-        lo_gap = world.rect_min - q
-        hi_gap = q - world.rect_max
-        gap = np.maximum(lo_gap, hi_gap)  # (..., R, 2): > 0 outside along that axis
-        outside = np.hypot(*np.moveaxis(np.maximum(gap, 0.0), -1, 0))
-        inside = np.minimum(gap.max(axis=-1), 0.0)
-        best = np.minimum(best, (outside + inside).min(axis=-1))
-    if world.circle_radius.shape[0]:
-        d = q - world.circle_center
-        dist = np.hypot(d[..., 0], d[..., 1]) - world.circle_radius
-        best = np.minimum(best, dist.min(axis=-1))
+    flat = p.reshape(-1, 2)
+    flat_best = best.reshape(-1)
+    chunk = _chunk(world)
+    for a in range(0, flat.shape[0], chunk):
+        q = flat[a : a + chunk, None, :]
+        b = np.full(q.shape[0], np.inf)
+        if world.rect_min.shape[0]:
+            # signed distance to a box: outside part + inside part
+            lo_gap = world.rect_min - q
+            hi_gap = q - world.rect_max
+            gap = np.maximum(lo_gap, hi_gap)  # (k, R, 2): > 0 outside along that axis
+            outside = np.hypot(*np.moveaxis(np.maximum(gap, 0.0), -1, 0))
+            inside = np.minimum(gap.max(axis=-1), 0.0)
+            b = np.minimum(b, (outside + inside).min(axis=-1))
+        if world.circle_radius.shape[0]:
+            d = q - world.circle_center
+            dist = np.hypot(d[..., 0], d[..., 1]) - world.circle_radius
+            b = np.minimum(b, dist.min(axis=-1))
+        flat_best[a : a + chunk] = b
     return best
+
+
+def _chunk(world: World) -> int:
+    """Points per block of the brute-force paths: about 4 M point-obstacle pairs."""
+    n = world.rect_min.shape[0] + world.circle_radius.shape[0]
+    return max(1, 4_000_000 // max(n, 1))
+
+
+def _rect_rows(world: World) -> FloatArray:
+    return np.ascontiguousarray(np.hstack([world.rect_min, world.rect_max]).reshape(-1, 4))
+
+
+def _circle_rows(world: World, *, squared: bool) -> FloatArray:
+    r = world.circle_radius**2 if squared else world.circle_radius
+    return np.ascontiguousarray(np.column_stack([world.circle_center, r]).reshape(-1, 3))
 
 
 def sample_parameters(samples: int) -> FloatArray:
@@ -188,6 +242,12 @@ class SegmentChecker:
         return self._call_args
 
     def _make_args(self) -> tuple[Any, ...]:
+        # the compiled kernels look obstacles up in the world's grid index; the numpy backend
+        # is the brute-force reference and gets the "no index" value
+        if self.backend == "numpy":
+            grid = GridIndex.none(self.world.index.n_obstacles, self._rects.shape[0])
+        else:
+            grid = self.world.index
         if self.mode == "certified":
             # obstacles grown by CERTIFIED_EPS_M, so that a proof never rests on a
             # floating-point tie: an accepted segment keeps that far from every obstacle
@@ -197,8 +257,10 @@ class SegmentChecker:
             rects = np.ascontiguousarray(self._rects + np.array([-e, -e, e, e]))
             circles = self._circles.copy()
             circles[:, 2] = (np.sqrt(circles[:, 2]) + e) ** 2
-            return (bounds, rects, circles, float(self.kappa_max), self.tolerance**2)
-        return (self._basis, self._bounds, self._rects, self._circles, self.kappa_max**2)
+            return (bounds, rects, circles, grid.geo, grid.gidx, float(self.kappa_max),
+                    self.tolerance**2)
+        return (self._basis, self._bounds, self._rects, self._circles, grid.geo, grid.gidx,
+                self.kappa_max**2)
 
     def check(self, ctrl: ArrayLike) -> int:
         """Reason code for one segment ``(4, 2)``: ``OK`` (0), ``OUT_OF_MAP``, ``COLLISION`` or

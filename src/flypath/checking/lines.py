@@ -38,7 +38,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from flypath.checking import _grid
 from flypath.checking._kernels import COLLISION, OK, OUT_OF_MAP
+from flypath.checking.index import GridIndex
 from flypath.world.obstacles import World
 
 __all__ = ["segment_codes", "segments_collide", "LineChecker"]
@@ -162,21 +164,31 @@ def _code_loops(ax, ay, bx, by, bounds, rects, circles):  # type: ignore[no-unty
     return OK
 
 
-def _codes_from_loops(ax, ay, xs, ys, idx, bounds, rects, circles, out):  # type: ignore[no-untyped-def]
+def _code_indexed(ax, ay, bx, by, bounds, rects, circles, geo, gidx):  # type: ignore[no-untyped-def]
+    """:func:`_code_loops` over the obstacles of the grid cells that the segment's box meets
+    (a superset of those it touches: the same answer)."""
+    sub_r, sub_c = _grid.subset(geo, gidx, rects, circles, min(ax, bx), min(ay, by),
+                                max(ax, bx), max(ay, by))
+    return _code_brute(ax, ay, bx, by, bounds, sub_r, sub_c)
+
+
+def _codes_from_loops(ax, ay, xs, ys, idx, bounds, rects, circles, geo, gidx, out):  # type: ignore[no-untyped-def]
     """``out[k]`` = code of the segment from ``(ax, ay)`` to node ``idx[k]``."""
     for k in range(idx.shape[0]):
         j = idx[k]
-        out[k] = _code_jit(ax, ay, xs[j], ys[j], bounds, rects, circles)
+        out[k] = _code_jit(ax, ay, xs[j], ys[j], bounds, rects, circles, geo, gidx)
 
 
 try:  # numba is a dependency; the plain-Python fallback gives the same answers, slower
     import numba
 
-    _code_jit = numba.njit(cache=True, nogil=True)(_code_loops)
+    _code_brute = numba.njit(cache=True, nogil=True)(_code_loops)
+    _code_jit = numba.njit(cache=True, nogil=True)(_code_indexed)
     _codes_from_jit = numba.njit(cache=True, nogil=True)(_codes_from_loops)
     HAVE_NUMBA = True
 except ImportError:  # pragma: no cover
-    _code_jit = _code_loops  # type: ignore[assignment]
+    _code_brute = _code_loops  # type: ignore[assignment]
+    _code_jit = _code_indexed  # type: ignore[assignment]
     _codes_from_jit = _codes_from_loops  # type: ignore[assignment]
     HAVE_NUMBA = False
 
@@ -188,16 +200,19 @@ def _warm() -> None:
     b = np.array([0.0, 0.0, 1.0, 1.0])
     r = np.zeros((1, 4))
     c = np.zeros((1, 3))
-    _code_jit(0.0, 0.0, 1.0, 1.0, b, r, c)
+    geo = np.zeros(4)
+    gidx = np.array([0, 0, 2, 1, 0, 0], dtype=np.int64)
+    _code_jit(0.0, 0.0, 1.0, 1.0, b, r, c, geo, gidx)
     _codes_from_jit(0.0, 0.0, np.zeros(1), np.zeros(1), np.zeros(1, dtype=np.int64), b, r, c,
-                    np.zeros(1, dtype=np.int8))
+                    geo, gidx, np.zeros(1, dtype=np.int8))
 
 
 @dataclass(frozen=True, eq=False)
 class LineChecker:
     """Exact straight-segment checks over a fixed world, for planners' hot loops.
 
-    Same answers as :func:`segment_codes`, one segment at a time, compiled with numba.
+    Same answers as :func:`segment_codes`, one segment at a time, compiled with numba; only the
+    obstacles of the world's grid index (:attr:`World.index`) near the segment are tested.
 
     Examples
     --------
@@ -211,6 +226,7 @@ class LineChecker:
     _bounds: NDArray[np.float64] = field(init=False, repr=False)
     _rects: NDArray[np.float64] = field(init=False, repr=False)
     _circles: NDArray[np.float64] = field(init=False, repr=False)
+    _grid: GridIndex = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         w = self.world
@@ -220,12 +236,13 @@ class LineChecker:
             np.hstack([w.rect_min, w.rect_max]).reshape(-1, 4), dtype=float))
         object.__setattr__(self, "_circles", np.ascontiguousarray(
             np.column_stack([w.circle_center, w.circle_radius**2]).reshape(-1, 3), dtype=float))
+        object.__setattr__(self, "_grid", w.index)
         _warm()
 
     def code(self, ax: float, ay: float, bx: float, by: float) -> int:
         """Reason code of the segment ``(ax, ay) -> (bx, by)``."""
         return int(_code_jit(float(ax), float(ay), float(bx), float(by), self._bounds,
-                             self._rects, self._circles))
+                             self._rects, self._circles, self._grid.geo, self._grid.gidx))
 
     def segment_is_free(self, a: ArrayLike, b: ArrayLike) -> bool:
         """True when the straight segment ``a -> b`` stays in the map and touches no obstacle."""
@@ -241,10 +258,11 @@ class LineChecker:
         ``j`` in ``idx`` (segments are symmetric: the same codes hold in the other direction)."""
         out = np.empty(idx.shape[0], dtype=np.int8)
         _codes_from_jit(float(ax), float(ay), xs, ys, idx, self._bounds, self._rects,
-                        self._circles, out)
+                        self._circles, self._grid.geo, self._grid.gidx, out)
         return out
 
     def kernel(self) -> tuple[Any, tuple[Any, ...]]:
         """``(fn, args)``: ``fn(ax, ay, bx, by, *args)`` is :meth:`code` without conversions
         (arguments must be Python or numpy floats)."""
-        return _code_jit, (self._bounds, self._rects, self._circles)
+        return _code_jit, (self._bounds, self._rects, self._circles, self._grid.geo,
+                           self._grid.gidx)

@@ -260,7 +260,7 @@ def grow_rrt(
     tree = StraightTree(float(problem.start[0]), float(problem.start[1]),
                         capacity=min((budget.max_iter or 1024) + 2, 1 << 16))
     code_fn, args = lines.kernel()
-    bounds, rects, circles = args
+    bounds, rects, circles, geo, gidx = args
     max_iter = budget.max_iter
     deadline = None if budget.time_limit_s is None else t_start + int(budget.time_limit_s * 1e9)
     perf = time.perf_counter_ns
@@ -293,7 +293,7 @@ def grow_rrt(
         y0 = float(tree.ys[j])
         dist = math.sqrt(dmin2)
         nx, ny = steer(x0, y0, rx, ry, dist, step)
-        code = code_fn(x0, y0, nx, ny, bounds, rects, circles)
+        code = code_fn(x0, y0, nx, ny, bounds, rects, circles, geo, gidx)
         if code != OK:
             rej[REASONS[code]] += 1
             continue
@@ -306,7 +306,7 @@ def grow_rrt(
         if gd == 0.0:
             reached = new
         else:
-            gcode = code_fn(nx, ny, gx, gy, bounds, rects, circles)
+            gcode = code_fn(nx, ny, gx, gy, bounds, rects, circles, geo, gidx)
             if gcode != OK:
                 goal_rej[REASONS[gcode]] += 1
                 continue

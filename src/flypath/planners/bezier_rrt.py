@@ -154,7 +154,7 @@ class BezierRRT:
         if bad is not None:
             return empty_result(self.name, *bad, t_start, option_record)
 
-        kernel, (basis, bounds, rects, circles, kmax2) = checker.kernel()
+        kernel, (basis, bounds, rects, circles, geo, gidx, kmax2) = checker.kernel()
 
         max_iter = budget.max_iter
         deadline = (
@@ -271,7 +271,7 @@ class BezierRRT:
             t1 = perf()
             continuation(j, x0, y0, nx, ny, float(u[3]), float(u[4]), float(u[5]), float(u[6]),
                          ctrl)
-            code = kernel(ctrl, basis, bounds, rects, circles, kmax2)
+            code = kernel(ctrl, basis, bounds, rects, circles, geo, gidx, kmax2)
             t2 = perf()
             tree_ns += t1 - t0
             bez_ns += t2 - t1
@@ -306,7 +306,7 @@ class BezierRRT:
                     lam = float(u[8]) * gd
                     gctrl[2, 0] = gx - lam * ghx
                     gctrl[2, 1] = gy - lam * ghy
-                gcode = kernel(gctrl, basis, bounds, rects, circles, kmax2)
+                gcode = kernel(gctrl, basis, bounds, rects, circles, geo, gidx, kmax2)
                 if gcode != OK:
                     goal_rej[REASONS[gcode]] += 1
                     bez_ns += perf() - t3

@@ -146,7 +146,7 @@ def grow_rrt_star(
         cap = min((max_iter or 1024) + 2, 1 << 16)
     tree = StraightTree(float(problem.start[0]), float(problem.start[1]), capacity=cap,
                         children=True)
-    code_fn, (bounds, rects, circles) = lines.kernel()
+    code_fn, (bounds, rects, circles, geo, gidx) = lines.kernel()
     sampler = uniform_sampler(problem, goal_bias)
     deadline = None if budget.time_limit_s is None else t_start + int(budget.time_limit_s * 1e9)
     perf = time.perf_counter_ns
@@ -180,7 +180,7 @@ def grow_rrt_star(
         x0 = float(tree.xs[j])
         y0 = float(tree.ys[j])
         nx, ny = steer(x0, y0, rx, ry, math.sqrt(dmin2), step)
-        code = code_fn(x0, y0, nx, ny, bounds, rects, circles)
+        code = code_fn(x0, y0, nx, ny, bounds, rects, circles, geo, gidx)
         if code != OK:
             rej[REASONS[code]] += 1
             continue
@@ -222,13 +222,13 @@ def grow_rrt_star(
         elif gd < step:
             goal_attempts += 1
             if goal < 0:
-                gcode = code_fn(nx, ny, gx, gy, bounds, rects, circles)
+                gcode = code_fn(nx, ny, gx, gy, bounds, rects, circles, geo, gidx)
                 if gcode == OK:
                     goal = tree.add(gx, gy, new, gd)
                 else:
                     goal_rej[REASONS[gcode]] += 1
             elif c_new + gd < float(tree.cost[goal]):
-                gcode = code_fn(nx, ny, gx, gy, bounds, rects, circles)
+                gcode = code_fn(nx, ny, gx, gy, bounds, rects, circles, geo, gidx)
                 if gcode == OK:
                     tree.reparent(goal, new, gd)
                     goal_rewires += 1

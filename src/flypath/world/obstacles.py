@@ -9,12 +9,17 @@ whichever has the smaller area; both contain the polygon, so the reduction is co
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    from flypath.checking.index import GridIndex
 
 __all__ = ["Rect", "Circle", "Obstacle", "World", "reduce_polygon", "bounding_circle"]
 
@@ -150,3 +155,11 @@ class World:
     @property
     def size(self) -> NDArray[np.float64]:
         return self.hi - self.lo
+
+    @functools.cached_property
+    def index(self) -> GridIndex:
+        """The uniform-grid spatial index of the obstacles (built on first use, then kept):
+        :mod:`flypath.checking.index`. Every check of this world goes through it."""
+        from flypath.checking.index import build_index
+
+        return build_index(self)

@@ -1,0 +1,156 @@
+"""A uniform-grid spatial index over the obstacles, so that a check touches only nearby ones.
+
+The map is cut into square cells of side ``cell`` (by default ``sqrt(area / n)`` for ``n``
+obstacles: about one obstacle per cell); every obstacle is registered in each cell its bounding
+box meets (boxes padded by ``1e-6 + 1e-9 |coordinates|`` m, so that floating-point rounding in
+the tests never reaches an unregistered cell). Cells are stored as CSR arrays
+(:mod:`flypath.checking._grid`).
+
+Queries:
+
+* a **box** query (a segment's control-point box, the box of a straight edge) returns every
+  obstacle registered in a cell the box meets, once: a superset of the obstacles that touch the
+  box, so a check run over that subset gives exactly the answer of the brute-force check over
+  all obstacles (a cubic lies in the convex hull of its control points, which lies in their box);
+* a **point** query looks at the point's own cell only (an obstacle containing the point is
+  registered there);
+* **clearance** searches rings of cells outwards until no unseen obstacle can be nearer.
+
+Why a uniform grid and not an R-tree (shapely's STRtree): the queries come one at a time from
+compiled planner loops, where a grid lookup is a few integer operations and needs no Python
+call; obstacle sizes in a city are similar, which is the case a grid handles best.
+
+Examples
+--------
+>>> from flypath.world import Rect, World
+>>> boxes = [Rect((10, 10), (20, 20)), Rect((70, 70), (80, 80))]
+>>> w = World.from_obstacles([0, 0], [100, 100], boxes)
+>>> build_index(w).query_box(0, 0, 30, 30).tolist()
+[0]
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flypath.checking import _grid
+from flypath.world.obstacles import World
+
+__all__ = ["GridIndex", "obstacle_boxes", "build_index", "INDEX_MIN_OBSTACLES"]
+
+INDEX_MIN_OBSTACLES = 1
+"""Worlds with fewer obstacles get no grid (a check over so few is as cheap as a lookup)."""
+MAX_CELLS_PER_OBSTACLE = 4
+MAX_CELLS_PER_AXIS = 4096
+
+
+@dataclass(frozen=True, eq=False)
+class GridIndex:
+    """The arrays the compiled checks take (``geo``, ``gidx``; layout in
+    :mod:`flypath.checking._grid`) and what they describe. Treat them as read-only (they are
+    left writable because numba compiles read-only arrays as another type)."""
+
+    geo: NDArray[np.float64]
+    gidx: NDArray[np.int64]
+
+    @property
+    def enabled(self) -> bool:
+        """False for the *no index* value (every query returns every obstacle)."""
+        return bool(self.gidx[0] > 0)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """Cells ``(nx, ny)``."""
+        return int(self.gidx[0]), int(self.gidx[1])
+
+    @property
+    def cell(self) -> float:
+        """Cell side (m)."""
+        return float(self.geo[3])
+
+    @property
+    def n_obstacles(self) -> int:
+        return int(self.gidx[2])
+
+    def query_box(self, x0: float, y0: float, x1: float, y1: float) -> NDArray[np.int64]:
+        """Ids (rectangles first, then circles) of the obstacles that may meet the box: every
+        one that does, and possibly some that do not."""
+        out = np.empty(self.n_obstacles, dtype=np.int64)
+        n = _grid.gather(self.geo, self.gidx, float(x0), float(y0), float(x1), float(y1), out)
+        return np.sort(out[:n])
+
+    @classmethod
+    def none(cls, n_obstacles: int, n_rects: int) -> GridIndex:
+        """The *no index* value: checks loop over all obstacles."""
+        gidx = np.array([0, 0, n_obstacles, n_rects, 0, 0], dtype=np.int64)
+        return cls(np.zeros(4), gidx)
+
+    @classmethod
+    def from_boxes(cls, boxes: NDArray[np.float64], n_rects: int, lo: NDArray[np.float64],
+                   hi: NDArray[np.float64], cell: float | None = None) -> GridIndex:
+        """Grid over the region ``[lo, hi]`` for boxes ``(n, 4)`` (``xmin, ymin, xmax, ymax``;
+        the first ``n_rects`` are rectangles). Boxes outside the region land in its edge
+        cells."""
+        b = np.asarray(boxes, dtype=float).reshape(-1, 4)
+        n = b.shape[0]
+        lo = np.asarray(lo, dtype=float)
+        hi = np.asarray(hi, dtype=float)
+        size = np.maximum(hi - lo, 1e-9)
+        if cell is None:
+            cell = math.sqrt(float(size[0] * size[1]) / max(n, 1))
+        if not (math.isfinite(cell) and cell > 0):
+            raise ValueError(f"cell size must be a finite number > 0 (m), got {cell!r}")
+        # keep the grid size proportional to the obstacle count
+        while (math.ceil(size[0] / cell) * math.ceil(size[1] / cell)
+               > MAX_CELLS_PER_OBSTACLE * n + 16
+               or max(size) / cell > MAX_CELLS_PER_AXIS):
+            cell *= 1.25
+        nx = max(1, math.ceil(size[0] / cell))
+        ny = max(1, math.ceil(size[1] / cell))
+        inv = 1.0 / cell
+        geo = np.array([lo[0], lo[1], inv, cell])
+        pad = 1e-6 + 1e-9 * np.abs(b).max(axis=1, initial=0.0)
+        with np.errstate(invalid="ignore"):
+            ix0 = np.clip(np.floor((b[:, 0] - pad - lo[0]) * inv), 0, nx - 1).astype(np.int64)
+            ix1 = np.clip(np.floor((b[:, 2] + pad - lo[0]) * inv), 0, nx - 1).astype(np.int64)
+            iy0 = np.clip(np.floor((b[:, 1] - pad - lo[1]) * inv), 0, ny - 1).astype(np.int64)
+            iy1 = np.clip(np.floor((b[:, 3] + pad - lo[1]) * inv), 0, ny - 1).astype(np.int64)
+        w = ix1 - ix0 + 1
+        counts = w * (iy1 - iy0 + 1)
+        total = int(counts.sum())
+        owner = np.repeat(np.arange(n, dtype=np.int64), counts)
+        k = np.arange(total, dtype=np.int64) - np.repeat(np.cumsum(counts) - counts, counts)
+        cx = ix0[owner] + k % w[owner]
+        cy = iy0[owner] + k // w[owner]
+        cells = cy * nx + cx
+        order = np.argsort(cells, kind="stable")
+        items = owner[order]
+        start = np.zeros(nx * ny + 1, dtype=np.int64)
+        np.cumsum(np.bincount(cells, minlength=nx * ny), out=start[1:])
+        first = np.column_stack([ix0, iy0]).reshape(-1)
+        gidx = np.concatenate([np.array([nx, ny, n, n_rects, total], dtype=np.int64), start,
+                               items, first]).astype(np.int64)
+        return cls(geo, gidx)
+
+
+def obstacle_boxes(world: World) -> NDArray[np.float64]:
+    """Bounding boxes ``(R + C, 4)`` of the rectangles, then the circles, of ``world``."""
+    r = np.hstack([world.rect_min, world.rect_max]).reshape(-1, 4)
+    c = np.hstack([world.circle_center - world.circle_radius[:, None],
+                   world.circle_center + world.circle_radius[:, None]]).reshape(-1, 4)
+    return np.vstack([r, c])
+
+
+def build_index(world: World, cell: float | None = None,
+                min_obstacles: int = INDEX_MIN_OBSTACLES) -> GridIndex:
+    """The grid index of ``world``'s obstacles (the *no index* value below ``min_obstacles``).
+    :attr:`World.index <flypath.world.World.index>` caches the default one."""
+    n_rects = world.rect_min.shape[0]
+    n = n_rects + world.circle_radius.shape[0]
+    if n < min_obstacles:
+        return GridIndex.none(n, n_rects)
+    return GridIndex.from_boxes(obstacle_boxes(world), n_rects, world.lo, world.hi, cell)
