@@ -206,6 +206,26 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("--sides", type=_positive_int, default=64,
                     help="sides of the polygons inscribed in circles (default 64)")
     sub.add_parser("scenes", help="list the bundled scenes")
+    ge = sub.add_parser(
+        "generate",
+        help="generate a scenario: a city district (street grid) or a random 100 m scene",
+        description="'city': a street grid with buildings of varied sizes (rectangles, round "
+                    "towers, irregular footprints), start and goal at street crossings near "
+                    "opposite corners. 'scene' (or just --density): a random 100 m x 100 m "
+                    "scene with the obstacle count of the paper's low/medium/high maps.",
+    )
+    ge.add_argument("kind", nargs="?", choices=("city", "scene"), default=None,
+                    help="city or scene (default: scene when --density is given)")
+    ge.add_argument("--size", type=_finite("size", 0.0), default=1000.0,
+                    help="city: side of the map (m, default 1000)")
+    ge.add_argument("--block", type=_finite("block", 0.0), default=60.0,
+                    help="city: block side between streets (m, default 60)")
+    ge.add_argument("--street", type=_finite("street", 0.0), default=12.0,
+                    help="city: street width (m, default 12)")
+    ge.add_argument("--density", choices=("low", "medium", "high"), default=None,
+                    help="scene: obstacle density")
+    ge.add_argument("--seed", type=int, default=DEFAULT_SEED, help="random seed (default 0)")
+    ge.add_argument("--out", default=None, help="scenario file (default: KIND.json)")
     si = sub.add_parser(
         "simulate",
         help="fly a route in RotorPy (rigid-body quadrotor, SE3 controller) and measure it",
@@ -302,6 +322,30 @@ def _cmd_import(args: argparse.Namespace) -> int:
         json.dump(data, fh, indent=1)
     print(f"wrote {args.out}: {scene.name}, {len(scene.obstacles)} obstacles, bounds "
           f"{list(scene.lo)}-{list(scene.hi)}")
+    return EXIT_OK
+
+
+def _cmd_generate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    import json
+
+    from flypath.world.generate import generate_city, generate_scene
+
+    kind = args.kind or ("scene" if args.density else None)
+    if kind is None:
+        parser.error("generate: give a kind (city or scene) or --density")
+    if kind == "city":
+        if args.density:
+            parser.error("generate city: --density is for 'scene' (the city's density comes "
+                         "from --block and --street)")
+        scene = generate_city(args.size, args.block, args.street, seed=args.seed)
+    else:
+        scene = generate_scene(args.density or "medium", seed=args.seed)
+    out = args.out or f"{kind}.json"
+    with open(out, "w", encoding="utf-8") as fh:
+        json.dump(scene.to_dict(), fh, indent=1)
+    print(f"wrote {out}: {scene.name}, {len(scene.obstacles)} obstacles, bounds "
+          f"{list(scene.lo)}-{list(scene.hi)}, start {list(scene.start)}, goal "
+          f"{list(scene.goal)}")
     return EXIT_OK
 
 
@@ -691,6 +735,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_export(args)
         if args.command == "import":
             return _cmd_import(args)
+        if args.command == "generate":
+            return _cmd_generate(args, parser)
         return _cmd_plan(args)
     except FlypathError as exc:
         print(f"flypath: error: {exc}", file=sys.stderr)

@@ -1,0 +1,214 @@
+"""Scenario generators: city districts at scale, and random scenes like the paper's 100 m maps.
+
+Both return a validated :class:`~flypath.world.Scenario` (built through
+:func:`~flypath.world.scenario_from_dict`, so polygons are reduced as SPEC §1 says) and are
+reproducible: the same arguments and seed give the same scene. They are registered by name in
+:data:`GENERATORS` (``flypath generate KIND``).
+
+``city``
+    A street grid: streets ``street`` m wide every ``block + street`` m, along both axes, the
+    first one along the map's west and south edges. Each ``block`` x ``block`` m block is cut
+    into 1-3 x 1-3 lots; a lot holds a building set back 1-4 m from the lot's edges (so lots in
+    a block are separated by 2-8 m passages), or nothing (a yard, 8 % of lots). Buildings are
+    rectangles (80 %), round towers (circles, 10 %) or irregular convex footprints (polygons,
+    10 %: a rotated rectangle or a pentagon, written as polygons and reduced on load). Start and
+    goal are street crossings near opposite corners (which pair of corners is drawn at
+    random), so the route crosses the whole district.
+
+``scene``
+    The paper's setting: a 100 m x 100 m map, start (10, 10), goal (90, 90), with as many
+    obstacles as the bundled scene of that density (low 5, medium 14, high 44): rectangles
+    6-16 m a side and circles of radius 3-5 m, drawn uniformly, keeping 4 m clear of the start
+    and the goal; a draw in which no route joins them is drawn again.
+
+Examples
+--------
+>>> city = generate_city(size=300, block=60, street=12, seed=1)
+>>> len(city.obstacles) > 20, city.lo, city.hi
+(True, (0.0, 0.0), (300.0, 300.0))
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from flypath.errors import OptionError
+from flypath.world.scenario import Scenario, scenario_from_dict
+
+__all__ = ["generate_city", "generate_scene", "GENERATORS", "DENSITY_COUNTS"]
+
+DENSITY_COUNTS = {"low": 5, "medium": 14, "high": 44}
+"""Obstacles per density, as in the bundled scenes."""
+
+_YARD = 0.08
+_CIRCLE = 0.10
+_POLYGON = 0.10
+
+
+def _rng(seed: int | np.random.Generator | None) -> np.random.Generator:
+    return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+
+
+def _positive(name: str, value: float, minimum: float = 0.0) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v > minimum):
+        raise OptionError(name, value, f"must be a finite number > {minimum:g} (m)")
+    return v
+
+
+def _cuts(gen: np.random.Generator, lo: float, hi: float) -> list[float]:
+    """Cut ``[lo, hi]`` into 1-3 lots of random widths (each at least a quarter of the span)."""
+    k = int(gen.integers(1, 4))
+    w = gen.uniform(1.0, 2.0, k)
+    edges = lo + (hi - lo) * np.concatenate([[0.0], np.cumsum(w) / w.sum()])
+    return [float(e) for e in edges]
+
+
+def _building(gen: np.random.Generator, x0: float, y0: float, x1: float, y1: float
+              ) -> dict[str, Any] | None:
+    kind = gen.uniform()
+    if kind < _YARD:
+        return None
+    # set back 1-4 m from each side of the lot, keeping at least 3 m of building
+    sx0, sy0, sx1, sy1 = gen.uniform(1.0, 4.0, 4)
+    bx0, by0, bx1, by1 = x0 + sx0, y0 + sy0, x1 - sx1, y1 - sy1
+    if bx1 - bx0 < 3.0 or by1 - by0 < 3.0:
+        return None
+    cx, cy = 0.5 * (bx0 + bx1), 0.5 * (by0 + by1)
+    hw, hh = 0.5 * (bx1 - bx0), 0.5 * (by1 - by0)
+    kind = (kind - _YARD) / (1.0 - _YARD)
+    if kind < _CIRCLE:
+        return {"type": "circle", "center": [round(cx, 3), round(cy, 3)],
+                "radius": round(min(hw, hh), 3)}
+    if kind < _CIRCLE + _POLYGON:
+        if gen.uniform() < 0.5:  # a rectangle turned by up to 30 degrees, inside the lot
+            a = gen.uniform(-math.pi / 6, math.pi / 6)
+            c, s = abs(math.cos(a)), abs(math.sin(a))
+            # the largest w x h rectangle of this aspect whose turned box fits hw x hh
+            scale = min(hw / (c * hw + s * hh), hh / (s * hw + c * hh))
+            w, h = hw * scale, hh * scale
+            ca, sa = math.cos(a), math.sin(a)
+            pts = [(cx + ca * u - sa * v, cy + sa * u + ca * v)
+                   for u, v in ((-w, -h), (w, -h), (w, h), (-w, h))]
+        else:  # a pentagon with jittered radii, inside the ellipse of the lot
+            ang = np.sort(gen.uniform(0, 2 * math.pi, 5) * 0.15
+                          + np.arange(5) * 2 * math.pi / 5)
+            rad = gen.uniform(0.75, 1.0, 5)
+            pts = [(cx + hw * r * math.cos(t), cy + hh * r * math.sin(t))
+                   for r, t in zip(rad, ang, strict=True)]
+        return {"type": "polygon", "points": [[round(x, 3), round(y, 3)] for x, y in pts]}
+    return {"type": "rect", "min": [round(bx0, 3), round(by0, 3)],
+            "max": [round(bx1, 3), round(by1, 3)]}
+
+
+def generate_city(size: float = 1000.0, block: float = 60.0, street: float = 12.0,
+                  seed: int | np.random.Generator | None = None) -> Scenario:
+    """A city district ``size`` x ``size`` m (see the module docstring).
+
+    Parameters
+    ----------
+    size : float
+        Side of the square map (m), at least ``block + 2 street``.
+    block : float
+        Side of a block between streets (m), at least 10.
+    street : float
+        Street width (m), at least 4; start and goal are on street centre lines.
+    seed : int or Generator, optional
+        Randomness (same seed, same city).
+    """
+    size = _positive("size", size)
+    block = _positive("block", block, 10.0)
+    street = _positive("street", street, 4.0)
+    if size < block + 2 * street:
+        raise OptionError("size", size, f"must be at least block + 2 street = "
+                                        f"{block + 2 * street:g} m")
+    gen = _rng(seed)
+    period = block + street
+    nblocks = int((size - street) // period)
+    obstacles: list[dict[str, Any]] = []
+    for i in range(nblocks):
+        for j in range(nblocks):
+            x0, y0 = street + i * period, street + j * period
+            xs = _cuts(gen, x0, x0 + block)
+            ys = _cuts(gen, y0, y0 + block)
+            for a in range(len(xs) - 1):
+                for b in range(len(ys) - 1):
+                    o = _building(gen, xs[a], ys[b], xs[a + 1], ys[b + 1])
+                    if o is not None:
+                        obstacles.append(o)
+    # street crossings: centre lines at street / 2 + k * period, k = 0..nblocks
+    lines = street / 2 + period * np.arange(nblocks + 1)
+    near = min(2, nblocks)
+    lo_k = gen.integers(0, near, 2)
+    hi_k = nblocks - gen.integers(0, near, 2)
+    start = [float(lines[lo_k[0]]), float(lines[lo_k[1]])]
+    goal = [float(lines[hi_k[0]]), float(lines[hi_k[1]])]
+    if gen.uniform() < 0.5:  # the other diagonal
+        start[1], goal[1] = goal[1], start[1]
+    data = {
+        "name": f"city-{size:g}m",
+        "description": f"generated city: {size:g} m square, blocks {block:g} m, streets "
+                       f"{street:g} m, {len(obstacles)} buildings",
+        "units": "m",
+        "bounds": {"min": [0.0, 0.0], "max": [size, size]},
+        "start": start,
+        "goal": goal,
+        "obstacles": obstacles,
+    }
+    return scenario_from_dict(data, source="flypath generate city")
+
+
+def generate_scene(density: str = "medium", seed: int | np.random.Generator | None = None,
+                   *, max_draws: int = 100) -> Scenario:
+    """A random 100 m scene of ``density`` ``low``, ``medium`` or ``high`` (see the module
+    docstring); raises :class:`~flypath.errors.OptionError` if ``max_draws`` draws all fail."""
+    if density not in DENSITY_COUNTS:
+        raise OptionError("density", density, f"must be one of {', '.join(DENSITY_COUNTS)}")
+    from flypath.geometry.visibility import lower_bound  # route check; avoids an import cycle
+
+    gen = _rng(seed)
+    start, goal = np.array([10.0, 10.0]), np.array([90.0, 90.0])
+    count = DENSITY_COUNTS[density]
+    for _ in range(max_draws):
+        obstacles: list[dict[str, Any]] = []
+        while len(obstacles) < count:
+            if gen.uniform() < 0.6:
+                w, h = gen.uniform(6.0, 16.0, 2)
+                x, y = gen.uniform(0.0, 100.0 - w), gen.uniform(0.0, 100.0 - h)
+                lo, hi = np.array([x, y]), np.array([x + w, y + h])
+                gap = min(float(np.hypot(*np.maximum(np.maximum(lo - p, p - hi), 0.0)))
+                          for p in (start, goal))
+                if gap < 4.0:
+                    continue
+                obstacles.append({"type": "rect", "min": [round(x, 2), round(y, 2)],
+                                  "max": [round(x + w, 2), round(y + h, 2)]})
+            else:
+                r = gen.uniform(3.0, 5.0)
+                c = gen.uniform(r, 100.0 - r, 2)
+                if min(float(np.hypot(*(c - p))) for p in (start, goal)) < r + 4.0:
+                    continue
+                obstacles.append({"type": "circle", "center": [round(c[0], 2), round(c[1], 2)],
+                                  "radius": round(r, 2)})
+        data = {
+            "name": f"{density}-generated",
+            "description": f"generated {density}-density scene, {count} obstacles, 100 m x 100 m",
+            "units": "m",
+            "bounds": {"min": [0.0, 0.0], "max": [100.0, 100.0]},
+            "start": start.tolist(),
+            "goal": goal.tolist(),
+            "obstacles": obstacles,
+        }
+        scenario = scenario_from_dict(data, source="flypath generate scene")
+        world = scenario.world()
+        length, _ = lower_bound(world.obstacles, start, goal, world.lo, world.hi)
+        if math.isfinite(length):
+            return scenario
+    raise OptionError("density", density, f"no connected scene in {max_draws} draws")
+
+
+GENERATORS: dict[str, Callable[..., Scenario]] = {"city": generate_city, "scene": generate_scene}
+"""Scene generators by name (``flypath generate KIND``)."""
