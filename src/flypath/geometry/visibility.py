@@ -11,6 +11,23 @@ vertices are obstacle vertices (Lozano-Pérez & Wesley 1979), so the shortest pa
   are allowed, as shortest paths do), and stays inside the map;
 * vertices inside another polygon or outside the map are dropped.
 
+Two searches over that graph give the same shortest length:
+
+* :func:`shortest_polyline` (used by the planners and :func:`lower_bound`): A* with the
+  straight-line distance to the goal (consistent, so the first time the goal is expanded its
+  length is the shortest), edges found lazily from the expanded vertex only, and only
+  *bitangent* ones: an edge ends at a polygon vertex only where the line through it does not
+  cut into that polygon (both neighbouring vertices on one side, within 1e-9 in sine). Shortest
+  paths only use such edges (they wrap around the convex corners of the obstacles), so the
+  pruning changes no length. The search is first bounded to 1.15 and then 1.6 times the
+  straight distance (a path found shorter than the bound is the shortest), then unbounded.
+  Visibility is tested against the polygons of a uniform grid
+  (:class:`flypath.checking.index.GridIndex`) cell run by cell run along the edge, each polygon
+  once, stopping at the first one entered. Memory is ``O(vertices)``: the city scale needs it
+  (3 000 obstacles are 12 000 vertices, a dense graph would be 1.2 GB).
+* :func:`visibility_graph` + :func:`shortest_path`: the whole graph as a dense matrix and
+  Dijkstra, kept as the brute-force reference the tests compare against.
+
 The loops run compiled with numba (a project dependency), as plain Python without it.
 """
 
@@ -23,6 +40,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from flypath.checking import _grid
+from flypath.checking.index import GridIndex
 from flypath.world.obstacles import Circle, Obstacle, Rect
 
 __all__ = [
@@ -32,12 +51,18 @@ __all__ = [
     "VisibilityGraph",
     "visibility_graph",
     "shortest_path",
+    "Polyline",
+    "shortest_polyline",
+    "pack_polygons",
     "lower_bound",
     "warm",
 ]
 
 Float = NDArray[np.float64]
 _EPS = 1e-9
+BOUND_FACTORS = (1.15, 1.6, math.inf)
+"""Searches bounded to ``factor x`` the straight distance, tried in turn (the last is
+unbounded): most routes are found by the first, which considers far fewer edges."""
 
 
 def rect_polygon(lo: ArrayLike, hi: ArrayLike) -> Float:
@@ -169,6 +194,137 @@ def _free_nodes(nodes, polys, counts, lo, hi):  # type: ignore[no-untyped-def]
     return keep
 
 
+def _free_nodes_indexed(nodes, polys, counts, lo, hi, geo, gidx):  # type: ignore[no-untyped-def]
+    """:func:`_free_nodes` looking only at the polygons registered in each node's cell."""
+    keep = np.ones(nodes.shape[0], dtype=np.bool_)
+    nx = gidx[0]
+    ny = gidx[1]
+    s_off = _grid.HEADER
+    i_off = s_off + nx * ny + 1
+    for i in range(nodes.shape[0]):
+        x, y = nodes[i, 0], nodes[i, 1]
+        if x < lo[0] or x > hi[0] or y < lo[1] or y > hi[1]:
+            keep[i] = False
+            continue
+        ci = _grid.cell_lo((x - geo[0]) * geo[2], nx)
+        cj = _grid.cell_lo((y - geo[1]) * geo[2], ny)
+        c = cj * nx + ci
+        for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
+            p = gidx[i_off + k]
+            if _inside(x, y, polys[p], counts[p]):
+                keep[i] = False
+                break
+    return keep
+
+
+def _visible(ax, ay, bx, by, polys, counts, boxes, geo, gidx, stamp, qid):  # type: ignore[no-untyped-def]
+    """True when segment ab enters no polygon's interior. The polygons are looked up in the
+    grid along the segment, one cell-sized piece after another (each polygon tested once per
+    query, ``stamp[p] == qid`` marks it), so a blocked segment stops near its first
+    obstacle."""
+    nx = gidx[0]
+    ny = gidx[1]
+    s_off = _grid.HEADER
+    i_off = s_off + nx * ny + 1
+    x0 = min(ax, bx)
+    x1 = max(ax, bx)
+    y0 = min(ay, by)
+    y1 = max(ay, by)
+    length = math.hypot(bx - ax, by - ay)
+    pieces = max(1, int(math.ceil(length / geo[3])))
+    pad = 1e-6 + 1e-9 * max(abs(x0), abs(x1), abs(y0), abs(y1))
+    for piece in range(pieces):
+        t0 = piece / pieces
+        t1 = (piece + 1) / pieces
+        px0 = ax + t0 * (bx - ax)
+        py0 = ay + t0 * (by - ay)
+        px1 = ax + t1 * (bx - ax)
+        py1 = ay + t1 * (by - ay)
+        i0 = _grid.cell_lo((min(px0, px1) - pad - geo[0]) * geo[2], nx)
+        i1 = _grid.cell_hi((max(px0, px1) + pad - geo[0]) * geo[2], nx)
+        j0 = _grid.cell_lo((min(py0, py1) - pad - geo[1]) * geo[2], ny)
+        j1 = _grid.cell_hi((max(py0, py1) + pad - geo[1]) * geo[2], ny)
+        for j in range(j0, j1 + 1):
+            for i in range(i0, i1 + 1):
+                c = j * nx + i
+                for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
+                    p = gidx[i_off + k]
+                    if stamp[p] == qid:
+                        continue
+                    stamp[p] = qid
+                    if x1 <= boxes[p, 0] or x0 >= boxes[p, 2] or y1 <= boxes[p, 1] \
+                            or y0 >= boxes[p, 3]:
+                        continue
+                    if _enters(ax, ay, bx, by, polys[p], counts[p]):
+                        return False
+    return True
+
+
+def _cuts_into(dx, dy, d, nbr):  # type: ignore[no-untyped-def]
+    """True when the line along ``(dx, dy)`` (length ``d``) through a vertex cuts into the
+    vertex's polygon: its two neighbours, given as unit vectors from it ``nbr`` ``(4,)``, lie
+    strictly on opposite sides (sines beyond 1e-9)."""
+    sa = dx * nbr[1] - dy * nbr[0]
+    sb = dx * nbr[3] - dy * nbr[2]
+    e = 1e-9 * d
+    return (sa > e and sb < -e) or (sa < -e and sb > e)
+
+
+def _astar(nodes, nbr, polys, counts, boxes, geo, gidx, bound):  # type: ignore[no-untyped-def]
+    """A* from node 0 to node 1 over the bitangent visibility graph, edges found lazily.
+    ``nbr`` ``(n, 4)``: unit vectors from each vertex node to its two polygon neighbours (NaN
+    for start and goal).
+    Edges into ``v`` with ``g + d + h(v) >= bound`` are not considered: a path found is the
+    shortest if it is shorter than ``bound``. Returns (g, parent, stats): path lengths,
+    predecessors (``g[1] = inf`` when nothing shorter than ``bound`` joins start and goal) and
+    ``[expanded vertices, visibility tests]``."""
+    n = nodes.shape[0]
+    g = np.full(n, np.inf)
+    h = np.empty(n)
+    for i in range(n):
+        h[i] = math.hypot(nodes[i, 0] - nodes[1, 0], nodes[i, 1] - nodes[1, 1])
+    parent = np.full(n, -1, dtype=np.int64)
+    closed = np.zeros(n, dtype=np.bool_)
+    stamp = np.full(polys.shape[0], -1, dtype=np.int64)
+    qid = 0
+    expanded = 0
+    g[0] = 0.0
+    while True:
+        u = -1
+        best = np.inf
+        for i in range(n):
+            if not closed[i] and g[i] + h[i] < best:
+                best = g[i] + h[i]
+                u = i
+        if u < 0 or u == 1:
+            break
+        closed[u] = True
+        expanded += 1
+        ux = nodes[u, 0]
+        uy = nodes[u, 1]
+        u_vertex = not math.isnan(nbr[u, 0])
+        for v in range(n):
+            if closed[v]:
+                continue
+            dx = nodes[v, 0] - ux
+            dy = nodes[v, 1] - uy
+            d = math.hypot(dx, dy)
+            nd = g[u] + d
+            if nd >= g[v] or nd + h[v] >= min(g[1], bound) or d == 0.0:
+                continue
+            if u_vertex and _cuts_into(dx, dy, d, nbr[u]):
+                continue
+            if not math.isnan(nbr[v, 0]) and _cuts_into(dx, dy, d, nbr[v]):
+                continue
+            qid += 1
+            if _visible(ux, uy, nodes[v, 0], nodes[v, 1], polys, counts, boxes, geo, gidx,
+                        stamp, qid):
+                g[v] = nd
+                parent[v] = u
+    return g, parent, np.array([expanded, qid], dtype=np.int64)
+
+
+
 try:
     import numba
 
@@ -177,6 +333,10 @@ try:
     _inside = _jit(_inside)
     _visibility = _jit(_visibility)
     _free_nodes = _jit(_free_nodes)
+    _free_nodes_indexed = _jit(_free_nodes_indexed)
+    _visible = _jit(_visible)
+    _cuts_into = _jit(_cuts_into)
+    _astar = _jit(_astar)
 except ImportError:  # pragma: no cover
     pass
 
@@ -241,6 +401,103 @@ def shortest_path(graph: VisibilityGraph, source: int = 0, target: int = 1
     return float(dist[target]), path[::-1]
 
 
+def pack_polygons(polys: list[Float]) -> tuple[Float, NDArray[np.int64], Float]:
+    """Polygons as one padded array ``(P, M, 2)``, their vertex counts ``(P,)`` and bounding
+    boxes ``(P, 4)``: the form :func:`shortest_polyline` takes."""
+    return _pack(polys)
+
+
+@dataclass(frozen=True, eq=False)
+class Polyline:
+    """A shortest polyline: ``length`` (m, ``inf`` when start and goal are not connected),
+    ``points`` ``(k, 2)`` from start to goal, and ``owner`` ``(k,)``: the polygon each
+    interior point is a vertex of (-1 for start and goal)."""
+
+    length: float
+    points: Float
+    owner: NDArray[np.int64]
+    nodes: int = 0
+    """Nodes of the graph (start, goal and the free vertices)."""
+    expanded: int = 0
+    """Nodes A* expanded."""
+    visibility_tests: int = 0
+    """Edges tested for visibility (those not pruned as non-bitangent or not shorter)."""
+
+    @property
+    def found(self) -> bool:
+        return math.isfinite(self.length)
+
+
+def shortest_polyline(start: ArrayLike, goal: ArrayLike,
+                      polys: list[Float] | tuple[Float, NDArray[np.int64], Float],
+                      lo: ArrayLike, hi: ArrayLike) -> Polyline:
+    """The shortest polyline from ``start`` to ``goal`` that enters no polygon's interior and
+    stays in the map ``[lo, hi]`` (lazy bitangent A*, see the module docstring). ``polys``: a
+    list of convex CCW polygons, or the output of :func:`pack_polygons`. Same length as
+    :func:`shortest_path` on :func:`visibility_graph`, in ``O(vertices)`` memory."""
+    packed, counts, boxes = _pack(polys) if isinstance(polys, list) else polys
+    lo_a = np.array(lo, dtype=float)
+    hi_a = np.array(hi, dtype=float)
+    p = packed.shape[0]
+    m = packed.shape[1] if p else 0
+    # vertex nodes with their two polygon neighbours
+    valid = np.arange(m)[None, :] < counts[:, None]  # (P, M)
+    ks = np.arange(m)[None, :]
+    prv = (ks - 1) % np.maximum(counts[:, None], 1)
+    nxt = (ks + 1) % np.maximum(counts[:, None], 1)
+    rows = np.arange(p)[:, None]
+    nbr_all = np.concatenate([packed[rows, prv], packed[rows, nxt]], axis=-1)  # (P, M, 4)
+    verts = packed[valid]
+    rel = nbr_all[valid] - np.tile(verts, 2)
+    a = np.hypot(rel[:, 0], rel[:, 1])[:, None]
+    b = np.hypot(rel[:, 2], rel[:, 3])[:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        nbr_v = np.hstack([rel[:, :2] / a, rel[:, 2:] / b])  # unit vectors to the neighbours
+    nbr_v = np.where(np.isfinite(nbr_v), nbr_v, 0.0)
+    owner_v = np.broadcast_to(np.arange(p)[:, None], (p, m))[valid]
+    ends = np.array([np.asarray(start, float), np.asarray(goal, float)])
+    nodes = np.ascontiguousarray(np.vstack([ends, verts]))
+    nbr = np.ascontiguousarray(np.vstack([np.full((2, 4), np.nan), nbr_v]))
+    owner = np.concatenate([[-1, -1], owner_v]).astype(np.int64)
+    grid = GridIndex.from_boxes(boxes, p, lo_a, hi_a) if p else GridIndex.none(0, 0)
+    if p:
+        keep = _free_nodes_indexed(nodes, packed, counts, lo_a, hi_a, grid.geo, grid.gidx)
+    else:
+        keep = np.ones(2, dtype=bool)
+    keep[:2] = True
+    nodes = np.ascontiguousarray(nodes[keep])
+    nbr = np.ascontiguousarray(nbr[keep])
+    owner = owner[keep]
+    if not p:  # nothing in the way: one straight line (the map is convex)
+        grid = GridIndex.from_boxes(np.zeros((0, 4)), 0, lo_a, hi_a)
+    packed_c = np.ascontiguousarray(packed, dtype=float)
+    direct = float(np.hypot(*(nodes[1] - nodes[0])))
+    expanded = tests = 0
+    via = np.hypot(*(nodes - nodes[0]).T) + np.hypot(*(nodes - nodes[1]).T)
+    for factor in BOUND_FACTORS:
+        # bounded searches first: a path shorter than the bound is the shortest, and only
+        # the vertices inside the ellipse "via them shorter than the bound" can be on it
+        bound = factor * direct + 1e-9
+        sel = np.flatnonzero(via < bound) if math.isfinite(bound) else np.arange(len(nodes))
+        sel[:2] = [0, 1]
+        g, parent, stats = _astar(np.ascontiguousarray(nodes[sel]),
+                                  np.ascontiguousarray(nbr[sel]), packed_c, counts, boxes,
+                                  grid.geo, grid.gidx, bound)
+        expanded += int(stats[0])
+        tests += int(stats[1])
+        if math.isfinite(g[1]):
+            break
+    if not math.isfinite(g[1]):
+        return Polyline(math.inf, np.zeros((0, 2)), np.zeros(0, dtype=np.int64),
+                        nodes.shape[0], expanded, tests)
+    idx = [1]
+    while idx[-1] != 0:
+        idx.append(int(parent[idx[-1]]))
+    idx = [int(sel[i]) for i in reversed(idx)]
+    return Polyline(float(g[1]), nodes[idx].copy(), owner[idx].copy(), nodes.shape[0],
+                    expanded, tests)
+
+
 def lower_bound(obstacles: tuple[Obstacle, ...] | list[Obstacle], start: ArrayLike,
                 goal: ArrayLike, lo: ArrayLike, hi: ArrayLike, *, sides: int = 64
                 ) -> tuple[float, Float]:
@@ -251,9 +508,8 @@ def lower_bound(obstacles: tuple[Obstacle, ...] | list[Obstacle], start: ArrayLi
     shortest route here (found exactly by the visibility graph) is no longer than it.
     """
     polys = obstacle_polygons(obstacles, sides=sides, inscribed=True)
-    graph = visibility_graph(start, goal, polys, lo, hi)
-    length, idx = shortest_path(graph)
-    return length, graph.nodes[idx] if idx else np.zeros((0, 2))
+    line = shortest_polyline(start, goal, polys, lo, hi)
+    return line.length, line.points
 
 
 @functools.cache
@@ -261,3 +517,5 @@ def warm() -> None:
     """Load (or compile) the numba loops once per process, outside any planning time."""
     visibility_graph([0.0, 0.0], [3.0, 0.0], [rect_polygon([1.0, -1.0], [2.0, 1.0])],
                      [-5.0, -5.0], [5.0, 5.0])
+    shortest_polyline([0.0, 0.0], [3.0, 0.0], [rect_polygon([1.0, -1.0], [2.0, 1.0])],
+                      [-5.0, -5.0], [5.0, 5.0])

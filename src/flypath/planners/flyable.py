@@ -56,12 +56,7 @@ import numpy as np
 from flypath.checking import OK, SegmentChecker, points_collide
 from flypath.geometry import bezier
 from flypath.geometry.corners import COLLINEAR_RAD, deflection, spiral_corner, spiral_min_leg
-from flypath.geometry.visibility import (
-    circle_polygon,
-    rect_polygon,
-    shortest_path,
-    visibility_graph,
-)
+from flypath.geometry.visibility import shortest_polyline
 from flypath.geometry.visibility import warm as warm_visibility
 from flypath.planners.base import (
     Budget,
@@ -129,29 +124,82 @@ class FlyableOptions:
         check_choice("backend", self.backend, ("auto", "numba", "numpy"))
 
 
-def _caps(world: World, points: list[np.ndarray], sides: int) -> np.ndarray:
-    """Per obstacle, the largest inflation that keeps every point outside its polygon."""
-    caps = np.full(len(world.obstacles), np.inf)
-    sec = 1.0 / math.cos(math.pi / sides)
-    for i, o in enumerate(world.obstacles):
-        for p in points:
+@dataclass(frozen=True, eq=False)
+class _Shapes:
+    """The world's obstacles as arrays in their own order (``world.obstacles``): rectangles
+    ``lo``/``hi`` and circles ``center``/``radius`` (NaN in the rows of the other kind), so that
+    polygons, caps and distances for thousands of obstacles are vectorised."""
+
+    is_rect: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    center: np.ndarray
+    radius: np.ndarray
+
+    @classmethod
+    def of(cls, world: World) -> _Shapes:
+        n = len(world.obstacles)
+        is_rect = np.array([isinstance(o, Rect) for o in world.obstacles], dtype=bool)
+        lo = np.full((n, 2), np.nan)
+        hi = np.full((n, 2), np.nan)
+        center = np.full((n, 2), np.nan)
+        radius = np.full(n, np.nan)
+        for i, o in enumerate(world.obstacles):
             if isinstance(o, Rect):
-                c = max(o.min[0] - p[0], p[0] - o.max[0], o.min[1] - p[1], p[1] - o.max[1])
+                lo[i], hi[i] = o.min, o.max
             else:
-                c = math.hypot(p[0] - o.center[0], p[1] - o.center[1]) / sec - o.radius
-            caps[i] = min(caps[i], 0.9 * c)
-    return caps
+                assert isinstance(o, Circle)
+                center[i], radius[i] = o.center, o.radius
+        return cls(is_rect, lo, hi, center, radius)
+
+    def distances(self, pts: np.ndarray) -> np.ndarray:
+        """Unsigned-outside distance ``(k, n)`` from each point ``(k, 2)`` to each obstacle
+        (negative inside a circle)."""
+        p = pts[:, None, :]
+        gap = np.maximum(np.maximum(self.lo - p, p - self.hi), 0.0)
+        rect_d = np.hypot(gap[..., 0], gap[..., 1])
+        circ_d = np.hypot(*(p - self.center).transpose(2, 0, 1)) - self.radius
+        return np.where(self.is_rect, rect_d, circ_d)
 
 
-def _polygons(world: World, infl: np.ndarray, sides: int) -> list[np.ndarray]:
-    out = []
-    for o, d in zip(world.obstacles, infl, strict=True):
-        if isinstance(o, Rect):
-            out.append(rect_polygon(np.subtract(o.min, d), np.add(o.max, d)))
-        else:
-            assert isinstance(o, Circle)
-            out.append(circle_polygon(o.center, o.radius + d, sides, inscribed=False))
-    return out
+def _caps(shapes: _Shapes, points: list[np.ndarray], sides: int) -> np.ndarray:
+    """Per obstacle, the largest inflation that keeps every point outside its polygon."""
+    p = np.asarray(points, dtype=float)[:, None, :]  # (k, 1, 2)
+    sec = 1.0 / math.cos(math.pi / sides)
+    rect_c = np.maximum(np.maximum(shapes.lo - p, p - shapes.hi)[..., 0],
+                        np.maximum(shapes.lo - p, p - shapes.hi)[..., 1])
+    circ_c = np.hypot(*(p - shapes.center).transpose(2, 0, 1)) / sec - shapes.radius
+    c = np.where(shapes.is_rect, rect_c, circ_c)  # (k, n)
+    return np.min(0.9 * c, axis=0, initial=np.inf)
+
+
+def _polygons(shapes: _Shapes, infl: np.ndarray, sides: int
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The inflated obstacles as convex CCW polygons, packed for
+    :func:`~flypath.geometry.visibility.shortest_polyline`: vertices ``(n, M, 2)``, counts
+    ``(n,)``, boxes ``(n, 4)``. Rectangles grow on every side; circles become circumscribed
+    ``sides``-gons of the inflated radius (as
+    :func:`flypath.geometry.visibility.circle_polygon`)."""
+    n = shapes.is_rect.shape[0]
+    m = sides if (~shapes.is_rect).any() else 4
+    packed = np.zeros((n, max(m, 4), 2))
+    d = infl[:, None]
+    x0, y0 = (shapes.lo - d).T
+    x1, y1 = (shapes.hi + d).T
+    corners = np.stack([np.column_stack([x0, y0]), np.column_stack([x1, y0]),
+                        np.column_stack([x1, y1]), np.column_stack([x0, y1])], axis=1)
+    r = (shapes.radius + infl) / math.cos(math.pi / sides)
+    a = 2.0 * math.pi * np.arange(sides) / sides
+    ring = shapes.center[:, None, :] + r[:, None, None] * np.column_stack(
+        [np.cos(a), np.sin(a)])[None]
+    rect = shapes.is_rect
+    packed[rect, :4] = corners[rect]
+    if (~rect).any():
+        packed[~rect, :sides] = ring[~rect]
+    counts = np.where(rect, 4, sides).astype(np.int64)
+    boxes = np.where(rect[:, None], np.column_stack([x0, y0, x1, y1]),
+                     np.column_stack([shapes.center - r[:, None], shapes.center + r[:, None]]))
+    return packed, counts, boxes
 
 
 def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float
@@ -235,18 +283,17 @@ def _smooth(pts: list[np.ndarray], legs: list[float]) -> np.ndarray:
     return np.concatenate(out)
 
 
-def _closest_obstacle(world: World, seg: np.ndarray) -> int:
+def _grown(infl: np.ndarray, opts: FlyableOptions, caps: np.ndarray) -> dict[int, float]:
+    """The obstacles whose inflation differs from the default (index: m), for the stats."""
+    base = np.minimum(opts.inflation, caps)
+    return {int(i): float(infl[i]) for i in np.flatnonzero(infl != base)}
+
+
+def _closest_obstacle(shapes: _Shapes, seg: np.ndarray) -> int:
     pts = bezier.evaluate(seg, np.linspace(0.0, 1.0, 65))
-    best, arg = math.inf, -1
-    for i, o in enumerate(world.obstacles):
-        if isinstance(o, Rect):
-            gap = np.maximum(np.maximum(np.subtract(o.min, pts), np.subtract(pts, o.max)), 0.0)
-            dmin = float(np.hypot(gap[:, 0], gap[:, 1]).min())
-        else:
-            dmin = float((np.hypot(*(pts - np.asarray(o.center)).T) - o.radius).min())
-        if dmin < best:
-            best, arg = dmin, i
-    return arg
+    if shapes.is_rect.shape[0] == 0:
+        return -1
+    return int(np.argmin(shapes.distances(pts).min(axis=0)))
 
 
 @register_planner(
@@ -340,7 +387,8 @@ class Flyable:
         if bad is not None:
             return empty_result(self.name, *bad, t_start, record)
 
-        caps = _caps(world, [problem.start, problem.goal], opts.sides)
+        shapes = _Shapes.of(world)
+        caps = _caps(shapes, [problem.start, problem.goal], opts.sides)
         caps = np.maximum(caps, 0.0)
         search_ns = smooth_ns = 0
         rounds = 0
@@ -352,16 +400,15 @@ class Flyable:
             nonlocal search_ns, smooth_ns, rounds
             rounds += 1
             t0 = perf()
-            graph = visibility_graph(problem.start, problem.goal,
-                                     _polygons(world, infl, sides), world.lo, world.hi)
-            length, idx = shortest_path(graph)
+            line = shortest_polyline(problem.start, problem.goal,
+                                     _polygons(shapes, infl, sides), world.lo, world.hi)
             t1 = perf()
             search_ns += t1 - t0
-            if not idx:
+            if not line.found:
                 rej["no_path"] += 1
                 return None, -1
-            pts = [graph.nodes[i].copy() for i in idx]
-            owners = [int(graph.owner[i]) for i in idx]
+            pts = [p.copy() for p in line.points]
+            owners = [int(o) for o in line.owner]
             if prefix is not None:
                 pts = [prefix] + pts
                 owners = [-1] + owners
@@ -379,7 +426,7 @@ class Flyable:
                 if code != OK:
                     rej[{1: "out_of_map", 2: "collision", 3: "curvature"}[code]] += 1
                     smooth_ns += perf() - t1
-                    return None, _closest_obstacle(world, seg)
+                    return None, _closest_obstacle(shapes, seg)
             smooth_ns += perf() - t1
             return segs, -1
 
@@ -413,7 +460,7 @@ class Flyable:
                     options=record,
                     message="no route: the visibility graph connects start and goal by no "
                             "polyline (exact for rectangles)")
-        stats: dict[str, object] = {"rounds": rounds, "inflation_m": infl.tolist()}
+        stats: dict[str, object] = {"rounds": rounds, "inflation_m": _grown(infl, opts, caps)}
         if segs is None and prefix is not None:
             total = (perf() - t_start) * 1e-6
             return PlanResult(status=PlanStatus.NO_PATH, planner=self.name,
@@ -461,7 +508,7 @@ class Flyable:
                         if length < best_len - 1e-9:
                             segs, best_len, infl = cand, length, trial
                             improved = True
-            stats["inflation_m"] = infl.tolist()
+            stats["inflation_m"] = _grown(infl, opts, caps)
             stats["rounds"] = rounds
         total = (perf() - t_start) * 1e-6
         return PlanResult(
