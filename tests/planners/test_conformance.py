@@ -198,3 +198,35 @@ def test_invalid_start_and_goal_are_statuses(name):
 def test_unknown_option_is_named(name):
     with pytest.raises(ValueError, match="no_such_option"):
         make_planner(name, no_such_option=1)
+
+
+# -- city scale: the grid index changes nothing but the speed ---------------------------------
+
+
+@pytest.fixture(scope="module")
+def city_problem():
+    from flypath.world.generate import generate_city
+
+    return Problem.from_scenario(generate_city(400, 60, 12, seed=1))
+
+
+@pytest.mark.parametrize("name", sorted(PLANNERS))
+def test_city_routes_verified_and_identical_without_the_index(name, city_problem):
+    """On a generated 400 m city (90 buildings), the same seed gives exactly the same route
+    with the grid index as with brute-force checks, and exact planners' routes are free."""
+    row = CONFORMANCE[name]
+    planner = make_planner(name, **row.options)
+    brute = Problem(city_problem.world.with_indexing(False), city_problem.start,
+                    city_problem.goal, kappa_max=city_problem.kappa_max)
+    assert brute.world.index.enabled is False and city_problem.world.index.enabled
+    budget = Budget(max_iter=max(row.max_iter, 5000))  # a city takes more tries than 100 m
+    for seed in range(2):
+        res = planner.solve(city_problem, budget=budget, rng=seed)
+        ref = planner.solve(brute, budget=budget, rng=seed)
+        assert res.status == ref.status
+        assert res.iterations == ref.iterations
+        np.testing.assert_array_equal(res.segments, ref.segments)
+        if res.success and (row.exact or row.joint_g2):
+            assert verify_path(city_problem.world, res.segments).ok
+        if name == "flyable" or (row.exact and name != "bezier-rrt"):
+            assert res.success, f"{name} found no route on the city (seed {seed})"

@@ -76,3 +76,60 @@ def test_reference_lower_bounds(scene, expected):
     assert length == pytest.approx(expected, abs=0.01)
     straight = math.dist(s.start, s.goal)
     assert length >= straight
+
+
+# -- the A* search against the dense reference ------------------------------------------------
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from flypath.geometry.visibility import shortest_polyline  # noqa: E402
+
+
+@st.composite
+def polygon_scenes(draw):
+    """Rectangles (some overlapping, some touching the border) and regular polygons on a 1 cm
+    grid in a 30 m map; start and goal anywhere outside them."""
+    gen = np.random.default_rng(draw(st.integers(0, 10_000)))
+    polys = []
+    for _ in range(draw(st.integers(0, 25))):
+        if gen.uniform() < 0.7:
+            lo = np.round(gen.uniform(-2, 28, 2), 2)
+            polys.append(rect_polygon(lo, lo + np.round(gen.uniform(0.5, 8, 2), 2)))
+        else:
+            c = np.round(gen.uniform(0, 30, 2), 2)
+            polys.append(circle_polygon(c, gen.uniform(0.5, 4), int(gen.integers(3, 12)),
+                                        inscribed=bool(gen.integers(2))))
+    start = np.round(gen.uniform(0, 30, 2), 2)
+    goal = np.round(gen.uniform(0, 30, 2), 2)
+    return polys, start, goal
+
+
+@settings(max_examples=300, deadline=None)
+@given(scene=polygon_scenes())
+def test_astar_length_equals_dense_dijkstra(scene):
+    polys, start, goal = scene
+    dense = visibility_graph(start, goal, polys, [0, 0], [30, 30])
+    want, _ = shortest_path(dense)
+    got = shortest_polyline(start, goal, polys, [0, 0], [30, 30])
+    if not np.isfinite(want):
+        assert not got.found
+        return
+    assert got.length == pytest.approx(want, rel=1e-12, abs=1e-12)
+    # the polyline is what it claims: from start to goal, of the length reported
+    assert np.array_equal(got.points[0], start) and np.array_equal(got.points[-1], goal)
+    assert float(np.hypot(*np.diff(got.points, axis=0).T).sum()) == pytest.approx(got.length)
+
+
+def test_astar_on_a_city_is_bounded_and_exact():
+    """On a generated city the bounded search finds the route the unbounded one finds."""
+    from flypath.world.generate import generate_city
+
+    s = generate_city(400, seed=3)
+    w = s.world()
+    polys = obstacle_polygons(w.obstacles, sides=16, inflation=0.3)
+    got = shortest_polyline(s.start, s.goal, polys, w.lo, w.hi)
+    dense = visibility_graph(s.start, s.goal, polys, w.lo, w.hi)
+    want, _ = shortest_path(dense)
+    assert got.length == pytest.approx(want, rel=1e-12)
+    assert got.expanded < got.nodes  # A* did not need every vertex

@@ -189,6 +189,10 @@ class SegmentChecker:
         distance (m) of an obstacle or of the map border. Accepted segments keep at least
         :data:`CERTIFIED_EPS_M` (1e-9 m) from every obstacle, so no proof rests on a rounding
         tie.
+    indexed : bool
+        Look obstacles up in the world's grid index (:attr:`World.index`, the default) or test
+        every obstacle (``False``: brute force, same answers, for comparison). The ``numpy``
+        backend is always brute force.
 
     Examples
     --------
@@ -204,6 +208,7 @@ class SegmentChecker:
     backend: str = "auto"
     mode: str = "sampled"
     tolerance: float = 1e-3
+    indexed: bool = True
     _basis: FloatArray = field(init=False, repr=False)
     _bounds: FloatArray = field(init=False, repr=False)
     _rects: FloatArray = field(init=False, repr=False)
@@ -244,7 +249,7 @@ class SegmentChecker:
     def _make_args(self) -> tuple[Any, ...]:
         # the compiled kernels look obstacles up in the world's grid index; the numpy backend
         # is the brute-force reference and gets the "no index" value
-        if self.backend == "numpy":
+        if self.backend == "numpy" or not self.indexed:
             grid = GridIndex.none(self.world.index.n_obstacles, self._rects.shape[0])
         else:
             grid = self.world.index

@@ -223,6 +223,8 @@ class LineChecker:
     """
 
     world: World
+    indexed: bool = True
+    """``False``: test every obstacle (brute force, same answers), for comparison."""
     _bounds: NDArray[np.float64] = field(init=False, repr=False)
     _rects: NDArray[np.float64] = field(init=False, repr=False)
     _circles: NDArray[np.float64] = field(init=False, repr=False)
@@ -236,7 +238,9 @@ class LineChecker:
             np.hstack([w.rect_min, w.rect_max]).reshape(-1, 4), dtype=float))
         object.__setattr__(self, "_circles", np.ascontiguousarray(
             np.column_stack([w.circle_center, w.circle_radius**2]).reshape(-1, 3), dtype=float))
-        object.__setattr__(self, "_grid", w.index)
+        n_rects = w.rect_min.shape[0]
+        object.__setattr__(self, "_grid", w.index if self.indexed else
+                           GridIndex.none(n_rects + w.circle_radius.shape[0], n_rects))
         _warm()
 
     def code(self, ax: float, ay: float, bx: float, by: float) -> int:

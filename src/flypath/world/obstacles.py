@@ -122,10 +122,14 @@ class World:
     rect_max: NDArray[np.float64] = field(repr=False)
     circle_center: NDArray[np.float64] = field(repr=False)
     circle_radius: NDArray[np.float64] = field(repr=False)
+    indexed: bool = True
+    """``False``: :attr:`index` is the *no index* value, so every check tests every obstacle
+    (brute force; the answers are the same). For comparisons and benchmarks."""
 
     @classmethod
     def from_obstacles(
-        cls, lo: ArrayLike, hi: ArrayLike, obstacles: tuple[Obstacle, ...] | list[Obstacle] = ()
+        cls, lo: ArrayLike, hi: ArrayLike, obstacles: tuple[Obstacle, ...] | list[Obstacle] = (),
+        *, indexed: bool = True,
     ) -> World:
         obstacles = tuple(obstacles)
         rects = [o for o in obstacles if isinstance(o, Rect)]
@@ -138,7 +142,7 @@ class World:
         hi_a = np.array(hi, dtype=float).reshape(2)
         for a in (rmin, rmax, cc, cr, lo_a, hi_a):
             a.setflags(write=False)
-        return cls(lo_a, hi_a, obstacles, rmin, rmax, cc, cr)
+        return cls(lo_a, hi_a, obstacles, rmin, rmax, cc, cr, indexed)
 
     def inflated(self, margin: float) -> World:
         """Every obstacle inflated by ``margin`` (m); the bounds stay as they are."""
@@ -146,11 +150,17 @@ class World:
             raise ValueError(f"safety margin must be a finite number >= 0, got {margin!r}")
         if margin == 0:
             return self
-        return World.from_obstacles(self.lo, self.hi, [o.inflated(margin) for o in self.obstacles])
+        return World.from_obstacles(self.lo, self.hi, [o.inflated(margin) for o in self.obstacles],
+                                    indexed=self.indexed)
 
     def with_obstacle(self, obstacle: Obstacle) -> World:
         """A new world with one more obstacle."""
-        return World.from_obstacles(self.lo, self.hi, (*self.obstacles, obstacle))
+        return World.from_obstacles(self.lo, self.hi, (*self.obstacles, obstacle),
+                                    indexed=self.indexed)
+
+    def with_indexing(self, indexed: bool) -> World:
+        """The same world with the grid index on or off."""
+        return World.from_obstacles(self.lo, self.hi, self.obstacles, indexed=indexed)
 
     @property
     def size(self) -> NDArray[np.float64]:
@@ -160,6 +170,9 @@ class World:
     def index(self) -> GridIndex:
         """The uniform-grid spatial index of the obstacles (built on first use, then kept):
         :mod:`flypath.checking.index`. Every check of this world goes through it."""
-        from flypath.checking.index import build_index
+        from flypath.checking.index import GridIndex, build_index
 
+        if not self.indexed:
+            n_rects = self.rect_min.shape[0]
+            return GridIndex.none(n_rects + self.circle_radius.shape[0], n_rects)
         return build_index(self)
