@@ -19,7 +19,7 @@ Two searches over that graph give the same shortest length:
   *bitangent* ones: an edge ends at a polygon vertex only where the line through it does not
   cut into that polygon (both neighbouring vertices on one side, within 1e-9 in sine). Shortest
   paths only use such edges (they wrap around the convex corners of the obstacles), so the
-  pruning changes no length. The search is first bounded to 1.15 and then 1.6 times the
+  pruning changes no length. The search is first bounded to 1.1 and then 1.3 times the
   straight distance (a path found shorter than the bound is the shortest), then unbounded.
   Visibility is tested against the polygons of a uniform grid
   (:class:`flypath.checking.index.GridIndex`) cell run by cell run along the edge, each polygon
@@ -60,9 +60,10 @@ __all__ = [
 
 Float = NDArray[np.float64]
 _EPS = 1e-9
-BOUND_FACTORS = (1.15, 1.6, math.inf)
+BOUND_FACTORS = (1.1, 1.3, math.inf)
 """Searches bounded to ``factor x`` the straight distance, tried in turn (the last is
-unbounded): most routes are found by the first, which considers far fewer edges."""
+unbounded): most routes are found by the first, which considers far fewer edges (on
+generated cities 1.1 / 1.3 took 30-50 % less time than 1.15 / 1.6 or 1.05 / 1.1 / 1.2 / 1.6)."""
 
 
 def rect_polygon(lo: ArrayLike, hi: ArrayLike) -> Float:

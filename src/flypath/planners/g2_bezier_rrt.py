@@ -244,17 +244,6 @@ def _try_move(route: _Route, i: int, j: int, check, kappa_max: float) -> bool:  
     new_len = float(np.hypot(*(wj - wi)))
     if new_len <= 1e-9:
         return False
-    # old region: from the start of leg i-1's straight piece to the end of leg j's piece
-    lo_leg = max(i - 1, 0)
-    hi_leg = min(j, n - 2)
-    old = []
-    for leg in range(lo_leg, hi_leg + 1):
-        a, b = route.leg_ends(leg)
-        old.append(route.piece(a, b))
-        if leg < hi_leg and leg < len(c):
-            old.append(c[leg].segs)
-    old_len = _region_length(old)
-
     # new corners at i and j (interior vertices only), sharing the new leg's length
     half_i = new_len if j == n - 1 else 0.5 * new_len
     half_j = new_len if i == 0 else 0.5 * new_len
@@ -287,12 +276,23 @@ def _try_move(route: _Route, i: int, j: int, check, kappa_max: float) -> bool:  
         new += [cj.segs, route.piece(cj.end, b)]
     else:
         new.append(route.piece(mid_a, v[-1]))
-    if _region_length(new) >= old_len - 1e-9:
-        return False
+    # the checks before the lengths: both must pass, and on a long route most shortcuts are
+    # blocked, which a certified check finds in microseconds (the lengths take far longer)
     for s in new:
         for seg in s:
             if check(np.ascontiguousarray(seg)) != OK:
                 return False
+    # old region: from the start of leg i-1's straight piece to the end of leg j's piece
+    lo_leg = max(i - 1, 0)
+    hi_leg = min(j, n - 2)
+    old = []
+    for leg in range(lo_leg, hi_leg + 1):
+        a, b = route.leg_ends(leg)
+        old.append(route.piece(a, b))
+        if leg < hi_leg and leg < len(c):
+            old.append(c[leg].segs)
+    if _region_length(new) >= _region_length(old) - 1e-9:
+        return False
     # commit
     new_corners = c[: max(i - 1, 0)] + ([ci] if ci is not None else []) + \
         ([cj] if cj is not None else []) + c[j:]
