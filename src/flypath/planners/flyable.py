@@ -17,8 +17,9 @@ Steps
        (rectangles on every side; circles as circumscribed ``sides``-gons, which contain them), so
        that corners can be cut without touching them. Inflation is capped per obstacle so that
        the start and goal stay outside.
-    2. Visibility graph over start, goal and the polygon vertices; Dijkstra gives the shortest
-       polyline.
+    2. Visibility graph over start, goal and the polygon vertices, searched by A* over its
+       bitangent edges (:func:`~flypath.geometry.visibility.shortest_polyline`, exact, memory
+       linear in the vertices): the shortest polyline.
     3. Each interior vertex gets a spiral with the shortest legs that keep ``kappa <= kappa_max``
        (``d = c4 sin(beta) / (kappa_max cos^2 beta)``, a hair longer for rounding). Where two
        corners do not fit on their common leg they are *merged* into one corner at the
