@@ -159,9 +159,9 @@ def summarise(rows: list[dict[str, Any]], runs: int, wall_s: float) -> str:
         "",
         "## Time to the first route",
         "",
-        "| planner | scene | obstacles | SR | median ms | p90 ms | max ms | verified | "
-        "length / lower bound | peak RSS MB |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| planner | scene | obstacles | SR | median ms | p90 ms | max ms | median ms per km "
+        "of route | verified | length / lower bound | peak RSS MB |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for label in dict.fromkeys(r["planner"] for r in rows if r["kind"] == "first"):
         for scene in scenes:
@@ -175,7 +175,8 @@ def summarise(rows: list[dict[str, Any]], runs: int, wall_s: float) -> str:
                 f"| {label} | {scene} | {_med(rs, 'obstacles'):.0f} | "
                 f"{100 * len(ok) / len(rs):.0f} % | {np.median(t):.1f} | "
                 f"{np.percentile(t, 90):.1f} | {t.max():.1f} | "
-                f"{sum(r.get('verified', False) for r in ok)}/{len(ok)} | "
+                f"{_med([{'v': r['first_route_ms'] / r['length_m'] * 1e3} for r in ok], 'v'):.0f}"
+                f" | {sum(r.get('verified', False) for r in ok)}/{len(ok)} | "
                 f"{_med(ok, 'ratio'):.4f} | "
                 f"{rs[0]['peak_rss_mb']:.0f} (+{rs[0]['rss_growth_mb']:.0f}) |")
     out += ["", "Figure: `time-vs-obstacles.png`.", ""]

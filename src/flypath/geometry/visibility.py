@@ -271,6 +271,79 @@ def _cuts_into(dx, dy, d, nbr):  # type: ignore[no-untyped-def]
     return (sa > e and sb < -e) or (sa < -e and sb > e)
 
 
+SHADOW_BINS = 720
+"""Angular bins of the per-vertex shadow map in :func:`_astar`."""
+SHADOW_RING = 1
+"""The shadow map uses the polygons of the cells within this many cells of the vertex."""
+
+
+def _shadows(ux, uy, polys, counts, geo, gidx, shadow, mark, eid):  # type: ignore[no-untyped-def]
+    """Fill ``shadow`` ``(B,)``: per angular bin around ``u``, the smallest distance beyond
+    which every direction in the bin is blocked by one of the polygons registered in the
+    cells within :data:`SHADOW_RING` of ``u``'s (``inf`` if none covers the whole bin). A convex
+    polygon seen from outside subtends less than pi; a ray strictly inside its angular extent enters its
+    interior, and a segment longer than its farthest vertex crosses it. Margins of 1e-6 rad
+    and 1e-6 m keep every shadow clear of tangent rays (which :func:`_enters` allows)."""
+    nb = shadow.shape[0]
+    for k in range(nb):
+        shadow[k] = np.inf
+    nx = gidx[0]
+    ny = gidx[1]
+    s_off = _grid.HEADER
+    i_off = s_off + nx * ny + 1
+    ci = _grid.cell_lo((ux - geo[0]) * geo[2], nx)
+    cj = _grid.cell_lo((uy - geo[1]) * geo[2], ny)
+    width = 2.0 * math.pi / nb
+    for j in range(max(cj - SHADOW_RING, 0), min(cj + SHADOW_RING, ny - 1) + 1):
+        for i in range(max(ci - SHADOW_RING, 0), min(ci + SHADOW_RING, nx - 1) + 1):
+            c = j * nx + i
+            for q in range(gidx[s_off + c], gidx[s_off + c + 1]):
+                p = gidx[i_off + q]
+                if mark[p] == eid:
+                    continue
+                mark[p] = eid
+                cnt = counts[p]
+                cx = 0.0
+                cy = 0.0
+                for k in range(cnt):
+                    cx += polys[p, k, 0]
+                    cy += polys[p, k, 1]
+                cx = cx / cnt - ux
+                cy = cy / cnt - uy
+                if cx == 0.0 and cy == 0.0:
+                    continue
+                base = math.atan2(cy, cx)
+                lo = np.inf
+                hi = -np.inf
+                far = 0.0
+                ok = True
+                for k in range(cnt):
+                    vx = polys[p, k, 0] - ux
+                    vy = polys[p, k, 1] - uy
+                    r = math.hypot(vx, vy)
+                    if r < 1e-9:
+                        ok = False  # u is this polygon's vertex
+                        break
+                    a = math.atan2(vy, vx) - base
+                    if a > math.pi:
+                        a -= 2.0 * math.pi
+                    elif a < -math.pi:
+                        a += 2.0 * math.pi
+                    lo = min(lo, a)
+                    hi = max(hi, a)
+                    far = max(far, r)
+                if not ok or hi - lo >= math.pi - 1e-6:
+                    continue  # u on (or in) the polygon
+                x0 = (base + lo + 1e-6 + math.pi) / width
+                x1 = (base + hi - 1e-6 + math.pi) / width
+                b0 = int(math.ceil(x0))
+                b1 = int(math.floor(x1))
+                for b in range(b0, b1):  # bins [b, b + 1) inside (x0, x1)
+                    k = b % nb
+                    if far + 1e-6 < shadow[k]:
+                        shadow[k] = far + 1e-6
+
+
 def _astar(nodes, nbr, polys, counts, boxes, geo, gidx, bound):  # type: ignore[no-untyped-def]
     """A* from node 0 to node 1 over the bitangent visibility graph, edges found lazily.
     ``nbr`` ``(n, 4)``: unit vectors from each vertex node to its two polygon neighbours (NaN
@@ -286,7 +359,12 @@ def _astar(nodes, nbr, polys, counts, boxes, geo, gidx, bound):  # type: ignore[
         h[i] = math.hypot(nodes[i, 0] - nodes[1, 0], nodes[i, 1] - nodes[1, 1])
     parent = np.full(n, -1, dtype=np.int64)
     closed = np.zeros(n, dtype=np.bool_)
+    # the next vertex by a linear scan: no slower than the edge scan every expansion makes
+    # anyway, and measured faster here than a binary heap (0.67 s against 0.9 s at 2 km)
     stamp = np.full(polys.shape[0], -1, dtype=np.int64)
+    mark = np.full(polys.shape[0], -1, dtype=np.int64)
+    shadow = np.empty(SHADOW_BINS)
+    width = 2.0 * math.pi / SHADOW_BINS
     qid = 0
     expanded = 0
     g[0] = 0.0
@@ -304,6 +382,7 @@ def _astar(nodes, nbr, polys, counts, boxes, geo, gidx, bound):  # type: ignore[
         ux = nodes[u, 0]
         uy = nodes[u, 1]
         u_vertex = not math.isnan(nbr[u, 0])
+        _shadows(ux, uy, polys, counts, geo, gidx, shadow, mark, expanded)
         for v in range(n):
             if closed[v]:
                 continue
@@ -317,6 +396,9 @@ def _astar(nodes, nbr, polys, counts, boxes, geo, gidx, bound):  # type: ignore[
                 continue
             if not math.isnan(nbr[v, 0]) and _cuts_into(dx, dy, d, nbr[v]):
                 continue
+            b = int((math.atan2(dy, dx) + math.pi) / width)
+            if d > shadow[min(b, SHADOW_BINS - 1)]:
+                continue  # behind a polygon next to u
             qid += 1
             if _visible(ux, uy, nodes[v, 0], nodes[v, 1], polys, counts, boxes, geo, gidx,
                         stamp, qid):
@@ -337,6 +419,7 @@ try:
     _free_nodes_indexed = _jit(_free_nodes_indexed)
     _visible = _jit(_visible)
     _cuts_into = _jit(_cuts_into)
+    _shadows = _jit(_shadows)
     _astar = _jit(_astar)
 except ImportError:  # pragma: no cover
     pass
