@@ -45,7 +45,8 @@ SCENES: dict[str, dict[str, float] | None] = {
     "city-1000": {"size": 1000, "block": 60, "street": 12},
     "city-2000": {"size": 2000, "block": 55, "street": 12},
 }
-ITERATION = [("rrt", {}), ("bezier-rrt", {"continuity": "c2"}), ("bezier-rrt", {"continuity": "c1"})]
+ITERATION = [("rrt", {}), ("bezier-rrt", {"continuity": "c2"}),
+             ("bezier-rrt", {"continuity": "c1"})]
 FIRST = [("flyable", {}), ("g2-bezier-rrt", {})]
 ITERATIONS = 5000
 

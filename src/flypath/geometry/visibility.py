@@ -19,7 +19,9 @@ Two searches over that graph give the same shortest length:
   *bitangent* ones: an edge ends at a polygon vertex only where the line through it does not
   cut into that polygon (both neighbouring vertices on one side, within 1e-9 in sine). Shortest
   paths only use such edges (they wrap around the convex corners of the obstacles), so the
-  pruning changes no length. The search is first bounded to 1.1 and then 1.3 times the
+  pruning changes no length. Around each expanded vertex the nearest polygons cast angular
+  *shadows* (:func:`_shadows`): an edge ending beyond one is blocked and needs no test. The
+  search is first bounded to 1.1 and then 1.3 times the
   straight distance (a path found shorter than the bound is the shortest), then unbounded.
   Visibility is tested against the polygons of a uniform grid
   (:class:`flypath.checking.index.GridIndex`) cell run by cell run along the edge, each polygon
@@ -279,11 +281,12 @@ SHADOW_RING = 1
 
 def _shadows(ux, uy, polys, counts, geo, gidx, shadow, mark, eid):  # type: ignore[no-untyped-def]
     """Fill ``shadow`` ``(B,)``: per angular bin around ``u``, the smallest distance beyond
-    which every direction in the bin is blocked by one of the polygons registered in the
-    cells within :data:`SHADOW_RING` of ``u``'s (``inf`` if none covers the whole bin). A convex
-    polygon seen from outside subtends less than pi; a ray strictly inside its angular extent enters its
-    interior, and a segment longer than its farthest vertex crosses it. Margins of 1e-6 rad
-    and 1e-6 m keep every shadow clear of tangent rays (which :func:`_enters` allows)."""
+    which every direction in the bin is blocked by one of the polygons registered in the cells
+    within :data:`SHADOW_RING` of ``u``'s (``inf`` if none covers the whole bin). A convex
+    polygon seen from outside subtends less than pi; a ray strictly inside its angular extent
+    enters its interior, and a segment longer than its farthest vertex crosses it. Margins of
+    1e-6 rad and 1e-6 m keep every shadow clear of tangent rays (which :func:`_enters`
+    allows)."""
     nb = shadow.shape[0]
     for k in range(nb):
         shadow[k] = np.inf
