@@ -104,49 +104,44 @@ def subset(geo, gidx, rects, circles, x0, y0, x1, y1):  # type: ignore[no-untype
     return sub_r, sub_c
 
 
-def points_hit(pts, rects, circles, geo, gidx, out):  # type: ignore[no-untyped-def]
-    """``out[k]`` = point ``k`` of ``pts`` ``(m, 2)`` is inside or on an obstacle (rectangles
-    inclusive, circles ``d**2 <= r**2`` with ``circles[:, 2] = r**2``). Each point looks only
-    at the obstacles of its own cell."""
+def point_hits(x, y, rects, circles, geo, gidx):  # type: ignore[no-untyped-def]
+    """True when the point is inside or on an obstacle (rectangles inclusive, circles
+    ``d**2 <= r**2`` with ``circles[:, 2] = r**2``), looking only at the obstacles of its own
+    cell (every obstacle with the *no index* value)."""
     nx = gidx[0]
+    if nx == 0:
+        for r in range(rects.shape[0]):
+            if rects[r, 0] <= x <= rects[r, 2] and rects[r, 1] <= y <= rects[r, 3]:
+                return True
+        for c in range(circles.shape[0]):
+            dx = x - circles[c, 0]
+            dy = y - circles[c, 1]
+            if dx * dx + dy * dy <= circles[c, 2]:
+                return True
+        return False
     ny = gidx[1]
     nrect = gidx[3]
     s_off = HEADER
     i_off = s_off + nx * ny + 1
-    for p in range(pts.shape[0]):
-        x = pts[p, 0]
-        y = pts[p, 1]
-        hit = False
-        if nx == 0:
-            for r in range(rects.shape[0]):
-                if rects[r, 0] <= x <= rects[r, 2] and rects[r, 1] <= y <= rects[r, 3]:
-                    hit = True
-                    break
-            if not hit:
-                for c in range(circles.shape[0]):
-                    dx = x - circles[c, 0]
-                    dy = y - circles[c, 1]
-                    if dx * dx + dy * dy <= circles[c, 2]:
-                        hit = True
-                        break
+    c = cell_lo((y - geo[1]) * geo[2], ny) * nx + cell_lo((x - geo[0]) * geo[2], nx)
+    for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
+        o = gidx[i_off + k]
+        if o < nrect:
+            if rects[o, 0] <= x <= rects[o, 2] and rects[o, 1] <= y <= rects[o, 3]:
+                return True
         else:
-            i = cell_lo((x - geo[0]) * geo[2], nx)
-            j = cell_lo((y - geo[1]) * geo[2], ny)
-            c = j * nx + i
-            for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
-                o = gidx[i_off + k]
-                if o < nrect:
-                    if rects[o, 0] <= x <= rects[o, 2] and rects[o, 1] <= y <= rects[o, 3]:
-                        hit = True
-                        break
-                else:
-                    q = o - nrect
-                    dx = x - circles[q, 0]
-                    dy = y - circles[q, 1]
-                    if dx * dx + dy * dy <= circles[q, 2]:
-                        hit = True
-                        break
-        out[p] = hit
+            q = o - nrect
+            dx = x - circles[q, 0]
+            dy = y - circles[q, 1]
+            if dx * dx + dy * dy <= circles[q, 2]:
+                return True
+    return False
+
+
+def points_hit(pts, rects, circles, geo, gidx, out):  # type: ignore[no-untyped-def]
+    """``out[k]`` = :func:`point_hits` for point ``k`` of ``pts`` ``(m, 2)``."""
+    for p in range(pts.shape[0]):
+        out[p] = point_hits(pts[p, 0], pts[p, 1], rects, circles, geo, gidx)
 
 
 def _signed_rect(x, y, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
@@ -208,8 +203,8 @@ def clearance_points(pts, rects, circles, geo, gidx, out):  # type: ignore[no-un
         out[p] = best
 
 
-FUNCTIONS = ("cell_lo", "cell_hi", "gather", "subset", "points_hit", "_signed_rect",
-             "clearance_points")
+FUNCTIONS = ("cell_lo", "cell_hi", "gather", "subset", "point_hits", "points_hit",
+             "_signed_rect", "clearance_points")
 
 try:  # numba is a dependency; without it the same functions run as Python
     import numba

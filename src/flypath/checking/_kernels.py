@@ -12,8 +12,8 @@ same answers; the numpy one is the reference and the fallback.
 - ``rects`` ``(R, 4)``: ``xmin, ymin, xmax, ymax`` per rectangle (boundary inside);
 - ``circles`` ``(C, 3)``: ``cx, cy, r**2`` per circle (``d**2 <= r**2`` inside);
 - ``geo``, ``gidx``: the grid index (:mod:`flypath.checking._grid`); the compiled kernel
-  tests only the obstacles registered in the cells that the box of the control points meets
-  (every sample lies in that box), the numpy reference ignores it and tests all of them;
+  tests each sample point only against the obstacles registered in its own cell, the numpy
+  reference ignores it and tests all of them;
 - ``kappa_max2``: ``kappa_max**2``; curvature passes when ``cross**2 <= kappa_max2 * speed2**3``
   and the speed is not zero.
 
@@ -80,7 +80,10 @@ def check_segment_numpy(
     return OK
 
 
-def _check_segment_loops(ctrl, basis, bounds, rects, circles, kappa_max2):  # type: ignore[no-untyped-def]
+def _check_segment_loops(ctrl, basis, bounds, rects, circles, geo, gidx, kappa_max2):  # type: ignore[no-untyped-def]
+    """The compiled check: each sample point is tested against the obstacles of its own grid
+    cell (an obstacle containing it is registered there), or against all of them with the
+    *no index* value."""
     k = basis.shape[0] // 3
     xs = np.empty(k)
     ys = np.empty(k)
@@ -94,16 +97,8 @@ def _check_segment_loops(ctrl, basis, bounds, rects, circles, kappa_max2):  # ty
         xs[i] = x
         ys[i] = y
     for i in range(k):
-        x = xs[i]
-        y = ys[i]
-        for r in range(rects.shape[0]):
-            if rects[r, 0] <= x <= rects[r, 2] and rects[r, 1] <= y <= rects[r, 3]:
-                return COLLISION
-        for c in range(circles.shape[0]):
-            dx = x - circles[c, 0]
-            dy = y - circles[c, 1]
-            if dx * dx + dy * dy <= circles[c, 2]:
-                return COLLISION
+        if _grid.point_hits(xs[i], ys[i], rects, circles, geo, gidx):
+            return COLLISION
     for i in range(k):
         a = k + i
         b = 2 * k + i
@@ -122,20 +117,10 @@ def _check_segment_loops(ctrl, basis, bounds, rects, circles, kappa_max2):  # ty
     return OK
 
 
-def _check_segment_indexed(ctrl, basis, bounds, rects, circles, geo, gidx, kappa_max2):  # type: ignore[no-untyped-def]
-    x0 = min(ctrl[0, 0], ctrl[1, 0], ctrl[2, 0], ctrl[3, 0])
-    x1 = max(ctrl[0, 0], ctrl[1, 0], ctrl[2, 0], ctrl[3, 0])
-    y0 = min(ctrl[0, 1], ctrl[1, 1], ctrl[2, 1], ctrl[3, 1])
-    y1 = max(ctrl[0, 1], ctrl[1, 1], ctrl[2, 1], ctrl[3, 1])
-    sub_r, sub_c = _grid.subset(geo, gidx, rects, circles, x0, y0, x1, y1)
-    return _check_loops_jit(ctrl, basis, bounds, sub_r, sub_c, kappa_max2)
-
-
 try:  # numba is a dependency; the numpy fallback serves platforms without a numba build
     import numba
 
-    _check_loops_jit = numba.njit(cache=True, nogil=True)(_check_segment_loops)
-    check_segment_numba = numba.njit(cache=True, nogil=True)(_check_segment_indexed)
+    check_segment_numba = numba.njit(cache=True, nogil=True)(_check_segment_loops)
     HAVE_NUMBA = True
 except ImportError:  # pragma: no cover
     check_segment_numba = None  # type: ignore[assignment]

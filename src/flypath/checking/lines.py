@@ -102,74 +102,112 @@ def segments_collide(world: World, a: ArrayLike, b: ArrayLike) -> NDArray[np.boo
 # -- compiled kernels --------------------------------------------------------------------------
 
 
+def _rect_hit(ax, ay, dx, dy, lox, hix, loy, hiy, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
+    """True when the segment ``a + t d`` (box ``lox..hix, loy..hiy``) touches the closed
+    rectangle ``[x0, x1] x [y0, y1]`` (bounding-box pre-test, then the slab test)."""
+    if hix < x0 or lox > x1 or hiy < y0 or loy > y1:
+        return False  # bounding boxes apart: no contact (a cheap pre-test, exact)
+    t0 = 0.0
+    t1 = 1.0
+    if dx == 0.0:
+        if ax < x0 or ax > x1:
+            return False
+    else:
+        ta = (x0 - ax) / dx
+        tb = (x1 - ax) / dx
+        if ta > tb:
+            ta, tb = tb, ta
+        t0 = max(t0, ta)
+        t1 = min(t1, tb)
+        if t0 > t1:
+            return False
+    if dy == 0.0:
+        if ay < y0 or ay > y1:
+            return False
+    else:
+        ta = (y0 - ay) / dy
+        tb = (y1 - ay) / dy
+        if ta > tb:
+            ta, tb = tb, ta
+        t0 = max(t0, ta)
+        t1 = min(t1, tb)
+        if t0 > t1:
+            return False
+    return True
+
+
+def _circle_hit(ax, ay, dx, dy, l2, cx, cy, r2):  # type: ignore[no-untyped-def]
+    """True when the segment ``a + t d`` (``l2 = |d|^2``) touches the closed disc."""
+    rx = cx - ax
+    ry = cy - ay
+    t = (rx * dx + ry * dy) / l2 if l2 > 0.0 else 0.0
+    if t < 0.0:
+        t = 0.0
+    elif t > 1.0:
+        t = 1.0
+    px = ax + t * dx - cx
+    py = ay + t * dy - cy
+    return px * px + py * py <= r2
+
+
+def _outside(ax, ay, bx, by, bounds):  # type: ignore[no-untyped-def]
+    return (ax < bounds[0] or ax > bounds[2] or ay < bounds[1] or ay > bounds[3]
+            or bx < bounds[0] or bx > bounds[2] or by < bounds[1] or by > bounds[3])
+
+
 def _code_loops(ax, ay, bx, by, bounds, rects, circles):  # type: ignore[no-untyped-def]
-    """Reason code of one segment; same tests as :func:`segment_codes`."""
-    if (ax < bounds[0] or ax > bounds[2] or ay < bounds[1] or ay > bounds[3]
-            or bx < bounds[0] or bx > bounds[2] or by < bounds[1] or by > bounds[3]):
+    """Reason code of one segment, every obstacle tested; same tests as
+    :func:`segment_codes`."""
+    if _outside(ax, ay, bx, by, bounds):
         return OUT_OF_MAP
     dx = bx - ax
     dy = by - ay
-    lox = min(ax, bx)
-    hix = max(ax, bx)
-    loy = min(ay, by)
-    hiy = max(ay, by)
+    lox, hix, loy, hiy = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
     for r in range(rects.shape[0]):
-        x0 = rects[r, 0]
-        y0 = rects[r, 1]
-        x1 = rects[r, 2]
-        y1 = rects[r, 3]
-        # bounding boxes apart: no contact (a cheap pre-test, exact)
-        if hix < x0 or lox > x1 or hiy < y0 or loy > y1:
-            continue
-        t0 = 0.0
-        t1 = 1.0
-        if dx == 0.0:
-            if ax < x0 or ax > x1:
-                continue
-        else:
-            ta = (x0 - ax) / dx
-            tb = (x1 - ax) / dx
-            if ta > tb:
-                ta, tb = tb, ta
-            t0 = max(t0, ta)
-            t1 = min(t1, tb)
-            if t0 > t1:
-                continue
-        if dy == 0.0:
-            if ay < y0 or ay > y1:
-                continue
-        else:
-            ta = (y0 - ay) / dy
-            tb = (y1 - ay) / dy
-            if ta > tb:
-                ta, tb = tb, ta
-            t0 = max(t0, ta)
-            t1 = min(t1, tb)
-            if t0 > t1:
-                continue
-        return COLLISION
+        if _rect_hit(ax, ay, dx, dy, lox, hix, loy, hiy, rects[r, 0], rects[r, 1],
+                     rects[r, 2], rects[r, 3]):
+            return COLLISION
     l2 = dx * dx + dy * dy
     for c in range(circles.shape[0]):
-        rx = circles[c, 0] - ax
-        ry = circles[c, 1] - ay
-        t = (rx * dx + ry * dy) / l2 if l2 > 0.0 else 0.0
-        if t < 0.0:
-            t = 0.0
-        elif t > 1.0:
-            t = 1.0
-        px = ax + t * dx - circles[c, 0]
-        py = ay + t * dy - circles[c, 1]
-        if px * px + py * py <= circles[c, 2]:
+        if _circle_hit(ax, ay, dx, dy, l2, circles[c, 0], circles[c, 1], circles[c, 2]):
             return COLLISION
     return OK
 
 
 def _code_indexed(ax, ay, bx, by, bounds, rects, circles, geo, gidx):  # type: ignore[no-untyped-def]
-    """:func:`_code_loops` over the obstacles of the grid cells that the segment's box meets
-    (a superset of those it touches: the same answer)."""
-    sub_r, sub_c = _grid.subset(geo, gidx, rects, circles, min(ax, bx), min(ay, by),
-                                max(ax, bx), max(ay, by))
-    return _code_brute(ax, ay, bx, by, bounds, sub_r, sub_c)
+    """:func:`_code_loops` over the obstacles registered in the grid cells that the segment's
+    box meets (every obstacle it touches is among them: the same answer). No allocation; an
+    obstacle in several of those cells is tested more than once, which changes nothing."""
+    nx = gidx[0]
+    if nx == 0:
+        return _code_brute(ax, ay, bx, by, bounds, rects, circles)
+    if _outside(ax, ay, bx, by, bounds):
+        return OUT_OF_MAP
+    ny = gidx[1]
+    nrect = gidx[3]
+    s_off = _grid.HEADER
+    i_off = s_off + nx * ny + 1
+    dx = bx - ax
+    dy = by - ay
+    l2 = dx * dx + dy * dy
+    lox, hix, loy, hiy = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
+    i0 = _grid.cell_lo((lox - geo[0]) * geo[2], nx)
+    i1 = _grid.cell_hi((hix - geo[0]) * geo[2], nx)
+    j0 = _grid.cell_lo((loy - geo[1]) * geo[2], ny)
+    j1 = _grid.cell_hi((hiy - geo[1]) * geo[2], ny)
+    for j in range(j0, j1 + 1):
+        for i in range(i0, i1 + 1):
+            c = j * nx + i
+            for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
+                o = gidx[i_off + k]
+                if o < nrect:
+                    if _rect_hit(ax, ay, dx, dy, lox, hix, loy, hiy, rects[o, 0], rects[o, 1],
+                                 rects[o, 2], rects[o, 3]):
+                        return COLLISION
+                elif _circle_hit(ax, ay, dx, dy, l2, circles[o - nrect, 0],
+                                 circles[o - nrect, 1], circles[o - nrect, 2]):
+                    return COLLISION
+    return OK
 
 
 def _codes_from_loops(ax, ay, xs, ys, idx, bounds, rects, circles, geo, gidx, out):  # type: ignore[no-untyped-def]
@@ -182,6 +220,9 @@ def _codes_from_loops(ax, ay, xs, ys, idx, bounds, rects, circles, geo, gidx, ou
 try:  # numba is a dependency; the plain-Python fallback gives the same answers, slower
     import numba
 
+    _rect_hit = numba.njit(cache=True, nogil=True)(_rect_hit)
+    _circle_hit = numba.njit(cache=True, nogil=True)(_circle_hit)
+    _outside = numba.njit(cache=True, nogil=True)(_outside)
     _code_brute = numba.njit(cache=True, nogil=True)(_code_loops)
     _code_jit = numba.njit(cache=True, nogil=True)(_code_indexed)
     _codes_from_jit = numba.njit(cache=True, nogil=True)(_codes_from_loops)
