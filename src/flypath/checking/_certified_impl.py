@@ -12,12 +12,15 @@ import math
 
 import numpy as np
 
+from flypath.checking._grid import point_hits as _point_in
 from flypath.checking._grid import subset as _subset
 
 OK, OUT_OF_MAP, COLLISION, CURVATURE = 0, 1, 2, 3
 KAPPA_RTOL = 1e-3
 MAX_DEPTH = 30
 STACK = 512
+_NO_GEO = np.zeros(4)
+_NO_GIDX = np.zeros(6, dtype=np.int64)  # the "no index" value: test every obstacle given
 
 FUNCTIONS = (
     "_seg_dist2", "_in_triangle", "_hull_dist2", "_hull_meets_rect", "_point_hits",
@@ -114,14 +117,8 @@ def _point_hits(px, py, bounds, rects, circles):  # type: ignore[no-untyped-def]
     """Reason code for a single point on the curve."""
     if px < bounds[0] or px > bounds[2] or py < bounds[1] or py > bounds[3]:
         return OUT_OF_MAP
-    for r in range(rects.shape[0]):
-        if rects[r, 0] <= px <= rects[r, 2] and rects[r, 1] <= py <= rects[r, 3]:
-            return COLLISION
-    for c in range(circles.shape[0]):
-        dx = px - circles[c, 0]
-        dy = py - circles[c, 1]
-        if dx * dx + dy * dy <= circles[c, 2]:
-            return COLLISION
+    if _point_in(px, py, rects, circles, _NO_GEO, _NO_GIDX):  # over all of them
+        return COLLISION
     return OK
 
 

@@ -107,33 +107,25 @@ def _rect_hit(ax, ay, dx, dy, lox, hix, loy, hiy, x0, y0, x1, y1):  # type: igno
     rectangle ``[x0, x1] x [y0, y1]`` (bounding-box pre-test, then the slab test)."""
     if hix < x0 or lox > x1 or hiy < y0 or loy > y1:
         return False  # bounding boxes apart: no contact (a cheap pre-test, exact)
-    t0 = 0.0
-    t1 = 1.0
-    if dx == 0.0:
-        if ax < x0 or ax > x1:
-            return False
-    else:
-        ta = (x0 - ax) / dx
-        tb = (x1 - ax) / dx
-        if ta > tb:
-            ta, tb = tb, ta
-        t0 = max(t0, ta)
-        t1 = min(t1, tb)
-        if t0 > t1:
-            return False
-    if dy == 0.0:
-        if ay < y0 or ay > y1:
-            return False
-    else:
-        ta = (y0 - ay) / dy
-        tb = (y1 - ay) / dy
-        if ta > tb:
-            ta, tb = tb, ta
-        t0 = max(t0, ta)
-        t1 = min(t1, tb)
-        if t0 > t1:
-            return False
-    return True
+    t0, t1 = _slab(ax, dx, x0, x1, 0.0, 1.0)
+    if t0 > t1:
+        return False
+    t0, t1 = _slab(ay, dy, y0, y1, t0, t1)
+    return t0 <= t1
+
+
+def _slab(a, d, lo, hi, t0, t1):  # type: ignore[no-untyped-def]
+    """Clip the parameter interval ``[t0, t1]`` of ``a + t d`` to the closed slab
+    ``[lo, hi]`` along one axis (empty: ``t0 > t1``)."""
+    if d == 0.0:
+        if a < lo or a > hi:
+            return 1.0, 0.0
+        return t0, t1
+    ta = (lo - a) / d
+    tb = (hi - a) / d
+    if ta > tb:
+        ta, tb = tb, ta
+    return max(t0, ta), min(t1, tb)
 
 
 def _circle_hit(ax, ay, dx, dy, l2, cx, cy, r2):  # type: ignore[no-untyped-def]
@@ -220,6 +212,7 @@ def _codes_from_loops(ax, ay, xs, ys, idx, bounds, rects, circles, geo, gidx, ou
 try:  # numba is a dependency; the plain-Python fallback gives the same answers, slower
     import numba
 
+    _slab = numba.njit(cache=True, nogil=True)(_slab)
     _rect_hit = numba.njit(cache=True, nogil=True)(_rect_hit)
     _circle_hit = numba.njit(cache=True, nogil=True)(_circle_hit)
     _outside = numba.njit(cache=True, nogil=True)(_outside)
