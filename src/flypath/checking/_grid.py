@@ -20,6 +20,7 @@ A cell index is ``clamp(floor((x - x0) * inv_cell), 0, n - 1)``: monotone in ``x
 # mypy: ignore-errors
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -215,3 +216,13 @@ try:  # numba is a dependency; without it the same functions run as Python
     HAVE_NUMBA = True
 except ImportError:  # pragma: no cover
     HAVE_NUMBA = False
+
+
+@functools.cache
+def warm() -> None:
+    """Load (or compile) the point queries once per process, outside any planning time."""
+    none = np.array([0, 0, 0, 0, 0, 0], dtype=np.int64)
+    pts = np.zeros((1, 2))
+    points_hit(pts, np.zeros((0, 4)), np.zeros((0, 3)), np.zeros(4), none,
+               np.zeros(1, dtype=np.bool_))
+    clearance_points(pts, np.zeros((0, 4)), np.zeros((0, 3)), np.zeros(4), none, np.zeros(1))

@@ -79,7 +79,7 @@ def points_in_obstacles(world: World, pts: ArrayLike, *, indexed: bool | None = 
     vectorised brute-force reference). Both give the same answers."""
     p = np.asarray(pts, dtype=float)
     if _use_index(world, indexed):
-        flat = np.ascontiguousarray(p.reshape(-1, 2))
+        flat = np.array(p.reshape(-1, 2), order="C")  # writable: one compiled specialisation
         out = np.empty(flat.shape[0], dtype=bool)
         _grid.points_hit(flat, _rect_rows(world), _circle_rows(world, squared=True),
                          world.index.geo, world.index.gidx, out)
@@ -115,7 +115,7 @@ def clearance(world: World, pts: ArrayLike, *, indexed: bool | None = None) -> F
     point (it stops once no unseen obstacle can be nearer), or every obstacle (``False``)."""
     p = np.asarray(pts, dtype=float)
     if _use_index(world, indexed):
-        flat = np.ascontiguousarray(p.reshape(-1, 2))
+        flat = np.array(p.reshape(-1, 2), order="C")
         out = np.empty(flat.shape[0])
         _grid.clearance_points(flat, _rect_rows(world), _circle_rows(world, squared=False),
                                world.index.geo, world.index.gidx, out)
@@ -242,6 +242,8 @@ class SegmentChecker:
         else:
             object.__setattr__(self, "_kernel", _kernels.get_kernel(self.backend))
         object.__setattr__(self, "_call_args", self._make_args())
+        if _grid.HAVE_NUMBA:
+            _grid.warm()  # the point queries (start/goal checks, verification) loaded too
 
     def _args(self) -> tuple[Any, ...]:
         return self._call_args

@@ -231,6 +231,7 @@ except ImportError:  # pragma: no cover
 def _warm() -> None:
     """Load (or compile, on the first run ever) the kernels once per process, so that planning
     times do not include it."""
+    _grid.warm()
     b = np.array([0.0, 0.0, 1.0, 1.0])
     r = np.zeros((1, 4))
     c = np.zeros((1, 3))
