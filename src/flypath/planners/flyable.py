@@ -25,9 +25,10 @@ Steps
        corners do not fit on their common leg they are *merged* into one corner at the
        intersection of the outer legs (the turn is taken in one place).
     4. Every segment passes the **certified** check (collision with the exact, margin-inflated
-       obstacles and the map, curvature over the whole segment). A segment that fails names the
-       obstacle it comes closest to; that obstacle's inflation grows and the search runs again
-       (*local* inflation: only the obstacles that need room get it).
+       obstacles and the map, curvature over the whole segment). Each segment that fails names
+       the obstacle it comes closest to; those obstacles' inflation grows (all of them in one
+       round) and the search runs again (*local* inflation: only the obstacles that need room
+       get it).
     5. If no certified route comes out of ``max_repairs`` rounds, the planner falls back to
        ``g2-bezier-rrt`` (also certified). It never returns an unchecked route.
 
@@ -396,8 +397,11 @@ class Flyable:
         rej = {"collision": 0, "curvature": 0, "out_of_map": 0, "no_room": 0, "no_path": 0}
 
         def attempt(infl: np.ndarray, sides: int = opts.sides
-                    ) -> tuple[np.ndarray | None, int]:
-            """One search + smoothing + certification: (segments or None, obstacle to grow)."""
+                    ) -> tuple[np.ndarray | None, list[int]]:
+            """One search + smoothing + certification: (segments or None, obstacles to grow).
+            Every segment is checked, and each failing one names the obstacle it comes
+            closest to, so that one round repairs all the corners that need room (a long city
+            route can have several)."""
             nonlocal search_ns, smooth_ns, rounds
             rounds += 1
             t0 = perf()
@@ -407,7 +411,7 @@ class Flyable:
             search_ns += t1 - t0
             if not line.found:
                 rej["no_path"] += 1
-                return None, -1
+                return None, []
             pts = [p.copy() for p in line.points]
             owners = [int(o) for o in line.owner]
             if prefix is not None:
@@ -419,17 +423,19 @@ class Flyable:
                 smooth_ns += perf() - t1
                 # grow the obstacle at the first vertex: pushes the corner away from the leg
                 own = [o for o in owners if o >= 0]
-                return None, own[0] if own else -1
+                return None, own[:1]
             pts, owners, legs = merged
             segs = _smooth(pts, legs)
+            grow: list[int] = []
             for seg in segs:
                 code = kernel(np.ascontiguousarray(seg), *kargs)
                 if code != OK:
                     rej[{1: "out_of_map", 2: "collision", 3: "curvature"}[code]] += 1
-                    smooth_ns += perf() - t1
-                    return None, _closest_obstacle(shapes, seg)
+                    o = _closest_obstacle(shapes, seg)
+                    if o not in grow:
+                        grow.append(o)
             smooth_ns += perf() - t1
-            return segs, -1
+            return (None, grow) if grow else (segs, [])
 
         infl = np.minimum(np.full(len(world.obstacles), float(opts.inflation)), caps)
         segs: np.ndarray | None = None
@@ -439,12 +445,13 @@ class Flyable:
             if deadline is not None and perf() >= deadline:
                 break
             segs, grow = attempt(infl)
-            if segs is not None or grow < 0:
+            grow = [g for g in grow if g >= 0]
+            if segs is not None or not grow:
                 break
-            new = min(caps[grow], 2.0 * infl[grow] + 0.25)
-            if new <= infl[grow]:
+            new = np.minimum(caps[grow], 2.0 * infl[grow] + 0.25)
+            if not (new > infl[grow]).any():
                 break
-            infl[grow] = new
+            infl[grow] = np.maximum(new, infl[grow])
         if segs is None and rej["no_path"] and rounds < (budget.max_iter or math.inf):
             # no polyline at all: try the tightest polygons before deciding
             infl = np.zeros_like(infl)
