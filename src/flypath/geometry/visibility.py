@@ -386,14 +386,22 @@ def _astar(nodes, nbr, polys, counts, boxes, geo, gidx, bound):  # type: ignore[
         uy = nodes[u, 1]
         u_vertex = not math.isnan(nbr[u, 0])
         _shadows(ux, uy, polys, counts, geo, gidx, shadow, mark, expanded)
+        # refreshed per expansion, not when the goal is relaxed inside this loop: a few more
+        # tests in that one expansion, and a loop LLVM optimises far better (0.55 against 0.78 s)
+        limit = min(g[1], bound)
+        gu = g[u]
         for v in range(n):
             if closed[v]:
                 continue
             dx = nodes[v, 0] - ux
             dy = nodes[v, 1] - uy
+            # max(|dx|, |dy|) <= d: most far vertices fail the bounds before any square root
+            m = max(abs(dx), abs(dy))
+            if gu + m >= g[v] or gu + m + h[v] >= limit:
+                continue
             d = math.hypot(dx, dy)
-            nd = g[u] + d
-            if nd >= g[v] or nd + h[v] >= min(g[1], bound) or d == 0.0:
+            nd = gu + d
+            if nd >= g[v] or nd + h[v] >= limit or d == 0.0:
                 continue
             if u_vertex and _cuts_into(dx, dy, d, nbr[u]):
                 continue
