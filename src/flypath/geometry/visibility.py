@@ -1,4 +1,4 @@
-r"""Shortest polylines among convex polygon obstacles: visibility graphs and Dijkstra.
+r"""Shortest polylines among convex polygon obstacles: visibility graphs, A* and Dijkstra.
 
 The shortest path between two points among polygonal obstacles is a polyline whose interior
 vertices are obstacle vertices (Lozano-Pérez & Wesley 1979), so the shortest path in the
@@ -21,12 +21,12 @@ Two searches over that graph give the same shortest length:
   paths only use such edges (they wrap around the convex corners of the obstacles), so the
   pruning changes no length. Around each expanded vertex the nearest polygons cast angular
   *shadows* (:func:`_shadows`): an edge ending beyond one is blocked and needs no test. The
-  search is first bounded to 1.1 and then 1.3 times the
-  straight distance (a path found shorter than the bound is the shortest), then unbounded.
-  Visibility is tested against the polygons of a uniform grid
-  (:class:`flypath.checking.index.GridIndex`) cell run by cell run along the edge, each polygon
-  once, stopping at the first one entered. Memory is ``O(vertices)``: the city scale needs it
-  (3 000 obstacles are 12 000 vertices, a dense graph would be 1.2 GB).
+  search is first bounded to 1.1 and then 1.3 times the straight distance (a path found
+  shorter than the bound is the shortest), then unbounded. Visibility is tested against the
+  polygons of a uniform grid (:class:`flypath.checking.index.GridIndex`) cell run by cell run
+  along the edge, each polygon once, stopping at the first one entered. Memory is
+  ``O(vertices)``: the city scale needs it (3 100 buildings with circles as 16-gons are ~17 000
+  vertices; a dense graph would be 2.3 GB).
 * :func:`visibility_graph` + :func:`shortest_path`: the whole graph as a dense matrix and
   Dijkstra, kept as the brute-force reference the tests compare against.
 
