@@ -22,7 +22,8 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,6 +45,7 @@ from flypath.planners.base import (  # noqa: F401  (re-exported for the planner 
     empty_result,
     endpoint_status,
     no_route_message,
+    normalize_rng,
 )
 
 __all__ = [
@@ -56,6 +58,8 @@ __all__ = [
     "grow_rrt",
     "endpoint_status",
     "refuse_headings",
+    "StraightSetup",
+    "straight_setup",
     "no_route_message",
     "empty_result",
     "check_positive",
@@ -335,3 +339,36 @@ def refuse_headings(problem: Problem, planner: str) -> None:
             raise OptionError(key, value, f"{planner} cannot honour a heading (its edges are "
                                           f"straight lines or unconstrained curves); leave it "
                                           f"unset or use g2-bezier-rrt")
+
+
+@dataclass(frozen=True, eq=False)
+class StraightSetup:
+    """What a straight-edge planner prepares before its clock starts (:func:`straight_setup`)."""
+
+    budget: Budget
+    gen: np.random.Generator
+    record: dict[str, Any]
+    """The planner's options as a dict (for the result)."""
+    lines: LineChecker
+    t_start: int
+    """``perf_counter_ns`` when the clock started."""
+    early: PlanResult | None
+    """The result to return at once when the start or the goal is invalid, else ``None``."""
+
+
+def straight_setup(name: str, options: Any, problem: Problem, budget: Budget | None,
+                   rng: int | np.random.Generator | np.random.SeedSequence | None
+                   ) -> StraightSetup:
+    """The common start of a straight-edge planner's ``solve``: refuse headings, default the
+    budget, normalise the randomness, build the line checker (kernels loaded outside the
+    timing), start the clock, check start and goal. Set-up of the planner's own that must stay
+    outside the timing goes before the call."""
+    refuse_headings(problem, name)
+    budget = budget or Budget()
+    gen = normalize_rng(rng)
+    record: dict[str, Any] = asdict(options)
+    lines = LineChecker(problem.world)
+    t_start = time.perf_counter_ns()
+    bad = endpoint_status(problem)
+    early = None if bad is None else empty_result(name, bad[0], bad[1], t_start, record)
+    return StraightSetup(budget, gen, record, lines, t_start, early)

@@ -23,19 +23,16 @@ is given. All time is tree time (``bezier_ms = 0``).
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
-from flypath.checking.lines import LineChecker
 from flypath.planners._rrt_core import (
     check_positive,
     check_probability,
-    empty_result,
-    endpoint_status,
     grow_rrt,
     no_route_message,
-    refuse_headings,
+    straight_setup,
     uniform_sampler,
 )
 from flypath.planners.base import (
@@ -44,7 +41,6 @@ from flypath.planners.base import (
     PlanStatus,
     Problem,
     Timing,
-    normalize_rng,
     register_planner,
 )
 
@@ -89,15 +85,10 @@ class RRT:
         rng: int | np.random.Generator | np.random.SeedSequence | None = None,
     ) -> PlanResult:
         opts = self.options
-        refuse_headings(problem, self.name)
-        budget = budget or Budget()
-        gen = normalize_rng(rng)
-        record = asdict(opts)
-        lines = LineChecker(problem.world)  # set-up (and kernel loading) outside the timing
-        t_start = time.perf_counter_ns()
-        bad = endpoint_status(problem)
-        if bad is not None:
-            return empty_result(self.name, bad[0], bad[1], t_start, record)
+        s = straight_setup(self.name, opts, problem, budget, rng)
+        if s.early is not None:
+            return s.early
+        budget, gen, record, lines, t_start = s.budget, s.gen, s.record, s.lines, s.t_start
         run = grow_rrt(problem, budget, gen, lines, step=float(opts.step),
                        sampler=uniform_sampler(problem, float(opts.goal_bias)), t_start=t_start)
         total = (time.perf_counter_ns() - t_start) * 1e-6

@@ -30,23 +30,20 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
 from flypath.checking import OK, REASONS, SegmentChecker
-from flypath.checking.lines import LineChecker
 from flypath.errors import OptionError
 from flypath.planners._rrt_core import (
     check_count,
     check_positive,
     check_probability,
-    empty_result,
-    endpoint_status,
     grow_rrt,
     no_route_message,
-    refuse_headings,
+    straight_setup,
     uniform_sampler,
 )
 from flypath.planners.base import (
@@ -55,7 +52,6 @@ from flypath.planners.base import (
     PlanStatus,
     Problem,
     Timing,
-    normalize_rng,
     register_planner,
 )
 
@@ -120,18 +116,13 @@ class RRTPiecewiseBezier:
         rng: int | np.random.Generator | np.random.SeedSequence | None = None,
     ) -> PlanResult:
         opts = self.options
-        refuse_headings(problem, self.name)
-        budget = budget or Budget()
-        gen = normalize_rng(rng)
-        record = asdict(opts)
-        lines = LineChecker(problem.world)
         checker = SegmentChecker(problem.world, samples=opts.samples, kappa_max=math.inf,
                                  backend=opts.backend, mode=opts.check)
-        kernel, args = checker.kernel()
-        t_start = time.perf_counter_ns()
-        bad = endpoint_status(problem)
-        if bad is not None:
-            return empty_result(self.name, bad[0], bad[1], t_start, record)
+        kernel, args = checker.kernel()  # loaded before the clock starts
+        s = straight_setup(self.name, opts, problem, budget, rng)
+        if s.early is not None:
+            return s.early
+        budget, gen, record, lines, t_start = s.budget, s.gen, s.record, s.lines, s.t_start
         run = grow_rrt(problem, budget, gen, lines, step=float(opts.step),
                        sampler=uniform_sampler(problem, float(opts.goal_bias)), t_start=t_start)
         tree = run.tree

@@ -47,8 +47,8 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
-from typing import Any, Protocol
+from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -59,11 +59,9 @@ from flypath.planners._rrt_core import (
     StraightTree,
     check_positive,
     check_probability,
-    empty_result,
-    endpoint_status,
     no_route_message,
-    refuse_headings,
     steer,
+    straight_setup,
     uniform_sampler,
 )
 from flypath.planners.base import (
@@ -72,7 +70,6 @@ from flypath.planners.base import (
     PlanStatus,
     Problem,
     Timing,
-    normalize_rng,
     register_planner,
 )
 
@@ -326,16 +323,11 @@ def solve_star(
     rng: int | np.random.Generator | np.random.SeedSequence | None,
 ) -> PlanResult:
     """Shared ``solve`` of ``rrt-star`` and ``rrt-star-fn``."""
-    refuse_headings(problem, name)
-    budget = budget or Budget()
-    gen = normalize_rng(rng)
-    record: dict[str, Any] = asdict(opts)  # type: ignore[call-overload]
-    lines = LineChecker(problem.world)
     gamma = float(opts.gamma) if opts.gamma is not None else default_gamma(problem)
-    t_start = time.perf_counter_ns()
-    bad = endpoint_status(problem)
-    if bad is not None:
-        return empty_result(name, bad[0], bad[1], t_start, record)
+    s = straight_setup(name, opts, problem, budget, rng)
+    if s.early is not None:
+        return s.early
+    budget, gen, record, lines, t_start = s.budget, s.gen, s.record, s.lines, s.t_start
     run = grow_rrt_star(problem, budget, gen, lines, step=float(opts.step),
                         goal_bias=float(opts.goal_bias), gamma=gamma, t_start=t_start,
                         node_limit=node_limit)

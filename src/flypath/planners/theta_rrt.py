@@ -42,21 +42,18 @@ import functools
 import heapq
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from flypath.checking.lines import LineChecker
 from flypath.planners._rrt_core import (
     Sampler,
     check_positive,
     check_probability,
-    empty_result,
-    endpoint_status,
     grow_rrt,
     no_route_message,
-    refuse_headings,
+    straight_setup,
 )
 from flypath.planners.base import (
     Budget,
@@ -64,7 +61,6 @@ from flypath.planners.base import (
     PlanStatus,
     Problem,
     Timing,
-    normalize_rng,
     register_planner,
 )
 from flypath.world.obstacles import World
@@ -382,16 +378,11 @@ class ThetaRRT:
         rng: int | np.random.Generator | np.random.SeedSequence | None = None,
     ) -> PlanResult:
         opts = self.options
-        refuse_headings(problem, self.name)
-        budget = budget or Budget()
-        gen = normalize_rng(rng)
-        record = asdict(opts)
-        lines = LineChecker(problem.world)
-        _warm()
-        t_start = time.perf_counter_ns()
-        bad = endpoint_status(problem)
-        if bad is not None:
-            return empty_result(self.name, bad[0], bad[1], t_start, record)
+        _warm()  # the grid search loaded before the clock starts
+        s = straight_setup(self.name, opts, problem, budget, rng)
+        if s.early is not None:
+            return s.early
+        budget, gen, record, lines, t_start = s.budget, s.gen, s.record, s.lines, s.t_start
         grid = occupancy_grid(problem.world, float(opts.cell))
         guide = grid_search(grid, problem.start, problem.goal, any_angle=True)
         t_guide = time.perf_counter_ns()
