@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from flypath.checking import _grid, _kernels, certified
-from flypath.checking.index import GridIndex
+from flypath.checking.index import GridIndex, circle_rows, rect_rows
 from flypath.geometry import bezier
 from flypath.world.obstacles import World
 
@@ -81,7 +81,7 @@ def points_in_obstacles(world: World, pts: ArrayLike, *, indexed: bool | None = 
     if _use_index(world, indexed):
         flat = np.array(p.reshape(-1, 2), order="C")  # writable: one compiled specialisation
         out = np.empty(flat.shape[0], dtype=bool)
-        _grid.points_hit(flat, _rect_rows(world), _circle_rows(world, squared=True),
+        _grid.points_hit(flat, rect_rows(world), circle_rows(world),
                          world.index.geo, world.index.gidx, out)
         return out.reshape(p.shape[:-1])
     hit = np.zeros(p.shape[:-1], dtype=bool)
@@ -117,7 +117,7 @@ def clearance(world: World, pts: ArrayLike, *, indexed: bool | None = None) -> F
     if _use_index(world, indexed):
         flat = np.array(p.reshape(-1, 2), order="C")
         out = np.empty(flat.shape[0])
-        _grid.clearance_points(flat, _rect_rows(world), _circle_rows(world, squared=False),
+        _grid.clearance_points(flat, rect_rows(world), circle_rows(world, squared=False),
                                world.index.geo, world.index.gidx, out)
         return out.reshape(p.shape[:-1])
     best = np.full(p.shape[:-1], np.inf)
@@ -147,15 +147,6 @@ def _chunk(world: World) -> int:
     """Points per block of the brute-force paths: about 4 M point-obstacle pairs."""
     n = world.rect_min.shape[0] + world.circle_radius.shape[0]
     return max(1, 4_000_000 // max(n, 1))
-
-
-def _rect_rows(world: World) -> FloatArray:
-    return np.ascontiguousarray(np.hstack([world.rect_min, world.rect_max]).reshape(-1, 4))
-
-
-def _circle_rows(world: World, *, squared: bool) -> FloatArray:
-    r = world.circle_radius**2 if squared else world.circle_radius
-    return np.ascontiguousarray(np.column_stack([world.circle_center, r]).reshape(-1, 3))
 
 
 def sample_parameters(samples: int) -> FloatArray:
@@ -229,10 +220,8 @@ class SegmentChecker:
         )
         w = self.world
         bounds = np.array([w.lo[0], w.lo[1], w.hi[0], w.hi[1]], dtype=float)
-        rects = np.ascontiguousarray(np.hstack([w.rect_min, w.rect_max]).reshape(-1, 4))
-        circles = np.ascontiguousarray(
-            np.column_stack([w.circle_center, w.circle_radius**2]).reshape(-1, 3)
-        )
+        rects = rect_rows(w)
+        circles = circle_rows(w)
         object.__setattr__(self, "_basis", basis)
         object.__setattr__(self, "_bounds", bounds)
         object.__setattr__(self, "_rects", rects)
@@ -252,7 +241,7 @@ class SegmentChecker:
         # the compiled kernels look obstacles up in the world's grid index; the numpy backend
         # is the brute-force reference and gets the "no index" value
         if self.backend == "numpy" or not self.indexed:
-            grid = GridIndex.none(self.world.index.n_obstacles, self._rects.shape[0])
+            grid = GridIndex.none_for(self.world)  # without building the world's grid
         else:
             grid = self.world.index
         if self.mode == "certified":

@@ -40,7 +40,8 @@ from numpy.typing import NDArray
 from flypath.checking import _grid
 from flypath.world.obstacles import World
 
-__all__ = ["GridIndex", "obstacle_boxes", "build_index", "INDEX_MIN_OBSTACLES"]
+__all__ = ["GridIndex", "obstacle_boxes", "rect_rows", "circle_rows", "build_index",
+           "INDEX_MIN_OBSTACLES"]
 
 INDEX_MIN_OBSTACLES = 1
 """Worlds with fewer obstacles get no grid (a check over so few is as cheap as a lookup)."""
@@ -88,6 +89,12 @@ class GridIndex:
         """The *no index* value: checks loop over all obstacles."""
         gidx = np.array([0, 0, n_obstacles, n_rects, 0, 0], dtype=np.int64)
         return cls(np.zeros(4), gidx)
+
+    @classmethod
+    def none_for(cls, world: World) -> GridIndex:
+        """The *no index* value for ``world``'s obstacles."""
+        n_rects = world.rect_min.shape[0]
+        return cls.none(n_rects + world.circle_radius.shape[0], n_rects)
 
     @classmethod
     def from_boxes(cls, boxes: NDArray[np.float64], n_rects: int, lo: NDArray[np.float64],
@@ -145,12 +152,27 @@ def obstacle_boxes(world: World) -> NDArray[np.float64]:
     return np.vstack([r, c])
 
 
+def rect_rows(world: World) -> NDArray[np.float64]:
+    """The rectangles as the compiled checks take them: ``(R, 4)`` rows ``xmin, ymin, xmax,
+    ymax`` (C-contiguous, writable)."""
+    return np.ascontiguousarray(np.hstack([world.rect_min, world.rect_max]).reshape(-1, 4),
+                                dtype=float)
+
+
+def circle_rows(world: World, *, squared: bool = True) -> NDArray[np.float64]:
+    """The circles as the compiled checks take them: ``(C, 3)`` rows ``cx, cy, r**2`` (or
+    ``cx, cy, r`` with ``squared=False``)."""
+    r = world.circle_radius**2 if squared else world.circle_radius
+    return np.ascontiguousarray(np.column_stack([world.circle_center, r]).reshape(-1, 3),
+                                dtype=float)
+
+
 def build_index(world: World, cell: float | None = None,
                 min_obstacles: int = INDEX_MIN_OBSTACLES) -> GridIndex:
     """The grid index of ``world``'s obstacles (the *no index* value below ``min_obstacles``).
     :attr:`World.index <flypath.world.World.index>` caches the default one."""
-    n_rects = world.rect_min.shape[0]
-    n = n_rects + world.circle_radius.shape[0]
-    if n < min_obstacles:
-        return GridIndex.none(n, n_rects)
-    return GridIndex.from_boxes(obstacle_boxes(world), n_rects, world.lo, world.hi, cell)
+    none = GridIndex.none_for(world)
+    if none.n_obstacles < min_obstacles:
+        return none
+    return GridIndex.from_boxes(obstacle_boxes(world), world.rect_min.shape[0], world.lo,
+                                world.hi, cell)

@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from flypath.checking import _grid
 from flypath.checking._kernels import COLLISION, OK, OUT_OF_MAP
-from flypath.checking.index import GridIndex
+from flypath.checking.index import GridIndex, circle_rows, rect_rows
 from flypath.world.obstacles import World
 
 __all__ = ["segment_codes", "segments_collide", "LineChecker"]
@@ -269,13 +269,9 @@ class LineChecker:
         w = self.world
         object.__setattr__(self, "_bounds",
                            np.array([w.lo[0], w.lo[1], w.hi[0], w.hi[1]], dtype=float))
-        object.__setattr__(self, "_rects", np.ascontiguousarray(
-            np.hstack([w.rect_min, w.rect_max]).reshape(-1, 4), dtype=float))
-        object.__setattr__(self, "_circles", np.ascontiguousarray(
-            np.column_stack([w.circle_center, w.circle_radius**2]).reshape(-1, 3), dtype=float))
-        n_rects = w.rect_min.shape[0]
-        object.__setattr__(self, "_grid", w.index if self.indexed else
-                           GridIndex.none(n_rects + w.circle_radius.shape[0], n_rects))
+        object.__setattr__(self, "_rects", rect_rows(w))
+        object.__setattr__(self, "_circles", circle_rows(w))
+        object.__setattr__(self, "_grid", w.index if self.indexed else GridIndex.none_for(w))
         _warm()
 
     def code(self, ax: float, ay: float, bx: float, by: float) -> int:

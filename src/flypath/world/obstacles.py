@@ -173,6 +173,5 @@ class World:
         from flypath.checking.index import GridIndex, build_index
 
         if not self.indexed:
-            n_rects = self.rect_min.shape[0]
-            return GridIndex.none(n_rects + self.circle_radius.shape[0], n_rects)
+            return GridIndex.none_for(self)
         return build_index(self)
