@@ -55,7 +55,6 @@ __all__ = [
     "shortest_path",
     "Polyline",
     "shortest_polyline",
-    "pack_polygons",
     "lower_bound",
     "warm",
 ]
@@ -496,12 +495,6 @@ def shortest_path(graph: VisibilityGraph, source: int = 0, target: int = 1
     return float(dist[target]), path[::-1]
 
 
-def pack_polygons(polys: list[Float]) -> tuple[Float, NDArray[np.int64], Float]:
-    """Polygons as one padded array ``(P, M, 2)``, their vertex counts ``(P,)`` and bounding
-    boxes ``(P, 4)``: the form :func:`shortest_polyline` takes."""
-    return _pack(polys)
-
-
 @dataclass(frozen=True, eq=False)
 class Polyline:
     """A shortest polyline: ``length`` (m, ``inf`` when start and goal are not connected),
@@ -528,7 +521,8 @@ def shortest_polyline(start: ArrayLike, goal: ArrayLike,
                       lo: ArrayLike, hi: ArrayLike) -> Polyline:
     """The shortest polyline from ``start`` to ``goal`` that enters no polygon's interior and
     stays in the map ``[lo, hi]`` (lazy bitangent A*, see the module docstring). ``polys``: a
-    list of convex CCW polygons, or the output of :func:`pack_polygons`. Same length as
+    list of convex CCW polygons, or them packed as ``(vertices (P, M, 2), counts (P,), boxes
+    (P, 4))`` (zero-padded rows; what ``flyable`` builds vectorised). Same length as
     :func:`shortest_path` on :func:`visibility_graph`, in ``O(vertices)`` memory."""
     packed, counts, boxes = _pack(polys) if isinstance(polys, list) else polys
     lo_a = np.array(lo, dtype=float)
