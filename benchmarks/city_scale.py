@@ -184,6 +184,23 @@ def summarise(rows: list[dict[str, Any]], runs: int, wall_s: float) -> str:
     return "\n".join(out)
 
 
+def _errorbar(ax, rows: list[dict[str, Any]], planner: str, key: str, **style: Any) -> None:  # type: ignore[no-untyped-def]
+    """Median and quartiles of ``key`` per scene against the obstacle count, one line."""
+    xs, med, lo, hi = [], [], [], []
+    for scene in SCENES:
+        rs = [r for r in rows if r["planner"] == planner and r["scene"] == scene
+              and r.get("success", True)]
+        if not rs:
+            continue
+        v = np.array([r[key] for r in rs])
+        xs.append(np.median([r["obstacles"] for r in rs]))
+        med.append(np.median(v))
+        lo.append(np.percentile(v, 25))
+        hi.append(np.percentile(v, 75))
+    med_a = np.array(med)
+    ax.errorbar(xs, med_a, yerr=[med_a - lo, np.array(hi) - med_a], capsize=3, **style)
+
+
 def figure(rows: list[dict[str, Any]], path: Path) -> None:
     import matplotlib
 
@@ -196,38 +213,13 @@ def figure(rows: list[dict[str, Any]], path: Path) -> None:
         c = next(colours)
         for key, style, tag in (("us_per_iteration", "-o", "grid index"),
                                 ("brute_us_per_iteration", ":x", "brute force")):
-            xs, med, lo, hi = [], [], [], []
-            for scene in SCENES:
-                rs = [r for r in rows if r["planner"] == label and r["scene"] == scene]
-                if not rs:
-                    continue
-                v = np.array([r[key] for r in rs])
-                xs.append(np.median([r["obstacles"] for r in rs]))
-                med.append(np.median(v))
-                lo.append(np.percentile(v, 25))
-                hi.append(np.percentile(v, 75))
-            med_a = np.array(med)
-            ax1.errorbar(xs, med_a, yerr=[med_a - lo, np.array(hi) - med_a], fmt=style,
-                         color=c, capsize=3, label=f"{label}, {tag}")
+            _errorbar(ax1, rows, label, key, fmt=style, color=c, label=f"{label}, {tag}")
     ax1.set(xscale="log", yscale="log", xlabel="obstacles", ylabel="µs per iteration",
             title="Iteration cost (5 000 iterations)")
     ax1.grid(True, which="both", alpha=0.3)
     ax1.legend(fontsize=8)
     for label in dict.fromkeys(r["planner"] for r in rows if r["kind"] == "first"):
-        xs, med, lo, hi = [], [], [], []
-        for scene in SCENES:
-            rs = [r for r in rows if r["planner"] == label and r["scene"] == scene
-                  and r["success"]]
-            if not rs:
-                continue
-            v = np.array([r["first_route_ms"] for r in rs])
-            xs.append(np.median([r["obstacles"] for r in rs]))
-            med.append(np.median(v))
-            lo.append(np.percentile(v, 25))
-            hi.append(np.percentile(v, 75))
-        med_a = np.array(med)
-        ax2.errorbar(xs, med_a, yerr=[med_a - lo, np.array(hi) - med_a], fmt="-o", capsize=3,
-                     label=label)
+        _errorbar(ax2, rows, label, "first_route_ms", fmt="-o", label=label)
     ax2.axhline(500, color="grey", ls="--", lw=1)
     ax2.text(15, 560, "500 ms", color="grey", fontsize=8)
     ax2.set(xscale="log", yscale="log", xlabel="obstacles", ylabel="ms to the first route",
