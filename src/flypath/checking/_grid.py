@@ -28,6 +28,14 @@ import numpy as np
 HEADER = 5
 
 
+def layout(gidx):  # type: ignore[no-untyped-def]
+    """``(nx, ny, s_off, i_off)``: the grid's cells and where ``start`` and ``items`` begin in
+    ``gidx`` (the one place that knows the layout; ``first`` follows the items)."""
+    nx = gidx[0]
+    ny = gidx[1]
+    return nx, ny, HEADER, HEADER + nx * ny + 1
+
+
 def cell_lo(v, n):  # type: ignore[no-untyped-def]
     """Cell of a lower coordinate ``v`` (already ``(x - x0) * inv``); NaN gives 0."""
     if v > 0.0:
@@ -49,8 +57,7 @@ def cell_hi(v, n):  # type: ignore[no-untyped-def]
 def gather(geo, gidx, x0, y0, x1, y1, out):  # type: ignore[no-untyped-def]
     """Write into ``out`` the ids of the obstacles registered in a cell that meets the box
     ``[x0, x1] x [y0, y1]``, each once; return how many."""
-    nx = gidx[0]
-    ny = gidx[1]
+    nx, ny, s_off, i_off = layout(gidx)
     if nx == 0:
         n = gidx[2]
         for k in range(n):
@@ -60,8 +67,6 @@ def gather(geo, gidx, x0, y0, x1, y1, out):  # type: ignore[no-untyped-def]
     i1 = cell_hi((x1 - geo[0]) * geo[2], nx)
     j0 = cell_lo((y0 - geo[1]) * geo[2], ny)
     j1 = cell_hi((y1 - geo[1]) * geo[2], ny)
-    s_off = HEADER
-    i_off = s_off + nx * ny + 1
     f_off = i_off + gidx[4]
     n = 0
     for j in range(j0, j1 + 1):
@@ -109,8 +114,7 @@ def point_hits(x, y, rects, circles, geo, gidx):  # type: ignore[no-untyped-def]
     """True when the point is inside or on an obstacle (rectangles inclusive, circles
     ``d**2 <= r**2`` with ``circles[:, 2] = r**2``), looking only at the obstacles of its own
     cell (every obstacle with the *no index* value)."""
-    nx = gidx[0]
-    if nx == 0:
+    if gidx[0] == 0:
         for r in range(rects.shape[0]):
             if rects[r, 0] <= x <= rects[r, 2] and rects[r, 1] <= y <= rects[r, 3]:
                 return True
@@ -120,10 +124,8 @@ def point_hits(x, y, rects, circles, geo, gidx):  # type: ignore[no-untyped-def]
             if dx * dx + dy * dy <= circles[c, 2]:
                 return True
         return False
-    ny = gidx[1]
+    nx, ny, s_off, i_off = layout(gidx)
     nrect = gidx[3]
-    s_off = HEADER
-    i_off = s_off + nx * ny + 1
     c = cell_lo((y - geo[1]) * geo[2], ny) * nx + cell_lo((x - geo[0]) * geo[2], nx)
     for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
         o = gidx[i_off + k]
@@ -158,11 +160,8 @@ def clearance_points(pts, rects, circles, geo, gidx, out):  # type: ignore[no-un
     holds the plain radius here). Rings of cells around the point's cell are searched outwards
     and the search stops once the best distance is at most ``r * cell``: an obstacle in no cell
     of the rings ``0..r`` is at least that far (cell indices are 1-Lipschitz)."""
-    nx = gidx[0]
-    ny = gidx[1]
+    nx, ny, s_off, i_off = layout(gidx)
     nrect = gidx[3]
-    s_off = HEADER
-    i_off = s_off + nx * ny + 1
     for p in range(pts.shape[0]):
         x = pts[p, 0]
         y = pts[p, 1]
@@ -204,7 +203,7 @@ def clearance_points(pts, rects, circles, geo, gidx, out):  # type: ignore[no-un
         out[p] = best
 
 
-FUNCTIONS = ("cell_lo", "cell_hi", "gather", "subset", "point_hits", "points_hit",
+FUNCTIONS = ("layout", "cell_lo", "cell_hi", "gather", "subset", "point_hits", "points_hit",
              "_signed_rect", "clearance_points")
 
 try:  # numba is a dependency; without it the same functions run as Python

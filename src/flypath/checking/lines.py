@@ -170,15 +170,12 @@ def _code_indexed(ax, ay, bx, by, bounds, rects, circles, geo, gidx):  # type: i
     """:func:`_code_loops` over the obstacles registered in the grid cells that the segment's
     box meets (every obstacle it touches is among them: the same answer). No allocation; an
     obstacle in several of those cells is tested more than once, which changes nothing."""
-    nx = gidx[0]
-    if nx == 0:
+    if gidx[0] == 0:
         return _code_brute(ax, ay, bx, by, bounds, rects, circles)
     if _outside(ax, ay, bx, by, bounds):
         return OUT_OF_MAP
-    ny = gidx[1]
+    nx, ny, s_off, i_off = _grid.layout(gidx)
     nrect = gidx[3]
-    s_off = _grid.HEADER
-    i_off = s_off + nx * ny + 1
     dx = bx - ax
     dy = by - ay
     l2 = dx * dx + dy * dy

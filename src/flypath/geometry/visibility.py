@@ -199,10 +199,7 @@ def _free_nodes(nodes, polys, counts, lo, hi):  # type: ignore[no-untyped-def]
 def _free_nodes_indexed(nodes, polys, counts, lo, hi, geo, gidx):  # type: ignore[no-untyped-def]
     """:func:`_free_nodes` looking only at the polygons registered in each node's cell."""
     keep = np.ones(nodes.shape[0], dtype=np.bool_)
-    nx = gidx[0]
-    ny = gidx[1]
-    s_off = _grid.HEADER
-    i_off = s_off + nx * ny + 1
+    nx, ny, s_off, i_off = _grid.layout(gidx)
     for i in range(nodes.shape[0]):
         x, y = nodes[i, 0], nodes[i, 1]
         if x < lo[0] or x > hi[0] or y < lo[1] or y > hi[1]:
@@ -224,10 +221,7 @@ def _visible(ax, ay, bx, by, polys, counts, boxes, geo, gidx, stamp, qid):  # ty
     grid along the segment, one cell-sized piece after another (each polygon tested once per
     query, ``stamp[p] == qid`` marks it), so a blocked segment stops near its first
     obstacle."""
-    nx = gidx[0]
-    ny = gidx[1]
-    s_off = _grid.HEADER
-    i_off = s_off + nx * ny + 1
+    nx, ny, s_off, i_off = _grid.layout(gidx)
     x0 = min(ax, bx)
     x1 = max(ax, bx)
     y0 = min(ay, by)
@@ -289,10 +283,7 @@ def _shadows(ux, uy, polys, counts, geo, gidx, shadow, mark, eid):  # type: igno
     nb = shadow.shape[0]
     for k in range(nb):
         shadow[k] = np.inf
-    nx = gidx[0]
-    ny = gidx[1]
-    s_off = _grid.HEADER
-    i_off = s_off + nx * ny + 1
+    nx, ny, s_off, i_off = _grid.layout(gidx)
     ci = _grid.cell_lo((ux - geo[0]) * geo[2], nx)
     cj = _grid.cell_lo((uy - geo[1]) * geo[2], ny)
     width = 2.0 * math.pi / nb
