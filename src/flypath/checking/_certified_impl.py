@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from flypath._jit import kernel
+from flypath.spatial.grid import piece_dist2 as _piece_dist2
 from flypath.spatial.grid import point_hits as _point_in
 from flypath.spatial.grid import subset as _subset
 
@@ -115,11 +116,109 @@ def _hull_meets_rect(q, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
 
 
 @_jit
-def _point_hits(px, py, bounds, rects, circles):  # type: ignore[no-untyped-def]
+def _hull_rect_dist2(q, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
+    """Squared distance between the hull of q (4, 2) and a rectangle it does not meet: the
+    smallest distance from a control point to the rectangle or from a corner to one of the six
+    segments between control points (the hull's edges are among them)."""
+    best = np.inf
+    for k in range(4):
+        gx = max(x0 - q[k, 0], q[k, 0] - x1, 0.0)
+        gy = max(y0 - q[k, 1], q[k, 1] - y1, 0.0)
+        best = min(best, gx * gx + gy * gy)
+    for cx, cy in ((x0, y0), (x1, y0), (x1, y1), (x0, y1)):
+        for a in range(4):
+            for b in range(a + 1, 4):
+                best = min(best, _seg_dist2(cx, cy, q[a, 0], q[a, 1], q[b, 0], q[b, 1]))
+    return best
+
+
+@_jit
+def _hull_near_rect(q, x0, y0, x1, y1, margin):  # type: ignore[no-untyped-def]
+    """True when the hull of q meets the rectangle or comes within ``margin`` of it."""
+    if _hull_meets_rect(q, x0, y0, x1, y1):
+        return True
+    if margin <= 0.0:
+        return False
+    if not _hull_meets_rect(q, x0 - margin, y0 - margin, x1 + margin, y1 + margin):
+        return False  # apart even from the grown box
+    return _hull_rect_dist2(q, x0, y0, x1, y1) <= margin * margin
+
+
+@_jit
+def _hull_meets_piece(q, pv, a, b):  # type: ignore[no-untyped-def]
+    """True unless a separating axis (an edge normal of the piece ``pv[a:b]`` or of a segment
+    between control points) proves the hull of q and the closed convex piece disjoint."""
+    px0 = np.inf
+    px1 = -np.inf
+    py0 = np.inf
+    py1 = -np.inf
+    for v in range(a, b):
+        px0 = min(px0, pv[v, 0])
+        px1 = max(px1, pv[v, 0])
+        py0 = min(py0, pv[v, 1])
+        py1 = max(py1, pv[v, 1])
+    if (max(q[0, 0], q[1, 0], q[2, 0], q[3, 0]) < px0 or min(q[0, 0], q[1, 0], q[2, 0], q[3, 0])
+            > px1 or max(q[0, 1], q[1, 1], q[2, 1], q[3, 1]) < py0
+            or min(q[0, 1], q[1, 1], q[2, 1], q[3, 1]) > py1):
+        return False  # boxes apart
+    for k in range(a, b):
+        n = k + 1 if k + 1 < b else a
+        nx = pv[n, 1] - pv[k, 1]
+        ny = pv[k, 0] - pv[n, 0]
+        c = nx * pv[k, 0] + ny * pv[k, 1]  # the piece lies where nx x + ny y <= c
+        lo = np.inf
+        for i in range(4):
+            lo = min(lo, nx * q[i, 0] + ny * q[i, 1])
+        if lo > c:
+            return False
+    for i in range(4):
+        for j in range(i + 1, 4):
+            nx = q[i, 1] - q[j, 1]
+            ny = q[j, 0] - q[i, 0]
+            if nx == 0.0 and ny == 0.0:
+                continue
+            hmin = np.inf
+            hmax = -np.inf
+            for k in range(4):
+                w = nx * q[k, 0] + ny * q[k, 1]
+                hmin = min(hmin, w)
+                hmax = max(hmax, w)
+            pmin = np.inf
+            pmax = -np.inf
+            for v in range(a, b):
+                w = nx * pv[v, 0] + ny * pv[v, 1]
+                pmin = min(pmin, w)
+                pmax = max(pmax, w)
+            if hmax < pmin or hmin > pmax:
+                return False
+    return True
+
+
+@_jit
+def _hull_near_piece(q, pv, a, b, margin):  # type: ignore[no-untyped-def]
+    """True when the hull of q meets the convex piece or comes within ``margin`` of it."""
+    if _hull_meets_piece(q, pv, a, b):
+        return True
+    if margin <= 0.0:
+        return False
+    m2 = margin * margin
+    for i in range(4):
+        if _piece_dist2(q[i, 0], q[i, 1], pv, a, b) <= m2:
+            return True
+    for v in range(a, b):
+        for i in range(4):
+            for j in range(i + 1, 4):
+                if _seg_dist2(pv[v, 0], pv[v, 1], q[i, 0], q[i, 1], q[j, 0], q[j, 1]) <= m2:
+                    return True
+    return False
+
+
+@_jit
+def _point_hits(px, py, bounds, obs):  # type: ignore[no-untyped-def]
     """Reason code for a single point on the curve."""
     if px < bounds[0] or px > bounds[2] or py < bounds[1] or py > bounds[3]:
         return OUT_OF_MAP
-    if _point_in(px, py, rects, circles, _NO_GEO, _NO_GIDX):  # over all of them
+    if _point_in(px, py, obs, _NO_GEO, _NO_GIDX):  # over all of them
         return COLLISION
     return OK
 
@@ -162,11 +261,12 @@ def _diameter2(q):  # type: ignore[no-untyped-def]
 
 
 @_jit
-def _collision_certified(ctrl, bounds, rects, circles, tol2):  # type: ignore[no-untyped-def]
-    code = _point_hits(ctrl[0, 0], ctrl[0, 1], bounds, rects, circles)
+def _collision_certified(ctrl, bounds, obs, tol2):  # type: ignore[no-untyped-def]
+    rects, circles, pv, ps, margin = obs
+    code = _point_hits(ctrl[0, 0], ctrl[0, 1], bounds, obs)
     if code != OK:
         return code
-    code = _point_hits(ctrl[3, 0], ctrl[3, 1], bounds, rects, circles)
+    code = _point_hits(ctrl[3, 0], ctrl[3, 1], bounds, obs)
     if code != OK:
         return code
     stack = np.empty((STACK, 4, 2))
@@ -187,12 +287,18 @@ def _collision_certified(ctrl, bounds, rects, circles, tol2):  # type: ignore[no
             touching = 0
         else:
             for r in range(rects.shape[0]):
-                if _hull_meets_rect(q, rects[r, 0], rects[r, 1], rects[r, 2], rects[r, 3]):
+                if _hull_near_rect(q, rects[r, 0], rects[r, 1], rects[r, 2], rects[r, 3],
+                                   margin):
                     touching = 1
                     break
             if touching < 0:
                 for c in range(circles.shape[0]):
                     if _hull_dist2(circles[c, 0], circles[c, 1], q) <= circles[c, 2]:
+                        touching = 1
+                        break
+            if touching < 0:
+                for k in range(ps.shape[0] - 1):
+                    if _hull_near_piece(q, pv, ps[k], ps[k + 1], margin):
                         touching = 1
                         break
         if touching < 0:
@@ -202,7 +308,7 @@ def _collision_certified(ctrl, bounds, rects, circles, tol2):  # type: ignore[no
         lo = np.empty((4, 2))
         hi = np.empty((4, 2))
         _split_into(q, lo, hi)
-        code = _point_hits(lo[3, 0], lo[3, 1], bounds, rects, circles)
+        code = _point_hits(lo[3, 0], lo[3, 1], bounds, obs)
         if code != OK:
             return code
         stack[top] = hi
@@ -296,15 +402,14 @@ def _curvature_certified(ctrl, kappa_max):  # type: ignore[no-untyped-def]
 
 
 @_jit
-def certified_check(ctrl, bounds, rects, circles, geo, gidx, kappa_max, tol2):  # type: ignore[no-untyped-def]
+def certified_check(ctrl, bounds, obs, geo, gidx, kappa_max, tol2):  # type: ignore[no-untyped-def]
     # only the obstacles that may meet the control points' box (the curve and every piece of
     # its subdivision lie in it): the same answer as over all obstacles
     x0 = min(ctrl[0, 0], ctrl[1, 0], ctrl[2, 0], ctrl[3, 0])
     x1 = max(ctrl[0, 0], ctrl[1, 0], ctrl[2, 0], ctrl[3, 0])
     y0 = min(ctrl[0, 1], ctrl[1, 1], ctrl[2, 1], ctrl[3, 1])
     y1 = max(ctrl[0, 1], ctrl[1, 1], ctrl[2, 1], ctrl[3, 1])
-    sub_r, sub_c = _subset(geo, gidx, rects, circles, x0, y0, x1, y1)
-    code = _collision_certified(ctrl, bounds, sub_r, sub_c, tol2)
+    code = _collision_certified(ctrl, bounds, _subset(geo, gidx, obs, x0, y0, x1, y1), tol2)
     if code != OK:
         return code
     return _curvature_certified(ctrl, kappa_max)

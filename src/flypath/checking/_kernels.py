@@ -3,14 +3,14 @@
 Both backends implement the same function with the same floating-point tests, so they give the
 same answers; the numpy one is the reference and the fallback.
 
-``check_segment(ctrl, basis, bounds, rects, circles, geo, gidx, kappa_max2) -> int``
+``check_segment(ctrl, basis, bounds, obs, geo, gidx, kappa_max2) -> int``
 
 - ``ctrl`` ``(4, 2)`` control points;
 - ``basis`` ``(3k, 4)``: rows ``0..k-1`` position, ``k..2k-1`` first and ``2k..3k-1`` second
   derivative Bernstein rows at the ``k`` sample parameters;
 - ``bounds`` ``(4,)``: ``xmin, ymin, xmax, ymax``;
-- ``rects`` ``(R, 4)``: ``xmin, ymin, xmax, ymax`` per rectangle (boundary inside);
-- ``circles`` ``(C, 3)``: ``cx, cy, r**2`` per circle (``d**2 <= r**2`` inside);
+- ``obs``: the obstacle rows (rectangles, circles, convex pieces and the margin; layout in
+  :mod:`flypath.spatial.grid`): a sample collides in an obstacle or within the margin of one;
 - ``geo``, ``gidx``: the grid index (:mod:`flypath.spatial.grid`); the compiled kernel
   tests each sample point only against the obstacles registered in its own cell, the numpy
   reference ignores it and tests all of them;
@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flypath._jit import HAVE_NUMBA, kernel
+from flypath.checking import _reference
 from flypath.spatial import grid as _grid
 
 OK, OUT_OF_MAP, COLLISION, CURVATURE = 0, 1, 2, 3
@@ -40,8 +41,7 @@ def check_segment_numpy(
     ctrl: NDArray[np.float64],
     basis: NDArray[np.float64],
     bounds: NDArray[np.float64],
-    rects: NDArray[np.float64],
-    circles: NDArray[np.float64],
+    obs: tuple,  # type: ignore[type-arg]
     geo: NDArray[np.float64],
     gidx: NDArray[np.int64],
     kappa_max2: float,
@@ -58,20 +58,8 @@ def check_segment_numpy(
         or (y > bounds[3]).any()
     ):
         return OUT_OF_MAP
-    if rects.shape[0]:
-        inside = (
-            (x[:, None] >= rects[None, :, 0])
-            & (x[:, None] <= rects[None, :, 2])
-            & (y[:, None] >= rects[None, :, 1])
-            & (y[:, None] <= rects[None, :, 3])
-        )
-        if inside.any():
-            return COLLISION
-    if circles.shape[0]:
-        dx = x[:, None] - circles[None, :, 0]
-        dy = y[:, None] - circles[None, :, 1]
-        if (dx * dx + dy * dy <= circles[None, :, 2]).any():
-            return COLLISION
+    if _reference.points_hit(p, obs).any():
+        return COLLISION
     d1 = v[k : 2 * k]
     d2 = v[2 * k :]
     cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
@@ -82,7 +70,7 @@ def check_segment_numpy(
 
 
 @kernel
-def check_segment_numba(ctrl, basis, bounds, rects, circles, geo, gidx, kappa_max2):  # type: ignore[no-untyped-def]
+def check_segment_numba(ctrl, basis, bounds, obs, geo, gidx, kappa_max2):  # type: ignore[no-untyped-def]
     """The compiled check: each sample point is tested against the obstacles of its own grid
     cell (an obstacle containing it is registered there), or against all of them with the
     *no index* value."""
@@ -99,7 +87,7 @@ def check_segment_numba(ctrl, basis, bounds, rects, circles, geo, gidx, kappa_ma
         xs[i] = x
         ys[i] = y
     for i in range(k):
-        if _grid.point_hits(xs[i], ys[i], rects, circles, geo, gidx):
+        if _grid.point_hits(xs[i], ys[i], obs, geo, gidx):
             return COLLISION
     for i in range(k):
         a = k + i
@@ -123,8 +111,8 @@ def check_segment_numba(ctrl, basis, bounds, rects, circles, geo, gidx, kappa_ma
 def _warm_numba() -> None:
     """Load (or compile, on the first run ever) the numba kernel once per process, so that
     planning times do not include it."""
-    check_segment_numba(np.zeros((4, 2)), np.zeros((3, 4)), np.zeros(4), np.zeros((0, 4)),
-                        np.zeros((0, 3)), np.zeros(4), np.zeros(6, dtype=np.int64), 1.0)
+    check_segment_numba(np.zeros((4, 2)), np.zeros((3, 4)), np.zeros(4), _grid.no_obstacles(),
+                        np.zeros(4), np.zeros(6, dtype=np.int64), 1.0)
 
 
 def get_kernel(backend: str = "auto"):  # type: ignore[no-untyped-def]

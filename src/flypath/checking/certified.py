@@ -6,10 +6,14 @@ is disjoint from it:
 
 * rectangle: the separating-axis test over the rectangle's two axes and the normals of the six
   segments between control points (a superset of the hull's edges, so the test is exact for the
-  hull);
+  hull); with a safety margin ``m``, a hull apart from the rectangle must also be farther than
+  ``m`` from it (the smallest distance between a control point and the rectangle, or between a
+  corner and a control-point segment: exact for disjoint convex sets);
+* convex polygon piece (polygon footprints are unions of them): the same, with the piece's edge
+  normals as the other axes and its vertices and edges in the distance;
 * circle: the distance from the centre to the hull, i.e. 0 when the centre lies in one of the
   four control-point triangles, else the smallest distance to the six control-point segments,
-  must exceed the radius;
+  must exceed the radius (plus the margin);
 * map: the piece is inside the (convex) map when its four control points are.
 
 A piece that is not cleared is split in two (de Casteljau) and both halves are examined. The
@@ -63,18 +67,19 @@ assert (_impl.OK, _impl.OUT_OF_MAP, _impl.COLLISION, _impl.CURVATURE) == (
     _kernels.OK, _kernels.OUT_OF_MAP, _kernels.COLLISION, _kernels.CURVATURE)
 
 certified_check: Any = _impl.certified_check
-"""``certified_check(ctrl, bounds, rects, circles, geo, gidx, kappa_max, tol2) -> int``: reason
-code (0 ok, 1 out of map, 2 collision, 3 curvature), arrays laid out as in
-:mod:`flypath.checking._kernels` (``geo``, ``gidx``: the grid index); ``tol2`` is the squared
-tolerance (m²)."""
+"""``certified_check(ctrl, bounds, obs, geo, gidx, kappa_max, tol2) -> int``: reason code (0 ok,
+1 out of map, 2 collision, 3 curvature); ``obs`` the obstacle rows and ``geo``, ``gidx`` the grid
+index (:mod:`flypath.spatial.grid`); ``tol2`` is the squared tolerance (m²)."""
 
 
 @functools.cache
 def _warm() -> None:
+    obs = (np.array([[1.0, 2.0, 2.0, 3.0]]), np.array([[0.0, 3.0, 0.25]]),
+           np.array([[3.0, 3.0], [4.0, 3.0], [3.5, 4.0]]), np.array([0, 3], dtype=np.int64),
+           0.1)
     certified_check(np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 1.0], [3.0, 1.0]]),
-                    np.array([-1.0, -1.0, 4.0, 4.0]), np.array([[1.0, 2.0, 2.0, 3.0]]),
-                    np.array([[0.0, 3.0, 0.25]]), np.zeros(4),
-                    np.array([0, 0, 2, 1, 0, 0], dtype=np.int64), 0.5, 1e-6)
+                    np.array([-1.0, -1.0, 5.0, 5.0]), obs, np.zeros(4),
+                    np.array([0, 0, 3, 1, 0, 0], dtype=np.int64), 0.5, 1e-6)
 
 
 def get_kernel(backend: str = "auto") -> Any:

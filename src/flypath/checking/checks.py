@@ -25,10 +25,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flypath.checking import _kernels, certified
+from flypath.checking import _kernels, _reference, certified
 from flypath.geometry import bezier
 from flypath.spatial import grid as _grid
-from flypath.world.obstacles import World, circle_rows, rect_rows
+from flypath.world.obstacles import World, circle_radii, obstacle_rows, rect_rows
 
 __all__ = [
     "OK",
@@ -72,7 +72,8 @@ def _use_index(world: World, indexed: bool | None) -> bool:
 
 def points_in_obstacles(world: World, pts: ArrayLike, *, indexed: bool | None = None
                         ) -> BoolArray:
-    """True where a point ``(..., 2)`` is inside or on an obstacle (rect inclusive, ``d <= r``).
+    """True where a point ``(..., 2)`` is inside or on an obstacle, or within the world's
+    safety margin of one (rectangles and polygons inclusive, circles ``d <= r + margin``).
 
     ``indexed``: look each point up in the world's grid index (compiled; the default when numba
     is installed and the world has an index), or test every obstacle (``False``: the
@@ -81,23 +82,15 @@ def points_in_obstacles(world: World, pts: ArrayLike, *, indexed: bool | None = 
     if _use_index(world, indexed):
         flat = np.array(p.reshape(-1, 2), order="C")  # writable: one compiled specialisation
         out = np.empty(flat.shape[0], dtype=bool)
-        _grid.points_hit(flat, rect_rows(world), circle_rows(world),
-                         world.index.geo, world.index.gidx, out)
+        _grid.points_hit(flat, obstacle_rows(world), world.index.geo, world.index.gidx, out)
         return out.reshape(p.shape[:-1])
     hit = np.zeros(p.shape[:-1], dtype=bool)
     flat = p.reshape(-1, 2)
     chunk = _chunk(world)
     flat_hit = hit.reshape(-1)
+    obs = obstacle_rows(world)
     for a in range(0, flat.shape[0], chunk):  # bounded memory: points x obstacles per block
-        q = flat[a : a + chunk, None, :]
-        h = np.zeros(q.shape[0], dtype=bool)
-        if world.rect_min.shape[0]:
-            h |= ((q >= world.rect_min) & (q <= world.rect_max)).all(axis=-1).any(axis=-1)
-        if world.circle_radius.shape[0]:
-            d = q - world.circle_center
-            h |= ((d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1])
-                  <= world.circle_radius**2).any(axis=-1)
-        flat_hit[a : a + chunk] = h
+        flat_hit[a : a + chunk] = _reference.points_hit(flat[a : a + chunk], obs)
     return hit
 
 
@@ -107,46 +100,34 @@ def points_collide(world: World, pts: ArrayLike) -> BoolArray:
 
 
 def clearance(world: World, pts: ArrayLike, *, indexed: bool | None = None) -> FloatArray:
-    """Signed distance (m) from each point ``(..., 2)`` to the nearest obstacle: positive outside,
-    zero on a boundary, negative inside. ``inf`` when the map has no obstacles. Exact for
-    rectangles and circles; the map border is not an obstacle here.
+    """Signed distance (m) from each point ``(..., 2)`` to the nearest true obstacle (the
+    safety margin not included: a point collides where this is ``<= world.margin``): positive
+    outside, zero on a boundary, negative inside (inside a polygon, minus the depth into its
+    convex piece). ``inf`` when the map has no obstacles. Exact; the map border is not an
+    obstacle here.
 
     ``indexed`` as in :func:`points_in_obstacles`: a ring search over the grid cells around each
     point (it stops once no unseen obstacle can be nearer), or every obstacle (``False``)."""
     p = np.asarray(pts, dtype=float)
+    rows = (rect_rows(world), circle_radii(world), np.array(world.piece_verts, order="C"),
+            np.array(world.piece_start))
     if _use_index(world, indexed):
         flat = np.array(p.reshape(-1, 2), order="C")
         out = np.empty(flat.shape[0])
-        _grid.clearance_points(flat, rect_rows(world), circle_rows(world, squared=False),
-                               world.index.geo, world.index.gidx, out)
+        _grid.clearance_points(flat, *rows, world.index.geo, world.index.gidx, out)
         return out.reshape(p.shape[:-1])
     best = np.full(p.shape[:-1], np.inf)
     flat = p.reshape(-1, 2)
     flat_best = best.reshape(-1)
     chunk = _chunk(world)
     for a in range(0, flat.shape[0], chunk):
-        q = flat[a : a + chunk, None, :]
-        b = np.full(q.shape[0], np.inf)
-        if world.rect_min.shape[0]:
-            # signed distance to a box: outside part + inside part
-            lo_gap = world.rect_min - q
-            hi_gap = q - world.rect_max
-            gap = np.maximum(lo_gap, hi_gap)  # (k, R, 2): > 0 outside along that axis
-            outside = np.hypot(*np.moveaxis(np.maximum(gap, 0.0), -1, 0))
-            inside = np.minimum(gap.max(axis=-1), 0.0)
-            b = np.minimum(b, (outside + inside).min(axis=-1))
-        if world.circle_radius.shape[0]:
-            d = q - world.circle_center
-            dist = np.hypot(d[..., 0], d[..., 1]) - world.circle_radius
-            b = np.minimum(b, dist.min(axis=-1))
-        flat_best[a : a + chunk] = b
+        flat_best[a : a + chunk] = _reference.signed_distance(flat[a : a + chunk], *rows)
     return best
 
 
 def _chunk(world: World) -> int:
     """Points per block of the brute-force paths: about 4 M point-obstacle pairs."""
-    n = world.rect_min.shape[0] + world.circle_radius.shape[0]
-    return max(1, 4_000_000 // max(n, 1))
+    return max(1, 4_000_000 // max(world.n_ids, 1))
 
 
 def sample_parameters(samples: int) -> FloatArray:
@@ -202,8 +183,6 @@ class SegmentChecker:
     indexed: bool = True
     _basis: FloatArray = field(init=False, repr=False)
     _bounds: FloatArray = field(init=False, repr=False)
-    _rects: FloatArray = field(init=False, repr=False)
-    _circles: FloatArray = field(init=False, repr=False)
     _kernel: object = field(init=False, repr=False)
     _call_args: tuple[Any, ...] = field(init=False, repr=False)
 
@@ -220,12 +199,8 @@ class SegmentChecker:
         )
         w = self.world
         bounds = np.array([w.lo[0], w.lo[1], w.hi[0], w.hi[1]], dtype=float)
-        rects = rect_rows(w)
-        circles = circle_rows(w)
         object.__setattr__(self, "_basis", basis)
         object.__setattr__(self, "_bounds", bounds)
-        object.__setattr__(self, "_rects", rects)
-        object.__setattr__(self, "_circles", circles)
         if self.mode == "certified":
             object.__setattr__(self, "_kernel", certified.get_kernel(self.backend))
         else:
@@ -245,17 +220,13 @@ class SegmentChecker:
         else:
             grid = self.world.index
         if self.mode == "certified":
-            # obstacles grown by CERTIFIED_EPS_M, so that a proof never rests on a
-            # floating-point tie: an accepted segment keeps that far from every obstacle
-            # (the map border is not an obstacle: a point on it is inside the map)
-            e = CERTIFIED_EPS_M
-            bounds = self._bounds
-            rects = np.ascontiguousarray(self._rects + np.array([-e, -e, e, e]))
-            circles = self._circles.copy()
-            circles[:, 2] = (np.sqrt(circles[:, 2]) + e) ** 2
-            return (bounds, rects, circles, grid.geo, grid.gidx, float(self.kappa_max),
+            # obstacles grown by CERTIFIED_EPS_M beyond the margin, so that a proof never
+            # rests on a floating-point tie: an accepted segment keeps that far from every
+            # obstacle's offset (the map border is not an obstacle: a point on it is inside)
+            obs = obstacle_rows(self.world, extra_margin=CERTIFIED_EPS_M)
+            return (self._bounds, obs, grid.geo, grid.gidx, float(self.kappa_max),
                     self.tolerance**2)
-        return (self._basis, self._bounds, self._rects, self._circles, grid.geo, grid.gidx,
+        return (self._basis, self._bounds, obstacle_rows(self.world), grid.geo, grid.gidx,
                 self.kappa_max**2)
 
     def check(self, ctrl: ArrayLike) -> int:
@@ -305,15 +276,22 @@ class Verification:
     """Result of :func:`verify_path` on exact geometry."""
 
     collides: bool
-    """True when any dense sample is in an obstacle or outside the map."""
+    """True when any dense sample is outside the map, in an obstacle, or within the safety
+    margin of one."""
     out_of_map: bool
     min_clearance_m: float
-    """Smallest signed clearance over the dense samples (negative: penetration depth)."""
+    """Smallest signed clearance to the true obstacles over the dense samples (negative:
+    penetration depth); the route keeps the margin where this is above ``margin_m``."""
     kappa_max: float
     """Largest curvature over the dense samples (inside segments; joints not included)."""
     first_hit_segment: int | None = None
     first_hit_point: tuple[float, float] | None = None
     samples_per_segment: int = 0
+    margin_m: float = 0.0
+    """The safety margin the route was checked with (the world's)."""
+    min_zone_clearance_m: float = math.inf
+    """Where the world has no-fly zones or a keep-in boundary: the smallest clearance to
+    them (``min_clearance_m`` is then to the obstacles alone); ``inf`` otherwise."""
 
     @property
     def ok(self) -> bool:
@@ -324,8 +302,9 @@ def verify_path(world: World, segments: ArrayLike, samples: int = 2000) -> Verif
     """Check a chain of cubic segments ``(m, 4, 2)`` on exact geometry by dense resampling.
 
     ``samples`` parameters per segment (at least :data:`MIN_VERIFY_SAMPLES`), uniformly in
-    ``t``, against the exact rectangles and circles of ``world``. Memory is bounded by
-    processing the segments in chunks.
+    ``t``, against the exact obstacles of ``world`` and their offsets by its safety margin;
+    the clearance is to the true obstacles. Memory is bounded by processing the segments in
+    chunks.
     """
     if samples < MIN_VERIFY_SAMPLES:
         raise ValueError(f"verification needs >= {MIN_VERIFY_SAMPLES} samples per segment, "
@@ -337,7 +316,10 @@ def verify_path(world: World, segments: ArrayLike, samples: int = 2000) -> Verif
     collides = out = False
     first_seg: int | None = None
     first_pt: tuple[float, float] | None = None
-    min_clear = np.inf
+    min_clear = min_zone = math.inf
+    buildings, zones = world, None
+    if world.has_zones:  # clearances to obstacles and to zones apart
+        buildings, zones = world.of_kinds("obstacle"), world.of_kinds("zone", "outside")
     kmax = 0.0
     chunk = max(1, 200_000 // (samples + 1))
     for start in range(0, segs.shape[0], chunk):
@@ -353,7 +335,9 @@ def verify_path(world: World, segments: ArrayLike, samples: int = 2000) -> Verif
         collides |= bool(bad.any())
         out |= bool(outside.any())
         if block.shape[0]:
-            min_clear = min(min_clear, float(clearance(world, pts).min()))
+            min_clear = min(min_clear, float(clearance(buildings, pts).min()))
+            if zones is not None:
+                min_zone = min(min_zone, float(clearance(zones, pts).min()))
             k = bezier.curvature(block, t)
             kmax = max(kmax, float(np.max(k)))
     return Verification(
@@ -364,4 +348,6 @@ def verify_path(world: World, segments: ArrayLike, samples: int = 2000) -> Verif
         first_hit_segment=first_seg,
         first_hit_point=first_pt,
         samples_per_segment=samples,
+        margin_m=world.margin,
+        min_zone_clearance_m=float(min_zone),
     )

@@ -11,9 +11,14 @@ A straight edge ``a -> b`` is ``p(t) = a + t (b - a)``, ``t`` in ``[0, 1]``. The
   empty. An axis with ``d = 0`` keeps ``[0, 1]`` when ``min <= a <= max`` and empties it otherwise.
 * **circle**: the closest point of the segment to the centre ``c`` is ``p(t*)`` with
   :math:`t^* = \mathrm{clip}((c - a)\cdot d / |d|^2, 0, 1)`; the segment touches the closed disc iff
-  :math:`|p(t^*) - c|^2 \le r^2`.
+  :math:`|p(t^*) - c|^2 \le r^2` (``r`` plus the margin).
+* **convex polygon piece** (a polygon footprint is a union of them): Cyrus-Beck clipping, the
+  parameters where the segment is on the inner side of every edge form an interval.
+* **safety margin** ``m``: a segment that misses a rectangle or a piece collides when it comes
+  within ``m`` of it: the smallest distance between the segment and an edge (end point to
+  segment, both ways: exact for segments that do not cross).
 
-Boundary contact is a collision (SPEC §1: rectangles inclusive, circles ``d <= r``), as in the
+Boundary contact is a collision (rectangles and pieces inclusive, circles ``d <= r``), as in the
 point tests of :mod:`flypath.checking.checks`. Reason codes are the shared ones: ``OK`` (0),
 ``OUT_OF_MAP`` (1), ``COLLISION`` (2).
 
@@ -39,10 +44,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from flypath._jit import kernel
+from flypath.checking import _reference
 from flypath.checking._kernels import COLLISION, OK, OUT_OF_MAP
 from flypath.spatial import grid as _grid
 from flypath.spatial.index import GridIndex
-from flypath.world.obstacles import World, circle_rows, rect_rows
+from flypath.world.obstacles import World, obstacle_rows
 
 __all__ = ["segment_codes", "segments_collide", "LineChecker"]
 
@@ -85,7 +91,17 @@ def segment_codes(world: World, a: ArrayLike, b: ArrayLike) -> NDArray[np.int8]:
         t = np.clip(t, 0.0, 1.0)
         cx = p[:, None, 0] + t * d[:, None, 0] - world.circle_center[:, 0]
         cy = p[:, None, 1] + t * d[:, None, 1] - world.circle_center[:, 1]
-        hit |= (cx * cx + cy * cy <= world.circle_radius**2).any(axis=-1)
+        r = world.circle_radius + world.margin if world.margin else world.circle_radius
+        hit |= (cx * cx + cy * cy <= r**2).any(axis=-1)
+    if world.margin > 0.0 and world.rect_min.shape[0]:  # the rectangles' rounded offsets
+        for x0, y0, x1, y1 in np.hstack([world.rect_min, world.rect_max]):
+            corners = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+            edges = (corners, np.roll(corners, -1, axis=0))
+            hit |= _reference._seg_seg_dist2(p, q, *edges).min(axis=1) \
+                <= world.margin * world.margin
+    if world.n_pieces:
+        hit |= _reference.segment_piece_hits(p, q, world.piece_verts, world.piece_start,
+                                             world.margin)
     out = (
         ((p < world.lo) | (p > world.hi)).any(axis=-1)
         | ((q < world.lo) | (q > world.hi)).any(axis=-1)
@@ -153,36 +169,108 @@ def _outside(ax, ay, bx, by, bounds):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _code_brute(ax, ay, bx, by, bounds, rects, circles):  # type: ignore[no-untyped-def]
+def _seg_seg_dist2(ax, ay, bx, by, cx, cy, ex, ey):  # type: ignore[no-untyped-def]
+    """Squared distance between segments ``ab`` and ``ce`` that do not cross."""
+    return min(_grid.seg_dist2(ax, ay, cx, cy, ex, ey), _grid.seg_dist2(bx, by, cx, cy, ex, ey),
+               _grid.seg_dist2(cx, cy, ax, ay, bx, by), _grid.seg_dist2(ex, ey, ax, ay, bx, by))
+
+
+@kernel
+def _rect_near(ax, ay, bx, by, dx, dy, lox, hix, loy, hiy, x0, y0, x1, y1, margin):  # type: ignore[no-untyped-def]
+    """The segment touches the closed rectangle or comes within ``margin`` of it."""
+    if _rect_hit(ax, ay, dx, dy, lox, hix, loy, hiy, x0, y0, x1, y1):
+        return True
+    if margin <= 0.0:
+        return False
+    if hix < x0 - margin or lox > x1 + margin or hiy < y0 - margin or loy > y1 + margin:
+        return False
+    m2 = margin * margin
+    return (_seg_seg_dist2(ax, ay, bx, by, x0, y0, x1, y0) <= m2
+            or _seg_seg_dist2(ax, ay, bx, by, x1, y0, x1, y1) <= m2
+            or _seg_seg_dist2(ax, ay, bx, by, x1, y1, x0, y1) <= m2
+            or _seg_seg_dist2(ax, ay, bx, by, x0, y1, x0, y0) <= m2)
+
+
+@kernel
+def _piece_near(ax, ay, bx, by, dx, dy, pv, a, b, margin):  # type: ignore[no-untyped-def]
+    """The segment meets the closed convex piece ``pv[a:b]`` (Cyrus-Beck clipping against its
+    edges) or comes within ``margin`` of it."""
+    t0 = 0.0
+    t1 = 1.0
+    for k in range(a, b):
+        n = k + 1 if k + 1 < b else a
+        ex = pv[n, 0] - pv[k, 0]
+        ey = pv[n, 1] - pv[k, 1]
+        num = ex * (ay - pv[k, 1]) - ey * (ax - pv[k, 0])  # >= 0: a inside this edge
+        den = ex * dy - ey * dx
+        if den == 0.0:
+            if num < 0.0:
+                t0 = 1.0
+                t1 = 0.0
+                break
+        elif den > 0.0:
+            t0 = max(t0, -num / den)
+        else:
+            t1 = min(t1, -num / den)
+        if t0 > t1:
+            break
+    if t0 <= t1:
+        return True
+    if margin <= 0.0:
+        return False
+    m2 = margin * margin
+    for k in range(a, b):
+        n = k + 1 if k + 1 < b else a
+        if _seg_seg_dist2(ax, ay, bx, by, pv[k, 0], pv[k, 1], pv[n, 0], pv[n, 1]) <= m2:
+            return True
+    return False
+
+
+@kernel
+def _hits_id(ax, ay, bx, by, dx, dy, l2, lox, hix, loy, hiy, o, obs):  # type: ignore[no-untyped-def]
+    """The segment meets obstacle ``o`` (an id as in the index) or its offset."""
+    rects, circles, pv, ps, margin = obs
+    nrect = rects.shape[0]
+    if o < nrect:
+        if margin <= 0.0:
+            return _rect_hit(ax, ay, dx, dy, lox, hix, loy, hiy, rects[o, 0], rects[o, 1],
+                             rects[o, 2], rects[o, 3])
+        return _rect_near(ax, ay, bx, by, dx, dy, lox, hix, loy, hiy, rects[o, 0], rects[o, 1],
+                          rects[o, 2], rects[o, 3], margin)
+    q = o - nrect
+    if q < circles.shape[0]:
+        return _circle_hit(ax, ay, dx, dy, l2, circles[q, 0], circles[q, 1], circles[q, 2])
+    q -= circles.shape[0]
+    return _piece_near(ax, ay, bx, by, dx, dy, pv, ps[q], ps[q + 1], margin)
+
+
+@kernel
+def _code_brute(ax, ay, bx, by, bounds, obs):  # type: ignore[no-untyped-def]
     """Reason code of one segment, every obstacle tested; same tests as
     :func:`segment_codes`."""
     if _outside(ax, ay, bx, by, bounds):
         return OUT_OF_MAP
+    rects, circles, pv, ps, margin = obs
     dx = bx - ax
     dy = by - ay
-    lox, hix, loy, hiy = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
-    for r in range(rects.shape[0]):
-        if _rect_hit(ax, ay, dx, dy, lox, hix, loy, hiy, rects[r, 0], rects[r, 1],
-                     rects[r, 2], rects[r, 3]):
-            return COLLISION
     l2 = dx * dx + dy * dy
-    for c in range(circles.shape[0]):
-        if _circle_hit(ax, ay, dx, dy, l2, circles[c, 0], circles[c, 1], circles[c, 2]):
+    lox, hix, loy, hiy = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
+    for o in range(rects.shape[0] + circles.shape[0] + ps.shape[0] - 1):
+        if _hits_id(ax, ay, bx, by, dx, dy, l2, lox, hix, loy, hiy, o, obs):
             return COLLISION
     return OK
 
 
 @kernel
-def _code_indexed(ax, ay, bx, by, bounds, rects, circles, geo, gidx):  # type: ignore[no-untyped-def]
+def _code_indexed(ax, ay, bx, by, bounds, obs, geo, gidx):  # type: ignore[no-untyped-def]
     """:func:`_code_brute` over the obstacles registered in the grid cells that the segment's
     box meets (every obstacle it touches is among them: the same answer). No allocation; an
     obstacle in several of those cells is tested more than once, which changes nothing."""
     if gidx[0] == 0:
-        return _code_brute(ax, ay, bx, by, bounds, rects, circles)
+        return _code_brute(ax, ay, bx, by, bounds, obs)
     if _outside(ax, ay, bx, by, bounds):
         return OUT_OF_MAP
     nx, ny, s_off, i_off = _grid.layout(gidx)
-    nrect = gidx[3]
     dx = bx - ax
     dy = by - ay
     l2 = dx * dx + dy * dy
@@ -195,23 +283,18 @@ def _code_indexed(ax, ay, bx, by, bounds, rects, circles, geo, gidx):  # type: i
         for i in range(i0, i1 + 1):
             c = j * nx + i
             for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
-                o = gidx[i_off + k]
-                if o < nrect:
-                    if _rect_hit(ax, ay, dx, dy, lox, hix, loy, hiy, rects[o, 0], rects[o, 1],
-                                 rects[o, 2], rects[o, 3]):
-                        return COLLISION
-                elif _circle_hit(ax, ay, dx, dy, l2, circles[o - nrect, 0],
-                                 circles[o - nrect, 1], circles[o - nrect, 2]):
+                if _hits_id(ax, ay, bx, by, dx, dy, l2, lox, hix, loy, hiy, gidx[i_off + k],
+                            obs):
                     return COLLISION
     return OK
 
 
 @kernel
-def _codes_from(ax, ay, xs, ys, idx, bounds, rects, circles, geo, gidx, out):  # type: ignore[no-untyped-def]
+def _codes_from(ax, ay, xs, ys, idx, bounds, obs, geo, gidx, out):  # type: ignore[no-untyped-def]
     """``out[k]`` = code of the segment from ``(ax, ay)`` to node ``idx[k]``."""
     for k in range(idx.shape[0]):
         j = idx[k]
-        out[k] = _code_indexed(ax, ay, xs[j], ys[j], bounds, rects, circles, geo, gidx)
+        out[k] = _code_indexed(ax, ay, xs[j], ys[j], bounds, obs, geo, gidx)
 
 
 @functools.cache
@@ -220,13 +303,12 @@ def _warm() -> None:
     times do not include it."""
     _grid.warm()
     b = np.array([0.0, 0.0, 1.0, 1.0])
-    r = np.zeros((1, 4))
-    c = np.zeros((1, 3))
+    obs = _grid.no_obstacles()
     geo = np.zeros(4)
-    gidx = np.array([0, 0, 2, 1, 0, 0], dtype=np.int64)
-    _code_indexed(0.0, 0.0, 1.0, 1.0, b, r, c, geo, gidx)
-    _codes_from(0.0, 0.0, np.zeros(1), np.zeros(1), np.zeros(1, dtype=np.int64), b, r, c,
-                    geo, gidx, np.zeros(1, dtype=np.int8))
+    gidx = np.array([0, 0, 0, 0, 0, 0], dtype=np.int64)
+    _code_indexed(0.0, 0.0, 1.0, 1.0, b, obs, geo, gidx)
+    _codes_from(0.0, 0.0, np.zeros(1), np.zeros(1), np.zeros(1, dtype=np.int64), b, obs,
+                geo, gidx, np.zeros(1, dtype=np.int8))
 
 
 @dataclass(frozen=True, eq=False)
@@ -248,23 +330,21 @@ class LineChecker:
     indexed: bool = True
     """``False``: test every obstacle (brute force, same answers), for comparison."""
     _bounds: NDArray[np.float64] = field(init=False, repr=False)
-    _rects: NDArray[np.float64] = field(init=False, repr=False)
-    _circles: NDArray[np.float64] = field(init=False, repr=False)
+    _obs: tuple = field(init=False, repr=False)  # type: ignore[type-arg]
     _grid: GridIndex = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         w = self.world
         object.__setattr__(self, "_bounds",
                            np.array([w.lo[0], w.lo[1], w.hi[0], w.hi[1]], dtype=float))
-        object.__setattr__(self, "_rects", rect_rows(w))
-        object.__setattr__(self, "_circles", circle_rows(w))
+        object.__setattr__(self, "_obs", obstacle_rows(w))
         object.__setattr__(self, "_grid", w.index if self.indexed else w.no_index())
         _warm()
 
     def code(self, ax: float, ay: float, bx: float, by: float) -> int:
         """Reason code of the segment ``(ax, ay) -> (bx, by)``."""
         return int(_code_indexed(float(ax), float(ay), float(bx), float(by), self._bounds,
-                             self._rects, self._circles, self._grid.geo, self._grid.gidx))
+                                 self._obs, self._grid.geo, self._grid.gidx))
 
     def segment_is_free(self, a: ArrayLike, b: ArrayLike) -> bool:
         """True when the straight segment ``a -> b`` stays in the map and touches no obstacle."""
@@ -279,12 +359,11 @@ class LineChecker:
         """Codes ``(k,)`` of the segments from ``(ax, ay)`` to the points ``(xs[j], ys[j])`` for
         ``j`` in ``idx`` (segments are symmetric: the same codes hold in the other direction)."""
         out = np.empty(idx.shape[0], dtype=np.int8)
-        _codes_from(float(ax), float(ay), xs, ys, idx, self._bounds, self._rects,
-                        self._circles, self._grid.geo, self._grid.gidx, out)
+        _codes_from(float(ax), float(ay), xs, ys, idx, self._bounds, self._obs,
+                    self._grid.geo, self._grid.gidx, out)
         return out
 
     def kernel(self) -> tuple[Any, tuple[Any, ...]]:
         """``(fn, args)``: ``fn(ax, ay, bx, by, *args)`` is :meth:`code` without conversions
         (arguments must be Python or numpy floats)."""
-        return _code_indexed, (self._bounds, self._rects, self._circles, self._grid.geo,
-                           self._grid.gidx)
+        return _code_indexed, (self._bounds, self._obs, self._grid.geo, self._grid.gidx)

@@ -7,11 +7,12 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["rect_polygon", "circle_polygon"]
+__all__ = ["rect_polygon", "circle_polygon", "convex_pieces", "convex_decomposition"]
 
 Float = NDArray[np.float64]
 
@@ -32,3 +33,86 @@ def circle_polygon(center: ArrayLike, radius: float, sides: int, *, inscribed: b
     r = radius if inscribed else radius / math.cos(math.pi / sides)
     a = 2.0 * math.pi * np.arange(sides) / sides
     return c + r * np.column_stack([np.cos(a), np.sin(a)])
+
+
+def convex_decomposition(exterior: ArrayLike, holes: Sequence[ArrayLike] = ()
+                         ) -> tuple[list[Float], Float]:
+    """Convex pieces ``(k, 2)`` (counter-clockwise) whose union is exactly the polygon with
+    ``exterior`` ring and ``holes``, and the *seams* between them ``(S, 2, 2)``: the diagonals
+    two pieces share, which lie inside the polygon.
+
+    A constrained Delaunay triangulation (shapely), then Hertel and Mehlhorn's rule: remove a
+    diagonal when both its ends stay convex in the union of its two pieces (any order gives at
+    most 4x the fewest pieces). Pieces are kept as cyclic linked lists of corners, so each
+    removal is O(1) and the whole decomposition O(n) after the triangulation. Every vertex of
+    a piece is a vertex of the polygon, so the union covers the polygon exactly, boundary
+    included; a piece may keep a vertex where its boundary runs straight on.
+
+    >>> pieces, seams = convex_decomposition([[0, 0], [4, 0], [4, 1], [1, 1], [1, 4], [0, 4]])
+    >>> [p.shape for p in pieces], seams.shape
+    ([(4, 2), (4, 2)], (1, 2, 2))
+    """
+    import shapely
+
+    poly = shapely.Polygon(np.asarray(exterior, float), [np.asarray(h, float) for h in holes])
+    tris = shapely.get_parts(shapely.constrained_delaunay_triangles(poly))
+    if not len(tris):
+        return [], np.zeros((0, 2, 2))
+    xy = shapely.get_coordinates(shapely.get_exterior_ring(tris)).reshape(-1, 4, 2)[:, :3]
+    e0 = xy[:, 1] - xy[:, 0]
+    e1 = xy[:, 2] - xy[:, 0]
+    area2 = e0[:, 0] * e1[:, 1] - e0[:, 1] * e1[:, 0]
+    xy = xy[area2 != 0.0]
+    xy = np.where((area2[area2 != 0.0] < 0)[:, None, None], xy[:, ::-1], xy)  # counter-clockwise
+    verts, vid = np.unique(xy.reshape(-1, 2), axis=0, return_inverse=True)
+    vid = vid.reshape(-1)
+    t = xy.shape[0]
+    corner = np.arange(3 * t)
+    nxt = (corner - corner % 3 + (corner % 3 + 1) % 3).tolist()
+    prv = (corner - corner % 3 + (corner % 3 + 2) % 3).tolist()
+    v = vid.tolist()
+    edge = {(v[c], v[nxt[c]]): c for c in range(3 * t)}
+    alive = [True] * (3 * t)
+    seams: list[tuple[int, int]] = []
+    px, py = verts[:, 0].tolist(), verts[:, 1].tolist()
+
+    def convex_at(before: int, at: int, after: int) -> bool:
+        return ((px[at] - px[before]) * (py[after] - py[at])
+                - (py[at] - py[before]) * (px[after] - px[at])) >= 0.0
+
+    for c in range(3 * t):  # corner c: edge a -> b of one piece; d: b -> a of the other
+        d = edge.get((v[nxt[c]], v[c]))
+        if d is None or d < c:
+            continue  # a boundary edge, or a diagonal seen from its other side already
+        nd, cb = nxt[d], nxt[c]  # the other piece's corner at a, this piece's at b
+        if convex_at(v[prv[c]], v[c], v[nxt[nd]]) and convex_at(v[prv[d]], v[d], v[nxt[cb]]):
+            nxt[prv[c]], prv[nd] = nd, prv[c]
+            nxt[prv[d]], prv[cb] = cb, prv[d]
+            alive[c] = alive[d] = False
+        else:
+            seams.append((v[c], v[d]))
+    pieces = []
+    seen = [False] * (3 * t)
+    for c in range(3 * t):
+        if not alive[c] or seen[c]:
+            continue
+        ring = []
+        k = c
+        while not seen[k]:
+            seen[k] = True
+            ring.append(v[k])
+            k = nxt[k]
+        pieces.append(verts[ring])
+    seam_xy = verts[np.array(seams, dtype=np.int64).reshape(-1, 2)] if seams \
+        else np.zeros((0, 2, 2))
+    return pieces, seam_xy
+
+
+def convex_pieces(exterior: ArrayLike, holes: Sequence[ArrayLike] = ()
+                  ) -> list[Float]:
+    """The convex pieces of :func:`convex_decomposition` (their union is exactly the polygon).
+
+    >>> [p.shape for p in convex_pieces([[0, 0], [4, 0], [4, 1], [1, 1], [1, 4], [0, 4]])]
+    [(4, 2), (4, 2)]
+    """
+    return convex_decomposition(exterior, holes)[0]

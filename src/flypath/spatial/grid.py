@@ -3,12 +3,20 @@
 Plain Python over floats and small arrays, compiled by :func:`flypath._jit.kernel` (the same
 Python without numba).
 
+The obstacles come as one tuple ``obs = (rects, circles, pv, ps, margin)`` (built by
+:func:`flypath.world.obstacles.obstacle_rows`): rectangles ``(R, 4)`` rows ``xmin, ymin, xmax,
+ymax``; circles ``(C, 3)`` rows ``cx, cy, (r + margin)**2``; convex polygon pieces as CSR
+vertices ``pv`` ``(W, 2)`` (counter-clockwise) with starts ``ps`` ``(Q + 1,)``; and the safety
+``margin`` (m) by which rectangles and pieces count as grown (their exact offset, corners
+rounded; circles carry theirs in the radius). Obstacle ids in the index are rectangles
+``0 .. R-1``, circles ``R .. R+C-1``, pieces ``R+C .. R+C+Q-1``.
+
 The index is two arrays:
 
 * ``geo`` ``(4,)`` float: ``x0, y0, inv_cell, cell`` (grid origin, 1 / cell size, cell size);
 * ``gidx`` int64: a header ``nx, ny, n_obstacles, n_rects, n_items``, then ``start``
   ``(nx * ny + 1,)`` (CSR offsets per cell, row-major ``cell = iy * nx + ix``), ``items``
-  (obstacle ids: rectangles ``0 .. R-1``, circles ``R .. R+C-1``) and ``first`` ``(2 n,)``, the
+  (obstacle ids, as above) and ``first`` ``(2 n,)``, the
   lowest cell ``(ix, iy)`` of each obstacle (used to report an obstacle once per box query).
 
 ``nx == 0`` means *no index*: every query returns every obstacle (brute force).
@@ -28,7 +36,8 @@ import numpy as np
 from flypath._jit import HAVE_NUMBA, kernel
 
 __all__ = ["HAVE_NUMBA", "HEADER", "layout", "cell_lo", "cell_hi", "gather", "subset",
-           "point_hits", "points_hit", "clearance_points", "warm"]
+           "point_hits", "points_hit", "clearance_points", "rect_near", "in_piece",
+           "piece_dist2", "seg_dist2", "warm"]
 
 HEADER = 5
 
@@ -91,72 +100,151 @@ def gather(geo, gidx, x0, y0, x1, y1, out):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def subset(geo, gidx, rects, circles, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
-    """The rows of ``rects`` ``(R, 4)`` and ``circles`` ``(C, 3)`` that may meet the box: a
-    superset of every obstacle that touches it."""
+def subset(geo, gidx, obs, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
+    """The obstacle rows (a tuple like ``obs``) that may meet the box: a superset of every
+    obstacle that touches it."""
     if gidx[0] == 0:
-        return rects, circles
+        return obs
+    rects, circles, pv, ps, margin = obs
     ids = np.empty(gidx[2], dtype=np.int64)
     n = gather(geo, gidx, x0, y0, x1, y1, ids)
-    nrect = gidx[3]
+    nrect = rects.shape[0]
+    nround = nrect + circles.shape[0]
     nr = 0
+    nc = 0
+    nv = 0
     for k in range(n):
-        if ids[k] < nrect:
+        o = ids[k]
+        if o < nrect:
             nr += 1
+        elif o < nround:
+            nc += 1
+        else:
+            nv += ps[o - nround + 1] - ps[o - nround]
     sub_r = np.empty((nr, 4))
-    sub_c = np.empty((n - nr, 3))
+    sub_c = np.empty((nc, 3))
+    sub_pv = np.empty((nv, 2))
+    sub_ps = np.empty(n - nr - nc + 1, dtype=np.int64)
+    sub_ps[0] = 0
     a = 0
     b = 0
+    q = 0
     for k in range(n):
         o = ids[k]
         if o < nrect:
             for d in range(4):
                 sub_r[a, d] = rects[o, d]
             a += 1
-        else:
+        elif o < nround:
             for d in range(3):
                 sub_c[b, d] = circles[o - nrect, d]
             b += 1
-    return sub_r, sub_c
+        else:
+            w = sub_ps[q]
+            for v in range(ps[o - nround], ps[o - nround + 1]):
+                sub_pv[w, 0] = pv[v, 0]
+                sub_pv[w, 1] = pv[v, 1]
+                w += 1
+            q += 1
+            sub_ps[q] = w
+    return sub_r, sub_c, sub_pv, sub_ps, margin
 
 
 @kernel
-def point_hits(x, y, rects, circles, geo, gidx):  # type: ignore[no-untyped-def]
-    """True when the point is inside or on an obstacle (rectangles inclusive, circles
-    ``d**2 <= r**2`` with ``circles[:, 2] = r**2``), looking only at the obstacles of its own
-    cell (every obstacle with the *no index* value)."""
-    if gidx[0] == 0:
-        for r in range(rects.shape[0]):
-            if rects[r, 0] <= x <= rects[r, 2] and rects[r, 1] <= y <= rects[r, 3]:
-                return True
-        for c in range(circles.shape[0]):
-            dx = x - circles[c, 0]
-            dy = y - circles[c, 1]
-            if dx * dx + dy * dy <= circles[c, 2]:
+def seg_dist2(px, py, ax, ay, bx, by):  # type: ignore[no-untyped-def]
+    """Squared distance from the point ``p`` to the segment ``ab``."""
+    dx = bx - ax
+    dy = by - ay
+    ll = dx * dx + dy * dy
+    t = ((px - ax) * dx + (py - ay) * dy) / ll if ll > 0.0 else 0.0
+    if t < 0.0:
+        t = 0.0
+    elif t > 1.0:
+        t = 1.0
+    qx = ax + t * dx - px
+    qy = ay + t * dy - py
+    return qx * qx + qy * qy
+
+
+@kernel
+def rect_near(x, y, x0, y0, x1, y1, margin):  # type: ignore[no-untyped-def]
+    """True when the point is in the rectangle grown by ``margin`` (its exact offset: corners
+    rounded); with ``margin == 0`` the closed rectangle itself."""
+    if x0 <= x <= x1 and y0 <= y <= y1:
+        return True
+    if margin <= 0.0:
+        return False
+    gx = max(x0 - x, x - x1, 0.0)
+    gy = max(y0 - y, y - y1, 0.0)
+    return gx * gx + gy * gy <= margin * margin
+
+
+@kernel
+def in_piece(x, y, pv, a, b):  # type: ignore[no-untyped-def]
+    """True when the point is in the closed convex piece ``pv[a:b]`` (counter-clockwise)."""
+    for k in range(a, b):
+        n = k + 1 if k + 1 < b else a
+        if (pv[n, 0] - pv[k, 0]) * (y - pv[k, 1]) - (pv[n, 1] - pv[k, 1]) * (x - pv[k, 0]) < 0.0:
+            return False
+    return True
+
+
+@kernel
+def piece_dist2(x, y, pv, a, b):  # type: ignore[no-untyped-def]
+    """Squared distance from the point to the boundary of the piece ``pv[a:b]``."""
+    best = np.inf
+    for k in range(a, b):
+        n = k + 1 if k + 1 < b else a
+        d = seg_dist2(x, y, pv[k, 0], pv[k, 1], pv[n, 0], pv[n, 1])
+        if d < best:
+            best = d
+    return best
+
+
+@kernel
+def _hits_one(x, y, o, obs):  # type: ignore[no-untyped-def]
+    """True when the point is in obstacle ``o`` (an id as in the index) or its offset."""
+    rects, circles, pv, ps, margin = obs
+    nrect = rects.shape[0]
+    if o < nrect:
+        return rect_near(x, y, rects[o, 0], rects[o, 1], rects[o, 2], rects[o, 3], margin)
+    q = o - nrect
+    if q < circles.shape[0]:
+        dx = x - circles[q, 0]
+        dy = y - circles[q, 1]
+        return dx * dx + dy * dy <= circles[q, 2]
+    q -= circles.shape[0]
+    a = ps[q]
+    b = ps[q + 1]
+    if in_piece(x, y, pv, a, b):
+        return True
+    return margin > 0.0 and piece_dist2(x, y, pv, a, b) <= margin * margin
+
+
+@kernel
+def point_hits(x, y, obs, geo, gidx):  # type: ignore[no-untyped-def]
+    """True when the point is inside or on an obstacle or within the margin of one
+    (rectangles inclusive, circles ``d**2 <= (r + margin)**2``), looking only at the obstacles
+    of its own cell (every obstacle with the *no index* value)."""
+    if gidx[0] == 0:  # every obstacle of the rows (the rows may be a subset)
+        rects, circles, pv, ps, margin = obs
+        for o in range(rects.shape[0] + circles.shape[0] + ps.shape[0] - 1):
+            if _hits_one(x, y, o, obs):
                 return True
         return False
     nx, ny, s_off, i_off = layout(gidx)
-    nrect = gidx[3]
     c = cell_lo((y - geo[1]) * geo[2], ny) * nx + cell_lo((x - geo[0]) * geo[2], nx)
     for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
-        o = gidx[i_off + k]
-        if o < nrect:
-            if rects[o, 0] <= x <= rects[o, 2] and rects[o, 1] <= y <= rects[o, 3]:
-                return True
-        else:
-            q = o - nrect
-            dx = x - circles[q, 0]
-            dy = y - circles[q, 1]
-            if dx * dx + dy * dy <= circles[q, 2]:
-                return True
+        if _hits_one(x, y, gidx[i_off + k], obs):
+            return True
     return False
 
 
 @kernel
-def points_hit(pts, rects, circles, geo, gidx, out):  # type: ignore[no-untyped-def]
+def points_hit(pts, obs, geo, gidx, out):  # type: ignore[no-untyped-def]
     """``out[k]`` = :func:`point_hits` for point ``k`` of ``pts`` ``(m, 2)``."""
     for p in range(pts.shape[0]):
-        out[p] = point_hits(pts[p, 0], pts[p, 1], rects, circles, geo, gidx)
+        out[p] = point_hits(pts[p, 0], pts[p, 1], obs, geo, gidx)
 
 
 @kernel
@@ -169,24 +257,34 @@ def _signed_rect(x, y, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def clearance_points(pts, rects, circles, geo, gidx, out):  # type: ignore[no-untyped-def]
-    """``out[k]`` = signed distance from point ``k`` to the nearest obstacle (``circles[:, 2]``
-    holds the plain radius here). Rings of cells around the point's cell are searched outwards
-    and the search stops once the best distance is at most ``r * cell``: an obstacle in no cell
-    of the rings ``0..r`` is at least that far (cell indices are 1-Lipschitz)."""
+def _signed_one(x, y, o, rects, radii, pv, ps):  # type: ignore[no-untyped-def]
+    """Signed distance to the true obstacle ``o`` (no margin; ``radii`` rows ``cx, cy, r``);
+    inside a polygon, minus the depth into its convex piece."""
+    nrect = rects.shape[0]
+    if o < nrect:
+        return _signed_rect(x, y, rects[o, 0], rects[o, 1], rects[o, 2], rects[o, 3])
+    q = o - nrect
+    if q < radii.shape[0]:
+        return math.hypot(x - radii[q, 0], y - radii[q, 1]) - radii[q, 2]
+    q -= radii.shape[0]
+    d = math.sqrt(piece_dist2(x, y, pv, ps[q], ps[q + 1]))
+    return -d if in_piece(x, y, pv, ps[q], ps[q + 1]) else d
+
+
+@kernel
+def clearance_points(pts, rects, radii, pv, ps, geo, gidx, out):  # type: ignore[no-untyped-def]
+    """``out[k]`` = signed distance from point ``k`` to the nearest true obstacle (no margin;
+    ``radii`` rows ``cx, cy, r``). Rings of cells around the point's cell are searched
+    outwards and the search stops once the best distance is at most ``r * cell``: an obstacle
+    in no cell of the rings ``0..r`` is at least that far (cell indices are 1-Lipschitz)."""
     nx, ny, s_off, i_off = layout(gidx)
-    nrect = gidx[3]
     for p in range(pts.shape[0]):
         x = pts[p, 0]
         y = pts[p, 1]
         best = np.inf
         if nx == 0:
-            for r in range(rects.shape[0]):
-                best = min(best, _signed_rect(x, y, rects[r, 0], rects[r, 1], rects[r, 2],
-                                              rects[r, 3]))
-            for c in range(circles.shape[0]):
-                best = min(best, math.hypot(x - circles[c, 0], y - circles[c, 1])
-                           - circles[c, 2])
+            for o in range(rects.shape[0] + radii.shape[0] + ps.shape[0] - 1):
+                best = min(best, _signed_one(x, y, o, rects, radii, pv, ps))
             out[p] = best
             continue
         ci = cell_lo((x - geo[0]) * geo[2], nx)
@@ -200,13 +298,7 @@ def clearance_points(pts, rects, circles, geo, gidx, out):  # type: ignore[no-un
                         continue  # inside the ring: already searched
                     c = j * nx + i
                     for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
-                        o = gidx[i_off + k]
-                        if o < nrect:
-                            d = _signed_rect(x, y, rects[o, 0], rects[o, 1], rects[o, 2],
-                                             rects[o, 3])
-                        else:
-                            q = o - nrect
-                            d = math.hypot(x - circles[q, 0], y - circles[q, 1]) - circles[q, 2]
+                        d = _signed_one(x, y, gidx[i_off + k], rects, radii, pv, ps)
                         if d < best:
                             best = d
             if best <= ring * geo[3]:
@@ -217,11 +309,17 @@ def clearance_points(pts, rects, circles, geo, gidx, out):  # type: ignore[no-un
         out[p] = best
 
 
+def no_obstacles() -> tuple:  # type: ignore[type-arg]
+    """Empty obstacle rows (for warming the kernels)."""
+    return (np.zeros((0, 4)), np.zeros((0, 3)), np.zeros((0, 2)), np.zeros(1, dtype=np.int64),
+            0.0)
+
+
 @functools.cache
 def warm() -> None:
     """Load (or compile) the point queries once per process, outside any planning time."""
     none = np.array([0, 0, 0, 0, 0, 0], dtype=np.int64)
     pts = np.zeros((1, 2))
-    points_hit(pts, np.zeros((0, 4)), np.zeros((0, 3)), np.zeros(4), none,
-               np.zeros(1, dtype=np.bool_))
-    clearance_points(pts, np.zeros((0, 4)), np.zeros((0, 3)), np.zeros(4), none, np.zeros(1))
+    obs = no_obstacles()
+    points_hit(pts, obs, np.zeros(4), none, np.zeros(1, dtype=np.bool_))
+    clearance_points(pts, obs[0], obs[1], obs[2], obs[3], np.zeros(4), none, np.zeros(1))

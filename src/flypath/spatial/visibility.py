@@ -1,16 +1,21 @@
-r"""Shortest polylines among convex polygon obstacles: visibility graphs, A* and Dijkstra.
+r"""Shortest polylines among polygon obstacles: visibility graphs, A* and Dijkstra.
 
 The shortest path between two points among polygonal obstacles is a polyline whose interior
 vertices are obstacle vertices (Lozano-Pérez & Wesley 1979), so the shortest path in the
 *visibility graph* of start, goal and all obstacle vertices is the exact shortest path. Here:
 
-* obstacles are convex polygons ``(M, 2)`` in counter-clockwise order (rectangles: 4 corners;
-  circles: regular polygons, *inscribed* for a lower bound, *circumscribed* for a safe route;
-  :mod:`flypath.geometry.polygons`);
-* an edge is visible when it does not enter the **interior** of any polygon (separating-axis test
-  over the polygon's edge normals and the segment's normal; touching and sliding along a boundary
-  are allowed, as shortest paths do), and stays inside the map;
-* vertices inside another polygon or outside the map are dropped.
+* obstacles are polygons (:class:`Polygons`): convex ones ``(M, 2)`` in counter-clockwise
+  order (rectangles: 4 corners; circles: regular polygons, *inscribed* for a lower bound,
+  *circumscribed* for a safe route; :mod:`flypath.geometry.polygons`), and any simple polygon
+  with holes (a building footprint with its courtyard), exterior counter-clockwise and holes
+  clockwise;
+* an edge is visible when it does not enter the **interior** of any polygon (touching and
+  sliding along a boundary are allowed, as shortest paths do), and stays inside the map. For a
+  convex polygon: a separating-axis test over its edge normals and the segment's normal; for
+  any other: the segment is cut where it meets the boundary and a piece whose midpoint is
+  strictly inside enters;
+* vertices inside another polygon or outside the map are dropped, and so are the reflex
+  corners of non-convex polygons (a shortest path never bends there).
 
 Two searches over that graph give the same shortest length:
 
@@ -47,7 +52,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from flypath._jit import kernel
-from flypath.geometry.polygons import rect_polygon
+from flypath.geometry.polygons import convex_decomposition, rect_polygon
 from flypath.spatial import grid as _grid
 from flypath.spatial.index import GridIndex
 
@@ -57,6 +62,8 @@ __all__ = [
     "shortest_path",
     "Polyline",
     "shortest_polyline",
+    "Polygons",
+    "as_polygons",
     "pack",
     "warm",
 ]
@@ -69,25 +76,74 @@ unbounded): most routes are found by the first, which considers far fewer edges 
 generated cities 1.1 / 1.3 took 30-50 % less time than 1.15 / 1.6 or 1.05 / 1.1 / 1.2 / 1.6)."""
 
 
-def pack(polys: list[Float]) -> tuple[Float, NDArray[np.int64], Float]:
-    m = max((p.shape[0] for p in polys), default=3)
-    packed = np.zeros((len(polys), m, 2))
-    counts = np.zeros(len(polys), dtype=np.int64)
-    boxes = np.zeros((len(polys), 4))
-    for i, p in enumerate(polys):
-        packed[i, : p.shape[0]] = p
-        counts[i] = p.shape[0]
-        boxes[i] = [p[:, 0].min(), p[:, 1].min(), p[:, 0].max(), p[:, 1].max()]
-    return packed, counts, boxes
+@dataclass(frozen=True, eq=False)
+class Polygons:
+    """Polygons as the searches take them: every ring's vertices ``verts`` ``(V, 2)`` (CSR by
+    ``ring_start`` ``(R + 1,)``; exteriors counter-clockwise, holes clockwise, so the polygon is
+    on the left of every edge), each polygon's rings ``poly_ring`` ``(P + 1,)``, whether it is
+    convex (one ring, no reflex vertex: the fast tests) and its box ``(P, 4)``."""
+
+    verts: Float
+    ring_start: NDArray[np.int64]
+    poly_ring: NDArray[np.int64]
+    convex: NDArray[np.bool_]
+    boxes: Float
+
+    def __len__(self) -> int:
+        return int(self.boxes.shape[0])
+
+    def args(self) -> tuple:  # type: ignore[type-arg]
+        """The tuple the compiled loops take."""
+        return (self.verts, self.ring_start, self.poly_ring, self.convex, self.boxes)
+
+    @classmethod
+    def of(cls, polys: list[Float] | list[list[Float]], convex: list[bool] | None = None
+           ) -> Polygons:
+        """From convex counter-clockwise polygons ``(M, 2)``, or from polygons given as lists
+        of rings (exterior first, counter-clockwise; holes clockwise) with ``convex`` flags."""
+        rings: list[Float] = []
+        per: list[int] = []
+        flags: list[bool] = []
+        for i, poly in enumerate(polys):
+            rs: list[Float] = [poly] if isinstance(poly, np.ndarray) else list(poly)  # type: ignore[call-overload]
+            rings += [np.asarray(r, dtype=float).reshape(-1, 2) for r in rs]
+            per.append(len(rs))
+            flags.append(True if convex is None else bool(convex[i]))
+        verts = np.ascontiguousarray(np.vstack(rings)) if rings else np.zeros((0, 2))
+        ring_start = np.concatenate([[0], np.cumsum([r.shape[0] for r in rings])]
+                                    ).astype(np.int64)
+        poly_ring = np.concatenate([[0], np.cumsum(per)]).astype(np.int64)
+        boxes = np.zeros((len(polys), 4))
+        for i in range(len(polys)):
+            v = verts[ring_start[poly_ring[i]]: ring_start[poly_ring[i + 1]]]
+            boxes[i] = [v[:, 0].min(), v[:, 1].min(), v[:, 0].max(), v[:, 1].max()]
+        return cls(verts, ring_start, poly_ring, np.array(flags, dtype=np.bool_), boxes)
+
+    @classmethod
+    def packed(cls, verts: Float, counts: NDArray[np.int64], boxes: Float) -> Polygons:
+        """From convex polygons packed as zero-padded rows ``(P, M, 2)`` with ``counts``
+        ``(P,)`` and boxes (what ``flyable`` builds vectorised)."""
+        valid = np.arange(verts.shape[1])[None, :] < counts[:, None]
+        ring_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        p = counts.shape[0]
+        return cls(np.ascontiguousarray(verts[valid], dtype=float), ring_start,
+                   np.arange(p + 1, dtype=np.int64), np.ones(p, dtype=np.bool_),
+                   np.ascontiguousarray(boxes, dtype=float))
+
+
+def pack(polys: list[Float]) -> Polygons:
+    """Convex counter-clockwise polygons ``(M, 2)`` as :class:`Polygons`."""
+    return Polygons.of(polys)
 
 
 @kernel
-def _enters(ax, ay, bx, by, poly, cnt):  # type: ignore[no-untyped-def]
-    """True when segment ab enters the interior of the convex CCW polygon poly[:cnt]."""
+def _enters_convex(ax, ay, bx, by, rv, a, b):  # type: ignore[no-untyped-def]
+    """True when segment ab enters the interior of the convex CCW polygon rv[a:b]."""
+    cnt = b - a
     # polygon edge normals (outward for CCW: (dy, -dx))
     for k in range(cnt):
-        px, py = poly[k, 0], poly[k, 1]
-        qx, qy = poly[(k + 1) % cnt, 0], poly[(k + 1) % cnt, 1]
+        px, py = rv[a + k, 0], rv[a + k, 1]
+        qx, qy = rv[a + (k + 1) % cnt, 0], rv[a + (k + 1) % cnt, 1]
         nx, ny = qy - py, -(qx - px)
         scale = math.hypot(nx, ny)
         if scale == 0.0:
@@ -104,7 +160,7 @@ def _enters(ax, ay, bx, by, poly, cnt):  # type: ignore[no-untyped-def]
     pos = False
     neg = False
     for k in range(cnt):
-        s = (nx * (poly[k, 0] - ax) + ny * (poly[k, 1] - ay)) / scale
+        s = (nx * (rv[a + k, 0] - ax) + ny * (rv[a + k, 1] - ay)) / scale
         if s > _EPS:
             pos = True
         elif s < -_EPS:
@@ -113,19 +169,127 @@ def _enters(ax, ay, bx, by, poly, cnt):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _inside(x, y, poly, cnt):  # type: ignore[no-untyped-def]
-    """Strictly inside a convex CCW polygon."""
+def _inside_convex(x, y, rv, a, b):  # type: ignore[no-untyped-def]
+    """Strictly inside a convex CCW polygon rv[a:b]."""
+    cnt = b - a
     for k in range(cnt):
-        px, py = poly[k, 0], poly[k, 1]
-        qx, qy = poly[(k + 1) % cnt, 0], poly[(k + 1) % cnt, 1]
+        px, py = rv[a + k, 0], rv[a + k, 1]
+        qx, qy = rv[a + (k + 1) % cnt, 0], rv[a + (k + 1) % cnt, 1]
         if (qx - px) * (y - py) - (qy - py) * (x - px) <= _EPS * math.hypot(qx - px, qy - py):
             return False
     return True
 
 
 @kernel
-def _visibility(nodes, polys, counts, boxes):  # type: ignore[no-untyped-def]
+def _inside_rings(x, y, rv, rs, r0, r1):  # type: ignore[no-untyped-def]
+    """Strictly inside the polygon of rings ``r0 .. r1 - 1`` (a point within 1e-9 m of its
+    boundary is not): crossing-number parity over all its rings."""
+    inside = False
+    for r in range(r0, r1):
+        a = rs[r]
+        b = rs[r + 1]
+        for k in range(a, b):
+            n = k + 1 if k + 1 < b else a
+            px, py = rv[k, 0], rv[k, 1]
+            qx, qy = rv[n, 0], rv[n, 1]
+            dx = qx - px
+            dy = qy - py
+            ll = dx * dx + dy * dy
+            t = ((x - px) * dx + (y - py) * dy) / ll if ll > 0.0 else 0.0
+            t = min(max(t, 0.0), 1.0)
+            ex = px + t * dx - x
+            ey = py + t * dy - y
+            if ex * ex + ey * ey <= _EPS * _EPS:
+                return False  # on the boundary
+            if (py > y) != (qy > y) and x < px + (y - py) * dx / dy:
+                inside = not inside
+    return inside
+
+
+@kernel
+def _enters_rings(ax, ay, bx, by, rv, rs, r0, r1, buf):  # type: ignore[no-untyped-def]
+    """True when segment ab enters the interior of the polygon of rings ``r0 .. r1 - 1``
+    (convex or not, with holes): the segment is cut where it meets the boundary (crossings,
+    touching vertices, collinear overlaps), and a piece whose midpoint is strictly inside
+    enters. Touching and sliding along the boundary do not. ``buf`` holds the cut
+    parameters (at least two per edge plus two)."""
+    dx = bx - ax
+    dy = by - ay
+    ll = dx * dx + dy * dy
+    if ll == 0.0:
+        return _inside_rings(ax, ay, rv, rs, r0, r1)
+    length = math.sqrt(ll)
+    n = 0
+    buf[n] = 0.0
+    buf[n + 1] = 1.0
+    n = 2
+    for r in range(r0, r1):
+        a = rs[r]
+        b = rs[r + 1]
+        for k in range(a, b):
+            m = k + 1 if k + 1 < b else a
+            px, py = rv[k, 0], rv[k, 1]
+            ex = rv[m, 0] - px
+            ey = rv[m, 1] - py
+            den = dx * ey - dy * ex
+            wx = px - ax
+            wy = py - ay
+            if abs(den) > 1e-12 * length * math.hypot(ex, ey):
+                t = (wx * ey - wy * ex) / den
+                u = (wx * dy - wy * dx) / den
+                if 0.0 < t < 1.0 and -1e-12 <= u <= 1.0 + 1e-12:
+                    buf[n] = t
+                    n += 1
+            elif abs(wx * dy - wy * dx) <= _EPS * length:  # collinear: cut at the edge's ends
+                for tq in ((wx * dx + wy * dy) / ll, ((wx + ex) * dx + (wy + ey) * dy) / ll):
+                    if 0.0 < tq < 1.0:
+                        buf[n] = tq
+                        n += 1
+    cuts = np.sort(buf[:n])
+    for i in range(n - 1):
+        t0 = cuts[i]
+        t1 = cuts[i + 1]
+        if (t1 - t0) * length <= 1e-9:
+            continue
+        tm = 0.5 * (t0 + t1)
+        if _inside_rings(ax + tm * dx, ay + tm * dy, rv, rs, r0, r1):
+            return True
+    return False
+
+
+@kernel
+def _enters(ax, ay, bx, by, polys, p, buf):  # type: ignore[no-untyped-def]
+    """True when segment ab enters the interior of polygon ``p`` of ``polys``."""
+    rv, rs, pr, convex, boxes = polys
+    if convex[p]:
+        return _enters_convex(ax, ay, bx, by, rv, rs[pr[p]], rs[pr[p] + 1])
+    return _enters_rings(ax, ay, bx, by, rv, rs, pr[p], pr[p + 1], buf)
+
+
+@kernel
+def _inside(x, y, polys, p):  # type: ignore[no-untyped-def]
+    """Strictly inside polygon ``p`` of ``polys``."""
+    rv, rs, pr, convex, boxes = polys
+    if convex[p]:
+        return _inside_convex(x, y, rv, rs[pr[p]], rs[pr[p] + 1])
+    return _inside_rings(x, y, rv, rs, pr[p], pr[p + 1])
+
+
+def _scratch(polys: Polygons) -> Float:
+    """A buffer for :func:`_enters_rings`: two cuts per edge of the largest polygon, plus 2."""
+    if not len(polys):
+        return np.zeros(2)
+    per = np.diff(polys.ring_start)[np.repeat(np.arange(len(polys)),
+                                              np.diff(polys.poly_ring))]
+    sizes = np.bincount(np.repeat(np.arange(len(polys)), np.diff(polys.poly_ring)),
+                        weights=per, minlength=len(polys))
+    return np.zeros(2 * int(sizes.max(initial=0)) + 2)
+
+
+@kernel
+def _visibility(nodes, polys, buf):  # type: ignore[no-untyped-def]
     n = nodes.shape[0]
+    boxes = polys[4]
     vis = np.zeros((n, n), dtype=np.bool_)
     for i in range(n):
         ax, ay = nodes[i, 0], nodes[i, 1]
@@ -136,11 +300,11 @@ def _visibility(nodes, polys, counts, boxes):  # type: ignore[no-untyped-def]
             y0 = min(ay, by)
             y1 = max(ay, by)
             ok = True
-            for p in range(polys.shape[0]):
+            for p in range(boxes.shape[0]):
                 if x1 <= boxes[p, 0] or x0 >= boxes[p, 2] or y1 <= boxes[p, 1] \
                         or y0 >= boxes[p, 3]:
                     continue
-                if _enters(ax, ay, bx, by, polys[p], counts[p]):
+                if _enters(ax, ay, bx, by, polys, p, buf):
                     ok = False
                     break
             vis[i, j] = ok
@@ -149,22 +313,22 @@ def _visibility(nodes, polys, counts, boxes):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _free_nodes(nodes, polys, counts, lo, hi):  # type: ignore[no-untyped-def]
+def _free_nodes(nodes, polys, lo, hi):  # type: ignore[no-untyped-def]
     keep = np.ones(nodes.shape[0], dtype=np.bool_)
     for i in range(nodes.shape[0]):
         x, y = nodes[i, 0], nodes[i, 1]
         if x < lo[0] or x > hi[0] or y < lo[1] or y > hi[1]:
             keep[i] = False
             continue
-        for p in range(polys.shape[0]):
-            if _inside(x, y, polys[p], counts[p]):
+        for p in range(polys[4].shape[0]):
+            if _inside(x, y, polys, p):
                 keep[i] = False
                 break
     return keep
 
 
 @kernel
-def _free_nodes_indexed(nodes, polys, counts, lo, hi, geo, gidx):  # type: ignore[no-untyped-def]
+def _free_nodes_indexed(nodes, polys, lo, hi, geo, gidx):  # type: ignore[no-untyped-def]
     """:func:`_free_nodes` looking only at the polygons registered in each node's cell."""
     keep = np.ones(nodes.shape[0], dtype=np.bool_)
     nx, ny, s_off, i_off = _grid.layout(gidx)
@@ -178,18 +342,38 @@ def _free_nodes_indexed(nodes, polys, counts, lo, hi, geo, gidx):  # type: ignor
         c = cj * nx + ci
         for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
             p = gidx[i_off + k]
-            if _inside(x, y, polys[p], counts[p]):
+            if p < polys[4].shape[0] and _inside(x, y, polys, p):
                 keep[i] = False
                 break
     return keep
 
 
 @kernel
-def _visible(ax, ay, bx, by, polys, counts, boxes, geo, gidx, stamp, qid):  # type: ignore[no-untyped-def]
-    """True when segment ab enters no polygon's interior. The polygons are looked up in the
-    grid along the segment, one cell-sized piece after another (each polygon tested once per
-    query, ``stamp[p] == qid`` marks it), so a blocked segment stops near its first
-    obstacle."""
+def _along(ax, ay, bx, by, seam):  # type: ignore[no-untyped-def]
+    """True when segment ab runs along the seam ``(cx, cy, dx, dy)`` for more than 1e-9 m
+    (both seam ends within 1e-9 m of ab's line, and the two overlap)."""
+    ux = bx - ax
+    uy = by - ay
+    length = math.hypot(ux, uy)
+    if length == 0.0:
+        return False
+    cx, cy, dx, dy = seam[0], seam[1], seam[2], seam[3]
+    if abs(ux * (cy - ay) - uy * (cx - ax)) > 1e-9 * length or \
+            abs(ux * (dy - ay) - uy * (dx - ax)) > 1e-9 * length:
+        return False
+    tc = (ux * (cx - ax) + uy * (cy - ay)) / length
+    td = (ux * (dx - ax) + uy * (dy - ay)) / length
+    return min(max(tc, td), length) - max(min(tc, td), 0.0) > 1e-9
+
+
+@kernel
+def _visible(ax, ay, bx, by, polys, seams, geo, gidx, stamp, qid, buf):  # type: ignore[no-untyped-def]
+    """True when segment ab enters no polygon's interior and runs along no seam (ids beyond
+    the polygons' are seams). The polygons are looked up in the grid along the segment, one
+    cell-sized piece after another (each tested once per query, ``stamp[p] == qid`` marks
+    it), so a blocked segment stops near its first obstacle."""
+    boxes = polys[4]
+    n_poly = boxes.shape[0]
     nx, ny, s_off, i_off = _grid.layout(gidx)
     x0 = min(ax, bx)
     x1 = max(ax, bx)
@@ -217,10 +401,14 @@ def _visible(ax, ay, bx, by, polys, counts, boxes, geo, gidx, stamp, qid):  # ty
                     if stamp[p] == qid:
                         continue
                     stamp[p] = qid
+                    if p >= n_poly:
+                        if _along(ax, ay, bx, by, seams[p - n_poly]):
+                            return False
+                        continue
                     if x1 <= boxes[p, 0] or x0 >= boxes[p, 2] or y1 <= boxes[p, 1] \
                             or y0 >= boxes[p, 3]:
                         continue
-                    if _enters(ax, ay, bx, by, polys[p], counts[p]):
+                    if _enters(ax, ay, bx, by, polys, p, buf):
                         return False
     return True
 
@@ -243,14 +431,15 @@ SHADOW_RING = 1
 
 
 @kernel
-def _shadows(ux, uy, polys, counts, geo, gidx, shadow, mark, eid):  # type: ignore[no-untyped-def]
+def _shadows(ux, uy, polys, geo, gidx, shadow, mark, eid):  # type: ignore[no-untyped-def]
     """Fill ``shadow`` ``(B,)``: per angular bin around ``u``, the smallest distance beyond
-    which every direction in the bin is blocked by one of the polygons registered in the cells
-    within :data:`SHADOW_RING` of ``u``'s (``inf`` if none covers the whole bin). A convex
+    which every direction in the bin is blocked by one of the convex polygons registered in the
+    cells within :data:`SHADOW_RING` of ``u``'s (``inf`` if none covers the whole bin). A convex
     polygon seen from outside subtends less than pi; a ray strictly inside its angular extent
     enters its interior, and a segment longer than its farthest vertex crosses it. Margins of
     1e-6 rad and 1e-6 m keep every shadow clear of tangent rays (which :func:`_enters`
-    allows)."""
+    allows). Polygons that are not convex cast no shadow (a ray may pass into a notch)."""
+    rv, rs, pr, convex, boxes = polys
     nb = shadow.shape[0]
     for k in range(nb):
         shadow[k] = np.inf
@@ -263,15 +452,18 @@ def _shadows(ux, uy, polys, counts, geo, gidx, shadow, mark, eid):  # type: igno
             c = j * nx + i
             for q in range(gidx[s_off + c], gidx[s_off + c + 1]):
                 p = gidx[i_off + q]
-                if mark[p] == eid:
+                if p >= boxes.shape[0] or mark[p] == eid:
                     continue
                 mark[p] = eid
-                cnt = counts[p]
+                if not convex[p]:
+                    continue
+                v0 = rs[pr[p]]
+                cnt = rs[pr[p] + 1] - v0
                 cx = 0.0
                 cy = 0.0
                 for k in range(cnt):
-                    cx += polys[p, k, 0]
-                    cy += polys[p, k, 1]
+                    cx += rv[v0 + k, 0]
+                    cy += rv[v0 + k, 1]
                 cx = cx / cnt - ux
                 cy = cy / cnt - uy
                 if cx == 0.0 and cy == 0.0:
@@ -282,8 +474,8 @@ def _shadows(ux, uy, polys, counts, geo, gidx, shadow, mark, eid):  # type: igno
                 far = 0.0
                 ok = True
                 for k in range(cnt):
-                    vx = polys[p, k, 0] - ux
-                    vy = polys[p, k, 1] - uy
+                    vx = rv[v0 + k, 0] - ux
+                    vy = rv[v0 + k, 1] - uy
                     r = math.hypot(vx, vy)
                     if r < 1e-9:
                         ok = False  # u is this polygon's vertex
@@ -309,7 +501,7 @@ def _shadows(ux, uy, polys, counts, geo, gidx, shadow, mark, eid):  # type: igno
 
 
 @kernel
-def _astar(nodes, nbr, polys, counts, boxes, geo, gidx, bound):  # type: ignore[no-untyped-def]
+def _astar(nodes, nbr, polys, seams, geo, gidx, bound, buf):  # type: ignore[no-untyped-def]
     """A* from node 0 to node 1 over the bitangent visibility graph, edges found lazily.
     ``nbr`` ``(n, 4)``: unit vectors from each vertex node to its two polygon neighbours (NaN
     for start and goal).
@@ -326,8 +518,8 @@ def _astar(nodes, nbr, polys, counts, boxes, geo, gidx, bound):  # type: ignore[
     closed = np.zeros(n, dtype=np.bool_)
     # the next vertex by a linear scan: no slower than the edge scan every expansion makes
     # anyway, and measured faster here than a binary heap (0.67 s against 0.9 s at 2 km)
-    stamp = np.full(polys.shape[0], -1, dtype=np.int64)
-    mark = np.full(polys.shape[0], -1, dtype=np.int64)
+    stamp = np.full(polys[4].shape[0] + seams.shape[0], -1, dtype=np.int64)
+    mark = np.full(polys[4].shape[0], -1, dtype=np.int64)
     shadow = np.empty(SHADOW_BINS)
     width = 2.0 * math.pi / SHADOW_BINS
     qid = 0
@@ -347,7 +539,7 @@ def _astar(nodes, nbr, polys, counts, boxes, geo, gidx, bound):  # type: ignore[
         ux = nodes[u, 0]
         uy = nodes[u, 1]
         u_vertex = not math.isnan(nbr[u, 0])
-        _shadows(ux, uy, polys, counts, geo, gidx, shadow, mark, expanded)
+        _shadows(ux, uy, polys, geo, gidx, shadow, mark, expanded)
         # refreshed per expansion, not when the goal is relaxed inside this loop: a few more
         # tests in that one expansion, and a loop LLVM optimises far better (0.55 against 0.78 s)
         limit = min(g[1], bound)
@@ -373,8 +565,8 @@ def _astar(nodes, nbr, polys, counts, boxes, geo, gidx, bound):  # type: ignore[
             if d > shadow[min(b, SHADOW_BINS - 1)]:
                 continue  # behind a polygon next to u
             qid += 1
-            if _visible(ux, uy, nodes[v, 0], nodes[v, 1], polys, counts, boxes, geo, gidx,
-                        stamp, qid):
+            if _visible(ux, uy, nodes[v, 0], nodes[v, 1], polys, seams, geo, gidx, stamp, qid,
+                        buf):
                 g[v] = nd
                 parent[v] = u
     return g, parent, np.array([expanded, qid], dtype=np.int64)
@@ -392,21 +584,97 @@ class VisibilityGraph:
     weights: Float
 
 
-def visibility_graph(start: ArrayLike, goal: ArrayLike, polys: list[Float], lo: ArrayLike,
-                     hi: ArrayLike) -> VisibilityGraph:
-    """The visibility graph of start, goal and the vertices of ``polys`` inside the map."""
-    packed, counts, boxes = pack(polys)
-    verts = [np.asarray(start, float)[None], np.asarray(goal, float)[None]] + list(polys)
-    owner = np.concatenate([[-1, -1]] + [np.full(p.shape[0], i) for i, p in enumerate(polys)])
-    nodes = np.ascontiguousarray(np.vstack(verts))
+def as_polygons(polys: list[Float] | Polygons | tuple[Float, NDArray[np.int64], Float]
+                ) -> Polygons:
+    """``polys`` as :class:`Polygons`: a list of convex CCW polygons, :class:`Polygons`
+    already, or convex polygons packed as ``(vertices (P, M, 2), counts (P,), boxes (P, 4))``
+    (zero-padded rows; what ``flyable`` builds vectorised)."""
+    if isinstance(polys, Polygons):
+        return polys
+    if isinstance(polys, tuple):
+        return Polygons.packed(*polys)
+    return Polygons.of(list(polys))
+
+
+def _ring_neighbours(polys: Polygons) -> tuple[Float, Float, NDArray[np.int64]]:
+    """Each vertex's previous and next vertex along its ring, and its polygon."""
+    rs = polys.ring_start
+    sizes = np.diff(rs)
+    ring = np.repeat(np.arange(sizes.shape[0]), sizes)
+    k = np.arange(polys.verts.shape[0])
+    first = rs[:-1][ring]
+    last = rs[1:][ring] - 1
+    prv = np.where(k == first, last, k - 1)
+    nxt = np.where(k == last, first, k + 1)
+    owner = np.repeat(np.arange(len(polys)), np.diff(polys.poly_ring))[ring]
+    return polys.verts[prv], polys.verts[nxt], owner.astype(np.int64)
+
+
+def _corner_nodes(polys: Polygons) -> tuple[Float, Float, NDArray[np.int64]]:
+    """The vertices a shortest path can bend at, with unit vectors to their two ring
+    neighbours ``(V', 4)`` and their polygon: every vertex of a convex polygon (in order), and
+    the convex corners of the others (the polygon's interior is on the left of every edge, so
+    a corner is convex where the turn prev -> v -> next is to the left). A path never bends at
+    a reflex corner: it could cut it shorter."""
+    prev, nxt, owner = _ring_neighbours(polys)
+    verts = polys.verts
+    e0 = verts - prev
+    e1 = nxt - verts
+    turn = e0[:, 0] * e1[:, 1] - e0[:, 1] * e1[:, 0]
+    keep = polys.convex[owner] | (turn > 0.0)
+    rel = np.hstack([prev - verts, nxt - verts])[keep]
+    a = np.hypot(rel[:, 0], rel[:, 1])[:, None]
+    b = np.hypot(rel[:, 2], rel[:, 3])[:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        nbr = np.hstack([rel[:, :2] / a, rel[:, 2:] / b])
+    nbr = np.where(np.isfinite(nbr), nbr, 0.0)
+    return verts[keep], nbr, owner[keep]
+
+
+def search_shapes(polys: Polygons) -> tuple[Polygons, Float]:
+    """What :func:`shortest_polyline` searches among: every polygon as convex pieces (a
+    non-convex one, or one with holes, cut by
+    :func:`~flypath.geometry.polygons.convex_decomposition`), and the seams between the pieces
+    of one polygon ``(S, 4)``. A segment enters a polygon's interior exactly when it enters a
+    piece's or runs along a seam (a seam lies inside its polygon; a segment in the polygon that
+    misses every piece's interior lies on piece boundaries, so along a seam), so the search
+    keeps the fast convex tests, the angular shadows, and per-piece grid cells instead of a
+    whole city block's."""
+    if polys.convex.all():
+        return polys, np.zeros((0, 4))
+    rings: list[Float] = []
+    seams: list[Float] = []
+    for i in range(len(polys)):
+        r0, r1 = int(polys.poly_ring[i]), int(polys.poly_ring[i + 1])
+        ring = [polys.verts[polys.ring_start[r]: polys.ring_start[r + 1]] for r in range(r0, r1)]
+        if polys.convex[i]:
+            rings.append(ring[0])
+            continue
+        pieces, cut = convex_decomposition(ring[0], ring[1:])
+        rings += pieces
+        seams.append(cut.reshape(-1, 4))
+    return Polygons.of(rings), np.ascontiguousarray(np.vstack(seams), dtype=float)
+
+
+def visibility_graph(start: ArrayLike, goal: ArrayLike,
+                     polys: list[Float] | Polygons | tuple[Float, NDArray[np.int64], Float],
+                     lo: ArrayLike, hi: ArrayLike) -> VisibilityGraph:
+    """The visibility graph of start, goal and every vertex of ``polys`` inside the map (all
+    of them, reflex corners included: the brute-force reference)."""
+    pg = as_polygons(polys)
+    _, _, owner_v = _ring_neighbours(pg)
+    ends = np.array([np.asarray(start, float), np.asarray(goal, float)])
+    nodes = np.ascontiguousarray(np.vstack([ends, pg.verts]))
+    owner = np.concatenate([[-1, -1], owner_v]).astype(np.int64)
     # fresh writable copies: numba compiles a read-only array (World's bounds are) as another type
     lo_a = np.array(lo, dtype=float)
     hi_a = np.array(hi, dtype=float)
-    keep = _free_nodes(nodes, packed, counts, lo_a, hi_a)
+    buf = _scratch(pg)
+    keep = _free_nodes(nodes, pg.args(), lo_a, hi_a)
     keep[:2] = True
     nodes = np.ascontiguousarray(nodes[keep])
-    owner = owner[keep].astype(np.int64)
-    vis = _visibility(nodes, packed, counts, boxes)
+    owner = owner[keep]
+    vis = _visibility(nodes, pg.args(), buf)
     d = np.hypot(nodes[:, None, 0] - nodes[None, :, 0], nodes[:, None, 1] - nodes[None, :, 1])
     w = np.where(vis, d, np.inf)
     np.fill_diagonal(w, np.inf)
@@ -464,49 +732,39 @@ class Polyline:
 
 
 def shortest_polyline(start: ArrayLike, goal: ArrayLike,
-                      polys: list[Float] | tuple[Float, NDArray[np.int64], Float],
+                      polys: list[Float] | Polygons | tuple[Float, NDArray[np.int64], Float],
                       lo: ArrayLike, hi: ArrayLike) -> Polyline:
     """The shortest polyline from ``start`` to ``goal`` that enters no polygon's interior and
-    stays in the map ``[lo, hi]`` (lazy bitangent A*, see the module docstring). ``polys``: a
-    list of convex CCW polygons, or them packed as ``(vertices (P, M, 2), counts (P,), boxes
-    (P, 4))`` (zero-padded rows; what ``flyable`` builds vectorised). Same length as
-    :func:`shortest_path` on :func:`visibility_graph`, in ``O(vertices)`` memory."""
-    packed, counts, boxes = pack(polys) if isinstance(polys, list) else polys
+    stays in the map ``[lo, hi]`` (lazy bitangent A*, see the module docstring). ``polys``: see
+    :func:`as_polygons`. Same length as :func:`shortest_path` on :func:`visibility_graph`, in
+    ``O(vertices)`` memory."""
+    pg = as_polygons(polys)
     lo_a = np.array(lo, dtype=float)
     hi_a = np.array(hi, dtype=float)
-    p = packed.shape[0]
-    m = packed.shape[1] if p else 0
-    # vertex nodes with their two polygon neighbours
-    valid = np.arange(m)[None, :] < counts[:, None]  # (P, M)
-    ks = np.arange(m)[None, :]
-    prv = (ks - 1) % np.maximum(counts[:, None], 1)
-    nxt = (ks + 1) % np.maximum(counts[:, None], 1)
-    rows = np.arange(p)[:, None]
-    nbr_all = np.concatenate([packed[rows, prv], packed[rows, nxt]], axis=-1)  # (P, M, 4)
-    verts = packed[valid]
-    rel = nbr_all[valid] - np.tile(verts, 2)
-    a = np.hypot(rel[:, 0], rel[:, 1])[:, None]
-    b = np.hypot(rel[:, 2], rel[:, 3])[:, None]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        nbr_v = np.hstack([rel[:, :2] / a, rel[:, 2:] / b])  # unit vectors to the neighbours
-    nbr_v = np.where(np.isfinite(nbr_v), nbr_v, 0.0)
-    owner_v = np.broadcast_to(np.arange(p)[:, None], (p, m))[valid]
+    p = len(pg)
+    verts, nbr_v, owner_v = _corner_nodes(pg)
     ends = np.array([np.asarray(start, float), np.asarray(goal, float)])
     nodes = np.ascontiguousarray(np.vstack([ends, verts]))
     nbr = np.ascontiguousarray(np.vstack([np.full((2, 4), np.nan), nbr_v]))
     owner = np.concatenate([[-1, -1], owner_v]).astype(np.int64)
-    grid = GridIndex.from_boxes(boxes, p, lo_a, hi_a) if p else GridIndex.none(0, 0)
+    pieces, seams = search_shapes(pg)
+    args = pieces.args()
+    buf = _scratch(pieces)
     if p:
-        keep = _free_nodes_indexed(nodes, packed, counts, lo_a, hi_a, grid.geo, grid.gidx)
-    else:
+        seam_boxes = np.column_stack([np.minimum(seams[:, 0], seams[:, 2]),
+                                      np.minimum(seams[:, 1], seams[:, 3]),
+                                      np.maximum(seams[:, 0], seams[:, 2]),
+                                      np.maximum(seams[:, 1], seams[:, 3])])
+        grid = GridIndex.from_boxes(np.vstack([pieces.boxes, seam_boxes]), len(pieces),
+                                    lo_a, hi_a)
+        keep = _free_nodes_indexed(nodes, args, lo_a, hi_a, grid.geo, grid.gidx)
+    else:  # nothing in the way: one straight line (the map is convex)
+        grid = GridIndex.from_boxes(np.zeros((0, 4)), 0, lo_a, hi_a)
         keep = np.ones(2, dtype=bool)
     keep[:2] = True
     nodes = np.ascontiguousarray(nodes[keep])
     nbr = np.ascontiguousarray(nbr[keep])
     owner = owner[keep]
-    if not p:  # nothing in the way: one straight line (the map is convex)
-        grid = GridIndex.from_boxes(np.zeros((0, 4)), 0, lo_a, hi_a)
-    packed_c = np.ascontiguousarray(packed, dtype=float)
     direct = float(np.hypot(*(nodes[1] - nodes[0])))
     expanded = tests = 0
     via = np.hypot(*(nodes - nodes[0]).T) + np.hypot(*(nodes - nodes[1]).T)
@@ -517,8 +775,8 @@ def shortest_polyline(start: ArrayLike, goal: ArrayLike,
         sel = np.flatnonzero(via < bound) if math.isfinite(bound) else np.arange(len(nodes))
         sel[:2] = [0, 1]
         g, parent, stats = _astar(np.ascontiguousarray(nodes[sel]),
-                                  np.ascontiguousarray(nbr[sel]), packed_c, counts, boxes,
-                                  grid.geo, grid.gidx, bound)
+                                  np.ascontiguousarray(nbr[sel]), args, seams,
+                                  grid.geo, grid.gidx, bound, buf)
         expanded += int(stats[0])
         tests += int(stats[1])
         if math.isfinite(g[1]):
