@@ -141,3 +141,18 @@ def test_fly_cli_bad_input(tmp_path, monkeypatch, capsys):
     assert exc.value.code == 2
     assert main(["fly", "popup", "--planner", "nope"]) == 2
     assert "planner" in capsys.readouterr().err
+
+
+def test_popup_polygon_with_a_margin_is_avoided_by_the_margin():
+    """A pop-up footprint (a polygon, turned) on the route, with a 1 m margin: re-planned
+    around, and the flown route keeps 1 m from it and from the known obstacle."""
+    ev = {"type": "obstacle_appears",
+          "obstacle": {"type": "polygon", "points": [[44, 52], [56, 46], [60, 54], [48, 60]]}}
+    scene = scenario_from_dict({**_scene([ev]).to_dict(), "safety_margin": 1.0})
+    res = simulate_flight(scene, "flyable", seed=0)
+    assert res.status is FlightStatus.REACHED and res.events and res.events[0]["replanned"]
+    w = scene.world()
+    v = verify_path(World.from_obstacles(w.lo, w.hi, (*w.obstacles, *res.popups), margin=1.0),
+                    res.segments)
+    assert not v.collides and v.min_clearance_m >= 1.0 - 1e-9
+    assert res.joins[0]["heading"] <= 1e-9 and res.joins[0]["curvature"] <= 1e-9

@@ -1,4 +1,4 @@
-r"""Path metrics (SPEC §4), one definition for every planner and table.
+r"""Path metrics (``docs/formats.md``), one definition for every planner and table.
 
 A path is a chain of cubic segments ``(m, 4, 2)``; polyline planners write straight cubics.
 

@@ -88,7 +88,7 @@ def path_record(
     metrics: PathMetrics | None,
     extra: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """The path file (SPEC §5) for a planning result, as JSON-ready data.
+    """The path file (``docs/formats.md``) for a planning result, as JSON-ready data.
 
     ``metrics`` is ``None`` when there is no route (then they are written as ``null``).
     """
@@ -189,6 +189,11 @@ def plan_report(result: PlanResult, problem: Problem, *, scenario: str, seed: in
     extra = {
         "verification": {"collides": verification.collides,
                          "min_clearance_m": verification.min_clearance_m,
+                         "safety_margin_m": verification.margin_m,
+                         "min_zone_clearance_m": (verification.min_zone_clearance_m
+                                                  if math.isfinite(
+                                                      verification.min_zone_clearance_m)
+                                                  else None),
                          "samples_per_segment": verification.samples_per_segment},
         "flyability": {"cruise_speed_mps": cruise_speed, "a_lat_max_at_cruise_mps2": a_lat_value,
                        "polyline_corners": a_lat_value is None,

@@ -1,4 +1,4 @@
-"""The six baselines of SPEC §3: what each promises, and what each is meant to show."""
+"""The paper's six baselines: what each promises, and what each is meant to show."""
 
 from __future__ import annotations
 
@@ -458,3 +458,21 @@ def test_straight_routes_are_exactly_free_on_random_worlds(name, rects, circles,
     np.testing.assert_array_equal(segs[1:, 0], segs[:-1, 3])
     assert not segments_collide(world, segs[:, 0], segs[:, 3]).any()
     assert verify_path(world, segs, samples=1000).ok
+
+
+def test_occupancy_grid_covers_polygons_and_the_margin():
+    """Every cell whose square comes within the margin of a footprint is occupied, no other
+    (against shapely distances, cell by cell)."""
+    import shapely
+
+    from flypath.world import Polygon, World
+
+    ell = Polygon.of([(10, 10), (30, 10), (30, 16), (16, 16), (16, 30), (10, 30)])
+    turned = Polygon.of([(40, 20), (55, 28), (50, 38), (35, 30)])
+    world = World.from_obstacles([0, 0], [60, 45], [ell, turned], margin=1.3)
+    grid = occupancy_grid(world, 1.0)
+    union = shapely.union_all([ell.geometry(), turned.geometry()])
+    i, j = np.meshgrid(np.arange(grid.shape[0]), np.arange(grid.shape[1]), indexing="ij")
+    squares = shapely.box(i, j, i + 1.0, j + 1.0)
+    want = shapely.distance(squares, union) <= 1.3
+    np.testing.assert_array_equal(grid.occupied, want)

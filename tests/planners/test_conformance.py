@@ -49,7 +49,7 @@ CONFORMANCE: dict[str, Row] = {
     # seeds 0..9 give 10, 8 and 2 routes.
     "bezier-rrt": Row(options={"continuity": "c1"}, max_iter=5000,
                       scenes={"low": 0.7, "medium": 0.5, "high": 0.1}),
-    # The six baselines (SPEC §3). Measured with 1000 iterations over seeds 0..49: each solves
+    # The six baselines. Measured with 1000 iterations over seeds 0..49: each solves
     # all 50 runs on low, medium, high and irregular (with 400 iterations: high 0.94, theta-rrt
     # 1.0; with 150: high 0.58, theta-rrt 0.82), so 0.9 on high leaves room for a changed stream.
     "rrt": Row(options={}, max_iter=1000, scenes={"low": 1.0, "medium": 1.0, "high": 0.9}),

@@ -10,7 +10,7 @@ from flypath.checking import SegmentChecker, verify_path
 from flypath.errors import OptionError
 from flypath.metrics import path_metrics
 from flypath.planners import Budget, PlanStatus, Problem, make_planner
-from flypath.world import Circle, Rect, World, bundled_scenario
+from flypath.world import Circle, Polygon, Rect, World, bundled_scenario
 from flypath.world.shortest import lower_bound
 
 
@@ -88,3 +88,57 @@ def test_bad_options(option, value):
     with pytest.raises(OptionError) as err:
         make_planner("flyable", **{option: value})
     assert err.value.option == option
+
+
+# -- true footprints --------------------------------------------------------------------------
+
+
+def _footprint_world(margin: float) -> World:
+    obstacles = [
+        Polygon.of([(20, 10), (45, 18), (38, 40), (14, 30)]),  # a turned block
+        Polygon.of([(55, 5), (80, 5), (80, 15), (62, 15), (62, 45), (55, 45)]),  # an L
+        Polygon.of([(30, 55), (70, 55), (70, 85), (30, 85)],
+                   [[(36, 61), (36, 79), (64, 79), (64, 61)]]),  # a courtyard
+        Circle((85, 60), 5),
+        Rect((10, 60), (20, 90)),
+    ]
+    return World.from_obstacles([0, 0], [100, 100], obstacles, margin=margin)
+
+
+def test_search_polygons_contain_the_true_offsets():
+    """flyable's search polygons (straight walls, one bevel per corner) contain each footprint's
+    exact offset by margin + inflation, holes shrunk accordingly."""
+    import numpy as np
+    import shapely
+
+    from flypath.planners.flyable import _polygons, _Shapes
+
+    world = _footprint_world(1.5)
+    shapes = _Shapes.of(world)
+    infl = np.array([0.3, 0.0, 0.8, 0.3, 0.1])
+    polys = _polygons(shapes, infl, 16)
+    for i, o in enumerate(world.obstacles):
+        r0, r1 = polys.poly_ring[i], polys.poly_ring[i + 1]
+        rings = [polys.verts[polys.ring_start[r]: polys.ring_start[r + 1]] for r in range(r0, r1)]
+        search = shapely.Polygon(rings[0], rings[1:])
+        true = (shapely.box(*o.min, *o.max) if isinstance(o, Rect) else
+                shapely.Point(o.center).buffer(o.radius, quad_segs=64) if isinstance(o, Circle)
+                else o.geometry())
+        assert search.buffer(1e-9).contains(true.buffer(1.5 + infl[i], quad_segs=64)), i
+        assert polys.convex[i] == (not isinstance(o, Polygon) or o.convex)
+
+
+def test_routes_around_true_footprints_keep_the_margin():
+    world = _footprint_world(1.5)
+    for start, goal in (((5, 5), (95, 95)), ((50, 50), (95, 5)), ((5, 50), (90, 90))):
+        problem = Problem(world, start, goal)
+        res = make_planner("flyable").solve(problem, rng=0)
+        assert res.success and "fallback" not in res.stats, (start, goal)
+        v = verify_path(world, res.segments)
+        assert v.ok and v.min_clearance_m >= 1.5 - 1e-9
+        lb, _ = lower_bound(world.obstacles, start, goal, world.lo, world.hi, margin=1.5)
+        assert lb <= float(path_metrics(res.segments).length_m) <= 1.05 * lb
+    # a start in the closed courtyard: no route (the fallback searches its budget, finds none)
+    res = make_planner("flyable").solve(Problem(world, (50, 70), (95, 5)),
+                                        budget=Budget(max_iter=300), rng=0)
+    assert res.status is PlanStatus.NO_PATH

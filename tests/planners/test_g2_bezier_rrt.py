@@ -141,3 +141,22 @@ def test_start_curvature_needs_a_heading_and_is_refused_where_unsupported(medium
     with pytest.raises(OptionError) as err:
         make_planner("bezier-rrt", continuity="c1").solve(curved, rng=0)
     assert err.value.option == "start_curvature"
+
+
+def test_guide_follows_the_visibility_polyline_only_when_far():
+    """``guide="auto"``: the paper's 100 m scenes stay uniform (same routes as before); a
+    district 10+ steps across samples a corridor around the shortest polyline."""
+    from flypath.world.generate import generate_city
+
+    medium = Problem.from_scenario(bundled_scenario("medium"))
+    res = make_planner("g2-bezier-rrt").solve(medium, rng=0)
+    assert res.success and "guide" not in res.stats
+    city = Problem.from_scenario(generate_city(400, 60, 12, seed=1, angle=30))
+    res = make_planner("g2-bezier-rrt").solve(city, rng=0)
+    assert res.stats["guide"] == "visibility polyline" and res.stats["guide_length_m"] > 300
+    assert res.success and verify_path(city.world, res.segments).ok
+    off = make_planner("g2-bezier-rrt", guide="none").solve(city, budget=Budget(max_iter=50),
+                                                            rng=0)
+    assert "guide" not in off.stats
+    with pytest.raises(OptionError):
+        make_planner("g2-bezier-rrt", guide="theta")

@@ -1,4 +1,4 @@
-"""Unit tests for :mod:`flypath.geometry.bezier` on chosen inputs (SPEC §2)."""
+"""Unit tests for :mod:`flypath.geometry.bezier` on chosen inputs."""
 
 from __future__ import annotations
 

@@ -10,7 +10,7 @@ import pytest
 from flypath.geometry.polygons import circle_polygon, rect_polygon
 from flypath.spatial.visibility import shortest_path, visibility_graph
 from flypath.world import Circle, Rect
-from flypath.world.shortest import lower_bound, obstacle_polygons
+from flypath.world.shortest import avoided_polygons, lower_bound, obstacle_polygons
 
 
 def test_empty_map_is_the_straight_line():
@@ -122,9 +122,89 @@ def test_astar_on_a_city_is_bounded_and_exact():
 
     s = generate_city(400, seed=3)
     w = s.world()
-    polys = obstacle_polygons(w.obstacles, sides=16, inflation=0.3)
+    polys = avoided_polygons(w.obstacles, sides=16, margin=0.3)
     got = shortest_polyline(s.start, s.goal, polys, w.lo, w.hi)
     dense = visibility_graph(s.start, s.goal, polys, w.lo, w.hi)
     want, _ = shortest_path(dense)
     assert got.length == pytest.approx(want, rel=1e-12)
     assert got.expanded < got.nodes  # A* did not need every vertex
+
+
+# -- polygons that are not convex, with holes ---------------------------------------------------
+
+import shapely  # noqa: E402
+
+from flypath.spatial.visibility import Polygons, search_shapes  # noqa: E402
+
+
+@st.composite
+def footprint_scenes(draw):
+    """Star-shaped non-convex polygons, L shapes and courtyards (holes) on a 1 cm grid, some
+    overlapping, in a 30 m map; start and goal anywhere outside them."""
+    gen = np.random.default_rng(draw(st.integers(0, 10_000)))
+    geoms = []
+    for _ in range(draw(st.integers(1, 8))):
+        c = np.round(gen.uniform(2, 28, 2), 2)
+        kind = gen.integers(3)
+        if kind == 0:
+            k = int(gen.integers(5, 10))
+            a = np.sort(gen.uniform(0, 2 * np.pi, k))
+            r = gen.uniform(0.8, 5, k)
+            g = shapely.Polygon(np.round(c + np.column_stack([r * np.cos(a), r * np.sin(a)]), 2))
+        elif kind == 1:
+            s = float(np.round(gen.uniform(3, 8), 2))
+            g = shapely.box(*c, *(c + s)).difference(shapely.box(*(c + 1), *(c + s + 1)))
+        else:
+            s = float(np.round(gen.uniform(4, 9), 2))
+            g = shapely.box(*c, *(c + s)).difference(shapely.box(*(c + 1), *(c + s - 1)))
+        if g.is_valid and isinstance(g, shapely.Polygon) and g.area > 0:
+            geoms.append(shapely.geometry.polygon.orient(g, 1.0))
+    rings = [[np.asarray(g.exterior.coords)[:-1]] + [np.asarray(h.coords)[:-1]
+                                                     for h in g.interiors] for g in geoms]
+    convex = [len(r) == 1 and g.convex_hull.area - g.area < 1e-12 for r, g in
+              zip(rings, geoms, strict=True)]
+    start = np.round(gen.uniform(0, 30, 2), 2)
+    goal = np.round(gen.uniform(0, 30, 2), 2)
+    return Polygons.of(rings, convex), geoms, start, goal
+
+
+@settings(max_examples=200, deadline=None)
+@given(scene=footprint_scenes())
+def test_astar_among_non_convex_polygons_equals_the_ring_reference(scene):
+    """The search over convex pieces and seams gives the dense ring-based reference's length,
+    and its polyline enters no polygon (shapely: it misses them shrunk by 1e-7 m)."""
+    polys, geoms, start, goal = scene
+    dense = visibility_graph(start, goal, polys, [0, 0], [30, 30])
+    want, _ = shortest_path(dense)
+    got = shortest_polyline(start, goal, polys, [0, 0], [30, 30])
+    if not np.isfinite(want):
+        assert not got.found
+        return
+    assert got.length == pytest.approx(want, rel=1e-9, abs=1e-9)
+    inner = shapely.union_all([g.buffer(-1e-7) for g in geoms])
+    assert not shapely.intersects(inner, shapely.LineString(got.points))
+
+
+def test_search_shapes_are_convex_pieces_and_seams():
+    ell = shapely.Polygon([(0, 0), (4, 0), (4, 1), (1, 1), (1, 4), (0, 4)])
+    polys = Polygons.of([[np.asarray(ell.exterior.coords)[:-1]]], [False])
+    pieces, seams = search_shapes(polys)
+    assert pieces.convex.all() and len(pieces) == 2 and seams.shape == (1, 4)
+    (seam,) = seams
+    assert sorted([tuple(seam[:2]), tuple(seam[2:])]) == [(0.0, 0.0), (1.0, 1.0)]
+    # the straight line from (-1, -1) to (2, 2) runs along that seam, through the L's inside,
+    # touching no piece's interior: the seam blocks it, and the route goes round
+    line = shortest_polyline([-1, -1], [2, 2], polys, [-2, -2], [6, 6])
+    assert line.length > 3 * math.sqrt(2) + 1e-6
+    assert not shapely.intersects(ell.buffer(-1e-7), shapely.LineString(line.points))
+
+
+def test_lower_bound_has_no_seams_between_touching_obstacles():
+    """Two rectangles touching along y = 2: the old search slid along the shared edge (length
+    10); merged, the route goes round (2 sqrt 8 + 6)."""
+    walls = [Rect((2, 0), (8, 2)), Rect((2, 2), (8, 4))]
+    length, _ = lower_bound(walls, [0, 2], [10, 2], [0, 0], [10, 6])
+    assert length == pytest.approx(2 * math.sqrt(8) + 6)
+    # with a margin the offsets are inscribed arcs: below the exact offset's length
+    m_length, _ = lower_bound(walls, [0, 2], [10, 2], [0, -1], [10, 8], margin=0.5)
+    assert length < m_length < 2 * math.hypot(2, 2.5) + 6 + 2 * 0.5 * math.pi / 4 + 1e-9

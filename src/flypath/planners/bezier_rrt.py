@@ -1,4 +1,4 @@
-r"""``bezier-rrt``: the paper's Algorithm 1, as printed (SPEC §2).
+r"""``bezier-rrt``: the paper's Algorithm 1, as printed.
 
 A tree rooted at the start whose every edge is a cubic Bézier segment ``P0..P3`` from parent to
 child. One iteration:

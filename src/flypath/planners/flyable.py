@@ -13,10 +13,12 @@ Why this construction
     arc; the spirals pay a little length for continuous curvature.
 
 Steps
-    1. Obstacles become convex polygons, inflated by ``inflation`` (m) beyond the safety margin
-       (rectangles on every side; circles as circumscribed ``sides``-gons, which contain them), so
-       that corners can be cut without touching them. Inflation is capped per obstacle so that
-       the start and goal stay outside.
+    1. Obstacles become polygons offset by the safety margin plus ``inflation`` (m), so that
+       corners can be cut without touching them: rectangles grow on every side, circles become
+       circumscribed ``sides``-gons, polygon footprints (any orientation, convex or not, with
+       holes) are offset with straight walls and one bevel per corner (:data:`MITRE_LIMIT`);
+       each contains the true offset. Inflation is capped per obstacle so that the start and
+       goal stay outside.
     2. Visibility graph over start, goal and the polygon vertices, searched by A* over its
        bitangent edges (:func:`~flypath.spatial.visibility.shortest_polyline`, exact, memory
        linear in the vertices): the shortest polyline.
@@ -24,11 +26,11 @@ Steps
        (``d = c4 sin(beta) / (kappa_max cos^2 beta)``, a hair longer for rounding). Where two
        corners do not fit on their common leg they are *merged* into one corner at the
        intersection of the outer legs (the turn is taken in one place).
-    4. Every segment passes the **certified** check (collision with the exact, margin-inflated
-       obstacles and the map, curvature over the whole segment). Each segment that fails names
-       the obstacle it comes closest to; those obstacles' inflation grows (all of them in one
-       round) and the search runs again (*local* inflation: only the obstacles that need room
-       get it).
+    4. Every segment passes the **certified** check (collision with the true obstacles offset
+       exactly by the margin, and the map; curvature over the whole segment). Each segment
+       that fails names the obstacle it comes closest to; those obstacles' inflation grows
+       (all of them in one round) and the search runs again (*local* inflation: only the
+       obstacles that need room get it).
     5. If no certified route comes out of ``max_repairs`` rounds, the planner falls back to
        ``g2-bezier-rrt`` (also certified). It never returns an unchecked route.
 
@@ -54,6 +56,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
 
 import numpy as np
+import shapely
 
 from flypath.checking import OK, SegmentChecker, points_collide
 from flypath.geometry import bezier
@@ -83,9 +86,9 @@ from flypath.planners.base import (
 )
 from flypath.planners.g2_bezier_rrt import G2BezierRRT
 from flypath.planners.search import BudgetClock
-from flypath.spatial.visibility import shortest_polyline
+from flypath.spatial.visibility import Polygons, shortest_polyline
 from flypath.spatial.visibility import warm as warm_visibility
-from flypath.world.obstacles import Circle, Rect, World
+from flypath.world.obstacles import Circle, Polygon, Rect, World
 
 __all__ = ["FlyableOptions", "Flyable"]
 
@@ -97,7 +100,7 @@ along an obstacle would touch it)."""
 CAPABILITIES = Capabilities(start_heading=True, goal_heading=True, start_curvature=True,
                             checks="exact", joints="g2", deterministic=True, complete=True)
 """Headings and a curved start are honoured by a lead-in or by ``g2-bezier-rrt``; ``complete``
-on maps of rectangles, where the visibility graph is exact."""
+on maps of rectangles and polygons without a margin, where the visibility graph is exact."""
 
 
 @dataclass(frozen=True)
@@ -132,17 +135,33 @@ class FlyableOptions:
         check_choice("backend", self.backend, ("auto", "numba", "numpy"))
 
 
+MITRE_LIMIT = 1.0
+"""Polygon footprints are offset for the search with straight walls exactly ``d`` out and each
+convex corner cut by one bevel tangent to the rounded offset (a mitre limit of 1: the bevel is
+``d`` from the corner): the offset contains the true one, with one or two vertices a corner
+instead of an arc."""
+OFFSET_REACH = math.sqrt(2.0)
+"""Every point of that offset is within ``OFFSET_REACH d`` of the footprint (a bevel's ends
+are ``d / cos(turn / 4)`` from its corner, and a corner turns by less than 180 degrees)."""
+
+
 @dataclass(frozen=True, eq=False)
 class _Shapes:
     """The world's obstacles as arrays in their own order (``world.obstacles``): rectangles
-    ``lo``/``hi`` and circles ``center``/``radius`` (NaN in the rows of the other kind), so that
-    polygons, caps and distances for thousands of obstacles are vectorised."""
+    ``lo``/``hi`` and circles ``center``/``radius`` (NaN in the rows of the other kinds), and
+    the polygon footprints (``poly``: their positions; ``geoms``: their shapely polygons), so
+    that polygons, caps and distances for thousands of obstacles are vectorised. ``margin``:
+    the world's safety margin, which every search polygon includes."""
 
     is_rect: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
     center: np.ndarray
     radius: np.ndarray
+    poly: np.ndarray
+    geoms: np.ndarray
+    convex: np.ndarray
+    margin: float
 
     @classmethod
     def of(cls, world: World) -> _Shapes:
@@ -152,68 +171,130 @@ class _Shapes:
         hi = np.full((n, 2), np.nan)
         center = np.full((n, 2), np.nan)
         radius = np.full(n, np.nan)
+        polys: list[int] = []
+        footprints: list[Polygon] = []
         for i, o in enumerate(world.obstacles):
             if isinstance(o, Rect):
                 lo[i], hi[i] = o.min, o.max
-            else:
-                assert isinstance(o, Circle)
+            elif isinstance(o, Circle):
                 center[i], radius[i] = o.center, o.radius
-        return cls(is_rect, lo, hi, center, radius)
+            else:
+                polys.append(i)
+                footprints.append(o)
+        geoms = np.empty(len(footprints), dtype=object)
+        geoms[:] = [f.geometry() for f in footprints]
+        convex = np.ones(n, dtype=bool)
+        convex[polys] = [f.convex for f in footprints]
+        return cls(is_rect, lo, hi, center, radius, np.array(polys, dtype=np.int64), geoms,
+                   convex, world.margin)
+
+    @property
+    def is_poly(self) -> np.ndarray:
+        out = np.zeros(self.is_rect.shape[0], dtype=bool)
+        out[self.poly] = True
+        return out
 
     def distances(self, pts: np.ndarray) -> np.ndarray:
-        """Unsigned-outside distance ``(k, n)`` from each point ``(k, 2)`` to each obstacle
-        (negative inside a circle)."""
+        """Distance ``(k, n)`` from each point ``(k, 2)`` to each obstacle (0 inside a
+        rectangle or a polygon, negative inside a circle)."""
         p = pts[:, None, :]
         gap = np.maximum(np.maximum(self.lo - p, p - self.hi), 0.0)
         rect_d = np.hypot(gap[..., 0], gap[..., 1])
         circ_d = np.hypot(*(p - self.center).transpose(2, 0, 1)) - self.radius
-        return np.where(self.is_rect, rect_d, circ_d)
+        out = np.where(self.is_rect, rect_d, circ_d)
+        if self.poly.shape[0]:
+            out[:, self.poly] = shapely.distance(shapely.points(pts)[:, None],
+                                                 self.geoms[None, :])
+        return out
 
 
 def _caps(shapes: _Shapes, points: list[np.ndarray], sides: int) -> np.ndarray:
-    """Per obstacle, the largest inflation that keeps every point outside its polygon."""
+    """Per obstacle, the largest extra inflation (beyond the margin; negative where the margin
+    alone would take a point in) that keeps every point outside its search polygon."""
     p = np.asarray(points, dtype=float)[:, None, :]  # (k, 1, 2)
+    m = shapes.margin
     sec = 1.0 / math.cos(math.pi / sides)
-    rect_c = np.maximum(np.maximum(shapes.lo - p, p - shapes.hi)[..., 0],
-                        np.maximum(shapes.lo - p, p - shapes.hi)[..., 1])
-    circ_c = np.hypot(*(p - shapes.center).transpose(2, 0, 1)) / sec - shapes.radius
-    c = np.where(shapes.is_rect, rect_c, circ_c)  # (k, n)
-    return np.min(0.9 * c, axis=0, initial=np.inf)
+    rect_c = np.maximum(np.maximum(shapes.lo - m - p, p - shapes.hi - m)[..., 0],
+                        np.maximum(shapes.lo - m - p, p - shapes.hi - m)[..., 1])
+    circ_c = np.hypot(*(p - shapes.center).transpose(2, 0, 1)) / sec - shapes.radius - m
+    c = 0.9 * np.where(shapes.is_rect, rect_c, circ_c)  # (k, n)
+    if shapes.poly.shape[0]:
+        d = shapes.distances(np.asarray(points, dtype=float))[:, shapes.poly]
+        c[:, shapes.poly] = 0.9 * d / OFFSET_REACH - m
+    return np.maximum(np.min(c, axis=0, initial=np.inf), -m)
 
 
-def _polygons(shapes: _Shapes, infl: np.ndarray, sides: int
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The inflated obstacles as convex CCW polygons, packed for
-    :func:`~flypath.spatial.visibility.shortest_polyline`: vertices ``(n, M, 2)``, counts
-    ``(n,)``, boxes ``(n, 4)``. Rectangles grow on every side; circles become circumscribed
-    ``sides``-gons of the inflated radius (as
-    :func:`flypath.geometry.polygons.circle_polygon`)."""
+def _packed(shapes: _Shapes, d: np.ndarray, sides: int
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rectangles grown by ``d`` (m, per obstacle) on every side and circles as circumscribed
+    ``sides``-gons of radius ``radius + d`` (as :func:`flypath.geometry.polygons.
+    circle_polygon`), packed: vertices ``(n, M, 2)``, counts ``(n,)`` (0 for polygon
+    footprints), boxes ``(n, 4)``."""
     n = shapes.is_rect.shape[0]
     m = sides if (~shapes.is_rect).any() else 4
     packed = np.zeros((n, max(m, 4), 2))
-    d = infl[:, None]
-    x0, y0 = (shapes.lo - d).T
-    x1, y1 = (shapes.hi + d).T
+    dd = d[:, None]
+    x0, y0 = (shapes.lo - dd).T
+    x1, y1 = (shapes.hi + dd).T
     corners = np.stack([np.column_stack([x0, y0]), np.column_stack([x1, y0]),
                         np.column_stack([x1, y1]), np.column_stack([x0, y1])], axis=1)
-    r = (shapes.radius + infl) / math.cos(math.pi / sides)
+    r = (shapes.radius + d) / math.cos(math.pi / sides)
     a = 2.0 * math.pi * np.arange(sides) / sides
     ring = shapes.center[:, None, :] + r[:, None, None] * np.column_stack(
         [np.cos(a), np.sin(a)])[None]
     rect = shapes.is_rect
+    circle = ~rect & ~shapes.is_poly
     packed[rect, :4] = corners[rect]
-    if (~rect).any():
-        packed[~rect, :sides] = ring[~rect]
-    counts = np.where(rect, 4, sides).astype(np.int64)
+    if circle.any():
+        packed[circle, :sides] = ring[circle]
+    counts = np.where(rect, 4, np.where(circle, sides, 0)).astype(np.int64)
     boxes = np.where(rect[:, None], np.column_stack([x0, y0, x1, y1]),
                      np.column_stack([shapes.center - r[:, None], shapes.center + r[:, None]]))
     return packed, counts, boxes
 
 
+def _polygons(shapes: _Shapes, infl: np.ndarray, sides: int) -> Polygons:
+    """The search polygons: every obstacle offset by the margin plus its extra inflation
+    ``infl``, in obstacle order (rectangles and circles as :func:`_packed`; polygon footprints
+    offset with bevelled corners, :data:`MITRE_LIMIT`, holes shrunk)."""
+    d = shapes.margin + infl
+    packed, counts, boxes = _packed(shapes, d, sides)
+    if not shapes.poly.shape[0]:
+        return Polygons.packed(packed, counts, boxes)
+    dp = d[shapes.poly]
+    grown = shapely.buffer(shapes.geoms, dp, join_style="mitre", mitre_limit=MITRE_LIMIT)
+    grown = np.where(dp > 0, grown, shapes.geoms)
+    grown = shapely.orient_polygons(grown, exterior_cw=False)
+    rings, ring_geom = shapely.get_rings(grown, return_index=True)
+    coords, vert_ring = shapely.get_coordinates(rings, return_index=True)
+    closing = np.r_[vert_ring[1:] != vert_ring[:-1], True]  # each ring's repeated first point
+    coords, vert_ring = coords[~closing], vert_ring[~closing]
+    rank = np.arange(ring_geom.shape[0]) - np.searchsorted(ring_geom, ring_geom)
+    # rings of both sources, sorted by obstacle (a polygon's exterior first)
+    other = np.flatnonzero(counts > 0)
+    ring_obs = np.concatenate([other, shapes.poly[ring_geom]])
+    ring_rank = np.concatenate([np.zeros(other.shape[0], dtype=np.int64), rank])
+    sizes = np.concatenate([counts[other], np.bincount(vert_ring, minlength=rings.shape[0])])
+    valid = np.arange(packed.shape[1])[None, :] < counts[:, None]
+    verts = np.vstack([packed[valid], coords])
+    old_start = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    order = np.lexsort((ring_rank, ring_obs))
+    sizes_o = sizes[order]
+    new_start = np.concatenate([[0], np.cumsum(sizes_o)])
+    gather = np.repeat(old_start[order] - new_start[:-1], sizes_o) + np.arange(new_start[-1])
+    poly_ring = np.concatenate([[0], np.cumsum(np.bincount(ring_obs, minlength=d.shape[0]))])
+    boxes = boxes.copy()
+    boxes[shapes.poly] = shapely.bounds(grown)
+    return Polygons(np.ascontiguousarray(verts[gather]), new_start.astype(np.int64),
+                    poly_ring.astype(np.int64), np.ascontiguousarray(shapes.convex),
+                    np.ascontiguousarray(boxes))
+
+
 def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float
-                   ) -> tuple[list[np.ndarray], list[int], list[float]] | None:
+                   ) -> tuple[list[np.ndarray], list[int], list[float]] | list[int]:
     """Legs per corner; merge neighbouring corners that do not fit on their common leg.
-    Returns (vertices, owners, legs) with legs[k] for interior vertex k+1, or None."""
+    Returns (vertices, owners, legs) with legs[k] for interior vertex k+1, or, where two
+    corners neither fit nor merge, the obstacles at them (to be given more room)."""
     while True:
         n = len(pts)
         legs = []
@@ -228,8 +309,9 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float
                 break
         if bad < 0:
             return pts, owners, _widen(pts, legs)
+        stuck = [o for o in owners[bad: bad + 2] if o >= 0]
         if bad == 0 or bad == n - 2:
-            return None  # a corner next to the start or goal has no room: cannot merge
+            return stuck  # a corner next to the start or goal has no room: cannot merge
         # merge vertices bad and bad+1 at the intersection of the outer legs
         a0, a1 = pts[bad - 1], pts[bad]
         b0, b1 = pts[bad + 1], pts[bad + 2]
@@ -237,12 +319,12 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float
         db = b1 - b0
         det = da[0] * db[1] - da[1] * db[0]
         if abs(det) < 1e-12:
-            return None
+            return stuck
         r = b0 - a0
         s = (r[0] * db[1] - r[1] * db[0]) / det
         t = (r[0] * da[1] - r[1] * da[0]) / det
         if s <= 1.0 or t >= 0.0:  # intersection not beyond a1 and before b0
-            return None
+            return stuck
         x = a0 + s * da
         pts = pts[:bad] + [x] + pts[bad + 2 :]
         owners = owners[:bad] + [-2] + owners[bad + 2 :]
@@ -328,7 +410,7 @@ class _Search:
     def __post_init__(self) -> None:
         self.shapes = _Shapes.of(self.problem.world)
         caps = _caps(self.shapes, [self.problem.start, self.problem.goal], self.opts.sides)
-        self.caps = np.maximum(caps, 0.0)
+        self.caps = caps
 
     @property
     def rounds(self) -> int:
@@ -358,11 +440,12 @@ class _Search:
             pts = [self.prefix] + pts
             owners = [-1] + owners
         merged = _merge_corners(pts, owners, problem.kappa_max)
-        if merged is None:
+        if isinstance(merged, list):
             self.rej["no_room"] += 1
             self.ns[1] += perf() - t1
-            # grow the obstacle at the first vertex: pushes the corner away from the leg
-            return None, [o for o in owners if o >= 0][:1]
+            # grow the obstacles at the corners with no room (else the first one on the
+            # route): pushes the corners apart
+            return None, merged or [o for o in owners if o >= 0][:1]
         segs = _smooth(merged[0], merged[2])
         grow: list[int] = []
         for seg in segs:
@@ -396,7 +479,7 @@ class _Search:
             infl[grow] = np.maximum(new, infl[grow])
         max_iter = self.clock.max_iter
         if segs is None and self.rej["no_path"] and (max_iter is None or self.rounds < max_iter):
-            infl = np.zeros_like(infl)  # no polyline at all: the tightest polygons decide
+            infl = np.minimum(0.0, caps)  # no polyline at all: the tightest polygons decide
             segs, _ = self.attempt(infl, 64)
         return segs, infl
 
@@ -532,10 +615,12 @@ class Flyable:
         route)."""
         stats: dict[str, object] = {"rounds": s.rounds, "inflation_m": _grown(infl, self.options,
                                                                               s.caps)}
-        if s.rej["no_path"] >= 2 and all(isinstance(o, Rect) for o in problem.world.obstacles):
+        world = problem.world
+        if s.rej["no_path"] >= 2 and world.margin == 0 and \
+                all(isinstance(o, Rect | Polygon) for o in world.obstacles):
             return s.result(PlanStatus.NO_PATH, None, record, {"rounds": s.rounds},
                             "no route: the visibility graph connects start and goal by no "
-                            "polyline (exact for rectangles)")
+                            "polyline (exact for rectangles and polygons)")
         if s.prefix is not None:
             return s.result(PlanStatus.NO_PATH, None, record, stats,
                             "no certified route from this lead point")

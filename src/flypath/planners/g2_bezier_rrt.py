@@ -71,12 +71,23 @@ from flypath.planners.base import (
     check_probability,
     register_planner,
 )
-from flypath.planners.search import start_search, uniform_block
+from flypath.planners.search import (
+    Corridor,
+    Draw,
+    Search,
+    guided_block,
+    start_search,
+    uniform_block,
+)
 from flypath.planners.trees import CurveTree
+from flypath.world.shortest import lower_bound
 
 __all__ = ["G2BezierRRTOptions", "G2BezierRRT"]
 
 _DRAWS = 4  # uniforms per iteration: x_rand (2), goal bias (1), alpha (1)
+GUIDE_AUTO_STEPS = 10
+"""``guide="auto"`` guides the samples when start and goal are more than this many steps
+apart."""
 _GOAL_ALPHAS = (0.5, 0.35, 0.65, 0.2, 0.8)  # corner positions tried for the goal edge
 
 
@@ -111,6 +122,17 @@ class G2BezierRRTOptions:
         can go, so the single nearest node often cannot).
     backend : {"auto", "numba", "numpy"}
         Check implementation.
+    guide : {"auto", "visibility", "none"}
+        Sample a corridor around the shortest route ignoring curvature (the visibility-graph
+        polyline of ``flypath shortest``, with the safety margin) with probability
+        ``guide_prob``, uniformly in the map otherwise (as Theta-RRT guides its samples with a
+        Theta* path). ``auto``: only when start and goal are more than
+        :data:`GUIDE_AUTO_STEPS` steps apart (a city, a real street map), where uniform samples
+        rarely find the one street that leads on; the paper's 100 m scenes stay uniform.
+    guide_prob : float
+        Probability that a sample is drawn in the corridor.
+    corridor_width : float
+        Full width (m) of the corridor.
     """
 
     step: float = 20.0
@@ -124,9 +146,15 @@ class G2BezierRRTOptions:
     retries: int = 2
     parents: int = 4
     backend: Literal["auto", "numba", "numpy"] = "auto"
+    guide: Literal["auto", "visibility", "none"] = "auto"
+    guide_prob: float = 0.7
+    corridor_width: float = 8.0
 
     def __post_init__(self) -> None:
         check_positive("step", self.step, "m")
+        check_choice("guide", self.guide, ("auto", "visibility", "none"))
+        check_probability("guide_prob", self.guide_prob)
+        check_positive("corridor_width", self.corridor_width, "m", allow_zero=True)
         check_probability("goal_bias", self.goal_bias)
         for name in ("alpha_min", "alpha_max"):
             v = getattr(self, name)
@@ -512,10 +540,11 @@ class G2BezierRRT:
             search.offer(tree.route_length(goal), goal)
             return True
 
-        search.grow(uniform_block(problem, opts.goal_bias, _DRAWS, search.gen),
+        draw, guide = self._sampler(problem, search)
+        search.grow(draw,
                     lambda u: _parents(tree, u[0], u[1], opts.parents, root_heading), build,
                     lambda c, e: tree.add(*e), connect)
-        stats = search.stats(goal_connections=tree.n - 1 - search.expansions)
+        stats = {**search.stats(goal_connections=tree.n - 1 - search.expansions), **guide}
         if search.best is None:
             return search.result(None, tree=tree.to_tree(), nodes=tree.n, stats=stats)
         stats["tree_route_length_m"] = search.best_length
@@ -526,6 +555,27 @@ class G2BezierRRT:
                                  f"{float(bezier.arc_length(segments).sum()):.1f} m (tree route "
                                  f"{search.best_length:.1f} m), after {search.clock.iterations} "
                                  f"iterations"))
+
+    def _sampler(self, problem: Problem, search: Search) -> tuple[Draw, dict[str, object]]:
+        """Uniform samples, or a corridor around the shortest polyline (``guide``; its search
+        is tree time), and what the stats say about it."""
+        opts = self.options
+        far = math.dist(problem.start, problem.goal) > GUIDE_AUTO_STEPS * opts.step
+        if opts.guide == "none" or (opts.guide == "auto" and not far) or opts.guide_prob == 0:
+            return uniform_block(problem, opts.goal_bias, _DRAWS, search.gen), {}
+        w = problem.world
+        t0 = time.perf_counter_ns()
+        length, path = lower_bound(w.obstacles, problem.start, problem.goal, w.lo, w.hi,
+                                   margin=w.margin, sides=16)
+        corridor = Corridor.of(path) if math.isfinite(length) else None
+        search.ns[0] += time.perf_counter_ns() - t0
+        if corridor is None:
+            return uniform_block(problem, opts.goal_bias, _DRAWS, search.gen), {
+                "guide": "none: no polyline joins start and goal; samples uniform"}
+        return guided_block(problem, opts.goal_bias, _DRAWS, search.gen, corridor,
+                            opts.guide_prob, opts.corridor_width), {
+            "guide": "visibility polyline", "guide_length_m": length,
+            "guide_ms": (time.perf_counter_ns() - t0) * 1e-6}
 
     def _finish(self, route: np.ndarray, check, problem: Problem,  # type: ignore[no-untyped-def]
                 stats: dict[str, object]) -> tuple[np.ndarray, int]:

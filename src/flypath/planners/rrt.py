@@ -1,4 +1,4 @@
-"""``rrt``: the traditional RRT with straight edges (the paper's "Traditional RRT" row, SPEC §3).
+"""``rrt``: the traditional RRT with straight edges (the paper's "Traditional RRT" row).
 
 Per iteration: sample ``x_rand`` uniformly in the map (the goal itself with probability
 ``goal_bias``); skip it if it is already a node; ``x_new`` is at most ``step`` (``d_max``) from

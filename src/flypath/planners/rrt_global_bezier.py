@@ -11,7 +11,7 @@ The paper's "global optimisation" (its §2.4 and Fig. 5; Table 1, "Global RRT + 
 
    evaluated by de Casteljau's algorithm (repeated convex combinations: stable for any degree),
    its derivative as the degree ``n - 1`` curve of the ``n (W_{i+1} - W_i)``;
-3. write it as a chain of cubics (SPEC §5) by **cubic Hermite interpolation** on ``K`` equal
+3. write it as a chain of cubics (the path format) by **cubic Hermite interpolation** on ``K`` equal
    parameter pieces ``[t_k, t_{k+1}]``, ``h = 1/K``:
    ``P0 = B(t_k)``, ``P1 = B(t_k) + h B'(t_k) / 3``, ``P2 = B(t_{k+1}) - h B'(t_{k+1}) / 3``,
    ``P3 = B(t_{k+1})``. The chain is C1 at its joints (parametric, as the curve) and meets the

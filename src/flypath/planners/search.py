@@ -47,7 +47,8 @@ from flypath.planners.base import (
     refuse_unsupported,
 )
 
-__all__ = ["CHUNK", "BudgetClock", "Search", "start_search", "uniform_block"]
+__all__ = ["CHUNK", "BudgetClock", "Corridor", "Search", "guided_block", "start_search",
+           "uniform_block"]
 
 CHUNK = 2048
 """Rows of random numbers drawn per block (vectorised). The block size never depends on the
@@ -126,6 +127,71 @@ def uniform_block(problem: Problem, goal_bias: float, width: int,
     def draw(k: int) -> NDArray[np.float64]:
         u = gen.random((k, width))
         pts = lo + u[:, :2] * size
+        if goal_bias > 0.0:
+            pts[u[:, 2] < goal_bias] = goal
+        u[:, :2] = pts
+        return u
+
+    return draw
+
+
+@dataclass(frozen=True, eq=False)
+class Corridor:
+    """A polyline ``(k, 2)`` to sample along (a guide path): its legs of positive length, their
+    unit vectors and normals, and the cumulative arc length."""
+
+    cum: NDArray[np.float64]
+    starts: NDArray[np.float64]
+    unit: NDArray[np.float64]
+    normal: NDArray[np.float64]
+
+    @classmethod
+    def of(cls, path: NDArray[np.float64]) -> Corridor | None:
+        """The corridor of ``path``; ``None`` for no path or one of zero length."""
+        if path is None or path.shape[0] < 2:
+            return None
+        legs = np.diff(path, axis=0)
+        leg_len = np.hypot(legs[:, 0], legs[:, 1])
+        keep = leg_len > 0
+        legs, leg_len, starts = legs[keep], leg_len[keep], path[:-1][keep]
+        cum = np.concatenate([[0.0], np.cumsum(leg_len)])
+        if float(cum[-1]) == 0.0:
+            return None
+        unit = legs / np.where(leg_len > 0, leg_len, 1.0)[:, None]
+        return cls(cum, starts, unit, np.column_stack([-unit[:, 1], unit[:, 0]]))
+
+    @property
+    def length(self) -> float:
+        return float(self.cum[-1])
+
+    def points(self, along: NDArray[np.float64], side: NDArray[np.float64], width: float
+               ) -> NDArray[np.float64]:
+        """Points at arc lengths ``along * length`` (``along`` in ``[0, 1)``), moved sideways
+        by ``(side - 0.5) * width`` (``side`` in ``[0, 1)``)."""
+        s = along * self.length
+        leg = np.clip(np.searchsorted(self.cum, s, side="right") - 1, 0,
+                      self.starts.shape[0] - 1)
+        return self.starts[leg] + self.unit[leg] * (s - self.cum[leg])[:, None] \
+            + self.normal[leg] * ((side - 0.5) * width)[:, None]
+
+
+def guided_block(problem: Problem, goal_bias: float, width: int, gen: np.random.Generator,
+                 corridor: Corridor, prob: float, corridor_width: float) -> Draw:
+    """:func:`uniform_block` whose sample point lies, with probability ``prob``, in the
+    ``corridor_width`` m wide corridor along ``corridor`` (uniform in arc length and sideways,
+    clipped to the map); three more uniforms per row decide it (the rows are ``width + 3``
+    wide; the first ``width`` columns mean what they mean in :func:`uniform_block`)."""
+    lo = problem.world.lo
+    hi = problem.world.hi
+    size = hi - lo
+    goal = problem.goal
+
+    def draw(k: int) -> NDArray[np.float64]:
+        u = gen.random((k, width + 3))
+        pts = lo + u[:, :2] * size
+        guided = u[:, width] < prob
+        pts[guided] = np.clip(corridor.points(u[guided, width + 1], u[guided, width + 2],
+                                              corridor_width), lo, hi)
         if goal_bias > 0.0:
             pts[u[:, 2] < goal_bias] = goal
         u[:, :2] = pts

@@ -45,6 +45,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 
 from flypath._jit import kernel
@@ -57,8 +58,8 @@ from flypath.planners.base import (
     register_planner,
 )
 from flypath.planners.rrt import STRAIGHT, grow_rrt, start_straight, straight_result
-from flypath.planners.search import Draw
-from flypath.world.obstacles import World
+from flypath.planners.search import Corridor, Draw
+from flypath.world.obstacles import Polygon, World
 
 __all__ = ["ThetaRRTOptions", "ThetaRRT", "OccupancyGrid", "occupancy_grid", "grid_search",
            "line_of_sight"]
@@ -124,10 +125,12 @@ class OccupancyGrid:
 
 def occupancy_grid(world: World, cell: float) -> OccupancyGrid:
     """Cells of ``cell`` metres covering the map; a cell is occupied when its closed square
-    touches an obstacle (closed rectangles overlap; disc: distance from the centre to the
-    square ``<= r``), or reaches beyond the map's upper border (when the map is not a whole
-    number of cells)."""
+    comes within the world's safety margin of an obstacle (rectangles: the square overlaps the
+    rectangle grown by the margin; disc: distance from the centre to the square ``<= r +
+    margin``; polygon: distance to the footprint ``<= margin``), or reaches beyond the map's
+    upper border (when the map is not a whole number of cells)."""
     size = world.hi - world.lo
+    m = world.margin
     nx = max(1, math.ceil(float(size[0]) / cell - 1e-9))
     ny = max(1, math.ceil(float(size[1]) / cell - 1e-9))
     x0 = world.lo[0] + np.arange(nx) * cell
@@ -135,14 +138,26 @@ def occupancy_grid(world: World, cell: float) -> OccupancyGrid:
     x1 = x0 + cell
     y1 = y0 + cell
     occ = np.zeros((nx, ny), dtype=bool)
-    for rmin, rmax in zip(world.rect_min, world.rect_max, strict=True):
+    for rmin, rmax in zip(world.rect_min - m, world.rect_max + m, strict=True):
         ox = (x0 <= rmax[0]) & (x1 >= rmin[0])
         oy = (y0 <= rmax[1]) & (y1 >= rmin[1])
         occ |= ox[:, None] & oy[None, :]
-    for c, r in zip(world.circle_center, world.circle_radius, strict=True):
+    for c, r in zip(world.circle_center, world.circle_radius + m, strict=True):
         dx = np.maximum(np.maximum(x0 - c[0], c[0] - x1), 0.0)
         dy = np.maximum(np.maximum(y0 - c[1], c[1] - y1), 0.0)
         occ |= (dx[:, None] ** 2 + dy[None, :] ** 2) <= r * r
+    for o in world.obstacles:
+        if not isinstance(o, Polygon):
+            continue
+        bx0, by0, bx1, by1 = o.bounds
+        i = np.flatnonzero((x0 <= bx1 + m) & (x1 >= bx0 - m))
+        j = np.flatnonzero((y0 <= by1 + m) & (y1 >= by0 - m))
+        if not (i.size and j.size):
+            continue
+        ii, jj = np.meshgrid(i, j, indexing="ij")
+        squares = shapely.box(x0[ii], y0[jj], x1[ii], y1[jj])
+        occ[ii, jj] |= shapely.dwithin(squares, o.geometry(), m) if m > 0 else \
+            shapely.intersects(squares, o.geometry())
     occ[x1 > world.hi[0] + 1e-9, :] = True
     occ[:, y1 > world.hi[1] + 1e-9] = True
     return OccupancyGrid(occ, np.asarray(world.lo, dtype=float), float(cell))
@@ -317,31 +332,17 @@ def guided_sampler(problem: Problem, path: NDArray[np.float64] | None, prob: flo
     lo = problem.world.lo
     hi = problem.world.hi
     size = hi - lo
-    if path is None or path.shape[0] < 2:
+    corridor = Corridor.of(path) if path is not None else None
+    if corridor is None:
         prob = 0.0
-        path = np.vstack([problem.start, problem.goal])
-    legs = np.diff(path, axis=0)
-    leg_len = np.hypot(legs[:, 0], legs[:, 1])
-    keep = leg_len > 0
-    legs, leg_len, starts = legs[keep], leg_len[keep], path[:-1][keep]
-    cum = np.concatenate([[0.0], np.cumsum(leg_len)])
-    total = float(cum[-1])
-    if total == 0.0:
-        prob = 0.0
-    unit = legs / np.where(leg_len > 0, leg_len, 1.0)[:, None]
-    normal = np.column_stack([-unit[:, 1], unit[:, 0]])
 
     def draw(k: int) -> NDArray[np.float64]:
         u = gen.random((k, 5))
         pts = lo + u[:, :2] * size
         if prob > 0.0:
+            assert corridor is not None
             guided = u[:, 2] < prob
-            s = u[guided, 3] * total
-            leg = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, legs.shape[0] - 1)
-            along = s - cum[leg]
-            q = starts[leg] + unit[leg] * along[:, None] \
-                + normal[leg] * ((u[guided, 4] - 0.5) * width)[:, None]
-            pts[guided] = np.clip(q, lo, hi)
+            pts[guided] = np.clip(corridor.points(u[guided, 3], u[guided, 4], width), lo, hi)
         return pts
 
     return draw

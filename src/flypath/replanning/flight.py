@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 
 from flypath.checking import Verification, verify_path
@@ -82,8 +83,9 @@ def _distance_to(obstacle: Obstacle, p: Float) -> float:
         gap = np.maximum(np.maximum(np.subtract(obstacle.min, p), np.subtract(p, obstacle.max)),
                          0.0)
         return float(np.hypot(*gap))
-    assert isinstance(obstacle, Circle)
-    return float(np.hypot(*(p - np.asarray(obstacle.center)))) - obstacle.radius
+    if isinstance(obstacle, Circle):
+        return float(np.hypot(*(p - np.asarray(obstacle.center)))) - obstacle.radius
+    return float(shapely.distance(shapely.Point(float(p[0]), float(p[1])), obstacle.geometry()))
 
 
 def join_jumps(before: Float, after: Float) -> dict[str, float]:
@@ -299,10 +301,9 @@ def flight_world(scenario: Scenario, result: FlightResult, safety_margin: float 
                  ) -> World:
     """Every obstacle the flight met, inflated by the safety margin: the scenario's and the
     pop-ups (the world a flown route is verified in)."""
-    margin = float(scenario.safety_margin if safety_margin is None else safety_margin)
-    world = scenario.world(margin)
-    return World.from_obstacles(world.lo, world.hi, (*world.obstacles,
-                                                     *(o.inflated(margin) for o in result.popups)))
+    world = scenario.world(safety_margin)
+    return World.from_obstacles(world.lo, world.hi, (*world.obstacles, *result.popups),
+                                margin=world.margin)
 
 
 def flight_record(scenario: Scenario, result: FlightResult, *, planner: str, seed: int,
@@ -322,6 +323,9 @@ def flight_record(scenario: Scenario, result: FlightResult, *, planner: str, see
         "metrics": None if metrics is None else metrics.to_dict(),
         "verification": None if check is None else {
             "collides": check.collides, "min_clearance_m": check.min_clearance_m,
+            "safety_margin_m": check.margin_m,
+            "min_zone_clearance_m": (check.min_zone_clearance_m
+                                     if math.isfinite(check.min_zone_clearance_m) else None),
             "kappa_max": check.kappa_max, "includes_popups": True},
         "params": params,
     }

@@ -73,32 +73,35 @@ class Replanner:
     Parameters
     ----------
     world : World
-        The known map at take-off, already inflated by the safety margin.
+        The known map at take-off, with its safety margin.
     goal : array_like
         Goal point.
     planner : str or Planner
         A registered planner name (options in ``planner_options``) or a planner object.
     kappa_max : float
         Curvature limit (1/m).
-    safety_margin : float
-        Margin (m) added to every obstacle given to :meth:`add_obstacle`.
+    safety_margin : float or None
+        The safety margin (m) of the whole map, obstacles added in flight included (``None``:
+        the world's).
     time_budget_s : float
         Wall-clock budget of one re-plan (s).
     """
 
     def __init__(self, world: World, goal: Any, planner: str | Planner = "flyable", *,
-                 kappa_max: float = 0.5, safety_margin: float = 0.0,
+                 kappa_max: float = 0.5, safety_margin: float | None = None,
                  time_budget_s: float = 0.1, planner_options: dict[str, Any] | None = None,
                  goal_heading: float | None = None) -> None:
         if not (math.isfinite(time_budget_s) and time_budget_s > 0):
             raise OptionError("time_budget_s", time_budget_s, "must be a finite number > 0 (s)")
-        if not (math.isfinite(safety_margin) and safety_margin >= 0):
-            raise OptionError("safety_margin", safety_margin, "must be a finite number >= 0")
+        if safety_margin is not None:
+            if not (math.isfinite(safety_margin) and safety_margin >= 0):
+                raise OptionError("safety_margin", safety_margin, "must be a finite number >= 0")
+            world = world.with_margin(float(safety_margin))
         self._static = world
         self._extra: list[Obstacle] = []
         self.goal = np.asarray(goal, dtype=float)
         self.kappa_max = float(kappa_max)
-        self.margin = float(safety_margin)
+        self.margin = world.margin
         self.time_budget_s = float(time_budget_s)
         self.goal_heading = goal_heading
         if isinstance(planner, str):
@@ -111,7 +114,7 @@ class Replanner:
 
     # map updates ------------------------------------------------------------------------
     def add_obstacle(self, obstacle: Obstacle) -> None:
-        """A newly known obstacle (raw; the safety margin is added here)."""
+        """A newly known obstacle (its true shape; the map's safety margin applies)."""
         self._extra.append(obstacle)
         self._rebuild()
 
@@ -132,9 +135,9 @@ class Replanner:
         return tuple(self._extra)
 
     def _rebuild(self) -> None:
-        extra = [o.inflated(self.margin) if self.margin else o for o in self._extra]
         self._world = World.from_obstacles(self._static.lo, self._static.hi,
-                                           (*self._static.obstacles, *extra))
+                                           (*self._static.obstacles, *self._extra),
+                                           margin=self._static.margin)
         self._checker = self._make_checker()
 
     def _make_checker(self) -> SegmentChecker:
