@@ -158,3 +158,34 @@ def test_console_script(in_tmp):
     assert "bezier-rrt" in out
     bad = subprocess.run(cmd[:-1] + ["plan", "nowhere.json"], capture_output=True, text=True)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+def test_footprints_flag_and_clearance_with_the_margin(in_tmp, capsys):
+    """``--footprints`` switches the paper's reduction on and off; the printed and written
+    clearance is to the true obstacles, with the margin beside it."""
+    import re
+
+    assert main(["shortest", "irregular"]) == 0  # the bundled scene says "paper"
+    paper = float(re.search(r"([0-9.]+) m through", capsys.readouterr().out).group(1))
+    assert main(["shortest", "irregular", "--footprints", "true"]) == 0
+    true = float(re.search(r"([0-9.]+) m through", capsys.readouterr().out).group(1))
+    assert true < paper  # the reduced shapes only add room to go round
+    assert main(["plan", "irregular", "--footprints", "true", "--safety-margin", "1",
+                 "--no-plot", "--out", "t.json"]) == 0
+    out = capsys.readouterr().out
+    assert "to the obstacles (margin 1 m)" in out
+    v = json.loads((in_tmp / "t.json").read_text())["verification"]
+    assert v["safety_margin_m"] == 1.0 and v["min_clearance_m"] >= 1.0 - 1e-9
+    assert v["min_zone_clearance_m"] is None
+    with pytest.raises(SystemExit) as exc:
+        main(["plan", "irregular", "--footprints", "boxes"])
+    assert exc.value.code == 2
+
+
+def test_bench_footprints_flag_reaches_the_rows(in_tmp):
+    assert main(["bench", "irregular", "--planners", "flyable", "--runs", "1",
+                 "--footprints", "true", "--no-figures", "--no-progress", "--out", "b"]) == 0
+    import csv
+
+    rows = list(csv.DictReader(open(in_tmp / "b" / "runs.csv")))
+    assert len(rows) == 1 and "--footprints true" in rows[0]["command"]

@@ -4,11 +4,13 @@ AI), with round trips that can fail."""
 from __future__ import annotations
 
 import json
+import math
 import socket
 import threading
 
 import numpy as np
 import pytest
+import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -16,8 +18,14 @@ from flypath.cli import main
 from flypath.errors import ScenarioError
 from flypath.export import LocalFrame, read_plan, read_wpl, upload_mission, waypoints
 from flypath.geometry import bezier
-from flypath.world import scenario_from_dict
-from flypath.world.importers import grid_rectangles, import_map
+from flypath.world import Circle, Polygon, Rect, load_scenario, scenario_from_dict
+from flypath.world.importers import (
+    DEFAULT_MARGIN_M,
+    GRID_MARGIN_CELLS,
+    grid_outlines,
+    grid_rectangles,
+    import_map,
+)
 
 ORIGIN = "47.3769,8.5417"
 FRAME = LocalFrame(47.3769, 8.5417)
@@ -147,29 +155,104 @@ def _square(cx, cy, half):
             [cx - half, cy + half], [cx - half, cy - half]]
 
 
+def _ll(ring):  # footprints drawn in metres, written in lon/lat
+    return FRAME.to_lonlat(np.array(ring, dtype=float)).tolist()
+
+
 def test_geojson_import_and_plan(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     lat0, lon0 = 47.3769, 8.5417
-
-    def ll(ring):  # footprints drawn in metres, written in lon/lat
-        return FRAME.to_lonlat(np.array(ring, dtype=float)).tolist()
-
-    b1 = [ll(_square(40, 40, 8))]
-    b2 = [[ll(_square(70, 20, 5))],
-          [ll([[60, 60], [80, 60], [80, 70], [70, 70], [70, 80], [60, 80], [60, 60]])]]
+    b1 = [_ll(_square(40, 40, 8))]
+    court = [_ll(_square(70, 20, 8)), _ll(_square(70, 20, 4))]  # a courtyard
+    ell = [_ll([[60, 60], [80, 60], [80, 70], [70, 70], [70, 80], [60, 80], [60, 60]])]
     doc = {"type": "FeatureCollection", "features": [
         {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": b1}},
-        {"type": "Feature", "geometry": {"type": "MultiPolygon", "coordinates": b2}},
+        {"type": "Feature", "geometry": {"type": "MultiPolygon", "coordinates": [court, ell]}},
         {"type": "Feature", "geometry": {"type": "Point", "coordinates": [lon0, lat0]}}]}
     (tmp_path / "b.geojson").write_text(json.dumps(doc))
     assert main(["import", "b.geojson", "--origin", ORIGIN, "--start", "5,5", "--goal",
                  "95,95", "--out", "s.json"]) == 0
     data = json.loads((tmp_path / "s.json").read_text())
     assert len(data["obstacles"]) == 3 and data["geo"]["origin"] == [lat0, lon0]
-    # the first footprint lands where it was drawn (lon/lat and back)
+    assert data["safety_margin"] == DEFAULT_MARGIN_M
+    # the first footprint lands where it was drawn (lon/lat and back), the others as they are
     pts = np.array(data["obstacles"][0]["points"])
     np.testing.assert_allclose(pts, np.array(_square(40, 40, 8))[:-1], atol=1e-3)
-    assert main(["plan", "s.json", "--no-plot"]) == 0
+    scene = load_scenario("s.json")
+    court_poly, ell_poly = scene.obstacles[1], scene.obstacles[2]
+    assert isinstance(court_poly, Polygon) and len(court_poly.holes) == 1
+    assert court_poly.area == pytest.approx(16 * 16 - 8 * 8, rel=1e-6)
+    assert isinstance(ell_poly, Polygon) and not ell_poly.convex
+    assert main(["plan", "s.json", "--no-plot", "--out", "r.json"]) == 0
+    route = json.loads((tmp_path / "r.json").read_text())
+    assert route["verification"]["min_clearance_m"] > DEFAULT_MARGIN_M
+    assert route["verification"]["safety_margin_m"] == DEFAULT_MARGIN_M
+
+
+def test_geojson_zones_boundary_simplify_and_repair(tmp_path, monkeypatch):
+    """Zones by property and from a second file, a keep-in boundary, outward simplification
+    (never smaller than the footprint) and a self-intersecting ring repaired."""
+    monkeypatch.chdir(tmp_path)
+    wiggly = [[30 + 10 * math.cos(a) + 0.2 * math.cos(7 * a), 50 + 10 * math.sin(a)]
+              for a in np.linspace(0, 2 * math.pi, 90)[:-1]]
+    bowtie = [[70, 20], [80, 30], [80, 20], [70, 30], [70, 20]]
+    doc = {"type": "FeatureCollection", "features": [
+        {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [_ll(wiggly)]}},
+        {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [_ll(bowtie)]}},
+        {"type": "Feature", "properties": {"flypath": "zone", "name": "school"},
+         "geometry": {"type": "Polygon", "coordinates": [_ll(_square(60, 70, 5))]}},
+        {"type": "Feature", "properties": {"flypath": "zone", "radius": 6},
+         "geometry": {"type": "Point", "coordinates": _ll([[20, 85]])[0]}},
+        {"type": "Feature", "properties": {"flypath": "boundary"},
+         "geometry": {"type": "Polygon", "coordinates": [
+             _ll([[0, 0], [100, 0], [100, 100], [50, 110], [0, 100], [0, 0]])]}}]}
+    zones = {"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {"name": "heliport"},
+         "geometry": {"type": "Polygon", "coordinates": [_ll(_square(85, 60, 4))]}}]}
+    (tmp_path / "b.geojson").write_text(json.dumps(doc))
+    (tmp_path / "z.geojson").write_text(json.dumps(zones))
+    assert main(["import", "b.geojson", "--origin", ORIGIN, "--start", "5,5", "--goal",
+                 "95,95", "--zones", "z.geojson", "--simplify", "0.5", "--safety-margin", "1",
+                 "--out", "s.json"]) == 0
+    scene = load_scenario("s.json")
+    assert scene.safety_margin == 1.0
+    assert [z.name for z in scene.zones] == ["school", "", "heliport"]
+    assert isinstance(scene.zones[1].shape, Circle) and scene.zones[1].shape.radius == 6
+    assert scene.boundary is not None and scene.boundary.area == pytest.approx(10500, rel=1e-6)
+    # simplified outwards: fewer vertices, never smaller than the footprint (1 mm rounding)
+    simple = scene.obstacles[0].geometry()
+    assert len(scene.obstacles[0].exterior) < 60
+    assert simple.buffer(1e-3).contains(shapely.Polygon(wiggly))
+    assert simple.hausdorff_distance(shapely.Polygon(wiggly)) < 0.75
+    # the bow-tie: its two triangles
+    assert sum(isinstance(o, Polygon) for o in scene.obstacles) == 3
+    assert "1 self-intersecting repaired" in json.loads((tmp_path / "s.json").read_text()
+                                                         )["description"]
+    assert main(["plan", "s.json", "--no-plot", "--out", "r.json"]) == 0
+    v = json.loads((tmp_path / "r.json").read_text())["verification"]
+    assert v["min_clearance_m"] > 1.0 and v["min_zone_clearance_m"] > 1.0
+
+
+def test_geojson_bad_zones_are_one_line_errors(tmp_path, capsys):
+    doc = {"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {"flypath": "zone"},
+         "geometry": {"type": "Point", "coordinates": _ll([[20, 20]])[0]}}]}
+    (tmp_path / "b.geojson").write_text(json.dumps(doc))
+    assert main(["import", str(tmp_path / "b.geojson"), "--origin", ORIGIN, "--start", "5,5",
+                 "--goal", "95,95", "--out", str(tmp_path / "s.json")]) == 2
+    assert "radius" in capsys.readouterr().err
+    doc["features"][0]["properties"] = {"flypath": "no-fly"}
+    (tmp_path / "b.geojson").write_text(json.dumps(doc))
+    assert main(["import", str(tmp_path / "b.geojson"), "--origin", ORIGIN, "--start", "5,5",
+                 "--goal", "95,95", "--out", str(tmp_path / "s.json")]) == 2
+    assert "flypath" in capsys.readouterr().err
+    covering = {"type": "Feature", "properties": {"flypath": "zone"},
+                "geometry": {"type": "Polygon", "coordinates": [_ll(_square(5, 5, 3))]}}
+    (tmp_path / "c.geojson").write_text(json.dumps(covering))
+    assert main(["import", str(tmp_path / "c.geojson"), "--origin", ORIGIN, "--start", "5,5",
+                 "--goal", "95,95", "--out", str(tmp_path / "s.json")]) == 2
+    err = capsys.readouterr().err
+    assert "start" in err and "zones[0]" in err and len(err.strip().splitlines()) == 1
 
 
 def test_geojson_bad_input(tmp_path):
@@ -207,13 +290,17 @@ def test_ros_map_import_and_plan(tmp_path, monkeypatch):
                  "s.json"]) == 0
     data = json.loads((tmp_path / "s.json").read_text())
     assert data["bounds"] == {"min": [-5.0, 2.0], "max": [25.0, 22.0]}
-    area = sum((o["max"][0] - o["min"][0]) * (o["max"][1] - o["min"][1])
-               for o in data["obstacles"])
-    assert area == pytest.approx(occ.sum() * 0.25)
-    # the cell at image row 5, column 10 (top-left of the first block) is occupied in metres
+    assert data["safety_margin"] == pytest.approx(GRID_MARGIN_CELLS * 0.5)
+    # one outline per connected block (the two touching blocks are one), no seams
     scene = scenario_from_dict(data)
+    assert len(scene.obstacles) == 2
+    assert sum(isinstance(o, Rect) for o in scene.obstacles) == 1  # a rectangle stays one
+    geoms = [shapely.box(*o.min, *o.max) if isinstance(o, Rect) else o.geometry()
+             for o in scene.obstacles]
+    assert sum(g.area for g in geoms) == pytest.approx(occ.sum() * 0.25)
+    # the cell at image row 5, column 10 (top-left of the first block) is occupied in metres
     x, y = -5 + 10.25 * 0.5, 2 + (40 - 5 - 0.5) * 0.5
-    assert any(o.min[0] <= x <= o.max[0] and o.min[1] <= y <= o.max[1] for o in scene.obstacles)
+    assert any(g.contains(shapely.Point(x, y)) for g in geoms)
     assert main(["plan", "s.json", "--no-plot"]) == 0
 
 
@@ -261,3 +348,51 @@ def test_grid_rectangles_cover_exactly(cells):
     for r0, c0, r1, c1 in grid_rectangles(occ):
         cover[r0 : r1 + 1, c0 : c1 + 1] += 1
     np.testing.assert_array_equal(cover, occ.astype(int))  # exact, no overlaps
+
+
+def _components(occ: np.ndarray) -> int:
+    """Connected blocks of True cells (4-neighbours), by flood fill."""
+    seen = np.zeros_like(occ)
+    count = 0
+    for start in zip(*np.nonzero(occ), strict=True):
+        if seen[start]:
+            continue
+        count += 1
+        stack = [start]
+        while stack:
+            r, c = stack.pop()
+            if not (0 <= r < occ.shape[0] and 0 <= c < occ.shape[1]) or seen[r, c] \
+                    or not occ[r, c]:
+                continue
+            seen[r, c] = True
+            stack += [(r + 1, c), (r - 1, c), (r, c + 1), (r, c - 1)]
+    return count
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.lists(st.booleans(), min_size=7, max_size=7), min_size=1, max_size=9))
+def test_grid_outlines_cover_the_cells_exactly(cells):
+    """Each cell centre is inside an outline exactly when the cell is occupied; the outlines'
+    area is the cells' area; blocks touching only at a corner may share an outline, blocks
+    apart never do; no outline has a collinear vertex."""
+    occ = np.array(cells, dtype=bool)
+    outlines = grid_outlines(occ, 2.0, (10.0, 20.0))
+    rows = occ.shape[0]
+    for r in range(rows):
+        for c in range(occ.shape[1]):
+            p = shapely.Point(10 + 2 * c + 1, 20 + 2 * (rows - 1 - r) + 1)
+            assert sum(g.contains(p) for g in outlines) == int(occ[r, c])
+    assert sum(g.area for g in outlines) == pytest.approx(4.0 * occ.sum())
+    assert len(outlines) <= _components(occ)
+    for g in outlines:
+        for ring in [g.exterior, *g.interiors]:
+            v = np.asarray(ring.coords)[:-1]
+            e0, e1 = v - np.roll(v, 1, axis=0), np.roll(v, -1, axis=0) - v
+            assert np.all(np.abs(e0[:, 0] * e1[:, 1] - e0[:, 1] * e1[:, 0]) > 0)
+
+
+def test_grid_outlines_keep_holes():
+    occ = np.ones((5, 5), dtype=bool)
+    occ[1:4, 1:4] = False
+    (g,) = grid_outlines(occ, 1.0, (0.0, 0.0))
+    assert len(g.interiors) == 1 and g.area == pytest.approx(16.0)

@@ -1,4 +1,6 @@
-"""Unit tests for :mod:`flypath.world.scenario` and :mod:`flypath.world.obstacles` (SPEC §1, §5)."""
+"""Unit tests for :mod:`flypath.world.scenario` and :mod:`flypath.world.obstacles`.
+
+The formats are in docs/formats.md."""
 
 from __future__ import annotations
 
@@ -16,9 +18,11 @@ import shapely
 
 import flypath
 import flypath.world
+from flypath.checking import clearance, points_in_obstacles
 from flypath.errors import ScenarioError
 from flypath.world import (
     Circle,
+    Polygon,
     Rect,
     Scenario,
     bounding_circle,
@@ -28,6 +32,7 @@ from flypath.world import (
     reduce_polygon,
     scenario_from_dict,
 )
+from flypath.world.obstacles import circle_rows, obstacle_boxes
 
 REFERENCE_SCENES = ("low", "medium", "high", "popup", "irregular")
 
@@ -99,8 +104,8 @@ def test_bundled_scene_loads(name: str) -> None:
     assert isinstance(s, Scenario)
     assert s.name == name
     assert len(s.obstacles) > 0
-    assert all(isinstance(o, Rect | Circle) for o in s.obstacles)
-    assert len(s.footprints) == len(s.obstacles)
+    assert all(isinstance(o, Rect | Circle) for o in s.obstacles)  # the paper's scenes
+    assert len(s.reduced_from) == len(s.obstacles)
     for p in (s.start, s.goal):
         assert all(s.lo[a] <= p[a] <= s.hi[a] for a in (0, 1))
 
@@ -161,8 +166,13 @@ def test_load_from_mapping(valid: dict[str, Any]) -> None:
     assert s.goal == (90.0, 90.0)
     assert s.obstacles[0] == Rect((20.0, 20.0), (30.0, 30.0))
     assert s.obstacles[1] == Circle((60.0, 60.0), 5.0)
-    assert s.footprints[:2] == (None, None)
-    assert s.footprints[2] == ((40.0, 10.0), (60.0, 10.0), (50.0, 25.0))
+    assert s.footprints == "true"  # polygons stay polygons
+    assert s.obstacles[2] == Polygon(((40.0, 10.0), (60.0, 10.0), (50.0, 25.0)))
+    assert s.reduced_from == (None, None, None)
+    paper = s.with_footprints("paper")
+    assert paper.reduced_from[:2] == (None, None)
+    assert paper.reduced_from[2] == s.obstacles[2]
+    assert isinstance(paper.obstacles[2], Rect | Circle)
 
 
 def test_optional_keys_accepted(valid: dict[str, Any]) -> None:
@@ -537,7 +547,9 @@ def test_start_or_goal_inside_obstacle_only_once_inflated(
 
 def test_start_outside_polygon_but_inside_its_reduction(valid: dict[str, Any]) -> None:
     # the reduction is conservative: a point just outside the triangle but inside the
-    # reduced shape is rejected
+    # reduced shape is rejected under the paper's footprints, accepted under the true ones
+    assert scenario_from_dict({**valid, "start": [41.0, 24.0]}).start == (41.0, 24.0)
+    valid["footprints"] = "paper"
     reduced = reduce_polygon(VALID["obstacles"][2]["points"])
     point = [41.0, 24.0]
     assert not shapely.Polygon(VALID["obstacles"][2]["points"]).covers(shapely.Point(point))
@@ -735,31 +747,31 @@ def test_irregular_scene_polygons_reduced_to_smaller_shape() -> None:
         pts = np.array(o["points"], dtype=float)
         _check_reduction(pts, s.obstacles[i])
         kinds.add(type(s.obstacles[i]))
-        assert s.footprints[i] == tuple(tuple(map(float, p)) for p in o["points"])
+        assert s.reduced_from[i] == Polygon.of(np.asarray(o["points"], dtype=float))
     # the scene exercises both outcomes
     assert kinds == {Rect, Circle}
     # non-polygon obstacles are kept as they are
     for i, o in enumerate(raw["obstacles"]):
         if o["type"] == "rect":
             assert s.obstacles[i] == Rect(tuple(map(float, o["min"])), tuple(map(float, o["max"])))
-            assert s.footprints[i] is None
+            assert s.reduced_from[i] is None
         elif o["type"] == "circle":
             assert s.obstacles[i] == Circle(tuple(map(float, o["center"])), float(o["radius"]))
-            assert s.footprints[i] is None
+            assert s.reduced_from[i] is None
 
 
 def test_reduced_shape_contains_polygon() -> None:
     s = bundled_scenario("irregular")
-    for obs, fp in zip(s.obstacles, s.footprints, strict=True):
+    for obs, fp in zip(s.obstacles, s.reduced_from, strict=True):
         if fp is None:
             continue
-        poly = shapely.Polygon(fp)
+        poly = fp.geometry()
         if isinstance(obs, Rect):
             shape = shapely.box(*obs.min, *obs.max)
             assert shape.covers(poly)
         else:
             # convex: containing the vertices means containing the polygon
-            assert _contains_vertices(obs, np.array(fp))
+            assert _contains_vertices(obs, np.array(fp.exterior))
 
 
 def test_thin_long_polygon_becomes_rect() -> None:
@@ -821,50 +833,37 @@ def _margin_scene(margin: float) -> Scenario:
     return scenario_from_dict(d)
 
 
-def test_world_inflates_by_scenario_margin() -> None:
+def test_world_holds_true_obstacles_and_the_margin() -> None:
+    """The world keeps the true shapes and applies the margin as their exact offset: a point
+    off a rectangle's corner diagonally collides within the margin (rounded corner), not
+    beyond it as a grown box would say."""
     m = 1.5
     s = _margin_scene(m)
     assert s.safety_margin == m
     w = s.world()
     np.testing.assert_array_equal(w.lo, [0.0, 0.0])
     np.testing.assert_array_equal(w.hi, [100.0, 100.0])
-    assert len(w.obstacles) == len(s.obstacles)
-    for raw, inflated in zip(s.obstacles, w.obstacles, strict=True):
-        assert type(raw) is type(inflated)
-        if isinstance(raw, Rect):
-            assert inflated.min == pytest.approx((raw.min[0] - m, raw.min[1] - m))
-            assert inflated.max == pytest.approx((raw.max[0] + m, raw.max[1] + m))
-        else:
-            assert inflated.center == raw.center
-            assert inflated.radius == pytest.approx(raw.radius + m)
-    # the flat arrays agree
-    rects = [o for o in s.obstacles if isinstance(o, Rect)]
-    circles = [o for o in s.obstacles if isinstance(o, Circle)]
-    np.testing.assert_allclose(w.rect_min, np.array([r.min for r in rects]) - m)
-    np.testing.assert_allclose(w.rect_max, np.array([r.max for r in rects]) + m)
-    np.testing.assert_allclose(w.circle_center, np.array([c.center for c in circles]))
-    np.testing.assert_allclose(w.circle_radius, np.array([c.radius for c in circles]) + m)
-    # scenario obstacles are stored un-inflated
+    assert w.obstacles == s.obstacles and w.margin == m
+    boxes = obstacle_boxes(w)
+    np.testing.assert_allclose(boxes[0], [20 - m, 20 - m, 30 + m, 30 + m])
+    np.testing.assert_allclose(circle_rows(w)[:, 2], (np.array([5.0]) + m) ** 2)
+    diag = np.array([30.0, 30.0]) + (m / math.sqrt(2)) * np.array([[0.999, 0.999],
+                                                                     [1.001, 1.001]])
+    np.testing.assert_array_equal(points_in_obstacles(w, diag), [True, False])
+    np.testing.assert_allclose(clearance(w, diag), [0.999 * m, 1.001 * m], rtol=1e-12)
+    # scenario obstacles are the true ones
     assert s.obstacles == scenario_from_dict(VALID).obstacles
 
 
 def test_world_margin_override() -> None:
     s = _margin_scene(1.5)
     w0 = s.world(safety_margin=0.0)
-    assert w0.obstacles == s.obstacles
+    assert w0.obstacles == s.obstacles and w0.margin == 0.0
     w3 = s.world(safety_margin=3.0)
-    # the triangle reduces to its bounding rect [40, 10]-[60, 25] (area 300 < pi 10.83^2)
-    assert s.obstacles[2] == Rect((40.0, 10.0), (60.0, 25.0))
-    np.testing.assert_allclose(w3.circle_radius, [8.0])
-    np.testing.assert_allclose(w3.rect_min, [[17.0, 17.0], [37.0, 7.0]])
-    np.testing.assert_allclose(w3.rect_max, [[33.0, 33.0], [63.0, 28.0]])
-    # without a margin in the scenario, world() is uninflated and override still applies
+    assert w3.margin == 3.0 and w3.obstacles == s.obstacles
+    assert w3.inflated(0.5).margin == 3.5 and w3.with_margin(1.0).margin == 1.0
     plain = scenario_from_dict(VALID)
-    assert plain.safety_margin == 0.0
-    assert plain.world().obstacles == plain.obstacles
-    np.testing.assert_allclose(
-        plain.world(safety_margin=2.0).rect_max, [[32.0, 32.0], [62.0, 27.0]]
-    )
+    assert plain.safety_margin == 0.0 and plain.world().margin == 0.0
 
 
 def test_world_arrays_read_only() -> None:
@@ -896,6 +895,8 @@ def test_rect_and_circle_inflated() -> None:
 def _assert_same_scenario(a: Scenario, b: Scenario) -> None:
     assert a.obstacles == b.obstacles
     assert a.footprints == b.footprints
+    assert a.reduced_from == b.reduced_from
+    assert a.zones == b.zones and a.boundary == b.boundary
     assert a.start == b.start
     assert a.goal == b.goal
     assert (a.lo, a.hi) == (b.lo, b.hi)
@@ -949,3 +950,89 @@ def test_to_dict_is_valid_spec_json() -> None:
     assert d["units"] == "m"
     assert d["bounds"] == {"min": [0.0, 0.0], "max": [100.0, 100.0]}
     json.dumps(d, allow_nan=False)
+
+
+# =========================================================================== true footprints, zones
+
+
+def test_polygons_with_holes_load_as_they_are(valid: dict[str, Any]) -> None:
+    valid["obstacles"].append({"type": "polygon",
+                               "points": [[60, 20], [80, 20], [80, 40], [60, 40]],
+                               "holes": [[[65, 25], [75, 25], [75, 35], [65, 35]]]})
+    s = scenario_from_dict(valid)
+    court = s.obstacles[3]
+    assert isinstance(court, Polygon) and len(court.holes) == 1
+    assert court.area == pytest.approx(400 - 100)
+    assert s.to_dict()["obstacles"][3]["holes"]  # written back with its courtyard
+    assert scenario_from_dict(s.to_dict()).obstacles == s.obstacles
+    paper = scenario_from_dict({**valid, "footprints": "paper"})
+    assert paper.obstacles[3] == Rect((60.0, 20.0), (80.0, 40.0))  # the courtyard closed
+
+
+def test_zones_and_boundary(valid: dict[str, Any]) -> None:
+    valid["zones"] = [{"type": "polygon", "points": [[70, 70], [85, 70], [85, 85]],
+                       "name": "school"},
+                      {"type": "circle", "center": [20, 70], "radius": 8},
+                      {"type": "rect", "min": [40, 40], "max": [45, 45]}]
+    valid["boundary"] = {"points": [[0, 0], [100, 0], [100, 100], [50, 95], [0, 100]]}
+    s = scenario_from_dict(valid)
+    assert [z.name for z in s.zones] == ["school", "", ""]
+    assert isinstance(s.zones[2].shape, Polygon)  # a no-fly rectangle is a polygon
+    w = s.world(1.0)
+    assert w.kinds.count("zone") == 3 and w.kinds.count("outside") >= 1
+    assert w.margin == 1.0
+    back = scenario_from_dict(s.to_dict())
+    assert back.zones == s.zones and back.boundary == s.boundary
+
+
+@pytest.mark.parametrize("zone, field, reason", [
+    ({"type": "polygon", "points": [[0, 0], [10, 10], [10, 0], [0, 10]]}, "zones[0].points",
+     "invalid polygon"),
+    ({"type": "polygon", "points": [[0, 0], [10, 10], [0, 0], [10, 10]]}, "zones[0].points",
+     "3 distinct"),
+    ({"type": "polygon", "points": [[0, 0], [5, 5], [10, 10]]}, "zones[0].points", "area"),
+    ({"type": "polygon", "points": [[5, 5], [15, 5], [15, 15], [5, 15]]}, "start", "zones[0]"),
+    ({"type": "circle", "center": [90, 90], "radius": 3}, "goal", "zones[0]"),
+    ({"type": "circle", "center": [50, 50], "radius": 0}, "zones[0].radius", "> 0"),
+])
+def test_bad_zones_are_named(valid: dict[str, Any], zone: dict[str, Any], field: str,
+                             reason: str) -> None:
+    valid["zones"] = [zone]
+    err = _raises(valid)
+    assert err.field == field and reason in str(err), str(err)
+
+
+def test_bad_boundary_and_footprints_are_named(valid: dict[str, Any]) -> None:
+    bad = copy.deepcopy(valid)
+    bad["boundary"] = {"points": [[0, 0], [120, 0], [100, 100]]}
+    assert "inside the bounds" in str(_raises(bad))
+    bad["boundary"] = {"points": [[20, 0], [100, 0], [100, 100], [20, 100]]}
+    err = _raises(bad)
+    assert err.field == "start" and "outside the boundary" in str(err)
+    bad = copy.deepcopy(valid)
+    bad["footprints"] = "boxes"
+    assert _raises(bad).field == "footprints"
+
+
+def test_start_within_the_margin_of_a_polygon_is_named(valid: dict[str, Any]) -> None:
+    """The margin is the exact offset: a start 1.9 m off a corner diagonally is inside the
+    offset by 2 m of a box but outside the rounded one."""
+    valid["obstacles"] = [{"type": "polygon", "points": [[12, 12], [20, 12], [20, 20],
+                                                         [12, 20]]}]
+    valid["safety_margin"] = 2.0
+    valid["start"] = [12 - 1.9 / math.sqrt(2) * 1.06, 12 - 1.9 / math.sqrt(2) * 1.06]
+    assert scenario_from_dict(valid).start  # 2.01 m from the corner: outside
+    valid["start"] = [10.5, 13.0]
+    err = _raises(valid)
+    assert err.field == "start" and "obstacles[0]" in str(err) and "2.0 m" in str(err)
+
+
+def test_cli_bad_zone_exits_2_with_one_line(tmp_path: Path, capsys: Any) -> None:
+    from flypath.cli import main
+
+    data = copy.deepcopy(VALID)
+    data["zones"] = [{"type": "polygon", "points": [[0, 0], [10, 10], [10, 0], [0, 10]]}]
+    (tmp_path / "z.json").write_text(json.dumps(data))
+    assert main(["plan", str(tmp_path / "z.json"), "--no-plot"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "zones[0]" in err

@@ -44,6 +44,7 @@ from flypath.benchmark.sweep import (
     sweep_tasks,
 )
 from flypath.errors import OptionError
+from flypath.world.scenario import FOOTPRINTS
 
 __all__ = ["BenchResult", "bench", "sweep", "resolve_planners", "SWEEP_DEFAULT_PLANNERS",
            "machine_line"]
@@ -83,10 +84,12 @@ def machine_line() -> str:
             f"{sys.version.split()[0]}")
 
 
-def _refs(scenarios: Sequence[str | Any]) -> list[ScenarioRef]:
+def _refs(scenarios: Sequence[str | Any], footprints: str | None = None) -> list[ScenarioRef]:
     if not scenarios:
         raise OptionError("scenario", scenarios, "give at least one scenario")
-    refs = [s if isinstance(s, ScenarioRef) else scenario_ref(s) for s in scenarios]
+    if footprints is not None and footprints not in FOOTPRINTS:
+        raise OptionError("footprints", footprints, f"must be one of {', '.join(FOOTPRINTS)}")
+    refs = [s if isinstance(s, ScenarioRef) else scenario_ref(s, footprints) for s in scenarios]
     names = [r.name for r in refs]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
@@ -149,11 +152,14 @@ def bench(
     progress: bool = False,
     figures: bool = True,
     command: str | None = None,
+    footprints: str | None = None,
 ) -> BenchResult:
     """Run every planner on every scenario ``runs`` times and write ``runs.csv``,
-    ``summary.md`` and the figures (:mod:`flypath.benchmark.figures`) into ``out``."""
+    ``summary.md`` and the figures (:mod:`flypath.benchmark.figures`) into ``out``.
+    ``footprints`` (``true``/``paper``): how polygon footprints are taken (default: as each
+    scenario says; the bundled paper scenes say ``paper``)."""
     specs = resolve_planners(planners)
-    refs = _refs(scenarios)
+    refs = _refs(scenarios, footprints)
     tasks = make_tasks(specs, refs, runs=runs, seed=seed, max_iter=max_iter,
                        kappa_max=kappa_max)
     outdir = Path(out)

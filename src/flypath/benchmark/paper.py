@@ -3,7 +3,7 @@ medium-density map (100 x 100 m, start (10, 10), goal (90, 90)), Python 3.10 on 
 i7-14650HX. Values are mean ± std as printed; SR and CR in %.
 
 The rows map to our planners by spec; ``bezier-rrt:continuity=c2`` (the paper's C2 joints, with
-the corrected ``Q2`` formula, SPEC §2) is its "Our Algorithm".
+the corrected ``Q2`` formula) is its "Our Algorithm".
 """
 
 from __future__ import annotations

@@ -78,29 +78,36 @@ log = logging.getLogger(__name__)
 @dataclass(frozen=True)
 class ScenarioRef:
     """How a worker gets the scenario: a bundled scene's ``name``, or the scenario's ``data``
-    (SPEC §5 JSON) so that workers on other machines need no file. ``source`` is what the user
+    (scenario file JSON) so that workers on other machines need no file. ``source`` is what the user
     gave (name or path), for the reproduction command."""
 
     name: str
     source: str
     data: Mapping[str, Any] | None = None
+    footprints: str | None = None
+    """``true`` or ``paper``: the footprints the run takes, where the user chose them (else the
+    scenario's own)."""
 
     def load(self) -> Scenario:
         if self.data is None:
-            return bundled_scenario(self.name)
-        return scenario_from_dict(dict(self.data), source=self.source)
+            scenario = bundled_scenario(self.name)
+        else:
+            scenario = scenario_from_dict(dict(self.data), source=self.source)
+        return scenario if self.footprints is None else scenario.with_footprints(self.footprints)
 
 
-def scenario_ref(source: str | Scenario) -> ScenarioRef:
-    """A :class:`ScenarioRef` for a bundled name, a file path or a :class:`Scenario`."""
+def scenario_ref(source: str | Scenario, footprints: str | None = None) -> ScenarioRef:
+    """A :class:`ScenarioRef` for a bundled name, a file path or a :class:`Scenario`, with
+    polygon footprints taken as ``footprints`` (``true``/``paper``; default: the scenario's)."""
     if isinstance(source, Scenario):
         if source.source == f"bundled:{source.name}":
-            return ScenarioRef(source.name, source.name)
-        return ScenarioRef(source.name, source.source or source.name, source.to_dict())
+            return ScenarioRef(source.name, source.name, footprints=footprints)
+        return ScenarioRef(source.name, source.source or source.name, source.to_dict(),
+                           footprints)
     scenario = load_scenario(source)
     if scenario.source == f"bundled:{scenario.name}" and str(source) in bundled_scenario_names():
-        return ScenarioRef(scenario.name, str(source))
-    return ScenarioRef(scenario.name, str(source), scenario.to_dict())
+        return ScenarioRef(scenario.name, str(source), footprints=footprints)
+    return ScenarioRef(scenario.name, str(source), scenario.to_dict(), footprints)
 
 
 @dataclass(frozen=True)
@@ -254,7 +261,8 @@ def _lower_bound(problem: Problem) -> float:
     key = id(problem)
     if key not in _BOUNDS:
         w = problem.world
-        _BOUNDS[key] = lower_bound(w.obstacles, problem.start, problem.goal, w.lo, w.hi)[0]
+        _BOUNDS[key] = lower_bound(w.obstacles, problem.start, problem.goal, w.lo, w.hi,
+                                    margin=w.margin)[0]
     return _BOUNDS[key]
 
 
@@ -344,6 +352,8 @@ def reproduce_command(task: RunTask) -> str:
     spec = parse_spec(task.planner)
     scene = task.scenario.source
     parts = ["flypath", "plan", _quote(scene), "--planner", spec.name]
+    if task.scenario.footprints is not None:
+        parts += ["--footprints", task.scenario.footprints]
     for key, value in spec.options.items():
         if key in OPTION_FLAGS:
             parts += [flag(key), _quote(format_value(value))]

@@ -7,7 +7,15 @@ import shlex
 import sys
 from typing import Any
 
-from flypath.cli.common import EXIT_BAD_INPUT, EXIT_NO_PATH, EXIT_OK, finite, positive_int, seed
+from flypath.cli.common import (
+    EXIT_BAD_INPUT,
+    EXIT_NO_PATH,
+    EXIT_OK,
+    add_footprints,
+    finite,
+    positive_int,
+    seed,
+)
 
 
 def add_parser(sub: Any) -> None:
@@ -36,6 +44,7 @@ def add_parser(sub: Any) -> None:
                    help="iteration budget per run (default 5000)")
     b.add_argument("--kappa-max", type=finite("kappa-max", 0.0), default=None,
                    help="curvature limit 1/m (default: each scenario's, else 0.5)")
+    add_footprints(b)
     b.add_argument("--sweep", default=None, metavar="KEY=V1,V2,...",
                    help="sweep a planner option (samples, step, ...) or kappa_max")
     b.add_argument("--check-segments", type=positive_int, default=2000,
@@ -66,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
                               check_segments=args.check_segments, **common)
     else:
         res = benchmark.bench(args.scenarios, args.planners or "all", kappa_max=args.kappa_max,
-                              **common)
+                              footprints=args.footprints, **common)
     where = args.scheduler or f"{args.jobs} process{'es' if args.jobs > 1 else ''}"
     print(f"bench: {len(res.records)} runs in {res.wall_s:.1f} s ({where})")
     if args.sweep is None:

@@ -7,10 +7,12 @@ import argparse
 import math
 from typing import Any, NoReturn
 
+from flypath.checking import Verification
 from flypath.errors import OptionError
 from flypath.planners import DEFAULT_MAX_ITER, PLANNERS
 from flypath.planners.options import OPTION_FLAGS, flag, parse_options
 from flypath.world import DEFAULT_SCENARIO, Scenario, bundled_scenario, load_scenario
+from flypath.world.scenario import FOOTPRINTS
 
 __all__ = [
     "EXIT_OK", "EXIT_NO_PATH", "EXIT_BAD_INPUT", "DEFAULT_SEED", "Parser", "finite",
@@ -91,13 +93,25 @@ def json_default(value: Any) -> Any:
 
 
 def add_scene(p: argparse.ArgumentParser, default: str | None = None) -> None:
+    """The scenario argument and ``--footprints``."""
     p.add_argument("scenario", nargs="?", default=default,
                    help="scenario JSON file, or the name of a bundled scene "
                         f"(default: {default or DEFAULT_SCENARIO})")
+    add_footprints(p)
 
 
-def load_scene(name: str | None) -> Scenario:
-    return bundled_scenario(DEFAULT_SCENARIO) if name is None else load_scenario(name)
+def add_footprints(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--footprints", choices=FOOTPRINTS, default=None,
+                   help="polygon footprints as they are ('true'), or each reduced to its "
+                        "bounding rectangle or enclosing circle as the paper does ('paper'); "
+                        "default: as the scenario says (true unless it says paper)")
+
+
+def load_scene(name: str | None, footprints: str | None = None) -> Scenario:
+    """The scenario (bundled name or file; default :data:`DEFAULT_SCENARIO`), with its
+    footprints taken as ``footprints`` where given."""
+    scenario = bundled_scenario(DEFAULT_SCENARIO) if name is None else load_scenario(name)
+    return scenario if footprints is None else scenario.with_footprints(footprints)
 
 
 def add_planner(p: argparse.ArgumentParser, default: str | None, *, flags: bool = False) -> None:
@@ -135,7 +149,8 @@ def add_problem(p: argparse.ArgumentParser, *, headings: bool = True) -> None:
     p.add_argument("--kappa-max", type=finite("kappa-max", 0.0), default=None,
                    help="curvature limit 1/m (default: the scenario's, else 0.5)")
     p.add_argument("--safety-margin", type=finite("safety-margin", 0.0, strict=False),
-                   default=None, help="inflate obstacles by this (m; default: the scenario's)")
+                   default=None, help="clearance to keep from every obstacle, zone and the "
+                                      "boundary (m; default: the scenario's)")
     if headings:
         p.add_argument("--start-heading", type=finite("start-heading"), default=None,
                        help="heading at the start (rad from +x; default: the scenario's)")
@@ -167,3 +182,13 @@ def add_speed_limits(p: argparse.ArgumentParser, v_max: float) -> None:
                    help="lateral acceleration limit (m/s^2, default 5)")
     p.add_argument("--a-long-max", type=finite("a-long-max", 0.0), default=2.0,
                    help="longitudinal acceleration limit (m/s^2, default 2)")
+
+
+def clearance_text(v: Verification) -> str:
+    """The route's clearances as printed: to the true obstacles, the margin beside it, and to
+    the no-fly zones and boundary where the world has them."""
+    text = (f"min clearance {v.min_clearance_m:.2f} m to the obstacles (margin "
+            f"{v.margin_m:g} m)" if math.isfinite(v.min_clearance_m) else "no obstacles")
+    if math.isfinite(v.min_zone_clearance_m):
+        text += f", {v.min_zone_clearance_m:.2f} m to no-fly zones and boundary"
+    return text

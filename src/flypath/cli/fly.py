@@ -13,13 +13,14 @@ from flypath.cli.common import (
     add_planner,
     add_problem,
     add_scene,
+    clearance_text,
     finite,
     json_default,
+    load_scene,
     planner_options,
 )
 from flypath.planners import DEFAULT_PLANNER
 from flypath.replanning import flight_record, simulate_flight
-from flypath.world import load_scenario
 
 
 def add_parser(sub: Any) -> None:
@@ -44,7 +45,7 @@ def add_parser(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = load_scenario(args.scenario)
+    scenario = load_scene(args.scenario, args.footprints)
     options = planner_options(args, args.planner)
     res = simulate_flight(scenario, args.planner, seed=args.seed, speed=args.speed,
                           sensor_range=args.sensor_range, replan_budget_s=args.replan_budget,
@@ -72,7 +73,8 @@ def run(args: argparse.Namespace) -> int:
     worst = max((max(j["position"], j["heading"], j["curvature"]) for j in res.joins),
                 default=0.0)
     checked = "no route" if check is None else (
-        "collision-free (pop-ups included)" if not check.collides else "COLLIDES")
+        ("collision-free (pop-ups included)" if not check.collides else "COLLIDES")
+        + f", {clearance_text(check)}")
     print(f"flight {res.status.value}: {scenario.name}, {args.planner} (seed {args.seed}): "
           f"{len(res.events)} detections, {len(res.joins)} re-plans"
           + (f" (latency max {max(lat):.1f} ms)" if lat else "")

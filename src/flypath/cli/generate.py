@@ -8,6 +8,7 @@ from typing import Any
 
 from flypath.cli.common import DEFAULT_SEED, EXIT_OK, finite
 from flypath.world.generate import generate_city, generate_scene
+from flypath.world.importers import DEFAULT_MARGIN_M
 
 
 def add_parser(sub: Any) -> None:
@@ -27,6 +28,12 @@ def add_parser(sub: Any) -> None:
                     help="city: block side between streets (m, default 60)")
     ge.add_argument("--street", type=finite("street", 0.0), default=12.0,
                     help="city: street width (m, default 12)")
+    ge.add_argument("--angle", type=finite("angle"), default=0.0,
+                    metavar="DEG", help="city: turn the street grid by DEG degrees (default 0)")
+    ge.add_argument("--safety-margin", type=finite("safety-margin", 0.0, strict=False),
+                    default=DEFAULT_MARGIN_M, metavar="M",
+                    help=f"city: clearance every route keeps from the buildings (m, default "
+                         f"{DEFAULT_MARGIN_M:g})")
     ge.add_argument("--density", choices=("low", "medium", "high"), default=None,
                     help="scene: obstacle density")
     ge.add_argument("--seed", type=int, default=DEFAULT_SEED, help="random seed (default 0)")
@@ -43,7 +50,8 @@ def run(args: argparse.Namespace) -> int:
         if args.density:
             parser.error("generate city: --density is for 'scene' (the city's density comes "
                          "from --block and --street)")
-        scene = generate_city(args.size, args.block, args.street, seed=args.seed)
+        scene = generate_city(args.size, args.block, args.street, seed=args.seed,
+                              angle=args.angle, safety_margin=args.safety_margin)
     else:
         scene = generate_scene(args.density or "medium", seed=args.seed)
     out = args.out or f"{kind}.json"

@@ -14,6 +14,7 @@ from flypath.cli.common import (
     add_problem,
     add_scene,
     add_speed_limits,
+    clearance_text,
     finite,
     load_scene,
     planner_options,
@@ -42,7 +43,7 @@ def add_parser(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = load_scene(args.scenario)
+    scenario = load_scene(args.scenario, args.footprints)
     name = args.planner or DEFAULT_PLANNER
     planner = make_planner(name, **planner_options(args, name))
     problem = Problem.from_scenario(
@@ -87,5 +88,5 @@ def _line(report: PlanReport, scene: str, name: str, seed: int, wrote: list[str]
     return (f"route found: {head}: {result.segments.shape[0]} segments, {m.length_m:.1f} m, "
             f"kappa_max {m.kappa_max:.3f} 1/m, {t.total_ms:.1f} ms (tree {t.tree_ms:.1f}, "
             f"bezier {t.bezier_ms:.1f}), {result.iterations} iterations; exact check: {check}, "
-            f"min clearance {v.min_clearance_m:.2f} m; {lat}, flight time "
+            f"{clearance_text(v)}; {lat}, flight time "
             f"{report.trajectory.duration_s:.1f} s; wrote {', '.join(wrote)}")

@@ -6,7 +6,14 @@ import argparse
 import math
 from typing import Any
 
-from flypath.cli.common import EXIT_NO_PATH, EXIT_OK, finite, load_scene, positive_int
+from flypath.cli.common import (
+    EXIT_NO_PATH,
+    EXIT_OK,
+    add_scene,
+    finite,
+    load_scene,
+    positive_int,
+)
 from flypath.errors import OptionError
 from flypath.world.shortest import lower_bound
 
@@ -15,29 +22,32 @@ def add_parser(sub: Any) -> None:
     sh = sub.add_parser(
         "shortest",
         help="length of the shortest collision-free route ignoring curvature (a lower bound)",
-        description="Visibility graph over the obstacles (with the safety margin), circles "
-                    "replaced by inscribed polygons, so the length is a true lower bound for "
-                    "every route.",
+        description="Visibility graph over the true obstacles, no-fly zones and keep-in "
+                    "boundary, each offset by the safety margin (rounded corners and circles "
+                    "replaced by inscribed polygons, touching obstacles merged), so the length "
+                    "is a true lower bound for every route.",
     )
-    sh.add_argument("scenario", nargs="?", default=None,
-                    help="scenario JSON file or bundled scene name (default: medium)")
+    add_scene(sh)
     sh.add_argument("--safety-margin", type=finite("safety-margin", 0.0, strict=False),
-                    default=None, help="inflate obstacles by this (m; default: the scenario's)")
+                    default=None,
+                    help="keep this far from every obstacle (m; default: the scenario's)")
     sh.add_argument("--sides", type=positive_int, default=64,
-                    help="sides of the polygons inscribed in circles (default 64)")
+                    help="sides per full turn of the polygons inscribed in circles and rounded "
+                         "corners (default 64)")
     sh.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = load_scene(args.scenario)
+    scenario = load_scene(args.scenario, args.footprints)
     if args.sides < 3:
         raise OptionError("sides", args.sides, "must be >= 3")
     world = scenario.world(args.safety_margin)
     length, pts = lower_bound(world.obstacles, scenario.start, scenario.goal, world.lo,
-                              world.hi, sides=args.sides)
+                              world.hi, margin=world.margin, sides=args.sides)
     if not math.isfinite(length):
         print(f"no route: {scenario.name}: start and goal are not connected")
         return EXIT_NO_PATH
     print(f"shortest route (lower bound): {scenario.name}: {length:.3f} m through "
-          f"{len(pts) - 2} obstacle vertices (circles as inscribed {args.sides}-gons)")
+          f"{len(pts) - 2} obstacle vertices, {world.margin:g} m from every obstacle "
+          f"(arcs as inscribed {args.sides}-gons)")
     return EXIT_OK

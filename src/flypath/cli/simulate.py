@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
         raise OptionError("scenario", name, "the route's scenario is neither a bundled scene "
                           "nor a file: pass --scenario FILE") from None
     limits = SpeedLimits(v_max=args.v_max, a_lat_max=args.a_lat_max, a_long_max=args.a_long_max)
-    world = scenario.world(0.0)  # clearance to the real obstacles, not the inflated ones
+    world = scenario.world(0.0)  # the flown track against the true obstacles, no margin
     res = simulate_route(pf.segments, world, limits=limits, altitude=args.altitude,
                          profile=args.profile, vehicle=args.vehicle, rate_hz=args.rate,
                          tilt_max_deg=args.tilt_max)
@@ -79,7 +79,10 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_plot and args.plot:
         sim_figure(scenario, pf.segments, res).savefig(args.plot, dpi=110)
         wrote.append(args.plot)
-    clr = (f"min clearance {res.min_clearance_m:.2f} m (route {res.route_clearance_m:.2f} m)"
+    margin = (pf.record.get("params") or {}).get("safety_margin")
+    margin = scenario.safety_margin if margin is None else margin
+    clr = (f"min clearance {res.min_clearance_m:.2f} m to the obstacles (route "
+           f"{res.route_clearance_m:.2f} m; margin {margin:g} m)"
            if math.isfinite(res.min_clearance_m) else "no obstacles")
     outcome = "flight completed" if res.completed else \
         f"LOST CONTROL ({res.status} at {res.time[-1]:.1f} s)"

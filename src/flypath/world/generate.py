@@ -1,8 +1,8 @@
 """Scenario generators: city districts at scale, and random scenes like the paper's 100 m maps.
 
 Both return a validated :class:`~flypath.world.Scenario` (built through
-:func:`~flypath.world.scenario_from_dict`, so polygons are reduced as SPEC §1 says) and are
-reproducible: the same arguments and seed give the same scene. They are registered by name in
+:func:`~flypath.world.scenario_from_dict`, footprints kept as they are) and are reproducible:
+the same arguments and seed give the same scene. They are registered by name in
 :data:`GENERATORS` (``flypath generate KIND``).
 
 ``city``
@@ -10,10 +10,13 @@ reproducible: the same arguments and seed give the same scene. They are register
     first one along the map's west and south edges. Each ``block`` x ``block`` m block is cut
     into 1-3 x 1-3 lots; a lot holds a building set back 1-4 m from the lot's edges (so lots in
     a block are separated by 2-8 m passages), or nothing (a yard, 8 % of lots). Buildings are
-    rectangles (80 %), round towers (circles, 10 %) or irregular convex footprints (polygons,
-    10 %: a rotated rectangle or a pentagon, written as polygons and reduced on load). Start and
-    goal are street crossings near opposite corners (which pair of corners is drawn at
-    random), so the route crosses the whole district.
+    rectangles (80 %), round towers (circles, 10 %) or irregular footprints (polygons, 10 %: a
+    turned rectangle, a pentagon, an L or a block around a courtyard). With ``angle`` the whole
+    grid is turned about the map's centre (every building a polygon then; those that do not
+    fit in the map are left out). Start and goal are street crossings near opposite corners
+    (which pair of corners is drawn at random), so the route crosses the whole district. The
+    scene carries a safety margin (default 2 m,
+    :data:`~flypath.world.importers.DEFAULT_MARGIN_M`).
 
 ``scene``
     The paper's setting: a 100 m x 100 m map, start (10, 10), goal (90, 90), with as many
@@ -32,11 +35,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from flypath.errors import OptionError
+from flypath.world.importers import DEFAULT_MARGIN_M
 from flypath.world.scenario import Scenario, scenario_from_dict
 from flypath.world.shortest import lower_bound
 
@@ -69,6 +75,52 @@ def _cuts(gen: np.random.Generator, lo: float, hi: float) -> list[float]:
     return [float(e) for e in edges]
 
 
+def _footprint(gen: np.random.Generator, bx0: float, by0: float, bx1: float, by1: float
+               ) -> dict[str, Any]:
+    """An irregular footprint inside the building box: a rectangle turned by up to 30 degrees,
+    a pentagon, an L (a corner cut away) or a block around a courtyard, a quarter each."""
+    cx, cy = 0.5 * (bx0 + bx1), 0.5 * (by0 + by1)
+    hw, hh = 0.5 * (bx1 - bx0), 0.5 * (by1 - by0)
+    holes: list[list[tuple[float, float]]] = []
+    shape = gen.uniform()
+    if shape < 0.25:  # a rectangle turned by up to 30 degrees, inside the lot
+        a = gen.uniform(-math.pi / 6, math.pi / 6)
+        c, s = abs(math.cos(a)), abs(math.sin(a))
+        # the largest w x h rectangle of this aspect whose turned box fits hw x hh
+        scale = min(hw / (c * hw + s * hh), hh / (s * hw + c * hh))
+        w, h = hw * scale, hh * scale
+        ca, sa = math.cos(a), math.sin(a)
+        pts = [(cx + ca * u - sa * v, cy + sa * u + ca * v)
+               for u, v in ((-w, -h), (w, -h), (w, h), (-w, h))]
+    elif shape < 0.5:  # a pentagon with jittered radii, inside the ellipse of the lot
+        ang = np.sort(gen.uniform(0, 2 * math.pi, 5) * 0.15 + np.arange(5) * 2 * math.pi / 5)
+        rad = gen.uniform(0.75, 1.0, 5)
+        pts = [(cx + hw * r * math.cos(t), cy + hh * r * math.sin(t))
+               for r, t in zip(rad, ang, strict=True)]
+    elif shape < 0.75:  # an L: the box with one corner cut away
+        fx, fy = gen.uniform(0.35, 0.65, 2)
+        corner = int(gen.integers(4))
+        sx, sy = (1 if corner & 1 else -1), (1 if corner & 2 else -1)
+        # in the box's frame, mirrored so the cut corner is at (+1, +1)
+        unit = [(-1, -1), (1, -1), (1, 1 - 2 * fy), (1 - 2 * fx, 1 - 2 * fy), (1 - 2 * fx, 1),
+                (-1, 1)]
+        pts = [(cx + sx * u * hw, cy + sy * v * hh) for u, v in unit]
+    else:  # a block around a courtyard (a plain block when too small for one)
+        pts = [(bx0, by0), (bx1, by0), (bx1, by1), (bx0, by1)]
+        f = gen.uniform(0.3, 0.45)
+        if min(hw, hh) >= 6.0:
+            holes = [[(cx - f * hw, cy - f * hh), (cx - f * hw, cy + f * hh),
+                      (cx + f * hw, cy + f * hh), (cx + f * hw, cy - f * hh)]]
+    out: dict[str, Any] = {"type": "polygon", "points": _rounded(pts)}
+    if holes:
+        out["holes"] = [_rounded(h) for h in holes]
+    return out
+
+
+def _rounded(pts: Any) -> list[list[float]]:
+    return [[round(float(x), 3), round(float(y), 3)] for x, y in pts]
+
+
 def _building(gen: np.random.Generator, x0: float, y0: float, x1: float, y1: float
               ) -> dict[str, Any] | None:
     kind = gen.uniform()
@@ -86,28 +138,14 @@ def _building(gen: np.random.Generator, x0: float, y0: float, x1: float, y1: flo
         return {"type": "circle", "center": [round(cx, 3), round(cy, 3)],
                 "radius": round(min(hw, hh), 3)}
     if kind < _CIRCLE + _POLYGON:
-        if gen.uniform() < 0.5:  # a rectangle turned by up to 30 degrees, inside the lot
-            a = gen.uniform(-math.pi / 6, math.pi / 6)
-            c, s = abs(math.cos(a)), abs(math.sin(a))
-            # the largest w x h rectangle of this aspect whose turned box fits hw x hh
-            scale = min(hw / (c * hw + s * hh), hh / (s * hw + c * hh))
-            w, h = hw * scale, hh * scale
-            ca, sa = math.cos(a), math.sin(a)
-            pts = [(cx + ca * u - sa * v, cy + sa * u + ca * v)
-                   for u, v in ((-w, -h), (w, -h), (w, h), (-w, h))]
-        else:  # a pentagon with jittered radii, inside the ellipse of the lot
-            ang = np.sort(gen.uniform(0, 2 * math.pi, 5) * 0.15
-                          + np.arange(5) * 2 * math.pi / 5)
-            rad = gen.uniform(0.75, 1.0, 5)
-            pts = [(cx + hw * r * math.cos(t), cy + hh * r * math.sin(t))
-                   for r, t in zip(rad, ang, strict=True)]
-        return {"type": "polygon", "points": [[round(x, 3), round(y, 3)] for x, y in pts]}
+        return _footprint(gen, bx0, by0, bx1, by1)
     return {"type": "rect", "min": [round(bx0, 3), round(by0, 3)],
             "max": [round(bx1, 3), round(by1, 3)]}
 
 
 def generate_city(size: float = 1000.0, block: float = 60.0, street: float = 12.0,
-                  seed: int | np.random.Generator | None = None) -> Scenario:
+                  seed: int | np.random.Generator | None = None, *, angle: float = 0.0,
+                  safety_margin: float = DEFAULT_MARGIN_M) -> Scenario:
     """A city district ``size`` x ``size`` m (see the module docstring).
 
     Parameters
@@ -120,6 +158,11 @@ def generate_city(size: float = 1000.0, block: float = 60.0, street: float = 12.
         Street width (m), at least 4; start and goal are on street centre lines.
     seed : int or Generator, optional
         Randomness (same seed, same city).
+    angle : float
+        The street grid turned by this many degrees about the map's centre (buildings that do
+        not fit in the map wholly are left out).
+    safety_margin : float
+        Written into the scene (m; default :data:`~flypath.world.importers.DEFAULT_MARGIN_M`).
     """
     size = _positive("size", size)
     block = _positive("block", block, 10.0)
@@ -127,9 +170,16 @@ def generate_city(size: float = 1000.0, block: float = 60.0, street: float = 12.
     if size < block + 2 * street:
         raise OptionError("size", size, f"must be at least block + 2 street = "
                                         f"{block + 2 * street:g} m")
+    if not (isinstance(angle, int | float) and math.isfinite(angle)):
+        raise OptionError("angle", angle, "must be a finite number of degrees")
+    if not (isinstance(safety_margin, int | float) and math.isfinite(safety_margin)
+            and 0 <= safety_margin < street / 2):
+        raise OptionError("safety-margin", safety_margin,
+                          f"must be >= 0 and less than half the street ({street / 2:g} m)")
     gen = _rng(seed)
+    turn = _Turn(size, angle)
     period = block + street
-    nblocks = int((size - street) // period)
+    nblocks = int((turn.span - street) // period)
     obstacles: list[dict[str, Any]] = []
     for i in range(nblocks):
         for j in range(nblocks):
@@ -140,27 +190,98 @@ def generate_city(size: float = 1000.0, block: float = 60.0, street: float = 12.
                 for b in range(len(ys) - 1):
                     o = _building(gen, xs[a], ys[b], xs[a + 1], ys[b + 1])
                     if o is not None:
+                        o = turn.place(o)
+                    if o is not None:
                         obstacles.append(o)
     # street crossings: centre lines at street / 2 + k * period, k = 0..nblocks
-    lines = street / 2 + period * np.arange(nblocks + 1)
-    near = min(2, nblocks)
-    lo_k = gen.integers(0, near, 2)
-    hi_k = nblocks - gen.integers(0, near, 2)
-    start = [float(lines[lo_k[0]]), float(lines[lo_k[1]])]
-    goal = [float(lines[hi_k[0]]), float(lines[hi_k[1]])]
-    if gen.uniform() < 0.5:  # the other diagonal
-        start[1], goal[1] = goal[1], start[1]
+    lines = np.asarray(street / 2 + period * np.arange(nblocks + 1), dtype=float)
+    start, goal = turn.ends(gen, lines, street)
+    turned = f", turned {angle:g} degrees" if angle else ""
     data = {
-        "name": f"city-{size:g}m",
+        "name": f"city-{size:g}m" + (f"-{angle:g}deg" if angle else ""),
         "description": f"generated city: {size:g} m square, blocks {block:g} m, streets "
-                       f"{street:g} m, {len(obstacles)} buildings",
+                       f"{street:g} m{turned}, {len(obstacles)} buildings",
         "units": "m",
         "bounds": {"min": [0.0, 0.0], "max": [size, size]},
         "start": start,
         "goal": goal,
         "obstacles": obstacles,
+        "safety_margin": float(safety_margin),
     }
     return scenario_from_dict(data, source="flypath generate city")
+
+
+@dataclass(frozen=True)
+class _Turn:
+    """The street grid's frame: laid out on a ``span`` m square (the map's own, or, turned,
+    the square whose turned copy covers the map) and turned by ``angle`` degrees about the
+    map's centre."""
+
+    size: float
+    angle: float
+
+    @property
+    def span(self) -> float:
+        a = math.radians(self.angle)
+        return self.size if self.angle == 0 else self.size * (abs(math.cos(a))
+                                                              + abs(math.sin(a)))
+
+    def to_map(self, pts: Any) -> NDArray[np.float64]:
+        a = math.radians(self.angle)
+        rot = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+        q = np.asarray(pts, dtype=float).reshape(-1, 2) - 0.5 * self.span
+        return q @ rot.T + 0.5 * self.size
+
+    def place(self, o: dict[str, Any]) -> dict[str, Any] | None:
+        """A building of the grid's frame in the map (``None`` if it does not fit)."""
+        if self.angle == 0:
+            return o
+        if o["type"] == "circle":
+            c = self.to_map(o["center"])[0]
+            r = o["radius"]
+            if np.all(c - r >= 0) and np.all(c + r <= self.size):
+                return {**o, "center": _rounded([c])[0]}
+            return None
+        if o["type"] == "rect":
+            (x0, y0), (x1, y1) = o["min"], o["max"]
+            o = {"type": "polygon", "points": [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]}
+        pts = self.to_map(o["points"])
+        if np.any(pts < 0) or np.any(pts > self.size):
+            return None
+        out: dict[str, Any] = {"type": "polygon", "points": _rounded(pts)}
+        if "holes" in o:
+            out["holes"] = [_rounded(self.to_map(h)) for h in o["holes"]]
+        return out
+
+    def ends(self, gen: np.random.Generator, lines: NDArray[np.float64], street: float
+             ) -> tuple[list[float], list[float]]:
+        """Start and goal: street crossings near opposite corners (one of the two nearest
+        lines each way; turned, one of the three crossings nearest the corner that lie a
+        street's width inside the map); which diagonal is drawn."""
+        n = lines.shape[0] - 1
+        if self.angle == 0:
+            near = min(2, n)
+            lo_k = gen.integers(0, near, 2)
+            hi_k = n - gen.integers(0, near, 2)
+            start = [float(lines[lo_k[0]]), float(lines[lo_k[1]])]
+            goal = [float(lines[hi_k[0]]), float(lines[hi_k[1]])]
+            if gen.uniform() < 0.5:  # the other diagonal
+                start[1], goal[1] = goal[1], start[1]
+            return start, goal
+        gx, gy = np.meshgrid(lines, lines, indexing="ij")
+        pts = self.to_map(np.column_stack([gx.ravel(), gy.ravel()]))
+        inside = np.all((pts >= street) & (pts <= self.size - street), axis=1)
+        pts = pts[inside]
+        if pts.shape[0] < 2:
+            raise OptionError("size", self.size, "too small for two street crossings")
+        corners = np.array([[0.0, 0.0], [self.size, self.size]])
+        if gen.uniform() < 0.5:  # the other diagonal
+            corners = np.array([[0.0, self.size], [self.size, 0.0]])
+        ends = []
+        for corner in corners:
+            order = np.argsort(np.hypot(*(pts - corner).T), kind="stable")
+            ends.append([round(float(v), 3) for v in pts[order[int(gen.integers(0, 3))]]])
+        return ends[0], ends[1]
 
 
 def generate_scene(density: str = "medium", seed: int | np.random.Generator | None = None,
@@ -203,7 +324,8 @@ def generate_scene(density: str = "medium", seed: int | np.random.Generator | No
         }
         scenario = scenario_from_dict(data, source="flypath generate scene")
         world = scenario.world()
-        length, _ = lower_bound(world.obstacles, start, goal, world.lo, world.hi)
+        length, _ = lower_bound(world.obstacles, start, goal, world.lo, world.hi,
+                                margin=world.margin)
         if math.isfinite(length):
             return scenario
     raise OptionError("density", density, f"no connected scene in {max_draws} draws")

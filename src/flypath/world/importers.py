@@ -2,17 +2,26 @@
 occupancy grids and Moving AI grid maps.
 
 * **GeoJSON** (``Polygon`` / ``MultiPolygon`` features in lon/lat, as exported from
-  OpenStreetMap): each footprint's outer ring is projected to local metres about ``origin``
-  (azimuthal equidistant, pyproj) and written as a ``polygon`` obstacle, which the scenario loader
-  reduces as SPEC §1 says (bounding rectangle or enclosing circle). Holes are ignored
-  (conservative).
+  OpenStreetMap): each footprint is projected to local metres about ``origin`` (azimuthal
+  equidistant, :class:`flypath.world.geo.LocalFrame`) and written as a ``polygon`` obstacle as
+  it is: any orientation, convex or not, with its holes (courtyards); every part of a
+  ``MultiPolygon`` is a footprint of its own. A self-intersecting ring is repaired
+  (``shapely.make_valid``, the area it encloses kept) and counted in the description. With
+  ``simplify`` (m) every footprint is simplified *outwards*: grown by the tolerance, simplified
+  within it, and joined with the original, so the result is never smaller than the footprint
+  (it may be up to the tolerance larger). No-fly zones come from features whose property
+  ``flypath`` is ``"zone"`` (``"name"`` names them; a ``Point`` with a ``radius`` in metres is a
+  circular zone), or from a second file where every feature is a zone; a feature with
+  ``flypath: "boundary"`` is the keep-in operating area.
 * **Occupancy grids** (ROS ``map.yaml`` + PGM/PNG; Moving AI ``type octile`` maps): occupied
-  cells become axis-aligned rectangles, merged into as few as practical: runs of occupied cells
-  per row, then runs with the same columns in consecutive rows stacked into one rectangle.
-  Unknown cells of a ROS map count as occupied (conservative).
+  cells are merged into one outline per connected block (holes kept, collinear vertices
+  dropped): no seams between touching cells, and a few vertices per block instead of a
+  rectangle per run of cells. An outline that is a rectangle is written as a ``rect``. Unknown
+  cells of a ROS map count as occupied (conservative).
 
-Every importer returns scenario data (a dict in the SPEC §5 format) that
-:func:`flypath.world.scenario_from_dict` validates; bad input raises
+Every importer writes a safety margin into the scene (:data:`DEFAULT_MARGIN_M`; for grid maps
+at most :data:`GRID_MARGIN_CELLS` of a cell, see there) and returns scenario data (a dict in the
+scenario file format) that :func:`flypath.world.scenario_from_dict` validates; bad input raises
 :class:`flypath.errors.ScenarioError` naming the problem.
 """
 
@@ -25,13 +34,28 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 
 from flypath.errors import ScenarioError
 from flypath.world.geo import LocalFrame
 
 __all__ = ["import_geojson", "import_ros_map", "import_movingai", "grid_rectangles",
-           "import_map"]
+           "grid_outlines", "import_map", "DEFAULT_MARGIN_M", "GRID_MARGIN_CELLS"]
+
+DEFAULT_MARGIN_M = 2.0
+"""The safety margin (m) importers and ``flypath generate city`` write into a scene: the
+clearance every route keeps from every footprint, zone and the boundary. Our choice from
+operator practice, not a regulation: about 1 m of half-span for a mid-size delivery multirotor
+plus about 1 m for position error between buildings. Regulators' fixed distances (the UK
+Drone Code's 50 m from buildings, Norway's 50 m) cannot be kept in a street at all: flying
+there is a specific-category operation whose operator sets and justifies this buffer, so set
+yours with ``--safety-margin``."""
+GRID_MARGIN_CELLS = 0.45
+"""Grid maps get ``min(DEFAULT_MARGIN_M, 0.45 cell)``: a start or goal on a free cell's centre
+is only half a cell from a blocked neighbour, so a larger default would make every cell beside a
+wall unusable (on 2 m cells: 0.9 m; the blocked cells themselves already cover each building
+with up to a cell to spare)."""
 
 MOVINGAI_BLOCKED = set("@OTW")
 """Moving AI terrain: ``.`` ``G`` ``S`` passable; ``@`` ``O`` out of bounds, ``T`` trees and
@@ -61,24 +85,73 @@ def grid_rectangles(occupied: NDArray[np.bool_]) -> list[tuple[int, int, int, in
     return out
 
 
+def grid_outlines(occupied: NDArray[np.bool_], cell: float, origin_xy: tuple[float, float]
+                  ) -> list[shapely.Polygon]:
+    """The occupied cells as polygons in metres, one per connected block (cells sharing an
+    edge; blocks that touch only at a corner stay apart), holes kept, collinear vertices
+    dropped. Row 0 is the top of the grid; y grows upwards."""
+    rows = occupied.shape[0]
+    x0, y0 = origin_xy
+    rects = grid_rectangles(occupied)
+    if not rects:
+        return []
+    r = np.array(rects, dtype=float)
+    boxes = shapely.box(x0 + r[:, 1] * cell, y0 + (rows - 1 - r[:, 2]) * cell,
+                        x0 + (r[:, 3] + 1) * cell, y0 + (rows - r[:, 0]) * cell)
+    union = shapely.union_all(boxes)
+    parts = [shapely.simplify(g, 0.0) for g in shapely.get_parts(union)]
+    return [shapely.geometry.polygon.orient(g, 1.0) for g in parts if g.area > 0]
+
+
+def _polygon_entry(g: shapely.Polygon, digits: int | None = None, rects: bool = False
+                   ) -> dict[str, Any]:
+    """A polygon as a scenario obstacle (with ``rects``: a ``rect`` when it is an
+    axis-aligned rectangle)."""
+    def ring(coords: Any) -> list[list[float]]:
+        pts = np.asarray(coords, dtype=float)[:-1]
+        if digits is not None:
+            pts = np.round(pts, digits)
+        return pts.tolist()
+
+    ext = ring(g.exterior.coords)
+    if rects and not g.interiors and len(ext) == 4:
+        xs = sorted({p[0] for p in ext})
+        ys = sorted({p[1] for p in ext})
+        if len(xs) == 2 and len(ys) == 2:
+            return {"type": "rect", "min": [xs[0], ys[0]], "max": [xs[1], ys[1]]}
+    out: dict[str, Any] = {"type": "polygon", "points": ext}
+    if g.interiors:
+        out["holes"] = [ring(h.coords) for h in g.interiors]
+    return out
+
+
 def _grid_scene(occupied: NDArray[np.bool_], cell: float, origin_xy: tuple[float, float],
-                name: str, start: Any, goal: Any, source: str) -> dict[str, Any]:
+                name: str, start: Any, goal: Any, source: str,
+                safety_margin: float | None = None) -> dict[str, Any]:
     rows, cols = occupied.shape
     x0, y0 = origin_xy
-    obstacles = []
-    for r0, c0, r1, c1 in grid_rectangles(occupied):
-        # row 0 is the top of the image: y grows upwards
-        ymin = y0 + (rows - 1 - r1) * cell
-        ymax = y0 + (rows - r0) * cell
-        obstacles.append({"type": "rect", "min": [x0 + c0 * cell, ymin],
-                          "max": [x0 + (c1 + 1) * cell, ymax]})
+    outlines = grid_outlines(occupied, cell, origin_xy)
+    obstacles = [_polygon_entry(g, rects=True) for g in outlines]
+    margin = min(DEFAULT_MARGIN_M, GRID_MARGIN_CELLS * cell) if safety_margin is None \
+        else _margin(safety_margin)
     return {
         "name": name, "units": "m",
         "description": f"imported from {source}: {int(occupied.sum())} occupied cells of "
-                       f"{cell:g} m as {len(obstacles)} rectangles",
+                       f"{cell:g} m merged into {len(obstacles)} outlines",
         "bounds": {"min": [x0, y0], "max": [x0 + cols * cell, y0 + rows * cell]},
         "start": _pt(start, "start"), "goal": _pt(goal, "goal"), "obstacles": obstacles,
+        "safety_margin": margin,
     }
+
+
+def _margin(value: Any) -> float:
+    try:
+        m = float(value)
+    except (TypeError, ValueError):
+        raise ScenarioError("safety_margin", value, "must be a number >= 0 (m)") from None
+    if not (math.isfinite(m) and m >= 0):
+        raise ScenarioError("safety_margin", value, "must be a number >= 0 (m)")
+    return m
 
 
 def _pt(value: Any, name: str) -> list[float]:
@@ -91,10 +164,7 @@ def _pt(value: Any, name: str) -> list[float]:
     return [x, y]
 
 
-def import_geojson(path: str | os.PathLike[str], *, origin: tuple[float, float],
-                   start: Any, goal: Any, name: str | None = None,
-                   margin: float = 10.0) -> dict[str, Any]:
-    """Building footprints (lon/lat) -> scenario data in metres about ``origin`` (lat, lon)."""
+def _read_geojson(path: str | os.PathLike[str]) -> list[Any]:
     try:
         doc = json.loads(Path(path).read_text(encoding="utf-8"))
     except FileNotFoundError:
@@ -102,55 +172,175 @@ def import_geojson(path: str | os.PathLike[str], *, origin: tuple[float, float],
     except ValueError as exc:
         raise ScenarioError("<file>", str(path), f"not valid JSON: {exc}") from None
     if not isinstance(doc, dict) or doc.get("type") not in ("FeatureCollection", "Feature",
-                                                             "Polygon", "MultiPolygon"):
+                                                             "Polygon", "MultiPolygon", "Point"):
         raise ScenarioError("type", doc.get("type") if isinstance(doc, dict) else doc,
                             "not GeoJSON: expected a FeatureCollection, Feature or Polygon")
-    features = doc["features"] if doc["type"] == "FeatureCollection" else [doc]
+    features = doc.get("features") if doc["type"] == "FeatureCollection" else [doc]
+    if not isinstance(features, list):
+        raise ScenarioError("features", features, "expected a list of features")
+    return features
+
+
+def _ring_xy(ring: Any, where: str, frame: LocalFrame) -> NDArray[np.float64]:
+    if not isinstance(ring, list):
+        raise ScenarioError(where, ring, "expected a ring of [lon, lat] positions")
+    pts = list(ring)
+    if len(pts) >= 2 and pts[0] == pts[-1]:
+        pts = pts[:-1]  # GeoJSON rings repeat the first position
+    if len(pts) < 3:
+        raise ScenarioError(where, ring, "a footprint needs at least 3 distinct points")
+    try:
+        lonlat = np.array([[float(p[0]), float(p[1])] for p in pts])
+    except (TypeError, ValueError, IndexError):
+        raise ScenarioError(where, ring, "positions must be [lon, lat] numbers") from None
+    if not np.isfinite(lonlat).all():
+        raise ScenarioError(where, ring, "positions must be finite numbers")
+    return np.asarray(frame.to_xy(lonlat), dtype=float)
+
+
+def _feature_shapes(feat: Any, where: str, frame: LocalFrame
+                    ) -> tuple[str, str, list[Any]]:
+    """(role, name, shapes in metres) of one feature: role ``obstacle``, ``zone``,
+    ``boundary`` or ``skip`` (points and lines that are not zones); shapes are shapely
+    polygons, or a circle zone's scenario entry."""
+    geom = feat.get("geometry", feat) if isinstance(feat, dict) else None
+    if not isinstance(geom, dict):
+        raise ScenarioError(where, feat, "expected a GeoJSON feature")
+    props = feat.get("properties") if isinstance(feat.get("properties"), dict) else {}
+    role = str(props.get("flypath", "obstacle"))
+    if role not in ("obstacle", "zone", "boundary"):
+        raise ScenarioError(f"{where}.properties.flypath", role,
+                            "expected 'zone' or 'boundary' (or no such property)")
+    name = str(props.get("name", "") or "")
+    kind = geom.get("type")
+    coords = geom.get("coordinates")
+    if kind == "Point" and role == "zone":
+        radius = props.get("radius")
+        if not isinstance(radius, int | float) or not (math.isfinite(radius) and radius > 0):
+            raise ScenarioError(f"{where}.properties.radius", radius,
+                                "a point zone needs a radius > 0 (m)")
+        try:
+            xy = frame.to_xy(np.array([[float(coords[0]), float(coords[1])]]))[0]  # type: ignore[index]
+        except (TypeError, ValueError, IndexError):
+            raise ScenarioError(f"{where}.geometry.coordinates", coords,
+                                "expected [lon, lat]") from None
+        return role, name, [{"type": "circle", "center": [round(float(xy[0]), 4),
+                                                          round(float(xy[1]), 4)],
+                             "radius": float(radius)}]
+    if kind == "Polygon":
+        polys = [coords]
+    elif kind == "MultiPolygon":
+        polys = coords if isinstance(coords, list) else [None]
+    else:
+        return "skip", name, []
+    out = []
+    for j, rings in enumerate(polys):
+        at = f"{where}.geometry.coordinates" + (f"[{j}]" if kind == "MultiPolygon" else "")
+        if not isinstance(rings, list) or not rings:
+            raise ScenarioError(at, rings, "expected a list of rings")
+        xy = [_ring_xy(r, f"{at}[{k}]", frame) for k, r in enumerate(rings)]
+        out.append(shapely.Polygon(xy[0], xy[1:]))
+    return role, name, out
+
+
+def _repaired(g: shapely.Polygon) -> tuple[list[shapely.Polygon], bool]:
+    """``g`` as valid polygons (a self-intersecting ring keeps the area it encloses) and
+    whether it needed repair."""
+    if g.is_valid:
+        return [g], False
+    parts = shapely.get_parts(shapely.get_parts(shapely.make_valid(g)))
+    return [q for q in parts if isinstance(q, shapely.Polygon) and q.area > 0], True
+
+
+def simplify_outwards(g: shapely.Polygon, tolerance: float) -> shapely.Polygon:
+    """``g`` with fewer vertices and never smaller: grown by ``tolerance`` (mitred corners),
+    simplified within it (Douglas-Peucker moves the boundary at most that far, so the result
+    still contains ``g``), and joined with ``g`` to make containment exact in floating point.
+    The result lies within about ``tolerance`` of ``g``; holes narrower than it close."""
+    if tolerance <= 0:
+        return g
+    grown = g.buffer(tolerance, join_style="mitre", mitre_limit=2.0)
+    simple = shapely.simplify(grown, tolerance, preserve_topology=True)
+    out = shapely.union(simple, g)
+    parts = [p for p in shapely.get_parts(out) if isinstance(p, shapely.Polygon)]
+    return max(parts, key=lambda p: p.area) if len(parts) != 1 else parts[0]
+
+
+def import_geojson(path: str | os.PathLike[str], *, origin: tuple[float, float],
+                   start: Any, goal: Any, name: str | None = None, pad: float = 10.0,
+                   zones: str | os.PathLike[str] | None = None, simplify: float = 0.0,
+                   safety_margin: float | None = None) -> dict[str, Any]:
+    """Building footprints (lon/lat) -> scenario data in metres about ``origin`` (lat, lon);
+    see the module docstring. ``pad`` (m): room left around everything in the bounds;
+    ``zones``: a second GeoJSON file whose features are all no-fly zones; ``simplify`` (m):
+    outward simplification tolerance (0: footprints as they are); ``safety_margin`` (m, default
+    :data:`DEFAULT_MARGIN_M`)."""
+    if not (math.isfinite(simplify) and simplify >= 0):
+        raise ScenarioError("simplify", simplify, "must be a number >= 0 (m)")
     frame = LocalFrame(*origin)
-    polygons: list[list[list[float]]] = []
-    for i, feat in enumerate(features):
-        geom = feat.get("geometry", feat) if isinstance(feat, dict) else None
-        if not isinstance(geom, dict):
-            raise ScenarioError(f"features[{i}]", feat, "expected a GeoJSON feature")
-        kind = geom.get("type")
-        if kind == "Polygon":
-            rings = [geom.get("coordinates", [None])[0]]
-        elif kind == "MultiPolygon":
-            rings = [p[0] for p in geom.get("coordinates", [])]
-        else:
-            continue  # points, lines: not footprints
-        for j, ring in enumerate(rings):
-            where = f"features[{i}].geometry.coordinates" + (f"[{j}]" if kind == "MultiPolygon"
-                                                              else "")
-            if not isinstance(ring, list):
-                raise ScenarioError(where, ring, "expected a ring of [lon, lat] positions")
-            pts = [p for p in ring]
-            if len(pts) >= 2 and pts[0] == pts[-1]:
-                pts = pts[:-1]  # GeoJSON rings repeat the first position
-            if len(pts) < 3:
-                raise ScenarioError(where, ring, "a footprint needs at least 3 distinct points")
-            try:
-                lonlat = np.array([[float(p[0]), float(p[1])] for p in pts])
-            except (TypeError, ValueError, IndexError):
-                raise ScenarioError(where, ring, "positions must be [lon, lat] numbers") \
-                    from None
-            xy = frame.to_xy(lonlat)
-            polygons.append([[round(float(x), 4), round(float(y), 4)] for x, y in xy])
-    if not polygons:
-        raise ScenarioError("features", len(features), "no Polygon or MultiPolygon footprints")
+    tagged = [(f"features[{i}]", f) for i, f in enumerate(_read_geojson(path))]
+    if zones is not None:
+        tagged += [(f"{Path(zones).name}: features[{i}]", {**f, "properties": {
+            **(f.get("properties") or {} if isinstance(f, dict) else {}), "flypath": "zone"}})
+            for i, f in enumerate(_read_geojson(zones))]
+    obstacles: list[dict[str, Any]] = []
+    zone_list: list[dict[str, Any]] = []
+    boundary: list[shapely.Polygon] = []
+    repaired = 0
+    for where, feat in tagged:
+        role, zname, shapes = _feature_shapes(feat, where, frame)
+        for shape in shapes:
+            if isinstance(shape, dict):  # a circular zone
+                zone_list.append({**shape, **({"name": zname} if zname else {})})
+                continue
+            parts, fixed = _repaired(shape)
+            repaired += fixed
+            for g in parts:
+                if role == "boundary":
+                    boundary.append(g)
+                    continue
+                entry = _polygon_entry(simplify_outwards(g, simplify) if role == "obstacle"
+                                       else g, digits=4)
+                if role == "zone":
+                    zone_list.append({**entry, **({"name": zname} if zname else {})})
+                else:
+                    obstacles.append(entry)
+    if not obstacles and not zone_list:
+        raise ScenarioError("features", len(tagged), "no Polygon or MultiPolygon footprints")
+    if len(boundary) > 1:
+        raise ScenarioError("boundary", len(boundary), "expected one keep-in boundary polygon")
     s = _pt(start, "start")
     g = _pt(goal, "goal")
-    allpts = np.array([p for poly in polygons for p in poly] + [s, g])
-    lo = np.floor(allpts.min(axis=0) - margin)
-    hi = np.ceil(allpts.max(axis=0) + margin)
-    return {
+    pts = [s, g]
+    for e in obstacles + zone_list:
+        if e["type"] == "circle":
+            c, r = e["center"], e["radius"]
+            pts += [[c[0] - r, c[1] - r], [c[0] + r, c[1] + r]]
+        else:
+            pts += e.get("points", [e.get("min"), e.get("max")]) if e["type"] == "polygon" \
+                else [e["min"], e["max"]]
+    if boundary:
+        pts += np.asarray(boundary[0].exterior.coords).tolist()
+    allpts = np.array(pts, dtype=float)
+    lo = np.floor(allpts.min(axis=0) - pad)
+    hi = np.ceil(allpts.max(axis=0) + pad)
+    note = f", {repaired} self-intersecting repaired" if repaired else ""
+    out: dict[str, Any] = {
         "name": name or Path(path).stem, "units": "m",
-        "description": f"{len(polygons)} building footprints from {Path(path).name} about "
-                       f"({origin[0]}, {origin[1]})",
+        "description": f"{len(obstacles)} building footprints from {Path(path).name} about "
+                       f"({origin[0]}, {origin[1]}){note}"
+                       + (f", simplified outwards within {simplify:g} m" if simplify else ""),
         "bounds": {"min": lo.tolist(), "max": hi.tolist()}, "start": s, "goal": g,
-        "obstacles": [{"type": "polygon", "points": p} for p in polygons],
+        "obstacles": obstacles,
+        "safety_margin": DEFAULT_MARGIN_M if safety_margin is None else _margin(safety_margin),
         "geo": {"origin": [float(origin[0]), float(origin[1])]},
     }
+    if zone_list:
+        out["zones"] = zone_list
+    if boundary:
+        out["boundary"] = {"points": np.round(np.asarray(boundary[0].exterior.coords)[:-1], 4)
+                           .tolist()}
+    return out
 
 
 def _read_image(path: Path) -> NDArray[np.uint8]:
@@ -190,7 +380,8 @@ def _simple_yaml(text: str, path: Path) -> dict[str, Any]:
 
 
 def import_ros_map(path: str | os.PathLike[str], *, start: Any, goal: Any,
-                   name: str | None = None) -> dict[str, Any]:
+                   name: str | None = None, safety_margin: float | None = None
+                   ) -> dict[str, Any]:
     """A ROS map_server map (YAML + PGM/PNG) -> scenario data (metres of the map frame)."""
     p = Path(path)
     try:
@@ -221,11 +412,12 @@ def import_ros_map(path: str | os.PathLike[str], *, start: Any, goal: Any,
     # occupied and unknown cells are both blocked
     occupied = occupancy >= free_t
     return _grid_scene(occupied, res, (float(origin[0]), float(origin[1])),
-                       name or p.stem, start, goal, p.name)
+                       name or p.stem, start, goal, p.name, safety_margin)
 
 
 def import_movingai(path: str | os.PathLike[str], *, start: Any, goal: Any, cell: float = 1.0,
-                    name: str | None = None) -> dict[str, Any]:
+                    name: str | None = None, safety_margin: float | None = None
+                    ) -> dict[str, Any]:
     """A Moving AI ``type octile`` map -> scenario data (cells of ``cell`` metres)."""
     p = Path(path)
     try:
@@ -251,7 +443,8 @@ def import_movingai(path: str | os.PathLike[str], *, start: Any, goal: Any, cell
     if len(rows) != h or any(len(r) < w for r in rows):
         raise ScenarioError("map", f"{len(rows)} rows", f"expected {h} rows of {w} cells")
     occupied = np.array([[c in MOVINGAI_BLOCKED for c in r[:w]] for r in rows], dtype=bool)
-    return _grid_scene(occupied, cell, (0.0, 0.0), name or p.stem, start, goal, p.name)
+    return _grid_scene(occupied, cell, (0.0, 0.0), name or p.stem, start, goal, p.name,
+                       safety_margin)
 
 
 def import_map(path: str | os.PathLike[str], **kw: Any) -> dict[str, Any]:
@@ -263,7 +456,10 @@ def import_map(path: str | os.PathLike[str], **kw: Any) -> dict[str, Any]:
             raise ScenarioError("origin", None, "GeoJSON import needs --origin LAT,LON")
         kw.pop("cell", None)
         return import_geojson(path, **kw)
-    kw.pop("origin", None)
+    for key in ("origin", "zones", "simplify"):
+        value = kw.pop(key, None)
+        if value not in (None, 0, 0.0):
+            raise ScenarioError(key, value, "only for GeoJSON footprints")
     if suffix in (".yaml", ".yml"):
         kw.pop("cell", None)
         return import_ros_map(path, **kw)

@@ -1,4 +1,4 @@
-"""Scenario files (SPEC §5): load, validate, reduce footprints, write back.
+"""Scenario files (``docs/formats.md``): load, validate, reduce footprints, write back.
 
 Every problem raises :class:`flypath.errors.ScenarioError` naming the field path
 (``obstacles[3].radius``) and the offending value. Unknown keys are errors that name them.
@@ -19,11 +19,14 @@ import numpy as np
 import shapely
 
 from flypath.errors import ScenarioError
-from flypath.world.obstacles import Circle, Obstacle, Rect, World, reduce_polygon
+from flypath.world.obstacles import Circle, Obstacle, Polygon, Rect, World, reduce_polygon
 
 __all__ = [
     "Scenario",
     "Event",
+    "Zone",
+    "FOOTPRINTS",
+    "world_obstacles",
     "load_scenario",
     "scenario_from_dict",
     "bundled_scenario",
@@ -42,23 +45,46 @@ _TOP_OPTIONAL = (
     "safety_margin",
     "start_heading",
     "geo",
+    "footprints",
+    "zones",
+    "boundary",
 )
+FOOTPRINTS = ("true", "paper")
+"""How polygon footprints become obstacles: ``true`` (as they are: the default) or ``paper``
+(each reduced to its bounding rectangle or enclosing circle, the paper's rule, kept to reproduce
+its results)."""
 
 
 @dataclass(frozen=True)
 class Event:
-    """An obstacle unknown at take-off (SPEC §5 ``events``)."""
+    """An obstacle unknown at take-off (a scenario's ``events``)."""
 
     obstacle: Obstacle
     detected_at: tuple[float, float] | None = None
-    footprint: tuple[tuple[float, float], ...] | None = None
-    """The original polygon when the obstacle was given as one (``obstacle`` is its reduction)."""
+    reduced_from: Polygon | None = None
+    """The footprint the obstacle was reduced from (``footprints: "paper"``), or ``None``."""
+
+
+@dataclass(frozen=True)
+class Zone:
+    """A no-fly zone (an airport, a school, a crowd): a polygon or a circle the route must not
+    enter, like an obstacle, but reported as a zone."""
+
+    shape: Polygon | Circle
+    name: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        out = dict(self.shape.to_dict())
+        if self.name:
+            out["name"] = self.name
+        return out
 
 
 @dataclass(frozen=True, eq=False)
 class Scenario:
-    """A validated scenario. ``obstacles`` are the reduced shapes (polygons already replaced by
-    their bounding rectangle or circle), *not* yet inflated by ``safety_margin``."""
+    """A validated scenario. ``obstacles`` are what is planned around: the true shapes, or,
+    with ``footprints == "paper"``, polygons replaced by their bounding rectangle or circle; the
+    safety margin is not in them (the world applies it, :meth:`world`)."""
 
     name: str
     lo: tuple[float, float]
@@ -66,8 +92,14 @@ class Scenario:
     start: tuple[float, float]
     goal: tuple[float, float]
     obstacles: tuple[Obstacle, ...]
-    footprints: tuple[tuple[tuple[float, float], ...] | None, ...] = ()
-    """Per obstacle, the polygon it was reduced from, or ``None``."""
+    reduced_from: tuple[Polygon | None, ...] = ()
+    """Per obstacle, the footprint it was reduced from (``footprints == "paper"``), or
+    ``None``."""
+    footprints: str = "true"
+    """``true`` or ``paper`` (:data:`FOOTPRINTS`)."""
+    zones: tuple[Zone, ...] = ()
+    boundary: Polygon | None = None
+    """The keep-in operating area (``None``: the whole map)."""
     events: tuple[Event, ...] = ()
     description: str = ""
     units: str = "m"
@@ -78,18 +110,26 @@ class Scenario:
     source: str | None = field(default=None, compare=False)
 
     def world(self, safety_margin: float | None = None) -> World:
-        """The planning world: obstacles inflated by ``safety_margin`` (default: the scenario's)."""
+        """The planning world: the obstacles, the no-fly zones and the outside of the keep-in
+        boundary, with the safety margin ``safety_margin`` (default: the scenario's)."""
         margin = self.safety_margin if safety_margin is None else safety_margin
-        return World.from_obstacles(self.lo, self.hi, self.obstacles).inflated(margin)
+        obstacles, kinds = world_obstacles(self)
+        return World.from_obstacles(self.lo, self.hi, obstacles, margin=margin, kinds=kinds)
+
+    def with_footprints(self, footprints: str) -> Scenario:
+        """This scenario with its polygon footprints taken as ``footprints``
+        (:data:`FOOTPRINTS`)."""
+        if footprints == self.footprints:
+            return self
+        return scenario_from_dict({**self.to_dict(), "footprints": footprints},
+                                  source=self.source)
 
     def to_dict(self) -> dict[str, Any]:
-        """The scenario as SPEC §5 JSON data (polygons written back as polygons)."""
+        """The scenario as JSON data (the file format; polygons written back as polygons)."""
         obstacles = []
-        for obs, fp in zip(self.obstacles, self.footprints or (None,) * len(self.obstacles),
+        for obs, fp in zip(self.obstacles, self.reduced_from or (None,) * len(self.obstacles),
                            strict=True):
-            obstacles.append(
-                {"type": "polygon", "points": [list(p) for p in fp]} if fp else obs.to_dict()
-            )
+            obstacles.append(fp.to_dict() if fp is not None else obs.to_dict())
         out: dict[str, Any] = {
             "name": self.name,
             "units": self.units,
@@ -105,11 +145,7 @@ class Scenario:
             for ev in self.events:
                 d: dict[str, Any] = {
                     "type": "obstacle_appears",
-                    "obstacle": (
-                        {"type": "polygon", "points": [list(p) for p in ev.footprint]}
-                        if ev.footprint
-                        else ev.obstacle.to_dict()
-                    ),
+                    "obstacle": (ev.reduced_from or ev.obstacle).to_dict(),
                 }
                 if ev.detected_at is not None:
                     d["detected_at"] = list(ev.detected_at)
@@ -123,7 +159,31 @@ class Scenario:
             out["start_heading"] = self.start_heading
         if self.geo is not None:
             out["geo"] = dict(self.geo)
+        if self.footprints != "true":
+            out["footprints"] = self.footprints
+        if self.zones:
+            out["zones"] = [z.to_dict() for z in self.zones]
+        if self.boundary is not None:
+            out["boundary"] = {"points": [list(p) for p in self.boundary.exterior]}
         return out
+
+
+def world_obstacles(scenario: Scenario) -> tuple[tuple[Obstacle, ...], tuple[str, ...]]:
+    """What a scenario's world holds, and the kind of each (``obstacle``, ``zone``,
+    ``outside``: a part of the map outside the keep-in boundary)."""
+    obstacles: list[Obstacle] = list(scenario.obstacles)
+    kinds = ["obstacle"] * len(obstacles)
+    for z in scenario.zones:
+        obstacles.append(z.shape)
+        kinds.append("zone")
+    if scenario.boundary is not None:
+        area = shapely.box(*scenario.lo, *scenario.hi).difference(scenario.boundary.geometry())
+        for part in shapely.get_parts(area):
+            if part.area > 0:
+                obstacles.append(Polygon.of(np.asarray(part.exterior.coords),
+                                            [np.asarray(r.coords) for r in part.interiors]))
+                kinds.append("outside")
+    return tuple(obstacles), tuple(kinds)
 
 
 # --------------------------------------------------------------------------- validation helpers
@@ -173,9 +233,35 @@ def _string(value: Any, path: str) -> str:
     return value
 
 
-def _obstacle(
-    value: Any, path: str
-) -> tuple[Obstacle, tuple[tuple[float, float], ...] | None]:
+def _ring_points(raw: Any, path: str) -> tuple[tuple[float, float], ...]:
+    if not isinstance(raw, list):
+        raise ScenarioError(path, raw, "expected a list of points")
+    pts = tuple(_point(p, f"{path}[{i}]") for i, p in enumerate(raw))
+    if len(set(pts)) < 3:
+        raise ScenarioError(path, raw, "a polygon needs at least 3 distinct points")
+    return pts
+
+
+def _polygon(obj: Mapping[str, Any], path: str) -> Polygon:
+    """A simple polygon (``points``, optional ``holes``), validated: no self-intersection,
+    non-zero area, holes inside."""
+    pts = _ring_points(obj["points"], f"{path}.points")
+    raw_holes = obj.get("holes", [])
+    if not isinstance(raw_holes, list):
+        raise ScenarioError(f"{path}.holes", raw_holes, "expected a list of rings")
+    holes = [_ring_points(h, f"{path}.holes[{i}]") for i, h in enumerate(raw_holes)]
+    geom = shapely.Polygon(pts, holes)
+    if shapely.MultiPoint(pts).convex_hull.area <= 0:  # all points on a line
+        raise ScenarioError(f"{path}.points", obj["points"], "polygon has zero area")
+    if not geom.is_valid:
+        reason = shapely.is_valid_reason(geom)
+        raise ScenarioError(f"{path}.points", obj["points"], f"invalid polygon ({reason})")
+    return Polygon.of(pts, holes)
+
+
+def _obstacle(value: Any, path: str, footprints: str = "true"
+              ) -> tuple[Obstacle, Polygon | None]:
+    """An obstacle and, under the paper's rule, the footprint it was reduced from."""
     obj = _require_mapping(value, path)
     if "type" not in obj:
         raise ScenarioError(f"{path}.type", None, "missing required key")
@@ -199,32 +285,67 @@ def _obstacle(
             raise ScenarioError(f"{path}.radius", obj["radius"], "radius must be > 0")
         return Circle(center, radius), None
     if kind == "polygon":
-        _check_keys(obj, path, ("type", "points"))
-        raw = obj["points"]
-        if not isinstance(raw, list):
-            raise ScenarioError(f"{path}.points", raw, "expected a list of points")
-        if len(raw) < 3:
-            raise ScenarioError(f"{path}.points", raw, "a polygon needs at least 3 points")
-        pts = tuple(_point(p, f"{path}.points[{i}]") for i, p in enumerate(raw))
-        poly = shapely.Polygon(pts)
-        if not poly.is_valid:
-            reason = shapely.is_valid_reason(poly)
-            raise ScenarioError(f"{path}.points", raw, f"invalid polygon ({reason})")
-        if poly.area <= 0:
-            raise ScenarioError(f"{path}.points", raw, "polygon has zero area")
-        return reduce_polygon(np.array(pts)), pts
+        _check_keys(obj, path, ("type", "points"), ("holes",))
+        poly = _polygon(obj, path)
+        if footprints == "paper":  # the outer ring's bounding rectangle or circle
+            return reduce_polygon(np.array(poly.exterior)), poly
+        return poly, None
     raise ScenarioError(f"{path}.type", kind, "expected 'rect', 'circle' or 'polygon'")
 
 
-def _inside_which(world: World, p: tuple[float, float]) -> int | None:
+def _zones(raw: Any) -> tuple[Zone, ...]:
+    if not isinstance(raw, list):
+        raise ScenarioError("zones", raw, "expected a list")
+    out = []
+    for i, z in enumerate(raw):
+        path = f"zones[{i}]"
+        obj = _require_mapping(z, path)
+        name = _string(obj.get("name", ""), f"{path}.name")
+        shape, _ = _obstacle({k: v for k, v in obj.items() if k != "name"}, path)
+        if isinstance(shape, Rect):  # a no-fly rectangle is a polygon
+            shape = Polygon.of([shape.min, (shape.max[0], shape.min[1]), shape.max,
+                                (shape.min[0], shape.max[1])])
+        out.append(Zone(shape, name))
+    return tuple(out)
+
+
+def _boundary(raw: Any, lo: tuple[float, float], hi: tuple[float, float]) -> Polygon:
+    obj = _require_mapping(raw, "boundary")
+    _check_keys(obj, "boundary", ("points",))
+    poly = _polygon(obj, "boundary")
+    if not shapely.box(*lo, *hi).buffer(1e-9).contains(poly.geometry()):
+        raise ScenarioError("boundary.points", obj["points"], "must lie inside the bounds")
+    return poly
+
+
+def _offset_contains(obs: Obstacle, p: tuple[float, float], margin: float) -> bool:
+    """True when ``p`` is in the obstacle or within ``margin`` of it (as the checks)."""
     x, y = p
-    for i, obs in enumerate(world.obstacles):
-        if isinstance(obs, Rect):
-            if obs.min[0] <= x <= obs.max[0] and obs.min[1] <= y <= obs.max[1]:
-                return i
-        elif math.hypot(x - obs.center[0], y - obs.center[1]) <= obs.radius:
-            return i
-    return None
+    if isinstance(obs, Rect):
+        gx = max(obs.min[0] - x, x - obs.max[0], 0.0)
+        gy = max(obs.min[1] - y, y - obs.max[1], 0.0)
+        return gx * gx + gy * gy <= margin * margin
+    if isinstance(obs, Circle):
+        return math.hypot(x - obs.center[0], y - obs.center[1]) <= obs.radius + margin
+    return bool(shapely.distance(shapely.Point(x, y), obs.geometry()) <= margin)
+
+
+def _check_ends(scenario: Scenario) -> None:
+    lo, hi, margin = scenario.lo, scenario.hi, scenario.safety_margin
+    obstacles, kinds = world_obstacles(scenario)
+    for key, p in (("start", scenario.start), ("goal", scenario.goal)):
+        if not all(lo[a] <= p[a] <= hi[a] for a in (0, 1)):
+            raise ScenarioError(key, list(p), f"must lie inside the bounds {list(lo)}-{list(hi)}")
+        extra = f" grown by safety_margin {margin} m" if margin else ""
+        n_obs = len(scenario.obstacles)
+        for i, (obs, kind) in enumerate(zip(obstacles, kinds, strict=True)):
+            if not _offset_contains(obs, p, margin):
+                continue
+            if kind == "obstacle":
+                raise ScenarioError(key, list(p), f"lies inside obstacles[{i}]{extra}")
+            if kind == "zone":
+                raise ScenarioError(key, list(p), f"lies inside zones[{i - n_obs}]{extra}")
+            raise ScenarioError(key, list(p), f"lies outside the boundary{extra}")
 
 
 def _bounds(value: Any) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -251,7 +372,8 @@ def _geo(value: Any) -> dict[str, Any]:
     return {"origin": [lat, lon]}
 
 
-def _events(raw: Any, lo: tuple[float, float], hi: tuple[float, float]) -> list[Event]:
+def _events(raw: Any, lo: tuple[float, float], hi: tuple[float, float], footprints: str
+            ) -> list[Event]:
     if not isinstance(raw, list):
         raise ScenarioError("events", raw, "expected a list")
     events: list[Event] = []
@@ -261,7 +383,7 @@ def _events(raw: Any, lo: tuple[float, float], hi: tuple[float, float]) -> list[
         _check_keys(e, path, ("type", "obstacle"), ("detected_at",))
         if e["type"] != "obstacle_appears":
             raise ScenarioError(f"{path}.type", e["type"], "expected 'obstacle_appears'")
-        obs, fp = _obstacle(e["obstacle"], f"{path}.obstacle")
+        obs, fp = _obstacle(e["obstacle"], f"{path}.obstacle", footprints)
         det = _point(e["detected_at"], f"{path}.detected_at") if "detected_at" in e else None
         if det is not None and not all(lo[a] <= det[a] <= hi[a] for a in (0, 1)):
             raise ScenarioError(f"{path}.detected_at", list(det), "must lie inside the bounds")
@@ -283,12 +405,17 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
 
     lo, hi = _bounds(obj["bounds"])
 
+    footprints = _string(obj.get("footprints", "true"), "footprints")
+    if footprints not in FOOTPRINTS:
+        raise ScenarioError("footprints", footprints, "expected 'true' or 'paper'")
     raw_obs = obj["obstacles"]
     if not isinstance(raw_obs, list):
         raise ScenarioError("obstacles", raw_obs, "expected a list")
-    reduced = [_obstacle(o, f"obstacles[{i}]") for i, o in enumerate(raw_obs)]
-    obstacles = tuple(o for o, _ in reduced)
-    footprints = tuple(fp for _, fp in reduced)
+    parsed = [_obstacle(o, f"obstacles[{i}]", footprints) for i, o in enumerate(raw_obs)]
+    obstacles = tuple(o for o, _ in parsed)
+    reduced_from = tuple(fp for _, fp in parsed)
+    zones = _zones(obj.get("zones", []))
+    boundary = _boundary(obj["boundary"], lo, hi) if "boundary" in obj else None
 
     kappa_max = None
     if "kappa_max" in obj:
@@ -306,24 +433,17 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
 
     geo = _geo(obj["geo"]) if "geo" in obj else None
 
-    events = _events(obj.get("events", []), lo, hi)
+    events = _events(obj.get("events", []), lo, hi, footprints)
 
-    start = _point(obj["start"], "start")
-    goal = _point(obj["goal"], "goal")
-    world = World.from_obstacles(lo, hi, obstacles).inflated(margin)
-    for key, p in (("start", start), ("goal", goal)):
-        if not all(lo[a] <= p[a] <= hi[a] for a in (0, 1)):
-            raise ScenarioError(key, list(p), f"must lie inside the bounds {list(lo)}-{list(hi)}")
-        hit = _inside_which(world, p)
-        if hit is not None:
-            extra = f" inflated by safety_margin {margin} m" if margin else ""
-            raise ScenarioError(key, list(p), f"lies inside obstacles[{hit}]{extra}")
-
-    return Scenario(
-        name=name, lo=lo, hi=hi, start=start, goal=goal, obstacles=obstacles,
-        footprints=footprints, events=tuple(events), description=description, units=units,
-        kappa_max=kappa_max, safety_margin=margin, start_heading=heading, geo=geo, source=source,
+    scenario = Scenario(
+        name=name, lo=lo, hi=hi, start=_point(obj["start"], "start"),
+        goal=_point(obj["goal"], "goal"), obstacles=obstacles, reduced_from=reduced_from,
+        footprints=footprints, zones=zones, boundary=boundary, events=tuple(events),
+        description=description, units=units, kappa_max=kappa_max, safety_margin=margin,
+        start_heading=heading, geo=geo, source=source,
     )
+    _check_ends(scenario)
+    return scenario
 
 
 def load_scenario(source: str | os.PathLike[str] | Mapping[str, Any]) -> Scenario:
