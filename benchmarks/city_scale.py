@@ -107,7 +107,8 @@ def run_config(task: tuple[str, str, dict[str, Any], str, int]) -> list[dict[str
                 v = verify_path(prob.world, res.segments)
                 w = prob.world
                 sides = 64 if scene == "medium" else 16
-                lb = lower_bound(w.obstacles, prob.start, prob.goal, w.lo, w.hi, sides=sides)[0]
+                lb = lower_bound(w.obstacles, prob.start, prob.goal, w.lo, w.hi, sides=sides,
+                                 margin=w.margin)[0]
                 length = float(bezier.arc_length(res.segments).sum())
                 row.update(verified=v.ok, min_clearance_m=v.min_clearance_m,
                            kappa_max=v.kappa_max, length_m=length, ratio=length / lb,

@@ -38,7 +38,8 @@ def run_all(runs: int) -> tuple[list[dict], dict[str, float]]:
     problems = {s: Problem.from_scenario(bundled_scenario(s)) for s in SCENES}
     for s, prob in problems.items():
         w = prob.world
-        bounds[s] = lower_bound(w.obstacles, prob.start, prob.goal, w.lo, w.hi)[0]
+        bounds[s] = lower_bound(w.obstacles, prob.start, prob.goal, w.lo, w.hi,
+                                        margin=w.margin)[0]
     planners = {p: make_planner(p) for p in PLANNERS}
     for s, p, seed in tqdm(jobs, desc="house planners", unit="run"):
         prob = problems[s]

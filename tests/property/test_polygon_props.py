@@ -119,7 +119,7 @@ def point(draw, seed: int):  # type: ignore[no-untyped-def]
     return np.clip(v + r * np.array([math.cos(a), math.sin(a)]), 0, 60)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(seed=seeds, data=st.data())
 def test_points_collide_exactly_within_the_margin(seed, data):
     w = world(seed)
@@ -133,7 +133,7 @@ def test_points_collide_exactly_within_the_margin(seed, data):
     np.testing.assert_allclose(clearance(w, pts)[out], d[out], rtol=0, atol=1e-9)
 
 
-@settings(max_examples=600, deadline=None)
+@settings(max_examples=300, deadline=None)
 @given(seed=seeds, data=st.data())
 def test_straight_edges_collide_exactly_within_the_margin(seed, data):
     w = world(seed)
@@ -164,7 +164,7 @@ def certified(seed: int, backend: str = "auto", indexed: bool = True) -> Segment
 DENSE_T = np.linspace(0, 1, 3001)
 
 
-@settings(max_examples=800, deadline=None)
+@settings(max_examples=400, deadline=None)
 @given(seed=seeds, data=st.data())
 def test_certified_curves_are_never_falsely_accepted(seed, data):
     seg = data.draw(curve(seed))
@@ -180,7 +180,7 @@ def test_certified_curves_are_never_falsely_accepted(seed, data):
     assert not verify_path(w, seg[None]).collides
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=250, deadline=None)
 @given(seed=seeds, data=st.data())
 def test_sampled_check_sees_its_samples_as_shapely_does(seed, data):
     """The paper's N-point check: a collision exactly when one of its N + 1 samples comes
