@@ -146,7 +146,30 @@ def test_straight_edges_collide_exactly_within_the_margin(seed, data):
 
 
 @st.composite
+def along_edge(draw, seed: int):  # type: ignore[no-untyped-def]
+    """A curve beside a footprint's edge, about the margin out (a hair inside or outside it,
+    or 0.3 m either way), so a check that misjudges the distance to an edge shows."""
+    w = world(seed)
+    polys = [o for o in w.obstacles if isinstance(o, Polygon)]
+    ring = np.asarray(polys[draw(st.integers(0, len(polys) - 1))].exterior, dtype=float)
+    i = draw(st.integers(0, len(ring) - 1))
+    a, b = ring[i], ring[(i + 1) % len(ring)]
+    t = (b - a) / np.linalg.norm(b - a)
+    n = np.array([t[1], -t[0]])
+    if shapely.Polygon(ring).contains(shapely.Point((a + b) / 2 + 1e-3 * n)):
+        n = -n  # outward
+    off = w.margin + draw(st.sampled_from([-0.3, -0.01, 0.01, 0.3]))
+    ext = draw(st.sampled_from([0.0, 1.0, 3.0]))
+    bow = draw(st.integers(-30, 30)) / 100
+    p0, p3 = a + off * n - ext * t, b + off * n + ext * t
+    q = np.array([p0, p0 + (p3 - p0) / 3 + bow * n, p0 + 2 * (p3 - p0) / 3 + bow * n, p3])
+    return np.clip(q, 0.5, 59.5)
+
+
+@st.composite
 def curve(draw, seed: int):  # type: ignore[no-untyped-def]
+    if any(isinstance(o, Polygon) for o in world(seed).obstacles) and draw(st.booleans()):
+        return draw(along_edge(seed))
     p0 = draw(point(seed))
     scale = draw(st.sampled_from([300, 1500]))
     legs = np.array([[draw(st.integers(-scale, scale)) / 100 for _ in range(2)]
