@@ -142,3 +142,35 @@ def test_routes_around_true_footprints_keep_the_margin():
     res = make_planner("flyable").solve(Problem(world, (50, 70), (95, 5)),
                                         budget=Budget(max_iter=300), rng=0)
     assert res.status is PlanStatus.NO_PATH
+
+
+def test_large_footprints_get_room_at_the_corner_not_everywhere():
+    """A footprint over LARGE_FOOTPRINT_M across (a merged grid block) is given room by a
+    bump: a disc about its point nearest the failing corner, one per place, searched as the
+    margin plus its own inflation; the footprint's own inflation is left alone."""
+    import numpy as np
+    import shapely
+
+    from flypath.planners.flyable import LARGE_FOOTPRINT_M, _polygons, _Search
+    from flypath.planners.search import BudgetClock
+
+    block = Polygon.of([(20, 20), (180, 20), (180, 40), (40, 40), (40, 80), (20, 80)])
+    small = Rect((100, 60), (110, 70))
+    world = World.from_obstacles([0, 0], [200, 100], [block, small], margin=1.0)
+    problem = Problem(world, (5, 5), (195, 95))
+    s = _Search(problem, make_planner("flyable").options, BudgetClock(Budget()), None, None, ())
+    assert s.large.tolist() == [True, False] and LARGE_FOOTPRINT_M < 170
+    infl = np.array([0.3, 0.3])
+    k, infl2 = s._bump(0, np.array([42.0, 82.0]), infl)
+    assert k == 2 and infl2.shape == (3,) and infl2[2] == 0.3 and s.caps.shape == (3,)
+    np.testing.assert_allclose(s.bumps[0], (40, 80), atol=1e-9)  # the footprint's corner
+    again, infl3 = s._bump(0, np.array([41.5, 82.5]), infl2)  # the same corner: same bump
+    assert again == 2 and infl3.shape == (3,)
+    infl3[2] = 2.0
+    polys = _polygons(s.search_shapes, infl3, 16)
+    r0 = polys.poly_ring[2]
+    disc = shapely.Polygon(polys.verts[polys.ring_start[r0]: polys.ring_start[r0 + 1]])
+    assert disc.buffer(1e-9).contains(shapely.Point(40, 80).buffer(3.0, quad_segs=64))
+    res = make_planner("flyable").solve(problem, rng=0)
+    v = verify_path(world, res.segments)
+    assert res.success and v.ok and v.min_clearance_m >= 1.0 - 1e-9

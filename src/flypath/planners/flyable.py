@@ -30,7 +30,8 @@ Steps
        exactly by the margin, and the map; curvature over the whole segment). Each segment
        that fails names the obstacle it comes closest to; those obstacles' inflation grows
        (all of them in one round) and the search runs again (*local* inflation: only the
-       obstacles that need room get it).
+       obstacles that need room get it; a footprint over :data:`LARGE_FOOTPRINT_M` across,
+       such as a merged block of a grid map, gets a disc at the corner instead).
     5. If no certified route comes out of ``max_repairs`` rounds, the planner falls back to
        ``g2-bezier-rrt`` (also certified). It never returns an unchecked route.
 
@@ -90,6 +91,9 @@ from flypath.spatial.visibility import Polygons, shortest_polyline
 from flypath.spatial.visibility import warm as warm_visibility
 from flypath.world.obstacles import Circle, Polygon, Rect, World
 
+Stuck = tuple[int, np.ndarray]
+"""An obstacle (or bump) to give more room, and the point of the route where it is needed."""
+
 __all__ = ["FlyableOptions", "Flyable"]
 
 LEADS_M = (1.0, 2.5, 5.0, 10.0)
@@ -140,6 +144,12 @@ MITRE_LIMIT = 1.0
 convex corner cut by one bevel tangent to the rounded offset (a mitre limit of 1: the bevel is
 ``d`` from the corner): the offset contains the true one, with one or two vertices a corner
 instead of an arc."""
+LARGE_FOOTPRINT_M = 100.0
+"""A footprint whose bounding box has a longer diagonal (a merged block of a grid map, a large
+complex) is given room corner by corner: a repair adds a *bump* (a disc about the point of the
+footprint nearest the failing corner or segment, grown like an obstacle) instead of growing
+the whole footprint, which would close streets far from the corner."""
+
 OFFSET_REACH = math.sqrt(2.0)
 """Every point of that offset is within ``OFFSET_REACH d`` of the footprint (a bevel's ends
 are ``d / cos(turn / 4)`` from its corner, and a corner turns by less than 180 degrees)."""
@@ -187,6 +197,16 @@ class _Shapes:
         convex[polys] = [f.convex for f in footprints]
         return cls(is_rect, lo, hi, center, radius, np.array(polys, dtype=np.int64), geoms,
                    convex, world.margin)
+
+    def with_bumps(self, centres: np.ndarray) -> _Shapes:
+        """These shapes and discs of radius 0 at ``centres`` ``(b, 2)`` (appended after the
+        obstacles: their search polygons are discs of the margin plus their inflation)."""
+        b = centres.shape[0]
+        nan2 = np.full((b, 2), np.nan)
+        return _Shapes(np.r_[self.is_rect, np.zeros(b, dtype=bool)], np.r_[self.lo, nan2],
+                       np.r_[self.hi, nan2], np.r_[self.center, centres],
+                       np.r_[self.radius, np.zeros(b)], self.poly, self.geoms,
+                       np.r_[self.convex, np.ones(b, dtype=bool)], self.margin)
 
     @property
     def is_poly(self) -> np.ndarray:
@@ -291,10 +311,11 @@ def _polygons(shapes: _Shapes, infl: np.ndarray, sides: int) -> Polygons:
 
 
 def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float
-                   ) -> tuple[list[np.ndarray], list[int], list[float]] | list[int]:
+                   ) -> tuple[list[np.ndarray], list[int], list[float]] | list[Stuck]:
     """Legs per corner; merge neighbouring corners that do not fit on their common leg.
     Returns (vertices, owners, legs) with legs[k] for interior vertex k+1, or, where two
-    corners neither fit nor merge, the obstacles at them (to be given more room)."""
+    corners neither fit nor merge, the obstacles at them and the corners (to be given more
+    room)."""
     while True:
         n = len(pts)
         legs = []
@@ -309,7 +330,8 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float
                 break
         if bad < 0:
             return pts, owners, _widen(pts, legs)
-        stuck = [o for o in owners[bad: bad + 2] if o >= 0]
+        stuck = [(o, p) for o, p in zip(owners[bad: bad + 2], pts[bad: bad + 2], strict=True)
+                 if o >= 0]
         if bad == 0 or bad == n - 2:
             return stuck  # a corner next to the start or goal has no room: cannot merge
         # merge vertices bad and bad+1 at the intersection of the outer legs
@@ -379,11 +401,15 @@ def _grown(infl: np.ndarray, opts: FlyableOptions, caps: np.ndarray) -> dict[int
     return {int(i): float(infl[i]) for i in np.flatnonzero(infl != base)}
 
 
-def _closest_obstacle(shapes: _Shapes, seg: np.ndarray) -> int:
+def _closest_obstacle(shapes: _Shapes, seg: np.ndarray) -> Stuck:
+    """The obstacle (or bump) ``seg`` comes closest to, and the sample of ``seg`` nearest it
+    (-1 with no obstacles)."""
     pts = bezier.evaluate(seg, np.linspace(0.0, 1.0, 65))
     if shapes.is_rect.shape[0] == 0:
-        return -1
-    return int(np.argmin(shapes.distances(pts).min(axis=0)))
+        return -1, pts[0]
+    d = shapes.distances(pts)
+    o = int(np.argmin(d.min(axis=0)))
+    return o, pts[int(np.argmin(d[:, o]))]
 
 
 
@@ -402,6 +428,14 @@ class _Search:
     kargs: tuple[Any, ...]
     shapes: _Shapes = field(init=False)
     caps: np.ndarray = field(init=False)
+    """Per obstacle, then per bump: the largest extra inflation (m)."""
+    n: int = field(init=False)
+    """Obstacles; bumps are numbered from ``n`` on."""
+    search_shapes: _Shapes = field(init=False)
+    """The obstacles and the bumps, searched around."""
+    bumps: np.ndarray = field(init=False)
+    large: np.ndarray = field(init=False)
+    """Per obstacle: a footprint given room by bumps (:data:`LARGE_FOOTPRINT_M`)."""
     ns: list[int] = field(default_factory=lambda: [0, 0])
     """Nanoseconds in the visibility search and in smoothing + certification."""
     rej: dict[str, int] = field(default_factory=lambda: dict.fromkeys(
@@ -409,15 +443,41 @@ class _Search:
 
     def __post_init__(self) -> None:
         self.shapes = _Shapes.of(self.problem.world)
+        self.n = self.shapes.is_rect.shape[0]
+        self.search_shapes = self.shapes
+        self.bumps = np.zeros((0, 2))
         caps = _caps(self.shapes, [self.problem.start, self.problem.goal], self.opts.sides)
         self.caps = caps
+        self.large = np.zeros(self.n, dtype=bool)
+        if self.shapes.poly.shape[0]:
+            b = shapely.bounds(self.shapes.geoms)
+            self.large[self.shapes.poly] = np.hypot(b[:, 2] - b[:, 0],
+                                                    b[:, 3] - b[:, 1]) > LARGE_FOOTPRINT_M
+
+    def _bump(self, o: int, at: np.ndarray, infl: np.ndarray) -> tuple[int, np.ndarray]:
+        """The bump for large footprint ``o`` near route point ``at``: the disc about the
+        footprint's point nearest ``at`` (an existing one there, or a new one starting at the
+        footprint's inflation, at least 0: the footprint may be shrunk where it is near the
+        start or goal). Returns its index and the inflation extended to it."""
+        geom = self.shapes.geoms[int(np.searchsorted(self.shapes.poly, o))]
+        c = np.asarray(shapely.shortest_line(geom, shapely.Point(at)).coords[0])
+        if self.bumps.shape[0]:
+            near = np.flatnonzero(np.hypot(*(self.bumps - c).T) < 1e-6)
+            if near.shape[0]:
+                return self.n + int(near[0]), infl
+        self.bumps = np.vstack([self.bumps, c])
+        self.search_shapes = self.shapes.with_bumps(self.bumps)
+        cap = _caps(self.search_shapes, [self.problem.start, self.problem.goal],
+                    self.opts.sides)[-1]
+        self.caps = np.r_[self.caps, cap]
+        return self.caps.shape[0] - 1, np.r_[infl, min(max(float(infl[o]), 0.0), cap)]
 
     @property
     def rounds(self) -> int:
         return self.clock.iterations
 
     def attempt(self, infl: np.ndarray, sides: int | None = None
-                ) -> tuple[np.ndarray | None, list[int]]:
+                ) -> tuple[np.ndarray | None, list[Stuck]]:
         """One search + smoothing + certification: (segments or None, obstacles to grow).
         Every segment is checked, and each failing one names the obstacle it comes closest to,
         so that one round repairs all the corners that need room (a long city route can have
@@ -427,7 +487,7 @@ class _Search:
         self.clock.tick()
         t0 = perf()
         line = shortest_polyline(problem.start, problem.goal,
-                                 _polygons(self.shapes, infl, sides or self.opts.sides),
+                                 _polygons(self.search_shapes, infl, sides or self.opts.sides),
                                  world.lo, world.hi)
         t1 = perf()
         self.ns[0] += t1 - t0
@@ -445,16 +505,18 @@ class _Search:
             self.ns[1] += perf() - t1
             # grow the obstacles at the corners with no room (else the first one on the
             # route): pushes the corners apart
-            return None, merged or [o for o in owners if o >= 0][:1]
+            return None, merged or [(o, p) for o, p in zip(owners, pts, strict=True)
+                                    if o >= 0][:1]
         segs = _smooth(merged[0], merged[2])
-        grow: list[int] = []
+        grow: list[Stuck] = []
         for seg in segs:
             code = self.kernel(np.ascontiguousarray(seg), *self.kargs)
             if code != OK:
                 self.rej[{1: "out_of_map", 2: "collision", 3: "curvature"}[code]] += 1
-                o = _closest_obstacle(self.shapes, seg)
-                if o not in grow:
-                    grow.append(o)
+                o, at = _closest_obstacle(self.search_shapes, seg)
+                large = 0 <= o < self.n and bool(self.large[o])
+                if large or all(o != g for g, _ in grow):
+                    grow.append((o, at))
         self.ns[1] += perf() - t1
         return (None, grow) if grow else (segs, [])
 
@@ -463,23 +525,28 @@ class _Search:
         (local inflation), for up to ``max_repairs`` rounds; then, with no polyline at all, once
         more with the tightest polygons. Returns the certified route (or None) and the
         inflation it was found with."""
-        opts, caps = self.opts, self.caps
-        infl = np.minimum(np.full(caps.shape[0], float(opts.inflation)), caps)
+        opts = self.opts
+        infl = np.minimum(np.full(self.caps.shape[0], float(opts.inflation)), self.caps)
         segs: np.ndarray | None = None
         for _ in range(opts.max_repairs + 1):
             if self.clock.expired():
                 break
-            segs, grow = self.attempt(infl)
-            grow = [g for g in grow if g >= 0]
+            segs, stuck = self.attempt(infl)
+            grow: list[int] = []
+            for o, at in stuck:
+                if 0 <= o < self.n and self.large[o]:
+                    o, infl = self._bump(o, at, infl)
+                if o >= 0 and o not in grow:
+                    grow.append(o)
             if segs is not None or not grow:
                 break
-            new = np.minimum(caps[grow], 2.0 * infl[grow] + 0.25)
+            new = np.minimum(self.caps[grow], 2.0 * infl[grow] + 0.25)
             if not (new > infl[grow]).any():
                 break
             infl[grow] = np.maximum(new, infl[grow])
         max_iter = self.clock.max_iter
         if segs is None and self.rej["no_path"] and (max_iter is None or self.rounds < max_iter):
-            infl = np.minimum(0.0, caps)  # no polyline at all: the tightest polygons decide
+            infl = np.minimum(0.0, self.caps)  # no polyline at all: the tightest decide
             segs, _ = self.attempt(infl, 64)
         return segs, infl
 
