@@ -15,7 +15,7 @@ from flypath.cli.common import (
     positive_int,
 )
 from flypath.errors import OptionError
-from flypath.world.shortest import lower_bound
+from flypath.world.shortest import CORNER_SIDES, lower_bound
 
 
 def add_parser(sub: Any) -> None:
@@ -32,8 +32,8 @@ def add_parser(sub: Any) -> None:
                     default=None,
                     help="keep this far from every obstacle (m; default: the scenario's)")
     sh.add_argument("--sides", type=positive_int, default=64,
-                    help="sides per full turn of the polygons inscribed in circles and rounded "
-                         "corners (default 64)")
+                    help="sides of the polygons inscribed in circles (default 64; the rounded "
+                         "corners of offsets by the margin take at most 16 per full turn)")
     sh.set_defaults(run=run)
 
 
@@ -49,5 +49,7 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_NO_PATH
     print(f"shortest route (lower bound): {scenario.name}: {length:.3f} m through "
           f"{len(pts) - 2} obstacle vertices, {world.margin:g} m from every obstacle "
-          f"(arcs as inscribed {args.sides}-gons)")
+          f"(circles as inscribed {args.sides}-gons"
+          + (f", rounded corners as inscribed arcs of {min(args.sides, CORNER_SIDES)} sides "
+             "per turn)" if world.margin > 0 else ")"))
     return EXIT_OK
