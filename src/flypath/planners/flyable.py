@@ -546,7 +546,10 @@ class _Search:
             infl[grow] = np.maximum(new, infl[grow])
         max_iter = self.clock.max_iter
         if segs is None and self.rej["no_path"] and (max_iter is None or self.rounds < max_iter):
-            infl = np.minimum(0.0, self.caps)  # no polyline at all: the tightest decide
+            # no polyline at all: the tightest polygons decide (no bumps)
+            self.search_shapes, self.bumps, self.caps = self.shapes, self.bumps[:0], \
+                self.caps[: self.n]
+            infl = np.minimum(0.0, self.caps)
             segs, _ = self.attempt(infl, 64)
         return segs, infl
 
