@@ -15,6 +15,7 @@ import numpy as np
 from flypath._jit import kernel
 from flypath.spatial.grid import piece_dist2 as _piece_dist2
 from flypath.spatial.grid import point_hits as _point_in
+from flypath.spatial.grid import seg_dist2 as _seg_dist2
 from flypath.spatial.grid import subset as _subset
 
 OK, OUT_OF_MAP, COLLISION, CURVATURE = 0, 1, 2, 3
@@ -25,25 +26,6 @@ _NO_GEO = np.zeros(4)
 _NO_GIDX = np.zeros(6, dtype=np.int64)  # the "no index" value: test every obstacle given
 
 _jit = kernel(error_model="numpy")
-
-
-@_jit
-def _seg_dist2(px, py, ax, ay, bx, by):  # type: ignore[no-untyped-def]
-    """Squared distance from point p to segment ab."""
-    dx = bx - ax
-    dy = by - ay
-    L = dx * dx + dy * dy
-    if L > 0.0:
-        t = ((px - ax) * dx + (py - ay) * dy) / L
-        if t < 0.0:
-            t = 0.0
-        elif t > 1.0:
-            t = 1.0
-    else:
-        t = 0.0
-    qx = ax + t * dx - px
-    qy = ay + t * dy - py
-    return qx * qx + qy * qy
 
 
 @_jit
@@ -83,6 +65,19 @@ def _hull_dist2(px, py, q):  # type: ignore[no-untyped-def]
 
 
 @_jit
+def _span(pts, a, b, nx, ny):  # type: ignore[no-untyped-def]
+    """Least and greatest of ``nx x + ny y`` over the rows ``a .. b - 1`` of ``pts``: the
+    projection of a hull or a piece on one axis (a separating-axis test)."""
+    lo = np.inf
+    hi = -np.inf
+    for k in range(a, b):
+        w = nx * pts[k, 0] + ny * pts[k, 1]
+        lo = min(lo, w)
+        hi = max(hi, w)
+    return lo, hi
+
+
+@_jit
 def _hull_meets_rect(q, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
     """True unless a separating axis proves the hull of q (4, 2) and the closed rectangle
     disjoint. Touching counts as meeting."""
@@ -98,12 +93,7 @@ def _hull_meets_rect(q, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
             ny = q[b, 0] - q[a, 0]
             if nx == 0.0 and ny == 0.0:
                 continue
-            pmin = np.inf
-            pmax = -np.inf
-            for k in range(4):
-                v = nx * q[k, 0] + ny * q[k, 1]
-                pmin = min(pmin, v)
-                pmax = max(pmax, v)
+            pmin, pmax = _span(q, 0, 4, nx, ny)
             c0 = nx * x0 + ny * y0
             c1 = nx * x1 + ny * y0
             c2 = nx * x1 + ny * y1
@@ -166,10 +156,7 @@ def _hull_meets_piece(q, pv, a, b):  # type: ignore[no-untyped-def]
         nx = pv[n, 1] - pv[k, 1]
         ny = pv[k, 0] - pv[n, 0]
         c = nx * pv[k, 0] + ny * pv[k, 1]  # the piece lies where nx x + ny y <= c
-        lo = np.inf
-        for i in range(4):
-            lo = min(lo, nx * q[i, 0] + ny * q[i, 1])
-        if lo > c:
+        if _span(q, 0, 4, nx, ny)[0] > c:
             return False
     for i in range(4):
         for j in range(i + 1, 4):
@@ -177,18 +164,8 @@ def _hull_meets_piece(q, pv, a, b):  # type: ignore[no-untyped-def]
             ny = q[j, 0] - q[i, 0]
             if nx == 0.0 and ny == 0.0:
                 continue
-            hmin = np.inf
-            hmax = -np.inf
-            for k in range(4):
-                w = nx * q[k, 0] + ny * q[k, 1]
-                hmin = min(hmin, w)
-                hmax = max(hmax, w)
-            pmin = np.inf
-            pmax = -np.inf
-            for v in range(a, b):
-                w = nx * pv[v, 0] + ny * pv[v, 1]
-                pmin = min(pmin, w)
-                pmax = max(pmax, w)
+            hmin, hmax = _span(q, 0, 4, nx, ny)
+            pmin, pmax = _span(pv, a, b, nx, ny)
             if hmax < pmin or hmin > pmax:
                 return False
     return True

@@ -192,16 +192,9 @@ def _inside_rings(x, y, rv, rs, r0, r1):  # type: ignore[no-untyped-def]
             n = k + 1 if k + 1 < b else a
             px, py = rv[k, 0], rv[k, 1]
             qx, qy = rv[n, 0], rv[n, 1]
-            dx = qx - px
-            dy = qy - py
-            ll = dx * dx + dy * dy
-            t = ((x - px) * dx + (y - py) * dy) / ll if ll > 0.0 else 0.0
-            t = min(max(t, 0.0), 1.0)
-            ex = px + t * dx - x
-            ey = py + t * dy - y
-            if ex * ex + ey * ey <= _EPS * _EPS:
+            if _grid.seg_dist2(x, y, px, py, qx, qy) <= _EPS * _EPS:
                 return False  # on the boundary
-            if (py > y) != (qy > y) and x < px + (y - py) * dx / dy:
+            if (py > y) != (qy > y) and x < px + (y - py) * (qx - px) / (qy - py):
                 inside = not inside
     return inside
 
