@@ -100,17 +100,25 @@ def polygon_scenes(draw):
     return polys, start, goal
 
 
+def _astar_equals_dense(polys, start, goal, tol):  # type: ignore[no-untyped-def]
+    """Assert the A* search finds the dense graph's shortest length (to ``tol``), or no route
+    where it has none; its polyline, or None where there is no route."""
+    want, _ = shortest_path(visibility_graph(start, goal, polys, [0, 0], [30, 30]))
+    got = shortest_polyline(start, goal, polys, [0, 0], [30, 30])
+    if not np.isfinite(want):
+        assert not got.found
+        return None
+    assert got.length == pytest.approx(want, rel=tol, abs=tol)
+    return got
+
+
 @settings(max_examples=300, deadline=None)
 @given(scene=polygon_scenes())
 def test_astar_length_equals_dense_dijkstra(scene):
     polys, start, goal = scene
-    dense = visibility_graph(start, goal, polys, [0, 0], [30, 30])
-    want, _ = shortest_path(dense)
-    got = shortest_polyline(start, goal, polys, [0, 0], [30, 30])
-    if not np.isfinite(want):
-        assert not got.found
+    got = _astar_equals_dense(polys, start, goal, 1e-12)
+    if got is None:
         return
-    assert got.length == pytest.approx(want, rel=1e-12, abs=1e-12)
     # the polyline is what it claims: from start to goal, of the length reported
     assert np.array_equal(got.points[0], start) and np.array_equal(got.points[-1], goal)
     assert float(np.hypot(*np.diff(got.points, axis=0).T).sum()) == pytest.approx(got.length)
@@ -174,13 +182,9 @@ def test_astar_among_non_convex_polygons_equals_the_ring_reference(scene):
     """The search over convex pieces and seams gives the dense ring-based reference's length,
     and its polyline enters no polygon (shapely: it misses them shrunk by 1e-7 m)."""
     polys, geoms, start, goal = scene
-    dense = visibility_graph(start, goal, polys, [0, 0], [30, 30])
-    want, _ = shortest_path(dense)
-    got = shortest_polyline(start, goal, polys, [0, 0], [30, 30])
-    if not np.isfinite(want):
-        assert not got.found
+    got = _astar_equals_dense(polys, start, goal, 1e-9)
+    if got is None:
         return
-    assert got.length == pytest.approx(want, rel=1e-9, abs=1e-9)
     inner = shapely.union_all([g.buffer(-1e-7) for g in geoms])
     assert not shapely.intersects(inner, shapely.LineString(got.points))
 
