@@ -89,16 +89,20 @@ def test_no_route_exits_1_with_the_reasons(in_tmp, capsys):
     out = capsys.readouterr().out
     assert out.count("\n") == 1
     assert "no route" in out and "collision" in out and "curvature" in out
-    record = json.loads((in_tmp / "route.json").read_text())
+    # a failure is written under a name that says so, never in place of a route
+    assert "wrote route.failed.json, stall.failed.png" in out
+    assert not (in_tmp / "route.json").exists() and not (in_tmp / "stall.png").exists()
+    record = json.loads((in_tmp / "route.failed.json").read_text())
     assert record["success"] is False and record["segments"] == []
     assert record["metrics"]["length_m"] is None
-    assert (in_tmp / "stall.png").stat().st_size > 10_000
+    assert (in_tmp / "stall.failed.png").stat().st_size > 10_000
 
 
 def test_c2_formula_flag(in_tmp):
     assert main(["plan", "--planner", "bezier-rrt", "--c2-formula", "paper", "--max-iter", "200",
                  "--no-plot"]) == 1
-    assert json.loads((in_tmp / "route.json").read_text())["params"]["c2_formula"] == "paper"
+    record = json.loads((in_tmp / "route.failed.json").read_text())
+    assert record["params"]["c2_formula"] == "paper"
 
 
 def _run(argv):

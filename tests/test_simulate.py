@@ -203,10 +203,13 @@ def test_simulate_cli_end_to_end(rotorpy, tmp_path, monkeypatch, capsys):
     assert main(["simulate", "route.json", "--scenario", "scene.json", "--altitude", "20"]) == 0
     out = capsys.readouterr().out
     assert out.count("\n") == 1 and out.startswith("simulated: two-blocks, hand-made route")
-    assert "flight completed" in out and "wrote sim.json, sim.png" in out
+    assert "reached the goal" in out and "wrote sim.json, sim.png" in out
     rec = json.loads((tmp_path / "sim.json").read_text())
     r = rec["result"]
     assert r["completed"] and not r["collides"] and r["cross_track_max_m"] < 0.05
+    # the status is flypath's verdict, RotorPy's own beside it (it says TIMEOUT for a normal end)
+    assert r["status"] == "reached_goal" and r["reached_goal"]
+    assert r["simulator_status"] == "TIMEOUT" and r["goal_error_m"] <= r["goal_tolerance_m"]
     assert r["min_clearance_m"] > 0 and r["tilt_max_deg"] > 0
     assert rec["params"]["altitude_m"] == 20.0 and rec["params"]["v_max"] == 5.0
     track = np.array(rec["track"])
@@ -214,6 +217,25 @@ def test_simulate_cli_end_to_end(rotorpy, tmp_path, monkeypatch, capsys):
     np.testing.assert_allclose(track[-1, 1:3], [30, 10], atol=0.05)
     png = (tmp_path / "sim.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.slow
+def test_simulate_ending_off_the_goal_is_not_a_success(rotorpy, tmp_path, monkeypatch, capsys):
+    """A flight that ran to its end but stopped farther from the goal than the tolerance exits
+    1, says so, and leaves a good sim.json of an earlier run as it was."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "scene.json").write_text(json.dumps(SCENE))
+    _route_file(tmp_path / "route.json", ARC)
+    (tmp_path / "sim.json").write_text("earlier good result")
+    assert main(["simulate", "route.json", "--scenario", "scene.json", "--no-plot",
+                 "--goal-tolerance", "1e-9"]) == 1
+    out = capsys.readouterr().out
+    assert "FROM THE GOAL" in out and "wrote sim.failed.json" in out
+    assert (tmp_path / "sim.json").read_text() == "earlier good result"
+    r = json.loads((tmp_path / "sim.failed.json").read_text())["result"]
+    assert r["status"] == "off_goal" and r["completed"] and not r["reached_goal"]
+    assert main(["simulate", "route.json", "--scenario", "scene.json", "--rate", "0.001"]) == 2
+    assert "rate_hz" in capsys.readouterr().err
 
 
 def test_simulate_cli_bad_input(rotorpy, tmp_path, monkeypatch, capsys):

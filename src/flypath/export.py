@@ -30,6 +30,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from flypath._files import atomic_open
 from flypath.errors import FlypathError, OptionError
 from flypath.geometry import bezier
 from flypath.world.geo import LocalFrame
@@ -117,7 +118,7 @@ def write_mission(segments: ArrayLike, path: str | os.PathLike[str], fmt: str, *
                         "items": items, "plannedHomePosition": [rows[0][0], rows[0][1], 0],
                         "vehicleType": 2, "version": 2},
         }
-        with open(path, "w", encoding="utf-8") as fh:
+        with atomic_open(path) as fh:
             json.dump(plan, fh, indent=1)
     elif fmt == "wpl":
         lines = ["QGC WPL 110"]
@@ -125,7 +126,7 @@ def write_mission(segments: ArrayLike, path: str | os.PathLike[str], fmt: str, *
         lines.append(_wpl_line(0, 1, MAV_FRAME_GLOBAL, home_lat, home_lon, 0.0))
         for i, (lat, lon) in enumerate(rows, start=1):
             lines.append(_wpl_line(i, 0, MAV_FRAME_GLOBAL_RELATIVE_ALT, lat, lon, alt))
-        with open(path, "w", encoding="utf-8") as fh:
+        with atomic_open(path) as fh:
             fh.write("\n".join(lines) + "\n")
     elif fmt == "geojson":
         doc = {"type": "FeatureCollection", "features": [{
@@ -135,10 +136,10 @@ def write_mission(segments: ArrayLike, path: str | os.PathLike[str], fmt: str, *
             "properties": {"generator": "flypath", "tolerance_m": tolerance,
                            "origin": [origin.lat, origin.lon], "altitude_m": alt},
         }]}
-        with open(path, "w", encoding="utf-8") as fh:
+        with atomic_open(path) as fh:
             json.dump(doc, fh, indent=1)
     else:
-        with open(path, "w", newline="", encoding="utf-8") as fh:
+        with atomic_open(path, newline="") as fh:
             w = csv.writer(fh)
             w.writerow(["seq", "x", "y", "lat", "lon", "alt"])
             for i, ((x, y), (lat, lon)) in enumerate(zip(pts, rows, strict=True)):

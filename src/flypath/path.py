@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from flypath._files import atomic_open
 from flypath.checking import Verification, verify_path
 from flypath.errors import FlypathError
 from flypath.geometry import bezier
@@ -119,7 +120,7 @@ def path_record(
 
 def write_path(path: str | os.PathLike[str], record: Mapping[str, Any]) -> None:
     """Write a path record as JSON (strict: no NaN)."""
-    with open(path, "w", encoding="utf-8") as fh:
+    with atomic_open(path) as fh:
         json.dump(record, fh, indent=1, allow_nan=False)
         fh.write("\n")
 

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from flypath._files import atomic_open
 from flypath.errors import OptionError
 from flypath.geometry import bezier
 
@@ -95,7 +96,7 @@ class Trajectory:
         cols = np.column_stack([self.t, self.s, self.position, self.velocity, self.acceleration,
                                 self.speed, self.heading, self.curvature, self.a_lat,
                                 self.a_long])
-        with open(path, "w", newline="", encoding="utf-8") as fh:
+        with atomic_open(path, newline="") as fh:
             w = csv.writer(fh)
             w.writerow(CSV_COLUMNS)
             w.writerows([[f"{v:.9g}" for v in row] for row in cols])

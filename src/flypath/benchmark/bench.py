@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from flypath._files import atomic_open, atomic_savefig, atomic_write_text
 from flypath.benchmark.figures import DPI, bench_figures, slug
 from flypath.benchmark.report import (
     DIGITS,
@@ -186,7 +187,7 @@ def bench(
                                     wall_s=wall, specs=specs),
         figures=figs, closing=closing,
     )
-    (outdir / "summary.md").write_text(md, encoding="utf-8")
+    atomic_write_text(outdir / "summary.md", md)
     result.files.insert(1, "summary.md")
     return result
 
@@ -271,7 +272,7 @@ def sweep(
     md = _sweep_markdown(key, rows, result, scenes, runs=runs, seed=seed, max_iter=max_iter,
                          jobs=jobs, scheduler=scheduler, command=command, specs=specs,
                          check_segments=check_segments, plots=plot_files)
-    (outdir / "sweep.md").write_text(md, encoding="utf-8")
+    atomic_write_text(outdir / "sweep.md", md)
     result.files.insert(1, "sweep.md")
     return result
 
@@ -297,7 +298,7 @@ def _sweep_rows(groups: dict[Any, list[RunRecord]], key: str) -> list[dict[str, 
 
 
 def _write_rows(path: Path, columns: Sequence[str], rows: list[dict[str, Any]]) -> None:
-    with open(path, "w", newline="", encoding="utf-8") as fh:
+    with atomic_open(path, newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(columns))
         w.writeheader()
         for row in rows:
@@ -313,7 +314,7 @@ def _check_errors(refs: Sequence[ScenarioRef], ns: list[int], segments: int, see
     out: list[CheckErrorRow] = []
     for ref in refs:
         out += check_error(ref.load(), ref_ns, segments=segments, seed=seed)
-    with open(path, "w", newline="", encoding="utf-8") as fh:
+    with atomic_open(path, newline="") as fh:
         cols = list(CheckErrorRow.__dataclass_fields__)
         w = csv.writer(fh)
         w.writerow(cols)
@@ -362,7 +363,7 @@ def _sweep_figures(key: str, rows: list[dict[str, Any]], scenes: list[str],
         f"sweep of {key}: {runs} runs per point (mean ± std; SR over runs, length and κmax "
         "over routes, time over runs)"))
     fname = f"sweep_{slug(key)}.png"
-    fig.savefig(outdir / fname, dpi=DPI)
+    atomic_savefig(fig, outdir / fname, dpi=DPI)
     plot_files = [(f"sweep of {key}", fname)]
     if check_errors:
         ns = {int(v) for v in values}
@@ -378,7 +379,7 @@ def _sweep_figures(key: str, rows: list[dict[str, Any]], scenes: list[str],
         fig = plotting.check_error_figure(panels, title=(
             f"N-sample collision test on {check_segments} random segments per scene "
             "(dotted: 1 %)"))
-        fig.savefig(outdir / "check_error.png", dpi=DPI)
+        atomic_savefig(fig, outdir / "check_error.png", dpi=DPI)
         plot_files.append(("collision-check error", "check_error.png"))
     return plot_files
 

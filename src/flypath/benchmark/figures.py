@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from flypath._files import atomic_savefig
 from flypath.benchmark.runner import RunRecord, RunTask, replan
 from flypath.checking import verify_path
 
@@ -62,7 +63,7 @@ def colliding_record(records: Sequence[RunRecord]) -> RunRecord | None:
 
 
 def _save(fig: object, path: Path) -> None:
-    fig.savefig(path, dpi=DPI)  # type: ignore[attr-defined]
+    atomic_savefig(fig, path, dpi=DPI)
 
 
 def bench_figures(

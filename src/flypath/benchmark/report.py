@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from flypath._files import atomic_open
 from flypath.benchmark.paper import PAPER_NOTE, PAPER_SCENARIO, PaperRow, paper_row
 from flypath.benchmark.runner import CSV_COLUMNS, RunRecord
 
@@ -131,7 +132,7 @@ def _cell(value: Any) -> Any:
 def write_runs_csv(records: Iterable[RunRecord], path: str | os.PathLike[str]) -> None:
     """``runs.csv``: :data:`~flypath.benchmark.runner.CSV_COLUMNS`, one row per run; floats at
     full precision, empty cells for missing values."""
-    with open(path, "w", newline="", encoding="utf-8") as fh:
+    with atomic_open(path, newline="") as fh:
         w = csv.writer(fh)
         w.writerow(CSV_COLUMNS)
         for r in records:

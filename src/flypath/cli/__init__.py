@@ -3,9 +3,12 @@
 One module per subcommand (``add_parser(sub)`` declares it, ``run(args)`` runs it); the flag
 groups they share are defined once in :mod:`flypath.cli.common`.
 
-Exit status: 0 success (a route found, a flight that reached the goal, a simulation flown, a file
-written), 1 no route within the budget / a flight that did not reach the goal / a simulated
-flight that lost control or touched an obstacle, 2 bad input (one line naming it).
+Exit status: 0 success (a route found *and* verified collision-free on exact geometry, a flight
+that reached the goal, a simulation flown to the goal, a file written), 1 no verified route (none
+within the budget, or the exact check found a collision: the record is then written as
+``NAME.failed.json``) / a flight that did not reach the goal / a simulated flight that lost
+control, touched an obstacle or ended away from the goal, 2 bad input (one line naming it).
+Outputs are written whole or not at all.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
+from flypath import __version__
 from flypath.cli import (
     bench,
     export,
@@ -35,15 +39,23 @@ COMMANDS = (plan, listing, export, import_map, fly, shortest, generate, simulate
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = Parser(prog="flypath", description="Flyable route planning for delivery drones.")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    parser = Parser(prog="flypath", description="Flyable route planning for delivery drones.",
+                    epilog="Exit status: 0 done and verified, 1 no verified route / flight did "
+                           "not reach the goal, 2 bad input. 'flypath COMMAND --help' for a "
+                           "command's options.")
+    parser.add_argument("--version", action="version", version=f"flypath {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     for module in COMMANDS:
         module.add_parser(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:  # bare `flypath`: what it can do
+        parser.print_help()
+        return EXIT_OK
     args.argv = sys.argv[1:] if argv is None else list(argv)
     try:
         return int(args.run(args))

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
+from pathlib import Path
 from typing import Any, NoReturn
 
 from flypath.checking import Verification
@@ -16,7 +18,8 @@ from flypath.world.scenario import FOOTPRINTS
 
 __all__ = [
     "EXIT_OK", "EXIT_NO_PATH", "EXIT_BAD_INPUT", "DEFAULT_SEED", "Parser", "finite",
-    "positive_int", "seed", "pair", "add_scene", "load_scene", "add_planner", "planner_options",
+    "positive_int", "seed", "heading", "plot_target", "pair", "add_scene", "load_scene",
+    "add_planner", "planner_options",
     "add_problem", "add_budget", "add_outputs", "add_speed_limits", "json_default",
 ]
 
@@ -24,8 +27,20 @@ EXIT_OK, EXIT_NO_PATH, EXIT_BAD_INPUT = 0, 1, 2
 DEFAULT_SEED = 0
 
 
+_NEGATIVE = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(deg|rad|,\s*-?[\d.eE+-]*)?$")
+"""What argparse takes as a value, not an option, though it starts with '-': a negative number
+a heading with its unit (``-45deg``) or a coordinate pair (``--start -3,4``)."""
+
+
 class Parser(argparse.ArgumentParser):
-    """Bad input is one line on stderr and exit status 2, no traceback."""
+    """Bad input is one line on stderr and exit status 2, no traceback; negative coordinate
+    pairs are values (``--start -3,4``, as ``--start=-3,4``)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("allow_abbrev", False)  # '--start' is not '--start-heading'
+        super().__init__(*args, **kwargs)
+        # argparse's own test for negative numbers, widened to coordinate pairs
+        self._negative_number_matcher = _NEGATIVE
 
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
@@ -67,6 +82,55 @@ def seed(text: str) -> int:
     if n < 0:
         raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text}")
     return n
+
+
+HEADING_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
+
+
+def heading(text: str) -> float:
+    """An argparse type: a heading counter-clockwise from +x (east), in degrees unless it ends
+    in ``rad`` (``90``, ``90deg``, ``1.5708rad``); at most one full turn either way. Returns
+    radians."""
+    body, unit = text.strip(), "deg"
+    for name in HEADING_UNITS:
+        if body.lower().endswith(name):
+            body, unit = body[: -len(name)].strip(), name
+            break
+    try:
+        value = float(body)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a heading in degrees (e.g. 90 or 90deg) or radians (1.57rad), got "
+            f"{text!r}") from None
+    turn = 360.0 if unit == "deg" else 2.0 * math.pi
+    if not (math.isfinite(value) and abs(value) <= turn):
+        raise argparse.ArgumentTypeError(
+            f"a heading is at most one turn ({turn:g} {unit}) either way, got {text!r}")
+    return value * HEADING_UNITS[unit]
+
+
+PLOT_OFF = ("none", "no", "off", "false")
+"""``--plot none`` (any of these): no figure."""
+
+
+def plot_target(text: str) -> str | None:
+    """An argparse type for ``--plot``: a file whose suffix names a figure format matplotlib
+    writes, or one of :data:`PLOT_OFF` for no figure (``None``)."""
+    if text.strip().lower() in PLOT_OFF or not text.strip():
+        return None
+    suffix = Path(text).suffix.lstrip(".").lower()
+    if suffix not in FIGURE_FORMATS:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: the suffix must name a figure format ({', '.join(FIGURE_FORMATS)}), "
+            f"or give 'none' for no figure")
+    return text
+
+
+FIGURE_FORMATS = ("png", "pdf", "svg", "svgz", "eps", "ps", "jpg", "jpeg", "tif", "tiff",
+                  "webp", "pgf")
+"""Figure formats every matplotlib writes (by the file's suffix); written down rather than
+asked of matplotlib so that parsing the command line does not import it (a test checks the
+list against matplotlib's own)."""
 
 
 def pair(text: str, name: str) -> tuple[float, float]:
@@ -120,7 +184,8 @@ def add_planner(p: argparse.ArgumentParser, default: str | None, *, flags: bool 
     p.add_argument("--planner", default=default,
                    help="registered planner (see 'flypath planners')"
                         + (f"; default {default}" if default else ""))
-    p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="random seed (default 0)")
+    p.add_argument("--seed", type=seed, default=DEFAULT_SEED,
+                   help="random seed, an integer >= 0 (default 0)")
     p.add_argument("-o", "--option", action="append", default=[], metavar="KEY=VALUE",
                    help="any option of the planner (repeatable), typed by its options, e.g. "
                         "-o alpha_min=0.3 -o shortcut=false")
@@ -152,11 +217,12 @@ def add_problem(p: argparse.ArgumentParser, *, headings: bool = True) -> None:
                    default=None, help="clearance to keep from every obstacle, zone and the "
                                       "boundary (m; default: the scenario's)")
     if headings:
-        p.add_argument("--start-heading", type=finite("start-heading"), default=None,
-                       help="heading at the start (rad from +x; default: the scenario's)")
-        p.add_argument("--goal-heading", type=finite("goal-heading"), default=None,
-                       help="heading at the goal (rad from +x); planners that cannot honour it "
-                            "say so")
+        p.add_argument("--start-heading", type=heading, default=None, metavar="DEG",
+                       help="heading at the start, degrees counter-clockwise from +x (east); "
+                            "'1.57rad' for radians (default: the scenario's)")
+        p.add_argument("--goal-heading", type=heading, default=None, metavar="DEG",
+                       help="heading at the goal, as --start-heading; planners that cannot "
+                            "honour it say so")
 
 
 def add_budget(p: argparse.ArgumentParser) -> None:
@@ -171,7 +237,9 @@ def add_budget(p: argparse.ArgumentParser) -> None:
 
 def add_outputs(p: argparse.ArgumentParser, out: str, plot: str) -> None:
     p.add_argument("--out", default=out, help=f"output file (default {out})")
-    p.add_argument("--plot", default=plot, help=f"figure (default {plot})")
+    p.add_argument("--plot", type=plot_target, default=plot,
+                   help=f"figure, any format matplotlib writes by its suffix (default {plot}); "
+                        "'none' for no figure")
     p.add_argument("--no-plot", action="store_true", help="do not write a figure")
 
 

@@ -6,7 +6,8 @@ import argparse
 import json
 from typing import Any
 
-from flypath.cli.common import DEFAULT_SEED, EXIT_OK, finite
+from flypath._files import atomic_open
+from flypath.cli.common import DEFAULT_SEED, EXIT_OK, finite, seed
 from flypath.world.generate import generate_city, generate_scene
 from flypath.world.importers import DEFAULT_MARGIN_M
 
@@ -36,7 +37,8 @@ def add_parser(sub: Any) -> None:
                          f"{DEFAULT_MARGIN_M:g})")
     ge.add_argument("--density", choices=("low", "medium", "high"), default=None,
                     help="scene: obstacle density")
-    ge.add_argument("--seed", type=int, default=DEFAULT_SEED, help="random seed (default 0)")
+    ge.add_argument("--seed", type=seed, default=DEFAULT_SEED,
+                    help="random seed, an integer >= 0 (default 0)")
     ge.add_argument("--out", default=None, help="scenario file (default: KIND.json)")
     ge.set_defaults(run=run, parser=ge)
 
@@ -55,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         scene = generate_scene(args.density or "medium", seed=args.seed)
     out = args.out or f"{kind}.json"
-    with open(out, "w", encoding="utf-8") as fh:
+    with atomic_open(out) as fh:
         json.dump(scene.to_dict(), fh, indent=1)
     print(f"wrote {out}: {scene.name}, {len(scene.obstacles)} obstacles, bounds "
           f"{list(scene.lo)}-{list(scene.hi)}, start {list(scene.start)}, goal "

@@ -6,6 +6,7 @@ import argparse
 import json
 from typing import Any
 
+from flypath._files import atomic_open
 from flypath.cli.common import EXIT_OK, finite, pair
 from flypath.world import scenario_from_dict
 from flypath.world.importers import DEFAULT_MARGIN_M, GRID_MARGIN_CELLS, import_map
@@ -41,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
                       safety_margin=args.safety_margin, zones=args.zones,
                       simplify=args.simplify)
     scene = scenario_from_dict(data, source=args.map)  # validates before anything is written
-    with open(args.out, "w", encoding="utf-8") as fh:
+    with atomic_open(args.out) as fh:
         json.dump(data, fh, indent=1)
     zones = f", {len(scene.zones)} no-fly zones" if scene.zones else ""
     keep_in = ", a keep-in boundary" if scene.boundary is not None else ""

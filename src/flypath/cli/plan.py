@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from flypath._files import atomic_savefig, failed_name
 from flypath.cli.common import (
     EXIT_NO_PATH,
     EXIT_OK,
@@ -57,19 +58,25 @@ def run(args: argparse.Namespace) -> int:
                          safety_margin=margin, cruise_speed=args.cruise_speed,
                          limits=SpeedLimits(v_max=args.v_max, a_lat_max=args.a_lat_max,
                                             a_long_max=args.a_long_max))
-    write_path(args.out, report.record)
-    wrote = [args.out]
-    if report.trajectory is not None and args.trajectory:
+    verified = result.success and report.verification is not None \
+        and not report.verification.collides
+    # a failure never takes the place of a good route: it is written under a name that says so
+    out, plot = (args.out, args.plot) if verified else \
+        (failed_name(args.out), args.plot and failed_name(args.plot))
+    write_path(out, report.record)
+    wrote = [out]
+    if verified and report.trajectory is not None and args.trajectory:
         report.trajectory.write_csv(args.trajectory)
         wrote.append(args.trajectory)
-    if not args.no_plot and args.plot:
+    if not args.no_plot and plot:
         from flypath.plotting import plan_figure
 
-        plan_figure(scenario, result, world=problem.world, kappa_max=problem.kappa_max,
-                    verification=report.verification).savefig(args.plot, dpi=120)
-        wrote.append(args.plot)
+        atomic_savefig(plan_figure(scenario, result, world=problem.world,
+                                   kappa_max=problem.kappa_max,
+                                   verification=report.verification), plot, dpi=120)
+        wrote.append(plot)
     print(_line(report, scenario.name, name, args.seed, wrote))
-    return EXIT_OK if result.success else EXIT_NO_PATH
+    return EXIT_OK if verified else EXIT_NO_PATH
 
 
 def _line(report: PlanReport, scene: str, name: str, seed: int, wrote: list[str]) -> str:
@@ -81,11 +88,13 @@ def _line(report: PlanReport, scene: str, name: str, seed: int, wrote: list[str]
     m, v, t = report.metrics, report.verification, result.timing
     assert m is not None and v is not None and report.trajectory is not None
     check = ("collision-free" if not v.collides
-             else f"COLLIDES (segment {v.first_hit_segment} at {v.first_hit_point})")
+             else f"COLLIDES (segment {v.first_hit_segment} at {v.first_hit_point}): not a "
+                  f"flyable route")
     fl = report.record["flyability"]
     lat = ("polyline corners (unbounded lateral acceleration)" if report.a_lat_mps2 is None
            else f"a_lat {report.a_lat_mps2:.2f} m/s^2 at {fl['cruise_speed_mps']:g} m/s")
-    return (f"route found: {head}: {result.segments.shape[0]} segments, {m.length_m:.1f} m, "
+    verdict = "route REJECTED" if v.collides else "route found"
+    return (f"{verdict}: {head}: {result.segments.shape[0]} segments, {m.length_m:.1f} m, "
             f"kappa_max {m.kappa_max:.3f} 1/m, {t.total_ms:.1f} ms (tree {t.tree_ms:.1f}, "
             f"bezier {t.bezier_ms:.1f}), {result.iterations} iterations; exact check: {check}, "
             f"{clearance_text(v)}; {lat}, flight time "

@@ -7,6 +7,7 @@ import json
 import math
 from typing import Any
 
+from flypath._files import atomic_open, atomic_savefig, failed_name
 from flypath.cli.common import (
     EXIT_NO_PATH,
     EXIT_OK,
@@ -44,7 +45,10 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--vehicle", default="px4_sihsim_quadx",
                     help="RotorPy parameter set (default px4_sihsim_quadx)")
     p.add_argument("--rate", type=finite("rate", 0.0), default=100.0,
-                    help="simulator and controller rate (Hz, default 100)")
+                    help="simulator and controller rate (Hz, 20 to 2000, default 100)")
+    p.add_argument("--goal-tolerance", type=finite("goal-tolerance", 0.0), default=1.0,
+                    metavar="M", help="the flight has arrived when it ends within M metres of "
+                                      "the goal (default 1)")
     add_outputs(p, "sim.json", "sim.png")
     p.set_defaults(run=run)
 
@@ -69,23 +73,28 @@ def run(args: argparse.Namespace) -> int:
     world = scenario.world(0.0)  # the flown track against the true obstacles, no margin
     res = simulate_route(pf.segments, world, limits=limits, altitude=args.altitude,
                          profile=args.profile, vehicle=args.vehicle, rate_hz=args.rate,
-                         tilt_max_deg=args.tilt_max)
+                         tilt_max_deg=args.tilt_max, goal_tolerance_m=args.goal_tolerance)
     record = {"route": args.route, "scenario": scenario.name,
               "planner": pf.record.get("planner"), "seed": pf.record.get("seed"),
               **res.to_dict()}
-    with open(args.out, "w", encoding="utf-8") as fh:
+    ok = res.reached_goal and not res.collides
+    out, plot = (args.out, args.plot) if ok else \
+        (failed_name(args.out), args.plot and failed_name(args.plot))
+    with atomic_open(out) as fh:
         json.dump(record, fh, indent=1, allow_nan=False)
-    wrote = [args.out]
-    if not args.no_plot and args.plot:
-        sim_figure(scenario, pf.segments, res).savefig(args.plot, dpi=110)
-        wrote.append(args.plot)
+    wrote = [out]
+    if not args.no_plot and plot:
+        atomic_savefig(sim_figure(scenario, pf.segments, res), plot, dpi=110)
+        wrote.append(plot)
     margin = (pf.record.get("params") or {}).get("safety_margin")
     margin = scenario.safety_margin if margin is None else margin
     clr = (f"min clearance {res.min_clearance_m:.2f} m to the obstacles (route "
            f"{res.route_clearance_m:.2f} m; margin {margin:g} m)"
            if math.isfinite(res.min_clearance_m) else "no obstacles")
-    outcome = "flight completed" if res.completed else \
-        f"LOST CONTROL ({res.status} at {res.time[-1]:.1f} s)"
+    outcome = ("reached the goal" if res.reached_goal else
+               f"ENDED {res.goal_error_m:.2f} m FROM THE GOAL (tolerance "
+               f"{res.goal_tolerance_m:g} m)" if res.completed else
+               f"LOST CONTROL ({res.simulator_status} at {res.time[-1]:.1f} s)")
     if res.collides:
         outcome += ", flown track ENTERS AN OBSTACLE"
     control = "SE3 control" + ("" if args.tilt_max is None
@@ -102,4 +111,4 @@ def run(args: argparse.Namespace) -> int:
           f"rotors at a limit {100 * res.saturation_share:.1f} % of the time (largest command "
           f"{res.cmd_max_ratio:.2f} x max){corners}; flight time {res.flight_time_s:.1f} s; "
           f"wrote {', '.join(wrote)}")
-    return EXIT_OK if res.completed and not res.collides else EXIT_NO_PATH
+    return EXIT_OK if ok else EXIT_NO_PATH

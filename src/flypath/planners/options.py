@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
+import textwrap
 import types
 import typing
 from collections.abc import Mapping
@@ -25,7 +27,7 @@ from flypath.errors import OptionError
 from flypath.planners.base import PLANNERS
 
 __all__ = ["OPTION_FLAGS", "flag", "option_types", "parse_value", "format_value",
-           "parse_options"]
+           "parse_options", "OptionDoc", "describe_options"]
 
 OPTION_FLAGS: dict[str, str] = {
     "samples": "N: sample points per segment are k/N, k=0..N (default 30)",
@@ -45,6 +47,57 @@ use the same table."""
 def flag(option: str) -> str:
     """The command-line flag of a planner option (``goal_bias`` -> ``--goal-bias``)."""
     return "--" + option.replace("_", "-")
+
+
+@dataclasses.dataclass(frozen=True)
+class OptionDoc:
+    """One planner option as ``flypath planners`` lists it."""
+
+    name: str
+    default: str
+    type_text: str
+    text: str
+
+
+def describe_options(name: str) -> list[OptionDoc]:
+    """The options of the registered planner ``name``: default (as ``-o KEY=VALUE`` takes it),
+    type and the first sentence of its entry in the options class's ``Attributes`` section."""
+    cls = PLANNERS[name].options_type
+    docs = _attribute_docs(cls.__doc__ or "")
+    out = []
+    for f in dataclasses.fields(cls):
+        default = f.default if f.default is not dataclasses.MISSING else (
+            f.default_factory() if f.default_factory is not dataclasses.MISSING else None)
+        type_text, text = docs.get(f.name, ("", ""))
+        out.append(OptionDoc(f.name, format_value(default), type_text, text))
+    return out
+
+
+def _attribute_docs(doc: str) -> dict[str, tuple[str, str]]:
+    """``name -> (type, first sentence)`` from a numpydoc ``Attributes`` section (an entry
+    ``a, b : type`` describes both)."""
+    lines = textwrap.dedent("\n".join(doc.splitlines()[1:])).splitlines()
+    out: dict[str, tuple[str, str]] = {}
+    names: list[str] = []
+    for line in lines:
+        head = re.fullmatch(r"([A-Za-z_][\w, ]*?) : (.+)", line.rstrip())
+        if head and not line.startswith(" "):
+            names = [n.strip() for n in head.group(1).split(",")]
+            for n in names:
+                out[n] = (head.group(2).strip(), "")
+        elif names and line.startswith(" ") and line.strip():
+            for n in names:
+                t, text = out[n]
+                out[n] = (t, f"{text} {line.strip()}".strip())
+        elif not line.strip() or not line.startswith(" "):
+            names = []
+    return {n: (t, _first_sentence(text)) for n, (t, text) in out.items()}
+
+
+def _first_sentence(text: str) -> str:
+    text = text.replace("``", "").replace(":mod:", "").replace(":func:", "")
+    m = re.match(r"(.+?\.)(\s|$)", text)
+    return m.group(1) if m else text
 
 
 def option_types(name: str) -> dict[str, Any]:

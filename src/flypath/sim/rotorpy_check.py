@@ -28,8 +28,9 @@ from flypath.sim.reference import FlightReference, Profile, flight_reference
 from flypath.trajectory import SpeedLimits
 from flypath.world.obstacles import World
 
-__all__ = ["VEHICLE", "SimResult", "SimulatorMissing", "cross_track", "require_rotorpy",
-           "simulate_route", "vehicle_params"]
+__all__ = ["VEHICLE", "DEFAULT_GOAL_TOLERANCE_M", "RATE_RANGE_HZ", "SimResult",
+           "SimulatorMissing", "cross_track", "require_rotorpy", "simulate_route",
+           "vehicle_params"]
 
 Float = NDArray[np.float64]
 VEHICLE = "px4_sihsim_quadx"
@@ -79,6 +80,12 @@ def cross_track(polyline: ArrayLike, points: ArrayLike, *, chunk: int = 512) -> 
     return out
 
 
+DEFAULT_GOAL_TOLERANCE_M = 1.0
+"""How near the goal a simulated flight must end to count as arrived (m)."""
+RATE_RANGE_HZ = (20.0, 2000.0)
+"""Simulator and controller rates accepted (Hz)."""
+
+
 @dataclass(frozen=True, eq=False)
 class SimResult:
     """One simulated flight. Arrays are per simulator step ``(n,)`` / ``(n, 3)`` / ``(n, r)``.
@@ -90,10 +97,12 @@ class SimResult:
     rotor command at or beyond a rotor speed limit), ``cmd_max_ratio`` (largest rotor speed
     command / the maximum rotor speed), ``flight_time_s`` (duration of the reference),
     ``altitude_error_max_m``, ``goal_error_m`` (horizontal distance to the goal at the end),
-    ``status`` (RotorPy's exit status; ``TIMEOUT`` is the normal end of a flight run for a
-    fixed time), ``worst_index`` (the step of the largest cross-track error), ``corners``
-    (per polyline corner: ``s_m``, ``turn_deg`` and ``overshoot_m``, the largest cross-track
-    error while the reference is nearer that corner than any other).
+    ``simulator_status`` (RotorPy's exit status; ``TIMEOUT`` is the normal end of a flight run
+    for a fixed time, ``OVER_SPEED`` / ``OVER_SPIN`` a loss of control), ``goal_tolerance_m``
+    (how near the goal the flight must end to count as arrived), ``worst_index`` (the step of
+    the largest cross-track error), ``corners`` (per polyline corner: ``s_m``, ``turn_deg`` and
+    ``overshoot_m``, the largest cross-track error while the reference is nearer that corner
+    than any other).
     """
 
     time: Float
@@ -114,15 +123,29 @@ class SimResult:
     flight_time_s: float
     altitude_error_max_m: float
     goal_error_m: float
-    status: str
+    simulator_status: str
     worst_index: int
     corners: list[dict[str, float]] = field(default_factory=list)
     params: dict[str, Any] = field(default_factory=dict)
+    goal_tolerance_m: float = DEFAULT_GOAL_TOLERANCE_M
 
     @property
     def completed(self) -> bool:
         """The simulator ran to the end (no loss of control)."""
-        return self.status == "TIMEOUT"
+        return self.simulator_status == "TIMEOUT"
+
+    @property
+    def reached_goal(self) -> bool:
+        """Ran to the end and ended within ``goal_tolerance_m`` of the goal."""
+        return self.completed and self.goal_error_m <= self.goal_tolerance_m
+
+    @property
+    def status(self) -> str:
+        """``reached_goal``, ``off_goal`` (ran to the end but ended farther than
+        ``goal_tolerance_m`` from the goal) or ``lost_control``."""
+        if not self.completed:
+            return "lost_control"
+        return "reached_goal" if self.reached_goal else "off_goal"
 
     @property
     def collides(self) -> bool:
@@ -136,7 +159,10 @@ class SimResult:
         out: dict[str, Any] = {k: (float(getattr(self, k)) if math.isfinite(getattr(self, k))
                                    else None) for k in keys}
         out["status"] = self.status
+        out["simulator_status"] = self.simulator_status
         out["completed"] = self.completed
+        out["reached_goal"] = self.reached_goal
+        out["goal_tolerance_m"] = self.goal_tolerance_m
         out["collides"] = self.collides
         out["worst_point"] = self.position[self.worst_index, :2].tolist()
         out["worst_time_s"] = float(self.time[self.worst_index])
@@ -223,7 +249,8 @@ def simulate_route(segments: ArrayLike, world: World | None = None, *,
                    profile: Profile = "limits", vehicle: str = VEHICLE,
                    rate_hz: float = 100.0, settle_s: float = 2.0, smoothing_s: float = 0.5,
                    aero: bool = True, tilt_max_deg: float | None = None,
-                   reference: FlightReference | None = None) -> SimResult:
+                   reference: FlightReference | None = None,
+                   goal_tolerance_m: float = DEFAULT_GOAL_TOLERANCE_M) -> SimResult:
     """Fly the route ``segments`` ``(m, 4, 2)`` at ``altitude`` in RotorPy and measure it.
 
     Parameters
@@ -252,10 +279,18 @@ def simulate_route(segments: ArrayLike, world: World | None = None, *,
     reference
         A ready :class:`~flypath.sim.FlightReference` (then ``limits``, ``altitude``,
         ``profile`` and ``smoothing_s`` are taken from it).
+    goal_tolerance_m
+        The flight has arrived when it ends within this horizontal distance of the goal
+        (default 1 m; PX4's acceptance radius ``NAV_ACC_RAD`` is 2 m).
     """
     require_rotorpy()
-    if not (math.isfinite(rate_hz) and rate_hz > 0):
-        raise OptionError("rate_hz", rate_hz, "must be a finite number > 0 (Hz)")
+    if not (math.isfinite(rate_hz) and RATE_RANGE_HZ[0] <= rate_hz <= RATE_RANGE_HZ[1]):
+        raise OptionError("rate_hz", rate_hz, f"must lie in [{RATE_RANGE_HZ[0]:g}, "
+                                              f"{RATE_RANGE_HZ[1]:g}] Hz (a controller below "
+                                              f"that cannot hold a multirotor; above it the "
+                                              f"run only costs memory)")
+    if not (math.isfinite(goal_tolerance_m) and goal_tolerance_m > 0):
+        raise OptionError("goal_tolerance_m", goal_tolerance_m, "must be a finite number > 0 (m)")
     if not (math.isfinite(settle_s) and settle_s >= 0):
         raise OptionError("settle_s", settle_s, "must be a finite number >= 0 (s)")
     if tilt_max_deg is not None and not (math.isfinite(tilt_max_deg)
@@ -269,7 +304,7 @@ def simulate_route(segments: ArrayLike, world: World | None = None, *,
                                                    settle_s=settle_s, aero=aero,
                                                    tilt_max_deg=tilt_max_deg)
     run = {"vehicle": vehicle, "rate_hz": rate_hz, "settle_s": settle_s, "aero": aero,
-           "tilt_max_deg": tilt_max_deg}
+           "tilt_max_deg": tilt_max_deg, "goal_tolerance_m": goal_tolerance_m}
     return _measure(ref, params, pts, world, time, state, control, flat, exit_status, run)
 
 
@@ -338,7 +373,8 @@ def _measure(ref: FlightReference, params: dict[str, Any], pts: Float, world: Wo
         cmd_max_ratio=float(cmd.max() / w_max), flight_time_s=float(ref.duration),
         altitude_error_max_m=float(np.abs(pos[:, 2] - ref.altitude).max()),
         goal_error_m=float(np.hypot(*(pos[-1, :2] - goal))),
-        status=getattr(exit_status, "name", str(exit_status)), worst_index=worst,
+        simulator_status=getattr(exit_status, "name", str(exit_status)), worst_index=worst,
+        goal_tolerance_m=run["goal_tolerance_m"],
         corners=_corner_overshoot(ref, times, xte),
         params={"vehicle": run["vehicle"], "mass_kg": float(params["mass"]),
                 "thrust_to_weight": float(params["num_rotors"] * params["k_eta"]

@@ -6,6 +6,7 @@ Every problem raises :class:`flypath.errors.ScenarioError` naming the field path
 
 from __future__ import annotations
 
+import difflib
 import json
 import math
 import os
@@ -464,7 +465,7 @@ def load_scenario(source: str | os.PathLike[str] | Mapping[str, Any]) -> Scenari
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ScenarioError("<file>", str(path), "no such file") from None
+        raise ScenarioError("<file>", str(path), _not_found(str(source))) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError("<file>", str(path), f"cannot read file: {exc}") from None
     try:
@@ -473,6 +474,15 @@ def load_scenario(source: str | os.PathLike[str] | Mapping[str, Any]) -> Scenari
     except ValueError as exc:
         raise ScenarioError("<file>", str(path), f"not valid JSON: {exc}") from None
     return scenario_from_dict(data, source=str(path))
+
+
+def _not_found(name: str) -> str:
+    """What to say of a scenario that is neither a file nor a bundled scene: the bundled
+    names, and the nearest of them to a mistyped one."""
+    names = bundled_scenario_names()
+    close = difflib.get_close_matches(name, names, n=1, cutoff=0.6)
+    hint = f"did you mean '{close[0]}'? " if close else ""
+    return f"no such file or bundled scene ({hint}bundled: {', '.join(names)})"
 
 
 def bundled_scenario_names() -> list[str]:

@@ -1,0 +1,86 @@
+"""Writing output files whole or not at all.
+
+Every file flypath writes (route, flight, simulation, scenario, mission, figure, CSV) goes through
+:func:`atomic_open` or :func:`atomic_savefig`: the content is written to a temporary file beside
+the target and renamed onto it only when writing succeeded, so a failure (an exception, a full
+disk, an interrupted run) leaves any previous file of that name exactly as it was, and a reader
+never sees half a file.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import IO, Any
+
+__all__ = ["atomic_open", "atomic_write_text", "atomic_savefig", "failed_name"]
+
+
+@contextlib.contextmanager
+def atomic_open(path: str | os.PathLike[str], mode: str = "w", *,
+                newline: str | None = None) -> Iterator[IO[Any]]:
+    """``open(path, mode)`` that replaces ``path`` only when the ``with`` block ends without an
+    exception (``mode`` ``"w"`` or ``"wb"``)."""
+    if mode not in ("w", "wb"):
+        raise ValueError(f"atomic_open writes whole files: mode 'w' or 'wb', got {mode!r}")
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
+                               dir=target.parent if str(target.parent) else ".")
+    try:
+        text = {} if "b" in mode else {"encoding": "utf-8", "newline": newline}
+        with os.fdopen(fd, mode, **text) as fh:  # type: ignore[call-overload]
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        _keep_mode(target, tmp)
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` whole or not at all."""
+    with atomic_open(path) as fh:
+        fh.write(text)
+
+
+def atomic_savefig(fig: Any, path: str | os.PathLike[str], **kwargs: Any) -> None:
+    """``fig.savefig(path, **kwargs)`` whole or not at all; the format is the one ``path``'s
+    suffix names (as matplotlib would choose it), not the temporary file's."""
+    fmt = kwargs.pop("format", None) or Path(path).suffix.lstrip(".").lower() or None
+    with atomic_open(path, "wb") as fh:
+        fig.savefig(fh, format=fmt, **kwargs)
+
+
+def failed_name(path: str | os.PathLike[str]) -> str:
+    """The name an output gets when what it holds did not succeed: ``route.json`` ->
+    ``route.failed.json`` (so a failure never takes the place of a good result)."""
+    p = Path(path)
+    return str(p.with_name(f"{p.stem}.failed{p.suffix}"))
+
+
+def _keep_mode(target: Path, tmp: str) -> None:
+    """Give the new file the permissions a plain ``open(..., "w")`` would: those of the file it
+    replaces, else the default (``mkstemp`` makes it private)."""
+    try:
+        mode = target.stat().st_mode & 0o7777
+    except OSError:
+        mode = 0o666 & ~_umask()
+    os.chmod(tmp, mode)
+
+
+def _umask() -> int:
+    """The process's umask, read without changing it (Linux ``/proc``; else the usual 022)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    return 0o022
