@@ -232,3 +232,33 @@ def test_atomic_savefig_writes_the_format_of_the_suffix(tmp_path):
 def test_failed_name():
     assert failed_name("route.json") == "route.failed.json"
     assert failed_name("out/r.png") == os.path.join("out", "r.failed.png")
+
+
+def test_compile_notice_once_on_a_terminal_only():
+    import io
+
+    import numba
+
+    from flypath.cli import COMPILE_NOTICE, compile_notice
+    from flypath.spatial.grid import seg_dist2
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    def compile_one():  # a fresh dispatcher of a flypath kernel: a cache miss, so it compiles
+        return numba.njit(cache=False)(seg_dist2.py_func)(0.0, 0.0, 1.0, 1.0, 2.0, 0.0)
+
+    tty, pipe = Terminal(), io.StringIO()
+    with compile_notice(tty):
+        compile_one()
+        compile_one()
+    with compile_notice(pipe):
+        compile_one()
+    assert tty.getvalue() == COMPILE_NOTICE + "\n"
+    assert pipe.getvalue() == ""
+    seg_dist2(0.0, 0.0, 1.0, 1.0, 2.0, 0.0)
+    quiet = Terminal()
+    with compile_notice(quiet):
+        seg_dist2(0.0, 0.0, 1.0, 1.0, 2.0, 0.0)  # compiled (or cached) already: nothing to say
+    assert quiet.getvalue() == ""

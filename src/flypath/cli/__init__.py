@@ -14,10 +14,13 @@ Outputs are written whole or not at all.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from typing import Any, TextIO
 
 from flypath import __version__
+from flypath._jit import HAVE_NUMBA
 from flypath.cli import (
     bench,
     export,
@@ -58,10 +61,46 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_OK
     args.argv = sys.argv[1:] if argv is None else list(argv)
     try:
-        return int(args.run(args))
+        with compile_notice():
+            return int(args.run(args))
     except (FlypathError, OSError) as exc:
         print(f"flypath: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+
+
+COMPILE_NOTICE = ("flypath: compiling the planning kernels for this machine (first run only, "
+                  "about half a minute; cached after)...")
+
+
+@contextlib.contextmanager
+def compile_notice(stream: TextIO | None = None) -> Iterator[None]:
+    """Say once, on a terminal, when a flypath kernel starts compiling (a cache miss: the first
+    run after installing or upgrading), so that the wait is not a silent one. Kernels loaded
+    from the cache say nothing; neither does anything when ``stream`` is not a terminal."""
+    out = sys.stderr if stream is None else stream
+    if not HAVE_NUMBA or not out.isatty():
+        yield
+        return
+    from numba.core import event
+
+    said: list[bool] = []
+
+    class _Notice(event.Listener):  # type: ignore[misc]
+        def on_start(self, ev: Any) -> None:
+            fn = getattr(ev.data.get("dispatcher"), "py_func", None)
+            if not said and getattr(fn, "__module__", "").startswith("flypath."):
+                said.append(True)
+                print(COMPILE_NOTICE, file=out, flush=True)
+
+        def on_end(self, ev: Any) -> None:
+            pass
+
+    listener = _Notice()
+    event.register("numba:compile", listener)
+    try:
+        yield
+    finally:
+        event.unregister("numba:compile", listener)
 
 
 if __name__ == "__main__":  # pragma: no cover
