@@ -21,9 +21,12 @@ from tqdm import tqdm
 from flypath.checking import verify_path
 from flypath.metrics import path_metrics
 from flypath.replanning import simulate_flight
+from flypath.replanning.replanner import DEFAULT_REPLAN_ITERATIONS, DEFAULT_REPLAN_LATENCY_S
 from flypath.world import World, bundled_scenario
 
 PLANNERS = ["flyable", "g2-bezier-rrt"]
+KEEP = "## Repeatable flights"
+"""The section of ``replanning.md`` from this heading on is kept as it is."""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -44,6 +47,7 @@ def main(argv: list[str] | None = None) -> int:
             v = verify_path(everything, res.segments)
             m = path_metrics(res.segments)
             lat = [p["latency_ms"] for p in res.plans[1:]]
+            its = [p["iterations"] for p in res.plans[1:]]
             rows.append({
                 "planner": planner, "seed": seed, "status": res.status.value,
                 "detections": len(res.events), "replans": len(res.joins),
@@ -54,6 +58,7 @@ def main(argv: list[str] | None = None) -> int:
                 "join_curvature": max((j["curvature"] for j in res.joins), default=0.0),
                 "latency_max_ms": max(lat, default=float("nan")),
                 "latencies_ms": ";".join(f"{x:.3f}" for x in lat),
+                "replan_iterations": ";".join(str(x) for x in its),
                 "length_m": m.length_m, "flight_time_s": res.flight_time_s,
             })
             if seed == 0:
@@ -62,24 +67,31 @@ def main(argv: list[str] | None = None) -> int:
         wr = csv.DictWriter(fh, fieldnames=list(rows[0]))
         wr.writeheader()
         wr.writerows(rows)
+    load = os.getloadavg()[0]
     lines = [
         "# Re-planning in flight: the `popup` scene",
         "",
         f"`python benchmarks/replanning_study.py --runs {args.runs}`: seeds 0..{args.runs - 1}, "
-        "cruise 5 m/s, sensor range 15 m, re-plan budget 100 ms, time step 0.1 s; "
-        f"{platform.machine()}, {os.cpu_count()} cores. Both events of the scene; flown routes "
+        f"cruise 5 m/s, sensor range 15 m, re-plan budget {DEFAULT_REPLAN_ITERATIONS} "
+        f"iterations (repeatable: the same flights on every run), latency allowance "
+        f"{DEFAULT_REPLAN_LATENCY_S:g} s, time step 0.1 s; latencies measured on "
+        f"{platform.machine()}, {os.cpu_count()} cores (1-min load average {load:.1f} at the "
+        "end of the run; the latencies grow with the load). Both events of the scene; "
+        "flown routes "
         "checked on exact geometry (2001 samples per segment) against all obstacles, pop-ups "
         "included. Join jumps: position, heading and signed curvature between the kept route "
         "and the new plan. Rows: `replanning-runs.csv`.",
         "",
         "| planner | reached goal | flown route collides | re-plans (mean) | max join jump: "
         "position / heading / curvature | kappa_max on the flown route | curvature jump (max, "
-        "all joints) | re-plan latency median / max (ms) | flown length (m) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "all joints) | re-plan iterations median / max | re-plan latency median / max (ms) "
+        "| flown length (m) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for p in PLANNERS:
         sel = [r for r in rows if r["planner"] == p]
         lat = [float(x) for r in sel for x in r["latencies_ms"].split(";") if x]
+        its = [int(x) for r in sel for x in r["replan_iterations"].split(";") if x]
         reached = sum(r["status"] == "reached_goal" for r in sel)
         lines.append(
             f"| {p} | {reached}/{len(sel)} | {sum(r['collides'] for r in sel)} "
@@ -88,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{max(r['join_heading'] for r in sel):.1e} / "
             f"{max(r['join_curvature'] for r in sel):.1e} "
             f"| {max(r['kappa_max'] for r in sel):.4f} | {max(r['kappa_jump'] for r in sel):.1e} "
-            f"| {np.median(lat):.1f} / {max(lat):.1f} "
+            f"| {np.median(its):.0f} / {max(its)} | {np.median(lat):.1f} / {max(lat):.1f} "
             f"| {np.mean([r['length_m'] for r in sel]):.1f} ± "
             f"{np.std([r['length_m'] for r in sel]):.1f} |")
     os.environ.setdefault("MPLBACKEND", "Agg")
@@ -100,7 +112,10 @@ def main(argv: list[str] | None = None) -> int:
         flight_figure(scene, res).savefig(out / name, dpi=100)
         lines.append(f"![{p}]({name})")
     lines.append("")
-    (out / "replanning.md").write_text("\n".join(lines))
+    md = out / "replanning.md"
+    old = md.read_text() if md.exists() else ""
+    keep = old[old.find(KEEP):] if KEEP in old else ""  # written by repeatable_flights.py
+    md.write_text("\n".join(lines) + ("\n" + keep if keep else ""))
     print("\n".join(lines))
     return 0
 

@@ -127,7 +127,8 @@ def test_fly_cli(tmp_path, monkeypatch, capsys):
     assert main(["fly", "popup", "--seed", "0", "--gif", "f.gif"]) == 0
     rec = json.loads((tmp_path / "flight.json").read_text())
     assert rec["status"] == "reached_goal" and rec["segments"] and rec["plans"]
-    assert rec["events"] and all("latency_ms" in e for e in rec["events"])
+    assert rec["events"] and all("latency_ms" not in e for e in rec["events"])
+    assert rec["repeatable"] is True and rec["replan_budget"] == {"iterations": 1000}
     assert rec["verification"]["collides"] is False
     for f in ("flight.png", "f.gif"):
         assert (tmp_path / f).stat().st_size > 10_000
@@ -139,6 +140,11 @@ def test_fly_cli_bad_input(tmp_path, monkeypatch, capsys):
     with pytest.raises(SystemExit) as exc:
         main(["fly", "popup", "--speed", "-1"])
     assert exc.value.code == 2
+    for bad in (["--replan-iterations", "0"], ["--replan-time-budget", "0"],
+                ["--replan-latency", "-0.1"]):
+        with pytest.raises(SystemExit) as exc:
+            main(["fly", "popup", *bad])
+        assert exc.value.code == 2
     assert main(["fly", "popup", "--planner", "nope"]) == 2
     assert "planner" in capsys.readouterr().err
 
@@ -156,3 +162,55 @@ def test_popup_polygon_with_a_margin_is_avoided_by_the_margin():
                     res.segments)
     assert not v.collides and v.min_clearance_m >= 1.0 - 1e-9
     assert res.joins[0]["heading"] <= 1e-9 and res.joins[0]["curvature"] <= 1e-9
+
+
+def _fly(tmp_path, name, *extra):
+    out = tmp_path / name
+    code = main(["fly", "popup", "--no-plot", "--out", str(out), *extra])
+    return code, out.read_bytes()
+
+
+@pytest.mark.parametrize("seed", ["4", "9"])
+def test_fly_is_repeatable_for_a_seed(tmp_path, capsys, seed):
+    """The default re-plan budget counts iterations: the same seed gives the same flight file,
+    byte for byte (seed 9 re-plans in vain twice while holding, which used to hit the clock)."""
+    args = ("--planner", "g2-bezier-rrt", "--seed", seed)
+    first, second = _fly(tmp_path, "a.json", *args), _fly(tmp_path, "b.json", *args)
+    assert first[0] == second[0] == 0
+    assert first[1] == second[1]
+    rec = json.loads(first[1])
+    assert rec["repeatable"] is True and "iterations" in rec["replan_budget"]
+    assert "latency_ms" not in json.dumps(rec)
+    assert "repeatable" in capsys.readouterr().out
+
+
+def test_fly_wall_clock_budget_is_said(tmp_path, capsys):
+    code, data = _fly(tmp_path, "t.json", "--planner", "g2-bezier-rrt", "--seed", "4",
+                      "--replan-time-budget", "0.1")
+    rec = json.loads(data)
+    assert code == 0 and rec["repeatable"] is False
+    assert rec["replan_budget"] == {"time_s": 0.1}
+    assert "NOT repeatable" in capsys.readouterr().out
+
+
+def test_timings_only_when_asked(tmp_path, capsys):
+    code, data = _fly(tmp_path, "t.json", "--seed", "0", "--timings")
+    rec = json.loads(data)
+    assert code == 0 and all("latency_ms" in p for p in rec["plans"])
+    assert all("latency_ms" in e for e in rec["events"])
+
+
+def test_replanner_budget_and_look_ahead_are_stated():
+    w = bundled_scenario("popup").world()
+    rp = Replanner(w, (90, 90), "g2-bezier-rrt")
+    assert rp.repeatable and rp.budget.max_iter == 1000 and rp.budget.time_limit_s is None
+    assert rp.look_ahead(5.0) == pytest.approx(5.0 * 0.1 + 1.0)
+    rp = Replanner(w, (90, 90), "g2-bezier-rrt", time_budget_s=0.4)
+    assert not rp.repeatable and rp.budget_record() == {"time_s": 0.4}
+    assert rp.look_ahead(5.0) == pytest.approx(3.0)  # the latency allowance: the time budget
+    rp = Replanner(w, (90, 90), "flyable", replan_iterations=50, replan_latency_s=0.0)
+    assert rp.budget_record() == {"iterations": 50} and rp.look_ahead(5.0) == 1.0
+    for bad in ({"replan_iterations": 0}, {"replan_iterations": 2.5},
+                {"replan_latency_s": -1.0}, {"time_budget_s": 0.0}):
+        with pytest.raises(OptionError):
+            Replanner(w, (90, 90), "flyable", **bad)

@@ -18,9 +18,11 @@ from flypath.cli.common import (
     json_default,
     load_scene,
     planner_options,
+    positive_int,
 )
 from flypath.planners import DEFAULT_PLANNER
-from flypath.replanning import flight_record, simulate_flight
+from flypath.replanning import FlightResult, flight_record, simulate_flight
+from flypath.replanning.replanner import DEFAULT_REPLAN_ITERATIONS, DEFAULT_REPLAN_LATENCY_S
 
 
 def add_parser(sub: Any) -> None:
@@ -38,8 +40,22 @@ def add_parser(sub: Any) -> None:
                    help="cruise speed (m/s, default 5)")
     p.add_argument("--sensor-range", type=finite("sensor-range", 0.0), default=15.0,
                    help="detection range (m, default 15)")
-    p.add_argument("--replan-budget", type=finite("replan-budget", 0.0), default=0.1,
-                   help="time budget of one re-plan (s, default 0.1)")
+    p.add_argument("--replan-iterations", type=positive_int, default=None,
+                   help="iteration budget of one re-plan (default "
+                        f"{DEFAULT_REPLAN_ITERATIONS}; the flight is the same for a seed)")
+    p.add_argument("--replan-time-budget", "--replan-budget", dest="replan_time_budget",
+                   type=finite("replan-time-budget", 0.0), default=None, metavar="S",
+                   help="wall-clock budget of one re-plan (s) instead of iterations (with "
+                        "--replan-iterations: both); the flight then depends on the machine "
+                        "and is NOT repeatable")
+    p.add_argument("--replan-latency", type=finite("replan-latency", 0.0, strict=False),
+                   default=None, metavar="S",
+                   help="latency allowance (s): a re-plan starts speed x this + 1 m ahead of "
+                        f"the aircraft (default {DEFAULT_REPLAN_LATENCY_S:g}, or the "
+                        "--replan-time-budget)")
+    p.add_argument("--timings", action="store_true",
+                   help="also write the measured latency of each plan (latency_ms) in the "
+                        "flight file (which then differs from run to run)")
     add_problem(p, headings=False)
     p.set_defaults(run=run)
 
@@ -48,13 +64,17 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scene(args.scenario, args.footprints)
     options = planner_options(args, args.planner)
     res = simulate_flight(scenario, args.planner, seed=args.seed, speed=args.speed,
-                          sensor_range=args.sensor_range, replan_budget_s=args.replan_budget,
+                          sensor_range=args.sensor_range,
+                          replan_iterations=args.replan_iterations,
+                          replan_time_budget_s=args.replan_time_budget,
+                          replan_latency_s=args.replan_latency,
                           safety_margin=args.safety_margin, kappa_max=args.kappa_max,
                           planner_options=options)
     params = {"speed": args.speed, "sensor_range": args.sensor_range,
-              "replan_budget_s": args.replan_budget, **options}
+              "replan_latency_s": res.replan_latency_s, **options}
     record, check = flight_record(scenario, res, planner=args.planner, seed=args.seed,
-                                  params=params, safety_margin=args.safety_margin)
+                                  params=params, safety_margin=args.safety_margin,
+                                  timings=args.timings)
     with open(args.out, "w", encoding="utf-8") as fh:
         json.dump(record, fh, indent=1, allow_nan=False, default=json_default)
     wrote = [args.out]
@@ -79,5 +99,15 @@ def run(args: argparse.Namespace) -> int:
           f"{len(res.events)} detections, {len(res.joins)} re-plans"
           + (f" (latency max {max(lat):.1f} ms)" if lat else "")
           + f", largest join jump {worst:.1e}; flown route {checked}; {res.message}; "
-          f"wrote {', '.join(wrote)}")
+          f"{budget_text(res)}; wrote {', '.join(wrote)}")
     return EXIT_OK if res.reached else EXIT_NO_PATH
+
+
+def budget_text(res: FlightResult) -> str:
+    """The re-plan budget, and whether the flight is repeatable, in words."""
+    b = res.replan_budget
+    parts = ([f"{b['iterations']} iterations"] if "iterations" in b else []) + \
+        ([f"{b['time_s']:g} s wall clock"] if "time_s" in b else [])
+    said = "repeatable for the seed" if res.repeatable else \
+        "NOT repeatable: the wall-clock budget depends on the machine"
+    return f"re-plan budget {' and '.join(parts)} ({said})"

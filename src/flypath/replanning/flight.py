@@ -10,7 +10,14 @@ Detection
     inflated by the safety margin and added to the known map; if it blocks the rest of the route
     (certified collision check of every remaining segment) the route is re-planned.
 
-Safe manoeuvre (when no route is found within the time budget)
+Budget and repeatability
+    Each re-plan has an iteration budget (``replan_iterations``, default
+    :data:`~flypath.replanning.replanner.DEFAULT_REPLAN_ITERATIONS`) and starts at least
+    ``speed x replan_latency_s + 1 m`` ahead of the aircraft: the flight is the same for a seed,
+    every time. A wall-clock budget (``replan_time_budget_s``) only when asked for; the flight
+    then depends on the machine and :attr:`FlightResult.repeatable` is False.
+
+Safe manoeuvre (when no route is found within the re-plan budget)
     The aircraft keeps to the still-free part of its route and brakes (``decel`` m/s², default 2)
     to stop 1 m before the first blocked segment, re-planning once per simulated second; a
     multirotor then hovers there. If it has stopped and no route is found for ``hold_s`` (10 s),
@@ -18,7 +25,8 @@ Safe manoeuvre (when no route is found within the time budget)
     segment is closer than the braking distance the flight ends ``unavoidable``.
 
 The flight record (:func:`flight_record`) verifies the flown route on exact geometry against
-every obstacle, the pop-ups included.
+every obstacle, the pop-ups included. It holds no measured time unless asked (``timings``), so
+the flight file of a repeatable flight is the same byte for byte.
 """
 
 from __future__ import annotations
@@ -72,6 +80,12 @@ class FlightResult:
     flight_time_s: float = 0.0
     popups: tuple[Obstacle, ...] = ()
     message: str = ""
+    replan_budget: dict[str, float | int] = field(default_factory=dict)
+    """The budget of each re-plan: ``{"iterations": N}`` and/or ``{"time_s": S}``."""
+    repeatable: bool = True
+    """No wall-clock budget: the same seed gives the same flight."""
+    replan_latency_s: float = 0.1
+    """The latency allowance of each re-plan (s): the look-ahead is ``speed x`` it ``+ 1 m``."""
 
     @property
     def reached(self) -> bool:
@@ -131,7 +145,8 @@ class _Flight:
             "t": 0.0, "latency_ms": (time.perf_counter() - t0) * 1e3,
             "start": {"position": list(map(float, self.scenario.start)),
                       "heading": self.scenario.start_heading, "curvature": 0.0},
-            "status": first.status.value, "segments": first.segments.tolist(), "kinked": False,
+            "status": first.status.value, "iterations": int(first.iterations),
+            "segments": first.segments.tolist(), "kinked": False,
         })
         self.message = first.message
         if first.success:
@@ -146,6 +161,7 @@ class _Flight:
             "start": {"position": rp.position.tolist(), "heading": rp.heading,
                       "curvature": rp.curvature},
             "status": rp.result.status.value if rp.result else "no_join_point",
+            "iterations": int(rp.result.iterations) if rp.result else 0,
             "segments": rp.result.segments.tolist() if rp.result else [], "kinked": rp.kinked,
         })
         if not rp.success or rp.result is None:
@@ -259,7 +275,9 @@ def simulate_flight(
     speed: float = 5.0,
     sensor_range: float = 15.0,
     dt: float = 0.1,
-    replan_budget_s: float = 0.1,
+    replan_iterations: int | None = None,
+    replan_time_budget_s: float | None = None,
+    replan_latency_s: float | None = None,
     safety_margin: float | None = None,
     kappa_max: float | None = None,
     planner_options: dict[str, Any] | None = None,
@@ -269,16 +287,19 @@ def simulate_flight(
     events: Any = None,
 ) -> FlightResult:
     """Fly ``scenario`` with ``planner``, detecting its ``events`` (or the given ones) and
-    re-planning (see the module docstring). Deterministic for a seed."""
+    re-planning (see the module docstring). The same for a seed unless a wall-clock budget
+    ``replan_time_budget_s`` is given (see :class:`Replanner` for the re-plan options)."""
     for name, value in (("speed", speed), ("sensor_range", sensor_range), ("dt", dt),
-                        ("replan_budget_s", replan_budget_s), ("decel", decel)):
+                        ("decel", decel)):
         if not (math.isfinite(value) and value > 0):
             raise OptionError(name, value, "must be a finite number > 0")
     margin = scenario.safety_margin if safety_margin is None else safety_margin
     world = scenario.world(margin)
     kmax = kappa_max if kappa_max is not None else (scenario.kappa_max or 0.5)
     replanner = Replanner(world, scenario.goal, planner, kappa_max=kmax, safety_margin=margin,
-                          time_budget_s=replan_budget_s, planner_options=planner_options)
+                          replan_iterations=replan_iterations,
+                          time_budget_s=replan_time_budget_s, replan_latency_s=replan_latency_s,
+                          planner_options=planner_options)
     pending = list(scenario.events if events is None else events)
     popups = tuple(e.obstacle for e in pending)
     flight = _Flight(scenario, replanner, np.random.default_rng(seed), pending, speed=speed,
@@ -286,15 +307,24 @@ def simulate_flight(
     problem = Problem(world, np.asarray(scenario.start, float), np.asarray(scenario.goal, float),
                       kappa_max=kmax, start_heading=scenario.start_heading)
     if not flight.first_plan(problem, max_iter):
-        return FlightResult(FlightStatus.NO_INITIAL_ROUTE, np.zeros((0, 4, 2)), flight.plans,
-                            popups=popups, message=flight.message)
+        return _stated(FlightResult(FlightStatus.NO_INITIAL_ROUTE, np.zeros((0, 4, 2)),
+                                    flight.plans, popups=popups, message=flight.message),
+                       replanner)
     status = flight.fly()
     msg = {FlightStatus.REACHED: "reached the goal",
            FlightStatus.HELD: f"no route to the goal: holding (hovering) at s = {flight.s:.1f} m",
            FlightStatus.TIMEOUT: "simulated time limit reached",
            FlightStatus.UNAVOIDABLE: "obstacle inside the braking distance"}[status]
-    return FlightResult(status, flight.flown(status), flight.plans, flight.events, flight.joins,
-                        flight.t, popups, msg)
+    return _stated(FlightResult(status, flight.flown(status), flight.plans, flight.events,
+                                flight.joins, flight.t, popups, msg), replanner)
+
+
+def _stated(result: FlightResult, replanner: Replanner) -> FlightResult:
+    """``result`` with the re-plan budget, the repeatability and the latency allowance."""
+    result.replan_budget = replanner.budget_record()
+    result.repeatable = replanner.repeatable
+    result.replan_latency_s = replanner.replan_latency_s
+    return result
 
 
 def flight_world(scenario: Scenario, result: FlightResult, safety_margin: float | None = None
@@ -306,11 +336,17 @@ def flight_world(scenario: Scenario, result: FlightResult, safety_margin: float 
                                 margin=world.margin)
 
 
+def _untimed(entries: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    return [{k: v for k, v in e.items() if k != "latency_ms"} for e in entries]
+
+
 def flight_record(scenario: Scenario, result: FlightResult, *, planner: str, seed: int,
-                  params: dict[str, Any], safety_margin: float | None = None
-                  ) -> tuple[dict[str, Any], Verification | None]:
+                  params: dict[str, Any], safety_margin: float | None = None,
+                  timings: bool = False) -> tuple[dict[str, Any], Verification | None]:
     """The flight file ``flypath fly`` writes, and the exact verification of the flown route
-    against every obstacle, pop-ups included (None without a route)."""
+    against every obstacle, pop-ups included (None without a route). Measured times
+    (``latency_ms`` of each plan and event) only with ``timings``: without them the file of a
+    repeatable flight is the same byte for byte for a seed."""
     check = None
     if result.segments.shape[0]:
         check = verify_path(flight_world(scenario, result, safety_margin), result.segments)
@@ -318,7 +354,10 @@ def flight_record(scenario: Scenario, result: FlightResult, *, planner: str, see
     record = {
         "scenario": scenario.name, "planner": planner, "seed": seed,
         "status": result.status.value, "message": result.message,
-        "segments": result.segments.tolist(), "plans": result.plans, "events": result.events,
+        "repeatable": result.repeatable, "replan_budget": result.replan_budget,
+        "segments": result.segments.tolist(),
+        "plans": result.plans if timings else _untimed(result.plans),
+        "events": result.events if timings else _untimed(result.events),
         "joins": result.joins, "flight_time_s": result.flight_time_s,
         "metrics": None if metrics is None else metrics.to_dict(),
         "verification": None if check is None else {

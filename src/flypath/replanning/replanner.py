@@ -5,8 +5,10 @@ The join
     curvature*. The routes of ``flyable`` and ``g2-bezier-rrt`` have zero curvature on their
     straight pieces and at their corner ends, and both planners start a route with zero curvature
     along a given heading. So the re-planner leaves the old route at the first **zero-curvature
-    point** at least ``look-ahead`` metres ahead of the aircraft (``speed x time budget + 1 m``:
-    the aircraft must not pass it while the planner runs): anywhere on a straight piece, or at a
+    point** at least ``look-ahead`` metres ahead of the aircraft (``speed x replan_latency_s +
+    1 m``: the aircraft flies on while the planner runs and must not pass it; the latency
+    allowance is a stated parameter, never a measured time, so the join does not depend on the
+    clock): anywhere on a straight piece, or at a
     segment end whose curvature is 0. When there is none before the obstacle, it joins at the
     look-ahead point itself and the new route starts on the old one's curve
     (``start_curvature``; ``g2-bezier-rrt`` does this with a first edge whose curvature is the
@@ -16,6 +18,12 @@ The join
     heading and curvature are then continuous to rounding. A planner that cannot honour a start
     heading (the straight-edge baselines) still re-plans, from the same point without one, and the
     join is reported as kinked.
+
+The budget
+    By default each re-plan may run ``replan_iterations`` iterations of the planner's main loop
+    (:data:`DEFAULT_REPLAN_ITERATIONS`), so a flight is the same for a seed on any machine and
+    under any load. A wall-clock budget (``time_budget_s``) is there when asked for; the
+    re-plans then depend on the machine's speed and :attr:`Replanner.repeatable` is False.
 """
 
 from __future__ import annotations
@@ -43,9 +51,18 @@ from flypath.planners import (
 from flypath.replanning.chain import RouteChain
 from flypath.world.obstacles import Obstacle, World
 
-__all__ = ["Replan", "Replanner"]
+__all__ = ["DEFAULT_REPLAN_ITERATIONS", "DEFAULT_REPLAN_LATENCY_S", "Replan", "Replanner"]
 
 Float = NDArray[np.float64]
+
+DEFAULT_REPLAN_ITERATIONS = 1000
+"""Iterations per re-plan. Measured on ``popup`` (50 seeds, x86_64): every ``g2-bezier-rrt``
+re-plan that succeeds needs at most 858 iterations (median 77); 1000 iterations of one that
+finds nothing take about 72 ms on an idle core (135-150 ms with the cores shared), about what
+the former 0.1 s wall-clock budget allowed; ``flyable`` re-plans in one round (its
+``g2-bezier-rrt`` fallback gets the rest)."""
+DEFAULT_REPLAN_LATENCY_S = 0.1
+"""The time the aircraft is assumed to fly on while a re-plan runs (s)."""
 
 
 @dataclass(frozen=True)
@@ -83,16 +100,38 @@ class Replanner:
     safety_margin : float or None
         The safety margin (m) of the whole map, obstacles added in flight included (``None``:
         the world's).
-    time_budget_s : float
-        Wall-clock budget of one re-plan (s).
+    replan_iterations : int or None
+        Iteration budget of one re-plan (default :data:`DEFAULT_REPLAN_ITERATIONS` without a
+        ``time_budget_s``; with one, an extra limit). Repeatable: the same seed, the same plan.
+    time_budget_s : float or None
+        Wall-clock budget of one re-plan (s), only when asked for: the plans then depend on the
+        machine's speed and load (:attr:`repeatable` is False).
+    replan_latency_s : float or None
+        Latency allowance (s): the aircraft flies on for this long while a re-plan runs, so the
+        new route starts at least ``speed x replan_latency_s + 1 m`` ahead of it. Default: the
+        ``time_budget_s`` when one is given, else :data:`DEFAULT_REPLAN_LATENCY_S` (0.1 s).
     """
 
     def __init__(self, world: World, goal: Any, planner: str | Planner = "flyable", *,
                  kappa_max: float = 0.5, safety_margin: float | None = None,
-                 time_budget_s: float = 0.1, planner_options: dict[str, Any] | None = None,
+                 replan_iterations: int | None = None, time_budget_s: float | None = None,
+                 replan_latency_s: float | None = None,
+                 planner_options: dict[str, Any] | None = None,
                  goal_heading: float | None = None) -> None:
-        if not (math.isfinite(time_budget_s) and time_budget_s > 0):
+        if time_budget_s is not None and not (math.isfinite(time_budget_s) and time_budget_s > 0):
             raise OptionError("time_budget_s", time_budget_s, "must be a finite number > 0 (s)")
+        if replan_iterations is None and time_budget_s is None:
+            replan_iterations = DEFAULT_REPLAN_ITERATIONS
+        if replan_iterations is not None and (isinstance(replan_iterations, bool) or not
+                                              isinstance(replan_iterations, int | np.integer)
+                                              or replan_iterations < 1):
+            raise OptionError("replan_iterations", replan_iterations, "must be an integer >= 1")
+        if replan_latency_s is None:
+            replan_latency_s = DEFAULT_REPLAN_LATENCY_S if time_budget_s is None \
+                else time_budget_s
+        if not (math.isfinite(replan_latency_s) and replan_latency_s >= 0):
+            raise OptionError("replan_latency_s", replan_latency_s,
+                              "must be a finite number >= 0 (s)")
         if safety_margin is not None:
             if not (math.isfinite(safety_margin) and safety_margin >= 0):
                 raise OptionError("safety_margin", safety_margin, "must be a finite number >= 0")
@@ -102,7 +141,9 @@ class Replanner:
         self.goal = np.asarray(goal, dtype=float)
         self.kappa_max = float(kappa_max)
         self.margin = world.margin
-        self.time_budget_s = float(time_budget_s)
+        self.replan_iterations = None if replan_iterations is None else int(replan_iterations)
+        self.time_budget_s = None if time_budget_s is None else float(time_budget_s)
+        self.replan_latency_s = float(replan_latency_s)
         self.goal_heading = goal_heading
         if isinstance(planner, str):
             PLANNERS[planner]  # names an unknown planner
@@ -125,6 +166,31 @@ class Replanner:
         except ValueError:
             raise OptionError("obstacle", obstacle, "was never added") from None
         self._rebuild()
+
+    @property
+    def budget(self) -> Budget:
+        """The budget of one re-plan (first route found ends it)."""
+        return Budget(max_iter=self.replan_iterations, time_limit_s=self.time_budget_s)
+
+    @property
+    def repeatable(self) -> bool:
+        """True when re-plans depend on the seed only (no wall-clock budget)."""
+        return self.time_budget_s is None
+
+    def budget_record(self) -> dict[str, float | int]:
+        """The budget as the flight file states it: ``{"iterations": N}`` and/or
+        ``{"time_s": S}``."""
+        out: dict[str, float | int] = {}
+        if self.replan_iterations is not None:
+            out["iterations"] = self.replan_iterations
+        if self.time_budget_s is not None:
+            out["time_s"] = self.time_budget_s
+        return out
+
+    def look_ahead(self, speed: float) -> float:
+        """How far ahead of the aircraft (m) a re-plan may start at ``speed`` (m/s): the
+        distance flown during the latency allowance, plus 1 m."""
+        return max(0.0, speed) * self.replan_latency_s + 1.0
 
     @property
     def world(self) -> World:
@@ -194,10 +260,10 @@ class Replanner:
                   rng: int | np.random.Generator | None = None, curvature: float = 0.0
                   ) -> tuple[PlanResult, bool]:
         """A route from ``position`` leaving along ``heading`` (rad) with ``curvature`` (1/m),
-        under the time budget. Returns the result and whether the heading had to be dropped
-        (the planner's capabilities exclude a start heading). A non-zero curvature a planner
-        that takes headings cannot honour raises :class:`OptionError`."""
-        budget = Budget(max_iter=None, time_limit_s=self.time_budget_s)
+        under the re-plan budget (:attr:`budget`). Returns the result and whether the heading
+        had to be dropped (the planner's capabilities exclude a start heading). A non-zero
+        curvature a planner that takes headings cannot honour raises :class:`OptionError`."""
+        budget = self.budget
         problem = Problem(self._world, position, self.goal, kappa_max=self.kappa_max,
                           start_heading=heading, goal_heading=self.goal_heading,
                           start_curvature=curvature)
@@ -211,7 +277,7 @@ class Replanner:
                rng: int | np.random.Generator | None = None) -> Replan:
         """Keep ``chain`` up to the first zero-curvature point far enough ahead of ``s_now``
         and plan a new route from there (see the module docstring)."""
-        ahead = min(s_now + max(0.0, speed) * self.time_budget_s + 1.0, chain.length)
+        ahead = min(s_now + self.look_ahead(speed), chain.length)
         found = chain.zero_curvature_point(ahead)
         curvature = 0.0
         if found is None or not self._free_between(chain, s_now, found[0], found[1]):
