@@ -214,3 +214,49 @@ def test_replanner_budget_and_look_ahead_are_stated():
                 {"replan_latency_s": -1.0}, {"time_budget_s": 0.0}):
         with pytest.raises(OptionError):
             Replanner(w, (90, 90), "flyable", **bad)
+
+
+# -- the flight loop cannot step past its sensor; exit 0 only for a verified flight -----------
+
+
+def test_sensing_step_never_outruns_the_sensor():
+    from flypath.replanning.flight import DETECT_AT_RADIUS_M, SENSOR_STEP_FRACTION, sensing_step
+
+    assert sensing_step(0.1, 5.0, 15.0) == 0.1  # the usual flight: unchanged
+    for speed in (1.0, 20.0, 400.0, 3000.0):
+        for rng in (0.1, 2.0, 15.0, 100.0):
+            step = sensing_step(0.1, speed, rng)
+            assert 0 < step <= 0.1
+            assert speed * step <= min(SENSOR_STEP_FRACTION * rng, DETECT_AT_RADIUS_M) + 1e-12
+
+
+@pytest.mark.parametrize("speed, sensor", [(400.0, 15.0), (60.0, 0.1), (5.0, 0.1)])
+def test_no_flight_exits_0_through_an_obstacle(tmp_path, monkeypatch, capsys, speed, sensor):
+    """Fast flights and short sensors: the flight may end short of the goal (unavoidable, held)
+    but never reports success with its flown route through an obstacle, pop-ups included."""
+    monkeypatch.chdir(tmp_path)
+    for seed in range(3):
+        code = main(["fly", "popup", "--planner", "g2-bezier-rrt", "--seed", str(seed),
+                     "--speed", str(speed), "--sensor-range", str(sensor), "--no-plot"])
+        out = capsys.readouterr().out
+        name = "flight.json" if code == 0 else "flight.failed.json"
+        rec = json.loads((tmp_path / name).read_text())
+        collides = rec["verification"] is not None and rec["verification"]["collides"]
+        assert code in (0, 1)
+        assert not (code == 0 and collides), out
+        assert (code == 0) == (rec["status"] == "reached_goal" and not collides)
+        assert rec["params"]["dt_s"] * speed <= 0.25 * sensor + 1e-12
+        (tmp_path / name).unlink()
+
+
+def test_a_map_without_obstacles_plans_and_flies(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "empty.json").write_text(json.dumps({
+        "name": "empty", "bounds": {"min": [0, 0], "max": [100, 100]}, "start": [10, 10],
+        "goal": [90, 90], "obstacles": []}))
+    assert main(["plan", "empty.json", "--no-plot"]) == 0
+    assert json.loads((tmp_path / "route.json").read_text())["verification"][
+        "min_clearance_m"] is None  # nothing to be clear of, written as null (not Infinity)
+    assert main(["fly", "empty.json", "--no-plot"]) == 0
+    rec = json.loads((tmp_path / "flight.json").read_text())
+    assert rec["status"] == "reached_goal" and rec["verification"]["min_clearance_m"] is None

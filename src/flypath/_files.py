@@ -16,7 +16,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
-__all__ = ["atomic_open", "atomic_write_text", "atomic_savefig", "failed_name"]
+__all__ = ["atomic_open", "atomic_path", "atomic_write_text", "atomic_savefig", "failed_name"]
 
 
 @contextlib.contextmanager
@@ -35,6 +35,25 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", *,
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
+        _keep_mode(target, tmp)
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike[str]) -> Iterator[str]:
+    """A temporary file name beside ``path``, with its suffix, for a writer that takes a name
+    (an animation writer, say): renamed onto ``path`` when the ``with`` block ends without an
+    exception, removed otherwise."""
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=target.suffix,
+                               dir=target.parent if str(target.parent) else ".")
+    os.close(fd)
+    try:
+        yield tmp
         _keep_mode(target, tmp)
         os.replace(tmp, target)
     except BaseException:

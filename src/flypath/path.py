@@ -118,6 +118,10 @@ def path_record(
     return record
 
 
+def _finite(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
 def write_path(path: str | os.PathLike[str], record: Mapping[str, Any]) -> None:
     """Write a path record as JSON (strict: no NaN)."""
     with atomic_open(path) as fh:
@@ -189,12 +193,10 @@ def plan_report(result: PlanResult, problem: Problem, *, scenario: str, seed: in
     a_lat_value = a_lat if math.isfinite(a_lat) else None
     extra = {
         "verification": {"collides": verification.collides,
-                         "min_clearance_m": verification.min_clearance_m,
+                         # None: nothing to be clear of (no obstacles, no zones)
+                         "min_clearance_m": _finite(verification.min_clearance_m),
                          "safety_margin_m": verification.margin_m,
-                         "min_zone_clearance_m": (verification.min_zone_clearance_m
-                                                  if math.isfinite(
-                                                      verification.min_zone_clearance_m)
-                                                  else None),
+                         "min_zone_clearance_m": _finite(verification.min_zone_clearance_m),
                          "samples_per_segment": verification.samples_per_segment},
         "flyability": {"cruise_speed_mps": cruise_speed, "a_lat_max_at_cruise_mps2": a_lat_value,
                        "polyline_corners": a_lat_value is None,

@@ -6,6 +6,7 @@ import argparse
 import json
 from typing import Any
 
+from flypath._files import atomic_open, atomic_path, atomic_savefig, failed_name
 from flypath.cli.common import (
     EXIT_NO_PATH,
     EXIT_OK,
@@ -75,20 +76,25 @@ def run(args: argparse.Namespace) -> int:
     record, check = flight_record(scenario, res, planner=args.planner, seed=args.seed,
                                   params=params, safety_margin=args.safety_margin,
                                   timings=args.timings)
-    with open(args.out, "w", encoding="utf-8") as fh:
+    ok = res.reached and check is not None and not check.collides
+    out, plot, gif = (args.out, args.plot, args.gif) if ok else \
+        (failed_name(args.out), args.plot and failed_name(args.plot),
+         args.gif and failed_name(args.gif))
+    with atomic_open(out) as fh:
         json.dump(record, fh, indent=1, allow_nan=False, default=json_default)
-    wrote = [args.out]
-    if not args.no_plot and args.plot:
+    wrote = [out]
+    if not args.no_plot and plot:
         from flypath.plotting.flight import flight_figure
 
-        flight_figure(scenario, res, kappa_max=args.kappa_max or scenario.kappa_max or 0.5
-                      ).savefig(args.plot, dpi=110)
-        wrote.append(args.plot)
-    if args.gif:
+        atomic_savefig(flight_figure(scenario, res, kappa_max=args.kappa_max
+                                     or scenario.kappa_max or 0.5), plot, dpi=110)
+        wrote.append(plot)
+    if gif:
         from flypath.plotting.flight import flight_animation
 
-        flight_animation(scenario, res, args.gif, speed=args.speed)
-        wrote.append(args.gif)
+        with atomic_path(gif) as tmp:
+            flight_animation(scenario, res, tmp, speed=args.speed)
+        wrote.append(gif)
     lat = [p["latency_ms"] for p in res.plans[1:]]
     worst = max((max(j["position"], j["heading"], j["curvature"]) for j in res.joins),
                 default=0.0)
@@ -100,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
           + (f" (latency max {max(lat):.1f} ms)" if lat else "")
           + f", largest join jump {worst:.1e}; flown route {checked}; {res.message}; "
           f"{budget_text(res)}; wrote {', '.join(wrote)}")
-    return EXIT_OK if res.reached else EXIT_NO_PATH
+    return EXIT_OK if ok else EXIT_NO_PATH
 
 
 def budget_text(res: FlightResult) -> str:

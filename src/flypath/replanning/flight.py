@@ -24,6 +24,12 @@ Safe manoeuvre (when no route is found within the re-plan budget)
     the flight ends with status ``held``: hovering at a safe point, not a crash. If the blocked
     segment is closer than the braking distance the flight ends ``unavoidable``.
 
+Time step
+    The aircraft moves ``dt`` seconds at a time (0.1 s), but never farther in one step than a
+    quarter of its sensor range nor farther than the 1 m ``detected_at`` radius
+    (:data:`SENSOR_STEP_FRACTION`): at any speed and sensor range, an obstacle is sensed before
+    the aircraft can pass it between two looks (``FlightResult.dt_s`` is the step used).
+
 The flight record (:func:`flight_record`) verifies the flown route on exact geometry against
 every obstacle, the pop-ups included. It holds no measured time unless asked (``timings``), so
 the flight file of a repeatable flight is the same byte for byte.
@@ -86,6 +92,8 @@ class FlightResult:
     """No wall-clock budget: the same seed gives the same flight."""
     replan_latency_s: float = 0.1
     """The latency allowance of each re-plan (s): the look-ahead is ``speed x`` it ``+ 1 m``."""
+    dt_s: float = 0.1
+    """The flight loop's time step (s), :func:`sensing_step`."""
 
     @property
     def reached(self) -> bool:
@@ -158,7 +166,8 @@ class _Flight:
         rp = self.replanner.replan(self.chain, self.s, self.v, rng=self.rng)
         self.plans.append({
             "t": self.t, "latency_ms": rp.latency_ms, "reason": reason,
-            "start": {"position": rp.position.tolist(), "heading": rp.heading,
+            "start": {"position": rp.position.tolist(),
+                      "heading": rp.heading if math.isfinite(rp.heading) else None,
                       "curvature": rp.curvature},
             "status": rp.result.status.value if rp.result else "no_join_point",
             "iterations": int(rp.result.iterations) if rp.result else 0,
@@ -302,25 +311,39 @@ def simulate_flight(
                           planner_options=planner_options)
     pending = list(scenario.events if events is None else events)
     popups = tuple(e.obstacle for e in pending)
+    step = sensing_step(dt, speed, sensor_range)
     flight = _Flight(scenario, replanner, np.random.default_rng(seed), pending, speed=speed,
-                     sensor_range=sensor_range, dt=dt, decel=decel, hold_s=hold_s)
+                     sensor_range=sensor_range, dt=step, decel=decel, hold_s=hold_s)
     problem = Problem(world, np.asarray(scenario.start, float), np.asarray(scenario.goal, float),
                       kappa_max=kmax, start_heading=scenario.start_heading)
     if not flight.first_plan(problem, max_iter):
         return _stated(FlightResult(FlightStatus.NO_INITIAL_ROUTE, np.zeros((0, 4, 2)),
                                     flight.plans, popups=popups, message=flight.message),
-                       replanner)
+                       replanner, step)
     status = flight.fly()
     msg = {FlightStatus.REACHED: "reached the goal",
            FlightStatus.HELD: f"no route to the goal: holding (hovering) at s = {flight.s:.1f} m",
            FlightStatus.TIMEOUT: "simulated time limit reached",
            FlightStatus.UNAVOIDABLE: "obstacle inside the braking distance"}[status]
     return _stated(FlightResult(status, flight.flown(status), flight.plans, flight.events,
-                                flight.joins, flight.t, popups, msg), replanner)
+                                flight.joins, flight.t, popups, msg), replanner, step)
 
 
-def _stated(result: FlightResult, replanner: Replanner) -> FlightResult:
-    """``result`` with the re-plan budget, the repeatability and the latency allowance."""
+SENSOR_STEP_FRACTION = 0.25
+"""The longest step of the flight loop, as a share of the sensor range."""
+
+
+def sensing_step(dt: float, speed: float, sensor_range: float) -> float:
+    """The flight loop's time step: ``dt``, shortened so that one step covers at most
+    :data:`SENSOR_STEP_FRACTION` of the sensor range and at most the ``detected_at`` radius."""
+    reach = min(SENSOR_STEP_FRACTION * sensor_range, DETECT_AT_RADIUS_M)
+    return min(dt, reach / speed)
+
+
+def _stated(result: FlightResult, replanner: Replanner, step: float) -> FlightResult:
+    """``result`` with the re-plan budget, the repeatability, the latency allowance and the
+    time step."""
+    result.dt_s = step
     result.replan_budget = replanner.budget_record()
     result.repeatable = replanner.repeatable
     result.replan_latency_s = replanner.replan_latency_s
@@ -338,6 +361,11 @@ def flight_world(scenario: Scenario, result: FlightResult, safety_margin: float 
 
 def _untimed(entries: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return [{k: v for k, v in e.items() if k != "latency_ms"} for e in entries]
+
+
+def _finite(x: float) -> float | None:
+    """A clearance for JSON: ``None`` where there is nothing to be clear of (inf)."""
+    return float(x) if math.isfinite(x) else None
 
 
 def flight_record(scenario: Scenario, result: FlightResult, *, planner: str, seed: int,
@@ -361,11 +389,10 @@ def flight_record(scenario: Scenario, result: FlightResult, *, planner: str, see
         "joins": result.joins, "flight_time_s": result.flight_time_s,
         "metrics": None if metrics is None else metrics.to_dict(),
         "verification": None if check is None else {
-            "collides": check.collides, "min_clearance_m": check.min_clearance_m,
+            "collides": check.collides, "min_clearance_m": _finite(check.min_clearance_m),
             "safety_margin_m": check.margin_m,
-            "min_zone_clearance_m": (check.min_zone_clearance_m
-                                     if math.isfinite(check.min_zone_clearance_m) else None),
+            "min_zone_clearance_m": _finite(check.min_zone_clearance_m),
             "kappa_max": check.kappa_max, "includes_popups": True},
-        "params": params,
+        "params": {**params, "dt_s": result.dt_s},
     }
     return record, check
