@@ -1,14 +1,61 @@
-"""Shared fixtures: the reference scenes (packaged copies of ../shared/scenarios)."""
+"""Shared fixtures (the reference scenes: packaged copies of ../shared/scenarios) and the
+hypothesis profiles.
+
+Hypothesis profiles
+    Every property test states its full example count in its ``@settings`` (hypothesis's 100
+    where it states none). Two profiles choose how much of it runs:
+
+    * ``ci`` (the default): a tenth of each test's count, at least :data:`CI_MIN_EXAMPLES` (or
+      the whole count where it is smaller), so that the suite stays within five minutes on two
+      cores;
+    * ``nightly``: every test's full count, the long runs.
+
+    Choose one with ``HYPOTHESIS_PROFILE=nightly python -m pytest`` or
+    ``python -m pytest --hypothesis-profile=nightly``. Neither profile has a deadline (the
+    kernels compile on their first call); both print the blob that reproduces a failure.
+"""
 
 from __future__ import annotations
 
+import math
 import os
 
 import pytest
+from hypothesis import settings
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 from flypath.world import bundled_scenario, bundled_scenario_names  # noqa: E402
+
+CI_FRACTION = 0.1
+CI_MIN_EXAMPLES = 20
+
+settings.register_profile("ci", deadline=None, print_blob=True)
+settings.register_profile("nightly", deadline=None, print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))  # --hypothesis-profile wins
+
+
+def ci_examples(written: int) -> int:
+    """The examples a test whose ``@settings`` says ``written`` runs under the ``ci`` profile."""
+    return min(written, max(CI_MIN_EXAMPLES, math.ceil(written * CI_FRACTION)))
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Under the ``ci`` profile, cut each property test to :func:`ci_examples` of its count.
+
+    ``@settings(max_examples=N)`` on a test takes precedence over any profile, so the cut is
+    made here, on the settings hypothesis keeps on the test function (read when it runs)."""
+    if settings.get_current_profile_name() != "ci":
+        return
+    seen: set[int] = set()
+    for item in items:
+        fn = getattr(getattr(item, "obj", None), "__func__", getattr(item, "obj", None))
+        if not getattr(fn, "is_hypothesis_test", False) or id(fn) in seen:
+            continue
+        seen.add(id(fn))
+        own = fn._hypothesis_internal_use_settings  # type: ignore[union-attr]
+        fn._hypothesis_internal_use_settings = settings(  # type: ignore[union-attr]
+            own, max_examples=ci_examples(own.max_examples))
 
 
 @pytest.fixture(scope="session")

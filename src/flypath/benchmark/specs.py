@@ -1,10 +1,12 @@
 """Planner specs: a registered planner name with options, written ``NAME[:key=value,...]``.
 
-    >>> spec = parse_spec("bezier-rrt:samples=40,continuity=c1")
+    >>> spec = parse_spec("bezier-rrt:continuity=c1,samples=40")
     >>> spec.name, dict(spec.options)
-    ('bezier-rrt', {'continuity': 'c1', 'samples': 40})
+    ('bezier-rrt', {'samples': 40, 'continuity': 'c1'})
     >>> str(spec)
-    'bezier-rrt:continuity=c1,samples=40'
+    'bezier-rrt:samples=40,continuity=c1'
+    >>> spec == parse_spec("bezier-rrt:samples=40,continuity=c1")
+    True
 
 Values are typed by the field types of the planner's options dataclass (``int``, ``float``,
 ``bool``, ``str``, ``Literal[...]``, ``X | None``), and the options are built once so the

@@ -23,9 +23,15 @@ call; obstacle sizes in a city are similar, which is the case a grid handles bes
 
 Examples
 --------
+Two boxes on a 100 m map: with 25 m cells, a box query near the first meets only its cells;
+with the default cell (``sqrt(100 * 100 / 2)``, about 71 m) one cell holds both, and the query
+returns the superset.
+
 >>> boxes = np.array([[10.0, 10.0, 20.0, 20.0], [70.0, 70.0, 80.0, 80.0]])
->>> GridIndex.from_boxes(boxes, 2, [0, 0], [100, 100]).query_box(0, 0, 30, 30).tolist()
+>>> GridIndex.from_boxes(boxes, 2, [0, 0], [100, 100], cell=25).query_box(0, 0, 30, 30).tolist()
 [0]
+>>> GridIndex.from_boxes(boxes, 2, [0, 0], [100, 100]).query_box(0, 0, 30, 30).tolist()
+[0, 1]
 """
 
 from __future__ import annotations

@@ -21,8 +21,10 @@ Examples
 --------
 >>> boxes = [Rect((10, 10), (20, 20)), Rect((70, 70), (80, 80))]
 >>> w = World.from_obstacles([0, 0], [100, 100], boxes)
->>> build_index(w).query_box(0, 0, 30, 30).tolist()
+>>> build_index(w, cell=25).query_box(0, 0, 30, 30).tolist()
 [0]
+>>> build_index(w).query_box(0, 0, 30, 30).tolist()  # default cell ~71 m: one cell holds both
+[0, 1]
 """
 
 from __future__ import annotations
