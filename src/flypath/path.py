@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from flypath import formats
 from flypath._files import atomic_open
 from flypath.checking import Verification, verify_path
 from flypath.errors import FlypathError
@@ -100,6 +101,7 @@ def path_record(
         md = metrics.to_dict()
         m = {k: _clean(md[k]) for k in md}
     record: dict[str, Any] = {
+        "format": formats.format_tag("route"),
         "scenario": scenario,
         "planner": result.planner,
         "seed": seed,
@@ -146,9 +148,12 @@ def read_path(path: str | os.PathLike[str]) -> PathFile:
         raise PathFileError(f"{path}: not valid JSON: {exc}") from None
     if not isinstance(record, dict):
         raise PathFileError(f"{path}: expected a JSON object")
-    for key in ("scenario", "planner", "success", "segments", "metrics", "timing_ms", "params"):
-        if key not in record:
-            raise PathFileError(f"{path}: missing key {key!r}")
+    problem = formats.format_problem("route", record)
+    if problem is not None:
+        raise PathFileError(f"{path}: format: {problem}")
+    broken = formats.violation("route", record)
+    if broken is not None:
+        raise PathFileError(f"{path}: {formats.describe(broken)}")
     raw = record["segments"]
     segs = np.zeros((0, 4, 2)) if raw == [] else as_chain(raw)
     return PathFile(record, segs)

@@ -311,8 +311,10 @@ def test_every_planner_row_reproduces_with_flypath_plan(spec, tmp_path, monkeypa
     rec = execute(task)
     monkeypatch.chdir(tmp_path)
     code = main(shlex.split(rec.command)[1:] + ["--out", "row.json", "--no-plot"])
-    record = json.loads((tmp_path / "row.json").read_text())
-    same = (code == (0 if rec.solved else 1) and record["status"] == rec.status
+    # a verified route is row.json (exit 0); no route or a colliding one is row.failed.json
+    verified = rec.solved and not rec.collided
+    record = json.loads((tmp_path / ("row.json" if verified else "row.failed.json")).read_text())
+    same = (code == (0 if verified else 1) and record["status"] == rec.status
             and record["iterations"] == rec.iterations
             and (np.array(record["segments"]).reshape(-1, 4, 2).shape[0] == 0
                  if rec.route is None

@@ -34,7 +34,7 @@ def test_read_path_validates(tmp_path):
     with pytest.raises(PathFileError, match="JSON"):
         read_path(f)
     f.write_text(json.dumps({"scenario": "x"}))
-    with pytest.raises(PathFileError, match="missing key"):
+    with pytest.raises(PathFileError, match="planner: missing required key$"):
         read_path(f)
 
 

@@ -21,9 +21,11 @@ from typing import Any
 
 import numpy as np
 
+from flypath import formats
 from flypath._files import atomic_open
 from flypath.benchmark.paper import PAPER_NOTE, PAPER_SCENARIO, PaperRow, paper_row
 from flypath.benchmark.runner import CSV_COLUMNS, RunRecord
+from flypath.errors import FlypathError
 
 __all__ = [
     "Summary",
@@ -152,9 +154,14 @@ def _parse(column: str, text: str) -> Any:
 
 
 def read_runs_csv(path: str | os.PathLike[str]) -> list[RunRecord]:
-    """Read ``runs.csv`` back into records (without routes)."""
+    """Read ``runs.csv`` back into records (without routes); each row is checked against the
+    ``bench-run`` schema first (:mod:`flypath.formats`), a bad one named by its line."""
     with open(path, newline="", encoding="utf-8") as fh:
         rows = list(csv.DictReader(fh))
+    for line, row in enumerate(rows, start=2):
+        broken = formats.violation("bench-run", row)
+        if broken is not None:
+            raise FlypathError(f"{path}, line {line}: {formats.describe(broken)}")
     return [RunRecord(**{c: _parse(c, row[c]) for c in CSV_COLUMNS}) for row in rows]
 
 

@@ -16,6 +16,7 @@ from flypath.cli.common import (
     finite,
 )
 from flypath.errors import OptionError, ScenarioError
+from flypath.formats import format_tag
 from flypath.path import read_path
 from flypath.trajectory import SpeedLimits
 from flypath.world import load_scenario
@@ -74,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     res = simulate_route(pf.segments, world, limits=limits, altitude=args.altitude,
                          profile=args.profile, vehicle=args.vehicle, rate_hz=args.rate,
                          tilt_max_deg=args.tilt_max, goal_tolerance_m=args.goal_tolerance)
-    record = {"route": args.route, "scenario": scenario.name,
+    record = {"format": format_tag("simulation"), "route": args.route, "scenario": scenario.name,
               "planner": pf.record.get("planner"), "seed": pf.record.get("seed"),
               **res.to_dict()}
     ok = res.reached_goal and not res.collides

@@ -47,6 +47,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from flypath import formats
 from flypath.checking import Verification, verify_path
 from flypath.errors import OptionError
 from flypath.geometry import bezier
@@ -380,6 +381,7 @@ def flight_record(scenario: Scenario, result: FlightResult, *, planner: str, see
         check = verify_path(flight_world(scenario, result, safety_margin), result.segments)
     metrics = path_metrics(result.segments) if result.segments.shape[0] else None
     record = {
+        "format": formats.format_tag("flight"),
         "scenario": scenario.name, "planner": planner, "seed": seed,
         "status": result.status.value, "message": result.message,
         "repeatable": result.repeatable, "replan_budget": result.replan_budget,

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import shapely
 
+from flypath import formats
 from flypath.errors import ScenarioError
 from flypath.world.obstacles import Circle, Obstacle, Polygon, Rect, World, reduce_polygon
 
@@ -39,6 +40,7 @@ DEFAULT_SCENARIO = "medium"
 
 _TOP_REQUIRED = ("name", "bounds", "start", "goal", "obstacles")
 _TOP_OPTIONAL = (
+    "format",
     "units",
     "description",
     "events",
@@ -132,6 +134,7 @@ class Scenario:
                            strict=True):
             obstacles.append(fp.to_dict() if fp is not None else obs.to_dict())
         out: dict[str, Any] = {
+            "format": formats.format_tag("scenario"),
             "name": self.name,
             "units": self.units,
             "bounds": {"min": list(self.lo), "max": list(self.hi)},
@@ -392,8 +395,31 @@ def _events(raw: Any, lo: tuple[float, float], hi: tuple[float, float], footprin
     return events
 
 
-def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
-    """Validate JSON data (already parsed) and build a :class:`Scenario`."""
+def scenario_from_dict(data: Any, source: str | None = None, *,
+                       schema: bool = True) -> Scenario:
+    """Validate JSON data (already parsed) and build a :class:`Scenario`.
+
+    The data must be a scenario file of a version this flypath reads (its ``format`` field,
+    absent in version 1) and conform to the scenario schema (:mod:`flypath.formats`; skipped
+    with ``schema=False``, as for the bundled scenes, which the tests hold to it), then pass the
+    geometric checks. Every error is one :class:`ScenarioError` naming the field: where the
+    schema and the checks both object, the checks' own words are used."""
+    problem = formats.format_problem("scenario", data)
+    if problem is not None:
+        raise ScenarioError("format", data["format"], problem)
+    broken = formats.violation("scenario", data) if schema else None
+    if broken is None:
+        return _build_scenario(data, source)
+    try:  # the data is invalid: the checks' own words for it where they have them
+        _build_scenario(data, source)
+    except ScenarioError:
+        raise
+    except Exception:  # what the checks do on data the schema refused is beside the point
+        pass
+    raise ScenarioError(*broken)
+
+
+def _build_scenario(data: Any, source: str | None) -> Scenario:
     obj = _require_mapping(data, "<scenario>")
     _check_keys(obj, "", _TOP_REQUIRED, _TOP_OPTIONAL)
     name = _string(obj["name"], "name")
@@ -498,4 +524,4 @@ def bundled_scenario(name: str = DEFAULT_SCENARIO) -> Scenario:
         raise ScenarioError("<scenario>", name, f"no bundled scene of that name (have: {names})")
     res = resources.files("flypath") / "data" / "scenarios" / f"{name}.json"
     data = json.loads(res.read_text(encoding="utf-8"))
-    return scenario_from_dict(data, source=f"bundled:{name}")
+    return scenario_from_dict(data, source=f"bundled:{name}", schema=False)
