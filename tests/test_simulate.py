@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pytest
 
+from flypath import formats
 from flypath.cli import main
 from flypath.geometry import bezier
 from flypath.path import from_polyline
@@ -205,6 +206,8 @@ def test_simulate_cli_end_to_end(rotorpy, tmp_path, monkeypatch, capsys):
     assert out.count("\n") == 1 and out.startswith("simulated: two-blocks, hand-made route")
     assert "reached the goal" in out and "wrote sim.json, sim.png" in out
     rec = json.loads((tmp_path / "sim.json").read_text())
+    assert rec["format"] == "flypath-simulation/1"
+    assert formats.violation("simulation", rec) is None
     r = rec["result"]
     assert r["completed"] and not r["collides"] and r["cross_track_max_m"] < 0.05
     # the status is flypath's verdict, RotorPy's own beside it (it says TIMEOUT for a normal end)

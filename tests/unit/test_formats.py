@@ -169,3 +169,11 @@ def _paths(obj, prefix=()):
         yield (*prefix, k)
         if isinstance(v, dict | list):
             yield from _paths(v, (*prefix, k))
+
+
+def test_formats_command_lists_and_prints_the_schemas(capsys):
+    assert main(["formats"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in lines] == [formats.format_tag(k) for k in formats.KINDS]
+    assert main(["formats", "scenario"]) == 0
+    assert json.loads(capsys.readouterr().out) == formats.schema("scenario")

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import json
 from typing import Any
 
+from flypath import formats
 from flypath.cli.common import EXIT_OK
 from flypath.planners import PLANNERS, Capabilities
 from flypath.planners.options import describe_options
@@ -19,6 +21,10 @@ def add_parser(sub: Any) -> None:
     p.set_defaults(run=planners)
     s = sub.add_parser("scenes", help="list the bundled scenes: size, obstacles, description")
     s.set_defaults(run=scenes)
+    f = sub.add_parser("formats", help="the file formats flypath reads and writes, or one's "
+                                       "JSON Schema (flypath formats scenario > s.schema.json)")
+    f.add_argument("kind", nargs="?", choices=formats.KINDS, help="print this format's schema")
+    f.set_defaults(run=show_formats)
 
 
 def planners(args: argparse.Namespace) -> int:
@@ -60,6 +66,15 @@ def capability_text(c: Capabilities) -> str:
     if c.complete:
         parts.append("says when no route exists")
     return "; ".join(parts)
+
+
+def show_formats(args: argparse.Namespace) -> int:
+    if args.kind:
+        print(json.dumps(formats.schema(args.kind), indent=1))
+        return EXIT_OK
+    for kind in formats.KINDS:
+        print(f"{formats.format_tag(kind):<24}  {formats.schema(kind)['title']}")
+    return EXIT_OK
 
 
 def scenes(args: argparse.Namespace) -> int:
