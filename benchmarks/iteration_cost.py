@@ -2,7 +2,7 @@
 
     python benchmarks/iteration_cost.py --runs 30 --out docs/results/performance.md
 
-Target (core issue): median cost of one iteration on medium <= 10 us, i.e. a full
+Target: median cost of one iteration on medium <= 10 us, i.e. a full
 5 000-iteration run in under 50 ms. Iteration cost of a run = its total planning time / its
 iterations; the table gives the median over runs (seeds 0..runs-1) and the median full-run time
 of the C2 variant, which always runs its whole budget.

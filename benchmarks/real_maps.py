@@ -2,7 +2,7 @@
 
     python benchmarks/real_maps.py --out docs/results/real-maps
 
-The two Moving AI street maps of ``../shared/realmaps`` (Boston, London; made from
+The two Moving AI street maps in ``benchmarks/data/realmaps`` (Boston, London; made from
 OpenStreetMap), imported as ``flypath import MAP --cell 2`` does (blocked cells merged into one
 outline per block, the grid's default safety margin), and their ten longest official problems
 each (start and goal at cell centres). Per problem:
@@ -43,7 +43,7 @@ from flypath.world.importers import import_movingai
 from flypath.world.shortest import avoided_polygons, lower_bound
 
 MAPS = ("Boston_0_256", "London_0_256")
-SHARED = Path(__file__).resolve().parents[2] / "shared" / "realmaps"
+MAP_DIR = Path(__file__).resolve().parent / "data" / "realmaps"
 CELL = 2.0
 
 
@@ -143,10 +143,10 @@ class DenseGraph:
 
 
 def run_map(name: str, n_problems: int, seeds: int) -> list[dict[str, Any]]:
-    path = SHARED / f"{name}.map"
+    path = MAP_DIR / f"{name}.map"
     height = int(next(line.split()[1] for line in path.read_text().splitlines()
                       if line.startswith("height")))
-    problems = longest_problems(SHARED / f"{name}.map.scen", n_problems)
+    problems = longest_problems(MAP_DIR / f"{name}.map.scen", n_problems)
     first = scene(path, problems[0], height)
     world = first.world()
     t0 = time.perf_counter()

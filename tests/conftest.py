@@ -1,4 +1,4 @@
-"""Shared fixtures (the reference scenes: packaged copies of ../shared/scenarios) and the
+"""Shared fixtures (the reference scenes, as packaged in flypath/data/scenarios) and the
 hypothesis profiles.
 
 Hypothesis profiles
