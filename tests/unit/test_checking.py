@@ -147,3 +147,24 @@ def test_verify_clear_path(box_world):
 def test_verify_needs_dense_sampling(box_world):
     with pytest.raises(ValueError, match="1000"):
         verify_path(box_world, bezier.straight([1, 1], [1, 2])[None], samples=30)
+
+
+@pytest.mark.parametrize("start, goal", [((10.0, 100.0), (73.3, 100.0)),
+                                         ((10.0, 100.0), (0.1, 100.0)),
+                                         ((100.0, 3.7), (100.0, 91.9))])
+def test_a_route_along_the_map_edge_stays_in_the_map(start, goal):
+    """Its samples round a few 1e-14 m beyond the edge; its control points lie on it, so by
+    the convex hull the segment is in the (closed) map, as the certified check proves."""
+    world = World.from_obstacles((0.0, 0.0), (100.0, 100.0), [Circle((50.0, 50.0), 5.0)])
+    seg = bezier.straight(np.array([start]), np.array([goal]))
+    pts = bezier.evaluate(seg, np.linspace(0.0, 1.0, 2001))
+    assert points_outside_map(world, pts).any()  # the rounding the verification must forgive
+    v = verify_path(world, seg)
+    assert not v.collides and not v.out_of_map
+
+
+def test_a_curve_that_bulges_out_of_the_map_still_leaves_it():
+    world = World.from_obstacles((0.0, 0.0), (100.0, 100.0), [])
+    seg = np.array([[[10.0, 99.0], [30.0, 103.0], [50.0, 103.0], [70.0, 99.0]]])
+    v = verify_path(world, seg)
+    assert v.collides and v.out_of_map and v.first_hit_point[1] > 100.0

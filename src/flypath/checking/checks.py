@@ -303,7 +303,10 @@ def verify_path(world: World, segments: ArrayLike, samples: int = 2000) -> Verif
 
     ``samples`` parameters per segment (at least :data:`MIN_VERIFY_SAMPLES`), uniformly in
     ``t``, against the exact obstacles of ``world`` and their offsets by its safety margin;
-    the clearance is to the true obstacles. Memory is bounded by processing the segments in
+    the clearance is to the true obstacles. The map's bounds are closed: a segment whose four
+    control points lie within them lies within them (convex hull, as the certified check
+    proves it), whatever the rounding of its samples; other segments are judged by their
+    samples. Memory is bounded by processing the segments in
     chunks.
     """
     if samples < MIN_VERIFY_SAMPLES:
@@ -325,7 +328,10 @@ def verify_path(world: World, segments: ArrayLike, samples: int = 2000) -> Verif
     for start in range(0, segs.shape[0], chunk):
         block = segs[start : start + chunk]
         pts = bezier.evaluate(block, t)  # (b, k, 2)
-        outside = points_outside_map(world, pts)
+        # a segment whose control points all lie in the (convex) map lies in it: its samples'
+        # rounding (1e-14 m beyond an edge the route runs along) is not leaving the map
+        hull_in = ((block >= world.lo) & (block <= world.hi)).all(axis=(1, 2))
+        outside = points_outside_map(world, pts) & ~hull_in[:, None]
         inside = points_in_obstacles(world, pts)
         bad = outside | inside
         if bad.any() and first_seg is None:
