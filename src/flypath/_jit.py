@@ -17,17 +17,25 @@ Why a cache of our own making
     cache lives); where that mechanism is not as expected (another numba version, or the user
     set ``NUMBA_CACHE_LOCATOR_CLASSES``), kernels compile with no cache on disk, which is slower
     to start but never stale.
+
+Read-only installs
+    Where no cache location is writable (a read-only package directory and home, no
+    ``NUMBA_CACHE_DIR``), numba would refuse to decorate a cached function at import; there
+    :func:`cache_usable` says no, the kernels of that module compile with no cache on disk, and
+    :data:`UNCACHED` records the module for the command line to say so once.
 """
 
 from __future__ import annotations
 
 import functools
 import hashlib
+import inspect
 import os
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-__all__ = ["HAVE_NUMBA", "CACHE_ON_DISK", "KERNEL_MODULES", "kernel", "kernel_digest"]
+__all__ = ["HAVE_NUMBA", "CACHE_ON_DISK", "KERNEL_MODULES", "UNCACHED", "kernel", "kernel_digest",
+           "cache_usable"]
 
 KERNEL_MODULES = (
     "spatial/grid.py",
@@ -111,14 +119,43 @@ CACHE_ON_DISK = HAVE_NUMBA and _install_locators()
 """True when compiled kernels are cached on disk (stamped with :func:`kernel_digest`)."""
 
 
+UNCACHED: set[str] = set()
+"""Kernel modules (paths) compiled with no cache on disk because no cache location was
+writable (see :func:`cache_usable`); empty when every kernel is cached."""
+
+
+def _probe() -> None:  # pragma: no cover - never called: a function for the locators to look at
+    pass
+
+
+@functools.cache
+def cache_usable(py_file: str) -> bool:
+    """True when numba finds a writable cache location for the functions of ``py_file``: asks
+    the locators numba would ask (ours first), each of which tries to write where it would cache.
+    """
+    from numba.core import caching
+
+    for cls in getattr(getattr(caching, "CacheImpl", None), "_locator_classes", []):
+        try:
+            if cls.from_function(_probe, py_file) is not None:
+                return True
+        except Exception:  # noqa: BLE001 - a locator that cannot tell is not a usable one
+            continue
+    return False
+
+
 def kernel(fn: F | None = None, *, error_model: str = "python") -> Any:
     """Compile ``fn`` with numba (``nogil``, cached as the module docstring says); without
     numba, give ``fn`` back with ``fn.py_func = fn``. ``error_model="numpy"`` lets float
     division by zero give inf/NaN instead of raising."""
 
     def wrap(f: F) -> Any:
+        cache = CACHE_ON_DISK
+        if cache and not cache_usable(inspect.getfile(f)):
+            cache = False
+            UNCACHED.add(os.path.abspath(inspect.getfile(f)))
         compiled: Any = f if numba is None else \
-            numba.njit(cache=CACHE_ON_DISK, nogil=True, error_model=error_model)(f)
+            numba.njit(cache=cache, nogil=True, error_model=error_model)(f)
         if not hasattr(compiled, "py_func"):  # no numba, or NUMBA_DISABLE_JIT=1
             compiled.py_func = f
         return compiled

@@ -20,7 +20,7 @@ from collections.abc import Iterator, Sequence
 from typing import Any, TextIO
 
 from flypath import __version__
-from flypath._jit import HAVE_NUMBA
+from flypath._jit import HAVE_NUMBA, UNCACHED
 from flypath.cli import (
     bench,
     export,
@@ -60,12 +60,27 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return EXIT_OK
     args.argv = sys.argv[1:] if argv is None else list(argv)
+    no_cache_notice()
     try:
         with compile_notice():
             return int(args.run(args))
     except (FlypathError, OSError) as exc:
         print(f"flypath: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+
+
+NO_CACHE_NOTICE = ("flypath: no writable cache location for the compiled kernels (read-only "
+                   "install and home?): they compile on every run; set NUMBA_CACHE_DIR to a "
+                   "writable folder to keep them")
+_SAID_NO_CACHE: list[bool] = []
+
+
+def no_cache_notice(stream: TextIO | None = None) -> None:
+    """Say once per process, on stderr, that the kernels have no on-disk cache (a read-only
+    install: :data:`flypath._jit.UNCACHED`), so that every run's compile wait is explained."""
+    if UNCACHED and not _SAID_NO_CACHE:
+        _SAID_NO_CACHE.append(True)
+        print(NO_CACHE_NOTICE, file=sys.stderr if stream is None else stream, flush=True)
 
 
 COMPILE_NOTICE = ("flypath: compiling the planning kernels for this machine (first run only, "
