@@ -10,13 +10,15 @@ never sees half a file.
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
-__all__ = ["atomic_open", "atomic_path", "atomic_write_text", "atomic_savefig", "failed_name"]
+__all__ = ["atomic_open", "atomic_path", "atomic_write_text", "atomic_savefig", "failed_name",
+           "parse_json"]
 
 
 @contextlib.contextmanager
@@ -74,6 +76,26 @@ def atomic_savefig(fig: Any, path: str | os.PathLike[str], **kwargs: Any) -> Non
     fmt = kwargs.pop("format", None) or Path(path).suffix.lstrip(".").lower() or None
     with atomic_open(path, "wb") as fh:
         fig.savefig(fh, format=fmt, **kwargs)
+
+
+def parse_json(text: str) -> Any:
+    """``json.loads`` for files a user hands flypath: a ``ValueError`` with one line for text
+    that is not JSON, a key given twice in one object (JSON leaves it open; flypath refuses
+    rather than silently keep the last), or nesting too deep to read. ``NaN`` and
+    ``Infinity`` tokens parse (as floats), so that the validation can name their field."""
+    try:
+        return json.loads(text, object_pairs_hook=_no_duplicates)
+    except RecursionError:
+        raise ValueError("nested too deeply to read") from None
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"key {key!r} given twice in one object")
+        out[key] = value
+    return out
 
 
 def failed_name(path: str | os.PathLike[str]) -> str:

@@ -26,6 +26,7 @@ import math
 import os
 import time
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -176,6 +177,20 @@ def read_wpl(path: str | os.PathLike[str]) -> list[tuple[float, float, float]]:
     return [(float(w.x), float(w.y), float(w.z)) for w in loader.wpoints[1:]]
 
 
+def _connect(mavutil: Any, address: str) -> Any:
+    """pymavlink's connection to ``address``, or an :class:`ExportError` saying what is wrong
+    with it (a serial device without pyserial, a port that does not exist, a bad address)."""
+    try:
+        return mavutil.mavlink_connection(address, source_system=255, source_component=190)
+    except ImportError as exc:
+        raise ExportError(
+            f"MAVLink address {address!r} is a serial device, which needs pyserial "
+            f"(pip install pyserial); a network link is written udpout:HOST:PORT, udpin:HOST:PORT "
+            f"or tcp:HOST:PORT ({exc})") from None
+    except (OSError, ValueError) as exc:
+        raise ExportError(f"MAVLink address {address!r}: cannot connect ({exc})") from None
+
+
 def upload_mission(points_latlon: Sequence[tuple[float, float]], address: str, *,
                    alt: float = 30.0, timeout_s: float = 10.0, target_system: int = 1,
                    target_component: int = 1) -> int:
@@ -188,7 +203,7 @@ def upload_mission(points_latlon: Sequence[tuple[float, float]], address: str, *
     except ImportError:  # pragma: no cover
         raise ExportError("MAVLink upload needs pymavlink: pip install 'flypath[mavlink]'") \
             from None
-    conn = mavutil.mavlink_connection(address, source_system=255, source_component=190)
+    conn = _connect(mavutil, address)
     try:
         mav = conn.mav
         n = len(points_latlon)

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from flypath import formats
-from flypath._files import atomic_open
+from flypath._files import atomic_open, parse_json
 from flypath.checking import Verification, verify_path
 from flypath.errors import FlypathError
 from flypath.geometry import bezier
@@ -141,10 +141,10 @@ def read_path(path: str | os.PathLike[str]) -> PathFile:
     """Read a path file and validate its segment chain."""
     try:
         with open(path, encoding="utf-8") as fh:
-            record = json.load(fh)
+            record = parse_json(fh.read())
     except FileNotFoundError:
         raise PathFileError(f"{path}: no such file") from None
-    except ValueError as exc:
+    except ValueError as exc:  # UnicodeDecodeError included
         raise PathFileError(f"{path}: not valid JSON: {exc}") from None
     if not isinstance(record, dict):
         raise PathFileError(f"{path}: expected a JSON object")

@@ -145,7 +145,7 @@ _JSON = st.recursive(
     max_leaves=12)
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=3000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_fuzzed_scenarios_fail_only_as_scenario_errors(data):
     """A bundled scene with one value replaced anywhere by arbitrary JSON: it loads or it is
@@ -177,3 +177,27 @@ def test_formats_command_lists_and_prints_the_schemas(capsys):
     assert [line.split()[0] for line in lines] == [formats.format_tag(k) for k in formats.KINDS]
     assert main(["formats", "scenario"]) == 0
     assert json.loads(capsys.readouterr().out) == formats.schema("scenario")
+
+
+@settings(max_examples=3000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_fuzzed_route_files_fail_only_as_flypath_errors(data, tmp_path_factory):
+    """A route file with one value replaced anywhere by arbitrary JSON: read_path gives the
+    route or one FlypathError, never another exception."""
+    from flypath.path import read_path
+
+    base = tmp_path_factory.getbasetemp() / "fuzz-route"
+    base.mkdir(exist_ok=True)
+    if not (base / "good.json").exists():
+        assert main(["plan", "irregular", "--no-plot", "--out", str(base / "good.json")]) == 0
+    rec = json.loads((base / "good.json").read_text())
+    path = data.draw(st.sampled_from(list(_paths(rec))))
+    target = rec
+    for key in path[:-1]:
+        target = target[key]
+    target[path[-1]] = data.draw(_JSON)
+    (base / "f.json").write_text(json.dumps(rec))
+    try:
+        read_path(base / "f.json")
+    except FlypathError:
+        pass

@@ -97,7 +97,7 @@ class ArcLengthCurve:
         cum = np.concatenate([np.zeros((segs.shape[0], 1)), np.cumsum(pieces, axis=1)], axis=1)
         keep = cum[:, -1] > 1e-12
         if not keep.any():
-            raise ValueError("the route has zero length")
+            raise OptionError("route", "zero length", "the route has zero length: nothing to fly")
         self.segments = segs[keep]
         self._coef = coef[keep]
         self._u = u

@@ -10,6 +10,7 @@ import difflib
 import json
 import math
 import os
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -20,6 +21,7 @@ import numpy as np
 import shapely
 
 from flypath import formats
+from flypath._files import parse_json
 from flypath.errors import ScenarioError
 from flypath.world.obstacles import Circle, Obstacle, Polygon, Rect, World, reduce_polygon
 
@@ -411,7 +413,9 @@ def scenario_from_dict(data: Any, source: str | None = None, *,
     if broken is None:
         return _build_scenario(data, source)
     try:  # the data is invalid: the checks' own words for it where they have them
-        _build_scenario(data, source)
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")  # overflow in geometry on the refused values
+            _build_scenario(data, source)
     except ScenarioError:
         raise
     except Exception:  # what the checks do on data the schema refused is beside the point
@@ -495,8 +499,7 @@ def load_scenario(source: str | os.PathLike[str] | Mapping[str, Any]) -> Scenari
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError("<file>", str(path), f"cannot read file: {exc}") from None
     try:
-        # NaN / Infinity tokens parse to floats here so that validation names their field
-        data = json.loads(text)
+        data = parse_json(text)  # NaN / Infinity parse, so that validation names the field
     except ValueError as exc:
         raise ScenarioError("<file>", str(path), f"not valid JSON: {exc}") from None
     return scenario_from_dict(data, source=str(path))
