@@ -330,7 +330,7 @@ def verify_path(world: World, segments: ArrayLike, samples: int = 2000) -> Verif
         pts = bezier.evaluate(block, t)  # (b, k, 2)
         # a segment whose control points all lie in the (convex) map lies in it: its samples'
         # rounding (1e-14 m beyond an edge the route runs along) is not leaving the map
-        hull_in = ((block >= world.lo) & (block <= world.hi)).all(axis=(1, 2))
+        hull_in = np.asarray(((block >= world.lo) & (block <= world.hi)).all(axis=(1, 2)))
         outside = points_outside_map(world, pts) & ~hull_in[:, None]
         inside = points_in_obstacles(world, pts)
         bad = outside | inside
