@@ -27,15 +27,16 @@ Read-only installs
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import inspect
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
 
 __all__ = ["HAVE_NUMBA", "CACHE_ON_DISK", "KERNEL_MODULES", "UNCACHED", "kernel", "kernel_digest",
-           "cache_usable"]
+           "cache_usable", "first_compile"]
 
 KERNEL_MODULES = (
     "spatial/grid.py",
@@ -161,3 +162,33 @@ def kernel(fn: F | None = None, *, error_model: str = "python") -> Any:
         return compiled
 
     return wrap if fn is None else wrap(fn)
+
+
+@contextlib.contextmanager
+def first_compile(callback: Callable[[], None]) -> Iterator[None]:
+    """Within the ``with`` block, call ``callback()`` once, when a flypath kernel starts
+    compiling (a cache miss: the first run after installing or changing flypath; kernels loaded
+    from the cache do not count). Without numba, nothing compiles and nothing is called."""
+    if numba is None:
+        yield
+        return
+    from numba.core import event
+
+    called: list[bool] = []
+
+    class _First(event.Listener):  # type: ignore[misc]
+        def on_start(self, ev: Any) -> None:
+            fn = getattr(ev.data.get("dispatcher"), "py_func", None)
+            if not called and getattr(fn, "__module__", "").startswith("flypath."):
+                called.append(True)
+                callback()
+
+        def on_end(self, ev: Any) -> None:
+            pass
+
+    listener = _First()
+    event.register("numba:compile", listener)
+    try:
+        yield
+    finally:
+        event.unregister("numba:compile", listener)

@@ -16,11 +16,11 @@ from __future__ import annotations
 import argparse
 import contextlib
 import sys
-from collections.abc import Iterator, Sequence
-from typing import Any, TextIO
+from collections.abc import Sequence
+from typing import TextIO
 
 from flypath import __version__
-from flypath._jit import HAVE_NUMBA, UNCACHED
+from flypath._jit import UNCACHED, first_compile
 from flypath.cli import (
     bench,
     export,
@@ -32,7 +32,7 @@ from flypath.cli import (
     shortest,
     simulate,
 )
-from flypath.cli.common import EXIT_BAD_INPUT, EXIT_NO_PATH, EXIT_OK, Parser
+from flypath.cli.common import EXIT_BAD_INPUT, EXIT_NO_PATH, EXIT_OK, Parser, printable
 from flypath.errors import FlypathError
 
 __all__ = ["main", "build_parser", "EXIT_OK", "EXIT_NO_PATH", "EXIT_BAD_INPUT"]
@@ -65,7 +65,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         with compile_notice():
             return int(args.run(args))
     except (FlypathError, OSError) as exc:
-        print(f"flypath: error: {exc}", file=sys.stderr)
+        print(f"flypath: error: {printable(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
 
 
@@ -87,35 +87,14 @@ COMPILE_NOTICE = ("flypath: compiling the planning kernels for this machine (fir
                   "about half a minute; cached after)...")
 
 
-@contextlib.contextmanager
-def compile_notice(stream: TextIO | None = None) -> Iterator[None]:
+def compile_notice(stream: TextIO | None = None) -> contextlib.AbstractContextManager[None]:
     """Say once, on a terminal, when a flypath kernel starts compiling (a cache miss: the first
     run after installing or upgrading), so that the wait is not a silent one. Kernels loaded
     from the cache say nothing; neither does anything when ``stream`` is not a terminal."""
     out = sys.stderr if stream is None else stream
-    if not HAVE_NUMBA or not out.isatty():
-        yield
-        return
-    from numba.core import event
-
-    said: list[bool] = []
-
-    class _Notice(event.Listener):  # type: ignore[misc]
-        def on_start(self, ev: Any) -> None:
-            fn = getattr(ev.data.get("dispatcher"), "py_func", None)
-            if not said and getattr(fn, "__module__", "").startswith("flypath."):
-                said.append(True)
-                print(COMPILE_NOTICE, file=out, flush=True)
-
-        def on_end(self, ev: Any) -> None:
-            pass
-
-    listener = _Notice()
-    event.register("numba:compile", listener)
-    try:
-        yield
-    finally:
-        event.unregister("numba:compile", listener)
+    if not out.isatty():
+        return contextlib.nullcontext()
+    return first_compile(lambda: print(COMPILE_NOTICE, file=out, flush=True))
 
 
 if __name__ == "__main__":  # pragma: no cover
