@@ -13,8 +13,8 @@ import math
 import numpy as np
 
 from flypath._jit import kernel
+from flypath.spatial.grid import hits_any as _point_in
 from flypath.spatial.grid import piece_dist2 as _piece_dist2
-from flypath.spatial.grid import point_hits as _point_in
 from flypath.spatial.grid import seg_dist2 as _seg_dist2
 from flypath.spatial.grid import subset as _subset
 
@@ -22,8 +22,10 @@ OK, OUT_OF_MAP, COLLISION, CURVATURE = 0, 1, 2, 3
 KAPPA_RTOL = 1e-3
 MAX_DEPTH = 30
 STACK = 512
-_NO_GEO = np.zeros(4)
-_NO_GIDX = np.zeros(6, dtype=np.int64)  # the "no index" value: test every obstacle given
+# int64, not literals: numba compiles a kernel once per argument type, and the constants 0 and 4
+# are each a type of their own (``Literal[int](0)``); the piece calls pass int64 bounds
+_0 = np.int64(0)
+_4 = np.int64(4)
 
 _jit = kernel(error_model="numpy")
 
@@ -93,7 +95,7 @@ def _hull_meets_rect(q, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
             ny = q[b, 0] - q[a, 0]
             if nx == 0.0 and ny == 0.0:
                 continue
-            pmin, pmax = _span(q, 0, 4, nx, ny)
+            pmin, pmax = _span(q, _0, _4, nx, ny)
             c0 = nx * x0 + ny * y0
             c1 = nx * x1 + ny * y0
             c2 = nx * x1 + ny * y1
@@ -156,7 +158,7 @@ def _hull_meets_piece(q, pv, a, b):  # type: ignore[no-untyped-def]
         nx = pv[n, 1] - pv[k, 1]
         ny = pv[k, 0] - pv[n, 0]
         c = nx * pv[k, 0] + ny * pv[k, 1]  # the piece lies where nx x + ny y <= c
-        if _span(q, 0, 4, nx, ny)[0] > c:
+        if _span(q, _0, _4, nx, ny)[0] > c:
             return False
     for i in range(4):
         for j in range(i + 1, 4):
@@ -164,7 +166,7 @@ def _hull_meets_piece(q, pv, a, b):  # type: ignore[no-untyped-def]
             ny = q[j, 0] - q[i, 0]
             if nx == 0.0 and ny == 0.0:
                 continue
-            hmin, hmax = _span(q, 0, 4, nx, ny)
+            hmin, hmax = _span(q, _0, _4, nx, ny)
             pmin, pmax = _span(pv, a, b, nx, ny)
             if hmax < pmin or hmin > pmax:
                 return False
@@ -195,7 +197,7 @@ def _point_hits(px, py, bounds, obs):  # type: ignore[no-untyped-def]
     """Reason code for a single point on the curve."""
     if px < bounds[0] or px > bounds[2] or py < bounds[1] or py > bounds[3]:
         return OUT_OF_MAP
-    if _point_in(px, py, obs, _NO_GEO, _NO_GIDX):  # over all of them
+    if _point_in(px, py, obs):  # over all of them
         return COLLISION
     return OK
 
@@ -247,7 +249,9 @@ def _collision_certified(ctrl, bounds, obs, tol2):  # type: ignore[no-untyped-de
     if code != OK:
         return code
     stack = np.empty((STACK, 4, 2))
-    stack[0] = ctrl
+    for k in range(4):  # element by element: no broadcasting (its error text costs compiles)
+        stack[0, k, 0] = ctrl[k, 0]
+        stack[0, k, 1] = ctrl[k, 1]
     top = 1
     while top > 0:
         top -= 1
@@ -282,14 +286,10 @@ def _collision_certified(ctrl, bounds, obs, tol2):  # type: ignore[no-untyped-de
             continue
         if _diameter2(q) <= tol2 or top + 2 > STACK:
             return OUT_OF_MAP if touching == 0 else COLLISION
-        lo = np.empty((4, 2))
-        hi = np.empty((4, 2))
-        _split_into(q, lo, hi)
-        code = _point_hits(lo[3, 0], lo[3, 1], bounds, obs)
+        _split_into(q, stack[top + 1], stack[top])  # the low half on top
+        code = _point_hits(stack[top + 1, 3, 0], stack[top + 1, 3, 1], bounds, obs)
         if code != OK:
             return code
-        stack[top] = hi
-        stack[top + 1] = lo
         top += 2
     return OK
 
@@ -351,9 +351,11 @@ def _curvature_certified(ctrl, kappa_max):  # type: ignore[no-untyped-def]
     if not kappa_max < np.inf:  # no curvature limit asked for
         return OK
     near = kappa_max * (1.0 - KAPPA_RTOL)
-    stack = np.empty((MAX_DEPTH * 2 + 4, 4, 2))
-    depth = np.empty(MAX_DEPTH * 2 + 4, dtype=np.int64)
-    stack[0] = ctrl
+    stack = np.empty((STACK, 4, 2))  # the collision stack's shape: one allocation compiled
+    depth = np.empty(STACK, dtype=np.int64)
+    for k in range(4):
+        stack[0, k, 0] = ctrl[k, 0]
+        stack[0, k, 1] = ctrl[k, 1]
     depth[0] = 0
     top = 1
     while top > 0:
@@ -367,12 +369,8 @@ def _curvature_certified(ctrl, kappa_max):  # type: ignore[no-untyped-def]
             return CURVATURE  # a real violation
         if worst >= near or dq >= MAX_DEPTH:
             return CURVATURE  # undecidable within the stated tolerance
-        lo = np.empty((4, 2))
-        hi = np.empty((4, 2))
-        _split_into(q, lo, hi)
-        stack[top] = hi
+        _split_into(q, stack[top + 1], stack[top])  # the low half on top
         depth[top] = dq + 1
-        stack[top + 1] = lo
         depth[top + 1] = dq + 1
         top += 2
     return OK

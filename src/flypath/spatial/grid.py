@@ -36,7 +36,7 @@ import numpy as np
 from flypath._jit import HAVE_NUMBA, kernel
 
 __all__ = ["HAVE_NUMBA", "HEADER", "layout", "cell_lo", "cell_hi", "gather", "subset",
-           "point_hits", "points_hit", "clearance_points", "rect_near", "in_piece",
+           "hits_any", "point_hits", "points_hit", "clearance_points", "rect_near", "in_piece",
            "piece_dist2", "seg_dist2", "warm"]
 
 HEADER = 5
@@ -222,16 +222,22 @@ def _hits_one(x, y, o, obs):  # type: ignore[no-untyped-def]
 
 
 @kernel
+def hits_any(x, y, obs):  # type: ignore[no-untyped-def]
+    """:func:`point_hits` over every obstacle of the rows (they may be a subset), no index."""
+    rects, circles, pv, ps, margin = obs
+    for o in range(rects.shape[0] + circles.shape[0] + ps.shape[0] - 1):
+        if _hits_one(x, y, o, obs):
+            return True
+    return False
+
+
+@kernel
 def point_hits(x, y, obs, geo, gidx):  # type: ignore[no-untyped-def]
     """True when the point is inside or on an obstacle or within the margin of one
     (rectangles inclusive, circles ``d**2 <= (r + margin)**2``), looking only at the obstacles
     of its own cell (every obstacle with the *no index* value)."""
     if gidx[0] == 0:  # every obstacle of the rows (the rows may be a subset)
-        rects, circles, pv, ps, margin = obs
-        for o in range(rects.shape[0] + circles.shape[0] + ps.shape[0] - 1):
-            if _hits_one(x, y, o, obs):
-                return True
-        return False
+        return hits_any(x, y, obs)
     nx, ny, s_off, i_off = layout(gidx)
     c = cell_lo((y - geo[1]) * geo[2], ny) * nx + cell_lo((x - geo[0]) * geo[2], nx)
     for k in range(gidx[s_off + c], gidx[s_off + c + 1]):

@@ -322,7 +322,11 @@ def _free_nodes(nodes, polys, lo, hi):  # type: ignore[no-untyped-def]
 
 @kernel
 def _free_nodes_indexed(nodes, polys, lo, hi, geo, gidx):  # type: ignore[no-untyped-def]
-    """:func:`_free_nodes` looking only at the polygons registered in each node's cell."""
+    """:func:`_free_nodes` looking only at the polygons registered in each node's cell; the
+    polygons are convex, one ring each (:func:`search_shapes`), so only the convex test is
+    compiled for the planners (their own kernels are fewer and compile sooner)."""
+    rv, rs, pr, convex, boxes = polys
+    n_poly = boxes.shape[0]
     keep = np.ones(nodes.shape[0], dtype=np.bool_)
     nx, ny, s_off, i_off = _grid.layout(gidx)
     for i in range(nodes.shape[0]):
@@ -335,7 +339,7 @@ def _free_nodes_indexed(nodes, polys, lo, hi, geo, gidx):  # type: ignore[no-unt
         c = cj * nx + ci
         for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
             p = gidx[i_off + k]
-            if p < polys[4].shape[0] and _inside(x, y, polys, p):
+            if p < n_poly and _inside_convex(x, y, rv, rs[pr[p]], rs[pr[p] + 1]):
                 keep[i] = False
                 break
     return keep
@@ -360,12 +364,13 @@ def _along(ax, ay, bx, by, seam):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _visible(ax, ay, bx, by, polys, seams, geo, gidx, stamp, qid, buf):  # type: ignore[no-untyped-def]
-    """True when segment ab enters no polygon's interior and runs along no seam (ids beyond
-    the polygons' are seams). The polygons are looked up in the grid along the segment, one
-    cell-sized piece after another (each tested once per query, ``stamp[p] == qid`` marks
-    it), so a blocked segment stops near its first obstacle."""
-    boxes = polys[4]
+def _visible(ax, ay, bx, by, polys, seams, geo, gidx, stamp, qid):  # type: ignore[no-untyped-def]
+    """True when segment ab enters the interior of no polygon (all convex, one ring each:
+    :func:`search_shapes`; so only the convex test is compiled) and runs along no seam (ids
+    beyond the polygons' are seams). The polygons are looked up in the grid along the
+    segment, one cell-sized piece after another (each tested once per query,
+    ``stamp[p] == qid`` marks it), so a blocked segment stops near its first obstacle."""
+    rv, rs, pr, convex, boxes = polys
     n_poly = boxes.shape[0]
     nx, ny, s_off, i_off = _grid.layout(gidx)
     x0 = min(ax, bx)
@@ -401,7 +406,7 @@ def _visible(ax, ay, bx, by, polys, seams, geo, gidx, stamp, qid, buf):  # type:
                     if x1 <= boxes[p, 0] or x0 >= boxes[p, 2] or y1 <= boxes[p, 1] \
                             or y0 >= boxes[p, 3]:
                         continue
-                    if _enters(ax, ay, bx, by, polys, p, buf):
+                    if _enters_convex(ax, ay, bx, by, rv, rs[pr[p]], rs[pr[p] + 1]):
                         return False
     return True
 
@@ -494,7 +499,7 @@ def _shadows(ux, uy, polys, geo, gidx, shadow, mark, eid):  # type: ignore[no-un
 
 
 @kernel
-def _astar(nodes, nbr, polys, seams, geo, gidx, bound, buf):  # type: ignore[no-untyped-def]
+def _astar(nodes, nbr, polys, seams, geo, gidx, bound):  # type: ignore[no-untyped-def]
     """A* from node 0 to node 1 over the bitangent visibility graph, edges found lazily.
     ``nbr`` ``(n, 4)``: unit vectors from each vertex node to its two polygon neighbours (NaN
     for start and goal).
@@ -558,8 +563,7 @@ def _astar(nodes, nbr, polys, seams, geo, gidx, bound, buf):  # type: ignore[no-
             if d > shadow[min(b, SHADOW_BINS - 1)]:
                 continue  # behind a polygon next to u
             qid += 1
-            if _visible(ux, uy, nodes[v, 0], nodes[v, 1], polys, seams, geo, gidx, stamp, qid,
-                        buf):
+            if _visible(ux, uy, nodes[v, 0], nodes[v, 1], polys, seams, geo, gidx, stamp, qid):
                 g[v] = nd
                 parent[v] = u
     return g, parent, np.array([expanded, qid], dtype=np.int64)
@@ -742,7 +746,6 @@ def shortest_polyline(start: ArrayLike, goal: ArrayLike,
     owner = np.concatenate([[-1, -1], owner_v]).astype(np.int64)
     pieces, seams = search_shapes(pg)
     args = pieces.args()
-    buf = _scratch(pieces)
     if p:
         seam_boxes = np.column_stack([np.minimum(seams[:, 0], seams[:, 2]),
                                       np.minimum(seams[:, 1], seams[:, 3]),
@@ -769,7 +772,7 @@ def shortest_polyline(start: ArrayLike, goal: ArrayLike,
         sel[:2] = [0, 1]
         g, parent, stats = _astar(np.ascontiguousarray(nodes[sel]),
                                   np.ascontiguousarray(nbr[sel]), args, seams,
-                                  grid.geo, grid.gidx, bound, buf)
+                                  grid.geo, grid.gidx, bound)
         expanded += int(stats[0])
         tests += int(stats[1])
         if math.isfinite(g[1]):
@@ -787,8 +790,8 @@ def shortest_polyline(start: ArrayLike, goal: ArrayLike,
 
 @functools.cache
 def warm() -> None:
-    """Load (or compile) the numba loops once per process, outside any planning time."""
-    visibility_graph([0.0, 0.0], [3.0, 0.0], [rect_polygon([1.0, -1.0], [2.0, 1.0])],
-                     [-5.0, -5.0], [5.0, 5.0])
+    """Load (or compile) the loops of :func:`shortest_polyline` once per process, outside any
+    planning time (not those of :func:`visibility_graph`, the reference: no planner needs
+    them)."""
     shortest_polyline([0.0, 0.0], [3.0, 0.0], [rect_polygon([1.0, -1.0], [2.0, 1.0])],
                       [-5.0, -5.0], [5.0, 5.0])
