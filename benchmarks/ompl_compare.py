@@ -11,9 +11,10 @@ What runs
     ``RRTstar`` on ``DubinsStateSpace(1 / kappa_max)`` (Dubins RRT*: straight lines and arcs
     of radius 1 / kappa_max; it leaves the start heading for the goal and may arrive with any
     of 16 headings, as flypath's planners, which are free at both ends here). OMPL's defaults
-    everywhere (range, goal bias, rewiring), the
-    path-length objective, ``--time-limit`` seconds per run; RRT and RRTConnect return their
-    first route, the RRT* planners use the whole time. flypath: ``flyable``, ``g2-bezier-rrt``,
+    everywhere (range, goal bias, rewiring), the path-length objective, ``--time-limit``
+    seconds per run (of this process's CPU time by default, ``--clock cpu``, so that other jobs
+    on a shared machine do not cut OMPL's search short); RRT and RRTConnect return their first
+    route, the RRT* planners use the whole time. flypath: ``flyable``, ``g2-bezier-rrt``,
     ``bezier-rrt`` (C1 variant), ``rrt`` (first route) and ``rrt-star`` (whole budget), with
     the 5 000-iteration budget of ``flypath bench``. Seeds: ``run_seeds(0, runs)`` of
     ``flypath.benchmark.runner``, those of ``flypath bench --seed 0``; OMPL gets the same
@@ -53,6 +54,7 @@ import platform
 import sys
 import time
 from dataclasses import dataclass
+from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
@@ -277,7 +279,7 @@ def _states_xy(path: Any, dubins: bool) -> tuple[Float, Float]:
 
 
 def run_ompl(ompl: tuple[Any, Any, Any], scene: Scene, name: str, seed: int,
-             time_limit: float) -> tuple[dict[str, Any], Float | None]:
+             time_limit: float, clock: str = "cpu") -> tuple[dict[str, Any], Float | None]:
     ob, og, ou = ompl
     dubins = name == "DubinsRRTstar"
     # OMPL warns that a seed set after its first generator "will not lead to deterministic
@@ -292,10 +294,14 @@ def run_ompl(ompl: tuple[Any, Any, Any], scene: Scene, name: str, seed: int,
     planner = cls(si)
     planner.setProblemDefinition(pdef)
     planner.setup()
-    t0 = time.perf_counter()
-    planner.solve(float(time_limit))
-    ms = 1e3 * (time.perf_counter() - t0)
-    row: dict[str, Any] = {"library": "ompl", "planner": name, "total_ms": ms,
+    c0, t0 = time.process_time(), time.perf_counter()
+    if clock == "cpu":  # the limit counts this process's CPU time, not other jobs' load
+        planner.solve(ob.PlannerTerminationCondition(
+            lambda: time.process_time() - c0 >= time_limit))
+    else:
+        planner.solve(float(time_limit))
+    cpu, ms = 1e3 * (time.process_time() - c0), 1e3 * (time.perf_counter() - t0)
+    row: dict[str, Any] = {"library": "ompl", "planner": name, "total_ms": ms, "cpu_ms": cpu,
                            "solved": bool(pdef.hasExactSolution())}
     if isinstance(planner, og.RRTstar):
         row["iterations"] = planner.numIterations()
@@ -331,10 +337,10 @@ def run_ompl(ompl: tuple[Any, Any, Any], scene: Scene, name: str, seed: int,
 def run_flypath(scene: Scene, spec: str, seed: int) -> tuple[dict[str, Any], Float | None]:
     planner = parse_spec(spec).make()
     budget = Budget(MAX_ITER, stop_at_first=stop_at_first_for(spec))
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     res = planner.solve(scene.problem, budget=budget, rng=seed)
-    ms = 1e3 * (time.perf_counter() - t0)
-    row: dict[str, Any] = {"library": "flypath", "planner": spec, "total_ms": ms,
+    cpu, ms = 1e3 * (time.process_time() - c0), 1e3 * (time.perf_counter() - t0)
+    row: dict[str, Any] = {"library": "flypath", "planner": spec, "total_ms": ms, "cpu_ms": cpu,
                            "solved": bool(res.success), "iterations": res.iterations}
     if not res.success:
         return row, None
@@ -373,7 +379,8 @@ def _g2(ok: list[dict[str, Any]]) -> str:
 def summarise(rows: list[dict[str, Any]], scenes: list[Scene], planners: list[tuple[str, str]]
               ) -> list[str]:
     lines = ["| scene | library | planner | success | failing exact check | length (m) "
-             "| length / lower bound | median ms | iterations (median) | κmax (1/m) | G2 |",
+             "| length / lower bound | median ms: CPU / wall | iterations (median) | κmax (1/m) "
+             "| G2 |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for sc in scenes:
         for lib, p in planners:
@@ -390,7 +397,8 @@ def summarise(rows: list[dict[str, Any]], scenes: list[Scene], planners: list[tu
                 f"| {100 * bad / max(1, len(ok)):.0f} % ({bad}/{len(ok)}) "
                 f"| {_stat([r['length_m'] for r in ok])} "
                 f"| {_stat([r['length_m'] / sc.bound_m for r in ok], '.3f')} "
-                f"| {np.median([r['total_ms'] for r in sel]):.1f} | {its_s} | {kmax_s} "
+                f"| {np.median([r['cpu_ms'] for r in sel]):.1f} / "
+                f"{np.median([r['total_ms'] for r in sel]):.1f} | {its_s} | {kmax_s} "
                 f"| {_g2(ok)} |")
     return lines
 
@@ -421,13 +429,13 @@ def figure(out: Path, rows: list[dict[str, Any]], scenes: list[Scene],
             ok = [r for r in rows if r["scene"] == sc.name and r["planner"] == p and r["solved"]]
             if not ok:
                 continue
-            ms = np.median([r["total_ms"] for r in ok])
+            ms = np.median([r["cpu_ms"] for r in ok])
             ratio = np.mean([r["length_m"] / sc.bound_m for r in ok])
             ax1.plot(ms, ratio, markers[sc.name], color=colors[p], ms=7,
                      mfc="none" if lib == "ompl" else colors[p],
                      label=f"{lib}: {p}" if sc is scenes[0] else None)
     ax1.set_xscale("log")
-    ax1.set_xlabel("median time per run (ms, log)")
+    ax1.set_xlabel("median CPU time per run (ms, log)")
     ax1.set_ylabel("mean length / lower bound")
     ax1.set_title("length against time (OMPL hollow; marker: " + ", ".join(
         f"{m} {s}" for s, m in markers.items()) + ")", fontsize=9)
@@ -444,12 +452,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenes", nargs="+", default=SCENES, choices=SCENES)
     ap.add_argument("--time-limit", type=float, default=0.5,
                     help="seconds per OMPL run (default 0.5)")
+    ap.add_argument("--clock", choices=["cpu", "wall"], default="cpu",
+                    help="what OMPL's time limit counts: this process's CPU time (default: "
+                         "the same on a busy machine) or wall time")
     ap.add_argument("--seed", type=int, default=0, help="base seed, as flypath bench --seed")
     ap.add_argument("--out", default="docs/results/ompl")
     args = ap.parse_args(argv)
     ompl = _import_ompl()
-    import ompl as ompl_pkg
-
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     scenes = [load_scene(s) for s in args.scenes]
@@ -467,7 +476,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     for sc, lib, p, i, s in tqdm(jobs, desc="ompl vs flypath", unit="run"):
         if lib == "ompl":
-            row, pts = run_ompl(ompl, sc, p, s, args.time_limit)
+            row, pts = run_ompl(ompl, sc, p, s, args.time_limit, args.clock)
         else:
             row, pts = run_flypath(sc, p, s)
         row.update(scene=sc.name, run=i, seed=s, lower_bound_m=sc.bound_m)
@@ -479,7 +488,8 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - t0
     load1 = os.getloadavg()[0]
     keys = ["scene", "library", "planner", "run", "seed", "solved", "collided", "length_m",
-            "ompl_length_m", "lower_bound_m", "ratio", "total_ms", "iterations", "kappa_max",
+            "ompl_length_m", "lower_bound_m", "ratio", "cpu_ms", "total_ms", "iterations",
+            "kappa_max",
             "kappa_jump", "heading_jump_rad", "tangent_err_rad", "min_clearance_m"]
     with open(out / "runs.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys)
@@ -487,27 +497,30 @@ def main(argv: list[str] | None = None) -> int:
         w.writerows(rows)
     fig = figure(out, rows, scenes, planners, routes)
     cmd = (f"python benchmarks/ompl_compare.py --runs {args.runs} --scenes "
-           f"{' '.join(args.scenes)} --time-limit {args.time_limit:g} --seed {args.seed}")
+           f"{' '.join(args.scenes)} --time-limit {args.time_limit:g} --clock {args.clock} "
+           f"--seed {args.seed}")
     lines = [
         "# OMPL beside flypath, measured",
         "",
-        f"`{cmd}` (OMPL {getattr(ompl_pkg, '__version__', '2.x')} from `pip install ompl`, "
+        f"`{cmd}` (OMPL {version('ompl')} from `pip install ompl`, "
         f"the `ompl` extra): {args.runs} seeds per planner and scene (`run_seeds({args.seed}, "
         f"{args.runs})`, the seeds of `flypath bench --seed {args.seed}`), OMPL "
-        f"{args.time_limit:g} s per run, flypath {MAX_ITER} iterations; kappa_max 0.5 1/m "
-        "(Dubins turning radius 2 m). "
+        f"{args.time_limit:g} s of {args.clock} time per run, flypath {MAX_ITER} iterations; "
+        "kappa_max 0.5 1/m (Dubins turning radius 2 m). "
         f"{platform.machine()} with {os.cpu_count()} cores shared with other jobs (load "
-        f"average {load0:.1f} at the start, {load1:.1f} at the end: times are comparable "
-        f"within this run, not with quieter runs), Python {sys.version.split()[0]}; wall "
-        f"{wall:.0f} s. Rows: `runs.csv`. How the collision "
+        f"average {load0:.1f} at the start, {load1:.1f} at the end: wall times are "
+        f"comparable within this run, not with quieter runs), Python "
+        f"{sys.version.split()[0]}; wall {wall:.0f} s. Rows: `runs.csv`. How the collision "
         "checks are given to OMPL and how every route is verified: the docstring of "
         "`benchmarks/ompl_compare.py`.",
         "",
         "*success*: an exact solution within the time limit (OMPL) or the budget (flypath). "
         "*failing exact check*: routes that touch an obstacle or leave the map on the "
         "independent check (flypath: 2 000 points per cubic; OMPL: every vertex and straight "
-        f"leg, Dubins paths interpolated every {VERIFY_STEP_M} m). *median ms*: wall time of "
-        "the planner call, all runs; OMPL's includes its Python collision callbacks. "
+        f"leg, Dubins paths interpolated every {VERIFY_STEP_M} m). *median ms*: CPU time "
+        "of this process (`time.process_time`: what other jobs on the machine do not "
+        "inflate) and wall time of the planner call, all runs; OMPL's includes its Python "
+        "collision callbacks. "
         "*length*: mean ± sample standard deviation over the routes found. *length / lower "
         "bound*: to `flypath shortest`. *iterations*: OMPL RRT*'s own count; flypath's "
         "planners' iterations. *κmax*: largest curvature on the "
