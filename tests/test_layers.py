@@ -18,7 +18,7 @@ ROOT = Path(flypath.__file__).parent
 
 LAYERS: list[tuple[str, ...]] = [
     ("flypath.geometry",),
-    ("flypath.errors", "flypath._jit", "flypath._files", "flypath.formats"),
+    ("flypath.errors", "flypath.limits", "flypath._jit", "flypath._files", "flypath.formats"),
     ("flypath.spatial",),
     ("flypath.world",),
     ("flypath.checking", "flypath.metrics", "flypath.trajectory"),

@@ -12,13 +12,17 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
+from flypath.errors import ScenarioError
+from flypath.limits import check_limit, limit
+
 __all__ = ["atomic_open", "atomic_path", "atomic_write_text", "atomic_savefig", "failed_name",
-           "parse_json"]
+           "parse_json", "read_regular"]
 
 
 @contextlib.contextmanager
@@ -87,6 +91,38 @@ def parse_json(text: str) -> Any:
         return json.loads(text, object_pairs_hook=_no_duplicates)
     except RecursionError:
         raise ValueError("nested too deeply to read") from None
+
+
+_KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a device"),
+          (stat.S_ISBLK, "a device"), (stat.S_ISSOCK, "a socket"))
+
+
+def read_regular(path: str | os.PathLike[str], field: str = "<file>") -> bytes:
+    """The bytes of the regular file ``path``, refused in one :class:`ScenarioError` (naming
+    ``field``) when it is missing, not a regular file (a FIFO would block the reader forever,
+    a device such as ``/dev/zero`` never ends, a directory is not a file) or larger than the
+    ``file_bytes`` limit (:mod:`flypath.limits`). Opened without blocking and checked again on
+    the open file, so that a path swapped after the first look is refused too."""
+    try:
+        kind = os.stat(path).st_mode
+        if stat.S_ISREG(kind):
+            fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+            with os.fdopen(fd, "rb") as fh:
+                st = os.fstat(fh.fileno())
+                kind = st.st_mode
+                if stat.S_ISREG(kind):
+                    check_limit("file_bytes", st.st_size, field=field, error=ScenarioError,
+                                shown=f"{os.fspath(path)}: {st.st_size} bytes")
+                    data = fh.read(int(limit("file_bytes")) + 1)
+                    check_limit("file_bytes", len(data), field=field, error=ScenarioError,
+                                shown=f"{os.fspath(path)}: more than {len(data) - 1} bytes")
+                    return data
+    except FileNotFoundError:
+        raise ScenarioError(field, os.fspath(path), "no such file") from None
+    except OSError as exc:
+        raise ScenarioError(field, os.fspath(path), f"cannot read: {exc.strerror}") from None
+    what = next((name for test, name in _KINDS if test(kind)), "not a plain file")
+    raise ScenarioError(field, os.fspath(path), f"not a regular file ({what})")
 
 
 def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:

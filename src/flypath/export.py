@@ -34,6 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 from flypath._files import atomic_open
 from flypath.errors import FlypathError, OptionError
 from flypath.geometry import bezier
+from flypath.limits import check_limit
 from flypath.world.geo import LocalFrame
 
 __all__ = ["ExportError", "waypoints", "LocalFrame", "write_mission", "read_plan", "read_wpl",
@@ -71,6 +72,7 @@ def waypoints(segments: ArrayLike, tolerance: float = 0.05, max_depth: int = 24)
     """Polyline vertices ``(n, 2)`` within ``tolerance`` (m) of the route (see the module doc)."""
     if not (math.isfinite(tolerance) and tolerance > 0):
         raise OptionError("tolerance", tolerance, "must be a finite number > 0 (m)")
+    check_limit("tolerance", tolerance)
     segs = np.asarray(segments, dtype=float)
     if segs.ndim != 3 or segs.shape[1:] != (4, 2) or segs.shape[0] == 0:
         raise ExportError(f"a route needs segments (m >= 1, 4, 2), got {segs.shape}")

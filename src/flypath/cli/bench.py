@@ -14,6 +14,7 @@ from flypath.cli.common import (
     add_footprints,
     finite,
     positive_int,
+    printable,
     seed,
 )
 
@@ -82,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
         for s in benchmark.summarize(res.records):
             length = s.stats.get("length")
             total = s.stats.get("total_ms")
-            print(f"  {s.scenario:<10} {s.planner:<28} SR {s.sr:5.1f} %"
+            print(f"  {printable(s.scenario):<10} {printable(s.planner):<28} SR {s.sr:5.1f} %"
                   + (f"  CR {s.cr:5.1f} %  length {length[0]:6.1f} m" if length else "")
                   + (f"  total {total[0]:8.1f} ms" if total else ""))
     for skipped in res.skipped:

@@ -9,11 +9,19 @@ import re
 from pathlib import Path
 from typing import Any, NoReturn
 
+from flypath._files import parse_json, read_regular
 from flypath.checking import Verification
-from flypath.errors import OptionError
+from flypath.errors import OptionError, ScenarioError
 from flypath.planners import DEFAULT_MAX_ITER, PLANNERS
 from flypath.planners.options import OPTION_FLAGS, flag, parse_options
-from flypath.world import DEFAULT_SCENARIO, Scenario, bundled_scenario, load_scenario
+from flypath.world import (
+    DEFAULT_SCENARIO,
+    Scenario,
+    bundled_scenario,
+    bundled_scenario_names,
+    load_scenario,
+    scenario_from_dict,
+)
 from flypath.world.scenario import FOOTPRINTS
 
 __all__ = [
@@ -21,6 +29,7 @@ __all__ = [
     "positive_int", "seed", "heading", "plot_target", "pair", "add_scene", "load_scene",
     "add_planner", "planner_options",
     "add_problem", "add_budget", "add_outputs", "add_speed_limits", "json_default",
+    "printable", "route_scenario",
 ]
 
 EXIT_OK, EXIT_NO_PATH, EXIT_BAD_INPUT = 0, 1, 2
@@ -30,6 +39,38 @@ DEFAULT_SEED = 0
 _NEGATIVE = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(deg|rad|,\s*-?[\d.eE+-]*)?$")
 """What argparse takes as a value, not an option, though it starts with '-': a negative number
 a heading with its unit (``-45deg``) or a coordinate pair (``--start -3,4``)."""
+
+
+def printable(text: object) -> str:
+    """``text`` as the terminal should see it: every character that is not printable (``\\n``,
+    ``\\r``, ESC and the other control characters, bidirectional overrides) written as its
+    escape (``\\n``, ``\\x1b``), so that a name read from a file cannot start a line of its
+    own, move the cursor or recolour the terminal.
+
+    >>> printable("medium\\nroute found: forged")
+    'medium\\\\nroute found: forged'
+    """
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii")
+                   for c in str(text))
+
+
+def route_scenario(ref: str, route: str) -> Scenario:
+    """The scenario a route file's ``scenario`` field names: a bundled scene's name is that
+    scene; anything else is a file path taken relative to the route file's folder (not the
+    working directory), read only if it is a regular file within the ``file_bytes`` limit (a
+    FIFO, a device, a directory: one-line errors)."""
+    if ref in bundled_scenario_names():
+        return bundled_scenario(ref)
+    path = Path(route).parent / ref
+    try:
+        data = parse_json(read_regular(path, field="scenario").decode("utf-8"))
+    except ScenarioError as exc:
+        raise ScenarioError("scenario", ref, f"the route's scenario, taken beside the route "
+                                             f"as {str(path)!r}: {exc.message}") from None
+    except ValueError as exc:  # not UTF-8, not JSON
+        raise ScenarioError("scenario", ref, f"{str(path)!r} is not a scenario file: "
+                                             f"{exc}") from None
+    return scenario_from_dict(data, source=str(path))
 
 
 class Parser(argparse.ArgumentParser):

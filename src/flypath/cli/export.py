@@ -6,9 +6,8 @@ import argparse
 import os
 from typing import Any
 
-from flypath.cli.common import EXIT_OK, finite
+from flypath.cli.common import EXIT_OK, finite, route_scenario
 from flypath.errors import FlypathError, OptionError
-from flypath.world import load_scenario
 
 
 def add_parser(sub: Any) -> None:
@@ -41,9 +40,9 @@ def origin_for(args: argparse.Namespace, record: Any) -> Any:
         return LocalFrame.parse(args.origin)
     scene = record.get("scenario")
     try:
-        geo = load_scenario(scene).geo if scene else None
-    except FlypathError:
-        geo = None
+        geo = route_scenario(str(scene), args.route).geo if scene else None
+    except FlypathError as exc:
+        raise OptionError("origin", None, f"give --origin LAT,LON ({exc})") from None
     if not geo:
         raise OptionError("origin", None, "give --origin LAT,LON (the scenario has no geo)")
     return LocalFrame(*geo["origin"])

@@ -20,6 +20,7 @@ from flypath.cli.common import (
     load_scene,
     planner_options,
     positive_int,
+    printable,
 )
 from flypath.planners import DEFAULT_PLANNER
 from flypath.replanning import FlightResult, flight_record, simulate_flight
@@ -101,7 +102,8 @@ def run(args: argparse.Namespace) -> int:
     checked = "no route" if check is None else (
         ("collision-free (pop-ups included)" if not check.collides else "COLLIDES")
         + f", {clearance_text(check)}")
-    print(f"flight {res.status.value}: {scenario.name}, {args.planner} (seed {args.seed}): "
+    print(f"flight {res.status.value}: {printable(scenario.name)}, {args.planner} "
+          f"(seed {args.seed}): "
           f"{len(res.events)} detections, {len(res.joins)} re-plans"
           + (f" (latency max {max(lat):.1f} ms)" if lat else "")
           + f", largest join jump {worst:.1e}; flown route {checked}; {res.message}; "

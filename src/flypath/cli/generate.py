@@ -7,7 +7,7 @@ import json
 from typing import Any
 
 from flypath._files import atomic_open
-from flypath.cli.common import DEFAULT_SEED, EXIT_OK, finite, seed
+from flypath.cli.common import DEFAULT_SEED, EXIT_OK, finite, printable, seed
 from flypath.world.generate import generate_city, generate_scene
 from flypath.world.importers import DEFAULT_MARGIN_M
 
@@ -59,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
     out = args.out or f"{kind}.json"
     with atomic_open(out) as fh:
         json.dump(scene.to_dict(), fh, indent=1)
-    print(f"wrote {out}: {scene.name}, {len(scene.obstacles)} obstacles, bounds "
+    print(f"wrote {printable(out)}: {printable(scene.name)}, {len(scene.obstacles)} obstacles, "
+          "bounds "
           f"{list(scene.lo)}-{list(scene.hi)}, start {list(scene.start)}, goal "
           f"{list(scene.goal)}")
     return EXIT_OK

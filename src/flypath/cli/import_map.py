@@ -7,7 +7,7 @@ import json
 from typing import Any
 
 from flypath._files import atomic_open
-from flypath.cli.common import EXIT_OK, finite, pair
+from flypath.cli.common import EXIT_OK, finite, pair, printable
 from flypath.world import scenario_from_dict
 from flypath.world.importers import DEFAULT_MARGIN_M, GRID_MARGIN_CELLS, import_map
 
@@ -31,6 +31,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--simplify", type=finite("simplify", 0.0, strict=False), default=0.0,
                    metavar="M", help="GeoJSON: simplify footprints outwards within M metres "
                                      "(never smaller; default 0: as they are)")
+    p.add_argument("--allow-outside-image", action="store_true",
+                   help="ROS map: read an image: that lies outside the YAML's folder (refused "
+                        "by default)")
     p.add_argument("--out", default="scene.json", help="scenario file (default scene.json)")
     p.set_defaults(run=run)
 
@@ -40,12 +43,13 @@ def run(args: argparse.Namespace) -> int:
     data = import_map(args.map, origin=origin, start=pair(args.start, "start"),
                       goal=pair(args.goal, "goal"), cell=args.cell, name=args.name,
                       safety_margin=args.safety_margin, zones=args.zones,
-                      simplify=args.simplify)
+                      simplify=args.simplify, allow_outside_image=args.allow_outside_image)
     scene = scenario_from_dict(data, source=args.map)  # validates before anything is written
     with atomic_open(args.out) as fh:
         json.dump(data, fh, indent=1)
     zones = f", {len(scene.zones)} no-fly zones" if scene.zones else ""
     keep_in = ", a keep-in boundary" if scene.boundary is not None else ""
-    print(f"wrote {args.out}: {scene.name}, {len(scene.obstacles)} obstacles{zones}{keep_in}, "
+    print(f"wrote {printable(args.out)}: {printable(scene.name)}, {len(scene.obstacles)} "
+          f"obstacles{zones}{keep_in}, "
           f"bounds {list(scene.lo)}-{list(scene.hi)}, safety margin {scene.safety_margin:g} m")
     return EXIT_OK

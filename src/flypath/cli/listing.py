@@ -7,7 +7,7 @@ import json
 from typing import Any
 
 from flypath import formats
-from flypath.cli.common import EXIT_OK
+from flypath.cli.common import EXIT_OK, printable
 from flypath.planners import PLANNERS, Capabilities
 from flypath.planners.options import describe_options
 from flypath.world import bundled_scenario, bundled_scenario_names
@@ -87,5 +87,6 @@ def scenes(args: argparse.Namespace) -> int:
                      sc.description))
     widths = [max(len(r[i]) for r in rows) for i in range(3)]
     for r in rows:
-        print("  ".join(f"{c:<{widths[i]}}" for i, c in enumerate(r[:3])) + f"  {r[3]}")
+        print(printable("  ".join(f"{c:<{widths[i]}}" for i, c in enumerate(r[:3]))
+                        + f"  {r[3]}"))
     return EXIT_OK

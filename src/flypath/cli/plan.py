@@ -19,6 +19,7 @@ from flypath.cli.common import (
     finite,
     load_scene,
     planner_options,
+    printable,
 )
 from flypath.path import PlanReport, plan_report, write_path
 from flypath.planners import DEFAULT_PLANNER, Problem, default_budget, make_planner
@@ -75,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
                                    kappa_max=problem.kappa_max,
                                    verification=report.verification), plot, dpi=120)
         wrote.append(plot)
-    print(_line(report, scenario.name, name, args.seed, wrote))
+    print(_line(report, printable(scenario.name), name, args.seed, wrote))
     return EXIT_OK if verified else EXIT_NO_PATH
 
 

@@ -13,8 +13,10 @@ from flypath.cli.common import (
     finite,
     load_scene,
     positive_int,
+    printable,
 )
 from flypath.errors import OptionError
+from flypath.limits import check_limit
 from flypath.world.shortest import CORNER_SIDES, lower_bound
 
 
@@ -41,13 +43,14 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scene(args.scenario, args.footprints)
     if args.sides < 3:
         raise OptionError("sides", args.sides, "must be >= 3")
+    check_limit("sides", args.sides)
     world = scenario.world(args.safety_margin)
     length, pts = lower_bound(world.obstacles, scenario.start, scenario.goal, world.lo,
                               world.hi, margin=world.margin, sides=args.sides)
     if not math.isfinite(length):
-        print(f"no route: {scenario.name}: start and goal are not connected")
+        print(f"no route: {printable(scenario.name)}: start and goal are not connected")
         return EXIT_NO_PATH
-    print(f"shortest route (lower bound): {scenario.name}: {length:.3f} m through "
+    print(f"shortest route (lower bound): {printable(scenario.name)}: {length:.3f} m through "
           f"{len(pts) - 2} obstacle vertices, {world.margin:g} m from every obstacle "
           f"(circles as inscribed {args.sides}-gons"
           + (f", rounded corners as inscribed arcs of {min(args.sides, CORNER_SIDES)} sides "

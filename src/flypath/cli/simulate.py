@@ -14,6 +14,8 @@ from flypath.cli.common import (
     add_outputs,
     add_speed_limits,
     finite,
+    printable,
+    route_scenario,
 )
 from flypath.errors import OptionError, ScenarioError
 from flypath.formats import format_tag
@@ -64,12 +66,11 @@ def run(args: argparse.Namespace) -> int:
         raise OptionError("route", args.route, "holds no route (success is false)")
     name = args.scenario or str(pf.record["scenario"])
     try:
-        scenario = load_scenario(name)
-    except ScenarioError:
+        scenario = load_scenario(name) if args.scenario else route_scenario(name, args.route)
+    except ScenarioError as exc:
         if args.scenario is not None:
             raise
-        raise OptionError("scenario", name, "the route's scenario is neither a bundled scene "
-                          "nor a file: pass --scenario FILE") from None
+        raise OptionError("scenario", name, f"{exc.message} (pass --scenario FILE)") from None
     limits = SpeedLimits(v_max=args.v_max, a_lat_max=args.a_lat_max, a_long_max=args.a_long_max)
     world = scenario.world(0.0)  # the flown track against the true obstacles, no margin
     res = simulate_route(pf.segments, world, limits=limits, altitude=args.altitude,
@@ -105,7 +106,8 @@ def run(args: argparse.Namespace) -> int:
     corners = "" if worst is None else (
         f"; {len(res.corners)} polyline corners, largest overshoot {worst['overshoot_m']:.2f} m "
         f"at a {abs(worst['turn_deg']):.0f} deg turn")
-    print(f"simulated: {scenario.name}, {pf.record.get('planner')} route, RotorPy "
+    print(f"simulated: {printable(scenario.name)}, {printable(pf.record.get('planner'))} route, "
+          "RotorPy "
           f"{args.vehicle} with {control}, {args.profile} profile v_max {args.v_max:g} m/s at "
           f"{args.altitude:g} m: {outcome}; cross-track max {res.cross_track_max_m:.3f} m, "
           f"mean {res.cross_track_mean_m:.3f} m; {clr}; max tilt {res.tilt_max_deg:.1f} deg; "

@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from flypath.checking.checks import points_collide
 from flypath.errors import OptionError
+from flypath.limits import check_limit
 from flypath.world.obstacles import World
 from flypath.world.scenario import Scenario
 
@@ -83,9 +84,13 @@ def check_probability(name: str, value: object) -> None:
         raise OptionError(name, value, "must lie in [0, 1]")
 
 
-def check_count(name: str, value: object, minimum: int) -> None:
+def check_count(name: str, value: object, minimum: int, limit: str | None = None) -> None:
+    """An integer option ``>= minimum`` and, with ``limit``, within that limit of
+    :mod:`flypath.limits`."""
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
         raise OptionError(name, value, f"must be an integer >= {minimum}")
+    if limit is not None:
+        check_limit(limit, value, field=name)
 
 
 def check_choice(name: str, value: object, choices: tuple[str, ...]) -> None:

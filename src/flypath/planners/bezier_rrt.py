@@ -96,7 +96,7 @@ class BezierRRTOptions:
     backend: Literal["auto", "numba", "numpy"] = "auto"
 
     def __post_init__(self) -> None:
-        check_count("samples", self.samples, 1)
+        check_count("samples", self.samples, 1, limit="samples")
         check_positive("step", self.step, "m")
         check_choice("continuity", self.continuity, ("c1", "c2"))
         check_choice("c2_formula", self.c2_formula, ("corrected", "paper"))

@@ -133,7 +133,7 @@ class FlyableOptions:
 
     def __post_init__(self) -> None:
         check_positive("inflation", self.inflation, "m", allow_zero=True)
-        check_count("sides", self.sides, 6)
+        check_count("sides", self.sides, 6, limit="sides")
         check_count("max_repairs", self.max_repairs, 0)
         check_positive("tolerance", self.tolerance, "m")
         check_choice("backend", self.backend, ("auto", "numba", "numpy"))

@@ -163,7 +163,7 @@ class G2BezierRRTOptions:
         if self.alpha_min > self.alpha_max:
             raise OptionError("alpha_min", self.alpha_min, "must not exceed alpha_max")
         check_choice("check", self.check, ("certified", "sampled"))
-        check_count("samples", self.samples, 1)
+        check_count("samples", self.samples, 1, limit="samples")
         check_positive("tolerance", self.tolerance, "m")
         check_count("retries", self.retries, 0)
         check_count("parents", self.parents, 1)

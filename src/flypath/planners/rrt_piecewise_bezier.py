@@ -86,7 +86,7 @@ class RRTPiecewiseBezierOptions:
     def __post_init__(self) -> None:
         check_positive("step", self.step, "m")
         check_probability("goal_bias", self.goal_bias)
-        check_count("samples", self.samples, 1)
+        check_count("samples", self.samples, 1, limit="samples")
         check_choice("check", self.check, ("sampled", "certified"))
         check_count("max_retries", self.max_retries, 1)
         check_choice("backend", self.backend, ("auto", "numba", "numpy"))

@@ -49,6 +49,7 @@ import shapely
 from numpy.typing import NDArray
 
 from flypath._jit import kernel
+from flypath.limits import check_limit
 from flypath.planners.base import (
     Budget,
     PlanResult,
@@ -133,6 +134,7 @@ def occupancy_grid(world: World, cell: float) -> OccupancyGrid:
     m = world.margin
     nx = max(1, math.ceil(float(size[0]) / cell - 1e-9))
     ny = max(1, math.ceil(float(size[1]) / cell - 1e-9))
+    check_limit("grid_cells", nx * ny, field="cell", shown=f"{nx} x {ny} cells of {cell:g} m")
     x0 = world.lo[0] + np.arange(nx) * cell
     y0 = world.lo[1] + np.arange(ny) * cell
     x1 = x0 + cell

@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flypath.errors import OptionError
+from flypath.limits import check_limit
 from flypath.world.importers import DEFAULT_MARGIN_M
 from flypath.world.scenario import Scenario, scenario_from_dict
 from flypath.world.shortest import lower_bound
@@ -165,8 +166,12 @@ def generate_city(size: float = 1000.0, block: float = 60.0, street: float = 12.
         Written into the scene (m; default :data:`~flypath.world.importers.DEFAULT_MARGIN_M`).
     """
     size = _positive("size", size)
+    check_limit("city_size", size, field="size")
     block = _positive("block", block, 10.0)
     street = _positive("street", street, 4.0)
+    blocks = int(size // (block + street)) ** 2  # at least a building a block
+    check_limit("obstacles", blocks, field="size", shown=f"{size:g} m: {blocks} blocks of "
+                f"{block:g} m and {street:g} m streets")
     if size < block + 2 * street:
         raise OptionError("size", size, f"must be at least block + 2 street = "
                                         f"{block + 2 * street:g} m")

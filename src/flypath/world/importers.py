@@ -27,6 +27,7 @@ scenario file format) that :func:`flypath.world.scenario_from_dict` validates; b
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import os
@@ -37,7 +38,9 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from flypath._files import read_regular
 from flypath.errors import ScenarioError
+from flypath.limits import check_limit
 from flypath.world.geo import LocalFrame
 
 __all__ = ["import_geojson", "import_ros_map", "import_movingai", "grid_rectangles",
@@ -166,9 +169,9 @@ def _pt(value: Any, name: str) -> list[float]:
 
 def _read_geojson(path: str | os.PathLike[str]) -> list[Any]:
     try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ScenarioError("<file>", str(path), "no such file") from None
+        doc = json.loads(read_regular(path).decode("utf-8"))
+    except ScenarioError:
+        raise
     except ValueError as exc:
         raise ScenarioError("<file>", str(path), f"not valid JSON: {exc}") from None
     if not isinstance(doc, dict) or doc.get("type") not in ("FeatureCollection", "Feature",
@@ -178,10 +181,13 @@ def _read_geojson(path: str | os.PathLike[str]) -> list[Any]:
     features = doc.get("features") if doc["type"] == "FeatureCollection" else [doc]
     if not isinstance(features, list):
         raise ScenarioError("features", features, "expected a list of features")
+    check_limit("features", len(features), field="features", error=ScenarioError,
+                shown=f"{len(features)} features")
     return features
 
 
-def _ring_xy(ring: Any, where: str, frame: LocalFrame) -> NDArray[np.float64]:
+def _ring_lonlat(ring: Any, where: str) -> NDArray[np.float64]:
+    """A GeoJSON ring as ``(n, 2)`` lon/lat, checked (projected later, all rings at once)."""
     if not isinstance(ring, list):
         raise ScenarioError(where, ring, "expected a ring of [lon, lat] positions")
     pts = list(ring)
@@ -195,14 +201,36 @@ def _ring_xy(ring: Any, where: str, frame: LocalFrame) -> NDArray[np.float64]:
         raise ScenarioError(where, ring, "positions must be [lon, lat] numbers") from None
     if not np.isfinite(lonlat).all():
         raise ScenarioError(where, ring, "positions must be finite numbers")
-    return np.asarray(frame.to_xy(lonlat), dtype=float)
+    return lonlat
+
+
+def _projected(features: list[tuple[str, str, list[Any]]], frame: LocalFrame
+               ) -> list[tuple[str, str, list[Any]]]:
+    """:func:`_feature_shapes`' results with every footprint's rings (lon/lat) projected to
+    metres in one call (one projection for the whole file, not one per footprint) and made
+    shapely polygons; circle zones (dicts) as they are."""
+    rings = [r for _, _, shapes in features for s in shapes if isinstance(s, list) for r in s]
+    if not rings:
+        return features
+    xy = np.asarray(frame.to_xy(np.concatenate(rings)), dtype=float)
+    parts = iter(np.split(xy, np.cumsum([len(r) for r in rings])[:-1]))
+    out = []
+    for role, name, shapes in features:
+        made = []
+        for s in shapes:
+            if isinstance(s, list):
+                ring_xy = [next(parts) for _ in s]
+                s = shapely.Polygon(ring_xy[0], ring_xy[1:])
+            made.append(s)
+        out.append((role, name, made))
+    return out
 
 
 def _feature_shapes(feat: Any, where: str, frame: LocalFrame
                     ) -> tuple[str, str, list[Any]]:
-    """(role, name, shapes in metres) of one feature: role ``obstacle``, ``zone``,
-    ``boundary`` or ``skip`` (points and lines that are not zones); shapes are shapely
-    polygons, or a circle zone's scenario entry."""
+    """(role, name, shapes) of one feature: role ``obstacle``, ``zone``, ``boundary`` or
+    ``skip`` (points and lines that are not zones); shapes are polygons as lists of lon/lat
+    rings (see :func:`_projected`), or a circle zone's scenario entry (in metres)."""
     geom = feat.get("geometry", feat) if isinstance(feat, dict) else None
     if not isinstance(geom, dict):
         raise ScenarioError(where, feat, "expected a GeoJSON feature")
@@ -238,8 +266,7 @@ def _feature_shapes(feat: Any, where: str, frame: LocalFrame
         at = f"{where}.geometry.coordinates" + (f"[{j}]" if kind == "MultiPolygon" else "")
         if not isinstance(rings, list) or not rings:
             raise ScenarioError(at, rings, "expected a list of rings")
-        xy = [_ring_xy(r, f"{at}[{k}]", frame) for k, r in enumerate(rings)]
-        out.append(shapely.Polygon(xy[0], xy[1:]))
+        out.append([_ring_lonlat(r, f"{at}[{k}]") for k, r in enumerate(rings)])
     return role, name, out
 
 
@@ -287,8 +314,8 @@ def import_geojson(path: str | os.PathLike[str], *, origin: tuple[float, float],
     zone_list: list[dict[str, Any]] = []
     boundary: list[shapely.Polygon] = []
     repaired = 0
-    for where, feat in tagged:
-        role, zname, shapes = _feature_shapes(feat, where, frame)
+    for role, zname, shapes in _projected([_feature_shapes(f, w, frame) for w, f in tagged],
+                                          frame):
         for shape in shapes:
             if isinstance(shape, dict):  # a circular zone
                 zone_list.append({**shape, **({"name": zname} if zname else {})})
@@ -344,16 +371,39 @@ def import_geojson(path: str | os.PathLike[str], *, origin: tuple[float, float],
 
 
 def _read_image(path: Path) -> NDArray[np.uint8]:
+    """The image as grey levels: a regular file (:func:`flypath._files.read_regular`) whose
+    header's width x height is within the ``grid_pixels`` limit, checked before decoding (a
+    small PNG can decompress to gigabytes)."""
     from PIL import Image, UnidentifiedImageError
 
+    data = read_regular(path, field="image")
     try:
-        with Image.open(path) as im:
+        with Image.open(io.BytesIO(data)) as im:
+            check_limit("grid_pixels", im.width * im.height, field="image", error=ScenarioError,
+                        shown=f"{path.name}: {im.width} x {im.height} pixels")
             im.load()
             return np.asarray(im.convert("L"))
-    except FileNotFoundError:
-        raise ScenarioError("image", str(path), "no such file") from None
+    except Image.DecompressionBombError as exc:  # Pillow's own cap, checked at its header
+        most = 2 * int(Image.MAX_IMAGE_PIXELS or 0)
+        check_limit("grid_pixels", most + 1, field="image", error=ScenarioError,
+                    shown=f"{path.name}: over {most} pixels")
+        raise ScenarioError("image", str(path), f"cannot read the image ({exc})") from None
     except (UnidentifiedImageError, OSError, SyntaxError) as exc:
         raise ScenarioError("image", str(path), f"cannot read the image ({exc})") from None
+
+
+def _image_path(p: Path, image: str, allow_outside: bool) -> Path:
+    """The map's ``image:`` taken relative to the YAML's folder, and kept inside it (after
+    resolving ``..`` and links) unless ``allow_outside``: a map file cannot make flypath read,
+    or say whether there is, a file elsewhere (the refusal is the same either way)."""
+    path = p.parent / image
+    if allow_outside:
+        return path
+    folder = p.parent.resolve()
+    if not path.resolve().is_relative_to(folder):
+        raise ScenarioError("image", image, f"lies outside the folder of {p.name} (pass "
+                                            "--allow-outside-image to read it anyway)")
+    return path
 
 
 def _simple_yaml(text: str, path: Path) -> dict[str, Any]:
@@ -380,14 +430,15 @@ def _simple_yaml(text: str, path: Path) -> dict[str, Any]:
 
 
 def import_ros_map(path: str | os.PathLike[str], *, start: Any, goal: Any,
-                   name: str | None = None, safety_margin: float | None = None
-                   ) -> dict[str, Any]:
-    """A ROS map_server map (YAML + PGM/PNG) -> scenario data (metres of the map frame)."""
+                   name: str | None = None, safety_margin: float | None = None,
+                   allow_outside_image: bool = False) -> dict[str, Any]:
+    """A ROS map_server map (YAML + PGM/PNG) -> scenario data (metres of the map frame). The
+    ``image:`` must lie in the YAML's folder unless ``allow_outside_image``."""
     p = Path(path)
     try:
-        meta = _simple_yaml(p.read_text(encoding="utf-8"), p)
-    except FileNotFoundError:
-        raise ScenarioError("<file>", str(p), "no such file") from None
+        meta = _simple_yaml(read_regular(p).decode("utf-8"), p)
+    except UnicodeDecodeError:
+        raise ScenarioError("<file>", str(p), "not a text file (UTF-8)") from None
     for key in ("image", "resolution", "origin"):
         if key not in meta:
             raise ScenarioError(key, None, f"missing in {p.name}")
@@ -399,7 +450,7 @@ def import_ros_map(path: str | os.PathLike[str], *, start: Any, goal: Any,
         raise ScenarioError("origin", origin, "expected [x, y, yaw]")
     if len(origin) > 2 and origin[2] != 0:
         raise ScenarioError("origin", origin, "a rotated map (yaw != 0) is not supported")
-    img = _read_image(p.parent / str(meta["image"]))
+    img = _read_image(_image_path(p, str(meta["image"]), allow_outside_image))
     for key, axis in (("height", 0), ("width", 1)):
         if key in meta and int(meta[key]) != img.shape[axis]:
             raise ScenarioError(key, meta[key],
@@ -421,9 +472,9 @@ def import_movingai(path: str | os.PathLike[str], *, start: Any, goal: Any, cell
     """A Moving AI ``type octile`` map -> scenario data (cells of ``cell`` metres)."""
     p = Path(path)
     try:
-        lines = p.read_text(encoding="utf-8").splitlines()
-    except FileNotFoundError:
-        raise ScenarioError("<file>", str(p), "no such file") from None
+        lines = read_regular(p).decode("utf-8").splitlines()
+    except UnicodeDecodeError:
+        raise ScenarioError("<file>", str(p), "not a text file (UTF-8)") from None
     if not (math.isfinite(cell) and cell > 0):
         raise ScenarioError("cell", cell, "must be a number > 0 (m)")
     header: dict[str, str] = {}
@@ -439,6 +490,8 @@ def import_movingai(path: str | os.PathLike[str], *, start: Any, goal: Any, cell
         h, w = int(header["height"]), int(header["width"])
     except (KeyError, ValueError):
         raise ScenarioError("height/width", header, "missing or not integers") from None
+    check_limit("grid_pixels", h * w, field="height/width", error=ScenarioError,
+                shown=f"{w} x {h} cells")
     rows = lines[i + 1 : i + 1 + h]
     if len(rows) != h or any(len(r) < w for r in rows):
         raise ScenarioError("map", f"{len(rows)} rows", f"expected {h} rows of {w} cells")
@@ -451,6 +504,9 @@ def import_map(path: str | os.PathLike[str], **kw: Any) -> dict[str, Any]:
     """Dispatch on the file: ``.geojson``/``.json`` (needs ``origin``), ``.yaml``/``.yml``
     (ROS), ``.map`` (Moving AI)."""
     suffix = Path(path).suffix.lower()
+    allow = kw.pop("allow_outside_image", False)
+    if allow and suffix not in (".yaml", ".yml"):
+        raise ScenarioError("allow_outside_image", allow, "only for ROS maps (.yaml)")
     if suffix in (".geojson", ".json"):
         if kw.get("origin") is None:
             raise ScenarioError("origin", None, "GeoJSON import needs --origin LAT,LON")
@@ -462,7 +518,7 @@ def import_map(path: str | os.PathLike[str], **kw: Any) -> dict[str, Any]:
             raise ScenarioError(key, value, "only for GeoJSON footprints")
     if suffix in (".yaml", ".yml"):
         kw.pop("cell", None)
-        return import_ros_map(path, **kw)
+        return import_ros_map(path, allow_outside_image=bool(allow), **kw)
     if suffix == ".map":
         return import_movingai(path, **kw)
     raise ScenarioError("<file>", str(path), "expected .geojson, .yaml (ROS map) or .map "

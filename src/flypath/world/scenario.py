@@ -23,6 +23,7 @@ import shapely
 from flypath import formats
 from flypath._files import parse_json
 from flypath.errors import ScenarioError
+from flypath.limits import check_limit
 from flypath.world.obstacles import Circle, Obstacle, Polygon, Rect, World, reduce_polygon
 
 __all__ = [
@@ -409,6 +410,9 @@ def scenario_from_dict(data: Any, source: str | None = None, *,
     problem = formats.format_problem("scenario", data)
     if problem is not None:
         raise ScenarioError("format", data["format"], problem)
+    if isinstance(data, Mapping) and isinstance(data.get("obstacles"), list):  # before the schema
+        check_limit("obstacles", len(data["obstacles"]), field="obstacles", error=ScenarioError,
+                    shown=f"{len(data['obstacles'])} obstacles")
     broken = formats.violation("scenario", data) if schema else None
     if broken is None:
         return _build_scenario(data, source)
