@@ -13,7 +13,8 @@ Run from the repository root (network access to the package index the machine us
 
     python benchmarks/first_run.py --out docs/results/first-run.md
 
-The clone holds committed work only. Timings depend on the machine and its load: the script
+The clone holds committed work only (``--rev`` measures another commit, e.g. the one before a
+change, on the same machine). Timings depend on the machine and its load: the script
 prints the load average beside them.
 """
 
@@ -51,12 +52,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--warm", type=int, default=5, help="warm runs (default 5)")
     ap.add_argument("--out", default=None, help="also write the results as Markdown here")
     ap.add_argument("--keep", default=None, help="work in this folder and keep it")
+    ap.add_argument("--rev", default="HEAD",
+                    help="the commit to measure (default HEAD), e.g. one before a change")
+    ap.add_argument("--source", default=str(REPO),
+                    help="the repository to clone (default: this one)")
     args = ap.parse_args(argv)
 
     work = Path(args.keep or tempfile.mkdtemp(prefix="flypath-first-run-"))
     clone = work / "flypath"
     env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "VIRTUAL_ENV"))}
-    subprocess.run(["git", "clone", "-q", str(REPO), str(clone)], check=True)
+    subprocess.run(["git", "clone", "-q", args.source, str(clone)], check=True)
+    subprocess.run(["git", "checkout", "-q", "--detach", args.rev], cwd=clone, check=True)
     head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=clone, check=True,
                           capture_output=True, text=True).stdout.strip()
     print(f"fresh clone of {head} in {clone}", flush=True)
@@ -70,6 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"installed in {install_s:.0f} s; first flypath plan (empty kernel cache)...",
           flush=True)
 
+    load_before = os.getloadavg()
     first_wall, first_cpu, first_out = timed([flypath, "plan"], clone, env)
     warm = [timed([flypath, "plan", "--no-plot"], clone, env) for _ in range(args.warm)]
     imp = [timed([str(bin_dir / "python"), "-c", "import flypath"], clone, env)
@@ -86,8 +93,9 @@ def main(argv: list[str] | None = None) -> int:
     table = ["| run | wall (s) | CPU (s) |", "|---|---:|---:|"]
     table += [f"| {name} | {w:.2f} | {c:.2f} |" for name, w, c in rows]
     machine = (f"{platform.machine()}, {os.cpu_count()} cores, Python "
-               f"{platform.python_version()}, load average {load[0]:.2f} / {load[1]:.2f} / "
-               f"{load[2]:.2f} at the end")
+               f"{platform.python_version()}, load average (1 / 5 / 15 min) "
+               f"{load_before[0]:.2f} / {load_before[1]:.2f} / {load_before[2]:.2f} before the "
+               f"first run, {load[0]:.2f} / {load[1]:.2f} / {load[2]:.2f} at the end")
     text = "\n".join([
         "# First run on a fresh install", "",
         f"`python benchmarks/first_run.py` on commit `{head}`: a fresh clone, the README's "
