@@ -320,3 +320,34 @@ def test_every_planner_row_reproduces_with_flypath_plan(spec, tmp_path, monkeypa
                  if rec.route is None
                  else np.array_equal(np.array(record["segments"]), rec.route)))
     assert same
+
+
+def test_dask_over_tls(tmp_path, capsys):
+    """A cluster that takes TLS connections only: the bench runs on it with the CA, client
+    certificate and key given as files (--tls-ca, --tls-cert, --tls-key), the same records as
+    a local run; certificates with a plain tcp:// address are refused."""
+    import distributed
+    from distributed.security import Security
+
+    sec = Security.temporary()  # a CA and certificates made for this test
+    for name, attr in (("ca.pem", "tls_ca_file"), ("cert.pem", "tls_client_cert"),
+                       ("key.pem", "tls_client_key")):
+        (tmp_path / name).write_text(getattr(sec, attr))
+    tls = ["--tls-ca", str(tmp_path / "ca.pem"), "--tls-cert", str(tmp_path / "cert.pem"),
+           "--tls-key", str(tmp_path / "key.pem")]
+    local = bench(["low"], ["flyable"], runs=2, seed=3, figures=False, out=tmp_path / "local")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  protocol="tls://", security=sec,
+                                  dashboard_address=None) as cluster:
+        addr = cluster.scheduler_address
+        assert addr.startswith("tls://")
+        assert main(["bench", "low", "--planners", "flyable", "--runs", "2", "--seed", "3",
+                     "--no-figures", "--no-progress", "--out", str(tmp_path / "tls"),
+                     "--scheduler", addr, *tls]) == 0
+        assert main(["bench", "low", "--planners", "flyable", "--runs", "1", "--no-progress",
+                     "--no-figures", "--out", str(tmp_path / "x"), "--scheduler",
+                     addr.replace("tls://", "tcp://"), *tls]) == 2
+        assert "tls://" in capsys.readouterr().err
+    remote = read_runs_csv(tmp_path / "tls" / "runs.csv")  # (the CSV holds no routes)
+    assert [(r.seed, r.status, r.length, r.iterations) for r in remote] == \
+        [(r.seed, r.status, r.length, r.iterations) for r in local.records]

@@ -36,6 +36,7 @@ from flypath.benchmark.runner import (
     run_tasks,
     same_outcome,
     stop_at_first_for,
+    tls_security,
 )
 from flypath.benchmark.specs import (
     PlannerSpec,
@@ -65,6 +66,7 @@ __all__ = [
     "read_runs_csv",
     "run_seeds",
     "run_tasks",
+    "tls_security",
     "same_outcome",
     "stop_at_first_for",
     "summarize",

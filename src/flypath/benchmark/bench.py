@@ -150,6 +150,7 @@ def bench(
     max_iter: int | None = None,
     kappa_max: float | None = None,
     scheduler: str | Any | None = None,
+    security: Any = None,
     progress: bool = False,
     figures: bool = True,
     command: str | None = None,
@@ -166,7 +167,8 @@ def bench(
     outdir = Path(out)
     outdir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    records = run_tasks(tasks, jobs=jobs, scheduler=scheduler, progress=progress)
+    records = run_tasks(tasks, jobs=jobs, scheduler=scheduler, progress=progress,
+                        security=security)
     wall = time.perf_counter() - t0
     result = BenchResult(records, tasks, outdir, wall_s=wall)
     write_runs_csv(records, outdir / "runs.csv")
@@ -227,6 +229,7 @@ def sweep(
     out: str | os.PathLike[str] = "bench",
     max_iter: int | None = None,
     scheduler: str | Any | None = None,
+    security: Any = None,
     progress: bool = False,
     figures: bool = True,
     check_segments: int = 2000,
@@ -248,6 +251,7 @@ def sweep(
     outdir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     records = run_tasks(tasks, jobs=jobs, scheduler=scheduler, progress=progress,
+                        security=security,
                         desc=f"sweep {key}")
     result = BenchResult(records, tasks, outdir, skipped=skipped)
     write_runs_csv(records, outdir / "runs.csv")

@@ -36,6 +36,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
+import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -66,6 +67,7 @@ __all__ = [
     "make_tasks",
     "execute",
     "run_tasks",
+    "tls_security",
     "replan",
     "same_outcome",
     "reproduce_command",
@@ -390,6 +392,7 @@ def run_tasks(
     scheduler: str | Any | None = None,
     progress: bool = False,
     desc: str = "bench",
+    security: Any = None,
 ) -> list[RunRecord]:
     """Run ``tasks`` and return their records in task order.
 
@@ -399,8 +402,13 @@ def run_tasks(
         Worker processes (1: in this process).
     scheduler : str or distributed.Client, optional
         A Dask scheduler address (``tcp://host:8786``) or a connected client: the runs go to
-        its workers instead (``jobs`` is then ignored). Needs the ``distributed`` extra.
-    progress : bool
+        its workers instead (``jobs`` is then ignored). Needs the ``distributed`` extra. The
+        scheduler and its workers must be trusted: results come back pickled, and unpickling
+        runs code.
+    security : distributed.Security, optional
+        TLS for the connection to ``scheduler`` (an address ``tls://host:port``): the CA and
+        this client's certificate and key (:func:`tls_security`). Without it, dask's own
+        configuration applies (``distributed.comm.tls.*``).
         Show a tqdm progress bar (on stderr).
     """
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
@@ -411,7 +419,7 @@ def run_tasks(
     out: list[RunRecord | None] = [None] * len(tasks)
     with _progress_bar(len(tasks), progress, desc) as bar:
         if scheduler is not None:
-            for task, rec in _run_dask(tasks, scheduler):
+            for task, rec in _run_dask(tasks, scheduler, security):
                 out[order[task.index]] = rec
                 bar.update(1)
         elif jobs == 1 or len(tasks) <= 1:
@@ -443,8 +451,23 @@ def _interleave(tasks: Sequence[RunTask]) -> Iterable[RunTask]:
                 yield g[i]
 
 
+def tls_security(ca_file: str, cert_file: str, key_file: str) -> Any:
+    """A ``distributed.Security`` for a TLS connection to a scheduler: the CA that signed the
+    cluster's certificates, and this client's certificate and key; encryption required."""
+    try:
+        from distributed.security import Security
+    except ImportError:
+        raise OptionError("tls", ca_file, "TLS to a Dask cluster needs the 'distributed' "
+                                          "extra: pip install 'flypath[distributed]'") from None
+    for name, f in (("tls-ca", ca_file), ("tls-cert", cert_file), ("tls-key", key_file)):
+        if not os.path.isfile(f):
+            raise OptionError(name, f, "no such file")
+    return Security(tls_ca_file=ca_file, tls_client_cert=cert_file, tls_client_key=key_file,
+                    require_encryption=True)
+
+
 def _run_dask(
-    tasks: Sequence[RunTask], scheduler: str | Any
+    tasks: Sequence[RunTask], scheduler: str | Any, security: Any = None
 ) -> Iterable[tuple[RunTask, RunRecord]]:
     try:
         import distributed
@@ -456,7 +479,11 @@ def _run_dask(
         ) from None
     own = isinstance(scheduler, str)
     try:
-        client: Any = distributed.Client(scheduler, timeout="20s") if own else scheduler
+        if own and security is not None and not scheduler.startswith("tls://"):
+            raise OptionError("scheduler", scheduler,
+                              "with TLS certificates the address must be tls://HOST:PORT")
+        client: Any = (distributed.Client(scheduler, timeout="20s", security=security)
+                       if own else scheduler)
     except (OSError, TimeoutError) as exc:
         raise OptionError("scheduler", scheduler, f"cannot connect: {exc}") from None
     try:

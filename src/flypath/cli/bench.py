@@ -17,6 +17,7 @@ from flypath.cli.common import (
     printable,
     seed,
 )
+from flypath.errors import OptionError
 
 
 def add_parser(sub: Any) -> None:
@@ -52,10 +53,29 @@ def add_parser(sub: Any) -> None:
                    help="--sweep samples: random segments per scene for the check error "
                         "(default 2000)")
     b.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="run on a Dask cluster (needs the 'distributed' extra)")
+                   help="run on a Dask cluster (needs the 'distributed' extra); the scheduler "
+                        "and its workers must be trusted (results come back pickled)")
+    for name, what in (("ca", "the CA that signed the cluster's certificates"),
+                       ("cert", "this client's certificate"), ("key", "this client's key")):
+        b.add_argument(f"--tls-{name}", default=None, metavar="FILE",
+                       help=f"TLS to the scheduler (a tls:// address): {what}")
     b.add_argument("--no-figures", action="store_true", help="tables only")
     b.add_argument("--no-progress", action="store_true", help="no progress bar")
     b.set_defaults(run=run)
+
+
+def _security(args: argparse.Namespace) -> Any:
+    """TLS for the connection to the scheduler, from --tls-ca/--tls-cert/--tls-key (all three,
+    or none: then dask's own configuration applies)."""
+    files = (args.tls_ca, args.tls_cert, args.tls_key)
+    if not any(files):
+        return None
+    if not all(files) or args.scheduler is None:
+        raise OptionError("tls", [f for f in files if f],
+                          "give --tls-ca, --tls-cert and --tls-key together, with --scheduler")
+    from flypath.benchmark import tls_security
+
+    return tls_security(*files)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -64,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     command = "flypath " + " ".join(shlex.quote(a) for a in args.argv)
     common: dict[str, Any] = {
         "runs": args.runs, "seed": args.seed, "jobs": args.jobs, "out": args.out,
-        "max_iter": args.max_iter, "scheduler": args.scheduler,
+        "max_iter": args.max_iter, "scheduler": args.scheduler, "security": _security(args),
         "progress": not args.no_progress, "figures": not args.no_figures, "command": command,
     }
     if args.sweep is not None:
