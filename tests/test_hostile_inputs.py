@@ -285,3 +285,67 @@ def test_bad_numbers_on_the_command_line(workdir, capsys, command, flag, value):
 ])
 def test_bad_commands(workdir, capsys, argv):
     _check(workdir, capsys, argv, {2})
+
+
+_SQUARE = [[8.5417, 47.3769], [8.5418, 47.3769], [8.5418, 47.3770], [8.5417, 47.3770],
+           [8.5417, 47.3769]]
+IMPORTS = {
+    "no features": ("m.geojson", '{"type": "FeatureCollection"}'),
+    "features a dict": ("m.geojson", '{"type": "FeatureCollection", "features": {}}'),
+    "empty coordinates": ("m.geojson", json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": []}}]})),
+    "string coordinates": ("m.geojson", json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": "here"}}]})),
+    "geojson not json": ("m.geojson", "{"),
+    "movingai height 0": ("m.map", "type octile\nheight 0\nwidth 4\nmap\n"),
+    "movingai unknown letter": ("m.map", "type octile\nheight 2\nwidth 4\nmap\n..Z.\n....\n"),
+    "movingai short rows": ("m.map", "type octile\nheight 2\nwidth 4\nmap\n..\n....\n"),
+    "movingai height text": ("m.map", "type octile\nheight two\nwidth 4\nmap\n"),
+    "movingai not octile": ("m.map", "type tile\nheight 1\nwidth 1\nmap\n.\n"),
+    "ros resolution text": ("m.yaml", "image: m.pgm\nresolution: abc\norigin: [0, 0, 0]\n"),
+    "ros negate text": ("m.yaml", "image: m.pgm\nresolution: 0.5\norigin: [0, 0, 0]\n"
+                                  "negate: maybe\n"),
+    "ros origin short": ("m.yaml", "image: m.pgm\nresolution: 0.5\norigin: [0]\n"),
+    "ros no image": ("m.yaml", "resolution: 0.5\norigin: [0, 0, 0]\n"),
+    "ros not yaml": ("m.yaml", "image: [unclosed\n"),
+}
+
+
+@pytest.mark.parametrize("case", list(IMPORTS), ids=list(IMPORTS))
+def test_map_imports(workdir, capsys, case):
+    name, text = IMPORTS[case]
+    (workdir / name).write_text(text)
+    extra = ["--origin", "47.3769,8.5417"] if name.endswith(".geojson") else ["--cell", "1"]
+    _check(workdir, capsys, ["import", name, "--start", "1,1", "--goal", "3,1", *extra,
+                             "--out", "s.json"], {2})
+    assert not (workdir / "s.json").exists()
+
+
+def test_non_utf8_and_bad_origin_imports(workdir, capsys):
+    (workdir / "m.yaml").write_bytes(b"image: m.pgm\nresolution: \xff\xfe\n")
+    _check(workdir, capsys, ["import", "m.yaml", "--start", "1,1", "--goal", "3,1"], {2})
+    (workdir / "m.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [_SQUARE]}}]}))
+    for origin in ("47.3769,200", "95,8.5", "nan,8"):
+        _check(workdir, capsys, ["import", "m.geojson", "--origin", origin, "--start", "1,1",
+                                 "--goal", "3,1"], {2})
+
+
+def test_a_feature_without_geometry_is_legal(workdir, capsys):
+    (workdir / "m.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "geometry": None, "properties": {"note": "no location"}},
+        {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [_SQUARE]}}]}))
+    _check(workdir, capsys, ["import", "m.geojson", "--origin", "47.3769,8.5417", "--start",
+                             "-20,-20", "--goal", "30,30", "--out", "s.json"], {0})
+    assert len(json.loads((workdir / "s.json").read_text())["obstacles"]) == 1
+
+
+def test_a_margin_on_the_command_line_is_checked_as_in_the_file(workdir, capsys):
+    """--safety-margin covering the start is bad input (2), as the same margin in the file."""
+    in_file = _scene(safety_margin=40)
+    (workdir / "m.json").write_text(json.dumps(in_file))
+    _check(workdir, capsys, ["plan", "m.json", "--no-plot"], {2})
+    for command in (["plan", "low", "--no-plot"], ["fly", "low", "--no-plot"],
+                    ["shortest", "low"]):
+        _, cap = _check(workdir, capsys, [*command, "--safety-margin", "40"], {2})
+        assert "start" in cap.err and "safety_margin 40" in cap.err

@@ -212,11 +212,15 @@ def add_footprints(p: argparse.ArgumentParser) -> None:
                         "default: as the scenario says (true unless it says paper)")
 
 
-def load_scene(name: str | None, footprints: str | None = None) -> Scenario:
+def load_scene(name: str | None, footprints: str | None = None,
+               safety_margin: float | None = None) -> Scenario:
     """The scenario (bundled name or file; default :data:`DEFAULT_SCENARIO`), with its
-    footprints taken as ``footprints`` where given."""
+    footprints taken as ``footprints`` and its margin as ``safety_margin`` where given (a
+    margin covering the start or goal is bad input, as in a file)."""
     scenario = bundled_scenario(DEFAULT_SCENARIO) if name is None else load_scenario(name)
-    return scenario if footprints is None else scenario.with_footprints(footprints)
+    if footprints is not None:
+        scenario = scenario.with_footprints(footprints)
+    return scenario if safety_margin is None else scenario.with_safety_margin(safety_margin)
 
 
 def add_planner(p: argparse.ArgumentParser, default: str | None, *, flags: bool = False) -> None:

@@ -63,7 +63,7 @@ def add_parser(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = load_scene(args.scenario, args.footprints)
+    scenario = load_scene(args.scenario, args.footprints, args.safety_margin)
     options = planner_options(args, args.planner)
     res = simulate_flight(scenario, args.planner, seed=args.seed, speed=args.speed,
                           sensor_range=args.sensor_range,

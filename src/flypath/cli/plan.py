@@ -45,7 +45,7 @@ def add_parser(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = load_scene(args.scenario, args.footprints)
+    scenario = load_scene(args.scenario, args.footprints, args.safety_margin)
     name = args.planner or DEFAULT_PLANNER
     planner = make_planner(name, **planner_options(args, name))
     problem = Problem.from_scenario(

@@ -40,7 +40,7 @@ def add_parser(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = load_scene(args.scenario, args.footprints)
+    scenario = load_scene(args.scenario, args.footprints, args.safety_margin)
     if args.sides < 3:
         raise OptionError("sides", args.sides, "must be >= 3")
     check_limit("sides", args.sides)

@@ -231,6 +231,8 @@ def _feature_shapes(feat: Any, where: str, frame: LocalFrame
     """(role, name, shapes) of one feature: role ``obstacle``, ``zone``, ``boundary`` or
     ``skip`` (points and lines that are not zones); shapes are polygons as lists of lon/lat
     rings (see :func:`_projected`), or a circle zone's scenario entry (in metres)."""
+    if isinstance(feat, dict) and feat.get("type") == "Feature" and feat.get("geometry") is None:
+        return "skip", "", []  # a feature without a location (legal GeoJSON): nothing to avoid
     geom = feat.get("geometry", feat) if isinstance(feat, dict) else None
     if not isinstance(geom, dict):
         raise ScenarioError(where, feat, "expected a GeoJSON feature")
@@ -452,11 +454,15 @@ def import_ros_map(path: str | os.PathLike[str], *, start: Any, goal: Any,
         raise ScenarioError("origin", origin, "a rotated map (yaw != 0) is not supported")
     img = _read_image(_image_path(p, str(meta["image"]), allow_outside_image))
     for key, axis in (("height", 0), ("width", 1)):
-        if key in meta and int(meta[key]) != img.shape[axis]:
+        if key in meta and _meta_number(meta, key, 0) != img.shape[axis]:
             raise ScenarioError(key, meta[key],
                                 f"the image is {img.shape[1]} x {img.shape[0]} cells")
-    negate = int(meta.get("negate", 0))
-    free_t = float(meta.get("free_thresh", 0.196))
+    negate = _meta_number(meta, "negate", 0)
+    if negate not in (0, 1):
+        raise ScenarioError("negate", meta["negate"], "expected 0 or 1")
+    free_t = _meta_number(meta, "free_thresh", 0.196)
+    if not 0.0 <= free_t <= 1.0:
+        raise ScenarioError("free_thresh", meta["free_thresh"], "must lie in [0, 1]")
     value = img.astype(float) / 255.0
     occupancy = value if negate else 1.0 - value
     # map_server: above occupied_thresh occupied, below free_thresh free, between unknown;
@@ -464,6 +470,18 @@ def import_ros_map(path: str | os.PathLike[str], *, start: Any, goal: Any,
     occupied = occupancy >= free_t
     return _grid_scene(occupied, res, (float(origin[0]), float(origin[1])),
                        name or p.stem, start, goal, p.name, safety_margin)
+
+
+def _meta_number(meta: dict[str, Any], key: str, default: float) -> float:
+    """A number of a ROS map's YAML (``default`` where it is missing), or a one-line error."""
+    value = meta.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ScenarioError(key, value, "expected a number")
+    return float(value)
+
+
+MOVINGAI_LETTERS = set(".GS") | MOVINGAI_BLOCKED
+"""Every terrain letter of the Moving AI format; another one is an error, not free space."""
 
 
 def import_movingai(path: str | os.PathLike[str], *, start: Any, goal: Any, cell: float = 1.0,
@@ -490,11 +508,19 @@ def import_movingai(path: str | os.PathLike[str], *, start: Any, goal: Any, cell
         h, w = int(header["height"]), int(header["width"])
     except (KeyError, ValueError):
         raise ScenarioError("height/width", header, "missing or not integers") from None
+    if h < 1 or w < 1:
+        raise ScenarioError("height/width", f"{w} x {h}", "a map needs at least one cell")
     check_limit("grid_pixels", h * w, field="height/width", error=ScenarioError,
                 shown=f"{w} x {h} cells")
     rows = lines[i + 1 : i + 1 + h]
     if len(rows) != h or any(len(r) < w for r in rows):
         raise ScenarioError("map", f"{len(rows)} rows", f"expected {h} rows of {w} cells")
+    for y, r in enumerate(rows):
+        bad = [x for x, c in enumerate(r[:w]) if c not in MOVINGAI_LETTERS]
+        if bad:
+            letters = " ".join(sorted(MOVINGAI_LETTERS))
+            raise ScenarioError(f"map row {y}, column {bad[0]}", r[bad[0]],
+                                f"not a Moving AI terrain letter ({letters})")
     occupied = np.array([[c in MOVINGAI_BLOCKED for c in r[:w]] for r in rows], dtype=bool)
     return _grid_scene(occupied, cell, (0.0, 0.0), name or p.stem, start, goal, p.name,
                        safety_margin)

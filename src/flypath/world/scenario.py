@@ -6,6 +6,7 @@ Every problem raises :class:`flypath.errors.ScenarioError` naming the field path
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import json
 import math
@@ -129,6 +130,18 @@ class Scenario:
             return self
         return scenario_from_dict({**self.to_dict(), "footprints": footprints},
                                   source=self.source)
+
+    def with_safety_margin(self, margin: float) -> Scenario:
+        """This scenario with the safety margin ``margin`` (m), checked as the file's own
+        would be: a start or goal within the margin of anything is a :class:`ScenarioError`."""
+        if margin == self.safety_margin:
+            return self
+        if isinstance(margin, bool) or not isinstance(margin, int | float) \
+                or not (math.isfinite(margin) and margin >= 0):
+            raise ScenarioError("safety_margin", margin, "must be a finite number >= 0 (m)")
+        out = dataclasses.replace(self, safety_margin=float(margin))
+        _check_ends(out)
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         """The scenario as JSON data (the file format; polygons written back as polygons)."""
