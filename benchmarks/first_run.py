@@ -13,9 +13,13 @@ Run from the repository root (network access to the package index the machine us
 
     python benchmarks/first_run.py --out docs/results/first-run.md
 
-The clone holds committed work only (``--rev`` measures another commit, e.g. the one before a
-change, on the same machine). Timings depend on the machine and its load: the script
-prints the load average beside them.
+The clone holds committed work only. ``--rev`` measures another commit; ``--baseline REV``
+measures that one too, first, each in a clone and venv of its own, and puts both in one table
+(a before and after on the same machine, minutes apart)::
+
+    python benchmarks/first_run.py --baseline 735f0ea --out docs/results/first-run.md
+
+Timings depend on the machine and its load: the script prints the load average beside them.
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -47,22 +52,13 @@ def timed(cmd: list[str], cwd: Path, env: dict[str, str]) -> tuple[float, float,
     return wall, cpu, proc.stdout + proc.stderr
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--warm", type=int, default=5, help="warm runs (default 5)")
-    ap.add_argument("--out", default=None, help="also write the results as Markdown here")
-    ap.add_argument("--keep", default=None, help="work in this folder and keep it")
-    ap.add_argument("--rev", default="HEAD",
-                    help="the commit to measure (default HEAD), e.g. one before a change")
-    ap.add_argument("--source", default=str(REPO),
-                    help="the repository to clone (default: this one)")
-    args = ap.parse_args(argv)
-
-    work = Path(args.keep or tempfile.mkdtemp(prefix="flypath-first-run-"))
+def measure(source: str, rev: str, work: Path, warm_runs: int) -> dict[str, Any]:
+    """Clone ``rev`` of ``source`` into ``work``, install it as the README says and time the
+    first ``flypath plan``, the warm ``flypath plan --no-plot`` and ``import flypath``."""
     clone = work / "flypath"
     env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "VIRTUAL_ENV"))}
-    subprocess.run(["git", "clone", "-q", args.source, str(clone)], check=True)
-    subprocess.run(["git", "checkout", "-q", "--detach", args.rev], cwd=clone, check=True)
+    subprocess.run(["git", "clone", "-q", source, str(clone)], check=True)
+    subprocess.run(["git", "checkout", "-q", "--detach", rev], cwd=clone, check=True)
     head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=clone, check=True,
                           capture_output=True, text=True).stdout.strip()
     print(f"fresh clone of {head} in {clone}", flush=True)
@@ -75,36 +71,60 @@ def main(argv: list[str] | None = None) -> int:
     flypath = str(bin_dir / "flypath")
     print(f"installed in {install_s:.0f} s; first flypath plan (empty kernel cache)...",
           flush=True)
-
-    load_before = os.getloadavg()
-    first_wall, first_cpu, first_out = timed([flypath, "plan"], clone, env)
-    warm = [timed([flypath, "plan", "--no-plot"], clone, env) for _ in range(args.warm)]
-    imp = [timed([str(bin_dir / "python"), "-c", "import flypath"], clone, env)
-           for _ in range(args.warm)]
-    warm_wall = statistics.median(w for w, _, _ in warm)
-    warm_cpu = statistics.median(c for _, c, _ in warm)
-    imp_wall = statistics.median(w for w, _, _ in imp)
     load = os.getloadavg()
-
+    first_wall, first_cpu, first_out = timed([flypath, "plan"], clone, env)
+    warm = [timed([flypath, "plan", "--no-plot"], clone, env) for _ in range(warm_runs)]
+    imp = [timed([str(bin_dir / "python"), "-c", "import flypath"], clone, env)
+           for _ in range(warm_runs)]
     rows = [("first `flypath plan` (empty kernel cache)", first_wall, first_cpu),
-            (f"warm `flypath plan --no-plot` (median of {args.warm})", warm_wall, warm_cpu),
-            (f"`python -c 'import flypath'` (median of {args.warm})", imp_wall,
-             statistics.median(c for _, c, _ in imp))]
-    table = ["| run | wall (s) | CPU (s) |", "|---|---:|---:|"]
-    table += [f"| {name} | {w:.2f} | {c:.2f} |" for name, w, c in rows]
+            (f"warm `flypath plan --no-plot` (median of {warm_runs})",
+             statistics.median(w for w, _, _ in warm), statistics.median(c for _, c, _ in warm)),
+            (f"`python -c 'import flypath'` (median of {warm_runs})",
+             statistics.median(w for w, _, _ in imp), statistics.median(c for _, c, _ in imp))]
+    return {"head": head, "install_s": install_s, "rows": rows, "load": load,
+            "out": first_out.strip()}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--warm", type=int, default=5, help="warm runs (default 5)")
+    ap.add_argument("--out", default=None, help="also write the results as Markdown here")
+    ap.add_argument("--keep", default=None, help="work in this folder and keep it")
+    ap.add_argument("--rev", default="HEAD", help="the commit to measure (default HEAD)")
+    ap.add_argument("--baseline", default=None, metavar="REV",
+                    help="also measure this commit (e.g. the one before a change), first, in "
+                         "a clone of its own, and put it beside")
+    ap.add_argument("--source", default=str(REPO),
+                    help="the repository to clone (default: this one)")
+    args = ap.parse_args(argv)
+
+    work = Path(args.keep or tempfile.mkdtemp(prefix="flypath-first-run-"))
+    runs = []
+    for i, rev in enumerate(([args.baseline] if args.baseline else []) + [args.rev]):
+        runs.append(measure(args.source, rev, work / f"run{i}", args.warm))
+    load = os.getloadavg()
+    cols = " | ".join(f"`{r['head']}` wall (s) | `{r['head']}` CPU (s)" for r in runs)
+    table = [f"| run | {cols} |", "|---|" + "---:|---:|" * len(runs)]
+    for k, (name, _, _) in enumerate(runs[-1]["rows"]):
+        cells = " | ".join(f"{r['rows'][k][1]:.2f} | {r['rows'][k][2]:.2f}" for r in runs)
+        table.append(f"| {name} | {cells} |")
+    loads = "; ".join(f"{r['load'][0]:.2f} / {r['load'][1]:.2f} / {r['load'][2]:.2f} before "
+                      f"`{r['head']}`'s first run" for r in runs)
     machine = (f"{platform.machine()}, {os.cpu_count()} cores, Python "
-               f"{platform.python_version()}, load average (1 / 5 / 15 min) "
-               f"{load_before[0]:.2f} / {load_before[1]:.2f} / {load_before[2]:.2f} before the "
-               f"first run, {load[0]:.2f} / {load[1]:.2f} / {load[2]:.2f} at the end")
+               f"{platform.python_version()}, load average (1 / 5 / 15 min) {loads}; "
+               f"{load[0]:.2f} / {load[1]:.2f} / {load[2]:.2f} at the end")
+    names = " and ".join(f"`{r['head']}`" for r in runs)
+    installs = ", ".join(f"{r['install_s']:.0f} s" for r in runs)
     text = "\n".join([
         "# First run on a fresh install", "",
-        f"`python benchmarks/first_run.py` on commit `{head}`: a fresh clone, the README's "
-        f"set-up (`pip install -e .`, {install_s:.0f} s here), then each command as its own "
-        "process. CPU is user + system time of the process tree.", "",
+        f"`python benchmarks/first_run.py` on {names}: for each, a fresh clone, the README's "
+        f"set-up (`pip install -e .`, {installs} here), then each command as its own process. "
+        "CPU is user + system time of the process tree.", "",
         *table, "",
         f"Machine: {machine}.", "",
-        "The first line `flypath plan` printed:", "",
-        "```", first_out.strip().splitlines()[-1], "```", ""])
+        f"What the first `flypath plan` of `{runs[-1]['head']}` printed (the compile notice "
+        "on stderr, then the result):", "",
+        "```", runs[-1]["out"], "```", ""])
     print("\n".join(table))
     print(f"machine: {machine}")
     if args.out:
