@@ -375,3 +375,24 @@ def test_read_only_install_runs(tmp_path):
     finally:
         for p in [tmp_path / "ro", *(tmp_path / "ro").rglob("*")]:
             p.chmod(p.stat().st_mode | 0o200)
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device", "directory"])
+@pytest.mark.parametrize("command", ["plan", "export"])
+def test_files_typed_on_the_command_line_must_be_regular(tmp_path, kind, command):
+    """The scenario of `plan` and the route of `export`, given on the command line: a FIFO, a
+    device or a directory is refused at once, not read forever."""
+    if kind == "fifo":
+        os.mkfifo(tmp_path / "x.json")
+        path = str(tmp_path / "x.json")
+    elif kind == "device":
+        path = "/dev/zero"
+    else:
+        (tmp_path / "x.json").mkdir()
+        path = str(tmp_path / "x.json")
+    args = ["plan", path, "--no-plot"] if command == "plan" else \
+        ["export", path, "--format", "csv", "--origin", "47,8", "--out", str(tmp_path / "m.csv")]
+    res = _run(args, tmp_path, timeout=30.0)  # a hang is a TimeoutExpired: a failure
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "not a regular file" in lines[0], res.stderr

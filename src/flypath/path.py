@@ -22,9 +22,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from flypath import formats
-from flypath._files import atomic_open, parse_json
+from flypath._files import atomic_open, parse_json, read_regular
 from flypath.checking import Verification, verify_path
-from flypath.errors import FlypathError
+from flypath.errors import FlypathError, ScenarioError
 from flypath.geometry import bezier
 from flypath.metrics import PathMetrics, path_metrics
 from flypath.planners.base import Budget, PlanResult, Problem
@@ -139,11 +139,10 @@ class PathFile:
 
 def read_path(path: str | os.PathLike[str]) -> PathFile:
     """Read a path file and validate its segment chain."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            record = parse_json(fh.read())
-    except FileNotFoundError:
-        raise PathFileError(f"{path}: no such file") from None
+    try:  # a regular file of bounded size only (not a FIFO, a device or a directory)
+        record = parse_json(read_regular(path).decode("utf-8"))
+    except ScenarioError as exc:
+        raise PathFileError(f"{path}: {exc.message}") from None
     except ValueError as exc:  # UnicodeDecodeError included
         raise PathFileError(f"{path}: not valid JSON: {exc}") from None
     if not isinstance(record, dict):

@@ -22,7 +22,7 @@ import numpy as np
 import shapely
 
 from flypath import formats
-from flypath._files import parse_json
+from flypath._files import parse_json, read_regular
 from flypath.errors import ScenarioError
 from flypath.limits import check_limit
 from flypath.world.obstacles import Circle, Obstacle, Polygon, Rect, World, reduce_polygon
@@ -509,11 +509,11 @@ def load_scenario(source: str | os.PathLike[str] | Mapping[str, Any]) -> Scenari
     path = Path(source)
     if not path.exists() and str(source) in bundled_scenario_names():
         return bundled_scenario(str(source))
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError("<file>", str(path), _not_found(str(source))) from None
-    except (OSError, UnicodeDecodeError) as exc:
+    if not path.exists():
+        raise ScenarioError("<file>", str(path), _not_found(str(source)))
+    try:  # a regular file of bounded size only (not a FIFO, a device or a directory)
+        text = read_regular(path).decode("utf-8")
+    except UnicodeDecodeError as exc:
         raise ScenarioError("<file>", str(path), f"cannot read file: {exc}") from None
     try:
         data = parse_json(text)  # NaN / Infinity parse, so that validation names the field
