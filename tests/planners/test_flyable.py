@@ -174,3 +174,23 @@ def test_large_footprints_get_room_at_the_corner_not_everywhere():
     res = make_planner("flyable").solve(problem, rng=0)
     v = verify_path(world, res.segments)
     assert res.success and v.ok and v.min_clearance_m >= 1.0 - 1e-9
+
+
+def test_no_sliver_segment_after_a_lead_in():
+    """A start heading turned 115 degrees from the goal on irregular (kappa_max 1): the corner
+    after the 1 m lead-in took all but 0.2 mm of it, and that sliver's curvature, rounding noise
+    at these coordinates, read as a 2.4e-7 1/m jump at its joints. The corner now takes the
+    sliver: every segment is a real piece and the route stays G2 within 1e-9."""
+    import numpy as np
+
+    sc = bundled_scenario("irregular")
+    base = math.atan2(sc.goal[1] - sc.start[1], sc.goal[0] - sc.start[0])
+    problem = Problem.from_scenario(sc, kappa_max=1.0, start_heading=base + 2.0071286397934784)
+    res = make_planner("flyable").solve(problem, budget=Budget(max_iter=5000), rng=0)
+    assert res.success and "lead-in" in res.message
+    segs = res.segments
+    lengths = np.hypot(*(segs[:, 3] - segs[:, 0]).T)
+    assert lengths.min() > 1e-2
+    m = path_metrics(segs)
+    assert m.kappa_jump < 1e-9 and m.heading_jump_rad < 1e-9
+    assert np.allclose(segs[0, 0], sc.start)

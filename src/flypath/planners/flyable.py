@@ -367,6 +367,32 @@ def _widen(pts: list[np.ndarray], legs: list[float]) -> list[float]:
         used_out = out[k] if k <= n - 3 else 0.0
         room = min(len_in - used_in, len_out - used_out) - MIN_PIECE_M
         out[k - 1] = max(d, min(LEG_FLOOR_M, room))
+    return _absorb_slivers(pts, out)
+
+
+def _absorb_slivers(pts: list[np.ndarray], legs: list[float]) -> list[float]:
+    """Grow a corner's legs over a straight piece shorter than :data:`MIN_PIECE_M` beside it,
+    where its other side has the room: a sliver of a straight segment (0.2 mm after a 1 m
+    lead-in, say) carries no route but its curvature, computed from control points a fraction
+    of a millimetre apart at coordinates of tens of metres, is rounding noise (1e-7 1/m), a
+    false curvature jump at its joints."""
+    out = list(legs)
+    n = len(pts)
+
+    def piece(k: int) -> float:  # straight length left on the leg from vertex k to k + 1
+        used = (out[k - 1] if k >= 1 else 0.0) + (out[k] if k <= n - 3 else 0.0)
+        return float(np.hypot(*(pts[k + 1] - pts[k]))) - used
+
+    for k in range(n - 1):
+        r = piece(k)
+        if not 0.0 < r < MIN_PIECE_M:
+            continue
+        for c, other in ((k + 1, k + 1), (k, k - 1)):  # corner at vertex c, its other leg
+            if 1 <= c <= n - 2 and out[c - 1] > 0.0 and 0 <= other <= n - 2:
+                rest = piece(other)
+                if rest - r >= MIN_PIECE_M or abs(rest - r) < 1e-12:
+                    out[c - 1] += r
+                    break
     return out
 
 
