@@ -128,3 +128,38 @@ def test_compiled_kernels_equal_the_plain_python():
         else:
             assert np.array_equal(compiled[key], python[key]), key
     assert len(set(compiled["certified"])) > 1  # the segments do not all get one answer
+
+
+_PLAN_PROBE = textwrap.dedent("""
+    import gc, json
+    import flypath
+    from numba.core.registry import CPUDispatcher
+
+    flypath.plan("medium")  # the default planner (flyable), as `flypath plan` runs it
+    sigs = {}
+    for o in gc.get_objects():
+        if isinstance(o, CPUDispatcher) and o.py_func.__module__.startswith("flypath."):
+            name = f"{o.py_func.__module__}.{o.py_func.__name__}"
+            sigs[name] = [str(s) for s in o.signatures]
+    print(json.dumps(sigs))
+""")
+
+
+def test_flypath_plan_compiles_one_specialisation_of_what_it_runs(tmp_path):
+    """What the first `flypath plan` compiles (docs/design.md, Kernels): every kernel once, for
+    one tuple of argument types (a second one is a second compile: a frozen global array, an
+    integer literal argument, a read-only array), and not the kernels of the dense
+    visibility-graph reference or of the non-convex polygon tests, which flyable never runs.
+    With an empty cache (kernels loaded from one list no callees): ~20 s of CPU."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    env.pop("NUMBA_DISABLE_JIT", None)
+    run = subprocess.run([sys.executable, "-c", _PLAN_PROBE], capture_output=True, text=True,
+                         env=env, check=True)
+    sigs = json.loads(run.stdout.strip().splitlines()[-1])
+    used = {k: v for k, v in sigs.items() if v}
+    assert "flypath.checking._certified_impl.certified_check" in used
+    assert "flypath.spatial.visibility._astar" in used
+    assert {k: v for k, v in used.items() if len(v) > 1} == {}
+    vis = "flypath.spatial.visibility."
+    assert not {vis + n for n in ("_visibility", "_free_nodes", "_enters", "_enters_rings",
+                                  "_inside", "_inside_rings")} & used.keys()
