@@ -122,8 +122,8 @@ def main(argv: list[str] | None = None) -> int:
         "CPU is user + system time of the process tree.", "",
         *table, "",
         f"Machine: {machine}.", "",
-        f"What the first `flypath plan` of `{runs[-1]['head']}` printed (the compile notice "
-        "on stderr, then the result):", "",
+        f"What the first `flypath plan` of `{runs[-1]['head']}` printed (to a pipe: the "
+        "one-line compile notice appears on a terminal only):", "",
         "```", runs[-1]["out"], "```", ""])
     print("\n".join(table))
     print(f"machine: {machine}")
