@@ -297,6 +297,9 @@ IMPORTS = {
     "string coordinates": ("m.geojson", json.dumps({"type": "FeatureCollection", "features": [
         {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": "here"}}]})),
     "geojson not json": ("m.geojson", "{"),
+    "geojson duplicate keys": ("m.geojson", '{"type": "FeatureCollection", "features": [], '
+                                            '"features": []}'),
+    "geojson nested deep": ("m.geojson", "[" * 100_000 + "]" * 100_000),
     "movingai height 0": ("m.map", "type octile\nheight 0\nwidth 4\nmap\n"),
     "movingai unknown letter": ("m.map", "type octile\nheight 2\nwidth 4\nmap\n..Z.\n....\n"),
     "movingai short rows": ("m.map", "type octile\nheight 2\nwidth 4\nmap\n..\n....\n"),

@@ -28,7 +28,6 @@ scenario file format) that :func:`flypath.world.scenario_from_dict` validates; b
 from __future__ import annotations
 
 import io
-import json
 import math
 import os
 from pathlib import Path
@@ -38,7 +37,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from flypath._files import read_regular
+from flypath._files import parse_json, read_regular
 from flypath.errors import ScenarioError
 from flypath.limits import check_limit
 from flypath.world.geo import LocalFrame
@@ -169,7 +168,7 @@ def _pt(value: Any, name: str) -> list[float]:
 
 def _read_geojson(path: str | os.PathLike[str]) -> list[Any]:
     try:
-        doc = json.loads(read_regular(path).decode("utf-8"))
+        doc = parse_json(read_regular(path).decode("utf-8"))  # no duplicate keys, no deep nest
     except ScenarioError:
         raise
     except ValueError as exc:
