@@ -10,9 +10,10 @@ serves ``--per-scene`` routes between random free points. Settings drawn per rou
 route is checked three ways, none of them the planner's own:
 
 - collision: flypath's exact verification (:func:`flypath.checking.verify_path`, 2 000 samples
-  per segment against the exact obstacles grown by the margin), and an independent one,
-  shapely's distance from 20 000 points along the route to the obstacles' true shapes, which
-  must be at least the margin less 1 mm;
+  per segment against the exact obstacles grown by the margin), and an independent one: the
+  distance from 20 000 points along the route to the obstacles' true shapes (circles exactly,
+  rectangles and polygons by shapely's STR tree), which must be positive and at least the
+  margin (less 1e-6 m);
 - curvature: the largest curvature on 2 000 samples per segment, against ``kappa_max``
   (1e-9 relative tolerance);
 - G2: the largest jumps of heading and signed curvature at the joints (``flypath.metrics``),
@@ -55,7 +56,7 @@ class Outcome:
     case: str
     found: bool
     collides: bool = False
-    shapely_short_m: float = 0.0
+    independent_hit: bool = False
     kappa_excess: float = 0.0
     g2_jump: float = 0.0
 
@@ -70,24 +71,37 @@ def _scene(rng: np.random.Generator, i: int):  # type: ignore[no-untyped-def]
             generate_city(400.0, 60.0, 12.0, seed=i, angle=angle))
 
 
-def _true_shape(o):  # type: ignore[no-untyped-def]
-    """An obstacle's exact shape in shapely (a circle as a 1024-gon, which lies inside it: a
-    route clear of the circle is clear of the polygon, so this check never over-reports)."""
-    if isinstance(o, Polygon):
-        return o.geometry()
-    if isinstance(o, Circle):
-        return shapely.Point(o.center).buffer(o.radius, quad_segs=256)
-    return shapely.box(*o.min, *o.max)
+class _TrueShapes:
+    """The scene's obstacles as they are, for a distance check independent of flypath's:
+    circles exactly (``|p - c| - r``), rectangles and polygons by shapely (an STR tree)."""
+
+    def __init__(self, scene) -> None:  # type: ignore[no-untyped-def]
+        circles = [o for o in scene.obstacles if isinstance(o, Circle)]
+        self.centres = np.array([c.center for c in circles], dtype=float).reshape(-1, 2)
+        self.radii = np.array([c.radius for c in circles], dtype=float)
+        others = [o.geometry() if isinstance(o, Polygon) else shapely.box(*o.min, *o.max)
+                  for o in scene.obstacles if not isinstance(o, Circle)]
+        self.tree = shapely.STRtree(others) if others else None
+
+    def distance(self, pts: np.ndarray) -> np.ndarray:
+        d = np.full(pts.shape[0], np.inf)
+        if self.radii.size:
+            dc = np.hypot(pts[:, None, 0] - self.centres[None, :, 0],
+                          pts[:, None, 1] - self.centres[None, :, 1]) - self.radii[None, :]
+            d = np.minimum(d, dc.min(axis=1))
+        if self.tree is not None:
+            idx, dist = self.tree.query_nearest(shapely.points(pts), return_distance=True,
+                                                all_matches=False)
+            np.minimum.at(d, idx[0], dist)
+        return d
 
 
-def _independent_shortfall(shapes, margin: float, segs: np.ndarray) -> float:  # type: ignore[no-untyped-def]
-    """How far (m) the route comes inside the margin of a true shape, by shapely."""
-    if shapes is None:
-        return 0.0
+def _independent_clearance(shapes: _TrueShapes, segs: np.ndarray) -> float:
+    """The route's smallest distance (m) to a true shape by this check: 0 inside a rectangle
+    or polygon (shapely), negative inside a circle."""
     n = max(20, 20_000 // segs.shape[0])
     pts = bezier.evaluate(segs, np.linspace(0.0, 1.0, n)).reshape(-1, 2)
-    d = shapely.distance(shapely.points(pts), shapes)
-    return float(max(0.0, margin - 1e-3 - float(d.min())))
+    return float(shapes.distance(pts).min())
 
 
 def _free_point(rng: np.random.Generator, scene, world, need: float) -> np.ndarray:  # type: ignore[no-untyped-def]
@@ -120,7 +134,9 @@ def one(scene, shapes, world0, seed: int, name: str) -> Outcome:  # type: ignore
     k = float(np.max(bezier.curvature(segs, t)))
     m = path_metrics(segs)
     g2 = max(float(m.kappa_jump), float(m.heading_jump_rad))
-    return Outcome(case, True, v.collides, _independent_shortfall(shapes, margin, segs),
+    clear = _independent_clearance(shapes, segs)  # a boundary point counts as a collision
+    hit = clear <= 0.0 or clear < margin - 1e-6
+    return Outcome(case, True, v.collides, hit,
                    max(0.0, k - kmax * (1 + 1e-9)), g2)
 
 
@@ -128,8 +144,7 @@ def scene_cases(i: int, seed: int, per_scene: int) -> list[Outcome]:
     """``per_scene`` routes on scene ``i`` (its kind and seed drawn from ``seed``)."""
     rng = np.random.default_rng(seed)
     name, scene = _scene(rng, i)
-    shapes = shapely.union_all([_true_shape(o) for o in scene.obstacles]) \
-        if scene.obstacles else None
+    shapes = _TrueShapes(scene)
     world0 = scene.world(0.0)
     seeds = np.random.SeedSequence(seed).generate_state(per_scene, dtype=np.uint32)
     return [one(scene, shapes, world0, int(s), name) for s in seeds]
@@ -155,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     found = [o for o in outs if o.found]
     bad = {
         "collisions (flypath's exact check)": [o for o in found if o.collides],
-        "collisions (shapely, independent)": [o for o in found if o.shapely_short_m > 0],
+        "collisions (independent check)": [o for o in found if o.independent_hit],
         "curvature over kappa_max": [o for o in found if o.kappa_excess > 0],
         f"G2 breaks above {G2_TOL:g}": [o for o in found if o.g2_jump > G2_TOL],
     }
