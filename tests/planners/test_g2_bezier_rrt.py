@@ -160,3 +160,22 @@ def test_guide_follows_the_visibility_polyline_only_when_far():
     assert "guide" not in off.stats
     with pytest.raises(OptionError):
         make_planner("g2-bezier-rrt", guide="theta")
+
+
+def test_no_straight_sliver_between_corners():
+    """A route that left a 4 mm straight piece between two spiral corners, whose curvature is
+    rounding noise at these coordinates (2e-9 1/m, read as a joint jump; found by
+    benchmarks/safety_volume.py): the corner takes the sliver, the route stays G2 within 1e-9."""
+    from flypath.world.generate import generate_scene
+
+    scene = generate_scene("medium", seed=51)
+    problem = Problem(scene.world(2.0), np.array([41.49309591383036, 49.611797536031375]),
+                      np.array([6.016766556088019, 35.7626171085453]), kappa_max=0.5,
+                      start_heading=-0.9151727888067995)
+    res = make_planner("g2-bezier-rrt").solve(problem, budget=Budget(max_iter=5000),
+                                              rng=1166810284)
+    assert res.success
+    m = path_metrics(res.segments)
+    assert m.kappa_jump < 1e-9 and m.heading_jump_rad < 1e-9
+    lengths = np.hypot(*(res.segments[:, 3] - res.segments[:, 0]).T)
+    assert lengths.min() > 1e-2

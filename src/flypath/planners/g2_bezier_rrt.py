@@ -235,6 +235,13 @@ def _spiral(prev: np.ndarray, w: np.ndarray, nxt: np.ndarray, kappa_max: float,
         return None
     # longer legs where there is room: tiny corners show rounding as curvature at their ends
     d = max(d, min(LEG_FLOOR_M, room_in - MIN_PIECE_M, room_out - MIN_PIECE_M))
+    # and no straight sliver (shorter than MIN_PIECE_M) beside the corner: its curvature at
+    # these coordinates is rounding noise, read as a curvature jump at its joints (2e-9 1/m
+    # for 4 mm): the corner takes it where the other leg has the room
+    for gap in sorted((room_in - d, room_out - d)):
+        if 0.0 < gap < MIN_PIECE_M and d + gap <= min(room_in, room_out):
+            d += gap
+            break
     segs = spiral_corner(prev, w, nxt, d)
     return _Corner("spiral", segs[0, 0].copy(), segs[-1, 3].copy(), segs)
 
