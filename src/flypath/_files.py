@@ -26,30 +26,6 @@ __all__ = ["atomic_open", "atomic_path", "atomic_write_text", "atomic_savefig", 
 
 
 @contextlib.contextmanager
-def atomic_open(path: str | os.PathLike[str], mode: str = "w", *,
-                newline: str | None = None) -> Iterator[IO[Any]]:
-    """``open(path, mode)`` that replaces ``path`` only when the ``with`` block ends without an
-    exception (``mode`` ``"w"`` or ``"wb"``)."""
-    if mode not in ("w", "wb"):
-        raise ValueError(f"atomic_open writes whole files: mode 'w' or 'wb', got {mode!r}")
-    target = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
-                               dir=target.parent if str(target.parent) else ".")
-    try:
-        text = {} if "b" in mode else {"encoding": "utf-8", "newline": newline}
-        with os.fdopen(fd, mode, **text) as fh:  # type: ignore[call-overload]
-            yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
-        _keep_mode(target, tmp)
-        os.replace(tmp, target)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
-@contextlib.contextmanager
 def atomic_path(path: str | os.PathLike[str]) -> Iterator[str]:
     """A temporary file name beside ``path``, with its suffix, for a writer that takes a name
     (an animation writer, say): renamed onto ``path`` when the ``with`` block ends without an
@@ -68,6 +44,20 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[str]:
         raise
 
 
+@contextlib.contextmanager
+def atomic_open(path: str | os.PathLike[str], mode: str = "w", *,
+                newline: str | None = None) -> Iterator[IO[Any]]:
+    """``open(path, mode)`` that replaces ``path`` only when the ``with`` block ends without an
+    exception (``mode`` ``"w"`` or ``"wb"``): :func:`atomic_path`, flushed to disk first."""
+    if mode not in ("w", "wb"):
+        raise ValueError(f"atomic_open writes whole files: mode 'w' or 'wb', got {mode!r}")
+    text = {} if "b" in mode else {"encoding": "utf-8", "newline": newline}
+    with atomic_path(path) as tmp, open(tmp, mode, **text) as fh:  # type: ignore[call-overload]
+        yield fh
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     """Write ``text`` (UTF-8) to ``path`` whole or not at all."""
     with atomic_open(path) as fh:
@@ -75,11 +65,10 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
 
 
 def atomic_savefig(fig: Any, path: str | os.PathLike[str], **kwargs: Any) -> None:
-    """``fig.savefig(path, **kwargs)`` whole or not at all; the format is the one ``path``'s
-    suffix names (as matplotlib would choose it), not the temporary file's."""
-    fmt = kwargs.pop("format", None) or Path(path).suffix.lstrip(".").lower() or None
-    with atomic_open(path, "wb") as fh:
-        fig.savefig(fh, format=fmt, **kwargs)
+    """``fig.savefig(path, **kwargs)`` whole or not at all (the temporary file has ``path``'s
+    suffix, so matplotlib chooses the same format)."""
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, **kwargs)
 
 
 def parse_json(text: str) -> Any:

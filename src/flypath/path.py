@@ -32,6 +32,7 @@ from flypath.trajectory import SpeedLimits, Trajectory, lateral_acceleration_at,
 
 __all__ = [
     "as_chain",
+    "finite_or_none",
     "from_polyline",
     "path_record",
     "write_path",
@@ -77,7 +78,9 @@ def from_polyline(points: ArrayLike) -> NDArray[np.float64]:
     return bezier.straight(p[:-1], p[1:])
 
 
-def _clean(x: float) -> float | None:
+def finite_or_none(x: float) -> float | None:
+    """A number for a JSON file: ``None`` for NaN or infinity (no route; nothing to be clear
+    of), which strict JSON cannot hold."""
     return float(x) if math.isfinite(x) else None
 
 
@@ -99,7 +102,7 @@ def path_record(
         m: dict[str, Any] = dict.fromkeys(keys)
     else:
         md = metrics.to_dict()
-        m = {k: _clean(md[k]) for k in md}
+        m = {k: finite_or_none(md[k]) for k in md}
     record: dict[str, Any] = {
         "format": formats.format_tag("route"),
         "scenario": scenario,
@@ -118,10 +121,6 @@ def path_record(
     if extra:
         record.update(extra)
     return record
-
-
-def _finite(x: float) -> float | None:
-    return float(x) if math.isfinite(x) else None
 
 
 def write_path(path: str | os.PathLike[str], record: Mapping[str, Any]) -> None:
@@ -198,9 +197,9 @@ def plan_report(result: PlanResult, problem: Problem, *, scenario: str, seed: in
     extra = {
         "verification": {"collides": verification.collides,
                          # None: nothing to be clear of (no obstacles, no zones)
-                         "min_clearance_m": _finite(verification.min_clearance_m),
+                         "min_clearance_m": finite_or_none(verification.min_clearance_m),
                          "safety_margin_m": verification.margin_m,
-                         "min_zone_clearance_m": _finite(verification.min_zone_clearance_m),
+                         "min_zone_clearance_m": finite_or_none(verification.min_zone_clearance_m),
                          "samples_per_segment": verification.samples_per_segment},
         "flyability": {"cruise_speed_mps": cruise_speed, "a_lat_max_at_cruise_mps2": a_lat_value,
                        "polyline_corners": a_lat_value is None,

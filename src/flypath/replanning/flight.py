@@ -52,6 +52,7 @@ from flypath.checking import Verification, verify_path
 from flypath.errors import OptionError
 from flypath.geometry import bezier
 from flypath.metrics import path_metrics
+from flypath.path import finite_or_none
 from flypath.planners import Budget, Problem
 from flypath.replanning.chain import RouteChain
 from flypath.replanning.replanner import Replanner
@@ -168,7 +169,7 @@ class _Flight:
         self.plans.append({
             "t": self.t, "latency_ms": rp.latency_ms, "reason": reason,
             "start": {"position": rp.position.tolist(),
-                      "heading": rp.heading if math.isfinite(rp.heading) else None,
+                      "heading": finite_or_none(rp.heading),
                       "curvature": rp.curvature},
             "status": rp.result.status.value if rp.result else "no_join_point",
             "iterations": int(rp.result.iterations) if rp.result else 0,
@@ -364,11 +365,6 @@ def _untimed(entries: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return [{k: v for k, v in e.items() if k != "latency_ms"} for e in entries]
 
 
-def _finite(x: float) -> float | None:
-    """A clearance for JSON: ``None`` where there is nothing to be clear of (inf)."""
-    return float(x) if math.isfinite(x) else None
-
-
 def flight_record(scenario: Scenario, result: FlightResult, *, planner: str, seed: int,
                   params: dict[str, Any], safety_margin: float | None = None,
                   timings: bool = False) -> tuple[dict[str, Any], Verification | None]:
@@ -391,9 +387,9 @@ def flight_record(scenario: Scenario, result: FlightResult, *, planner: str, see
         "joins": result.joins, "flight_time_s": result.flight_time_s,
         "metrics": None if metrics is None else metrics.to_dict(),
         "verification": None if check is None else {
-            "collides": check.collides, "min_clearance_m": _finite(check.min_clearance_m),
+            "collides": check.collides, "min_clearance_m": finite_or_none(check.min_clearance_m),
             "safety_margin_m": check.margin_m,
-            "min_zone_clearance_m": _finite(check.min_zone_clearance_m),
+            "min_zone_clearance_m": finite_or_none(check.min_zone_clearance_m),
             "kappa_max": check.kappa_max, "includes_popups": True},
         "params": {**params, "dt_s": result.dt_s},
     }
