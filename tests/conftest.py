@@ -66,3 +66,18 @@ def medium():
 @pytest.fixture(scope="session", params=[n for n in bundled_scenario_names()])
 def scene(request):
     return bundled_scenario(request.param)
+
+
+@pytest.fixture
+def exit_status():
+    """``flypath.cli.main`` as a function of ``argv`` giving the exit status, whether the
+    command returns it or argparse exits with it (bad usage, ``--version``)."""
+    from flypath.cli import main
+
+    def run(argv):
+        try:
+            return main(argv)
+        except SystemExit as exc:
+            return exc.code
+
+    return run

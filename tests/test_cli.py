@@ -105,13 +105,6 @@ def test_c2_formula_flag(in_tmp):
     assert record["params"]["c2_formula"] == "paper"
 
 
-def _run(argv):
-    """``main(argv)``'s exit status, whether it returns it or argparse exits with it."""
-    try:
-        return main(argv)
-    except SystemExit as exc:
-        return exc.code
-
 
 @pytest.mark.parametrize(
     "argv, needle",
@@ -124,8 +117,8 @@ def _run(argv):
         (["plan", "--goal-bias", "2"], "goal_bias"),
     ],
 )
-def test_bad_input_exits_2_with_one_line(in_tmp, capsys, argv, needle):
-    assert _run(argv) == 2
+def test_bad_input_exits_2_with_one_line(exit_status, in_tmp, capsys, argv, needle):
+    assert exit_status(argv) == 2
     err = capsys.readouterr().err
     assert needle in err and err.count("\n") == 1 and "Traceback" not in err
 

@@ -30,13 +30,6 @@ def in_tmp(tmp_path, monkeypatch):
     return tmp_path
 
 
-def _run(argv):
-    """``main(argv)``'s exit status, whether it returns it or argparse exits with it."""
-    try:
-        return main(argv)
-    except SystemExit as exc:
-        return exc.code
-
 
 def _one_line_error(capsys, *needles):
     err = capsys.readouterr().err
@@ -53,8 +46,8 @@ def _one_line_error(capsys, *needles):
     ["generate", "--density", "low", "--seed", "-1"],
     ["generate", "city", "--size", "200", "--seed", "-3"],
 ])
-def test_negative_seed_is_bad_input(in_tmp, capsys, argv):
-    assert _run(argv) == 2
+def test_negative_seed_is_bad_input(exit_status, in_tmp, capsys, argv):
+    assert exit_status(argv) == 2
     _one_line_error(capsys, "--seed", ">= 0")
     assert list(in_tmp.iterdir()) == []
 
@@ -91,8 +84,9 @@ def test_plot_none_writes_no_figure(in_tmp, word):
 
 @pytest.mark.parametrize("argv", [["plan", "--plot", "x.xyz"], ["plan", "--plot", "figure"],
                                   ["fly", "popup", "--plot", "f.docx"]])
-def test_plot_with_an_unknown_format_is_refused_before_planning(in_tmp, capsys, argv):
-    assert _run(argv) == 2
+def test_plot_with_an_unknown_format_is_refused_before_planning(exit_status, in_tmp, capsys,
+                                                                argv):
+    assert exit_status(argv) == 2
     _one_line_error(capsys, "--plot", "png")
     assert list(in_tmp.iterdir()) == []
 
@@ -118,9 +112,9 @@ def test_negative_coordinates_need_no_equals_sign():
     assert (args.start, args.goal, args.origin) == ("-3,4", "-1.5e2,-0.5", "-33.9,151.2")
 
 
-def test_an_option_is_never_an_abbreviation_of_another(in_tmp, capsys):
+def test_an_option_is_never_an_abbreviation_of_another(exit_status, in_tmp, capsys):
     # `plan` has no --start: it must not be taken for --start-heading
-    assert _run(["plan", "--start", "10", "--no-plot"]) == 2
+    assert exit_status(["plan", "--start", "10", "--no-plot"]) == 2
     _one_line_error(capsys, "--start")
 
 
@@ -134,13 +128,13 @@ def test_headings_are_degrees_unless_said(in_tmp, text, rad):
 
 
 @pytest.mark.parametrize("text", ["400", "-361", "7rad", "north", "nan", "1e400"])
-def test_implausible_headings_are_refused(in_tmp, capsys, text):
-    assert _run(["plan", "--start-heading", text, "--no-plot"]) == 2
+def test_implausible_headings_are_refused(exit_status, in_tmp, capsys, text):
+    assert exit_status(["plan", "--start-heading", text, "--no-plot"]) == 2
     _one_line_error(capsys, "--start-heading")
 
 
-def test_version(capsys):
-    assert _run(["--version"]) == 0
+def test_version(exit_status, capsys):
+    assert exit_status(["--version"]) == 0
     assert capsys.readouterr().out.strip() == f"flypath {__version__}"
 
 

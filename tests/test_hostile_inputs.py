@@ -20,8 +20,13 @@ SCENE = bundled_scenario("low").to_dict()
 BAD_NUMBERS = ["nan", "inf", "-inf", "abc", "1e400", "", "0x10", "1,2"]
 
 
-def _scene(**changes):
-    d = copy.deepcopy(SCENE)
+_DROP = object()
+"""A change that removes the key."""
+
+
+def _changed(base, changes):
+    """A deep copy of ``base`` with ``changes`` applied (a key set, or dropped with _DROP)."""
+    d = copy.deepcopy(base)
     for key, value in changes.items():
         if value is _DROP:
             d.pop(key)
@@ -30,7 +35,8 @@ def _scene(**changes):
     return d
 
 
-_DROP = object()
+def _scene(**changes):
+    return _changed(SCENE, changes)
 
 
 def _with_obstacle(obs):
@@ -123,13 +129,6 @@ SCENARIO_DATA = {
 }
 
 
-def _run(argv):
-    try:
-        return main(argv)
-    except SystemExit as exc:
-        return exc.code
-
-
 @pytest.fixture(scope="module")
 def good_route(tmp_path_factory):
     """A route file of the low scene, planned once."""
@@ -147,42 +146,43 @@ def workdir(tmp_path, monkeypatch, good_route):
     return tmp_path
 
 
-def _check(workdir, capsys, argv, codes):
-    before = {p.name: p.read_bytes() for p in workdir.iterdir() if p.is_file()}
-    code = _run(argv)
-    cap = capsys.readouterr()
-    assert code in codes, (argv, code, cap.err)
-    assert "Traceback" not in cap.err and len(cap.err.splitlines()) <= 3, cap.err
-    for name, data in before.items():  # nothing from before corrupted
-        now = (workdir / name).read_bytes()
-        if now != data:
-            json.loads(now)
-    return code, cap
+@pytest.fixture
+def check(workdir, capsys, exit_status):
+    """Run ``argv`` in ``workdir``: its exit status is one of ``codes``, no traceback, at most
+    three lines on stderr, nothing from before corrupted. Returns (status, captured output)."""
+
+    def run(argv, codes):
+        before = {p.name: p.read_bytes() for p in workdir.iterdir() if p.is_file()}
+        code = exit_status(argv)
+        cap = capsys.readouterr()
+        assert code in codes, (argv, code, cap.err)
+        assert "Traceback" not in cap.err and len(cap.err.splitlines()) <= 3, cap.err
+        for name, data in before.items():  # nothing from before corrupted
+            now = (workdir / name).read_bytes()
+            if now != data:
+                json.loads(now)
+        return code, cap
+
+    return run
 
 
 @pytest.mark.parametrize("case", list(SCENARIO_TEXTS), ids=list(SCENARIO_TEXTS))
 @pytest.mark.parametrize("command", ["plan", "shortest"])
-def test_scenario_texts(workdir, capsys, case, command):
+def test_scenario_texts(workdir, check, case, command):
     (workdir / "bad.json").write_text(SCENARIO_TEXTS[case])
     argv = [command, "bad.json"] + (["--no-plot"] if command == "plan" else [])
-    _check(workdir, capsys, argv, {2})
+    check(argv, {2})
 
 
 @pytest.mark.parametrize("case", list(SCENARIO_DATA), ids=list(SCENARIO_DATA))
 @pytest.mark.parametrize("command", ["plan", "fly"])
-def test_scenario_fields(workdir, capsys, case, command):
+def test_scenario_fields(workdir, check, case, command):
     (workdir / "bad.json").write_text(json.dumps(SCENARIO_DATA[case]))
-    _check(workdir, capsys, [command, "bad.json", "--no-plot"], {2})
+    check([command, "bad.json", "--no-plot"], {2})
 
 
 def _route(workdir, **changes):
-    rec = json.loads((workdir / "good_route.json").read_text())
-    for key, value in changes.items():
-        if value is _DROP:
-            rec.pop(key)
-        else:
-            rec[key] = value
-    return rec
+    return _changed(json.loads((workdir / "good_route.json").read_text()), changes)
 
 
 ROUTE_CHANGES = {
@@ -211,18 +211,18 @@ ROUTE_CHANGES = {
     ["export", "bad.json", "--format", "plan", "--origin", "47.3,8.5", "--out", "m.plan"],
     ["simulate", "bad.json", "--no-plot"],
 ])
-def test_route_files(workdir, capsys, case, command):
+def test_route_files(workdir, check, case, command):
     (workdir / "bad.json").write_text(json.dumps(_route(workdir, **ROUTE_CHANGES[case]),
                                                  allow_nan=True))
-    code, _ = _check(workdir, capsys, command, {0, 2})
+    code, _ = check(command, {0, 2})
     if case not in ("unknown scenario", "scenario a number") or command[0] == "simulate":
         assert code == 2
 
 
 @pytest.mark.parametrize("text", ["not json", "[1, 2]", "", '{"segments": ' * 30_000])
-def test_route_texts(workdir, capsys, text):
+def test_route_texts(workdir, check, text):
     (workdir / "bad.json").write_text(text)
-    _check(workdir, capsys, ["export", "bad.json", "--format", "csv", "--origin", "47,8",
+    check(["export", "bad.json", "--format", "csv", "--origin", "47,8",
                              "--out", "m.csv"], {2})
 
 
@@ -239,10 +239,10 @@ FLAGS = {
 
 @pytest.mark.parametrize("value", BAD_NUMBERS)
 @pytest.mark.parametrize("command, flag", [(c, f) for c, fs in FLAGS.items() for f in fs])
-def test_bad_numbers_on_the_command_line(workdir, capsys, command, flag, value):
+def test_bad_numbers_on_the_command_line(workdir, check, command, flag, value):
     argv = {"plan": ["plan", "low", "--no-plot"], "fly": ["fly", "popup", "--no-plot"],
             "shortest": ["shortest", "low"], "generate": ["generate", "city"]}[command]
-    _, cap = _check(workdir, capsys, [*argv, f"{flag}={value}"], {2})
+    _, cap = check([*argv, f"{flag}={value}"], {2})
     assert flag in cap.err or flag.lstrip("-").replace("-", "_") in cap.err
 
 
@@ -283,8 +283,8 @@ def test_bad_numbers_on_the_command_line(workdir, capsys, command, flag, value):
     ["formats", "nope"],
     ["nosuchcommand"],
 ])
-def test_bad_commands(workdir, capsys, argv):
-    _check(workdir, capsys, argv, {2})
+def test_bad_commands(workdir, check, argv):
+    check(argv, {2})
 
 
 _SQUARE = [[8.5417, 47.3769], [8.5418, 47.3769], [8.5418, 47.3770], [8.5417, 47.3770],
@@ -315,40 +315,40 @@ IMPORTS = {
 
 
 @pytest.mark.parametrize("case", list(IMPORTS), ids=list(IMPORTS))
-def test_map_imports(workdir, capsys, case):
+def test_map_imports(workdir, check, case):
     name, text = IMPORTS[case]
     (workdir / name).write_text(text)
     extra = ["--origin", "47.3769,8.5417"] if name.endswith(".geojson") else ["--cell", "1"]
-    _check(workdir, capsys, ["import", name, "--start", "1,1", "--goal", "3,1", *extra,
+    check(["import", name, "--start", "1,1", "--goal", "3,1", *extra,
                              "--out", "s.json"], {2})
     assert not (workdir / "s.json").exists()
 
 
-def test_non_utf8_and_bad_origin_imports(workdir, capsys):
+def test_non_utf8_and_bad_origin_imports(workdir, check):
     (workdir / "m.yaml").write_bytes(b"image: m.pgm\nresolution: \xff\xfe\n")
-    _check(workdir, capsys, ["import", "m.yaml", "--start", "1,1", "--goal", "3,1"], {2})
+    check(["import", "m.yaml", "--start", "1,1", "--goal", "3,1"], {2})
     (workdir / "m.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": [
         {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [_SQUARE]}}]}))
     for origin in ("47.3769,200", "95,8.5", "nan,8"):
-        _check(workdir, capsys, ["import", "m.geojson", "--origin", origin, "--start", "1,1",
+        check(["import", "m.geojson", "--origin", origin, "--start", "1,1",
                                  "--goal", "3,1"], {2})
 
 
-def test_a_feature_without_geometry_is_legal(workdir, capsys):
+def test_a_feature_without_geometry_is_legal(workdir, check):
     (workdir / "m.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": [
         {"type": "Feature", "geometry": None, "properties": {"note": "no location"}},
         {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [_SQUARE]}}]}))
-    _check(workdir, capsys, ["import", "m.geojson", "--origin", "47.3769,8.5417", "--start",
+    check(["import", "m.geojson", "--origin", "47.3769,8.5417", "--start",
                              "-20,-20", "--goal", "30,30", "--out", "s.json"], {0})
     assert len(json.loads((workdir / "s.json").read_text())["obstacles"]) == 1
 
 
-def test_a_margin_on_the_command_line_is_checked_as_in_the_file(workdir, capsys):
+def test_a_margin_on_the_command_line_is_checked_as_in_the_file(workdir, check):
     """--safety-margin covering the start is bad input (2), as the same margin in the file."""
     in_file = _scene(safety_margin=40)
     (workdir / "m.json").write_text(json.dumps(in_file))
-    _check(workdir, capsys, ["plan", "m.json", "--no-plot"], {2})
+    check(["plan", "m.json", "--no-plot"], {2})
     for command in (["plan", "low", "--no-plot"], ["fly", "low", "--no-plot"],
                     ["shortest", "low"]):
-        _, cap = _check(workdir, capsys, [*command, "--safety-margin", "40"], {2})
+        _, cap = check([*command, "--safety-margin", "40"], {2})
         assert "start" in cap.err and "safety_margin 40" in cap.err

@@ -34,12 +34,6 @@ REQUIRED = ["planner", "scenario", "seed", "status", "collided", "length", "kapp
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
-def _run(argv):
-    try:
-        return main(argv)
-    except SystemExit as exc:
-        return exc.code
-
 
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory):
@@ -192,10 +186,12 @@ def _tmp_dir(name):
     return Path(tempfile.mkdtemp(prefix=f"flypath-{name}-"))
 
 
-def test_scheduler_without_distributed_is_a_clear_error(monkeypatch, tmp_path, capsys):
+def test_scheduler_without_distributed_is_a_clear_error(exit_status, monkeypatch, tmp_path,
+                                                         capsys):
     monkeypatch.setitem(sys.modules, "distributed", None)  # import fails
-    code = _run(["bench", "low", "--planners", "bezier-rrt:continuity=c1", "--runs", "1",
-                 "--out", str(tmp_path), "--scheduler", "tcp://127.0.0.1:1", "--no-progress"])
+    code = exit_status(["bench", "low", "--planners", "bezier-rrt:continuity=c1", "--runs", "1",
+                        "--out", str(tmp_path), "--scheduler", "tcp://127.0.0.1:1",
+                        "--no-progress"])
     err = capsys.readouterr().err
     assert code == 2 and "distributed" in err and err.count("\n") == 1
 
@@ -215,15 +211,15 @@ def test_scheduler_without_distributed_is_a_clear_error(monkeypatch, tmp_path, c
         (["--sweep", "kappa_max=-1"], "kappa_max"),
     ],
 )
-def test_bad_input_exits_2_with_one_line(argv, needle, tmp_path, capsys):
-    code = _run(["bench", "low", "--out", str(tmp_path), "--no-progress", "--runs", "1",
-                 *argv])
+def test_bad_input_exits_2_with_one_line(exit_status, argv, needle, tmp_path, capsys):
+    code = exit_status(["bench", "low", "--out", str(tmp_path), "--no-progress", "--runs", "1",
+                        *argv])
     err = capsys.readouterr().err
     assert code == 2 and needle in err and err.count("\n") == 1 and "Traceback" not in err
 
 
-def test_missing_scenario_exits_2(tmp_path, capsys):
-    assert _run(["bench", str(tmp_path / "none.json"), "--out", str(tmp_path)]) == 2
+def test_missing_scenario_exits_2(exit_status, tmp_path, capsys):
+    assert exit_status(["bench", str(tmp_path / "none.json"), "--out", str(tmp_path)]) == 2
     assert "no such file" in capsys.readouterr().err
 
 
