@@ -17,7 +17,9 @@ route is checked three ways, none of them the planner's own:
 - curvature: the largest curvature on 2 000 samples per segment, against ``kappa_max``
   (1e-9 relative tolerance);
 - G2: the largest jumps of heading and signed curvature at the joints (``flypath.metrics``),
-  against 1e-9.
+  against 1e-9, or against the joint's double-precision resolution where that is coarser
+  (:func:`flypath.metrics.g2_excess`: a 6 mm leg at 180 m coordinates resolves curvature to
+  about 6e-9 1/m).
 
 Prints the counts (routes, found, collisions, curvature violations, G2 breaks) and the worst
 case of each, with the seed and settings that reproduce it.
@@ -40,7 +42,7 @@ from tqdm import tqdm
 
 from flypath.checking import clearance, verify_path
 from flypath.geometry import bezier
-from flypath.metrics import path_metrics
+from flypath.metrics import g2_excess, path_metrics
 from flypath.planners import Budget, Problem, make_planner
 from flypath.world import Circle, Polygon
 from flypath.world.generate import generate_city, generate_scene
@@ -59,6 +61,7 @@ class Outcome:
     independent_hit: bool = False
     kappa_excess: float = 0.0
     g2_jump: float = 0.0
+    g2_excess: float = 0.0
 
 
 def _scene(rng: np.random.Generator, i: int):  # type: ignore[no-untyped-def]
@@ -137,7 +140,7 @@ def one(scene, shapes, world0, seed: int, name: str) -> Outcome:  # type: ignore
     clear = _independent_clearance(shapes, segs)  # a boundary point counts as a collision
     hit = clear <= 0.0 or clear < margin - 1e-6
     return Outcome(case, True, v.collides, hit,
-                   max(0.0, k - kmax * (1 + 1e-9)), g2)
+                   max(0.0, k - kmax * (1 + 1e-9)), g2, g2_excess(segs, G2_TOL))
 
 
 def scene_cases(i: int, seed: int, per_scene: int) -> list[Outcome]:
@@ -172,7 +175,8 @@ def main(argv: list[str] | None = None) -> int:
         "collisions (flypath's exact check)": [o for o in found if o.collides],
         "collisions (independent check)": [o for o in found if o.independent_hit],
         "curvature over kappa_max": [o for o in found if o.kappa_excess > 0],
-        f"G2 breaks above {G2_TOL:g}": [o for o in found if o.g2_jump > G2_TOL],
+        f"G2 breaks (above {G2_TOL:g} and the joint's resolution)":
+            [o for o in found if o.g2_excess > 0],
     }
     worst_g2 = max(found, key=lambda o: o.g2_jump) if found else None
     lines = ["# Safety at volume", "",
@@ -182,6 +186,8 @@ def main(argv: list[str] | None = None) -> int:
              "| | count |", "|---|---:|",
              f"| cases | {len(outs)} |", f"| routes found | {len(found)} |"]
     lines += [f"| {k} | {len(v)} |" for k, v in bad.items()]
+    within = sum(1 for o in found if o.g2_jump > G2_TOL and o.g2_excess == 0)
+    lines.append(f"| joint jumps above {G2_TOL:g} within the joint's resolution | {within} |")
     if worst_g2 is not None:
         lines += ["", f"Largest joint jump (heading or curvature): {worst_g2.g2_jump:.2e} "
                       f"({worst_g2.case})."]

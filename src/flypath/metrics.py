@@ -16,10 +16,18 @@ A path is a chain of cubic segments ``(m, 4, 2)``; polyline planners write strai
 * ``kappa_jump``: the largest jump of signed curvature at a joint (1/m); a corner counts as the
   jump to its corner estimate.
 * ``heading_jump_rad``: the largest turning angle at a joint (0 for G1 paths).
+
+Double precision bounds how continuous stored control points can be: the curvature at a
+segment's end is computed from legs of a few millimetres at coordinates of hundreds of metres
+(or millions, in projected map coordinates), so it carries a rounding error of order
+:math:`\varepsilon |P| / |P_1 - P_0|^2`. :func:`joint_resolution` gives that bound per joint
+and :func:`g2_excess` the largest jump beyond ``max(tol, resolution)``: the measure of a G2
+break used by the tests and benchmarks.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -27,7 +35,8 @@ from numpy.typing import ArrayLike
 
 from flypath.geometry import bezier
 
-__all__ = ["PathMetrics", "path_metrics", "CORNER_LEG_M", "HEADING_TOL_RAD"]
+__all__ = ["PathMetrics", "path_metrics", "joint_resolution", "g2_excess", "CORNER_LEG_M",
+           "HEADING_TOL_RAD"]
 
 CORNER_LEG_M = 0.5
 """Leg length (m) of the discrete corner-curvature estimate."""
@@ -66,6 +75,64 @@ def _end_tangent(segs: np.ndarray) -> np.ndarray:
     return out
 
 
+def _joints(segs: np.ndarray, ka: np.ndarray, kb: np.ndarray
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per joint: the turning angle, the corner estimate (0 where the heading holds) and the
+    curvature jump, from the signed curvatures ``ka`` ending and ``kb`` starting there."""
+    theta = _angle_between(_end_tangent(segs[:-1, ::-1]) * -1.0, _end_tangent(segs[1:]))
+    corner = theta > HEADING_TOL_RAD
+    k_corner = np.where(corner, 2.0 * np.sin(theta / 2.0) / CORNER_LEG_M, 0.0)
+    jump = np.where(corner, np.maximum(k_corner, np.abs(ka - kb)), np.abs(ka - kb))
+    return theta, k_corner, np.where(np.isfinite(jump), jump, np.inf)
+
+
+def _end_resolution(segs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rounding bounds of the heading (rad) and curvature (1/m) at ``t = 0`` of each segment.
+
+    With every control point off by up to ``d = eps * |P|`` per coordinate, each leg is off by
+    ``2 sqrt(2) d``; curvature ``(2/3) |d1 x d2| / |d1|^3`` then moves by at most
+    ``(2/3) e (|d1| + |d2|) / |d1|^3 + 3 kappa e / |d1|`` with ``e = 2 sqrt(2) d`` (first
+    order), and the heading by ``e / |d1|``. A vanishing first leg gives no bound (0)."""
+    d1 = segs[:, 1] - segs[:, 0]
+    d2 = segs[:, 2] - segs[:, 1]
+    n1, n2 = np.hypot(*d1.T), np.hypot(*d2.T)
+    e = 2.0 * math.sqrt(2.0) * np.finfo(float).eps * np.abs(segs[:, :3]).max(axis=(1, 2))
+    safe = np.where(n1 > 0, n1, 1.0)
+    kappa = (2.0 / 3.0) * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / safe**3
+    k_res = (2.0 / 3.0) * e * (n1 + n2) / safe**3 + 3.0 * kappa * e / safe
+    return np.where(n1 > 0, e / safe, 0.0), np.where(n1 > 0, k_res, 0.0)
+
+
+def joint_resolution(segments: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """Per joint of a chain ``(m, 4, 2)``, how finely double precision resolves the heading
+    (rad) and curvature (1/m) jump there: the sum of both ends' rounding bounds (see the module
+    docstring). Two arrays of ``m - 1``; a millimetre leg at 200 m reads about 1e-9 1/m.
+
+    >>> seg = bezier.straight([[0.0, 0.0]], [[3.0, 0.0]])
+    >>> [float(r[0]) < 1e-12 for r in joint_resolution(np.concatenate([seg, seg + 3.0]))]
+    [True, True]
+    """
+    segs = np.asarray(segments, dtype=float)
+    h0, k0 = _end_resolution(segs[1:])
+    h1, k1 = _end_resolution(segs[:-1, ::-1])
+    return h0 + h1, k0 + k1
+
+
+def g2_excess(segments: ArrayLike, tol: float = 1e-9) -> float:
+    """The largest heading (rad) or curvature (1/m) jump at a joint beyond ``max(tol, the
+    joint's rounding bound)``: 0 for a chain that is G2 as far as its stored control points can
+    say, positive at a real break."""
+    segs = np.asarray(segments, dtype=float)
+    if segs.shape[0] < 2:
+        return 0.0
+    ends = np.array([0.0, 1.0])
+    k = bezier.curvature(segs, ends, signed=True)
+    theta, _, jump = _joints(segs, k[:-1, 1], k[1:, 0])
+    h_res, k_res = joint_resolution(segs)
+    excess = np.maximum(theta - np.maximum(tol, h_res), jump - np.maximum(tol, k_res))
+    return float(max(0.0, excess.max()))
+
+
 def path_metrics(segments: ArrayLike, samples: int = 1000) -> PathMetrics:
     """Metrics of a chain of cubic segments ``(m, 4, 2)``; see the module docstring.
 
@@ -101,18 +168,10 @@ def path_metrics(segments: ArrayLike, samples: int = 1000) -> PathMetrics:
         ddb = 6.0 * (b[:, 2] - 2.0 * b[:, 1] + b[:, 0])
         c1 = float(np.max(np.hypot(*(da - db).T)))
         c2 = float(np.max(np.hypot(*(dda - ddb).T)))
-        ta = _end_tangent(a[:, ::-1]) * -1.0
-        tb = _end_tangent(b)
-        theta = _angle_between(ta, tb)
+        theta, k_corner, jump = _joints(segs, k_signed[:-1, -1], k_signed[1:, 0])
         hj = float(theta.max())
-        corner = theta > HEADING_TOL_RAD
-        k_corner = np.where(corner, 2.0 * np.sin(theta / 2.0) / CORNER_LEG_M, 0.0)
         kappa_corner = float(k_corner.max())
-        turning += float(theta[corner].sum())
-        ka = k_signed[:-1, -1]
-        kb = k_signed[1:, 0]
-        jump = np.where(corner, np.maximum(k_corner, np.abs(ka - kb)), np.abs(ka - kb))
-        jump = np.where(np.isfinite(jump), jump, np.inf)
+        turning += float(theta[theta > HEADING_TOL_RAD].sum())
         kj = float(jump.max())
     return PathMetrics(
         length_m=length,

@@ -29,7 +29,7 @@ import numpy as np
 from flypath.checking import SegmentChecker, verify_path
 from flypath.errors import FlypathError, OptionError
 from flypath.geometry import bezier
-from flypath.metrics import path_metrics
+from flypath.metrics import g2_excess, path_metrics
 from flypath.planners.base import (
     PLANNERS,
     Budget,
@@ -44,7 +44,8 @@ from flypath.world.obstacles import Circle, Rect, World
 __all__ = ["check_planner", "ConformanceReport", "ConformanceError", "CHECKS"]
 
 JOINT_TOL = 1e-9
-"""Largest heading (rad) and curvature (1/m) jump a ``g2`` planner may leave at a joint."""
+"""Largest heading (rad) and curvature (1/m) jump a ``g2`` planner may leave at a joint, or the
+joint's double-precision resolution where that is coarser (:func:`flypath.metrics.g2_excess`)."""
 
 
 class ConformanceError(FlypathError, AssertionError):
@@ -248,7 +249,7 @@ def check_routes(ctx: _Context) -> None:
             _expect(m.c1_jump < 1e-9 * max(1.0, float(np.abs(segs).max())),
                     f"seed {seed}: C1 jump {m.c1_jump}")
         if caps.joints == "g2":
-            _expect(m.kappa_jump <= JOINT_TOL and m.heading_jump_rad <= JOINT_TOL,
+            _expect(g2_excess(segs, JOINT_TOL) == 0.0,
                     f"seed {seed}: joint jumps kappa {m.kappa_jump}, heading "
                     f"{m.heading_jump_rad}")
 
