@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import json
 import math
-import socket
-import threading
 
 import numpy as np
 import pytest
@@ -16,7 +14,7 @@ from hypothesis import strategies as st
 
 from flypath.cli import main
 from flypath.errors import ScenarioError
-from flypath.export import LocalFrame, read_plan, read_wpl, upload_mission, waypoints
+from flypath.export import LocalFrame, read_plan, read_wpl, waypoints
 from flypath.geometry import bezier
 from flypath.world import Circle, Polygon, Rect, load_scenario, scenario_from_dict
 from flypath.world.importers import (
@@ -111,41 +109,6 @@ def test_csv_export(route_file, tmp_path):
 def test_export_needs_an_origin(route_file, capsys):
     assert main(["export", str(route_file)]) == 2
     assert "origin" in capsys.readouterr().err
-
-
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def test_mavlink_upload_to_a_loopback_vehicle():
-    from pymavlink import mavutil
-
-    port = _free_port()
-    vehicle = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=1,
-                                         source_component=1)
-    points = [(47.3769 + 1e-4 * i, 8.5417 + 2e-4 * i) for i in range(5)]
-    got: dict[int, tuple[float, float]] = {}
-
-    def fly() -> None:
-        msg = vehicle.recv_match(type="MISSION_COUNT", blocking=True, timeout=5)
-        assert msg is not None
-        for seq in range(msg.count):
-            vehicle.mav.mission_request_int_send(255, 190, seq)
-            item = vehicle.recv_match(type="MISSION_ITEM_INT", blocking=True, timeout=5)
-            assert item is not None and item.seq == seq
-            got[seq] = (item.x / 1e7, item.y / 1e7)
-        vehicle.mav.mission_ack_send(255, 190, 0)
-
-    t = threading.Thread(target=fly, daemon=True)
-    t.start()
-    n = upload_mission(points, f"udpout:127.0.0.1:{port}", alt=25.0, timeout_s=8)
-    t.join(timeout=8)
-    vehicle.close()
-    assert n == 5 and len(got) == 5
-    for seq, (lat, lon) in got.items():
-        assert abs(lat - points[seq][0]) < 1e-7 and abs(lon - points[seq][1]) < 1e-7
 
 
 # ------------------------------------------------------------------ import

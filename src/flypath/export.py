@@ -1,5 +1,5 @@
-r"""Mission export: routes as QGroundControl plans, WPL waypoint files, GeoJSON and CSV, and a
-MAVLink mission upload.
+r"""Mission export: routes as QGroundControl plans, WPL waypoint files, GeoJSON and CSV (the
+MAVLink upload is :mod:`flypath.mavlink`).
 
 Waypoints
     Autopilots fly polylines between waypoints, so the curve is sampled adaptively: a cubic
@@ -24,9 +24,6 @@ import csv
 import json
 import math
 import os
-import time
-from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -38,7 +35,7 @@ from flypath.limits import check_limit
 from flypath.world.geo import LocalFrame
 
 __all__ = ["ExportError", "waypoints", "LocalFrame", "write_mission", "read_plan", "read_wpl",
-           "upload_mission", "FORMATS"]
+           "FORMATS"]
 
 Float = NDArray[np.float64]
 FORMATS = ("plan", "wpl", "geojson", "csv")
@@ -177,63 +174,3 @@ def read_wpl(path: str | os.PathLike[str]) -> list[tuple[float, float, float]]:
     loader = mavwp.MAVWPLoader()
     loader.load(str(path))
     return [(float(w.x), float(w.y), float(w.z)) for w in loader.wpoints[1:]]
-
-
-def _connect(mavutil: Any, address: str) -> Any:
-    """pymavlink's connection to ``address``, or an :class:`ExportError` saying what is wrong
-    with it (a serial device without pyserial, a port that does not exist, a bad address)."""
-    try:
-        return mavutil.mavlink_connection(address, source_system=255, source_component=190)
-    except ImportError as exc:
-        raise ExportError(
-            f"MAVLink address {address!r} is a serial device, which needs pyserial "
-            f"(pip install pyserial); a network link is written udpout:HOST:PORT, udpin:HOST:PORT "
-            f"or tcp:HOST:PORT ({exc})") from None
-    except (OSError, ValueError) as exc:
-        raise ExportError(f"MAVLink address {address!r}: cannot connect ({exc})") from None
-
-
-def upload_mission(points_latlon: Sequence[tuple[float, float]], address: str, *,
-                   alt: float = 30.0, timeout_s: float = 10.0, target_system: int = 1,
-                   target_component: int = 1) -> int:
-    """Send a mission over MAVLink (pymavlink, extra ``mavlink``): ``MISSION_COUNT``, then one
-    ``MISSION_ITEM_INT`` per ``MISSION_REQUEST_INT`` (or ``MISSION_REQUEST``), until
-    ``MISSION_ACK``. Returns the number of items sent; raises :class:`ExportError` on a timeout
-    or a rejected mission."""
-    try:
-        from pymavlink import mavutil
-    except ImportError:  # pragma: no cover
-        raise ExportError("MAVLink upload needs pymavlink: pip install 'flypath[mavlink]'") \
-            from None
-    conn = _connect(mavutil, address)
-    try:
-        mav = conn.mav
-        n = len(points_latlon)
-        deadline = time.monotonic() + timeout_s
-        mav.mission_count_send(target_system, target_component, n)
-        sent: set[int] = set()
-        while True:
-            left = deadline - time.monotonic()
-            if left <= 0:
-                raise ExportError(f"MAVLink upload to {address}: no answer for {timeout_s} s "
-                                  f"after {len(sent)} of {n} items")
-            msg = conn.recv_match(type=["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"],
-                                  blocking=True, timeout=min(left, 0.5))
-            if msg is None:
-                continue
-            if msg.get_type() == "MISSION_ACK":
-                if msg.type != 0:
-                    raise ExportError(f"MAVLink upload to {address}: mission rejected "
-                                      f"(MAV_MISSION_RESULT {msg.type})")
-                return len(sent)
-            seq = int(msg.seq)
-            if not 0 <= seq < n:
-                raise ExportError(f"MAVLink upload: the vehicle asked for item {seq} of {n}")
-            lat, lon = points_latlon[seq]
-            mav.mission_item_int_send(
-                target_system, target_component, seq, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-                MAV_CMD_NAV_WAYPOINT, 1 if seq == 0 else 0, 1, 0, 0, 0, 0,
-                int(round(lat * 1e7)), int(round(lon * 1e7)), float(alt))
-            sent.add(seq)
-    finally:
-        conn.close()

@@ -1,4 +1,4 @@
-"""``flypath export`` and ``flypath upload``: a route as a mission file, or over MAVLink."""
+"""``flypath export``: a route as a mission file (upload: :mod:`flypath.cli.mavlink`)."""
 
 from __future__ import annotations
 
@@ -21,16 +21,7 @@ def add_parser(sub: Any) -> None:
     ex.add_argument("--tolerance", type=finite("tolerance", 0.0), default=0.05,
                     help="largest distance of the waypoint polyline from the curve (m)")
     ex.add_argument("--out", default=None, help="output file (default: route.<format>)")
-    up = sub.add_parser("upload", help="upload a route as a MAVLink mission")
-    up.add_argument("route", help="route file written by 'flypath plan --out'")
-    up.add_argument("--mavlink", required=True, metavar="ADDRESS",
-                    help="pymavlink connection string, e.g. udpout:127.0.0.1:14550")
-    up.add_argument("--origin", default=None, metavar="LAT,LON")
-    up.add_argument("--alt", type=finite("alt", 0.0), default=30.0)
-    up.add_argument("--tolerance", type=finite("tolerance", 0.0), default=0.05)
-    up.add_argument("--timeout", type=finite("timeout", 0.0), default=10.0)
     ex.set_defaults(run=run)
-    up.set_defaults(run=run)
 
 
 def origin_for(args: argparse.Namespace, record: Any) -> Any:
@@ -49,20 +40,13 @@ def origin_for(args: argparse.Namespace, record: Any) -> Any:
 
 
 def run(args: argparse.Namespace) -> int:
-    from flypath.export import upload_mission, waypoints, write_mission
+    from flypath.export import write_mission
     from flypath.path import read_path
 
     pf = read_path(args.route)
     if pf.segments.shape[0] == 0:
         raise OptionError("route", args.route, "holds no route (success is false)")
     frame = origin_for(args, pf.record)
-    if args.command == "upload":
-        pts = waypoints(pf.segments, args.tolerance)
-        lonlat = frame.to_lonlat(pts)
-        n = upload_mission([(float(lat), float(lon)) for lon, lat in lonlat], args.mavlink,
-                           alt=args.alt, timeout_s=args.timeout)
-        print(f"uploaded {n} mission items to {args.mavlink} (acknowledged)")
-        return EXIT_OK
     out = args.out or f"{os.path.splitext(args.route)[0]}.{args.format}"
     pts = write_mission(pf.segments, out, args.format, origin=frame, alt=args.alt,
                         tolerance=args.tolerance)
