@@ -9,18 +9,16 @@ import re
 from pathlib import Path
 from typing import Any, NoReturn
 
-from flypath._files import parse_json, read_regular
 from flypath.checking import Verification
-from flypath.errors import OptionError, ScenarioError
+from flypath.errors import OptionError
+from flypath.mission import route_scenario
 from flypath.planners import DEFAULT_MAX_ITER, PLANNERS
 from flypath.planners.options import OPTION_FLAGS, flag, parse_options
 from flypath.world import (
     DEFAULT_SCENARIO,
     Scenario,
     bundled_scenario,
-    bundled_scenario_names,
     load_scenario,
-    scenario_from_dict,
 )
 from flypath.world.scenario import FOOTPRINTS
 
@@ -52,25 +50,6 @@ def printable(text: object) -> str:
     """
     return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii")
                    for c in str(text))
-
-
-def route_scenario(ref: str, route: str) -> Scenario:
-    """The scenario a route file's ``scenario`` field names: a bundled scene's name is that
-    scene; anything else is a file path taken relative to the route file's folder (not the
-    working directory), read only if it is a regular file within the ``file_bytes`` limit (a
-    FIFO, a device, a directory: one-line errors)."""
-    if ref in bundled_scenario_names():
-        return bundled_scenario(ref)
-    path = Path(route).parent / ref
-    try:
-        data = parse_json(read_regular(path, field="scenario").decode("utf-8"))
-    except ScenarioError as exc:
-        raise ScenarioError("scenario", ref, f"the route's scenario, taken beside the route "
-                                             f"as {str(path)!r}: {exc.message}") from None
-    except ValueError as exc:  # not UTF-8, not JSON
-        raise ScenarioError("scenario", ref, f"{str(path)!r} is not a scenario file: "
-                                             f"{exc}") from None
-    return scenario_from_dict(data, source=str(path))
 
 
 class Parser(argparse.ArgumentParser):

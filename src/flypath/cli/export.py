@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 from typing import Any
 
-from flypath.cli.common import EXIT_OK, finite, route_scenario
+from flypath.cli.common import EXIT_OK, finite, printable, route_scenario
 from flypath.errors import FlypathError, OptionError
 
 
@@ -21,6 +22,8 @@ def add_parser(sub: Any) -> None:
     ex.add_argument("--tolerance", type=finite("tolerance", 0.0), default=0.05,
                     help="largest distance of the waypoint polyline from the curve (m)")
     ex.add_argument("--out", default=None, help="output file (default: route.<format>)")
+    ex.add_argument("--allow-unverified", action="store_true",
+                    help="write a route whose exact verification fails (a warning on stderr)")
     ex.set_defaults(run=run)
 
 
@@ -41,11 +44,16 @@ def origin_for(args: argparse.Namespace, record: Any) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     from flypath.export import write_mission
+    from flypath.mission import require_safe_route
     from flypath.path import read_path
 
     pf = read_path(args.route)
     if pf.segments.shape[0] == 0:
         raise OptionError("route", args.route, "holds no route (success is false)")
+    warning = require_safe_route(pf, route_path=args.route,
+                                 allow_unverified=args.allow_unverified)
+    if warning:
+        print(printable(warning), file=sys.stderr)
     frame = origin_for(args, pf.record)
     out = args.out or f"{os.path.splitext(args.route)[0]}.{args.format}"
     pts = write_mission(pf.segments, out, args.format, origin=frame, alt=args.alt,
