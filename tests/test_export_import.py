@@ -3,6 +3,7 @@ AI), with round trips that can fail."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -60,30 +61,28 @@ def test_waypoints_stay_within_tolerance(route_file, tol):
     assert len(waypoints(segs, tol / 10)) >= len(poly)
 
 
-def test_wpl_and_plan_round_trip(route_file, tmp_path):
-    assert main(["export", str(route_file), "--format", "wpl", "--origin", ORIGIN,
-                 "--out", "m.wpl"]) == 0
-    assert main(["export", str(route_file), "--format", "plan", "--origin", ORIGIN,
-                 "--out", "m.plan"]) == 0
-    poly = waypoints(_segs(route_file), 0.05)
-    expected = FRAME.to_lonlat(poly)
-    wpl = read_wpl(tmp_path / "m.wpl")  # pymavlink's MAVWPLoader
-    assert len(wpl) == len(poly)
-    np.testing.assert_allclose([(lon, lat) for lat, lon, _ in wpl], expected, atol=1e-7)
-    assert all(alt == 30.0 for *_, alt in wpl)
-    plan = read_plan(tmp_path / "m.plan")
-    np.testing.assert_allclose([(lon, lat) for lat, lon, _ in plan], expected, atol=1e-7)
-    # and the plan's items load into pymavlink's MAVWPLoader unchanged
-    from pymavlink import mavwp
-    from pymavlink.dialects.v20 import common as mav
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_wpl_and_plan_round_trip(route_file, tmp_path, autopilot):
+    """Each file reads back (WPL with pymavlink's MAVWPLoader) as the mission written."""
+    from flypath.export import build_mission
+    from flypath.mission import mission_difference
 
-    loader = mavwp.MAVWPLoader()
-    for i, (lat, lon, alt) in enumerate(plan):
-        loader.add(mav.MAVLink_mission_item_message(1, 1, i, 3, 16, 0, 1, 0, 0, 0, 0,
-                                                    lat, lon, alt))
-    assert loader.count() == len(wpl)
-    for w, (lat, lon, alt) in zip(loader.wpoints, wpl, strict=True):
-        assert abs(w.x - lat) <= 1e-7 and abs(w.y - lon) <= 1e-7 and w.z == alt
+    for fmt, name in (("wpl", "m.wpl"), ("plan", "m.plan")):
+        assert main(["export", str(route_file), "--format", fmt, "--origin", ORIGIN,
+                     "--autopilot", autopilot, "--out", name]) == 0
+    mission = build_mission(_segs(route_file), FRAME, alt=30.0, tolerance=0.05,
+                            autopilot=autopilot)
+    wpl = read_wpl(tmp_path / "m.wpl")  # pymavlink's MAVWPLoader
+    assert mission_difference(wpl, mission.items) is None
+    assert mission_difference(read_plan(tmp_path / "m.plan"), mission.items) is None
+    # the waypoints are the route's, at the cruise altitude
+    wps = [it for it in wpl[1:] if it.command == 16]
+    np.testing.assert_allclose([(it.lon, it.lat) for it in wps],
+                               FRAME.to_lonlat(mission.waypoints[1:]), atol=1e-9)
+    assert all(it.alt == 30.0 for it in wps)
+    # a changed item is seen
+    moved = [*wpl[:3], dataclasses.replace(wpl[3], lat=wpl[3].lat + 1e-7), *wpl[4:]]
+    assert mission_difference(moved, mission.items) is not None
 
 
 def test_geojson_reprojects_onto_the_route(route_file, tmp_path):

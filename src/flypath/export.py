@@ -24,6 +24,7 @@ import csv
 import json
 import math
 import os
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -32,17 +33,35 @@ from flypath._files import atomic_open
 from flypath.errors import FlypathError, OptionError
 from flypath.geometry import bezier
 from flypath.limits import check_limit
+from flypath.mission import (
+    MAV_CMD,
+    MAV_FRAME,
+    MissionItem,
+    read_plan,
+    read_wpl,
+    write_plan,
+    write_wpl,
+)
+from flypath.trajectory import SpeedLimits, speed_profile
 from flypath.world.geo import LocalFrame
 
 __all__ = ["ExportError", "waypoints", "LocalFrame", "write_mission", "read_plan", "read_wpl",
-           "FORMATS"]
+           "FORMATS", "MISSION_FORMATS", "OFFBOARD_FORMATS", "AUTOPILOTS", "ENDS", "Mission",
+           "build_mission", "acceptance_radii", "leg_speeds", "Setpoints", "offboard_setpoints",
+           "write_offboard", "SPEED_STEP"]
 
 Float = NDArray[np.float64]
-FORMATS = ("plan", "wpl", "geojson", "csv")
-MAV_CMD_NAV_WAYPOINT = 16
-MAV_FRAME_GLOBAL = 0
-MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
-MAV_FRAME_GLOBAL_RELATIVE_ALT_INT = 6
+MISSION_FORMATS = ("plan", "wpl")
+OFFBOARD_FORMATS = ("offboard-csv", "px4-offboard", "ros2")
+FORMATS = (*MISSION_FORMATS, "geojson", "csv", *OFFBOARD_FORMATS)
+AUTOPILOTS = ("px4", "ardupilot")
+ENDS = ("land", "hold", "rtl")
+SPEED_STEP = 0.5
+"""Commanded speeds are multiples of this (m/s), rounded down (see :func:`leg_speeds`)."""
+MAX_RATE_HZ = 1000.0
+"""Fastest setpoint rate (PX4 offboard wants at least 2 Hz; 1 kHz is beyond any controller)."""
+ARDUPILOT_MIN_WPNAV_RADIUS = 0.05
+"""ArduPilot's smallest ``WPNAV_RADIUS`` (5 cm)."""
 
 
 class ExportError(FlypathError, ValueError):
@@ -88,89 +107,277 @@ def waypoints(segments: ArrayLike, tolerance: float = 0.05, max_depth: int = 24)
     return np.asarray(out)
 
 
-def _mission_rows(points: Float, frame: LocalFrame, alt: float) -> list[tuple[float, float]]:
-    ll = frame.to_lonlat(points)
-    return [(float(lat), float(lon)) for lon, lat in ll]
+
+
+# -- complete missions ----------------------------------------------------------------------------
+
+
+def acceptance_radii(points: ArrayLike, corner_tolerance: float) -> tuple[Float, Float]:
+    """Per waypoint, the acceptance radius ``r`` that keeps the autopilot's own corner within
+    ``corner_tolerance`` of the polyline, and that bound ``r sin(theta) / 2``.
+
+    A vehicle that turns once within ``r`` of a vertex and does not overshoot flies inside the
+    triangle of the vertex and the two points ``r`` along the legs; its farthest point from
+    the legs is the chord's midpoint, ``r sin(theta) / 2`` away (``theta``: the heading change).
+    So ``r = 2 corner_tolerance / sin(theta)``, at most half the shorter leg (the circles of
+    neighbouring waypoints do not overlap); the ends get ``corner_tolerance``, capped alike.
+    """
+    p = np.asarray(points, dtype=float)
+    legs = np.diff(p, axis=0)
+    length = np.hypot(legs[:, 0], legs[:, 1])
+    half = 0.5 * np.minimum(np.r_[length[:1], length], np.r_[length, length[-1:]])
+    r = np.minimum(corner_tolerance, half)
+    if p.shape[0] > 2:
+        u = legs / np.maximum(length, 1e-300)[:, None]
+        sin = np.abs(u[:-1, 0] * u[1:, 1] - u[:-1, 1] * u[1:, 0])
+        with np.errstate(divide="ignore"):
+            r[1:-1] = np.minimum(np.where(sin > 0, 2 * corner_tolerance / sin, np.inf), half[1:-1])
+        bound = np.r_[0.0, r[1:-1] * sin / 2, 0.0]
+    else:
+        bound = np.zeros(p.shape[0])
+    return r, bound
+
+
+def leg_speeds(segments: ArrayLike, points: ArrayLike, limits: SpeedLimits) -> Float:
+    """The speed to command on each leg ``(n - 1,)``: the slowest speed of the speed profile
+    (:func:`flypath.trajectory.speed_profile`, flown from and to cruise: the climb after the
+    take-off and the braking for the landing are the autopilot's) over the leg, rounded down
+    to a multiple of :data:`SPEED_STEP` (at least one step). A leg's place along the route is
+    its cumulative chord length scaled to the route's length."""
+    p = np.asarray(points, dtype=float)
+    cruise = SpeedLimits(v_max=limits.v_max, a_lat_max=limits.a_lat_max,
+                         a_long_max=limits.a_long_max, v_start=limits.v_max, v_end=limits.v_max)
+    prof = speed_profile(segments, cruise)
+    chord = np.r_[0.0, np.cumsum(np.hypot(*np.diff(p, axis=0).T))]
+    s_wp = chord * (prof.s[-1] / chord[-1]) if chord[-1] > 0 else chord
+    idx = np.clip(np.searchsorted(prof.s, s_wp), 0, prof.s.size - 1)
+    lo = np.minimum.reduceat(prof.speed, idx[:-1]) if idx.size > 1 else prof.speed[:0]
+    v = np.minimum(lo, prof.speed[idx[1:]]) if idx.size > 1 else lo
+    # a leg with no sample of its own (reduceat gives the sample at its start) is covered too
+    return np.maximum(SPEED_STEP, np.floor(v / SPEED_STEP + 1e-9) * SPEED_STEP)
+
+
+@dataclass(frozen=True, eq=False)
+class Mission:
+    """A complete mission and how it was chosen."""
+
+    items: list[MissionItem]
+    """Item 0 home, then take-off, speed changes and waypoints, and the end."""
+    waypoints: Float
+    """The route's waypoints ``(n, 2)``, local metres, start and goal included."""
+    radii: Float
+    """Acceptance radius per waypoint (m)."""
+    corner_bound: Float
+    """Per waypoint, how far the autopilot's corner may stray from the polyline (m)."""
+    speeds: Float
+    """Commanded speed per leg (m/s)."""
+    polyline_tolerance: float
+    autopilot: str
+    wpnav_radius_m: float | None
+    """ArduPilot: the ``WPNAV_RADIUS`` (m, the one corner-cutting bound Copter has) that keeps
+    every corner within the tolerance: the smallest acceptance radius, at least 5 cm."""
+
+
+def build_mission(segments: ArrayLike, origin: LocalFrame, *, alt: float, tolerance: float,
+                  autopilot: str = "px4", end: str = "land", limits: SpeedLimits | None = None,
+                  home_alt: float = 0.0) -> Mission:
+    """The route as a complete mission: home, take-off to ``alt`` above home, the waypoints
+    (half of ``tolerance`` for the polyline, half for the autopilot's corners:
+    :func:`acceptance_radii`), a ``DO_CHANGE_SPEED`` wherever the commanded leg speed changes
+    (:func:`leg_speeds`), and at the goal ``end``: ``land``, ``hold`` (loiter) or ``rtl``."""
+    if autopilot not in AUTOPILOTS:
+        raise OptionError("autopilot", autopilot, f"must be one of {', '.join(AUTOPILOTS)}")
+    if end not in ENDS:
+        raise OptionError("end", end, f"must be one of {', '.join(ENDS)}")
+    if not (math.isfinite(alt) and alt > 0):
+        raise OptionError("alt", alt, "must be a finite number > 0 (m above home)")
+    limits = limits or SpeedLimits()
+    pts = waypoints(segments, tolerance / 2)
+    radii, bound = acceptance_radii(pts, tolerance / 2)
+    speeds = leg_speeds(segments, pts, limits)
+    ll = origin.to_lonlat(pts)
+    lat, lon = ll[:, 1].astype(float), ll[:, 0].astype(float)
+    yaw = math.nan if autopilot == "px4" else 0.0  # PX4: NaN keeps its yaw mode
+    rel, none = MAV_FRAME["global_relative_alt"], MAV_FRAME["mission"]
+    items = [MissionItem(MAV_CMD["waypoint"], MAV_FRAME["global"], (0.0, 0.0, 0.0, 0.0),
+                         lat[0], lon[0], home_alt),
+             MissionItem(MAV_CMD["takeoff"], rel, (0.0, 0.0, 0.0, yaw), lat[0], lon[0], alt)]
+    commanded = math.nan
+    for k in range(1, pts.shape[0]):
+        if speeds[k - 1] != commanded:
+            commanded = float(speeds[k - 1])
+            items.append(MissionItem(MAV_CMD["change_speed"], none,
+                                     (1.0, commanded, -1.0, 0.0), 0.0, 0.0, 0.0))
+        items.append(MissionItem(MAV_CMD["waypoint"], rel, (0.0, float(radii[k]), 0.0, yaw),
+                                 lat[k], lon[k], alt))
+    items.append(_end_item(end, lat[-1], lon[-1], alt, yaw))
+    wpnav = max(ARDUPILOT_MIN_WPNAV_RADIUS, float(radii.min())) if autopilot == "ardupilot" \
+        else None
+    return Mission(items, pts, radii, bound, speeds, tolerance / 2, autopilot, wpnav)
+
+
+def _end_item(end: str, lat: float, lon: float, alt: float, yaw: float) -> MissionItem:
+    rel = MAV_FRAME["global_relative_alt"]
+    if end == "land":
+        return MissionItem(MAV_CMD["land"], rel, (0.0, 0.0, 0.0, yaw), lat, lon, 0.0)
+    if end == "hold":
+        return MissionItem(MAV_CMD["loiter_unlim"], rel, (0.0, 0.0, 0.0, yaw), lat, lon, alt)
+    return MissionItem(MAV_CMD["rtl"], MAV_FRAME["mission"], (0.0, 0.0, 0.0, 0.0), 0.0, 0.0, 0.0)
 
 
 def write_mission(segments: ArrayLike, path: str | os.PathLike[str], fmt: str, *,
                   origin: LocalFrame, alt: float = 30.0, tolerance: float = 0.05,
-                  cruise_speed: float = 5.0) -> Float:
-    """Write the route as ``fmt`` (one of :data:`FORMATS`); returns the waypoints ``(n, 2)``."""
-    if fmt not in FORMATS:
-        raise OptionError("format", fmt, f"must be one of {', '.join(FORMATS)}")
-    if not (math.isfinite(alt) and alt > 0):
-        raise OptionError("alt", alt, "must be a finite number > 0 (m above home)")
-    pts = waypoints(segments, tolerance)
-    rows = _mission_rows(pts, origin, alt)
+                  autopilot: str = "px4", end: str = "land",
+                  limits: SpeedLimits | None = None) -> Mission:
+    """Write the route as ``fmt`` (``plan``, ``wpl``, ``geojson`` or ``csv``; the offboard
+    formats: :func:`write_offboard`); returns the mission (:func:`build_mission`)."""
+    if fmt not in FORMATS or fmt in OFFBOARD_FORMATS:
+        raise OptionError("format", fmt, f"must be one of {', '.join(FORMATS[:4])}")
+    limits = limits or SpeedLimits()
+    m = build_mission(segments, origin, alt=alt, tolerance=tolerance, autopilot=autopilot,
+                      end=end, limits=limits)
     if fmt == "plan":
-        items = [{
-            "AMSLAltAboveTerrain": None, "Altitude": alt, "AltitudeMode": 1,
-            "autoContinue": True, "command": MAV_CMD_NAV_WAYPOINT, "doJumpId": i + 1,
-            "frame": MAV_FRAME_GLOBAL_RELATIVE_ALT, "params": [0, 0, 0, None, lat, lon, alt],
-            "type": "SimpleItem",
-        } for i, (lat, lon) in enumerate(rows)]
-        plan = {
-            "fileType": "Plan", "groundStation": "flypath", "version": 1,
-            "geoFence": {"circles": [], "polygons": [], "version": 2},
-            "rallyPoints": {"points": [], "version": 2},
-            "mission": {"cruiseSpeed": cruise_speed, "firmwareType": 12, "hoverSpeed": 5,
-                        "items": items, "plannedHomePosition": [rows[0][0], rows[0][1], 0],
-                        "vehicleType": 2, "version": 2},
-        }
-        with atomic_open(path) as fh:
-            json.dump(plan, fh, indent=1)
+        write_plan(m.items, path, autopilot=autopilot, cruise_speed=limits.v_max,
+                   hover_speed=limits.v_max)
     elif fmt == "wpl":
-        lines = ["QGC WPL 110"]
-        home_lat, home_lon = rows[0]
-        lines.append(_wpl_line(0, 1, MAV_FRAME_GLOBAL, home_lat, home_lon, 0.0))
-        for i, (lat, lon) in enumerate(rows, start=1):
-            lines.append(_wpl_line(i, 0, MAV_FRAME_GLOBAL_RELATIVE_ALT, lat, lon, alt))
-        with atomic_open(path) as fh:
-            fh.write("\n".join(lines) + "\n")
+        write_wpl(m.items, path)
     elif fmt == "geojson":
-        doc = {"type": "FeatureCollection", "features": [{
-            "type": "Feature",
-            "geometry": {"type": "LineString",
-                         "coordinates": [[lon, lat, alt] for lat, lon in rows]},
-            "properties": {"generator": "flypath", "tolerance_m": tolerance,
-                           "origin": [origin.lat, origin.lon], "altitude_m": alt},
-        }]}
-        with atomic_open(path) as fh:
-            json.dump(doc, fh, indent=1)
+        _write_geojson(m.waypoints, path, origin, alt, tolerance)
     else:
-        with atomic_open(path, newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["seq", "x", "y", "lat", "lon", "alt"])
-            for i, ((x, y), (lat, lon)) in enumerate(zip(pts, rows, strict=True)):
-                w.writerow([i, f"{x:.4f}", f"{y:.4f}", f"{lat:.8f}", f"{lon:.8f}", f"{alt:g}"])
-    return pts
+        _write_csv(m.waypoints, path, origin, alt)
+    return m
 
 
-def _wpl_line(seq: int, current: int, frame: int, lat: float, lon: float, alt: float) -> str:
-    vals = [str(seq), str(current), str(frame), str(MAV_CMD_NAV_WAYPOINT),
-            "0.00000000", "0.00000000", "0.00000000", "0.00000000",
-            f"{lat:.8f}", f"{lon:.8f}", f"{alt:.8f}", "1"]
-    return "\t".join(vals)
+def _write_geojson(pts: Float, path: str | os.PathLike[str], origin: LocalFrame, alt: float,
+                   tolerance: float) -> None:
+    ll = origin.to_lonlat(pts)
+    doc = {"type": "FeatureCollection", "features": [{
+        "type": "Feature",
+        "geometry": {"type": "LineString",
+                     "coordinates": [[float(lon), float(lat), alt] for lon, lat in ll]},
+        "properties": {"generator": "flypath", "tolerance_m": tolerance,
+                       "origin": [origin.lat, origin.lon], "altitude_m": alt},
+    }]}
+    with atomic_open(path) as fh:
+        json.dump(doc, fh, indent=1)
 
 
-def read_plan(path: str | os.PathLike[str]) -> list[tuple[float, float, float]]:
-    """(lat, lon, alt) of the waypoint items of a QGroundControl ``.plan``."""
-    with open(path, encoding="utf-8") as fh:
-        plan = json.load(fh)
-    try:
-        items = plan["mission"]["items"]
-        return [(float(it["params"][4]), float(it["params"][5]), float(it["params"][6]))
-                for it in items if it.get("command") == MAV_CMD_NAV_WAYPOINT]
-    except (KeyError, TypeError, IndexError) as exc:
-        raise ExportError(f"{path}: not a QGroundControl plan ({exc})") from None
+def _write_csv(pts: Float, path: str | os.PathLike[str], origin: LocalFrame, alt: float) -> None:
+    ll = origin.to_lonlat(pts)
+    with atomic_open(path, newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["seq", "x", "y", "lat", "lon", "alt"])
+        for i, ((x, y), (lon, lat)) in enumerate(zip(pts, ll, strict=True)):
+            w.writerow([i, f"{x:.4f}", f"{y:.4f}", f"{lat:.8f}", f"{lon:.8f}", f"{alt:g}"])
 
 
-def read_wpl(path: str | os.PathLike[str]) -> list[tuple[float, float, float]]:
-    """(lat, lon, alt) of the waypoints of a ``QGC WPL 110`` file (home row excluded), read with
-    pymavlink's ``mavwp.MAVWPLoader``."""
-    from pymavlink import mavwp
+# -- offboard trajectory ------------------------------------------------------------------------
 
-    loader = mavwp.MAVWPLoader()
-    loader.load(str(path))
-    return [(float(w.x), float(w.y), float(w.z)) for w in loader.wpoints[1:]]
+
+@dataclass(frozen=True, eq=False)
+class Setpoints:
+    """Time-stamped setpoints at a fixed rate, ENU (x east, y north, z up) relative to the
+    route's start (the take-off point: where the vehicle's local frame has its origin)."""
+
+    t: Float
+    """Seconds from the start of the route ``(n,)``."""
+    position: Float
+    """``(n, 3)`` m."""
+    velocity: Float
+    """``(n, 3)`` m/s."""
+    acceleration: Float
+    """``(n, 3)`` m/s²."""
+    yaw: Float
+    """Heading ``(n,)``, rad counter-clockwise from east (ENU), unwrapped."""
+    yaw_rate: Float
+    """``(n,)`` rad/s, counter-clockwise positive (curvature x speed)."""
+
+
+def offboard_setpoints(segments: ArrayLike, rate: float, *, alt: float = 30.0,
+                       limits: SpeedLimits | None = None) -> Setpoints:
+    """The speed profile (:func:`flypath.trajectory.speed_profile`, from and to a hover)
+    resampled at ``rate`` Hz by linear interpolation in time (the last setpoint at the end),
+    at ``alt`` m above the start."""
+    if not (math.isfinite(rate) and 0 < rate <= MAX_RATE_HZ):
+        raise OptionError("rate", rate, f"must be a number in (0, {MAX_RATE_HZ:g}] (Hz)")
+    segs = np.asarray(segments, dtype=float)
+    prof = speed_profile(segs, limits or SpeedLimits())
+    n = int(math.floor(prof.duration_s * rate + 1e-9)) + 1
+    t = np.arange(n) / rate
+    if t[-1] < prof.duration_s:
+        t = np.r_[t, prof.duration_s]
+
+    def at(values: Float) -> Float:
+        return np.interp(t, prof.t, values)
+
+    zeros = np.zeros_like(t)
+    start = segs[0, 0]
+    position = np.column_stack([at(prof.position[:, 0]) - start[0],
+                                at(prof.position[:, 1]) - start[1], zeros + alt])
+    velocity = np.column_stack([at(prof.velocity[:, 0]), at(prof.velocity[:, 1]), zeros])
+    accel = np.column_stack([at(prof.acceleration[:, 0]), at(prof.acceleration[:, 1]), zeros])
+    yaw = at(np.unwrap(prof.heading))
+    return Setpoints(t, position, velocity, accel, yaw, at(prof.curvature * prof.speed))
+
+
+def enu_to_ned(v: Float) -> Float:
+    """``(n, 3)`` ENU -> NED: north = y, east = x, down = -z."""
+    return np.column_stack([v[:, 1], v[:, 0], -v[:, 2]])
+
+
+def yaw_enu_to_ned(yaw: Float) -> Float:
+    """ENU yaw (counter-clockwise from east) -> NED yaw (clockwise from north), in (-pi, pi]."""
+    y = math.pi / 2 - np.asarray(yaw, dtype=float)
+    return np.pi - np.mod(np.pi - y, 2 * np.pi)
+
+
+OFFBOARD_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "yaw", "yaw_rate")
+PX4_COLUMNS = ("timestamp_us", "position_n", "position_e", "position_d", "velocity_n",
+               "velocity_e", "velocity_d", "acceleration_n", "acceleration_e",
+               "acceleration_d", "yaw", "yawspeed")
+"""Columns of ``offboard-csv`` (ENU) and ``px4-offboard`` (PX4 ``TrajectorySetpoint``, NED;
+``timestamp_us`` from the start of the route)."""
+
+
+def write_offboard(sp: Setpoints, path: str | os.PathLike[str], fmt: str) -> None:
+    """Write setpoints as ``offboard-csv``, ``px4-offboard`` or ``ros2`` (see the module
+    doc and docs/export-import.md)."""
+    if fmt == "ros2":
+        _write_ros2(sp, path)
+        return
+    if fmt == "offboard-csv":
+        head, rows = OFFBOARD_COLUMNS, np.column_stack(
+            [sp.t, sp.position, sp.velocity, sp.acceleration, sp.yaw, sp.yaw_rate])
+    elif fmt == "px4-offboard":
+        head, rows = PX4_COLUMNS, np.column_stack(
+            [np.round(sp.t * 1e6), enu_to_ned(sp.position), enu_to_ned(sp.velocity),
+             enu_to_ned(sp.acceleration), yaw_enu_to_ned(sp.yaw), -sp.yaw_rate])
+    else:
+        raise OptionError("format", fmt, f"must be one of {', '.join(OFFBOARD_FORMATS)}")
+    with atomic_open(path, newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(head)
+        w.writerows([[f"{v:.9g}" for v in row] for row in rows + 0.0])  # no "-0"
+
+
+def _xyz(v: Float) -> dict[str, float]:
+    return {"x": float(v[0]), "y": float(v[1]), "z": float(v[2])}
+
+
+def _write_ros2(sp: Setpoints, path: str | os.PathLike[str]) -> None:
+    """A ``trajectory_msgs/MultiDOFJointTrajectory`` as JSON (ENU, REP 103): one joint, the
+    vehicle's ``base_link``, in frame ``flypath_start`` (ENU about the take-off point)."""
+    half = sp.yaw / 2
+    points = [{
+        "transforms": [{"translation": _xyz(p),
+                        "rotation": {"x": 0.0, "y": 0.0, "z": float(math.sin(h)),
+                                     "w": float(math.cos(h))}}],
+        "velocities": [{"linear": _xyz(v), "angular": {"x": 0.0, "y": 0.0, "z": float(w)}}],
+        "accelerations": [{"linear": _xyz(a), "angular": {"x": 0.0, "y": 0.0, "z": 0.0}}],
+        "time_from_start": {"sec": int(t // 1), "nanosec": int(round((t % 1) * 1e9)) % 10**9},
+    } for t, p, v, a, h, w in zip(sp.t, sp.position, sp.velocity, sp.acceleration, half,
+                                  sp.yaw_rate, strict=True)]
+    doc = {"header": {"frame_id": "flypath_start", "stamp": {"sec": 0, "nanosec": 0}},
+           "joint_names": ["base_link"], "points": points}
+    with atomic_open(path) as fh:
+        json.dump(doc, fh, allow_nan=False)

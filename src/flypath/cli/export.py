@@ -1,4 +1,5 @@
-"""``flypath export``: a route as a mission file (upload: :mod:`flypath.cli.mavlink`)."""
+"""``flypath export``: a route as a mission file or an offboard trajectory (upload:
+:mod:`flypath.cli.mavlink`)."""
 
 from __future__ import annotations
 
@@ -7,20 +8,35 @@ import os
 import sys
 from typing import Any
 
-from flypath.cli.common import EXIT_OK, finite, printable, route_scenario
+from flypath.cli.common import EXIT_OK, add_speed_limits, finite, printable, route_scenario
 from flypath.errors import FlypathError, OptionError
+
+SUFFIX = {"plan": "plan", "wpl": "waypoints", "geojson": "geojson", "csv": "csv",
+          "offboard-csv": "offboard.csv", "px4-offboard": "px4.csv", "ros2": "ros2.json"}
+"""The default output's suffix per format (``route.json`` -> ``route.<suffix>``)."""
 
 
 def add_parser(sub: Any) -> None:
-    ex = sub.add_parser("export", help="write a route as a mission: QGC .plan, WPL, GeoJSON, CSV")
+    from flypath.export import AUTOPILOTS, ENDS
+
+    ex = sub.add_parser("export", help="write a route as a mission (QGC .plan, WPL, GeoJSON, "
+                                       "CSV) or an offboard trajectory (CSV, PX4, ROS 2)")
     ex.add_argument("route", help="route file written by 'flypath plan --out'")
-    ex.add_argument("--format", choices=("plan", "wpl", "geojson", "csv"), default="plan")
+    ex.add_argument("--format", choices=tuple(SUFFIX), default="plan")
     ex.add_argument("--origin", default=None, metavar="LAT,LON",
                     help="WGS84 origin of the local metres (default: the scenario's geo.origin)")
     ex.add_argument("--alt", type=finite("alt", 0.0), default=30.0,
-                    help="altitude above home (m, default 30)")
+                    help="cruise altitude above home (m, default 30)")
     ex.add_argument("--tolerance", type=finite("tolerance", 0.0), default=0.05,
-                    help="largest distance of the waypoint polyline from the curve (m)")
+                    help="largest distance of the flown polyline (waypoints and the "
+                         "autopilot's corners) from the curve (m, default 0.05)")
+    ex.add_argument("--autopilot", choices=AUTOPILOTS, default="px4",
+                    help="whose mission conventions (default px4)")
+    ex.add_argument("--end", choices=ENDS, default="land",
+                    help="at the goal: land, hold (loiter) or rtl (default land)")
+    ex.add_argument("--rate", type=finite("rate", 0.0), default=50.0, metavar="HZ",
+                    help="setpoint rate of the offboard formats (Hz, default 50)")
+    add_speed_limits(ex, 10.0)
     ex.add_argument("--out", default=None, help="output file (default: route.<format>)")
     ex.add_argument("--allow-unverified", action="store_true",
                     help="write a route whose exact verification fails (a warning on stderr)")
@@ -43,21 +59,34 @@ def origin_for(args: argparse.Namespace, record: Any) -> Any:
 
 
 def run(args: argparse.Namespace) -> int:
-    from flypath.export import write_mission
+    from flypath.export import OFFBOARD_FORMATS, offboard_setpoints, write_mission, write_offboard
     from flypath.mission import require_safe_route
     from flypath.path import read_path
+    from flypath.trajectory import SpeedLimits
 
     pf = read_path(args.route)
     if pf.segments.shape[0] == 0:
         raise OptionError("route", args.route, "holds no route (success is false)")
     warning = require_safe_route(pf, route_path=args.route,
                                  allow_unverified=args.allow_unverified)
+    limits = SpeedLimits(v_max=args.v_max, a_lat_max=args.a_lat_max, a_long_max=args.a_long_max)
+    out = args.out or f"{os.path.splitext(args.route)[0]}.{SUFFIX[args.format]}"
+    if args.format in OFFBOARD_FORMATS:
+        sp = offboard_setpoints(pf.segments, args.rate, alt=args.alt, limits=limits)
+        write_offboard(sp, out, args.format)
+        line = (f"wrote {out}: {sp.t.size} setpoints at {args.rate:g} Hz over "
+                f"{sp.t[-1]:.1f} s, altitude {args.alt:g} m, relative to the start")
+    else:
+        frame = origin_for(args, pf.record)
+        m = write_mission(pf.segments, out, args.format, origin=frame, alt=args.alt,
+                          tolerance=args.tolerance, autopilot=args.autopilot, end=args.end,
+                          limits=limits)
+        line = (f"wrote {out}: {len(m.items)} items, {len(m.waypoints)} waypoints within "
+                f"{args.tolerance:g} m of the route (corners included), origin "
+                f"({frame.lat}, {frame.lon}), altitude {args.alt:g} m, end {args.end}")
+        if m.wpnav_radius_m is not None:
+            line += f"; set WPNAV_RADIUS to {m.wpnav_radius_m * 100:.0f} cm or less"
     if warning:
         print(printable(warning), file=sys.stderr)
-    frame = origin_for(args, pf.record)
-    out = args.out or f"{os.path.splitext(args.route)[0]}.{args.format}"
-    pts = write_mission(pf.segments, out, args.format, origin=frame, alt=args.alt,
-                        tolerance=args.tolerance)
-    print(f"wrote {out}: {len(pts)} waypoints within {args.tolerance:g} m of the route, "
-          f"origin ({frame.lat}, {frame.lon}), altitude {args.alt:g} m")
+    print(line)
     return EXIT_OK
