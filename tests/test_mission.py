@@ -227,3 +227,28 @@ def test_offboard_cli(routes, tmp_path, capsys):
     assert head[:4] == ["t", "x", "y", "z"]
     assert main(["export", str(routes[0]), "--format", "ros2", "--rate", "5000",
                  "--out", str(out)]) == 2
+
+
+# -- provenance ---------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("stats,produced", [({}, "flyable"),
+                                            ({"fallback": "g2-bezier-rrt"}, "g2-bezier-rrt")])
+def test_route_file_records_who_produced_it(tmp_path, stats, produced):
+    from flypath import formats
+    from flypath.path import path_record, write_path
+    from flypath.planners.base import PlanResult, PlanStatus, Timing
+
+    result = PlanResult(PlanStatus.SOLVED, "flyable", np.zeros((0, 4, 2)), Timing(1.0, 0.5, 0.5),
+                        stats=stats)
+    rec = path_record(result, scenario="medium", seed=0, params={}, metrics=None)
+    prov = rec["provenance"]
+    assert prov["requested"] == "flyable" and prov["produced_by"] == produced
+    assert prov["handed_over"] is bool(stats) and prov["status"] == "solved"
+    assert prov["guarantees"]["checks"] == "exact" and prov["guarantees"]["joints"] == "g2"
+    write_path(tmp_path / "r.json", rec)
+    assert formats.violation("route", json.loads((tmp_path / "r.json").read_text())) is None
+    del rec["provenance"]  # files written before it still load
+    assert formats.violation("route", rec) is None
+    rec["provenance"] = {"requested": "x"}
+    assert formats.violation("route", rec) is not None

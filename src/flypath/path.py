@@ -39,6 +39,7 @@ __all__ = [
     "read_path",
     "PathFile",
     "PathFileError",
+    "provenance",
     "PlanReport",
     "plan_report",
 ]
@@ -118,12 +119,39 @@ def path_record(
         "nodes": result.nodes,
         "rejections": dict(result.rejections),
     }
+        "provenance": provenance(result),
     if extra:
         record.update(extra)
     return record
 
 
 def write_path(path: str | os.PathLike[str], record: Mapping[str, Any]) -> None:
+GUARANTEES = ("checks", "bounds_curvature", "joints", "complete", "deterministic")
+"""The capabilities (:class:`flypath.planners.base.Capabilities`) a route file records as the
+producing planner's guarantees."""
+
+
+def provenance(result: PlanResult) -> dict[str, Any]:
+    """Which planner produced the route (a planner that handed over to another, as
+    ``flyable`` to its certified tree fallback, says so in ``stats["fallback"]``), its status
+    and the producing planner's guarantees (``None`` for a planner not registered)."""
+    from flypath.planners import PLANNERS
+
+    fallback = result.stats.get("fallback")
+    produced_by = str(fallback) if fallback else result.planner
+    info = PLANNERS.get(produced_by)
+    caps = None
+    if info is not None:  # with the route's options where they make the planner's options
+        try:
+            options = None if fallback else info.options_type(**dict(result.options))
+        except (TypeError, ValueError, FlypathError):
+            options = None
+        caps = info.capabilities(options)
+    return {"requested": result.planner, "produced_by": produced_by,
+            "handed_over": bool(fallback), "status": result.status.value,
+            "guarantees": None if caps is None else {k: getattr(caps, k) for k in GUARANTEES}}
+
+
     """Write a path record as JSON (strict: no NaN)."""
     with atomic_open(path) as fh:
         json.dump(record, fh, indent=1, allow_nan=False)

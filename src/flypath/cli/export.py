@@ -8,7 +8,7 @@ import os
 import sys
 from typing import Any
 
-from flypath.cli.common import EXIT_OK, add_speed_limits, finite, printable, route_scenario
+from flypath.cli.common import EXIT_OK, finite, printable, route_scenario
 from flypath.errors import FlypathError, OptionError
 
 SUFFIX = {"plan": "plan", "wpl": "waypoints", "geojson": "geojson", "csv": "csv",
@@ -36,7 +36,11 @@ def add_parser(sub: Any) -> None:
                     help="at the goal: land, hold (loiter) or rtl (default land)")
     ex.add_argument("--rate", type=finite("rate", 0.0), default=50.0, metavar="HZ",
                     help="setpoint rate of the offboard formats (Hz, default 50)")
-    add_speed_limits(ex, 10.0)
+    for name, default, text in (("v-max", 10.0, "cruise ceiling (m/s"),
+                                ("a-lat-max", 5.0, "lateral acceleration limit (m/s^2"),
+                                ("a-long-max", 2.0, "longitudinal acceleration limit (m/s^2")):
+        ex.add_argument(f"--{name}", type=finite(name, 0.0), default=default,
+                        help=f"{text}, default {default:g}) of the speed profile")
     ex.add_argument("--out", default=None, help="output file (default: route.<format>)")
     ex.add_argument("--allow-unverified", action="store_true",
                     help="write a route whose exact verification fails (a warning on stderr)")
