@@ -38,8 +38,8 @@ __all__ = [
     "write_path",
     "read_path",
     "PathFile",
-    "PathFileError",
     "provenance",
+    "PathFileError",
     "PlanReport",
     "plan_report",
 ]
@@ -118,14 +118,13 @@ def path_record(
         "iterations": result.iterations,
         "nodes": result.nodes,
         "rejections": dict(result.rejections),
-    }
         "provenance": provenance(result),
+    }
     if extra:
         record.update(extra)
     return record
 
 
-def write_path(path: str | os.PathLike[str], record: Mapping[str, Any]) -> None:
 GUARANTEES = ("checks", "bounds_curvature", "joints", "complete", "deterministic")
 """The capabilities (:class:`flypath.planners.base.Capabilities`) a route file records as the
 producing planner's guarantees."""
@@ -152,6 +151,7 @@ def provenance(result: PlanResult) -> dict[str, Any]:
             "guarantees": None if caps is None else {k: getattr(caps, k) for k in GUARANTEES}}
 
 
+def write_path(path: str | os.PathLike[str], record: Mapping[str, Any]) -> None:
     """Write a path record as JSON (strict: no NaN)."""
     with atomic_open(path) as fh:
         json.dump(record, fh, indent=1, allow_nan=False)
