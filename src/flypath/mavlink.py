@@ -62,8 +62,8 @@ from flypath.mission import MissionItem
 
 __all__ = ["MavlinkError", "MissionRejected", "MissionCancelled", "UploadReport",
            "MissionComparison", "MISSION_RESULTS", "result_words", "connect", "upload_mission",
-           "download_mission", "clear_mission", "as_sent", "same_mission", "compare_mission",
-           "Faults", "LoopbackVehicle"]
+           "download_mission", "clear_mission", "upload_items", "as_sent", "same_mission",
+           "compare_mission", "Faults", "LoopbackVehicle"]
 
 MISSION_RESULTS: dict[int, tuple[str, str]] = {
     0: ("MAV_MISSION_ACCEPTED", "accepted"),
@@ -179,6 +179,13 @@ def _key(item: MissionItem) -> tuple[Any, ...]:
 def same_mission(a: Sequence[MissionItem], b: Sequence[MissionItem]) -> bool:
     """Whether two missions are the same on the wire (item for item, :func:`as_sent`)."""
     return len(a) == len(b) and all(_key(x) == _key(y) for x, y in zip(a, b, strict=True))
+
+
+def upload_items(items: Sequence[MissionItem], autopilot: str) -> list[MissionItem]:
+    """The items of a mission built with item 0 as home (:func:`flypath.export.build_mission`)
+    that an autopilot is sent: ArduPilot takes item 0 as home (and replaces it with its own);
+    PX4 flies every item, so home is left out there (as QGroundControl does)."""
+    return list(items) if autopilot == "ardupilot" else list(items[1:])
 
 
 def _from_message(msg: Any) -> MissionItem:

@@ -28,6 +28,7 @@ from flypath.cli import (
     generate,
     import_map,
     listing,
+    mavlink,
     plan,
     shortest,
     simulate,
@@ -37,7 +38,7 @@ from flypath.errors import FlypathError
 
 __all__ = ["main", "build_parser", "EXIT_OK", "EXIT_NO_PATH", "EXIT_BAD_INPUT"]
 
-COMMANDS = (plan, listing, export, import_map, fly, shortest, generate, simulate, bench)
+COMMANDS = (plan, listing, export, mavlink, import_map, fly, shortest, generate, simulate, bench)
 """The subcommand modules, in the order ``flypath --help`` lists them."""
 
 

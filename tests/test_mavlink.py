@@ -1,0 +1,200 @@
+"""The MAVLink mission protocol (flypath.mavlink) against the loopback vehicle: lossy uploads
+read back identical, a silent vehicle ends in bounded time, requests out of order and repeated,
+each MISSION_ACK error named, a cancel that keeps the stored mission, the command line.
+
+Timers are shortened (50 ms for items) so that the file runs in seconds; the benchmark
+(benchmarks/mavlink_upload.py) uses the protocol's defaults."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pymavlink")
+
+from flypath.mavlink import (  # noqa: E402
+    MISSION_RESULTS,
+    Faults,
+    LoopbackVehicle,
+    MavlinkError,
+    MissionCancelled,
+    MissionRejected,
+    as_sent,
+    clear_mission,
+    connect,
+    download_mission,
+    result_words,
+    same_mission,
+    upload_mission,
+)
+from flypath.export import ExportError  # noqa: E402
+from flypath.mission import MissionItem  # noqa: E402
+
+FAST = dict(resend_s=0.2, item_resend_s=0.05, timeout_s=10.0)
+LOSSY = Faults(drop=0.2, duplicate=0.1, reorder=0.1, max_delay_s=0.02)
+
+
+def _items(n: int, shift: float = 0.0) -> list[MissionItem]:
+    out = [MissionItem(22, 3, (0.0, 0.0, 0.0, math.nan), 47.3769, 8.5417, 30.0)]
+    out += [MissionItem(16, 3, (0.0, 0.3, 0.0, math.nan), 47.3769 + 1.234567e-5 * i + shift,
+                        8.5417 + 2.345678e-5 * i, 30.0 + 0.1 * i) for i in range(1, n - 1)]
+    out.append(MissionItem(21, 3, (0.0, 0.0, 0.0, math.nan), 47.3779, 8.5437, 0.0))
+    return out
+
+
+def _vehicle(**kw) -> LoopbackVehicle:
+    return LoopbackVehicle(item_timeout_s=0.05, **kw)
+
+
+def test_lossy_uploads_complete_and_read_back_identical():
+    items = _items(12)
+    with _vehicle(faults=LOSSY, rng=np.random.default_rng(17)) as v:
+        for k in range(5):
+            mission = _items(12, shift=1e-5 * k)
+            rep = upload_mission(mission, v.address, **FAST)
+            assert rep.items == 12 and rep.requests >= 12
+            assert same_mission(v.mission, mission)
+            assert same_mission(download_mission(v.address, **FAST), mission)
+        stats = v.stats
+    assert stats["accepted"] == 5 and stats["dropped"] > 0 and stats["duplicated"] > 0
+    assert stats["delayed"] > 0
+    assert not same_mission(_items(12, shift=1e-5), items)  # the comparison can fail
+
+
+def test_download_gives_what_the_vehicle_stores_on_the_wire():
+    items = _items(6)
+    with _vehicle(mission=items) as v:
+        back = download_mission(v.address, **FAST)
+    assert back == [as_sent(it) for it in items][:0] + back  # a list of MissionItem
+    assert same_mission(back, items)
+    assert back[1].lat == round(items[1].lat * 1e7) / 1e7
+    assert math.isnan(back[1].params[3])
+
+
+def test_a_silent_vehicle_ends_in_bounded_time_with_a_clear_message():
+    with _vehicle(faults=Faults(silent=True)) as v:
+        t0 = time.monotonic()
+        with pytest.raises(MavlinkError, match="no answer to MISSION_COUNT .* 4 tries"):
+            upload_mission(_items(5), v.address, resend_s=0.1, retries=3, timeout_s=5.0)
+        assert time.monotonic() - t0 < 1.0
+        t0 = time.monotonic()
+        with pytest.raises(MavlinkError, match="timeout"):  # the total bound wins
+            download_mission(v.address, resend_s=0.1, retries=100, timeout_s=0.5)
+        assert time.monotonic() - t0 < 1.0
+
+
+def test_requests_out_of_order_and_repeated_are_answered():
+    order = [0, 2, 1, 1, 3, 0, 4, 4, 5]
+    items = _items(6)
+    with _vehicle(request_order=order) as v:
+        rep = upload_mission(items, v.address, **FAST)
+        assert same_mission(v.mission, items)
+    assert rep.requests == len(order) and rep.repeated_requests == 3 and rep.out_of_order >= 1
+    with _vehicle(legacy_requests=True) as v:  # the deprecated MISSION_REQUEST alike
+        upload_mission(items, v.address, **FAST)
+        assert same_mission(v.mission, items)
+
+
+@pytest.mark.parametrize("code", [c for c in MISSION_RESULTS if c not in (0, 15)])
+def test_each_mission_ack_error_is_named_and_keeps_the_mission(code):
+    old = _items(4, shift=1e-3)
+    name = MISSION_RESULTS[code][0]
+    with _vehicle(mission=old, refuse=(code, 2)) as v:
+        with pytest.raises(MissionRejected, match=f"{name} \\(") as exc:
+            upload_mission(_items(6), v.address, **FAST)
+        assert exc.value.result == code and "item 2 of 6" in str(exc.value)
+        assert same_mission(v.mission, old)
+    assert result_words(code).startswith(name)
+
+
+def test_no_space_is_the_vehicles_answer_to_mission_count():
+    with _vehicle(capacity=3) as v:
+        with pytest.raises(MissionRejected, match="MAV_MISSION_NO_SPACE"):
+            upload_mission(_items(6), v.address, **FAST)
+
+
+def test_giving_up_cancels_and_the_stored_mission_stays():
+    old = _items(4, shift=1e-3)
+    with _vehicle(mission=old, stall_after=3) as v:
+        with pytest.raises(MavlinkError, match="after item 2 of 6.*keeps the mission"):
+            upload_mission(_items(6), v.address, retries=2, **{**FAST, "timeout_s": 3.0})
+        time.sleep(0.05)
+        assert v.stats["cancels"] == 1 and same_mission(v.mission, old)
+
+
+def test_a_cancel_event_cancels_and_the_stored_mission_stays():
+    old = _items(4, shift=1e-3)
+    stop = threading.Event()
+    with _vehicle(mission=old, stall_after=2) as v:
+        threading.Timer(0.2, stop.set).start()
+        with pytest.raises(MissionCancelled, match="cancelled"):
+            upload_mission(_items(6), v.address, retries=50, cancel=stop, **FAST)
+        time.sleep(0.05)
+        assert v.stats["cancels"] == 1 and same_mission(v.mission, old)
+        assert same_mission(download_mission(v.address, **FAST), old)
+
+
+def test_clear_and_an_empty_upload():
+    with _vehicle(mission=_items(4)) as v:
+        clear_mission(v.address, resend_s=0.2)
+        assert v.mission == []
+        upload_mission(_items(4), v.address, **FAST)
+        upload_mission([], v.address, **FAST)
+        assert v.mission == [] and download_mission(v.address, **FAST) == []
+
+
+@pytest.mark.parametrize("address, words", [
+    ("/dev/ttyS99", "serial device"),
+    ("/bin/ls", "not a network link"),
+    ("udpout:127.0.0.1", "SCHEME:HOST:PORT"),
+    ("udpout:127.0.0.1:99999", "SCHEME:HOST:PORT"),
+])
+def test_bad_addresses_are_one_line_errors(address, words):
+    try:
+        import serial  # noqa: F401
+        if address.startswith("/dev/"):
+            words = "cannot connect"
+    except ImportError:
+        pass
+    with pytest.raises(ExportError, match=words) as exc:
+        connect(address)
+    assert "\n" not in str(exc.value)
+
+
+def test_bad_numbers_are_refused_before_sending():
+    for kw in ({"timeout_s": 0}, {"retries": -1}, {"item_resend_s": math.nan}):
+        with pytest.raises(ExportError):
+            upload_mission(_items(3), "udpout:127.0.0.1:9", **kw)
+    with pytest.raises(ExportError, match="latitude"):
+        upload_mission([MissionItem(16, 3, (0, 0, 0, 0), 91.0, 8.0, 30.0)],
+                       "udpout:127.0.0.1:9")
+    with pytest.raises(ValueError, match="Generator"):
+        LoopbackVehicle(faults=LOSSY)
+
+
+def test_the_command_line_uploads_reads_back_and_compares(tmp_path, exit_status, capsys):
+    from flypath.cli import main
+
+    route = tmp_path / "route.json"
+    assert main(["plan", "low", "--out", str(route), "--no-plot"]) == 0
+    capsys.readouterr()
+    fast = ["--resend", "0.2", "--item-resend", "0.05", "--origin", "47.3769,8.5417"]
+    with _vehicle(faults=LOSSY, rng=np.random.default_rng(5)) as v:
+        assert exit_status(["upload", str(route), "--mavlink", v.address, *fast]) == 0
+        out = capsys.readouterr().out
+        assert "acknowledged" in out and "read back identical" in out
+        assert exit_status(["download", "--mavlink", v.address, "--compare", str(route),
+                            "--out", str(tmp_path / "back.waypoints"), *fast]) == 0
+        out = capsys.readouterr().out
+        assert "matches" in out and "identical on the wire" in out
+        assert (tmp_path / "back.waypoints").read_text().startswith("QGC WPL 110")
+        assert exit_status(["download", "--mavlink", v.address, "--compare", str(route),
+                            *fast, "--tolerance", "0.5"]) == 1  # another mission is planned
+    with _vehicle(faults=Faults(silent=True)) as v:
+        assert exit_status(["upload", str(route), "--mavlink", v.address, *fast,
+                            "--retries", "1"]) == 1
+        assert "no answer to MISSION_COUNT" in capsys.readouterr().err
