@@ -16,6 +16,7 @@ import pytest
 
 pytest.importorskip("pymavlink")
 
+from flypath.export import ExportError  # noqa: E402
 from flypath.mavlink import (  # noqa: E402
     MISSION_RESULTS,
     Faults,
@@ -31,7 +32,6 @@ from flypath.mavlink import (  # noqa: E402
     same_mission,
     upload_mission,
 )
-from flypath.export import ExportError  # noqa: E402
 from flypath.mission import MissionItem  # noqa: E402
 
 FAST = dict(resend_s=0.2, item_resend_s=0.05, timeout_s=10.0)
@@ -69,8 +69,8 @@ def test_download_gives_what_the_vehicle_stores_on_the_wire():
     items = _items(6)
     with _vehicle(mission=items) as v:
         back = download_mission(v.address, **FAST)
-    assert back == [as_sent(it) for it in items][:0] + back  # a list of MissionItem
-    assert same_mission(back, items)
+    assert len(back) == 6 and all(isinstance(it, MissionItem) for it in back)
+    assert same_mission(back, items) and same_mission(back, [as_sent(it) for it in items])
     assert back[1].lat == round(items[1].lat * 1e7) / 1e7
     assert math.isnan(back[1].params[3])
 
@@ -198,3 +198,26 @@ def test_the_command_line_uploads_reads_back_and_compares(tmp_path, exit_status,
         assert exit_status(["upload", str(route), "--mavlink", v.address, *fast,
                             "--retries", "1"]) == 1
         assert "no answer to MISSION_COUNT" in capsys.readouterr().err
+
+
+def test_upload_refuses_a_colliding_route_unless_overridden(tmp_path, exit_status, capsys):
+    import json
+
+    from flypath.cli import main
+
+    good = tmp_path / "good.json"
+    assert main(["plan", "low", "--out", str(good), "--no-plot"]) == 0
+    rec = json.loads(good.read_text())
+    rec["scenario"] = "no-such-scene.json"  # does not load: the recorded verification decides
+    rec["verification"]["collides"] = True
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(rec))
+    capsys.readouterr()
+    fast = ["--resend", "0.2", "--item-resend", "0.05", "--origin", "47.3769,8.5417"]
+    with _vehicle(mission=_items(4)) as v:
+        assert exit_status(["upload", str(bad), "--mavlink", v.address, *fast]) == 2
+        assert "collides" in capsys.readouterr().err and v.stats["uploads"] == 0
+        assert exit_status(["upload", str(bad), "--mavlink", v.address, *fast,
+                            "--allow-unverified"]) == 0
+        cap = capsys.readouterr()
+        assert "warning" in cap.err and "sent anyway" in cap.err and v.stats["accepted"] == 1
