@@ -163,3 +163,26 @@ def test_flypath_plan_compiles_one_specialisation_of_what_it_runs(tmp_path):
     vis = "flypath.spatial.visibility."
     assert not {vis + n for n in ("_visibility", "_free_nodes", "_enters", "_enters_rings",
                                   "_inside", "_inside_rings")} & used.keys()
+
+
+def test_a_compile_runs_in_one_deep_frame(monkeypatch):
+    """A kernel's compile (numba's ``_compile_for_args`` on a cache miss) runs inside
+    ``_jit._deep``, a frame that reserves a 1 MiB chunk of CPython's frame stack, so the
+    compiler's recursion maps no new chunks (docs/design.md, Kernels)."""
+    assert _jit._deep.__code__.co_stacksize >= _jit._DEEP_SLOTS >= 1 << 16
+    calls = []
+    deep = _jit._deep
+
+    def spy(fn, *args):
+        calls.append(fn)
+        return deep(fn, *args)
+
+    monkeypatch.setattr(_jit, "_deep", spy)
+    monkeypatch.setattr(_jit, "CACHE_ON_DISK", False)
+
+    def twice(x):
+        return 2.0 * x
+
+    fn = _jit.kernel(twice)
+    assert fn(1.5) == 3.0 and fn(2.5) == 5.0
+    assert len(calls) == 1  # the compile; the second call found it

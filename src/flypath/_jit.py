@@ -32,6 +32,8 @@ import functools
 import hashlib
 import inspect
 import os
+import sys
+import types
 from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
 
@@ -145,6 +147,41 @@ def cache_usable(py_file: str) -> bool:
     return False
 
 
+def _deep_call(fn: Callable[..., Any], *args: Any) -> Any:  # pragma: no cover - replaced below
+    return fn(*args)
+
+
+_DEEP_SLOTS = 1 << 16
+"""Stack slots reserved by :func:`_deep` (512 KiB): CPython 3.11+ gets a 1 MiB chunk of its
+frame stack for it, and the compiler's recursion runs in the rest of that chunk."""
+
+_deep: Callable[..., Any] = _deep_call
+if sys.implementation.name == "cpython" and sys.version_info >= (3, 11):
+    _deep = types.FunctionType(_deep_call.__code__.replace(co_stacksize=_DEEP_SLOTS),
+                               _deep_call.__globals__, "_deep")
+_deep.__doc__ = """``fn(*args)`` from a frame that reserves :data:`_DEEP_SLOTS` stack slots.
+
+Why: CPython 3.11+ keeps Python frames on a stack of 16 KiB chunks, each mapped when a call
+crosses into it and unmapped as soon as it empties again. numba's compiler recurses deeply and
+crosses chunk boundaries ~300 000 times for the first ``flypath plan`` (an ``mmap``/``munmap``
+pair each: ~1.5-3 s of system time). A frame this large is given a chunk of its own of twice its
+size, and the compile's frames fit in the free half: no chunk is mapped while it runs. Answers
+do not change (only where frames live)."""
+
+
+def _compile_deep(dispatcher: Any) -> Any:
+    """Make a compile of ``dispatcher`` (numba calls ``_compile_for_args`` on a cache miss;
+    nested compiles happen inside it) run in :func:`_deep`."""
+    compile_for_args = dispatcher._compile_for_args
+
+    def _compile_for_args(*args: Any, **kws: Any) -> Any:
+        return _deep(compile_for_args, *args, **kws) if not kws else \
+            compile_for_args(*args, **kws)
+
+    dispatcher._compile_for_args = _compile_for_args
+    return dispatcher
+
+
 def kernel(fn: F | None = None, *, error_model: str = "python") -> Any:
     """Compile ``fn`` with numba (``nogil``, cached as the module docstring says); without
     numba, give ``fn`` back with ``fn.py_func = fn``. ``error_model="numpy"`` lets float
@@ -157,6 +194,8 @@ def kernel(fn: F | None = None, *, error_model: str = "python") -> Any:
             UNCACHED.add(os.path.abspath(inspect.getfile(f)))
         compiled: Any = f if numba is None else \
             numba.njit(cache=cache, nogil=True, error_model=error_model)(f)
+        if hasattr(compiled, "_compile_for_args"):
+            _compile_deep(compiled)
         if not hasattr(compiled, "py_func"):  # no numba, or NUMBA_DISABLE_JIT=1
             compiled.py_func = f
         return compiled
