@@ -330,7 +330,7 @@ class _Tally:
     repeated: int = 0
     out_of_order: int = 0
     asked: set[int] = field(default_factory=set)
-    last: int = -1  # the last message sent: -1 MISSION_COUNT, else the item's seq
+    last: int = -1  # -1: MISSION_COUNT; else the furthest item asked for (re-sent on silence)
 
 
 def upload_mission(items: Sequence[MissionItem], address: str, *, timeout_s: float = 30.0,
@@ -405,8 +405,10 @@ def _upload(link: _Link, items: list[MissionItem], retries: int, resend_s: float
         t.repeated += seq in t.asked
         t.out_of_order += seq != max(t.asked, default=-1) + 1 and seq not in t.asked
         t.asked.add(seq)
-        t.last = seq
+        t.last = max(t.last, seq)  # a late duplicate of an old request does not move it back
         due = send(seq)
+        if t.last != seq:
+            due = time.monotonic() + item_resend_s  # on silence, re-send the furthest asked
 
 
 def _upload_gave_up(link: _Link, t: _Tally, n: int, misses: int) -> str:
