@@ -163,6 +163,20 @@ def test_flypath_plan_compiles_one_specialisation_of_what_it_runs(tmp_path):
     vis = "flypath.spatial.visibility."
     assert not {vis + n for n in ("_visibility", "_free_nodes", "_enters", "_enters_rings",
                                   "_inside", "_inside_rings")} & used.keys()
+    # the warm run loads the same kernels from the cache without numba's target refresh
+    # (which imports numba's registries, numba.np.arraymath among them, and scipy.linalg)
+    warm = subprocess.run([sys.executable, "-c", _PLAN_PROBE + _NO_REFRESH], capture_output=True,
+                          text=True, env=env, check=True).stdout.strip().splitlines()
+    loaded = {k: v for k, v in json.loads(warm[-2]).items() if v}  # entry points, not callees
+    assert "flypath.checking._certified_impl.certified_check" in loaded
+    assert all(sigs[k] == v for k, v in loaded.items())
+    assert json.loads(warm[-1]) == {"numba.np.arraymath": False, "scipy.linalg": False}
+
+
+_NO_REFRESH = textwrap.dedent("""
+    import sys
+    print(json.dumps({m: m in sys.modules for m in ("numba.np.arraymath", "scipy.linalg")}))
+""")
 
 
 def test_a_compile_runs_in_one_deep_frame(monkeypatch):

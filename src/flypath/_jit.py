@@ -118,6 +118,13 @@ except ImportError:  # pragma: no cover - numba is a dependency
     numba = None
     HAVE_NUMBA = False
 
+_RTSYS: Any = None
+if HAVE_NUMBA:
+    try:
+        from numba.core.runtime import rtsys as _RTSYS
+    except ImportError:  # pragma: no cover - another numba: loads refresh as numba does
+        _RTSYS = None
+
 CACHE_ON_DISK = HAVE_NUMBA and _install_locators()
 """True when compiled kernels are cached on disk (stamped with :func:`kernel_digest`)."""
 
@@ -182,6 +189,30 @@ def _compile_deep(dispatcher: Any) -> Any:
     return dispatcher
 
 
+def _light_loads(dispatcher: Any) -> None:
+    """Load ``dispatcher``'s cached code without numba's target refresh.
+
+    numba's ``load_overload`` refreshes the target context before every cache load: it imports
+    and installs all of numba's typing and lowering registries (~0.3 s; ~0.3 s more where scipy
+    is installed, whose ``scipy.linalg`` numba's ``arraymath`` imports to look for BLAS). A load
+    needs none of that, only the runtime (NRT) that the loaded code calls; a compile still
+    refreshes (numba's compiler does it itself). Where numba's cache is not as expected, the
+    cache is left as numba made it."""
+    cache = getattr(dispatcher, "_cache", None)
+    load = getattr(cache, "_load_overload", None)
+    guard = getattr(cache, "_guard_against_spurious_io_errors", None)
+    if load is None or guard is None or _RTSYS is None:
+        return
+
+    def load_overload(sig: Any, target_context: Any) -> Any:
+        _RTSYS.initialize(target_context)
+        with guard():
+            return load(sig, target_context)
+        return None  # pragma: no cover - the guard swallowed an error (Windows only)
+
+    cache.load_overload = load_overload
+
+
 def kernel(fn: F | None = None, *, error_model: str = "python") -> Any:
     """Compile ``fn`` with numba (``nogil``, cached as the module docstring says); without
     numba, give ``fn`` back with ``fn.py_func = fn``. ``error_model="numpy"`` lets float
@@ -196,6 +227,7 @@ def kernel(fn: F | None = None, *, error_model: str = "python") -> Any:
             numba.njit(cache=cache, nogil=True, error_model=error_model)(f)
         if hasattr(compiled, "_compile_for_args"):
             _compile_deep(compiled)
+            _light_loads(compiled)
         if not hasattr(compiled, "py_func"):  # no numba, or NUMBA_DISABLE_JIT=1
             compiled.py_func = f
         return compiled
