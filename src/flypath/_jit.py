@@ -198,7 +198,7 @@ def _light_loads(dispatcher: Any) -> None:
     needs none of that, only the runtime (NRT) that the loaded code calls; a compile still
     refreshes (numba's compiler does it itself). Where numba's cache is not as expected, the
     cache is left as numba made it."""
-    cache = getattr(dispatcher, "_cache", None)
+    cache: Any = getattr(dispatcher, "_cache", None)
     load = getattr(cache, "_load_overload", None)
     guard = getattr(cache, "_guard_against_spurious_io_errors", None)
     if load is None or guard is None or _RTSYS is None:
