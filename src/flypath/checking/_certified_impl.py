@@ -26,6 +26,9 @@ STACK = 512
 # are each a type of their own (``Literal[int](0)``); the piece calls pass int64 bounds
 _0 = np.int64(0)
 _4 = np.int64(4)
+# min and max of two arguments only, nested where more are compared (numba folds them left to
+# right the same way, as Python does): one specialisation of each per argument type, not one
+# per arity
 
 _jit = kernel(error_model="numpy")
 
@@ -36,7 +39,7 @@ def _in_triangle(px, py, ax, ay, bx, by, cx, cy):  # type: ignore[no-untyped-def
     squared longest edge) contain nothing here: every caller also measures the distance to the
     triangle's edges, which is then at most the sliver's width, so nothing is missed."""
     area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-    scale = max((bx - ax) ** 2 + (by - ay) ** 2, (cx - ax) ** 2 + (cy - ay) ** 2,
+    scale = max(max((bx - ax) ** 2 + (by - ay) ** 2, (cx - ax) ** 2 + (cy - ay) ** 2),
                 (cx - bx) ** 2 + (cy - by) ** 2)
     if abs(area) <= 1e-12 * scale:
         return False
@@ -83,10 +86,10 @@ def _span(pts, a, b, nx, ny):  # type: ignore[no-untyped-def]
 def _hull_meets_rect(q, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
     """True unless a separating axis proves the hull of q (4, 2) and the closed rectangle
     disjoint. Touching counts as meeting."""
-    qx0 = min(q[0, 0], q[1, 0], q[2, 0], q[3, 0])
-    qx1 = max(q[0, 0], q[1, 0], q[2, 0], q[3, 0])
-    qy0 = min(q[0, 1], q[1, 1], q[2, 1], q[3, 1])
-    qy1 = max(q[0, 1], q[1, 1], q[2, 1], q[3, 1])
+    qx0 = min(min(min(q[0, 0], q[1, 0]), q[2, 0]), q[3, 0])
+    qx1 = max(max(max(q[0, 0], q[1, 0]), q[2, 0]), q[3, 0])
+    qy0 = min(min(min(q[0, 1], q[1, 1]), q[2, 1]), q[3, 1])
+    qy1 = max(max(max(q[0, 1], q[1, 1]), q[2, 1]), q[3, 1])
     if qx1 < x0 or qx0 > x1 or qy1 < y0 or qy0 > y1:
         return False
     for a in range(4):
@@ -100,8 +103,8 @@ def _hull_meets_rect(q, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
             c1 = nx * x1 + ny * y0
             c2 = nx * x1 + ny * y1
             c3 = nx * x0 + ny * y1
-            rmin = min(c0, c1, c2, c3)
-            rmax = max(c0, c1, c2, c3)
+            rmin = min(min(min(c0, c1), c2), c3)
+            rmax = max(max(max(c0, c1), c2), c3)
             if pmax < rmin or pmin > rmax:
                 return False
     return True
@@ -114,8 +117,8 @@ def _hull_rect_dist2(q, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
     segments between control points (the hull's edges are among them)."""
     best = np.inf
     for k in range(4):
-        gx = max(x0 - q[k, 0], q[k, 0] - x1, 0.0)
-        gy = max(y0 - q[k, 1], q[k, 1] - y1, 0.0)
+        gx = max(max(x0 - q[k, 0], q[k, 0] - x1), 0.0)
+        gy = max(max(y0 - q[k, 1], q[k, 1] - y1), 0.0)
         best = min(best, gx * gx + gy * gy)
     for cx, cy in ((x0, y0), (x1, y0), (x1, y1), (x0, y1)):
         for a in range(4):
@@ -149,9 +152,10 @@ def _hull_meets_piece(q, pv, a, b):  # type: ignore[no-untyped-def]
         px1 = max(px1, pv[v, 0])
         py0 = min(py0, pv[v, 1])
         py1 = max(py1, pv[v, 1])
-    if (max(q[0, 0], q[1, 0], q[2, 0], q[3, 0]) < px0 or min(q[0, 0], q[1, 0], q[2, 0], q[3, 0])
-            > px1 or max(q[0, 1], q[1, 1], q[2, 1], q[3, 1]) < py0
-            or min(q[0, 1], q[1, 1], q[2, 1], q[3, 1]) > py1):
+    if (max(max(max(q[0, 0], q[1, 0]), q[2, 0]), q[3, 0]) < px0
+            or min(min(min(q[0, 0], q[1, 0]), q[2, 0]), q[3, 0]) > px1
+            or max(max(max(q[0, 1], q[1, 1]), q[2, 1]), q[3, 1]) < py0
+            or min(min(min(q[0, 1], q[1, 1]), q[2, 1]), q[3, 1]) > py1):
         return False  # boxes apart
     for k in range(a, b):
         n = k + 1 if k + 1 < b else a
@@ -329,14 +333,14 @@ def _kappa_bound(q):  # type: ignore[no-untyped-def]
     c1 = (2.0 * (h1x * g0y - h1y * g0x) + (h0x * g1y - h0y * g1x)) / 3.0
     c2 = ((h2x * g0y - h2y * g0x) + 2.0 * (h1x * g1y - h1y * g1x)) / 3.0
     c3 = h2x * g1y - h2y * g1x
-    cross = max(abs(c0), abs(c1), abs(c2), abs(c3))
+    cross = max(max(max(abs(c0), abs(c1)), abs(c2)), abs(c3))
     # |B'| >= distance from the origin to the triangle H0 H1 H2
     if _in_triangle(0.0, 0.0, h0x, h0y, h1x, h1y, h2x, h2y):
         return np.inf
-    d2 = min(_seg_dist2(0.0, 0.0, h0x, h0y, h1x, h1y),
-             _seg_dist2(0.0, 0.0, h1x, h1y, h2x, h2y),
+    d2 = min(min(_seg_dist2(0.0, 0.0, h0x, h0y, h1x, h1y),
+                 _seg_dist2(0.0, 0.0, h1x, h1y, h2x, h2y)),
              _seg_dist2(0.0, 0.0, h0x, h0y, h2x, h2y))
-    hscale2 = max(h0x * h0x + h0y * h0y, h1x * h1x + h1y * h1y, h2x * h2x + h2y * h2y)
+    hscale2 = max(max(h0x * h0x + h0y * h0y, h1x * h1x + h1y * h1y), h2x * h2x + h2y * h2y)
     den = d2 * math.sqrt(d2)
     if den <= 0.0 or d2 <= 1e-20 * hscale2:
         # the speed may vanish (to rounding): a cusp, even a straight reversal, is never flyable
@@ -364,7 +368,7 @@ def _curvature_certified(ctrl, kappa_max):  # type: ignore[no-untyped-def]
         dq = depth[top]
         if _kappa_bound(q) <= kappa_max * (1.0 - 1e-12):  # margin for rounding in the bound
             continue
-        worst = max(_kappa_at(q, 0.0), _kappa_at(q, 0.5), _kappa_at(q, 1.0))
+        worst = max(max(_kappa_at(q, 0.0), _kappa_at(q, 0.5)), _kappa_at(q, 1.0))
         if worst > kappa_max:
             return CURVATURE  # a real violation
         if worst >= near or dq >= MAX_DEPTH:
@@ -380,10 +384,10 @@ def _curvature_certified(ctrl, kappa_max):  # type: ignore[no-untyped-def]
 def certified_check(ctrl, bounds, obs, geo, gidx, kappa_max, tol2):  # type: ignore[no-untyped-def]
     # only the obstacles that may meet the control points' box (the curve and every piece of
     # its subdivision lie in it): the same answer as over all obstacles
-    x0 = min(ctrl[0, 0], ctrl[1, 0], ctrl[2, 0], ctrl[3, 0])
-    x1 = max(ctrl[0, 0], ctrl[1, 0], ctrl[2, 0], ctrl[3, 0])
-    y0 = min(ctrl[0, 1], ctrl[1, 1], ctrl[2, 1], ctrl[3, 1])
-    y1 = max(ctrl[0, 1], ctrl[1, 1], ctrl[2, 1], ctrl[3, 1])
+    x0 = min(min(min(ctrl[0, 0], ctrl[1, 0]), ctrl[2, 0]), ctrl[3, 0])
+    x1 = max(max(max(ctrl[0, 0], ctrl[1, 0]), ctrl[2, 0]), ctrl[3, 0])
+    y0 = min(min(min(ctrl[0, 1], ctrl[1, 1]), ctrl[2, 1]), ctrl[3, 1])
+    y1 = max(max(max(ctrl[0, 1], ctrl[1, 1]), ctrl[2, 1]), ctrl[3, 1])
     code = _collision_certified(ctrl, bounds, _subset(geo, gidx, obs, x0, y0, x1, y1), tol2)
     if code != OK:
         return code

@@ -174,8 +174,8 @@ def rect_near(x, y, x0, y0, x1, y1, margin):  # type: ignore[no-untyped-def]
         return True
     if margin <= 0.0:
         return False
-    gx = max(x0 - x, x - x1, 0.0)
-    gy = max(y0 - y, y - y1, 0.0)
+    gx = max(max(x0 - x, x - x1), 0.0)
+    gy = max(max(y0 - y, y - y1), 0.0)
     return gx * gx + gy * gy <= margin * margin
 
 

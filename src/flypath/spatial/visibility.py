@@ -327,9 +327,10 @@ def _free_nodes_indexed(nodes, polys, lo, hi, geo, gidx):  # type: ignore[no-unt
     compiled for the planners (their own kernels are fewer and compile sooner)."""
     rv, rs, pr, convex, boxes = polys
     n_poly = boxes.shape[0]
-    keep = np.ones(nodes.shape[0], dtype=np.bool_)
+    keep = np.empty(nodes.shape[0], dtype=np.bool_)  # np.empty only (see _astar)
     nx, ny, s_off, i_off = _grid.layout(gidx)
     for i in range(nodes.shape[0]):
+        keep[i] = True
         x, y = nodes[i, 0], nodes[i, 1]
         if x < lo[0] or x > hi[0] or y < lo[1] or y > hi[1]:
             keep[i] = False
@@ -379,7 +380,7 @@ def _visible(ax, ay, bx, by, polys, seams, geo, gidx, stamp, qid):  # type: igno
     y1 = max(ay, by)
     length = math.hypot(bx - ax, by - ay)
     pieces = max(1, int(math.ceil(length / geo[3])))
-    pad = 1e-6 + 1e-9 * max(abs(x0), abs(x1), abs(y0), abs(y1))
+    pad = 1e-6 + 1e-9 * max(max(max(abs(x0), abs(x1)), abs(y0)), abs(y1))
     for piece in range(pieces):
         t0 = piece / pieces
         t1 = (piece + 1) / pieces
@@ -508,17 +509,26 @@ def _astar(nodes, nbr, polys, seams, geo, gidx, bound):  # type: ignore[no-untyp
     predecessors (``g[1] = inf`` when nothing shorter than ``bound`` joins start and goal) and
     ``[expanded vertices, visibility tests]``."""
     n = nodes.shape[0]
-    g = np.full(n, np.inf)
-    h = np.empty(n)
+    # every array by np.empty(int64, dtype class) and filled by a loop: one specialisation of
+    # numba's np.empty per dtype for all kernels, no np.full / np.zeros / np.ones compiled
+    g = np.empty(n, dtype=np.float64)
+    h = np.empty(n, dtype=np.float64)
+    parent = np.empty(n, dtype=np.int64)
+    closed = np.empty(n, dtype=np.bool_)
     for i in range(n):
+        g[i] = np.inf
         h[i] = math.hypot(nodes[i, 0] - nodes[1, 0], nodes[i, 1] - nodes[1, 1])
-    parent = np.full(n, -1, dtype=np.int64)
-    closed = np.zeros(n, dtype=np.bool_)
+        parent[i] = -1
+        closed[i] = False
     # the next vertex by a linear scan: no slower than the edge scan every expansion makes
     # anyway, and measured faster here than a binary heap (0.67 s against 0.9 s at 2 km)
-    stamp = np.full(polys[4].shape[0] + seams.shape[0], -1, dtype=np.int64)
-    mark = np.full(polys[4].shape[0], -1, dtype=np.int64)
-    shadow = np.empty(SHADOW_BINS)
+    stamp = np.empty(polys[4].shape[0] + seams.shape[0], dtype=np.int64)
+    for i in range(stamp.shape[0]):
+        stamp[i] = -1
+    mark = np.empty(polys[4].shape[0], dtype=np.int64)
+    for i in range(mark.shape[0]):
+        mark[i] = -1
+    shadow = np.empty(SHADOW_BINS, dtype=np.float64)
     width = 2.0 * math.pi / SHADOW_BINS
     qid = 0
     expanded = 0
@@ -566,7 +576,10 @@ def _astar(nodes, nbr, polys, seams, geo, gidx, bound):  # type: ignore[no-untyp
             if _visible(ux, uy, nodes[v, 0], nodes[v, 1], polys, seams, geo, gidx, stamp, qid):
                 g[v] = nd
                 parent[v] = u
-    return g, parent, np.array([expanded, qid], dtype=np.int64)
+    stats = np.empty(2, dtype=np.int64)
+    stats[0] = expanded
+    stats[1] = qid
+    return g, parent, stats
 
 
 
