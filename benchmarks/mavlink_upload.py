@@ -4,9 +4,11 @@ The default route on ``medium`` becomes the mission ``flypath upload`` sends (PX
 ``flypath.export.build_mission``); it is uploaded ``--runs`` times to a
 :class:`flypath.mavlink.LoopbackVehicle` that drops 20 % of the packets both ways, delivers
 10 % twice and holds 10 % back (up to 20 ms, so that later ones overtake them), with the
-protocol's timers (1.5 s for MISSION_COUNT, 250 ms for items, 5 retries). Each upload is
-downloaded back (over the same lossy link) and compared item for item on the wire. A lossless
-vehicle gives the baseline, and a vehicle that never answers the bound.
+protocol's timers (1.5 s for MISSION_COUNT, 250 ms for items) and the client's default
+retries (``flypath.mavlink.RETRIES``: 10 re-sends with nothing heard since the vehicle's last
+answer). Each upload is downloaded back (over the same lossy link) and compared item for item
+on the wire. A lossless vehicle gives the baseline, and a vehicle that never answers the
+bound.
 
     python benchmarks/mavlink_upload.py                 # 100 uploads, docs/results/mavlink.md
     python benchmarks/mavlink_upload.py --runs 10 --out /tmp/mavlink.md
@@ -17,6 +19,7 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -26,6 +29,7 @@ import numpy as np
 from flypath.cli import main as flypath_main
 from flypath.export import build_mission
 from flypath.mavlink import (
+    RETRIES,
     Faults,
     LoopbackVehicle,
     MavlinkError,
@@ -76,6 +80,18 @@ def silent(items: list) -> tuple[float, str]:
     return time.monotonic() - t0, "(completed?)"
 
 
+def _commit() -> str:
+    """The commit measured, and whether the MAVLink code differs from it."""
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "diff", "--quiet", "HEAD", "--", "src/flypath/mavlink.py"],
+                               check=False).returncode != 0
+    except (OSError, subprocess.CalledProcessError):
+        return "an unknown commit (no git)"
+    return f"commit {head}" + (" with src/flypath/mavlink.py changed" if dirty else "")
+
+
 def _q(xs: list[float], q: float) -> float:
     return float(np.quantile(xs, q)) if xs else float("nan")
 
@@ -97,10 +113,11 @@ def report(items: list, lossy: dict, clean: dict, quiet: tuple[float, str], args
         f"Written by `python benchmarks/mavlink_upload.py --runs {args.runs} --seed "
         f"{args.seed}`: the default route on `medium` as the PX4 mission `flypath upload` sends "
         f"({len(items)} items), uploaded to `flypath.mavlink.LoopbackVehicle` on UDP 127.0.0.1 "
-        "with the protocol's timers (MISSION_COUNT re-sent after 1.5 s, items after 250 ms, 5 "
-        "retries, 30 s in all), each upload downloaded back over the same link and compared "
-        "item for item on the wire (`same_mission`). Times in seconds, on a 2-core machine "
-        "shared with other work.",
+        "with the protocol's timers (MISSION_COUNT re-sent after 1.5 s, items after 250 ms) and "
+        f"the client's default retries ({RETRIES} re-sends with nothing heard since the "
+        "vehicle's last answer, 30 s in all), each upload downloaded back over the same link "
+        "and compared item for item on the wire (`same_mission`). Times in seconds, on a 2-core "
+        "machine shared with other work.",
         "",
         "| link | uploads | acknowledged | read back identical | median | p90 | max | "
         "download median | items sent (median) |",
@@ -116,12 +133,14 @@ def report(items: list, lossy: dict, clean: dict, quiet: tuple[float, str], args
         *(f"- {f}" for f in lossy["failures"] + clean["failures"]),
         "",
         "A vehicle that never answers (`Faults(silent=True)`), with the same defaults: the "
-        f"upload ends after {quiet[0]:.1f} s (6 MISSION_COUNT, 1.5 s apart) with",
+        f"upload ends after {quiet[0]:.1f} s ({RETRIES + 1} MISSION_COUNT, 1.5 s apart) with",
         "",
         f"    flypath: error: {quiet[1]}",
         "",
         "The upload time is mostly the protocol's own timers: a lost item or request costs one "
         "250 ms wait, so with 20 % loss each way about a third of the exchanges wait once.",
+        "",
+        f"Measured at {_commit()}.",
         "",
     ]
     return "\n".join(text)

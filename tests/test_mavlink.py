@@ -87,6 +87,87 @@ def test_a_silent_vehicle_ends_in_bounded_time_with_a_clear_message():
         assert time.monotonic() - t0 < 1.0
 
 
+def _answers(seq: int):
+    """A test for the vehicle's ``MISSION_ITEM_INT`` answer for item ``seq``."""
+    return lambda m: m.get_type() == "MISSION_ITEM_INT" and m.seq == seq
+
+
+def _drop_first(n: int, which):
+    """A ``script``: drops the first ``n`` messages ``which`` picks, passes the rest."""
+    left = [n]
+
+    def script(msg):
+        if not which(msg) or left[0] == 0:
+            return None
+        left[0] -= 1
+        return ()
+    return script
+
+
+def test_a_read_back_outlasts_the_spec_retries_at_one_item():
+    # What failed in the benchmark (3 of 100 read-backs): one item's round trip lost 6 times
+    # in a row, the spec's 5 retries. The default is 10, counted per exchange.
+    items = _items(8)
+    with _vehicle(mission=items, script=_drop_first(6, _answers(5))) as v:
+        with pytest.raises(MavlinkError, match="item 5 of 8 after 6 tries"):
+            download_mission(v.address, retries=5, **FAST)
+    with _vehicle(mission=items, script=_drop_first(10, _answers(5))) as v:
+        assert same_mission(download_mission(v.address, **FAST), items)
+        assert v.stats["scripted"] == 10  # 10 answers lost, the 11th try answered
+    drops = [_drop_first(5, _answers(k)) for k in range(8)]  # 5 lost at every item: 48 in all
+    with _vehicle(mission=items, script=lambda m: next(
+            (p for d in drops if (p := d(m)) is not None), None)) as v:
+        assert same_mission(download_mission(v.address, retries=5, **FAST), items)
+
+
+def test_an_answer_heard_starts_the_count_again_and_the_timeout_still_bounds():
+    # Item 3's answers are lost for 0.8 s, but late copies of item 2 keep coming every 0.2 s:
+    # 4 tries (0.4 s) with nothing heard never pass, so the download goes on and completes.
+    items, start = _items(6), []
+
+    def script(msg):
+        if _answers(2)(msg):
+            return (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
+        if _answers(3)(msg):
+            start.append(time.monotonic())
+            return () if time.monotonic() - start[0] < 0.8 else None
+        return None
+    slow = {**FAST, "item_resend_s": 0.1}
+    with _vehicle(mission=items, script=script) as v:
+        assert same_mission(download_mission(v.address, retries=3, **slow), items)
+        assert len(start) >= 8
+    with _vehicle(mission=items, script=lambda m: () if _answers(3)(m) else None) as v:
+        with pytest.raises(MavlinkError, match="item 3 of 6 after 4 tries"):
+            download_mission(v.address, retries=3, **slow)  # nothing heard: 0.4 s
+    with _vehicle(mission=items, script=lambda m: (0.0, 0.1, 0.2, 0.3) if _answers(2)(m)
+                  else () if _answers(3)(m) else None) as v:
+        t0 = time.monotonic()
+        with pytest.raises(MavlinkError, match="item 3 of 6 .* timeout"):
+            download_mission(v.address, retries=100, **{**slow, "timeout_s": 1.0})
+        assert time.monotonic() - t0 < 1.5
+
+
+def test_a_late_duplicate_request_does_not_hide_a_lost_acknowledgement():
+    # What failed in the benchmark (2 of 100 uploads, fixed in a5b06a7): the vehicle accepted,
+    # its MISSION_ACK was lost, and a late copy of the request for item 3 came after item 5
+    # was sent; on silence the client must re-send item 5 (which the vehicle acknowledges
+    # again), not item 3 (which an idle vehicle ignores).
+    items, late = _items(6), []
+
+    def script(msg):
+        kind = msg.get_type()
+        if kind == "MISSION_REQUEST_INT" and msg.seq == 3 and not late:
+            late.append(time.monotonic() + 0.2)
+            return (0.2,)  # the vehicle asks again after 50 ms; this copy comes 0.2 s late
+        if kind == "MISSION_ACK" and msg.type == 0 and late:
+            return () if time.monotonic() < late[0] + 0.05 else None
+        return None
+    with _vehicle(script=script) as v:
+        rep = upload_mission(items, v.address, **FAST)
+        assert same_mission(v.mission, items) and rep.repeated_requests >= 1
+        assert rep.item_sends >= 8
+
+
 def test_requests_out_of_order_and_repeated_are_answered():
     order = [0, 2, 1, 1, 3, 0, 4, 4, 5]
     items = _items(6)

@@ -17,9 +17,18 @@ Download
 Clear
     ``MISSION_CLEAR_ALL`` (re-sent until ``MISSION_ACK``).
 Bounds
-    ``retries`` re-sends of one message with nothing heard from the vehicle, and ``timeout_s``
-    for the whole operation, whatever happens: a vehicle that never answers ends in at most
-    ``min(timeout_s, (retries + 1) * resend_s)`` seconds.
+    The spec leaves the retry policy to the client; this one: ``retries`` (default 10,
+    :data:`RETRIES`) re-sends of one message with nothing heard from the vehicle, the count
+    starting again at every answer (a request during an upload; during a download the item
+    asked for, or any other item: a late duplicate), since a vehicle that answers is alive and
+    a silence then is loss, not absence; and ``timeout_s`` for the whole operation, whatever
+    happens (a vehicle that keeps answering, but never what was asked, included). At 20 % loss
+    each way a round trip fails 36 % of the time: the spec's 5 retries (6 tries) give up one
+    exchange in ~460 (0.36^6), a 21-item download (22 exchanges) in ~21; 10 retries give up
+    one exchange in ~76 000 (0.36^11), a download in ~3 400 (at 5 % loss, ~1 in 6e9). The
+    price is the time to give up on a vehicle that never answers: at most
+    ``min(timeout_s, (retries + 1) * resend_s)`` seconds, 16.5 s with the defaults (9 s with 5
+    retries), an item the vehicle stopped answering after 11 x 250 ms = 2.75 s.
 Cancel
     On giving up, on ``cancel`` (a :class:`threading.Event`) and on Ctrl-C the client sends
     ``MISSION_ACK`` with ``MAV_MISSION_OPERATION_CANCELLED`` (twice: it has no answer, and a
@@ -50,7 +59,7 @@ import re
 import socket
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -87,6 +96,9 @@ MISSION_RESULTS: dict[int, tuple[str, str]] = {
 ACCEPTED = 0
 INVALID_SEQUENCE = 13
 CANCELLED = 15
+RETRIES = 10
+"""Default re-sends of one message with nothing heard from the vehicle since the last answer
+(the module's notes, "Bounds": why 10 and not the spec's 5)."""
 MISSION_TYPE = 0  # MAV_MISSION_TYPE_MISSION: flight plans (fences and rally points not handled)
 GCS_SYSTEM, GCS_COMPONENT = 255, 190  # a ground station, MAV_COMP_ID_MISSIONPLANNER
 NETWORK = ("udpin:", "udpout:", "udp:", "udpbcast:", "tcp:", "tcpin:")
@@ -334,7 +346,7 @@ class _Tally:
 
 
 def upload_mission(items: Sequence[MissionItem], address: str, *, timeout_s: float = 30.0,
-                   retries: int = 5, resend_s: float = 1.5, item_resend_s: float = 0.25,
+                   retries: int = RETRIES, resend_s: float = 1.5, item_resend_s: float = 0.25,
                    target_system: int = 1, target_component: int = 1,
                    cancel: threading.Event | None = None) -> UploadReport:
     """Upload ``items`` (the sequence number is the list index) to the vehicle at ``address``.
@@ -342,9 +354,10 @@ def upload_mission(items: Sequence[MissionItem], address: str, *, timeout_s: flo
     Returns an :class:`UploadReport` once the vehicle acknowledges ``MAV_MISSION_ACCEPTED``.
     Raises :class:`MissionRejected` on an error acknowledgement (named in words),
     :class:`MissionCancelled` on ``cancel`` or a cancel from the vehicle, :class:`MavlinkError`
-    when the vehicle stops answering (after ``retries`` re-sends of one message, ``resend_s``
-    apart for ``MISSION_COUNT`` and ``item_resend_s`` for an item; the spec's defaults) or the
-    whole upload takes over ``timeout_s``; then it cancels the upload on the vehicle first (see
+    when the vehicle stops answering (after ``retries`` re-sends of one message with no request
+    heard since the last, ``resend_s`` apart for ``MISSION_COUNT`` and ``item_resend_s`` for an
+    item: the spec's timers, more retries than its 5, see the module's notes) or the whole
+    upload takes over ``timeout_s``; then it cancels the upload on the vehicle first (see
     the module's notes). Ctrl-C cancels alike and is raised again. A bad address or item is an
     :class:`~flypath.export.ExportError` before anything is sent.
     """
@@ -442,26 +455,30 @@ def _refused(link: _Link, code: int, last: int, n: int) -> MavlinkError:
 def _ask(link: _Link, send: Any, types: list[str], wait: float, retries: int, what: str,
          accept: Any = None) -> Any:
     """Send, and re-send every ``wait`` s, until a message of ``types`` that ``accept``s comes
-    (an error ``MISSION_ACK`` always does); cancels and raises after ``retries`` re-sends."""
-    tries = 0
+    (an error ``MISSION_ACK`` always does); cancels and raises after ``retries`` re-sends with
+    nothing heard from the vehicle. A message of ``types`` that is not the answer (an item out
+    of sequence: a late duplicate) is dropped, but shows the vehicle alive: the count starts
+    again (the request is re-sent when ``wait`` is up, not at once, which would answer each
+    duplicate with another). The operation's ``timeout_s`` still bounds the whole."""
+    tries = sent = 0
     while tries <= retries:
-        tries += 1
+        tries, sent = tries + 1, sent + 1
         send()
         due = time.monotonic() + wait
         while (msg := link.recv(types, due)) is not None:
             if msg.get_type() == "MISSION_ACK" or accept is None or accept(msg):
                 return msg
-            send()  # out of sequence: dropped, and the expected one asked for again
+            tries = 1  # out of sequence (a late duplicate): dropped; heard, so counted anew
         if link.late():
             break
     link.cancel()
     late = f" (the {link.timeout_s:g} s timeout)" if link.late() else ""
     raise MavlinkError(f"MAVLink {link.what} {link.address}: no answer to {what} after "
-                       f"{tries} tries in {time.monotonic() - link.start:.1f} s{late}; "
-                       f"cancelled")
+                       f"{tries} tries with nothing heard ({sent} in all) in "
+                       f"{time.monotonic() - link.start:.1f} s{late}; cancelled")
 
 
-def download_mission(address: str, *, timeout_s: float = 30.0, retries: int = 5,
+def download_mission(address: str, *, timeout_s: float = 30.0, retries: int = RETRIES,
                      resend_s: float = 1.5, item_resend_s: float = 0.25, target_system: int = 1,
                      target_component: int = 1,
                      cancel: threading.Event | None = None) -> list[MissionItem]:
@@ -494,7 +511,7 @@ def download_mission(address: str, *, timeout_s: float = 30.0, retries: int = 5,
         link.close()
 
 
-def clear_mission(address: str, *, timeout_s: float = 10.0, retries: int = 5,
+def clear_mission(address: str, *, timeout_s: float = 10.0, retries: int = RETRIES,
                   resend_s: float = 1.5, target_system: int = 1, target_component: int = 1) -> None:
     """Delete the mission stored on the vehicle (``MISSION_CLEAR_ALL`` until ``MISSION_ACK``)."""
     _check_timing(timeout_s, retries, resend_s, resend_s)
@@ -603,7 +620,10 @@ class LoopbackVehicle:
     refuse (``refuse=(MAV_MISSION_RESULT, seq)``: that error as the answer to item ``seq``, or
     to ``MISSION_COUNT`` when ``seq`` is -1), stop answering an upload after ``stall_after``
     items, ask for items in another order (``request_order``, repeats allowed), and ask with
-    the deprecated ``MISSION_REQUEST`` (``legacy_requests``).
+    the deprecated ``MISSION_REQUEST`` (``legacy_requests``), and play a fault sequence that
+    does not depend on chance: ``script(message)`` is called with each message the vehicle
+    sends and returns ``None`` to leave it to ``faults``, or the delays (s) of the copies to
+    deliver: ``()`` drops it, ``(0.0,)`` sends it once, ``(0.0, 0.2)`` also 200 ms later.
 
     Use it as a context manager; :attr:`address` is the client's address
     (``udpout:127.0.0.1:PORT``), :attr:`mission` the stored mission, :attr:`stats` counters.
@@ -614,7 +634,8 @@ class LoopbackVehicle:
                  refuse: tuple[int, int] | None = None, stall_after: int | None = None,
                  request_order: Sequence[int] | None = None, legacy_requests: bool = False,
                  item_timeout_s: float = 0.25, retries: int = 20, system: int = 1,
-                 component: int = 1) -> None:
+                 component: int = 1,
+                 script: Callable[[Any], Sequence[float] | None] | None = None) -> None:
         from pymavlink.dialects.v20 import common as mavlink2
 
         self.faults = faults or Faults()
@@ -626,7 +647,7 @@ class LoopbackVehicle:
         self.request_order = None if request_order is None else list(request_order)
         self.legacy_requests, self.item_timeout_s, self.retries = (legacy_requests,
                                                                    item_timeout_s, retries)
-        self.system, self.component = system, component
+        self.system, self.component, self.script = system, component, script
         self._mav = mavlink2.MAVLink(None, srcSystem=system, srcComponent=component)
         self._mav.robust_parsing = True
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -642,7 +663,7 @@ class LoopbackVehicle:
         self._tx: list[MissionItem] | None = None
         self._done = -1  # item count of the last upload accepted (its last item: re-acked)
         self.stats = dict.fromkeys(("received", "sent", "dropped", "duplicated", "delayed",
-                                    "uploads", "accepted", "cancels", "downloads"), 0)
+                                    "uploads", "accepted", "cancels", "downloads", "scripted"), 0)
         self._thread = threading.Thread(target=self._run, name="loopback-vehicle", daemon=True)
 
     @property
@@ -694,9 +715,17 @@ class LoopbackVehicle:
             if not self.faults.silent:
                 self._through("in", data, addr)
 
-    def _through(self, kind: str, data: bytes, addr: Any) -> None:
-        """Queue a packet through the faults: dropped, delivered once or twice, maybe late."""
+    def _through(self, kind: str, data: bytes, addr: Any, msg: Any = None) -> None:
+        """Queue a packet through the faults: dropped, delivered once or twice, maybe late
+        (``script`` first, for a message the vehicle sends)."""
         now, f = time.monotonic(), self.faults
+        plan = None if msg is None or self.script is None else self.script(msg)
+        if plan is not None:
+            self.stats["scripted"] += 1
+            for delay in plan:
+                heapq.heappush(self._pending, (now + float(delay), self._n, kind, data, addr))
+                self._n += 1
+            return
         if not f.any or self._rng is None:
             heapq.heappush(self._pending, (now, self._n, kind, data, addr))
             self._n += 1
@@ -716,7 +745,7 @@ class LoopbackVehicle:
 
     def _send(self, msg: Any) -> None:
         if self._peer is not None:
-            self._through("out", msg.pack(self._mav), self._peer)
+            self._through("out", msg.pack(self._mav), self._peer, msg)
 
     def _ack(self, code: int) -> None:
         self._send(self._mav.mission_ack_encode(*self._gcs, code, MISSION_TYPE))
@@ -779,7 +808,7 @@ class LoopbackVehicle:
             msg = self._mav.mission_request_encode(*self._gcs, seq, MISSION_TYPE)
         else:
             msg = self._mav.mission_request_int_encode(*self._gcs, seq, MISSION_TYPE)
-        self._through("out", msg.pack(self._mav), rx.peer)
+        self._through("out", msg.pack(self._mav), rx.peer, msg)
         rx.due = time.monotonic() + self.item_timeout_s
 
     def _on_item(self, seq: int, item: MissionItem) -> None:

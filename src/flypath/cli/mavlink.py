@@ -47,8 +47,9 @@ def _add_link(p: argparse.ArgumentParser) -> None:
                         "tcp:HOST:PORT or a serial device (/dev/ttyUSB0, COM3)")
     p.add_argument("--timeout", type=finite("timeout", 0.0), default=60.0, metavar="S",
                    help="the whole transfer's time limit (s, default 60)")
-    p.add_argument("--retries", type=_count, default=5,
-                   help="re-sends of one message with no answer before giving up (default 5)")
+    p.add_argument("--retries", type=_count, default=10,  # flypath.mavlink.RETRIES
+                   help="re-sends of one message with nothing heard from the vehicle since its "
+                        "last answer before giving up (default 10; --timeout bounds the whole)")
     p.add_argument("--resend", type=finite("resend", 0.0), default=1.5, metavar="S",
                    help="wait before re-sending MISSION_COUNT / MISSION_REQUEST_LIST "
                         "(s, default 1.5)")
