@@ -51,15 +51,22 @@ def test_trajectory_and_flyability(in_tmp):
                  "--a-long-max", "1.5", "--no-plot"]) == 0
     record = json.loads((in_tmp / "route.json").read_text())
     fl = record["flyability"]
-    assert fl["cruise_speed_mps"] == 5.0 and fl["polyline_corners"] is False
-    assert fl["a_lat_max_at_cruise_mps2"] == pytest.approx(25 * record["metrics"]["kappa_max"],
+    # the paper's check at the cruise speed, which defaults to the vehicle's (here given) v_max
+    assert fl["cruise_speed_mps"] == 8.0 and fl["polyline_corners"] is False
+    assert fl["a_lat_max_at_cruise_mps2"] == pytest.approx(64 * record["metrics"]["kappa_max"],
                                                            rel=1e-3)
+    assert fl["vehicle"]["name"] == "delivery-quad" and fl["vehicle"]["a_lat_max"] == 4.0
     rows = (in_tmp / "traj.csv").read_text().splitlines()
     assert rows[0].startswith("t,s,x,y,vx,vy")
     last = [float(v) for v in rows[-1].split(",")]
     assert last[0] == pytest.approx(fl["flight_time_s"], rel=1e-6)
-    speeds = [float(r.split(",")[8]) for r in rows[1:]]
-    assert max(speeds) <= 8.0 + 1e-9
+    cols = rows[0].split(",")
+    table = np.array([[float(v) for v in r.split(",")] for r in rows[1:]])
+    assert table[:, cols.index("speed")].max() <= 8.0 + 1e-9
+    # the vehicle's jerk limit (4 m/s^3) holds along the profile, both ways
+    assert np.abs(table[:, cols.index("j_long")]).max() <= 4.0 * (1 + 1e-6)
+    assert np.abs(table[:, cols.index("j_lat")]).max() <= 4.0 * 1.05
+    assert np.abs(table[:, cols.index("a_lat")]).max() <= 4.0 * (1 + 1e-6)
     assert main(["plan", "--planner", "rrt", "--no-plot"]) == 0
     assert json.loads((in_tmp / "route.json").read_text())["flyability"]["polyline_corners"]
 

@@ -16,6 +16,10 @@ A path is a chain of cubic segments ``(m, 4, 2)``; polyline planners write strai
 * ``kappa_jump``: the largest jump of signed curvature at a joint (1/m); a corner counts as the
   jump to its corner estimate.
 * ``heading_jump_rad``: the largest turning angle at a joint (0 for G1 paths).
+* ``sharpness_max``: the largest rate of change of curvature along the arc,
+  :math:`|d\kappa/ds|` (1/m², dense samples, :func:`bezier.sharpness`); ``inf`` where the
+  curvature jumps at a joint (:func:`g2_excess` above 0), since a vehicle flying it at speed
+  ``v`` needs a lateral jerk of :math:`v^3 |d\kappa/ds|`.
 
 Double precision bounds how continuous stored control points can be: the curvature at a
 segment's end is computed from legs of a few millimetres at coordinates of hundreds of metres
@@ -53,6 +57,7 @@ class PathMetrics:
     c2_jump: float
     kappa_jump: float
     heading_jump_rad: float
+    sharpness_max: float = 0.0
 
     def to_dict(self) -> dict[str, float]:
         return {k: float(v) for k, v in asdict(self).items()}
@@ -157,6 +162,7 @@ def path_metrics(segments: ArrayLike, samples: int = 1000) -> PathMetrics:
     integrand = np.where(finite, k_abs * speed, 0.0)
     turning = float(np.trapezoid(integrand, t, axis=-1).sum())
     kappa_inside = float(k_abs.max())
+    sharp = float(bezier.sharpness(segs, t).max())
 
     c1 = c2 = kj = hj = 0.0
     kappa_corner = 0.0
@@ -181,4 +187,5 @@ def path_metrics(segments: ArrayLike, samples: int = 1000) -> PathMetrics:
         c2_jump=c2,
         kappa_jump=kj,
         heading_jump_rad=hj,
+        sharpness_max=math.inf if g2_excess(segs) > 0 else sharp,
     )

@@ -29,6 +29,7 @@ from flypath.geometry import bezier
 from flypath.metrics import PathMetrics, path_metrics
 from flypath.planners.base import Budget, PlanResult, Problem
 from flypath.trajectory import SpeedLimits, Trajectory, lateral_acceleration_at, speed_profile
+from flypath.vehicle import Vehicle
 
 __all__ = [
     "as_chain",
@@ -203,11 +204,12 @@ class PlanReport:
 
 def plan_report(result: PlanResult, problem: Problem, *, scenario: str, seed: int | None,
                 budget: Budget, safety_margin: float, limits: SpeedLimits | None = None,
-                cruise_speed: float = 5.0) -> PlanReport:
+                cruise_speed: float = 5.0, vehicle: Vehicle | None = None) -> PlanReport:
     """Measure and verify ``result`` (planned on ``problem`` with ``budget``) and build the
     path file's record: the planning parameters, metrics, exact verification and flyability
     (the lateral acceleration at ``cruise_speed`` and the flight time of the speed profile
-    within ``limits``)."""
+    within ``limits``); with ``vehicle``, its fields and the curvature-rate limit it was planned
+    with."""
     limits = limits or SpeedLimits()
     params: dict[str, Any] = {
         "kappa_max": problem.kappa_max, **result.options, "max_iter": budget.max_iter,
@@ -233,7 +235,9 @@ def plan_report(result: PlanResult, problem: Problem, *, scenario: str, seed: in
                        "polyline_corners": a_lat_value is None,
                        "flight_time_s": trajectory.duration_s,
                        "limits": {"v_max": limits.v_max, "a_lat_max": limits.a_lat_max,
-                                  "a_long_max": limits.a_long_max}},
+                                  "a_long_max": limits.a_long_max},
+                       "sigma_max": problem.sigma_max,
+                       "vehicle": None if vehicle is None else vehicle.to_dict()},
     }
     record = path_record(result, scenario=scenario, seed=seed, params=params, metrics=metrics,
                          extra=extra)

@@ -22,6 +22,7 @@ import csv
 import math
 import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -29,13 +30,14 @@ from numpy.typing import ArrayLike, NDArray
 from flypath._files import atomic_open
 from flypath.errors import OptionError
 from flypath.geometry import bezier
+from flypath.vehicle import Vehicle
 
 __all__ = ["SpeedLimits", "Trajectory", "speed_profile", "lateral_acceleration_at",
            "CSV_COLUMNS"]
 
 Float = NDArray[np.float64]
 CSV_COLUMNS = ("t", "s", "x", "y", "vx", "vy", "ax", "ay", "speed", "heading", "curvature",
-               "a_lat", "a_long")
+               "a_lat", "a_long", "j_long", "j_lat")
 
 
 @dataclass(frozen=True)
@@ -52,6 +54,12 @@ class SpeedLimits:
         Largest longitudinal acceleration and deceleration (m/s²).
     v_start, v_end : float
         Speed at the start and at the goal (m/s); 0 = from and to a hover.
+    j_max : float or None
+        Jerk limit (m/s³), longitudinal and lateral; ``None``: no jerk limit (the forward and
+        backward passes alone).
+    v_min : float
+        Slowest speed (m/s) anywhere: 0 for a multirotor, the minimum airspeed of a fixed-wing
+        (which then also starts and ends at it or faster).
     """
 
     v_max: float = 10.0
@@ -59,16 +67,33 @@ class SpeedLimits:
     a_long_max: float = 2.0
     v_start: float = 0.0
     v_end: float = 0.0
+    j_max: float | None = None
+    v_min: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("v_max", "a_lat_max", "a_long_max"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise OptionError(name, v, "must be a finite number > 0")
+        j = self.j_max
+        if j is not None and not (isinstance(j, int | float) and math.isfinite(j) and j > 0):
+            raise OptionError("j_max", j, "must be a finite number > 0, or None")
+        if not (isinstance(self.v_min, int | float) and 0 <= self.v_min <= self.v_max):
+            raise OptionError("v_min", self.v_min, f"must lie in [0, v_max = {self.v_max}]")
         for name in ("v_start", "v_end"):
             v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and 0 <= v <= self.v_max):
-                raise OptionError(name, v, f"must lie in [0, v_max = {self.v_max}]")
+            if not (isinstance(v, int | float) and math.isfinite(v)
+                    and self.v_min <= v <= self.v_max):
+                raise OptionError(name, v, f"must lie in [v_min = {self.v_min}, v_max = "
+                                           f"{self.v_max}]")
+
+    @classmethod
+    def for_vehicle(cls, vehicle: Vehicle) -> SpeedLimits:
+        """The vehicle's limits, jerk included; a vehicle that cannot hover starts and ends at
+        its minimum speed."""
+        return cls(v_max=vehicle.v_max, a_lat_max=vehicle.a_lat_max,
+                   a_long_max=vehicle.a_long_max, v_start=vehicle.v_min, v_end=vehicle.v_min,
+                   j_max=vehicle.j_max, v_min=vehicle.v_min)
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,6 +111,8 @@ class Trajectory:
     a_lat: Float
     a_long: Float
     limits: SpeedLimits
+    j_long: Float
+    j_lat: Float
 
     @property
     def duration_s(self) -> float:
@@ -95,7 +122,7 @@ class Trajectory:
         """One row per sample, columns :data:`CSV_COLUMNS` (SI units, heading in rad)."""
         cols = np.column_stack([self.t, self.s, self.position, self.velocity, self.acceleration,
                                 self.speed, self.heading, self.curvature, self.a_lat,
-                                self.a_long])
+                                self.a_long, self.j_long, self.j_lat])
         with atomic_open(path, newline="") as fh:
             w = csv.writer(fh)
             w.writerow(CSV_COLUMNS)
@@ -142,13 +169,58 @@ def speed_profile(segments: ArrayLike, limits: SpeedLimits | None = None, *,
         raise ValueError(f"a route needs segments (m >= 1, 4, 2), got {segs.shape}")
     if not (math.isfinite(ds) and ds > 0):
         raise OptionError("ds", ds, "must be a finite number > 0 (m)")
+    if limits.j_max is not None:
+        ds = max(ds, LP_SPACING_M, _length(segs) / (LP_NODES - 1))
+    s, pos, heading, kap, v_lim = _grid(segs, limits, ds)
+    v = _accel_profile(s, v_lim, limits)
+    if limits.j_max is not None:
+        v = _jerk_profile(s, v, kap, limits)
+    vs = v[:-1] + v[1:]
+    if (vs <= 0).any():
+        raise OptionError("v_start", limits.v_start, "the profile never moves")
+    t = np.concatenate([[0.0], np.cumsum(2.0 * np.diff(s) / vs)])
+    tangent = np.column_stack([np.cos(heading), np.sin(heading)])
+    normal = np.column_stack([-tangent[:, 1], tangent[:, 0]])
+    # longitudinal acceleration from v dv/ds (central differences in s)
+    a_long = np.gradient(0.5 * v * v, s)
+    a_lat = v * v * kap
+    vel = v[:, None] * tangent
+    acc = a_long[:, None] * tangent + a_lat[:, None] * normal
+    return Trajectory(t=t, s=s, position=pos, velocity=vel, acceleration=acc, speed=v,
+                      heading=np.arctan2(np.sin(heading), np.cos(heading)), curvature=kap,
+                      a_lat=a_lat, a_long=a_long, limits=limits,
+                      j_long=_jerk(t, v * v, np.diff(s), 0.0), j_lat=_jerk(t, v * v * kap))
+
+
+def _length(segs: Float) -> float:
+    return float(bezier.arc_length(segs).sum())
+
+
+def _jerk(t: Float, q: Float, h: Float | None = None, edge: float | None = None) -> Float:
+    """Per sample, the rate of change (per second) of ``q``'s derivative: with ``h`` the
+    arc-length steps, the longitudinal jerk from ``q = v^2`` (the acceleration ``dq/ds / 2``
+    is constant on each interval; its change between two intervals over the time between
+    their midpoints; ``edge``: the acceleration before the start and after the goal);
+    without, ``dq/dt`` itself (the lateral acceleration's rate, ``q = v^2 kappa``), centred."""
+    if h is None:
+        return np.gradient(q, t) if len(t) > 2 else np.zeros_like(q)
+    a = np.diff(q) / (2.0 * h)
+    dt = np.diff(t)
+    a_ext = np.concatenate([[edge], a, [edge]]) if edge is not None else np.concatenate(
+        [[a[0]], a, [a[-1]]])
+    dt_ext = np.concatenate([[dt[0]], dt, [dt[-1]]])
+    return np.diff(a_ext) / (0.5 * (dt_ext[:-1] + dt_ext[1:]))
+
+
+def _grid(segs: Float, limits: SpeedLimits, ds: float) -> tuple[Float, ...]:
+    """Arc length every ``ds``, position, heading and signed curvature there, and the speed
+    ceiling: ``v_max``, the lateral-acceleration cap and a standstill at polyline corners."""
     s_d, p_d, t_d, k_d = _dense(segs, 400)
     length = float(s_d[-1])
     n = max(2, int(math.ceil(length / ds)) + 1)
     s = np.linspace(0.0, length, n)
     pos = np.column_stack([np.interp(s, s_d, p_d[:, 0]), np.interp(s, s_d, p_d[:, 1])])
-    ang = np.unwrap(np.arctan2(t_d[:, 1], t_d[:, 0]))
-    heading = np.interp(s, s_d, ang)
+    heading = np.interp(s, s_d, np.unwrap(np.arctan2(t_d[:, 1], t_d[:, 0])))
     # the curvature limit over each interval: the largest |kappa| of the dense samples in it,
     # so that a narrow peak between two profile samples still caps the speed
     kap = np.interp(s, s_d, k_d)
@@ -162,30 +234,121 @@ def speed_profile(segments: ArrayLike, limits: SpeedLimits | None = None, *,
     # a corner (heading jump at a joint) can only be flown exactly from a standstill
     for s_corner in _corner_positions(segs):
         v_lim[int(np.argmin(np.abs(s - s_corner)))] = 0.0
+    if limits.v_min > 0 and float(v_lim.min()) < limits.v_min:
+        at = float(s[int(np.argmin(v_lim))])
+        raise OptionError("route", f"s = {at:.1f} m", f"needs a speed below the vehicle's "
+                                                     f"v_min {limits.v_min:g} m/s there (a "
+                                                     f"corner or a turn too tight for it)")
+    return s, pos, heading, kap, v_lim
+
+
+def _accel_profile(s: Float, v_lim: Float, limits: SpeedLimits) -> Float:
+    """The forward and backward passes: the fastest speeds within ``v_lim`` and the
+    longitudinal acceleration limit, from ``v_start`` to ``v_end``."""
     v = v_lim.copy()
     v[0] = min(v[0], limits.v_start)
     v[-1] = min(v[-1], limits.v_end)
     step = np.diff(s)
     a2 = 2.0 * limits.a_long_max
-    for i in range(n - 1):  # forward: accelerate no faster than a_long_max
+    for i in range(len(s) - 1):  # forward: accelerate no faster than a_long_max
         v[i + 1] = min(v[i + 1], math.sqrt(v[i] * v[i] + a2 * step[i]))
-    for i in range(n - 2, -1, -1):  # backward: be able to brake for what comes
+    for i in range(len(s) - 2, -1, -1):  # backward: be able to brake for what comes
         v[i] = min(v[i], math.sqrt(v[i + 1] * v[i + 1] + a2 * step[i]))
-    vs = v[:-1] + v[1:]
-    if (vs <= 0).any():
-        raise OptionError("v_start", limits.v_start, "the profile never moves")
-    dt = 2.0 * step / vs
-    t = np.concatenate([[0.0], np.cumsum(dt)])
-    tangent = np.column_stack([np.cos(heading), np.sin(heading)])
-    normal = np.column_stack([-tangent[:, 1], tangent[:, 0]])
-    # longitudinal acceleration from v dv/ds (central differences in s)
-    a_long = np.gradient(0.5 * v * v, s)
-    a_lat = v * v * kap
-    vel = v[:, None] * tangent
-    acc = a_long[:, None] * tangent + a_lat[:, None] * normal
-    return Trajectory(t=t, s=s, position=pos, velocity=vel, acceleration=acc, speed=v,
-                      heading=np.arctan2(np.sin(heading), np.cos(heading)), curvature=kap,
-                      a_lat=a_lat, a_long=a_long, limits=limits)
+    return v
+
+
+LP_SPACING_M = 0.25
+"""Sample spacing (m) of a jerk-limited profile, at least (and at most :data:`LP_NODES`
+samples): its linear programmes have a variable per sample."""
+LP_NODES = 4000
+LP_ROUNDS = 6
+"""Rounds of the jerk-limited profile: each may raise the speed by :data:`LP_GROWTH` over the
+last round's wherever the accel-only profile allows."""
+LP_GROWTH = 1.5
+
+
+def _jerk_profile(s: Float, v_acc: Float, kap: Float, limits: SpeedLimits) -> Float:
+    r"""The jerk-limited profile (module docstring): linear programmes in ``x = v^2`` on the
+    samples, each round's ceiling the last round's speeds grown by :data:`LP_GROWTH` (and never
+    above the accel-only speeds), so that the jerk bounds, which take the speed at its ceiling,
+    hold for the solution."""
+    x_acc = v_acc**2
+    x_lo = np.full(len(s), limits.v_min**2)
+    x_lo[0], x_lo[-1] = limits.v_start**2, limits.v_end**2
+    ceiling = x_acc
+    floor_x = (0.05 * limits.v_max) ** 2
+    x = x_lo
+    for _ in range(LP_ROUNDS):
+        x = _jerk_lp(s, kap, np.maximum(ceiling, x_lo), x_lo, limits)
+        grown = np.minimum(x_acc, LP_GROWTH**2 * np.maximum(x, floor_x))
+        if np.allclose(grown, ceiling, rtol=1e-6, atol=1e-9):
+            break
+        ceiling = grown
+    return np.sqrt(np.maximum(x, 0.0))
+
+
+def _jerk_lp(s: Float, kap: Float, x_hi: Float, x_lo: Float, limits: SpeedLimits) -> Float:
+    """One round: the largest time-weighted ``x`` within ``[x_lo, x_hi]`` and the rows of
+    :func:`_jerk_rows` (which take the speed at ``sqrt(x_hi)``)."""
+    from scipy.optimize import linprog
+
+    x_hi = x_hi.copy()
+    x_hi[0], x_hi[-1] = x_lo[0], x_lo[-1]
+    a_ub, b_ub = _jerk_rows(s, kap, np.sqrt(x_hi), limits)
+    h = np.diff(s)
+    # maximise sum(w x): w is the flight time's sensitivity to x at the ceiling
+    # (d(ds / v) / dx = -ds / (2 v^3)), so slow stretches count most, as in the time itself
+    v_ref = np.maximum(np.sqrt(x_hi), 0.1 * limits.v_max)
+    weight = (np.concatenate([[0.0], h]) + np.concatenate([h, [0.0]])) / v_ref**3
+    res = linprog(-weight, A_ub=a_ub, b_ub=b_ub, bounds=np.column_stack([x_lo, x_hi]),
+                  method="highs-ds")
+    if res.status != 0:
+        raise OptionError("route", f"{len(s)} profile nodes",
+                          f"no speed profile within the jerk limit {limits.j_max:g} m/s^3 "
+                          f"({res.message})")
+    return np.clip(res.x, x_lo, x_hi)
+
+
+def _jerk_rows(s: Float, kap: Float, v_ub: Float, limits: SpeedLimits) -> tuple[Any, Float]:
+    """The programme's rows ``A x <= b``: acceleration, longitudinal jerk (second difference
+    of ``x``, times ``v_ub / 2``) and lateral jerk (difference of ``x kappa``, times ``v_ub``)
+    within their limits, both signs."""
+    from scipy import sparse
+
+    m = len(s)
+    h = np.diff(s)
+    j = float(limits.j_max or math.inf)
+    i1 = np.arange(m - 1)
+    with np.errstate(divide="ignore"):
+        v_mid = np.maximum(v_ub[:-1], v_ub[1:])
+        lat_b = np.where(v_mid > 0, j * h / v_mid, np.inf)
+        i2 = np.arange(1, m - 1)
+        hl, hr = h[:-1], h[1:]
+        # the speed between the two intervals' midpoints is at most the largest ceiling of
+        # their three nodes (x is linear between nodes), so they are at least this far apart
+        v3 = np.maximum(np.maximum(v_ub[:-2], v_ub[1:-1]), v_ub[2:])
+        long_b = np.where(v3 > 0, j * (hl + hr) / v3, np.inf)
+    acc = sparse.coo_matrix((np.concatenate([-np.ones(m - 1), np.ones(m - 1)]),
+                             (np.tile(i1, 2), np.concatenate([i1, i1 + 1]))), shape=(m - 1, m))
+    lat = sparse.coo_matrix((np.concatenate([-kap[:-1], kap[1:]]),
+                             (np.tile(i1, 2), np.concatenate([i1, i1 + 1]))), shape=(m - 1, m))
+    r = np.arange(m - 2)
+    sec = sparse.coo_matrix((np.concatenate([1.0 / hl, -(1.0 / hl + 1.0 / hr), 1.0 / hr]),
+                             (np.tile(r, 3), np.concatenate([i2 - 1, i2, i2 + 1]))),
+                            shape=(m - 2, m))
+    # the acceleration is 0 before the start and after the goal: the first and last
+    # intervals' accelerations, reached within half an interval, change by j dt at most
+    ends = sparse.coo_matrix(([-1.0, 1.0, -1.0, 1.0], ([0, 0, 1, 1], [0, 1, m - 2, m - 1])),
+                             shape=(2, m))
+    with np.errstate(divide="ignore"):
+        v_end = np.maximum(v_ub[[0, m - 1]], v_ub[[1, m - 2]])
+        end_b = np.where(v_end > 0, j * h[[0, -1]] ** 2 / v_end, np.inf)
+    blocks = [(acc, 2.0 * limits.a_long_max * h), (lat, lat_b), (sec, long_b), (ends, end_b)]
+    rows = [b for a, bound in blocks for b in (a, -a)]
+    bounds = [bound for _, bound in blocks for bound in (bound, bound)]
+    keep = np.concatenate([np.isfinite(b) for b in bounds])
+    a_all = sparse.vstack(rows).tocsr()[keep]
+    return a_all, np.concatenate(bounds)[keep]
 
 
 def _corner_positions(segs: Float) -> list[float]:

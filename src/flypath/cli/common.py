@@ -14,6 +14,7 @@ from flypath.errors import OptionError
 from flypath.mission import route_scenario
 from flypath.planners import DEFAULT_MAX_ITER, PLANNERS
 from flypath.planners.options import OPTION_FLAGS, flag, parse_options
+from flypath.vehicle import DEFAULT_VEHICLE, VEHICLES, Vehicle, load_vehicle
 from flypath.world import (
     DEFAULT_SCENARIO,
     Scenario,
@@ -26,7 +27,7 @@ __all__ = [
     "EXIT_OK", "EXIT_NO_PATH", "EXIT_BAD_INPUT", "DEFAULT_SEED", "Parser", "finite",
     "positive_int", "seed", "heading", "plot_target", "pair", "add_scene", "load_scene",
     "add_planner", "planner_options",
-    "add_problem", "add_budget", "add_outputs", "add_speed_limits", "json_default",
+    "add_problem", "add_budget", "add_outputs", "add_speed_limits", "vehicle_from", "json_default",
     "printable", "route_scenario",
 ]
 
@@ -267,13 +268,34 @@ def add_outputs(p: argparse.ArgumentParser, out: str, plot: str) -> None:
     p.add_argument("--no-plot", action="store_true", help="do not write a figure")
 
 
-def add_speed_limits(p: argparse.ArgumentParser, v_max: float) -> None:
-    p.add_argument("--v-max", type=finite("v-max", 0.0), default=v_max,
-                   help=f"cruise ceiling (m/s, default {v_max:g})")
-    p.add_argument("--a-lat-max", type=finite("a-lat-max", 0.0), default=5.0,
-                   help="lateral acceleration limit (m/s^2, default 5)")
-    p.add_argument("--a-long-max", type=finite("a-long-max", 0.0), default=2.0,
-                   help="longitudinal acceleration limit (m/s^2, default 2)")
+def add_speed_limits(p: argparse.ArgumentParser) -> None:
+    """``--vehicle`` and the limits that override the vehicle's (see :func:`vehicle_from`)."""
+    p.add_argument("--vehicle", default=None, metavar="NAME|FILE",
+                   help=f"the aircraft: a preset ({', '.join(VEHICLES)}; default "
+                        f"{DEFAULT_VEHICLE}) or a JSON file of its fields (docs/vehicles.md)")
+    p.add_argument("--v-max", type=finite("v-max", 0.0), default=None,
+                   help="cruise ceiling (m/s, default: the vehicle's)")
+    p.add_argument("--a-lat-max", type=finite("a-lat-max", 0.0), default=None,
+                   help="lateral acceleration limit (m/s^2, default: the vehicle's)")
+    p.add_argument("--a-long-max", type=finite("a-long-max", 0.0), default=None,
+                   help="longitudinal acceleration limit (m/s^2, default: the vehicle's)")
+
+
+def vehicle_from(args: argparse.Namespace, scenario_kappa: float | None = None) -> Vehicle:
+    """The vehicle a command flies: ``--vehicle`` (default preset without it) with the limits
+    given on the command line, and the curvature limit ``--kappa-max``, else the vehicle's when
+    ``--vehicle`` was given, else the scenario's, else the vehicle's."""
+    v = load_vehicle(args.vehicle)
+    k = getattr(args, "kappa_max", None)
+    if k is None:
+        k = v.kappa_max if args.vehicle is not None or scenario_kappa is None else scenario_kappa
+    changes: dict[str, Any] = {"kappa_max": k}
+    for name in ("v_max", "a_lat_max", "a_long_max"):
+        if getattr(args, name, None) is not None:
+            changes[name] = getattr(args, name)
+    if v.v_min > changes.get("v_max", v.v_max):
+        raise OptionError("v-max", changes["v_max"], f"below the vehicle's v_min {v.v_min:g} m/s")
+    return Vehicle(**{**v.to_dict(), **changes})
 
 
 def clearance_text(v: Verification) -> str:

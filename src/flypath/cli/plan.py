@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
+
+import numpy as np
 
 from flypath._files import atomic_savefig, failed_name
 from flypath.cli.common import (
@@ -20,6 +23,7 @@ from flypath.cli.common import (
     load_scene,
     planner_options,
     printable,
+    vehicle_from,
 )
 from flypath.path import PlanReport, plan_report, write_path
 from flypath.planners import DEFAULT_PLANNER, Problem, default_budget, make_planner
@@ -38,9 +42,10 @@ def add_parser(sub: Any) -> None:
     add_budget(p)
     p.add_argument("--trajectory", default=None, metavar="CSV",
                    help="also write the time-stamped trajectory (speed profile) as CSV")
-    add_speed_limits(p, 10.0)
-    p.add_argument("--cruise-speed", type=finite("cruise-speed", 0.0), default=5.0,
-                   help="speed of the paper's lateral-acceleration check (m/s, default 5)")
+    add_speed_limits(p)
+    p.add_argument("--cruise-speed", type=finite("cruise-speed", 0.0), default=None,
+                   help="speed of the paper's lateral-acceleration check (m/s, default: the "
+                        "vehicle's v-max)")
     p.set_defaults(run=run)
 
 
@@ -48,17 +53,18 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scene(args.scenario, args.footprints, args.safety_margin)
     name = args.planner or DEFAULT_PLANNER
     planner = make_planner(name, **planner_options(args, name))
+    vehicle = vehicle_from(args, scenario.kappa_max)
     problem = Problem.from_scenario(
-        scenario, kappa_max=args.kappa_max, safety_margin=args.safety_margin,
-        start_heading=args.start_heading, goal_heading=args.goal_heading)
+        scenario, kappa_max=vehicle.kappa_max, safety_margin=args.safety_margin,
+        start_heading=args.start_heading, goal_heading=args.goal_heading,
+        turn_jerk=vehicle.turn_jerk)
     budget = default_budget(planner, max_iter=args.max_iter, time_limit_s=args.time_limit,
                             time_budget_s=args.time_budget)
     result = planner.solve(problem, budget=budget, rng=args.seed)
     margin = scenario.safety_margin if args.safety_margin is None else args.safety_margin
     report = plan_report(result, problem, scenario=scenario.name, seed=args.seed, budget=budget,
-                         safety_margin=margin, cruise_speed=args.cruise_speed,
-                         limits=SpeedLimits(v_max=args.v_max, a_lat_max=args.a_lat_max,
-                                            a_long_max=args.a_long_max))
+                         safety_margin=margin, cruise_speed=args.cruise_speed or vehicle.v_max,
+                         limits=SpeedLimits.for_vehicle(vehicle), vehicle=vehicle)
     verified = result.success and report.verification is not None \
         and not report.verification.collides
     # a failure never takes the place of a good route: it is written under a name that says so
@@ -92,11 +98,15 @@ def _line(report: PlanReport, scene: str, name: str, seed: int, wrote: list[str]
              else f"COLLIDES (segment {v.first_hit_segment} at {v.first_hit_point}): not a "
                   f"flyable route")
     fl = report.record["flyability"]
-    lat = ("polyline corners (unbounded lateral acceleration)" if report.a_lat_mps2 is None
-           else f"a_lat {report.a_lat_mps2:.2f} m/s^2 at {fl['cruise_speed_mps']:g} m/s")
+    veh, traj = fl["vehicle"], report.trajectory
+    sharp = (f"|dkappa/ds| {m.sharpness_max:.3g} 1/m^2" if math.isfinite(m.sharpness_max)
+             else "curvature jumps at joints")
+    lat = ("polyline corners: stops at each" if report.a_lat_mps2 is None
+           else f"{sharp} (limit {fl['sigma_max']:.3g})")
+    fly = (f"{veh['name']}: flight time {traj.duration_s:.1f} s (v <= {traj.limits.v_max:g} m/s, "
+           f"peak a_lat {np.abs(traj.a_lat).max():.2f} m/s^2)")
     verdict = "route REJECTED" if v.collides else "route found"
     return (f"{verdict}: {head}: {result.segments.shape[0]} segments, {m.length_m:.1f} m, "
             f"kappa_max {m.kappa_max:.3f} 1/m, {t.total_ms:.1f} ms (tree {t.tree_ms:.1f}, "
             f"bezier {t.bezier_ms:.1f}), {result.iterations} iterations; exact check: {check}, "
-            f"{clearance_text(v)}; {lat}, flight time "
-            f"{report.trajectory.duration_s:.1f} s; wrote {', '.join(wrote)}")
+            f"{clearance_text(v)}; {lat}; {fly}; wrote {', '.join(wrote)}")

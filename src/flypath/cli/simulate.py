@@ -16,6 +16,7 @@ from flypath.cli.common import (
     finite,
     printable,
     route_scenario,
+    vehicle_from,
 )
 from flypath.errors import OptionError, ScenarioError
 from flypath.formats import format_tag
@@ -36,7 +37,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("route", help="route file written by 'flypath plan --out'")
     p.add_argument("--scenario", default=None,
                     help="scenario JSON file or bundled scene (default: the route's 'scenario')")
-    add_speed_limits(p, 5.0)
+    add_speed_limits(p)
     p.add_argument("--profile", choices=("limits", "constant"), default="limits",
                     help="limits: the speed profile (stops at polyline corners); constant: "
                          "v-max through corners and turns (default limits)")
@@ -45,8 +46,6 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--tilt-max", type=finite("tilt-max", 0.0), default=None,
                     help="clip the controller's desired force to this tilt (deg), as PX4's "
                          "position controller does (default: SE3 as it is)")
-    p.add_argument("--vehicle", default="px4_sihsim_quadx",
-                    help="RotorPy parameter set (default px4_sihsim_quadx)")
     p.add_argument("--rate", type=finite("rate", 0.0), default=100.0,
                     help="simulator and controller rate (Hz, 20 to 2000, default 100)")
     p.add_argument("--goal-tolerance", type=finite("goal-tolerance", 0.0), default=1.0,
@@ -71,10 +70,11 @@ def run(args: argparse.Namespace) -> int:
         if args.scenario is not None:
             raise
         raise OptionError("scenario", name, f"{exc.message} (pass --scenario FILE)") from None
-    limits = SpeedLimits(v_max=args.v_max, a_lat_max=args.a_lat_max, a_long_max=args.a_long_max)
+    vehicle = vehicle_from(args, (pf.record.get("params") or {}).get("kappa_max"))
+    limits = SpeedLimits.for_vehicle(vehicle)
     world = scenario.world(0.0)  # the flown track against the true obstacles, no margin
     res = simulate_route(pf.segments, world, limits=limits, altitude=args.altitude,
-                         profile=args.profile, vehicle=args.vehicle, rate_hz=args.rate,
+                         profile=args.profile, vehicle=vehicle, rate_hz=args.rate,
                          tilt_max_deg=args.tilt_max, goal_tolerance_m=args.goal_tolerance)
     record = {"format": format_tag("simulation"), "route": args.route, "scenario": scenario.name,
               "planner": pf.record.get("planner"), "seed": pf.record.get("seed"),
@@ -108,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
         f"at a {abs(worst['turn_deg']):.0f} deg turn")
     print(f"simulated: {printable(scenario.name)}, {printable(pf.record.get('planner'))} route, "
           "RotorPy "
-          f"{args.vehicle} with {control}, {args.profile} profile v_max {args.v_max:g} m/s at "
+          f"{vehicle.name} with {control}, {args.profile} profile v_max {limits.v_max:g} m/s at "
           f"{args.altitude:g} m: {outcome}; cross-track max {res.cross_track_max_m:.3f} m, "
           f"mean {res.cross_track_mean_m:.3f} m; {clr}; max tilt {res.tilt_max_deg:.1f} deg; "
           f"rotors at a limit {100 * res.saturation_share:.1f} % of the time (largest command "

@@ -33,6 +33,8 @@ __all__ = [
     "evaluate",
     "derivative",
     "curvature",
+    "sharpness",
+    "max_sharpness",
     "arc_length",
     "split",
     "straight",
@@ -121,6 +123,57 @@ def curvature(ctrl: ArrayLike, t: ArrayLike, signed: bool = False) -> FloatArray
         k = cross / speed2**1.5
     k = np.where(speed2 > 0.0, k, np.inf)
     return k if signed else np.abs(k)
+
+
+def sharpness(ctrl: ArrayLike, t: ArrayLike, signed: bool = False) -> FloatArray:
+    r"""Rate of change of curvature along the arc, :math:`d\kappa/ds` (1/m²), shape ``(..., k)``.
+
+    With :math:`c = B' \times B''` and :math:`q = |B'|^2`,
+    :math:`d\kappa/dt = (B' \times B''') / q^{3/2} - 3 c (B' \cdot B'') / q^{5/2}` and
+    :math:`d\kappa/ds = (d\kappa/dt) / \sqrt q`. Unsigned by default; ``inf`` where the speed
+    is zero.
+
+    >>> r = 2.0; c = 4.0 / 3.0 * (2 ** 0.5 - 1)  # a quarter circle: near-constant curvature
+    >>> bool(abs(sharpness([[r, 0], [r, c * r], [c * r, r], [0, r]], [0.5])[0]) < 0.02)
+    True
+    """
+    d1 = derivative(ctrl, t, 1)
+    d2 = derivative(ctrl, t, 2)
+    d3 = derivative(ctrl, t, 3)
+    c12 = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
+    c13 = d1[..., 0] * d3[..., 1] - d1[..., 1] * d3[..., 0]
+    dot = d1[..., 0] * d2[..., 0] + d1[..., 1] * d2[..., 1]
+    q = d1[..., 0] ** 2 + d1[..., 1] ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k_s = (c13 / q**1.5 - 3.0 * c12 * dot / q**2.5) / np.sqrt(q)
+    k_s = np.where(q > 0.0, k_s, np.inf)
+    return k_s if signed else np.abs(k_s)
+
+
+def max_sharpness(ctrl: ArrayLike, samples: int = 257) -> FloatArray:
+    """The largest :func:`sharpness` of each segment ``(...,)``: on ``samples`` parameters,
+    refined on as many around the largest (a cubic's curvature rate is smooth wherever its
+    speed is not near zero; ``inf`` at a cusp)."""
+    p = _as_ctrl(ctrl)
+    t = np.linspace(0.0, 1.0, samples)
+    k = sharpness(p, t)
+    i = np.argmax(k, axis=-1)
+    lo = t[np.maximum(i - 1, 0)]
+    hi = t[np.minimum(i + 1, samples - 1)]
+    u = (lo[..., None] + (hi - lo)[..., None] * np.linspace(0.0, 1.0, samples))[..., None]
+    a, b, c = p[..., 1, :] - p[..., 0, :], p[..., 2, :] - p[..., 1, :], p[..., 3, :] - p[..., 2, :]
+    a, b, c = a[..., None, :], b[..., None, :], c[..., None, :]
+    d1 = 3.0 * ((1 - u) ** 2 * a + 2.0 * u * (1 - u) * b + u**2 * c)
+    d2 = 6.0 * ((1 - u) * (b - a) + u * (c - b))
+    d3 = 6.0 * (c - 2.0 * b + a) + 0.0 * u
+    c12 = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
+    c13 = d1[..., 0] * d3[..., 1] - d1[..., 1] * d3[..., 0]
+    dot = (d1 * d2).sum(axis=-1)
+    q = (d1**2).sum(axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k_f = np.abs((c13 / q**1.5 - 3.0 * c12 * dot / q**2.5) / np.sqrt(q))
+    k_f = np.where(q > 0.0, k_f, np.inf)
+    return np.maximum(k.max(axis=-1), k_f.max(axis=-1))
 
 
 # 16-point Gauss-Legendre rule on [0, 1]; exact for polynomials of degree <= 31.

@@ -33,18 +33,23 @@ Shapes: points ``(2,)``, polylines ``(n, 2)``; corners return ``(k, 4, 2)`` segm
 
 from __future__ import annotations
 
+import functools
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flypath.geometry.bezier import straight
+from flypath.geometry.bezier import sharpness, straight
 
 __all__ = [
     "C1", "C2", "C3", "C4",
     "deflection",
     "spiral_min_leg",
     "spiral_max_curvature",
+    "spiral_max_sharpness",
+    "TurnJerk",
+    "SHARPNESS_MARGIN",
     "spiral_corner",
     "single_corner",
     "curved_start_fraction",
@@ -90,14 +95,77 @@ def deflection(prev: ArrayLike, corner: ArrayLike, nxt: ArrayLike) -> float:
     return abs(math.atan2(a[0] * b[1] - a[1] * b[0], a[0] * b[0] + a[1] * b[1]))
 
 
-def spiral_min_leg(gamma: float, kappa_max: float) -> float:
+@dataclass(frozen=True)
+class TurnJerk:
+    r"""A vehicle's lateral-jerk limit, for sizing spiral corners.
+
+    A curvature changing at :math:`\sigma = d\kappa/ds` flown at speed ``v`` is a lateral jerk
+    :math:`v^3 \sigma`. A corner whose peak curvature is :math:`\kappa_p` is flown at most at
+    :math:`v_p = \min(v_{max}, \sqrt{a_{lat} / \kappa_p})`, so its spirals are made gentle
+    enough for that speed: :math:`\sigma \le j_{max} / v_p^3` (:meth:`sigma_at`). A gentle
+    corner is flown fast and gets long spirals; the tightest (``kappa_max``) gets the vehicle's
+    bound :math:`j_{max} / v_{turn}^3`.
+    """
+
+    j_max: float
+    a_lat_max: float
+    v_max: float
+
+    def sigma_at(self, kappa: float) -> float:
+        """Curvature-rate limit (1/m²) of a corner peaking at ``kappa`` (1/m)."""
+        v = self.v_max if kappa <= 0 else min(self.v_max, math.sqrt(self.a_lat_max / kappa))
+        return self.j_max / v**3
+
+
+def spiral_min_leg(gamma: float, kappa_max: float, turn: TurnJerk | None = None, *,
+                   slow: bool = False) -> float:
     """Shortest leg ``d`` (m) for which the spiral pair of a ``gamma`` corner stays within
-    ``kappa_max``; ``inf`` for a reversal (``gamma >= pi``)."""
+    ``kappa_max`` and, when given, within ``turn``'s curvature rate at its own peak curvature
+    (:func:`spiral_max_sharpness`: ``F(gamma) / d^2 <= turn.sigma_at(G / d)`` with the peak
+    ``G / d``, solved in closed form: the corner can be flown as fast as its curvature
+    allows); with ``slow``, within the rate of the tightest corner, ``turn.sigma_at(kappa_max)``
+    (it may have to be flown slower: the shortest legs the vehicle can fly at all). ``inf`` for a
+    reversal (``gamma >= pi``)."""
     beta = 0.5 * gamma
     c = math.cos(beta)
     if c <= 1e-12:
         return math.inf
-    return C4 * math.sin(beta) / (kappa_max * c * c)
+    g = C4 * math.sin(beta) / (c * c)  # peak curvature times d
+    d = g / kappa_max
+    if turn is not None and gamma >= COLLINEAR_RAD and slow:
+        d = max(d, math.sqrt(_unit_sharpness(gamma) / turn.sigma_at(kappa_max)))
+    elif turn is not None and gamma >= COLLINEAR_RAD:
+        f = _unit_sharpness(gamma)
+        d_fast = g * turn.v_max**2 / turn.a_lat_max  # beyond it the corner is flown at v_max
+        d_slow = (f * (turn.a_lat_max / g) ** 1.5 / turn.j_max) ** 2
+        d = max(d, d_slow if d_slow <= d_fast else math.sqrt(f * turn.v_max**3 / turn.j_max))
+    return d
+
+
+def spiral_max_sharpness(gamma: float, d: float) -> float:
+    r"""Largest rate of change of curvature :math:`|d\kappa/ds|` (1/m²) along the spiral pair
+    of a ``gamma`` corner with legs ``d``: the pair scales with ``d``, so this is
+    :math:`F(\gamma) / d^2` with :math:`F` measured once per angle on the unit pair (the
+    largest of 4 097 samples of the first half, refined on 2 049 more around the largest, and
+    raised by 1 % — :data:`SHARPNESS_MARGIN` — for what lies between samples; checked against
+    200 000-sample brute force in the tests)."""
+    return _unit_sharpness(gamma) / (d * d)
+
+
+SHARPNESS_MARGIN = 1.01
+"""Factor on the sampled peak curvature rate of the unit spiral pair (see above)."""
+
+
+@functools.lru_cache(maxsize=4096)
+def _unit_sharpness(gamma: float) -> float:
+    if gamma < COLLINEAR_RAD:
+        return 0.0
+    half = spiral_corner((-1.0, 0.0), (0.0, 0.0), (math.cos(gamma), math.sin(gamma)), 1.0)[0]
+    t = np.linspace(0.0, 1.0, 4097)
+    k = sharpness(half, t)
+    i = int(np.argmax(k))
+    fine = np.linspace(t[max(i - 1, 0)], t[min(i + 1, t.size - 1)], 2049)
+    return SHARPNESS_MARGIN * float(max(k[i], sharpness(half, fine).max()))
 
 
 def spiral_max_curvature(gamma: float, d: float) -> float:

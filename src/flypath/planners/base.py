@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from flypath.checking.checks import points_collide
 from flypath.errors import OptionError
+from flypath.geometry.corners import TurnJerk
 from flypath.limits import check_limit
 from flypath.world.obstacles import World
 from flypath.world.scenario import Scenario
@@ -165,6 +166,18 @@ class Problem:
     start_curvature: float = 0.0
     """Signed curvature (1/m) the route must start with (re-planning from a point on a curve);
     needs ``start_heading``. Planners that cannot start on a curve refuse a non-zero value."""
+    turn_jerk: TurnJerk | None = None
+    """The vehicle's lateral-jerk limit (:class:`flypath.geometry.corners.TurnJerk`): planners
+    that bound the rate of change of curvature (``flyable``, ``g2-bezier-rrt``) make each
+    corner's spirals gentle enough for the speed it is flown at, so that ``|dkappa/ds|`` stays
+    within :attr:`sigma_max`; the others ignore it (the route's metrics report the figure).
+    ``None``: unbounded."""
+
+    @property
+    def sigma_max(self) -> float | None:
+        """The route's curvature-rate bound (1/m²) under :attr:`turn_jerk`: that of the tightest
+        corner, ``j_max / v_turn**3``; ``None`` without it."""
+        return None if self.turn_jerk is None else self.turn_jerk.sigma_at(self.kappa_max)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", _point(self.start, "start"))
@@ -175,6 +188,10 @@ class Problem:
             value = getattr(self, key)
             if value is not None and not math.isfinite(value):
                 raise OptionError(key, value, "must be finite (rad)")
+        tj = self.turn_jerk
+        if tj is not None and not all(math.isfinite(v) and v > 0
+                                      for v in (tj.j_max, tj.a_lat_max, tj.v_max)):
+            raise OptionError("turn_jerk", tj, "needs finite limits > 0")
         if not math.isfinite(self.start_curvature):
             raise OptionError("start_curvature", self.start_curvature, "must be finite (1/m)")
         if self.start_curvature != 0.0 and self.start_heading is None:
@@ -190,6 +207,7 @@ class Problem:
         safety_margin: float | None = None,
         start_heading: float | None = None,
         goal_heading: float | None = None,
+        turn_jerk: TurnJerk | None = None,
     ) -> Problem:
         """The scenario's problem; arguments override the scenario's own values."""
         if safety_margin is not None and not (math.isfinite(safety_margin) and safety_margin >= 0):
@@ -203,6 +221,7 @@ class Problem:
             kappa_max=DEFAULT_KAPPA_MAX if k is None else k,
             start_heading=h,
             goal_heading=goal_heading,
+            turn_jerk=turn_jerk,
         )
 
 

@@ -66,6 +66,7 @@ from flypath.geometry.corners import (
     LEG_FLOOR_M,
     LEG_MARGIN,
     MIN_PIECE_M,
+    TurnJerk,
     deflection,
     spiral_corner,
     spiral_min_leg,
@@ -310,7 +311,8 @@ def _polygons(shapes: _Shapes, infl: np.ndarray, sides: int) -> Polygons:
                     np.ascontiguousarray(boxes))
 
 
-def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float
+def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
+                   turn: TurnJerk | None = None
                    ) -> tuple[list[np.ndarray], list[int], list[float]] | list[Stuck]:
     """Legs per corner; merge neighbouring corners that do not fit on their common leg.
     Returns (vertices, owners, legs) with legs[k] for interior vertex k+1, or, where two
@@ -318,10 +320,13 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float
     room)."""
     while True:
         n = len(pts)
-        legs = []
+        legs, want = [], []  # the shortest legs, and those for full speed (turn)
         for k in range(1, n - 1):
             g = deflection(pts[k - 1], pts[k], pts[k + 1])
-            legs.append(0.0 if g < COLLINEAR_RAD else spiral_min_leg(g, kappa_max) * LEG_MARGIN)
+            straight_on = g < COLLINEAR_RAD
+            legs.append(0.0 if straight_on else
+                        spiral_min_leg(g, kappa_max, turn, slow=True) * LEG_MARGIN)
+            want.append(0.0 if straight_on else spiral_min_leg(g, kappa_max, turn) * LEG_MARGIN)
         bad = -1
         for k in range(n - 1):  # leg from vertex k to k + 1
             need = (legs[k - 1] if k >= 1 else 0.0) + (legs[k] if k < n - 2 else 0.0)
@@ -329,7 +334,7 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float
                 bad = k
                 break
         if bad < 0:
-            return pts, owners, _widen(pts, legs)
+            return pts, owners, _widen(pts, legs, want)
         stuck = [(o, p) for o, p in zip(owners[bad: bad + 2], pts[bad: bad + 2], strict=True)
                  if o >= 0]
         if bad == 0 or bad == n - 2:
@@ -352,21 +357,23 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float
         owners = owners[:bad] + [-2] + owners[bad + 2 :]
 
 
-def _widen(pts: list[np.ndarray], legs: list[float]) -> list[float]:
-    """Grow each corner's legs towards :data:`LEG_FLOOR_M` within the room its neighbours leave
-    (greedy, in order, so the result always fits; straight pieces stay >= MIN_PIECE_M)."""
+def _widen(pts: list[np.ndarray], legs: list[float], want: list[float]) -> list[float]:
+    """Grow each corner's legs towards ``want`` (the legs it can be flown at full speed with)
+    and at least :data:`LEG_FLOOR_M`, within the room its neighbours leave (greedy, in order,
+    so the result always fits; straight pieces stay >= MIN_PIECE_M)."""
     out = list(legs)
     n = len(pts)
     for k in range(1, n - 1):
         d = out[k - 1]
-        if d == 0.0 or d >= LEG_FLOOR_M:
+        target = max(LEG_FLOOR_M, want[k - 1])
+        if d == 0.0 or d >= target:
             continue
         len_in = float(np.hypot(*(pts[k] - pts[k - 1])))
         len_out = float(np.hypot(*(pts[k + 1] - pts[k])))
         used_in = out[k - 2] if k >= 2 else 0.0
         used_out = out[k] if k <= n - 3 else 0.0
         room = min(len_in - used_in, len_out - used_out) - MIN_PIECE_M
-        out[k - 1] = max(d, min(LEG_FLOOR_M, room))
+        out[k - 1] = max(d, min(target, room))
     return _absorb_slivers(pts, out)
 
 
@@ -525,7 +532,7 @@ class _Search:
         if self.prefix is not None:
             pts = [self.prefix] + pts
             owners = [-1] + owners
-        merged = _merge_corners(pts, owners, problem.kappa_max)
+        merged = _merge_corners(pts, owners, problem.kappa_max, problem.turn_jerk)
         if isinstance(merged, list):
             self.rej["no_room"] += 1
             self.ns[1] += perf() - t1

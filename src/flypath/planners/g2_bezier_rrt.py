@@ -46,7 +46,7 @@ from typing import Literal
 
 import numpy as np
 
-from flypath.checking import OK, REASONS, SegmentChecker
+from flypath.checking import CURVATURE, OK, REASONS, SegmentChecker
 from flypath.errors import OptionError
 from flypath.geometry import bezier
 from flypath.geometry.corners import (
@@ -54,6 +54,7 @@ from flypath.geometry.corners import (
     LEG_FLOOR_M,
     LEG_MARGIN,
     MIN_PIECE_M,
+    TurnJerk,
     curved_start_fraction,
     deflection,
     single_corner,
@@ -224,17 +225,19 @@ class _Route:
         return np.concatenate(out)
 
 
-def _spiral(prev: np.ndarray, w: np.ndarray, nxt: np.ndarray, kappa_max: float,
+def _spiral(prev: np.ndarray, w: np.ndarray, nxt: np.ndarray, turn: tuple[float, TurnJerk | None],
             room_in: float, room_out: float) -> _Corner | None:
     """A spiral corner at ``w`` that fits in the given room on both legs, or None."""
     gamma = deflection(prev, w, nxt)
     if gamma < COLLINEAR_RAD:
         return _Corner("none", w.copy(), w.copy(), np.zeros((0, 4, 2)))
-    d = spiral_min_leg(gamma, kappa_max) * LEG_MARGIN
+    d = spiral_min_leg(gamma, *turn, slow=True) * LEG_MARGIN
     if not (d <= room_in and d <= room_out):
         return None
-    # longer legs where there is room: tiny corners show rounding as curvature at their ends
-    d = max(d, min(LEG_FLOOR_M, room_in - MIN_PIECE_M, room_out - MIN_PIECE_M))
+    # longer legs where there is room: for full speed through the corner (turn), and since
+    # tiny corners show rounding as curvature at their ends
+    want = max(LEG_FLOOR_M, spiral_min_leg(gamma, *turn) * LEG_MARGIN)
+    d = max(d, min(want, room_in - MIN_PIECE_M, room_out - MIN_PIECE_M))
     # and no straight sliver (shorter than MIN_PIECE_M) beside the corner: its curvature at
     # these coordinates is rounding noise, read as a curvature jump at its joints (2e-9 1/m
     # for 4 mm): the corner takes it where the other leg has the room
@@ -246,7 +249,7 @@ def _spiral(prev: np.ndarray, w: np.ndarray, nxt: np.ndarray, kappa_max: float,
     return _Corner("spiral", segs[0, 0].copy(), segs[-1, 3].copy(), segs)
 
 
-def _shortcut(route: _Route, check, kappa_max: float, keep_first: bool,  # type: ignore[no-untyped-def]
+def _shortcut(route: _Route, check, turn: tuple[float, TurnJerk | None], keep_first: bool,  # type: ignore[no-untyped-def]
               keep_last: bool, keep_first_corner: bool = False) -> tuple[_Route, int]:
     """Greedy vertex removal with spiral re-smoothing; every accepted move is certified.
     ``keep_first`` keeps the first leg's direction, ``keep_first_corner`` the whole first
@@ -258,7 +261,7 @@ def _shortcut(route: _Route, check, kappa_max: float, keep_first: bool,  # type:
         last = n - 2 if keep_last else n - 1
         done = False
         for j in range(last, i + 1, -1):
-            if _try_move(route, i, j, check, kappa_max):
+            if _try_move(route, i, j, check, turn):
                 moves += 1
                 done = True
                 break
@@ -272,7 +275,7 @@ def _region_length(segs: list[np.ndarray]) -> float:
     return float(bezier.arc_length(np.concatenate(s)).sum()) if s else 0.0
 
 
-def _try_move(route: _Route, i: int, j: int, check, kappa_max: float) -> bool:  # type: ignore[no-untyped-def]
+def _try_move(route: _Route, i: int, j: int, check, turn: tuple[float, TurnJerk | None]) -> bool:  # type: ignore[no-untyped-def]
     v, c = route.v, route.c
     n = len(v)
     wi, wj = v[i], v[j]
@@ -286,13 +289,13 @@ def _try_move(route: _Route, i: int, j: int, check, kappa_max: float) -> bool:  
     if i > 0:
         prev_end = v[0] if i == 1 else c[i - 2].end
         room_in = _leg_used(wi, prev_end)
-        ci = _spiral(v[i - 1], wi, wj, kappa_max, room_in, half_i)
+        ci = _spiral(v[i - 1], wi, wj, turn, room_in, half_i)
         if ci is None:
             return False
     if j < n - 1:
         next_start = v[-1] if j == n - 2 else c[j].start
         room_out = _leg_used(wj, next_start)
-        cj = _spiral(wi, wj, v[j + 1], kappa_max, half_j, room_out)
+        cj = _spiral(wi, wj, v[j + 1], turn, half_j, room_out)
         if cj is None:
             return False
     # the new region's pieces
@@ -476,6 +479,30 @@ def _goal_edge(tree: CurveTree, j: int, gx: float, gy: float,  # type: ignore[no
     return None
 
 
+_SHARP_T = np.linspace(0.0, 1.0, 65)
+
+
+def _edge_check(kernel, kargs, sigma_max: float | None):  # type: ignore[no-untyped-def]
+    """The edge check: the compiled kernel (map, collision, curvature) and, with a
+    curvature-rate bound, the edge's largest ``|dkappa/ds|`` (65 samples; refined by
+    :func:`bezier.max_sharpness` where they come within 20 % of the bound), an excess counted
+    as a curvature rejection."""
+    if sigma_max is None:
+        return lambda seg: kernel(seg, *kargs)
+
+    def check(seg):  # type: ignore[no-untyped-def]
+        code = kernel(seg, *kargs)
+        if code != OK:
+            return code
+        coarse = float(bezier.sharpness(seg, _SHARP_T).max())
+        if coarse > sigma_max or (coarse > 0.8 * sigma_max
+                                  and float(bezier.max_sharpness(seg)) > sigma_max):
+            return CURVATURE
+        return OK
+
+    return check
+
+
 def _route_from_edges(edges: np.ndarray, root_has_heading: bool) -> _Route:
     """Polyline of the edges' corner points, with each edge as a 'single' corner."""
     start = edges[0, 0].copy()
@@ -527,8 +554,7 @@ class G2BezierRRT:
         gx, gy, step = float(problem.goal[0]), float(problem.goal[1]), float(opts.step)
         ctrl = np.empty((4, 2))
 
-        def check(seg):  # type: ignore[no-untyped-def]
-            return kernel(seg, *kargs)
+        check = _edge_check(kernel, kargs, problem.sigma_max)
 
         def build(c, u):  # type: ignore[no-untyped-def]  # the first parent with a valid edge
             alpha = opts.alpha_min + (opts.alpha_max - opts.alpha_min) * u[3]
@@ -590,7 +616,7 @@ class G2BezierRRT:
         t0 = time.perf_counter_ns()
         if self.options.shortcut:
             r, moves = _shortcut(_route_from_edges(route, problem.start_heading is not None),
-                                 check, problem.kappa_max,
+                                 check, (problem.kappa_max, problem.turn_jerk),
                                  keep_first=problem.start_heading is not None,
                                  keep_last=problem.goal_heading is not None,
                                  keep_first_corner=problem.start_curvature != 0.0)

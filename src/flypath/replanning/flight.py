@@ -51,6 +51,7 @@ from flypath import formats
 from flypath.checking import Verification, verify_path
 from flypath.errors import OptionError
 from flypath.geometry import bezier
+from flypath.geometry.corners import TurnJerk
 from flypath.metrics import path_metrics
 from flypath.path import finite_or_none
 from flypath.planners import Budget, Problem
@@ -291,6 +292,7 @@ def simulate_flight(
     replan_latency_s: float | None = None,
     safety_margin: float | None = None,
     kappa_max: float | None = None,
+    turn_jerk: TurnJerk | None = None,
     planner_options: dict[str, Any] | None = None,
     decel: float = 2.0,
     hold_s: float = 10.0,
@@ -299,7 +301,8 @@ def simulate_flight(
 ) -> FlightResult:
     """Fly ``scenario`` with ``planner``, detecting its ``events`` (or the given ones) and
     re-planning (see the module docstring). The same for a seed unless a wall-clock budget
-    ``replan_time_budget_s`` is given (see :class:`Replanner` for the re-plan options)."""
+    ``replan_time_budget_s`` is given (see :class:`Replanner` for the re-plan options;
+    ``turn_jerk``: the vehicle's, for planners that bound the rate of change of curvature)."""
     for name, value in (("speed", speed), ("sensor_range", sensor_range), ("dt", dt),
                         ("decel", decel)):
         if not (math.isfinite(value) and value > 0):
@@ -308,6 +311,7 @@ def simulate_flight(
     world = scenario.world(margin)
     kmax = kappa_max if kappa_max is not None else (scenario.kappa_max or 0.5)
     replanner = Replanner(world, scenario.goal, planner, kappa_max=kmax, safety_margin=margin,
+                          turn_jerk=turn_jerk,
                           replan_iterations=replan_iterations,
                           time_budget_s=replan_time_budget_s, replan_latency_s=replan_latency_s,
                           planner_options=planner_options)
@@ -317,7 +321,7 @@ def simulate_flight(
     flight = _Flight(scenario, replanner, np.random.default_rng(seed), pending, speed=speed,
                      sensor_range=sensor_range, dt=step, decel=decel, hold_s=hold_s)
     problem = Problem(world, np.asarray(scenario.start, float), np.asarray(scenario.goal, float),
-                      kappa_max=kmax, start_heading=scenario.start_heading)
+                      kappa_max=kmax, start_heading=scenario.start_heading, turn_jerk=turn_jerk)
     if not flight.first_plan(problem, max_iter):
         return _stated(FlightResult(FlightStatus.NO_INITIAL_ROUTE, np.zeros((0, 4, 2)),
                                     flight.plans, popups=popups, message=flight.message),

@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 from flypath.checking import OK, SegmentChecker, points_collide
 from flypath.errors import OptionError
 from flypath.geometry import bezier
+from flypath.geometry.corners import TurnJerk
 from flypath.planners import (
     PLANNERS,
     Budget,
@@ -114,6 +115,7 @@ class Replanner:
 
     def __init__(self, world: World, goal: Any, planner: str | Planner = "flyable", *,
                  kappa_max: float = 0.5, safety_margin: float | None = None,
+                 turn_jerk: TurnJerk | None = None,
                  replan_iterations: int | None = None, time_budget_s: float | None = None,
                  replan_latency_s: float | None = None,
                  planner_options: dict[str, Any] | None = None,
@@ -140,6 +142,7 @@ class Replanner:
         self._extra: list[Obstacle] = []
         self.goal = np.asarray(goal, dtype=float)
         self.kappa_max = float(kappa_max)
+        self.turn_jerk = turn_jerk
         self.margin = world.margin
         self.replan_iterations = None if replan_iterations is None else int(replan_iterations)
         self.time_budget_s = None if time_budget_s is None else float(time_budget_s)
@@ -266,10 +269,10 @@ class Replanner:
         budget = self.budget
         problem = Problem(self._world, position, self.goal, kappa_max=self.kappa_max,
                           start_heading=heading, goal_heading=self.goal_heading,
-                          start_curvature=curvature)
+                          start_curvature=curvature, turn_jerk=self.turn_jerk)
         if not capabilities_of(self.planner).start_heading:  # re-plan without it: a kink
             problem = Problem(self._world, position, self.goal, kappa_max=self.kappa_max,
-                              goal_heading=self.goal_heading)
+                              goal_heading=self.goal_heading, turn_jerk=self.turn_jerk)
             return self.planner.solve(problem, budget=budget, rng=rng), True
         return self.planner.solve(problem, budget=budget, rng=rng), False
 

@@ -26,6 +26,7 @@ from flypath.checking.checks import clearance
 from flypath.errors import FlypathError, OptionError
 from flypath.sim.reference import FlightReference, Profile, flight_reference
 from flypath.trajectory import SpeedLimits
+from flypath.vehicle import Vehicle
 from flypath.world.obstacles import World
 
 __all__ = ["VEHICLE", "DEFAULT_GOAL_TOLERANCE_M", "RATE_RANGE_HZ", "SimResult",
@@ -51,17 +52,50 @@ def require_rotorpy() -> None:
                                f"{INSTALL_HINT}") from None
 
 
-def vehicle_params(name: str = VEHICLE) -> dict[str, Any]:
-    """RotorPy's ``quad_params`` of the vehicle ``name`` (a ``rotorpy.vehicles.<name>_params``
-    module: ``px4_sihsim_quadx``, ``hummingbird``, ``crazyflie``, ...)."""
+HEAVY_LIFT = "heavy_lift_quad"
+"""flypath's own RotorPy parameter set for the ``heavy-lift`` preset (:func:`vehicle_params`)."""
+
+
+def vehicle_params(name: str | Vehicle = VEHICLE) -> dict[str, Any]:
+    """RotorPy's ``quad_params`` of the vehicle ``name``: a ``rotorpy.vehicles.<name>_params``
+    module (``px4_sihsim_quadx``, ``hummingbird``, ``crazyflie``, ...), :data:`HEAVY_LIFT`, or
+    a :class:`~flypath.vehicle.Vehicle`'s ``rotorpy`` set.
+
+    :data:`HEAVY_LIFT` is the PX4 SIH quadrotor scaled to a 10 kg heavy-lift airframe: arms
+    0.5 m (a 1.4 m motor-to-motor span, close to the M600's 1.13 m), inertia scaled with mass
+    times span squared, rotor thrust for a thrust-to-weight ratio of 1.8, motor time constant
+    0.1 s (larger propellers spin up slower), the same drag coefficients."""
+    if isinstance(name, Vehicle):
+        if not name.rotorpy:
+            raise OptionError("vehicle", name.name, "has no RotorPy model (the flight check "
+                                                    "flies multirotors)")
+        name = name.rotorpy
     require_rotorpy()
+    if name == HEAVY_LIFT:
+        return _heavy_lift()
     import rotorpy.vehicles as vehicles
 
     have = sorted(m.name[:-7] for m in pkgutil.iter_modules(vehicles.__path__)
                   if m.name.endswith("_params"))
     if name not in have:
-        raise OptionError("vehicle", name, f"no RotorPy parameter set of that name (have: {have})")
+        raise OptionError("vehicle", name, f"no RotorPy parameter set of that name (have: "
+                                           f"{have + [HEAVY_LIFT]})")
     return dict(importlib.import_module(f"rotorpy.vehicles.{name}_params").quad_params)
+
+
+def _heavy_lift() -> dict[str, Any]:
+    base = vehicle_params(VEHICLE)
+    mass, arm = 10.0, 0.5
+    scale = mass / base["mass"] * (arm / 0.17) ** 2
+    rotor_thrust = 1.8 * mass * 9.81 / 4.0
+    w_max = float(base["rotor_speed_max"])
+    params = {**base, "mass": mass, "Ixx": base["Ixx"] * scale, "Iyy": base["Iyy"] * scale,
+              "Izz": base["Izz"] * scale, "k_eta": rotor_thrust / w_max**2,
+              "k_m": base["k_m"] * rotor_thrust / (base["k_eta"] * w_max**2) * arm / 0.17,
+              "tau_m": 0.1,
+              "rotor_pos": {k: np.asarray(v, dtype=float) * (arm / 0.17)
+                            for k, v in base["rotor_pos"].items()}}
+    return params
 
 
 def cross_track(polyline: ArrayLike, points: ArrayLike, *, chunk: int = 512) -> Float:
@@ -246,7 +280,7 @@ def _corner_overshoot(ref: FlightReference, time: Float, xte: Float) -> list[dic
 
 def simulate_route(segments: ArrayLike, world: World | None = None, *,
                    limits: SpeedLimits | None = None, altitude: float = 30.0,
-                   profile: Profile = "limits", vehicle: str = VEHICLE,
+                   profile: Profile = "limits", vehicle: str | Vehicle = VEHICLE,
                    rate_hz: float = 100.0, settle_s: float = 2.0, smoothing_s: float = 0.5,
                    aero: bool = True, tilt_max_deg: float | None = None,
                    reference: FlightReference | None = None,
@@ -263,7 +297,8 @@ def simulate_route(segments: ArrayLike, world: World | None = None, *,
         ``"limits"`` (the speed profile; stops at polyline corners) or ``"constant"``
         (``v_max`` through corners and turns); see :func:`flypath.sim.flight_reference`.
     vehicle
-        RotorPy parameter set (default ``px4_sihsim_quadx``).
+        A :class:`~flypath.vehicle.Vehicle` (its RotorPy set) or a RotorPy parameter set name
+        (default ``px4_sihsim_quadx``, :func:`vehicle_params`).
     rate_hz
         Simulator and controller rate (default 100 Hz).
     settle_s
@@ -303,7 +338,8 @@ def simulate_route(segments: ArrayLike, world: World | None = None, *,
     time, state, control, flat, exit_status = _fly(ref, params, pts, rate_hz=rate_hz,
                                                    settle_s=settle_s, aero=aero,
                                                    tilt_max_deg=tilt_max_deg)
-    run = {"vehicle": vehicle, "rate_hz": rate_hz, "settle_s": settle_s, "aero": aero,
+    name = vehicle.name if isinstance(vehicle, Vehicle) else vehicle
+    run = {"vehicle": name, "rate_hz": rate_hz, "settle_s": settle_s, "aero": aero,
            "tilt_max_deg": tilt_max_deg, "goal_tolerance_m": goal_tolerance_m}
     return _measure(ref, params, pts, world, time, state, control, flat, exit_status, run)
 

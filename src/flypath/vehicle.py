@@ -1,0 +1,207 @@
+r"""The aircraft: its limits, the curvature limit its routes are planned with, and presets.
+
+A :class:`Vehicle` states what the aircraft can do (SI units): a speed ceiling (and, for a
+fixed-wing, a floor), lateral and longitudinal acceleration, jerk, tilt and thrust, whether it
+can hover. Routes are planned with its ``kappa_max`` and flown with the speed profile of
+:mod:`flypath.trajectory` within its limits. Two rules tie the curvature limit to the speeds,
+so that they never contradict each other:
+
+* **Turn speed.** In the tightest turn the planner may draw (curvature ``kappa_max``) the
+  aircraft flies at most :math:`v_{turn} = \min(v_{max}, \sqrt{a_{lat} / \kappa_{max}})`, so
+  its lateral acceleration :math:`v^2 \kappa` stays within ``a_lat_max`` (the speed profile
+  slows down there). A fixed-wing cannot slow below ``v_min``, so it needs
+  :math:`\kappa_{max} \le a_{lat} / v_{min}^2`; a vehicle that breaks this is refused.
+* **Curvature rate.** Flying a curvature that changes at the rate
+  :math:`\sigma = d\kappa/ds` at speed ``v`` is a lateral jerk of :math:`v^3 \sigma`; routes are
+  planned with :math:`\sigma_{max} = j_{max} / v_{turn}^3`, so that a turn entered at the turn
+  speed stays within the jerk limit.
+
+Presets (:data:`VEHICLES`; ``--vehicle NAME`` on the command line, or ``--vehicle FILE`` with a
+JSON object of the same fields):
+
+``delivery-quad`` (the default)
+    A small delivery multirotor: RotorPy's ``px4_sihsim_quadx`` (PX4's SIH quadrotor: 1 kg,
+    four rotors of 5 N, so a thrust-to-weight ratio of 2.04), flown with PX4's multicopter
+    position-control defaults: cruise ``MPC_XY_CRUISE`` 5 m/s, acceleration ``MPC_ACC_HOR``
+    3 m/s² (``MPC_ACC_HOR_MAX`` 5 m/s² in turns), jerk ``MPC_JERK_AUTO`` 4 m/s³, tilt
+    ``MPC_TILTMAX_AIR`` 45°; curvature limit 0.5 1/m (the paper's default).
+``heavy-lift``
+    A heavy-lift multirotor like the paper's DJI Matrice 600 example: curvature limit 0.2 1/m
+    (the paper's value for it), 8 m/s, 2.5 m/s² lateral, 1.5 m/s² longitudinal, 2 m/s³, tilt
+    25° (the M600's published maximum); simulated as a 10 kg quadrotor of thrust-to-weight 1.8
+    (RotorPy's controller allocates thrust to four rotors only).
+``fixed-wing``
+    A small delivery fixed-wing: no hover, 12 to 18 m/s, a 30° bank (lateral acceleration
+    :math:`g \tan 30° = 5.66` m/s²), so a curvature limit of :math:`5.66 / 12^2 = 0.039` 1/m
+    (a 25 m turn radius), jerk 3 m/s³. No RotorPy model (``simulate`` flies multirotors).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from flypath._files import parse_json, read_regular
+from flypath.errors import OptionError
+from flypath.geometry.corners import TurnJerk
+
+__all__ = ["Vehicle", "VEHICLES", "DEFAULT_VEHICLE", "get_vehicle", "load_vehicle"]
+
+G = 9.80665
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """What an aircraft can do (SI units; see the module docstring for the rules).
+
+    Attributes
+    ----------
+    name : str
+    kind : str
+        ``"multirotor"`` or ``"fixed-wing"``.
+    kappa_max : float
+        Curvature limit of its routes (1/m).
+    v_max : float
+        Cruise ceiling (m/s).
+    v_min : float
+        Slowest it may fly (m/s): 0 for a multirotor, the minimum airspeed of a fixed-wing.
+    a_lat_max, a_long_max : float
+        Lateral and longitudinal acceleration limits (m/s²).
+    j_max : float
+        Jerk limit (m/s³), longitudinal and lateral.
+    tilt_max_deg : float
+        Largest tilt (multirotor) or bank (fixed-wing) angle (degrees).
+    thrust_to_weight : float
+        Largest total thrust over weight (multirotor; 0 when not modelled).
+    can_hover : bool
+    rotorpy : str
+        RotorPy parameter set ``simulate`` flies it with (``""``: none).
+    description : str
+    """
+
+    name: str
+    kind: str
+    kappa_max: float
+    v_max: float
+    a_lat_max: float
+    a_long_max: float
+    j_max: float
+    tilt_max_deg: float
+    v_min: float = 0.0
+    thrust_to_weight: float = 0.0
+    can_hover: bool = True
+    rotorpy: str = ""
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("multirotor", "fixed-wing"):
+            raise OptionError("vehicle.kind", self.kind, "must be 'multirotor' or 'fixed-wing'")
+        for name in ("kappa_max", "v_max", "a_lat_max", "a_long_max", "j_max", "tilt_max_deg"):
+            _positive(name, getattr(self, name))
+        if not 0.0 < self.tilt_max_deg < 90.0:
+            raise OptionError("vehicle.tilt_max_deg", self.tilt_max_deg, "must lie in (0, 90)")
+        if not (_is_number(self.v_min) and 0.0 <= self.v_min <= self.v_max):
+            raise OptionError("vehicle.v_min", self.v_min, f"must lie in [0, v_max = "
+                                                           f"{self.v_max:g}]")
+        if not (_is_number(self.thrust_to_weight) and (self.thrust_to_weight == 0.0
+                                                       or self.thrust_to_weight > 1.0)):
+            raise OptionError("vehicle.thrust_to_weight", self.thrust_to_weight,
+                              "must be > 1 (it must lift itself), or 0 when not modelled")
+        if self.can_hover != (self.v_min == 0.0):
+            raise OptionError("vehicle.v_min", self.v_min,
+                              "a vehicle hovers exactly when its v_min is 0")
+        if self.v_min > 0 and self.kappa_max > self.a_lat_max / self.v_min**2 * (1 + 1e-12):
+            raise OptionError(
+                "vehicle.kappa_max", self.kappa_max,
+                f"cannot be flown: at its slowest ({self.v_min:g} m/s) a turn of curvature "
+                f"kappa_max needs {self.v_min**2 * self.kappa_max:.3g} m/s^2, above a_lat_max "
+                f"{self.a_lat_max:g} (kappa_max <= a_lat_max / v_min^2 = "
+                f"{self.a_lat_max / self.v_min**2:.4g})")
+
+    @property
+    def v_turn(self) -> float:
+        """Speed in the tightest turn: ``min(v_max, sqrt(a_lat_max / kappa_max))`` (m/s)."""
+        return min(self.v_max, math.sqrt(self.a_lat_max / self.kappa_max))
+
+    @property
+    def sigma_max(self) -> float:
+        """Curvature-rate limit of its routes: ``j_max / v_turn**3`` (1/m²), that of its
+        tightest turn (gentler corners are flown faster and get gentler spirals,
+        :class:`~flypath.geometry.corners.TurnJerk`)."""
+        return self.j_max / self.v_turn**3
+
+    @property
+    def turn_jerk(self) -> TurnJerk:
+        """Its lateral-jerk limit, as the planners size corners with it."""
+        return TurnJerk(self.j_max, self.a_lat_max, self.v_max)
+
+    def with_kappa_max(self, kappa_max: float) -> Vehicle:
+        """The same aircraft planned with another curvature limit (checked as above)."""
+        return Vehicle(**{**asdict(self), "kappa_max": kappa_max})
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _positive(name: str, v: Any) -> None:
+    if not (_is_number(v) and v > 0):
+        raise OptionError(f"vehicle.{name}", v, "must be a finite number > 0")
+
+
+VEHICLES: dict[str, Vehicle] = {v.name: v for v in (
+    Vehicle("delivery-quad", "multirotor", kappa_max=0.5, v_max=5.0, a_lat_max=5.0,
+            a_long_max=3.0, j_max=4.0, tilt_max_deg=45.0, thrust_to_weight=20.0 / G,
+            rotorpy="px4_sihsim_quadx",
+            description="small delivery quadrotor (PX4 SIH, 1 kg) with PX4's position-control "
+                        "defaults"),
+    Vehicle("heavy-lift", "multirotor", kappa_max=0.2, v_max=8.0, a_lat_max=2.5,
+            a_long_max=1.5, j_max=2.0, tilt_max_deg=25.0, thrust_to_weight=1.8,
+            rotorpy="heavy_lift_quad",
+            description="heavy-lift multirotor like the DJI M600 (10 kg, kappa_max 0.2)"),
+    Vehicle("fixed-wing", "fixed-wing", kappa_max=G * math.tan(math.radians(30.0)) / 144.0,
+            v_max=18.0, v_min=12.0, a_lat_max=G * math.tan(math.radians(30.0)),
+            a_long_max=1.5, j_max=3.0, tilt_max_deg=30.0, can_hover=False,
+            description="small delivery fixed-wing, 12-18 m/s, 30 deg bank (25 m turns)"),
+)}
+"""The presets, by name (see the module docstring for their sources)."""
+DEFAULT_VEHICLE = "delivery-quad"
+
+
+def get_vehicle(name: str = DEFAULT_VEHICLE) -> Vehicle:
+    """A preset by name."""
+    if name not in VEHICLES:
+        raise OptionError("vehicle", name, f"no such preset (have: {', '.join(VEHICLES)}; or "
+                                           f"give a JSON file)")
+    return VEHICLES[name]
+
+
+def load_vehicle(source: str | Vehicle | None = None) -> Vehicle:
+    """A preset name, a JSON file of :class:`Vehicle` fields, or a vehicle as it is (``None``:
+    the default preset). Unknown or missing fields in a file are one-line errors."""
+    if isinstance(source, Vehicle):
+        return source
+    if source is None or source in VEHICLES or not Path(source).exists():
+        return get_vehicle(source or DEFAULT_VEHICLE)
+    try:
+        data = parse_json(read_regular(source, "vehicle").decode("utf-8"))
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise OptionError("vehicle", source, f"not a JSON vehicle file ({exc})") from None
+    if not isinstance(data, dict):
+        raise OptionError("vehicle", source, "must hold a JSON object of vehicle fields")
+    known = {f.name for f in fields(Vehicle)}
+    unknown = sorted(set(data) - known - {"format"})
+    if unknown:
+        raise OptionError("vehicle", source, f"unknown field {unknown[0]!r} (fields: "
+                                             f"{', '.join(sorted(known))})")
+    data = {k: v for k, v in data.items() if k != "format"}
+    data.setdefault("name", Path(source).stem)
+    try:
+        return Vehicle(**data)
+    except TypeError as exc:
+        raise OptionError("vehicle", source, f"missing fields ({exc})") from None
