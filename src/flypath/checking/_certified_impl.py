@@ -244,7 +244,9 @@ def _diameter2(q):  # type: ignore[no-untyped-def]
 
 
 @_jit
-def _collision_certified(ctrl, bounds, obs, tol2):  # type: ignore[no-untyped-def]
+def _collision_certified(ctrl, bounds, obs, tol2, pieces):  # type: ignore[no-untyped-def]
+    """``pieces`` ``None`` when ``obs`` has no polygon pieces: numba prunes the branch on an
+    argument typed ``None``, so the piece tests are not compiled for such scenes."""
     rects, circles, pv, ps, margin = obs
     code = _point_hits(ctrl[0, 0], ctrl[0, 1], bounds, obs)
     if code != OK:
@@ -281,11 +283,12 @@ def _collision_certified(ctrl, bounds, obs, tol2):  # type: ignore[no-untyped-de
                     if _hull_dist2(circles[c, 0], circles[c, 1], q) <= circles[c, 2]:
                         touching = 1
                         break
-            if touching < 0:
-                for k in range(ps.shape[0] - 1):
-                    if _hull_near_piece(q, pv, ps[k], ps[k + 1], margin):
-                        touching = 1
-                        break
+            if pieces is not None:
+                if touching < 0:
+                    for k in range(ps.shape[0] - 1):
+                        if _hull_near_piece(q, pv, ps[k], ps[k + 1], margin):
+                            touching = 1
+                            break
         if touching < 0:
             continue
         if _diameter2(q) <= tol2 or top + 2 > STACK:
@@ -381,14 +384,16 @@ def _curvature_certified(ctrl, kappa_max):  # type: ignore[no-untyped-def]
 
 
 @_jit
-def certified_check(ctrl, bounds, obs, geo, gidx, kappa_max, tol2):  # type: ignore[no-untyped-def]
+def certified_check(ctrl, bounds, obs, geo, gidx, kappa_max, tol2,  # type: ignore[no-untyped-def]
+                    pieces):
     # only the obstacles that may meet the control points' box (the curve and every piece of
     # its subdivision lie in it): the same answer as over all obstacles
     x0 = min(min(min(ctrl[0, 0], ctrl[1, 0]), ctrl[2, 0]), ctrl[3, 0])
     x1 = max(max(max(ctrl[0, 0], ctrl[1, 0]), ctrl[2, 0]), ctrl[3, 0])
     y0 = min(min(min(ctrl[0, 1], ctrl[1, 1]), ctrl[2, 1]), ctrl[3, 1])
     y1 = max(max(max(ctrl[0, 1], ctrl[1, 1]), ctrl[2, 1]), ctrl[3, 1])
-    code = _collision_certified(ctrl, bounds, _subset(geo, gidx, obs, x0, y0, x1, y1), tol2)
+    code = _collision_certified(ctrl, bounds, _subset(geo, gidx, obs, x0, y0, x1, y1), tol2,
+                                pieces)
     if code != OK:
         return code
     return _curvature_certified(ctrl, kappa_max)

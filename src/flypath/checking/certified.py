@@ -58,8 +58,8 @@ from flypath._jit import HAVE_NUMBA
 from flypath.checking import _certified_impl as _impl
 from flypath.checking import _kernels
 
-__all__ = ["certified_check", "curvature_bound", "get_kernel", "KAPPA_RTOL", "MAX_DEPTH",
-           "HAVE_NUMBA"]
+__all__ = ["certified_check", "curvature_bound", "get_kernel", "pieces_flag", "KAPPA_RTOL",
+           "MAX_DEPTH", "HAVE_NUMBA"]
 
 KAPPA_RTOL = _impl.KAPPA_RTOL
 MAX_DEPTH = _impl.MAX_DEPTH
@@ -67,29 +67,38 @@ assert (_impl.OK, _impl.OUT_OF_MAP, _impl.COLLISION, _impl.CURVATURE) == (
     _kernels.OK, _kernels.OUT_OF_MAP, _kernels.COLLISION, _kernels.CURVATURE)
 
 certified_check: Any = _impl.certified_check
-"""``certified_check(ctrl, bounds, obs, geo, gidx, kappa_max, tol2) -> int``: reason code (0 ok,
-1 out of map, 2 collision, 3 curvature); ``obs`` the obstacle rows and ``geo``, ``gidx`` the grid
-index (:mod:`flypath.spatial.grid`); ``tol2`` is the squared tolerance (m²)."""
+"""``certified_check(ctrl, bounds, obs, geo, gidx, kappa_max, tol2, pieces) -> int``: reason code
+(0 ok, 1 out of map, 2 collision, 3 curvature); ``obs`` the obstacle rows and ``geo``, ``gidx`` the
+grid index (:mod:`flypath.spatial.grid`); ``tol2`` is the squared tolerance (m²); ``pieces``
+:func:`pieces_flag` of ``obs`` (``None`` where there are no polygon pieces: their tests are then
+not compiled)."""
+
+
+def pieces_flag(obs: tuple[Any, ...]) -> bool | None:
+    """The ``pieces`` argument of :func:`certified_check` for the obstacle rows ``obs``: ``True``
+    when they have polygon pieces, else ``None``."""
+    return True if obs[3].shape[0] > 1 else None
 
 
 @functools.cache
-def _warm() -> None:
+def _warm(pieces: bool | None) -> None:
     obs = (np.array([[1.0, 2.0, 2.0, 3.0]]), np.array([[0.0, 3.0, 0.25]]),
            np.array([[3.0, 3.0], [4.0, 3.0], [3.5, 4.0]]), np.array([0, 3], dtype=np.int64),
            0.1)
     certified_check(np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 1.0], [3.0, 1.0]]),
                     np.array([-1.0, -1.0, 5.0, 5.0]), obs, np.zeros(4),
-                    np.array([0, 0, 3, 1, 0, 0], dtype=np.int64), 0.5, 1e-6)
+                    np.array([0, 0, 3, 1, 0, 0], dtype=np.int64), 0.5, 1e-6, pieces)
 
 
-def get_kernel(backend: str = "auto") -> Any:
+def get_kernel(backend: str = "auto", pieces: bool | None = True) -> Any:
     """The certified check for ``backend``: ``auto``/``numba`` compiled, ``numpy`` the outer
-    loops run as plain Python (``py_func``; the name matches the sampled check's backends)."""
+    loops run as plain Python (``py_func``; the name matches the sampled check's backends).
+    ``pieces`` as the kernel will be called (:func:`pieces_flag`): the variant loaded."""
     if backend == "numpy":
         return certified_check.py_func
     if backend in ("auto", "numba"):
         if HAVE_NUMBA:
-            _warm()
+            _warm(pieces)
             return certified_check
         if backend == "numba":
             raise ImportError("backend 'numba' asked for but numba is not installed")

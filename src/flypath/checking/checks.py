@@ -201,11 +201,12 @@ class SegmentChecker:
         bounds = np.array([w.lo[0], w.lo[1], w.hi[0], w.hi[1]], dtype=float)
         object.__setattr__(self, "_basis", basis)
         object.__setattr__(self, "_bounds", bounds)
+        object.__setattr__(self, "_call_args", self._make_args())
         if self.mode == "certified":
-            object.__setattr__(self, "_kernel", certified.get_kernel(self.backend))
+            pieces = self._call_args[-1]  # the variant of the kernel these rows call
+            object.__setattr__(self, "_kernel", certified.get_kernel(self.backend, pieces))
         else:
             object.__setattr__(self, "_kernel", _kernels.get_kernel(self.backend))
-        object.__setattr__(self, "_call_args", self._make_args())
         if _grid.HAVE_NUMBA:
             _grid.warm()  # the point queries (start/goal checks, verification) loaded too
 
@@ -225,7 +226,7 @@ class SegmentChecker:
             # obstacle's offset (the map border is not an obstacle: a point on it is inside)
             obs = obstacle_rows(self.world, extra_margin=CERTIFIED_EPS_M)
             return (self._bounds, obs, grid.geo, grid.gidx, float(self.kappa_max),
-                    self.tolerance**2)
+                    self.tolerance**2, certified.pieces_flag(obs))
         return (self._basis, self._bounds, obstacle_rows(self.world), grid.geo, grid.gidx,
                 self.kappa_max**2)
 
