@@ -11,6 +11,7 @@ import pytest
 
 from flypath import formats
 from flypath.cli import main
+from flypath.errors import OptionError
 from flypath.geometry import bezier
 from flypath.path import from_polyline
 from flypath.sim import ArcLengthCurve, cross_track, flight_reference
@@ -165,7 +166,6 @@ def test_polyline_corner_stop_is_tracked_constant_speed_overshoots(rotorpy):
 
 
 def test_bad_options(rotorpy):
-    from flypath.errors import OptionError
     from flypath.sim import simulate_route, vehicle_params
 
     with pytest.raises(OptionError, match="vehicle"):
@@ -203,7 +203,7 @@ def test_simulate_cli_end_to_end(rotorpy, tmp_path, monkeypatch, capsys):
     _route_file(tmp_path / "route.json", ARC)
     assert main(["simulate", "route.json", "--scenario", "scene.json", "--altitude", "20"]) == 0
     out = capsys.readouterr().out
-    assert out.count("\n") == 1 and out.startswith("simulated: two-blocks, hand-made route")
+    assert out.count("\n") == 1 and out.startswith("flight check passed: two-blocks, hand-made")
     assert "reached the goal" in out and "wrote sim.json, sim.png" in out
     rec = json.loads((tmp_path / "sim.json").read_text())
     assert rec["format"] == "flypath-simulation/1"
@@ -237,6 +237,7 @@ def test_simulate_ending_off_the_goal_is_not_a_success(rotorpy, tmp_path, monkey
     assert (tmp_path / "sim.json").read_text() == "earlier good result"
     r = json.loads((tmp_path / "sim.failed.json").read_text())["result"]
     assert r["status"] == "off_goal" and r["completed"] and not r["reached_goal"]
+    assert r["failures"] == ["off_goal"]
     assert main(["simulate", "route.json", "--scenario", "scene.json", "--rate", "0.001"]) == 2
     assert "rate_hz" in capsys.readouterr().err
 
@@ -264,3 +265,46 @@ def test_simulate_cli_without_rotorpy(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "pip install 'flypath[sim]'" in err
     assert not (tmp_path / "sim.json").exists()
+
+
+@pytest.mark.slow
+def test_simulate_fails_a_flight_off_the_track(rotorpy, tmp_path, monkeypatch, capsys):
+    """The flight check is an acceptance test: a cross-track error beyond the tolerance fails
+    it (exit 1, one line naming the failure, the status and failures in the file)."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "scene.json").write_text(json.dumps(SCENE))
+    _route_file(tmp_path / "route.json", ARC)
+    assert main(["simulate", "route.json", "--scenario", "scene.json", "--no-plot",
+                 "--cross-track-tolerance", "1e-6", "--wind", "3,90", "--gust", "0.5"]) == 1
+    out = capsys.readouterr().out
+    assert out.startswith("flight check FAILED (off_track)") and "wind 3 m/s" in out
+    rec = json.loads((tmp_path / "sim.failed.json").read_text())
+    assert formats.violation("simulation", rec) is None
+    r = rec["result"]
+    assert r["status"] == "off_track" and r["failures"] == ["off_track"] and r["reached_goal"]
+    assert rec["params"]["wind"] == {"speed": 3.0, "direction_deg": 90.0, "gust": 0.5, "seed": 0}
+
+
+def test_wind_is_the_same_for_a_seed_and_has_its_mean():
+    from flypath.sim import Wind
+
+    w = Wind(5.0, 90.0, gust=1.0, seed=3)
+    t = np.linspace(0.0, 600.0, 60001)
+    v = np.array([w.update(x) for x in t])
+    assert np.array_equal(v, np.array([Wind(5.0, 90.0, 1.0, seed=3).update(x) for x in t]))
+    assert v[:, 0].mean() == pytest.approx(0.0, abs=0.05)
+    assert v[:, 1].mean() == pytest.approx(5.0, abs=0.05)
+    assert v[:, 1].std() == pytest.approx(1.0, rel=0.05) and np.all(v[:, 2] == 0)
+    with pytest.raises(OptionError):
+        Wind(-1.0)
+
+
+def test_heavy_lift_parameters(rotorpy):
+    from flypath.sim import vehicle_params
+    from flypath.vehicle import get_vehicle
+
+    p = vehicle_params(get_vehicle("heavy-lift"))
+    thrust = p["num_rotors"] * p["k_eta"] * p["rotor_speed_max"] ** 2
+    assert p["mass"] == 10.0 and thrust / (p["mass"] * 9.81) == pytest.approx(1.8)
+    with pytest.raises(OptionError, match="no RotorPy model"):
+        vehicle_params(get_vehicle("fixed-wing"))

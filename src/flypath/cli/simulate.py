@@ -51,13 +51,32 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--goal-tolerance", type=finite("goal-tolerance", 0.0), default=1.0,
                     metavar="M", help="the flight has arrived when it ends within M metres of "
                                       "the goal (default 1)")
+    p.add_argument("--cross-track-tolerance", type=finite("cross-track-tolerance", 0.0),
+                   default=0.10, metavar="M",
+                   help="the flight fails beyond this cross-track error (m, default 0.10)")
+    p.add_argument("--wind", type=_wind, default=None, metavar="SPEED[,DIR]",
+                   help="steady wind (m/s) blowing towards DIR (degrees from east, default 0)")
+    p.add_argument("--gust", type=finite("gust", 0.0, strict=False), default=0.0,
+                   help="gusts on top of the wind: standard deviation (m/s, default 0)")
     add_outputs(p, "sim.json", "sim.png")
     p.set_defaults(run=run)
 
 
+def _wind(text: str) -> tuple[float, float]:
+    """``SPEED`` or ``SPEED,DIR``: m/s >= 0, degrees counter-clockwise from east."""
+    parts = text.split(",")
+    try:
+        values = [float(v) for v in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected SPEED[,DIR], got {text!r}") from None
+    if len(values) not in (1, 2) or not all(math.isfinite(v) for v in values) or values[0] < 0:
+        raise argparse.ArgumentTypeError(f"expected SPEED >= 0 [,DIR degrees], got {text!r}")
+    return values[0], values[1] if len(values) == 2 else 0.0
+
+
 def run(args: argparse.Namespace) -> int:
     from flypath.plotting.sim import sim_figure
-    from flypath.sim import require_rotorpy, simulate_route
+    from flypath.sim import Wind, require_rotorpy, simulate_route
 
     require_rotorpy()  # one line naming `pip install 'flypath[sim]'`, exit 2
     pf = read_path(args.route)
@@ -73,13 +92,18 @@ def run(args: argparse.Namespace) -> int:
     vehicle = vehicle_from(args, (pf.record.get("params") or {}).get("kappa_max"))
     limits = SpeedLimits.for_vehicle(vehicle)
     world = scenario.world(0.0)  # the flown track against the true obstacles, no margin
+    wind = None
+    if args.wind is not None or args.gust > 0:
+        speed, direction = args.wind or (0.0, 0.0)
+        wind = Wind(speed, direction, args.gust, seed=0)
     res = simulate_route(pf.segments, world, limits=limits, altitude=args.altitude,
                          profile=args.profile, vehicle=vehicle, rate_hz=args.rate,
-                         tilt_max_deg=args.tilt_max, goal_tolerance_m=args.goal_tolerance)
+                         tilt_max_deg=args.tilt_max, goal_tolerance_m=args.goal_tolerance,
+                         cross_track_tolerance_m=args.cross_track_tolerance, wind=wind)
     record = {"format": format_tag("simulation"), "route": args.route, "scenario": scenario.name,
               "planner": pf.record.get("planner"), "seed": pf.record.get("seed"),
               **res.to_dict()}
-    ok = res.reached_goal and not res.collides
+    ok = res.passed
     out, plot = (args.out, args.plot) if ok else \
         (failed_name(args.out), args.plot and failed_name(args.plot))
     with atomic_open(out) as fh:
@@ -90,6 +114,13 @@ def run(args: argparse.Namespace) -> int:
         wrote.append(plot)
     margin = (pf.record.get("params") or {}).get("safety_margin")
     margin = scenario.safety_margin if margin is None else margin
+    print(_line(res, args, scenario.name, pf.record.get("planner"), vehicle.name,
+                limits.v_max, margin, wrote))
+    return EXIT_OK if ok else EXIT_NO_PATH
+
+
+def _line(res: Any, args: argparse.Namespace, scene: str, planner: Any, vehicle: str,
+          v_max: float, margin: float, wrote: list[str]) -> str:
     clr = (f"min clearance {res.min_clearance_m:.2f} m to the obstacles (route "
            f"{res.route_clearance_m:.2f} m; margin {margin:g} m)"
            if math.isfinite(res.min_clearance_m) else "no obstacles")
@@ -99,19 +130,23 @@ def run(args: argparse.Namespace) -> int:
                f"LOST CONTROL ({res.simulator_status} at {res.time[-1]:.1f} s)")
     if res.collides:
         outcome += ", flown track ENTERS AN OBSTACLE"
+    verdict = "flight check passed" if res.passed else \
+        f"flight check FAILED ({', '.join(res.failures)})"
     control = "SE3 control" + ("" if args.tilt_max is None
                                else f" (force clipped to {args.tilt_max:g} deg tilt)")
+    wind = "" if res.params.get("wind") is None else (
+        f", wind {res.params['wind']['speed']:g} m/s gusts {res.params['wind']['gust']:g} m/s")
     seen = [c for c in res.corners if math.isfinite(c["overshoot_m"])]
     worst = max(seen, key=lambda c: c["overshoot_m"]) if seen else None
     corners = "" if worst is None else (
         f"; {len(res.corners)} polyline corners, largest overshoot {worst['overshoot_m']:.2f} m "
         f"at a {abs(worst['turn_deg']):.0f} deg turn")
-    print(f"simulated: {printable(scenario.name)}, {printable(pf.record.get('planner'))} route, "
-          "RotorPy "
-          f"{vehicle.name} with {control}, {args.profile} profile v_max {limits.v_max:g} m/s at "
-          f"{args.altitude:g} m: {outcome}; cross-track max {res.cross_track_max_m:.3f} m, "
-          f"mean {res.cross_track_mean_m:.3f} m; {clr}; max tilt {res.tilt_max_deg:.1f} deg; "
-          f"rotors at a limit {100 * res.saturation_share:.1f} % of the time (largest command "
-          f"{res.cmd_max_ratio:.2f} x max){corners}; flight time {res.flight_time_s:.1f} s; "
-          f"wrote {', '.join(wrote)}")
-    return EXIT_OK if ok else EXIT_NO_PATH
+    tilt = "" if res.tilt_limit_deg is None else f" (limit {res.tilt_limit_deg:g})"
+    return (f"{verdict}: {printable(scene)}, {printable(planner)} route, RotorPy {vehicle} with "
+            f"{control}{wind}, {args.profile} profile v_max {v_max:g} m/s at "
+            f"{args.altitude:g} m: {outcome}; cross-track max {res.cross_track_max_m:.3f} m "
+            f"(tolerance {res.cross_track_tolerance_m:g}), mean {res.cross_track_mean_m:.3f} m; "
+            f"{clr}; max tilt {res.tilt_max_deg:.1f} deg{tilt}; rotors at a limit "
+            f"{100 * res.saturation_share:.1f} % of the time (largest command "
+            f"{res.cmd_max_ratio:.2f} x max){corners}; flight time {res.flight_time_s:.1f} s; "
+            f"wrote {', '.join(wrote)}")

@@ -13,6 +13,8 @@ from flypath.sim.reference import (
     flight_reference,
 )
 from flypath.sim.rotorpy_check import (
+    DEFAULT_CROSS_TRACK_TOLERANCE_M,
+    FAILURES,
     VEHICLE,
     SimResult,
     SimulatorMissing,
@@ -20,10 +22,14 @@ from flypath.sim.rotorpy_check import (
     require_rotorpy,
     simulate_route,
     vehicle_params,
+    Wind,
 )
 
 __all__ = [
+    "DEFAULT_CROSS_TRACK_TOLERANCE_M",
+    "FAILURES",
     "VEHICLE",
+    "Wind",
     "ArcLengthCurve",
     "FlightReference",
     "SimResult",

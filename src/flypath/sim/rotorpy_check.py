@@ -29,7 +29,8 @@ from flypath.trajectory import SpeedLimits
 from flypath.vehicle import Vehicle
 from flypath.world.obstacles import World
 
-__all__ = ["VEHICLE", "DEFAULT_GOAL_TOLERANCE_M", "RATE_RANGE_HZ", "SimResult",
+__all__ = ["VEHICLE", "DEFAULT_GOAL_TOLERANCE_M", "DEFAULT_CROSS_TRACK_TOLERANCE_M", "FAILURES",
+           "Wind", "RATE_RANGE_HZ", "SimResult",
            "SimulatorMissing", "cross_track", "require_rotorpy", "simulate_route",
            "vehicle_params"]
 
@@ -116,6 +117,11 @@ def cross_track(polyline: ArrayLike, points: ArrayLike, *, chunk: int = 512) -> 
 
 DEFAULT_GOAL_TOLERANCE_M = 1.0
 """How near the goal a simulated flight must end to count as arrived (m)."""
+DEFAULT_CROSS_TRACK_TOLERANCE_M = 0.10
+"""The largest cross-track error a flight may show and pass (m)."""
+FAILURES = ("lost_control", "off_goal", "enters_obstacle", "rotor_saturation", "over_tilt",
+            "off_track")
+"""What a simulated flight can fail, in the order :attr:`SimResult.status` reports them."""
 RATE_RANGE_HZ = (20.0, 2000.0)
 """Simulator and controller rates accepted (Hz)."""
 
@@ -162,6 +168,9 @@ class SimResult:
     corners: list[dict[str, float]] = field(default_factory=list)
     params: dict[str, Any] = field(default_factory=dict)
     goal_tolerance_m: float = DEFAULT_GOAL_TOLERANCE_M
+    cross_track_tolerance_m: float = DEFAULT_CROSS_TRACK_TOLERANCE_M
+    tilt_limit_deg: float | None = None
+    """The vehicle's tilt limit the flight must keep (``None``: not judged)."""
 
     @property
     def completed(self) -> bool:
@@ -174,12 +183,36 @@ class SimResult:
         return self.completed and self.goal_error_m <= self.goal_tolerance_m
 
     @property
-    def status(self) -> str:
-        """``reached_goal``, ``off_goal`` (ran to the end but ended farther than
-        ``goal_tolerance_m`` from the goal) or ``lost_control``."""
+    def failures(self) -> list[str]:
+        """What the flight failed, in :data:`FAILURES` order (empty: it passed): a loss of
+        control, ending off the goal, entering an obstacle, any rotor command at a rotor speed
+        limit, a tilt beyond the vehicle's, a cross-track error beyond the tolerance."""
+        out = []
         if not self.completed:
-            return "lost_control"
-        return "reached_goal" if self.reached_goal else "off_goal"
+            out.append("lost_control")
+        elif not self.reached_goal:
+            out.append("off_goal")
+        if self.collides:
+            out.append("enters_obstacle")
+        if self.saturation_share > 0.0:
+            out.append("rotor_saturation")
+        if self.tilt_limit_deg is not None and self.tilt_max_deg > self.tilt_limit_deg:
+            out.append("over_tilt")
+        if self.cross_track_max_m > self.cross_track_tolerance_m:
+            out.append("off_track")
+        return out
+
+    @property
+    def passed(self) -> bool:
+        """The flight check's verdict: reached the goal with none of :attr:`failures`."""
+        return not self.failures
+
+    @property
+    def status(self) -> str:
+        """``reached_goal`` when the flight passed, else its first failure (:data:`FAILURES`):
+        ``lost_control``, ``off_goal``, ``enters_obstacle``, ``rotor_saturation``,
+        ``over_tilt`` or ``off_track``."""
+        return self.failures[0] if self.failures else "reached_goal"
 
     @property
     def collides(self) -> bool:
@@ -193,6 +226,9 @@ class SimResult:
         out: dict[str, Any] = {k: (float(getattr(self, k)) if math.isfinite(getattr(self, k))
                                    else None) for k in keys}
         out["status"] = self.status
+        out["failures"] = self.failures
+        out["cross_track_tolerance_m"] = self.cross_track_tolerance_m
+        out["tilt_limit_deg"] = self.tilt_limit_deg
         out["simulator_status"] = self.simulator_status
         out["completed"] = self.completed
         out["reached_goal"] = self.reached_goal
@@ -215,6 +251,41 @@ class SimResult:
         return {"result": self.summary(), "params": dict(self.params),
                 "track_columns": ["t", "x", "y", "z", "cross_track"],
                 "track": np.round(track, 5).tolist()}
+
+
+@dataclass(frozen=True)
+class Wind:
+    """Wind for the flight check: a steady ``speed`` (m/s) blowing towards ``direction_deg``
+    (counter-clockwise from +x, east), plus gusts: on each horizontal axis a sum of three
+    sinusoids of periods 20, 7 and 3 s with random phases (``seed``), of ``gust`` m/s standard
+    deviation in all. RotorPy's ``update(t, position)`` interface; the same for a seed."""
+
+    speed: float = 0.0
+    direction_deg: float = 0.0
+    gust: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("speed", "gust"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and 0.0 <= v <= 50.0):
+                raise OptionError(f"wind.{name}", v, "must lie in [0, 50] m/s")
+        if not math.isfinite(self.direction_deg):
+            raise OptionError("wind.direction_deg", self.direction_deg, "must be finite")
+        phases = np.random.default_rng(self.seed).uniform(0.0, 2.0 * math.pi, (2, 3))
+        object.__setattr__(self, "_phases", phases)
+
+    def update(self, t: float, position: Any = None) -> Float:
+        a = math.radians(self.direction_deg)
+        mean = self.speed * np.array([math.cos(a), math.sin(a)])
+        omega = 2.0 * math.pi / np.array([20.0, 7.0, 3.0])
+        amp = self.gust * math.sqrt(2.0 / 3.0)  # three sinusoids of this amplitude: std gust
+        g = amp * np.sin(omega * t + self._phases).sum(axis=1)  # type: ignore[attr-defined]
+        return np.array([mean[0] + g[0], mean[1] + g[1], 0.0])
+
+    def to_dict(self) -> dict[str, float]:
+        return {"speed": self.speed, "direction_deg": self.direction_deg, "gust": self.gust,
+                "seed": self.seed}
 
 
 class _NoSensor:
@@ -284,7 +355,9 @@ def simulate_route(segments: ArrayLike, world: World | None = None, *,
                    rate_hz: float = 100.0, settle_s: float = 2.0, smoothing_s: float = 0.5,
                    aero: bool = True, tilt_max_deg: float | None = None,
                    reference: FlightReference | None = None,
-                   goal_tolerance_m: float = DEFAULT_GOAL_TOLERANCE_M) -> SimResult:
+                   goal_tolerance_m: float = DEFAULT_GOAL_TOLERANCE_M,
+                   cross_track_tolerance_m: float = DEFAULT_CROSS_TRACK_TOLERANCE_M,
+                   tilt_limit_deg: float | None = None, wind: Wind | None = None) -> SimResult:
     """Fly the route ``segments`` ``(m, 4, 2)`` at ``altitude`` in RotorPy and measure it.
 
     Parameters
@@ -317,6 +390,11 @@ def simulate_route(segments: ArrayLike, world: World | None = None, *,
     goal_tolerance_m
         The flight has arrived when it ends within this horizontal distance of the goal
         (default 1 m; PX4's acceptance radius ``NAV_ACC_RAD`` is 2 m).
+    cross_track_tolerance_m, tilt_limit_deg
+        What the flight must keep to pass (:attr:`SimResult.failures`); the tilt limit is
+        the vehicle's when ``vehicle`` is a :class:`~flypath.vehicle.Vehicle` and none is given.
+    wind
+        A :class:`Wind` (mean and gusts); ``None``: still air.
     """
     require_rotorpy()
     if not (math.isfinite(rate_hz) and RATE_RANGE_HZ[0] <= rate_hz <= RATE_RANGE_HZ[1]):
@@ -324,8 +402,12 @@ def simulate_route(segments: ArrayLike, world: World | None = None, *,
                                               f"{RATE_RANGE_HZ[1]:g}] Hz (a controller below "
                                               f"that cannot hold a multirotor; above it the "
                                               f"run only costs memory)")
-    if not (math.isfinite(goal_tolerance_m) and goal_tolerance_m > 0):
-        raise OptionError("goal_tolerance_m", goal_tolerance_m, "must be a finite number > 0 (m)")
+    for name, value in (("goal_tolerance_m", goal_tolerance_m),
+                        ("cross_track_tolerance_m", cross_track_tolerance_m)):
+        if not (math.isfinite(value) and value > 0):
+            raise OptionError(name, value, "must be a finite number > 0 (m)")
+    if tilt_limit_deg is None and isinstance(vehicle, Vehicle):
+        tilt_limit_deg = vehicle.tilt_max_deg
     if not (math.isfinite(settle_s) and settle_s >= 0):
         raise OptionError("settle_s", settle_s, "must be a finite number >= 0 (s)")
     if tilt_max_deg is not None and not (math.isfinite(tilt_max_deg)
@@ -337,15 +419,18 @@ def simulate_route(segments: ArrayLike, world: World | None = None, *,
     pts = ref.curve.sample(0.05)
     time, state, control, flat, exit_status = _fly(ref, params, pts, rate_hz=rate_hz,
                                                    settle_s=settle_s, aero=aero,
-                                                   tilt_max_deg=tilt_max_deg)
+                                                   tilt_max_deg=tilt_max_deg, wind=wind)
     name = vehicle.name if isinstance(vehicle, Vehicle) else vehicle
     run = {"vehicle": name, "rate_hz": rate_hz, "settle_s": settle_s, "aero": aero,
-           "tilt_max_deg": tilt_max_deg, "goal_tolerance_m": goal_tolerance_m}
+           "tilt_max_deg": tilt_max_deg, "goal_tolerance_m": goal_tolerance_m,
+           "cross_track_tolerance_m": cross_track_tolerance_m, "tilt_limit_deg": tilt_limit_deg,
+           "wind": None if wind is None else wind.to_dict()}
     return _measure(ref, params, pts, world, time, state, control, flat, exit_status, run)
 
 
 def _fly(ref: FlightReference, params: dict[str, Any], pts: Float, *, rate_hz: float,
-         settle_s: float, aero: bool, tilt_max_deg: float | None) -> tuple[Any, ...]:
+         settle_s: float, aero: bool, tilt_max_deg: float | None,
+         wind: Wind | None = None) -> tuple[Any, ...]:
     """Fly the reference in RotorPy from a hover at its start: (time, state, control, flat
     outputs, exit status)."""
     from rotorpy.controllers.quadrotor_control import SE3Control
@@ -371,7 +456,8 @@ def _fly(ref: FlightReference, params: dict[str, Any], pts: Float, *, rate_hz: f
     none = _NoSensor()
     t_final = ref.duration + settle_s
     time, state, control, flat, *_rest, exit_status, _camera = simulate(
-        rworld, state0, quad, controller, ref, NoWind(), none, none, none, t_final,
+        rworld, state0, quad, controller, ref, NoWind() if wind is None else wind, none, none,
+        none, t_final,
         1.0 / rate_hz, 0.25, False, terminate=False)
 
     return time, state, control, flat, exit_status
@@ -411,6 +497,8 @@ def _measure(ref: FlightReference, params: dict[str, Any], pts: Float, world: Wo
         goal_error_m=float(np.hypot(*(pos[-1, :2] - goal))),
         simulator_status=getattr(exit_status, "name", str(exit_status)), worst_index=worst,
         goal_tolerance_m=run["goal_tolerance_m"],
+        cross_track_tolerance_m=run["cross_track_tolerance_m"],
+        tilt_limit_deg=run["tilt_limit_deg"],
         corners=_corner_overshoot(ref, times, xte),
         params={"vehicle": run["vehicle"], "mass_kg": float(params["mass"]),
                 "thrust_to_weight": float(params["num_rotors"] * params["k_eta"]
@@ -424,6 +512,6 @@ def _measure(ref: FlightReference, params: dict[str, Any], pts: Float, world: Wo
                 "a_long_max": ref.limits.a_long_max, "altitude_m": ref.altitude,
                 "rate_hz": run["rate_hz"], "settle_s": run["settle_s"],
                 "smoothing_s": ref.law.smoothing_s, "aero": run["aero"], "yaw": 0.0,
-                "tilt_max_deg": run["tilt_max_deg"],
+                "tilt_max_deg": run["tilt_max_deg"], "wind": run["wind"],
                 "route_length_m": ref.curve.length},
     )
