@@ -236,7 +236,7 @@ def plan_report(result: PlanResult, problem: Problem, *, scenario: str, seed: in
                        "flight_time_s": trajectory.duration_s,
                        "limits": {"v_max": limits.v_max, "a_lat_max": limits.a_lat_max,
                                   "a_long_max": limits.a_long_max},
-                       "sigma_max": problem.sigma_max,
+                       "sigma_full_speed": problem.sigma_max,
                        "vehicle": None if vehicle is None else vehicle.to_dict()},
     }
     record = path_record(result, scenario=scenario, seed=seed, params=params, metrics=metrics,

@@ -33,7 +33,9 @@ JSON object of the same fields):
 ``fixed-wing``
     A small delivery fixed-wing: no hover, 12 to 18 m/s, a 30° bank (lateral acceleration
     :math:`g \tan 30° = 5.66` m/s²), so a curvature limit of :math:`5.66 / 12^2 = 0.039` 1/m
-    (a 25 m turn radius), jerk 3 m/s³. No RotorPy model (``simulate`` flies multirotors).
+    (a 25 m turn radius), lateral jerk 10 m/s³ (rolling into the bank at about 60°/s:
+    :math:`g \dot\phi` near level flight). No RotorPy model (``simulate`` flies
+    multirotors).
 """
 
 from __future__ import annotations
@@ -135,7 +137,7 @@ class Vehicle:
     @property
     def turn_jerk(self) -> TurnJerk:
         """Its lateral-jerk limit, as the planners size corners with it."""
-        return TurnJerk(self.j_max, self.a_lat_max, self.v_max)
+        return TurnJerk(self.j_max, self.a_lat_max, self.v_max, self.v_min)
 
     def with_kappa_max(self, kappa_max: float) -> Vehicle:
         """The same aircraft planned with another curvature limit (checked as above)."""
@@ -166,7 +168,7 @@ VEHICLES: dict[str, Vehicle] = {v.name: v for v in (
             description="heavy-lift multirotor like the DJI M600 (10 kg, kappa_max 0.2)"),
     Vehicle("fixed-wing", "fixed-wing", kappa_max=G * math.tan(math.radians(30.0)) / 144.0,
             v_max=18.0, v_min=12.0, a_lat_max=G * math.tan(math.radians(30.0)),
-            a_long_max=1.5, j_max=3.0, tilt_max_deg=30.0, can_hover=False,
+            a_long_max=1.5, j_max=10.0, tilt_max_deg=30.0, can_hover=False,
             description="small delivery fixed-wing, 12-18 m/s, 30 deg bank (25 m turns)"),
 )}
 """The presets, by name (see the module docstring for their sources)."""

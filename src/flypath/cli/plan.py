@@ -102,7 +102,8 @@ def _line(report: PlanReport, scene: str, name: str, seed: int, wrote: list[str]
     sharp = (f"|dkappa/ds| {m.sharpness_max:.3g} 1/m^2" if math.isfinite(m.sharpness_max)
              else "curvature jumps at joints")
     lat = ("polyline corners: stops at each" if report.a_lat_mps2 is None
-           else f"{sharp} (limit {fl['sigma_max']:.3g})")
+           else f"{sharp} (full speed through the tightest turn needs <= "
+                f"{fl['sigma_full_speed']:.3g})")
     fly = (f"{veh['name']}: flight time {traj.duration_s:.1f} s (v <= {traj.limits.v_max:g} m/s, "
            f"peak a_lat {np.abs(traj.a_lat).max():.2f} m/s^2)")
     verdict = "route REJECTED" if v.collides else "route found"

@@ -101,45 +101,62 @@ class TurnJerk:
 
     A curvature changing at :math:`\sigma = d\kappa/ds` flown at speed ``v`` is a lateral jerk
     :math:`v^3 \sigma`. A corner whose peak curvature is :math:`\kappa_p` is flown at most at
-    :math:`v_p = \min(v_{max}, \sqrt{a_{lat} / \kappa_p})`, so its spirals are made gentle
-    enough for that speed: :math:`\sigma \le j_{max} / v_p^3` (:meth:`sigma_at`). A gentle
-    corner is flown fast and gets long spirals; the tightest (``kappa_max``) gets the vehicle's
-    bound :math:`j_{max} / v_{turn}^3`.
+    :math:`v_p = \min(v_{max}, \sqrt{a_{lat} / \kappa_p})`; its spirals are made gentle enough
+    for that speed, :math:`\sigma \le j_{max} / v_p^3` (:meth:`sigma_at`), where there is room.
+    Where there is not, a corner may be sharper and flown slower (the speed profile slows down
+    for the jerk), but never slower than ``v_min``: a vehicle that cannot hover needs
+    :math:`\sigma \le j_{max} / v_{min}^3` everywhere (:meth:`sigma_floor`).
     """
 
     j_max: float
     a_lat_max: float
     v_max: float
+    v_min: float = 0.0
 
     def sigma_at(self, kappa: float) -> float:
-        """Curvature-rate limit (1/m²) of a corner peaking at ``kappa`` (1/m)."""
+        """Curvature-rate limit (1/m²) of a corner peaking at ``kappa`` (1/m), flown as fast
+        as that curvature allows (and never slower than ``v_min``)."""
         v = self.v_max if kappa <= 0 else min(self.v_max, math.sqrt(self.a_lat_max / kappa))
-        return self.j_max / v**3
+        return self.j_max / max(v, self.v_min) ** 3
+
+    def sigma_floor(self) -> float:
+        """The curvature rate no corner may exceed: ``j_max / v_min**3`` (``inf`` for a
+        vehicle that can hover, which may slow down as much as a corner needs)."""
+        return math.inf if self.v_min <= 0 else self.j_max / self.v_min**3
 
 
 def spiral_min_leg(gamma: float, kappa_max: float, turn: TurnJerk | None = None, *,
-                   slow: bool = False) -> float:
+                   speed: str = "full") -> float:
     """Shortest leg ``d`` (m) for which the spiral pair of a ``gamma`` corner stays within
-    ``kappa_max`` and, when given, within ``turn``'s curvature rate at its own peak curvature
-    (:func:`spiral_max_sharpness`: ``F(gamma) / d^2 <= turn.sigma_at(G / d)`` with the peak
-    ``G / d``, solved in closed form: the corner can be flown as fast as its curvature
-    allows); with ``slow``, within the rate of the tightest corner, ``turn.sigma_at(kappa_max)``
-    (it may have to be flown slower: the shortest legs the vehicle can fly at all). ``inf`` for a
-    reversal (``gamma >= pi``)."""
+    ``kappa_max`` and, with ``turn``, within its curvature rate (:func:`spiral_max_sharpness`:
+    ``F(gamma) / d^2``) for the ``speed`` it is to be flown at:
+
+    * ``"full"``: as fast as its own peak curvature ``G / d`` allows,
+      ``F / d^2 <= turn.sigma_at(G / d)`` (solved in closed form);
+    * ``"turn"``: at the speed of the tightest turn, ``turn.sigma_at(kappa_max)``;
+    * ``"slowest"``: as slowly as the vehicle may fly, ``turn.sigma_floor()`` (no bound for a
+      vehicle that can hover: the curvature limit alone).
+
+    ``inf`` for a reversal (``gamma >= pi``)."""
     beta = 0.5 * gamma
     c = math.cos(beta)
     if c <= 1e-12:
         return math.inf
     g = C4 * math.sin(beta) / (c * c)  # peak curvature times d
     d = g / kappa_max
-    if turn is not None and gamma >= COLLINEAR_RAD and slow:
-        d = max(d, math.sqrt(_unit_sharpness(gamma) / turn.sigma_at(kappa_max)))
-    elif turn is not None and gamma >= COLLINEAR_RAD:
-        f = _unit_sharpness(gamma)
-        d_fast = g * turn.v_max**2 / turn.a_lat_max  # beyond it the corner is flown at v_max
-        d_slow = (f * (turn.a_lat_max / g) ** 1.5 / turn.j_max) ** 2
-        d = max(d, d_slow if d_slow <= d_fast else math.sqrt(f * turn.v_max**3 / turn.j_max))
-    return d
+    if turn is None or gamma < COLLINEAR_RAD:
+        return d
+    f = _unit_sharpness(gamma)
+    if speed == "slowest":
+        return d if turn.v_min <= 0 else max(d, math.sqrt(f / turn.sigma_floor()))
+    if speed == "turn":
+        return max(d, math.sqrt(f / turn.sigma_at(kappa_max)))
+    if speed != "full":
+        raise ValueError(f"speed must be 'full', 'turn' or 'slowest', got {speed!r}")
+    d_fast = g * turn.v_max**2 / turn.a_lat_max  # beyond it the corner is flown at v_max
+    d_slow = (f * (turn.a_lat_max / g) ** 1.5 / turn.j_max) ** 2
+    d = max(d, d_slow if d_slow <= d_fast else math.sqrt(f * turn.v_max**3 / turn.j_max))
+    return max(d, math.sqrt(f * turn.v_min**3 / turn.j_max))  # never flown below v_min
 
 
 def spiral_max_sharpness(gamma: float, d: float) -> float:

@@ -167,16 +167,17 @@ class Problem:
     """Signed curvature (1/m) the route must start with (re-planning from a point on a curve);
     needs ``start_heading``. Planners that cannot start on a curve refuse a non-zero value."""
     turn_jerk: TurnJerk | None = None
-    """The vehicle's lateral-jerk limit (:class:`flypath.geometry.corners.TurnJerk`): planners
-    that bound the rate of change of curvature (``flyable``, ``g2-bezier-rrt``) make each
-    corner's spirals gentle enough for the speed it is flown at, so that ``|dkappa/ds|`` stays
-    within :attr:`sigma_max`; the others ignore it (the route's metrics report the figure).
-    ``None``: unbounded."""
+    """The vehicle's lateral-jerk limit (:class:`flypath.geometry.corners.TurnJerk`). Planners
+    that bound the rate of change of curvature make each corner's spirals gentle enough to be
+    flown at the speed its curvature allows where there is room (``flyable``), or keep every
+    edge within :attr:`sigma_max` (``g2-bezier-rrt``); never beyond what the vehicle can fly at
+    its slowest (:meth:`~flypath.geometry.corners.TurnJerk.sigma_floor`). The others ignore it
+    (the route's metrics report the figure). ``None``: unbounded."""
 
     @property
     def sigma_max(self) -> float | None:
-        """The route's curvature-rate bound (1/m²) under :attr:`turn_jerk`: that of the tightest
-        corner, ``j_max / v_turn**3``; ``None`` without it."""
+        """The curvature rate (1/m²) that the tightest corner (``kappa_max``) can be flown
+        with at its full speed, ``j_max / v_turn**3``; ``None`` without :attr:`turn_jerk`."""
         return None if self.turn_jerk is None else self.turn_jerk.sigma_at(self.kappa_max)
 
     def __post_init__(self) -> None:

@@ -312,12 +312,14 @@ def _polygons(shapes: _Shapes, infl: np.ndarray, sides: int) -> Polygons:
 
 
 def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
-                   turn: TurnJerk | None = None
-                   ) -> tuple[list[np.ndarray], list[int], list[float]] | list[Stuck]:
+                   turn: TurnJerk | None = None, fit: str = "slowest"
+                   ) -> tuple[list[np.ndarray], list[int], list[float], list[float]] | list[Stuck]:
     """Legs per corner; merge neighbouring corners that do not fit on their common leg.
-    Returns (vertices, owners, legs) with legs[k] for interior vertex k+1, or, where two
-    corners neither fit nor merge, the obstacles at them and the corners (to be given more
-    room)."""
+    Returns (vertices, owners, legs, base) with legs[k] for interior vertex k+1 (grown towards
+    the full-speed legs of ``turn`` where there is room) and ``base`` the legs without that
+    growth, or, where two corners neither fit nor merge, the obstacles at them and the corners
+    (to be given more room). Corners must fit with their legs for the ``fit`` speed
+    (:func:`~flypath.geometry.corners.spiral_min_leg`)."""
     while True:
         n = len(pts)
         legs, want = [], []  # the shortest legs, and those for full speed (turn)
@@ -325,7 +327,7 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
             g = deflection(pts[k - 1], pts[k], pts[k + 1])
             straight_on = g < COLLINEAR_RAD
             legs.append(0.0 if straight_on else
-                        spiral_min_leg(g, kappa_max, turn, slow=True) * LEG_MARGIN)
+                        spiral_min_leg(g, kappa_max, turn, speed=fit) * LEG_MARGIN)
             want.append(0.0 if straight_on else spiral_min_leg(g, kappa_max, turn) * LEG_MARGIN)
         bad = -1
         for k in range(n - 1):  # leg from vertex k to k + 1
@@ -334,7 +336,7 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
                 bad = k
                 break
         if bad < 0:
-            return pts, owners, _widen(pts, legs, want)
+            return pts, owners, _widen(pts, legs, want), _widen(pts, legs, legs)
         stuck = [(o, p) for o, p in zip(owners[bad: bad + 2], pts[bad: bad + 2], strict=True)
                  if o >= 0]
         if bad == 0 or bad == n - 2:
@@ -403,8 +405,9 @@ def _absorb_slivers(pts: list[np.ndarray], legs: list[float]) -> list[float]:
     return out
 
 
-def _smooth(pts: list[np.ndarray], legs: list[float]) -> np.ndarray:
-    """Straight legs and spiral corners along the polyline, as cubic segments."""
+def _smooth(pts: list[np.ndarray], legs: list[float]) -> tuple[np.ndarray, list[int]]:
+    """Straight legs and spiral corners along the polyline, as cubic segments, and for each
+    segment the corner it belongs to (index into ``legs``; -1 for a straight piece)."""
     n = len(pts)
     corners: list[np.ndarray | None] = []
     for k in range(1, n - 1):
@@ -413,19 +416,42 @@ def _smooth(pts: list[np.ndarray], legs: list[float]) -> np.ndarray:
             corners.append(None)
         else:
             corners.append(spiral_corner(pts[k - 1], pts[k], pts[k + 1], d))
-    out = []
+    out, owner = [], []
     cur = pts[0]
     for k in range(1, n):
         c = corners[k - 1] if k < n - 1 else None
         nxt = c[0, 0] if c is not None else pts[k]
         if float(np.hypot(*(nxt - cur))) > 1e-9:
             out.append(bezier.straight(cur, nxt)[None])
+            owner.append(-1)
         if c is not None:
             out.append(c)
+            owner += [k - 1] * c.shape[0]
             cur = c[-1, 3]
         else:
             cur = nxt
-    return np.concatenate(out)
+    return np.concatenate(out), owner
+
+
+FULL_SPEED_ROUNDS = 8
+"""Repair rounds that keep every corner's full-speed spirals (growing obstacles instead);
+later rounds may shorten the spirals of a corner that collides (:data:`CORNER_SHARES`)."""
+CORNER_SHARES = (0.5, 0.25, 0.0)
+"""A corner whose full-speed spirals collide tries these shares of the way from its shortest
+legs to its full-speed ones, in turn."""
+
+
+def _mixed(pts: list[np.ndarray], full: list[float], base: list[float], share: list[float]
+           ) -> list[float] | None:
+    """Per corner ``base + share (full - base)``, or None where that leaves a straight sliver
+    shorter than MIN_PIECE_M between two corners."""
+    legs = [b + f * (a - b) for a, b, f in zip(full, base, share, strict=True)]
+    for k in range(len(pts) - 1):
+        used = (legs[k - 1] if k >= 1 else 0.0) + (legs[k] if k < len(legs) else 0.0)
+        gap = float(np.hypot(*(pts[k + 1] - pts[k]))) - used
+        if 1e-12 < gap < MIN_PIECE_M or gap < -1e-12:
+            return None
+    return legs
 
 
 def _grown(infl: np.ndarray, opts: FlyableOptions, caps: np.ndarray) -> dict[int, float]:
@@ -509,12 +535,13 @@ class _Search:
     def rounds(self) -> int:
         return self.clock.iterations
 
-    def attempt(self, infl: np.ndarray, sides: int | None = None
+    def attempt(self, infl: np.ndarray, sides: int | None = None, shrink: bool = True
                 ) -> tuple[np.ndarray | None, list[Stuck]]:
         """One search + smoothing + certification: (segments or None, obstacles to grow).
         Every segment is checked, and each failing one names the obstacle it comes closest to,
         so that one round repairs all the corners that need room (a long city route can have
-        several)."""
+        several). Without ``shrink``, corners keep their full-speed legs (a collision is
+        repaired by growing the obstacle instead)."""
         perf = time.perf_counter_ns
         problem, world = self.problem, self.problem.world
         self.clock.tick()
@@ -532,7 +559,8 @@ class _Search:
         if self.prefix is not None:
             pts = [self.prefix] + pts
             owners = [-1] + owners
-        merged = _merge_corners(pts, owners, problem.kappa_max, problem.turn_jerk)
+        merged = _merge_corners(pts, owners, problem.kappa_max, problem.turn_jerk,
+                                "slowest" if shrink else "turn")
         if isinstance(merged, list):
             self.rej["no_room"] += 1
             self.ns[1] += perf() - t1
@@ -540,18 +568,39 @@ class _Search:
             # route): pushes the corners apart
             return None, merged or [(o, p) for o, p in zip(owners, pts, strict=True)
                                     if o >= 0][:1]
-        segs = _smooth(merged[0], merged[2])
+        vertices, full, base = merged[0], merged[2], merged[3]
+        # the full-speed corners; a corner that collides gets shorter legs, in steps towards
+        # the shortest (then flown slower), the others keeping theirs; at last all the shortest
+        share = [1.0] * len(full)
         grow: list[Stuck] = []
-        for seg in segs:
+        for _ in range(len(CORNER_SHARES) + 2):
+            legs = _mixed(vertices, full, base, share) if any(share) else None
+            segs, owner = _smooth(vertices, base if legs is None else legs)
+            grow, failed = self._certify(segs, owner)
+            if not grow:
+                self.ns[1] += perf() - t1
+                return segs, []
+            if legs is None or full == base or not shrink or not (failed - {-1}):
+                break
+            for k in failed - {-1}:
+                share[k] = next((f for f in CORNER_SHARES if f < share[k]), 0.0)
+        self.ns[1] += perf() - t1
+        return None, grow
+
+    def _certify(self, segs: np.ndarray, owner: list[int]) -> tuple[list[Stuck], set[int]]:
+        """The segments' checks: the obstacles to grow (with where), and the corners failed."""
+        grow: list[Stuck] = []
+        failed: set[int] = set()
+        for seg, k in zip(segs, owner, strict=True):
             code = self.kernel(np.ascontiguousarray(seg), *self.kargs)
             if code != OK:
                 self.rej[{1: "out_of_map", 2: "collision", 3: "curvature"}[code]] += 1
+                failed.add(k)
                 o, at = _closest_obstacle(self.search_shapes, seg)
                 large = 0 <= o < self.n and bool(self.large[o])
                 if large or all(o != g for g, _ in grow):
                     grow.append((o, at))
-        self.ns[1] += perf() - t1
-        return (None, grow) if grow else (segs, [])
+        return grow, failed
 
     def repair(self) -> tuple[np.ndarray | None, np.ndarray]:
         """Search with the default inflation, growing the obstacles each failing round names
@@ -561,10 +610,11 @@ class _Search:
         opts = self.opts
         infl = np.minimum(np.full(self.caps.shape[0], float(opts.inflation)), self.caps)
         segs: np.ndarray | None = None
-        for _ in range(opts.max_repairs + 1):
+        for r in range(opts.max_repairs + 1):
             if self.clock.expired():
                 break
-            segs, stuck = self.attempt(infl)
+            # the first rounds make room for full-speed corners; later ones may shorten them
+            segs, stuck = self.attempt(infl, shrink=r >= FULL_SPEED_ROUNDS)
             grow: list[int] = []
             for o, at in stuck:
                 if 0 <= o < self.n and self.large[o]:
@@ -671,7 +721,8 @@ class Flyable:
             if points_collide(problem.world, point) or \
                     lead_check.check(bezier.straight(problem.start, point)) != OK:
                 continue
-            sub = Problem(problem.world, point, problem.goal, kappa_max=problem.kappa_max)
+            sub = Problem(problem.world, point, problem.goal, kappa_max=problem.kappa_max,
+                          turn_jerk=problem.turn_jerk)
             res = self._solve_from(sub, Budget(max_iter=budget.max_iter,
                                                time_limit_s=clock.seconds_left(),
                                                stop_at_first=budget.stop_at_first),

@@ -231,7 +231,7 @@ def _spiral(prev: np.ndarray, w: np.ndarray, nxt: np.ndarray, turn: tuple[float,
     gamma = deflection(prev, w, nxt)
     if gamma < COLLINEAR_RAD:
         return _Corner("none", w.copy(), w.copy(), np.zeros((0, 4, 2)))
-    d = spiral_min_leg(gamma, *turn, slow=True) * LEG_MARGIN
+    d = spiral_min_leg(gamma, *turn, speed="turn") * LEG_MARGIN
     if not (d <= room_in and d <= room_out):
         return None
     # longer legs where there is room: for full speed through the corner (turn), and since

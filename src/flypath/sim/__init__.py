@@ -18,11 +18,11 @@ from flypath.sim.rotorpy_check import (
     VEHICLE,
     SimResult,
     SimulatorMissing,
+    Wind,
     cross_track,
     require_rotorpy,
     simulate_route,
     vehicle_params,
-    Wind,
 )
 
 __all__ = [

@@ -1,0 +1,85 @@
+"""Property tests (hypothesis) for the rate of change of curvature: ``bezier.sharpness`` against
+finite differences, and the spiral corners' curvature-rate bound against brute force."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from flypath.geometry import bezier
+from flypath.geometry.corners import (
+    TurnJerk,
+    spiral_corner,
+    spiral_max_curvature,
+    spiral_max_sharpness,
+    spiral_min_leg,
+)
+
+GAMMAS = st.floats(min_value=1e-3, max_value=2.9, allow_nan=False)
+LEGS = st.floats(min_value=0.05, max_value=60.0, allow_nan=False)
+JERKS = st.floats(min_value=0.5, max_value=20.0, allow_nan=False)
+ACCELS = st.floats(min_value=0.5, max_value=10.0, allow_nan=False)
+SPEEDS = st.floats(min_value=1.0, max_value=30.0, allow_nan=False)
+KAPPAS = st.floats(min_value=0.01, max_value=2.0, allow_nan=False)
+BRUTE = np.linspace(0.0, 1.0, 200_001)
+
+
+def _corner(gamma: float, d: float, offset: float = 0.0) -> np.ndarray:
+    return spiral_corner((offset - 100.0, 0.0), (offset, 0.0),
+                         (offset + 100.0 * math.cos(gamma), 100.0 * math.sin(gamma)), d)
+
+
+@settings(max_examples=200, deadline=None)
+@given(GAMMAS, LEGS)
+def test_spiral_sharpness_bound_holds_against_brute_force(gamma, d):
+    brute = float(bezier.sharpness(_corner(gamma, d), BRUTE).max())
+    bound = spiral_max_sharpness(gamma, d)
+    assert brute <= bound * (1 + 1e-9)
+    assert bound <= brute * 1.02  # and it is tight (the 1 % margin, plus sampling)
+
+
+@settings(max_examples=200, deadline=None)
+@given(GAMMAS, KAPPAS, JERKS, ACCELS, SPEEDS, st.sampled_from(["full", "turn", "slowest"]),
+       st.floats(min_value=0.0, max_value=0.9))
+def test_min_legs_keep_the_rate_each_speed_allows(gamma, kappa_max, j, a, v, speed, v_min_share):
+    turn = TurnJerk(j, a, v, v_min_share * v)
+    d = spiral_min_leg(gamma, kappa_max, turn, speed=speed)
+    assume(math.isfinite(d))
+    peak = spiral_max_curvature(gamma, d)
+    assert peak <= kappa_max * (1 + 1e-9)
+    sharp = spiral_max_sharpness(gamma, d)
+    limit = {"full": turn.sigma_at(peak), "turn": turn.sigma_at(kappa_max),
+             "slowest": turn.sigma_floor()}[speed]
+    assert sharp <= limit * (1 + 1e-9)
+    # the full-speed legs are the longest, the slowest the shortest
+    assert spiral_min_leg(gamma, kappa_max, turn, speed="slowest") <= d * (1 + 1e-12) \
+        or speed != "slowest"
+    assert d <= spiral_min_leg(gamma, kappa_max, turn, speed="full") * (1 + 1e-12)
+
+
+@settings(max_examples=100, deadline=None)
+@given(GAMMAS, LEGS)
+def test_sharpness_is_the_arc_derivative_of_curvature(gamma, d):
+    seg = _corner(gamma, d)[0]
+    t = np.linspace(0.05, 0.95, 19)
+    h = 1e-6
+    k_plus = bezier.curvature(seg, t + h, signed=True)
+    k_minus = bezier.curvature(seg, t - h, signed=True)
+    speed = np.hypot(*bezier.derivative(seg, t, 1).T)
+    fd = (k_plus - k_minus) / (2 * h) / speed
+    sharp = bezier.sharpness(seg, t, signed=True)
+    scale = 1.0 + np.abs(sharp).max()
+    assert np.abs(fd - sharp).max() <= 1e-4 * scale
+
+
+@settings(max_examples=100, deadline=None)
+@given(GAMMAS, LEGS)
+def test_max_sharpness_finds_the_peak(gamma, d):
+    segs = _corner(gamma, d)
+    brute = bezier.sharpness(segs, BRUTE[::4]).max(axis=1)
+    found = bezier.max_sharpness(segs)
+    np.testing.assert_array_less(brute, found * (1 + 1e-6) + 1e-12)
+    assert np.all(found <= brute * 1.001 + 1e-12)
