@@ -69,3 +69,61 @@ def test_csv(tmp_path):
 def test_bad_limits(kw):
     with pytest.raises(OptionError):
         SpeedLimits(**kw)
+
+
+# ------------------------------------------------------------------ jerk-limited profile
+
+JERKY = SpeedLimits(v_max=5.0, a_lat_max=5.0, a_long_max=3.0, j_max=4.0)
+
+
+def _interval_jerk(tr):
+    """An independent measure: the acceleration on each interval (from v^2, exact for the
+    profile's constant-acceleration intervals) and its change over the time between interval
+    midpoints, with rest (zero acceleration) before the start and after the goal."""
+    x = tr.speed**2
+    a = np.diff(x) / (2 * np.diff(tr.s))
+    dt = np.diff(tr.t)
+    a = np.concatenate([[0.0], a, [0.0]])
+    dt = np.concatenate([[dt[0]], dt, [dt[-1]]])
+    return np.diff(a) / (0.5 * (dt[:-1] + dt[1:]))
+
+
+def test_jerk_limited_straight_is_an_s_curve():
+    segs = bezier.straight([0, 0], [116, 0])[None]
+    free = speed_profile(segs, SpeedLimits(v_max=5.0, a_lat_max=5.0, a_long_max=3.0))
+    tr = speed_profile(segs, JERKY)
+    # the time-optimal S-curve (0 -> 5 m/s at 3 m/s^2 and 4 m/s^3) takes v/a + a/j = 2.417 s
+    # and 6.04 m each way: 25.62 s in all, the lower bound of any jerk-limited profile
+    s_curve = 2 * (5 / 3 + 3 / 4) + (116 - 2 * 5 * (5 / 3 + 3 / 4) / 2) / 5
+    assert free.duration_s < s_curve <= tr.duration_s <= 1.10 * free.duration_s
+    assert np.abs(_interval_jerk(tr)).max() <= 4.0 * (1 + 1e-6)
+    assert np.abs(tr.j_long).max() <= 4.0 * (1 + 1e-6)
+    assert np.abs(tr.a_long).max() <= 3.0 * (1 + 1e-6) and tr.speed.max() <= 5.0 + 1e-9
+    assert tr.speed[0] == 0.0 and tr.speed[-1] == 0.0
+    # without a jerk limit the same route starts with an acceleration step
+    assert np.abs(_interval_jerk(free)).max() > 40.0
+
+
+def test_jerk_limited_turns_keep_lateral_jerk():
+    segs = np.concatenate([bezier.straight([0, 0], [20, 0])[None],
+                           spiral_corner([0, 0], [30, 0], [30, 30], 10.0),
+                           bezier.straight([30, 10], [30, 40])[None]])
+    segs[1:3, 0] = segs[0:2, 3]
+    tr = speed_profile(segs, JERKY)
+    assert np.abs(tr.a_lat).max() <= 5.0 * (1 + 1e-6)
+    # lateral jerk d(v^2 kappa)/dt on each interval
+    q = tr.speed**2 * tr.curvature
+    j_lat = np.diff(q) / np.diff(tr.t)
+    assert np.abs(j_lat).max() <= 4.0 * (1 + 1e-6)
+    assert np.abs(_interval_jerk(tr)).max() <= 4.0 * (1 + 1e-6)
+
+
+def test_fixed_wing_profile_never_slows_below_its_minimum():
+    limits = SpeedLimits(v_max=18.0, a_lat_max=5.66, a_long_max=1.5, v_start=12.0, v_end=12.0,
+                         j_max=10.0, v_min=12.0)
+    tr = speed_profile(bezier.straight([0, 0], [400, 0])[None], limits)
+    assert tr.speed.min() >= 12.0 - 1e-9 and tr.speed.max() == pytest.approx(18.0)
+    with pytest.raises(OptionError, match="v_min"):
+        speed_profile(from_polyline([[0, 0], [100, 0], [100, 100]]), limits)  # a corner
+    with pytest.raises(OptionError, match="v_start"):
+        SpeedLimits(v_max=18.0, v_min=12.0)  # a fixed-wing does not start from a hover
