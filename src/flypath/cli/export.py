@@ -8,7 +8,14 @@ import os
 import sys
 from typing import Any
 
-from flypath.cli.common import EXIT_OK, finite, printable, route_scenario
+from flypath.cli.common import (
+    EXIT_OK,
+    add_speed_limits,
+    finite,
+    printable,
+    route_scenario,
+    vehicle_from,
+)
 from flypath.errors import FlypathError, OptionError
 
 SUFFIX = {"plan": "plan", "wpl": "waypoints", "geojson": "geojson", "csv": "csv",
@@ -36,11 +43,7 @@ def add_parser(sub: Any) -> None:
                     help="at the goal: land, hold (loiter) or rtl (default land)")
     ex.add_argument("--rate", type=finite("rate", 0.0), default=50.0, metavar="HZ",
                     help="setpoint rate of the offboard formats (Hz, default 50)")
-    for name, default, text in (("v-max", 10.0, "cruise ceiling (m/s"),
-                                ("a-lat-max", 5.0, "lateral acceleration limit (m/s^2"),
-                                ("a-long-max", 2.0, "longitudinal acceleration limit (m/s^2")):
-        ex.add_argument(f"--{name}", type=finite(name, 0.0), default=default,
-                        help=f"{text}, default {default:g}) of the speed profile")
+    add_speed_limits(ex)
     ex.add_argument("--out", default=None, help="output file (default: route.<format>)")
     ex.add_argument("--allow-unverified", action="store_true",
                     help="write a route whose exact verification fails (a warning on stderr)")
@@ -73,7 +76,9 @@ def run(args: argparse.Namespace) -> int:
         raise OptionError("route", args.route, "holds no route (success is false)")
     warning = require_safe_route(pf, route_path=args.route,
                                  allow_unverified=args.allow_unverified)
-    limits = SpeedLimits(v_max=args.v_max, a_lat_max=args.a_lat_max, a_long_max=args.a_long_max)
+    # the vehicle's limits (jerk included), the route's own curvature limit
+    vehicle = vehicle_from(args, (pf.record.get("params") or {}).get("kappa_max"))
+    limits = SpeedLimits.for_vehicle(vehicle)
     out = args.out or f"{os.path.splitext(args.route)[0]}.{SUFFIX[args.format]}"
     if args.format in OFFBOARD_FORMATS:
         sp = offboard_setpoints(pf.segments, args.rate, alt=args.alt, limits=limits)
