@@ -81,15 +81,17 @@ def silent(items: list) -> tuple[float, str]:
 
 
 def _commit() -> str:
-    """The commit measured, and whether the MAVLink code differs from it."""
+    """The last commit of the MAVLink code, and whether the code measured differs from it."""
     try:
-        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                              text=True, check=True).stdout.strip()
+        head = subprocess.run(["git", "log", "-1", "--format=%h", "--",
+                               "src/flypath/mavlink.py"], capture_output=True, text=True,
+                              check=True).stdout.strip()
         dirty = subprocess.run(["git", "diff", "--quiet", "HEAD", "--", "src/flypath/mavlink.py"],
                                check=False).returncode != 0
     except (OSError, subprocess.CalledProcessError):
         return "an unknown commit (no git)"
-    return f"commit {head}" + (" with src/flypath/mavlink.py changed" if dirty else "")
+    return (f"src/flypath/mavlink.py of commit {head}"
+            + (", changed since (uncommitted)" if dirty else ""))
 
 
 def _q(xs: list[float], q: float) -> float:
