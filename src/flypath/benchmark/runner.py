@@ -363,6 +363,8 @@ def reproduce_command(task: RunTask) -> str:
             parts += ["-o", _quote(f"{key}={format_value(value)}")]
     if task.kappa_max is not None:
         parts += ["--kappa-max", format_value(float(task.kappa_max))]
+    if capabilities_of(spec.make()).curvature_rate:
+        parts += ["--vehicle", "point"]  # the benchmark plans the paper's point model
     parts += ["--seed", str(task.seed), "--max-iter", str(task.max_iter)]
     return " ".join(parts)
 

@@ -14,6 +14,7 @@ from flypath.errors import OptionError
 from flypath.mission import route_scenario
 from flypath.planners import DEFAULT_MAX_ITER, PLANNERS
 from flypath.planners.options import OPTION_FLAGS, flag, parse_options
+from flypath.trajectory import SpeedLimits
 from flypath.vehicle import DEFAULT_VEHICLE, VEHICLES, Vehicle, load_vehicle
 from flypath.world import (
     DEFAULT_SCENARIO,
@@ -27,7 +28,8 @@ __all__ = [
     "EXIT_OK", "EXIT_NO_PATH", "EXIT_BAD_INPUT", "DEFAULT_SEED", "Parser", "finite",
     "positive_int", "seed", "heading", "plot_target", "pair", "add_scene", "load_scene",
     "add_planner", "planner_options",
-    "add_problem", "add_budget", "add_outputs", "add_speed_limits", "vehicle_from", "json_default",
+    "add_problem", "add_budget", "add_outputs", "add_speed_limits", "vehicle_from",
+    "limits_for", "json_default",
     "printable", "route_scenario",
 ]
 
@@ -272,7 +274,9 @@ def add_speed_limits(p: argparse.ArgumentParser) -> None:
     """``--vehicle`` and the limits that override the vehicle's (see :func:`vehicle_from`)."""
     p.add_argument("--vehicle", default=None, metavar="NAME|FILE",
                    help=f"the aircraft: a preset ({', '.join(VEHICLES)}; default "
-                        f"{DEFAULT_VEHICLE}) or a JSON file of its fields (docs/vehicles.md)")
+                        f"{DEFAULT_VEHICLE}), a JSON file of its fields (docs/vehicles.md), or "
+                        f"'{POINT}' (the paper's model: a point at bounded curvature, no jerk "
+                        f"limit; v-max 10, a-lat-max 5, a-long-max 2 unless given)")
     p.add_argument("--v-max", type=finite("v-max", 0.0), default=None,
                    help="cruise ceiling (m/s, default: the vehicle's)")
     p.add_argument("--a-lat-max", type=finite("a-lat-max", 0.0), default=None,
@@ -281,10 +285,19 @@ def add_speed_limits(p: argparse.ArgumentParser) -> None:
                    help="longitudinal acceleration limit (m/s^2, default: the vehicle's)")
 
 
-def vehicle_from(args: argparse.Namespace, scenario_kappa: float | None = None) -> Vehicle:
+POINT = "point"
+"""``--vehicle point``: no vehicle model (the paper's point at bounded curvature)."""
+POINT_LIMITS = {"v_max": 10.0, "a_lat_max": 5.0, "a_long_max": 2.0}
+
+
+def vehicle_from(args: argparse.Namespace, scenario_kappa: float | None = None
+                 ) -> Vehicle | None:
     """The vehicle a command flies: ``--vehicle`` (default preset without it) with the limits
     given on the command line, and the curvature limit ``--kappa-max``, else the vehicle's when
-    ``--vehicle`` was given, else the scenario's, else the vehicle's."""
+    ``--vehicle`` was given, else the scenario's, else the vehicle's. ``None`` for ``--vehicle
+    point`` (see :func:`point_limits`)."""
+    if args.vehicle == POINT:
+        return None
     v = load_vehicle(args.vehicle)
     k = getattr(args, "kappa_max", None)
     if k is None:
@@ -296,6 +309,17 @@ def vehicle_from(args: argparse.Namespace, scenario_kappa: float | None = None) 
     if v.v_min > changes.get("v_max", v.v_max):
         raise OptionError("v-max", changes["v_max"], f"below the vehicle's v_min {v.v_min:g} m/s")
     return Vehicle(**{**v.to_dict(), **changes})
+
+
+def point_limits(args: argparse.Namespace) -> SpeedLimits:
+    """The speed limits of ``--vehicle point``: the flags given, else :data:`POINT_LIMITS`;
+    no jerk limit."""
+    return SpeedLimits(**{k: getattr(args, k, None) or v for k, v in POINT_LIMITS.items()})
+
+
+def limits_for(args: argparse.Namespace, vehicle: Vehicle | None) -> SpeedLimits:
+    """The speed profile's limits: the vehicle's (jerk included), or those of ``point``."""
+    return point_limits(args) if vehicle is None else SpeedLimits.for_vehicle(vehicle)
 
 
 def clearance_text(v: Verification) -> str:

@@ -12,6 +12,7 @@ from flypath.cli.common import (
     EXIT_OK,
     add_speed_limits,
     finite,
+    limits_for,
     printable,
     route_scenario,
     vehicle_from,
@@ -69,7 +70,6 @@ def run(args: argparse.Namespace) -> int:
     from flypath.export import OFFBOARD_FORMATS, offboard_setpoints, write_mission, write_offboard
     from flypath.mission import require_safe_route
     from flypath.path import read_path
-    from flypath.trajectory import SpeedLimits
 
     pf = read_path(args.route)
     if pf.segments.shape[0] == 0:
@@ -78,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
                                  allow_unverified=args.allow_unverified)
     # the vehicle's limits (jerk included), the route's own curvature limit
     vehicle = vehicle_from(args, (pf.record.get("params") or {}).get("kappa_max"))
-    limits = SpeedLimits.for_vehicle(vehicle)
+    limits = limits_for(args, vehicle)
     out = args.out or f"{os.path.splitext(args.route)[0]}.{SUFFIX[args.format]}"
     if args.format in OFFBOARD_FORMATS:
         sp = offboard_setpoints(pf.segments, args.rate, alt=args.alt, limits=limits)

@@ -43,8 +43,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--speed", type=finite("speed", 0.0), default=None,
                    help="cruise speed (m/s, default: the vehicle's v-max)")
     p.add_argument("--vehicle", default=None, metavar="NAME|FILE",
-                   help="the aircraft (a preset or a JSON file; default delivery-quad): its "
-                        "curvature limit, jerk (corner spirals) and braking")
+                   help="the aircraft (a preset or a JSON file; default delivery-quad; 'point' "
+                        "for the paper's model): its curvature limit, jerk (corner spirals) "
+                        "and braking")
     p.add_argument("--sensor-range", type=finite("sensor-range", 0.0), default=15.0,
                    help="detection range (m, default 15)")
     p.add_argument("--replan-iterations", type=positive_int, default=None,
@@ -71,20 +72,23 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scene(args.scenario, args.footprints, args.safety_margin)
     options = planner_options(args, args.planner)
     vehicle = vehicle_from(args, scenario.kappa_max)
-    if not vehicle.can_hover:
+    if vehicle is not None and not vehicle.can_hover:
         raise OptionError("vehicle", vehicle.name, "cannot hover: the flight's safe manoeuvre "
                                                    "is a stop, so 'fly' flies multirotors")
-    args.speed = args.speed or vehicle.v_max
-    args.kappa_max = vehicle.kappa_max
+    args.speed = args.speed or (5.0 if vehicle is None else vehicle.v_max)
+    if vehicle is not None:
+        args.kappa_max = vehicle.kappa_max
     res = simulate_flight(scenario, args.planner, seed=args.seed, speed=args.speed,
                           sensor_range=args.sensor_range,
                           replan_iterations=args.replan_iterations,
                           replan_time_budget_s=args.replan_time_budget,
                           replan_latency_s=args.replan_latency,
-                          safety_margin=args.safety_margin, kappa_max=vehicle.kappa_max,
-                          turn_jerk=vehicle.turn_jerk, decel=vehicle.a_long_max,
+                          safety_margin=args.safety_margin, kappa_max=args.kappa_max,
+                          turn_jerk=None if vehicle is None else vehicle.turn_jerk,
+                          decel=2.0 if vehicle is None else vehicle.a_long_max,
                           planner_options=options)
-    params = {"speed": args.speed, "sensor_range": args.sensor_range, "vehicle": vehicle.name,
+    params = {"speed": args.speed, "sensor_range": args.sensor_range,
+              "vehicle": "point" if vehicle is None else vehicle.name,
               "replan_latency_s": res.replan_latency_s, **options}
     record, check = flight_record(scenario, res, planner=args.planner, seed=args.seed,
                                   params=params, safety_margin=args.safety_margin,

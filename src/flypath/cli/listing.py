@@ -61,6 +61,8 @@ def capability_text(c: Capabilities) -> str:
         parts.append(f"{' and '.join(headings)} heading")
     if c.start_curvature:
         parts.append("starts on a curve")
+    if c.curvature_rate:
+        parts.append("corners sized for the vehicle's jerk")
     parts.append("anytime (improves over its whole budget)" if c.anytime else "first route")
     parts.append("deterministic" if c.deterministic else "randomised (by --seed)")
     if c.complete:

@@ -20,6 +20,7 @@ from flypath.cli.common import (
     add_speed_limits,
     clearance_text,
     finite,
+    limits_for,
     load_scene,
     planner_options,
     printable,
@@ -27,7 +28,6 @@ from flypath.cli.common import (
 )
 from flypath.path import PlanReport, plan_report, write_path
 from flypath.planners import DEFAULT_PLANNER, Problem, default_budget, make_planner
-from flypath.trajectory import SpeedLimits
 
 
 def add_parser(sub: Any) -> None:
@@ -55,16 +55,17 @@ def run(args: argparse.Namespace) -> int:
     planner = make_planner(name, **planner_options(args, name))
     vehicle = vehicle_from(args, scenario.kappa_max)
     problem = Problem.from_scenario(
-        scenario, kappa_max=vehicle.kappa_max, safety_margin=args.safety_margin,
-        start_heading=args.start_heading, goal_heading=args.goal_heading,
-        turn_jerk=vehicle.turn_jerk)
+        scenario, kappa_max=args.kappa_max if vehicle is None else vehicle.kappa_max,
+        safety_margin=args.safety_margin, start_heading=args.start_heading,
+        goal_heading=args.goal_heading, turn_jerk=None if vehicle is None else vehicle.turn_jerk)
     budget = default_budget(planner, max_iter=args.max_iter, time_limit_s=args.time_limit,
                             time_budget_s=args.time_budget)
     result = planner.solve(problem, budget=budget, rng=args.seed)
     margin = scenario.safety_margin if args.safety_margin is None else args.safety_margin
     report = plan_report(result, problem, scenario=scenario.name, seed=args.seed, budget=budget,
-                         safety_margin=margin, cruise_speed=args.cruise_speed or vehicle.v_max,
-                         limits=SpeedLimits.for_vehicle(vehicle), vehicle=vehicle)
+                         safety_margin=margin, cruise_speed=args.cruise_speed or (
+                             5.0 if vehicle is None else vehicle.v_max),
+                         limits=limits_for(args, vehicle), vehicle=vehicle)
     verified = result.success and report.verification is not None \
         and not report.verification.collides
     # a failure never takes the place of a good route: it is written under a name that says so
@@ -101,10 +102,11 @@ def _line(report: PlanReport, scene: str, name: str, seed: int, wrote: list[str]
     veh, traj = fl["vehicle"], report.trajectory
     sharp = (f"|dkappa/ds| {m.sharpness_max:.3g} 1/m^2" if math.isfinite(m.sharpness_max)
              else "curvature jumps at joints")
-    lat = ("polyline corners: stops at each" if report.a_lat_mps2 is None
-           else f"{sharp} (full speed through the tightest turn needs <= "
-                f"{fl['sigma_full_speed']:.3g})")
-    fly = (f"{veh['name']}: flight time {traj.duration_s:.1f} s (v <= {traj.limits.v_max:g} m/s, "
+    if fl["sigma_full_speed"] is not None:
+        sharp += f" (full speed through the tightest turn needs <= {fl['sigma_full_speed']:.3g})"
+    lat = "polyline corners: stops at each" if report.a_lat_mps2 is None else sharp
+    who = "point model (no jerk limit)" if veh is None else veh["name"]
+    fly = (f"{who}: flight time {traj.duration_s:.1f} s (v <= {traj.limits.v_max:g} m/s, "
            f"peak a_lat {np.abs(traj.a_lat).max():.2f} m/s^2)")
     verdict = "route REJECTED" if v.collides else "route found"
     return (f"{verdict}: {head}: {result.segments.shape[0]} segments, {m.length_m:.1f} m, "

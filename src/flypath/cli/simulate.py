@@ -14,6 +14,7 @@ from flypath.cli.common import (
     add_outputs,
     add_speed_limits,
     finite,
+    limits_for,
     printable,
     route_scenario,
     vehicle_from,
@@ -21,7 +22,6 @@ from flypath.cli.common import (
 from flypath.errors import OptionError, ScenarioError
 from flypath.formats import format_tag
 from flypath.path import read_path
-from flypath.trajectory import SpeedLimits
 from flypath.world import load_scenario
 
 
@@ -90,14 +90,15 @@ def run(args: argparse.Namespace) -> int:
             raise
         raise OptionError("scenario", name, f"{exc.message} (pass --scenario FILE)") from None
     vehicle = vehicle_from(args, (pf.record.get("params") or {}).get("kappa_max"))
-    limits = SpeedLimits.for_vehicle(vehicle)
+    limits = limits_for(args, vehicle)
     world = scenario.world(0.0)  # the flown track against the true obstacles, no margin
     wind = None
     if args.wind is not None or args.gust > 0:
         speed, direction = args.wind or (0.0, 0.0)
         wind = Wind(speed, direction, args.gust, seed=0)
     res = simulate_route(pf.segments, world, limits=limits, altitude=args.altitude,
-                         profile=args.profile, vehicle=vehicle, rate_hz=args.rate,
+                         profile=args.profile, rate_hz=args.rate,
+                         vehicle="px4_sihsim_quadx" if vehicle is None else vehicle,
                          tilt_max_deg=args.tilt_max, goal_tolerance_m=args.goal_tolerance,
                          cross_track_tolerance_m=args.cross_track_tolerance, wind=wind)
     record = {"format": format_tag("simulation"), "route": args.route, "scenario": scenario.name,
@@ -114,7 +115,8 @@ def run(args: argparse.Namespace) -> int:
         wrote.append(plot)
     margin = (pf.record.get("params") or {}).get("safety_margin")
     margin = scenario.safety_margin if margin is None else margin
-    print(_line(res, args, scenario.name, pf.record.get("planner"), vehicle.name,
+    print(_line(res, args, scenario.name, pf.record.get("planner"),
+                "px4_sihsim_quadx (point model)" if vehicle is None else vehicle.name,
                 limits.v_max, margin, wrote))
     return EXIT_OK if ok else EXIT_NO_PATH
 

@@ -322,6 +322,9 @@ class Capabilities:
         The route does not depend on the seed.
     complete : bool
         Decides infeasible problems exactly (so it may stop before its budget with no route).
+    curvature_rate : bool
+        Sizes its corners for the vehicle's lateral jerk (``Problem.turn_jerk``); the others
+        ignore it.
     """
 
     anytime: bool = False
@@ -333,6 +336,7 @@ class Capabilities:
     joints: str = "none"
     deterministic: bool = False
     complete: bool = False
+    curvature_rate: bool = False
 
     def __post_init__(self) -> None:
         check_choice("checks", self.checks, ("exact", "sampled", "none"))

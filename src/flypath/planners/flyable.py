@@ -103,7 +103,8 @@ MIN_INFLATION_M = 0.02
 """The anytime loop never takes an obstacle's extra inflation below this (legs that slide
 along an obstacle would touch it)."""
 CAPABILITIES = Capabilities(start_heading=True, goal_heading=True, start_curvature=True,
-                            checks="exact", joints="g2", deterministic=True, complete=True)
+                            checks="exact", joints="g2", deterministic=True, complete=True,
+                            curvature_rate=True)
 """Headings and a curved start are honoured by a lead-in or by ``g2-bezier-rrt``; ``complete``
 on maps of rectangles and polygons without a margin, where the visibility graph is exact."""
 

@@ -176,7 +176,8 @@ class G2BezierRRTOptions:
 
 def _capabilities(o: G2BezierRRTOptions) -> Capabilities:
     return Capabilities(start_heading=True, goal_heading=True, start_curvature=True,
-                        checks="exact" if o.check == "certified" else "sampled", joints="g2")
+                        checks="exact" if o.check == "certified" else "sampled", joints="g2",
+                        curvature_rate=True)
 
 
 # ----------------------------------------------------------------------------- route model
