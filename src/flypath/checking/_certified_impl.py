@@ -13,10 +13,10 @@ import math
 import numpy as np
 
 from flypath._jit import kernel
-from flypath.spatial.grid import hits_any as _point_in
+from flypath.spatial.grid import _hits_one as _hits_id
+from flypath.spatial.grid import gather as _gather
 from flypath.spatial.grid import piece_dist2 as _piece_dist2
 from flypath.spatial.grid import seg_dist2 as _seg_dist2
-from flypath.spatial.grid import subset as _subset
 
 OK, OUT_OF_MAP, COLLISION, CURVATURE = 0, 1, 2, 3
 KAPPA_RTOL = 1e-3
@@ -197,12 +197,13 @@ def _hull_near_piece(q, pv, a, b, margin):  # type: ignore[no-untyped-def]
 
 
 @_jit
-def _point_hits(px, py, bounds, obs):  # type: ignore[no-untyped-def]
-    """Reason code for a single point on the curve."""
+def _point_hits(px, py, bounds, obs, ids, n):  # type: ignore[no-untyped-def]
+    """Reason code for a single point on the curve (the obstacles ``ids[:n]``)."""
     if px < bounds[0] or px > bounds[2] or py < bounds[1] or py > bounds[3]:
         return OUT_OF_MAP
-    if _point_in(px, py, obs):  # over all of them
-        return COLLISION
+    for k in range(n):
+        if _hits_id(px, py, ids[k], obs):
+            return COLLISION
     return OK
 
 
@@ -244,14 +245,17 @@ def _diameter2(q):  # type: ignore[no-untyped-def]
 
 
 @_jit
-def _collision_certified(ctrl, bounds, obs, tol2, pieces):  # type: ignore[no-untyped-def]
-    """``pieces`` ``None`` when ``obs`` has no polygon pieces: numba prunes the branch on an
-    argument typed ``None``, so the piece tests are not compiled for such scenes."""
+def _collision_certified(ctrl, bounds, obs, ids, n, tol2, pieces):  # type: ignore[no-untyped-def]
+    """Over the obstacles ``ids[:n]`` (ids as in the grid index). ``pieces`` ``None`` when
+    ``obs`` has no polygon pieces: numba prunes the branch on an argument typed ``None``, so the
+    piece tests are not compiled for such scenes."""
     rects, circles, pv, ps, margin = obs
-    code = _point_hits(ctrl[0, 0], ctrl[0, 1], bounds, obs)
+    nrect = rects.shape[0]
+    nround = nrect + circles.shape[0]
+    code = _point_hits(ctrl[0, 0], ctrl[0, 1], bounds, obs, ids, n)
     if code != OK:
         return code
-    code = _point_hits(ctrl[3, 0], ctrl[3, 1], bounds, obs)
+    code = _point_hits(ctrl[3, 0], ctrl[3, 1], bounds, obs, ids, n)
     if code != OK:
         return code
     stack = np.empty((STACK, 4, 2))
@@ -273,28 +277,28 @@ def _collision_certified(ctrl, bounds, obs, tol2, pieces):  # type: ignore[no-un
         if not inside:
             touching = 0
         else:
-            for r in range(rects.shape[0]):
-                if _hull_near_rect(q, rects[r, 0], rects[r, 1], rects[r, 2], rects[r, 3],
-                                   margin):
+            for k in range(n):
+                o = ids[k]
+                if o < nrect:
+                    hit = _hull_near_rect(q, rects[o, 0], rects[o, 1], rects[o, 2], rects[o, 3],
+                                          margin)
+                elif o < nround:
+                    c = o - nrect
+                    hit = _hull_dist2(circles[c, 0], circles[c, 1], q) <= circles[c, 2]
+                else:
+                    hit = False
+                    if pieces is not None:
+                        p = o - nround
+                        hit = _hull_near_piece(q, pv, ps[p], ps[p + 1], margin)
+                if hit:
                     touching = 1
                     break
-            if touching < 0:
-                for c in range(circles.shape[0]):
-                    if _hull_dist2(circles[c, 0], circles[c, 1], q) <= circles[c, 2]:
-                        touching = 1
-                        break
-            if pieces is not None:
-                if touching < 0:
-                    for k in range(ps.shape[0] - 1):
-                        if _hull_near_piece(q, pv, ps[k], ps[k + 1], margin):
-                            touching = 1
-                            break
         if touching < 0:
             continue
         if _diameter2(q) <= tol2 or top + 2 > STACK:
             return OUT_OF_MAP if touching == 0 else COLLISION
         _split_into(q, stack[top + 1], stack[top])  # the low half on top
-        code = _point_hits(stack[top + 1, 3, 0], stack[top + 1, 3, 1], bounds, obs)
+        code = _point_hits(stack[top + 1, 3, 0], stack[top + 1, 3, 1], bounds, obs, ids, n)
         if code != OK:
             return code
         top += 2
@@ -387,13 +391,15 @@ def _curvature_certified(ctrl, kappa_max):  # type: ignore[no-untyped-def]
 def certified_check(ctrl, bounds, obs, geo, gidx, kappa_max, tol2,  # type: ignore[no-untyped-def]
                     pieces):
     # only the obstacles that may meet the control points' box (the curve and every piece of
-    # its subdivision lie in it): the same answer as over all obstacles
+    # its subdivision lie in it): the same answer as over all obstacles; by their ids, not a
+    # copy of their rows (one kernel fewer to compile, no arrays to build per check)
     x0 = min(min(min(ctrl[0, 0], ctrl[1, 0]), ctrl[2, 0]), ctrl[3, 0])
     x1 = max(max(max(ctrl[0, 0], ctrl[1, 0]), ctrl[2, 0]), ctrl[3, 0])
     y0 = min(min(min(ctrl[0, 1], ctrl[1, 1]), ctrl[2, 1]), ctrl[3, 1])
     y1 = max(max(max(ctrl[0, 1], ctrl[1, 1]), ctrl[2, 1]), ctrl[3, 1])
-    code = _collision_certified(ctrl, bounds, _subset(geo, gidx, obs, x0, y0, x1, y1), tol2,
-                                pieces)
+    ids = np.empty(gidx[2], dtype=np.int64)
+    n = _gather(geo, gidx, x0, y0, x1, y1, ids)
+    code = _collision_certified(ctrl, bounds, obs, ids, n, tol2, pieces)
     if code != OK:
         return code
     return _curvature_certified(ctrl, kappa_max)
