@@ -193,3 +193,18 @@ def test_bench_footprints_flag_reaches_the_rows(in_tmp):
 
     rows = list(csv.DictReader(open(in_tmp / "b" / "runs.csv")))
     assert len(rows) == 1 and "--footprints true" in rows[0]["command"]
+
+
+def test_library_plan_is_the_command(in_tmp):
+    """``flypath.plan(scene)`` plans what ``flypath plan`` does: the default vehicle's corners
+    (and ``vehicle="point"`` what ``--vehicle point`` does)."""
+    import flypath
+
+    for extra, vehicle in (([], None), (["--vehicle", "point"], "point"),
+                           (["--vehicle", "heavy-lift"], "heavy-lift")):
+        assert main(["plan", "low", "--no-plot", *extra]) == 0
+        record = json.loads((in_tmp / "route.json").read_text())
+        res = flypath.plan("low", vehicle=vehicle)
+        assert np.array_equal(np.array(record["segments"]), res.segments), extra
+    assert not np.array_equal(flypath.plan("low").segments,
+                              flypath.plan("low", vehicle="point").segments)

@@ -34,6 +34,7 @@ from flypath.planners import (
     default_budget,
     make_planner,
 )
+from flypath.vehicle import VEHICLES, Vehicle, get_vehicle, load_vehicle
 from flypath.world import (
     Scenario,
     World,
@@ -61,11 +62,15 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "SegmentChecker",
+    "VEHICLES",
+    "Vehicle",
     "World",
     "bundled_scenario",
     "bundled_scenario_names",
     "check_planner",
+    "get_vehicle",
     "load_scenario",
+    "load_vehicle",
     "make_planner",
     "path_metrics",
     "plan",
@@ -86,6 +91,7 @@ def plan(
     safety_margin: float | None = None,
     start_heading: float | None = None,
     goal_heading: float | None = None,
+    vehicle: Vehicle | str | None = None,
     **options: Any,
 ) -> PlanResult:
     """Plan a route on ``scenario`` (a :class:`Scenario`, a file path, or a bundled scene name)
@@ -93,11 +99,22 @@ def plan(
     does: the same default planner (:data:`DEFAULT_PLANNER`), seed (0) and budget (``max_iter``
     iterations, the whole of it for ``anytime`` planners; ``time_budget_s``: improve until that
     time is spent; see :func:`flypath.planners.default_budget`). ``budget`` overrides all of
-    that."""
+    that. ``vehicle`` (a :class:`~flypath.vehicle.Vehicle`, a preset name or file, ``"point"``
+    for the paper's model; default the default preset) sizes the corners of the planners that
+    bound the curvature rate, and gives the curvature limit: ``kappa_max`` if given, else the
+    vehicle's when one is given, else the scenario's, else the default vehicle's (as
+    ``flypath plan --vehicle``)."""
     scene = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    turn = None
+    if vehicle != "point":
+        v = load_vehicle(vehicle)
+        if kappa_max is None:
+            kappa_max = v.kappa_max if vehicle is not None or scene.kappa_max is None \
+                else scene.kappa_max
+        turn = v.with_kappa_max(kappa_max).turn_jerk
     problem = Problem.from_scenario(
         scene, kappa_max=kappa_max, safety_margin=safety_margin, start_heading=start_heading,
-        goal_heading=goal_heading,
+        goal_heading=goal_heading, turn_jerk=turn,
     )
     p = make_planner(planner, **options)
     if budget is None:
