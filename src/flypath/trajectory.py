@@ -22,7 +22,6 @@ import csv
 import math
 import os
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -289,66 +288,79 @@ def _jerk_profile(s: Float, v_acc: Float, kap: Float, limits: SpeedLimits) -> Fl
 
 def _jerk_lp(s: Float, kap: Float, x_hi: Float, x_lo: Float, limits: SpeedLimits) -> Float:
     """One round: the largest time-weighted ``x`` within ``[x_lo, x_hi]`` and the rows of
-    :func:`_jerk_rows` (which take the speed at ``sqrt(x_hi)``)."""
-    from scipy.optimize import linprog
+    :func:`_jerk_rows` (which take the speed at ``sqrt(x_hi)``), solved by HiGHS (dual
+    simplex, through its own Python bindings ``highspy``)."""
+    import highspy
 
     x_hi = x_hi.copy()
     x_hi[0], x_hi[-1] = x_lo[0], x_lo[-1]
-    a_ub, b_ub = _jerk_rows(s, kap, np.sqrt(x_hi), limits)
+    start, index, value, bound = _jerk_rows(s, kap, np.sqrt(x_hi), limits)
     h = np.diff(s)
     # maximise sum(w x): w is the flight time's sensitivity to x at the ceiling
     # (d(ds / v) / dx = -ds / (2 v^3)), so slow stretches count most, as in the time itself
     v_ref = np.maximum(np.sqrt(x_hi), 0.1 * limits.v_max)
     weight = (np.concatenate([[0.0], h]) + np.concatenate([h, [0.0]])) / v_ref**3
-    res = linprog(-weight, A_ub=a_ub, b_ub=b_ub, bounds=np.column_stack([x_lo, x_hi]),
-                  method="highs-ds")
-    if res.status != 0:
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = len(s), len(bound)
+    lp.col_cost_, lp.col_lower_, lp.col_upper_ = -weight, x_lo, x_hi
+    lp.row_lower_, lp.row_upper_ = -bound, bound
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kRowwise
+    lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = start, index, value
+    solver = highspy.Highs()
+    solver.setOptionValue("output_flag", False)
+    solver.setOptionValue("solver", "simplex")
+    solver.passModel(lp)
+    solver.run()
+    status = solver.getModelStatus()
+    if status != highspy.HighsModelStatus.kOptimal:
         raise OptionError("route", f"{len(s)} profile nodes",
                           f"no speed profile within the jerk limit {limits.j_max:g} m/s^3 "
-                          f"({res.message})")
-    return np.clip(res.x, x_lo, x_hi)
+                          f"({solver.modelStatusToString(status)})")
+    return np.clip(np.asarray(solver.getSolution().col_value), x_lo, x_hi)
 
 
-def _jerk_rows(s: Float, kap: Float, v_ub: Float, limits: SpeedLimits) -> tuple[Any, Float]:
-    """The programme's rows ``A x <= b``: acceleration, longitudinal jerk (second difference
-    of ``x``, times ``v_ub / 2``) and lateral jerk (difference of ``x kappa``, times ``v_ub``)
-    within their limits, both signs."""
-    from scipy import sparse
-
+def _jerk_rows(s: Float, kap: Float, v_ub: Float, limits: SpeedLimits
+               ) -> tuple[NDArray[np.int32], NDArray[np.int32], Float, Float]:
+    """The programme's rows ``-b <= A x <= b``, row-wise (``start, index, value, b``):
+    acceleration, longitudinal jerk (the change of acceleration between two intervals) and
+    lateral jerk (difference of ``x kappa``), each within its limit over the least time it can
+    take with the speed at its ceiling ``v_ub``; rows whose bound is infinite are left out."""
     m = len(s)
     h = np.diff(s)
     j = float(limits.j_max or math.inf)
     i1 = np.arange(m - 1)
+    i2 = np.arange(1, m - 1)
+    hl, hr = h[:-1], h[1:]
     with np.errstate(divide="ignore"):
         v_mid = np.maximum(v_ub[:-1], v_ub[1:])
         lat_b = np.where(v_mid > 0, j * h / v_mid, np.inf)
-        i2 = np.arange(1, m - 1)
-        hl, hr = h[:-1], h[1:]
         # the speed between the two intervals' midpoints is at most the largest ceiling of
         # their three nodes (x is linear between nodes), so they are at least this far apart
         v3 = np.maximum(np.maximum(v_ub[:-2], v_ub[1:-1]), v_ub[2:])
         long_b = np.where(v3 > 0, j * (hl + hr) / v3, np.inf)
-    acc = sparse.coo_matrix((np.concatenate([-np.ones(m - 1), np.ones(m - 1)]),
-                             (np.tile(i1, 2), np.concatenate([i1, i1 + 1]))), shape=(m - 1, m))
-    lat = sparse.coo_matrix((np.concatenate([-kap[:-1], kap[1:]]),
-                             (np.tile(i1, 2), np.concatenate([i1, i1 + 1]))), shape=(m - 1, m))
-    r = np.arange(m - 2)
-    sec = sparse.coo_matrix((np.concatenate([1.0 / hl, -(1.0 / hl + 1.0 / hr), 1.0 / hr]),
-                             (np.tile(r, 3), np.concatenate([i2 - 1, i2, i2 + 1]))),
-                            shape=(m - 2, m))
-    # the acceleration is 0 before the start and after the goal: the first and last
-    # intervals' accelerations, reached within half an interval, change by j dt at most
-    ends = sparse.coo_matrix(([-1.0, 1.0, -1.0, 1.0], ([0, 0, 1, 1], [0, 1, m - 2, m - 1])),
-                             shape=(2, m))
-    with np.errstate(divide="ignore"):
+        # the acceleration is 0 before the start and after the goal: the first and last
+        # intervals' accelerations, reached within half an interval, change by j dt at most
         v_end = np.maximum(v_ub[[0, m - 1]], v_ub[[1, m - 2]])
         end_b = np.where(v_end > 0, j * h[[0, -1]] ** 2 / v_end, np.inf)
-    blocks = [(acc, 2.0 * limits.a_long_max * h), (lat, lat_b), (sec, long_b), (ends, end_b)]
-    rows = [b for a, bound in blocks for b in (a, -a)]
-    bounds = [bound for _, bound in blocks for bound in (bound, bound)]
-    keep = np.concatenate([np.isfinite(b) for b in bounds])
-    a_all = sparse.vstack(rows).tocsr()[keep]
-    return a_all, np.concatenate(bounds)[keep]
+    pair = np.column_stack([i1, i1 + 1])
+    blocks = [  # (columns, values, bound) per row
+        (pair, np.column_stack([-np.ones(m - 1), np.ones(m - 1)]), 2.0 * limits.a_long_max * h),
+        (pair, np.column_stack([-kap[:-1], kap[1:]]), lat_b),
+        (np.column_stack([i2 - 1, i2, i2 + 1]),
+         np.column_stack([1.0 / hl, -(1.0 / hl + 1.0 / hr), 1.0 / hr]), long_b),
+        (np.array([[0, 1], [m - 2, m - 1]]), np.array([[-1.0, 1.0], [-1.0, 1.0]]), end_b),
+    ]
+    index, value, bound = [], [], []
+    for cols, vals, b in blocks:
+        keep = np.isfinite(b)
+        index.append(cols[keep].ravel())
+        value.append(vals[keep].ravel())
+        bound.append(b[keep])
+    sizes = np.concatenate([np.full(int(np.isfinite(b).sum()), cols.shape[1])
+                            for cols, _, b in blocks])
+    start = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int32)
+    return (start, np.concatenate(index).astype(np.int32), np.concatenate(value),
+            np.concatenate(bound))
 
 
 def _corner_positions(segs: Float) -> list[float]:
