@@ -163,10 +163,11 @@ def test_flypath_plan_compiles_one_specialisation_of_what_it_runs(tmp_path):
     vis = "flypath.spatial.visibility."
     assert not {vis + n for n in ("_visibility", "_free_nodes", "_enters", "_enters_rings",
                                   "_inside", "_inside_rings")} & used.keys()
-    # medium has rectangles and circles only: the certified check's polygon-piece tests are
-    # pruned (its pieces argument is None), and numba's internal helpers are one per form
-    cert = "flypath.checking._certified_impl."
-    assert not {cert + n for n in ("_hull_near_piece", "_hull_meets_piece")} & used.keys()
+    # medium has rectangles and circles only: the polygon-piece tests of the certified check
+    # and of the point queries are pruned (their pieces argument is None)
+    cert, grid = "flypath.checking._certified_impl.", "flypath.spatial.grid."
+    assert not ({cert + n for n in ("_hull_near_piece", "_hull_meets_piece")}
+                | {grid + n for n in ("in_piece", "piece_dist2", "subset")}) & used.keys()
     # the warm run loads the same kernels from the cache without numba's target refresh
     # (which imports numba's registries, numba.np.arraymath among them, and scipy.linalg)
     warm = subprocess.run([sys.executable, "-c", _PLAN_PROBE + _NO_REFRESH], capture_output=True,

@@ -197,12 +197,12 @@ def _hull_near_piece(q, pv, a, b, margin):  # type: ignore[no-untyped-def]
 
 
 @_jit
-def _point_hits(px, py, bounds, obs, ids, n):  # type: ignore[no-untyped-def]
+def _point_hits(px, py, bounds, obs, ids, n, pieces):  # type: ignore[no-untyped-def]
     """Reason code for a single point on the curve (the obstacles ``ids[:n]``)."""
     if px < bounds[0] or px > bounds[2] or py < bounds[1] or py > bounds[3]:
         return OUT_OF_MAP
     for k in range(n):
-        if _hits_id(px, py, ids[k], obs):
+        if _hits_id(px, py, ids[k], obs, pieces):
             return COLLISION
     return OK
 
@@ -252,10 +252,10 @@ def _collision_certified(ctrl, bounds, obs, ids, n, tol2, pieces):  # type: igno
     rects, circles, pv, ps, margin = obs
     nrect = rects.shape[0]
     nround = nrect + circles.shape[0]
-    code = _point_hits(ctrl[0, 0], ctrl[0, 1], bounds, obs, ids, n)
+    code = _point_hits(ctrl[0, 0], ctrl[0, 1], bounds, obs, ids, n, pieces)
     if code != OK:
         return code
-    code = _point_hits(ctrl[3, 0], ctrl[3, 1], bounds, obs, ids, n)
+    code = _point_hits(ctrl[3, 0], ctrl[3, 1], bounds, obs, ids, n, pieces)
     if code != OK:
         return code
     stack = np.empty((STACK, 4, 2))
@@ -298,7 +298,8 @@ def _collision_certified(ctrl, bounds, obs, ids, n, tol2, pieces):  # type: igno
         if _diameter2(q) <= tol2 or top + 2 > STACK:
             return OUT_OF_MAP if touching == 0 else COLLISION
         _split_into(q, stack[top + 1], stack[top])  # the low half on top
-        code = _point_hits(stack[top + 1, 3, 0], stack[top + 1, 3, 1], bounds, obs, ids, n)
+        code = _point_hits(stack[top + 1, 3, 0], stack[top + 1, 3, 1], bounds, obs, ids, n,
+                           pieces)
         if code != OK:
             return code
         top += 2

@@ -87,7 +87,7 @@ def check_segment_numba(ctrl, basis, bounds, obs, geo, gidx, kappa_max2):  # typ
         xs[i] = x
         ys[i] = y
     for i in range(k):
-        if _grid.point_hits(xs[i], ys[i], obs, geo, gidx):
+        if _grid.point_hits(xs[i], ys[i], obs, geo, gidx, True):  # every kind compiled
             return COLLISION
     for i in range(k):
         a = k + i

@@ -57,6 +57,7 @@ import numpy as np
 from flypath._jit import HAVE_NUMBA
 from flypath.checking import _certified_impl as _impl
 from flypath.checking import _kernels
+from flypath.spatial import grid as _grid
 
 __all__ = ["certified_check", "curvature_bound", "get_kernel", "pieces_flag", "KAPPA_RTOL",
            "MAX_DEPTH", "HAVE_NUMBA"]
@@ -74,10 +75,9 @@ grid index (:mod:`flypath.spatial.grid`); ``tol2`` is the squared tolerance (m²
 not compiled)."""
 
 
-def pieces_flag(obs: tuple[Any, ...]) -> bool | None:
-    """The ``pieces`` argument of :func:`certified_check` for the obstacle rows ``obs``: ``True``
-    when they have polygon pieces, else ``None``."""
-    return True if obs[3].shape[0] > 1 else None
+pieces_flag = _grid.pieces_flag
+"""The ``pieces`` argument of :func:`certified_check`: ``pieces_flag(obs[3])`` for the obstacle
+rows ``obs`` (:func:`flypath.spatial.grid.pieces_flag`)."""
 
 
 @functools.cache

@@ -82,7 +82,9 @@ def points_in_obstacles(world: World, pts: ArrayLike, *, indexed: bool | None = 
     if _use_index(world, indexed):
         flat = np.array(p.reshape(-1, 2), order="C")  # writable: one compiled specialisation
         out = np.empty(flat.shape[0], dtype=bool)
-        _grid.points_hit(flat, obstacle_rows(world), world.index.geo, world.index.gidx, out)
+        obs = obstacle_rows(world)
+        _grid.points_hit(flat, obs, world.index.geo, world.index.gidx, out,
+                         _grid.pieces_flag(obs[3]))
         return out.reshape(p.shape[:-1])
     hit = np.zeros(p.shape[:-1], dtype=bool)
     flat = p.reshape(-1, 2)
@@ -114,7 +116,8 @@ def clearance(world: World, pts: ArrayLike, *, indexed: bool | None = None) -> F
     if _use_index(world, indexed):
         flat = np.array(p.reshape(-1, 2), order="C")
         out = np.empty(flat.shape[0])
-        _grid.clearance_points(flat, *rows, world.index.geo, world.index.gidx, out)
+        _grid.clearance_points(flat, *rows, world.index.geo, world.index.gidx, out,
+                               _grid.pieces_flag(rows[3]))
         return out.reshape(p.shape[:-1])
     best = np.full(p.shape[:-1], np.inf)
     flat = p.reshape(-1, 2)
@@ -208,7 +211,8 @@ class SegmentChecker:
         else:
             object.__setattr__(self, "_kernel", _kernels.get_kernel(self.backend))
         if _grid.HAVE_NUMBA:
-            _grid.warm()  # the point queries (start/goal checks, verification) loaded too
+            # the point queries (start/goal checks, verification) loaded too
+            _grid.warm(_grid.pieces_flag(w.piece_start))
 
     def _args(self) -> tuple[Any, ...]:
         return self._call_args
@@ -226,7 +230,7 @@ class SegmentChecker:
             # obstacle's offset (the map border is not an obstacle: a point on it is inside)
             obs = obstacle_rows(self.world, extra_margin=CERTIFIED_EPS_M)
             return (self._bounds, obs, grid.geo, grid.gidx, float(self.kappa_max),
-                    self.tolerance**2, certified.pieces_flag(obs))
+                    self.tolerance**2, certified.pieces_flag(obs[3]))
         return (self._basis, self._bounds, obstacle_rows(self.world), grid.geo, grid.gidx,
                 self.kappa_max**2)
 

@@ -301,7 +301,6 @@ def _codes_from(ax, ay, xs, ys, idx, bounds, obs, geo, gidx, out):  # type: igno
 def _warm() -> None:
     """Load (or compile, on the first run ever) the kernels once per process, so that planning
     times do not include it."""
-    _grid.warm()
     b = np.array([0.0, 0.0, 1.0, 1.0])
     obs = _grid.no_obstacles()
     geo = np.zeros(4)
@@ -340,6 +339,8 @@ class LineChecker:
         object.__setattr__(self, "_obs", obstacle_rows(w))
         object.__setattr__(self, "_grid", w.index if self.indexed else w.no_index())
         _warm()
+        if _grid.HAVE_NUMBA:
+            _grid.warm(_grid.pieces_flag(w.piece_start))  # the start/goal point queries
 
     def code(self, ax: float, ay: float, bx: float, by: float) -> int:
         """Reason code of the segment ``(ax, ay) -> (bx, by)``."""

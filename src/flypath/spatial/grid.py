@@ -21,6 +21,10 @@ The index is two arrays:
 
 ``nx == 0`` means *no index*: every query returns every obstacle (brute force).
 
+The point queries take a last argument ``pieces`` (:func:`pieces_flag`): ``None`` where the rows
+have no polygon pieces, and numba then prunes the piece tests (a branch on an argument typed
+``None``), so a world of rectangles and circles does not compile them.
+
 A cell index is ``clamp(floor((x - x0) * inv_cell), 0, n - 1)``: monotone in ``x`` and
 1-Lipschitz, which is all the exactness arguments need. NaN coordinates map to the whole grid.
 """
@@ -32,12 +36,13 @@ import functools
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from flypath._jit import HAVE_NUMBA, kernel
 
 __all__ = ["HAVE_NUMBA", "HEADER", "layout", "cell_lo", "cell_hi", "gather", "subset",
            "hits_any", "point_hits", "points_hit", "clearance_points", "rect_near", "in_piece",
-           "piece_dist2", "seg_dist2", "warm"]
+           "piece_dist2", "seg_dist2", "pieces_flag", "warm"]
 
 HEADER = 5
 
@@ -201,9 +206,18 @@ def piece_dist2(x, y, pv, a, b):  # type: ignore[no-untyped-def]
     return best
 
 
+def pieces_flag(ps: ArrayLike) -> bool | None:
+    """The ``pieces`` argument of the point queries (and of the certified check) for obstacle
+    rows whose piece starts are ``ps``: ``True`` when there are polygon pieces, else ``None``.
+    numba prunes a branch on an argument typed ``None``, so the piece tests are compiled only
+    for worlds that have pieces."""
+    return True if len(ps) > 1 else None
+
+
 @kernel
-def _hits_one(x, y, o, obs):  # type: ignore[no-untyped-def]
-    """True when the point is in obstacle ``o`` (an id as in the index) or its offset."""
+def _hits_one(x, y, o, obs, pieces):  # type: ignore[no-untyped-def]
+    """True when the point is in obstacle ``o`` (an id as in the index) or its offset;
+    ``pieces`` as :func:`pieces_flag` says."""
     rects, circles, pv, ps, margin = obs
     nrect = rects.shape[0]
     if o < nrect:
@@ -213,6 +227,8 @@ def _hits_one(x, y, o, obs):  # type: ignore[no-untyped-def]
         dx = x - circles[q, 0]
         dy = y - circles[q, 1]
         return dx * dx + dy * dy <= circles[q, 2]
+    if pieces is None:
+        return False
     q -= circles.shape[0]
     a = ps[q]
     b = ps[q + 1]
@@ -222,35 +238,36 @@ def _hits_one(x, y, o, obs):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def hits_any(x, y, obs):  # type: ignore[no-untyped-def]
+def hits_any(x, y, obs, pieces):  # type: ignore[no-untyped-def]
     """:func:`point_hits` over every obstacle of the rows (they may be a subset), no index."""
     rects, circles, pv, ps, margin = obs
     for o in range(rects.shape[0] + circles.shape[0] + ps.shape[0] - 1):
-        if _hits_one(x, y, o, obs):
+        if _hits_one(x, y, o, obs, pieces):
             return True
     return False
 
 
 @kernel
-def point_hits(x, y, obs, geo, gidx):  # type: ignore[no-untyped-def]
+def point_hits(x, y, obs, geo, gidx, pieces):  # type: ignore[no-untyped-def]
     """True when the point is inside or on an obstacle or within the margin of one
     (rectangles inclusive, circles ``d**2 <= (r + margin)**2``), looking only at the obstacles
-    of its own cell (every obstacle with the *no index* value)."""
+    of its own cell (every obstacle with the *no index* value); ``pieces``:
+    :func:`pieces_flag` of ``obs``."""
     if gidx[0] == 0:  # every obstacle of the rows (the rows may be a subset)
-        return hits_any(x, y, obs)
+        return hits_any(x, y, obs, pieces)
     nx, ny, s_off, i_off = layout(gidx)
     c = cell_lo((y - geo[1]) * geo[2], ny) * nx + cell_lo((x - geo[0]) * geo[2], nx)
     for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
-        if _hits_one(x, y, gidx[i_off + k], obs):
+        if _hits_one(x, y, gidx[i_off + k], obs, pieces):
             return True
     return False
 
 
 @kernel
-def points_hit(pts, obs, geo, gidx, out):  # type: ignore[no-untyped-def]
+def points_hit(pts, obs, geo, gidx, out, pieces):  # type: ignore[no-untyped-def]
     """``out[k]`` = :func:`point_hits` for point ``k`` of ``pts`` ``(m, 2)``."""
     for p in range(pts.shape[0]):
-        out[p] = point_hits(pts[p, 0], pts[p, 1], obs, geo, gidx)
+        out[p] = point_hits(pts[p, 0], pts[p, 1], obs, geo, gidx, pieces)
 
 
 @kernel
@@ -263,22 +280,26 @@ def _signed_rect(x, y, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _signed_one(x, y, o, rects, radii, pv, ps):  # type: ignore[no-untyped-def]
+def _signed_one(x, y, o, rects, radii, pv, ps, pieces):  # type: ignore[no-untyped-def]
     """Signed distance to the true obstacle ``o`` (no margin; ``radii`` rows ``cx, cy, r``);
-    inside a polygon, minus the depth into its convex piece."""
+    inside a polygon, minus the depth into its convex piece; ``pieces`` as in
+    :func:`pieces_flag` (``None``: there are none, and ``o`` is a rectangle or a circle)."""
     nrect = rects.shape[0]
     if o < nrect:
         return _signed_rect(x, y, rects[o, 0], rects[o, 1], rects[o, 2], rects[o, 3])
     q = o - nrect
     if q < radii.shape[0]:
         return math.hypot(x - radii[q, 0], y - radii[q, 1]) - radii[q, 2]
+    if pieces is None:
+        return np.inf
     q -= radii.shape[0]
     d = math.sqrt(piece_dist2(x, y, pv, ps[q], ps[q + 1]))
     return -d if in_piece(x, y, pv, ps[q], ps[q + 1]) else d
 
 
 @kernel
-def clearance_points(pts, rects, radii, pv, ps, geo, gidx, out):  # type: ignore[no-untyped-def]
+def clearance_points(pts, rects, radii, pv, ps, geo, gidx, out,  # type: ignore[no-untyped-def]
+                     pieces):
     """``out[k]`` = signed distance from point ``k`` to the nearest true obstacle (no margin;
     ``radii`` rows ``cx, cy, r``). Rings of cells around the point's cell are searched
     outwards and the search stops once the best distance is at most ``r * cell``: an obstacle
@@ -290,7 +311,7 @@ def clearance_points(pts, rects, radii, pv, ps, geo, gidx, out):  # type: ignore
         best = np.inf
         if nx == 0:
             for o in range(rects.shape[0] + radii.shape[0] + ps.shape[0] - 1):
-                best = min(best, _signed_one(x, y, o, rects, radii, pv, ps))
+                best = min(best, _signed_one(x, y, o, rects, radii, pv, ps, pieces))
             out[p] = best
             continue
         ci = cell_lo((x - geo[0]) * geo[2], nx)
@@ -304,7 +325,7 @@ def clearance_points(pts, rects, radii, pv, ps, geo, gidx, out):  # type: ignore
                         continue  # inside the ring: already searched
                     c = j * nx + i
                     for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
-                        d = _signed_one(x, y, gidx[i_off + k], rects, radii, pv, ps)
+                        d = _signed_one(x, y, gidx[i_off + k], rects, radii, pv, ps, pieces)
                         if d < best:
                             best = d
             if best <= ring * geo[3]:
@@ -322,10 +343,12 @@ def no_obstacles() -> tuple:  # type: ignore[type-arg]
 
 
 @functools.cache
-def warm() -> None:
-    """Load (or compile) the point queries once per process, outside any planning time."""
+def warm(pieces: bool | None = True) -> None:
+    """Load (or compile) the point queries once per process, outside any planning time, in
+    the variant that ``pieces`` (:func:`pieces_flag` of the world's rows) calls."""
     none = np.array([0, 0, 0, 0, 0, 0], dtype=np.int64)
     pts = np.zeros((1, 2))
     obs = no_obstacles()
-    points_hit(pts, obs, np.zeros(4), none, np.zeros(1, dtype=np.bool_))
-    clearance_points(pts, obs[0], obs[1], obs[2], obs[3], np.zeros(4), none, np.zeros(1))
+    points_hit(pts, obs, np.zeros(4), none, np.zeros(1, dtype=np.bool_), pieces)
+    clearance_points(pts, obs[0], obs[1], obs[2], obs[3], np.zeros(4), none, np.zeros(1),
+                     pieces)
