@@ -70,8 +70,12 @@ def test_wpl_and_plan_round_trip(route_file, tmp_path, autopilot):
     for fmt, name in (("wpl", "m.wpl"), ("plan", "m.plan")):
         assert main(["export", str(route_file), "--format", fmt, "--origin", ORIGIN,
                      "--autopilot", autopilot, "--out", name]) == 0
+    from flypath.trajectory import SpeedLimits
+    from flypath.vehicle import get_vehicle
+
+    # the command's speed items come from the default vehicle's profile
     mission = build_mission(_segs(route_file), FRAME, alt=30.0, tolerance=0.05,
-                            autopilot=autopilot)
+                            autopilot=autopilot, limits=SpeedLimits.for_vehicle(get_vehicle()))
     wpl = read_wpl(tmp_path / "m.wpl")  # pymavlink's MAVWPLoader
     assert mission_difference(wpl, mission.items) is None
     assert mission_difference(read_plan(tmp_path / "m.plan"), mission.items) is None
@@ -102,7 +106,10 @@ def test_csv_export(route_file, tmp_path):
     assert main(["export", str(route_file), "--format", "csv", "--origin", ORIGIN,
                  "--out", "m.csv"]) == 0
     rows = (tmp_path / "m.csv").read_text().splitlines()
-    assert rows[0] == "seq,x,y,lat,lon,alt" and len(rows) == len(waypoints(_segs(route_file))) + 1
+    # the mission's waypoints: the line within half the tolerance (the autopilot's corners get
+    # the other half)
+    assert rows[0] == "seq,x,y,lat,lon,alt"
+    assert len(rows) == len(waypoints(_segs(route_file), 0.05 / 2)) + 1
 
 
 def test_export_needs_an_origin(route_file, capsys):

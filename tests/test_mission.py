@@ -186,7 +186,7 @@ def test_offboard_setpoints_follow_the_route(segs):
     sp = offboard_setpoints(segs, 50.0, alt=20.0)
     assert np.allclose(np.diff(sp.t[:-1]), 0.02) and sp.t[-1] - sp.t[-2] <= 0.02 + 1e-12
     assert np.allclose(sp.position[0], [0, 0, 20]) and (sp.position[:, 2] == 20).all()
-    dense = bezier.evaluate(segs, np.linspace(0, 1, 2000)).reshape(-1, 2) - segs[0, 0]
+    dense = bezier.evaluate(segs, np.linspace(0, 1, 20_000)).reshape(-1, 2) - segs[0, 0]
     d = np.hypot(*(sp.position[::10, None, :2] - dense[None]).transpose(2, 0, 1)).min(axis=1)
     assert d.max() < 0.01
     # velocity is the time derivative of position, heading its direction

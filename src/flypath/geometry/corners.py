@@ -122,7 +122,8 @@ class TurnJerk:
     def sigma_floor(self) -> float:
         """The curvature rate no corner may exceed: ``j_max / v_min**3`` (``inf`` for a
         vehicle that can hover, which may slow down as much as a corner needs)."""
-        return math.inf if self.v_min <= 0 else self.j_max / self.v_min**3
+        cube = self.v_min**3
+        return math.inf if cube <= 0 else self.j_max / cube
 
 
 def spiral_min_leg(gamma: float, kappa_max: float, turn: TurnJerk | None = None, *,
