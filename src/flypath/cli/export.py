@@ -24,27 +24,40 @@ SUFFIX = {"plan": "plan", "wpl": "waypoints", "geojson": "geojson", "csv": "csv"
 """The default output's suffix per format (``route.json`` -> ``route.<suffix>``)."""
 
 
-def add_parser(sub: Any) -> None:
+def add_mission_options(p: argparse.ArgumentParser) -> None:
+    """What a mission is built with (``export``, ``upload``, ``download --compare``): the
+    origin, the altitude, the tolerance, the autopilot, the end, and the vehicle whose speed
+    profile gives the speed items."""
     from flypath.export import AUTOPILOTS, ENDS
 
+    p.add_argument("--origin", default=None, metavar="LAT,LON",
+                   help="WGS84 origin of the local metres (default: the scenario's geo.origin)")
+    p.add_argument("--alt", type=finite("alt", 0.0), default=30.0,
+                   help="cruise altitude above home (m, default 30)")
+    p.add_argument("--tolerance", type=finite("tolerance", 0.0), default=0.05,
+                   help="largest distance of the flown polyline (waypoints and the "
+                        "autopilot's corners) from the curve (m, default 0.05)")
+    p.add_argument("--autopilot", choices=AUTOPILOTS, default="px4",
+                   help="whose mission conventions (default px4)")
+    p.add_argument("--end", choices=ENDS, default="land",
+                   help="at the goal: land, hold (loiter) or rtl (default land)")
+    add_speed_limits(p)
+
+
+def mission_limits(args: argparse.Namespace, record: Any) -> Any:
+    """The speed profile's limits for a route's mission: the vehicle's (jerk included), with
+    the route's own curvature limit unless ``--vehicle`` says otherwise."""
+    return limits_for(args, vehicle_from(args, (record.get("params") or {}).get("kappa_max")))
+
+
+def add_parser(sub: Any) -> None:
     ex = sub.add_parser("export", help="write a route as a mission (QGC .plan, WPL, GeoJSON, "
                                        "CSV) or an offboard trajectory (CSV, PX4, ROS 2)")
     ex.add_argument("route", help="route file written by 'flypath plan --out'")
     ex.add_argument("--format", choices=tuple(SUFFIX), default="plan")
-    ex.add_argument("--origin", default=None, metavar="LAT,LON",
-                    help="WGS84 origin of the local metres (default: the scenario's geo.origin)")
-    ex.add_argument("--alt", type=finite("alt", 0.0), default=30.0,
-                    help="cruise altitude above home (m, default 30)")
-    ex.add_argument("--tolerance", type=finite("tolerance", 0.0), default=0.05,
-                    help="largest distance of the flown polyline (waypoints and the "
-                         "autopilot's corners) from the curve (m, default 0.05)")
-    ex.add_argument("--autopilot", choices=AUTOPILOTS, default="px4",
-                    help="whose mission conventions (default px4)")
-    ex.add_argument("--end", choices=ENDS, default="land",
-                    help="at the goal: land, hold (loiter) or rtl (default land)")
+    add_mission_options(ex)
     ex.add_argument("--rate", type=finite("rate", 0.0), default=50.0, metavar="HZ",
                     help="setpoint rate of the offboard formats (Hz, default 50)")
-    add_speed_limits(ex)
     ex.add_argument("--out", default=None, help="output file (default: route.<format>)")
     ex.add_argument("--allow-unverified", action="store_true",
                     help="write a route whose exact verification fails (a warning on stderr)")
@@ -76,9 +89,7 @@ def run(args: argparse.Namespace) -> int:
         raise OptionError("route", args.route, "holds no route (success is false)")
     warning = require_safe_route(pf, route_path=args.route,
                                  allow_unverified=args.allow_unverified)
-    # the vehicle's limits (jerk included), the route's own curvature limit
-    vehicle = vehicle_from(args, (pf.record.get("params") or {}).get("kappa_max"))
-    limits = limits_for(args, vehicle)
+    limits = mission_limits(args, pf.record)
     out = args.out or f"{os.path.splitext(args.route)[0]}.{SUFFIX[args.format]}"
     if args.format in OFFBOARD_FORMATS:
         sp = offboard_setpoints(pf.segments, args.rate, alt=args.alt, limits=limits)

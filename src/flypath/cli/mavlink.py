@@ -15,6 +15,7 @@ import sys
 from typing import Any
 
 from flypath.cli.common import EXIT_NO_PATH, EXIT_OK, finite, printable
+from flypath.cli.export import add_mission_options
 from flypath.errors import OptionError
 
 WIRE_SLACK_M = 0.02
@@ -60,28 +61,12 @@ def _add_link(p: argparse.ArgumentParser) -> None:
                    help="vehicle component id (0: any)")
 
 
-def _add_mission(p: argparse.ArgumentParser) -> None:
-    from flypath.export import AUTOPILOTS, ENDS
-
-    p.add_argument("--origin", default=None, metavar="LAT,LON",
-                   help="WGS84 origin of the local metres (default: the scenario's geo.origin)")
-    p.add_argument("--alt", type=finite("alt", 0.0), default=30.0,
-                   help="cruise altitude above home (m, default 30)")
-    p.add_argument("--tolerance", type=finite("tolerance", 0.0), default=0.05,
-                   help="largest distance of the flown polyline from the curve (m, "
-                        "default 0.05)")
-    p.add_argument("--autopilot", choices=AUTOPILOTS, default="px4",
-                   help="whose mission conventions (default px4)")
-    p.add_argument("--end", choices=ENDS, default="land",
-                   help="at the goal: land, hold (loiter) or rtl (default land)")
-
-
 def add_parser(sub: Any) -> None:
     up = sub.add_parser("upload", help="send a route as a mission over MAVLink (retries, "
                                        "read back and compared)")
     up.add_argument("route", help="route file written by 'flypath plan --out'")
     _add_link(up)
-    _add_mission(up)
+    add_mission_options(up)
     up.add_argument("--no-readback", action="store_true",
                     help="do not read the mission back after the upload to compare it")
     up.add_argument("--allow-unverified", action="store_true",
@@ -95,7 +80,7 @@ def add_parser(sub: Any) -> None:
     down.add_argument("--compare", default=None, metavar="ROUTE",
                       help="route file to compare the mission with (its distance from the "
                            "route, its item count against the route's mission)")
-    _add_mission(down)
+    add_mission_options(down)
     down.set_defaults(run=run_download)
 
 
@@ -116,13 +101,14 @@ def _route(route: str) -> Any:
 
 def _planned(args: argparse.Namespace, pf: Any, route: str) -> tuple[Any, list[Any]]:
     """(frame, the items sent to the autopilot) for the route ``pf`` and the options."""
-    from flypath.cli.export import origin_for
+    from flypath.cli.export import mission_limits, origin_for
     from flypath.export import build_mission
     from flypath.mavlink import upload_items
 
     frame = origin_for(argparse.Namespace(origin=args.origin, route=route), pf.record)
     m = build_mission(pf.segments, frame, alt=args.alt, tolerance=args.tolerance,
-                      autopilot=args.autopilot, end=args.end)  # the default speed limits
+                      autopilot=args.autopilot, end=args.end,
+                      limits=mission_limits(args, pf.record))
     return frame, upload_items(m.items, args.autopilot)
 
 
