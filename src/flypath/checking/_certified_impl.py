@@ -245,68 +245,6 @@ def _diameter2(q):  # type: ignore[no-untyped-def]
 
 
 @_jit
-def _collision_certified(ctrl, bounds, obs, ids, n, tol2, pieces):  # type: ignore[no-untyped-def]
-    """Over the obstacles ``ids[:n]`` (ids as in the grid index). ``pieces`` ``None`` when
-    ``obs`` has no polygon pieces: numba prunes the branch on an argument typed ``None``, so the
-    piece tests are not compiled for such scenes."""
-    rects, circles, pv, ps, margin = obs
-    nrect = rects.shape[0]
-    nround = nrect + circles.shape[0]
-    code = _point_hits(ctrl[0, 0], ctrl[0, 1], bounds, obs, ids, n, pieces)
-    if code != OK:
-        return code
-    code = _point_hits(ctrl[3, 0], ctrl[3, 1], bounds, obs, ids, n, pieces)
-    if code != OK:
-        return code
-    stack = np.empty((STACK, 4, 2))
-    for k in range(4):  # element by element: no broadcasting (its error text costs compiles)
-        stack[0, k, 0] = ctrl[k, 0]
-        stack[0, k, 1] = ctrl[k, 1]
-    top = 1
-    while top > 0:
-        top -= 1
-        q = stack[top].copy()
-        # map: all control points inside the (convex) map
-        inside = True
-        for k in range(4):
-            if (q[k, 0] < bounds[0] or q[k, 0] > bounds[2] or q[k, 1] < bounds[1]
-                    or q[k, 1] > bounds[3]):
-                inside = False
-                break
-        touching = -1  # 0 map, 1 obstacle
-        if not inside:
-            touching = 0
-        else:
-            for k in range(n):
-                o = ids[k]
-                if o < nrect:
-                    hit = _hull_near_rect(q, rects[o, 0], rects[o, 1], rects[o, 2], rects[o, 3],
-                                          margin)
-                elif o < nround:
-                    c = o - nrect
-                    hit = _hull_dist2(circles[c, 0], circles[c, 1], q) <= circles[c, 2]
-                else:
-                    hit = False
-                    if pieces is not None:
-                        p = o - nround
-                        hit = _hull_near_piece(q, pv, ps[p], ps[p + 1], margin)
-                if hit:
-                    touching = 1
-                    break
-        if touching < 0:
-            continue
-        if _diameter2(q) <= tol2 or top + 2 > STACK:
-            return OUT_OF_MAP if touching == 0 else COLLISION
-        _split_into(q, stack[top + 1], stack[top])  # the low half on top
-        code = _point_hits(stack[top + 1, 3, 0], stack[top + 1, 3, 1], bounds, obs, ids, n,
-                           pieces)
-        if code != OK:
-            return code
-        top += 2
-    return OK
-
-
-@_jit
 def _kappa_at(q, t):  # type: ignore[no-untyped-def]
     """Exact unsigned curvature of the cubic q at t (inf at zero speed)."""
     s = 1.0 - t
@@ -391,16 +329,69 @@ def _curvature_certified(ctrl, kappa_max):  # type: ignore[no-untyped-def]
 @_jit
 def certified_check(ctrl, bounds, obs, geo, gidx, kappa_max, tol2,  # type: ignore[no-untyped-def]
                     pieces):
-    # only the obstacles that may meet the control points' box (the curve and every piece of
-    # its subdivision lie in it): the same answer as over all obstacles; by their ids, not a
-    # copy of their rows (one kernel fewer to compile, no arrays to build per check)
+    """The collision proof, then :func:`_curvature_certified`, in one kernel (a level of calls
+    fewer: each is optimised and code-generated again with all its callees). Only the obstacles
+    that may meet the control points' box (the curve and every piece of its subdivision lie in
+    it), by their ids: the same answer as over all obstacles. ``pieces`` ``None`` when ``obs``
+    has no polygon pieces: numba prunes the branch on an argument typed ``None``."""
     x0 = min(min(min(ctrl[0, 0], ctrl[1, 0]), ctrl[2, 0]), ctrl[3, 0])
     x1 = max(max(max(ctrl[0, 0], ctrl[1, 0]), ctrl[2, 0]), ctrl[3, 0])
     y0 = min(min(min(ctrl[0, 1], ctrl[1, 1]), ctrl[2, 1]), ctrl[3, 1])
     y1 = max(max(max(ctrl[0, 1], ctrl[1, 1]), ctrl[2, 1]), ctrl[3, 1])
     ids = np.empty(gidx[2], dtype=np.int64)
     n = _gather(geo, gidx, x0, y0, x1, y1, ids)
-    code = _collision_certified(ctrl, bounds, obs, ids, n, tol2, pieces)
+    rects, circles, pv, ps, margin = obs
+    nrect = rects.shape[0]
+    nround = nrect + circles.shape[0]
+    code = _point_hits(ctrl[0, 0], ctrl[0, 1], bounds, obs, ids, n, pieces)
     if code != OK:
         return code
+    code = _point_hits(ctrl[3, 0], ctrl[3, 1], bounds, obs, ids, n, pieces)
+    if code != OK:
+        return code
+    stack = np.empty((STACK, 4, 2))
+    for k in range(4):  # element by element: no broadcasting (its error text costs compiles)
+        stack[0, k, 0] = ctrl[k, 0]
+        stack[0, k, 1] = ctrl[k, 1]
+    top = 1
+    while top > 0:
+        top -= 1
+        q = stack[top].copy()
+        # map: all control points inside the (convex) map
+        inside = True
+        for k in range(4):
+            if (q[k, 0] < bounds[0] or q[k, 0] > bounds[2] or q[k, 1] < bounds[1]
+                    or q[k, 1] > bounds[3]):
+                inside = False
+                break
+        touching = -1  # 0 map, 1 obstacle
+        if not inside:
+            touching = 0
+        else:
+            for k in range(n):
+                o = ids[k]
+                if o < nrect:
+                    hit = _hull_near_rect(q, rects[o, 0], rects[o, 1], rects[o, 2], rects[o, 3],
+                                          margin)
+                elif o < nround:
+                    c = o - nrect
+                    hit = _hull_dist2(circles[c, 0], circles[c, 1], q) <= circles[c, 2]
+                else:
+                    hit = False
+                    if pieces is not None:
+                        p = o - nround
+                        hit = _hull_near_piece(q, pv, ps[p], ps[p + 1], margin)
+                if hit:
+                    touching = 1
+                    break
+        if touching < 0:
+            continue
+        if _diameter2(q) <= tol2 or top + 2 > STACK:
+            return OUT_OF_MAP if touching == 0 else COLLISION
+        _split_into(q, stack[top + 1], stack[top])  # the low half on top
+        code = _point_hits(stack[top + 1, 3, 0], stack[top + 1, 3, 1], bounds, obs, ids, n,
+                           pieces)
+        if code != OK:
+            return code
+        top += 2
     return _curvature_certified(ctrl, kappa_max)
