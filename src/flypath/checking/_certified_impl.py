@@ -111,10 +111,17 @@ def _hull_meets_rect(q, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
 
 
 @_jit
-def _hull_rect_dist2(q, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
-    """Squared distance between the hull of q (4, 2) and a rectangle it does not meet: the
-    smallest distance from a control point to the rectangle or from a corner to one of the six
-    segments between control points (the hull's edges are among them)."""
+def _hull_near_rect(q, x0, y0, x1, y1, margin):  # type: ignore[no-untyped-def]
+    """True when the hull of q meets the rectangle or comes within ``margin`` of it."""
+    if _hull_meets_rect(q, x0, y0, x1, y1):
+        return True
+    if margin <= 0.0:
+        return False
+    if not _hull_meets_rect(q, x0 - margin, y0 - margin, x1 + margin, y1 + margin):
+        return False  # apart even from the grown box
+    # the squared distance between the hull and the rectangle it does not meet: the smallest
+    # distance from a control point to the rectangle or from a corner to one of the six
+    # segments between control points (the hull's edges are among them)
     best = np.inf
     for k in range(4):
         gx = max(max(x0 - q[k, 0], q[k, 0] - x1), 0.0)
@@ -124,19 +131,7 @@ def _hull_rect_dist2(q, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
         for a in range(4):
             for b in range(a + 1, 4):
                 best = min(best, _seg_dist2(cx, cy, q[a, 0], q[a, 1], q[b, 0], q[b, 1]))
-    return best
-
-
-@_jit
-def _hull_near_rect(q, x0, y0, x1, y1, margin):  # type: ignore[no-untyped-def]
-    """True when the hull of q meets the rectangle or comes within ``margin`` of it."""
-    if _hull_meets_rect(q, x0, y0, x1, y1):
-        return True
-    if margin <= 0.0:
-        return False
-    if not _hull_meets_rect(q, x0 - margin, y0 - margin, x1 + margin, y1 + margin):
-        return False  # apart even from the grown box
-    return _hull_rect_dist2(q, x0, y0, x1, y1) <= margin * margin
+    return best <= margin * margin
 
 
 @_jit

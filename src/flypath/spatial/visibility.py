@@ -347,24 +347,6 @@ def _free_nodes_indexed(nodes, polys, lo, hi, geo, gidx):  # type: ignore[no-unt
 
 
 @kernel
-def _along(ax, ay, bx, by, seam):  # type: ignore[no-untyped-def]
-    """True when segment ab runs along the seam ``(cx, cy, dx, dy)`` for more than 1e-9 m
-    (both seam ends within 1e-9 m of ab's line, and the two overlap)."""
-    ux = bx - ax
-    uy = by - ay
-    length = math.hypot(ux, uy)
-    if length == 0.0:
-        return False
-    cx, cy, dx, dy = seam[0], seam[1], seam[2], seam[3]
-    if abs(ux * (cy - ay) - uy * (cx - ax)) > 1e-9 * length or \
-            abs(ux * (dy - ay) - uy * (dx - ax)) > 1e-9 * length:
-        return False
-    tc = (ux * (cx - ax) + uy * (cy - ay)) / length
-    td = (ux * (dx - ax) + uy * (dy - ay)) / length
-    return min(max(tc, td), length) - max(min(tc, td), 0.0) > 1e-9
-
-
-@kernel
 def _visible(ax, ay, bx, by, polys, seams, geo, gidx, stamp, qid):  # type: ignore[no-untyped-def]
     """True when segment ab enters the interior of no polygon (all convex, one ring each:
     :func:`search_shapes`; so only the convex test is compiled) and runs along no seam (ids
@@ -378,7 +360,9 @@ def _visible(ax, ay, bx, by, polys, seams, geo, gidx, stamp, qid):  # type: igno
     x1 = max(ax, bx)
     y0 = min(ay, by)
     y1 = max(ay, by)
-    length = math.hypot(bx - ax, by - ay)
+    ux = bx - ax
+    uy = by - ay
+    length = math.hypot(ux, uy)
     pieces = max(1, int(math.ceil(length / geo[3])))
     pad = 1e-6 + 1e-9 * max(max(max(abs(x0), abs(x1)), abs(y0)), abs(y1))
     for piece in range(pieces):
@@ -401,8 +385,17 @@ def _visible(ax, ay, bx, by, polys, seams, geo, gidx, stamp, qid):  # type: igno
                         continue
                     stamp[p] = qid
                     if p >= n_poly:
-                        if _along(ax, ay, bx, by, seams[p - n_poly]):
-                            return False
+                        # ab runs along the seam (cx, cy, dx, dy) for more than 1e-9 m: both
+                        # seam ends within 1e-9 m of ab's line, and the two overlap
+                        cx, cy = seams[p - n_poly, 0], seams[p - n_poly, 1]
+                        dx, dy = seams[p - n_poly, 2], seams[p - n_poly, 3]
+                        if length != 0.0 and not (
+                                abs(ux * (cy - ay) - uy * (cx - ax)) > 1e-9 * length
+                                or abs(ux * (dy - ay) - uy * (dx - ax)) > 1e-9 * length):
+                            tc = (ux * (cx - ax) + uy * (cy - ay)) / length
+                            td = (ux * (dx - ax) + uy * (dy - ay)) / length
+                            if min(max(tc, td), length) - max(min(tc, td), 0.0) > 1e-9:
+                                return False
                         continue
                     if x1 <= boxes[p, 0] or x0 >= boxes[p, 2] or y1 <= boxes[p, 1] \
                             or y0 >= boxes[p, 3]:
