@@ -260,29 +260,37 @@ LP_SPACING_M = 0.25
 """Sample spacing (m) of a jerk-limited profile, at least (and at most :data:`LP_NODES`
 samples): its linear programmes have a variable per sample."""
 LP_NODES = 4000
-LP_ROUNDS = 6
-"""Rounds of the jerk-limited profile: each may raise the speed by :data:`LP_GROWTH` over the
-last round's wherever the accel-only profile allows."""
-LP_GROWTH = 1.5
+LP_GROWTH = (1.5, 1.5, 1.3, 1.15, 1.07, 1.03, 1.01)
+"""Per round of the jerk-limited profile, how much above the last round's speeds the next
+ceiling lies: large steps climb from the first round's cautious profile, small ones then
+tighten the jerk bounds (which take the speed at its ceiling) around the speeds flown."""
 
 
 def _jerk_profile(s: Float, v_acc: Float, kap: Float, limits: SpeedLimits) -> Float:
     r"""The jerk-limited profile (module docstring): linear programmes in ``x = v^2`` on the
-    samples, each round's ceiling the last round's speeds grown by :data:`LP_GROWTH` (and never
-    above the accel-only speeds), so that the jerk bounds, which take the speed at its ceiling,
-    hold for the solution."""
+    samples, the first under the accel-only speeds, each next one under the last one's speeds
+    grown by :data:`LP_GROWTH` (never above the accel-only speeds), so that the jerk bounds,
+    which take the speed at its ceiling, hold for each solution; the last is kept. Where even
+    the first is infeasible (a vehicle that cannot slow below ``v_min``, whose ceilings make
+    the bounds too tight), the rounds start from just above ``v_min`` instead."""
     x_acc = v_acc**2
     x_lo = np.full(len(s), limits.v_min**2)
     x_lo[0], x_lo[-1] = limits.v_start**2, limits.v_end**2
-    ceiling = x_acc
-    floor_x = (0.05 * limits.v_max) ** 2
-    x = x_lo
-    for _ in range(LP_ROUNDS):
-        x = _jerk_lp(s, kap, np.maximum(ceiling, x_lo), x_lo, limits)
-        grown = np.minimum(x_acc, LP_GROWTH**2 * np.maximum(x, floor_x))
-        if np.allclose(grown, ceiling, rtol=1e-6, atol=1e-9):
-            break
-        ceiling = grown
+    floor_x = np.maximum((0.05 * limits.v_max) ** 2, x_lo)
+    try:
+        x = _jerk_lp(s, kap, np.maximum(x_acc, x_lo), x_lo, limits)
+    except OptionError:
+        if limits.v_min <= 0:
+            raise
+        # from the floor: the route flown at v_min throughout (infeasible only when the
+        # vehicle cannot fly it at all)
+        x = _jerk_lp(s, kap, x_lo, x_lo, limits)
+    for growth in LP_GROWTH:
+        ceiling = np.maximum(np.minimum(x_acc, growth**2 * np.maximum(x, floor_x)), x_lo)
+        try:
+            x = _jerk_lp(s, kap, ceiling, x_lo, limits)
+        except OptionError:
+            continue  # the last solution stands; a smaller step may still climb
     return np.sqrt(np.maximum(x, 0.0))
 
 

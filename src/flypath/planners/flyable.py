@@ -439,7 +439,8 @@ FULL_SPEED_ROUNDS = 8
 later rounds may shorten the spirals of a corner that collides (:data:`CORNER_SHARES`)."""
 CORNER_SHARES = (0.5, 0.25, 0.0)
 """A corner whose full-speed spirals collide tries these shares of the way from its shortest
-legs to its full-speed ones, in turn."""
+legs to its full-speed ones, in turn: down to the first in the first round after
+:data:`FULL_SPEED_ROUNDS`, the second in the next, and so on."""
 
 
 def _mixed(pts: list[np.ndarray], full: list[float], base: list[float], share: list[float]
@@ -536,13 +537,14 @@ class _Search:
     def rounds(self) -> int:
         return self.clock.iterations
 
-    def attempt(self, infl: np.ndarray, sides: int | None = None, shrink: bool = True
+    def attempt(self, infl: np.ndarray, sides: int | None = None, min_share: float = 0.0
                 ) -> tuple[np.ndarray | None, list[Stuck]]:
         """One search + smoothing + certification: (segments or None, obstacles to grow).
         Every segment is checked, and each failing one names the obstacle it comes closest to,
         so that one round repairs all the corners that need room (a long city route can have
-        several). Without ``shrink``, corners keep their full-speed legs (a collision is
-        repaired by growing the obstacle instead)."""
+        several). A corner that collides may shorten its spirals down to ``min_share`` of the way
+        from its shortest legs to its full-speed ones (1: not at all, the collision is repaired
+        by growing the obstacle instead)."""
         perf = time.perf_counter_ns
         problem, world = self.problem, self.problem.world
         self.clock.tick()
@@ -561,7 +563,7 @@ class _Search:
             pts = [self.prefix] + pts
             owners = [-1] + owners
         merged = _merge_corners(pts, owners, problem.kappa_max, problem.turn_jerk,
-                                "slowest" if shrink else "turn")
+                                "slowest" if min_share <= 0.0 else "turn")
         if isinstance(merged, list):
             self.rej["no_room"] += 1
             self.ns[1] += perf() - t1
@@ -581,10 +583,12 @@ class _Search:
             if not grow:
                 self.ns[1] += perf() - t1
                 return segs, []
-            if legs is None or full == base or not shrink or not (failed - {-1}):
+            corners = failed - {-1}
+            if legs is None or full == base or not corners \
+                    or all(share[k] <= min_share for k in corners):
                 break
-            for k in failed - {-1}:
-                share[k] = next((f for f in CORNER_SHARES if f < share[k]), 0.0)
+            for k in corners:
+                share[k] = max(min_share, next((f for f in CORNER_SHARES if f < share[k]), 0.0))
         self.ns[1] += perf() - t1
         return None, grow
 
@@ -614,8 +618,11 @@ class _Search:
         for r in range(opts.max_repairs + 1):
             if self.clock.expired():
                 break
-            # the first rounds make room for full-speed corners; later ones may shorten them
-            segs, stuck = self.attempt(infl, shrink=r >= FULL_SPEED_ROUNDS)
+            # the first rounds make room for full-speed corners; later ones may shorten them,
+            # a step further each round
+            late = r - FULL_SPEED_ROUNDS
+            segs, stuck = self.attempt(infl, min_share=1.0 if late < 0 else
+                                       CORNER_SHARES[min(late, len(CORNER_SHARES) - 1)])
             grow: list[int] = []
             for o, at in stuck:
                 if 0 <= o < self.n and self.large[o]:
