@@ -153,13 +153,45 @@ def test_guide_follows_the_visibility_polyline_only_when_far():
     assert res.success and "guide" not in res.stats
     city = Problem.from_scenario(generate_city(400, 60, 12, seed=1, angle=30))
     res = make_planner("g2-bezier-rrt").solve(city, rng=0)
-    assert res.stats["guide"] == "visibility polyline" and res.stats["guide_length_m"] > 300
+    assert res.stats["guide"] == "flyable route" and res.stats["guide_length_m"] > 300
     assert res.success and verify_path(city.world, res.segments).ok
+    bare = make_planner("g2-bezier-rrt", guide="visibility").solve(city, rng=0)
+    assert bare.stats["guide"] == "visibility polyline"
     off = make_planner("g2-bezier-rrt", guide="none").solve(city, budget=Budget(max_iter=50),
                                                             rng=0)
     assert "guide" not in off.stats
     with pytest.raises(OptionError):
         make_planner("g2-bezier-rrt", guide="theta")
+
+
+def test_guide_along_flyables_route_on_a_narrow_street_map():
+    """``guide="flyable"`` on a small street map (60 m blocks, 8 m streets, 30 degrees): the
+    guide is flyable's certified route (its search alone: no fallback to this planner), the
+    samples only bias the tree, whose edges are its own single cubics ``(P0, V, V, P3)``
+    (G2: zero curvature at every node), certified, and the route is verified."""
+    from flypath.planners.flyable import certified_route
+    from flypath.planners.search import Corridor
+    from flypath.world.generate import generate_city
+
+    city = Problem.from_scenario(generate_city(300, 60, 8, seed=3, angle=30))
+    guide = certified_route(city)
+    assert guide is not None and verify_path(city.world, guide).ok
+    corridor = Corridor.of(np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]]))
+    assert corridor.at(15.0, 1.0) == (9.0, 5.0, 0.0, 1.0)
+    assert corridor.locate(12.0, 4.0) == (14.0, 2.0)
+    planner = make_planner("g2-bezier-rrt", guide="flyable")
+    cert = SegmentChecker(city.world, kappa_max=city.kappa_max, mode="certified")
+    for seed in range(3):
+        res = planner.solve(city, budget=Budget(5000), rng=seed)
+        assert res.success, res.message
+        assert res.stats["guide"] == "flyable route" and "fallback" not in res.stats
+        edges = res.tree.edges[1:]
+        inner = edges[np.any(edges[:, 0] != city.start, axis=1)]
+        assert np.array_equal(inner[:, 1], inner[:, 2])  # every non-root edge (P0, V, V, P3)
+        assert (cert.check_batch(res.segments) == 0).all()
+        v = verify_path(city.world, res.segments, samples=3000)
+        assert v.ok and v.kappa_max <= city.kappa_max
+        assert path_metrics(res.segments).kappa_jump <= 1e-9
 
 
 def test_no_straight_sliver_between_corners():

@@ -95,7 +95,7 @@ from flypath.world.obstacles import Circle, Polygon, Rect, World
 Stuck = tuple[int, np.ndarray]
 """An obstacle (or bump) to give more room, and the point of the route where it is needed."""
 
-__all__ = ["FlyableOptions", "Flyable"]
+__all__ = ["FlyableOptions", "Flyable", "certified_route"]
 
 LEADS_M = (1.0, 2.5, 5.0, 10.0)
 """Straight lead-in lengths tried, shortest first, when a start heading is given."""
@@ -677,6 +677,23 @@ class _Search:
             options=record, message=message)
 
 
+def certified_route(problem: Problem, budget: Budget | None = None,
+                    options: FlyableOptions | None = None) -> np.ndarray | None:
+    """``flyable``'s certified visibility route (segments ``(n, 4, 2)``) from ``problem.start``
+    to ``problem.goal``, its headings ignored, or ``None``: the search and repair rounds alone,
+    never the ``g2-bezier-rrt`` fallback (``g2-bezier-rrt`` guides its samples with it, through
+    :meth:`Flyable.certified_route`)."""
+    opts = options or FlyableOptions()
+    kernel, kargs = SegmentChecker(problem.world, kappa_max=problem.kappa_max,
+                                   backend=opts.backend, mode="certified",
+                                   tolerance=opts.tolerance).kernel()
+    warm_visibility()
+    if endpoint_status(problem) is not None:
+        return None
+    return _Search(problem, opts, BudgetClock(budget or Budget()), None, kernel,
+                   kargs).repair()[0]
+
+
 @register_planner(
     "flyable",
     "near-shortest G2 route: visibility graph on inflated obstacles + Bezier spiral corners",
@@ -689,6 +706,11 @@ class Flyable:
 
     def __init__(self, options: FlyableOptions | None = None) -> None:
         self.options = options or FlyableOptions()
+
+    def certified_route(self, problem: Problem, budget: Budget | None = None
+                        ) -> np.ndarray | None:
+        """:func:`certified_route` with these options (no fallback)."""
+        return certified_route(problem, budget, self.options)
 
     def solve(self, problem: Problem, *, budget: Budget | None = None,
               rng: int | np.random.Generator | np.random.SeedSequence | None = None

@@ -31,6 +31,12 @@ Design
     spirals) must pass the same certified check and the route must get shorter, else the move is
     refused. The route stays G2 and certified at every step, so stopping anywhere is safe.
 
+    *Guided samples* (``guide``). Far from start to goal (a city, a street map), samples
+    follow ``flyable``'s certified route: in a corridor about it, near the tree's progress
+    along it, and some on it carrying its direction, where an edge arrives along that
+    direction (its corner where the parent's heading meets it). The guide only picks sample
+    states; edges, checks and joints are the tree's own.
+
 Guarantees (``check="certified"``): every returned route is collision-free on exact geometry,
 has ``kappa <= kappa_max`` everywhere, and its curvature jump at every joint is 0 up to rounding
 (the curvature is 0 at both sides of every joint except the spiral apexes, where the two halves
@@ -42,7 +48,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -62,6 +68,7 @@ from flypath.geometry.corners import (
     spiral_min_leg,
 )
 from flypath.planners.base import (
+    PLANNERS,
     Budget,
     Capabilities,
     PlanResult,
@@ -73,10 +80,10 @@ from flypath.planners.base import (
     register_planner,
 )
 from flypath.planners.search import (
+    BudgetClock,
     Corridor,
     Draw,
     Search,
-    guided_block,
     start_search,
     uniform_block,
 )
@@ -123,17 +130,27 @@ class G2BezierRRTOptions:
         can go, so the single nearest node often cannot).
     backend : {"auto", "numba", "numpy"}
         Check implementation.
-    guide : {"auto", "visibility", "none"}
-        Sample a corridor around the shortest route ignoring curvature (the visibility-graph
-        polyline of ``flypath shortest``, with the safety margin) with probability
-        ``guide_prob``, uniformly in the map otherwise (as Theta-RRT guides its samples with a
-        Theta* path). ``auto``: only when start and goal are more than
-        :data:`GUIDE_AUTO_STEPS` steps apart (a city, a real street map), where uniform samples
-        rarely find the one street that leads on; the paper's 100 m scenes stay uniform.
+    guide : {"auto", "flyable", "visibility", "none"}
+        Draw samples along a guide path with probability ``guide_prob``, uniformly in the map
+        otherwise (as Theta-RRT guides its samples with a Theta* path; :class:`_Guide`).
+        ``flyable``: the route of ``flyable``'s visibility search and repair rounds
+        (:func:`flypath.planners.flyable.certified_route`, never its fallback to this
+        planner), certified, so its corners have room for a curvature-limited turn; the
+        shortest route ignoring curvature when there is none. ``visibility``: that shortest
+        route (the visibility-graph polyline of ``flypath shortest``, with the safety margin),
+        which squeezes through gaps no bounded-curvature path can turn in. ``auto``:
+        ``flyable``, only when start and goal are more than :data:`GUIDE_AUTO_STEPS` steps
+        apart (a city, a real street map), where uniform samples rarely find the one street
+        that leads on; the paper's 100 m scenes stay uniform.
     guide_prob : float
-        Probability that a sample is drawn in the corridor.
+        Probability that a sample is drawn along the guide.
     corridor_width : float
-        Full width (m) of the corridor.
+        Full width (m) of the corridor about the guide.
+    guide_heading : float
+        Share of the guided samples that lie on the guide and carry its direction: the new
+        edge's corner is where the parent's heading meets that direction, so the child
+        continues along the guide (narrow streets, where a turn fits only where the guide
+        takes it).
     """
 
     step: float = 20.0
@@ -147,14 +164,16 @@ class G2BezierRRTOptions:
     retries: int = 2
     parents: int = 4
     backend: Literal["auto", "numba", "numpy"] = "auto"
-    guide: Literal["auto", "visibility", "none"] = "auto"
-    guide_prob: float = 0.7
-    corridor_width: float = 8.0
+    guide: Literal["auto", "flyable", "visibility", "none"] = "auto"
+    guide_prob: float = 0.9
+    corridor_width: float = 4.0
+    guide_heading: float = 0.8
 
     def __post_init__(self) -> None:
         check_positive("step", self.step, "m")
-        check_choice("guide", self.guide, ("auto", "visibility", "none"))
+        check_choice("guide", self.guide, ("auto", "flyable", "visibility", "none"))
         check_probability("guide_prob", self.guide_prob)
+        check_probability("guide_heading", self.guide_heading)
         check_positive("corridor_width", self.corridor_width, "m", allow_zero=True)
         check_probability("goal_bias", self.goal_bias)
         for name in ("alpha_min", "alpha_max"):
@@ -345,12 +364,14 @@ def _try_move(route: _Route, i: int, j: int, check, turn: tuple[float, TurnJerk 
 
 
 def _edge_into(tree: CurveTree, j: int, x3: float, y3: float, alpha: float, out: np.ndarray,
-               root_heading: bool, k0: float) -> bool:
+               root_heading: bool, k0: float, arrive: tuple[float, float] | None = None
+               ) -> bool:
     """The cubic ``(P0, V, V, P3)`` from node ``j`` to ``(x3, y3)`` into ``out``, with
     ``V = P0 + alpha |P3 - P0| u`` along the node's heading ``u`` (straight from a root without
     a heading; from a root on a curve ``k0``, ``P2`` moves towards ``P3`` so that the curvature
-    at ``t = 0`` is ``k0``). False when there is no such edge (``P3`` at the corner, or no
-    curved start)."""
+    at ``t = 0`` is ``k0``). With ``arrive`` (a sampled heading at ``P3``), ``V`` is where the
+    node's heading ray meets the ray arriving along it, when they meet ahead of both. False
+    when there is no such edge (``P3`` at the corner, or no curved start)."""
     x0 = tree.xs[j]
     y0 = tree.ys[j]
     out[0, 0] = x0
@@ -365,14 +386,23 @@ def _edge_into(tree: CurveTree, j: int, x3: float, y3: float, alpha: float, out:
         return True
     ux, uy = tree.ux[j], tree.uy[j]  # type: ignore[index]
     chord = math.hypot(x3 - x0, y3 - y0)
-    vx = x0 + alpha * chord * ux
-    vy = y0 + alpha * chord * uy
+    s = alpha * chord
+    if arrive is not None:
+        # V = P0 + s u = P3 - t a with s, t > 0
+        det = ux * arrive[1] - uy * arrive[0]
+        if abs(det) > 1e-12:
+            s_a = ((x3 - x0) * arrive[1] - (y3 - y0) * arrive[0]) / det
+            t_a = (ux * (y3 - y0) - uy * (x3 - x0)) / det
+            if s_a > 1e-9 and t_a > 1e-9:
+                s = s_a
+    vx = x0 + s * ux
+    vy = y0 + s * uy
     if math.hypot(x3 - vx, y3 - vy) <= 1e-9:
         return False
     out[1, 0] = out[2, 0] = vx
     out[1, 1] = out[2, 1] = vy
     if j == 0 and k0 != 0.0:
-        lam = curved_start_fraction(alpha * chord, (x3 - vx) * (-uy) + (y3 - vy) * ux, k0)
+        lam = curved_start_fraction(s, (x3 - vx) * (-uy) + (y3 - vy) * ux, k0)
         if not 0.0 < lam < 1.0:
             return False
         out[2, 0] = vx + lam * (x3 - vx)
@@ -401,7 +431,8 @@ def _parents(tree: CurveTree, rx: float, ry: float, k: int, root_heading: bool
 
 def _first_edge(tree: CurveTree, cand: np.ndarray, d2: np.ndarray, rx: float, ry: float,
                 alpha: float, opts: G2BezierRRTOptions, root_heading: bool, k0: float, check,  # type: ignore[no-untyped-def]
-                rej: dict[str, int], out: np.ndarray) -> int:
+                rej: dict[str, int], out: np.ndarray,
+                arrive: tuple[float, float] | None = None) -> int:
     """The first candidate parent with an edge towards the sample that passes ``check`` (each
     tried at ``step`` and up to ``retries`` times halfway closer), or -1; rejections counted."""
     code = -1
@@ -423,7 +454,7 @@ def _first_edge(tree: CurveTree, cand: np.ndarray, d2: np.ndarray, rx: float, ry
         shrink = 1.0
         for _ in range(opts.retries + 1):
             if _edge_into(tree, j, x0 + (nx - x0) * shrink, y0 + (ny - y0) * shrink, alpha,
-                          out, root_heading, k0):
+                          out, root_heading, k0, arrive):
                 code = check(out)
                 if code == OK:
                     break
@@ -519,6 +550,100 @@ def _route_from_edges(edges: np.ndarray, root_has_heading: bool) -> _Route:
     return _Route(verts, corners)
 
 
+_GUIDE_T = np.linspace(0.0, 1.0, 5)[:-1]  # points per segment of a flyable guide route
+
+
+def _guide_path(problem: Problem, guide: str, clock: BudgetClock
+                ) -> tuple[np.ndarray | None, dict[str, object]]:
+    """The polyline the samples follow: ``flyable``'s certified route (points along its
+    segments; ``guide`` "auto" or "flyable", within the time left), else the shortest route
+    ignoring curvature (the lower bound's visibility polyline, with the safety margin); None
+    when neither joins start and goal."""
+    if guide in ("auto", "flyable") and "flyable" in set(PLANNERS):
+        # through the registry: flyable imports this module (its fallback)
+        flyable: Any = PLANNERS["flyable"].factory()
+        segs = flyable.certified_route(problem, Budget(max_iter=64,
+                                                       time_limit_s=clock.seconds_left()))
+        if segs is not None:
+            pts = bezier.evaluate(segs, _GUIDE_T).reshape(-1, 2)
+            return np.vstack([pts, segs[-1, 3]]), {
+                "guide": "flyable route",
+                "guide_length_m": float(bezier.arc_length(segs).sum())}
+    w = problem.world
+    length, path = lower_bound(w.obstacles, problem.start, problem.goal, w.lo, w.hi,
+                               margin=w.margin, sides=16)
+    if not math.isfinite(length):
+        return None, {}
+    return path, {"guide": "visibility polyline", "guide_length_m": length}
+
+
+FOCUS_SHARE = 0.5
+"""Share of the corridor samples drawn near the tree's progress along the guide."""
+FOCUS_WINDOW = (-1.0, 2.0)
+"""Where those lie, in steps along the guide from the tree's progress."""
+FOCUS_STALL = 300
+"""Samples near the progress without a node further on, after which the window moves back a
+step (so that a branch behind a dead end gets its samples)."""
+_GUIDED_DRAWS = _DRAWS + 4  # and: guided, focused, along, sideways
+
+
+class _Guide:
+    """Samples along a guide path (a :class:`Corridor`), the tree's progress along it, and
+    the headings some samples carry.
+
+    A row of :attr:`draw` holds the uniforms of :func:`uniform_block` (its point uniform in
+    the map, or the goal) and four more. :meth:`place` makes the row's point a corridor sample
+    with probability ``guide_prob``: uniform in arc length along the whole guide, or (a share
+    :data:`FOCUS_SHARE`) in :data:`FOCUS_WINDOW` about the progress, the furthest arc length
+    of a node within the corridor (:meth:`reached`). A share ``guide_heading`` of them lies on
+    the guide itself and carries its direction there (the new edge arrives along it,
+    :func:`_edge_into`: a state sample); the others are uniform sideways in the
+    ``corridor_width`` m corridor. Samples are all the guide decides: the tree's edges, their
+    checks and its joints are those of any other sample."""
+
+    def __init__(self, problem: Problem, corridor: Corridor, opts: G2BezierRRTOptions,
+                 gen: np.random.Generator) -> None:
+        self.corridor = corridor
+        self.opts = opts
+        self.draw = uniform_block(problem, opts.goal_bias, _GUIDED_DRAWS, gen)
+        self.lo = problem.world.lo.tolist()
+        self.hi = problem.world.hi.tolist()
+        self.progress = 0.0
+        self.stall = 0
+
+    def place(self, u: list[float]) -> tuple[float, float] | None:
+        """Make row ``u`` a corridor sample (in place) where its uniforms say so; the heading
+        it carries, or None."""
+        o = self.opts
+        w = _DRAWS
+        if u[w] >= o.guide_prob or u[2] < o.goal_bias:
+            return None
+        c = self.corridor
+        if u[w + 1] < FOCUS_SHARE:
+            self.stall += 1
+            if self.stall > FOCUS_STALL:  # no progress: the window moves back a step
+                self.progress = max(self.progress - o.step, 0.0)
+                self.stall = 0
+            lo, hi = (self.progress + f * o.step for f in FOCUS_WINDOW)
+            s = lo + (hi - lo) * u[w + 2]
+        else:
+            s = c.length * u[w + 2]
+        heading = u[w] < o.guide_prob * o.guide_heading  # on the guide itself, along it
+        x, y, ux, uy = c.at(s, 0.0 if heading else (u[w + 3] - 0.5) * o.corridor_width)
+        u[0] = min(max(x, self.lo[0]), self.hi[0])
+        u[1] = min(max(y, self.lo[1]), self.hi[1])
+        return (ux, uy) if heading else None
+
+    def reached(self, tree: CurveTree, new: int) -> int:
+        """Node ``new`` joined the tree: the progress moves on when it lies in the corridor.
+        Returns ``new``."""
+        s, gap = self.corridor.locate(float(tree.xs[new]), float(tree.ys[new]))
+        if gap <= 0.5 * self.opts.corridor_width and s > self.progress:
+            self.progress = s
+            self.stall = 0
+        return new
+
+
 # ----------------------------------------------------------------------------- planner
 
 
@@ -554,13 +679,12 @@ class G2BezierRRT:
             (math.cos(problem.goal_heading), math.sin(problem.goal_heading))
         gx, gy, step = float(problem.goal[0]), float(problem.goal[1]), float(opts.step)
         ctrl = np.empty((4, 2))
-
         check = _edge_check(kernel, kargs, problem.sigma_max)
 
         def build(c, u):  # type: ignore[no-untyped-def]  # the first parent with a valid edge
             alpha = opts.alpha_min + (opts.alpha_max - opts.alpha_min) * u[3]
-            j = _first_edge(tree, *c, u[0], u[1], alpha, opts, root_heading, k0, check,
-                            search.rejections, ctrl)
+            j = _first_edge(tree, *c[:2], u[0], u[1], alpha, opts, root_heading, k0, check,
+                            search.rejections, ctrl, c[2])
             return None if j < 0 else (j, ctrl.copy())
 
         def connect(new, u):  # type: ignore[no-untyped-def]
@@ -574,11 +698,15 @@ class G2BezierRRT:
             search.offer(tree.route_length(goal), goal)
             return True
 
-        draw, guide = self._sampler(problem, search)
-        search.grow(draw,
-                    lambda u: _parents(tree, u[0], u[1], opts.parents, root_heading), build,
-                    lambda c, e: tree.add(*e), connect)
-        stats = {**search.stats(goal_connections=tree.n - 1 - search.expansions), **guide}
+        draw, guide, info = self._sampler(problem, search)
+
+        def propose(u):  # type: ignore[no-untyped-def]  # candidate parents, sampled heading
+            heading = None if guide is None else guide.place(u)
+            return (*_parents(tree, u[0], u[1], opts.parents, root_heading), heading)
+
+        search.grow(draw, propose, build, lambda c, e: tree.add(*e) if guide is None
+                    else guide.reached(tree, tree.add(*e)), connect)
+        stats = {**search.stats(goal_connections=tree.n - 1 - search.expansions), **info}
         if search.best is None:
             return search.result(None, tree=tree.to_tree(), nodes=tree.n, stats=stats)
         stats["tree_route_length_m"] = search.best_length
@@ -590,26 +718,23 @@ class G2BezierRRT:
                                  f"{search.best_length:.1f} m), after {search.clock.iterations} "
                                  f"iterations"))
 
-    def _sampler(self, problem: Problem, search: Search) -> tuple[Draw, dict[str, object]]:
-        """Uniform samples, or a corridor around the shortest polyline (``guide``; its search
-        is tree time), and what the stats say about it."""
+    def _sampler(self, problem: Problem, search: Search
+                 ) -> tuple[Draw, _Guide | None, dict[str, object]]:
+        """Uniform samples, or samples guided along a path (``guide``, :class:`_Guide`; its
+        search is tree time), and what the stats say about it."""
         opts = self.options
         far = math.dist(problem.start, problem.goal) > GUIDE_AUTO_STEPS * opts.step
         if opts.guide == "none" or (opts.guide == "auto" and not far) or opts.guide_prob == 0:
-            return uniform_block(problem, opts.goal_bias, _DRAWS, search.gen), {}
-        w = problem.world
+            return uniform_block(problem, opts.goal_bias, _DRAWS, search.gen), None, {}
         t0 = time.perf_counter_ns()
-        length, path = lower_bound(w.obstacles, problem.start, problem.goal, w.lo, w.hi,
-                                   margin=w.margin, sides=16)
-        corridor = Corridor.of(path) if math.isfinite(length) else None
+        path, info = _guide_path(problem, opts.guide, search.clock)
+        corridor = Corridor.of(path) if path is not None else None
         search.ns[0] += time.perf_counter_ns() - t0
         if corridor is None:
-            return uniform_block(problem, opts.goal_bias, _DRAWS, search.gen), {
+            return uniform_block(problem, opts.goal_bias, _DRAWS, search.gen), None, {
                 "guide": "none: no polyline joins start and goal; samples uniform"}
-        return guided_block(problem, opts.goal_bias, _DRAWS, search.gen, corridor,
-                            opts.guide_prob, opts.corridor_width), {
-            "guide": "visibility polyline", "guide_length_m": length,
-            "guide_ms": (time.perf_counter_ns() - t0) * 1e-6}
+        guide = _Guide(problem, corridor, opts, search.gen)
+        return guide.draw, guide, {**info, "guide_ms": (time.perf_counter_ns() - t0) * 1e-6}
 
     def _finish(self, route: np.ndarray, check, problem: Problem,  # type: ignore[no-untyped-def]
                 stats: dict[str, object]) -> tuple[np.ndarray, int]:

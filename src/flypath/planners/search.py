@@ -24,10 +24,12 @@ time (``curves=False``).
 
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import asdict, dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -163,6 +165,33 @@ class Corridor:
     @property
     def length(self) -> float:
         return float(self.cum[-1])
+
+    def at(self, s: float, offset: float) -> tuple[float, float, float, float]:
+        """The point at arc length ``s`` (clipped to the polyline) moved ``offset`` m to the
+        left, and the unit vector of its leg: ``(x, y, ux, uy)``."""
+        s = min(max(s, 0.0), self.length)
+        leg = min(max(bisect.bisect_right(self.cum_list, s) - 1, 0), len(self.cum_list) - 2)
+        x0, y0, ux, uy = self.rows[leg]
+        d = s - self.cum_list[leg]
+        return x0 + ux * d - uy * offset, y0 + uy * d + ux * offset, ux, uy
+
+    def locate(self, x: float, y: float) -> tuple[float, float]:
+        """The arc length of the polyline's point nearest ``(x, y)``, and the distance to it."""
+        d = np.array([x, y]) - self.starts
+        leg_len = np.diff(self.cum)
+        t = np.clip(d[:, 0] * self.unit[:, 0] + d[:, 1] * self.unit[:, 1], 0.0, leg_len)
+        gap = np.hypot(d[:, 0] - t * self.unit[:, 0], d[:, 1] - t * self.unit[:, 1])
+        k = int(np.argmin(gap))
+        return float(self.cum[k] + t[k]), float(gap[k])
+
+    @cached_property
+    def cum_list(self) -> list[float]:
+        return [float(c) for c in self.cum]
+
+    @cached_property
+    def rows(self) -> list[tuple[float, float, float, float]]:
+        """Per leg ``(x0, y0, ux, uy)`` as Python floats (for :meth:`at`)."""
+        return [tuple(r) for r in np.column_stack([self.starts, self.unit]).tolist()]
 
     def points(self, along: NDArray[np.float64], side: NDArray[np.float64], width: float
                ) -> NDArray[np.float64]:
