@@ -31,9 +31,12 @@ from flypath.mission import (
     write_wpl,
 )
 from flypath.path import read_path
+from flypath.trajectory import SpeedLimits
+from flypath.vehicle import get_vehicle
 from flypath.world import bundled_scenario_names
 
 TOL = 0.05
+LIMITS = SpeedLimits.for_vehicle(get_vehicle())
 ORIGIN = LocalFrame(47.3769, 8.5417)
 
 
@@ -59,7 +62,8 @@ def measure(name: str, route: Path, work: Path) -> dict:
     dense = bezier.evaluate(segs, np.linspace(0, 1, 1001)).reshape(-1, 2)
     row: dict = {"scene": name, "segments": int(segs.shape[0])}
     for autopilot in ("px4", "ardupilot"):
-        m = build_mission(segs, ORIGIN, alt=30.0, tolerance=TOL, autopilot=autopilot)
+        m = build_mission(segs, ORIGIN, alt=30.0, tolerance=TOL, autopilot=autopilot,
+                          limits=LIMITS)  # as flypath export: the default vehicle's profile
         write_plan(m.items, work / "m.plan", autopilot=autopilot, cruise_speed=10.0,
                    hover_speed=10.0)
         write_wpl(m.items, work / "m.waypoints")
