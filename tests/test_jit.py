@@ -136,11 +136,13 @@ _PLAN_PROBE = textwrap.dedent("""
     from numba.core.registry import CPUDispatcher
 
     flypath.plan("medium")  # the default planner (flyable), as `flypath plan` runs it
-    sigs = {}
+    sigs, models = {}, {}
     for o in gc.get_objects():
         if isinstance(o, CPUDispatcher) and o.py_func.__module__.startswith("flypath."):
             name = f"{o.py_func.__module__}.{o.py_func.__name__}"
             sigs[name] = [str(s) for s in o.signatures]
+            models[name] = o.targetoptions.get("error_model", "python")
+    print(json.dumps(models))
     print(json.dumps(sigs))
 """)
 
@@ -155,8 +157,12 @@ def test_flypath_plan_compiles_one_specialisation_of_what_it_runs(tmp_path):
     env.pop("NUMBA_DISABLE_JIT", None)
     run = subprocess.run([sys.executable, "-c", _PLAN_PROBE], capture_output=True, text=True,
                          env=env, check=True)
-    sigs = json.loads(run.stdout.strip().splitlines()[-1])
+    lines = run.stdout.strip().splitlines()
+    models, sigs = json.loads(lines[-2]), json.loads(lines[-1])
     used = {k: v for k, v in sigs.items() if v}
+    # one error model for every kernel: numba compiles its own helpers (min, max, np.empty)
+    # once per error model
+    assert {models[k] for k in used} == {"python"}
     assert "flypath.checking._certified_impl.certified_check" in used
     assert "flypath.spatial.visibility._astar" in used
     assert {k: v for k, v in used.items() if len(v) > 1} == {}
@@ -166,7 +172,7 @@ def test_flypath_plan_compiles_one_specialisation_of_what_it_runs(tmp_path):
     # medium has rectangles and circles only: the polygon-piece tests of the certified check
     # and of the point queries are pruned (their pieces argument is None)
     cert, grid = "flypath.checking._certified_impl.", "flypath.spatial.grid."
-    assert not ({cert + n for n in ("_hull_near_piece", "_hull_meets_piece")}
+    assert not ({cert + n for n in ("_hull_near_piece", "_hull_meets_piece", "_span")}
                 | {grid + n for n in ("in_piece", "piece_dist2", "subset")}) & used.keys()
     # the warm run loads the same kernels from the cache without numba's target refresh
     # (which imports numba's registries, numba.np.arraymath among them, and scipy.linalg)

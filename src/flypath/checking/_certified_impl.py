@@ -1,8 +1,10 @@
 """Loops of the certified checks (see :mod:`flypath.checking.certified` for what they prove).
 
-Plain Python over floats and small arrays, compiled by :func:`flypath._jit.kernel` (numba's
-``numpy`` error model: a division by zero gives inf, never an exception). ``fn.py_func`` is the
-plain Python function (the ``numpy`` backend). Keep it free of anything numba cannot compile.
+Plain Python over floats and small arrays, compiled by :func:`flypath._jit.kernel` with numba's
+default error model, as every other kernel (numba compiles its own helpers, ``min``, ``max``,
+``np.empty``, once per error model): every division is by a constant or guarded (its divisor
+``> 0`` or NaN), so none raises. ``fn.py_func`` is the plain Python function (the ``numpy``
+backend). Keep it free of anything numba cannot compile.
 """
 
 # mypy: ignore-errors
@@ -13,9 +15,9 @@ import math
 import numpy as np
 
 from flypath._jit import kernel
-from flypath.spatial.grid import _hits_one as _hits_id
 from flypath.spatial.grid import gather as _gather
 from flypath.spatial.grid import piece_dist2 as _piece_dist2
+from flypath.spatial.grid import point_hits as _point_hits
 from flypath.spatial.grid import seg_dist2 as _seg_dist2
 
 OK, OUT_OF_MAP, COLLISION, CURVATURE = 0, 1, 2, 3
@@ -30,7 +32,7 @@ _4 = np.int64(4)
 # right the same way, as Python does): one specialisation of each per argument type, not one
 # per arity
 
-_jit = kernel(error_model="numpy")
+_jit = kernel  # the default error model (see the module docstring)
 
 
 @_jit
@@ -83,42 +85,51 @@ def _span(pts, a, b, nx, ny):  # type: ignore[no-untyped-def]
 
 
 @_jit
-def _hull_meets_rect(q, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
-    """True unless a separating axis proves the hull of q (4, 2) and the closed rectangle
-    disjoint. Touching counts as meeting."""
+def _hull_near_rect(q, x0, y0, x1, y1, margin):  # type: ignore[no-untyped-def]
+    """True when the hull of q (4, 2) meets the closed rectangle (touching counts) or comes
+    within ``margin`` of it. Meeting: unless a separating axis (the boxes', or a normal of one
+    of the six segments between control points) proves them disjoint; tested on the rectangle,
+    then, apart from it and ``margin > 0``, on the rectangle grown by ``margin`` (one loop, not
+    a function of its own called twice: each compiled function is a compile of its own)."""
     qx0 = min(min(min(q[0, 0], q[1, 0]), q[2, 0]), q[3, 0])
     qx1 = max(max(max(q[0, 0], q[1, 0]), q[2, 0]), q[3, 0])
     qy0 = min(min(min(q[0, 1], q[1, 1]), q[2, 1]), q[3, 1])
     qy1 = max(max(max(q[0, 1], q[1, 1]), q[2, 1]), q[3, 1])
-    if qx1 < x0 or qx0 > x1 or qy1 < y0 or qy0 > y1:
-        return False
-    for a in range(4):
-        for b in range(a + 1, 4):
-            nx = q[a, 1] - q[b, 1]
-            ny = q[b, 0] - q[a, 0]
-            if nx == 0.0 and ny == 0.0:
-                continue
-            pmin, pmax = _span(q, _0, _4, nx, ny)
-            c0 = nx * x0 + ny * y0
-            c1 = nx * x1 + ny * y0
-            c2 = nx * x1 + ny * y1
-            c3 = nx * x0 + ny * y1
-            rmin = min(min(min(c0, c1), c2), c3)
-            rmax = max(max(max(c0, c1), c2), c3)
-            if pmax < rmin or pmin > rmax:
+    for g in range(2):
+        bx0 = x0 if g == 0 else x0 - margin
+        by0 = y0 if g == 0 else y0 - margin
+        bx1 = x1 if g == 0 else x1 + margin
+        by1 = y1 if g == 0 else y1 + margin
+        meets = not (qx1 < bx0 or qx0 > bx1 or qy1 < by0 or qy0 > by1)
+        for a in range(4):
+            if not meets:
+                break
+            for b in range(a + 1, 4):
+                nx = q[a, 1] - q[b, 1]
+                ny = q[b, 0] - q[a, 0]
+                if nx == 0.0 and ny == 0.0:
+                    continue
+                pmin = np.inf  # the hull's span on the axis
+                pmax = -np.inf
+                for k in range(4):
+                    w = nx * q[k, 0] + ny * q[k, 1]
+                    pmin = min(pmin, w)
+                    pmax = max(pmax, w)
+                c0 = nx * bx0 + ny * by0
+                c1 = nx * bx1 + ny * by0
+                c2 = nx * bx1 + ny * by1
+                c3 = nx * bx0 + ny * by1
+                if (pmax < min(min(min(c0, c1), c2), c3)
+                        or pmin > max(max(max(c0, c1), c2), c3)):
+                    meets = False
+                    break
+        if g == 0:
+            if meets:
+                return True
+            if margin <= 0.0:
                 return False
-    return True
-
-
-@_jit
-def _hull_near_rect(q, x0, y0, x1, y1, margin):  # type: ignore[no-untyped-def]
-    """True when the hull of q meets the rectangle or comes within ``margin`` of it."""
-    if _hull_meets_rect(q, x0, y0, x1, y1):
-        return True
-    if margin <= 0.0:
-        return False
-    if not _hull_meets_rect(q, x0 - margin, y0 - margin, x1 + margin, y1 + margin):
-        return False  # apart even from the grown box
+        elif not meets:
+            return False  # apart even from the grown box
     # the squared distance between the hull and the rectangle it does not meet: the smallest
     # distance from a control point to the rectangle or from a corner to one of the six
     # segments between control points (the hull's edges are among them)
@@ -192,17 +203,6 @@ def _hull_near_piece(q, pv, a, b, margin):  # type: ignore[no-untyped-def]
 
 
 @_jit
-def _point_hits(px, py, bounds, obs, ids, n, pieces):  # type: ignore[no-untyped-def]
-    """Reason code for a single point on the curve (the obstacles ``ids[:n]``)."""
-    if px < bounds[0] or px > bounds[2] or py < bounds[1] or py > bounds[3]:
-        return OUT_OF_MAP
-    for k in range(n):
-        if _hits_id(px, py, ids[k], obs, pieces):
-            return COLLISION
-    return OK
-
-
-@_jit
 def _split_into(q, lo, hi):  # type: ignore[no-untyped-def]
     """De Casteljau split at 1/2 of q (4, 2) into lo and hi (4, 2)."""
     for d in range(2):
@@ -224,36 +224,6 @@ def _split_into(q, lo, hi):  # type: ignore[no-untyped-def]
         hi[1, d] = f
         hi[2, d] = c
         hi[3, d] = p3
-
-
-@_jit
-def _diameter2(q):  # type: ignore[no-untyped-def]
-    best = 0.0
-    for a in range(4):
-        for b in range(a + 1, 4):
-            dx = q[a, 0] - q[b, 0]
-            dy = q[a, 1] - q[b, 1]
-            d = dx * dx + dy * dy
-            if d > best:
-                best = d
-    return best
-
-
-@_jit
-def _kappa_at(q, t):  # type: ignore[no-untyped-def]
-    """Exact unsigned curvature of the cubic q at t (inf at zero speed)."""
-    s = 1.0 - t
-    d1x = 3.0 * (s * s * (q[1, 0] - q[0, 0]) + 2.0 * s * t * (q[2, 0] - q[1, 0])
-                 + t * t * (q[3, 0] - q[2, 0]))
-    d1y = 3.0 * (s * s * (q[1, 1] - q[0, 1]) + 2.0 * s * t * (q[2, 1] - q[1, 1])
-                 + t * t * (q[3, 1] - q[2, 1]))
-    d2x = 6.0 * (s * (q[2, 0] - 2.0 * q[1, 0] + q[0, 0]) + t * (q[3, 0] - 2.0 * q[2, 0] + q[1, 0]))
-    d2y = 6.0 * (s * (q[2, 1] - 2.0 * q[1, 1] + q[0, 1]) + t * (q[3, 1] - 2.0 * q[2, 1] + q[1, 1]))
-    sp2 = d1x * d1x + d1y * d1y
-    den = sp2 * math.sqrt(sp2)
-    if den <= 0.0:
-        return np.inf
-    return abs(d1x * d2y - d1y * d2x) / den
 
 
 @_jit
@@ -293,6 +263,9 @@ def _kappa_bound(q):  # type: ignore[no-untyped-def]
 
 @_jit
 def _curvature_certified(ctrl, kappa_max):  # type: ignore[no-untyped-def]
+    """OK when the curvature of the cubic ``ctrl`` is at most ``kappa_max`` everywhere, proved
+    by subdivision: a piece passes when an upper bound of its curvature does (the exact
+    curvature at three points inline: a compile fewer)."""
     if not kappa_max < np.inf:  # no curvature limit asked for
         return OK
     near = kappa_max * (1.0 - KAPPA_RTOL)
@@ -309,7 +282,22 @@ def _curvature_certified(ctrl, kappa_max):  # type: ignore[no-untyped-def]
         dq = depth[top]
         if _kappa_bound(q) <= kappa_max * (1.0 - 1e-12):  # margin for rounding in the bound
             continue
-        worst = max(max(_kappa_at(q, 0.0), _kappa_at(q, 0.5)), _kappa_at(q, 1.0))
+        worst = 0.0  # the exact curvature at t = 0, 1/2, 1 (inf at zero speed), the largest
+        for i in range(3):
+            t = 0.5 * i
+            u = 1.0 - t
+            d1x = 3.0 * (u * u * (q[1, 0] - q[0, 0]) + 2.0 * u * t * (q[2, 0] - q[1, 0])
+                         + t * t * (q[3, 0] - q[2, 0]))
+            d1y = 3.0 * (u * u * (q[1, 1] - q[0, 1]) + 2.0 * u * t * (q[2, 1] - q[1, 1])
+                         + t * t * (q[3, 1] - q[2, 1]))
+            d2x = 6.0 * (u * (q[2, 0] - 2.0 * q[1, 0] + q[0, 0])
+                         + t * (q[3, 0] - 2.0 * q[2, 0] + q[1, 0]))
+            d2y = 6.0 * (u * (q[2, 1] - 2.0 * q[1, 1] + q[0, 1])
+                         + t * (q[3, 1] - 2.0 * q[2, 1] + q[1, 1]))
+            sp2 = d1x * d1x + d1y * d1y
+            den = sp2 * math.sqrt(sp2)
+            kap = np.inf if den <= 0.0 else abs(d1x * d2y - d1y * d2x) / den
+            worst = kap if i == 0 else max(worst, kap)
         if worst > kappa_max:
             return CURVATURE  # a real violation
         if worst >= near or dq >= MAX_DEPTH:
@@ -327,8 +315,8 @@ def certified_check(ctrl, bounds, obs, geo, gidx, kappa_max, tol2,  # type: igno
     """The collision proof, then :func:`_curvature_certified`, in one kernel (a level of calls
     fewer: each is optimised and code-generated again with all its callees). Only the obstacles
     that may meet the control points' box (the curve and every piece of its subdivision lie in
-    it), by their ids: the same answer as over all obstacles. ``pieces`` ``None`` when ``obs``
-    has no polygon pieces: numba prunes the branch on an argument typed ``None``."""
+    it), by their ids: the same answer as over all obstacles; points by the grid's one point
+    test. ``pieces`` ``None`` when ``obs`` has no polygon pieces: numba prunes the branch."""
     x0 = min(min(min(ctrl[0, 0], ctrl[1, 0]), ctrl[2, 0]), ctrl[3, 0])
     x1 = max(max(max(ctrl[0, 0], ctrl[1, 0]), ctrl[2, 0]), ctrl[3, 0])
     y0 = min(min(min(ctrl[0, 1], ctrl[1, 1]), ctrl[2, 1]), ctrl[3, 1])
@@ -338,12 +326,12 @@ def certified_check(ctrl, bounds, obs, geo, gidx, kappa_max, tol2,  # type: igno
     rects, circles, pv, ps, margin = obs
     nrect = rects.shape[0]
     nround = nrect + circles.shape[0]
-    code = _point_hits(ctrl[0, 0], ctrl[0, 1], bounds, obs, ids, n, pieces)
-    if code != OK:
-        return code
-    code = _point_hits(ctrl[3, 0], ctrl[3, 1], bounds, obs, ids, n, pieces)
-    if code != OK:
-        return code
+    for e in range(0, 6, 3):  # the end points
+        if (ctrl[e, 0] < bounds[0] or ctrl[e, 0] > bounds[2] or ctrl[e, 1] < bounds[1]
+                or ctrl[e, 1] > bounds[3]):
+            return OUT_OF_MAP
+        if _point_hits(ctrl[e, 0], ctrl[e, 1], obs, geo, gidx, pieces):
+            return COLLISION
     stack = np.empty((STACK, 4, 2))
     for k in range(4):  # element by element: no broadcasting (its error text costs compiles)
         stack[0, k, 0] = ctrl[k, 0]
@@ -381,12 +369,21 @@ def certified_check(ctrl, bounds, obs, geo, gidx, kappa_max, tol2,  # type: igno
                     break
         if touching < 0:
             continue
-        if _diameter2(q) <= tol2 or top + 2 > STACK:
+        d2 = 0.0  # the squared diameter of the control points
+        for a in range(4):
+            for b in range(a + 1, 4):
+                dx = q[a, 0] - q[b, 0]
+                dy = q[a, 1] - q[b, 1]
+                if dx * dx + dy * dy > d2:
+                    d2 = dx * dx + dy * dy
+        if d2 <= tol2 or top + 2 > STACK:
             return OUT_OF_MAP if touching == 0 else COLLISION
         _split_into(q, stack[top + 1], stack[top])  # the low half on top
-        code = _point_hits(stack[top + 1, 3, 0], stack[top + 1, 3, 1], bounds, obs, ids, n,
-                           pieces)
-        if code != OK:
-            return code
+        px = stack[top + 1, 3, 0]  # the split point
+        py = stack[top + 1, 3, 1]
+        if px < bounds[0] or px > bounds[2] or py < bounds[1] or py > bounds[3]:
+            return OUT_OF_MAP
+        if _point_hits(px, py, obs, geo, gidx, pieces):
+            return COLLISION
         top += 2
     return _curvature_certified(ctrl, kappa_max)

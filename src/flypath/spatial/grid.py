@@ -41,8 +41,8 @@ from numpy.typing import ArrayLike
 from flypath._jit import HAVE_NUMBA, kernel
 
 __all__ = ["HAVE_NUMBA", "HEADER", "layout", "cell_lo", "cell_hi", "gather", "subset",
-           "hits_any", "point_hits", "points_hit", "clearance_points", "rect_near", "in_piece",
-           "piece_dist2", "seg_dist2", "pieces_flag", "warm"]
+           "point_hits", "points_hit", "clearance_points", "in_piece", "piece_dist2",
+           "seg_dist2", "pieces_flag", "warm"]
 
 HEADER = 5
 
@@ -172,19 +172,6 @@ def seg_dist2(px, py, ax, ay, bx, by):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def rect_near(x, y, x0, y0, x1, y1, margin):  # type: ignore[no-untyped-def]
-    """True when the point is in the rectangle grown by ``margin`` (its exact offset: corners
-    rounded); with ``margin == 0`` the closed rectangle itself."""
-    if x0 <= x <= x1 and y0 <= y <= y1:
-        return True
-    if margin <= 0.0:
-        return False
-    gx = max(max(x0 - x, x - x1), 0.0)
-    gy = max(max(y0 - y, y - y1), 0.0)
-    return gx * gx + gy * gy <= margin * margin
-
-
-@kernel
 def in_piece(x, y, pv, a, b):  # type: ignore[no-untyped-def]
     """True when the point is in the closed convex piece ``pv[a:b]`` (counter-clockwise)."""
     for k in range(a, b):
@@ -215,51 +202,48 @@ def pieces_flag(ps: ArrayLike) -> bool | None:
 
 
 @kernel
-def _hits_one(x, y, o, obs, pieces):  # type: ignore[no-untyped-def]
-    """True when the point is in obstacle ``o`` (an id as in the index) or its offset;
-    ``pieces`` as :func:`pieces_flag` says."""
-    rects, circles, pv, ps, margin = obs
-    nrect = rects.shape[0]
-    if o < nrect:
-        return rect_near(x, y, rects[o, 0], rects[o, 1], rects[o, 2], rects[o, 3], margin)
-    q = o - nrect
-    if q < circles.shape[0]:
-        dx = x - circles[q, 0]
-        dy = y - circles[q, 1]
-        return dx * dx + dy * dy <= circles[q, 2]
-    if pieces is None:
-        return False
-    q -= circles.shape[0]
-    a = ps[q]
-    b = ps[q + 1]
-    if in_piece(x, y, pv, a, b):
-        return True
-    return margin > 0.0 and piece_dist2(x, y, pv, a, b) <= margin * margin
-
-
-@kernel
-def hits_any(x, y, obs, pieces):  # type: ignore[no-untyped-def]
-    """:func:`point_hits` over every obstacle of the rows (they may be a subset), no index."""
-    rects, circles, pv, ps, margin = obs
-    for o in range(rects.shape[0] + circles.shape[0] + ps.shape[0] - 1):
-        if _hits_one(x, y, o, obs, pieces):
-            return True
-    return False
-
-
-@kernel
 def point_hits(x, y, obs, geo, gidx, pieces):  # type: ignore[no-untyped-def]
     """True when the point is inside or on an obstacle or within the margin of one
-    (rectangles inclusive, circles ``d**2 <= (r + margin)**2``), looking only at the obstacles
-    of its own cell (every obstacle with the *no index* value); ``pieces``:
-    :func:`pieces_flag` of ``obs``."""
-    if gidx[0] == 0:  # every obstacle of the rows (the rows may be a subset)
-        return hits_any(x, y, obs, pieces)
-    nx, ny, s_off, i_off = layout(gidx)
-    c = cell_lo((y - geo[1]) * geo[2], ny) * nx + cell_lo((x - geo[0]) * geo[2], nx)
-    for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
-        if _hits_one(x, y, gidx[i_off + k], obs, pieces):
-            return True
+    (rectangles and pieces grown by their exact offset, corners rounded, inclusive; circles
+    ``d**2 <= (r + margin)**2``), looking only at the obstacles of its own cell (every
+    obstacle with the *no index* value); ``pieces``: :func:`pieces_flag` of ``obs``. The one
+    point test: the certified check and :func:`points_hit` call it (one function, its
+    per-obstacle test inline: each compiled callee is a compile of its own)."""
+    rects, circles, pv, ps, margin = obs
+    nrect = rects.shape[0]
+    nround = nrect + circles.shape[0]
+    nx = gidx[0]
+    if nx == 0:  # every obstacle of the rows
+        lo = 0
+        hi = nround + ps.shape[0] - 1
+        i_off = 0
+    else:
+        nx, ny, s_off, i_off = layout(gidx)
+        c = cell_lo((y - geo[1]) * geo[2], ny) * nx + cell_lo((x - geo[0]) * geo[2], nx)
+        lo = gidx[s_off + c]
+        hi = gidx[s_off + c + 1]
+    for k in range(lo, hi):
+        o = k if nx == 0 else gidx[i_off + k]
+        if o < nrect:
+            if rects[o, 0] <= x <= rects[o, 2] and rects[o, 1] <= y <= rects[o, 3]:
+                return True
+            if margin > 0.0:
+                gx = max(max(rects[o, 0] - x, x - rects[o, 2]), 0.0)
+                gy = max(max(rects[o, 1] - y, y - rects[o, 3]), 0.0)
+                if gx * gx + gy * gy <= margin * margin:
+                    return True
+        elif o < nround:
+            dx = x - circles[o - nrect, 0]
+            dy = y - circles[o - nrect, 1]
+            if dx * dx + dy * dy <= circles[o - nrect, 2]:
+                return True
+        elif pieces is not None:
+            a = ps[o - nround]
+            b = ps[o - nround + 1]
+            if in_piece(x, y, pv, a, b):
+                return True
+            if margin > 0.0 and piece_dist2(x, y, pv, a, b) <= margin * margin:
+                return True
     return False
 
 
@@ -271,22 +255,15 @@ def points_hit(pts, obs, geo, gidx, out, pieces):  # type: ignore[no-untyped-def
 
 
 @kernel
-def _signed_rect(x, y, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
-    gx = max(x0 - x, x - x1)
-    gy = max(y0 - y, y - y1)
-    outside = math.hypot(max(gx, 0.0), max(gy, 0.0))
-    inside = min(max(gx, gy), 0.0)
-    return outside + inside
-
-
-@kernel
 def _signed_one(x, y, o, rects, radii, pv, ps, pieces):  # type: ignore[no-untyped-def]
     """Signed distance to the true obstacle ``o`` (no margin; ``radii`` rows ``cx, cy, r``);
     inside a polygon, minus the depth into its convex piece; ``pieces`` as in
     :func:`pieces_flag` (``None``: there are none, and ``o`` is a rectangle or a circle)."""
     nrect = rects.shape[0]
-    if o < nrect:
-        return _signed_rect(x, y, rects[o, 0], rects[o, 1], rects[o, 2], rects[o, 3])
+    if o < nrect:  # the rectangle's signed distance
+        gx = max(rects[o, 0] - x, x - rects[o, 2])
+        gy = max(rects[o, 1] - y, y - rects[o, 3])
+        return math.hypot(max(gx, 0.0), max(gy, 0.0)) + min(max(gx, gy), 0.0)
     q = o - nrect
     if q < radii.shape[0]:
         return math.hypot(x - radii[q, 0], y - radii[q, 1]) - radii[q, 2]
