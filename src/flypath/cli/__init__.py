@@ -15,52 +15,53 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import sys
 from collections.abc import Sequence
 from typing import TextIO
 
 from flypath import __version__
 from flypath._jit import UNCACHED, first_compile
-from flypath.cli import (
-    bench,
-    export,
-    fly,
-    generate,
-    import_map,
-    listing,
-    mavlink,
-    plan,
-    shortest,
-    simulate,
-)
 from flypath.cli.common import EXIT_BAD_INPUT, EXIT_NO_PATH, EXIT_OK, Parser, printable
 from flypath.errors import FlypathError
 
 __all__ = ["main", "build_parser", "EXIT_OK", "EXIT_NO_PATH", "EXIT_BAD_INPUT"]
 
-COMMANDS = (plan, listing, export, mavlink, import_map, fly, shortest, generate, simulate, bench)
-"""The subcommand modules, in the order ``flypath --help`` lists them."""
+COMMANDS = {
+    "plan": "plan", "planners": "listing", "scenes": "listing", "formats": "listing",
+    "export": "export", "upload": "mavlink", "download": "mavlink", "import": "import_map",
+    "fly": "fly", "shortest": "shortest", "generate": "generate", "simulate": "simulate",
+    "bench": "bench",
+}
+"""Each subcommand and the module of :mod:`flypath.cli` that declares it, in the order
+``flypath --help`` lists them."""
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The command line's parser. With ``argv`` starting with a subcommand, only that command's
+    module is imported and declared (a command runs without importing the others: ~0.05-0.1 s
+    at every start); otherwise every command, for the help and the errors that list them."""
     parser = Parser(prog="flypath", description="Flyable route planning for delivery drones.",
                     epilog="Exit status: 0 done and verified, 1 no verified route / flight did "
                            "not reach the goal, 2 bad input. 'flypath COMMAND --help' for a "
                            "command's options.")
     parser.add_argument("--version", action="version", version=f"flypath {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
-    for module in COMMANDS:
-        module.add_parser(sub)
+    word = argv[0] if argv else None
+    names = [COMMANDS[word]] if word in COMMANDS else list(dict.fromkeys(COMMANDS.values()))
+    for name in names:
+        importlib.import_module(f"flypath.cli.{name}").add_parser(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    words = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(words)
+    args = parser.parse_args(words)
     if args.command is None:  # bare `flypath`: what it can do
         parser.print_help()
         return EXIT_OK
-    args.argv = sys.argv[1:] if argv is None else list(argv)
+    args.argv = words
     no_cache_notice()
     try:
         with compile_notice():
