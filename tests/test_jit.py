@@ -152,7 +152,7 @@ def test_flypath_plan_compiles_one_specialisation_of_what_it_runs(tmp_path):
     one tuple of argument types (a second one is a second compile: a frozen global array, an
     integer literal argument, a read-only array), and not the kernels of the dense
     visibility-graph reference or of the non-convex polygon tests, which flyable never runs.
-    With an empty cache (kernels loaded from one list no callees): ~20 s of CPU."""
+    With an empty cache (kernels loaded from one list no callees): ~12-14 s of CPU."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
     env.pop("NUMBA_DISABLE_JIT", None)
     run = subprocess.run([sys.executable, "-c", _PLAN_PROBE], capture_output=True, text=True,

@@ -86,7 +86,7 @@ def no_cache_notice(stream: TextIO | None = None) -> None:
 
 
 COMPILE_NOTICE = ("flypath: compiling the planning kernels for this machine (first run only, "
-                  "about half a minute; cached after)...")
+                  "about 20 s; cached after)...")
 
 
 def compile_notice(stream: TextIO | None = None) -> contextlib.AbstractContextManager[None]:
