@@ -14,6 +14,15 @@ The samples carry position, velocity :math:`v \mathbf{t}`, acceleration
 :math:`a_{long} \mathbf{t} + v^2 \kappa \mathbf{n}`, heading and signed curvature. A polyline
 corner (a heading jump at a joint) can only be flown exactly by stopping there: the profile
 comes to rest at every corner.
+
+With a **jerk limit** (``SpeedLimits.j_max``, as :meth:`SpeedLimits.for_vehicle` gives) the
+passes' profile is the ceiling of linear programmes in :math:`x = v^2` on samples every
+:data:`LP_SPACING_M`: acceleration, longitudinal jerk (the change of acceleration between two
+intervals over the least time between their midpoints) and lateral jerk
+(:math:`d(v^2 \kappa)/dt`) within their limits, the speed taken at its ceiling in those bounds,
+the ceiling lowered to just above the last solution round by round (:data:`LP_GROWTH`); solved
+by HiGHS (``highspy``). ``docs/vehicles.md`` says exactly what holds. ``j_long`` and ``j_lat``
+report both jerks per sample.
 """
 
 from __future__ import annotations
