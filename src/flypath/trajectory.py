@@ -20,9 +20,9 @@ passes' profile is the ceiling of linear programmes in :math:`x = v^2` on sample
 :data:`LP_SPACING_M`: acceleration, longitudinal jerk (the change of acceleration between two
 intervals over the least time between their midpoints) and lateral jerk
 (:math:`d(v^2 \kappa)/dt`) within their limits, the speed taken at its ceiling in those bounds,
-the ceiling lowered to just above the last solution round by round (:data:`LP_GROWTH`); solved
-by HiGHS (``highspy``). ``docs/vehicles.md`` says exactly what holds. ``j_long`` and ``j_lat``
-report both jerks per sample.
+each next round under the last solution grown by :data:`LP_GROWTH` (climbing, then
+tightening); solved by HiGHS (``highspy``). ``docs/vehicles.md`` says exactly what holds.
+``j_long`` and ``j_lat`` report both jerks per sample.
 """
 
 from __future__ import annotations
