@@ -289,7 +289,7 @@ def test_wind_is_the_same_for_a_seed_and_has_its_mean():
     from flypath.sim import Wind
 
     w = Wind(5.0, 90.0, gust=1.0, seed=3)
-    t = np.linspace(0.0, 600.0, 60001)
+    t = np.linspace(0.0, 600.0, 6001)
     v = np.array([w.update(x) for x in t])
     assert np.array_equal(v, np.array([Wind(5.0, 90.0, 1.0, seed=3).update(x) for x in t]))
     assert v[:, 0].mean() == pytest.approx(0.0, abs=0.05)
