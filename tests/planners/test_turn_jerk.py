@@ -13,9 +13,11 @@ from flypath.checking import verify_path
 from flypath.geometry import bezier
 from flypath.metrics import g2_excess
 from flypath.planners import Budget, Problem, make_planner
+from flypath.planners.flyable import FULL_SPEED_ROUNDS
 from flypath.trajectory import SpeedLimits, speed_profile
 from flypath.vehicle import get_vehicle
 from flypath.world import World, bundled_scenario
+from flypath.world.generate import generate_city
 from flypath.world.obstacles import Circle
 
 SCENES = ("low", "medium", "high", "irregular")
@@ -44,6 +46,19 @@ def test_routes_keep_the_vehicles_curvature_rate(planner, scene):
     assert g2_excess(res.segments) == 0.0
     # g2-bezier-rrt keeps every edge within it; flyable does where the corners have room,
     # which they have on these scenes
+    assert problem.sigma_max is not None
+    assert _sharpness(res.segments) <= problem.sigma_max * (1 + 1e-6)
+
+
+def test_a_city_route_that_needs_shortened_corners_keeps_the_curvature_rate():
+    # a 1 km city whose route needs more repair rounds than keep full-speed corners: the
+    # shortened corners are still sized for the tightest turn's speed (before, the rounds ran
+    # out and corners were fitted for the slowest speed: |dkappa/ds| 11 against 0.126)
+    problem = Problem.from_scenario(generate_city(1000.0, seed=0), kappa_max=QUAD.kappa_max,
+                                    turn_jerk=QUAD.turn_jerk)
+    res = make_planner("flyable").solve(problem, budget=Budget(max_iter=5000), rng=0)
+    assert res.success and res.iterations > FULL_SPEED_ROUNDS
+    assert not verify_path(problem.world, res.segments).collides
     assert problem.sigma_max is not None
     assert _sharpness(res.segments) <= problem.sigma_max * (1 + 1e-6)
 

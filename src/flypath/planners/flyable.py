@@ -31,7 +31,12 @@ Steps
        that fails names the obstacle it comes closest to; those obstacles' inflation grows
        (all of them in one round) and the search runs again (*local* inflation: only the
        obstacles that need room get it; a footprint over :data:`LARGE_FOOTPRINT_M` across,
-       such as a merged block of a grid map, gets a disc at the corner instead).
+       such as a merged block of a grid map, gets a disc at the corner instead). The first
+       :data:`FULL_SPEED_ROUNDS` rounds keep every corner's full-speed spirals; later ones may
+       shorten a colliding corner's spirals, never below the length that keeps ``|dkappa/ds|``
+       within ``sigma_max`` at the speed of the tightest turn (:data:`CORNER_SHARES`); only
+       the last round may go below it (:data:`LAST_RESORT`: the route then reports its
+       ``|dkappa/ds|`` and the speed profile slows that corner down).
     5. If no certified route comes out of ``max_repairs`` rounds, the planner falls back to
        ``g2-bezier-rrt`` (also certified). It never returns an unchecked route.
 
@@ -120,7 +125,8 @@ class FlyableOptions:
     sides : int
         Sides of the circumscribed polygons standing in for circles (>= 6).
     max_repairs : int
-        Rounds of local inflation before falling back to ``g2-bezier-rrt``.
+        Rounds of local inflation before falling back to ``g2-bezier-rrt`` (16: on 1 km
+        generated cities, routes that need more than the 8 full-speed rounds take 10-14).
     tolerance : float
         Certified collision tolerance (m).
     backend : {"auto", "numba", "numpy"}
@@ -129,7 +135,7 @@ class FlyableOptions:
 
     inflation: float = 0.3
     sides: int = 16
-    max_repairs: int = 12
+    max_repairs: int = 16
     tolerance: float = 1e-3
     backend: Literal["auto", "numba", "numpy"] = "auto"
 
@@ -437,10 +443,17 @@ def _smooth(pts: list[np.ndarray], legs: list[float]) -> tuple[np.ndarray, list[
 FULL_SPEED_ROUNDS = 8
 """Repair rounds that keep every corner's full-speed spirals (growing obstacles instead);
 later rounds may shorten the spirals of a corner that collides (:data:`CORNER_SHARES`)."""
-CORNER_SHARES = (0.5, 0.25, 0.0)
-"""A corner whose full-speed spirals collide tries these shares of the way from its shortest
-legs to its full-speed ones, in turn: down to the first in the first round after
-:data:`FULL_SPEED_ROUNDS`, the second in the next, and so on."""
+CORNER_SHARES: tuple[tuple[float, str], ...] = ((0.5, "turn"), (0.25, "turn"), (0.0, "turn"))
+"""The rounds after :data:`FULL_SPEED_ROUNDS`, one entry each (the last repeats): a corner
+whose full-speed spirals collide may shorten them down to this share of the way from its
+shortest legs to its full-speed ones, the shortest legs being those for the ``fit`` speed
+(:func:`~flypath.geometry.corners.spiral_min_leg`). ``"turn"`` keeps every corner's
+``|dkappa/ds|`` within ``Problem.sigma_max`` (the rate flown at the speed of the tightest
+turn); only the last resort, ``"slowest"``, may exceed it (the speed profile then slows the
+corner down to keep the jerk bounded, and the route reports its ``|dkappa/ds|``): that is
+:data:`LAST_RESORT`, the last repair round only."""
+LAST_RESORT = (0.0, "slowest")
+"""The last repair round's (share, fit), where ``max_repairs >= FULL_SPEED_ROUNDS``."""
 
 
 def _mixed(pts: list[np.ndarray], full: list[float], base: list[float], share: list[float]
@@ -537,14 +550,14 @@ class _Search:
     def rounds(self) -> int:
         return self.clock.iterations
 
-    def attempt(self, infl: np.ndarray, sides: int | None = None, min_share: float = 0.0
-                ) -> tuple[np.ndarray | None, list[Stuck]]:
+    def attempt(self, infl: np.ndarray, sides: int | None = None, min_share: float = 0.0,
+                fit: str = "slowest") -> tuple[np.ndarray | None, list[Stuck]]:
         """One search + smoothing + certification: (segments or None, obstacles to grow).
         Every segment is checked, and each failing one names the obstacle it comes closest to,
         so that one round repairs all the corners that need room (a long city route can have
         several). A corner that collides may shorten its spirals down to ``min_share`` of the way
         from its shortest legs to its full-speed ones (1: not at all, the collision is repaired
-        by growing the obstacle instead)."""
+        by growing the obstacle instead), the shortest being those for the ``fit`` speed."""
         perf = time.perf_counter_ns
         problem, world = self.problem, self.problem.world
         self.clock.tick()
@@ -562,8 +575,7 @@ class _Search:
         if self.prefix is not None:
             pts = [self.prefix] + pts
             owners = [-1] + owners
-        merged = _merge_corners(pts, owners, problem.kappa_max, problem.turn_jerk,
-                                "slowest" if min_share <= 0.0 else "turn")
+        merged = _merge_corners(pts, owners, problem.kappa_max, problem.turn_jerk, fit)
         if isinstance(merged, list):
             self.rej["no_room"] += 1
             self.ns[1] += perf() - t1
@@ -576,7 +588,7 @@ class _Search:
         # the shortest (then flown slower), the others keeping theirs; at last all the shortest
         share = [1.0] * len(full)
         grow: list[Stuck] = []
-        for _ in range(len(CORNER_SHARES) + 2):
+        for _ in range(len({f for f, _ in CORNER_SHARES}) + 2):
             legs = _mixed(vertices, full, base, share) if any(share) else None
             segs, owner = _smooth(vertices, base if legs is None else legs)
             grow, failed = self._certify(segs, owner)
@@ -588,7 +600,7 @@ class _Search:
                     or all(share[k] <= min_share for k in corners):
                 break
             for k in corners:
-                share[k] = max(min_share, next((f for f in CORNER_SHARES if f < share[k]), 0.0))
+                share[k] = max(min_share, next((f for f, _ in CORNER_SHARES if f < share[k]), 0.0))
         self.ns[1] += perf() - t1
         return None, grow
 
@@ -621,8 +633,9 @@ class _Search:
             # the first rounds make room for full-speed corners; later ones may shorten them,
             # a step further each round
             late = r - FULL_SPEED_ROUNDS
-            segs, stuck = self.attempt(infl, min_share=1.0 if late < 0 else
-                                       CORNER_SHARES[min(late, len(CORNER_SHARES) - 1)])
+            share, fit = (1.0, "turn") if late < 0 else LAST_RESORT \
+                if r == opts.max_repairs else CORNER_SHARES[min(late, len(CORNER_SHARES) - 1)]
+            segs, stuck = self.attempt(infl, min_share=share, fit=fit)
             grow: list[int] = []
             for o, at in stuck:
                 if 0 <= o < self.n and self.large[o]:
@@ -659,7 +672,7 @@ class _Search:
                     return segs, infl, best_len
                 trial = infl.copy()
                 trial[i] = max(0.5 * infl[i], MIN_INFLATION_M)
-                cand, _ = self.attempt(trial)
+                cand, _ = self.attempt(trial, fit="turn")
                 if cand is not None:
                     length = float(bezier.arc_length(cand).sum())
                     if length < best_len - 1e-9:
