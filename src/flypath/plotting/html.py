@@ -429,7 +429,7 @@ def _page_data(view: MapView) -> dict[str, Any]:
             w = World.from_obstacles(world.lo, world.hi,
                                      (*world.obstacles, *(e.obstacle for e in sc.events)))
         routes.append({"label": layer.label, "kind": layer.kind, "color": layer.color,
-                       "source": layer.source, "length_m": round(layer.length_m, 3),
+                       "source": Path(layer.source).name, "length_m": round(layer.length_m, 3),
                        "flight_time_s": layer.flight_time_s,
                        "min_clearance_m": layer.min_clearance_m,
                        "ctrl": np.round(layer.segments.reshape(-1, 8), 3).tolist(),
