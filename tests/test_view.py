@@ -4,6 +4,7 @@ by playwright; skipped only where either is not installed)."""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import re
 import shutil
@@ -180,6 +181,21 @@ def test_geo_fit_is_centimetre_exact_on_a_city(geo_scene):
     err_m = np.abs(got - truth) * [111_320 * np.cos(np.radians(59.91)), 111_320]
     assert err_m.max() < 0.01
     assert geo_fit(bundled_scenario("medium")) is None
+
+
+def test_without_pyproj_the_page_reads_out_metres_only(geo_scene, tmp_path, monkeypatch):
+    from flypath.world import geo
+
+    def missing(self, xy):
+        raise FlypathError("geographic coordinates need pyproj: pip install 'flypath[geo]'")
+
+    monkeypatch.setattr(geo.LocalFrame, "to_lonlat", missing)
+    page = write_view(tmp_path / "g.html", load_view([geo_scene]))
+    assert page.geographic is False
+    assert "pyproj" in _data((tmp_path / "g.html").read_text(encoding="utf-8"))["geo"]["error"]
+    monkeypatch.undo()
+    if importlib.util.find_spec("pyproj") is not None:
+        assert write_view(tmp_path / "g.html", load_view([geo_scene])).geographic is True
 
 
 # --- the command and the package --------------------------------------------------------------

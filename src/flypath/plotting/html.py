@@ -464,6 +464,10 @@ def _legend(view: MapView) -> str:
 
 def view_html(view: MapView, *, title: str | None = None) -> str:
     """The page, as text: self-contained (inline SVG, style and script; no network)."""
+    return _page(view, title, _page_data(view))
+
+
+def _page(view: MapView, title: str | None, data: dict[str, Any]) -> str:
     sc = view.scenario
     digits = _digits(sc)
     (x0, y0), (x1, y1) = sc.lo, sc.hi
@@ -485,18 +489,20 @@ def view_html(view: MapView, *, title: str | None = None) -> str:
         f'<svg id="map" xmlns="http://www.w3.org/2000/svg" viewBox="{box}" '
         f'data-home="{box}"><g id="world" transform="scale(1 -1)">{body}</g></svg>'
         '<div id="readout" hidden></div><div id="pointer"></div>'
-        f'<script type="application/json" id="flypath-data">{_script_json(_page_data(view))}'
+        f'<script type="application/json" id="flypath-data">{_script_json(data)}'
         f"</script><script>{_asset('viewer.js')}</script></body></html>\n")
 
 
 def write_view(path: str | os.PathLike[str], view: MapView, *, title: str | None = None
                ) -> ViewPage:
-    """Write :func:`view_html` to ``path`` (whole or not at all)."""
-    text = view_html(view, title=title)
+    """Write :func:`view_html` to ``path`` (whole or not at all). ``geographic`` in the answer:
+    the page reads out latitude and longitude (the scene has an origin and pyproj is there)."""
+    data = _page_data(view)
+    text = _page(view, title, data)
     with atomic_open(path) as fh:
         fh.write(text)
-    sc = view.scenario
-    return ViewPage(str(path), len(text.encode("utf-8")), len(sc.obstacles),
+    geo = data["geo"]
+    return ViewPage(str(path), len(text.encode("utf-8")), len(view.scenario.obstacles),
                     sum(r.kind != "plan" for r in view.routes),
                     sum(int(r.segments.shape[0]) for r in view.routes),
-                    _nested(dict(sc.geo or {}), "origin") is not None)
+                    geo is not None and "error" not in geo)
