@@ -230,8 +230,8 @@ def browser():
     if exe is None:
         pytest.skip("no chromium on PATH (apt-get install chromium)")
     with sync_api.sync_playwright() as p:
-        # --no-sandbox: the sandbox needs user namespaces, which CI containers running as root
-        # do not give; the page is a local file
+        # --no-sandbox: chromium's sandbox refuses to start as root (CI containers); playwright
+        # passes it by default too (chromium_sandbox=False), said here so as not to rely on that
         b = p.chromium.launch(executable_path=exe, args=["--no-sandbox", "--disable-gpu"])
         yield b
         b.close()
