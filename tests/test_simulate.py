@@ -285,6 +285,35 @@ def test_simulate_fails_a_flight_off_the_track(rotorpy, tmp_path, monkeypatch, c
     assert rec["params"]["wind"] == {"speed": 3.0, "direction_deg": 90.0, "gust": 0.5, "seed": 0}
 
 
+@pytest.mark.slow
+def test_a_vehicle_is_flown_with_an_integral_term_that_holds_the_track_in_wind(rotorpy):
+    """A steady crosswind pushes the SE3 controller off a straight leg by drag / (m kp); the
+    integral term a vehicle is flown with (as an autopilot's position loop has) takes most of
+    that error away."""
+    from flypath.sim import VEHICLE_POSITION_INTEGRAL, Wind, simulate_route
+    from flypath.vehicle import get_vehicle
+
+    quad = get_vehicle("delivery-quad")
+    line = from_polyline([[0, 0], [40, 0]])
+    kw = {"limits": SpeedLimits.for_vehicle(quad), "vehicle": quad, "settle_s": 1.0,
+          "wind": Wind(5.0, 90.0)}
+    plain = simulate_route(line, None, position_integral=0.0, **kw)
+    held = simulate_route(line, None, **kw)
+    assert held.params["position_integral"] == VEHICLE_POSITION_INTEGRAL > 0
+    assert plain.params["position_integral"] == 0.0
+    assert "position integral" in held.params["controller"]
+    assert plain.reached_goal and held.reached_goal
+    assert plain.cross_track_max_m > 0.02  # the wind's push is visible without it
+    # the first gust of wind meets both alike; after it, the integral holds the track
+    assert held.cross_track_max_m < plain.cross_track_max_m
+    assert held.cross_track_mean_m < 0.5 * plain.cross_track_mean_m
+    # a RotorPy parameter set by name is flown with SE3Control as it is
+    assert simulate_route(line, None, limits=LIMITS, settle_s=0.0).params[
+        "position_integral"] == 0.0
+    with pytest.raises(OptionError, match="position_integral"):
+        simulate_route(line, None, position_integral=50.0)
+
+
 def test_wind_is_the_same_for_a_seed_and_has_its_mean():
     from flypath.sim import Wind
 

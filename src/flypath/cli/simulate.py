@@ -46,6 +46,11 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--tilt-max", type=finite("tilt-max", 0.0), default=None,
                     help="clip the controller's desired force to this tilt (deg), as PX4's "
                          "position controller does (default: SE3 as it is)")
+    p.add_argument("--integral", type=finite("integral", 0.0, strict=False), default=None,
+                   metavar="KI",
+                   help="integral gain on the horizontal position error (1/s^3), as an "
+                        "autopilot's position loop has (PX4's MPC_XY_VEL_I_ACC); 0: SE3 as "
+                        "it is (default: 3 for a vehicle, 0 for --vehicle point)")
     p.add_argument("--rate", type=finite("rate", 0.0), default=100.0,
                     help="simulator and controller rate (Hz, 20 to 2000, default 100)")
     p.add_argument("--goal-tolerance", type=finite("goal-tolerance", 0.0), default=1.0,
@@ -100,7 +105,8 @@ def run(args: argparse.Namespace) -> int:
                          profile=args.profile, rate_hz=args.rate,
                          vehicle="px4_sihsim_quadx" if vehicle is None else vehicle,
                          tilt_max_deg=args.tilt_max, goal_tolerance_m=args.goal_tolerance,
-                         cross_track_tolerance_m=args.cross_track_tolerance, wind=wind)
+                         cross_track_tolerance_m=args.cross_track_tolerance, wind=wind,
+                         position_integral=args.integral)
     record = {"format": format_tag("simulation"), "route": args.route, "scenario": scenario.name,
               "planner": pf.record.get("planner"), "seed": pf.record.get("seed"),
               **res.to_dict()}
@@ -134,8 +140,10 @@ def _line(res: Any, args: argparse.Namespace, scene: str, planner: Any, vehicle:
         outcome += ", flown track ENTERS AN OBSTACLE"
     verdict = "flight check passed" if res.passed else \
         f"flight check FAILED ({', '.join(res.failures)})"
+    ki = res.params.get("position_integral") or 0.0
     control = "SE3 control" + ("" if args.tilt_max is None
-                               else f" (force clipped to {args.tilt_max:g} deg tilt)")
+                               else f" (force clipped to {args.tilt_max:g} deg tilt)") \
+        + (f" + position integral {ki:g} 1/s^3" if ki else "")
     wind = "" if res.params.get("wind") is None else (
         f", wind {res.params['wind']['speed']:g} m/s gusts {res.params['wind']['gust']:g} m/s")
     seen = [c for c in res.corners if math.isfinite(c["overshoot_m"])]

@@ -29,8 +29,8 @@ from flypath.trajectory import SpeedLimits
 from flypath.vehicle import Vehicle
 from flypath.world.obstacles import World
 
-__all__ = ["VEHICLE", "DEFAULT_GOAL_TOLERANCE_M", "DEFAULT_CROSS_TRACK_TOLERANCE_M", "FAILURES",
-           "Wind", "RATE_RANGE_HZ", "SimResult",
+__all__ = ["VEHICLE", "VEHICLE_POSITION_INTEGRAL", "INTEGRAL_CAP_MPS2", "DEFAULT_GOAL_TOLERANCE_M",
+           "DEFAULT_CROSS_TRACK_TOLERANCE_M", "FAILURES", "Wind", "RATE_RANGE_HZ", "SimResult",
            "SimulatorMissing", "cross_track", "require_rotorpy", "simulate_route",
            "vehicle_params"]
 
@@ -124,6 +124,14 @@ FAILURES = ("lost_control", "off_goal", "enters_obstacle", "rotor_saturation", "
 """What a simulated flight can fail, in the order :attr:`SimResult.status` reports them."""
 RATE_RANGE_HZ = (20.0, 2000.0)
 """Simulator and controller rates accepted (Hz)."""
+VEHICLE_POSITION_INTEGRAL = 3.0
+"""Integral gain (1/s^3) on the horizontal position error with which a
+:class:`~flypath.vehicle.Vehicle` is flown (:func:`simulate_route`): an autopilot's position
+loop removes a steady error (wind, drag at cruise) with an integral term, as PX4's velocity
+controller does (``MPC_XY_VEL_I_ACC``). 3 keeps SE3Control's loop stable with margin (its gains
+kp 6.5, kd 4 allow up to kp kd = 26) and settles a step of wind in a few seconds."""
+INTEGRAL_CAP_MPS2 = 3.0
+"""The integral term's largest acceleration (m/s^2): anti-windup."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -332,6 +340,29 @@ class _TiltLimited:
         return dict(c.update(t, state, shifted))
 
 
+class _Integral:
+    """A controller with an integral term on the horizontal position error: the acceleration
+    handed to the inner controller is shifted by ``-ki * integral(x - x_ref) dt``, its size
+    capped at :data:`INTEGRAL_CAP_MPS2` (anti-windup), integrated once per control step."""
+
+    def __init__(self, inner: Any, ki: float) -> None:
+        self.inner, self.ki = inner, ki
+        self.acc = np.zeros(3)
+        self.t: float | None = None
+
+    def update(self, t: float, state: dict[str, Any], flat: dict[str, Any]) -> dict[str, Any]:
+        if self.t is not None and t > self.t:
+            err = np.asarray(state["x"], dtype=float) - np.asarray(flat["x"], dtype=float)
+            self.acc[:2] -= self.ki * err[:2] * (t - self.t)
+            size = float(np.hypot(*self.acc[:2]))
+            if size > INTEGRAL_CAP_MPS2:
+                self.acc[:2] *= INTEGRAL_CAP_MPS2 / size
+        self.t = t
+        shifted = dict(flat)
+        shifted["x_ddot"] = np.asarray(flat["x_ddot"], dtype=float) + self.acc
+        return dict(self.inner.update(t, state, shifted))
+
+
 def _corner_overshoot(ref: FlightReference, time: Float, xte: Float) -> list[dict[str, float]]:
     """For each polyline corner: its arc length, turn (deg) and the largest cross-track error
     while the reference is between the midpoints of the legs before and after it."""
@@ -357,7 +388,8 @@ def simulate_route(segments: ArrayLike, world: World | None = None, *,
                    reference: FlightReference | None = None,
                    goal_tolerance_m: float = DEFAULT_GOAL_TOLERANCE_M,
                    cross_track_tolerance_m: float = DEFAULT_CROSS_TRACK_TOLERANCE_M,
-                   tilt_limit_deg: float | None = None, wind: Wind | None = None) -> SimResult:
+                   tilt_limit_deg: float | None = None, wind: Wind | None = None,
+                   position_integral: float | None = None) -> SimResult:
     """Fly the route ``segments`` ``(m, 4, 2)`` at ``altitude`` in RotorPy and measure it.
 
     Parameters
@@ -395,8 +427,40 @@ def simulate_route(segments: ArrayLike, world: World | None = None, *,
         the vehicle's when ``vehicle`` is a :class:`~flypath.vehicle.Vehicle` and none is given.
     wind
         A :class:`Wind` (mean and gusts); ``None``: still air.
+    position_integral
+        Integral gain (1/s^3) on the horizontal position error, added around the controller
+        (its acceleration capped at :data:`INTEGRAL_CAP_MPS2`); 0: SE3Control as it is.
+        ``None`` (default): :data:`VEHICLE_POSITION_INTEGRAL` when ``vehicle`` is a
+        :class:`~flypath.vehicle.Vehicle` (flown as its autopilot would), 0 for a RotorPy
+        parameter set named.
     """
     require_rotorpy()
+    _check_options(rate_hz=rate_hz, goal_tolerance_m=goal_tolerance_m,
+                   cross_track_tolerance_m=cross_track_tolerance_m, settle_s=settle_s,
+                   tilt_max_deg=tilt_max_deg)
+    if tilt_limit_deg is None and isinstance(vehicle, Vehicle):
+        tilt_limit_deg = vehicle.tilt_max_deg
+    position_integral = _integral_gain(position_integral, vehicle)
+    ref = reference or flight_reference(segments, limits, altitude=altitude, profile=profile,
+                                        smoothing_s=smoothing_s)
+    params = vehicle_params(vehicle)
+    pts = ref.curve.sample(0.05)
+    time, state, control, flat, exit_status = _fly(ref, params, pts, rate_hz=rate_hz,
+                                                   settle_s=settle_s, aero=aero,
+                                                   tilt_max_deg=tilt_max_deg, wind=wind,
+                                                   position_integral=position_integral)
+    name = vehicle.name if isinstance(vehicle, Vehicle) else vehicle
+    run = {"vehicle": name, "rate_hz": rate_hz, "settle_s": settle_s, "aero": aero,
+           "tilt_max_deg": tilt_max_deg, "goal_tolerance_m": goal_tolerance_m,
+           "cross_track_tolerance_m": cross_track_tolerance_m, "tilt_limit_deg": tilt_limit_deg,
+           "wind": None if wind is None else wind.to_dict(),
+           "position_integral": position_integral}
+    return _measure(ref, params, pts, world, time, state, control, flat, exit_status, run)
+
+
+def _check_options(*, rate_hz: float, goal_tolerance_m: float, cross_track_tolerance_m: float,
+                   settle_s: float, tilt_max_deg: float | None) -> None:
+    """:func:`simulate_route`'s numeric options, each with a one-line error."""
     if not (math.isfinite(rate_hz) and RATE_RANGE_HZ[0] <= rate_hz <= RATE_RANGE_HZ[1]):
         raise OptionError("rate_hz", rate_hz, f"must lie in [{RATE_RANGE_HZ[0]:g}, "
                                               f"{RATE_RANGE_HZ[1]:g}] Hz (a controller below "
@@ -406,31 +470,28 @@ def simulate_route(segments: ArrayLike, world: World | None = None, *,
                         ("cross_track_tolerance_m", cross_track_tolerance_m)):
         if not (math.isfinite(value) and value > 0):
             raise OptionError(name, value, "must be a finite number > 0 (m)")
-    if tilt_limit_deg is None and isinstance(vehicle, Vehicle):
-        tilt_limit_deg = vehicle.tilt_max_deg
     if not (math.isfinite(settle_s) and settle_s >= 0):
         raise OptionError("settle_s", settle_s, "must be a finite number >= 0 (s)")
     if tilt_max_deg is not None and not (math.isfinite(tilt_max_deg)
                                          and 0 < tilt_max_deg < 90):
         raise OptionError("tilt_max_deg", tilt_max_deg, "must lie in (0, 90) degrees")
-    ref = reference or flight_reference(segments, limits, altitude=altitude, profile=profile,
-                                        smoothing_s=smoothing_s)
-    params = vehicle_params(vehicle)
-    pts = ref.curve.sample(0.05)
-    time, state, control, flat, exit_status = _fly(ref, params, pts, rate_hz=rate_hz,
-                                                   settle_s=settle_s, aero=aero,
-                                                   tilt_max_deg=tilt_max_deg, wind=wind)
-    name = vehicle.name if isinstance(vehicle, Vehicle) else vehicle
-    run = {"vehicle": name, "rate_hz": rate_hz, "settle_s": settle_s, "aero": aero,
-           "tilt_max_deg": tilt_max_deg, "goal_tolerance_m": goal_tolerance_m,
-           "cross_track_tolerance_m": cross_track_tolerance_m, "tilt_limit_deg": tilt_limit_deg,
-           "wind": None if wind is None else wind.to_dict()}
-    return _measure(ref, params, pts, world, time, state, control, flat, exit_status, run)
+
+
+def _integral_gain(gain: float | None, vehicle: str | Vehicle) -> float:
+    """The integral gain flown: ``gain``, or by default the vehicle's (see
+    :func:`simulate_route`)."""
+    if gain is None:
+        return VEHICLE_POSITION_INTEGRAL if isinstance(vehicle, Vehicle) else 0.0
+    if not (math.isfinite(gain) and 0 <= gain <= 20):
+        raise OptionError("position_integral", gain,
+                          "must lie in [0, 20] 1/s^3 (SE3Control's position loop, kp 6.5 and "
+                          "kd 4, stays stable with an integral below kp kd = 26)")
+    return gain
 
 
 def _fly(ref: FlightReference, params: dict[str, Any], pts: Float, *, rate_hz: float,
          settle_s: float, aero: bool, tilt_max_deg: float | None,
-         wind: Wind | None = None) -> tuple[Any, ...]:
+         wind: Wind | None = None, position_integral: float = 0.0) -> tuple[Any, ...]:
     """Fly the reference in RotorPy from a hover at its start: (time, state, control, flat
     outputs, exit status)."""
     from rotorpy.controllers.quadrotor_control import SE3Control
@@ -449,6 +510,8 @@ def _fly(ref: FlightReference, params: dict[str, Any], pts: Float, *, rate_hz: f
     controller: Any = SE3Control(params)
     if tilt_max_deg is not None:
         controller = _TiltLimited(controller, params, tilt_max_deg)
+    if position_integral > 0:
+        controller = _Integral(controller, position_integral)
     lo, hi = pts.min(axis=0) - 1000.0, pts.max(axis=0) + 1000.0
     # empty world (flypath measures the clearance itself): bounds only, no blocks
     rworld = RotorpyWorld.empty((lo[0], hi[0], lo[1], hi[1], ref.altitude - 1000.0,
@@ -506,7 +569,10 @@ def _measure(ref: FlightReference, params: dict[str, Any], pts: Float, world: Wo
                                           / (params["mass"] * 9.81)),
                 "controller": "rotorpy SE3Control" + ("" if run["tilt_max_deg"] is None
                                                       else f", force clipped to "
-                                                           f"{run['tilt_max_deg']:g} deg tilt"),
+                                                           f"{run['tilt_max_deg']:g} deg tilt")
+                + ("" if not run["position_integral"] else
+                   f", position integral {run['position_integral']:g} 1/s^3"),
+                "position_integral": run["position_integral"],
                 "profile": ref.profile,
                 "v_max": ref.limits.v_max, "a_lat_max": ref.limits.a_lat_max,
                 "a_long_max": ref.limits.a_long_max, "altitude_m": ref.altitude,
