@@ -48,7 +48,8 @@ Anytime
 
 Headings
     With a start heading (re-planning in flight), the route leaves along it on a straight
-    lead-in of 1, 2.5, 5 or 10 m (the first that gives a certified route) and continues with the
+    lead-in of 1, 2.5, 5 or 10 m, or as long as the legs of a 45, 90 or 135 degree corner where
+    those are longer (the first that gives a certified route) and continues with the
     visibility route from the lead point, its first corner smoothed like any other: zero
     curvature and the given heading at the start. With a goal heading, or when no lead-in works,
     the planner delegates to ``g2-bezier-rrt`` (stated in ``stats["delegated"]``).
@@ -103,7 +104,20 @@ Stuck = tuple[int, np.ndarray]
 __all__ = ["FlyableOptions", "Flyable", "certified_route"]
 
 LEADS_M = (1.0, 2.5, 5.0, 10.0)
-"""Straight lead-in lengths tried, shortest first, when a start heading is given."""
+"""Straight lead-in lengths tried, shortest first, when a start heading is given; then those of
+:data:`LEAD_TURNS_DEG` that are longer."""
+LEAD_TURNS_DEG = (45.0, 90.0, 135.0)
+"""Turns whose spiral legs (:func:`~flypath.geometry.corners.spiral_min_leg` at full speed) are
+also tried as lead-ins where they are longer than :data:`LEADS_M`: the first corner of the
+route after the lead-in fits on it (a vehicle with wide turns, a fixed-wing: 25 m radius, legs
+of 16-90 m)."""
+
+
+def lead_ins(kappa_max: float, turn: TurnJerk | None = None) -> list[float]:
+    """The lead-in lengths (m) tried for a start heading, shortest first."""
+    legs = {round(spiral_min_leg(math.radians(a), kappa_max, turn) * LEG_MARGIN, 3)
+            for a in LEAD_TURNS_DEG}
+    return list(LEADS_M) + sorted(x for x in legs if x > LEADS_M[-1])
 MIN_INFLATION_M = 0.02
 """The anytime loop never takes an obstacle's extra inflation below this (legs that slide
 along an obstacle would touch it)."""
@@ -757,7 +771,7 @@ class Flyable:
         lead_check = SegmentChecker(problem.world, kappa_max=math.inf, mode="certified",
                                     backend=self.options.backend)
         clock = BudgetClock(budget)  # its time limit; the iterations go to each search
-        for lead in LEADS_M:
+        for lead in lead_ins(problem.kappa_max, problem.turn_jerk):
             if clock.expired():
                 return None
             point = problem.start + lead * h
