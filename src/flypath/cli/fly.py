@@ -23,7 +23,6 @@ from flypath.cli.common import (
     printable,
     vehicle_from,
 )
-from flypath.errors import OptionError
 from flypath.planners import DEFAULT_PLANNER
 from flypath.replanning import FlightResult, flight_record, simulate_flight
 from flypath.replanning.replanner import DEFAULT_REPLAN_ITERATIONS, DEFAULT_REPLAN_LATENCY_S
@@ -72,9 +71,6 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scene(args.scenario, args.footprints, args.safety_margin)
     options = planner_options(args, args.planner)
     vehicle = vehicle_from(args, scenario.kappa_max)
-    if vehicle is not None and not vehicle.can_hover:
-        raise OptionError("vehicle", vehicle.name, "cannot hover: the flight's safe manoeuvre "
-                                                   "is a stop, so 'fly' flies multirotors")
     args.speed = args.speed or (5.0 if vehicle is None else vehicle.v_max)
     if vehicle is not None:
         args.kappa_max = vehicle.kappa_max
@@ -86,7 +82,8 @@ def run(args: argparse.Namespace) -> int:
                           safety_margin=args.safety_margin, kappa_max=args.kappa_max,
                           turn_jerk=None if vehicle is None else vehicle.turn_jerk,
                           decel=2.0 if vehicle is None else vehicle.a_long_max,
-                          planner_options=options)
+                          planner_options=options,
+                          hover=vehicle is None or vehicle.can_hover)
     params = {"speed": args.speed, "sensor_range": args.sensor_range,
               "vehicle": "point" if vehicle is None else vehicle.name,
               "replan_latency_s": res.replan_latency_s, **options}

@@ -24,6 +24,15 @@ Safe manoeuvre (when no route is found within the re-plan budget)
     the flight ends with status ``held``: hovering at a safe point, not a crash. If the blocked
     segment is closer than the braking distance the flight ends ``unavoidable``.
 
+    An aircraft that cannot hover (``hover=False``: a fixed-wing) never slows down: it leaves
+    its route at a zero-curvature point ahead and flies a **loiter loop** clear of every known
+    obstacle (:mod:`flypath.replanning.loiter`: a polygon with spiral corners within
+    ``kappa_max`` and the vehicle's curvature rate, G2 throughout), around and around,
+    re-planning once per simulated second from a point ahead on the loop (so from every
+    heading). After ``hold_s``, and at least one lap, of loitering with no route the flight
+    ends ``held`` (loitering at a safe place); with no
+    clear loop between the look-ahead and the blocked part it ends ``unavoidable``.
+
 Time step
     The aircraft moves ``dt`` seconds at a time (0.1 s), but never farther in one step than a
     quarter of its sensor range nor farther than the 1 m ``detected_at`` radius
@@ -56,6 +65,7 @@ from flypath.metrics import path_metrics
 from flypath.path import finite_or_none
 from flypath.planners import Budget, Problem
 from flypath.replanning.chain import RouteChain
+from flypath.replanning.loiter import Loiter, find_loiter
 from flypath.replanning.replanner import Replanner
 from flypath.world.obstacles import Circle, Obstacle, Rect, World
 from flypath.world.scenario import Event, Scenario
@@ -71,9 +81,11 @@ STOP_MARGIN_M = 1.0
 class FlightStatus(enum.Enum):
     REACHED = "reached_goal"
     HELD = "held"
-    """Stopped and hovering at a safe point: no route to the goal was found."""
+    """Stopped and hovering at a safe point (or, for an aircraft that cannot hover, loitering
+    on a loop clear of every obstacle): no route to the goal was found."""
     UNAVOIDABLE = "unavoidable"
-    """An obstacle was detected closer than the braking distance on the route."""
+    """An obstacle was detected closer than the braking distance on the route (or, for an
+    aircraft that cannot hover, with no clear loiter loop before it)."""
     NO_INITIAL_ROUTE = "no_initial_route"
     TIMEOUT = "timeout"
 
@@ -97,6 +109,8 @@ class FlightResult:
     """The latency allowance of each re-plan (s): the look-ahead is ``speed x`` it ``+ 1 m``."""
     dt_s: float = 0.1
     """The flight loop's time step (s), :func:`sensing_step`."""
+    loiters: list[dict[str, Any]] = field(default_factory=list)
+    """Each loiter loop entered (aircraft that cannot hover): when, where, its size."""
 
     @property
     def reached(self) -> bool:
@@ -133,11 +147,14 @@ class _Flight:
 
     def __init__(self, scenario: Scenario, replanner: Replanner, rng: np.random.Generator,
                  pending: list[Event], *, speed: float, sensor_range: float, dt: float,
-                 decel: float, hold_s: float) -> None:
+                 decel: float, hold_s: float, hover: bool = True) -> None:
         self.scenario, self.replanner, self.rng = scenario, replanner, rng
         self.pending = pending
         self.speed, self.sensor_range, self.dt = speed, sensor_range, dt
-        self.decel, self.hold_s = decel, hold_s
+        self.decel, self.hold_s, self.hover = decel, hold_s, hover
+        self.loiters: list[dict[str, Any]] = []
+        self.loiter_since: float | None = None  # loitering (cannot hover) since this time
+        self.loiter_s = 0.0  # how long to loiter before holding: hold_s, at least one lap
         self.plans: list[dict[str, Any]] = []
         self.events: list[dict[str, Any]] = []
         self.joins: list[dict[str, Any]] = []
@@ -188,6 +205,7 @@ class _Flight:
         self.stop_at = None
         self.next_retry = math.inf
         self.stopped_since = None
+        self.loiter_since = None
         return True
 
     def move(self) -> np.ndarray:
@@ -236,6 +254,8 @@ class _Flight:
         entry["latency_ms"] = self.plans[-1]["latency_ms"]
         if ok:
             return None
+        if not self.hover:
+            return self.loiter()
         hit = self.replanner.first_hit(self.chain, self.s)
         stop = (self.chain.length if hit is None else hit) - STOP_MARGIN_M
         if self.stop_at is not None and stop >= self.stop_at:
@@ -246,10 +266,44 @@ class _Flight:
         self.next_retry = self.t + 1.0
         return None
 
+    def loiter(self) -> FlightStatus | None:
+        """No route (an aircraft that cannot hover): onto a loiter loop ahead, clear of every
+        known obstacle, flown until a re-plan succeeds or ``hold_s`` has passed;
+        ``UNAVOIDABLE`` when there is no such loop before the route is blocked."""
+        assert self.chain is not None
+        rp = self.replanner
+        start = self.s + rp.look_ahead(self.v)
+        hit = rp.first_hit(self.chain, self.s)
+        end = self.chain.length if hit is None else hit
+        found = None if start > end else find_loiter(self.chain, start, end, rp.checker,
+                                                     rp.kappa_max, rp.turn_jerk)
+        # the earliest clear loop: if the route cannot reach it, no later one can be reached
+        if found is None or not rp.free_between(self.chain, self.s, found.k, found.t):
+            return FlightStatus.UNAVOIDABLE
+        self._enter(found)
+        return None
+
+    def _enter(self, loop: Loiter) -> None:
+        assert self.chain is not None
+        kept, _ = self.chain.split(loop.k, loop.t)
+        self.loiter_s = max(self.hold_s, loop.length_m / self.speed)
+        laps = int(math.ceil((self.loiter_s + 2.0) * self.speed / loop.length_m)) + 1
+        self.chain = RouteChain(np.concatenate([kept, *[loop.segments] * laps]))
+        self.loiter_since = self.t + (loop.s - self.s) / self.speed
+        self.next_retry = self.t + 1.0
+        self.loiters.append({"t": self.t, "s": loop.s, "entry": kept[-1, 3].tolist()
+                             if kept.shape[0] else self.chain.segments[0, 0].tolist(),
+                             "sides": loop.sides, "turn": loop.turn,
+                             "length_m": loop.length_m, "radius_m": loop.radius_m})
+
     def hold(self) -> bool:
-        """While holding: retry now and then; True once stopped for ``hold_s``."""
-        if self.t >= self.next_retry and not self.try_replan("retry while holding"):
+        """While holding: retry now and then; True once stopped (or loitering) for
+        ``hold_s``."""
+        if self.t >= self.next_retry and not self.try_replan(
+                "retry while holding" if self.hover else "retry while loitering"):
             self.next_retry = self.t + 1.0
+        if self.loiter_since is not None:
+            return self.t - self.loiter_since >= self.loiter_s
         if self.stop_at is not None and self.s >= self.stop_at - 1e-6:
             self.stopped_since = self.t if self.stopped_since is None else self.stopped_since
             return self.t - self.stopped_since >= self.hold_s
@@ -261,7 +315,9 @@ class _Flight:
         t_end = 20.0 * self.chain.length / self.speed + 60.0
         while True:
             if self.s >= self.chain.length - 1e-9 and self.stop_at is None:
-                return FlightStatus.REACHED
+                # a chain of loops runs out only after hold_s: never the goal
+                return FlightStatus.HELD if self.loiter_since is not None else \
+                    FlightStatus.REACHED
             if self.t > t_end:
                 return FlightStatus.TIMEOUT
             pos = self.move()
@@ -269,7 +325,7 @@ class _Flight:
                 status = self.react(pos, ev, by)
                 if status is not None:
                     return status
-            if self.stop_at is not None and self.hold():
+            if (self.stop_at is not None or self.loiter_since is not None) and self.hold():
                 return FlightStatus.HELD
 
     def flown(self, status: FlightStatus) -> np.ndarray:
@@ -298,11 +354,13 @@ def simulate_flight(
     hold_s: float = 10.0,
     max_iter: int = 5000,
     events: Any = None,
+    hover: bool = True,
 ) -> FlightResult:
     """Fly ``scenario`` with ``planner``, detecting its ``events`` (or the given ones) and
     re-planning (see the module docstring). The same for a seed unless a wall-clock budget
     ``replan_time_budget_s`` is given (see :class:`Replanner` for the re-plan options;
-    ``turn_jerk``: the vehicle's, for planners that bound the rate of change of curvature)."""
+    ``turn_jerk``: the vehicle's, for planners that bound the rate of change of curvature;
+    ``hover=False``: an aircraft that cannot hover, whose safe manoeuvre is a loiter loop)."""
     for name, value in (("speed", speed), ("sensor_range", sensor_range), ("dt", dt),
                         ("decel", decel)):
         if not (math.isfinite(value) and value > 0):
@@ -319,7 +377,8 @@ def simulate_flight(
     popups = tuple(e.obstacle for e in pending)
     step = sensing_step(dt, speed, sensor_range)
     flight = _Flight(scenario, replanner, np.random.default_rng(seed), pending, speed=speed,
-                     sensor_range=sensor_range, dt=step, decel=decel, hold_s=hold_s)
+                     sensor_range=sensor_range, dt=step, decel=decel, hold_s=hold_s,
+                     hover=hover)
     problem = Problem(world, np.asarray(scenario.start, float), np.asarray(scenario.goal, float),
                       kappa_max=kmax, start_heading=scenario.start_heading, turn_jerk=turn_jerk)
     if not flight.first_plan(problem, max_iter):
@@ -327,12 +386,18 @@ def simulate_flight(
                                     flight.plans, popups=popups, message=flight.message),
                        replanner, step)
     status = flight.fly()
+    held = f"holding (hovering) at s = {flight.s:.1f} m" if hover else (
+        f"loitering on a {flight.loiters[-1]['length_m']:.0f} m loop"
+        if flight.loiters else "loitering")
     msg = {FlightStatus.REACHED: "reached the goal",
-           FlightStatus.HELD: f"no route to the goal: holding (hovering) at s = {flight.s:.1f} m",
+           FlightStatus.HELD: f"no route to the goal: {held}",
            FlightStatus.TIMEOUT: "simulated time limit reached",
-           FlightStatus.UNAVOIDABLE: "obstacle inside the braking distance"}[status]
-    return _stated(FlightResult(status, flight.flown(status), flight.plans, flight.events,
-                                flight.joins, flight.t, popups, msg), replanner, step)
+           FlightStatus.UNAVOIDABLE: "obstacle inside the braking distance" if hover else
+           "no loiter loop clear of the obstacles before the route is blocked"}[status]
+    result = FlightResult(status, flight.flown(status), flight.plans, flight.events,
+                          flight.joins, flight.t, popups, msg)
+    result.loiters = flight.loiters
+    return _stated(result, replanner, step)
 
 
 SENSOR_STEP_FRACTION = 0.25
@@ -397,4 +462,6 @@ def flight_record(scenario: Scenario, result: FlightResult, *, planner: str, see
             "kappa_max": check.kappa_max, "includes_popups": True},
         "params": {**params, "dt_s": result.dt_s},
     }
+    if result.loiters:
+        record["loiters"] = result.loiters
     return record, check

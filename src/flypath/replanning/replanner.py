@@ -209,6 +209,11 @@ class Replanner:
                                            margin=self._static.margin)
         self._checker = self._make_checker()
 
+    @property
+    def checker(self) -> SegmentChecker:
+        """The certified segment check on the known map (curvature not checked)."""
+        return self._checker
+
     def _make_checker(self) -> SegmentChecker:
         return SegmentChecker(self._world, kappa_max=math.inf, mode="certified")
 
@@ -240,7 +245,7 @@ class Replanner:
         local = np.interp(ts[hit[0]], chain._t, chain._cum[k])
         return float(chain.offsets[k] + local)
 
-    def _free_between(self, chain: RouteChain, s_from: float, k_end: int, t_end: float) -> bool:
+    def free_between(self, chain: RouteChain, s_from: float, k_end: int, t_end: float) -> bool:
         """The route from ``s_from`` to ``(k_end, t_end)`` is certified free."""
         k0, t0 = chain.locate(s_from)
         for k in range(k0, k_end + 1):
@@ -283,11 +288,11 @@ class Replanner:
         ahead = min(s_now + self.look_ahead(speed), chain.length)
         found = chain.zero_curvature_point(ahead)
         curvature = 0.0
-        if found is None or not self._free_between(chain, s_now, found[0], found[1]):
+        if found is None or not self.free_between(chain, s_now, found[0], found[1]):
             # no zero-curvature point on the free part: join at the look-ahead point itself,
             # starting the new route on the old one's curve (planners that can: g2-bezier-rrt)
             k, t = chain.locate(ahead)
-            if not self._free_between(chain, s_now, k, t):
+            if not self.free_between(chain, s_now, k, t):
                 return Replan(False, chain.segments[:0], s_now, chain.point(s_now), math.nan,
                               None, 0.0, reason="the route is blocked inside the look-ahead")
             found = (k, t, ahead)
