@@ -11,6 +11,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from flypath import formats
 from flypath.checking import verify_path
 from flypath.cli import main
 from flypath.geometry import bezier
@@ -139,3 +140,4 @@ def test_fly_cli_flies_a_fixed_wing(tmp_path, monkeypatch, capsys):
     rec = json.loads((tmp_path / "flight.failed.json").read_text())
     assert rec["status"] == "held" and rec["params"]["vehicle"] == "fixed-wing"
     assert len(rec["loiters"]) == 1 and rec["verification"]["collides"] is False
+    assert formats.violation("flight", rec) is None
