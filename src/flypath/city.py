@@ -1,0 +1,663 @@
+r"""Many routes over one city: what ``flyable`` rebuilds for every query, built once.
+
+:class:`City` holds a world and a vehicle and answers route queries
+(:meth:`City.route`, :meth:`City.matrix`) with exactly the routes ``flyable`` gives for the same
+``Problem`` (same segments, bit for bit: tested), through the same search, smoothing, repair
+rounds, certified check and ``g2-bezier-rrt`` fallback. What it keeps between queries:
+
+* the obstacles as arrays and shapely polygons (``flyable``'s ``_Shapes``), which footprints are
+  large, the certified segment check (``SegmentChecker``: its spatial index and kernel);
+* the **visibility structure**: every search polygon's convex pieces and seams, built by
+  :func:`~flypath.spatial.visibility.search_shapes` (a constrained Delaunay decomposition per
+  non-convex footprint: the largest per-query cost of ``flyable`` on a generated city), kept
+  per obstacle and per polygon: an obstacle whose inflation a query does not change (all but
+  the few near its endpoints or grown by a repair round) reuses its pieces;
+* for the repair rounds' "which obstacle does this failing segment come closest to", each
+  obstacle's box, so that exact distances are taken only to the obstacles whose box is not
+  farther than the nearest one found (the same obstacle and point as the distances to all of
+  them: ties go to the lowest index either way).
+
+Nothing is skipped: every attempt's polyline is the exact visibility search over the query's
+own polygons (the pieces are those :func:`search_shapes` gives for them), and every segment of
+every route passes the certified check.
+
+Why a module, not a subpackage: one class and its matrix, on ``flyable``'s pieces; the Dask
+code is a few functions beside it.
+
+Dask (:meth:`City.matrix` with ``scheduler``): the city is scattered once to every worker
+(``broadcast``: each worker unpickles it once and keeps it for all its tasks), the ``N (N - 1)``
+queries go out in chunks of rows, and the results equal a local run's (the queries' seeds come
+from the matrix seed and the pair, never from which worker ran them).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+
+from flypath._files import atomic_open, read_regular
+from flypath.checking import OK, SegmentChecker
+from flypath.errors import OptionError, ScenarioError
+from flypath.geometry import bezier
+from flypath.geometry.polygons import convex_decomposition
+from flypath.planners.base import (
+    DEFAULT_KAPPA_MAX,
+    Budget,
+    PlanResult,
+    PlanStatus,
+    Problem,
+    empty_result,
+    endpoint_status,
+)
+from flypath.planners.flyable import (
+    CORNER_SHARES,
+    LARGE_FOOTPRINT_M,
+    Flyable,
+    FlyableOptions,
+    _caps,
+    _grown,
+    _merge_corners,
+    _mixed,
+    _polygons,
+    _Search,
+    _Shapes,
+    _smooth,
+)
+from flypath.planners.search import BudgetClock
+from flypath.spatial import visibility as _vis
+from flypath.spatial.index import GridIndex
+from flypath.spatial.visibility import Polygons, Polyline
+from flypath.trajectory import SpeedLimits, speed_profile
+from flypath.vehicle import DEFAULT_VEHICLE, Vehicle, load_vehicle
+from flypath.world import Scenario, World
+
+__all__ = ["City", "Matrix", "POINT_LIMITS", "SAME", "pair_seed", "read_points", "MATRIX_FORMAT"]
+
+POINT_LIMITS = SpeedLimits(v_max=10.0, a_lat_max=5.0, a_long_max=2.0)
+"""The flight-time limits of the point model (``vehicle=None``), as ``flypath plan --vehicle
+point``: no jerk limit."""
+
+MATRIX_FORMAT = "flypath-matrix/1"
+"""The ``format`` of a matrix JSON file (:meth:`Matrix.write`)."""
+
+SAME = "same_point"
+"""The status of a matrix's diagonal (and of two points that are the same): length 0, time 0."""
+
+
+def pair_seed(seed: int, i: int, j: int) -> np.random.Generator:
+    """The generator of query ``i -> j`` of a matrix with ``seed`` (only the ``g2-bezier-rrt``
+    fallback draws from it): the same wherever the query runs."""
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(i, j)))
+
+
+@dataclass(frozen=True, eq=False)
+class Matrix:
+    """The ``N x N`` route matrix of :meth:`City.matrix`: row ``i`` from point ``i``, column
+    ``j`` to point ``j``.
+
+    ``length_m``: the certified route's length (m), NaN where there is none; ``time_s``: the
+    flight time of the fastest speed profile within the vehicle's limits (s), NaN where there is
+    no route; ``status``: the planner's status (``solved``, ``no_path``, ``invalid_start``,
+    ``invalid_goal``; :data:`SAME` on the diagonal, where length and time are 0);
+    ``iterations``: the search rounds each route took; ``wall_s``: the matrix's wall time.
+    """
+
+    points: NDArray[np.float64]
+    ids: tuple[str, ...]
+    length_m: NDArray[np.float64]
+    time_s: NDArray[np.float64]
+    status: NDArray[np.str_]
+    iterations: NDArray[np.int64]
+    wall_s: float = 0.0
+    where: str = "local"
+
+    def __len__(self) -> int:
+        return int(self.points.shape[0])
+
+    @property
+    def solved(self) -> int:
+        """Routes found (off the diagonal)."""
+        return int((self.status == PlanStatus.SOLVED.value).sum())
+
+    def write(self, path: str | os.PathLike[str], **meta: Any) -> None:
+        """Write the matrix whole or not at all: ``.json`` (:data:`MATRIX_FORMAT`: ids, points,
+        the ``N x N`` arrays with ``null`` where there is no route, and ``meta``), else CSV with
+        one row per ordered pair ``from,to,length_m,time_s,status,iterations`` (the diagonal
+        left out; empty length and time where there is no route)."""
+        if os.fspath(path).lower().endswith(".json"):
+            def grid(a: NDArray[np.float64]) -> list[list[float | None]]:
+                return [[None if math.isnan(x) else float(x) for x in row] for row in a]
+
+            doc = {"format": MATRIX_FORMAT, **meta, "ids": list(self.ids),
+                   "points": self.points.tolist(), "length_m": grid(self.length_m),
+                   "time_s": grid(self.time_s), "status": self.status.tolist(),
+                   "iterations": self.iterations.tolist()}
+            with atomic_open(path) as fh:
+                json.dump(doc, fh, allow_nan=False)
+                fh.write("\n")
+            return
+        with atomic_open(path, newline="") as fh:
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow(["from", "to", "length_m", "time_s", "status", "iterations"])
+            n = len(self)
+            for i in range(n):
+                for j in range(n):
+                    if i == j:
+                        continue
+                    ln, tm = self.length_m[i, j], self.time_s[i, j]
+                    w.writerow([self.ids[i], self.ids[j], "" if math.isnan(ln) else repr(float(ln)),
+                                "" if math.isnan(tm) else repr(float(tm)), self.status[i, j],
+                                int(self.iterations[i, j])])
+
+    def same_results(self, other: Matrix) -> bool:
+        """True when two matrices agree on everything but the wall time: lengths and times bit
+        for bit (NaN where both have none), statuses, iterations."""
+        return (np.array_equal(self.points, other.points) and self.ids == other.ids
+                and np.array_equal(self.length_m, other.length_m, equal_nan=True)
+                and np.array_equal(self.time_s, other.time_s, equal_nan=True)
+                and np.array_equal(self.status, other.status)
+                and np.array_equal(self.iterations, other.iterations))
+
+
+@dataclass(eq=False)
+class _CityCache:
+    """What the queries share; every entry is a pure function of its key."""
+
+    pieces: dict[bytes, tuple[list[NDArray[np.float64]], NDArray[np.float64] | None]] = \
+        field(default_factory=dict)
+    """Per search polygon (key: its rings' vertices and ring sizes): its convex pieces and
+    seams (``None`` for a convex polygon, its own single piece)."""
+
+
+class City:
+    """A world and a vehicle, prepared once for many ``flyable`` queries.
+
+    Parameters
+    ----------
+    world : World or Scenario
+        The city (a scenario's world carries its safety margin).
+    vehicle : Vehicle, str or None
+        The aircraft (a preset's name or a :class:`~flypath.vehicle.Vehicle`; default
+        :data:`~flypath.vehicle.DEFAULT_VEHICLE`): its curvature limit and lateral-jerk limit go
+        into every query as ``flypath plan --vehicle`` does, and its speed limits into the
+        flight times. ``None``: the point model (the scenario's ``kappa_max``, else 0.5; no jerk
+        limit; :data:`POINT_LIMITS`).
+    kappa_max : float, optional
+        Curvature limit (1/m) instead of the vehicle's.
+    options : FlyableOptions, optional
+        ``flyable``'s options.
+    limits : SpeedLimits, optional
+        Flight-time limits instead of the vehicle's.
+    """
+
+    def __init__(self, world: World | Scenario, vehicle: Vehicle | str | None = DEFAULT_VEHICLE,
+                 *, kappa_max: float | None = None, options: FlyableOptions | None = None,
+                 limits: SpeedLimits | None = None) -> None:
+        scenario_kappa = None
+        if isinstance(world, Scenario):
+            scenario_kappa = world.kappa_max
+            world = world.world()
+        self.world = world
+        self.vehicle = None if vehicle is None else load_vehicle(vehicle)
+        if kappa_max is None:
+            kappa_max = self.vehicle.kappa_max if self.vehicle is not None else \
+                (scenario_kappa if scenario_kappa is not None else DEFAULT_KAPPA_MAX)
+        if not (math.isfinite(kappa_max) and kappa_max > 0):
+            raise OptionError("kappa_max", kappa_max, "must be a finite number > 0 (1/m)")
+        self.kappa_max = float(kappa_max)
+        self.turn_jerk = None if self.vehicle is None else self.vehicle.turn_jerk
+        self.options = options or FlyableOptions()
+        self.limits = limits or (POINT_LIMITS if self.vehicle is None
+                                 else SpeedLimits.for_vehicle(self.vehicle))
+        self.shapes = _Shapes.of(world)
+        n = self.shapes.is_rect.shape[0]
+        self.large = np.zeros(n, dtype=bool)
+        if self.shapes.poly.shape[0]:
+            b = shapely.bounds(self.shapes.geoms)
+            self.large[self.shapes.poly] = np.hypot(b[:, 2] - b[:, 0],
+                                                    b[:, 3] - b[:, 1]) > LARGE_FOOTPRINT_M
+        self.boxes = _shape_boxes(self.shapes)
+        self.cache = _CityCache()
+        self._kernel: tuple[Any, tuple[Any, ...]] | None = None
+        # the visibility structure at the default inflation, built now (most of every query)
+        self._polys(_polygons(self.shapes, np.full(n, float(self.options.inflation)),
+                              self.options.sides))
+
+    # -- pickling (Dask): the compiled check is rebuilt where the city is unpickled ----------
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["_kernel"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
+    @property
+    def kernel(self) -> tuple[Any, tuple[Any, ...]]:
+        """The certified segment check (``flyable``'s), built once."""
+        if self._kernel is None:
+            self._kernel = SegmentChecker(self.world, kappa_max=self.kappa_max,
+                                          backend=self.options.backend, mode="certified",
+                                          tolerance=self.options.tolerance).kernel()
+            _vis.warm()
+        return self._kernel
+
+    def problem(self, a: ArrayLike, b: ArrayLike) -> Problem:
+        """The ``Problem`` of query ``a -> b`` (what ``flyable`` is given for it)."""
+        return Problem(self.world, a, b, kappa_max=self.kappa_max, turn_jerk=self.turn_jerk)
+
+    # -- queries ---------------------------------------------------------------------------
+
+    def route(self, a: ArrayLike, b: ArrayLike, *, budget: Budget | None = None,
+              rng: int | np.random.Generator | None = 0) -> PlanResult:
+        """``flyable``'s route from ``a`` to ``b`` (no headings): the result
+        ``Flyable(options).solve(self.problem(a, b), budget=budget, rng=rng)`` gives, with the
+        same segments, status and iterations (its timings are this query's)."""
+        problem = self.problem(a, b)
+        budget = budget or Budget()
+        opts = self.options
+        record = asdict(opts)
+        kernel, kargs = self.kernel
+        clock = BudgetClock(budget)
+        bad = endpoint_status(problem)
+        if bad is not None:
+            return empty_result("flyable", *bad, clock.t_start, record)
+        s = _CitySearch(problem, opts, clock, None, kernel, kargs, city=self)
+        segs, infl = s.repair()
+        flyable = Flyable(opts)
+        if segs is None:
+            return flyable._no_route(s, problem, budget, rng, record, infl)
+        first_ms = clock.elapsed_ms()
+        length = float(bezier.arc_length(segs).sum())
+        stats: dict[str, object] = {"rounds": s.rounds, "inflation_m": _grown(infl, opts, s.caps),
+                                    "first_route_ms": first_ms, "first_length_m": length}
+        if not budget.stop_at_first:
+            segs, infl, length = s.improve(segs, infl, length)
+            stats.update(inflation_m=_grown(infl, opts, s.caps), rounds=s.rounds)
+        return s.result(PlanStatus.SOLVED, segs, record, stats, f"route of {len(segs)} segments, "
+                        f"{length:.1f} m, {s.rounds} search rounds")
+
+    def flight_time(self, segments: ArrayLike) -> float:
+        """The flight time (s) of the fastest speed profile along ``segments`` within
+        :attr:`limits` (:func:`~flypath.trajectory.speed_profile`)."""
+        return float(speed_profile(segments, self.limits).duration_s)
+
+    def query(self, a: ArrayLike, b: ArrayLike, rng: Any = 0
+              ) -> tuple[float, float, str, int]:
+        """One matrix cell: (length m, time s, status, iterations); NaN length and time without
+        a route."""
+        if np.array_equal(np.asarray(a, dtype=float), np.asarray(b, dtype=float)):
+            return 0.0, 0.0, SAME, 0
+        res = self.route(a, b, rng=rng)
+        if not res.success:
+            return math.nan, math.nan, res.status.value, res.iterations
+        return (float(bezier.arc_length(res.segments).sum()), self.flight_time(res.segments),
+                res.status.value, res.iterations)
+
+    def matrix(self, points: ArrayLike, ids: Sequence[str] | None = None, *,
+               seed: int = 0, scheduler: str | Any | None = None, security: Any = None,
+               chunk: int | None = None,
+               progress: Callable[[int], None] | None = None) -> Matrix:
+        """The ``N x N`` matrix of routes between ``points`` ``(N, 2)`` (row: from, column: to;
+        every off-diagonal cell its own ``flyable`` query; see :class:`Matrix`).
+
+        ``scheduler``: a Dask scheduler address or a ``distributed.Client``: the queries run on
+        its workers in chunks of ``chunk`` queries (default: about four chunks per worker thread,
+        whole rows), the city sent to each worker once; ``security``: TLS to the scheduler
+        (:func:`flypath.benchmark.tls_security`). ``progress(k)`` is called as ``k`` more
+        queries are done. ``seed``: the seed of the queries' generators (:func:`pair_seed`)."""
+        pts = np.array(points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] == 0 \
+                or not np.isfinite(pts).all():
+            raise OptionError("points", pts.shape, "expected finite points (N >= 1, 2)")
+        n = pts.shape[0]
+        names = tuple(str(i) for i in range(n)) if ids is None else tuple(str(i) for i in ids)
+        if len(names) != n:
+            raise OptionError("ids", len(names), f"expected {n} ids, one per point")
+        pairs = [(i, j) for i in range(n) for j in range(n) if i != j]
+        t0 = time.perf_counter()
+        if scheduler is None:
+            cells = []
+            for i, j in pairs:
+                cells.append(self.query(pts[i], pts[j], pair_seed(seed, i, j)))
+                if progress is not None:
+                    progress(1)
+            where = "local"
+        else:
+            cells, where = _run_dask(self, pts, pairs, seed, scheduler, security, chunk, progress)
+        wall = time.perf_counter() - t0
+        length = np.zeros((n, n))
+        times = np.zeros((n, n))
+        status = np.full((n, n), SAME, dtype=object)
+        iters = np.zeros((n, n), dtype=np.int64)
+        for (i, j), (ln, tm, st, it) in zip(pairs, cells, strict=True):
+            length[i, j], times[i, j], status[i, j], iters[i, j] = ln, tm, st, it
+        return Matrix(pts, names, length, times, status.astype(str), iters, wall, where)
+
+    # -- the shared pieces -----------------------------------------------------------------
+
+    def _polys(self, pg: Polygons) -> tuple[Polygons, NDArray[np.float64]]:
+        """:func:`~flypath.spatial.visibility.search_shapes` of ``pg``, from the pieces kept per
+        polygon (the same arrays: each polygon's pieces in order, then ``Polygons.of``'s
+        layout, built vectorised)."""
+        if pg.convex.all():
+            return pg, np.zeros((0, 4))
+        rings: list[NDArray[np.float64]] = []
+        seams: list[NDArray[np.float64]] = []
+        cache = self.cache.pieces
+        rs, pr = pg.ring_start, pg.poly_ring
+        for i in range(len(pg)):
+            r0, r1 = int(pr[i]), int(pr[i + 1])
+            if pg.convex[i]:
+                rings.append(pg.verts[rs[r0]: rs[r0 + 1]])
+                continue
+            v = pg.verts[rs[r0]: rs[r1]]
+            key = v.tobytes() + rs[r0: r1 + 1].tobytes()
+            hit = cache.get(key)
+            if hit is None:
+                ring = [pg.verts[rs[r]: rs[r + 1]] for r in range(r0, r1)]
+                pieces, cut = convex_decomposition(ring[0], ring[1:])
+                hit = ([np.asarray(p, dtype=float).reshape(-1, 2) for p in pieces],
+                       np.asarray(cut, dtype=float).reshape(-1, 4))
+                cache[key] = hit
+            rings += hit[0]
+            assert hit[1] is not None
+            seams.append(hit[1])
+        return _pack(rings), np.ascontiguousarray(np.vstack(seams), dtype=float)
+
+    def polyline(self, start: ArrayLike, goal: ArrayLike, pg: Polygons,
+                 lo: ArrayLike, hi: ArrayLike) -> Polyline:
+        """:func:`~flypath.spatial.visibility.shortest_polyline` with the search pieces from
+        :meth:`_polys` (its steps, in its order, on the same arrays)."""
+        lo_a = np.array(lo, dtype=float)
+        hi_a = np.array(hi, dtype=float)
+        p = len(pg)
+        verts, nbr_v, owner_v = _vis._corner_nodes(pg)
+        ends = np.array([np.asarray(start, float), np.asarray(goal, float)])
+        nodes = np.ascontiguousarray(np.vstack([ends, verts]))
+        nbr = np.ascontiguousarray(np.vstack([np.full((2, 4), np.nan), nbr_v]))
+        owner = np.concatenate([[-1, -1], owner_v]).astype(np.int64)
+        pieces, seams = self._polys(pg)
+        args = pieces.args()
+        if p:
+            seam_boxes = np.column_stack([np.minimum(seams[:, 0], seams[:, 2]),
+                                          np.minimum(seams[:, 1], seams[:, 3]),
+                                          np.maximum(seams[:, 0], seams[:, 2]),
+                                          np.maximum(seams[:, 1], seams[:, 3])])
+            grid = GridIndex.from_boxes(np.vstack([pieces.boxes, seam_boxes]), len(pieces),
+                                        lo_a, hi_a)
+            keep = _vis._free_nodes_indexed(nodes, args, lo_a, hi_a, grid.geo, grid.gidx)
+        else:
+            grid = GridIndex.from_boxes(np.zeros((0, 4)), 0, lo_a, hi_a)
+            keep = np.ones(2, dtype=bool)
+        keep[:2] = True
+        nodes = np.ascontiguousarray(nodes[keep])
+        nbr = np.ascontiguousarray(nbr[keep])
+        owner = owner[keep]
+        direct = float(np.hypot(*(nodes[1] - nodes[0])))
+        expanded = tests = 0
+        via = np.hypot(*(nodes - nodes[0]).T) + np.hypot(*(nodes - nodes[1]).T)
+        for factor in _vis.BOUND_FACTORS:
+            bound = factor * direct + 1e-9
+            sel = np.flatnonzero(via < bound) if math.isfinite(bound) else np.arange(len(nodes))
+            sel[:2] = [0, 1]
+            g, parent, stats = _vis._astar(np.ascontiguousarray(nodes[sel]),
+                                           np.ascontiguousarray(nbr[sel]), args, seams,
+                                           grid.geo, grid.gidx, bound)
+            expanded += int(stats[0])
+            tests += int(stats[1])
+            if math.isfinite(g[1]):
+                break
+        if not math.isfinite(g[1]):
+            return Polyline(math.inf, np.zeros((0, 2)), np.zeros(0, dtype=np.int64),
+                            nodes.shape[0], expanded, tests)
+        idx = [1]
+        while idx[-1] != 0:
+            idx.append(int(parent[idx[-1]]))
+        idx = [int(sel[i]) for i in reversed(idx)]
+        return Polyline(float(g[1]), nodes[idx].copy(), owner[idx].copy(), nodes.shape[0],
+                        expanded, tests)
+
+    def closest(self, shapes: _Shapes, seg: NDArray[np.float64]
+                ) -> tuple[int, NDArray[np.float64]]:
+        """``flyable``'s ``_closest_obstacle(shapes, seg)``: the obstacle (or bump) ``seg``
+        comes closest to and the sample nearest it, with exact distances only to the shapes
+        whose box is no farther than the nearest one's distance (a lower bound: a circle's
+        distance is at least its box's less its radius)."""
+        pts = bezier.evaluate(seg, np.linspace(0.0, 1.0, 65))
+        n = shapes.is_rect.shape[0]
+        if n == 0:
+            return -1, pts[0]
+        boxes = self.boxes if n == self.boxes.shape[0] else _shape_boxes(shapes)
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        gap = np.maximum(np.maximum(boxes[:, :2] - hi, lo - boxes[:, 2:]), 0.0)
+        lb = np.hypot(gap[:, 0], gap[:, 1])
+        circle = ~shapes.is_rect & ~shapes.is_poly
+        lb[circle] -= shapes.radius[circle]
+        first = int(np.argmin(lb))
+        ub = float(_subset(shapes, np.array([first])).distances(pts).min())
+        cand = np.flatnonzero(lb <= ub)
+        d = _subset(shapes, cand).distances(pts)
+        k = int(np.argmin(d.min(axis=0)))
+        return int(cand[k]), pts[int(np.argmin(d[:, k]))]
+
+
+def _shape_boxes(shapes: _Shapes) -> NDArray[np.float64]:
+    """Each shape's box ``(n, 4)``: a rectangle's own, a circle's (or bump's) about its
+    centre, a polygon's bounds."""
+    boxes = np.where(shapes.is_rect[:, None], np.column_stack([shapes.lo, shapes.hi]),
+                     np.column_stack([shapes.center - shapes.radius[:, None],
+                                      shapes.center + shapes.radius[:, None]]))
+    if shapes.poly.shape[0]:
+        boxes[shapes.poly] = shapely.bounds(shapes.geoms)
+    return boxes
+
+
+def _subset(shapes: _Shapes, idx: NDArray[np.int64]) -> _Shapes:
+    """The shapes ``idx`` (increasing) as a ``_Shapes`` of their own, in that order."""
+    is_poly = shapes.is_poly
+    pos = np.cumsum(is_poly) - 1  # each polygon's index into poly/geoms
+    sel_poly = idx[is_poly[idx]]
+    return _Shapes(shapes.is_rect[idx], shapes.lo[idx], shapes.hi[idx], shapes.center[idx],
+                   shapes.radius[idx], np.flatnonzero(is_poly[idx]).astype(np.int64),
+                   shapes.geoms[pos[sel_poly]], shapes.convex[idx], shapes.margin)
+
+
+def _pack(rings: list[NDArray[np.float64]]) -> Polygons:
+    """``Polygons.of(rings)`` (convex pieces, one ring each), vectorised: the same arrays."""
+    if not rings:
+        return Polygons.of([])
+    sizes = np.array([r.shape[0] for r in rings], dtype=np.int64)
+    verts = np.ascontiguousarray(np.vstack(rings), dtype=float)
+    ring_start = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    p = sizes.shape[0]
+    lo_x = np.minimum.reduceat(verts[:, 0], ring_start[:-1])
+    lo_y = np.minimum.reduceat(verts[:, 1], ring_start[:-1])
+    hi_x = np.maximum.reduceat(verts[:, 0], ring_start[:-1])
+    hi_y = np.maximum.reduceat(verts[:, 1], ring_start[:-1])
+    boxes = np.column_stack([lo_x, lo_y, hi_x, hi_y])
+    return Polygons(verts, ring_start, np.arange(p + 1, dtype=np.int64),
+                    np.ones(p, dtype=np.bool_), boxes)
+
+
+@dataclass(eq=False)
+class _CitySearch(_Search):
+    """``flyable``'s search with the city's shapes, pieces and closest-obstacle lookup (its
+    :meth:`attempt` and :meth:`_certify` are ``_Search``'s, calling them)."""
+
+    city: City | None = None
+
+    def __post_init__(self) -> None:
+        city = self.city
+        assert city is not None
+        self.shapes = city.shapes
+        self.n = self.shapes.is_rect.shape[0]
+        self.search_shapes = self.shapes
+        self.bumps = np.zeros((0, 2))
+        self.caps = _caps(self.shapes, [self.problem.start, self.problem.goal], self.opts.sides)
+        self.large = city.large
+
+    def attempt(self, infl: np.ndarray, sides: int | None = None, min_share: float = 0.0,
+                fit: str = "slowest") -> tuple[np.ndarray | None, list[Any]]:
+        city = self.city
+        assert city is not None
+        perf = time.perf_counter_ns
+        problem, world = self.problem, self.problem.world
+        self.clock.tick()
+        t0 = perf()
+        line = city.polyline(problem.start, problem.goal,
+                             _polygons(self.search_shapes, infl, sides or self.opts.sides),
+                             world.lo, world.hi)
+        t1 = perf()
+        self.ns[0] += t1 - t0
+        if not line.found:
+            self.rej["no_path"] += 1
+            return None, []
+        pts = [p.copy() for p in line.points]
+        owners = [int(o) for o in line.owner]
+        if self.prefix is not None:
+            pts = [self.prefix] + pts
+            owners = [-1] + owners
+        merged = _merge_corners(pts, owners, problem.kappa_max, problem.turn_jerk, fit)
+        if isinstance(merged, list):
+            self.rej["no_room"] += 1
+            self.ns[1] += perf() - t1
+            return None, merged or [(o, p) for o, p in zip(owners, pts, strict=True)
+                                    if o >= 0][:1]
+        vertices, full, base = merged[0], merged[2], merged[3]
+        share = [1.0] * len(full)
+        grow: list[Any] = []
+        for _ in range(len({f for f, _ in CORNER_SHARES}) + 2):
+            legs = _mixed(vertices, full, base, share) if any(share) else None
+            segs, owner = _smooth(vertices, base if legs is None else legs)
+            grow, failed = self._certify(segs, owner)
+            if not grow:
+                self.ns[1] += perf() - t1
+                return segs, []
+            corners = failed - {-1}
+            if legs is None or full == base or not corners \
+                    or all(share[k] <= min_share for k in corners):
+                break
+            for k in corners:
+                share[k] = max(min_share, next((f for f, _ in CORNER_SHARES if f < share[k]), 0.0))
+        self.ns[1] += perf() - t1
+        return None, grow
+
+    def _certify(self, segs: np.ndarray, owner: list[int]) -> tuple[list[Any], set[int]]:
+        city = self.city
+        assert city is not None
+        grow: list[Any] = []
+        failed: set[int] = set()
+        for seg, k in zip(segs, owner, strict=True):
+            code = self.kernel(np.ascontiguousarray(seg), *self.kargs)
+            if code != OK:
+                self.rej[{1: "out_of_map", 2: "collision", 3: "curvature"}[code]] += 1
+                failed.add(k)
+                o, at = city.closest(self.search_shapes, seg)
+                large = 0 <= o < self.n and bool(self.large[o])
+                if large or all(o != g for g, _ in grow):
+                    grow.append((o, at))
+        return grow, failed
+
+
+def _run_chunk(city: City, pts: NDArray[np.float64], pairs: list[tuple[int, int]], seed: int
+               ) -> list[tuple[float, float, str, int]]:
+    """A worker's chunk of queries."""
+    return [city.query(pts[i], pts[j], pair_seed(seed, i, j)) for i, j in pairs]
+
+
+def _run_dask(city: City, pts: NDArray[np.float64], pairs: list[tuple[int, int]], seed: int,
+              scheduler: str | Any, security: Any, chunk: int | None,
+              progress: Callable[[int], None] | None
+              ) -> tuple[list[tuple[float, float, str, int]], str]:
+    try:
+        import distributed
+    except ImportError:
+        raise OptionError("scheduler", scheduler,
+                          "running on a Dask cluster needs the 'distributed' extra: "
+                          "pip install 'flypath[distributed]'") from None
+    own = isinstance(scheduler, str)
+    try:
+        if own and security is not None and not scheduler.startswith("tls://"):
+            raise OptionError("scheduler", scheduler,
+                              "with TLS certificates the address must be tls://HOST:PORT")
+        client: Any = (distributed.Client(scheduler, timeout="20s", security=security)
+                       if own else scheduler)
+    except (OSError, TimeoutError) as exc:
+        raise OptionError("scheduler", scheduler, f"cannot connect: {exc}") from None
+    try:
+        threads = max(1, sum(client.nthreads().values()))
+        size = chunk or max(1, math.ceil(len(pairs) / (4 * threads)))
+        chunks = [pairs[k: k + size] for k in range(0, len(pairs), size)]
+        # the city once per worker; the points are small and go with every task
+        remote = client.scatter(city, broadcast=True, hash=False)
+        futures = [client.submit(_run_chunk, remote, pts, c, seed, pure=False) for c in chunks]
+        index = {f.key: k for k, f in enumerate(futures)}
+        out: list[list[tuple[float, float, str, int]]] = [[] for _ in chunks]
+        for fut in distributed.as_completed(futures):
+            k = index[fut.key]
+            out[k] = fut.result()
+            if progress is not None:
+                progress(len(chunks[k]))
+        workers = len(client.nthreads())
+        where = (f"Dask {scheduler if own else 'client'}: {workers} worker"
+                 f"{'s' if workers != 1 else ''}, {threads} thread{'s' if threads != 1 else ''}")
+        return [cell for part in out for cell in part], where
+    finally:
+        if own:
+            client.close()
+
+
+def read_points(path: str | os.PathLike[str]) -> tuple[tuple[str, ...], NDArray[np.float64]]:
+    """The points of a CSV file: a header ``x,y`` (ids ``0 .. N-1``) or ``id,x,y`` (ids
+    unique, non-empty), then one finite point per row (m, the scenario's frame). Returns the
+    ids and the points ``(N, 2)``; a :class:`~flypath.errors.ScenarioError` naming the file
+    and row otherwise."""
+    name = os.fspath(path)
+    try:
+        text = read_regular(path, "points").decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise ScenarioError("points", name, "not UTF-8 text") from None
+    rows = [r for r in csv.reader(io.StringIO(text)) if any(c.strip() for c in r)]
+    if not rows:
+        raise ScenarioError("points", name, "empty: expected a header x,y or id,x,y")
+    head = [c.strip().lower() for c in rows[0]]
+    if head not in (["x", "y"], ["id", "x", "y"]):
+        raise ScenarioError("points", name, f"the header must be x,y or id,x,y, got "
+                                            f"{','.join(rows[0])!r}")
+    has_id = head[0] == "id"
+    ids: list[str] = []
+    pts: list[tuple[float, float]] = []
+    for k, row in enumerate(rows[1:], start=2):
+        if len(row) != len(head):
+            raise ScenarioError("points", f"{name}:{k}", f"expected {len(head)} fields, got "
+                                                       f"{len(row)}")
+        try:
+            x, y = float(row[-2]), float(row[-1])
+        except ValueError:
+            raise ScenarioError("points", f"{name}:{k}", f"not a number: {row[-2:]!r}") from None
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ScenarioError("points", f"{name}:{k}", "not a finite point")
+        ident = row[0].strip() if has_id else str(len(ids))
+        if not ident:
+            raise ScenarioError("points", f"{name}:{k}", "empty id")
+        ids.append(ident)
+        pts.append((x, y))
+    if not pts:
+        raise ScenarioError("points", name, "no points after the header")
+    if len(set(ids)) != len(ids):
+        dup = next(i for i in ids if ids.count(i) > 1)
+        raise ScenarioError("points", name, f"id {dup!r} given twice")
+    return tuple(ids), np.array(pts, dtype=float)
