@@ -110,7 +110,8 @@ class Matrix:
     flight time of the fastest speed profile within the vehicle's limits (s), NaN where there is
     no route; ``status``: the planner's status (``solved``, ``no_path``, ``invalid_start``,
     ``invalid_goal``; :data:`SAME` on the diagonal, where length and time are 0);
-    ``iterations``: the search rounds each route took; ``wall_s``: the matrix's wall time.
+    ``iterations``: the search rounds each route took; ``wall_s``: the matrix's wall time;
+    ``where``: where it ran.
     """
 
     points: NDArray[np.float64]
@@ -121,6 +122,8 @@ class Matrix:
     iterations: NDArray[np.int64]
     wall_s: float = 0.0
     where: str = "local"
+    plan_s: NDArray[np.float64] | None = None
+    """Each route's planning time (s; not its flight time), where it ran."""
 
     def __len__(self) -> int:
         return int(self.points.shape[0])
@@ -230,9 +233,11 @@ class City:
         self.boxes = _shape_boxes(self.shapes)
         self.cache = _CityCache()
         self._kernel: tuple[Any, tuple[Any, ...]] | None = None
-        # the visibility structure at the default inflation, built now (most of every query)
-        self._polys(_polygons(self.shapes, np.full(n, float(self.options.inflation)),
-                              self.options.sides))
+        # the visibility structure at the default inflation, built now, per obstacle: every
+        # query reuses the blocks of the obstacles whose inflation it leaves at the default
+        self.base_inflation = float(self.options.inflation)
+        self.parts = _concat(self._blocks(_polygons(self.shapes, np.full(n, self.base_inflation),
+                                                    self.options.sides)))
 
     # -- pickling (Dask): the compiled check is rebuilt where the city is unpickled ----------
 
@@ -295,16 +300,18 @@ class City:
         return float(speed_profile(segments, self.limits).duration_s)
 
     def query(self, a: ArrayLike, b: ArrayLike, rng: Any = 0
-              ) -> tuple[float, float, str, int]:
-        """One matrix cell: (length m, time s, status, iterations); NaN length and time without
-        a route."""
+              ) -> tuple[float, float, str, int, float]:
+        """One matrix cell: (length m, time s, status, iterations, planning s); NaN length and
+        time without a route."""
         if np.array_equal(np.asarray(a, dtype=float), np.asarray(b, dtype=float)):
-            return 0.0, 0.0, SAME, 0
+            return 0.0, 0.0, SAME, 0, 0.0
+        t0 = time.perf_counter()
         res = self.route(a, b, rng=rng)
+        plan = time.perf_counter() - t0
         if not res.success:
-            return math.nan, math.nan, res.status.value, res.iterations
+            return math.nan, math.nan, res.status.value, res.iterations, plan
         return (float(bezier.arc_length(res.segments).sum()), self.flight_time(res.segments),
-                res.status.value, res.iterations)
+                res.status.value, res.iterations, plan)
 
     def matrix(self, points: ArrayLike, ids: Sequence[str] | None = None, *,
                seed: int = 0, scheduler: str | Any | None = None, security: Any = None,
@@ -342,54 +349,147 @@ class City:
         times = np.zeros((n, n))
         status = np.full((n, n), SAME, dtype=object)
         iters = np.zeros((n, n), dtype=np.int64)
-        for (i, j), (ln, tm, st, it) in zip(pairs, cells, strict=True):
-            length[i, j], times[i, j], status[i, j], iters[i, j] = ln, tm, st, it
-        return Matrix(pts, names, length, times, status.astype(str), iters, wall, where)
+        plan = np.zeros((n, n))
+        for (i, j), (ln, tm, st, it, pl) in zip(pairs, cells, strict=True):
+            length[i, j], times[i, j], status[i, j], iters[i, j], plan[i, j] = ln, tm, st, it, pl
+        return Matrix(pts, names, length, times, status.astype(str), iters, wall, where, plan)
 
     # -- the shared pieces -----------------------------------------------------------------
 
     def _polys(self, pg: Polygons) -> tuple[Polygons, NDArray[np.float64]]:
         """:func:`~flypath.spatial.visibility.search_shapes` of ``pg``, from the pieces kept per
-        polygon (the same arrays: each polygon's pieces in order, then ``Polygons.of``'s
-        layout, built vectorised)."""
+        polygon (the same arrays)."""
         if pg.convex.all():
             return pg, np.zeros((0, 4))
         rings: list[NDArray[np.float64]] = []
         seams: list[NDArray[np.float64]] = []
-        cache = self.cache.pieces
         rs, pr = pg.ring_start, pg.poly_ring
         for i in range(len(pg)):
-            r0, r1 = int(pr[i]), int(pr[i + 1])
             if pg.convex[i]:
-                rings.append(pg.verts[rs[r0]: rs[r0 + 1]])
+                rings.append(pg.verts[rs[pr[i]]: rs[pr[i] + 1]])
                 continue
-            v = pg.verts[rs[r0]: rs[r1]]
-            key = v.tobytes() + rs[r0: r1 + 1].tobytes()
-            hit = cache.get(key)
-            if hit is None:
-                ring = [pg.verts[rs[r]: rs[r + 1]] for r in range(r0, r1)]
-                pieces, cut = convex_decomposition(ring[0], ring[1:])
-                hit = ([np.asarray(p, dtype=float).reshape(-1, 2) for p in pieces],
-                       np.asarray(cut, dtype=float).reshape(-1, 4))
-                cache[key] = hit
-            rings += hit[0]
-            assert hit[1] is not None
-            seams.append(hit[1])
+            pieces, cut = self._pieces(pg, i)
+            rings += pieces
+            seams.append(cut)
         return _pack(rings), np.ascontiguousarray(np.vstack(seams), dtype=float)
 
-    def polyline(self, start: ArrayLike, goal: ArrayLike, pg: Polygons,
-                 lo: ArrayLike, hi: ArrayLike) -> Polyline:
-        """:func:`~flypath.spatial.visibility.shortest_polyline` with the search pieces from
-        :meth:`_polys` (its steps, in its order, on the same arrays)."""
+    def _blocks(self, pg: Polygons) -> list[_Block]:
+        """Per polygon of ``pg``: its rings, convex pieces, seams and corner nodes."""
+        verts, nbr, owner = _vis._corner_nodes(pg)
+        cut = np.searchsorted(owner, np.arange(len(pg) + 1))
+        rs, pr = pg.ring_start, pg.poly_ring
+        out = []
+        for i in range(len(pg)):
+            r0, r1 = int(pr[i]), int(pr[i + 1])
+            v = pg.verts[rs[r0]: rs[r1]]
+            sizes = np.diff(rs[r0: r1 + 1])
+            if pg.convex[i]:
+                pieces, seams = [v], np.zeros((0, 4))
+            else:
+                pieces, seams = self._pieces(pg, i)
+            pv = np.vstack(pieces)
+            starts = np.concatenate([[0], np.cumsum([q.shape[0] for q in pieces])[:-1]])
+            pb = np.column_stack([np.minimum.reduceat(pv[:, 0], starts),
+                                  np.minimum.reduceat(pv[:, 1], starts),
+                                  np.maximum.reduceat(pv[:, 0], starts),
+                                  np.maximum.reduceat(pv[:, 1], starts)])
+            out.append(_Block(v, sizes, pg.boxes[i], pv,
+                              np.array([q.shape[0] for q in pieces], dtype=np.int64), pb, seams,
+                              verts[cut[i]: cut[i + 1]], nbr[cut[i]: cut[i + 1]]))
+        return out
+
+    def _pieces(self, pg: Polygons, i: int
+                ) -> tuple[list[NDArray[np.float64]], NDArray[np.float64]]:
+        """Polygon ``i`` of ``pg`` (not convex) as ``search_shapes`` cuts it: its convex pieces
+        and seams (kept per polygon: the same rings give the same pieces)."""
+        rs, pr = pg.ring_start, pg.poly_ring
+        r0, r1 = int(pr[i]), int(pr[i + 1])
+        key = pg.verts[rs[r0]: rs[r1]].tobytes() + rs[r0: r1 + 1].tobytes()
+        hit = self.cache.pieces.get(key)
+        if hit is None:
+            ring = [pg.verts[rs[r]: rs[r + 1]] for r in range(r0, r1)]
+            pieces, cut = convex_decomposition(ring[0], ring[1:])
+            hit = ([np.asarray(q, dtype=float).reshape(-1, 2) for q in pieces],
+                   np.asarray(cut, dtype=float).reshape(-1, 4))
+            self.cache.pieces[key] = hit
+        assert hit[1] is not None
+        return hit[0], hit[1]
+
+    def search_polygons(self, shapes: _Shapes, infl: NDArray[np.float64], sides: int
+                        ) -> tuple[Polygons, Polygons, NDArray[np.float64],
+                                   NDArray[np.float64], NDArray[np.float64],
+                                   NDArray[np.int64]]:
+        """``flyable``'s search polygons ``_polygons(shapes, infl, sides)``, their search pieces
+        and seams (:func:`~flypath.spatial.visibility.search_shapes`) and their corner nodes
+        and neighbour directions, the same arrays, assembled from the blocks of
+        :attr:`base` for every obstacle at the default inflation and built afresh for the
+        others (and for bumps)."""
+        n = self.shapes.is_rect.shape[0]
+        if sides != self.options.sides or shapes.convex.all():
+            pg = _polygons(shapes, infl, sides)
+            pieces, seams = self._polys(pg)
+            return (pg, pieces, seams, *_vis._corner_nodes(pg))
+        changed = np.flatnonzero(np.r_[infl[:n] != self.base_inflation,
+                                       np.ones(infl.shape[0] - n, dtype=bool)])
+        fresh = self._blocks(_polygons(_subset(shapes, changed), infl[changed], sides)) \
+            if changed.shape[0] else []
+        parts = self.parts
+
+        def splice(name: str) -> NDArray[Any]:
+            whole, offs = parts[name]
+            out, prev = [], 0
+            for k, b in zip(changed.tolist(), fresh, strict=True):
+                if k < n:
+                    out.append(whole[offs[prev]: offs[k]])
+                    prev = k + 1
+                out.append(getattr(b, name))
+            if prev == 0 and not fresh:
+                return whole
+            out.insert(sum(1 for k in changed.tolist() if k < n) * 2, whole[offs[prev]: offs[n]])
+            return np.concatenate(out)
+
+        boxes = np.concatenate([parts["box"][0],
+                                np.zeros((infl.shape[0] - n, 4))]) if infl.shape[0] > n \
+            else parts["box"][0].copy()
+        for k, b in zip(changed.tolist(), fresh, strict=True):
+            boxes[k] = b.box
+        sizes = splice("sizes")
+        rings = parts["rings"][0].copy() if infl.shape[0] == n else \
+            np.concatenate([parts["rings"][0], np.zeros(infl.shape[0] - n, dtype=np.int64)])
+        for k, b in zip(changed.tolist(), fresh, strict=True):
+            rings[k] = b.sizes.shape[0]
+        pg = Polygons(np.ascontiguousarray(splice("verts")),
+                      np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64),
+                      np.concatenate([[0], np.cumsum(rings)]).astype(np.int64),
+                      np.ascontiguousarray(shapes.convex), np.ascontiguousarray(boxes))
+        psizes = splice("piece_sizes")
+        pieces = Polygons(np.ascontiguousarray(splice("piece_verts")),
+                          np.concatenate([[0], np.cumsum(psizes)]).astype(np.int64),
+                          np.arange(psizes.shape[0] + 1, dtype=np.int64),
+                          np.ones(psizes.shape[0], dtype=np.bool_),
+                          np.ascontiguousarray(splice("piece_boxes")))
+        seams = np.ascontiguousarray(splice("seams"), dtype=float)
+        counts = parts["count"][0].copy() if infl.shape[0] == n else \
+            np.concatenate([parts["count"][0], np.zeros(infl.shape[0] - n, dtype=np.int64)])
+        for k, b in zip(changed.tolist(), fresh, strict=True):
+            counts[k] = b.nodes.shape[0]
+        owner = np.repeat(np.arange(counts.shape[0], dtype=np.int64), counts)
+        return pg, pieces, seams, splice("nodes"), splice("nbr"), owner
+
+    def polyline(self, start: ArrayLike, goal: ArrayLike, shapes: _Shapes,
+                 infl: NDArray[np.float64], sides: int, lo: ArrayLike, hi: ArrayLike
+                 ) -> Polyline:
+        """``shortest_polyline(start, goal, _polygons(shapes, infl, sides), lo, hi)``
+        (:func:`~flypath.spatial.visibility.shortest_polyline`: its steps, in its order, on the
+        same arrays) with the polygons, pieces and nodes of :meth:`search_polygons`."""
         lo_a = np.array(lo, dtype=float)
         hi_a = np.array(hi, dtype=float)
+        pg, pieces, seams, verts, nbr_v, owner_v = self.search_polygons(shapes, infl, sides)
         p = len(pg)
-        verts, nbr_v, owner_v = _vis._corner_nodes(pg)
         ends = np.array([np.asarray(start, float), np.asarray(goal, float)])
         nodes = np.ascontiguousarray(np.vstack([ends, verts]))
         nbr = np.ascontiguousarray(np.vstack([np.full((2, 4), np.nan), nbr_v]))
         owner = np.concatenate([[-1, -1], owner_v]).astype(np.int64)
-        pieces, seams = self._polys(pg)
         args = pieces.args()
         if p:
             seam_boxes = np.column_stack([np.minimum(seams[:, 0], seams[:, 2]),
@@ -452,6 +552,39 @@ class City:
         d = _subset(shapes, cand).distances(pts)
         k = int(np.argmin(d.min(axis=0)))
         return int(cand[k]), pts[int(np.argmin(d[:, k]))]
+
+
+@dataclass(frozen=True, eq=False)
+class _Block:
+    """One search polygon as the search takes it: its rings' vertices and sizes, its box, its
+    convex pieces (vertices, sizes, boxes) and seams, its corner nodes and their neighbour
+    directions (``_corner_nodes``)."""
+
+    verts: NDArray[np.float64]
+    sizes: NDArray[np.int64]
+    box: NDArray[np.float64]
+    piece_verts: NDArray[np.float64]
+    piece_sizes: NDArray[np.int64]
+    piece_boxes: NDArray[np.float64]
+    seams: NDArray[np.float64]
+    nodes: NDArray[np.float64]
+    nbr: NDArray[np.float64]
+
+
+def _concat(blocks: list[_Block]) -> dict[str, tuple[NDArray[Any], NDArray[np.int64]]]:
+    """The blocks' arrays end to end, each with the offsets ``(n + 1,)`` of each block's rows
+    (``box``, ``rings``, ``count``: one row per block)."""
+    out: dict[str, tuple[NDArray[Any], NDArray[np.int64]]] = {}
+    for name in ("verts", "sizes", "piece_verts", "piece_sizes", "piece_boxes", "seams",
+                 "nodes", "nbr"):
+        arrs = [getattr(b, name) for b in blocks]
+        offs = np.concatenate([[0], np.cumsum([a.shape[0] for a in arrs])]).astype(np.int64)
+        out[name] = (np.concatenate(arrs), offs)
+    ident = np.arange(len(blocks) + 1, dtype=np.int64)
+    out["box"] = (np.stack([b.box for b in blocks]), ident)
+    out["rings"] = (np.array([b.sizes.shape[0] for b in blocks], dtype=np.int64), ident)
+    out["count"] = (np.array([b.nodes.shape[0] for b in blocks], dtype=np.int64), ident)
+    return out
 
 
 def _shape_boxes(shapes: _Shapes) -> NDArray[np.float64]:
@@ -517,9 +650,8 @@ class _CitySearch(_Search):
         problem, world = self.problem, self.problem.world
         self.clock.tick()
         t0 = perf()
-        line = city.polyline(problem.start, problem.goal,
-                             _polygons(self.search_shapes, infl, sides or self.opts.sides),
-                             world.lo, world.hi)
+        line = city.polyline(problem.start, problem.goal, self.search_shapes, infl,
+                             sides or self.opts.sides, world.lo, world.hi)
         t1 = perf()
         self.ns[0] += t1 - t0
         if not line.found:
@@ -573,7 +705,7 @@ class _CitySearch(_Search):
 
 
 def _run_chunk(city: City, pts: NDArray[np.float64], pairs: list[tuple[int, int]], seed: int
-               ) -> list[tuple[float, float, str, int]]:
+               ) -> list[tuple[float, float, str, int, float]]:
     """A worker's chunk of queries."""
     return [city.query(pts[i], pts[j], pair_seed(seed, i, j)) for i, j in pairs]
 
@@ -581,7 +713,7 @@ def _run_chunk(city: City, pts: NDArray[np.float64], pairs: list[tuple[int, int]
 def _run_dask(city: City, pts: NDArray[np.float64], pairs: list[tuple[int, int]], seed: int,
               scheduler: str | Any, security: Any, chunk: int | None,
               progress: Callable[[int], None] | None
-              ) -> tuple[list[tuple[float, float, str, int]], str]:
+              ) -> tuple[list[tuple[float, float, str, int, float]], str]:
     try:
         import distributed
     except ImportError:
@@ -605,7 +737,7 @@ def _run_dask(city: City, pts: NDArray[np.float64], pairs: list[tuple[int, int]]
         remote = client.scatter(city, broadcast=True, hash=False)
         futures = [client.submit(_run_chunk, remote, pts, c, seed, pure=False) for c in chunks]
         index = {f.key: k for k, f in enumerate(futures)}
-        out: list[list[tuple[float, float, str, int]]] = [[] for _ in chunks]
+        out: list[list[tuple[float, float, str, int, float]]] = [[] for _ in chunks]
         for fut in distributed.as_completed(futures):
             k = index[fut.key]
             out[k] = fut.result()
