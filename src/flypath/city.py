@@ -21,13 +21,14 @@ Nothing is skipped: every attempt's polyline is the exact visibility search over
 own polygons (the pieces are those :func:`search_shapes` gives for them), and every segment of
 every route passes the certified check.
 
-Why a module, not a subpackage: one class and its matrix, on ``flyable``'s pieces; the Dask
-code is a few functions beside it.
+Why a module, not a subpackage: one class, its matrix and its files, on ``flyable``'s pieces;
+the Dask code is two functions beside it. It sits above ``planners`` (it imports ``flyable``,
+``trajectory`` and ``vehicle``) and below ``cli``.
 
 Dask (:meth:`City.matrix` with ``scheduler``): the city is scattered once to every worker
 (``broadcast``: each worker unpickles it once and keeps it for all its tasks), the ``N (N - 1)``
-queries go out in chunks of rows, and the results equal a local run's (the queries' seeds come
-from the matrix seed and the pair, never from which worker ran them).
+queries go out in chunks of consecutive pairs, and the results equal a local run's (the
+queries' seeds come from the matrix seed and the pair, never from which worker ran them).
 """
 
 from __future__ import annotations
@@ -177,10 +178,10 @@ class Matrix:
 class _CityCache:
     """What the queries share; every entry is a pure function of its key."""
 
-    pieces: dict[bytes, tuple[list[NDArray[np.float64]], NDArray[np.float64] | None]] = \
+    pieces: dict[bytes, tuple[list[NDArray[np.float64]], NDArray[np.float64]]] = \
         field(default_factory=dict)
-    """Per search polygon (key: its rings' vertices and ring sizes): its convex pieces and
-    seams (``None`` for a convex polygon, its own single piece)."""
+    """Per non-convex search polygon (key: its rings' vertices and ring sizes): its convex
+    pieces and seams."""
 
 
 class City:
@@ -261,7 +262,8 @@ class City:
 
     def problem(self, a: ArrayLike, b: ArrayLike) -> Problem:
         """The ``Problem`` of query ``a -> b`` (what ``flyable`` is given for it)."""
-        return Problem(self.world, a, b, kappa_max=self.kappa_max, turn_jerk=self.turn_jerk)
+        return Problem(self.world, np.asarray(a, dtype=float), np.asarray(b, dtype=float),
+                       kappa_max=self.kappa_max, turn_jerk=self.turn_jerk)
 
     # -- queries ---------------------------------------------------------------------------
 
@@ -321,8 +323,8 @@ class City:
         every off-diagonal cell its own ``flyable`` query; see :class:`Matrix`).
 
         ``scheduler``: a Dask scheduler address or a ``distributed.Client``: the queries run on
-        its workers in chunks of ``chunk`` queries (default: about four chunks per worker thread,
-        whole rows), the city sent to each worker once; ``security``: TLS to the scheduler
+        its workers in chunks of ``chunk`` consecutive queries (default: about four chunks per
+        worker thread), the city sent to each worker once; ``security``: TLS to the scheduler
         (:func:`flypath.benchmark.tls_security`). ``progress(k)`` is called as ``k`` more
         queries are done. ``seed``: the seed of the queries' generators (:func:`pair_seed`)."""
         pts = np.array(points, dtype=float)
@@ -412,8 +414,7 @@ class City:
             hit = ([np.asarray(q, dtype=float).reshape(-1, 2) for q in pieces],
                    np.asarray(cut, dtype=float).reshape(-1, 4))
             self.cache.pieces[key] = hit
-        assert hit[1] is not None
-        return hit[0], hit[1]
+        return hit
 
     def search_polygons(self, shapes: _Shapes, infl: NDArray[np.float64], sides: int
                         ) -> tuple[Polygons, Polygons, NDArray[np.float64],
