@@ -31,7 +31,7 @@ COMMANDS = {
     "plan": "plan", "planners": "listing", "scenes": "listing", "formats": "listing",
     "export": "export", "upload": "mavlink", "download": "mavlink", "import": "import_map",
     "fly": "fly", "shortest": "shortest", "generate": "generate", "simulate": "simulate",
-    "bench": "bench", "view": "view", "matrix": "matrix",
+    "bench": "bench", "view": "view", "matrix": "matrix", "tour": "tour",
 }
 """Each subcommand and the module of :mod:`flypath.cli` that declares it, in the order
 ``flypath --help`` lists them."""
