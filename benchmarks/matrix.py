@@ -249,7 +249,7 @@ def main() -> None:
     ap.add_argument("--other-vehicle", default="delivery-quad")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="docs/results/matrix.md")
-    ap.add_argument("--phase", choices=("all", "local", "dask"), default="all",
+    ap.add_argument("--phase", choices=("all", "local", "vehicle", "dask"), default="all",
                     help="local: the matrix and the samples; dask: the Dask runs against the "
                          "local matrix kept by a local phase (matrix-local.npz beside --out)")
     ap.add_argument("--no-progress", action="store_true")
@@ -269,7 +269,7 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     pts = street_points(city, args.points, rng)
     n = len(pts)
-    if args.phase == "dask":
+    if args.phase in ("dask", "vehicle"):
         res = json.loads(out.with_suffix(".json").read_text(encoding="utf-8"))
         res["commands"] = res.get("commands", [res["command"]]) + \
             ["python benchmarks/matrix.py " + " ".join(sys.argv[1:])]
@@ -316,15 +316,16 @@ def main() -> None:
             "asym_equal": int((diff == 0).sum()), "asym_pairs": int(diff.shape[0]),
         }
         write_report(out, res)
-        if args.vehicle_sample:
-            other = City(scenario, args.other_vehicle)
-            vpick = srng.choice(len(flat), size=min(args.vehicle_sample, len(flat)),
-                                replace=False)
-            res["other"] = {"vehicle": args.other_vehicle, **sample_phase(
-                other, pts, None, [flat[int(k)] for k in vpick], args.seed, progress,
-                f"sample ({args.other_vehicle}): flyable vs City")}
-            write_report(out, res)
-    if args.phase == "local":
+    if args.phase in ("all", "local", "vehicle") and args.vehicle_sample:
+        flat = [(i, j) for i in range(n) for j in range(n) if i != j]
+        vrng = np.random.default_rng([args.seed, 2])
+        vpick = vrng.choice(len(flat), size=min(args.vehicle_sample, len(flat)), replace=False)
+        other = City(scenario, args.other_vehicle)
+        res["other"] = {"vehicle": args.other_vehicle, **sample_phase(
+            other, pts, None, [flat[int(k)] for k in vpick], args.seed, progress,
+            f"sample ({args.other_vehicle}): flyable vs City")}
+        write_report(out, res)
+    if args.phase in ("local", "vehicle"):
         return
     k = args.dask_points or n
     sub = pts[:k]

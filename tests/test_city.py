@@ -240,3 +240,20 @@ def test_bumps_on_a_large_footprint_give_flyables_routes():
         ref = flyable.solve(city.problem(a, b), rng=0)
         assert mine.iterations == ref.iterations > 1
         assert np.array_equal(mine.segments, ref.segments) and _certified(city, mine.segments)
+
+
+def test_closest_obstacle_is_flyables(city):
+    # the box-pruned lookup gives the obstacle and point of flyable's distances to all, also
+    # with bumps (discs of radius 0, whose box is their centre) appended
+    from flypath.planners.flyable import _closest_obstacle
+
+    rng = np.random.default_rng(11)
+    bumps = city.shapes.with_bumps(rng.uniform(20.0, 380.0, size=(6, 2)))
+    for shapes in (city.shapes, bumps):
+        for _ in range(60):
+            a = rng.uniform(10.0, 390.0, 2)
+            seg = np.array([a, a + rng.normal(0, 8, 2), a + rng.normal(0, 8, 2),
+                            a + rng.normal(0, 12, 2)])
+            o, at = city.closest(shapes, seg)
+            ref_o, ref_at = _closest_obstacle(shapes, seg)
+            assert o == ref_o and np.array_equal(at, ref_at)

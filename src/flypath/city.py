@@ -92,6 +92,10 @@ point``: no jerk limit."""
 MATRIX_FORMAT = "flypath-matrix/1"
 """The ``format`` of a matrix JSON file (:meth:`Matrix.write`)."""
 
+CLOSEST_SLACK_M = 1e-6
+"""Obstacles whose box is within this of the nearest one's distance are measured exactly too
+(:meth:`City.closest`): rounding in the box bounds never leaves one out."""
+
 SAME = "same_point"
 """The status of a matrix's diagonal (and of two points that are the same): length 0, time 0."""
 
@@ -549,7 +553,9 @@ class City:
         lb[circle] -= shapes.radius[circle]
         first = int(np.argmin(lb))
         ub = float(_subset(shapes, np.array([first])).distances(pts).min())
-        cand = np.flatnonzero(lb <= ub)
+        # a bound a few ulps off (a bump's box is its centre) must not drop a tie: the slack
+        # only adds candidates, and the minimum over more of them is the same
+        cand = np.union1d(np.flatnonzero(lb <= ub + CLOSEST_SLACK_M), [first])
         d = _subset(shapes, cand).distances(pts)
         k = int(np.argmin(d.min(axis=0)))
         return int(cand[k]), pts[int(np.argmin(d[:, k]))]
