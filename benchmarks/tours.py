@@ -51,37 +51,6 @@ from flypath.tour import (
 from flypath.vehicle import get_vehicle
 from flypath.world.generate import generate_city
 
-
-class _City(City):
-    """:class:`City` with one fix to ``closest`` (reported to its owner): the obstacle whose
-    box is nearest is always a candidate. A polygon's exact distance (shapely) can round below
-    the lower bound from its box when the nearest point is a box corner, which left no
-    candidate and raised "argmin of an empty sequence" on a query of this instance. Every
-    obstacle left out has a bound above that distance, so the result is the argmin over all
-    obstacles, as ``flyable``'s ``_closest_obstacle`` takes it."""
-
-    def closest(self, shapes: Any, seg: np.ndarray) -> tuple[int, np.ndarray]:
-        from flypath.city import _shape_boxes, _subset
-        from flypath.geometry import bezier
-
-        pts = bezier.evaluate(seg, np.linspace(0.0, 1.0, 65))
-        n = shapes.is_rect.shape[0]
-        if n == 0:
-            return -1, pts[0]
-        boxes = self.boxes if n == self.boxes.shape[0] else _shape_boxes(shapes)
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
-        gap = np.maximum(np.maximum(boxes[:, :2] - hi, lo - boxes[:, 2:]), 0.0)
-        lb = np.hypot(gap[:, 0], gap[:, 1])
-        circle = ~shapes.is_rect & ~shapes.is_poly
-        lb[circle] -= shapes.radius[circle]
-        first = int(np.argmin(lb))
-        ub = float(_subset(shapes, np.array([first])).distances(pts).min())
-        cand = np.union1d(np.flatnonzero(lb <= ub), [first])
-        d = _subset(shapes, cand).distances(pts)
-        k = int(np.argmin(d.min(axis=0)))
-        return int(cand[k]), pts[int(np.argmin(d[:, k]))]
-
-
 STOP_CLEARANCE_M = 4.0
 DEPOT_CLEARANCE_M = 6.0
 
@@ -205,7 +174,7 @@ def main() -> int:
 
     scenario = generate_city(1000.0, seed=0)
     vehicle = get_vehicle("delivery-quad")
-    city = _City(scenario, vehicle)
+    city = City(scenario, vehicle)
     stops = street_points(city, args.stops, np.random.default_rng(args.seed))
     depot = depot_point(city)
     points = np.vstack([depot, stops])
