@@ -180,6 +180,10 @@ def main() -> int:
     points = np.vstack([depot, stops])
     ids = ["depot", *(f"s{k + 1:02d}" for k in range(args.stops))]
 
+    with open(out.with_name("tours-stops.csv"), "w") as fh:  # for flypath tour --stops
+        fh.write("id,x,y\n" + "".join(f"{i},{x!r},{y!r}\n" for i, (x, y)
+                                      in zip(ids[1:], stops.tolist(), strict=True)))
+
     # 1. costs
     m = read_matrix(cache) if cache.exists() else None
     if m is None or not np.array_equal(m.points, points):

@@ -391,7 +391,8 @@ def nearest_neighbour(costs: Costs, limit: SortieLimit, *, service_s: float = 0.
     left = np.ones(n + 1, dtype=bool)
     left[0] = False
     sorties: list[list[int]] = []
-    here, used, cur = 0, 0.0, []  # type: ignore[var-annotated]
+    here, used = 0, 0.0
+    cur: list[int] = []
     stop = limit.stop_use(service_s)
     while left.any():
         c = np.where(left, cost[here], np.inf)
