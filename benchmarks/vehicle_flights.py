@@ -458,7 +458,8 @@ profile (finite differences on its grid).
 Flight check: `simulate_route(route, scene.world(0), limits=SpeedLimits.for_vehicle(v),
 vehicle=v, wind=...)`, i.e. `flypath simulate ROUTE --vehicle NAME [--wind 5,135 --gust 1]`:
 RotorPy, the vehicle's model (delivery-quad: PX4 SIH quadrotor; heavy-lift: flypath's 10 kg
-quadrotor of thrust-to-weight 1.8), SE3 controller, the true obstacles (pop-ups included) for
+quadrotor of thrust-to-weight 1.8), SE3 controller with the integral term a vehicle is flown
+with (`VEHICLE_POSITION_INTEGRAL`, 6 1/s³), the true obstacles (pop-ups included) for
 clearance; it fails a flight that saturates a rotor, exceeds the vehicle's tilt, leaves 0.10 m
 cross-track or misses the goal. *time at a rotor limit*: share of simulator steps with a rotor
 command at a rotor-speed limit; *largest command ratio*: rotor speed command over the maximum.

@@ -50,7 +50,7 @@ def add_parser(sub: Any) -> None:
                    metavar="KI",
                    help="integral gain on the horizontal position error (1/s^3), as an "
                         "autopilot's position loop has (PX4's MPC_XY_VEL_I_ACC); 0: SE3 as "
-                        "it is (default: 3 for a vehicle, 0 for --vehicle point)")
+                        "it is (default: 6 for a vehicle, 0 for --vehicle point)")
     p.add_argument("--rate", type=finite("rate", 0.0), default=100.0,
                     help="simulator and controller rate (Hz, 20 to 2000, default 100)")
     p.add_argument("--goal-tolerance", type=finite("goal-tolerance", 0.0), default=1.0,

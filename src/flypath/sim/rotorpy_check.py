@@ -124,12 +124,14 @@ FAILURES = ("lost_control", "off_goal", "enters_obstacle", "rotor_saturation", "
 """What a simulated flight can fail, in the order :attr:`SimResult.status` reports them."""
 RATE_RANGE_HZ = (20.0, 2000.0)
 """Simulator and controller rates accepted (Hz)."""
-VEHICLE_POSITION_INTEGRAL = 3.0
+VEHICLE_POSITION_INTEGRAL = 6.0
 """Integral gain (1/s^3) on the horizontal position error with which a
 :class:`~flypath.vehicle.Vehicle` is flown (:func:`simulate_route`): an autopilot's position
 loop removes a steady error (wind, drag at cruise) with an integral term, as PX4's velocity
-controller does (``MPC_XY_VEL_I_ACC``). 3 keeps SE3Control's loop stable with margin (its gains
-kp 6.5, kd 4 allow up to kp kd = 26) and settles a step of wind in a few seconds."""
+controller does (``MPC_XY_VEL_I_ACC``). SE3Control's position loop (kp 6.5, kd 4) stays stable
+for any gain below kp kd = 26; at 6 its slowest poles are damped 0.52 (at 3: 0.81, at 10: 0.29).
+Measured on the 1 km city in 5 m/s wind with 1 m/s gusts: cross-track 0.110 m at 3, 0.095 m at
+6, 0.084 m at 10; in still air on the bundled scenes 6 costs about 1 cm against 3."""
 INTEGRAL_CAP_MPS2 = 3.0
 """The integral term's largest acceleration (m/s^2): anti-windup."""
 
