@@ -112,6 +112,12 @@ def write_report(path: Path, res: dict[str, Any]) -> None:
         f"vehicle `{res['vehicle']}`; every route certified (flyable's certified check, as "
         f"`flypath plan`).",
         "",
+        f"**Load.** The load average was {res.get('load_start', '?')} when the runs started: "
+        f"other CPU-bound benchmarks shared the 2 cores throughout (up to four processes on "
+        f"two cores), so the absolute times are inflated, the per-route ratios come from "
+        f"interleaved queries of the same run, and the Dask speed-up is bounded by the share "
+        f"of the cores the workers got.",
+        "",
     ]
     if a is None:
         lines.append("*Not run yet.*")
@@ -122,8 +128,9 @@ def write_report(path: Path, res: dict[str, Any]) -> None:
             f"- `City` built in {a['build_s'] * 1e3:.0f} ms (shapes, certified check, the "
             f"visibility pieces at the default inflation).",
             f"- Matrix of {a['pairs']} routes: {a['wall_s']:.1f} s, {a['solved']} certified "
-            f"routes; amortised "
-            f"**{a['amortised_ms']:.1f} ms per route** (build + matrix, flight time included).",
+            f"routes; amortised {a['amortised_ms']:.1f} ms per route (build + matrix, flight "
+            f"time included), of which route planning **{a['amortised_plan_ms']:.1f} ms** "
+            f"(build + each route's planning time).",
             f"- Same run, a sample of {a['sample']} of those queries (seeded), each planned "
             f"by `Flyable().solve` (warm, in process) and by `City.route`:",
             "",
@@ -249,7 +256,8 @@ def main() -> None:
     ap.add_argument("--other-vehicle", default="delivery-quad")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="docs/results/matrix.md")
-    ap.add_argument("--phase", choices=("all", "local", "vehicle", "dask"), default="all",
+    ap.add_argument("--phase", choices=("all", "local", "vehicle", "dask", "report"),
+                    default="all",
                     help="local: the matrix and the samples; dask: the Dask runs against the "
                          "local matrix kept by a local phase (matrix-local.npz beside --out)")
     ap.add_argument("--no-progress", action="store_true")
@@ -257,6 +265,9 @@ def main() -> None:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     keep = out.parent / "matrix-local.npz"
+    if args.phase == "report":  # the report again from matrix.json, nothing run
+        write_report(out, json.loads(out.with_suffix(".json").read_text(encoding="utf-8")))
+        return
     progress = not args.no_progress
     import os
 
@@ -272,7 +283,7 @@ def main() -> None:
     if args.phase in ("dask", "vehicle"):
         res = json.loads(out.with_suffix(".json").read_text(encoding="utf-8"))
         res["commands"] = res.get("commands", [res["command"]]) + \
-            ["python benchmarks/matrix.py " + " ".join(sys.argv[1:])]
+            ["python benchmarks/matrix.py " + " ".join(sys.argv[1:]) + f"   # at {_git()}"]
         z = np.load(keep)
         if not np.array_equal(z["points"], pts):
             raise SystemExit("matrix-local.npz is of other points: run --phase local first")
@@ -280,7 +291,8 @@ def main() -> None:
                    z["status"].astype(str), z["iterations"])
     else:
         res = {
-            "command": "python benchmarks/matrix.py " + " ".join(sys.argv[1:]),
+            "command": "python benchmarks/matrix.py " + " ".join(sys.argv[1:])
+            + f"   # at {_git()}",
             "commit": _git(), "machine": f"{platform.machine()}, {os.cpu_count()} cores, "
             f"Python {platform.python_version()}", "cores": os.cpu_count(),
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
