@@ -51,6 +51,30 @@ from flypath.tour import (
 from flypath.vehicle import get_vehicle
 from flypath.world.generate import generate_city
 
+
+class _Memo:
+    """The city's ``route`` and ``flight_time`` remembered per leg: the four tours share most
+    of their legs, and a leg is the same route whichever tour asks (the matrix query's
+    generator)."""
+
+    def __init__(self, city: City) -> None:
+        self.city, self.world = city, city.world
+        self.routes: dict[tuple[float, ...], Any] = {}
+        self.times: dict[bytes, float] = {}
+
+    def route(self, a: Any, b: Any, *, rng: Any) -> Any:
+        key = (*np.asarray(a, dtype=float).tolist(), *np.asarray(b, dtype=float).tolist())
+        if key not in self.routes:
+            self.routes[key] = self.city.route(a, b, rng=rng)
+        return self.routes[key]
+
+    def flight_time(self, segs: Any) -> float:
+        k = np.asarray(segs, dtype=float).tobytes()
+        if k not in self.times:
+            self.times[k] = self.city.flight_time(segs)
+        return self.times[k]
+
+
 STOP_CLEARANCE_M = 4.0
 DEPOT_CLEARANCE_M = 6.0
 
@@ -240,22 +264,24 @@ def main() -> int:
 
     # 3. legs, verified; makespans
     plan, base = plans["range"]
+    memo = _Memo(city)
     legs: dict[str, dict[tuple[int, int], Any]] = {}
     n_legs = 0
     worst = math.inf
     for name, p in (("pyvrp", plan), ("baseline", base)):
         legs[name] = {}
         for s in tqdm(p.sorties, desc=f"legs ({name})"):
-            ls = plan_legs(city, costs, s, seed=args.seed)
+            ls = plan_legs(memo, costs, s, seed=args.seed)
             legs[name][(s.drone, s.index)] = ls
             n_legs += len(ls)
             worst = min(worst, min(leg.verification.min_clearance_m for leg in ls))
             for leg in ls:
                 assert leg.length_m == costs.length_m[leg.frm, leg.to]
+                assert leg.time_s == costs.time_s[leg.frm, leg.to]
     bp, bb = plans["battery"]
     for p in (bp, bb):
         for s in tqdm(p.sorties, desc="legs (battery)"):
-            ls = plan_legs(city, costs, s, seed=args.seed)
+            ls = plan_legs(memo, costs, s, seed=args.seed)
             n_legs += len(ls)
             worst = min(worst, min(leg.verification.min_clearance_m for leg in ls))
     per_drone = [len(plan.of_drone(d)) for d in range(args.drones)]
