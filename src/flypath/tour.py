@@ -690,7 +690,7 @@ def sortie_mission(legs: Sequence[Leg], costs: Costs, origin: Any, *, alt: float
     m = build_mission(segs, origin, alt=alt, tolerance=tolerance, autopilot=autopilot,
                       end="land", limits=limits)
     stops = np.array([costs.points[leg.to] for leg in legs[:-1]]).reshape(-1, 2)
-    hold = set()
+    hold: set[int] = set()
     for p in stops:
         hit = np.flatnonzero((m.waypoints == p).all(axis=1))
         if not hit.size:  # pragma: no cover - a stop is a segment's end, always a waypoint
