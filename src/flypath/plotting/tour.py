@@ -98,6 +98,12 @@ def tour_figure(scenario: Scenario, plan: Any, legs: Any, costs: Any, *,
     handles, labels = ax.get_legend_handles_labels()
     keep = [(h, lab) for h, lab in zip(handles, labels, strict=True)
             if lab.startswith("d") or lab == "depot"]
+    from matplotlib.lines import Line2D
+
+    most = max((s.index + 1 for s in plan.sorties), default=1)
+    for k in range(min(most, len(STYLES))):
+        keep.append((Line2D([], [], color="0.3", linestyle=STYLES[k], linewidth=1.4),  # type: ignore[arg-type]
+                     f"sortie {k + 1}" + ("+" if k == len(STYLES) - 1 < most - 1 else "")))
     if keep:
         fig.legend([h for h, _ in keep], [lab for _, lab in keep], loc="outside right upper",
                    fontsize=8, frameon=False)
