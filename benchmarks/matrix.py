@@ -90,6 +90,28 @@ def dask_run(city: City, pts: np.ndarray, workers: int, seed: int, progress: boo
     return m
 
 
+def _spin(_: int) -> float:
+    t = time.perf_counter()
+    x = 0
+    for i in range(20_000_000):
+        x += i
+    return time.perf_counter() - t
+
+
+def spare_cores() -> float:
+    """What the machine gives two CPU-bound processes now: their throughput over one's (2.0 on
+    two free cores; about 1 where other jobs hold the cores), the ceiling of any 2-worker
+    speed-up at that moment."""
+    import multiprocessing as mp
+
+    one = _spin(0)
+    with mp.get_context("spawn").Pool(2) as pool:
+        t = time.perf_counter()
+        pool.map(_spin, [0, 1])
+        two = time.perf_counter() - t
+    return 2.0 * one / two
+
+
 def write_report(path: Path, res: dict[str, Any]) -> None:
     a = res.get("local")
     d = res.get("dask", {})
@@ -207,6 +229,21 @@ def write_report(path: Path, res: dict[str, Any]) -> None:
             up = d["1"]["wall_s"] / d["2"]["wall_s"]
             lines += ["", f"Speed-up of 2 workers over 1: **{up:.2f}x** ({res['cores']} "
                           f"cores; load average before the Dask runs {d['load']})."]
+            if "spare_before" in d or "spare_after" in d:
+                spare = " and ".join(f"{d[k]:.2f}x {w}" for k, w in
+                                     (("spare_before", "before"), ("spare_after", "after"))
+                                     if k in d)
+                lines += ["", f"What the machine gave any two CPU-bound processes at the "
+                              f"time (two busy loops side by side against one, "
+                              f"`spare_cores()`): {spare} the Dask runs; 2.00x on two free "
+                              f"cores. That is the ceiling of a 2-worker speed-up then."]
+    for e in res.get("dask_earlier", []):
+        if "1" in e and "2" in e:
+            lines += ["", f"Earlier run: first {e['points']} points ({e['pairs']} routes), "
+                          f"1 worker {e['1']['wall_s']:.1f} s, 2 workers {e['2']['wall_s']:.1f} s "
+                          f"({e['1']['wall_s'] / e['2']['wall_s']:.2f}x), identical to local: "
+                          f"{'yes' if e['1']['same'] and e['2']['same'] else 'NO'}; load "
+                          f"average before it {e['load']}."]
     lines += ["", "Raw numbers: [matrix.json](matrix.json)."]
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     path.with_suffix(".json").write_text(json.dumps(res, indent=1) + "\n", encoding="utf-8")
@@ -341,8 +378,11 @@ def main() -> None:
         return
     k = args.dask_points or n
     sub = pts[:k]
+    if "dask" in res:  # an earlier Dask run is kept in the report
+        res.setdefault("dask_earlier", []).append(res["dask"])
     res["dask"] = {"points": k, "pairs": k * (k - 1),
-                   "load": " / ".join(f"{x:.2f}" for x in os.getloadavg())}
+                   "load": " / ".join(f"{x:.2f}" for x in os.getloadavg()),
+                   "spare_before": spare_cores()}
     local = Matrix(sub, tuple(str(i) for i in range(k)), m.length_m[:k, :k],
                    m.time_s[:k, :k], m.status[:k, :k], m.iterations[:k, :k])
     for workers in (1, 2):
@@ -351,6 +391,8 @@ def main() -> None:
                                      "per_ms": 1e3 * dm.wall_s / (k * (k - 1)),
                                      "same": dm.same_results(local)}
         write_report(out, res)
+    res["dask"]["spare_after"] = spare_cores()
+    write_report(out, res)
 
 
 if __name__ == "__main__":
