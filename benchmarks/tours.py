@@ -45,6 +45,7 @@ from flypath.tour import (
     plan_legs,
     plan_tours,
     range_limit,
+    schedule,
     summary_markdown,
     summary_rows,
 )
@@ -169,6 +170,39 @@ def solve_ortools(costs: Costs, limit: SortieLimit, *, service_s: float, time_li
     return routes, wall
 
 
+def replace_unreachable(city: City, m: Matrix, cand: np.ndarray, seed: int
+                        ) -> tuple[Matrix, list[tuple[str, list[float], str, str]]]:
+    """Stops with no route from or to the depot (``flypath tour`` would refuse them: exit 1)
+    replaced by the next candidates of the draw that are not stops yet, their rows and columns
+    planned as :meth:`City.matrix` plans them (the same pair seeds), until every stop has
+    both. Returns the matrix and what was replaced (id, point, statuses out and back)."""
+    from flypath.city import pair_seed
+
+    replaced = []
+    n = len(m)
+    while True:
+        bad = [k for k in range(1, n) if not (math.isfinite(m.length_m[0, k])
+                                             and math.isfinite(m.length_m[k, 0]))]
+        if not bad:
+            return m, replaced
+        pts, ln, tm = m.points.copy(), m.length_m.copy(), m.time_s.copy()
+        st, it = m.status.astype(object), m.iterations.copy()
+        pl = m.plan_s.copy() if m.plan_s is not None else np.zeros((n, n))
+        used = {tuple(p) for p in pts.tolist()}
+        spare = [p for p in cand.tolist() if tuple(p) not in used]
+        for k in bad:
+            replaced.append((m.ids[k], pts[k].tolist(), str(m.status[0, k]), str(m.status[k, 0])))
+            pts[k] = spare.pop(0)
+        cells = sorted({(i, k) for k in bad for i in range(n) if i != k}
+                       | {(k, i) for k in bad for i in range(n) if i != k})
+        t0 = time.perf_counter()
+        for i, j in tqdm(cells, desc="replaced stops' routes", unit="route"):
+            ln[i, j], tm[i, j], st[i, j], it[i, j], pl[i, j] = city.query(
+                pts[i], pts[j], pair_seed(seed, i, j))
+        m = Matrix(pts, m.ids, ln, tm, st.astype(str), it, m.wall_s + time.perf_counter() - t0,
+                   m.where, pl)
+
+
 def total_of(routes: list[list[int]], costs: Costs) -> float:
     return float(sum(costs.time_s[np.array([0, *r]), np.array([*r, 0])].sum() for r in routes))
 
@@ -199,18 +233,19 @@ def main() -> int:
     scenario = generate_city(1000.0, seed=0)
     vehicle = get_vehicle("delivery-quad")
     city = City(scenario, vehicle)
-    stops = street_points(city, args.stops, np.random.default_rng(args.seed))
+    cand = street_points(city, args.stops + 20, np.random.default_rng(args.seed))
+    stops = cand[:args.stops]  # the first draws; the rest replace stops the depot cannot reach
     depot = depot_point(city)
     points = np.vstack([depot, stops])
     ids = ["depot", *(f"s{k + 1:02d}" for k in range(args.stops))]
 
-    with open(out.with_name("tours-stops.csv"), "w") as fh:  # for flypath tour --stops
-        fh.write("id,x,y\n" + "".join(f"{i},{x!r},{y!r}\n" for i, (x, y)
-                                      in zip(ids[1:], stops.tolist(), strict=True)))
-
     # 1. costs
     m = read_matrix(cache) if cache.exists() else None
-    if m is None or not np.array_equal(m.points, points):
+    known = {tuple(p) for p in cand.tolist()}
+    if m is not None and (m.points.shape != points.shape or not np.array_equal(m.points[0], depot)
+                          or any(tuple(p) not in known for p in m.points[1:].tolist())):
+        m = None
+    if m is None:
         bar = tqdm(total=len(points) * (len(points) - 1), desc="route matrix", unit="route")
         m = city.matrix(points, ids, seed=args.seed, progress=bar.update)
         bar.close()
@@ -219,11 +254,25 @@ def main() -> int:
         matrix_note = f"computed in this run: {m.wall_s:.0f} s"
     else:
         matrix_note = f"read from {cache.name} (computed by this script: {m.wall_s:.0f} s)"
+    m, replaced = replace_unreachable(city, m, cand, args.seed)
+    if replaced:
+        m = Matrix(m.points, tuple(ids), m.length_m, m.time_s, m.status, m.iterations,
+                   m.wall_s, m.where, m.plan_s)
+        m.write(cache, scenario=scenario.name, vehicle=vehicle.name, seed=args.seed,
+                planner="flyable", wall_s=m.wall_s, where=m.where)
+    points = m.points
+    stops = points[1:]
+    with open(out.with_name("tours-stops.csv"), "w") as fh:  # for flypath tour --stops
+        fh.write("id,x,y\n" + "".join(f"{i},{x!r},{y!r}\n" for i, (x, y)
+                                      in zip(ids[1:], stops.tolist(), strict=True)))
+
     costs = Costs.from_matrix(m)
     round_trip = costs.length_m[0, 1:] + costs.length_m[1:, 0]
+    missing = int(((m.status != "solved") & (m.status != "same_point")).sum())
     line = np.hypot(*(costs.points[:, None] - costs.points[None]).transpose(2, 0, 1))
     off = ~np.eye(len(points), dtype=bool)
-    ratio = costs.length_m[off] / line[off]
+    ok = off & np.isfinite(costs.length_m)
+    ratio = costs.length_m[ok] / line[ok]
     detour, detour_max = float(ratio.mean()), float(ratio.max())
     range_m = args.range_m or 100.0 * math.ceil(1.1 * float(round_trip.max()) / 100.0)
     rlimit = range_limit(range_m)
@@ -237,9 +286,14 @@ def main() -> int:
     runs: list[dict[str, Any]] = []
     plans: dict[str, tuple[TourPlan, TourPlan]] = {}
     for form, limit in (("range", rlimit), ("battery", blimit)):
+        t0 = time.perf_counter()
         base = nearest_neighbour(costs, limit, service_s=args.service_s)
+        wall = time.perf_counter() - t0
+        spans = schedule(base, costs, limit, drones=args.drones, service_s=args.service_s,
+                         swap_s=args.swap_s)
         runs.append({"form": form, "solver": "nearest-neighbour", "limit_s": "",
-                     "total_s": total_of(base, costs), "sorties": len(base), "wall_s": 0.0})
+                     "total_s": total_of(base, costs), "sorties": len(base), "wall_s": wall,
+                     "makespan_s": max(s.end_s for s in spans)})
         for t in tqdm(limits_s, desc=f"PyVRP ({form})"):
             plan, bplan = plan_tours(costs, limit, drones=args.drones, service_s=args.service_s,
                                      swap_s=args.swap_s, seed=args.seed, time_limit_s=t)
@@ -313,13 +367,20 @@ def main() -> int:
         f"buildings, safety margin {city.world.margin:g} m); vehicle `delivery-quad` "
         f"(5 m/s, jerk 4 m/s³: every leg from rest to rest).",
         f"- Depot {depot.tolist()}; {args.stops} stops drawn with seed {args.seed} (at least "
-        f"{STOP_CLEARANCE_M:g} m from every building); {args.service_s:g} s hover per stop; "
+        f"{STOP_CLEARANCE_M:g} m from every building; in tours-stops.csv); "
+        f"{args.service_s:g} s hover per stop; "
         f"{args.swap_s:g} s battery swap; {args.drones} drones.",
         f"- Costs: the {len(points)} x {len(points)} matrix of certified flyable routes and "
         f"flight times, "
         f"{m.solved} routes, {matrix_note}. Longest round trip from the depot "
         f"{round_trip.max():.0f} m; the routes are {detour:.3f}x the straight line on "
-        f"average (at most {detour_max:.2f}x).",
+        f"average (at most {detour_max:.2f}x). {missing} of the "
+        f"{len(points) * (len(points) - 1)} pairs have no route (`flyable` gave up after "
+        f"its iteration budget: infinite cost, never used)." + (
+            " Stops with no route from or to the depot, which `flypath tour` refuses (exit 1), "
+            "were replaced by the next points of the draw: " + "; ".join(
+                f"{i} at ({p[0]:.1f}, {p[1]:.1f}), {a} out, {b} back" for i, p, a, b
+                in replaced) + "." if replaced else ""),
         f"- Range form: `--range-m {range_m:g}` (1.1x the longest round trip, rounded up). "
         f"Battery form: `--battery {battery:g}` (1.1x the most energy-hungry round trip, "
         f"rounded up): {blimit.describe()} "
@@ -333,7 +394,8 @@ def main() -> int:
         f"PyVRP {plan.stats.get('pyvrp')}, {plan.stats.get('iterations')} iterations in the "
         f"{limits_s[-1]:g} s run. The makespan is when the last drone is back (sorties longest "
         f"first to the first free drone, a swap between two of a drone's sorties); the "
-        f"objective does not include it.", "",
+        f"objective does not include it. OR-Tools' sorties are scored on the same costs "
+        f"(their makespan is not computed).", "",
         f"Every leg verified on exact geometry (`verify_path`, 2000 samples per segment): "
         f"{n_legs} legs of the four tours above (range and battery, PyVRP's {limits_s[-1]:g} s "
         f"run and the baseline), all re-planned as the matrix's queries (the same lengths, "

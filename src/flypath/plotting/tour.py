@@ -100,7 +100,8 @@ def tour_figure(scenario: Scenario, plan: Any, legs: Any, costs: Any, *,
             if lab.startswith("d") or lab == "depot"]
     from matplotlib.lines import Line2D
 
-    most = max((s.index + 1 for s in plan.sorties), default=1)
+    shown = [plan, baseline] if two else [plan]
+    most = max((s.index + 1 for p in shown for s in p.sorties), default=1)
     for k in range(min(most, len(STYLES))):
         keep.append((Line2D([], [], color="0.3", linestyle=STYLES[k], linewidth=1.4),  # type: ignore[arg-type]
                      f"sortie {k + 1}" + ("+" if k == len(STYLES) - 1 < most - 1 else "")))
