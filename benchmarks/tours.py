@@ -253,7 +253,7 @@ def main() -> int:
                 planner="flyable", wall_s=m.wall_s, where=m.where)
         matrix_note = f"computed in this run: {m.wall_s:.0f} s"
     else:
-        matrix_note = f"read from {cache.name} (computed by this script: {m.wall_s:.0f} s)"
+        matrix_note = f"read from {cache.name} ({m.where}: {m.wall_s:.0f} s wall)"
     m, replaced = replace_unreachable(city, m, cand, args.seed)
     if replaced:
         m = Matrix(m.points, tuple(ids), m.length_m, m.time_s, m.status, m.iterations,
