@@ -25,7 +25,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("flypath.checking", "flypath.metrics", "flypath.trajectory"),
     ("flypath.planners",),
     ("flypath.path", "flypath.replanning", "flypath.export", "flypath.sim", "flypath.mission",
-     "flypath.mavlink"),
+     "flypath.mavlink", "flypath.city", "flypath.tour"),
     ("flypath.plotting",),
     ("flypath.benchmark",),
     ("flypath.cli", "flypath.__main__", "flypath"),

@@ -98,13 +98,9 @@ def run(args: argparse.Namespace) -> int:
         TourError,
         battery_limit,
         check_points,
-        drone_name,
-        drone_record,
         plan_legs,
         plan_tours,
         range_limit,
-        sortie_mission,
-        sortie_name,
         summary_markdown,
         summary_rows,
         tour_stops,
@@ -140,7 +136,39 @@ def run(args: argparse.Namespace) -> int:
         print(f"flypath tour: {printable(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT if exc.bad_input else EXIT_NO_PATH
     os.makedirs(args.out, exist_ok=True)
+    written, missions = _write_files(args, scenario, plan, legs, costs, city, vehicle, origin)
+    rows = summary_rows(plan, costs)
+    gain = 100.0 * (1.0 - plan.total() / base.total()) if base.total() > 0 else 0.0
+    unit = "s of flight" if args.objective == "time" else "m"
+    head = (f"# Tour: {scenario.name}, {costs.n_stops} stops, {args.drones} drones, "
+            f"{limit.describe()}\n\n"
+            f"- PyVRP: {len(plan.sorties)} sorties, total {plan.total():.1f} {unit}, "
+            f"makespan {plan.makespan_s:.0f} s, solved in {plan.solve_s:.1f} s\n"
+            f"- nearest-neighbour baseline: {len(base.sorties)} sorties, total "
+            f"{base.total():.1f} {unit}, makespan {base.makespan_s:.0f} s\n")
+    write_summary(os.path.join(args.out, "summary.md"), rows, head)
+    write_summary(os.path.join(args.out, "summary.csv"), rows)
+    if args.plot is not None:
+        _write_figure(args, scenario, plan, legs, costs, city)
+    who = "point" if vehicle is None else vehicle.name
+    print(f"tour: {printable(scenario.name)}, {costs.n_stops} stops, {args.drones} drones "
+          f"({printable(who)}), {len(plan.sorties)} sorties, total {plan.total():.1f} {unit} "
+          f"({gain:.1f} % below the nearest-neighbour baseline, {base.total():.1f}), makespan "
+          f"{plan.makespan_s:.0f} s, every leg verified; wrote {len(written)} route files, "
+          f"{missions} missions"
+          + ("" if origin is not None or args.format == "none" else
+             " (no --origin and no geo in the scene)")
+          + f" to {printable(args.out)}")
+    print(summary_markdown(rows), end="")
+    return EXIT_OK
+
+
+def _write_files(args: argparse.Namespace, scenario: Any, plan: Any, legs: Any, costs: Any,
+                 city: Any, vehicle: Any, origin: Any) -> tuple[list[str], int]:
+    """A route file per drone and, with an origin, a mission per sortie: (route files, the
+    number of missions)."""
     from flypath.path import write_path
+    from flypath.tour import drone_name, drone_record, sortie_mission, sortie_name
 
     scene_ref = _scene_ref(args.scenario, scenario.name, args.out)
     written = []
@@ -166,38 +194,20 @@ def run(args: argparse.Namespace) -> int:
             else:
                 write_wpl(items, out)
             missions += 1
-    rows = summary_rows(plan, costs)
-    gain = 100.0 * (1.0 - plan.total() / base.total()) if base.total() > 0 else 0.0
-    unit = "s of flight" if args.objective == "time" else "m"
-    head = (f"# Tour: {scenario.name}, {costs.n_stops} stops, {args.drones} drones, "
-            f"{limit.describe()}\n\n"
-            f"- PyVRP: {len(plan.sorties)} sorties, total {plan.total():.1f} {unit}, "
-            f"makespan {plan.makespan_s:.0f} s, solved in {plan.solve_s:.1f} s\n"
-            f"- nearest-neighbour baseline: {len(base.sorties)} sorties, total "
-            f"{base.total():.1f} {unit}, makespan {base.makespan_s:.0f} s\n")
-    write_summary(os.path.join(args.out, "summary.md"), rows, head)
-    write_summary(os.path.join(args.out, "summary.csv"), rows)
-    if args.plot is not None:
-        from flypath.plotting.tour import tour_figure
+    return written, missions
 
-        fig = tour_figure(scenario, plan, legs, costs, world=city.world)
-        from flypath._files import atomic_open
 
-        target = os.path.join(args.out, os.path.basename(args.plot))
-        fmt = os.path.splitext(target)[1].lstrip(".").lower()
-        with atomic_open(target, "wb") as fh:
-            fig.savefig(fh, format=fmt, dpi=130)
-    who = "point" if vehicle is None else vehicle.name
-    print(f"tour: {printable(scenario.name)}, {costs.n_stops} stops, {args.drones} drones "
-          f"({printable(who)}), {len(plan.sorties)} sorties, total {plan.total():.1f} {unit} "
-          f"({gain:.1f} % below the nearest-neighbour baseline, {base.total():.1f}), makespan "
-          f"{plan.makespan_s:.0f} s, every leg verified; wrote {len(written)} route files, "
-          f"{missions} missions"
-          + ("" if origin is not None or args.format == "none" else
-             " (no --origin and no geo in the scene)")
-          + f" to {printable(args.out)}")
-    print(summary_markdown(rows), end="")
-    return EXIT_OK
+def _write_figure(args: argparse.Namespace, scenario: Any, plan: Any, legs: Any, costs: Any,
+                  city: Any) -> None:
+    """The tour's figure in the output folder."""
+    from flypath._files import atomic_open
+    from flypath.plotting.tour import tour_figure
+
+    fig = tour_figure(scenario, plan, legs, costs, world=city.world)
+    target = os.path.join(args.out, os.path.basename(args.plot))
+    fmt = os.path.splitext(target)[1].lstrip(".").lower()
+    with atomic_open(target, "wb") as fh:
+        fig.savefig(fh, format=fmt, dpi=130)
 
 
 def _origin(args: argparse.Namespace, scenario: Any) -> Any:
