@@ -48,7 +48,7 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from flypath._files import atomic_open, read_regular
-from flypath.checking import OK, SegmentChecker
+from flypath.checking import SegmentChecker
 from flypath.errors import OptionError, ScenarioError
 from flypath.geometry import bezier
 from flypath.geometry.polygons import convex_decomposition
@@ -62,18 +62,14 @@ from flypath.planners.base import (
     endpoint_status,
 )
 from flypath.planners.flyable import (
-    CORNER_SHARES,
     LARGE_FOOTPRINT_M,
     Flyable,
     FlyableOptions,
     _caps,
     _grown,
-    _merge_corners,
-    _mixed,
     _polygons,
     _Search,
     _Shapes,
-    _smooth,
 )
 from flypath.planners.search import BudgetClock
 from flypath.spatial import visibility as _vis
@@ -634,8 +630,9 @@ def _pack(rings: list[NDArray[np.float64]]) -> Polygons:
 
 @dataclass(eq=False)
 class _CitySearch(_Search):
-    """``flyable``'s search with the city's shapes, pieces and closest-obstacle lookup (its
-    :meth:`attempt` and :meth:`_certify` are ``_Search``'s, calling them)."""
+    """``flyable``'s search with the city's shapes, pieces and closest-obstacle lookup: only
+    where the polyline and the closest obstacle come from differs (:meth:`polyline`,
+    :meth:`closest`); the rounds, corners and certified checks are ``_Search``'s own."""
 
     city: City | None = None
 
@@ -649,66 +646,15 @@ class _CitySearch(_Search):
         self.caps = _caps(self.shapes, [self.problem.start, self.problem.goal], self.opts.sides)
         self.large = city.large
 
-    def attempt(self, infl: np.ndarray, sides: int | None = None, min_share: float = 0.0,
-                fit: str = "slowest") -> tuple[np.ndarray | None, list[Any]]:
-        city = self.city
+    def polyline(self, infl: np.ndarray, sides: int) -> Polyline:
+        city, problem = self.city, self.problem
         assert city is not None
-        perf = time.perf_counter_ns
-        problem, world = self.problem, self.problem.world
-        self.clock.tick()
-        t0 = perf()
-        line = city.polyline(problem.start, problem.goal, self.search_shapes, infl,
-                             sides or self.opts.sides, world.lo, world.hi)
-        t1 = perf()
-        self.ns[0] += t1 - t0
-        if not line.found:
-            self.rej["no_path"] += 1
-            return None, []
-        pts = [p.copy() for p in line.points]
-        owners = [int(o) for o in line.owner]
-        if self.prefix is not None:
-            pts = [self.prefix] + pts
-            owners = [-1] + owners
-        merged = _merge_corners(pts, owners, problem.kappa_max, problem.turn_jerk, fit)
-        if isinstance(merged, list):
-            self.rej["no_room"] += 1
-            self.ns[1] += perf() - t1
-            return None, merged or [(o, p) for o, p in zip(owners, pts, strict=True)
-                                    if o >= 0][:1]
-        vertices, full, base = merged[0], merged[2], merged[3]
-        share = [1.0] * len(full)
-        grow: list[Any] = []
-        for _ in range(len({f for f, _ in CORNER_SHARES}) + 2):
-            legs = _mixed(vertices, full, base, share) if any(share) else None
-            segs, owner = _smooth(vertices, base if legs is None else legs)
-            grow, failed = self._certify(segs, owner)
-            if not grow:
-                self.ns[1] += perf() - t1
-                return segs, []
-            corners = failed - {-1}
-            if legs is None or full == base or not corners \
-                    or all(share[k] <= min_share for k in corners):
-                break
-            for k in corners:
-                share[k] = max(min_share, next((f for f, _ in CORNER_SHARES if f < share[k]), 0.0))
-        self.ns[1] += perf() - t1
-        return None, grow
+        return city.polyline(problem.start, problem.goal, self.search_shapes, infl, sides,
+                             problem.world.lo, problem.world.hi)
 
-    def _certify(self, segs: np.ndarray, owner: list[int]) -> tuple[list[Any], set[int]]:
-        city = self.city
-        assert city is not None
-        grow: list[Any] = []
-        failed: set[int] = set()
-        for seg, k in zip(segs, owner, strict=True):
-            code = self.kernel(np.ascontiguousarray(seg), *self.kargs)
-            if code != OK:
-                self.rej[{1: "out_of_map", 2: "collision", 3: "curvature"}[code]] += 1
-                failed.add(k)
-                o, at = city.closest(self.search_shapes, seg)
-                large = 0 <= o < self.n and bool(self.large[o])
-                if large or all(o != g for g, _ in grow):
-                    grow.append((o, at))
-        return grow, failed
+    def closest(self, seg: np.ndarray) -> Any:
+        assert self.city is not None
+        return self.city.closest(self.search_shapes, seg)
 
 
 def _run_chunk(city: City, pts: NDArray[np.float64], pairs: list[tuple[int, int]], seed: int

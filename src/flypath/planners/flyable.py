@@ -94,7 +94,7 @@ from flypath.planners.base import (
 )
 from flypath.planners.g2_bezier_rrt import G2BezierRRT
 from flypath.planners.search import BudgetClock
-from flypath.spatial.visibility import Polygons, shortest_polyline
+from flypath.spatial.visibility import Polygons, Polyline, shortest_polyline
 from flypath.spatial.visibility import warm as warm_visibility
 from flypath.world.obstacles import Circle, Polygon, Rect, World
 
@@ -573,12 +573,10 @@ class _Search:
         from its shortest legs to its full-speed ones (1: not at all, the collision is repaired
         by growing the obstacle instead), the shortest being those for the ``fit`` speed."""
         perf = time.perf_counter_ns
-        problem, world = self.problem, self.problem.world
+        problem = self.problem
         self.clock.tick()
         t0 = perf()
-        line = shortest_polyline(problem.start, problem.goal,
-                                 _polygons(self.search_shapes, infl, sides or self.opts.sides),
-                                 world.lo, world.hi)
+        line = self.polyline(infl, sides or self.opts.sides)
         t1 = perf()
         self.ns[0] += t1 - t0
         if not line.found:
@@ -618,6 +616,18 @@ class _Search:
         self.ns[1] += perf() - t1
         return None, grow
 
+    def polyline(self, infl: np.ndarray, sides: int) -> Polyline:
+        """The shortest polyline from start to goal around the search polygons at ``infl``
+        (a per-city search, :class:`flypath.city.City`, gives the same from what it keeps)."""
+        world = self.problem.world
+        return shortest_polyline(self.problem.start, self.problem.goal,
+                                 _polygons(self.search_shapes, infl, sides), world.lo, world.hi)
+
+    def closest(self, seg: np.ndarray) -> Stuck:
+        """The obstacle (or bump) ``seg`` comes closest to, and where (:func:`_closest_obstacle`;
+        a per-city search gives the same from its index)."""
+        return _closest_obstacle(self.search_shapes, seg)
+
     def _certify(self, segs: np.ndarray, owner: list[int]) -> tuple[list[Stuck], set[int]]:
         """The segments' checks: the obstacles to grow (with where), and the corners failed."""
         grow: list[Stuck] = []
@@ -627,7 +637,7 @@ class _Search:
             if code != OK:
                 self.rej[{1: "out_of_map", 2: "collision", 3: "curvature"}[code]] += 1
                 failed.add(k)
-                o, at = _closest_obstacle(self.search_shapes, seg)
+                o, at = self.closest(seg)
                 large = 0 <= o < self.n and bool(self.large[o])
                 if large or all(o != g for g, _ in grow):
                     grow.append((o, at))
