@@ -16,9 +16,10 @@ rest measures); then
   time-optimal profile under velocity and acceleration limits alone computed with toppra
   (:func:`toppra_time`), and of flypath's forward/backward passes under the same limits;
 - max |dkappa/ds| of the route, peak |j_long| and |j_lat| of the jerk-limited profile;
-- for a multirotor, the flight check (``simulate_route`` at the jerk-limited profile, the
-  vehicle's RotorPy model, tilt limit and 0.10 m cross-track tolerance) in still air and in
-  :data:`WIND`.
+- the flight check in still air and in :data:`WIND`: for a multirotor ``simulate_route`` at
+  the jerk-limited profile (the vehicle's RotorPy model, tilt limit and 0.10 m cross-track
+  tolerance), for a fixed-wing ``simulate_fixed_wing`` (the coordinated-turn model, its bank
+  limit and 1.0 m tolerance).
 
 Needs the ``bench`` and ``sim`` extras (tqdm, toppra; RotorPy). The script prints the
 tables; ``--out`` writes them as Markdown, ``--figures`` one figure per
@@ -65,6 +66,9 @@ WIND_LABEL = "wind 5 m/s to 135 deg + 1 m/s gusts"
 RATIO_TARGET = 1.10
 CROSS_TRACK_TARGET_M = 0.10
 CROSS_TRACK_AIM_M = 0.05
+FIXED_WING_TOLERANCE_M = 1.0
+"""The fixed-wing flight check's cross-track tolerance
+(:data:`flypath.sim.fixed_wing.FIXED_WING_CROSS_TRACK_TOLERANCE_M`)."""
 
 SCENES: dict[str, str] = {
     "low": "bundled `low`",
@@ -233,8 +237,15 @@ def profile_row(row: Row, segments: np.ndarray, vehicle: Vehicle
 
 
 def fly(segments: np.ndarray, world: World, vehicle: Vehicle, wind: bool) -> Any:
-    """The RotorPy flight check of the route at the vehicle's jerk-limited profile."""
+    """The flight check of the route at the vehicle's jerk-limited profile: RotorPy for a
+    multirotor, the coordinated-turn model for a vehicle that cannot hover."""
     from flypath.sim import Wind, simulate_route
+
+    if not vehicle.can_hover:
+        from flypath.sim.fixed_wing import simulate_fixed_wing
+
+        return simulate_fixed_wing(segments, world, vehicle=vehicle,
+                                   wind=Wind(**WIND) if wind else None)
 
     return simulate_route(segments, world, limits=SpeedLimits.for_vehicle(vehicle),
                           vehicle=vehicle, wind=Wind(**WIND) if wind else None)
@@ -254,7 +265,7 @@ def run_case(vehicle_name: str, key: str, simulate: bool) -> tuple[Row, dict[str
     row.lower_bound_m = lower_bound_length(sc, popups)
     jerk, accel = profile_row(row, segments, vehicle)
     art.update(jerk=jerk, accel=accel)
-    if simulate and jerk is not None and vehicle.rotorpy:
+    if simulate and jerk is not None and (vehicle.rotorpy or not vehicle.can_hover):
         world = with_popups(sc.world(0.0), popups, margin=0.0)
         for label, wind in (("still", False), ("wind", True)):
             row.sims[label] = fly(segments, world, vehicle, wind)
@@ -289,8 +300,8 @@ def profile_table(rows: list[Row], vehicle: Vehicle) -> list[str]:
 
 def no_sim_reason(row: Row, vehicle: Vehicle) -> str:
     """Why a case has no flight check."""
-    if not vehicle.rotorpy:
-        return "no RotorPy model (the flight check flies multirotors)"
+    if not vehicle.rotorpy and vehicle.can_hover:
+        return "no RotorPy model"
     if not math.isfinite(row.length_m):
         return "no route"
     if not math.isfinite(row.t_jerk_s):
@@ -300,7 +311,7 @@ def no_sim_reason(row: Row, vehicle: Vehicle) -> str:
 
 def sim_table(rows: list[Row], vehicle: Vehicle) -> list[str]:
     out = ["| scene | air | status | cross-track max (m) | max tilt (deg) | tilt limit (deg) | "
-           "time at a rotor limit | largest command ratio | simulated flight (s) |",
+           "time at a rotor / bank limit | largest command ratio | simulated flight (s) |",
            "|---|---|---|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         if not r.sims:
@@ -360,8 +371,10 @@ def _targets(rows: list[Row]) -> list[tuple[str, Any]]:
         peak = max(r.j_long_peak, r.j_lat_peak)
         return [(_label(r), peak <= 1.01 * j, f"{peak:.2f} (j_max {j:g})")]
 
-    def sims(pick: Any) -> Any:
+    def sims(pick: Any, multirotor: bool = False) -> Any:
         def test(r: Row) -> list[tuple[str, bool, str]]:
+            if multirotor and not get_vehicle(r.vehicle).can_hover:
+                return []
             return [(_label(r, k), *pick(s)) for k, s in r.sims.items()]
         return test
 
@@ -373,17 +386,18 @@ def _targets(rows: list[Row]) -> list[tuple[str, Any]]:
          jerk),
         ("flight check passed (status reached_goal)",
          sims(lambda s: (s.passed, s.status))),
-        ("0 % of the time at a rotor limit",
+        ("0 % of the time at a rotor (fixed-wing: bank) limit",
          sims(lambda s: (s.saturation_share == 0.0, f"{100 * s.saturation_share:.1f} %"))),
         ("tilt within the vehicle's limit",
          sims(lambda s: (s.tilt_max_deg <= s.tilt_limit_deg,
                          f"{s.tilt_max_deg:.1f} / {s.tilt_limit_deg:g} deg"))),
-        (f"cross-track max ≤ {CROSS_TRACK_TARGET_M:.2f} m",
-         sims(lambda s: (s.cross_track_max_m <= CROSS_TRACK_TARGET_M,
+        (f"cross-track max ≤ the flight's tolerance ({CROSS_TRACK_TARGET_M:.2f} m; fixed-wing "
+         f"{FIXED_WING_TOLERANCE_M:.1f} m)",
+         sims(lambda s: (s.cross_track_max_m <= s.cross_track_tolerance_m,
                          f"{s.cross_track_max_m:.4f} m"))),
-        (f"cross-track max ≤ {CROSS_TRACK_AIM_M:.2f} m (the aim)",
+        (f"cross-track max ≤ {CROSS_TRACK_AIM_M:.2f} m (the aim; multirotors)",
          sims(lambda s: (s.cross_track_max_m <= CROSS_TRACK_AIM_M,
-                         f"{s.cross_track_max_m:.4f} m"))),
+                         f"{s.cross_track_max_m:.4f} m"), multirotor=True)),
     ]
 
 
@@ -461,8 +475,14 @@ RotorPy, the vehicle's model (delivery-quad: PX4 SIH quadrotor; heavy-lift: flyp
 quadrotor of thrust-to-weight 1.8), SE3 controller with the integral term a vehicle is flown
 with (`VEHICLE_POSITION_INTEGRAL`, 6 1/s³), the true obstacles (pop-ups included) for
 clearance; it fails a flight that saturates a rotor, exceeds the vehicle's tilt, leaves 0.10 m
-cross-track or misses the goal. *time at a rotor limit*: share of simulator steps with a rotor
-command at a rotor-speed limit; *largest command ratio*: rotor speed command over the maximum.
+cross-track or misses the goal. *time at a rotor / bank limit*: share of simulator steps with a
+rotor command at a rotor-speed limit (fixed-wing: the bank command beyond the bank limit);
+*largest command ratio*: rotor speed command over the maximum (fixed-wing: bank command over
+the limit). The fixed-wing flies in flypath's coordinated-turn model
+(`flypath.sim.fixed_wing.simulate_fixed_wing`, `flypath simulate ROUTE --vehicle fixed-wing`:
+a point mass in coordinated turns, bank lag 0.3 s and at most 60°/s, path-following guidance;
+not a 6-DOF aircraft), with a 1.0 m cross-track tolerance, arriving at the route's start
+established on it (crabbed into the wind).
 The wind rows fly the same route and profile in steady 5 m/s towards 135° (north-west, across
 the diagonal of the 100 m scenes) plus gusts of 1 m/s standard deviation (three sinusoids per
 axis, seed 0)."""
@@ -507,7 +527,7 @@ def save_figure(name: str, row: Row, art: dict[str, Any], folder: Path) -> str:
                          world=with_popups(sc.world(), art["popups"]), wind_label=WIND_LABEL,
                          no_sim="not simulated: " + no_sim_reason(row, get_vehicle(name)),
                          title=f"{name} on {row.scene}: {PLANNER} seed {SEED}, jerk-limited "
-                               f"profile" + (", RotorPy flight check" if row.sims else ""))
+                               f"profile" + (", flight check" if row.sims else ""))
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{name}.png"
     fig.savefig(path, dpi=100)
@@ -522,7 +542,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--figures", default=None, help="folder of the per-preset figures")
     ap.add_argument("--cases", nargs="*", default=None,
                     help="only these cases, as VEHICLE:SCENE or VEHICLE")
-    ap.add_argument("--no-sim", action="store_true", help="skip the RotorPy flights")
+    ap.add_argument("--no-sim", action="store_true", help="skip the simulated flights")
     args = ap.parse_args(argv)
     cases = [c for c in CASES if args.cases is None or f"{c[0]}:{c[1]}" in args.cases
              or c[0] in args.cases]

@@ -53,12 +53,13 @@ def add_parser(sub: Any) -> None:
                         "it is (default: 6 for a vehicle, 0 for --vehicle point)")
     p.add_argument("--rate", type=finite("rate", 0.0), default=100.0,
                     help="simulator and controller rate (Hz, 20 to 2000, default 100)")
-    p.add_argument("--goal-tolerance", type=finite("goal-tolerance", 0.0), default=1.0,
+    p.add_argument("--goal-tolerance", type=finite("goal-tolerance", 0.0), default=None,
                     metavar="M", help="the flight has arrived when it ends within M metres of "
-                                      "the goal (default 1)")
+                                      "the goal (default 1; a fixed-wing 5)")
     p.add_argument("--cross-track-tolerance", type=finite("cross-track-tolerance", 0.0),
-                   default=0.10, metavar="M",
-                   help="the flight fails beyond this cross-track error (m, default 0.10)")
+                   default=None, metavar="M",
+                   help="the flight fails beyond this cross-track error (m, default 0.10; a "
+                        "fixed-wing 1.0)")
     p.add_argument("--wind", type=_wind, default=None, metavar="SPEED[,DIR]",
                    help="steady wind (m/s) blowing towards DIR (degrees from east, default 0)")
     p.add_argument("--gust", type=finite("gust", 0.0, strict=False), default=0.0,
@@ -101,12 +102,16 @@ def run(args: argparse.Namespace) -> int:
     if args.wind is not None or args.gust > 0:
         speed, direction = args.wind or (0.0, 0.0)
         wind = Wind(speed, direction, args.gust, seed=0)
-    res = simulate_route(pf.segments, world, limits=limits, altitude=args.altitude,
-                         profile=args.profile, rate_hz=args.rate,
-                         vehicle="px4_sihsim_quadx" if vehicle is None else vehicle,
-                         tilt_max_deg=args.tilt_max, goal_tolerance_m=args.goal_tolerance,
-                         cross_track_tolerance_m=args.cross_track_tolerance, wind=wind,
-                         position_integral=args.integral)
+    if vehicle is not None and not vehicle.can_hover:
+        res = _fly_fixed_wing(args, pf.segments, world, vehicle, limits, wind)
+    else:
+        res = simulate_route(pf.segments, world, limits=limits, altitude=args.altitude,
+                             profile=args.profile, rate_hz=args.rate,
+                             vehicle="px4_sihsim_quadx" if vehicle is None else vehicle,
+                             tilt_max_deg=args.tilt_max,
+                             goal_tolerance_m=args.goal_tolerance or 1.0,
+                             cross_track_tolerance_m=args.cross_track_tolerance or 0.10,
+                             wind=wind, position_integral=args.integral)
     record = {"format": format_tag("simulation"), "route": args.route, "scenario": scenario.name,
               "planner": pf.record.get("planner"), "seed": pf.record.get("seed"),
               **res.to_dict()}
@@ -125,6 +130,25 @@ def run(args: argparse.Namespace) -> int:
                 "px4_sihsim_quadx (point model)" if vehicle is None else vehicle.name,
                 limits.v_max, margin, wrote))
     return EXIT_OK if ok else EXIT_NO_PATH
+
+
+def _fly_fixed_wing(args: argparse.Namespace, segments: Any, world: Any, vehicle: Any,
+                    limits: Any, wind: Any) -> Any:
+    """A vehicle that cannot hover flies in the coordinated-turn model
+    (:mod:`flypath.sim.fixed_wing`); RotorPy's controller options do not apply to it."""
+    from flypath.sim.fixed_wing import FIXED_WING_CROSS_TRACK_TOLERANCE_M, simulate_fixed_wing
+
+    for flag, value in (("--tilt-max", args.tilt_max), ("--integral", args.integral),
+                        ("--profile", None if args.profile == "limits" else args.profile)):
+        if value is not None:
+            raise OptionError(flag.lstrip("-"), value, f"is an option of the multirotor check "
+                                                       f"(RotorPy); {vehicle.name} flies in "
+                                                       f"the coordinated-turn model")
+    return simulate_fixed_wing(segments, world, vehicle=vehicle, limits=limits,
+                               altitude=args.altitude, rate_hz=args.rate, wind=wind,
+                               goal_tolerance_m=args.goal_tolerance or 5.0,
+                               cross_track_tolerance_m=args.cross_track_tolerance
+                               or FIXED_WING_CROSS_TRACK_TOLERANCE_M)
 
 
 def _line(res: Any, args: argparse.Namespace, scene: str, planner: Any, vehicle: str,
@@ -152,11 +176,16 @@ def _line(res: Any, args: argparse.Namespace, scene: str, planner: Any, vehicle:
         f"; {len(res.corners)} polyline corners, largest overshoot {worst['overshoot_m']:.2f} m "
         f"at a {abs(worst['turn_deg']):.0f} deg turn")
     tilt = "" if res.tilt_limit_deg is None else f" (limit {res.tilt_limit_deg:g})"
-    return (f"{verdict}: {printable(scene)}, {printable(planner)} route, RotorPy {vehicle} with "
-            f"{control}{wind}, {args.profile} profile v_max {v_max:g} m/s at "
+    fixed_wing = res.saturation_failure == "bank_saturation"
+    sim = (f"{vehicle} in the coordinated-turn model with path following" if fixed_wing else
+           f"RotorPy {vehicle} with {control}")
+    limit = "bank commands beyond the limit" if fixed_wing else "rotors at a limit"
+    return (f"{verdict}: {printable(scene)}, {printable(planner)} route, {sim}"
+            f"{wind}, {args.profile} profile v_max {v_max:g} m/s at "
             f"{args.altitude:g} m: {outcome}; cross-track max {res.cross_track_max_m:.3f} m "
             f"(tolerance {res.cross_track_tolerance_m:g}), mean {res.cross_track_mean_m:.3f} m; "
-            f"{clr}; max tilt {res.tilt_max_deg:.1f} deg{tilt}; rotors at a limit "
+            f"{clr}; max {'bank' if fixed_wing else 'tilt'} {res.tilt_max_deg:.1f} deg{tilt}; "
+            f"{limit} "
             f"{100 * res.saturation_share:.1f} % of the time (largest command "
             f"{res.cmd_max_ratio:.2f} x max){corners}; flight time {res.flight_time_s:.1f} s; "
             f"wrote {', '.join(wrote)}")

@@ -150,11 +150,13 @@ def _track_panel(ax: Any, sim: SimResult | None, wind_sim: SimResult | None,
     tol = sim.cross_track_tolerance_m
     ax.axhline(100.0 * tol, color="tab:red", linestyle="--", linewidth=0.9,
                label=f"tolerance {100 * tol:g} cm")
-    ax.axhline(100.0 * AIM_CROSS_TRACK_M, color="tab:orange", linestyle=":", linewidth=0.9,
-               label=f"aim {100 * AIM_CROSS_TRACK_M:g} cm")
+    if AIM_CROSS_TRACK_M < tol <= 4 * AIM_CROSS_TRACK_M:  # the multirotors' aim
+        ax.axhline(100.0 * AIM_CROSS_TRACK_M, color="tab:orange", linestyle=":",
+                   linewidth=0.9, label=f"aim {100 * AIM_CROSS_TRACK_M:g} cm")
     worst = max(r.cross_track_max_m for _, r, _ in runs)
     ax.set_ylim(0.0, 100.0 * 1.15 * max(tol, worst))
     ax.set_xlabel("time (s)")
     ax.set_ylabel("cross-track error (cm)")
     ax.legend(loc="upper right", fontsize=8, ncol=2)
-    ax.set_title("simulated in RotorPy (SE3 controller) at this profile: cross-track error")
+    model = sim.params.get("model") or "RotorPy (SE3 controller)"
+    ax.set_title(f"simulated in {model} at this profile: cross-track error")

@@ -119,8 +119,8 @@ DEFAULT_GOAL_TOLERANCE_M = 1.0
 """How near the goal a simulated flight must end to count as arrived (m)."""
 DEFAULT_CROSS_TRACK_TOLERANCE_M = 0.10
 """The largest cross-track error a flight may show and pass (m)."""
-FAILURES = ("lost_control", "off_goal", "enters_obstacle", "rotor_saturation", "over_tilt",
-            "off_track")
+FAILURES = ("lost_control", "off_goal", "enters_obstacle", "rotor_saturation", "bank_saturation",
+            "over_tilt", "off_track")
 """What a simulated flight can fail, in the order :attr:`SimResult.status` reports them."""
 RATE_RANGE_HZ = (20.0, 2000.0)
 """Simulator and controller rates accepted (Hz)."""
@@ -181,6 +181,9 @@ class SimResult:
     cross_track_tolerance_m: float = DEFAULT_CROSS_TRACK_TOLERANCE_M
     tilt_limit_deg: float | None = None
     """The vehicle's tilt limit the flight must keep (``None``: not judged)."""
+    saturation_failure: str = "rotor_saturation"
+    """What a command at its limit is called: ``rotor_saturation`` (a multirotor's rotor
+    speed), ``bank_saturation`` (a fixed-wing's bank, :mod:`flypath.sim.fixed_wing`)."""
 
     @property
     def completed(self) -> bool:
@@ -205,7 +208,7 @@ class SimResult:
         if self.collides:
             out.append("enters_obstacle")
         if self.saturation_share > 0.0:
-            out.append("rotor_saturation")
+            out.append(self.saturation_failure)
         if self.tilt_limit_deg is not None and self.tilt_max_deg > self.tilt_limit_deg:
             out.append("over_tilt")
         if self.cross_track_max_m > self.cross_track_tolerance_m:

@@ -1,0 +1,95 @@
+"""The fixed-wing flight check (flypath.sim.fixed_wing): a coordinated-turn model flown with path
+following; what it passes, what it fails, and ``flypath simulate --vehicle fixed-wing``."""
+
+from __future__ import annotations
+
+import functools
+import json
+
+import numpy as np
+import pytest
+
+from flypath import formats
+from flypath.cli import main
+from flypath.errors import OptionError
+from flypath.path import from_polyline
+from flypath.planners import Budget, Problem, make_planner
+from flypath.replanning.loiter import loiter_loop
+from flypath.sim import Wind
+from flypath.sim.fixed_wing import FIXED_WING_CROSS_TRACK_TOLERANCE_M, simulate_fixed_wing
+from flypath.vehicle import get_vehicle
+from flypath.world import World
+from flypath.world.obstacles import Circle
+
+FW = get_vehicle("fixed-wing")
+WORLD = World.from_obstacles((0, 0), (800, 800), [Circle((400, 400), 60)])
+
+
+@functools.cache
+def _turning_route() -> np.ndarray:
+    """Round a circle: two turns near the vehicle's tightest (flyable, certified)."""
+    problem = Problem(WORLD, np.array([100.0, 100.0]), np.array([700.0, 700.0]),
+                      kappa_max=FW.kappa_max, turn_jerk=FW.turn_jerk)
+    res = make_planner("flyable").solve(problem, budget=Budget(max_iter=2000), rng=0)
+    assert res.success
+    return res.segments
+
+
+def test_a_straight_leg_is_tracked_and_a_steady_crosswind_is_crabbed():
+    line = from_polyline([[0, 0], [400, 0]])
+    still = simulate_fixed_wing(line, vehicle=FW)
+    assert still.passed and still.cross_track_max_m < 1e-9 and still.saturation_share == 0.0
+    assert still.velocity[:, :2].min(axis=0)[0] >= FW.v_min - 1e-9  # never below v_min
+    crossed = simulate_fixed_wing(line, vehicle=FW, wind=Wind(5.0, 90.0))
+    # it arrives crabbed; as it speeds up from 12 to 18 m/s the crab it needs changes
+    assert crossed.passed and crossed.cross_track_max_m < FIXED_WING_CROSS_TRACK_TOLERANCE_M
+    assert crossed.params["model"].startswith("flypath coordinated-turn")
+
+
+def test_the_route_round_a_circle_passes_in_still_air():
+    res = simulate_fixed_wing(_turning_route(), WORLD, vehicle=FW)
+    assert res.passed, res.failures
+    assert 5.0 < res.tilt_max_deg <= FW.tilt_max_deg  # it banks into the turns
+    assert res.cross_track_max_m <= FIXED_WING_CROSS_TRACK_TOLERANCE_M
+    assert res.min_clearance_m > 0.0 and res.goal_error_m < 5.0
+
+
+def test_turns_flown_at_the_bank_limit_leave_no_bank_to_correct_with():
+    # the preset's a_lat_max is g tan(30 deg), its bank limit, and the time-optimal profile
+    # flies every turn it can at a_lat_max: a loop of spiral corners (at kappa_max, and at half
+    # of it, flown faster) needs all of the bank, and any correction is beyond it. The check
+    # says so (the preset should plan at a smaller bank than it may fly)
+    for kappa in (FW.kappa_max, 0.5 * FW.kappa_max):
+        loop, _ = loiter_loop(np.array([100.0, 100.0]), np.array([1.0, 0.0]), kappa,
+                              FW.turn_jerk)
+        res = simulate_fixed_wing(loop, vehicle=FW)
+        assert "bank_saturation" in res.failures and res.cmd_max_ratio > 1.0
+        assert res.tilt_max_deg <= FW.tilt_max_deg + 1e-9  # the bank itself stays within
+
+
+def test_bad_uses():
+    with pytest.raises(OptionError, match="vehicle"):
+        simulate_fixed_wing(from_polyline([[0, 0], [50, 0]]), vehicle=get_vehicle("heavy-lift"))
+    with pytest.raises(OptionError, match="wind"):
+        simulate_fixed_wing(from_polyline([[0, 0], [50, 0]]), vehicle=FW, wind=Wind(20.0, 90.0))
+    with pytest.raises(OptionError, match="rate_hz"):
+        simulate_fixed_wing(from_polyline([[0, 0], [50, 0]]), vehicle=FW, rate_hz=1.0)
+
+
+def test_simulate_cli_flies_a_fixed_wing(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    scene = {"name": "fw-sim", "bounds": {"min": [0, 0], "max": [800, 800]},
+             "start": [100, 100], "goal": [700, 700],
+             "obstacles": [{"type": "circle", "center": [400, 400], "radius": 60}]}
+    (tmp_path / "scene.json").write_text(json.dumps(scene))
+    assert main(["plan", "scene.json", "--vehicle", "fixed-wing", "--no-plot"]) == 0
+    capsys.readouterr()
+    assert main(["simulate", "route.json", "--scenario", "scene.json", "--vehicle",
+                 "fixed-wing", "--no-plot"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("flight check passed") and "coordinated-turn model" in out
+    rec = json.loads((tmp_path / "sim.json").read_text())
+    assert formats.violation("simulation", rec) is None
+    assert rec["result"]["cross_track_tolerance_m"] == FIXED_WING_CROSS_TRACK_TOLERANCE_M
+    assert main(["simulate", "route.json", "--scenario", "scene.json", "--vehicle",
+                 "fixed-wing", "--no-plot", "--tilt-max", "20"]) == 2
