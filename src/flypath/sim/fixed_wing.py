@@ -18,16 +18,18 @@ The aircraft
 The guidance (path following, not a clock)
     A fixed-wing cannot wait for a reference that runs ahead (in a head wind its ground speed
     falls below the profile's): it follows the *path*. Each step the aircraft's position is
-    projected on the route (``s``, the cross-track error ``e`` signed to the left, the path's
-    tangent and curvature there). The lateral acceleration asked for is the path's
-    ``v_g^2 kappa(s)`` plus ``-kp e - kd e' - ki integral(e)`` (:data:`GAINS`); the bank is
-    ``atan(a / g)``. The ground speed along the path is held at the speed profile's ``v(s)``
-    (the vehicle's jerk-limited profile) by the airspeed loop (``ka``).
+    projected on the route (sampled every :data:`TRACK_STEP_M`; ``s``, the cross-track error
+    ``e`` signed to the left, the path's tangent and curvature there). The lateral acceleration
+    asked for is the path's ``v_g^2 kappa(s)`` plus ``-kp e - kd e' - ki integral(e)``
+    (:data:`GAINS`); the bank is ``atan(a / g)``. The ground speed along the path is held at the
+    speed profile's ``v(s)`` (the vehicle's jerk-limited profile) by the airspeed loop
+    (``ka``).
 
 The flight is measured as a multirotor's (:class:`~flypath.sim.SimResult`): cross-track error to
-the route, clearance to the obstacles, bank as the tilt (``tilt_deg``), the bank command over
-its limit as ``rotor_cmd`` / ``cmd_max_ratio``, the share of steps with the command beyond it as
-``saturation_share`` (status ``bank_saturation``).
+the route (the distance to the aircraft's projection on it), clearance to the obstacles, bank
+as the tilt (``tilt_deg``), the bank command over its limit as ``rotor_cmd`` /
+``cmd_max_ratio``, the share of steps with the command beyond it as ``saturation_share``
+(status ``bank_saturation``).
 """
 
 from __future__ import annotations
@@ -41,7 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 from flypath.checking.checks import clearance
 from flypath.errors import OptionError
 from flypath.sim.reference import ArcLengthCurve
-from flypath.sim.rotorpy_check import RATE_RANGE_HZ, SimResult, Wind, cross_track
+from flypath.sim.rotorpy_check import RATE_RANGE_HZ, SimResult, Wind
 from flypath.trajectory import SpeedLimits, speed_profile
 from flypath.vehicle import Vehicle
 from flypath.world.obstacles import World
@@ -60,6 +62,8 @@ GAINS = {"kp": 0.5, "kd": 1.2, "ki": 0.02, "ka": 1.0}
 of about 0.7 rad/s damped 0.85, well below the bank's 3.3 rad/s."""
 INTEGRAL_CAP_MPS2 = 1.0
 """The integral's largest lateral acceleration (m/s^2): anti-windup."""
+TRACK_STEP_M = 0.05
+"""Spacing (m) of the samples of the route the guidance projects on."""
 FIXED_WING_CROSS_TRACK_TOLERANCE_M = 1.0
 """The cross-track tolerance of a fixed-wing's flight check (m): its turns are tens of metres
 wide and its tracking is in metres, not centimetres (the route's clearance is kept by the
@@ -68,13 +72,45 @@ LOST_M = 50.0
 """A flight this far off the route has lost it (status ``lost_control``)."""
 
 
-def _project(curve: ArcLengthCurve, p: Float, s: float) -> float:
-    """Arc length of the point of ``curve`` nearest ``p``, found from ``s`` (two Newton steps
-    on the tangent: the aircraft moves little between two steps)."""
-    for _ in range(2):
-        x, t = _frame(curve, s)[:2]
-        s = min(max(s + float((p - x) @ t), 0.0), curve.length)
-    return s
+class _Track:
+    """The route sampled every :data:`TRACK_STEP_M` of arc length (points, unit tangents and
+    signed curvature, computed once), and the projection of a position on it near the last
+    one: the nearest sample in a window around it, refined on the chords to its neighbours."""
+
+    def __init__(self, curve: ArcLengthCurve) -> None:
+        n = max(2, int(math.ceil(curve.length / TRACK_STEP_M)) + 1)
+        self.s = np.linspace(0.0, curve.length, n)
+        one, zero = np.ones(n), np.zeros(n)
+        x, d1, d2, _, _ = curve.derivatives(self.s, (one, zero, zero, zero))
+        self.x = x
+        self.t = d1 / np.maximum(np.hypot(d1[:, 0], d1[:, 1]), 1e-12)[:, None]
+        self.kappa = self.t[:, 0] * d2[:, 1] - self.t[:, 1] * d2[:, 0]
+        self.i = 0
+
+    def project(self, p: Float) -> tuple[float, Float, Float, float]:
+        """Arc length, point, unit tangent and signed curvature of the route nearest ``p``."""
+        n = self.s.shape[0]
+        lo, hi = max(self.i - 40, 0), min(self.i + 400, n)
+        d = self.x[lo:hi] - p
+        i = lo + int(np.argmin(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]))
+        self.i = i
+        best = (math.inf, i, 0.0)
+        for j in (i - 1, i):  # the chords on either side of the nearest sample
+            if 0 <= j < n - 1:
+                chord = self.x[j + 1] - self.x[j]
+                f = min(max(float((p - self.x[j]) @ chord) / max(float(chord @ chord), 1e-24),
+                            0.0), 1.0)
+                gap = float(np.hypot(*(self.x[j] + f * chord - p)))
+                if gap < best[0]:
+                    best = (gap, j, f)
+        _, j, f = best
+        if j >= n - 1:
+            j, f = n - 2, 1.0
+        x = self.x[j] + f * (self.x[j + 1] - self.x[j])
+        t = self.t[j] + f * (self.t[j + 1] - self.t[j])
+        k = float(self.kappa[j] + f * (self.kappa[j + 1] - self.kappa[j]))
+        s = float(self.s[j] + f * (self.s[j + 1] - self.s[j]))
+        return s, x, t / max(float(np.hypot(*t)), 1e-12), k
 
 
 def _crab(tangent: Float, v_air: float, w: Float) -> float:
@@ -87,14 +123,6 @@ def _crab(tangent: Float, v_air: float, w: Float) -> float:
                                                        f"airspeed {v_air:g} m/s")
     h = math.atan2(tangent[1], tangent[0])
     return h + math.asin(across)
-
-
-def _frame(curve: ArcLengthCurve, s: float) -> tuple[Float, Float, float]:
-    """Point, unit tangent and signed curvature of ``curve`` at arc length ``s``."""
-    zero = np.zeros(1)
-    x, d1, d2, _, _ = curve.derivatives(np.array([s]), (np.ones(1), zero, zero, zero))
-    t = d1[0] / max(float(np.hypot(*d1[0])), 1e-12)
-    return x[0], t, float(t[0] * d2[0, 1] - t[1] * d2[0, 0])
 
 
 def simulate_fixed_wing(segments: ArrayLike, world: World | None = None, *, vehicle: Vehicle,
@@ -120,7 +148,8 @@ def simulate_fixed_wing(segments: ArrayLike, world: World | None = None, *, vehi
     dt = 1.0 / rate_hz
     steps = int(math.ceil((float(prof.t[-1]) * 3.0 + 30.0) / dt))
     phi_max = math.radians(vehicle.tilt_max_deg)
-    x0, t0, _ = _frame(curve, 0.0)
+    track = _Track(curve)
+    x0, t0 = track.x[0], track.t[0]
     v_air, phi, s, integral = float(prof.speed[0]), 0.0, 0.0, 0.0
     p, psi = x0.copy(), _crab(t0, v_air, np.zeros(2) if wind is None else wind.update(0.0)[:2])
     rows: list[tuple[float, ...]] = []
@@ -129,8 +158,7 @@ def simulate_fixed_wing(segments: ArrayLike, world: World | None = None, *, vehi
         t = k * dt
         w = np.zeros(2) if wind is None else wind.update(t)[:2]
         vg = v_air * np.array([math.cos(psi), math.sin(psi)]) + w
-        s = _project(curve, p, s)
-        x, tan, kappa = _frame(curve, s)
+        s, x, tan, kappa = track.project(p)
         nrm = np.array([-tan[1], tan[0]])
         e, e_dot, along = float((p - x) @ nrm), float(vg @ nrm), float(vg @ tan)
         integral = min(max(integral + e * dt, -INTEGRAL_CAP_MPS2 / GAINS["ki"]),
@@ -140,7 +168,8 @@ def simulate_fixed_wing(segments: ArrayLike, world: World | None = None, *, vehi
         want = math.atan2(a_lat, G)
         if s >= curve.length - 1e-6 and rows:  # past the end of the route: arrived
             break
-        rows.append((t, p[0], p[1], vg[0], vg[1], x[0], x[1], phi, abs(want) / phi_max))
+        gap = float(np.hypot(*(p - x)))
+        rows.append((t, p[0], p[1], vg[0], vg[1], x[0], x[1], phi, abs(want) / phi_max, gap))
         if abs(e) > LOST_M:
             status = "LOST_ROUTE"
             break
@@ -167,7 +196,7 @@ def _measure(rows: Float, curve: ArcLengthCurve, world: World | None, vehicle: V
     z = np.full((n, 1), float(altitude))
     pos = np.hstack([rows[:, 1:3], z])
     pts = curve.sample(0.05)
-    xte = cross_track(pts, pos[:, :2])
+    xte = rows[:, 9]  # to the route where the aircraft is (its projection, not a far part)
     clr = clearance(world, pos[:, :2]) if world is not None and world.obstacles else \
         np.full(n, np.inf)
     route_clr = float(clearance(world, pts).min()) if world is not None and world.obstacles \
