@@ -21,9 +21,11 @@ The guidance (path following, not a clock)
     projected on the route (sampled every :data:`TRACK_STEP_M`; ``s``, the cross-track error
     ``e`` signed to the left, the path's tangent and curvature there). The lateral acceleration
     asked for is the path's ``v_g^2 kappa(s)`` plus ``-kp e - kd e' - ki integral(e)``
-    (:data:`GAINS`); the bank is ``atan(a / g)``. The ground speed along the path is held at the
-    speed profile's ``v(s)`` (the vehicle's jerk-limited profile) by the airspeed loop
-    (``ka``).
+    (:data:`GAINS`), and along the path ``ka`` times the difference between the jerk-limited
+    profile's ``v(s)`` and the ground speed. That ground acceleration is made of what the
+    aircraft has: its component across the air velocity is the bank (``atan(a / g)``), its
+    component along it the airspeed's change (crabbed, these are not the path's normal and
+    tangent).
 
 The flight is measured as a multirotor's (:class:`~flypath.sim.SimResult`): cross-track error to
 the route (the distance to the aircraft's projection on it), clearance to the obstacles, bank
@@ -165,7 +167,13 @@ def simulate_fixed_wing(segments: ArrayLike, world: World | None = None, *, vehi
                        INTEGRAL_CAP_MPS2 / GAINS["ki"])
         a_lat = along * along * kappa - GAINS["kp"] * e - GAINS["kd"] * e_dot \
             - GAINS["ki"] * integral
-        want = math.atan2(a_lat, G)
+        a_long = GAINS["ka"] * (float(np.interp(s, s_prof, prof.speed)) - along)
+        # the ground acceleration wanted, made of what the aircraft has: the bank turns its
+        # air velocity (across it), the airspeed changes along it (crabbed, these are not the
+        # path's normal and tangent)
+        u_air = np.array([math.cos(psi), math.sin(psi)])
+        want_acc = a_lat * nrm + a_long * tan
+        want = math.atan2(float(want_acc @ np.array([-u_air[1], u_air[0]])), G)
         if s >= curve.length - 1e-6 and rows:  # past the end of the route: arrived
             break
         gap = float(np.hypot(*(p - x)))
@@ -176,8 +184,7 @@ def simulate_fixed_wing(segments: ArrayLike, world: World | None = None, *, vehi
         phi_cmd = min(max(want, -phi_max), phi_max)
         rate = math.radians(ROLL_RATE_DEG_S)
         phi += min(max((phi_cmd - phi) / BANK_TAU_S, -rate), rate) * dt
-        accel = GAINS["ka"] * (float(np.interp(s, s_prof, prof.speed)) - along)
-        accel = min(max(accel, -limits.a_long_max), limits.a_long_max)
+        accel = min(max(float(want_acc @ u_air), -limits.a_long_max), limits.a_long_max)
         v_air = min(max(v_air + accel * dt, vehicle.v_min), vehicle.v_max)
         psi += G * math.tan(phi) / v_air * dt
         p = p + vg * dt
