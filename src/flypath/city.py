@@ -66,7 +66,6 @@ from flypath.planners.flyable import (
     Flyable,
     FlyableOptions,
     _caps,
-    _grown,
     _polygons,
     _Search,
     _Shapes,
@@ -281,20 +280,9 @@ class City:
         bad = endpoint_status(problem)
         if bad is not None:
             return empty_result("flyable", *bad, clock.t_start, record)
-        s = _CitySearch(problem, opts, clock, None, kernel, kargs, city=self)
-        segs, infl = s.repair()
-        flyable = Flyable(opts)
-        if segs is None:
-            return flyable._no_route(s, problem, budget, rng, record, infl)
-        first_ms = clock.elapsed_ms()
-        length = float(bezier.arc_length(segs).sum())
-        stats: dict[str, object] = {"rounds": s.rounds, "inflation_m": _grown(infl, opts, s.caps),
-                                    "first_route_ms": first_ms, "first_length_m": length}
-        if not budget.stop_at_first:
-            segs, infl, length = s.improve(segs, infl, length)
-            stats.update(inflation_m=_grown(infl, opts, s.caps), rounds=s.rounds)
-        return s.result(PlanStatus.SOLVED, segs, record, stats, f"route of {len(segs)} segments, "
-                        f"{length:.1f} m, {s.rounds} search rounds")
+        return Flyable(opts).search(
+            _CitySearch(problem, opts, clock, None, kernel, kargs, city=self), budget, rng,
+            record)
 
     def flight_time(self, segments: ArrayLike) -> float:
         """The flight time (s) of the fastest speed profile along ``segments`` within

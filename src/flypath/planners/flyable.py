@@ -815,11 +815,19 @@ class Flyable:
         bad = endpoint_status(problem)
         if bad is not None:
             return empty_result(self.name, *bad, clock.t_start, record)
-        s = _Search(problem, opts, clock, prefix, kernel, kargs)
+        return self.search(_Search(problem, opts, clock, prefix, kernel, kargs), budget, rng,
+                           record)
+
+    def search(self, s: _Search, budget: Budget, rng: Any, record: dict[str, Any]
+               ) -> PlanResult:
+        """The repair rounds of search ``s`` (and, with ``stop_at_first`` off, the anytime
+        improvement), or the fallback when they give no route (a per-city search,
+        :class:`flypath.city.City`, runs its own ``_Search`` through this too)."""
+        opts = self.options
         segs, infl = s.repair()
         if segs is None:
-            return self._no_route(s, problem, budget, rng, record, infl)
-        first_ms = clock.elapsed_ms()
+            return self._no_route(s, s.problem, budget, rng, record, infl)
+        first_ms = s.clock.elapsed_ms()
         length = float(bezier.arc_length(segs).sum())
         stats: dict[str, object] = {"rounds": s.rounds, "inflation_m": _grown(infl, opts, s.caps),
                                     "first_route_ms": first_ms, "first_length_m": length}
