@@ -47,6 +47,7 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
+from flypath._dask import dask_client
 from flypath._files import atomic_open, read_regular
 from flypath.checking import SegmentChecker
 from flypath.errors import OptionError, ScenarioError
@@ -655,22 +656,8 @@ def _run_dask(city: City, pts: NDArray[np.float64], pairs: list[tuple[int, int]]
               scheduler: str | Any, security: Any, chunk: int | None,
               progress: Callable[[int], None] | None
               ) -> tuple[list[tuple[float, float, str, int, float]], str]:
-    try:
-        import distributed
-    except ImportError:
-        raise OptionError("scheduler", scheduler,
-                          "running on a Dask cluster needs the 'distributed' extra: "
-                          "pip install 'flypath[distributed]'") from None
     own = isinstance(scheduler, str)
-    try:
-        if own and security is not None and not scheduler.startswith("tls://"):
-            raise OptionError("scheduler", scheduler,
-                              "with TLS certificates the address must be tls://HOST:PORT")
-        client: Any = (distributed.Client(scheduler, timeout="20s", security=security)
-                       if own else scheduler)
-    except (OSError, TimeoutError) as exc:
-        raise OptionError("scheduler", scheduler, f"cannot connect: {exc}") from None
-    try:
+    with dask_client(scheduler, security) as (distributed, client):
         threads = max(1, sum(client.nthreads().values()))
         size = chunk or max(1, math.ceil(len(pairs) / (4 * threads)))
         chunks = [pairs[k: k + size] for k in range(0, len(pairs), size)]
@@ -688,9 +675,6 @@ def _run_dask(city: City, pts: NDArray[np.float64], pairs: list[tuple[int, int]]
         where = (f"Dask {scheduler if own else 'client'}: {workers} worker"
                  f"{'s' if workers != 1 else ''}, {threads} thread{'s' if threads != 1 else ''}")
         return [cell for part in out for cell in part], where
-    finally:
-        if own:
-            client.close()
 
 
 def read_points(path: str | os.PathLike[str]) -> tuple[tuple[str, ...], NDArray[np.float64]]:

@@ -45,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from flypath._dask import dask_client
 from flypath.benchmark.specs import PlannerSpec, format_value, parse_spec
 from flypath.checking import verify_path
 from flypath.errors import FlypathError, OptionError
@@ -471,32 +472,12 @@ def tls_security(ca_file: str, cert_file: str, key_file: str) -> Any:
 def _run_dask(
     tasks: Sequence[RunTask], scheduler: str | Any, security: Any = None
 ) -> Iterable[tuple[RunTask, RunRecord]]:
-    try:
-        import distributed
-    except ImportError:
-        raise OptionError(
-            "scheduler", scheduler,
-            "running on a Dask cluster needs the 'distributed' extra: "
-            "pip install 'flypath[distributed]'",
-        ) from None
-    own = isinstance(scheduler, str)
-    try:
-        if own and security is not None and not scheduler.startswith("tls://"):
-            raise OptionError("scheduler", scheduler,
-                              "with TLS certificates the address must be tls://HOST:PORT")
-        client: Any = (distributed.Client(scheduler, timeout="20s", security=security)
-                       if own else scheduler)
-    except (OSError, TimeoutError) as exc:
-        raise OptionError("scheduler", scheduler, f"cannot connect: {exc}") from None
-    try:
+    with dask_client(scheduler, security) as (distributed, client):
         ordered = list(_interleave(tasks))
         futures = client.map(execute, ordered, pure=False)
         by_key = {f.key: t for f, t in zip(futures, ordered, strict=True)}
         for fut in distributed.as_completed(futures):
             yield by_key[fut.key], fut.result()
-    finally:
-        if own:
-            client.close()
 
 
 def same_outcome(a: RunRecord, b: RunRecord) -> bool:
