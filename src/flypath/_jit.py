@@ -43,6 +43,7 @@ __all__ = ["HAVE_NUMBA", "CACHE_ON_DISK", "KERNEL_MODULES", "UNCACHED", "kernel"
 KERNEL_MODULES = (
     "spatial/grid.py",
     "spatial/visibility.py",
+    "spatial/navmesh.py",
     "checking/_kernels.py",
     "checking/_certified_impl.py",
     "checking/lines.py",

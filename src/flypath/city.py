@@ -67,9 +67,12 @@ from flypath.planners.flyable import (
     Flyable,
     FlyableOptions,
     _caps,
+    _closest_obstacle,
     _polygons,
     _Search,
+    _shape_boxes,
     _Shapes,
+    _subset,
 )
 from flypath.planners.search import BudgetClock
 from flypath.spatial import visibility as _vis
@@ -87,10 +90,6 @@ point``: no jerk limit."""
 
 MATRIX_FORMAT = "flypath-matrix/1"
 """The ``format`` of a matrix JSON file (:meth:`Matrix.write`)."""
-
-CLOSEST_SLACK_M = 1e-6
-"""Obstacles whose box is within this of the nearest one's distance are measured exactly too
-(:meth:`City.closest`): rounding in the box bounds never leaves one out."""
 
 SAME = "same_point"
 """The status of a matrix's diagonal (and of two points that are the same): length 0, time 0."""
@@ -476,6 +475,8 @@ class City:
         hi_a = np.array(hi, dtype=float)
         pg, pieces, seams, verts, nbr_v, owner_v = self.search_polygons(shapes, infl, sides)
         p = len(pg)
+        if p >= _vis.MESH_POLYGONS:
+            return _vis._mesh_polyline(start, goal, pg, lo, hi)
         ends = np.array([np.asarray(start, float), np.asarray(goal, float)])
         nodes = np.ascontiguousarray(np.vstack([ends, verts]))
         nbr = np.ascontiguousarray(np.vstack([np.full((2, 4), np.nan), nbr_v]))
@@ -526,24 +527,8 @@ class City:
         comes closest to and the sample nearest it, with exact distances only to the shapes
         whose box is no farther than the nearest one's distance (a lower bound: a circle's
         distance is at least its box's less its radius)."""
-        pts = bezier.evaluate(seg, np.linspace(0.0, 1.0, 65))
         n = shapes.is_rect.shape[0]
-        if n == 0:
-            return -1, pts[0]
-        boxes = self.boxes if n == self.boxes.shape[0] else _shape_boxes(shapes)
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
-        gap = np.maximum(np.maximum(boxes[:, :2] - hi, lo - boxes[:, 2:]), 0.0)
-        lb = np.hypot(gap[:, 0], gap[:, 1])
-        circle = ~shapes.is_rect & ~shapes.is_poly
-        lb[circle] -= shapes.radius[circle]
-        first = int(np.argmin(lb))
-        ub = float(_subset(shapes, np.array([first])).distances(pts).min())
-        # a bound a few ulps off (a bump's box is its centre) must not drop a tie: the slack
-        # only adds candidates, and the minimum over more of them is the same
-        cand = np.union1d(np.flatnonzero(lb <= ub + CLOSEST_SLACK_M), [first])
-        d = _subset(shapes, cand).distances(pts)
-        k = int(np.argmin(d.min(axis=0)))
-        return int(cand[k]), pts[int(np.argmin(d[:, k]))]
+        return _closest_obstacle(shapes, seg, self.boxes if n == self.boxes.shape[0] else None)
 
 
 @dataclass(frozen=True, eq=False)
@@ -577,27 +562,6 @@ def _concat(blocks: list[_Block]) -> dict[str, tuple[NDArray[Any], NDArray[np.in
     out["rings"] = (np.array([b.sizes.shape[0] for b in blocks], dtype=np.int64), ident)
     out["count"] = (np.array([b.nodes.shape[0] for b in blocks], dtype=np.int64), ident)
     return out
-
-
-def _shape_boxes(shapes: _Shapes) -> NDArray[np.float64]:
-    """Each shape's box ``(n, 4)``: a rectangle's own, a circle's (or bump's) about its
-    centre, a polygon's bounds."""
-    boxes = np.where(shapes.is_rect[:, None], np.column_stack([shapes.lo, shapes.hi]),
-                     np.column_stack([shapes.center - shapes.radius[:, None],
-                                      shapes.center + shapes.radius[:, None]]))
-    if shapes.poly.shape[0]:
-        boxes[shapes.poly] = shapely.bounds(shapes.geoms)
-    return boxes
-
-
-def _subset(shapes: _Shapes, idx: NDArray[np.int64]) -> _Shapes:
-    """The shapes ``idx`` (increasing) as a ``_Shapes`` of their own, in that order."""
-    is_poly = shapes.is_poly
-    pos = np.cumsum(is_poly) - 1  # each polygon's index into poly/geoms
-    sel_poly = idx[is_poly[idx]]
-    return _Shapes(shapes.is_rect[idx], shapes.lo[idx], shapes.hi[idx], shapes.center[idx],
-                   shapes.radius[idx], np.flatnonzero(is_poly[idx]).astype(np.int64),
-                   shapes.geoms[pos[sel_poly]], shapes.convex[idx], shapes.margin)
 
 
 def _pack(rings: list[NDArray[np.float64]]) -> Polygons:

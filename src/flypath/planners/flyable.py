@@ -64,6 +64,7 @@ from typing import Any, Literal
 
 import numpy as np
 import shapely
+from numpy.typing import NDArray
 
 from flypath.checking import OK, SegmentChecker, points_collide
 from flypath.geometry import bezier
@@ -489,16 +490,55 @@ def _grown(infl: np.ndarray, opts: FlyableOptions, caps: np.ndarray) -> dict[int
     return {int(i): float(infl[i]) for i in np.flatnonzero(infl != base)}
 
 
-def _closest_obstacle(shapes: _Shapes, seg: np.ndarray) -> Stuck:
+CLOSEST_SLACK_M = 1e-6
+"""Obstacles whose box is within this of the nearest one's distance are measured exactly too
+(:func:`_closest_obstacle`): rounding in the box bounds never leaves one out."""
+
+def _shape_boxes(shapes: _Shapes) -> NDArray[np.float64]:
+    """Each shape's box ``(n, 4)``: a rectangle's own, a circle's (or bump's) about its
+    centre, a polygon's bounds."""
+    boxes = np.where(shapes.is_rect[:, None], np.column_stack([shapes.lo, shapes.hi]),
+                     np.column_stack([shapes.center - shapes.radius[:, None],
+                                      shapes.center + shapes.radius[:, None]]))
+    if shapes.poly.shape[0]:
+        boxes[shapes.poly] = shapely.bounds(shapes.geoms)
+    return boxes
+
+
+def _subset(shapes: _Shapes, idx: NDArray[np.int64]) -> _Shapes:
+    """The shapes ``idx`` (increasing) as a ``_Shapes`` of their own, in that order."""
+    is_poly = shapes.is_poly
+    pos = np.cumsum(is_poly) - 1  # each polygon's index into poly/geoms
+    sel_poly = idx[is_poly[idx]]
+    return _Shapes(shapes.is_rect[idx], shapes.lo[idx], shapes.hi[idx], shapes.center[idx],
+                   shapes.radius[idx], np.flatnonzero(is_poly[idx]).astype(np.int64),
+                   shapes.geoms[pos[sel_poly]], shapes.convex[idx], shapes.margin)
+
+
+def _closest_obstacle(shapes: _Shapes, seg: np.ndarray,
+                      boxes: NDArray[np.float64] | None = None) -> Stuck:
     """The obstacle (or bump) ``seg`` comes closest to, and the sample of ``seg`` nearest it
-    (-1 with no obstacles)."""
+    (-1 with no obstacles), with exact distances only to the shapes whose box is no farther
+    than the nearest one's distance (a lower bound: a circle's distance is at least its box's
+    less its radius): the same obstacle and point as the distances to all of them (ties go to
+    the lowest index either way). ``boxes``: :func:`_shape_boxes` of ``shapes``, if kept."""
     pts = bezier.evaluate(seg, np.linspace(0.0, 1.0, 65))
     if shapes.is_rect.shape[0] == 0:
         return -1, pts[0]
-    d = shapes.distances(pts)
-    o = int(np.argmin(d.min(axis=0)))
-    return o, pts[int(np.argmin(d[:, o]))]
-
+    boxes = _shape_boxes(shapes) if boxes is None else boxes
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    gap = np.maximum(np.maximum(boxes[:, :2] - hi, lo - boxes[:, 2:]), 0.0)
+    lb = np.hypot(gap[:, 0], gap[:, 1])
+    circle = ~shapes.is_rect & ~shapes.is_poly
+    lb[circle] -= shapes.radius[circle]
+    first = int(np.argmin(lb))
+    ub = float(_subset(shapes, np.array([first])).distances(pts).min())
+    # a bound a few ulps off (a bump's box is its centre) must not drop a tie: the slack
+    # only adds candidates, and the minimum over more of them is the same
+    cand = np.union1d(np.flatnonzero(lb <= ub + CLOSEST_SLACK_M), [first])
+    d = _subset(shapes, cand).distances(pts)
+    k = int(np.argmin(d.min(axis=0)))
+    return int(cand[k]), pts[int(np.argmin(d[:, k]))]
 
 
 @dataclass(eq=False)
@@ -524,6 +564,8 @@ class _Search:
     bumps: np.ndarray = field(init=False)
     large: np.ndarray = field(init=False)
     """Per obstacle: a footprint given room by bumps (:data:`LARGE_FOOTPRINT_M`)."""
+    boxes: np.ndarray | None = field(default=None, init=False)
+    """The search shapes' boxes (:func:`_shape_boxes`), once asked for."""
     ns: list[int] = field(default_factory=lambda: [0, 0])
     """Nanoseconds in the visibility search and in smoothing + certification."""
     rej: dict[str, int] = field(default_factory=lambda: dict.fromkeys(
@@ -626,7 +668,10 @@ class _Search:
     def closest(self, seg: np.ndarray) -> Stuck:
         """The obstacle (or bump) ``seg`` comes closest to, and where (:func:`_closest_obstacle`;
         a per-city search gives the same from its index)."""
-        return _closest_obstacle(self.search_shapes, seg)
+        n = self.search_shapes.is_rect.shape[0]
+        if self.boxes is None or self.boxes.shape[0] != n:
+            self.boxes = _shape_boxes(self.search_shapes)
+        return _closest_obstacle(self.search_shapes, seg, self.boxes)
 
     def _certify(self, segs: np.ndarray, owner: list[int]) -> tuple[list[Stuck], set[int]]:
         """The segments' checks: the obstacles to grow (with where), and the corners failed."""

@@ -1,0 +1,823 @@
+r"""Exact shortest polylines at city scale: Polyanya over a triangulation of the free space.
+
+:func:`~flypath.spatial.visibility.shortest_polyline` (bitangent A*) scans every polygon vertex
+from every vertex it expands, so its time grows with the square of the city: 275 s on an 8 km
+city of 45 000 buildings. Here the same shortest polyline is found with **Polyanya** (Cui,
+Harabor & Grastien, IJCAI 2017), an exact any-angle search over a navigation mesh, whose cost
+per query depends on the triangles near the route, not on the buildings far from it:
+
+* **the mesh** (:class:`NavMesh`, built once per set of polygons by :meth:`NavMesh.build`): a
+  constrained Delaunay triangulation of the map rectangle with every polygon edge as a
+  constraint, by Shewchuk's *Triangle* (the ``triangle`` package; segments that cross are split
+  at their crossing), keeping the triangles whose centroid is inside the map and inside no
+  polygon (each triangle lies wholly inside or outside each polygon, since no constraint crosses
+  it). Overlapping polygons need no union first. A vertex is a *corner* where it touches an
+  edge with no triangle across it (an obstacle's or the map's boundary): only there can a
+  shortest path bend. Memory is ``O(vertices)``; nothing pairwise is stored.
+* **the search** (:func:`_search`): A* over *search nodes* ``(interval, root)``: an interval of
+  a mesh edge every point of which is seen from the root (the start or a corner vertex) along a
+  taut path, with ``g`` the length to the root and ``h`` the length from the root through the
+  interval to the goal (the goal mirrored across the edge's line when on the root's side), a
+  lower bound. A node is expanded by projecting its interval through the triangle beyond:
+  *observable* successors keep the root; where the interval ends at a corner vertex the region
+  behind it gets *non-observable* successors rooted at that corner. A root reached again with a
+  larger ``g`` is pruned (root-level pruning); a node with one successor is expanded on at once.
+  The first time a node whose triangle holds the goal is taken off the open list, its ``f`` is
+  the shortest length (``h`` is then exact).
+
+The lengths are those of the visibility-graph search (the same polylines up to ties): tested on
+random scenes against the dense visibility graph and Dijkstra. Degenerate inputs the mesh
+cannot represent (a start or goal inside a polygon or outside the map) give "not found", as the
+visibility search does.
+
+Why Polyanya and not a sparse visibility graph: a visibility graph of a city, even restricted to
+bitangent edges between convex corners, has ``O(n^2)`` edges in the worst case and takes
+``O(n^2 log n)`` to build (45 000 buildings are ~180 000 corners); Polyanya needs only the
+triangulation (``O(n log n)``, ~1 s at 8 km) and answers a query by sweeping intervals outwards
+from the start, touching only the triangles the search reaches.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from flypath._jit import kernel
+from flypath.spatial import grid as _grid
+from flypath.spatial import visibility as _vis
+from flypath.spatial.index import GridIndex
+
+__all__ = ["NavMesh", "mesh_polyline"]
+
+Float = NDArray[np.float64]
+_EPS = 1e-9
+"""Tolerance: points closer than this (m) are the same, sines below it are collinear."""
+
+
+# --- the search ------------------------------------------------------------------------------
+
+@kernel
+def _orient(ax, ay, bx, by, cx, cy):  # type: ignore[no-untyped-def]
+    """Sign of the turn a -> b -> c: 1 counter-clockwise, -1 clockwise, 0 collinear (sine of
+    the angle at a within 1e-9, or a point within 1e-9 m of a)."""
+    ux = bx - ax
+    uy = by - ay
+    vx = cx - ax
+    vy = cy - ay
+    c = ux * vy - uy * vx
+    tol = _EPS * math.hypot(ux, uy) * math.hypot(vx, vy) + 1e-18
+    if c > tol:
+        return 1
+    if c < -tol:
+        return -1
+    return 0
+
+
+@kernel
+def _same(ax, ay, bx, by):  # type: ignore[no-untyped-def]
+    return abs(ax - bx) <= _EPS and abs(ay - by) <= _EPS
+
+
+@kernel
+def _cross_at(px, py, qx, qy, rx, ry, sx, sy):  # type: ignore[no-untyped-def]
+    """Where the line through r and s meets the line through p and q (a point of pq): p if
+    they are parallel."""
+    dx = qx - px
+    dy = qy - py
+    ex = sx - rx
+    ey = sy - ry
+    den = dx * ey - dy * ex
+    if den == 0.0:
+        return px, py
+    t = ((rx - px) * ey - (ry - py) * ex) / den
+    t = min(max(t, 0.0), 1.0)
+    return px + t * dx, py + t * dy
+
+
+@kernel
+def _h(rx, ry, lx, ly, qx, qy, gx, gy):  # type: ignore[no-untyped-def]
+    """Length from root r through the interval [l, q] (left, right) to the goal: straight when
+    the line from r to the goal (mirrored across the interval's line when on r's side) crosses
+    the interval, else via its nearer end."""
+    if _same(rx, ry, lx, ly) or _same(rx, ry, qx, qy):
+        return math.hypot(gx - rx, gy - ry)
+    ex = qx - lx
+    ey = qy - ly
+    sr = ex * (ry - ly) - ey * (rx - lx)
+    sg = ex * (gy - ly) - ey * (gx - lx)
+    if (sr > 0.0) == (sg > 0.0):
+        e2 = ex * ex + ey * ey
+        if e2 > 0.0:
+            t = ((gx - lx) * ex + (gy - ly) * ey) / e2
+            fx = lx + t * ex
+            fy = ly + t * ey
+            gx = 2.0 * fx - gx
+            gy = 2.0 * fy - gy
+    dx = gx - rx
+    dy = gy - ry
+    den = dx * ey - dy * ex
+    if abs(den) < 1e-12 * (abs(dx) + abs(dy) + 1.0) * (abs(ex) + abs(ey) + 1.0):
+        dl = math.hypot(lx - rx, ly - ry)
+        dq = math.hypot(qx - rx, qy - ry)
+        if dl < dq:
+            return dl + math.hypot(gx - lx, gy - ly)
+        return dq + math.hypot(gx - qx, gy - qy)
+    # the crossing's parameter along l -> q
+    t = ((rx - lx) * dy - (ry - ly) * dx) / (ex * dy - ey * dx)
+    if t < 0.0:
+        return math.hypot(lx - rx, ly - ry) + math.hypot(gx - lx, gy - ly)
+    if t > 1.0:
+        return math.hypot(qx - rx, qy - ry) + math.hypot(gx - qx, gy - qy)
+    return math.hypot(gx - rx, gy - ry)
+
+
+@kernel
+def _in_tri(x, y, verts, tri, t):  # type: ignore[no-untyped-def]
+    """Point (x, y) in triangle t (closed, within 1e-9 m)."""
+    for k in range(3):
+        a = tri[t, k]
+        b = tri[t, (k + 1) % 3]
+        ax, ay = verts[a, 0], verts[a, 1]
+        bx, by = verts[b, 0], verts[b, 1]
+        c = (bx - ax) * (y - ay) - (by - ay) * (x - ax)
+        if c < -_EPS * math.hypot(bx - ax, by - ay):
+            return False
+    return True
+
+
+@kernel
+def _locate(x, y, verts, tri, geo, gidx, out):  # type: ignore[no-untyped-def]
+    """The triangles that contain (x, y), into ``out``; returns how many."""
+    nx, ny, s_off, i_off = _grid.layout(gidx)
+    ci = _grid.cell_lo((x - geo[0]) * geo[2], nx)
+    cj = _grid.cell_lo((y - geo[1]) * geo[2], ny)
+    c = cj * nx + ci
+    n = 0
+    for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
+        t = gidx[i_off + k]
+        if n < out.shape[0] and _in_tri(x, y, verts, tri, t):
+            out[n] = t
+            n += 1
+    return n
+
+
+@kernel
+def _grow_f(a, n):  # type: ignore[no-untyped-def]
+    b = np.empty((2 * a.shape[0] + 16, a.shape[1]), dtype=np.float64)
+    for i in range(n):
+        for j in range(a.shape[1]):
+            b[i, j] = a[i, j]
+    return b
+
+
+@kernel
+def _grow_i(a, n):  # type: ignore[no-untyped-def]
+    b = np.empty((2 * a.shape[0] + 16, a.shape[1]), dtype=np.int64)
+    for i in range(n):
+        for j in range(a.shape[1]):
+            b[i, j] = a[i, j]
+    return b
+
+
+@kernel
+def _heap_push(hk, hv, n, key, val):  # type: ignore[no-untyped-def]
+    i = n
+    hk[i] = key
+    hv[i] = val
+    while i > 0:
+        p = (i - 1) // 2
+        if hk[p] <= hk[i]:
+            break
+        hk[p], hk[i] = hk[i], hk[p]
+        hv[p], hv[i] = hv[i], hv[p]
+        i = p
+
+
+@kernel
+def _heap_pop(hk, hv, n):  # type: ignore[no-untyped-def]
+    """Remove the smallest of ``n`` entries; returns its value (the heap then has n - 1)."""
+    top = hv[0]
+    n -= 1
+    hk[0] = hk[n]
+    hv[0] = hv[n]
+    i = 0
+    while True:
+        a = 2 * i + 1
+        if a >= n:
+            break
+        b = a + 1
+        c = b if b < n and hk[b] < hk[a] else a
+        if hk[i] <= hk[c]:
+            break
+        hk[c], hk[i] = hk[i], hk[c]
+        hv[c], hv[i] = hv[i], hv[c]
+        i = c
+    return top
+
+
+# node rows: F = [left x, left y, right x, right y, g, f], N = [root, left vertex, right vertex,
+# next triangle, parent]; root -1 is the start
+_OBS = 0
+_LEFT = 1
+_RIGHT = 2
+
+
+@kernel
+def _successors(F, N, u, start, verts, tri, corner, S):  # type: ignore[no-untyped-def]
+    """The successors of node ``u`` in the triangle it enters, into ``S`` rows
+    ``[type, left x, left y, right x, right y, edge]`` (edge: index k of the triangle's edge
+    from its vertex k to k + 1); returns how many."""
+    p = N[u, 3]
+    root = N[u, 0]
+    if root < 0:
+        rx, ry = start[0], start[1]
+    else:
+        rx, ry = verts[root, 0], verts[root, 1]
+    lx, ly, qx, qy = F[u, 0], F[u, 1], F[u, 2], F[u, 3]
+    lv = N[u, 1]
+    rv = N[u, 2]
+    # the triangle from the right vertex: t1 (right), t2 (opposite), t3 (left), anticlockwise
+    k1 = 0
+    for k in range(3):
+        if tri[p, k] == rv:
+            k1 = k
+    k2 = (k1 + 1) % 3
+    t1 = rv
+    t2 = tri[p, k2]
+    t3 = lv
+    e12 = k1
+    e23 = k2
+    x1, y1 = verts[t1, 0], verts[t1, 1]
+    x2, y2 = verts[t2, 0], verts[t2, 1]
+    x3, y3 = verts[t3, 0], verts[t3, 1]
+    n = 0
+    if _same(rx, ry, lx, ly) or _same(rx, ry, qx, qy) or _orient(rx, ry, qx, qy, lx, ly) == 0:
+        # the root is on the interval's line: turn at its nearer end (a corner), and every other
+        # edge of the triangle is seen whole from there
+        if _same(rx, ry, lx, ly) or (not _same(rx, ry, qx, qy) and math.hypot(lx - rx, ly - ry)
+                                     < math.hypot(qx - rx, qy - ry)):
+            if not corner[lv]:
+                return 0
+            kind = _LEFT
+        else:
+            if not corner[rv]:
+                return 0
+            kind = _RIGHT
+        S[0, 0] = kind
+        S[0, 1], S[0, 2], S[0, 3], S[0, 4], S[0, 5] = x2, y2, x1, y1, e12
+        S[1, 0] = kind
+        S[1, 1], S[1, 2], S[1, 3], S[1, 4], S[1, 5] = x3, y3, x2, y2, e23
+        return 2
+    left_at_vertex = _same(lx, ly, x3, y3)
+    right_at_vertex = _same(qx, qy, x1, y1)
+    turn_left = left_at_vertex and corner[t3]
+    turn_right = right_at_vertex and corner[t1]
+    ol = _orient(rx, ry, lx, ly, x2, y2)
+    if ol > 0:
+        # the left ray leaves through edge 1-2
+        ax, ay = _cross_at(x1, y1, x2, y2, rx, ry, lx, ly)
+        if right_at_vertex:
+            bx, by = x1, y1
+        else:
+            bx, by = _cross_at(x1, y1, x2, y2, rx, ry, qx, qy)
+        S[n, 0] = _OBS
+        S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = ax, ay, bx, by, e12
+        n += 1
+        if turn_left:
+            S[n, 0] = _LEFT
+            S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = x2, y2, ax, ay, e12
+            n += 1
+            S[n, 0] = _LEFT
+            S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = x3, y3, x2, y2, e23
+            n += 1
+        return n
+    if ol == 0:
+        # the left ray passes through t2
+        if right_at_vertex:
+            bx, by = x1, y1
+        else:
+            bx, by = _cross_at(x1, y1, x2, y2, rx, ry, qx, qy)
+        S[n, 0] = _OBS
+        S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = x2, y2, bx, by, e12
+        n += 1
+        if turn_left:
+            S[n, 0] = _LEFT
+            S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = x3, y3, x2, y2, e23
+            n += 1
+        return n
+    # the left ray leaves through edge 2-3
+    if left_at_vertex:
+        ax, ay = x3, y3
+    else:
+        ax, ay = _cross_at(x2, y2, x3, y3, rx, ry, lx, ly)
+    orr = _orient(rx, ry, qx, qy, x2, y2)
+    if orr < 0:
+        # so does the right ray
+        bx, by = _cross_at(x2, y2, x3, y3, rx, ry, qx, qy)
+        if turn_right:
+            S[n, 0] = _RIGHT
+            S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = x2, y2, x1, y1, e12
+            n += 1
+            S[n, 0] = _RIGHT
+            S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = bx, by, x2, y2, e23
+            n += 1
+        S[n, 0] = _OBS
+        S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = ax, ay, bx, by, e23
+        n += 1
+        return n
+    if orr == 0:
+        if turn_right:
+            S[n, 0] = _RIGHT
+            S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = x2, y2, x1, y1, e12
+            n += 1
+        S[n, 0] = _OBS
+        S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = ax, ay, x2, y2, e23
+        n += 1
+        return n
+    if right_at_vertex:
+        bx, by = x1, y1
+    else:
+        bx, by = _cross_at(x1, y1, x2, y2, rx, ry, qx, qy)
+    S[n, 0] = _OBS
+    S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = x2, y2, bx, by, e12
+    n += 1
+    S[n, 0] = _OBS
+    S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = ax, ay, x2, y2, e23
+    n += 1
+    return n
+
+
+@kernel
+def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx):  # type: ignore[no-untyped-def]
+    """Polyanya from ``start`` to ``goal``. Returns (length, path points (k, 2), path vertex ids
+    (k,) with -1 for start, goal and a turn off a vertex, stats [expanded, generated]); length
+    inf when the goal cannot be reached. ``pinch_at`` ``(V + 1,)`` / ``pinch_tri``: per vertex
+    where free space meets itself at one point (two footprints touching at a corner), every
+    triangle around it (CSR): a path may pass through such a point into any of them."""
+    stats = np.zeros(2, dtype=np.int64)
+    none = np.empty((0, 2), dtype=np.float64)
+    none_i = np.empty(0, dtype=np.int64)
+    sx, sy, gx, gy = start[0], start[1], goal[0], goal[1]
+    found = np.empty(32, dtype=np.int64)
+    ns = _locate(sx, sy, verts, tri, geo, gidx, found)
+    end = np.empty(32, dtype=np.int64)
+    ne = _locate(gx, gy, verts, tri, geo, gidx, end)
+    if ns == 0 or ne == 0:
+        return math.inf, none, none_i, stats
+    for i in range(ns):
+        for j in range(ne):
+            if found[i] == end[j] or _same(sx, sy, gx, gy):  # one triangle: a straight line
+                pts = np.empty((2, 2), dtype=np.float64)
+                pts[0, 0], pts[0, 1], pts[1, 0], pts[1, 1] = sx, sy, gx, gy
+                ids = np.empty(2, dtype=np.int64)
+                ids[0] = -1
+                ids[1] = -1
+                return math.hypot(gx - sx, gy - sy), pts, ids, stats
+    goal_tri = end[0]
+    nv = verts.shape[0]
+    root_g = np.empty(nv, dtype=np.float64)
+    pinch_g = np.empty(nv, dtype=np.float64)
+    for i in range(nv):
+        root_g[i] = math.inf
+        pinch_g[i] = math.inf
+    F = np.empty((1024, 6), dtype=np.float64)
+    N = np.empty((1024, 5), dtype=np.int64)
+    hk = np.empty(1024, dtype=np.float64)
+    hv = np.empty(1024, dtype=np.int64)
+    S = np.empty((8, 6), dtype=np.float64)
+    nn = 0
+    nh = 0
+    # the initial nodes: every edge of a triangle holding the start, seen whole from it
+    for i in range(ns):
+        t = found[i]
+        for k in range(3):
+            a = tri[t, k]
+            b = tri[t, (k + 1) % 3]
+            nxt = adj[t, k]
+            if nxt < 0:
+                continue
+            if _orient(verts[a, 0], verts[a, 1], verts[b, 0], verts[b, 1], sx, sy) == 0:
+                continue  # the start is on this edge
+            if nn >= F.shape[0]:
+                F = _grow_f(F, nn)
+                N = _grow_i(N, nn)
+            F[nn, 0], F[nn, 1] = verts[b, 0], verts[b, 1]
+            F[nn, 2], F[nn, 3] = verts[a, 0], verts[a, 1]
+            F[nn, 4] = 0.0
+            F[nn, 5] = _h(sx, sy, F[nn, 0], F[nn, 1], F[nn, 2], F[nn, 3], gx, gy)
+            N[nn, 0], N[nn, 1], N[nn, 2], N[nn, 3], N[nn, 4] = -1, b, a, nxt, -1
+            if nh >= hk.shape[0]:
+                hk2 = np.empty(2 * hk.shape[0], dtype=np.float64)
+                hv2 = np.empty(2 * hk.shape[0], dtype=np.int64)
+                hk2[:nh] = hk[:nh]
+                hv2[:nh] = hv[:nh]
+                hk, hv = hk2, hv2
+            _heap_push(hk, hv, nh, F[nn, 5], nn)
+            nh += 1
+            nn += 1
+    final = -1
+    while nh > 0:
+        u = _heap_pop(hk, hv, nh)
+        nh -= 1
+        stats[0] += 1
+        if N[u, 3] == goal_tri:
+            final = u
+            break
+        if N[u, 0] >= 0 and root_g[N[u, 0]] + _EPS < F[u, 4]:
+            continue  # its root was reached shorter since
+        while True:
+            cnt = _successors(F, N, u, start, verts, tri, corner, S)
+            root = N[u, 0]
+            if root < 0:
+                rx, ry = sx, sy
+            else:
+                rx, ry = verts[root, 0], verts[root, 1]
+            p = N[u, 3]
+            made = 0
+            first = nn
+            for s in range(cnt):
+                e = int(S[s, 5])
+                nxt = adj[p, e]
+                if nxt < 0:
+                    continue
+                kind = int(S[s, 0])
+                if kind == _OBS:
+                    new_root = root
+                    g = F[u, 4]
+                elif kind == _LEFT:
+                    new_root = N[u, 1]
+                    g = F[u, 4] + math.hypot(F[u, 0] - rx, F[u, 1] - ry)
+                else:
+                    new_root = N[u, 2]
+                    g = F[u, 4] + math.hypot(F[u, 2] - rx, F[u, 3] - ry)
+                if new_root >= 0:
+                    if root_g[new_root] + _EPS < g:
+                        continue
+                    if g < root_g[new_root]:
+                        root_g[new_root] = g
+                if nn >= F.shape[0]:
+                    F = _grow_f(F, nn)
+                    N = _grow_i(N, nn)
+                F[nn, 0], F[nn, 1], F[nn, 2], F[nn, 3] = S[s, 1], S[s, 2], S[s, 3], S[s, 4]
+                F[nn, 4] = g
+                if new_root < 0:
+                    nrx, nry = sx, sy
+                else:
+                    nrx, nry = verts[new_root, 0], verts[new_root, 1]
+                F[nn, 5] = g + _h(nrx, nry, S[s, 1], S[s, 2], S[s, 3], S[s, 4], gx, gy)
+                N[nn, 0] = new_root
+                N[nn, 1] = tri[p, (e + 1) % 3]
+                N[nn, 2] = tri[p, e]
+                N[nn, 3] = nxt
+                N[nn, 4] = u
+                nn += 1
+                made += 1
+            for j in range(3):
+                v = tri[p, j]
+                if pinch_at[v + 1] == pinch_at[v] or v == root:
+                    continue
+                vx, vy = verts[v, 0], verts[v, 1]
+                if _orient(rx, ry, F[u, 0], F[u, 1], vx, vy) > 0 or \
+                        _orient(rx, ry, F[u, 2], F[u, 3], vx, vy) < 0:
+                    continue  # not seen from the root through the interval
+                g = F[u, 4] + math.hypot(vx - rx, vy - ry)
+                if g + _EPS >= pinch_g[v] or root_g[v] + _EPS < g:
+                    continue
+                # through the pinch: into every triangle around it, entered along its edge from
+                # the pinch (seen from there, a turn at the pinch)
+                pinch_g[v] = g
+                if g < root_g[v]:
+                    root_g[v] = g
+                for q in range(pinch_at[v], pinch_at[v + 1]):
+                    t = pinch_tri[q]
+                    k = 0
+                    for i2 in range(3):
+                        if tri[t, i2] == v:
+                            k = i2
+                    w = tri[t, (k + 1) % 3]
+                    if nn >= F.shape[0]:
+                        F = _grow_f(F, nn)
+                        N = _grow_i(N, nn)
+                    F[nn, 0], F[nn, 1], F[nn, 2], F[nn, 3] = vx, vy, verts[w, 0], verts[w, 1]
+                    F[nn, 4] = g
+                    F[nn, 5] = g + _h(vx, vy, vx, vy, F[nn, 2], F[nn, 3], gx, gy)
+                    N[nn, 0], N[nn, 1], N[nn, 2], N[nn, 3], N[nn, 4] = v, v, w, t, u
+                    nn += 1
+                    made += 1
+            stats[1] += made
+            if made == 1 and N[first, 3] != goal_tri:
+                u = first  # one successor: expand it at once
+                continue
+            for j in range(first, first + made):
+                if nh >= hk.shape[0]:
+                    hk2 = np.empty(2 * hk.shape[0], dtype=np.float64)
+                    hv2 = np.empty(2 * hk.shape[0], dtype=np.int64)
+                    hk2[:nh] = hk[:nh]
+                    hv2[:nh] = hv[:nh]
+                    hk, hv = hk2, hv2
+                _heap_push(hk, hv, nh, F[j, 5], j)
+                nh += 1
+            break
+    if final < 0:
+        return math.inf, none, none_i, stats
+    # the path: the roots along the parents, then a turn at an end of the last interval if the
+    # goal is outside the cone the root sees through it, then the goal
+    u = final
+    root = N[u, 0]
+    if root < 0:
+        rx, ry = sx, sy
+    else:
+        rx, ry = verts[root, 0], verts[root, 1]
+    tx = np.nan
+    ty = np.nan
+    tv = -1
+    if _orient(rx, ry, F[u, 0], F[u, 1], gx, gy) > 0:
+        tx, ty, tv = F[u, 0], F[u, 1], N[u, 1]
+    elif _orient(rx, ry, F[u, 2], F[u, 3], gx, gy) < 0:
+        tx, ty, tv = F[u, 2], F[u, 3], N[u, 2]
+    if tv >= 0 and not _same(tx, ty, verts[tv, 0], verts[tv, 1]):
+        tv = -1
+    count = 1
+    last = -2
+    while u >= 0:
+        if N[u, 0] != last:
+            count += 1
+            last = N[u, 0]
+        u = N[u, 4]
+    if not math.isnan(tx):
+        count += 1
+    pts = np.empty((count, 2), dtype=np.float64)
+    ids = np.empty(count, dtype=np.int64)
+    k = count - 1
+    pts[k, 0], pts[k, 1], ids[k] = gx, gy, -1
+    k -= 1
+    if not math.isnan(tx):
+        pts[k, 0], pts[k, 1], ids[k] = tx, ty, tv
+        k -= 1
+    u = final
+    last = -2
+    while u >= 0:
+        r = N[u, 0]
+        if r != last:
+            if r < 0:
+                pts[k, 0], pts[k, 1] = sx, sy
+            else:
+                pts[k, 0], pts[k, 1] = verts[r, 0], verts[r, 1]
+            ids[k] = r
+            k -= 1
+            last = r
+        u = N[u, 4]
+    length = 0.0
+    for i in range(count - 1):
+        length += math.hypot(pts[i + 1, 0] - pts[i, 0], pts[i + 1, 1] - pts[i, 1])
+    return length, pts, ids, stats
+
+
+@kernel
+def _free_triangles(cent, polys, lo, hi, geo, gidx):  # type: ignore[no-untyped-def]
+    """Per triangle centroid: inside the map and inside no polygon (any polygon, holes too)."""
+    n_poly = polys[4].shape[0]
+    keep = np.empty(cent.shape[0], dtype=np.bool_)
+    nx, ny, s_off, i_off = _grid.layout(gidx)
+    for i in range(cent.shape[0]):
+        x, y = cent[i, 0], cent[i, 1]
+        keep[i] = lo[0] < x < hi[0] and lo[1] < y < hi[1]
+        if not keep[i] or nx == 0:
+            continue
+        ci = _grid.cell_lo((x - geo[0]) * geo[2], nx)
+        cj = _grid.cell_lo((y - geo[1]) * geo[2], ny)
+        c = cj * nx + ci
+        for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
+            p = gidx[i_off + k]
+            if p < n_poly and _vis._inside(x, y, polys, p):
+                keep[i] = False
+                break
+    return keep
+
+
+@kernel
+def _faces(adj, wall):  # type: ignore[no-untyped-def]
+    """Label the triangles joined across edges that are not walls (``wall`` ``(T, 3)``):
+    (label per triangle, the first triangle of each label)."""
+    n = adj.shape[0]
+    face = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        face[i] = -1
+    stack = np.empty(n, dtype=np.int64)
+    first = np.empty(n, dtype=np.int64)
+    nf = 0
+    for t0 in range(n):
+        if face[t0] >= 0:
+            continue
+        face[t0] = nf
+        first[nf] = t0
+        top = 1
+        stack[0] = t0
+        while top > 0:
+            top -= 1
+            t = stack[top]
+            for k in range(3):
+                u = adj[t, k]
+                if u >= 0 and not wall[t, k] and face[u] < 0:
+                    face[u] = nf
+                    stack[top] = u
+                    top += 1
+        nf += 1
+    return face, first[:nf].copy()
+
+
+def _corners(verts: Float, tri: NDArray[np.int64], adj: NDArray[np.int64]
+             ) -> tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.int64]]:
+    """The vertices a shortest path can bend at: on an edge with no triangle across it, with
+    more than a half turn of free space around them (an obstacle's convex corner; not a concave
+    one, where polygons cross, or on the map's edge), or a *pinch*, where free space touches
+    itself (4 or more such edges: two footprints touching at a corner). Returns the flags and,
+    per pinch, the triangles around it (CSR: ``pinch_at`` ``(V + 1,)``, ``pinch_tri``)."""
+    nv = verts.shape[0]
+    bt, bk = np.nonzero(adj < 0)
+    ends = np.concatenate([tri[bt, bk], tri[bt, (bk + 1) % 3]])
+    walls = np.bincount(ends, minlength=nv)
+    p = verts[tri]
+    angle = np.zeros(nv)
+    for k in range(3):
+        u = p[:, (k + 1) % 3] - p[:, k]
+        v = p[:, (k + 2) % 3] - p[:, k]
+        a = np.arctan2(np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]),
+                       u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1])
+        angle += np.bincount(tri[:, k], weights=a, minlength=nv)
+    pinch = walls >= 4
+    corner = ((walls > 0) & (angle > math.pi + 1e-9)) | pinch
+    t_of = np.repeat(np.arange(tri.shape[0], dtype=np.int64), 3)
+    v_of = tri.reshape(-1)
+    sel = pinch[v_of]
+    order = np.argsort(v_of[sel], kind="stable")
+    pinch_tri = np.ascontiguousarray(t_of[sel][order])
+    pinch_at = np.zeros(nv + 1, dtype=np.int64)
+    np.cumsum(np.bincount(v_of[sel], minlength=nv), out=pinch_at[1:])
+    return corner, pinch_at, pinch_tri
+
+
+def _noded(pts: Float, segs: NDArray[np.int64], owner: NDArray[np.int64]
+           ) -> tuple[Float, NDArray[np.int64], NDArray[np.int64]]:
+    """The segments cut where they cross or overlap (GEOS's noding, ``shapely.node``), so that
+    the triangulation is given a plane graph (Triangle's own handling of crossing segments
+    fails on near-degenerate overlaps). New points (crossings) are owned by no polygon."""
+    import shapely  # noqa: PLC0415 - a dependency; only the mesh needs it here
+
+    lines = shapely.multilinestrings(shapely.linestrings(pts[segs]))
+    parts = shapely.get_parts(shapely.node(lines))
+    coords, part = shapely.get_coordinates(parts, return_index=True)
+    coords = np.ascontiguousarray(coords)
+    cc = coords.view(np.complex128).reshape(-1)
+    uniq_c, inv = np.unique(cc, return_inverse=True)
+    inv = inv.reshape(-1)
+    same = part[1:] == part[:-1]
+    new_segs = np.sort(np.column_stack([inv[:-1][same], inv[1:][same]]), axis=1)
+    new_segs = new_segs[new_segs[:, 0] != new_segs[:, 1]]
+    n = np.int64(uniq_c.shape[0] + 1)
+    key = np.unique(new_segs[:, 0] * n + new_segs[:, 1])
+    old_c = np.ascontiguousarray(pts).view(np.complex128).reshape(-1)  # sorted already
+    at = np.clip(np.searchsorted(old_c, uniq_c), 0, old_c.shape[0] - 1)
+    known = old_c[at] == uniq_c
+    new_owner = np.where(known, owner[at], -1).astype(np.int64)
+    return (np.ascontiguousarray(uniq_c.view(np.float64).reshape(-1, 2)),
+            np.column_stack([key // n, key % n]), new_owner)
+
+
+# --- the mesh --------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class NavMesh:
+    """A triangulation of the free space: vertices ``(V, 2)``, triangles ``(T, 3)``
+    anticlockwise, ``adj`` ``(T, 3)`` the triangle across edge ``k`` (from vertex ``k`` to
+    ``k + 1``; -1 where an obstacle or the map's edge is), ``corner`` ``(V,)`` (a vertex on such
+    an edge), ``owner`` ``(V,)`` (the polygon a vertex is a vertex of, -1 for the map's corners
+    and for points where polygon edges cross), and a grid of the triangles for locating the
+    start and goal."""
+
+    verts: Float
+    tri: NDArray[np.int64]
+    adj: NDArray[np.int64]
+    corner: NDArray[np.bool_]
+    owner: NDArray[np.int64]
+    pinch_at: NDArray[np.int64]
+    pinch_tri: NDArray[np.int64]
+    index: GridIndex
+    lo: Float
+    hi: Float
+
+    @property
+    def n_triangles(self) -> int:
+        return int(self.tri.shape[0])
+
+    @property
+    def nbytes(self) -> int:
+        """Memory held by the mesh's arrays (bytes)."""
+        return int(self.verts.nbytes + self.tri.nbytes + self.adj.nbytes + self.corner.nbytes
+                   + self.owner.nbytes + self.index.gidx.nbytes)
+
+    @classmethod
+    def build(cls, polys: _vis.Polygons | list[Float], lo: ArrayLike, hi: ArrayLike) -> NavMesh:
+        """The mesh of the map ``[lo, hi]`` around ``polys`` (see the module docstring)."""
+        import triangle  # noqa: PLC0415 - a dependency; its import costs ~50 ms
+
+        pg = _vis.as_polygons(polys)
+        lo_a = np.array(lo, dtype=float)
+        hi_a = np.array(hi, dtype=float)
+        corners = np.array([[lo_a[0], lo_a[1]], [hi_a[0], lo_a[1]], [hi_a[0], hi_a[1]],
+                            [lo_a[0], hi_a[1]]])
+        nv0 = pg.verts.shape[0]
+        rs = pg.ring_start
+        sizes = np.diff(rs)
+        ring = np.repeat(np.arange(sizes.shape[0]), sizes)
+        k = np.arange(nv0)
+        nxt = np.where(k == rs[1:][ring] - 1, rs[:-1][ring], k + 1)
+        owner0 = np.repeat(np.arange(len(pg)), np.diff(pg.poly_ring))[ring] if nv0 else \
+            np.zeros(0, dtype=np.int64)
+        pts = np.vstack([pg.verts, corners])
+        segs = np.vstack([np.column_stack([k, nxt]),
+                          nv0 + np.array([[0, 1], [1, 2], [2, 3], [3, 0]])]).astype(np.int64)
+        own = np.concatenate([owner0, [-1, -1, -1, -1]]).astype(np.int64)
+        # one vertex per position (touching footprints share corners); the lowest polygon owns it
+        pts = np.ascontiguousarray(pts)
+        uniq_c, inv = np.unique(pts.view(np.complex128).reshape(-1), return_inverse=True)
+        uniq = np.ascontiguousarray(uniq_c.view(np.float64).reshape(-1, 2))
+        inv = inv.reshape(-1)
+        owner_u = np.full(uniq.shape[0], -1, dtype=np.int64)
+        order = np.argsort(np.where(own < 0, np.iinfo(np.int64).max, own), kind="stable")[::-1]
+        owner_u[inv[order]] = own[order]
+        segs = np.sort(inv[segs], axis=1)
+        segs = segs[segs[:, 0] != segs[:, 1]]
+        nu = np.int64(uniq.shape[0] + 1)
+        key = np.unique(segs[:, 0] * nu + segs[:, 1])
+        segs = np.column_stack([key // nu, key % nu])
+        uniq, segs, owner_u = _noded(uniq, segs, owner_u)
+        out = triangle.triangulate({"vertices": uniq, "segments": segs}, "pQn")
+        verts = np.ascontiguousarray(out["vertices"], dtype=float)
+        tri = np.ascontiguousarray(out["triangles"], dtype=np.int64)
+        # Triangle's neighbour i is opposite vertex i; edge k (vertex k to k + 1) is opposite
+        # vertex k + 2
+        adj = np.ascontiguousarray(np.asarray(out["neighbors"], dtype=np.int64)[:, [2, 0, 1]])
+        owner = np.concatenate([owner_u, np.full(verts.shape[0] - uniq.shape[0], -1)]
+                               ).astype(np.int64)
+        # anticlockwise triangles (Triangle gives them so; made sure)
+        a, b, c = verts[tri[:, 0]], verts[tri[:, 1]], verts[tri[:, 2]]
+        cw = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) \
+            < (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+        if cw.any():
+            tri[cw] = tri[cw][:, [0, 2, 1]]
+            adj[cw] = adj[cw][:, [2, 1, 0]]
+        # faces: triangles joined across edges that are no polygon's edge, each wholly inside
+        # or outside every polygon; one centroid per face decides
+        nv = np.int64(verts.shape[0] + 1)
+        e0 = np.minimum(tri, tri[:, [1, 2, 0]])
+        e1 = np.maximum(tri, tri[:, [1, 2, 0]])
+        out_segs = np.sort(np.asarray(out["segments"], dtype=np.int64), axis=1)
+        wall = np.isin(e0 * nv + e1, out_segs[:, 0] * nv + out_segs[:, 1])
+        face, first = _faces(adj, wall)
+        fc = verts[tri[first]].mean(axis=1)
+        grid = GridIndex.from_boxes(pg.boxes, len(pg), lo_a, hi_a) if len(pg) else \
+            GridIndex.from_boxes(np.zeros((0, 4)), 0, lo_a, hi_a)
+        free = _free_triangles(np.ascontiguousarray(fc), pg.args(), lo_a, hi_a, grid.geo,
+                               grid.gidx)
+        keep = free[face]
+        new_id = np.full(tri.shape[0] + 1, -1, dtype=np.int64)
+        new_id[:-1][keep] = np.arange(int(keep.sum()))
+        tri = np.ascontiguousarray(tri[keep])
+        adj = np.ascontiguousarray(new_id[adj[keep]])
+        corner, pinch_at, pinch_tri = _corners(verts, tri, adj)
+        tv = verts[tri]
+        boxes = np.column_stack([tv[:, :, 0].min(1), tv[:, :, 1].min(1), tv[:, :, 0].max(1),
+                                 tv[:, :, 1].max(1)])
+        index = GridIndex.from_boxes(boxes, boxes.shape[0], lo_a, hi_a)
+        return cls(verts, tri, adj, corner, owner, pinch_at, pinch_tri, index, lo_a, hi_a)
+
+    def polyline(self, start: ArrayLike, goal: ArrayLike) -> _vis.Polyline:
+        """The shortest polyline from ``start`` to ``goal`` (:class:`~flypath.spatial.visibility.
+        Polyline`: ``owner`` the polygon each bend is a vertex of; ``expanded`` the search
+        nodes taken off the open list, ``visibility_tests`` those generated)."""
+        s = np.array(start, dtype=float)
+        g = np.array(goal, dtype=float)
+        length, pts, ids, stats = _search(s, g, self.verts, self.tri, self.adj, self.corner,
+                                          self.pinch_at, self.pinch_tri, self.index.geo,
+                                          self.index.gidx)
+        if not math.isfinite(length):
+            return _vis.Polyline(math.inf, np.zeros((0, 2)), np.zeros(0, dtype=np.int64),
+                                 self.verts.shape[0], int(stats[0]), int(stats[1]))
+        owner = np.where(ids >= 0, self.owner[np.maximum(ids, 0)], -1)
+        # the ends are the caller's points, exactly
+        pts[0] = s
+        pts[-1] = g
+        return _vis.Polyline(float(length), pts, owner.astype(np.int64), self.verts.shape[0],
+                             int(stats[0]), int(stats[1]))
+
+
+def mesh_polyline(start: ArrayLike, goal: ArrayLike,
+                  polys: _vis.Polygons | list[Float], lo: ArrayLike, hi: ArrayLike
+                  ) -> _vis.Polyline:
+    """:func:`~flypath.spatial.visibility.shortest_polyline` by a mesh built for this one query
+    (build a :class:`NavMesh` once to answer many)."""
+    return NavMesh.build(polys, lo, hi).polyline(start, goal)

@@ -1,0 +1,172 @@
+"""Polyanya over the navigation mesh (flypath.spatial.navmesh) against the dense visibility
+graph: the same shortest lengths, polylines that enter no polygon, honest "not found"."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from flypath.geometry.polygons import circle_polygon, rect_polygon
+from flypath.spatial import visibility as vis
+from flypath.spatial.navmesh import NavMesh
+from flypath.world.shortest import _is_convex, _rings
+
+LO, HI = [0.0, 0.0], [100.0, 100.0]
+
+
+def _dense(s, g, polys):
+    return vis.shortest_path(vis.visibility_graph(s, g, polys, LO, HI))[0]
+
+
+def _union_polygons(geoms):
+    parts = list(shapely.get_parts(shapely.union_all(geoms)))
+    rings = [_rings(p) for p in parts]
+    return vis.Polygons.of(rings, [_is_convex(r) for r in rings]), parts
+
+
+def _assert_clear(line, polys):
+    """Every leg of the polyline enters no polygon's interior and stays in the map."""
+    pg = vis.as_polygons(polys)
+    buf = vis._scratch(pg)
+    for (ax, ay), (bx, by) in zip(line.points[:-1], line.points[1:], strict=True):
+        for p in range(len(pg)):
+            assert not vis._enters(ax, ay, bx, by, pg.args(), p, buf), (p, ax, ay, bx, by)
+    assert (line.points >= np.array(LO) - 1e-9).all() and (line.points <= np.array(HI) + 1e-9).all()
+    legs = np.hypot(*np.diff(line.points, axis=0).T).sum()
+    assert legs == pytest.approx(line.length, abs=1e-9)
+
+
+def _scene(rng, kind):
+    geoms = []
+    for _ in range(int(rng.integers(1, 10))):
+        c = rng.uniform(0, 100, 2)
+        if kind == "grid":  # street-grid cells that touch along edges and at corners
+            c = np.floor(c / 10) * 10
+            geoms.append(shapely.box(c[0], c[1], c[0] + 10, c[1] + 10))
+        elif kind == "courtyards":
+            w = rng.uniform(10, 30)
+            b = shapely.box(c[0], c[1], c[0] + w, c[1] + w)
+            cut = (shapely.box(c[0] + w / 3, c[1] + w / 3, c[0] + 2 * w / 3, c[1] + 2 * w / 3)
+                   if rng.random() < 0.5 else
+                   shapely.box(c[0] + w / 2, c[1] + w / 2, c[0] + w + 1, c[1] + w + 1))
+            geoms.append(b.difference(cut))
+        else:
+            geoms.append(shapely.Point(*c).buffer(rng.uniform(3, 15), quad_segs=2))
+    return _union_polygons(geoms)
+
+
+@pytest.mark.parametrize("kind", ["grid", "courtyards", "discs"])
+def test_the_mesh_search_gives_the_dense_visibility_graphs_length(kind):
+    rng = np.random.default_rng({"grid": 1, "courtyards": 2, "discs": 3}[kind])
+    found = 0
+    for _ in range(40):
+        polys, parts = _scene(rng, kind)
+        s, g = rng.uniform(0, 100, 2), rng.uniform(0, 100, 2)
+        line = NavMesh.build(polys, LO, HI).polyline(s, g)
+        ref = _dense(s, g, polys)
+        if math.isinf(ref):
+            assert not line.found
+            continue
+        found += 1
+        assert line.length == pytest.approx(ref, abs=1e-6)
+        assert np.array_equal(line.points[0], s) and np.array_equal(line.points[-1], g)
+        _assert_clear(line, polys)
+    assert found >= 20
+
+
+def test_overlapping_convex_polygons_need_no_union_first():
+    """The search polygons of ``flyable`` overlap (each obstacle grown on its own)."""
+    rng = np.random.default_rng(7)
+    for _ in range(40):
+        polys = []
+        for _ in range(int(rng.integers(2, 14))):
+            c = rng.uniform(0, 100, 2)
+            if rng.random() < 0.5:
+                w = rng.uniform(2, 25, 2)
+                polys.append(rect_polygon(c - w / 2, c + w / 2))
+            else:
+                polys.append(circle_polygon(c, rng.uniform(2, 12), 8, inscribed=True))
+        s, g = rng.uniform(0, 100, 2), rng.uniform(0, 100, 2)
+        line = NavMesh.build(polys, LO, HI).polyline(s, g)
+        ref = _dense(s, g, polys)
+        assert (line.length == pytest.approx(ref, abs=1e-6)) if math.isfinite(ref) \
+            else not line.found
+        if line.found:
+            _assert_clear(line, polys)
+            # every bend is a vertex of the polygon it names
+            for p, o in zip(line.points[1:-1], line.owner[1:-1], strict=True):
+                assert o >= 0
+                assert np.hypot(*(polys[o] - p).T).min() < 1e-9
+
+
+_COORD = st.integers(0, 180).map(lambda v: v / 2.0)  # half metres: touching boxes are common
+_SIZE = st.integers(2, 60).map(lambda v: v / 2.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(_COORD, _COORD, _SIZE, _SIZE), min_size=1, max_size=8),
+       st.tuples(_COORD, _COORD), st.tuples(_COORD, _COORD))
+def test_property_same_length_as_the_dense_graph(boxes, s, g):
+    """Boxes on a half-metre lattice (they touch along edges and at corners), ends in the open."""
+    polys = [rect_polygon([x, y], [x + w, y + h]) for x, y, w, h in boxes]
+    for px, py in (s, g):
+        assume(all(not (x <= px <= x + w and y <= py <= y + h) for x, y, w, h in boxes))
+    line = NavMesh.build(polys, LO, HI).polyline(s, g)
+    ref = _dense(s, g, polys)
+    if math.isinf(ref):
+        assert not line.found
+    else:
+        assert line.length == pytest.approx(ref, abs=1e-6)
+        _assert_clear(line, polys)
+
+
+def test_the_same_point_twice_is_a_route_of_length_zero():
+    mesh = NavMesh.build([rect_polygon([0, 0], [1, 1])], LO, HI)
+    line = mesh.polyline([5.0, 5.0], [5.0, 5.0])
+    assert line.found and line.length == 0.0 and line.points.shape == (2, 2)
+
+
+def test_ends_inside_an_obstacle_or_off_the_map_or_walled_in_are_not_found():
+    box = [rect_polygon([40, 40], [60, 60])]
+    mesh = NavMesh.build(box, LO, HI)
+    assert not mesh.polyline([50, 50], [5, 5]).found
+    assert not mesh.polyline([5, 5], [150, 5]).found
+    ring = shapely.box(30, 30, 70, 70).difference(shapely.box(40, 40, 60, 60))
+    walled, _ = _union_polygons([ring])
+    assert not NavMesh.build(walled, LO, HI).polyline([50, 50], [5, 5]).found
+    assert NavMesh.build(walled, LO, HI).polyline([50, 50], [55, 45]).length == \
+        pytest.approx(math.hypot(5, 5))
+
+
+def test_a_mesh_answers_many_queries_as_single_ones_do():
+    rng = np.random.default_rng(11)
+    polys, _ = _scene(rng, "discs")
+    mesh = NavMesh.build(polys, LO, HI)
+    for _ in range(20):
+        s, g = rng.uniform(0, 100, 2), rng.uniform(0, 100, 2)
+        a = mesh.polyline(s, g)
+        b = NavMesh.build(polys, LO, HI).polyline(s, g)
+        assert a.length == b.length or (not a.found and not b.found)
+        back = mesh.polyline(g, s)
+        assert back.length == pytest.approx(a.length, abs=1e-9) if a.found else not back.found
+
+
+def test_shortest_polyline_switches_to_the_mesh_for_many_polygons(monkeypatch):
+    """Above ``MESH_POLYGONS`` the same call searches the mesh, with the same length as the
+    bitangent A* gives for the same polygons."""
+    rng = np.random.default_rng(5)
+    centres = rng.uniform(5, 95, (60, 2))
+    polys = [rect_polygon(c - 1.5, c + 1.5) for c in centres]
+    s, g = np.array([1.0, 1.0]), np.array([99.0, 98.0])
+    monkeypatch.setattr(vis, "MESH_POLYGONS", 10**9)
+    astar = vis.shortest_polyline(s, g, polys, LO, HI)
+    monkeypatch.setattr(vis, "MESH_POLYGONS", 10)
+    mesh = vis.shortest_polyline(s, g, polys, LO, HI)
+    assert astar.found and mesh.found
+    assert mesh.length == pytest.approx(astar.length, abs=1e-9)
+    assert mesh.nodes != astar.nodes  # the mesh's vertex count, not the graph's: it did switch
