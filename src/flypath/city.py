@@ -77,6 +77,7 @@ from flypath.planners.flyable import (
 from flypath.planners.search import BudgetClock
 from flypath.spatial import visibility as _vis
 from flypath.spatial.index import GridIndex
+from flypath.spatial.navmesh import MESH_POLYGONS, NavMesh
 from flypath.spatial.visibility import Polygons, Polyline
 from flypath.trajectory import SpeedLimits, speed_profile
 from flypath.vehicle import DEFAULT_VEHICLE, Vehicle, load_vehicle
@@ -475,8 +476,8 @@ class City:
         hi_a = np.array(hi, dtype=float)
         pg, pieces, seams, verts, nbr_v, owner_v = self.search_polygons(shapes, infl, sides)
         p = len(pg)
-        if p >= _vis.MESH_POLYGONS:
-            return _vis._mesh_polyline(start, goal, pg, lo, hi)
+        if p >= MESH_POLYGONS:
+            return NavMesh.build(pg, lo, hi).polyline(start, goal)
         ends = np.array([np.asarray(start, float), np.asarray(goal, float)])
         nodes = np.ascontiguousarray(np.vstack([ends, verts]))
         nbr = np.ascontiguousarray(np.vstack([np.full((2, 4), np.nan), nbr_v]))

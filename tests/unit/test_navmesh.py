@@ -12,6 +12,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from flypath.geometry.polygons import circle_polygon, rect_polygon
+from flypath.spatial import navmesh
 from flypath.spatial import visibility as vis
 from flypath.spatial.navmesh import NavMesh
 from flypath.world.shortest import _is_convex, _rings
@@ -163,10 +164,72 @@ def test_shortest_polyline_switches_to_the_mesh_for_many_polygons(monkeypatch):
     centres = rng.uniform(5, 95, (60, 2))
     polys = [rect_polygon(c - 1.5, c + 1.5) for c in centres]
     s, g = np.array([1.0, 1.0]), np.array([99.0, 98.0])
-    monkeypatch.setattr(vis, "MESH_POLYGONS", 10**9)
-    astar = vis.shortest_polyline(s, g, polys, LO, HI)
-    monkeypatch.setattr(vis, "MESH_POLYGONS", 10)
-    mesh = vis.shortest_polyline(s, g, polys, LO, HI)
+    monkeypatch.setattr(navmesh, "MESH_POLYGONS", 10**9)
+    astar = navmesh.shortest_polyline(s, g, polys, LO, HI)
+    monkeypatch.setattr(navmesh, "MESH_POLYGONS", 10)
+    mesh = navmesh.shortest_polyline(s, g, polys, LO, HI)
     assert astar.found and mesh.found
     assert mesh.length == pytest.approx(astar.length, abs=1e-9)
     assert mesh.nodes != astar.nodes  # the mesh's vertex count, not the graph's: it did switch
+
+
+def test_a_start_on_a_vertex_with_a_wide_fan_of_triangles():
+    """A map corner seen along many slivers is in dozens of triangles; a start there is in
+    all of them (a search that located only some missed the straight line)."""
+    polys = [rect_polygon([60.0 + 1.2 * k, 2.0 + 3.0 * k], [60.5 + 1.2 * k, 2.5 + 3.0 * k])
+             for k in range(30)]
+    mesh = NavMesh.build(polys, LO, HI)
+    corner = np.flatnonzero((mesh.verts == [100.0, 0.0]).all(axis=1))[0]
+    assert np.count_nonzero((mesh.tri == corner).any(axis=1)) > 8
+    for g in ([99.0, 99.0], [40.0, 95.0], [99.9, 60.0]):
+        line = mesh.polyline([100.0, 0.0], g)
+        assert line.length == pytest.approx(_dense([100.0, 0.0], g, polys), abs=1e-6)
+
+
+def test_landmarks_sharpen_the_search_and_change_no_length():
+    """A street grid (8 m blocks, 2 m streets): routes far longer than the straight line,
+    where the straight-line heuristic lets the search spread and the landmarks do not."""
+    rng = np.random.default_rng(3)
+    polys = [rect_polygon([10.0 * i + 1, 10.0 * j + 1], [10.0 * i + 9, 10.0 * j + 9])
+             for i in range(10) for j in range(10) if rng.random() < 0.9]
+    mesh = NavMesh.build(polys, LO, HI)
+    marked = mesh.with_landmarks(4)
+    assert marked.landmarks.shape == (4, 2) and np.isfinite(marked.lm).any(axis=1).all()
+    plain = sharp = 0
+    for _ in range(25):
+        s = np.floor(rng.uniform(0, 10, 2)) * 10 + rng.uniform(0, 1, 2)  # at a crossing
+        g = np.floor(rng.uniform(0, 10, 2)) * 10 + rng.uniform(0, 1, 2)
+        a, b = mesh.polyline(s, g), marked.polyline(s, g)
+        assert a.found and b.found
+        assert b.length == pytest.approx(a.length, abs=1e-9)
+        assert b.length == pytest.approx(_dense(s, g, polys), abs=1e-6)
+        plain += a.expanded
+        sharp += b.expanded
+    assert sharp < plain  # (22x fewer on a 2 km generated city: docs/city-scale.md)
+    # each landmark's distances are the shortest lengths from it (a sweep of the whole mesh)
+    used = np.unique(marked.tri)
+    for v in rng.choice(used, 10):
+        d = mesh.polyline(marked.landmarks[0], mesh.verts[v]).length
+        assert marked.lm[0, v] == pytest.approx(d, abs=1e-6)
+    with pytest.raises(ValueError, match="count"):
+        mesh.with_landmarks(-1)
+
+
+def test_shortest_keeps_its_mesh_and_reuses_it_only_for_the_same_scene(tmp_path, capsys):
+    from flypath.cli import main
+
+    assert main(["shortest", "medium"]) == 0
+    plain = capsys.readouterr().out.strip().splitlines()[-1]
+    path = tmp_path / "medium.npz"
+    assert main(["shortest", "medium", "--mesh", str(path)]) == 0
+    first = capsys.readouterr().out
+    assert "built" in first and path.is_file() and first.strip().splitlines()[-1] == plain
+    assert main(["shortest", "medium", "--mesh", str(path)]) == 0
+    again = capsys.readouterr().out
+    assert "read from" in again and again.strip().splitlines()[-1] == plain
+    # another margin is another mesh: built again, not the kept one used
+    assert main(["shortest", "medium", "--mesh", str(path), "--safety-margin", "1.5"]) == 0
+    assert "built" in capsys.readouterr().out
+    path.write_bytes(b"not a mesh")
+    assert main(["shortest", "medium", "--mesh", str(path)]) == 0
+    assert "built" in capsys.readouterr().out

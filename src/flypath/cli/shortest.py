@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import time
 from typing import Any
 
 from flypath.cli.common import (
@@ -17,7 +18,11 @@ from flypath.cli.common import (
 )
 from flypath.errors import OptionError
 from flypath.limits import check_limit
-from flypath.world.shortest import CORNER_SIDES, lower_bound
+from flypath.spatial.navmesh import NavMesh, mesh_key
+from flypath.world.shortest import CORNER_SIDES, avoided_polygons, lower_bound
+
+LANDMARKS = 4
+"""Landmarks of a kept mesh (:meth:`flypath.spatial.navmesh.NavMesh.with_landmarks`)."""
 
 
 def add_parser(sub: Any) -> None:
@@ -36,7 +41,30 @@ def add_parser(sub: Any) -> None:
     sh.add_argument("--sides", type=positive_int, default=64,
                     help="sides of the polygons inscribed in circles (default 64; the rounded "
                          "corners of offsets by the margin take at most 16 per full turn)")
+    sh.add_argument("--mesh", metavar="FILE", default=None,
+                    help="keep the city's navigation mesh in FILE (.npz): read when it was made "
+                         "for this scene, margin and sides, else built (with landmarks for "
+                         "fast queries) and written; later runs then query it only")
     sh.set_defaults(run=run)
+
+
+def _with_mesh(path: str, scenario: Any, world: Any, sides: int) -> tuple[float, Any]:
+    """The lower bound through the mesh kept in ``path`` (read, or built and written)."""
+    polys = avoided_polygons(world.obstacles, margin=world.margin, sides=sides)
+    key = mesh_key(polys, world.lo, world.hi, LANDMARKS)
+    t0 = time.perf_counter()
+    mesh = NavMesh.load(path, key)
+    if mesh is None:
+        mesh = NavMesh.build(polys, world.lo, world.hi).with_landmarks(LANDMARKS)
+        mesh.save(path, key)
+        print(f"mesh: built in {time.perf_counter() - t0:.2f} s ({mesh.n_triangles} triangles, "
+              f"{LANDMARKS} landmarks), written to {printable(path)}")
+    else:
+        print(f"mesh: read from {printable(path)} in {time.perf_counter() - t0:.2f} s")
+    t0 = time.perf_counter()
+    line = mesh.polyline(scenario.start, scenario.goal)
+    print(f"query: {1000 * (time.perf_counter() - t0):.1f} ms ({line.expanded} search nodes)")
+    return line.length, line.points
 
 
 def run(args: argparse.Namespace) -> int:
@@ -45,8 +73,11 @@ def run(args: argparse.Namespace) -> int:
         raise OptionError("sides", args.sides, "must be >= 3")
     check_limit("sides", args.sides)
     world = scenario.world(args.safety_margin)
-    length, pts = lower_bound(world.obstacles, scenario.start, scenario.goal, world.lo,
-                              world.hi, margin=world.margin, sides=args.sides)
+    if args.mesh is None:
+        length, pts = lower_bound(world.obstacles, scenario.start, scenario.goal, world.lo,
+                                  world.hi, margin=world.margin, sides=args.sides)
+    else:
+        length, pts = _with_mesh(args.mesh, scenario, world, args.sides)
     if not math.isfinite(length):
         print(f"no route: {printable(scenario.name)}: start and goal are not connected")
         return EXIT_NO_PATH

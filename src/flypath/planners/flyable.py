@@ -95,7 +95,8 @@ from flypath.planners.base import (
 )
 from flypath.planners.g2_bezier_rrt import G2BezierRRT
 from flypath.planners.search import BudgetClock
-from flypath.spatial.visibility import Polygons, Polyline, shortest_polyline
+from flypath.spatial.navmesh import shortest_polyline
+from flypath.spatial.visibility import Polygons, Polyline
 from flypath.spatial.visibility import warm as warm_visibility
 from flypath.world.obstacles import Circle, Polygon, Rect, World
 

@@ -25,6 +25,13 @@ per query depends on the triangles near the route, not on the buildings far from
   The first time a node whose triangle holds the goal is taken off the open list, its ``f`` is
   the shortest length (``h`` is then exact).
 
+* **landmarks** (:meth:`NavMesh.with_landmarks`, optional): exact distances from a few mesh
+  vertices to every vertex, one sweep of the whole mesh each, give every node a second lower
+  bound that knows the streets (ALT, Goldberg & Harrelson 2005: the triangle inequality through
+  a landmark beyond the goal). Worth it for many queries on one mesh; the lengths do not change.
+* **saved** (:meth:`NavMesh.save`, :meth:`NavMesh.load`): a ``.npz`` stamped with
+  :func:`mesh_key` of what it was built from.
+
 The lengths are those of the visibility-graph search (the same polylines up to ties): tested on
 random scenes against the dense visibility graph and Dijkstra. Degenerate inputs the mesh
 cannot represent (a start or goal inside a polygon or outside the map) give "not found", as the
@@ -39,18 +46,22 @@ from the start, touching only the triangles the search reaches.
 
 from __future__ import annotations
 
+import hashlib
 import math
-from dataclasses import dataclass
+import os
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from flypath._files import atomic_open
 from flypath._jit import kernel
 from flypath.spatial import grid as _grid
 from flypath.spatial import visibility as _vis
 from flypath.spatial.index import GridIndex
 
-__all__ = ["NavMesh", "mesh_polyline"]
+__all__ = ["NavMesh", "MESH_FORMAT", "MESH_POLYGONS", "mesh_key", "mesh_polyline",
+           "shortest_polyline"]
 
 Float = NDArray[np.float64]
 _EPS = 1e-9
@@ -183,7 +194,17 @@ def _grow_i(a, n):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _heap_push(hk, hv, n, key, val):  # type: ignore[no-untyped-def]
+def _push(hk, hv, cnt, key, val):  # type: ignore[no-untyped-def]
+    """Put ``val`` with priority ``key`` on the open list (a binary heap of ``cnt[1]``
+    entries); returns the heap's arrays, grown when full."""
+    n = cnt[1]
+    if n >= hk.shape[0]:
+        k2 = np.empty(2 * n + 16, dtype=np.float64)
+        v2 = np.empty(2 * n + 16, dtype=np.int64)
+        for i in range(n):
+            k2[i] = hk[i]
+            v2[i] = hv[i]
+        hk, hv = k2, v2
     i = n
     hk[i] = key
     hv[i] = val
@@ -194,13 +215,16 @@ def _heap_push(hk, hv, n, key, val):  # type: ignore[no-untyped-def]
         hk[p], hk[i] = hk[i], hk[p]
         hv[p], hv[i] = hv[i], hv[p]
         i = p
+    cnt[1] = n + 1
+    return hk, hv
 
 
 @kernel
-def _heap_pop(hk, hv, n):  # type: ignore[no-untyped-def]
-    """Remove the smallest of ``n`` entries; returns its value (the heap then has n - 1)."""
+def _pop(hk, hv, cnt):  # type: ignore[no-untyped-def]
+    """Take the entry of smallest priority off the open list."""
     top = hv[0]
-    n -= 1
+    n = cnt[1] - 1
+    cnt[1] = n
     hk[0] = hk[n]
     hv[0] = hv[n]
     i = 0
@@ -219,336 +243,181 @@ def _heap_pop(hk, hv, n):  # type: ignore[no-untyped-def]
 
 
 # node rows: F = [left x, left y, right x, right y, g, f], N = [root, left vertex, right vertex,
-# next triangle, parent]; root -1 is the start
+# next triangle, parent]; root -1 is the start. cnt = [nodes, open-list entries].
 _OBS = 0
 _LEFT = 1
 _RIGHT = 2
 
 
 @kernel
-def _successors(F, N, u, start, verts, tri, corner, S):  # type: ignore[no-untyped-def]
-    """The successors of node ``u`` in the triangle it enters, into ``S`` rows
-    ``[type, left x, left y, right x, right y, edge]`` (edge: index k of the triangle's edge
-    from its vertex k to k + 1); returns how many."""
+def _node(F, N, cnt, lx, ly, qx, qy, g, f, root, lv, rv, nxt, parent):  # type: ignore[no-untyped-def]
+    """Append a node; returns the node arrays (grown when full)."""
+    n = cnt[0]
+    if n >= F.shape[0]:
+        F = _grow_f(F, n)
+        N = _grow_i(N, n)
+    F[n, 0], F[n, 1], F[n, 2], F[n, 3], F[n, 4], F[n, 5] = lx, ly, qx, qy, g, f
+    N[n, 0], N[n, 1], N[n, 2], N[n, 3], N[n, 4] = root, lv, rv, nxt, parent
+    cnt[0] = n + 1
+    return F, N
+
+
+@kernel
+def _f(g, rx, ry, lx, ly, qx, qy, lv, rv, gx, gy, verts, lm, ghi):  # type: ignore[no-untyped-def]
+    """``g`` plus a lower bound of the rest from root ``r`` through the interval ``[l, q]`` on
+    the edge of vertices ``lv``, ``rv`` to the goal: the straight line (:func:`_h`), or by each
+    landmark ``L`` beyond the goal: for ``p`` on the interval and ``u`` an end of the edge,
+    ``|r p| + d(p, goal) >= dist(r, interval) + d(L, u) - max |u p| - d(L, goal)`` (the triangle
+    inequality twice). ``lm`` ``(K, V)``: exact distances from each landmark to every vertex;
+    ``ghi`` ``(K,)``: upper bounds of its distance to the goal. ``gx`` NaN: no goal (a
+    landmark's sweep), 0."""
+    if math.isnan(gx):
+        return g
+    h = _h(rx, ry, lx, ly, qx, qy, gx, gy)
+    if lm.shape[0]:
+        near = math.sqrt(_grid.seg_dist2(rx, ry, lx, ly, qx, qy))
+        su = max(math.hypot(verts[lv, 0] - lx, verts[lv, 1] - ly),
+                 math.hypot(verts[lv, 0] - qx, verts[lv, 1] - qy))
+        sw = max(math.hypot(verts[rv, 0] - lx, verts[rv, 1] - ly),
+                 math.hypot(verts[rv, 0] - qx, verts[rv, 1] - qy))
+        for k in range(lm.shape[0]):
+            h = max(h, near + max(lm[k, lv] - su, lm[k, rv] - sw) - ghi[k])
+    return g + h
+
+
+@kernel
+def _put(S, n, kind, ax, ay, bx, by, e):  # type: ignore[no-untyped-def]
+    S[n, 0], S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = kind, ax, ay, bx, by, e
+    return n + 1
+
+
+@kernel
+def _successors(F, N, u, rx, ry, verts, tri, corner, S):  # type: ignore[no-untyped-def]
+    """The successors of node ``u`` (root at ``(rx, ry)``) in the triangle it enters, into
+    ``S`` rows ``[type, left x, left y, right x, right y, edge]`` (edge: index k of the
+    triangle's edge from its vertex k to k + 1); returns how many."""
     p = N[u, 3]
-    root = N[u, 0]
-    if root < 0:
-        rx, ry = start[0], start[1]
-    else:
-        rx, ry = verts[root, 0], verts[root, 1]
     lx, ly, qx, qy = F[u, 0], F[u, 1], F[u, 2], F[u, 3]
     lv = N[u, 1]
     rv = N[u, 2]
     # the triangle from the right vertex: t1 (right), t2 (opposite), t3 (left), anticlockwise
-    k1 = 0
+    e12 = 0
     for k in range(3):
         if tri[p, k] == rv:
-            k1 = k
-    k2 = (k1 + 1) % 3
-    t1 = rv
-    t2 = tri[p, k2]
-    t3 = lv
-    e12 = k1
-    e23 = k2
-    x1, y1 = verts[t1, 0], verts[t1, 1]
-    x2, y2 = verts[t2, 0], verts[t2, 1]
-    x3, y3 = verts[t3, 0], verts[t3, 1]
-    n = 0
+            e12 = k
+    e23 = (e12 + 1) % 3
+    x1, y1 = verts[rv, 0], verts[rv, 1]
+    x2, y2 = verts[tri[p, e23], 0], verts[tri[p, e23], 1]
+    x3, y3 = verts[lv, 0], verts[lv, 1]
     if _same(rx, ry, lx, ly) or _same(rx, ry, qx, qy) or _orient(rx, ry, qx, qy, lx, ly) == 0:
-        # the root is on the interval's line: turn at its nearer end (a corner), and every other
-        # edge of the triangle is seen whole from there
-        if _same(rx, ry, lx, ly) or (not _same(rx, ry, qx, qy) and math.hypot(lx - rx, ly - ry)
-                                     < math.hypot(qx - rx, qy - ry)):
-            if not corner[lv]:
-                return 0
-            kind = _LEFT
-        else:
-            if not corner[rv]:
-                return 0
-            kind = _RIGHT
-        S[0, 0] = kind
-        S[0, 1], S[0, 2], S[0, 3], S[0, 4], S[0, 5] = x2, y2, x1, y1, e12
-        S[1, 0] = kind
-        S[1, 1], S[1, 2], S[1, 3], S[1, 4], S[1, 5] = x3, y3, x2, y2, e23
-        return 2
-    left_at_vertex = _same(lx, ly, x3, y3)
-    right_at_vertex = _same(qx, qy, x1, y1)
-    turn_left = left_at_vertex and corner[t3]
-    turn_right = right_at_vertex and corner[t1]
+        # the root is on the interval's line: turn at its nearer end (a corner), from where
+        # every other edge of the triangle is seen whole
+        left = _same(rx, ry, lx, ly) or (not _same(rx, ry, qx, qy) and math.hypot(
+            lx - rx, ly - ry) < math.hypot(qx - rx, qy - ry))
+        if not corner[lv if left else rv]:
+            return 0
+        kind = _LEFT if left else _RIGHT
+        n = _put(S, 0, kind, x2, y2, x1, y1, e12)
+        return _put(S, n, kind, x3, y3, x2, y2, e23)
+    at_left = _same(lx, ly, x3, y3)
+    at_right = _same(qx, qy, x1, y1)
+    turn_left = at_left and corner[lv]
+    turn_right = at_right and corner[rv]
+    n = 0
     ol = _orient(rx, ry, lx, ly, x2, y2)
-    if ol > 0:
-        # the left ray leaves through edge 1-2
-        ax, ay = _cross_at(x1, y1, x2, y2, rx, ry, lx, ly)
-        if right_at_vertex:
-            bx, by = x1, y1
+    if ol >= 0:
+        # the left ray leaves through edge 1-2 (or through t2); so does the right one
+        if ol > 0:
+            ax, ay = _cross_at(x1, y1, x2, y2, rx, ry, lx, ly)
         else:
-            bx, by = _cross_at(x1, y1, x2, y2, rx, ry, qx, qy)
-        S[n, 0] = _OBS
-        S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = ax, ay, bx, by, e12
-        n += 1
+            ax, ay = x2, y2
+        bx, by = (x1, y1) if at_right else _cross_at(x1, y1, x2, y2, rx, ry, qx, qy)
+        n = _put(S, n, _OBS, ax, ay, bx, by, e12)
         if turn_left:
-            S[n, 0] = _LEFT
-            S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = x2, y2, ax, ay, e12
-            n += 1
-            S[n, 0] = _LEFT
-            S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = x3, y3, x2, y2, e23
-            n += 1
-        return n
-    if ol == 0:
-        # the left ray passes through t2
-        if right_at_vertex:
-            bx, by = x1, y1
-        else:
-            bx, by = _cross_at(x1, y1, x2, y2, rx, ry, qx, qy)
-        S[n, 0] = _OBS
-        S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = x2, y2, bx, by, e12
-        n += 1
-        if turn_left:
-            S[n, 0] = _LEFT
-            S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = x3, y3, x2, y2, e23
-            n += 1
+            if ol > 0:
+                n = _put(S, n, _LEFT, x2, y2, ax, ay, e12)
+            n = _put(S, n, _LEFT, x3, y3, x2, y2, e23)
         return n
     # the left ray leaves through edge 2-3
-    if left_at_vertex:
-        ax, ay = x3, y3
-    else:
-        ax, ay = _cross_at(x2, y2, x3, y3, rx, ry, lx, ly)
+    ax, ay = (x3, y3) if at_left else _cross_at(x2, y2, x3, y3, rx, ry, lx, ly)
     orr = _orient(rx, ry, qx, qy, x2, y2)
-    if orr < 0:
-        # so does the right ray
-        bx, by = _cross_at(x2, y2, x3, y3, rx, ry, qx, qy)
+    if orr <= 0:
+        # and so does the right ray (or through t2)
+        bx, by = _cross_at(x2, y2, x3, y3, rx, ry, qx, qy) if orr < 0 else (x2, y2)
         if turn_right:
-            S[n, 0] = _RIGHT
-            S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = x2, y2, x1, y1, e12
-            n += 1
-            S[n, 0] = _RIGHT
-            S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = bx, by, x2, y2, e23
-            n += 1
-        S[n, 0] = _OBS
-        S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = ax, ay, bx, by, e23
-        n += 1
-        return n
-    if orr == 0:
-        if turn_right:
-            S[n, 0] = _RIGHT
-            S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = x2, y2, x1, y1, e12
-            n += 1
-        S[n, 0] = _OBS
-        S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = ax, ay, x2, y2, e23
-        n += 1
-        return n
-    if right_at_vertex:
-        bx, by = x1, y1
-    else:
-        bx, by = _cross_at(x1, y1, x2, y2, rx, ry, qx, qy)
-    S[n, 0] = _OBS
-    S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = x2, y2, bx, by, e12
-    n += 1
-    S[n, 0] = _OBS
-    S[n, 1], S[n, 2], S[n, 3], S[n, 4], S[n, 5] = ax, ay, x2, y2, e23
-    n += 1
-    return n
+            n = _put(S, n, _RIGHT, x2, y2, x1, y1, e12)
+            if orr < 0:
+                n = _put(S, n, _RIGHT, bx, by, x2, y2, e23)
+        return _put(S, n, _OBS, ax, ay, bx, by, e23)
+    bx, by = (x1, y1) if at_right else _cross_at(x1, y1, x2, y2, rx, ry, qx, qy)
+    n = _put(S, n, _OBS, x2, y2, bx, by, e12)
+    return _put(S, n, _OBS, ax, ay, x2, y2, e23)
 
 
 @kernel
-def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx):  # type: ignore[no-untyped-def]
-    """Polyanya from ``start`` to ``goal``. Returns (length, path points (k, 2), path vertex ids
-    (k,) with -1 for start, goal and a turn off a vertex, stats [expanded, generated]); length
-    inf when the goal cannot be reached. ``pinch_at`` ``(V + 1,)`` / ``pinch_tri``: per vertex
-    where free space meets itself at one point (two footprints touching at a corner), every
-    triangle around it (CSR): a path may pass through such a point into any of them."""
-    stats = np.zeros(2, dtype=np.int64)
-    none = np.empty((0, 2), dtype=np.float64)
-    none_i = np.empty(0, dtype=np.int64)
+def _observable_only(S, n):  # type: ignore[no-untyped-def]
+    """Keep only the observable rows of ``S[:n]``; returns how many."""
+    m = 0
+    for i in range(n):
+        if S[i, 0] == _OBS:
+            for j in range(6):
+                S[m, j] = S[i, j]
+            m += 1
+    return m
+
+
+@kernel
+def _sees(rx, ry, lx, ly, qx, qy, vx, vy):  # type: ignore[no-untyped-def]
+    """``v`` is inside the closed cone from ``r`` through the interval ``[l, q]``."""
+    return _orient(rx, ry, lx, ly, vx, vy) <= 0 and _orient(rx, ry, qx, qy, vx, vy) >= 0
+
+
+@kernel
+def _through_pinch(F, N, hk, hv, cnt, u, v, g, verts, tri, pinch_at, pinch_tri, goal, lm,
+                   ghi):  # type: ignore[no-untyped-def]
+    """Nodes rooted at pinch ``v`` (reached at length ``g`` from node ``u``) into every
+    triangle around it, each entered along its edge from the pinch (so that, seen from there,
+    it is a turn at the pinch)."""
+    vx, vy = verts[v, 0], verts[v, 1]
+    for q in range(pinch_at[v], pinch_at[v + 1]):
+        t = pinch_tri[q]
+        k = 0
+        for j in range(3):
+            if tri[t, j] == v:
+                k = j
+        w = tri[t, (k + 1) % 3]
+        f = _f(g, vx, vy, vx, vy, verts[w, 0], verts[w, 1], v, w, goal[0], goal[1], verts, lm,
+               ghi)
+        F, N = _node(F, N, cnt, vx, vy, verts[w, 0], verts[w, 1], g, f, v, v, w, t, u)
+        hk, hv = _push(hk, hv, cnt, f, cnt[0] - 1)
+    return F, N, hk, hv
+
+
+@kernel
+def _path(F, N, final, start, goal, verts):  # type: ignore[no-untyped-def]
+    """The polyline of goal node ``final``: the roots along its parents, a turn at an end of
+    its interval if the goal is outside the cone the root sees through it, the goal. Returns
+    (length, points, vertex ids: -1 for start, goal and a turn off a vertex)."""
     sx, sy, gx, gy = start[0], start[1], goal[0], goal[1]
-    found = np.empty(32, dtype=np.int64)
-    ns = _locate(sx, sy, verts, tri, geo, gidx, found)
-    end = np.empty(32, dtype=np.int64)
-    ne = _locate(gx, gy, verts, tri, geo, gidx, end)
-    if ns == 0 or ne == 0:
-        return math.inf, none, none_i, stats
-    for i in range(ns):
-        for j in range(ne):
-            if found[i] == end[j] or _same(sx, sy, gx, gy):  # one triangle: a straight line
-                pts = np.empty((2, 2), dtype=np.float64)
-                pts[0, 0], pts[0, 1], pts[1, 0], pts[1, 1] = sx, sy, gx, gy
-                ids = np.empty(2, dtype=np.int64)
-                ids[0] = -1
-                ids[1] = -1
-                return math.hypot(gx - sx, gy - sy), pts, ids, stats
-    goal_tri = end[0]
-    nv = verts.shape[0]
-    root_g = np.empty(nv, dtype=np.float64)
-    pinch_g = np.empty(nv, dtype=np.float64)
-    for i in range(nv):
-        root_g[i] = math.inf
-        pinch_g[i] = math.inf
-    F = np.empty((1024, 6), dtype=np.float64)
-    N = np.empty((1024, 5), dtype=np.int64)
-    hk = np.empty(1024, dtype=np.float64)
-    hv = np.empty(1024, dtype=np.int64)
-    S = np.empty((8, 6), dtype=np.float64)
-    nn = 0
-    nh = 0
-    # the initial nodes: every edge of a triangle holding the start, seen whole from it
-    for i in range(ns):
-        t = found[i]
-        for k in range(3):
-            a = tri[t, k]
-            b = tri[t, (k + 1) % 3]
-            nxt = adj[t, k]
-            if nxt < 0:
-                continue
-            if _orient(verts[a, 0], verts[a, 1], verts[b, 0], verts[b, 1], sx, sy) == 0:
-                continue  # the start is on this edge
-            if nn >= F.shape[0]:
-                F = _grow_f(F, nn)
-                N = _grow_i(N, nn)
-            F[nn, 0], F[nn, 1] = verts[b, 0], verts[b, 1]
-            F[nn, 2], F[nn, 3] = verts[a, 0], verts[a, 1]
-            F[nn, 4] = 0.0
-            F[nn, 5] = _h(sx, sy, F[nn, 0], F[nn, 1], F[nn, 2], F[nn, 3], gx, gy)
-            N[nn, 0], N[nn, 1], N[nn, 2], N[nn, 3], N[nn, 4] = -1, b, a, nxt, -1
-            if nh >= hk.shape[0]:
-                hk2 = np.empty(2 * hk.shape[0], dtype=np.float64)
-                hv2 = np.empty(2 * hk.shape[0], dtype=np.int64)
-                hk2[:nh] = hk[:nh]
-                hv2[:nh] = hv[:nh]
-                hk, hv = hk2, hv2
-            _heap_push(hk, hv, nh, F[nn, 5], nn)
-            nh += 1
-            nn += 1
-    final = -1
-    while nh > 0:
-        u = _heap_pop(hk, hv, nh)
-        nh -= 1
-        stats[0] += 1
-        if N[u, 3] == goal_tri:
-            final = u
-            break
-        if N[u, 0] >= 0 and root_g[N[u, 0]] + _EPS < F[u, 4]:
-            continue  # its root was reached shorter since
-        while True:
-            cnt = _successors(F, N, u, start, verts, tri, corner, S)
-            root = N[u, 0]
-            if root < 0:
-                rx, ry = sx, sy
-            else:
-                rx, ry = verts[root, 0], verts[root, 1]
-            p = N[u, 3]
-            made = 0
-            first = nn
-            for s in range(cnt):
-                e = int(S[s, 5])
-                nxt = adj[p, e]
-                if nxt < 0:
-                    continue
-                kind = int(S[s, 0])
-                if kind == _OBS:
-                    new_root = root
-                    g = F[u, 4]
-                elif kind == _LEFT:
-                    new_root = N[u, 1]
-                    g = F[u, 4] + math.hypot(F[u, 0] - rx, F[u, 1] - ry)
-                else:
-                    new_root = N[u, 2]
-                    g = F[u, 4] + math.hypot(F[u, 2] - rx, F[u, 3] - ry)
-                if new_root >= 0:
-                    if root_g[new_root] + _EPS < g:
-                        continue
-                    if g < root_g[new_root]:
-                        root_g[new_root] = g
-                if nn >= F.shape[0]:
-                    F = _grow_f(F, nn)
-                    N = _grow_i(N, nn)
-                F[nn, 0], F[nn, 1], F[nn, 2], F[nn, 3] = S[s, 1], S[s, 2], S[s, 3], S[s, 4]
-                F[nn, 4] = g
-                if new_root < 0:
-                    nrx, nry = sx, sy
-                else:
-                    nrx, nry = verts[new_root, 0], verts[new_root, 1]
-                F[nn, 5] = g + _h(nrx, nry, S[s, 1], S[s, 2], S[s, 3], S[s, 4], gx, gy)
-                N[nn, 0] = new_root
-                N[nn, 1] = tri[p, (e + 1) % 3]
-                N[nn, 2] = tri[p, e]
-                N[nn, 3] = nxt
-                N[nn, 4] = u
-                nn += 1
-                made += 1
-            for j in range(3):
-                v = tri[p, j]
-                if pinch_at[v + 1] == pinch_at[v] or v == root:
-                    continue
-                vx, vy = verts[v, 0], verts[v, 1]
-                if _orient(rx, ry, F[u, 0], F[u, 1], vx, vy) > 0 or \
-                        _orient(rx, ry, F[u, 2], F[u, 3], vx, vy) < 0:
-                    continue  # not seen from the root through the interval
-                g = F[u, 4] + math.hypot(vx - rx, vy - ry)
-                if g + _EPS >= pinch_g[v] or root_g[v] + _EPS < g:
-                    continue
-                # through the pinch: into every triangle around it, entered along its edge from
-                # the pinch (seen from there, a turn at the pinch)
-                pinch_g[v] = g
-                if g < root_g[v]:
-                    root_g[v] = g
-                for q in range(pinch_at[v], pinch_at[v + 1]):
-                    t = pinch_tri[q]
-                    k = 0
-                    for i2 in range(3):
-                        if tri[t, i2] == v:
-                            k = i2
-                    w = tri[t, (k + 1) % 3]
-                    if nn >= F.shape[0]:
-                        F = _grow_f(F, nn)
-                        N = _grow_i(N, nn)
-                    F[nn, 0], F[nn, 1], F[nn, 2], F[nn, 3] = vx, vy, verts[w, 0], verts[w, 1]
-                    F[nn, 4] = g
-                    F[nn, 5] = g + _h(vx, vy, vx, vy, F[nn, 2], F[nn, 3], gx, gy)
-                    N[nn, 0], N[nn, 1], N[nn, 2], N[nn, 3], N[nn, 4] = v, v, w, t, u
-                    nn += 1
-                    made += 1
-            stats[1] += made
-            if made == 1 and N[first, 3] != goal_tri:
-                u = first  # one successor: expand it at once
-                continue
-            for j in range(first, first + made):
-                if nh >= hk.shape[0]:
-                    hk2 = np.empty(2 * hk.shape[0], dtype=np.float64)
-                    hv2 = np.empty(2 * hk.shape[0], dtype=np.int64)
-                    hk2[:nh] = hk[:nh]
-                    hv2[:nh] = hv[:nh]
-                    hk, hv = hk2, hv2
-                _heap_push(hk, hv, nh, F[j, 5], j)
-                nh += 1
-            break
-    if final < 0:
-        return math.inf, none, none_i, stats
-    # the path: the roots along the parents, then a turn at an end of the last interval if the
-    # goal is outside the cone the root sees through it, then the goal
-    u = final
-    root = N[u, 0]
-    if root < 0:
-        rx, ry = sx, sy
-    else:
-        rx, ry = verts[root, 0], verts[root, 1]
+    root = N[final, 0]
+    rx, ry = (sx, sy) if root < 0 else (verts[root, 0], verts[root, 1])
     tx = np.nan
     ty = np.nan
     tv = -1
-    if _orient(rx, ry, F[u, 0], F[u, 1], gx, gy) > 0:
-        tx, ty, tv = F[u, 0], F[u, 1], N[u, 1]
-    elif _orient(rx, ry, F[u, 2], F[u, 3], gx, gy) < 0:
-        tx, ty, tv = F[u, 2], F[u, 3], N[u, 2]
+    if _orient(rx, ry, F[final, 0], F[final, 1], gx, gy) > 0:
+        tx, ty, tv = F[final, 0], F[final, 1], N[final, 1]
+    elif _orient(rx, ry, F[final, 2], F[final, 3], gx, gy) < 0:
+        tx, ty, tv = F[final, 2], F[final, 3], N[final, 2]
     if tv >= 0 and not _same(tx, ty, verts[tv, 0], verts[tv, 1]):
         tv = -1
-    count = 1
-    last = -2
+    count = 2 if math.isnan(tx) else 3
+    u = N[final, 4]
+    last = root
     while u >= 0:
         if N[u, 0] != last:
             count += 1
             last = N[u, 0]
         u = N[u, 4]
-    if not math.isnan(tx):
-        count += 1
     pts = np.empty((count, 2), dtype=np.float64)
     ids = np.empty(count, dtype=np.int64)
     k = count - 1
@@ -562,10 +431,7 @@ def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx
     while u >= 0:
         r = N[u, 0]
         if r != last:
-            if r < 0:
-                pts[k, 0], pts[k, 1] = sx, sy
-            else:
-                pts[k, 0], pts[k, 1] = verts[r, 0], verts[r, 1]
+            pts[k, 0], pts[k, 1] = (sx, sy) if r < 0 else (verts[r, 0], verts[r, 1])
             ids[k] = r
             k -= 1
             last = r
@@ -573,7 +439,138 @@ def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx
     length = 0.0
     for i in range(count - 1):
         length += math.hypot(pts[i + 1, 0] - pts[i, 0], pts[i + 1, 1] - pts[i, 1])
-    return length, pts, ids, stats
+    return length, pts, ids
+
+
+@kernel
+def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx, fan, lm,
+            ghi, up, turns):  # type: ignore[no-untyped-def]
+    """Polyanya from ``start`` to ``goal`` (see the module docstring). Returns (length, path
+    points ``(k, 2)``, path vertex ids ``(k,)`` with -1 for start, goal and a turn off a vertex,
+    stats ``[expanded, generated]``, each corner's shortest length from the start ``(V,)``);
+    length inf when the goal cannot be reached. ``fan``: the most triangles around a vertex.
+    ``pinch_at`` ``(V + 1,)`` / ``pinch_tri``: per
+    vertex where free space meets itself at one point, every triangle around it (CSR).
+    ``lm``, ``ghi``: landmark bounds (:func:`_f`; ``(0, V)`` and ``(0,)`` for none). A goal of
+    NaN sweeps the whole mesh (a landmark's distances) and writes into ``up`` ``(V,)`` every
+    vertex's shortest length from the start (the least over the roots that see it); with
+    ``turns`` False, only what the start sees (no turn at a corner)."""
+    stats = np.zeros(2, dtype=np.int64)
+    sx, sy, gx, gy = start[0], start[1], goal[0], goal[1]
+    sweep = math.isnan(gx)
+    nv = verts.shape[0]
+    root_g = np.empty(nv, dtype=np.float64)
+    pinch_g = np.empty(nv, dtype=np.float64)
+    for i in range(nv):
+        root_g[i] = math.inf
+        pinch_g[i] = math.inf
+    found = np.empty(fan, dtype=np.int64)  # a point on a vertex is in all its triangles
+    end = np.empty(fan, dtype=np.int64)
+    ns = _locate(sx, sy, verts, tri, geo, gidx, found)
+    ne = 0 if sweep else _locate(gx, gy, verts, tri, geo, gidx, end)
+    if ns == 0 or (ne == 0 and not sweep):
+        return math.inf, np.empty((0, 2)), np.empty(0, dtype=np.int64), stats, root_g
+    goal_tri = end[0] if ne else -1
+    if sweep:  # the vertices of the start's own triangles are in sight
+        for i in range(ns):
+            for k in range(3):
+                v = tri[found[i], k]
+                up[v] = min(up[v], math.hypot(verts[v, 0] - sx, verts[v, 1] - sy))
+    for i in range(ns):
+        for j in range(ne):
+            if found[i] == end[j] or _same(sx, sy, gx, gy):  # one triangle: a straight line
+                pts = np.empty((2, 2), dtype=np.float64)
+                pts[0, 0], pts[0, 1], pts[1, 0], pts[1, 1] = sx, sy, gx, gy
+                ids = np.empty(2, dtype=np.int64)
+                ids[0] = -1
+                ids[1] = -1
+                return math.hypot(gx - sx, gy - sy), pts, ids, stats, root_g
+    F = np.empty((1024, 6), dtype=np.float64)
+    N = np.empty((1024, 5), dtype=np.int64)
+    hk = np.empty(1024, dtype=np.float64)
+    hv = np.empty(1024, dtype=np.int64)
+    cnt = np.zeros(2, dtype=np.int64)
+    S = np.empty((8, 6), dtype=np.float64)
+    # the initial nodes: every edge of a triangle holding the start, seen whole from it
+    for i in range(ns):
+        t = found[i]
+        for k in range(3):
+            a = tri[t, k]
+            b = tri[t, (k + 1) % 3]
+            if adj[t, k] < 0 or _orient(verts[a, 0], verts[a, 1], verts[b, 0], verts[b, 1],
+                                        sx, sy) == 0:
+                continue  # a wall, or the start is on this edge
+            f = _f(0.0, sx, sy, verts[b, 0], verts[b, 1], verts[a, 0], verts[a, 1], b, a, gx, gy,
+                   verts, lm, ghi)
+            F, N = _node(F, N, cnt, verts[b, 0], verts[b, 1], verts[a, 0], verts[a, 1], 0.0, f,
+                         -1, b, a, adj[t, k], -1)
+            hk, hv = _push(hk, hv, cnt, f, cnt[0] - 1)
+    final = -1
+    while cnt[1] > 0:
+        u = _pop(hk, hv, cnt)
+        stats[0] += 1
+        if N[u, 3] == goal_tri:
+            final = u
+            break
+        if N[u, 0] >= 0 and root_g[N[u, 0]] + _EPS < F[u, 4]:
+            continue  # its root was reached shorter since
+        while True:
+            root = N[u, 0]
+            rx, ry = (sx, sy) if root < 0 else (verts[root, 0], verts[root, 1])
+            p = N[u, 3]
+            first = cnt[0]
+            for j in range(3):
+                v = tri[p, j]
+                if not (sweep or pinch_at[v + 1] > pinch_at[v]) or v == root or not _sees(
+                        rx, ry, F[u, 0], F[u, 1], F[u, 2], F[u, 3], verts[v, 0], verts[v, 1]):
+                    continue
+                g = F[u, 4] + math.hypot(verts[v, 0] - rx, verts[v, 1] - ry)
+                if sweep:
+                    up[v] = min(up[v], g)
+                if not turns or pinch_at[v + 1] == pinch_at[v] or g + _EPS >= pinch_g[v] \
+                        or root_g[v] + _EPS < g:
+                    continue
+                pinch_g[v] = g
+                root_g[v] = min(root_g[v], g)
+                F, N, hk, hv = _through_pinch(F, N, hk, hv, cnt, u, v, g, verts, tri, pinch_at,
+                                              pinch_tri, goal, lm, ghi)
+            pushed = cnt[0] - first
+            n_s = _successors(F, N, u, rx, ry, verts, tri, corner, S)
+            if not turns:
+                n_s = _observable_only(S, n_s)
+            for s in range(n_s):
+                e = int(S[s, 5])
+                nxt = adj[p, e]
+                if nxt < 0:
+                    continue
+                kind = int(S[s, 0])
+                new_root = root if kind == _OBS else N[u, 1] if kind == _LEFT else N[u, 2]
+                g = F[u, 4]
+                if kind == _LEFT:
+                    g += math.hypot(F[u, 0] - rx, F[u, 1] - ry)
+                elif kind == _RIGHT:
+                    g += math.hypot(F[u, 2] - rx, F[u, 3] - ry)
+                if new_root >= 0:
+                    if root_g[new_root] + _EPS < g:
+                        continue
+                    root_g[new_root] = min(root_g[new_root], g)
+                nrx, nry = (sx, sy) if new_root < 0 else (verts[new_root, 0], verts[new_root, 1])
+                f = _f(g, nrx, nry, S[s, 1], S[s, 2], S[s, 3], S[s, 4], tri[p, (e + 1) % 3],
+                       tri[p, e], gx, gy, verts, lm, ghi)
+                F, N = _node(F, N, cnt, S[s, 1], S[s, 2], S[s, 3], S[s, 4], g, f, new_root,
+                             tri[p, (e + 1) % 3], tri[p, e], nxt, u)
+            made = cnt[0] - first - pushed
+            stats[1] += made + pushed
+            if made == 1 and N[first + pushed, 3] != goal_tri:
+                u = first + pushed  # one successor: expand it at once
+                continue
+            for j in range(first + pushed, cnt[0]):
+                hk, hv = _push(hk, hv, cnt, F[j, 5], j)
+            break
+    if final < 0:
+        return math.inf, np.empty((0, 2)), np.empty(0, dtype=np.int64), stats, root_g
+    length, pts, ids = _path(F, N, final, start, goal, verts)
+    return length, pts, ids, stats, root_g
 
 
 @kernel
@@ -708,6 +705,12 @@ class NavMesh:
     index: GridIndex
     lo: Float
     hi: Float
+    fan: int = 32
+    """The most triangles around one vertex (a start or goal on a vertex is in all of them)."""
+    landmarks: Float = field(default_factory=lambda: np.zeros((0, 2)))
+    """Landmark points ``(K, 2)`` (:meth:`with_landmarks`), none by default."""
+    lm: Float = field(default_factory=lambda: np.zeros((0, 0)))
+    """``(K, V)``: each landmark's shortest distance to every vertex (inf where unreached)."""
 
     @property
     def n_triangles(self) -> int:
@@ -717,7 +720,7 @@ class NavMesh:
     def nbytes(self) -> int:
         """Memory held by the mesh's arrays (bytes)."""
         return int(self.verts.nbytes + self.tri.nbytes + self.adj.nbytes + self.corner.nbytes
-                   + self.owner.nbytes + self.index.gidx.nbytes)
+                   + self.owner.nbytes + self.index.gidx.nbytes + self.lm.nbytes)
 
     @classmethod
     def build(cls, polys: _vis.Polygons | list[Float], lo: ArrayLike, hi: ArrayLike) -> NavMesh:
@@ -793,7 +796,91 @@ class NavMesh:
         boxes = np.column_stack([tv[:, :, 0].min(1), tv[:, :, 1].min(1), tv[:, :, 0].max(1),
                                  tv[:, :, 1].max(1)])
         index = GridIndex.from_boxes(boxes, boxes.shape[0], lo_a, hi_a)
-        return cls(verts, tri, adj, corner, owner, pinch_at, pinch_tri, index, lo_a, hi_a)
+        fan = int(np.bincount(tri.reshape(-1), minlength=1).max(initial=0)) + 1
+        return cls(verts, tri, adj, corner, owner, pinch_at, pinch_tri, index, lo_a, hi_a, fan)
+
+    def with_landmarks(self, count: int = 8) -> NavMesh:
+        """This mesh with ``count`` landmarks (ALT: Goldberg & Harrelson 2005) for a sharper
+        heuristic: the mesh vertices nearest the map's corners and edge midpoints (corners first),
+        each swept once over the whole mesh for its exact distance to every vertex (the
+        smallest, over the roots that see it, of the root's length plus the straight line: the
+        sweep is complete, so the last root of a shortest path is among them). For a root
+        ``r`` and a landmark ``L`` beyond the goal, ``d(L, r) - d(L, goal) <= d(r, goal)`` (the
+        triangle inequality), a lower bound that knows the streets where the straight line does
+        not. The sweeps cost about what ``count`` searches across the whole map do: worth it for
+        many queries on one mesh (a city's matrix of lower bounds, or the queries after a
+        build). The same lengths as without (tested)."""
+        if count < 0:
+            raise ValueError(f"count must be >= 0, got {count!r}")
+        lo, hi = self.lo, self.hi
+        mid = (lo + hi) / 2.0
+        targets = np.array([[lo[0], lo[1]], [hi[0], hi[1]], [hi[0], lo[1]], [lo[0], hi[1]],
+                            [mid[0], lo[1]], [mid[0], hi[1]], [lo[0], mid[1]], [hi[0], mid[1]]])
+        targets = np.vstack([targets] * (count // 8 + 1))[:count]
+        used = np.unique(self.tri.reshape(-1))
+        pts = np.zeros((count, 2))
+        lm = np.full((count, self.verts.shape[0]), np.inf)
+        none_f = np.zeros((0, self.verts.shape[0]))
+        for k in range(count):
+            # a vertex: where the goal sees it, its distance to the goal is the straight line
+            pts[k] = self.verts[used[int(np.argmin(np.hypot(*(self.verts[used] - targets[k]).T)))]]
+            _search(pts[k], np.array([np.nan, np.nan]), self.verts, self.tri, self.adj,
+                    self.corner, self.pinch_at, self.pinch_tri, self.index.geo, self.index.gidx,
+                    self.fan, none_f, np.zeros(0), lm[k], True)
+        return replace(self, landmarks=pts, lm=lm)
+
+    def _landmark_bounds(self, goal: Float) -> tuple[Float, Float]:
+        """The landmark rows and, per landmark, an upper bound of its distance to ``goal``: the
+        least, over the vertices the goal sees, of the landmark's distance to the vertex plus
+        the straight line (the shortest path's last straight leg starts at one of them; a
+        landmark is a vertex itself), for :func:`_search`."""
+        nv = self.verts.shape[0]
+        if not self.landmarks.shape[0]:
+            return np.zeros((0, nv)), np.zeros(0)
+        seen = np.full(nv, np.inf)
+        _search(goal, np.array([np.nan, np.nan]), self.verts, self.tri, self.adj, self.corner,
+                self.pinch_at, self.pinch_tri, self.index.geo, self.index.gidx, self.fan,
+                np.zeros((0, nv)), np.zeros(0), seen, False)
+        w = np.flatnonzero(np.isfinite(seen))
+        if not w.shape[0]:
+            return np.zeros((0, nv)), np.zeros(0)
+        ghi = (self.lm[:, w] + seen[w][None, :]).min(axis=1)
+        keep = np.isfinite(ghi)
+        # a vertex a landmark never reached (another part of the map) bounds nothing
+        lm = np.where(np.isfinite(self.lm[keep]), self.lm[keep], -np.inf)
+        return np.ascontiguousarray(lm), np.ascontiguousarray(ghi[keep])
+
+    def save(self, path: str | os.PathLike[str], key: str) -> None:
+        """Write the mesh (and its landmarks) to ``path`` (a NumPy ``.npz``, no pickles),
+        stamped with ``key`` (:func:`mesh_key` of what it was built from); atomically."""
+        arrays = {f: getattr(self, f) for f in ("verts", "tri", "adj", "corner", "owner",
+                                                 "pinch_at", "pinch_tri", "lo", "hi",
+                                                 "landmarks", "lm")}
+        with atomic_open(path, "wb") as fh:
+            np.savez(fh, format=np.array(MESH_FORMAT), key=np.array(key),
+                     geo=self.index.geo, gidx=self.index.gidx, fan=np.array(self.fan), **arrays)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str], key: str) -> NavMesh | None:
+        """The mesh :meth:`save` wrote to ``path`` for ``key``; None when there is no such
+        file, or it holds another format or a mesh of something else (another scene, margin or
+        polygon count: build it again)."""
+        if not os.path.isfile(path):
+            return None
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                if str(z["format"]) != MESH_FORMAT or str(z["key"]) != key:
+                    return None
+                d = {k: z[k] for k in z.files}
+        except (OSError, ValueError, KeyError):
+            return None
+        index = GridIndex(np.ascontiguousarray(d["geo"]), np.ascontiguousarray(d["gidx"]))
+        f = {k: np.ascontiguousarray(d[k]) for k in ("verts", "tri", "adj", "corner", "owner",
+                                                      "pinch_at", "pinch_tri", "lo", "hi",
+                                                      "landmarks", "lm")}
+        return cls(f["verts"], f["tri"], f["adj"], f["corner"], f["owner"], f["pinch_at"],
+                   f["pinch_tri"], index, f["lo"], f["hi"], int(d["fan"]), f["landmarks"],
+                   f["lm"])
 
     def polyline(self, start: ArrayLike, goal: ArrayLike) -> _vis.Polyline:
         """The shortest polyline from ``start`` to ``goal`` (:class:`~flypath.spatial.visibility.
@@ -801,9 +888,11 @@ class NavMesh:
         nodes taken off the open list, ``visibility_tests`` those generated)."""
         s = np.array(start, dtype=float)
         g = np.array(goal, dtype=float)
-        length, pts, ids, stats = _search(s, g, self.verts, self.tri, self.adj, self.corner,
-                                          self.pinch_at, self.pinch_tri, self.index.geo,
-                                          self.index.gidx)
+        lm, ghi = self._landmark_bounds(g)
+        length, pts, ids, stats, _ = _search(s, g, self.verts, self.tri, self.adj,
+                                             self.corner, self.pinch_at, self.pinch_tri,
+                                             self.index.geo, self.index.gidx, self.fan, lm,
+                                             ghi, np.empty(0), True)
         if not math.isfinite(length):
             return _vis.Polyline(math.inf, np.zeros((0, 2)), np.zeros(0, dtype=np.int64),
                                  self.verts.shape[0], int(stats[0]), int(stats[1]))
@@ -813,6 +902,43 @@ class NavMesh:
         pts[-1] = g
         return _vis.Polyline(float(length), pts, owner.astype(np.int64), self.verts.shape[0],
                              int(stats[0]), int(stats[1]))
+
+
+MESH_FORMAT = "flypath-navmesh/1"
+"""The ``format`` stamp of a mesh file (:meth:`NavMesh.save`)."""
+
+
+def mesh_key(polys: _vis.Polygons | list[Float], lo: ArrayLike, hi: ArrayLike,
+             landmarks: int = 0) -> str:
+    """A digest of what a mesh is built from (the polygons' arrays, the map, the landmark
+    count): a saved mesh is reused only for the same."""
+    pg = _vis.as_polygons(polys)
+    h = hashlib.sha256(MESH_FORMAT.encode())
+    for a in (pg.verts, pg.ring_start, pg.poly_ring, np.asarray(lo, float),
+              np.asarray(hi, float), np.array([landmarks])):
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+MESH_POLYGONS = 300
+"""From this many polygons on, :func:`shortest_polyline` searches a navigation mesh instead of
+the bitangent visibility graph: the same lengths, and a cost per query that does not grow with
+the square of the city (on a 2 km generated city of 2 200 polygons: 0.7 s to build the mesh and
+0.2 s to search it, against 10.6 s for the bitangent A*; below a few hundred polygons the A* is
+as fast and needs no mesh)."""
+
+
+def shortest_polyline(start: ArrayLike, goal: ArrayLike,
+                      polys: _vis.Polygons | list[Float] | tuple[Float, NDArray[np.int64], Float],
+                      lo: ArrayLike, hi: ArrayLike) -> _vis.Polyline:
+    """The shortest polyline from ``start`` to ``goal`` around ``polys`` in the map
+    ``[lo, hi]``: :func:`~flypath.spatial.visibility.shortest_polyline` (bitangent A*) below
+    :data:`MESH_POLYGONS` polygons, a mesh built for the query and Polyanya from there on. What
+    the planners and the lower bound call."""
+    pg = _vis.as_polygons(polys)
+    if len(pg) >= MESH_POLYGONS:
+        return NavMesh.build(pg, lo, hi).polyline(start, goal)
+    return _vis.shortest_polyline(start, goal, pg, lo, hi)
 
 
 def mesh_polyline(start: ArrayLike, goal: ArrayLike,

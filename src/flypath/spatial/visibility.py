@@ -742,8 +742,6 @@ def shortest_polyline(start: ArrayLike, goal: ArrayLike,
     :func:`as_polygons`. Same length as :func:`shortest_path` on :func:`visibility_graph`, in
     ``O(vertices)`` memory."""
     pg = as_polygons(polys)
-    if len(pg) >= MESH_POLYGONS:
-        return _mesh_polyline(start, goal, pg, lo, hi)
     lo_a = np.array(lo, dtype=float)
     hi_a = np.array(hi, dtype=float)
     p = len(pg)
@@ -794,22 +792,6 @@ def shortest_polyline(start: ArrayLike, goal: ArrayLike,
     idx = [int(sel[i]) for i in reversed(idx)]
     return Polyline(float(g[1]), nodes[idx].copy(), owner[idx].copy(), nodes.shape[0],
                     expanded, tests)
-
-
-MESH_POLYGONS = 300
-"""From this many polygons on, :func:`shortest_polyline` searches a navigation mesh
-(:mod:`flypath.spatial.navmesh`, Polyanya) instead of the bitangent visibility graph: the same
-lengths, and a cost per query that does not grow with the square of the city (on a 2 km
-generated city of 2 200 polygons: 0.7 s to build the mesh and 0.2 s to search it, against
-10.6 s for the bitangent A*; below a few hundred polygons the A* is as fast and needs no
-mesh)."""
-
-
-def _mesh_polyline(start: ArrayLike, goal: ArrayLike, pg: Polygons, lo: ArrayLike,
-                   hi: ArrayLike) -> Polyline:
-    from flypath.spatial.navmesh import NavMesh  # noqa: PLC0415 - it imports this module
-
-    return NavMesh.build(pg, lo, hi).polyline(start, goal)
 
 
 @functools.cache

@@ -20,7 +20,8 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from flypath.geometry.polygons import circle_polygon, rect_polygon
-from flypath.spatial.visibility import Polygons, shortest_polyline
+from flypath.spatial.navmesh import shortest_polyline
+from flypath.spatial.visibility import Polygons
 from flypath.world.obstacles import Circle, Obstacle, Polygon, Rect
 
 __all__ = ["obstacle_polygons", "avoided_polygons", "lower_bound"]
