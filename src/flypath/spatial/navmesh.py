@@ -176,17 +176,9 @@ def _locate(x, y, verts, tri, geo, gidx, out):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _grow_f(a, n):  # type: ignore[no-untyped-def]
-    b = np.empty((2 * a.shape[0] + 16, a.shape[1]), dtype=np.float64)
-    for i in range(n):
-        for j in range(a.shape[1]):
-            b[i, j] = a[i, j]
-    return b
-
-
-@kernel
-def _grow_i(a, n):  # type: ignore[no-untyped-def]
-    b = np.empty((2 * a.shape[0] + 16, a.shape[1]), dtype=np.int64)
+def _grow(a, n):  # type: ignore[no-untyped-def]
+    """``a`` ``(m, k)`` in an array of twice the rows (its first ``n`` copied)."""
+    b = np.empty((2 * a.shape[0] + 16, a.shape[1]), dtype=a.dtype)
     for i in range(n):
         for j in range(a.shape[1]):
             b[i, j] = a[i, j]
@@ -254,8 +246,8 @@ def _node(F, N, cnt, lx, ly, qx, qy, g, f, root, lv, rv, nxt, parent):  # type: 
     """Append a node; returns the node arrays (grown when full)."""
     n = cnt[0]
     if n >= F.shape[0]:
-        F = _grow_f(F, n)
-        N = _grow_i(N, n)
+        F = _grow(F, n)
+        N = _grow(N, n)
     F[n, 0], F[n, 1], F[n, 2], F[n, 3], F[n, 4], F[n, 5] = lx, ly, qx, qy, g, f
     N[n, 0], N[n, 1], N[n, 2], N[n, 3], N[n, 4] = root, lv, rv, nxt, parent
     cnt[0] = n + 1
@@ -443,6 +435,90 @@ def _path(F, N, final, start, goal, verts):  # type: ignore[no-untyped-def]
 
 
 @kernel
+def _start_nodes(F, N, hk, hv, cnt, found, ns, start, goal, verts, tri, adj, lm, ghi):  # type: ignore[no-untyped-def]
+    """The first nodes: every edge of a triangle holding the start (``found[:ns]``), seen
+    whole from it. Returns the node and open-list arrays."""
+    sx, sy, gx, gy = start[0], start[1], goal[0], goal[1]
+    for i in range(ns):
+        t = found[i]
+        for k in range(3):
+            a = tri[t, k]
+            b = tri[t, (k + 1) % 3]
+            if adj[t, k] < 0 or _orient(verts[a, 0], verts[a, 1], verts[b, 0], verts[b, 1],
+                                        sx, sy) == 0:
+                continue  # a wall, or the start is on this edge
+            f = _f(0.0, sx, sy, verts[b, 0], verts[b, 1], verts[a, 0], verts[a, 1], b, a, gx, gy,
+                   verts, lm, ghi)
+            F, N = _node(F, N, cnt, verts[b, 0], verts[b, 1], verts[a, 0], verts[a, 1], 0.0, f,
+                         -1, b, a, adj[t, k], -1)
+            hk, hv = _push(hk, hv, cnt, f, cnt[0] - 1)
+    return F, N, hk, hv
+
+
+@kernel
+def _expand(F, N, hk, hv, cnt, u, start, goal, goal_tri, verts, tri, adj, corner, pinch_at,
+            pinch_tri, root_g, pinch_g, up, turns, lm, ghi, S, stats):  # type: ignore[no-untyped-def]
+    """Expand node ``u``, and at once a lone successor in turn: its successors go on the open
+    list, a pinch it sees is passed through, and in a sweep (goal NaN) every vertex it sees
+    gets its length in ``up``. Returns the node and open-list arrays."""
+    sx, sy, gx, gy = start[0], start[1], goal[0], goal[1]
+    sweep = math.isnan(gx)
+    while True:
+        root = N[u, 0]
+        rx, ry = (sx, sy) if root < 0 else (verts[root, 0], verts[root, 1])
+        p = N[u, 3]
+        first = cnt[0]
+        for j in range(3):
+            v = tri[p, j]
+            if not (sweep or pinch_at[v + 1] > pinch_at[v]) or v == root or not _sees(
+                    rx, ry, F[u, 0], F[u, 1], F[u, 2], F[u, 3], verts[v, 0], verts[v, 1]):
+                continue
+            g = F[u, 4] + math.hypot(verts[v, 0] - rx, verts[v, 1] - ry)
+            if sweep:
+                up[v] = min(up[v], g)
+            if not turns or pinch_at[v + 1] == pinch_at[v] or g + _EPS >= pinch_g[v] \
+                    or root_g[v] + _EPS < g:
+                continue
+            pinch_g[v] = g
+            root_g[v] = min(root_g[v], g)
+            F, N, hk, hv = _through_pinch(F, N, hk, hv, cnt, u, v, g, verts, tri, pinch_at,
+                                          pinch_tri, goal, lm, ghi)
+        pushed = cnt[0] - first
+        n_s = _successors(F, N, u, rx, ry, verts, tri, corner, S)
+        if not turns:
+            n_s = _observable_only(S, n_s)
+        for s in range(n_s):
+            e = int(S[s, 5])
+            nxt = adj[p, e]
+            if nxt < 0:
+                continue
+            kind = int(S[s, 0])
+            new_root = root if kind == _OBS else N[u, 1] if kind == _LEFT else N[u, 2]
+            g = F[u, 4]
+            if kind == _LEFT:
+                g += math.hypot(F[u, 0] - rx, F[u, 1] - ry)
+            elif kind == _RIGHT:
+                g += math.hypot(F[u, 2] - rx, F[u, 3] - ry)
+            if new_root >= 0:
+                if root_g[new_root] + _EPS < g:
+                    continue
+                root_g[new_root] = min(root_g[new_root], g)
+            nrx, nry = (sx, sy) if new_root < 0 else (verts[new_root, 0], verts[new_root, 1])
+            f = _f(g, nrx, nry, S[s, 1], S[s, 2], S[s, 3], S[s, 4], tri[p, (e + 1) % 3],
+                   tri[p, e], gx, gy, verts, lm, ghi)
+            F, N = _node(F, N, cnt, S[s, 1], S[s, 2], S[s, 3], S[s, 4], g, f, new_root,
+                         tri[p, (e + 1) % 3], tri[p, e], nxt, u)
+        made = cnt[0] - first - pushed
+        stats[1] += made + pushed
+        if made == 1 and N[first + pushed, 3] != goal_tri:
+            u = first + pushed  # one successor: expand it at once
+            continue
+        for j in range(first + pushed, cnt[0]):
+            hk, hv = _push(hk, hv, cnt, F[j, 5], j)
+        break
+    return F, N, hk, hv
+
+@kernel
 def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx, fan, lm,
             ghi, up, turns):  # type: ignore[no-untyped-def]
     """Polyanya from ``start`` to ``goal`` (see the module docstring). Returns (length, path
@@ -491,20 +567,8 @@ def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx
     hv = np.empty(1024, dtype=np.int64)
     cnt = np.zeros(2, dtype=np.int64)
     S = np.empty((8, 6), dtype=np.float64)
-    # the initial nodes: every edge of a triangle holding the start, seen whole from it
-    for i in range(ns):
-        t = found[i]
-        for k in range(3):
-            a = tri[t, k]
-            b = tri[t, (k + 1) % 3]
-            if adj[t, k] < 0 or _orient(verts[a, 0], verts[a, 1], verts[b, 0], verts[b, 1],
-                                        sx, sy) == 0:
-                continue  # a wall, or the start is on this edge
-            f = _f(0.0, sx, sy, verts[b, 0], verts[b, 1], verts[a, 0], verts[a, 1], b, a, gx, gy,
-                   verts, lm, ghi)
-            F, N = _node(F, N, cnt, verts[b, 0], verts[b, 1], verts[a, 0], verts[a, 1], 0.0, f,
-                         -1, b, a, adj[t, k], -1)
-            hk, hv = _push(hk, hv, cnt, f, cnt[0] - 1)
+    F, N, hk, hv = _start_nodes(F, N, hk, hv, cnt, found, ns, start, goal, verts, tri, adj, lm,
+                                ghi)
     final = -1
     while cnt[1] > 0:
         u = _pop(hk, hv, cnt)
@@ -514,59 +578,9 @@ def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx
             break
         if N[u, 0] >= 0 and root_g[N[u, 0]] + _EPS < F[u, 4]:
             continue  # its root was reached shorter since
-        while True:
-            root = N[u, 0]
-            rx, ry = (sx, sy) if root < 0 else (verts[root, 0], verts[root, 1])
-            p = N[u, 3]
-            first = cnt[0]
-            for j in range(3):
-                v = tri[p, j]
-                if not (sweep or pinch_at[v + 1] > pinch_at[v]) or v == root or not _sees(
-                        rx, ry, F[u, 0], F[u, 1], F[u, 2], F[u, 3], verts[v, 0], verts[v, 1]):
-                    continue
-                g = F[u, 4] + math.hypot(verts[v, 0] - rx, verts[v, 1] - ry)
-                if sweep:
-                    up[v] = min(up[v], g)
-                if not turns or pinch_at[v + 1] == pinch_at[v] or g + _EPS >= pinch_g[v] \
-                        or root_g[v] + _EPS < g:
-                    continue
-                pinch_g[v] = g
-                root_g[v] = min(root_g[v], g)
-                F, N, hk, hv = _through_pinch(F, N, hk, hv, cnt, u, v, g, verts, tri, pinch_at,
-                                              pinch_tri, goal, lm, ghi)
-            pushed = cnt[0] - first
-            n_s = _successors(F, N, u, rx, ry, verts, tri, corner, S)
-            if not turns:
-                n_s = _observable_only(S, n_s)
-            for s in range(n_s):
-                e = int(S[s, 5])
-                nxt = adj[p, e]
-                if nxt < 0:
-                    continue
-                kind = int(S[s, 0])
-                new_root = root if kind == _OBS else N[u, 1] if kind == _LEFT else N[u, 2]
-                g = F[u, 4]
-                if kind == _LEFT:
-                    g += math.hypot(F[u, 0] - rx, F[u, 1] - ry)
-                elif kind == _RIGHT:
-                    g += math.hypot(F[u, 2] - rx, F[u, 3] - ry)
-                if new_root >= 0:
-                    if root_g[new_root] + _EPS < g:
-                        continue
-                    root_g[new_root] = min(root_g[new_root], g)
-                nrx, nry = (sx, sy) if new_root < 0 else (verts[new_root, 0], verts[new_root, 1])
-                f = _f(g, nrx, nry, S[s, 1], S[s, 2], S[s, 3], S[s, 4], tri[p, (e + 1) % 3],
-                       tri[p, e], gx, gy, verts, lm, ghi)
-                F, N = _node(F, N, cnt, S[s, 1], S[s, 2], S[s, 3], S[s, 4], g, f, new_root,
-                             tri[p, (e + 1) % 3], tri[p, e], nxt, u)
-            made = cnt[0] - first - pushed
-            stats[1] += made + pushed
-            if made == 1 and N[first + pushed, 3] != goal_tri:
-                u = first + pushed  # one successor: expand it at once
-                continue
-            for j in range(first + pushed, cnt[0]):
-                hk, hv = _push(hk, hv, cnt, F[j, 5], j)
-            break
+        F, N, hk, hv = _expand(F, N, hk, hv, cnt, u, start, goal, goal_tri, verts, tri, adj,
+                               corner, pinch_at, pinch_tri, root_g, pinch_g, up, turns, lm,
+                               ghi, S, stats)
     if final < 0:
         return math.inf, np.empty((0, 2)), np.empty(0, dtype=np.int64), stats, root_g
     length, pts, ids = _path(F, N, final, start, goal, verts)
@@ -657,26 +671,50 @@ def _corners(verts: Float, tri: NDArray[np.int64], adj: NDArray[np.int64]
     return corner, pinch_at, pinch_tri
 
 
-def _noded(pts: Float, segs: NDArray[np.int64], owner: NDArray[np.int64]
-           ) -> tuple[Float, NDArray[np.int64], NDArray[np.int64]]:
-    """The segments cut where they cross or overlap (GEOS's noding, ``shapely.node``), so that
-    the triangulation is given a plane graph (Triangle's own handling of crossing segments
-    fails on near-degenerate overlaps). New points (crossings) are owned by no polygon."""
+def _crossing(boxes: Float, lo: Float, hi: Float, seg_poly: NDArray[np.int64]
+              ) -> NDArray[np.bool_]:
+    """Per segment: may it cross or overlap another? Those of polygons whose box meets another
+    polygon's box or reaches the map's edge, and the map's edges; the segments of a polygon
+    alone in its box cross nothing (its own edges are a simple ring)."""
     import shapely  # noqa: PLC0415 - a dependency; only the mesh needs it here
 
-    lines = shapely.multilinestrings(shapely.linestrings(pts[segs]))
-    parts = shapely.get_parts(shapely.node(lines))
-    coords, part = shapely.get_coordinates(parts, return_index=True)
-    coords = np.ascontiguousarray(coords)
-    cc = coords.view(np.complex128).reshape(-1)
-    uniq_c, inv = np.unique(cc, return_inverse=True)
-    inv = inv.reshape(-1)
+    n = boxes.shape[0]
+    shared = np.zeros(n + 1, dtype=bool)  # the last: the map's edges (polygon -1)
+    shared[n] = True
+    if n:
+        geoms = shapely.box(boxes[:, 0], boxes[:, 1], boxes[:, 2], boxes[:, 3])
+        a, b = shapely.STRtree(geoms).query(geoms, predicate="intersects")
+        shared[a[a != b]] = True
+        shared[:n] |= (boxes[:, 0] <= lo[0]) | (boxes[:, 1] <= lo[1]) | (boxes[:, 2] >= hi[0]) \
+            | (boxes[:, 3] >= hi[1])
+    return shared[np.where(seg_poly < 0, n, seg_poly)]
+
+
+def _noded(pts: Float, segs: NDArray[np.int64], owner: NDArray[np.int64],
+           crossing: NDArray[np.bool_]) -> tuple[Float, NDArray[np.int64], NDArray[np.int64]]:
+    """The segments cut where they cross or overlap (GEOS's noding, ``shapely.node``, over the
+    segments ``crossing`` marks; the others are kept as they are), so that the triangulation is
+    given a plane graph (Triangle's own handling of crossing segments fails on near-degenerate
+    overlaps). New points (crossings) are owned by no polygon."""
+    import shapely  # noqa: PLC0415 - a dependency; only the mesh needs it here
+
+    old_c = np.ascontiguousarray(pts).view(np.complex128).reshape(-1)  # sorted already
+    if crossing.any():
+        lines = shapely.multilinestrings(shapely.linestrings(pts[segs[crossing]]))
+        parts = shapely.get_parts(shapely.node(lines))
+        coords, part = shapely.get_coordinates(parts, return_index=True)
+    else:
+        coords, part = np.zeros((0, 2)), np.zeros(0, dtype=np.int64)
+    cc = np.ascontiguousarray(coords).view(np.complex128).reshape(-1)
+    uniq_c = np.unique(np.concatenate([old_c, cc]))
+    inv = np.searchsorted(uniq_c, cc)
     same = part[1:] == part[:-1]
-    new_segs = np.sort(np.column_stack([inv[:-1][same], inv[1:][same]]), axis=1)
+    kept = np.searchsorted(uniq_c, old_c)[segs[~crossing]]
+    new_segs = np.vstack([np.column_stack([inv[:-1][same], inv[1:][same]]), kept])
+    new_segs = np.sort(new_segs, axis=1)
     new_segs = new_segs[new_segs[:, 0] != new_segs[:, 1]]
     n = np.int64(uniq_c.shape[0] + 1)
     key = np.unique(new_segs[:, 0] * n + new_segs[:, 1])
-    old_c = np.ascontiguousarray(pts).view(np.complex128).reshape(-1)  # sorted already
     at = np.clip(np.searchsorted(old_c, uniq_c), 0, old_c.shape[0] - 1)
     known = old_c[at] == uniq_c
     new_owner = np.where(known, owner[at], -1).astype(np.int64)
@@ -752,12 +790,16 @@ class NavMesh:
         owner_u = np.full(uniq.shape[0], -1, dtype=np.int64)
         order = np.argsort(np.where(own < 0, np.iinfo(np.int64).max, own), kind="stable")[::-1]
         owner_u[inv[order]] = own[order]
+        seg_poly = np.concatenate([owner0, [-1, -1, -1, -1]]).astype(np.int64)
         segs = np.sort(inv[segs], axis=1)
-        segs = segs[segs[:, 0] != segs[:, 1]]
+        real = segs[:, 0] != segs[:, 1]
+        segs, seg_poly = segs[real], seg_poly[real]
         nu = np.int64(uniq.shape[0] + 1)
-        key = np.unique(segs[:, 0] * nu + segs[:, 1])
+        key, once = np.unique(segs[:, 0] * nu + segs[:, 1], return_index=True)
         segs = np.column_stack([key // nu, key % nu])
-        uniq, segs, owner_u = _noded(uniq, segs, owner_u)
+        seg_poly = seg_poly[once]
+        uniq, segs, owner_u = _noded(uniq, segs, owner_u,
+                                     _crossing(pg.boxes, lo_a, hi_a, seg_poly))
         out = triangle.triangulate({"vertices": uniq, "segments": segs}, "pQn")
         verts = np.ascontiguousarray(out["vertices"], dtype=float)
         tri = np.ascontiguousarray(out["triangles"], dtype=np.int64)
