@@ -211,6 +211,9 @@ def test_landmarks_sharpen_the_search_and_change_no_length():
     for v in rng.choice(used, 10):
         d = mesh.polyline(marked.landmarks[0], mesh.verts[v]).length
         assert marked.lm[0, v] == pytest.approx(d, abs=1e-6)
+    # a sweep that drops its expanded nodes as it goes finds the same distances
+    small = mesh.with_landmarks(4, keep_nodes=50)
+    assert np.array_equal(small.lm, marked.lm)
     with pytest.raises(ValueError, match="count"):
         mesh.with_landmarks(-1)
 

@@ -495,6 +495,7 @@ CLOSEST_SLACK_M = 1e-6
 """Obstacles whose box is within this of the nearest one's distance are measured exactly too
 (:func:`_closest_obstacle`): rounding in the box bounds never leaves one out."""
 
+
 def _shape_boxes(shapes: _Shapes) -> NDArray[np.float64]:
     """Each shape's box ``(n, 4)``: a rectangle's own, a circle's (or bump's) about its
     centre, a polygon's bounds."""

@@ -518,9 +518,34 @@ def _expand(F, N, hk, hv, cnt, u, start, goal, goal_tri, verts, tri, adj, corner
         break
     return F, N, hk, hv
 
+SWEEP_COMPACT_NODES = 1_000_000
+"""A landmark's sweep keeps at most about this many nodes (or 4 x those on the open list):
+beyond, the nodes already expanded are dropped (a sweep needs no path back). Without it the
+8 km benchmark process peaked at 6.4 GB."""
+
+
+@kernel
+def _compact(F, N, hv, cnt):  # type: ignore[no-untyped-def]
+    """Keep only the nodes on the open list (their order on it unchanged); returns the
+    arrays."""
+    n = cnt[1]
+    F2 = np.empty((2 * n + 16, F.shape[1]), dtype=F.dtype)
+    N2 = np.empty((2 * n + 16, N.shape[1]), dtype=N.dtype)
+    for i in range(n):
+        j = hv[i]
+        for k in range(F.shape[1]):
+            F2[i, k] = F[j, k]
+        for k in range(N.shape[1]):
+            N2[i, k] = N[j, k]
+        N2[i, 4] = -1  # parents are gone
+        hv[i] = i
+    cnt[0] = n
+    return F2, N2
+
+
 @kernel
 def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx, fan, lm,
-            ghi, up, turns):  # type: ignore[no-untyped-def]
+            ghi, up, turns, keep):  # type: ignore[no-untyped-def]
     """Polyanya from ``start`` to ``goal`` (see the module docstring). Returns (length, path
     points ``(k, 2)``, path vertex ids ``(k,)`` with -1 for start, goal and a turn off a vertex,
     stats ``[expanded, generated]``, each corner's shortest length from the start ``(V,)``);
@@ -530,7 +555,8 @@ def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx
     ``lm``, ``ghi``: landmark bounds (:func:`_f`; ``(0, V)`` and ``(0,)`` for none). A goal of
     NaN sweeps the whole mesh (a landmark's distances) and writes into ``up`` ``(V,)`` every
     vertex's shortest length from the start (the least over the roots that see it); with
-    ``turns`` False, only what the start sees (no turn at a corner)."""
+    ``turns`` False, only what the start sees (no turn at a corner); a sweep keeps about
+    ``keep`` nodes at most (:data:`SWEEP_COMPACT_NODES`)."""
     stats = np.zeros(2, dtype=np.int64)
     sx, sy, gx, gy = start[0], start[1], goal[0], goal[1]
     sweep = math.isnan(gx)
@@ -571,6 +597,8 @@ def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx
                                 ghi)
     final = -1
     while cnt[1] > 0:
+        if sweep and cnt[0] > keep and cnt[0] > 4 * cnt[1]:
+            F, N = _compact(F, N, hv, cnt)
         u = _pop(hk, hv, cnt)
         stats[0] += 1
         if N[u, 3] == goal_tri:
@@ -841,7 +869,8 @@ class NavMesh:
         fan = int(np.bincount(tri.reshape(-1), minlength=1).max(initial=0)) + 1
         return cls(verts, tri, adj, corner, owner, pinch_at, pinch_tri, index, lo_a, hi_a, fan)
 
-    def with_landmarks(self, count: int = 8) -> NavMesh:
+    def with_landmarks(self, count: int = 8, *, keep_nodes: int = SWEEP_COMPACT_NODES
+                       ) -> NavMesh:
         """This mesh with ``count`` landmarks (ALT: Goldberg & Harrelson 2005) for a sharper
         heuristic: the mesh vertices nearest the map's corners and edge midpoints (corners first),
         each swept once over the whole mesh for its exact distance to every vertex (the
@@ -851,7 +880,8 @@ class NavMesh:
         triangle inequality), a lower bound that knows the streets where the straight line does
         not. The sweeps cost about what ``count`` searches across the whole map do: worth it for
         many queries on one mesh (a city's matrix of lower bounds, or the queries after a
-        build). The same lengths as without (tested)."""
+        build). The same lengths as without (tested). ``keep_nodes``: a sweep's node memory
+        (:data:`SWEEP_COMPACT_NODES`)."""
         if count < 0:
             raise ValueError(f"count must be >= 0, got {count!r}")
         lo, hi = self.lo, self.hi
@@ -868,7 +898,7 @@ class NavMesh:
             pts[k] = self.verts[used[int(np.argmin(np.hypot(*(self.verts[used] - targets[k]).T)))]]
             _search(pts[k], np.array([np.nan, np.nan]), self.verts, self.tri, self.adj,
                     self.corner, self.pinch_at, self.pinch_tri, self.index.geo, self.index.gidx,
-                    self.fan, none_f, np.zeros(0), lm[k], True)
+                    self.fan, none_f, np.zeros(0), lm[k], True, keep_nodes)
         return replace(self, landmarks=pts, lm=lm)
 
     def _landmark_bounds(self, goal: Float) -> tuple[Float, Float]:
@@ -882,7 +912,7 @@ class NavMesh:
         seen = np.full(nv, np.inf)
         _search(goal, np.array([np.nan, np.nan]), self.verts, self.tri, self.adj, self.corner,
                 self.pinch_at, self.pinch_tri, self.index.geo, self.index.gidx, self.fan,
-                np.zeros((0, nv)), np.zeros(0), seen, False)
+                np.zeros((0, nv)), np.zeros(0), seen, False, SWEEP_COMPACT_NODES)
         w = np.flatnonzero(np.isfinite(seen))
         if not w.shape[0]:
             return np.zeros((0, nv)), np.zeros(0)
@@ -934,7 +964,7 @@ class NavMesh:
         length, pts, ids, stats, _ = _search(s, g, self.verts, self.tri, self.adj,
                                              self.corner, self.pinch_at, self.pinch_tri,
                                              self.index.geo, self.index.gidx, self.fan, lm,
-                                             ghi, np.empty(0), True)
+                                             ghi, np.empty(0), True, 0)
         if not math.isfinite(length):
             return _vis.Polyline(math.inf, np.zeros((0, 2)), np.zeros(0, dtype=np.int64),
                                  self.verts.shape[0], int(stats[0]), int(stats[1]))
