@@ -60,8 +60,7 @@ from flypath.spatial import grid as _grid
 from flypath.spatial import visibility as _vis
 from flypath.spatial.index import GridIndex
 
-__all__ = ["NavMesh", "MESH_FORMAT", "MESH_POLYGONS", "mesh_key", "mesh_polyline",
-           "shortest_polyline"]
+__all__ = ["NavMesh", "MESH_FORMAT", "MESH_POLYGONS", "mesh_key", "shortest_polyline"]
 
 Float = NDArray[np.float64]
 _EPS = 1e-9
@@ -518,6 +517,7 @@ def _expand(F, N, hk, hv, cnt, u, start, goal, goal_tri, verts, tri, adj, corner
         break
     return F, N, hk, hv
 
+
 SWEEP_COMPACT_NODES = 1_000_000
 """A landmark's sweep keeps at most about this many nodes (or 4 x those on the open list):
 beyond, the nodes already expanded are dropped (a sweep needs no path back). Without it the
@@ -548,10 +548,9 @@ def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx
             ghi, up, turns, keep):  # type: ignore[no-untyped-def]
     """Polyanya from ``start`` to ``goal`` (see the module docstring). Returns (length, path
     points ``(k, 2)``, path vertex ids ``(k,)`` with -1 for start, goal and a turn off a vertex,
-    stats ``[expanded, generated]``, each corner's shortest length from the start ``(V,)``);
-    length inf when the goal cannot be reached. ``fan``: the most triangles around a vertex.
-    ``pinch_at`` ``(V + 1,)`` / ``pinch_tri``: per
-    vertex where free space meets itself at one point, every triangle around it (CSR).
+    stats ``[expanded, generated]``); length inf when the goal cannot be reached. ``fan``: the
+    most triangles around a vertex. ``pinch_at`` ``(V + 1,)`` / ``pinch_tri``: per vertex
+    where free space meets itself at one point, every triangle around it (CSR).
     ``lm``, ``ghi``: landmark bounds (:func:`_f`; ``(0, V)`` and ``(0,)`` for none). A goal of
     NaN sweeps the whole mesh (a landmark's distances) and writes into ``up`` ``(V,)`` every
     vertex's shortest length from the start (the least over the roots that see it); with
@@ -571,7 +570,7 @@ def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx
     ns = _locate(sx, sy, verts, tri, geo, gidx, found)
     ne = 0 if sweep else _locate(gx, gy, verts, tri, geo, gidx, end)
     if ns == 0 or (ne == 0 and not sweep):
-        return math.inf, np.empty((0, 2)), np.empty(0, dtype=np.int64), stats, root_g
+        return math.inf, np.empty((0, 2)), np.empty(0, dtype=np.int64), stats
     goal_tri = end[0] if ne else -1
     if sweep:  # the vertices of the start's own triangles are in sight
         for i in range(ns):
@@ -586,7 +585,7 @@ def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx
                 ids = np.empty(2, dtype=np.int64)
                 ids[0] = -1
                 ids[1] = -1
-                return math.hypot(gx - sx, gy - sy), pts, ids, stats, root_g
+                return math.hypot(gx - sx, gy - sy), pts, ids, stats
     F = np.empty((1024, 6), dtype=np.float64)
     N = np.empty((1024, 5), dtype=np.int64)
     hk = np.empty(1024, dtype=np.float64)
@@ -610,9 +609,9 @@ def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx
                                corner, pinch_at, pinch_tri, root_g, pinch_g, up, turns, lm,
                                ghi, S, stats)
     if final < 0:
-        return math.inf, np.empty((0, 2)), np.empty(0, dtype=np.int64), stats, root_g
+        return math.inf, np.empty((0, 2)), np.empty(0, dtype=np.int64), stats
     length, pts, ids = _path(F, N, final, start, goal, verts)
-    return length, pts, ids, stats, root_g
+    return length, pts, ids, stats
 
 
 @kernel
@@ -752,14 +751,18 @@ def _noded(pts: Float, segs: NDArray[np.int64], owner: NDArray[np.int64],
 
 # --- the mesh --------------------------------------------------------------------------------
 
+_SAVED = ("verts", "tri", "adj", "corner", "owner", "pinch_at", "pinch_tri", "lo", "hi",
+          "landmarks", "lm")
+"""The :class:`NavMesh` fields a mesh file holds as they are (with the grid's arrays)."""
+
 @dataclass(frozen=True, eq=False)
 class NavMesh:
     """A triangulation of the free space: vertices ``(V, 2)``, triangles ``(T, 3)``
     anticlockwise, ``adj`` ``(T, 3)`` the triangle across edge ``k`` (from vertex ``k`` to
-    ``k + 1``; -1 where an obstacle or the map's edge is), ``corner`` ``(V,)`` (a vertex on such
-    an edge), ``owner`` ``(V,)`` (the polygon a vertex is a vertex of, -1 for the map's corners
-    and for points where polygon edges cross), and a grid of the triangles for locating the
-    start and goal."""
+    ``k + 1``; -1 where an obstacle or the map's edge is), ``corner`` ``(V,)`` (where a path
+    may bend: an obstacle's convex corner or a pinch, :func:`_corners`), ``owner`` ``(V,)``
+    (the polygon a vertex is a vertex of, -1 for the map's corners and for points where
+    polygon edges cross), and a grid of the triangles for locating the start and goal."""
 
     verts: Float
     tri: NDArray[np.int64]
@@ -818,10 +821,10 @@ class NavMesh:
         owner_u = np.full(uniq.shape[0], -1, dtype=np.int64)
         order = np.argsort(np.where(own < 0, np.iinfo(np.int64).max, own), kind="stable")[::-1]
         owner_u[inv[order]] = own[order]
-        seg_poly = np.concatenate([owner0, [-1, -1, -1, -1]]).astype(np.int64)
         segs = np.sort(inv[segs], axis=1)
         real = segs[:, 0] != segs[:, 1]
-        segs, seg_poly = segs[real], seg_poly[real]
+        # segment k runs from vertex k: its polygon is the vertex's (-1: the map's edges)
+        segs, seg_poly = segs[real], own[real]
         nu = np.int64(uniq.shape[0] + 1)
         key, once = np.unique(segs[:, 0] * nu + segs[:, 1], return_index=True)
         segs = np.column_stack([key // nu, key % nu])
@@ -925,9 +928,7 @@ class NavMesh:
     def save(self, path: str | os.PathLike[str], key: str) -> None:
         """Write the mesh (and its landmarks) to ``path`` (a NumPy ``.npz``, no pickles),
         stamped with ``key`` (:func:`mesh_key` of what it was built from); atomically."""
-        arrays = {f: getattr(self, f) for f in ("verts", "tri", "adj", "corner", "owner",
-                                                 "pinch_at", "pinch_tri", "lo", "hi",
-                                                 "landmarks", "lm")}
+        arrays = {f: getattr(self, f) for f in _SAVED}
         with atomic_open(path, "wb") as fh:
             np.savez(fh, format=np.array(MESH_FORMAT), key=np.array(key),
                      geo=self.index.geo, gidx=self.index.gidx, fan=np.array(self.fan), **arrays)
@@ -947,12 +948,8 @@ class NavMesh:
         except (OSError, ValueError, KeyError):
             return None
         index = GridIndex(np.ascontiguousarray(d["geo"]), np.ascontiguousarray(d["gidx"]))
-        f = {k: np.ascontiguousarray(d[k]) for k in ("verts", "tri", "adj", "corner", "owner",
-                                                      "pinch_at", "pinch_tri", "lo", "hi",
-                                                      "landmarks", "lm")}
-        return cls(f["verts"], f["tri"], f["adj"], f["corner"], f["owner"], f["pinch_at"],
-                   f["pinch_tri"], index, f["lo"], f["hi"], int(d["fan"]), f["landmarks"],
-                   f["lm"])
+        return cls(index=index, fan=int(d["fan"]),
+                   **{k: np.ascontiguousarray(d[k]) for k in _SAVED})
 
     def polyline(self, start: ArrayLike, goal: ArrayLike) -> _vis.Polyline:
         """The shortest polyline from ``start`` to ``goal`` (:class:`~flypath.spatial.visibility.
@@ -961,10 +958,10 @@ class NavMesh:
         s = np.array(start, dtype=float)
         g = np.array(goal, dtype=float)
         lm, ghi = self._landmark_bounds(g)
-        length, pts, ids, stats, _ = _search(s, g, self.verts, self.tri, self.adj,
-                                             self.corner, self.pinch_at, self.pinch_tri,
-                                             self.index.geo, self.index.gidx, self.fan, lm,
-                                             ghi, np.empty(0), True, 0)
+        length, pts, ids, stats = _search(s, g, self.verts, self.tri, self.adj, self.corner,
+                                          self.pinch_at, self.pinch_tri, self.index.geo,
+                                          self.index.gidx, self.fan, lm, ghi, np.empty(0),
+                                          True, 0)
         if not math.isfinite(length):
             return _vis.Polyline(math.inf, np.zeros((0, 2)), np.zeros(0, dtype=np.int64),
                                  self.verts.shape[0], int(stats[0]), int(stats[1]))
@@ -1012,10 +1009,3 @@ def shortest_polyline(start: ArrayLike, goal: ArrayLike,
         return NavMesh.build(pg, lo, hi).polyline(start, goal)
     return _vis.shortest_polyline(start, goal, pg, lo, hi)
 
-
-def mesh_polyline(start: ArrayLike, goal: ArrayLike,
-                  polys: _vis.Polygons | list[Float], lo: ArrayLike, hi: ArrayLike
-                  ) -> _vis.Polyline:
-    """:func:`~flypath.spatial.visibility.shortest_polyline` by a mesh built for this one query
-    (build a :class:`NavMesh` once to answer many)."""
-    return NavMesh.build(polys, lo, hi).polyline(start, goal)
