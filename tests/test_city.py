@@ -63,6 +63,26 @@ def test_routes_are_flyables_bit_for_bit(city, points):
         assert mine.success and _certified(city, mine.segments)
 
 
+def test_a_city_searched_on_a_mesh_keeps_no_blocks_and_gives_flyables_routes():
+    """From MESH_POLYGONS obstacles on, the city builds no per-obstacle pieces (its polyline
+    is flyable's own mesh search) and still gives flyable's routes bit for bit."""
+    from flypath.spatial.navmesh import MESH_POLYGONS
+
+    scenario = generate_city(600.0, 40.0, 10.0, seed=3)
+    assert len(scenario.obstacles) >= MESH_POLYGONS
+    city = City(scenario, None)
+    assert city.parts is None
+    flyable = make_planner("flyable")
+    rng = np.random.default_rng(2)
+    cand = rng.uniform(15.0, 585.0, size=(3000, 2))
+    street = cand[_clearance(city, cand) >= 3.0][:4]
+    for a, b in ((street[0], street[1]), (street[2], street[3])):
+        mine = city.route(a, b)
+        ref = flyable.solve(city.problem(a, b), rng=0)
+        assert mine.success and mine.iterations == ref.iterations
+        assert np.array_equal(mine.segments, ref.segments)
+
+
 def test_the_vehicle_repair_rounds_give_flyables_routes(scenario, points):
     # the default vehicle's full-speed corners need repair rounds (grown obstacles, bumps)
     city = City(scenario)

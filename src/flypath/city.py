@@ -11,7 +11,9 @@ rounds, certified check and ``g2-bezier-rrt`` fallback. What it keeps between qu
   :func:`~flypath.spatial.visibility.search_shapes` (a constrained Delaunay decomposition per
   non-convex footprint: the largest per-query cost of ``flyable`` on a generated city), kept
   per obstacle and per polygon: an obstacle whose inflation a query does not change (all but
-  the few near its endpoints or grown by a repair round) reuses its pieces;
+  the few near its endpoints or grown by a repair round) reuses its pieces. A city of
+  :data:`~flypath.spatial.navmesh.MESH_POLYGONS` obstacles or more keeps none: its queries
+  search a navigation mesh of their own polygons, as ``flyable`` does;
 * for the repair rounds' "which obstacle does this failing segment come closest to", each
   obstacle's box, so that exact distances are taken only to the obstacles whose box is not
   farther than the nearest one found (the same obstacle and point as the distances to all of
@@ -77,7 +79,7 @@ from flypath.planners.flyable import (
 from flypath.planners.search import BudgetClock
 from flypath.spatial import visibility as _vis
 from flypath.spatial.index import GridIndex
-from flypath.spatial.navmesh import MESH_POLYGONS, NavMesh
+from flypath.spatial.navmesh import MESH_POLYGONS, shortest_polyline
 from flypath.spatial.visibility import Polygons, Polyline
 from flypath.trajectory import SpeedLimits, speed_profile
 from flypath.vehicle import DEFAULT_VEHICLE, Vehicle, load_vehicle
@@ -235,10 +237,13 @@ class City:
         self.cache = _CityCache()
         self._kernel: tuple[Any, tuple[Any, ...]] | None = None
         # the visibility structure at the default inflation, built now, per obstacle: every
-        # query reuses the blocks of the obstacles whose inflation it leaves at the default
+        # query reuses the blocks of the obstacles whose inflation it leaves at the default. A
+        # city of MESH_POLYGONS obstacles or more is searched on a mesh (polyline) instead and
+        # needs none
         self.base_inflation = float(self.options.inflation)
         self.parts = _concat(self._blocks(_polygons(self.shapes, np.full(n, self.base_inflation),
-                                                    self.options.sides)))
+                                                    self.options.sides))) \
+            if n < MESH_POLYGONS else None
 
     # -- pickling (Dask): the compiled check is rebuilt where the city is unpickled ----------
 
@@ -424,6 +429,7 @@ class City:
         fresh = self._blocks(_polygons(_subset(shapes, changed), infl[changed], sides)) \
             if changed.shape[0] else []
         parts = self.parts
+        assert parts is not None, "a city of MESH_POLYGONS obstacles or more has no blocks"
 
         def splice(name: str) -> NDArray[Any]:
             whole, offs = parts[name]
@@ -469,15 +475,18 @@ class City:
     def polyline(self, start: ArrayLike, goal: ArrayLike, shapes: _Shapes,
                  infl: NDArray[np.float64], sides: int, lo: ArrayLike, hi: ArrayLike
                  ) -> Polyline:
-        """``shortest_polyline(start, goal, _polygons(shapes, infl, sides), lo, hi)``
-        (:func:`~flypath.spatial.visibility.shortest_polyline`: its steps, in its order, on the
-        same arrays) with the polygons, pieces and nodes of :meth:`search_polygons`."""
+        """``shortest_polyline(start, goal, _polygons(shapes, infl, sides), lo, hi)``: from
+        :data:`~flypath.spatial.navmesh.MESH_POLYGONS` shapes on, that very call (a mesh);
+        below, the bitangent search (:func:`~flypath.spatial.visibility.shortest_polyline`: its
+        steps, in its order, on the same arrays) with the polygons, pieces and nodes of
+        :meth:`search_polygons`."""
+        if infl.shape[0] >= MESH_POLYGONS:
+            # one polygon per shape: flyable's own call, which searches a mesh of them
+            return shortest_polyline(start, goal, _polygons(shapes, infl, sides), lo, hi)
         lo_a = np.array(lo, dtype=float)
         hi_a = np.array(hi, dtype=float)
         pg, pieces, seams, verts, nbr_v, owner_v = self.search_polygons(shapes, infl, sides)
         p = len(pg)
-        if p >= MESH_POLYGONS:
-            return NavMesh.build(pg, lo, hi).polyline(start, goal)
         ends = np.array([np.asarray(start, float), np.asarray(goal, float)])
         nodes = np.ascontiguousarray(np.vstack([ends, verts]))
         nbr = np.ascontiguousarray(np.vstack([np.full((2, 4), np.nan), nbr_v]))
