@@ -83,6 +83,10 @@ def _wind(text: str) -> tuple[float, float]:
 def run(args: argparse.Namespace) -> int:
     from flypath.plotting.sim import sim_figure
     from flypath.sim import Wind, require_rotorpy, simulate_route
+    from flypath.sim.rotorpy_check import (
+        DEFAULT_CROSS_TRACK_TOLERANCE_M,
+        DEFAULT_GOAL_TOLERANCE_M,
+    )
 
     require_rotorpy()  # one line naming `pip install 'flypath[sim]'`, exit 2
     pf = read_path(args.route)
@@ -109,8 +113,11 @@ def run(args: argparse.Namespace) -> int:
                              profile=args.profile, rate_hz=args.rate,
                              vehicle="px4_sihsim_quadx" if vehicle is None else vehicle,
                              tilt_max_deg=args.tilt_max,
-                             goal_tolerance_m=args.goal_tolerance or 1.0,
-                             cross_track_tolerance_m=args.cross_track_tolerance or 0.10,
+                             goal_tolerance_m=DEFAULT_GOAL_TOLERANCE_M
+                             if args.goal_tolerance is None else args.goal_tolerance,
+                             cross_track_tolerance_m=DEFAULT_CROSS_TRACK_TOLERANCE_M
+                             if args.cross_track_tolerance is None
+                             else args.cross_track_tolerance,
                              wind=wind, position_integral=args.integral)
     record = {"format": format_tag("simulation"), "route": args.route, "scenario": scenario.name,
               "planner": pf.record.get("planner"), "seed": pf.record.get("seed"),
@@ -136,7 +143,11 @@ def _fly_fixed_wing(args: argparse.Namespace, segments: Any, world: Any, vehicle
                     limits: Any, wind: Any) -> Any:
     """A vehicle that cannot hover flies in the coordinated-turn model
     (:mod:`flypath.sim.fixed_wing`); RotorPy's controller options do not apply to it."""
-    from flypath.sim.fixed_wing import FIXED_WING_CROSS_TRACK_TOLERANCE_M, simulate_fixed_wing
+    from flypath.sim.fixed_wing import (
+        FIXED_WING_CROSS_TRACK_TOLERANCE_M,
+        FIXED_WING_GOAL_TOLERANCE_M,
+        simulate_fixed_wing,
+    )
 
     for flag, value in (("--tilt-max", args.tilt_max), ("--integral", args.integral),
                         ("--profile", None if args.profile == "limits" else args.profile)):
@@ -146,9 +157,11 @@ def _fly_fixed_wing(args: argparse.Namespace, segments: Any, world: Any, vehicle
                                                        f"the coordinated-turn model")
     return simulate_fixed_wing(segments, world, vehicle=vehicle, limits=limits,
                                altitude=args.altitude, rate_hz=args.rate, wind=wind,
-                               goal_tolerance_m=args.goal_tolerance or 5.0,
-                               cross_track_tolerance_m=args.cross_track_tolerance
-                               or FIXED_WING_CROSS_TRACK_TOLERANCE_M)
+                               goal_tolerance_m=FIXED_WING_GOAL_TOLERANCE_M
+                               if args.goal_tolerance is None else args.goal_tolerance,
+                               cross_track_tolerance_m=FIXED_WING_CROSS_TRACK_TOLERANCE_M
+                               if args.cross_track_tolerance is None
+                               else args.cross_track_tolerance)
 
 
 def _line(res: Any, args: argparse.Namespace, scene: str, planner: Any, vehicle: str,

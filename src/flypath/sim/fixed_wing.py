@@ -50,7 +50,8 @@ from flypath.trajectory import SpeedLimits, speed_profile
 from flypath.vehicle import Vehicle
 from flypath.world.obstacles import World
 
-__all__ = ["BANK_TAU_S", "ROLL_RATE_DEG_S", "GAINS", "FIXED_WING_CROSS_TRACK_TOLERANCE_M",
+__all__ = ["BANK_TAU_S", "ROLL_RATE_DEG_S", "GAINS", "FIXED_WING_GOAL_TOLERANCE_M",
+           "FIXED_WING_CROSS_TRACK_TOLERANCE_M",
            "simulate_fixed_wing"]
 
 Float = NDArray[np.float64]
@@ -66,6 +67,9 @@ INTEGRAL_CAP_MPS2 = 1.0
 """The integral's largest lateral acceleration (m/s^2): anti-windup."""
 TRACK_STEP_M = 0.05
 """Spacing (m) of the samples of the route the guidance projects on."""
+FIXED_WING_GOAL_TOLERANCE_M = 5.0
+"""How near the goal a fixed-wing's simulated flight must end to count as arrived (m): it
+cannot stop, and arrives at its minimum airspeed, crabbed into any wind."""
 FIXED_WING_CROSS_TRACK_TOLERANCE_M = 1.0
 """The cross-track tolerance of a fixed-wing's flight check (m): its turns are tens of metres
 wide and its tracking is in metres, not centimetres (the route's clearance is kept by the
@@ -130,7 +134,7 @@ def _crab(tangent: Float, v_air: float, w: Float) -> float:
 def simulate_fixed_wing(segments: ArrayLike, world: World | None = None, *, vehicle: Vehicle,
                         limits: SpeedLimits | None = None, altitude: float = 30.0,
                         rate_hz: float = 100.0, wind: Wind | None = None,
-                        goal_tolerance_m: float = 5.0,
+                        goal_tolerance_m: float = FIXED_WING_GOAL_TOLERANCE_M,
                         cross_track_tolerance_m: float = FIXED_WING_CROSS_TRACK_TOLERANCE_M
                         ) -> SimResult:
     """Fly ``segments`` ``(m, 4, 2)`` with the fixed-wing ``vehicle`` in the coordinated-turn
