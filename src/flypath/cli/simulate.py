@@ -189,7 +189,7 @@ def _line(res: Any, args: argparse.Namespace, scene: str, planner: Any, vehicle:
         f"; {len(res.corners)} polyline corners, largest overshoot {worst['overshoot_m']:.2f} m "
         f"at a {abs(worst['turn_deg']):.0f} deg turn")
     tilt = "" if res.tilt_limit_deg is None else f" (limit {res.tilt_limit_deg:g})"
-    fixed_wing = res.saturation_failure == "bank_saturation"
+    fixed_wing = res.fixed_wing
     sim = (f"{vehicle} in the coordinated-turn model with path following" if fixed_wing else
            f"RotorPy {vehicle} with {control}")
     limit = "bank commands beyond the limit" if fixed_wing else "rotors at a limit"

@@ -32,7 +32,7 @@ def sim_figure(scenario: Scenario | None, segments: ArrayLike, result: SimResult
     half = zoom_m if zoom_m is not None else \
         min(15.0, max(1.0, 5.0 * result.cross_track_max_m))
     axes = [fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[0, 1])]
-    fixed_wing = result.saturation_failure == "bank_saturation"
+    fixed_wing = result.fixed_wing
     sim, tilt, limit = (("coordinated-turn model", "bank", "bank command beyond its limit")
                         if fixed_wing else ("RotorPy", "tilt", "rotor limit"))
     for k, ax in enumerate(axes):

@@ -186,6 +186,11 @@ class SimResult:
     speed), ``bank_saturation`` (a fixed-wing's bank, :mod:`flypath.sim.fixed_wing`)."""
 
     @property
+    def fixed_wing(self) -> bool:
+        """Flown in the fixed-wing model (its commands at a limit are bank commands)."""
+        return self.saturation_failure == "bank_saturation"
+
+    @property
     def completed(self) -> bool:
         """The simulator ran to the end (no loss of control)."""
         return self.simulator_status == "TIMEOUT"
