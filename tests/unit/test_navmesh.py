@@ -105,16 +105,22 @@ def test_overlapping_convex_polygons_need_no_union_first():
                 assert np.hypot(*(polys[o] - p).T).min() < 1e-9
 
 
-_COORD = st.integers(0, 180).map(lambda v: v / 2.0)  # half metres: touching boxes are common
-_SIZE = st.integers(2, 60).map(lambda v: v / 2.0)
+_COORD = st.integers(0, 180).map(lambda v: v / 2.0)  # half metres: boxes overlap and come close
+_SIZE = st.integers(2, 60).map(lambda v: v / 2.0 - 0.1)  # 0.1 m gaps, never a shared edge line
+_END = st.integers(0, 198).map(lambda v: v / 2.0 + 0.25)  # never on a box's or the map's edge
 
 
 @settings(max_examples=40, deadline=None)
 @given(st.lists(st.tuples(_COORD, _COORD, _SIZE, _SIZE), min_size=1, max_size=8),
-       st.tuples(_COORD, _COORD), st.tuples(_COORD, _COORD))
+       st.tuples(_END, _END), st.tuples(_END, _END))
 def test_property_same_length_as_the_dense_graph(boxes, s, g):
-    """Boxes on a half-metre lattice (they touch along edges and at corners), ends in the open."""
+    """Boxes on a half-metre lattice that overlap or keep 0.1 m apart, off the map's edge,
+    ends in the open off the lattice's lines. Boxes that share an edge line, or meet the map's
+    edge, make passages of zero width, which the visibility graph allows and the mesh has no
+    triangle for (docs/city-scale.md); touching at corners (pinches) is tested on the street
+    grid above."""
     polys = [rect_polygon([x, y], [x + w, y + h]) for x, y, w, h in boxes]
+    assume(all(0.0 < x and 0.0 < y and x + w < 100.0 and y + h < 100.0 for x, y, w, h in boxes))
     for px, py in (s, g):
         assume(all(not (x <= px <= x + w and y <= py <= y + h) for x, y, w, h in boxes))
     line = NavMesh.build(polys, LO, HI).polyline(s, g)
