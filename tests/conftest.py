@@ -24,6 +24,10 @@ import pytest
 from hypothesis import settings
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# the command line's children use the compiled kernels, as the suite does: a cold cache (a fresh
+# clone in CI) would otherwise send small jobs to the plain kernels and start a background
+# warm-up beside the tests (tests/test_warm.py tests that, with this unset)
+os.environ.setdefault("FLYPATH_JIT", "on")
 
 from flypath.world import bundled_scenario, bundled_scenario_names  # noqa: E402
 

@@ -18,8 +18,8 @@ ROOT = Path(flypath.__file__).parent
 
 LAYERS: list[tuple[str, ...]] = [
     ("flypath.geometry",),
-    ("flypath.errors", "flypath.limits", "flypath._jit", "flypath._files", "flypath.formats",
-     "flypath._dask"),
+    ("flypath.errors", "flypath.limits", "flypath._kernel_files", "flypath._jit", "flypath._files",
+     "flypath.formats", "flypath._dask"),
     ("flypath.spatial",),
     ("flypath.world",),
     ("flypath.vehicle",),

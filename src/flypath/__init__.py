@@ -12,36 +12,35 @@ The small public API::
 
 from __future__ import annotations
 
+import importlib
 import logging
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
-from flypath.checking import SegmentChecker, verify_path
-from flypath.errors import FlypathError, OptionError, ScenarioError
-from flypath.metrics import PathMetrics, path_metrics
-from flypath.planners import (
-    DEFAULT_MAX_ITER,
-    DEFAULT_PLANNER,
-    PLANNERS,
-    Budget,
-    Capabilities,
-    Planner,
-    PlanResult,
-    PlanStatus,
-    Problem,
-    check_planner,
-    default_budget,
-    make_planner,
-)
-from flypath.vehicle import VEHICLES, Vehicle, get_vehicle, load_vehicle
-from flypath.world import (
-    Scenario,
-    World,
-    bundled_scenario,
-    bundled_scenario_names,
-    load_scenario,
-)
+if TYPE_CHECKING:
+    from flypath._api import plan
+    from flypath.checking import SegmentChecker, verify_path
+    from flypath.errors import FlypathError, OptionError, ScenarioError
+    from flypath.metrics import PathMetrics, path_metrics
+    from flypath.planners import (
+        DEFAULT_PLANNER,
+        PLANNERS,
+        Budget,
+        Capabilities,
+        Planner,
+        PlanResult,
+        PlanStatus,
+        Problem,
+        check_planner,
+        make_planner,
+    )
+    from flypath.vehicle import VEHICLES, Vehicle, get_vehicle, load_vehicle
+    from flypath.world import (
+        Scenario,
+        World,
+        bundled_scenario,
+        bundled_scenario_names,
+        load_scenario,
+    )
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
@@ -77,47 +76,30 @@ __all__ = [
     "verify_path",
 ]
 
+_HOME = {
+    "plan": "_api", "SegmentChecker": "checking", "verify_path": "checking",
+    "FlypathError": "errors", "OptionError": "errors", "ScenarioError": "errors",
+    "PathMetrics": "metrics", "path_metrics": "metrics",
+    **dict.fromkeys(["DEFAULT_PLANNER", "PLANNERS", "Budget", "Capabilities", "Planner",
+                     "PlanResult", "PlanStatus", "Problem", "check_planner", "make_planner"],
+                    "planners"),
+    **dict.fromkeys(["VEHICLES", "Vehicle", "get_vehicle", "load_vehicle"], "vehicle"),
+    **dict.fromkeys(["Scenario", "World", "bundled_scenario", "bundled_scenario_names",
+                     "load_scenario"], "world"),
+}
+"""The module each public name lives in. They are imported on first use (PEP 562), so that
+``import flypath`` stays cheap and the command line can choose how the kernels run before any
+of them is imported (:mod:`flypath._warm`)."""
 
-def plan(
-    scenario: Scenario | str,
-    planner: str = DEFAULT_PLANNER,
-    *,
-    seed: int | np.random.Generator | np.random.SeedSequence | None = 0,
-    budget: Budget | None = None,
-    max_iter: int | None = DEFAULT_MAX_ITER,
-    time_limit_s: float | None = None,
-    time_budget_s: float | None = None,
-    kappa_max: float | None = None,
-    safety_margin: float | None = None,
-    start_heading: float | None = None,
-    goal_heading: float | None = None,
-    vehicle: Vehicle | str | None = None,
-    **options: Any,
-) -> PlanResult:
-    """Plan a route on ``scenario`` (a :class:`Scenario`, a file path, or a bundled scene name)
-    with the registered planner ``planner`` and its ``options``, exactly as ``flypath plan``
-    does: the same default planner (:data:`DEFAULT_PLANNER`), seed (0) and budget (``max_iter``
-    iterations, the whole of it for ``anytime`` planners; ``time_budget_s``: improve until that
-    time is spent; see :func:`flypath.planners.default_budget`). ``budget`` overrides all of
-    that. ``vehicle`` (a :class:`~flypath.vehicle.Vehicle`, a preset name or file, ``"point"``
-    for the paper's model; default the default preset) sizes the corners of the planners that
-    bound the curvature rate, and gives the curvature limit: ``kappa_max`` if given, else the
-    vehicle's when one is given, else the scenario's, else the default vehicle's (as
-    ``flypath plan --vehicle``)."""
-    scene = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    turn = None
-    if vehicle != "point":
-        v = load_vehicle(vehicle)
-        if kappa_max is None:
-            kappa_max = v.kappa_max if vehicle is not None or scene.kappa_max is None \
-                else scene.kappa_max
-        turn = v.with_kappa_max(kappa_max).turn_jerk
-    problem = Problem.from_scenario(
-        scene, kappa_max=kappa_max, safety_margin=safety_margin, start_heading=start_heading,
-        goal_heading=goal_heading, turn_jerk=turn,
-    )
-    p = make_planner(planner, **options)
-    if budget is None:
-        budget = default_budget(p, max_iter=max_iter, time_limit_s=time_limit_s,
-                                time_budget_s=time_budget_s)
-    return p.solve(problem, budget=budget, rng=seed)
+
+def __getattr__(name: str) -> Any:
+    home = _HOME.get(name)
+    if home is None:
+        raise AttributeError(f"module 'flypath' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"flypath.{home}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -23,13 +23,17 @@ Read-only installs
     ``NUMBA_CACHE_DIR``), numba would refuse to decorate a cached function at import; there
     :func:`cache_usable` says no, the kernels of that module compile with no cache on disk, and
     :data:`UNCACHED` records the module for the command line to say so once.
+
+Without compiling
+    ``FLYPATH_JIT=off`` in the environment (read once, at import) gives the plain kernels without
+    importing numba at all, as where it is not installed. The command line sets it for the small
+    jobs that are faster that way (:mod:`flypath._warm` says which and why).
 """
 
 from __future__ import annotations
 
 import contextlib
 import functools
-import hashlib
 import inspect
 import os
 import sys
@@ -37,35 +41,14 @@ import types
 from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
 
+from flypath._kernel_files import KERNEL_FILES, KERNEL_MODULES, jit_setting, kernel_digest
+
 __all__ = ["HAVE_NUMBA", "CACHE_ON_DISK", "KERNEL_MODULES", "UNCACHED", "kernel", "kernel_digest",
            "cache_usable", "first_compile"]
 
-KERNEL_MODULES = (
-    "spatial/grid.py",
-    "spatial/visibility.py",
-    "spatial/navmesh.py",
-    "checking/_kernels.py",
-    "checking/_certified_impl.py",
-    "checking/lines.py",
-    "planners/theta_rrt.py",
-)
-"""Every module (relative to the package) that defines functions with :func:`kernel`; a test
-keeps this list complete."""
-
-_PACKAGE = os.path.dirname(os.path.abspath(__file__))
-_FILES = frozenset(os.path.join(_PACKAGE, *m.split("/")) for m in KERNEL_MODULES)
+_FILES = KERNEL_FILES
 
 F = TypeVar("F", bound=Callable[..., Any])
-
-
-def kernel_digest(files: frozenset[str] | None = None) -> bytes:
-    """SHA-256 over the contents of the kernel modules (sorted by path): the cache stamp."""
-    h = hashlib.sha256()
-    for path in sorted(_FILES if files is None else files):
-        h.update(path.encode())
-        with open(path, "rb") as fh:
-            h.update(fh.read())
-    return h.digest()
 
 
 @functools.cache
@@ -110,14 +93,15 @@ def _install_locators() -> bool:
     return True
 
 
-numba: Any
-try:
-    import numba
+numba: Any = None
+HAVE_NUMBA = False
+if jit_setting() != "off":  # FLYPATH_JIT=off: the plain kernels, without even importing numba
+    try:
+        import numba
 
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - numba is a dependency
-    numba = None
-    HAVE_NUMBA = False
+        HAVE_NUMBA = True
+    except ImportError:  # pragma: no cover - numba is a dependency
+        numba = None
 
 _RTSYS: Any = None
 if HAVE_NUMBA:
@@ -137,6 +121,26 @@ writable (see :func:`cache_usable`); empty when every kernel is cached."""
 
 def _probe() -> None:  # pragma: no cover - never called: a function for the locators to look at
     pass
+
+
+def cache_folders() -> list[str]:
+    """numba's cache folders of the kernel modules (where their ``.nbi`` indexes are written),
+    as the locators find them; empty without an on-disk cache."""
+    if not CACHE_ON_DISK:
+        return []
+    from numba.core import caching
+
+    folders = set()
+    for path in sorted(_FILES):
+        for cls in getattr(getattr(caching, "CacheImpl", None), "_locator_classes", []):
+            try:
+                locator = cls.from_function(_probe, path)
+            except Exception:  # noqa: BLE001 - a locator that cannot tell is not a usable one
+                continue
+            if locator is not None:
+                folders.add(locator.get_cache_path())
+                break
+    return sorted(folders)
 
 
 @functools.cache

@@ -9,6 +9,9 @@ within the budget, or the exact check found a collision: the record is then writ
 ``NAME.failed.json``) / a flight that did not reach the goal / a simulated flight that lost
 control, touched an obstacle or ended away from the goal, 2 bad input (one line naming it).
 Outputs are written whole or not at all.
+
+Nothing that compiles is imported before :func:`main` has asked :func:`flypath._warm.choose_kernels`
+whether this run uses the compiled kernels or the plain ones.
 """
 
 from __future__ import annotations
@@ -20,12 +23,13 @@ import sys
 from collections.abc import Sequence
 from typing import TextIO
 
-from flypath import __version__
-from flypath._jit import UNCACHED, first_compile
-from flypath.cli.common import EXIT_BAD_INPUT, EXIT_NO_PATH, EXIT_OK, Parser, printable
+from flypath import __version__, _warm
 from flypath.errors import FlypathError
 
 __all__ = ["main", "build_parser", "EXIT_OK", "EXIT_NO_PATH", "EXIT_BAD_INPUT"]
+
+EXIT_OK, EXIT_NO_PATH, EXIT_BAD_INPUT = 0, 1, 2
+"""Exit statuses (the module docstring); :mod:`flypath.cli.common` has the same."""
 
 COMMANDS = {
     "plan": "plan", "planners": "listing", "scenes": "listing", "formats": "listing",
@@ -41,6 +45,8 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     """The command line's parser. With ``argv`` starting with a subcommand, only that command's
     module is imported and declared (a command runs without importing the others: ~0.05-0.1 s
     at every start); otherwise every command, for the help and the errors that list them."""
+    from flypath.cli.common import Parser
+
     parser = Parser(prog="flypath", description="Flyable route planning for delivery drones.",
                     epilog="Exit status: 0 done and verified, 1 no verified route / flight did "
                            "not reach the goal, 2 bad input. 'flypath COMMAND --help' for a "
@@ -56,6 +62,7 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     words = sys.argv[1:] if argv is None else list(argv)
+    plain = _warm.choose_kernels(words)
     parser = build_parser(words)
     args = parser.parse_args(words)
     if args.command is None:  # bare `flypath`: what it can do
@@ -65,10 +72,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     no_cache_notice()
     try:
         with compile_notice():
-            return int(args.run(args))
+            status = int(args.run(args))
     except (FlypathError, OSError) as exc:
+        from flypath.cli.common import printable
+
         print(f"flypath: error: {printable(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    if plain == "cold" and _warm.start_warmup():
+        print(WARMUP_NOTICE, file=sys.stderr, flush=True)
+    return status
+
+
+WARMUP_NOTICE = ("flypath: this run used the plain kernels (same routes) while the compiled "
+                 "ones are not built yet; building them in the background for larger jobs "
+                 "(once, about 30 s of CPU; FLYPATH_JIT=on compiles in the run instead)")
 
 
 NO_CACHE_NOTICE = ("flypath: no writable cache location for the compiled kernels (read-only "
@@ -80,6 +97,8 @@ _SAID_NO_CACHE: list[bool] = []
 def no_cache_notice(stream: TextIO | None = None) -> None:
     """Say once per process, on stderr, that the kernels have no on-disk cache (a read-only
     install: :data:`flypath._jit.UNCACHED`), so that every run's compile wait is explained."""
+    from flypath._jit import UNCACHED
+
     if UNCACHED and not _SAID_NO_CACHE:
         _SAID_NO_CACHE.append(True)
         print(NO_CACHE_NOTICE, file=sys.stderr if stream is None else stream, flush=True)
@@ -93,6 +112,8 @@ def compile_notice(stream: TextIO | None = None) -> contextlib.AbstractContextMa
     """Say once, on a terminal, when a flypath kernel starts compiling (a cache miss: the first
     run after installing or upgrading), so that the wait is not a silent one. Kernels loaded
     from the cache say nothing; neither does anything when ``stream`` is not a terminal."""
+    from flypath._jit import first_compile
+
     out = sys.stderr if stream is None else stream
     if not out.isatty():
         return contextlib.nullcontext()

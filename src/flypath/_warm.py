@@ -1,0 +1,212 @@
+"""Which kernels a command-line run uses, and the warm-up that compiles them out of its way.
+
+Compiling flypath's kernels with numba takes 10-20 s of CPU, once per install (they are cached
+after), and even cached ones cost about half a second per run (importing numba, loading them).
+A small job does not need them: the bundled scenes plan in about a second on the plain numpy
+kernels, with the same routes (the numba-free lane of the tests checks that every planner gives
+the same route both ways). So, before the command line imports anything that compiles,
+:func:`choose_kernels` decides:
+
+- ``FLYPATH_JIT=on`` (or ``off``) in the environment: compiled kernels always, or never.
+- ``flypath plan`` with the default planner on a scene of at most :data:`TINY_SCENE_SHAPES`
+  obstacles (and :data:`TINY_SCENE_VERTICES` polygon corners): plain kernels, always (faster
+  than loading the compiled ones; ``benchmarks/first_run.py`` measures both).
+- Otherwise the compiled kernels when they are built and cached for this machine (the *warm
+  mark*, below, says so).
+- Otherwise (the first runs after installing or upgrading), ``plan`` or ``fly`` on a scene of
+  at most :data:`SMALL_SCENE_SHAPES` obstacles and :data:`SMALL_SCENE_VERTICES` corners: plain
+  kernels; a larger job compiles in the run itself (saying so on a terminal).
+
+After a run on the plain kernels while they are not built, the command line starts the warm-up
+(:func:`start_warmup`, :mod:`flypath.cli.warmup`): a process of its own, at low priority, that
+compiles the kernels of the bundled scenes' plans and flights into numba's cache and then writes
+the warm mark. It says so in one line on stderr.
+
+The warm mark is a small file named after :func:`kernel_digest` (so that changing a kernel
+module, or upgrading, makes it stale) in :func:`mark_dir`; it lists numba's cache folders it
+filled, and counts only while they still hold cache indexes (deleting the ``__pycache__``
+folders makes the next run cold again).
+
+This module imports neither numba nor the rest of flypath: the command line asks it before the
+choice is made.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from flypath._kernel_files import JIT_ENV, jit_setting, kernel_digest
+
+__all__ = ["SMALL_SCENE_SHAPES",
+           "SMALL_SCENE_VERTICES", "TINY_SCENE_SHAPES", "TINY_SCENE_VERTICES",
+           "mark_dir", "mark_path", "is_warm", "scene_size",
+           "kernels_for", "choose_kernels", "lock_path", "start_warmup"]
+
+SMALL_SCENE_SHAPES = 100
+"""Obstacles (pop-ups included) a scene may have for a cold run to skip compiling."""
+
+SMALL_SCENE_VERTICES = 2000
+"""Polygon corners, over all polygons, a scene may have for a cold run to skip compiling."""
+
+SMALL_COMMANDS = ("plan", "fly")
+"""Commands whose small jobs run on the plain kernels while the cache is cold."""
+
+TINY_SCENE_SHAPES = 20
+"""Obstacles a scene may have for ``plan`` with the default planner to run on the plain
+kernels even when the compiled ones are cached."""
+
+TINY_SCENE_VERTICES = 200
+"""Polygon corners, over all polygons, for the same."""
+
+DEFAULT_SCENES = {"plan": "medium", "fly": "popup"}
+"""The scene each command of :data:`SMALL_COMMANDS` plans on when none is named."""
+
+DEFAULT_PLANNER = "flyable"
+"""The command line's default planner (:data:`flypath.planners.DEFAULT_PLANNER`; a test keeps
+them equal: this module imports nothing of flypath)."""
+
+STALE_LOCK_S = 1800.0
+"""A warm-up lock older than this is taken to be left by a warm-up that died."""
+
+PACKAGE = Path(os.path.dirname(os.path.abspath(__file__)))
+
+
+def mark_dir() -> Path:
+    """Where the warm mark lives: ``NUMBA_CACHE_DIR`` when set (numba caches there too), else
+    flypath's folder in the user's cache (``$XDG_CACHE_HOME/flypath``, ``~/.cache/flypath``)."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return Path(os.environ["NUMBA_CACHE_DIR"])
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "flypath"
+
+
+def mark_path() -> Path:
+    """The warm mark of the installed kernels (see the module docstring)."""
+    return mark_dir() / f"kernels-{kernel_digest().hex()[:20]}.json"
+
+
+def is_warm() -> bool:
+    """True when the warm-up compiled these kernels and numba's cache folders it filled still
+    hold cache indexes."""
+    try:
+        record = json.loads(mark_path().read_text())
+        folders = [Path(f) for f in record["cache"]]
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
+    return bool(folders) and all(any(f.glob("*.nbi")) for f in folders)
+
+
+_VALUE_FLAGS = ("--out", "-o", "--option", "--vehicle", "--plot", "--trajectory", "--planner")
+"""Flags whose next word is their value, never the scene."""
+
+
+def _scene_file(words: Sequence[str]) -> Path | None:
+    """The scene a ``plan``/``fly`` command line names: the first word after the command that
+    is a bundled scene's name or a JSON file (not the value of a flag that takes one), else the
+    command's default scene; None when the named file does not exist."""
+    for k, word in enumerate(words[1:], start=1):
+        if word.startswith("-") or words[k - 1] in _VALUE_FLAGS:
+            continue
+        bundled = PACKAGE / "data" / "scenarios" / f"{word}.json"
+        if bundled.is_file():
+            return bundled
+        return Path(word) if os.path.isfile(word) else None
+    default = PACKAGE / "data" / "scenarios" / f"{DEFAULT_SCENES[words[0]]}.json"
+    return default if default.is_file() else None
+
+
+def _planner(words: Sequence[str]) -> str:
+    for k, word in enumerate(words):
+        if word == "--planner" and k + 1 < len(words):
+            return words[k + 1]
+        if word.startswith("--planner="):
+            return word.split("=", 1)[1]
+    return DEFAULT_PLANNER
+
+
+def scene_size(words: Sequence[str]) -> tuple[int, int] | None:
+    """(obstacles with the pop-ups, polygon corners) of the scene a ``plan``/``fly`` command
+    line names; None for other commands and for scenes that do not read as JSON."""
+    if not words or words[0] not in SMALL_COMMANDS:
+        return None
+    path = _scene_file(words)
+    if path is None:
+        return None
+    try:
+        scene = json.loads(path.read_text())
+        shapes = list(scene["obstacles"])
+        for event in scene.get("events", []):
+            shapes += list(event.get("obstacles", [event.get("obstacle")]))
+        corners = sum(len(s.get("points", [])) for s in shapes if isinstance(s, dict))
+    except (OSError, ValueError, KeyError, AttributeError, TypeError):
+        return None  # not a scene file: the run reads it (and says what is wrong)
+    return len(shapes), corners
+
+
+def kernels_for(words: Sequence[str], warm: bool) -> str:
+    """``"plain"`` or ``"compiled"``: the kernels the command line ``words`` (after
+    ``flypath``) runs on, given whether the compiled ones are cached (``warm``); the rules of
+    the module docstring."""
+    size = scene_size(words)
+    if size is None:
+        return "compiled"
+    shapes, corners = size
+    if words[0] == "plan" and _planner(words) == DEFAULT_PLANNER and \
+            shapes <= TINY_SCENE_SHAPES and corners <= TINY_SCENE_VERTICES:
+        return "plain"
+    if not warm and shapes <= SMALL_SCENE_SHAPES and corners <= SMALL_SCENE_VERTICES:
+        return "plain"
+    return "compiled"
+
+
+def choose_kernels(words: Sequence[str]) -> str:
+    """Decide, before flypath's kernels are imported, which kernels this command-line run uses
+    (:func:`kernels_for`); for the plain ones, set ``FLYPATH_JIT=off`` for this process. Returns
+    ``"cold"`` (plain, and the compiled kernels are not built: start :func:`start_warmup` after
+    the run), ``"plain"`` (plain, the compiled ones are built) or ``""`` (as flypath is:
+    compiled kernels, or the kernels are already imported, or ``FLYPATH_JIT`` decides)."""
+    if "flypath._jit" in sys.modules or jit_setting() != "auto":
+        return ""
+    warm = is_warm()
+    if kernels_for(words, warm) != "plain":
+        return ""
+    os.environ[JIT_ENV] = "off"
+    return "plain" if warm else "cold"
+
+
+def lock_path() -> Path:
+    """The file a warm-up under way holds (removed when it ends)."""
+    return mark_path().with_suffix(".warming")
+
+
+def start_warmup() -> bool:
+    """Start the warm-up (:func:`flypath.cli.warmup.warm_up`) in a process of its own (its own
+    session, no terminal, output discarded) unless one is already under way; False when none was started (one is running,
+    or no folder for the warm mark can be written)."""
+    lock = lock_path()
+    try:
+        lock.parent.mkdir(parents=True, exist_ok=True)
+        with contextlib.suppress(FileNotFoundError):
+            if time.time() - lock.stat().st_mtime > STALE_LOCK_S:
+                lock.unlink()
+        fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+    except OSError:
+        return False
+    os.close(fd)
+    env = {k: v for k, v in os.environ.items() if k != JIT_ENV}
+    env[JIT_ENV] = "on"
+    try:
+        subprocess.Popen([sys.executable, "-m", "flypath.cli.warmup", "--release-lock"], env=env,
+                         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL, start_new_session=True, close_fds=True)
+    except OSError:
+        lock.unlink(missing_ok=True)
+        return False
+    return True

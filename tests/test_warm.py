@@ -1,0 +1,139 @@
+"""Which kernels a command-line run uses (:mod:`flypath._warm`): the rules, the warm mark, and a
+cold first run end to end (plain kernels, the same route, the background warm-up, then the
+compiled kernels)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flypath import _jit, _warm
+from flypath.cli import WARMUP_NOTICE, build_parser, main
+from flypath.path import read_path
+from flypath.planners import DEFAULT_PLANNER
+from flypath.world.scenario import DEFAULT_SCENARIO
+
+
+def _scene(tmp_path: Path, n: int, name: str = "s.json") -> str:
+    obstacles = [{"type": "rect", "min": [10 + i % 10 * 8, 10 + i // 10 * 8],
+                  "max": [12 + i % 10 * 8, 12 + i // 10 * 8]} for i in range(n)]
+    scene = {"name": "grid", "bounds": [[0, 0], [100, 100]], "start": [1, 1], "goal": [99, 99],
+             "obstacles": obstacles}
+    path = tmp_path / name
+    path.write_text(json.dumps(scene))
+    return str(path)
+
+
+def test_the_rules(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert _warm.kernels_for(["plan"], warm=True) == "plain"  # medium: tiny
+    assert _warm.kernels_for(["plan", "low", "--no-plot"], warm=True) == "plain"
+    assert _warm.kernels_for(["plan", "high"], warm=True) == "compiled"  # 44 obstacles
+    assert _warm.kernels_for(["plan", "high"], warm=False) == "plain"
+    for planner in (["--planner", "rrt-star"], ["--planner=rrt-star"]):
+        assert _warm.kernels_for(["plan", "medium", *planner], warm=True) == "compiled"
+        assert _warm.kernels_for(["plan", "medium", *planner], warm=False) == "plain"
+    assert _warm.kernels_for(["fly"], warm=True) == "compiled"
+    assert _warm.kernels_for(["fly", "popup"], warm=False) == "plain"
+    assert _warm.kernels_for(["bench", "medium"], warm=False) == "compiled"
+    assert _warm.kernels_for(["shortest", "medium"], warm=False) == "compiled"
+    big = _scene(tmp_path, _warm.SMALL_SCENE_SHAPES + 1)
+    assert _warm.kernels_for(["plan", big], warm=False) == "compiled"
+    small = _scene(tmp_path, _warm.TINY_SCENE_SHAPES + 1, "t.json")
+    assert _warm.scene_size(["plan", small]) == (_warm.TINY_SCENE_SHAPES + 1, 0)
+    assert _warm.kernels_for(["plan", small], warm=True) == "compiled"
+    assert _warm.kernels_for(["plan", small], warm=False) == "plain"
+    # the value of --out is not the scene; a missing file or a file that is not a scene is
+    # left to the run (which says what is wrong)
+    assert _warm.scene_size(["plan", "--out", small, big]) == (_warm.SMALL_SCENE_SHAPES + 1, 0)
+    assert _warm.kernels_for(["plan", "nosuch.json"], warm=False) == "compiled"
+    (tmp_path / "g.json").write_text('{"type": "FeatureCollection", "features": []}')
+    assert _warm.kernels_for(["plan", "g.json"], warm=False) == "compiled"
+
+
+def test_its_defaults_are_the_command_lines():
+    assert _warm.DEFAULT_PLANNER == DEFAULT_PLANNER
+    assert _warm.DEFAULT_SCENES["plan"] == DEFAULT_SCENARIO
+    for command, scene in _warm.DEFAULT_SCENES.items():
+        args = build_parser([command]).parse_args([command])
+        assert (args.scenario or DEFAULT_SCENARIO) == scene
+        assert (args.planner or DEFAULT_PLANNER) == DEFAULT_PLANNER
+
+
+def test_the_warm_mark(tmp_path, monkeypatch):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    assert _warm.mark_dir() == tmp_path
+    assert not _warm.is_warm()
+    folder = tmp_path / "spatial_x"
+    folder.mkdir()
+    mark = _warm.mark_path()
+    mark.write_text(json.dumps({"cache": [str(folder)]}))
+    assert not _warm.is_warm()  # the folder holds no cache index
+    (folder / "grid.point_hits-1.py311.nbi").write_bytes(b"")
+    assert _warm.is_warm()
+    mark.write_text("{")
+    assert not _warm.is_warm()
+    mark.write_text(json.dumps({"cache": []}))
+    assert not _warm.is_warm()
+
+
+def test_in_process_nothing_is_chosen(monkeypatch):
+    monkeypatch.delenv("FLYPATH_JIT", raising=False)
+    assert "flypath._jit" in sys.modules
+    assert _warm.choose_kernels(["plan", "medium"]) == ""
+    assert "FLYPATH_JIT" not in os.environ
+
+
+RUN = ("import sys; from flypath.cli import main; rc = main(sys.argv[1:]); "
+       "print('numba imported:', 'numba' in sys.modules); sys.exit(rc)")
+
+
+def _child(args: list[str], env: dict[str, str], cwd: Path) -> subprocess.CompletedProcess[str]:
+    run = subprocess.run([sys.executable, "-c", RUN, *args], capture_output=True, text=True,
+                         env=env, cwd=cwd, timeout=600)
+    assert run.returncode == 0, run.stderr
+    return run
+
+
+def _files(folder: Path) -> dict[str, int]:
+    return {str(p): p.stat().st_mtime_ns for p in folder.rglob("*") if p.is_file()}
+
+
+@pytest.mark.slow
+def test_a_cold_first_run_end_to_end(tmp_path):
+    """A cold cache: ``plan high`` runs on the plain kernels (numba not imported), gives the
+    route the compiled kernels give, says so and starts the warm-up; once that is done the mark
+    is there and the same command runs on the compiled kernels without compiling anything."""
+    env = {k: v for k, v in os.environ.items() if k != "FLYPATH_JIT"}
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "cache")
+    args = ["plan", "high", "--no-plot", "--out", "r.json"]
+    first = _child(args, env, tmp_path)
+    assert "numba imported: False" in first.stdout
+    assert WARMUP_NOTICE in first.stderr
+    mark = Path(env["NUMBA_CACHE_DIR"]) / _warm.mark_path().name
+    lock = mark.with_suffix(".warming")
+    assert lock.exists() or mark.exists()
+    assert main([*args[:-1], str(tmp_path / "here.json")]) == 0  # in process: compiled
+    assert np.array_equal(read_path(tmp_path / "r.json").segments,
+                          read_path(tmp_path / "here.json").segments)
+    deadline = time.monotonic() + 480
+    while lock.exists() and time.monotonic() < deadline:
+        time.sleep(1.0)
+    assert not lock.exists(), "the warm-up did not end"
+    record = json.loads(mark.read_text())
+    assert record["digest"] == _jit.kernel_digest().hex() and record["cache"]
+    cached = _files(tmp_path / "cache")
+    again = _child(args, env, tmp_path)
+    assert "numba imported: True" in again.stdout
+    assert WARMUP_NOTICE not in again.stderr
+    assert _files(tmp_path / "cache") == cached  # loaded from the cache: nothing compiled
+    off = _child(["plan", "medium", "--planner", "rrt", "--no-plot", "--out", "o.json"],
+                 {**env, "FLYPATH_JIT": "off"}, tmp_path)
+    assert "numba imported: False" in off.stdout and WARMUP_NOTICE not in off.stderr
