@@ -53,7 +53,8 @@ def test_the_rules(tmp_path, monkeypatch):
     # the value of --out is not the scene; a missing file or a file that is not a scene is
     # left to the run (which says what is wrong)
     assert _warm.scene_size(["plan", "--out", small, big]) == (_warm.SMALL_SCENE_SHAPES + 1, 0)
-    assert _warm.kernels_for(["plan", "nosuch.json"], warm=False) == "compiled"
+    assert _warm.scene_size(["plan", "--seed", "3"]) == (14, 0)  # medium, the default
+    assert _warm.scene_size(["plan", "nosuch.json"]) == (14, 0)  # the run says it is missing
     (tmp_path / "g.json").write_text('{"type": "FeatureCollection", "features": []}')
     assert _warm.kernels_for(["plan", "g.json"], warm=False) == "compiled"
 
@@ -84,14 +85,24 @@ def test_the_warm_mark(tmp_path, monkeypatch):
     assert not _warm.is_warm()
 
 
-def test_in_process_nothing_is_chosen(monkeypatch):
+def test_in_process_nothing_is_chosen(monkeypatch, tmp_path):
     monkeypatch.delenv("FLYPATH_JIT", raising=False)
     assert "flypath._jit" in sys.modules
     assert _warm.choose_kernels(["plan", "medium"]) == ""
     assert "FLYPATH_JIT" not in os.environ
+    # main called with argv (from Python: a script, a benchmark) chooses nothing even where no
+    # kernel is imported yet: it must not switch its caller's process to the plain kernels
+    code = ("import os, sys; from flypath.cli import main; "
+            "rc = main(['plan', '--no-plot', '--out', 'r.json']); "
+            "print(os.environ.get('FLYPATH_JIT'), 'numba' in sys.modules); sys.exit(rc)")
+    env = {k: v for k, v in os.environ.items() if k != "FLYPATH_JIT"}
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         cwd=tmp_path, timeout=600)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split()[-2:] == ["None", "True"] and WARMUP_NOTICE not in run.stderr
 
 
-RUN = ("import sys; from flypath.cli import main; rc = main(sys.argv[1:]); "
+RUN = ("import sys; from flypath.cli import main; rc = main(); "
        "print('numba imported:', 'numba' in sys.modules); sys.exit(rc)")
 
 

@@ -109,15 +109,17 @@ _VALUE_FLAGS = ("--out", "-o", "--option", "--vehicle", "--plot", "--trajectory"
 
 def _scene_file(words: Sequence[str]) -> Path | None:
     """The scene a ``plan``/``fly`` command line names: the first word after the command that
-    is a bundled scene's name or a JSON file (not the value of a flag that takes one), else the
-    command's default scene; None when the named file does not exist."""
+    is a bundled scene's name or an existing file (not the value of a flag that takes a file),
+    else the command's default scene (a word that is neither is a flag's value, or a file the
+    run will say is missing)."""
     for k, word in enumerate(words[1:], start=1):
         if word.startswith("-") or words[k - 1] in _VALUE_FLAGS:
             continue
         bundled = PACKAGE / "data" / "scenarios" / f"{word}.json"
         if bundled.is_file():
             return bundled
-        return Path(word) if os.path.isfile(word) else None
+        if os.path.isfile(word):
+            return Path(word)
     default = PACKAGE / "data" / "scenarios" / f"{DEFAULT_SCENES[words[0]]}.json"
     return default if default.is_file() else None
 
@@ -188,8 +190,8 @@ def lock_path() -> Path:
 
 def start_warmup() -> bool:
     """Start the warm-up (:func:`flypath.cli.warmup.warm_up`) in a process of its own (its own
-    session, no terminal, output discarded) unless one is already under way; False when none was started (one is running,
-    or no folder for the warm mark can be written)."""
+    session, no terminal, output discarded) unless one is already under way; False when none
+    was started (one is running, or no folder for the warm mark can be written)."""
     lock = lock_path()
     try:
         lock.parent.mkdir(parents=True, exist_ok=True)

@@ -61,8 +61,12 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line ``argv`` (default ``sys.argv[1:]``) and return its exit status.
+    Only as the process's entry point (``argv`` not given: the ``flypath`` script, ``python -m
+    flypath``) does it choose the kernels the run uses (:mod:`flypath._warm`); called from
+    Python with ``argv``, it leaves them as the caller's process has them (compiled)."""
     words = sys.argv[1:] if argv is None else list(argv)
-    plain = _warm.choose_kernels(words)
+    plain = _warm.choose_kernels(words) if argv is None else ""
     parser = build_parser(words)
     args = parser.parse_args(words)
     if args.command is None:  # bare `flypath`: what it can do
