@@ -427,7 +427,8 @@ def agreement_line(rows: list[Row]) -> str:
     return (f"toppra and flypath's forward/backward passes (the same 0.05 m grid; the same "
             f"discretisation x_(i+1) - x_i = 2 u_i Δs) agree within "
             f"{100 * max(map(abs, d), default=0):.2g} % over {len(d)} routes.{side} The "
-            f"fixed-wing (25 m turn radius) found a route on: {', '.join(fw) if fw else 'none'}.")
+            f"fixed-wing ({1 / get_vehicle('fixed-wing').kappa_max:.1f} m turn radius) found a "
+            f"route on: {', '.join(fw) if fw else 'none'}.")
 
 
 def _machine() -> str:

@@ -3,8 +3,10 @@ following; what it passes, what it fails, and ``flypath simulate --vehicle fixed
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
+import math
 
 import numpy as np
 import pytest
@@ -54,17 +56,23 @@ def test_the_route_round_a_circle_passes_in_still_air():
     assert res.min_clearance_m > 0.0 and res.goal_error_m < 5.0
 
 
-def test_turns_flown_at_the_bank_limit_leave_no_bank_to_correct_with():
-    # the preset's a_lat_max is g tan(30 deg), its bank limit, and the time-optimal profile
-    # flies every turn it can at a_lat_max: a loop of spiral corners (at kappa_max, and at half
-    # of it, flown faster) needs all of the bank, and any correction is beyond it. The check
-    # says so (the preset should plan at a smaller bank than it may fly)
+def test_turns_at_the_planned_bank_leave_bank_to_correct_with():
+    # the time-optimal profile flies every turn it can at a_lat_max; the preset plans that at a
+    # 25 deg bank and may bank 30, so a loop of spiral corners at kappa_max (and at half of it,
+    # flown faster) is flown in still air with bank to spare. At a_lat_max = g tan 30 deg (the
+    # bank limit itself: the preset before) the same loops saturate the bank
     for kappa in (FW.kappa_max, 0.5 * FW.kappa_max):
         loop, _ = loiter_loop(np.array([100.0, 100.0]), np.array([1.0, 0.0]), kappa,
                               FW.turn_jerk)
         res = simulate_fixed_wing(loop, vehicle=FW)
-        assert "bank_saturation" in res.failures and res.cmd_max_ratio > 1.0
-        assert res.tilt_max_deg <= FW.tilt_max_deg + 1e-9  # the bank itself stays within
+        assert res.passed, res.failures
+        assert res.tilt_max_deg < FW.tilt_max_deg
+        assert res.cross_track_max_m <= FIXED_WING_CROSS_TRACK_TOLERANCE_M
+    at_limit = dataclasses.replace(FW, a_lat_max=9.80665 * math.tan(math.radians(30.0)))
+    loop, _ = loiter_loop(np.array([100.0, 100.0]), np.array([1.0, 0.0]), FW.kappa_max,
+                          at_limit.turn_jerk)
+    res = simulate_fixed_wing(loop, vehicle=at_limit)
+    assert "bank_saturation" in res.failures and res.cmd_max_ratio > 1.0
 
 
 def test_bad_uses():

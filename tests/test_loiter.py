@@ -77,8 +77,9 @@ def _fw_scene(popup: dict, detected_at: list[float]) -> dict:
 
 
 WALL = {"type": "rect", "min": [520, 400], "max": [540, 600]}
-"""A pop-up wall across the route, seen 50 m before it: no route turns away in time, a loop
-does, and from the loop a route is found."""
+"""A pop-up wall across the route, seen 60 m before it (:data:`SEEN_AT`): no route turns away in
+time, a loop does, and from the loop a route is found."""
+SEEN_AT = [460, 500]
 SEALED = {"type": "circle", "center": [900, 500], "radius": 40}
 """A pop-up over the goal: no route at all."""
 
@@ -98,11 +99,13 @@ def _flown_is_flyable(scene, res) -> None:  # type: ignore[no-untyped-def]
 
 
 def test_a_fixed_wing_loiters_then_replans_from_the_loop():
-    scene, res = _fly(_fw_scene(WALL, [470, 500]), hover=False)
+    scene, res = _fly(_fw_scene(WALL, SEEN_AT), hover=False)
     assert res.status is FlightStatus.REACHED
-    assert [p.get("reason") for p in res.plans] == [None, "obstacle detected",
-                                                    "retry while loitering"]
-    assert [p["status"] for p in res.plans] == ["solved", "no_path", "solved"]
+    reasons = [p.get("reason") for p in res.plans]
+    assert reasons[:2] == [None, "obstacle detected"] and len(reasons) >= 3
+    assert set(reasons[2:]) == {"retry while loitering"}  # once a second from the loop
+    assert [p["status"] for p in res.plans] == \
+        ["solved"] + ["no_path"] * (len(reasons) - 2) + ["solved"]
     (loop,) = res.loiters
     assert loop["sides"] == shortest_loop_sides(FW.kappa_max, FW.turn_jerk)
     (join,) = res.joins
@@ -110,7 +113,7 @@ def test_a_fixed_wing_loiters_then_replans_from_the_loop():
     assert max(join["position"], join["heading"], join["curvature"]) < 1e-9
     _flown_is_flyable(scene, res)
     # a multirotor with the same limits would have stopped short instead: no loop
-    _, hovering = _fly(_fw_scene(WALL, [470, 500]))
+    _, hovering = _fly(_fw_scene(WALL, SEEN_AT))
     assert hovering.loiters == []
 
 

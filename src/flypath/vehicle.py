@@ -31,10 +31,13 @@ JSON object of the same fields):
     25° (the M600's published maximum); simulated as a 10 kg quadrotor of thrust-to-weight 1.8
     (RotorPy's controller allocates thrust to four rotors only).
 ``fixed-wing``
-    A small delivery fixed-wing: no hover, 12 to 18 m/s, a 30° bank (lateral acceleration
-    :math:`g \tan 30° = 5.66` m/s²), so a curvature limit of :math:`5.66 / 12^2 = 0.039` 1/m
-    (a 25 m turn radius), lateral jerk 10 m/s³ (rolling into the bank at about 60°/s:
-    :math:`g \dot\phi` near level flight). No RotorPy model (``simulate`` flies
+    A small delivery fixed-wing: no hover, 12 to 18 m/s, banking up to 30° (its control limit,
+    ``tilt_max_deg``) but planned at 25°: lateral acceleration :math:`g \tan 25° = 4.57` m/s²,
+    so a curvature limit of :math:`4.57 / 12^2 = 0.032` 1/m (a 31.5 m turn radius). The 5° left
+    are for the path loop's corrections: a turn flown at the bank limit leaves none (as
+    ``delivery-quad`` plans 5 m/s², a 27° tilt, against its 45°). Lateral jerk 10 m/s³
+    (rolling into the bank at about 60°/s: :math:`g \dot\phi` near level flight). Flown in
+    flypath's coordinated-turn model (:mod:`flypath.sim.fixed_wing`; RotorPy flies
     multirotors).
 """
 
@@ -156,6 +159,10 @@ def _positive(name: str, v: Any) -> None:
         raise OptionError(f"vehicle.{name}", v, "must be a finite number > 0")
 
 
+FIXED_WING_PLAN_BANK_DEG = 25.0
+"""The bank the ``fixed-wing`` preset's turns are planned at; it may bank 30° (module
+docstring)."""
+
 VEHICLES: dict[str, Vehicle] = {v.name: v for v in (
     Vehicle("delivery-quad", "multirotor", kappa_max=0.5, v_max=5.0, a_lat_max=5.0,
             a_long_max=3.0, j_max=4.0, tilt_max_deg=45.0, thrust_to_weight=20.0 / G,
@@ -166,10 +173,12 @@ VEHICLES: dict[str, Vehicle] = {v.name: v for v in (
             a_long_max=1.5, j_max=2.0, tilt_max_deg=25.0, thrust_to_weight=1.8,
             rotorpy="heavy_lift_quad",
             description="heavy-lift multirotor like the DJI M600 (10 kg, kappa_max 0.2)"),
-    Vehicle("fixed-wing", "fixed-wing", kappa_max=G * math.tan(math.radians(30.0)) / 144.0,
-            v_max=18.0, v_min=12.0, a_lat_max=G * math.tan(math.radians(30.0)),
+    Vehicle("fixed-wing", "fixed-wing",
+            kappa_max=G * math.tan(math.radians(FIXED_WING_PLAN_BANK_DEG)) / 144.0,
+            v_max=18.0, v_min=12.0, a_lat_max=G * math.tan(math.radians(FIXED_WING_PLAN_BANK_DEG)),
             a_long_max=1.5, j_max=10.0, tilt_max_deg=30.0, can_hover=False,
-            description="small delivery fixed-wing, 12-18 m/s, 30 deg bank (25 m turns)"),
+            description="small delivery fixed-wing, 12-18 m/s, planned at a 25 deg bank "
+                        "(31.5 m turns), may bank 30"),
 )}
 """The presets, by name (see the module docstring for their sources)."""
 DEFAULT_VEHICLE = "delivery-quad"

@@ -29,8 +29,11 @@ def test_default_and_the_paper_values():
     assert get_vehicle().kappa_max == 0.5 and get_vehicle("heavy-lift").kappa_max == 0.2
     fw = get_vehicle("fixed-wing")
     assert not fw.can_hover and fw.v_min == 12.0
-    assert fw.kappa_max == pytest.approx(fw.a_lat_max / 144.0)  # flown at v_min in 25 m turns
-    assert 1 / fw.kappa_max == pytest.approx(25.4, abs=0.1)
+    assert fw.kappa_max == pytest.approx(fw.a_lat_max / 144.0)  # flown at v_min in 31.5 m turns
+    assert 1 / fw.kappa_max == pytest.approx(31.5, abs=0.1)
+    # planned at a 25 deg bank, 5 deg below the bank it may fly (room for the path loop)
+    assert math.degrees(math.atan(fw.a_lat_max / 9.80665)) == pytest.approx(25.0)
+    assert fw.tilt_max_deg == 30.0
 
 
 def test_a_contradiction_is_refused():

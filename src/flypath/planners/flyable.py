@@ -111,8 +111,8 @@ LEADS_M = (1.0, 2.5, 5.0, 10.0)
 LEAD_TURNS_DEG = (45.0, 90.0, 135.0)
 """Turns whose spiral legs (:func:`~flypath.geometry.corners.spiral_min_leg` at full speed) are
 also tried as lead-ins where they are longer than :data:`LEADS_M`: the first corner of the
-route after the lead-in fits on it (a vehicle with wide turns, a fixed-wing: 25 m radius, legs
-of 40-180 m)."""
+route after the lead-in fits on it (a vehicle with wide turns, a fixed-wing: 31.5 m radius,
+legs of 50-225 m)."""
 
 
 def lead_ins(kappa_max: float, turn: TurnJerk | None = None) -> list[float]:

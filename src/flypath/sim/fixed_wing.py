@@ -20,7 +20,9 @@ The guidance (path following, not a clock)
     falls below the profile's): it follows the *path*. Each step the aircraft's position is
     projected on the route (sampled every :data:`TRACK_STEP_M`; ``s``, the cross-track error
     ``e`` signed to the left, the path's tangent and curvature there). The lateral acceleration
-    asked for is the path's ``v_g^2 kappa(s)`` plus ``-kp e - kd e' - ki integral(e)``
+    asked for is the path's ``v_g^2 kappa(s + v_g tau)``, the curvature previewed by the bank's
+    lag ``tau`` (:data:`BANK_TAU_S`: without it the bank comes a lag late at every spiral and
+    its error costs about 5° of correction), plus ``-kp e - kd e' - ki integral(e)``
     (:data:`GAINS`), and along the path ``ka`` times the difference between the jerk-limited
     profile's ``v(s)`` and the ground speed. That ground acceleration is made of what the
     aircraft has: its component across the air velocity is the bank (``atan(a / g)``), its
@@ -118,6 +120,10 @@ class _Track:
         s = float(self.s[j] + f * (self.s[j + 1] - self.s[j]))
         return s, x, t / max(float(np.hypot(*t)), 1e-12), k
 
+    def kappa_at(self, s: float) -> float:
+        """Signed curvature at arc length ``s`` (clamped to the route)."""
+        return float(np.interp(s, self.s, self.kappa))
+
 
 def _crab(tangent: Float, v_air: float, w: Float) -> float:
     """The air heading (rad) whose ground velocity with the wind ``w`` runs along ``tangent``:
@@ -169,7 +175,9 @@ def simulate_fixed_wing(segments: ArrayLike, world: World | None = None, *, vehi
         e, e_dot, along = float((p - x) @ nrm), float(vg @ nrm), float(vg @ tan)
         integral = min(max(integral + e * dt, -INTEGRAL_CAP_MPS2 / GAINS["ki"]),
                        INTEGRAL_CAP_MPS2 / GAINS["ki"])
-        a_lat = along * along * kappa - GAINS["kp"] * e - GAINS["kd"] * e_dot \
+        # the feed-forward previews the curvature by the bank's lag, as a look-ahead does
+        kappa_ff = track.kappa_at(s + max(along, 0.0) * BANK_TAU_S)
+        a_lat = along * along * kappa_ff - GAINS["kp"] * e - GAINS["kd"] * e_dot \
             - GAINS["ki"] * integral
         a_long = GAINS["ka"] * (float(np.interp(s, s_prof, prof.speed)) - along)
         # the ground acceleration wanted, made of what the aircraft has: the bank turns its
