@@ -25,9 +25,10 @@ The guidance (path following, not a clock)
     its error costs about 5° of correction), plus ``-kp e - kd e' - ki integral(e)``
     (:data:`GAINS`), and along the path ``ka`` times the difference between the jerk-limited
     profile's ``v(s)`` and the ground speed. That ground acceleration is made of what the
-    aircraft has: its component across the air velocity is the bank (``atan(a / g)``), its
-    component along it the airspeed's change (crabbed, these are not the path's normal and
-    tangent).
+    aircraft has: along the air velocity the airspeed's change (within ``a_long_max`` and the
+    airspeed's bounds), across it the bank (``atan(a / g)``), which is sized so that the
+    path-normal part is what the cross-track loop asked for (crabbed, the air velocity's axes
+    are not the path's normal and tangent: cross-track first, the speed takes what is left).
 
 The flight is measured as a multirotor's (:class:`~flypath.sim.SimResult`): cross-track error to
 the route (the distance to the aircraft's projection on it), clearance to the obstacles, bank
@@ -184,8 +185,15 @@ def simulate_fixed_wing(segments: ArrayLike, world: World | None = None, *, vehi
         # air velocity (across it), the airspeed changes along it (crabbed, these are not the
         # path's normal and tangent)
         u_air = np.array([math.cos(psi), math.sin(psi)])
+        n_air = np.array([-u_air[1], u_air[0]])
         want_acc = a_lat * nrm + a_long * tan
-        want = math.atan2(float(want_acc @ np.array([-u_air[1], u_air[0]])), G)
+        # along the air velocity the airspeed can change only so fast and within its bounds;
+        # the bank makes up the rest of the path-normal acceleration (cross-track first)
+        lo = max(-limits.a_long_max, (vehicle.v_min - v_air) / dt)
+        hi = min(limits.a_long_max, (vehicle.v_max - v_air) / dt)
+        accel = min(max(float(want_acc @ u_air), lo), hi)
+        across = (a_lat - accel * float(u_air @ nrm)) / max(float(n_air @ nrm), 0.2)
+        want = math.atan2(across, G)
         if s >= curve.length - 1e-6 and rows:  # past the end of the route: arrived
             break
         gap = float(np.hypot(*(p - x)))
@@ -196,7 +204,6 @@ def simulate_fixed_wing(segments: ArrayLike, world: World | None = None, *, vehi
         phi_cmd = min(max(want, -phi_max), phi_max)
         rate = math.radians(ROLL_RATE_DEG_S)
         phi += min(max((phi_cmd - phi) / BANK_TAU_S, -rate), rate) * dt
-        accel = min(max(float(want_acc @ u_air), -limits.a_long_max), limits.a_long_max)
         v_air = min(max(v_air + accel * dt, vehicle.v_min), vehicle.v_max)
         psi += G * math.tan(phi) / v_air * dt
         p = p + vg * dt
