@@ -355,20 +355,29 @@ def _read_only_copy(dest: Path) -> tuple[Path, Path]:
 
 
 def test_read_only_install_runs(tmp_path):
+    """A read-only package and home, no NUMBA_CACHE_DIR: a command that imports the compiled
+    kernels decorates them without a disk cache and says so once (numba would refuse a cached
+    kernel at import); a small plan runs on the plain kernels (nothing to cache) and starts no
+    warm-up (there is nowhere to write its mark)."""
     src, home = _read_only_copy(tmp_path / "ro")
     work = tmp_path / "work"
     work.mkdir()
     env = {k: v for k, v in os.environ.items()
-           if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME", "NUMBA_DISABLE_JIT")}
+           if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME", "NUMBA_DISABLE_JIT", "FLYPATH_JIT")}
     env.update(HOME=str(home), PYTHONPATH=str(src), PYTHONDONTWRITEBYTECODE="1")
     try:
-        for args in (["scenes"], ["plan", "--no-plot", "--out", str(work / "route.json")]):
-            res = subprocess.run([sys.executable, "-m", "flypath", *args], cwd=work, env=env,
-                                 capture_output=True, text=True, timeout=600)
-            assert res.returncode == 0, res.stderr[-2000:]
-            notices = [line for line in res.stderr.splitlines() if "no writable cache" in line]
-            assert len(notices) == 1, res.stderr
+        res = subprocess.run([sys.executable, "-m", "flypath", "scenes"], cwd=work,
+                             env={**env, "FLYPATH_JIT": "on"}, capture_output=True, text=True,
+                             timeout=600)
+        assert res.returncode == 0, res.stderr[-2000:]
+        notices = [line for line in res.stderr.splitlines() if "no writable cache" in line]
+        assert len(notices) == 1, res.stderr
+        res = subprocess.run([sys.executable, "-m", "flypath", "plan", "--no-plot", "--out",
+                              str(work / "route.json")], cwd=work, env=env,
+                             capture_output=True, text=True, timeout=600)
+        assert res.returncode == 0, res.stderr[-2000:]
         assert "route found: medium" in res.stdout and (work / "route.json").exists()
+        assert "no writable cache" not in res.stderr and "background" not in res.stderr
         where = subprocess.run([sys.executable, "-c", "import flypath; print(flypath.__file__)"],
                                cwd=work, env=env, capture_output=True, text=True, timeout=60)
         assert where.stdout.strip() == str(src / "flypath" / "__init__.py")  # the copy ran
