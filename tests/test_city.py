@@ -65,7 +65,9 @@ def test_routes_are_flyables_bit_for_bit(city, points):
 
 def test_a_city_searched_on_a_mesh_keeps_no_blocks_and_gives_flyables_routes():
     """From MESH_POLYGONS obstacles on, the city builds no per-obstacle pieces (its polyline
-    is flyable's own mesh search) and still gives flyable's routes bit for bit."""
+    is flyable's own mesh search) and still gives flyable's routes bit for bit; the mesh of the
+    default polygons is built once and searched by every query, and the repair rounds' own
+    polygons (the vehicle's corners grow obstacles) get meshes of their own."""
     from flypath.spatial.navmesh import MESH_POLYGONS
 
     scenario = generate_city(600.0, 40.0, 10.0, seed=3)
@@ -76,10 +78,20 @@ def test_a_city_searched_on_a_mesh_keeps_no_blocks_and_gives_flyables_routes():
     rng = np.random.default_rng(2)
     cand = rng.uniform(15.0, 585.0, size=(3000, 2))
     street = cand[_clearance(city, cand) >= 3.0][:4]
+    kept = []
     for a, b in ((street[0], street[1]), (street[2], street[3])):
         mine = city.route(a, b)
         ref = flyable.solve(city.problem(a, b), rng=0)
         assert mine.success and mine.iterations == ref.iterations
+        assert np.array_equal(mine.segments, ref.segments)
+        assert city._mesh is not None
+        kept.append(city._mesh[1])
+    assert kept[0] is kept[1]  # built by the first query, searched by the second
+    quad = City(scenario)
+    for a, b in ((street[0], street[1]), (street[1], street[3])):
+        mine = quad.route(a, b)
+        ref = flyable.solve(quad.problem(a, b), rng=0)
+        assert mine.status == ref.status and mine.iterations == ref.iterations
         assert np.array_equal(mine.segments, ref.segments)
 
 

@@ -13,7 +13,11 @@ rounds, certified check and ``g2-bezier-rrt`` fallback. What it keeps between qu
   per obstacle and per polygon: an obstacle whose inflation a query does not change (all but
   the few near its endpoints or grown by a repair round) reuses its pieces. A city of
   :data:`~flypath.spatial.navmesh.MESH_POLYGONS` obstacles or more keeps none: its queries
-  search a navigation mesh of their own polygons, as ``flyable`` does;
+  search a navigation mesh of their polygons, as ``flyable`` does, and the city keeps the mesh
+  of the default inflation (every obstacle at the margin plus ``options.inflation``: what the
+  first attempt of every query whose ends are not near an obstacle searches), built on the
+  first such query and reused by the next; any other polygons get a mesh of their own, as in
+  ``flyable``;
 * for the repair rounds' "which obstacle does this failing segment come closest to", each
   obstacle's box, so that exact distances are taken only to the obstacles whose box is not
   farther than the nearest one found (the same obstacle and point as the distances to all of
@@ -79,7 +83,7 @@ from flypath.planners.flyable import (
 from flypath.planners.search import BudgetClock
 from flypath.spatial import visibility as _vis
 from flypath.spatial.index import GridIndex
-from flypath.spatial.navmesh import MESH_POLYGONS, shortest_polyline
+from flypath.spatial.navmesh import MESH_POLYGONS, NavMesh
 from flypath.spatial.visibility import Polygons, Polyline
 from flypath.trajectory import SpeedLimits, speed_profile
 from flypath.vehicle import DEFAULT_VEHICLE, Vehicle, load_vehicle
@@ -244,12 +248,14 @@ class City:
         self.parts = _concat(self._blocks(_polygons(self.shapes, np.full(n, self.base_inflation),
                                                     self.options.sides))) \
             if n < MESH_POLYGONS else None
+        self._mesh: tuple[bytes, NavMesh] | None = None  # (map, mesh) of the default polygons
 
     # -- pickling (Dask): the compiled check is rebuilt where the city is unpickled ----------
 
     def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
         state["_kernel"] = None
+        state["_mesh"] = None  # rebuilt where it is needed: cheaper than shipping it
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -481,8 +487,9 @@ class City:
         steps, in its order, on the same arrays) with the polygons, pieces and nodes of
         :meth:`search_polygons`."""
         if infl.shape[0] >= MESH_POLYGONS:
-            # one polygon per shape: flyable's own call, which searches a mesh of them
-            return shortest_polyline(start, goal, _polygons(shapes, infl, sides), lo, hi)
+            # one polygon per shape: flyable's own call, which builds a mesh of them and
+            # searches it; the mesh of the default polygons is kept for the next queries
+            return self._mesh_for(shapes, infl, sides, lo, hi).polyline(start, goal)
         lo_a = np.array(lo, dtype=float)
         hi_a = np.array(hi, dtype=float)
         pg, pieces, seams, verts, nbr_v, owner_v = self.search_polygons(shapes, infl, sides)
@@ -530,6 +537,20 @@ class City:
         idx = [int(sel[i]) for i in reversed(idx)]
         return Polyline(float(g[1]), nodes[idx].copy(), owner[idx].copy(), nodes.shape[0],
                         expanded, tests)
+
+    def _mesh_for(self, shapes: _Shapes, infl: NDArray[np.float64], sides: int, lo: ArrayLike,
+                  hi: ArrayLike) -> NavMesh:
+        """The mesh of the search polygons ``_polygons(shapes, infl, sides)`` in the map
+        ``[lo, hi]``: the kept one where they are the default polygons (this city's shapes at
+        the default inflation and sides; the key is the map); else one built for them."""
+        default = shapes is self.shapes and sides == self.options.sides and \
+            bool(np.all(infl == self.base_inflation))
+        if not default:
+            return NavMesh.build(_polygons(shapes, infl, sides), lo, hi)
+        key = np.concatenate([np.asarray(lo, float), np.asarray(hi, float)]).tobytes()
+        if self._mesh is None or self._mesh[0] != key:
+            self._mesh = (key, NavMesh.build(_polygons(shapes, infl, sides), lo, hi))
+        return self._mesh[1]
 
     def closest(self, shapes: _Shapes, seg: NDArray[np.float64]
                 ) -> tuple[int, NDArray[np.float64]]:
