@@ -253,16 +253,17 @@ def _grid(segs: Float, limits: SpeedLimits, ds: float) -> tuple[Float, ...]:
 def _accel_profile(s: Float, v_lim: Float, limits: SpeedLimits) -> Float:
     """The forward and backward passes: the fastest speeds within ``v_lim`` and the
     longitudinal acceleration limit, from ``v_start`` to ``v_end``."""
-    v = v_lim.copy()
-    v[0] = min(v[0], limits.v_start)
-    v[-1] = min(v[-1], limits.v_end)
-    step = np.diff(s)
-    a2 = 2.0 * limits.a_long_max
-    for i in range(len(s) - 1):  # forward: accelerate no faster than a_long_max
-        v[i + 1] = min(v[i + 1], math.sqrt(v[i] * v[i] + a2 * step[i]))
-    for i in range(len(s) - 2, -1, -1):  # backward: be able to brake for what comes
-        v[i] = min(v[i], math.sqrt(v[i + 1] * v[i + 1] + a2 * step[i]))
-    return v
+    # in x = v^2 a pass is x[i+1] = min(cap[i+1], x[i] + 2 a ds_i): with the running sum
+    # c_i of 2 a ds, x[i] = c_i + min over j <= i of (cap[j] - c_j), a running minimum
+    x = v_lim * v_lim
+    x[0] = min(x[0], limits.v_start**2)
+    x[-1] = min(x[-1], limits.v_end**2)
+    c = np.concatenate([[0.0], np.cumsum(2.0 * limits.a_long_max * np.diff(s))])
+    cap = x
+    x = np.minimum(c + np.minimum.accumulate(x - c), cap)  # forward: accelerate no faster
+    r = c[-1] - c  # backward: be able to brake for what comes
+    x = np.minimum(r + np.minimum.accumulate((x - r)[::-1])[::-1], x)
+    return np.sqrt(np.maximum(x, 0.0))
 
 
 LP_SPACING_M = 0.25
