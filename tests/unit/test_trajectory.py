@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from flypath.errors import OptionError
 from flypath.geometry import bezier
@@ -127,3 +129,33 @@ def test_fixed_wing_profile_never_slows_below_its_minimum():
         speed_profile(from_polyline([[0, 0], [100, 0], [100, 100]]), limits)  # a corner
     with pytest.raises(OptionError, match="v_start"):
         SpeedLimits(v_max=18.0, v_min=12.0)  # a fixed-wing does not start from a hover
+
+
+def _passes_by_loop(s, v_lim, limits):  # type: ignore[no-untyped-def]
+    """The forward and backward passes as the recurrences they are, sample by sample."""
+    v = v_lim.copy()
+    v[0] = min(v[0], limits.v_start)
+    v[-1] = min(v[-1], limits.v_end)
+    for i in range(len(s) - 1):
+        v[i + 1] = min(v[i + 1], math.sqrt(v[i] ** 2 + 2 * limits.a_long_max * (s[i + 1] - s[i])))
+    for i in range(len(s) - 2, -1, -1):
+        v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2 * limits.a_long_max * (s[i + 1] - s[i])))
+    return v
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(2, 3000), st.floats(0.0, 3.0), st.floats(0.0, 3.0), st.floats(0.2, 6.0),
+       st.integers(0, 2**32 - 1))
+def test_the_vectorised_passes_are_the_recurrences(n, v_start, v_end, a_long, seed):
+    from flypath.trajectory import _accel_profile
+
+    rng = np.random.default_rng(seed)
+    s = np.concatenate([[0.0], np.cumsum(rng.uniform(0.01, 0.3, n - 1))])
+    v_lim = rng.uniform(0.0, 12.0, n)
+    v_lim[rng.random(n) < 0.02] = 0.0  # corners: a standstill
+    limits = SpeedLimits(v_max=12.0, a_long_max=a_long, v_start=v_start, v_end=v_end)
+    mine = _accel_profile(s, v_lim, limits)
+    ref = _passes_by_loop(s, v_lim, limits)
+    assert np.all(mine <= v_lim) and mine[0] <= v_start and mine[-1] <= v_end
+    assert np.allclose(mine, ref, rtol=1e-8, atol=1e-6)
+    assert np.all(mine[v_lim == 0.0] == 0.0)
