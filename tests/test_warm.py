@@ -4,8 +4,10 @@ compiled kernels)."""
 
 from __future__ import annotations
 
+import importlib.metadata
 import json
 import os
+import platform
 import subprocess
 import sys
 import time
@@ -57,15 +59,42 @@ def test_the_rules(tmp_path, monkeypatch):
     assert _warm.scene_size(["plan", "nosuch.json"]) == (14, 0)  # the run says it is missing
     (tmp_path / "g.json").write_text('{"type": "FeatureCollection", "features": []}')
     assert _warm.kernels_for(["plan", "g.json"], warm=False) == "compiled"
+    # a flag's value is not the scene, whatever it names
+    assert _warm.scene_size(["plan", "--footprints", "medium", "high"]) == (44, 0)
+    # the numba backend asked for, a wall-clock budget, a larger iteration budget: compiled
+    for extra in (["--backend", "numba"], ["-o", "backend=numba"], ["--time-budget", "0.5"],
+                  ["--time-limit=2"], ["--max-iter", "20000"], ["--max-iter=x"]):
+        assert _warm.kernels_for(["plan", "medium", *extra], warm=True) == "compiled", extra
+        assert _warm.kernels_for(["plan", "high", *extra], warm=False) == "compiled", extra
+    assert _warm.kernels_for(["plan", "medium", "--max-iter", "300"], warm=True) == "plain"
+    # no-fly zones, holes and the keep-in boundary count
+    zoned = json.loads(Path(_scene(tmp_path, 0, "z.json")).read_text())
+    zoned["zones"] = [{"type": "polygon", "points": [[1, 1], [2, 1], [2, 2]]}] * 150
+    (tmp_path / "z.json").write_text(json.dumps(zoned))
+    assert _warm.scene_size(["plan", "z.json"]) == (150, 450)
+    assert _warm.kernels_for(["plan", "z.json"], warm=False) == "compiled"
+    zoned["zones"] = []
+    zoned["obstacles"] = [{"type": "polygon", "points": [[1, 1], [9, 1], [9, 9], [1, 9]],
+                           "holes": [[[2, 2], [3, 2], [3, 3]]]}]
+    zoned["boundary"] = {"points": [[0, 0], [100, 0], [100, 100], [0, 100]]}
+    (tmp_path / "z.json").write_text(json.dumps(zoned))
+    assert _warm.scene_size(["plan", "z.json"]) == (1, 11)
 
 
 def test_its_defaults_are_the_command_lines():
-    assert _warm.DEFAULT_PLANNER == DEFAULT_PLANNER
+    from flypath.planners import DEFAULT_MAX_ITER
+
+    assert _warm.DEFAULT_PLANNER == DEFAULT_PLANNER and _warm.DEFAULT_MAX_ITER == DEFAULT_MAX_ITER
     assert _warm.DEFAULT_SCENES["plan"] == DEFAULT_SCENARIO
     for command, scene in _warm.DEFAULT_SCENES.items():
         args = build_parser([command]).parse_args([command])
         assert (args.scenario or DEFAULT_SCENARIO) == scene
         assert (args.planner or DEFAULT_PLANNER) == DEFAULT_PLANNER
+        parser = build_parser([command])._subparsers._group_actions[0].choices[command]
+        bare = {o for a in parser._actions if a.nargs == 0 for o in a.option_strings}
+        assert bare <= set(_warm.BOOL_FLAGS), bare - set(_warm.BOOL_FLAGS)
+        timed = {o for a in parser._actions for o in a.option_strings if "time" in o}
+        assert timed - {"--timings"} <= set(_warm.TIMED_FLAGS)
 
 
 def test_the_warm_mark(tmp_path, monkeypatch):
@@ -75,14 +104,39 @@ def test_the_warm_mark(tmp_path, monkeypatch):
     folder = tmp_path / "spatial_x"
     folder.mkdir()
     mark = _warm.mark_path()
-    mark.write_text(json.dumps({"cache": [str(folder)]}))
+    record = {"cache": [str(folder)], "python": platform.python_version(),
+              "numba": importlib.metadata.version("numba")}
+    mark.write_text(json.dumps(record))
     assert not _warm.is_warm()  # the folder holds no cache index
-    (folder / "grid.point_hits-1.py311.nbi").write_bytes(b"")
+    (folder / "grid.point_hits-1.py27.nbi").write_bytes(b"")
+    assert not _warm.is_warm()  # another Python's
+    tag = f"py{sys.version_info[0]}{sys.version_info[1]}"
+    (folder / f"grid.point_hits-1.{tag}.nbi").write_bytes(b"")
     assert _warm.is_warm()
+    for key, other in (("python", "3.0.0"), ("numba", "0.1"), ("cache", [])):
+        mark.write_text(json.dumps({**record, key: other}))
+        assert not _warm.is_warm(), key
     mark.write_text("{")
     assert not _warm.is_warm()
-    mark.write_text(json.dumps({"cache": []}))
-    assert not _warm.is_warm()
+
+
+def test_the_lock_and_a_failed_warm_up(tmp_path, monkeypatch):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    lock = _warm.lock_path()
+    lock.write_text(str(os.getpid()))
+    assert not _warm._stale(lock)  # its process runs
+    done = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)
+    lock.write_text(done.stdout.strip())
+    assert _warm._stale(lock)  # its process is gone
+    lock.write_text(str(os.getpid()))
+    os.utime(lock, (time.time() - _warm.STALE_LOCK_S - 1,) * 2)
+    assert _warm._stale(lock)  # too old
+    os.utime(lock, None)
+    assert not _warm.start_warmup()  # one is under way
+    lock.unlink()
+    _warm.failed_path().write_text("RuntimeError: no\n")
+    assert not _warm.start_warmup() and not lock.exists()  # one failed: none is retried
 
 
 def test_in_process_nothing_is_chosen(monkeypatch, tmp_path):
@@ -148,3 +202,36 @@ def test_a_cold_first_run_end_to_end(tmp_path):
     off = _child(["plan", "medium", "--planner", "rrt", "--no-plot", "--out", "o.json"],
                  {**env, "FLYPATH_JIT": "off"}, tmp_path)
     assert "numba imported: False" in off.stdout and WARMUP_NOTICE not in off.stderr
+
+
+def test_the_lazy_package_names_every_public_name_once():
+    """``flypath/__init__.py`` imports its public names on first use: each of ``__all__`` has
+    a home module that defines it (the names the type checker sees are the same), and a
+    subpackage is still reached as an attribute, as when the package imported it eagerly."""
+    import ast
+
+    import flypath
+
+    names = set(flypath.__all__)
+    assert set(flypath._HOME) == names
+    for name in names:
+        assert getattr(flypath, name) is getattr(
+            __import__(f"flypath.{flypath._HOME[name]}", fromlist=[name]), name)
+    tree = ast.parse(Path(flypath.__file__).read_text())
+    checked = {a.asname or a.name for node in ast.walk(tree) if isinstance(node, ast.If)
+               for sub in node.body if isinstance(sub, ast.ImportFrom) for a in sub.names}
+    assert checked == names
+    code = ("import flypath, sys; w = flypath.world; print(w.__name__, 'numba' in sys.modules)")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert run.stdout.split() == ["flypath.world", "True"]
+    with pytest.raises(AttributeError):
+        flypath.no_such_name  # noqa: B018
+
+
+def test_the_exit_statuses_are_one_set():
+    from flypath import cli
+    from flypath.cli import common
+
+    assert (cli.EXIT_OK, cli.EXIT_NO_PATH, cli.EXIT_BAD_INPUT) == \
+        (common.EXIT_OK, common.EXIT_NO_PATH, common.EXIT_BAD_INPUT) == (0, 1, 2)

@@ -131,6 +131,13 @@ def test_cli_plan_without_numba(no_numba, tmp_path, monkeypatch):
     record = json.loads((tmp_path / "python" / "route.json").read_text())
     assert record["success"] is True and record["verification"]["collides"] is False
 
+    # left to choose, the command line sees there is nothing to compile: no warm-up is started
+    auto = {k: v for k, v in no_numba.items() if k != "FLYPATH_JIT"}
+    run = subprocess.run([sys.executable, "-m", "flypath", "plan", "low", "--no-plot"],
+                         capture_output=True, text=True, env=auto, cwd=tmp_path / "python")
+    assert run.returncode == 0 and "route found" in run.stdout, run.stderr[-4000:]
+    assert "background" not in run.stderr
+
     (tmp_path / "compiled").mkdir()
     monkeypatch.chdir(tmp_path / "compiled")
     assert main(["plan"]) == 0

@@ -13,6 +13,7 @@ The small public API::
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import logging
 from typing import TYPE_CHECKING, Any
 
@@ -94,9 +95,12 @@ of them is imported (:mod:`flypath._warm`)."""
 
 def __getattr__(name: str) -> Any:
     home = _HOME.get(name)
-    if home is None:
+    if home is not None:
+        value = getattr(importlib.import_module(f"flypath.{home}"), name)
+    elif not name.startswith("_") and importlib.util.find_spec(f"flypath.{name}") is not None:
+        value = importlib.import_module(f"flypath.{name}")  # flypath.world, as before
+    else:
         raise AttributeError(f"module 'flypath' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"flypath.{home}"), name)
     globals()[name] = value
     return value
 

@@ -43,7 +43,8 @@ from typing import Any, TypeVar
 
 from flypath._kernel_files import KERNEL_FILES, KERNEL_MODULES, jit_setting, kernel_digest
 
-__all__ = ["HAVE_NUMBA", "CACHE_ON_DISK", "KERNEL_MODULES", "UNCACHED", "kernel", "kernel_digest",
+__all__ = ["HAVE_NUMBA", "CACHE_ON_DISK", "KERNEL_MODULES", "UNCACHED", "cache_folders", "kernel",
+           "kernel_digest",
            "cache_usable", "first_compile"]
 
 _FILES = KERNEL_FILES

@@ -33,9 +33,12 @@ choice is made.
 
 from __future__ import annotations
 
-import contextlib
+import importlib.metadata
+import importlib.util
 import json
+import math
 import os
+import platform
 import subprocess
 import sys
 import time
@@ -92,19 +95,46 @@ def mark_path() -> Path:
     return mark_dir() / f"kernels-{kernel_digest().hex()[:20]}.json"
 
 
+def _numba_version() -> str | None:
+    try:
+        return importlib.metadata.version("numba")
+    except importlib.metadata.PackageNotFoundError:
+        return None
+
+
+def _numba_importable() -> bool:
+    """Whether ``import numba`` would find it (without importing it)."""
+    try:
+        return importlib.util.find_spec("numba") is not None
+    except (ImportError, ValueError, AttributeError):  # e.g. sys.modules["numba"] = None
+        return False
+
+
 def is_warm() -> bool:
-    """True when the warm-up compiled these kernels and numba's cache folders it filled still
-    hold cache indexes."""
+    """True when the warm-up compiled these kernels, for this Python and this numba, and
+    numba's cache folders it filled still hold this Python's cache indexes."""
     try:
         record = json.loads(mark_path().read_text())
         folders = [Path(f) for f in record["cache"]]
+        same = record["python"] == platform.python_version() and \
+            record["numba"] == _numba_version()
     except (OSError, ValueError, KeyError, TypeError):
         return False
-    return bool(folders) and all(any(f.glob("*.nbi")) for f in folders)
+    tag = f"*.py{sys.version_info.major}{sys.version_info.minor}.nbi"
+    return same and bool(folders) and all(any(f.glob(tag)) for f in folders)
 
 
-_VALUE_FLAGS = ("--out", "-o", "--option", "--vehicle", "--plot", "--trajectory", "--planner")
-"""Flags whose next word is their value, never the scene."""
+BOOL_FLAGS = ("--no-plot", "--timings", "-h", "--help")
+"""The flags of ``plan`` and ``fly`` that take no value (a test keeps this list complete); the
+word after any other flag written without ``=`` is its value, never the scene."""
+
+DEFAULT_MAX_ITER = 5000
+"""The command line's default iteration budget (:data:`flypath.planners.DEFAULT_MAX_ITER`; a
+test keeps them equal): a run asking for more uses the compiled kernels."""
+
+TIMED_FLAGS = ("--time-limit", "--time-budget", "--replan-time-budget")
+"""Wall-clock budgets: with one the route depends on how fast the kernels run, so such a run
+uses the compiled kernels (the same as any other run's)."""
 
 
 def _scene_file(words: Sequence[str]) -> Path | None:
@@ -113,7 +143,9 @@ def _scene_file(words: Sequence[str]) -> Path | None:
     else the command's default scene (a word that is neither is a flag's value, or a file the
     run will say is missing)."""
     for k, word in enumerate(words[1:], start=1):
-        if word.startswith("-") or words[k - 1] in _VALUE_FLAGS:
+        before = words[k - 1]
+        if word.startswith("-") or (k > 1 and before.startswith("-") and "=" not in before
+                                    and before not in BOOL_FLAGS):
             continue
         bundled = PACKAGE / "data" / "scenarios" / f"{word}.json"
         if bundled.is_file():
@@ -133,9 +165,28 @@ def _planner(words: Sequence[str]) -> str:
     return DEFAULT_PLANNER
 
 
+def _corners(shape: object) -> int:
+    if not isinstance(shape, dict):
+        return 0
+    return len(shape.get("points", [])) + sum(len(h) for h in shape.get("holes", []))
+
+
+def _max_iter(words: Sequence[str]) -> float:
+    for k, word in enumerate(words):
+        value = words[k + 1] if word == "--max-iter" and k + 1 < len(words) else \
+            word.split("=", 1)[1] if word.startswith("--max-iter=") else None
+        if value is not None:
+            try:
+                return float(value)
+            except ValueError:
+                return math.inf  # the run says what is wrong with it
+    return DEFAULT_MAX_ITER
+
+
 def scene_size(words: Sequence[str]) -> tuple[int, int] | None:
-    """(obstacles with the pop-ups, polygon corners) of the scene a ``plan``/``fly`` command
-    line names; None for other commands and for scenes that do not read as JSON."""
+    """(obstacles with the pop-ups and the no-fly zones, polygon corners with holes and the
+    keep-in boundary) of the scene a ``plan``/``fly`` command line names; None for other
+    commands and for scenes that do not read as JSON."""
     if not words or words[0] not in SMALL_COMMANDS:
         return None
     path = _scene_file(words)
@@ -143,10 +194,10 @@ def scene_size(words: Sequence[str]) -> tuple[int, int] | None:
         return None
     try:
         scene = json.loads(path.read_text())
-        shapes = list(scene["obstacles"])
+        shapes = list(scene["obstacles"]) + list(scene.get("zones", []))
         for event in scene.get("events", []):
             shapes += list(event.get("obstacles", [event.get("obstacle")]))
-        corners = sum(len(s.get("points", [])) for s in shapes if isinstance(s, dict))
+        corners = sum(map(_corners, shapes)) + _corners(scene.get("boundary"))
     except (OSError, ValueError, KeyError, AttributeError, TypeError):
         return None  # not a scene file: the run reads it (and says what is wrong)
     return len(shapes), corners
@@ -157,8 +208,9 @@ def kernels_for(words: Sequence[str], warm: bool) -> str:
     ``flypath``) runs on, given whether the compiled ones are cached (``warm``); the rules of
     the module docstring."""
     size = scene_size(words)
-    if size is None:
-        return "compiled"
+    if size is None or any("numba" in w for w in words) or _max_iter(words) > DEFAULT_MAX_ITER \
+            or any(w.split("=", 1)[0] in TIMED_FLAGS for w in words):
+        return "compiled"  # unknown; the numba backend asked for; a larger or timed budget
     shapes, corners = size
     if words[0] == "plan" and _planner(words) == DEFAULT_PLANNER and \
             shapes <= TINY_SCENE_SHAPES and corners <= TINY_SCENE_VERTICES:
@@ -176,6 +228,8 @@ def choose_kernels(words: Sequence[str]) -> str:
     compiled kernels, or the kernels are already imported, or ``FLYPATH_JIT`` decides)."""
     if "flypath._jit" in sys.modules or jit_setting() != "auto":
         return ""
+    if not _numba_importable() or os.environ.get("NUMBA_DISABLE_JIT"):
+        return ""  # nothing to choose (and nothing to warm up): the kernels run as Python
     warm = is_warm()
     if kernels_for(words, warm) != "plain":
         return ""
@@ -184,31 +238,63 @@ def choose_kernels(words: Sequence[str]) -> str:
 
 
 def lock_path() -> Path:
-    """The file a warm-up under way holds (removed when it ends)."""
+    """The file a warm-up under way holds (its process id; removed when it ends)."""
     return mark_path().with_suffix(".warming")
+
+
+def failed_path() -> Path:
+    """The file a failed warm-up leaves (its error): no other is started for these kernels
+    until it is removed (``python -m flypath.cli.warmup`` says why, and removes it when it
+    succeeds)."""
+    return mark_path().with_suffix(".failed")
+
+
+def _stale(lock: Path) -> bool:
+    """True when ``lock`` was left by a warm-up that is gone: its process no longer runs, or
+    it is older than :data:`STALE_LOCK_S`."""
+    try:
+        pid = int(lock.read_text() or 0)
+        if time.time() - lock.stat().st_mtime > STALE_LOCK_S:
+            return True
+    except (OSError, ValueError):
+        return False  # gone already, or being written: not ours to take
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except OSError:
+        return False  # it runs, under another user
+    return False
 
 
 def start_warmup() -> bool:
     """Start the warm-up (:func:`flypath.cli.warmup.warm_up`) in a process of its own (its own
-    session, no terminal, output discarded) unless one is already under way; False when none
-    was started (one is running, or no folder for the warm mark can be written)."""
+    session, no terminal, output discarded) unless one is under way or one failed for these
+    kernels; False when none was started (that, or no folder for the warm mark can be
+    written). The lock holds the warm-up's process id."""
     lock = lock_path()
+    if failed_path().exists():
+        return False
     try:
         lock.parent.mkdir(parents=True, exist_ok=True)
-        with contextlib.suppress(FileNotFoundError):
-            if time.time() - lock.stat().st_mtime > STALE_LOCK_S:
-                lock.unlink()
+        if lock.exists() and _stale(lock):
+            lock.unlink(missing_ok=True)
         fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
     except OSError:
         return False
-    os.close(fd)
     env = {k: v for k, v in os.environ.items() if k != JIT_ENV}
     env[JIT_ENV] = "on"
     try:
-        subprocess.Popen([sys.executable, "-m", "flypath.cli.warmup", "--release-lock"], env=env,
-                         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                         stderr=subprocess.DEVNULL, start_new_session=True, close_fds=True)
+        child = subprocess.Popen([sys.executable, "-m", "flypath.cli.warmup", "--lock",
+                                  str(lock)], env=env, stdin=subprocess.DEVNULL,
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                 start_new_session=True, close_fds=True)
     except OSError:
+        os.close(fd)
         lock.unlink(missing_ok=True)
         return False
+    os.write(fd, str(child.pid).encode())
+    os.close(fd)
     return True

@@ -89,7 +89,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 WARMUP_NOTICE = ("flypath: this run used the plain kernels (same routes) while the compiled "
                  "ones are not built yet; building them in the background for larger jobs "
-                 "(once, about 30 s of CPU; FLYPATH_JIT=on compiles in the run instead)")
+                 "(once, 30-40 s of CPU; FLYPATH_JIT=on compiles in the run instead)")
 
 
 NO_CACHE_NOTICE = ("flypath: no writable cache location for the compiled kernels (read-only "
@@ -108,8 +108,8 @@ def no_cache_notice(stream: TextIO | None = None) -> None:
         print(NO_CACHE_NOTICE, file=sys.stderr if stream is None else stream, flush=True)
 
 
-COMPILE_NOTICE = ("flypath: compiling the planning kernels for this machine (first run only, "
-                  "about 20 s; cached after)...")
+COMPILE_NOTICE = ("flypath: compiling the planning kernels for this machine (once, about 20 s; "
+                  "cached after)...")
 
 
 def compile_notice(stream: TextIO | None = None) -> contextlib.AbstractContextManager[None]:

@@ -1,18 +1,22 @@
 """The warm-up: ``python -m flypath.cli.warmup`` compiles the kernels that the command line's
 jobs use into numba's cache and writes the warm mark (:mod:`flypath._warm`). The command line
 starts it in the background after a run on the plain kernels while the compiled ones were not
-built; it can also be run by hand (for instance in an image build, so that no run waits)."""
+built; it can also be run by hand (for instance in an image build, so that no run waits: set
+``NUMBA_CACHE_DIR`` there, so that the cache and the mark are where every user finds them). By
+hand it says what it did, or why it failed, in one line, and uses the compiled kernels whatever
+``FLYPATH_JIT`` says."""
 
 from __future__ import annotations
 
 import contextlib
 import json
 import os
+import platform
 import sys
 import tempfile
 from pathlib import Path
 
-from flypath import _jit, _warm
+from flypath import _warm
 from flypath.cli import main
 
 __all__ = ["WARM_JOBS", "warm_up"]
@@ -32,9 +36,13 @@ Theta* grid, the paper's sampled check); between them every kernel the bundled s
 A job's exit status is not looked at (a baseline may find no route in its budget)."""
 
 
-def warm_up() -> Path:
+def warm_up(mark: Path | None = None) -> Path:
     """Compile the kernels the :data:`WARM_JOBS` need into numba's cache and write the warm
-    mark (atomically); returns its path. Raises what the jobs raise."""
+    mark ``mark`` (default :func:`flypath._warm.mark_path`, taken before the jobs run: the
+    kernels they compiled) atomically; returns its path. Raises what the jobs raise."""
+    from flypath import _jit
+
+    mark = _warm.mark_path() if mark is None else mark
     if not _jit.CACHE_ON_DISK:
         raise RuntimeError("numba keeps no cache on disk here: nothing to warm")
     with tempfile.TemporaryDirectory(prefix="flypath-warm-") as tmp:
@@ -46,9 +54,8 @@ def warm_up() -> Path:
     folders = [f for f in _jit.cache_folders() if any(Path(f).glob("*.nbi"))]
     if not folders:
         raise RuntimeError("the warm-up jobs left nothing in numba's cache")
-    mark = _warm.mark_path()
     mark.parent.mkdir(parents=True, exist_ok=True)
-    record = {"digest": _warm.kernel_digest().hex(), "python": sys.version.split()[0],
+    record = {"digest": _jit._family_stamp().hex(), "python": platform.python_version(),
               "numba": _jit.numba.__version__, "cache": folders}
     fd, tmp_name = tempfile.mkstemp(dir=mark.parent, prefix=mark.name, suffix=".tmp")
     with os.fdopen(fd, "w") as fh:
@@ -58,19 +65,28 @@ def warm_up() -> Path:
 
 
 def _main(argv: list[str]) -> int:  # pragma: no cover - a process of its own (test_warm runs it)
-    """At low priority; ``--release-lock``: the command line took the warm-up lock for this
-    process (:func:`flypath._warm.start_warmup`), which removes it when done. Exit status 1
-    when the warm-up failed (no mark is written: the next run is cold again)."""
+    """At low priority. ``--lock PATH``: the command line took the warm-up lock for this process
+    (:func:`flypath._warm.start_warmup`); it is removed when done. Exit status 1 when the
+    warm-up failed: no mark is written, and the error is left in
+    :func:`flypath._warm.failed_path` so that no run starts another."""
+    os.environ[_warm.JIT_ENV] = "on"  # before anything imports the kernels
+    lock = Path(argv[argv.index("--lock") + 1]) if "--lock" in argv else None
+    mark, failed = _warm.mark_path(), _warm.failed_path()  # the kernels as they are now
     with contextlib.suppress(AttributeError, OSError):
         os.nice(10)
     try:
-        warm_up()
+        warm_up(mark)
+        failed.unlink(missing_ok=True)
+        print(f"flypath: kernels compiled and cached; warm mark {mark}")
         return 0
-    except Exception:  # noqa: BLE001 - said by the exit status; nothing is half-written
+    except Exception as exc:  # noqa: BLE001 - said in one line and left in the failed file
+        with contextlib.suppress(OSError):
+            failed.write_text(f"{type(exc).__name__}: {exc}\n")
+        print(f"flypath: warm-up failed: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
     finally:
-        if "--release-lock" in argv:
-            _warm.lock_path().unlink(missing_ok=True)
+        if lock is not None:
+            lock.unlink(missing_ok=True)
 
 
 if __name__ == "__main__":  # pragma: no cover
