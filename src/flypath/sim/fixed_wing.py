@@ -192,7 +192,9 @@ def simulate_fixed_wing(segments: ArrayLike, world: World | None = None, *, vehi
         lo = max(-limits.a_long_max, (vehicle.v_min - v_air) / dt)
         hi = min(limits.a_long_max, (vehicle.v_max - v_air) / dt)
         accel = min(max(float(want_acc @ u_air), lo), hi)
-        across = (a_lat - accel * float(u_air @ nrm)) / max(float(n_air @ nrm), 0.2)
+        facing = float(n_air @ nrm)  # the cosine of the crab: > 0 unless flying off the path
+        across = (a_lat - accel * float(u_air @ nrm)) / math.copysign(max(abs(facing), 0.2),
+                                                                       facing)
         want = math.atan2(across, G)
         if s >= curve.length - 1e-6 and rows:  # past the end of the route: arrived
             break
