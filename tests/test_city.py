@@ -88,11 +88,15 @@ def test_a_city_searched_on_a_mesh_keeps_no_blocks_and_gives_flyables_routes():
         kept.append(city._mesh[1])
     assert kept[0] is kept[1]  # built by the first query, searched by the second
     quad = City(scenario)
+    default = None
     for a, b in ((street[0], street[1]), (street[1], street[3])):
         mine = quad.route(a, b)
         ref = flyable.solve(quad.problem(a, b), rng=0)
         assert mine.status == ref.status and mine.iterations == ref.iterations
+        assert mine.iterations > 1  # repair rounds ran, on polygons of their own
         assert np.array_equal(mine.segments, ref.segments)
+        assert quad._mesh is not None and quad._mesh[1] is (default or quad._mesh[1])
+        default = quad._mesh[1]  # the rounds' meshes did not take the default one's place
 
 
 def test_the_vehicle_repair_rounds_give_flyables_routes(scenario, points):
