@@ -133,8 +133,9 @@ def test_cli_plan_without_numba(no_numba, tmp_path, monkeypatch):
 
     # left to choose, the command line sees there is nothing to compile: no warm-up is started
     auto = {k: v for k, v in no_numba.items() if k != "FLYPATH_JIT"}
-    run = subprocess.run([sys.executable, "-m", "flypath", "plan", "low", "--no-plot"],
-                         capture_output=True, text=True, env=auto, cwd=tmp_path / "python")
+    run = subprocess.run([sys.executable, "-m", "flypath", "plan", "low", "--no-plot", "--out",
+                          "low.json"], capture_output=True, text=True, env=auto,
+                         cwd=tmp_path / "python")
     assert run.returncode == 0 and "route found" in run.stdout, run.stderr[-4000:]
     assert "background" not in run.stderr
 
@@ -148,7 +149,7 @@ def test_cli_plan_without_numba(no_numba, tmp_path, monkeypatch):
 def test_the_subset_of_the_suite_passes_without_numba(no_numba):
     """The checks' reference tests, properties, visibility search and docstring examples, run
     by pytest in a child without numba (under this run's hypothesis profile)."""
-    args = [sys.executable, "-m", "pytest", "-p", "no:cacheprovider",
+    args = [sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "-n", "0",  # one process
             f"--hypothesis-profile={settings.get_current_profile_name()}", *SUBSET]
     for node in DESELECT:
         args += ["--deselect", node]
