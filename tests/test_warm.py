@@ -106,6 +106,7 @@ def test_the_warm_mark(tmp_path, monkeypatch):
     mark = _warm.mark_path()
     record = {"cache": [str(folder)], "python": platform.python_version(),
               "numba": importlib.metadata.version("numba")}
+    assert _warm._numba_version() == record["numba"]
     mark.write_text(json.dumps(record))
     assert not _warm.is_warm()  # the folder holds no cache index
     (folder / "grid.point_hits-1.py27.nbi").write_bytes(b"")

@@ -33,7 +33,6 @@ choice is made.
 
 from __future__ import annotations
 
-import importlib.metadata
 import importlib.util
 import json
 import math
@@ -96,10 +95,16 @@ def mark_path() -> Path:
 
 
 def _numba_version() -> str | None:
+    """The installed numba's version from its ``dist-info`` folder's name (``importlib.metadata``
+    costs 0.14 s to import, half a small run's start); None where there is none to read."""
     try:
-        return importlib.metadata.version("numba")
-    except importlib.metadata.PackageNotFoundError:
+        spec = importlib.util.find_spec("numba")
+    except (ImportError, ValueError, AttributeError):
         return None
+    if spec is None or spec.origin is None:
+        return None
+    found = sorted(Path(spec.origin).parent.parent.glob("numba-*.dist-info"))
+    return found[-1].name[len("numba-"):-len(".dist-info")] if len(found) == 1 else None
 
 
 def _numba_importable() -> bool:
@@ -116,8 +121,9 @@ def is_warm() -> bool:
     try:
         record = json.loads(mark_path().read_text())
         folders = [Path(f) for f in record["cache"]]
+        version = _numba_version()
         same = record["python"] == platform.python_version() and \
-            record["numba"] == _numba_version()
+            (version is None or record["numba"] == version)
     except (OSError, ValueError, KeyError, TypeError):
         return False
     tag = f"*.py{sys.version_info.major}{sys.version_info.minor}.nbi"
