@@ -134,11 +134,11 @@ def write_report(path: Path, res: dict[str, Any]) -> None:
         f"vehicle `{res['vehicle']}`; every route certified (flyable's certified check, as "
         f"`flypath plan`).",
         "",
-        f"**Load.** The load average was {res.get('load_start', '?')} when the runs started: "
-        f"other CPU-bound benchmarks shared the 2 cores throughout (up to four processes on "
-        f"two cores), so the absolute times are inflated, the per-route ratios come from "
-        f"interleaved queries of the same run, and the Dask speed-up is bounded by the share "
-        f"of the cores the workers got.",
+        f"**Load.** The load average was {res.get('load_start', '?')} (1 / 5 / 15 min) when "
+        f"the runs started; this benchmark alone keeps it near 1. Where it is higher, other "
+        f"work shared the cores: the absolute times are inflated, the per-route ratios still "
+        f"come from interleaved queries of the same run, and the Dask speed-up is bounded by "
+        f"the share of the cores the workers got.",
         "",
     ]
     if a is None:
@@ -147,8 +147,9 @@ def write_report(path: Path, res: dict[str, Any]) -> None:
         lines += [
             "## Per city against one shot",
             "",
-            f"- `City` built in {a['build_s'] * 1e3:.0f} ms (shapes, certified check, the "
-            f"visibility pieces at the default inflation).",
+            f"- `City` built in {a['build_s'] * 1e3:.0f} ms (shapes, certified check; the "
+            f"visibility pieces at the default inflation below 300 obstacles, and from 300 on "
+            f"none: the mesh of the default polygons is built by the first query).",
             f"- Matrix of {a['pairs']} routes: {a['wall_s']:.1f} s, {a['solved']} certified "
             f"routes; amortised {a['amortised_ms']:.1f} ms per route (build + matrix, flight "
             f"time included), of which route planning **{a['amortised_plan_ms']:.1f} ms** "
