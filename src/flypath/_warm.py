@@ -8,6 +8,10 @@ the same route both ways). So, before the command line imports anything that com
 :func:`choose_kernels` decides:
 
 - ``FLYPATH_JIT=on`` (or ``off``) in the environment: compiled kernels always, or never.
+- Then, compiled: a run that asks for the numba backend, a wall-clock budget
+  (:data:`TIMED_FLAGS`: its route would depend on the kernels' speed) or more iterations than
+  :data:`DEFAULT_MAX_ITER`; and nothing is chosen where numba cannot be imported or
+  ``NUMBA_DISABLE_JIT`` is set.
 - ``flypath plan`` with the default planner on a scene of at most :data:`TINY_SCENE_SHAPES`
   obstacles (and :data:`TINY_SCENE_VERTICES` polygon corners): plain kernels, always (faster
   than loading the compiled ones; ``benchmarks/first_run.py`` measures both).
