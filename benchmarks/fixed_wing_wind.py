@@ -1,0 +1,78 @@
+"""The fixed-wing's flight check in wind: a steady wind against the same wind with gusts, and
+the path loop's bandwidth, on the default planner's routes for the ``fixed-wing`` preset.
+
+    python benchmarks/fixed_wing_wind.py --out docs/results/fixed-wing-wind.md
+
+Per scene (bundled ``low`` and ``medium``): ``flyable`` (5000 iterations, seed 0) plans the
+route for the preset (``Problem.from_scenario(..., kappa_max, turn_jerk)``), and
+:func:`flypath.sim.fixed_wing.simulate_fixed_wing` flies it in still air, in a steady 5 m/s
+wind to 135° and in the same wind with 1 m/s gusts (seed 0: the wind of
+``benchmarks/vehicle_flights.py``). Then the gusty flight again with the cross-track loop at
+1.0, 1.3 and 1.6 rad/s (``kp = w^2``, ``kd = 1.7 w``, ``ki`` scaled with ``w^3``; the model's
+own gains are about 0.7 rad/s), to show what a tighter loop buys: the model's :data:`GAINS`
+are changed for those flights only and put back.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from flypath.planners import Budget, Problem, make_planner
+from flypath.sim import Wind
+from flypath.sim import fixed_wing as fw
+from flypath.vehicle import get_vehicle
+from flypath.world import bundled_scenario
+
+SCENES = ("low", "medium")
+WINDS = {"still air": None, "steady 5 m/s to 135 deg": (5.0, 0.0),
+         "5 m/s to 135 deg + 1 m/s gusts": (5.0, 1.0)}
+LOOPS_RAD_S = (1.0, 1.3, 1.6)
+
+
+def _fly(segments, world, vehicle, wind):  # type: ignore[no-untyped-def]
+    w = None if wind is None else Wind(wind[0], 135.0, gust=wind[1], seed=0)
+    res = fw.simulate_fixed_wing(segments, world, vehicle=vehicle, wind=w)
+    status = "passed" if res.passed else ", ".join(res.failures)
+    return f"{res.cross_track_max_m:.3f} | {res.tilt_max_deg:.1f} | {status}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=None, help="also write the tables as Markdown here")
+    args = ap.parse_args(argv)
+    vehicle = get_vehicle("fixed-wing")
+    rows = ["| scene | wind | path loop | cross-track max (m) | max bank (deg) | check |",
+            "|---|---|---|---:|---:|---|"]
+    own = dict(fw.GAINS)
+    for name in SCENES:
+        scene = bundled_scenario(name)
+        problem = Problem.from_scenario(scene, kappa_max=vehicle.kappa_max,
+                                        turn_jerk=vehicle.turn_jerk)
+        route = make_planner("flyable").solve(problem, budget=Budget(max_iter=5000), rng=0)
+        for label, wind in WINDS.items():
+            rows.append(f"| {name} | {label} | the model's (~0.7 rad/s) | "
+                        f"{_fly(route.segments, problem.world, vehicle, wind)} |")
+        for w in LOOPS_RAD_S:
+            fw.GAINS.update(kp=w * w, kd=2 * 0.85 * w, ki=own["ki"] * (w / 0.7) ** 3)
+            try:
+                cell = _fly(route.segments, problem.world, vehicle, WINDS[list(WINDS)[2]])
+            finally:
+                fw.GAINS.clear()
+                fw.GAINS.update(own)
+            rows.append(f"| {name} | {list(WINDS)[2]} | {w:g} rad/s | {cell} |")
+    text = "\n".join([
+        "# The fixed-wing in wind: steady wind against gusts, and the path loop", "",
+        "`python benchmarks/fixed_wing_wind.py --out docs/results/fixed-wing-wind.md`: the "
+        "`fixed-wing` preset's `flyable` routes on the bundled scenes (0.1 m clearance), flown "
+        "in flypath's coordinated-turn model; the flight check's cross-track tolerance is "
+        f"{fw.FIXED_WING_CROSS_TRACK_TOLERANCE_M:g} m.", "", *rows, ""])
+    print(text)
+    if args.out:
+        Path(args.out).write_text(text, encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
