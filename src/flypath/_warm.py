@@ -154,7 +154,7 @@ def _scene_file(words: Sequence[str]) -> Path | None:
     run will say is missing)."""
     for k, word in enumerate(words[1:], start=1):
         before = words[k - 1]
-        if word.startswith("-") or (k > 1 and before.startswith("-") and "=" not in before
+        if word.startswith("-") or (before.startswith("-") and "=" not in before
                                     and before not in BOOL_FLAGS):
             continue
         bundled = PACKAGE / "data" / "scenarios" / f"{word}.json"
@@ -166,13 +166,15 @@ def _scene_file(words: Sequence[str]) -> Path | None:
     return default if default.is_file() else None
 
 
-def _planner(words: Sequence[str]) -> str:
+def _flag_value(words: Sequence[str], flag: str) -> str | None:
+    """The value of ``flag`` on the command line (``--flag VALUE`` or ``--flag=VALUE``, the
+    first one); None when it is not there."""
     for k, word in enumerate(words):
-        if word == "--planner" and k + 1 < len(words):
+        if word == flag and k + 1 < len(words):
             return words[k + 1]
-        if word.startswith("--planner="):
+        if word.startswith(flag + "="):
             return word.split("=", 1)[1]
-    return DEFAULT_PLANNER
+    return None
 
 
 def _corners(shape: object) -> int:
@@ -182,15 +184,13 @@ def _corners(shape: object) -> int:
 
 
 def _max_iter(words: Sequence[str]) -> float:
-    for k, word in enumerate(words):
-        value = words[k + 1] if word == "--max-iter" and k + 1 < len(words) else \
-            word.split("=", 1)[1] if word.startswith("--max-iter=") else None
-        if value is not None:
-            try:
-                return float(value)
-            except ValueError:
-                return math.inf  # the run says what is wrong with it
-    return DEFAULT_MAX_ITER
+    value = _flag_value(words, "--max-iter")
+    if value is None:
+        return DEFAULT_MAX_ITER
+    try:
+        return float(value)
+    except ValueError:
+        return math.inf  # the run says what is wrong with it
 
 
 def scene_size(words: Sequence[str]) -> tuple[int, int] | None:
@@ -222,7 +222,8 @@ def kernels_for(words: Sequence[str], warm: bool) -> str:
             or any(w.split("=", 1)[0] in TIMED_FLAGS for w in words):
         return "compiled"  # unknown; the numba backend asked for; a larger or timed budget
     shapes, corners = size
-    if words[0] == "plan" and _planner(words) == DEFAULT_PLANNER and \
+    planner = _flag_value(words, "--planner")
+    if words[0] == "plan" and planner in (None, DEFAULT_PLANNER) and \
             shapes <= TINY_SCENE_SHAPES and corners <= TINY_SCENE_VERTICES:
         return "plain"
     if not warm and shapes <= SMALL_SCENE_SHAPES and corners <= SMALL_SCENE_VERTICES:
