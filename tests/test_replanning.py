@@ -185,11 +185,17 @@ def test_fly_is_repeatable_for_a_seed(tmp_path, capsys, seed):
 
 
 def test_fly_wall_clock_budget_is_said(tmp_path, capsys):
-    code, data = _fly(tmp_path, "t.json", "--planner", "g2-bezier-rrt", "--seed", "4",
-                      "--replan-time-budget", "0.1")
-    rec = json.loads(data)
-    assert code == 0 and rec["repeatable"] is False
-    assert rec["replan_budget"] == {"time_s": 0.1}
+    """A wall-clock budget is said in the output and the file, whatever the flight gives: how
+    far the re-plan gets in its time depends on the machine's load (under load it may find no
+    route and hold; then the flight file is written under the name that says failure)."""
+    out = tmp_path / "t.json"
+    code = main(["fly", "popup", "--no-plot", "--out", str(out), "--planner", "g2-bezier-rrt",
+                 "--seed", "4", "--replan-time-budget", "0.5"])
+    failed = tmp_path / "t.failed.json"
+    assert (code, out.exists(), failed.exists()) in {(0, True, False), (1, False, True)}
+    rec = json.loads((out if code == 0 else failed).read_text())
+    assert rec["repeatable"] is False
+    assert rec["replan_budget"] == {"time_s": 0.5}
     assert "NOT repeatable" in capsys.readouterr().out
 
 
