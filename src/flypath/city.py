@@ -16,8 +16,8 @@ rounds, certified check and ``g2-bezier-rrt`` fallback. What it keeps between qu
   search a navigation mesh of their polygons, as ``flyable`` does, and the city keeps the mesh
   of the default inflation (every obstacle at the margin plus ``options.inflation``: what the
   first attempt of every query whose ends are not near an obstacle searches), built on the
-  first such query and reused by the next; any other polygons get a mesh of their own, as in
-  ``flyable``;
+  first such query and reused by the next; a query whose first polygons differ gets a mesh of
+  its own, and its repair rounds cut their grown polygons out of the mesh, as in ``flyable``;
 * for the repair rounds' "which obstacle does this failing segment come closest to", each
   obstacle's box, so that exact distances are taken only to the obstacles whose box is not
   farther than the nearest one found (the same obstacle and point as the distances to all of
@@ -481,15 +481,11 @@ class City:
     def polyline(self, start: ArrayLike, goal: ArrayLike, shapes: _Shapes,
                  infl: NDArray[np.float64], sides: int, lo: ArrayLike, hi: ArrayLike
                  ) -> Polyline:
-        """``shortest_polyline(start, goal, _polygons(shapes, infl, sides), lo, hi)``: from
-        :data:`~flypath.spatial.navmesh.MESH_POLYGONS` shapes on, that very call (a mesh);
-        below, the bitangent search (:func:`~flypath.spatial.visibility.shortest_polyline`: its
-        steps, in its order, on the same arrays) with the polygons, pieces and nodes of
-        :meth:`search_polygons`."""
-        if infl.shape[0] >= MESH_POLYGONS:
-            # one polygon per shape: flyable's own call, which builds a mesh of them and
-            # searches it; the mesh of the default polygons is kept for the next queries
-            return self._mesh_for(shapes, infl, sides, lo, hi).polyline(start, goal)
+        """``shortest_polyline(start, goal, _polygons(shapes, infl, sides), lo, hi)`` below
+        :data:`~flypath.spatial.navmesh.MESH_POLYGONS` shapes: the bitangent search
+        (:func:`~flypath.spatial.visibility.shortest_polyline`: its steps, in its order, on the
+        same arrays) with the polygons, pieces and nodes of :meth:`search_polygons`. (From
+        there on a query searches a mesh, :meth:`_mesh_for`, cut by its repair rounds.)"""
         lo_a = np.array(lo, dtype=float)
         hi_a = np.array(hi, dtype=float)
         pg, pieces, seams, verts, nbr_v, owner_v = self.search_polygons(shapes, infl, sides)
@@ -633,8 +629,15 @@ class _CitySearch(_Search):
     def polyline(self, infl: np.ndarray, sides: int) -> Polyline:
         city, problem = self.city, self.problem
         assert city is not None
+        if self.search_shapes.is_rect.shape[0] >= MESH_POLYGONS:
+            return super().polyline(infl, sides)  # the mesh, cut by the repair rounds
         return city.polyline(problem.start, problem.goal, self.search_shapes, infl, sides,
                              problem.world.lo, problem.world.hi)
+
+    def fresh_mesh(self, infl: np.ndarray, sides: int) -> NavMesh:
+        city, world = self.city, self.problem.world
+        assert city is not None
+        return city._mesh_for(self.search_shapes, infl, sides, world.lo, world.hi)
 
     def closest(self, seg: np.ndarray) -> Any:
         assert self.city is not None

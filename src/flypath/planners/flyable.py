@@ -95,8 +95,9 @@ from flypath.planners.base import (
 )
 from flypath.planners.g2_bezier_rrt import G2BezierRRT
 from flypath.planners.search import BudgetClock
-from flypath.spatial.navmesh import shortest_polyline
-from flypath.spatial.visibility import Polygons, Polyline
+from flypath.spatial.meshcut import cut
+from flypath.spatial.navmesh import MESH_POLYGONS, NavMesh
+from flypath.spatial.visibility import Polygons, Polyline, shortest_polyline
 from flypath.spatial.visibility import warm as warm_visibility
 from flypath.world.obstacles import Circle, Polygon, Rect, World
 
@@ -568,6 +569,11 @@ class _Search:
     """Per obstacle: a footprint given room by bumps (:data:`LARGE_FOOTPRINT_M`)."""
     boxes: np.ndarray | None = field(default=None, init=False)
     """The search shapes' boxes (:func:`_shape_boxes`), once asked for."""
+    meshes: list[tuple[NavMesh, np.ndarray, int]] = field(default_factory=list, init=False)
+    """The first mesh this search built (or was given) and the last one it searched, each
+    with the inflation and sides it is of (:meth:`mesh`)."""
+    swept: bool = field(default=False, init=False)
+    """Whether the meshes carry the goal's distances (a landmark at the goal, :meth:`mesh`)."""
     ns: list[int] = field(default_factory=lambda: [0, 0])
     """Nanoseconds in the visibility search and in smoothing + certification."""
     rej: dict[str, int] = field(default_factory=lambda: dict.fromkeys(
@@ -661,11 +667,51 @@ class _Search:
         return None, grow
 
     def polyline(self, infl: np.ndarray, sides: int) -> Polyline:
-        """The shortest polyline from start to goal around the search polygons at ``infl``
-        (a per-city search, :class:`flypath.city.City`, gives the same from what it keeps)."""
+        """The shortest polyline from start to goal around the search polygons at ``infl``:
+        the bitangent A* below :data:`~flypath.spatial.navmesh.MESH_POLYGONS` shapes, Polyanya
+        on :meth:`mesh` from there on (a per-city search, :class:`flypath.city.City`, gives the
+        same from what it keeps)."""
+        problem = self.problem
+        if self.search_shapes.is_rect.shape[0] >= MESH_POLYGONS:
+            return self.mesh(infl, sides).polyline(problem.start, problem.goal)
+        return shortest_polyline(problem.start, problem.goal,
+                                 _polygons(self.search_shapes, infl, sides), problem.world.lo,
+                                 problem.world.hi)
+
+    def mesh(self, infl: np.ndarray, sides: int) -> NavMesh:
+        """The navigation mesh of the search polygons at ``infl``. A repair round only grows
+        obstacles (or adds bumps): its mesh is the last one searched (else the first one
+        built) with the grown polygons cut out (:func:`~flypath.spatial.meshcut.cut`: the same
+        free space, re-triangulated only around them). Anything else (a smaller inflation,
+        other sides) builds one afresh (:meth:`fresh_mesh`)."""
+        for base, b_infl, b_sides in reversed(self.meshes):
+            m = b_infl.shape[0]
+            if b_sides != sides or infl.shape[0] < m or not np.all(infl[:m] >= b_infl):
+                continue
+            changed = np.flatnonzero(np.r_[infl[:m] > b_infl,
+                                           np.ones(infl.shape[0] - m, dtype=bool)])
+            if not changed.shape[0]:
+                return base
+            if not self.swept:
+                # a repair round: the goal's distances in this mesh bound those in every cut
+                # of it from below (a landmark at the goal), so that the rounds' searches
+                # expand little more than the route's own corridor
+                base = base.with_landmark(self.problem.goal)
+                self.swept = True
+            mesh = cut(base, _polygons(_subset(self.search_shapes, changed), infl[changed],
+                                       sides), changed)
+            if mesh is not None:
+                self.meshes[1:] = [(mesh, infl.copy(), sides)]
+                return mesh
+        mesh = self.fresh_mesh(infl, sides)
+        self.meshes[:] = [(mesh, infl.copy(), sides)]
+        return mesh
+
+    def fresh_mesh(self, infl: np.ndarray, sides: int) -> NavMesh:
+        """A mesh built for the search polygons at ``infl`` (a per-city search may have it
+        already)."""
         world = self.problem.world
-        return shortest_polyline(self.problem.start, self.problem.goal,
-                                 _polygons(self.search_shapes, infl, sides), world.lo, world.hi)
+        return NavMesh.build(_polygons(self.search_shapes, infl, sides), world.lo, world.hi)
 
     def closest(self, seg: np.ndarray) -> Stuck:
         """The obstacle (or bump) ``seg`` comes closest to, and where (:func:`_closest_obstacle`;

@@ -904,6 +904,20 @@ class NavMesh:
                     self.fan, none_f, np.zeros(0), lm[k], True, keep_nodes)
         return replace(self, landmarks=pts, lm=lm)
 
+    def with_landmark(self, point: ArrayLike, *, keep_nodes: int = SWEEP_COMPACT_NODES
+                      ) -> NavMesh:
+        """This mesh with one more landmark at ``point`` (a free point: a query's goal, whose
+        own distances make the sharpest bound for the searches towards it), swept as
+        :meth:`with_landmarks` sweeps its own."""
+        p = np.array(point, dtype=float).reshape(2)
+        row = np.full((1, self.verts.shape[0]), np.inf)
+        none_f = np.zeros((0, self.verts.shape[0]))
+        _search(p, np.array([np.nan, np.nan]), self.verts, self.tri, self.adj, self.corner,
+                self.pinch_at, self.pinch_tri, self.index.geo, self.index.gidx, self.fan,
+                none_f, np.zeros(0), row[0], True, keep_nodes)
+        return replace(self, landmarks=np.vstack([self.landmarks, p[None]]),
+                       lm=np.vstack([self.lm.reshape(-1, self.verts.shape[0]), row]))
+
     def _landmark_bounds(self, goal: Float) -> tuple[Float, Float]:
         """The landmark rows and, per landmark, an upper bound of its distance to ``goal``: the
         least, over the vertices the goal sees, of the landmark's distance to the vertex plus
