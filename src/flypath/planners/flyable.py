@@ -457,6 +457,13 @@ def _smooth(pts: list[np.ndarray], legs: list[float]) -> tuple[np.ndarray, list[
     return np.concatenate(out), owner
 
 
+SWEEP_NODES = 50_000
+"""A repair round sweeps the goal's distances over the mesh (a landmark for the later rounds,
+:meth:`_Search.mesh`) where the first search expanded at least this many nodes. A sweep costs
+2-4 such searches; on generated cities the first search expands ~27 000 nodes at 2 km (the
+sweep then saves about what it costs) and ~170 000 at 4 km (the rounds after it expand
+14 000-55 000 instead)."""
+
 FULL_SPEED_ROUNDS = 8
 """Repair rounds that keep every corner's full-speed spirals (growing obstacles instead);
 later rounds may shorten the spirals of a corner that collides (:data:`CORNER_SHARES`)."""
@@ -574,6 +581,8 @@ class _Search:
     with the inflation and sides it is of (:meth:`mesh`)."""
     swept: bool = field(default=False, init=False)
     """Whether the meshes carry the goal's distances (a landmark at the goal, :meth:`mesh`)."""
+    first_expanded: int = field(default=0, init=False)
+    """The search nodes the first mesh search expanded."""
     ns: list[int] = field(default_factory=lambda: [0, 0])
     """Nanoseconds in the visibility search and in smoothing + certification."""
     rej: dict[str, int] = field(default_factory=lambda: dict.fromkeys(
@@ -673,7 +682,9 @@ class _Search:
         same from what it keeps)."""
         problem = self.problem
         if self.search_shapes.is_rect.shape[0] >= MESH_POLYGONS:
-            return self.mesh(infl, sides).polyline(problem.start, problem.goal)
+            line = self.mesh(infl, sides).polyline(problem.start, problem.goal)
+            self.first_expanded = self.first_expanded or line.expanded
+            return line
         return shortest_polyline(problem.start, problem.goal,
                                  _polygons(self.search_shapes, infl, sides), problem.world.lo,
                                  problem.world.hi)
@@ -692,10 +703,10 @@ class _Search:
                                            np.ones(infl.shape[0] - m, dtype=bool)])
             if not changed.shape[0]:
                 return base
-            if not self.swept:
-                # a repair round: the goal's distances in this mesh bound those in every cut
-                # of it from below (a landmark at the goal), so that the rounds' searches
-                # expand little more than the route's own corridor
+            if not self.swept and self.first_expanded >= SWEEP_NODES:
+                # a repair round after a costly search: the goal's distances in this mesh
+                # bound those in every cut of it from below (a landmark at the goal), so that
+                # the rounds' searches expand little more than the route's own corridor
                 base = base.with_landmark(self.problem.goal)
                 self.swept = True
             mesh = cut(base, _polygons(_subset(self.search_shapes, changed), infl[changed],
