@@ -99,6 +99,44 @@ def test_a_city_searched_on_a_mesh_keeps_no_blocks_and_gives_flyables_routes():
         default = quad._mesh[1]  # the rounds' meshes did not take the default one's place
 
 
+def test_a_kept_mesh_with_landmarks_is_read_again_and_changes_no_length(tmp_path, capsys):
+    """``City.keep_mesh``: built with landmarks and written, read again by the next city of the
+    same scene (not by another vehicle's, whose polygons differ), the same lengths as a city
+    without it, shipped with the city when pickled; a small city has no mesh to keep."""
+    from flypath.cli import main
+    from flypath.metrics import path_metrics
+    from flypath.planners.flyable import FlyableOptions
+
+    scenario = generate_city(600.0, 40.0, 10.0, seed=3)
+    path = tmp_path / "city.npz"
+    plain, marked = City(scenario), City(scenario)
+    assert marked.keep_mesh(path=path) == "built" and path.is_file()
+    mesh = marked._mesh[1]
+    assert mesh.landmarks.shape[0] == 4
+    again = City(scenario)
+    assert again.keep_mesh(path=path) == "read"
+    assert np.array_equal(again._mesh[1].lm, mesh.lm)
+    assert City(scenario, kappa_max=0.05, options=FlyableOptions(inflation=0.5)).keep_mesh(
+        path=tmp_path / "other.npz") == "built"
+    rng = np.random.default_rng(4)
+    cand = rng.uniform(15.0, 585.0, size=(3000, 2))
+    street = cand[_clearance(plain, cand) >= 3.0][:4]
+    for a, b in ((street[0], street[1]), (street[2], street[3])):
+        x, y = plain.route(a, b), again.route(a, b)
+        assert x.success and y.success
+        assert path_metrics(y.segments).length_m == pytest.approx(
+            path_metrics(x.segments).length_m, rel=1e-9)
+    shipped = pickle.loads(pickle.dumps(again))
+    assert shipped._mesh is not None and np.array_equal(shipped._mesh[1].lm, mesh.lm)
+    assert pickle.loads(pickle.dumps(plain))._mesh is None  # no landmarks: rebuilt there
+    assert City(generate_city(200.0, 40.0, 10.0, seed=1)).keep_mesh(path=path) == "none"
+    pts = tmp_path / "pts.csv"
+    pts.write_text("x,y\n" + "".join(f"{p[0]},{p[1]}\n" for p in street[:2]))
+    assert main(["matrix", str(_scene_file(scenario, tmp_path)), "--points", str(pts),
+                 "--mesh", str(path), "--out", str(tmp_path / "m.csv")]) == 0
+    assert f"mesh: read from {path}" in capsys.readouterr().out
+
+
 def test_the_vehicle_repair_rounds_give_flyables_routes(scenario, points):
     # the default vehicle's full-speed corners need repair rounds (grown obstacles, bumps)
     city = City(scenario)

@@ -83,7 +83,7 @@ from flypath.planners.flyable import (
 from flypath.planners.search import BudgetClock
 from flypath.spatial import visibility as _vis
 from flypath.spatial.index import GridIndex
-from flypath.spatial.navmesh import MESH_POLYGONS, NavMesh
+from flypath.spatial.navmesh import MESH_POLYGONS, NavMesh, mesh_key
 from flypath.spatial.visibility import Polygons, Polyline
 from flypath.trajectory import SpeedLimits, speed_profile
 from flypath.vehicle import DEFAULT_VEHICLE, Vehicle, load_vehicle
@@ -100,6 +100,10 @@ MATRIX_FORMAT = "flypath-matrix/1"
 
 SAME = "same_point"
 """The status of a matrix's diagonal (and of two points that are the same): length 0, time 0."""
+
+
+KEPT_LANDMARKS = 4
+"""Landmarks of the mesh :meth:`City.keep_mesh` keeps (as ``flypath shortest --mesh``)."""
 
 
 def pair_seed(seed: int, i: int, j: int) -> np.random.Generator:
@@ -255,7 +259,8 @@ class City:
     def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
         state["_kernel"] = None
-        state["_mesh"] = None  # rebuilt where it is needed: cheaper than shipping it
+        if self._mesh is not None and not self._mesh[1].landmarks.shape[0]:
+            state["_mesh"] = None  # rebuilt where it is needed: cheaper than shipping it
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -533,6 +538,40 @@ class City:
         idx = [int(sel[i]) for i in reversed(idx)]
         return Polyline(float(g[1]), nodes[idx].copy(), owner[idx].copy(), nodes.shape[0],
                         expanded, tests)
+
+    def keep_mesh(self, landmarks: int = KEPT_LANDMARKS,
+                  path: str | os.PathLike[str] | None = None) -> str:
+        """Build the mesh of the default search polygons now, with ``landmarks`` landmarks
+        (:meth:`~flypath.spatial.navmesh.NavMesh.with_landmarks`: a few whole-mesh sweeps, then
+        every query's searches, its repair rounds' included, expand far fewer nodes), and keep
+        it for every query; with ``path``, read it from there when it was made for these
+        polygons, map and landmark count, else build it and write it there
+        (:meth:`~flypath.spatial.navmesh.NavMesh.save`). Returns what happened: ``"built"``,
+        ``"read"``, or ``"none"`` for a city of fewer than
+        :data:`~flypath.spatial.navmesh.MESH_POLYGONS` obstacles (searched without a mesh).
+        With landmarks the routes have the lengths of a city without them, and are the same
+        routes up to ties between polylines of one length; the mesh then goes with the city to
+        Dask workers."""
+        n = self.shapes.is_rect.shape[0]
+        if n < MESH_POLYGONS:
+            return "none"
+        if landmarks < 0:
+            raise OptionError("landmarks", landmarks, "must be >= 0")
+        polys = _polygons(self.shapes, np.full(n, self.base_inflation), self.options.sides)
+        lo, hi = self.world.lo, self.world.hi
+        key = mesh_key(polys, lo, hi, landmarks)
+        mesh = NavMesh.load(path, key) if path is not None else None
+        how = "read"
+        if mesh is None:
+            how = "built"
+            mesh = NavMesh.build(polys, lo, hi)
+            if landmarks:
+                mesh = mesh.with_landmarks(landmarks)
+            if path is not None:
+                mesh.save(path, key)
+        self._mesh = (np.concatenate([np.asarray(lo, float), np.asarray(hi, float)]).tobytes(),
+                      mesh)
+        return how
 
     def _mesh_for(self, shapes: _Shapes, infl: NDArray[np.float64], sides: int, lo: ArrayLike,
                   hi: ArrayLike) -> NavMesh:

@@ -290,6 +290,33 @@ POINT = "point"
 POINT_LIMITS = {"v_max": 10.0, "a_lat_max": 5.0, "a_long_max": 2.0}
 
 
+def add_mesh(p: argparse.ArgumentParser) -> None:
+    """``--mesh FILE``: the city's navigation mesh kept in a file (:func:`keep_mesh`)."""
+    p.add_argument("--mesh", metavar="FILE", default=None,
+                   help="keep the city's navigation mesh with landmarks in FILE (.npz; cities "
+                        "of 300 obstacles or more): read when it was made for this scene and "
+                        "vehicle's search polygons, else built and written; every route's "
+                        "searches then expand far fewer nodes")
+
+
+def keep_mesh(city: Any, path: str | None) -> None:
+    """Prepare ``city``'s mesh from ``path`` (``City.keep_mesh``) and say how, on one line."""
+    if path is None:
+        return
+    import time  # noqa: PLC0415 - only here
+
+    t0 = time.perf_counter()
+    how = city.keep_mesh(path=path)
+    took = time.perf_counter() - t0
+    if how == "none":
+        print(f"mesh: not used ({city.shapes.is_rect.shape[0]} obstacles: fewer than 300 are "
+              f"searched without one); {printable(path)} left as it was")
+    elif how == "read":
+        print(f"mesh: read from {printable(path)} in {took:.2f} s")
+    else:
+        print(f"mesh: built in {took:.2f} s, written to {printable(path)}")
+
+
 def vehicle_from(args: argparse.Namespace, scenario_kappa: float | None = None
                  ) -> Vehicle | None:
     """The vehicle a command flies: ``--vehicle`` (default preset without it) with the limits

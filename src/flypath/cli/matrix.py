@@ -10,8 +10,10 @@ from flypath.cli.common import (
     EXIT_NO_PATH,
     EXIT_OK,
     POINT,
+    add_mesh,
     add_scene,
     finite,
+    keep_mesh,
     load_scene,
     positive_int,
     printable,
@@ -46,6 +48,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on a Dask cluster (needs the 'distributed' extra); the scheduler "
                         "and its workers must be trusted (results come back pickled)")
+    add_mesh(p)
     p.add_argument("--chunk", type=positive_int, default=None,
                    help="queries per Dask task (default: about four tasks per worker thread)")
     for name, what in (("ca", "the CA that signed the cluster's certificates"),
@@ -65,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
     vehicle = vehicle_from(args, scenario.kappa_max)
     kappa = args.kappa_max if vehicle is None else vehicle.kappa_max
     city = City(scenario, vehicle, kappa_max=kappa)
+    keep_mesh(city, args.mesh)
     m = city.matrix(points, ids, seed=args.seed, scheduler=args.scheduler, security=security,
                     chunk=args.chunk)
     who = POINT if vehicle is None else vehicle.name

@@ -13,8 +13,10 @@ from flypath.cli.common import (
     EXIT_BAD_INPUT,
     EXIT_NO_PATH,
     EXIT_OK,
+    add_mesh,
     add_scene,
     finite,
+    keep_mesh,
     load_scene,
     pair,
     plot_target,
@@ -84,6 +86,7 @@ def add_parser(sub: Any) -> None:
                         "default 0.5)")
     p.add_argument("--plot", type=plot_target, default="tour.png",
                    help="figure in the output folder (default tour.png; 'none' for none)")
+    add_mesh(p)
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="plan the route matrix on a Dask cluster (docs/matrix.md)")
     p.set_defaults(run=run)
@@ -121,6 +124,7 @@ def run(args: argparse.Namespace) -> int:
     origin = _origin(args, scenario)
     kappa = args.kappa_max if vehicle is None else vehicle.kappa_max
     city = City(scenario, vehicle, kappa_max=kappa)
+    keep_mesh(city, args.mesh)
     names = ("depot", *ids)
     points = np.vstack([depot, stops])
     try:
