@@ -29,9 +29,12 @@ Steps
     4. Every segment passes the **certified** check (collision with the true obstacles offset
        exactly by the margin, and the map; curvature over the whole segment). Each segment
        that fails names the obstacle it comes closest to; those obstacles' inflation grows
-       (all of them in one round) and the search runs again (*local* inflation: only the
-       obstacles that need room get it; a footprint over :data:`LARGE_FOOTPRINT_M` across,
-       such as a merged block of a grid map, gets a disc at the corner instead). The first
+       (all of them in one round: doubled plus a quarter metre, or by as much as the route came
+       into the obstacle's margin where that is more) and the search runs again (from
+       ``MESH_POLYGONS`` obstacles on, on the last mesh with the grown polygons cut out;
+       *local* inflation: only the obstacles that need room get it; a footprint over
+       :data:`LARGE_FOOTPRINT_M` across, such as a merged block of a grid map, gets a disc at
+       the corner instead). The first
        :data:`FULL_SPEED_ROUNDS` rounds keep every corner's full-speed spirals; later ones may
        shorten a colliding corner's spirals, never below the length that keeps ``|dkappa/ds|``
        within ``sigma_max`` at the speed of the tightest turn (:data:`CORNER_SHARES`); only
@@ -457,6 +460,11 @@ def _smooth(pts: list[np.ndarray], legs: list[float]) -> tuple[np.ndarray, list[
     return np.concatenate(out), owner
 
 
+GROWTH_STEP_M = 0.25
+"""A repair round grows an obstacle's extra inflation to twice what it was plus this (m), or by
+the depth the route came into its margin plus this where that is more (:meth:`_Search._wanted`:
+on generated 1 km cities 7-14 rounds where doubling alone took 10-14, lengths within 0.5 % of
+doubling's; on the bundled scenes the same or fewer rounds)."""
 SWEEP_NODES = 50_000
 """A repair round sweeps the goal's distances over the mesh (a landmark for the later rounds,
 :meth:`_Search.mesh`) where the first search expanded at least this many nodes. A sweep costs
@@ -747,6 +755,20 @@ class _Search:
                     grow.append((o, at))
         return grow, failed
 
+    def _wanted(self, grow: list[int], where: list[np.ndarray], infl: np.ndarray
+                ) -> np.ndarray:
+        """The next extra inflation of each obstacle (or bump) in ``grow``: doubled plus
+        :data:`GROWTH_STEP_M`, or, where the route came deeper into the obstacle's margin (at
+        the point ``where`` of the failing segment nearest it) than that makes room for, grown
+        by that depth plus the step at once (a corner keeps its shape as its obstacle grows:
+        the route moves out by about the growth)."""
+        g = np.asarray(grow, dtype=np.int64)
+        depth = np.array([self.shapes.margin - float(
+            _subset(self.search_shapes, np.array([o])).distances(np.asarray(at, float)[None])[0, 0])
+            for o, at in zip(grow, where, strict=True)])
+        return np.maximum(2.0 * infl[g] + GROWTH_STEP_M,
+                          infl[g] + np.maximum(depth, 0.0) + GROWTH_STEP_M)
+
     def repair(self) -> tuple[np.ndarray | None, np.ndarray]:
         """Search with the default inflation, growing the obstacles each failing round names
         (local inflation), for up to ``max_repairs`` rounds; then, with no polyline at all, once
@@ -765,14 +787,16 @@ class _Search:
                 if r == opts.max_repairs else CORNER_SHARES[min(late, len(CORNER_SHARES) - 1)]
             segs, stuck = self.attempt(infl, min_share=share, fit=fit)
             grow: list[int] = []
+            where: list[np.ndarray] = []
             for o, at in stuck:
                 if 0 <= o < self.n and self.large[o]:
                     o, infl = self._bump(o, at, infl)
                 if o >= 0 and o not in grow:
                     grow.append(o)
+                    where.append(at)
             if segs is not None or not grow:
                 break
-            new = np.minimum(self.caps[grow], 2.0 * infl[grow] + 0.25)
+            new = np.minimum(self.caps[grow], self._wanted(grow, where, infl))
             if not (new > infl[grow]).any():
                 break
             infl[grow] = np.maximum(new, infl[grow])
