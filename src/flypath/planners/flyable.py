@@ -345,8 +345,12 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
     Returns (vertices, owners, legs, base) with legs[k] for interior vertex k+1 (grown towards
     the full-speed legs of ``turn`` where there is room) and ``base`` the legs without that
     growth, or, where two corners neither fit nor merge, the obstacles at them and the corners
-    (to be given more room). Corners must fit with their legs for the ``fit`` speed
-    (:func:`~flypath.geometry.corners.spiral_min_leg`)."""
+    (to be given more room): every such place along the route, so that one repair round
+    gives them all room (a long city route can have many). Corners must fit with their legs
+    for the ``fit`` speed (:func:`~flypath.geometry.corners.spiral_min_leg`)."""
+    no_room: list[Stuck] = []
+    failed = False
+    first = 0  # legs before this one fit or cannot be merged (merges only change later ones)
     while True:
         n = len(pts)
         legs, want = [], []  # the shortest legs, and those for full speed (turn)
@@ -357,33 +361,45 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
                         spiral_min_leg(g, kappa_max, turn, speed=fit) * LEG_MARGIN)
             want.append(0.0 if straight_on else spiral_min_leg(g, kappa_max, turn) * LEG_MARGIN)
         bad = -1
-        for k in range(n - 1):  # leg from vertex k to k + 1
+        for k in range(first, n - 1):  # leg from vertex k to k + 1
             need = (legs[k - 1] if k >= 1 else 0.0) + (legs[k] if k < n - 2 else 0.0)
             if need > float(np.hypot(*(pts[k + 1] - pts[k]))):
                 bad = k
                 break
         if bad < 0:
-            return pts, owners, _widen(pts, legs, want), _widen(pts, legs, legs)
-        stuck = [(o, p) for o, p in zip(owners[bad: bad + 2], pts[bad: bad + 2], strict=True)
-                 if o >= 0]
-        if bad == 0 or bad == n - 2:
-            return stuck  # a corner next to the start or goal has no room: cannot merge
-        # merge vertices bad and bad+1 at the intersection of the outer legs
-        a0, a1 = pts[bad - 1], pts[bad]
-        b0, b1 = pts[bad + 1], pts[bad + 2]
-        da = a1 - a0
-        db = b1 - b0
-        det = da[0] * db[1] - da[1] * db[0]
-        if abs(det) < 1e-12:
-            return stuck
-        r = b0 - a0
-        s = (r[0] * db[1] - r[1] * db[0]) / det
-        t = (r[0] * da[1] - r[1] * da[0]) / det
-        if s <= 1.0 or t >= 0.0:  # intersection not beyond a1 and before b0
-            return stuck
-        x = a0 + s * da
+            return no_room if failed else \
+                (pts, owners, _widen(pts, legs, want), _widen(pts, legs, legs))
+        x = _merged(pts, bad)
+        if x is None:
+            # a corner next to the start or goal, or an S-bend: the obstacles get room
+            failed = True
+            no_room += [(o, p) for o, p in zip(owners[bad: bad + 2], pts[bad: bad + 2],
+                                               strict=True) if o >= 0]
+            first = bad + 1
+            continue
         pts = pts[:bad] + [x] + pts[bad + 2 :]
         owners = owners[:bad] + [-2] + owners[bad + 2 :]
+
+
+def _merged(pts: list[np.ndarray], bad: int) -> np.ndarray | None:
+    """Where corners ``bad`` and ``bad + 1`` merge: the intersection of the outer legs, beyond
+    the first corner and before the second; None where there is none (a corner next to the
+    start or goal, parallel outer legs, an S-bend)."""
+    if bad == 0 or bad == len(pts) - 2:
+        return None
+    a0, a1 = pts[bad - 1], pts[bad]
+    b0, b1 = pts[bad + 1], pts[bad + 2]
+    da = a1 - a0
+    db = b1 - b0
+    det = da[0] * db[1] - da[1] * db[0]
+    if abs(det) < 1e-12:
+        return None
+    r = b0 - a0
+    s = (r[0] * db[1] - r[1] * db[0]) / det
+    t = (r[0] * da[1] - r[1] * da[0]) / det
+    if s <= 1.0 or t >= 0.0:  # intersection not beyond a1 and before b0
+        return None
+    return a0 + s * da
 
 
 def _widen(pts: list[np.ndarray], legs: list[float], want: list[float]) -> list[float]:
