@@ -148,7 +148,29 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 2000, 4000])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--out", type=Path, default=Path("docs/results/city-routes"))
+    ap.add_argument("--replot", type=Path, nargs="+", default=None, metavar="DIR",
+                    help="run nothing: read the runs.csv of these earlier runs and write one "
+                         "summary and one figure of them all under --out (all-sizes.md, "
+                         "time-vs-buildings-all.png)")
     args = ap.parse_args()
+    if args.replot:
+        rows = []
+        for d in args.replot:
+            with open(d / "runs.csv", newline="") as fh:
+                rows += [{k: v for k, v in r.items() if v != ""} for r in csv.DictReader(fh)]
+        for r in rows:
+            for k, v in r.items():
+                r[k] = v == "True" if v in ("True", "False") else float(v)
+        sizes = sorted({int(float(r["size_m"])) for r in rows})  # type: ignore[arg-type]
+        seeds = sorted({int(float(r["seed"])) for r in rows})  # type: ignore[arg-type]
+        lines = _summary(rows, sizes, seeds)
+        lines[2] = "`python benchmarks/city_routes.py --replot " + " ".join(
+            str(d) for d in args.replot) + "` (the runs' own commands are in their summaries)"
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "all-sizes.md").write_text("\n".join(lines) + "\n")
+        _figure(rows, args.out / "time-vs-buildings-all.png")
+        print("\n".join(lines))
+        return
     _run(1000, 99)  # compiles what the routes need, untimed
     rows = [_run(size, seed) for size, seed in
             tqdm([(s, k) for s in args.sizes for k in args.seeds], desc="cities")]

@@ -125,25 +125,11 @@ def _patched_index(index: GridIndex, new_id: Int, boxes: Float) -> GridIndex:
     return GridIndex(geo.copy(), out)
 
 
-def _fill(mesh: NavMesh, hole: Int, grown: shapely.Geometry, pg: _vis.Polygons,
-          owners: Int) -> tuple[Float, Int, Int, Int, Int] | None:
-    """Triangulate the hole less the grown polygons. Returns the vertices after the cut
-    (old ones first), the new vertices' owners, the new triangles ``(k, 3)`` (global vertex
-    ids, anticlockwise), their adjacency ``(k, 3)`` among themselves (-1: none), and per new
-    triangle edge the old triangle across it (-1: none); ``None`` where the hole's boundary
-    did not come back edge for edge."""
-    import triangle  # noqa: PLC0415 - a dependency; imported by the mesh's build already
-
-    tri, adj, verts = mesh.tri, mesh.adj, mesh.verts
-    in_hole = np.zeros(tri.shape[0] + 1, dtype=bool)
-    in_hole[hole] = True
-    ht = tri[hole]
-    ha = adj[hole]
-    edge = ~in_hole[ha]  # a boundary edge of the hole (the last slot of in_hole: -1)
-    bt, bk = np.nonzero(edge)
-    b0, b1 = ht[bt, bk], ht[bt, (bk + 1) % 3]
-    outside = ha[bt, bk]
-    # the PSLG: the hole's boundary and the grown polygons' rings
+def _pslg(mesh: NavMesh, ht: Int, b0: Int, b1: Int, pg: _vis.Polygons, owners: Int
+          ) -> tuple[Float, Int, Int, Int]:
+    """The plane graph to triangulate: the hole's boundary edges ``b0 -> b1`` (global vertex
+    ids) and the grown polygons' rings, noded where they cross (as the build does). Returns its
+    vertices (sorted), segments, the vertices' owners, and the hole's vertex ids ``hv``."""
     rs = pg.ring_start
     sizes = np.diff(rs)
     ring = np.repeat(np.arange(sizes.shape[0]), sizes)
@@ -151,45 +137,71 @@ def _fill(mesh: NavMesh, hole: Int, grown: shapely.Geometry, pg: _vis.Polygons,
     nxt = np.where(kk == rs[1:][ring] - 1, rs[:-1][ring], kk + 1)
     poly_of = np.repeat(np.arange(len(pg)), np.diff(pg.poly_ring))[ring]
     hv = np.unique(ht.reshape(-1))
-    pts = np.vstack([verts[hv], pg.verts])
+    pts = np.ascontiguousarray(np.vstack([mesh.verts[hv], pg.verts]))
     own = np.concatenate([mesh.owner[hv], owners[poly_of]]).astype(np.int64)
     local = np.searchsorted(hv, np.stack([b0, b1], axis=1))
     segs = np.vstack([local, hv.shape[0] + np.column_stack([kk, nxt])]).astype(np.int64)
-    pts = np.ascontiguousarray(pts)
     uniq_c, inv = np.unique(pts.view(np.complex128).reshape(-1), return_inverse=True)
     uniq = np.ascontiguousarray(uniq_c.view(np.float64).reshape(-1, 2))
     inv = inv.reshape(-1)
-    owner_u = np.full(uniq.shape[0], np.iinfo(np.int64).max, dtype=np.int64)
-    np.minimum.at(owner_u, inv, np.where(own < 0, np.iinfo(np.int64).max, own))
-    owner_u[owner_u == np.iinfo(np.int64).max] = -1
+    none = np.iinfo(np.int64).max
+    owner_u = np.full(uniq.shape[0], none, dtype=np.int64)
+    np.minimum.at(owner_u, inv, np.where(own < 0, none, own))  # the lowest polygon owns it
+    owner_u[owner_u == none] = -1
     segs = np.sort(inv[segs], axis=1)
     segs = np.unique(segs[segs[:, 0] != segs[:, 1]], axis=0)
     uniq, segs, owner_u = _noded(uniq, segs, owner_u, np.ones(segs.shape[0], dtype=bool))
+    return uniq, segs, owner_u, hv
+
+
+def _free_faces(uniq: Float, segs: Int, hole_corners: Float, grown: shapely.Geometry
+                ) -> tuple[Float, Int, Int, NDArray[np.bool_]]:
+    """Triangle's triangulation of the plane graph: vertices, triangles (anticlockwise), their
+    neighbours (-1: none) and which are free (their face, triangles joined across edges that
+    are no constraint, has the centroid of its largest triangle in the hole, whose triangles'
+    corners are ``hole_corners`` ``(h, 3, 2)``, and in no grown polygon)."""
+    import triangle  # noqa: PLC0415 - a dependency; imported by the mesh's build already
+
     out = triangle.triangulate({"vertices": uniq, "segments": segs}, "pQn")
     lv = np.ascontiguousarray(out["vertices"], dtype=float)
     lt = np.ascontiguousarray(out["triangles"], dtype=np.int64)
     la = np.ascontiguousarray(np.asarray(out["neighbors"], dtype=np.int64)[:, [2, 0, 1]])
     a, b, c = lv[lt[:, 0]], lv[lt[:, 1]], lv[lt[:, 2]]
-    cw = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) < (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    cw = cross < 0
     lt[cw] = lt[cw][:, [0, 2, 1]]
     la[cw] = la[cw][:, [2, 1, 0]]
     nl = np.int64(lv.shape[0] + 1)
     out_segs = np.sort(np.asarray(out["segments"], dtype=np.int64), axis=1)
     e0 = np.minimum(lt, lt[:, [1, 2, 0]])
     e1 = np.maximum(lt, lt[:, [1, 2, 0]])
-    wall = np.isin(e0 * nl + e1, out_segs[:, 0] * nl + out_segs[:, 1])
-    face, first = _faces(la, wall)
-    # one point per face, the centroid of its largest triangle: in the hole, in no grown polygon
-    area = np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1])
-                  - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    face, first = _faces(la, np.isin(e0 * nl + e1, out_segs[:, 0] * nl + out_segs[:, 1]))
     big = np.full(first.shape[0], -1, dtype=np.int64)
-    order = np.lexsort((area, face))
+    order = np.lexsort((np.abs(cross), face))
     big[face[order]] = order  # the last (largest) of each face wins
     cen = lv[lt[big]].mean(axis=1)
-    free = _in_triangles(cen, verts[ht]) & ~shapely.intersects_xy(grown, cen[:, 0], cen[:, 1])
-    keep = free[face]
+    free = _in_triangles(cen, hole_corners) & ~shapely.intersects_xy(grown, cen[:, 0], cen[:, 1])
+    return lv, lt, la, free[face]
+
+
+def _fill(mesh: NavMesh, hole: Int, grown: shapely.Geometry, pg: _vis.Polygons,
+          owners: Int) -> tuple[Float, Int, Int, Int, Int] | None:
+    """Triangulate the hole less the grown polygons. Returns the vertices after the cut
+    (old ones first), the new vertices' owners, the new triangles ``(k, 3)`` (global vertex
+    ids, anticlockwise), their adjacency ``(k, 3)`` among themselves (-1: none), and per new
+    triangle edge the old triangle across it (-1: none); ``None`` where the hole's boundary
+    did not come back edge for edge."""
+    tri, adj, verts = mesh.tri, mesh.adj, mesh.verts
+    in_hole = np.zeros(tri.shape[0] + 1, dtype=bool)
+    in_hole[hole] = True
+    ht = tri[hole]
+    ha = adj[hole]
+    bt, bk = np.nonzero(~in_hole[ha])  # the hole's boundary edges (the last slot: -1)
+    b0, b1 = ht[bt, bk], ht[bt, (bk + 1) % 3]
+    outside = ha[bt, bk]
+    uniq, segs, owner_u, hv = _pslg(mesh, ht, b0, b1, pg, owners)
+    lv, lt, la, keep = _free_faces(uniq, segs, verts[ht], grown)
     # local vertices -> global ids: the hole's own vertices by position, the rest appended
-    nv = verts.shape[0]
     lc = lv.view(np.complex128).reshape(-1)
     hc = np.ascontiguousarray(verts[hv]).view(np.complex128).reshape(-1)
     order_h = np.argsort(hc)
@@ -199,31 +211,28 @@ def _fill(mesh: NavMesh, hole: Int, grown: shapely.Geometry, pg: _vis.Polygons,
     used[lt[keep].reshape(-1)] = True
     fresh = used & ~known
     gid = np.where(known, hv[order_h][at], -1)
-    gid[fresh] = nv + np.arange(int(fresh.sum()))
+    gid[fresh] = verts.shape[0] + np.arange(int(fresh.sum()))
     lown = np.concatenate([owner_u, np.full(lv.shape[0] - owner_u.shape[0], -1)])
     new_verts = np.vstack([verts, lv[fresh]])
-    new_owner = lown[fresh].astype(np.int64)
     keep_id = np.full(lt.shape[0] + 1, -1, dtype=np.int64)
     keep_id[:-1][keep] = np.arange(int(keep.sum()))
     nt = gid[lt[keep]]
     na = keep_id[la[keep]]
     # edges to the triangles around the hole, found again by their two vertices
     big_n = np.int64(new_verts.shape[0] + 1)
-    ne0 = np.minimum(nt, nt[:, [1, 2, 0]])
-    ne1 = np.maximum(nt, nt[:, [1, 2, 0]])
-    nkey = ne0 * big_n + ne1
-    bkey = np.minimum(b0, b1) * big_n + np.maximum(b0, b1)
+    nkey = np.minimum(nt, nt[:, [1, 2, 0]]) * big_n + np.maximum(nt, nt[:, [1, 2, 0]])
     border = outside >= 0
-    bkey, bout = bkey[border], outside[border]
+    bkey = (np.minimum(b0, b1) * big_n + np.maximum(b0, b1))[border]
+    bout = outside[border]
     so = np.argsort(bkey)
     bkey, bout = bkey[so], bout[so]
-    pos = np.clip(np.searchsorted(bkey, nkey), 0, max(bkey.shape[0] - 1, 0))
-    hit = (na < 0) & (bkey.shape[0] > 0) & (bkey[pos] == nkey) if bkey.shape[0] else \
-        np.zeros(nkey.shape, dtype=bool)
-    across = np.where(hit, bout[pos] if bkey.shape[0] else -1, -1)
+    if not bkey.shape[0]:
+        return new_verts, lown[fresh].astype(np.int64), nt, na, np.full(na.shape, -1)
+    pos = np.clip(np.searchsorted(bkey, nkey), 0, bkey.shape[0] - 1)
+    hit = (na < 0) & (bkey[pos] == nkey)
     if int(hit.sum()) != bkey.shape[0] or np.unique(nkey[hit]).shape[0] != bkey.shape[0]:
         return None  # the hole's boundary did not come back edge for edge
-    return new_verts, new_owner, nt, na, across
+    return new_verts, lown[fresh].astype(np.int64), nt, na, np.where(hit, bout[pos], -1)
 
 
 def cut(mesh: NavMesh, polys: _vis.Polygons, owners: Int) -> NavMesh | None:
