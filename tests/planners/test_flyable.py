@@ -194,3 +194,35 @@ def test_no_sliver_segment_after_a_lead_in():
     m = path_metrics(segs)
     assert m.kappa_jump < 1e-9 and m.heading_jump_rad < 1e-9
     assert np.allclose(segs[0, 0], sc.start)
+
+
+def test_a_repair_grows_an_obstacle_by_the_depth_the_route_came_into_it():
+    """Doubled plus a quarter metre, or by the depth into the margin plus a quarter metre
+    where that is more (one round instead of several for a deep cut)."""
+    import numpy as np
+
+    from flypath.planners.flyable import GROWTH_STEP_M, _Search
+    from flypath.planners.search import BudgetClock
+
+    world = World.from_obstacles([0, 0], [100, 100], [Rect((40, 40), (60, 60)),
+                                                      Circle((80, 20), 5.0)], margin=2.0)
+    s = _Search(Problem(world, (5, 5), (95, 95)), make_planner("flyable").options,
+                BudgetClock(Budget()), None, None, ())
+    infl = np.array([0.3, 0.3])
+    # 0.5 m from the square (1.5 m into its margin), 1.9 m from the circle (0.1 m in)
+    want = s._wanted([0, 1], [np.array([50.0, 60.5]), np.array([86.9, 20.0])], infl)
+    np.testing.assert_allclose(want, [0.3 + 1.5 + GROWTH_STEP_M, 2 * 0.3 + GROWTH_STEP_M])
+
+
+def test_every_corner_with_no_room_is_named_in_one_pass():
+    """Two S-bends far apart along the route, neither mergeable: both pairs of obstacles come
+    back at once (one repair round gives them all room)."""
+    import numpy as np
+
+    from flypath.planners.flyable import _merge_corners
+
+    pts = [np.array(p, dtype=float) for p in
+           [(0, 0), (50, 0), (52, 2), (100, 2), (102, 0), (150, 0)]]
+    out = _merge_corners(pts, [-1, 3, 4, 7, 8, -1], 0.05)  # ~10 m legs; 2.8 m between
+    assert isinstance(out, list)
+    assert sorted(o for o, _ in out) == [3, 4, 7, 8]
