@@ -226,3 +226,67 @@ def test_every_corner_with_no_room_is_named_in_one_pass():
     out = _merge_corners(pts, [-1, 3, 4, 7, 8, -1], 0.05)  # ~10 m legs; 2.8 m between
     assert isinstance(out, list)
     assert sorted(o for o, _ in out) == [3, 4, 7, 8]
+
+
+def _merge_reference(pts, owners, kappa_max, turn, fit):
+    """``_merge_corners`` as it was written first: every leg recomputed after each merge."""
+    import numpy as np
+
+    from flypath.geometry.corners import COLLINEAR_RAD, LEG_MARGIN, deflection, spiral_min_leg
+    from flypath.planners.flyable import _merged, _widen
+
+    no_room, failed, first = [], False, 0
+    while True:
+        n = len(pts)
+        gs = [deflection(pts[k - 1], pts[k], pts[k + 1]) for k in range(1, n - 1)]
+        legs = [0.0 if g < COLLINEAR_RAD else
+                spiral_min_leg(g, kappa_max, turn, speed=fit) * LEG_MARGIN for g in gs]
+        want = [0.0 if g < COLLINEAR_RAD else spiral_min_leg(g, kappa_max, turn) * LEG_MARGIN
+                for g in gs]
+        bad = next((k for k in range(first, n - 1)
+                    if (legs[k - 1] if k >= 1 else 0.0) + (legs[k] if k < n - 2 else 0.0)
+                    > float(np.hypot(*(pts[k + 1] - pts[k])))), -1)
+        if bad < 0:
+            return no_room if failed else (pts, owners, _widen(pts, legs, want),
+                                           _widen(pts, legs, legs))
+        x = _merged(pts, bad)
+        if x is None:
+            failed = True
+            no_room += [(o, p) for o, p in zip(owners[bad: bad + 2], pts[bad: bad + 2],
+                                               strict=True) if o >= 0]
+            first = bad + 1
+            continue
+        pts, owners = pts[:bad] + [x] + pts[bad + 2:], owners[:bad] + [-2] + owners[bad + 2:]
+
+
+def test_merging_corners_updates_only_the_legs_a_merge_changes():
+    """The legs are computed once and, after a merge, again only for the merged corner and its
+    neighbours: the same result as recomputing them all, on polylines like city routes."""
+    import numpy as np
+
+    from flypath.planners.flyable import _merge_corners
+    from flypath.vehicle import load_vehicle
+
+    rng = np.random.default_rng(3)
+    turn = load_vehicle("delivery-quad").turn_jerk
+    merged = 0
+    for _ in range(150):
+        n = int(rng.integers(3, 25))
+        heading = np.cumsum(rng.normal(0.0, 0.6, n - 1))
+        steps = rng.uniform(0.5, 60.0, n - 1)[:, None] * np.column_stack(
+            [np.cos(heading), np.sin(heading)])
+        pts = list(np.vstack([[0.0, 0.0], np.cumsum(steps, axis=0)]))
+        owners = [-1, *(int(o) for o in rng.integers(0, 50, n - 2)), -1]
+        args = (float(rng.choice([0.05, 0.2, 0.5])), turn if rng.random() < 0.5 else None,
+                str(rng.choice(["slowest", "turn"])))
+        got = _merge_corners(list(pts), list(owners), *args)
+        ref = _merge_reference(list(pts), list(owners), *args)
+        assert type(got) is type(ref)
+        if isinstance(ref, list):
+            assert [o for o, _ in got] == [o for o, _ in ref]
+        else:
+            merged += len(ref[0]) < n
+            assert len(got[0]) == len(ref[0]) and all(
+                np.array_equal(a, b) for a, b in zip(got[0], ref[0], strict=True))
+            assert got[1:] == ref[1:]
+    assert merged >= 8

@@ -350,18 +350,24 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
     for the ``fit`` speed (:func:`~flypath.geometry.corners.spiral_min_leg`)."""
     no_room: list[Stuck] = []
     failed = False
+
+    def corner(k: int) -> tuple[float, float]:
+        """Interior vertex ``k``'s shortest legs and those for full speed (``turn``)."""
+        g = deflection(pts[k - 1], pts[k], pts[k + 1])
+        if g < COLLINEAR_RAD:
+            return 0.0, 0.0
+        return (spiral_min_leg(g, kappa_max, turn, speed=fit) * LEG_MARGIN,
+                spiral_min_leg(g, kappa_max, turn) * LEG_MARGIN)
+
+    both = [corner(k) for k in range(1, len(pts) - 1)]
+    legs = [a for a, _ in both]  # legs[k - 1]: interior vertex k's
+    want = [b for _, b in both]
     first = 0  # legs before this one fit or cannot be merged (merges only change later ones)
+    scan = 0  # legs before this one are known to fit (or to have no room)
     while True:
         n = len(pts)
-        legs, want = [], []  # the shortest legs, and those for full speed (turn)
-        for k in range(1, n - 1):
-            g = deflection(pts[k - 1], pts[k], pts[k + 1])
-            straight_on = g < COLLINEAR_RAD
-            legs.append(0.0 if straight_on else
-                        spiral_min_leg(g, kappa_max, turn, speed=fit) * LEG_MARGIN)
-            want.append(0.0 if straight_on else spiral_min_leg(g, kappa_max, turn) * LEG_MARGIN)
         bad = -1
-        for k in range(first, n - 1):  # leg from vertex k to k + 1
+        for k in range(max(first, scan), n - 1):  # leg from vertex k to k + 1
             need = (legs[k - 1] if k >= 1 else 0.0) + (legs[k] if k < n - 2 else 0.0)
             if need > float(np.hypot(*(pts[k + 1] - pts[k]))):
                 bad = k
@@ -379,6 +385,14 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
             continue
         pts = pts[:bad] + [x] + pts[bad + 2 :]
         owners = owners[:bad] + [-2] + owners[bad + 2 :]
+        # vertices bad and bad + 1 are one now; it and its neighbours turn by other angles,
+        # and only the legs touching them can stop fitting (those before were checked)
+        legs[bad - 1: bad + 1] = [0.0]
+        want[bad - 1: bad + 1] = [0.0]
+        for v in (bad - 1, bad, bad + 1):
+            if 1 <= v <= len(pts) - 2:
+                legs[v - 1], want[v - 1] = corner(v)
+        scan = bad - 2
 
 
 def _merged(pts: list[np.ndarray], bad: int) -> np.ndarray | None:
