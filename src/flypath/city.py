@@ -552,11 +552,11 @@ class City:
         With landmarks the routes have the lengths of a city without them, and are the same
         routes up to ties between polylines of one length; the mesh then goes with the city to
         Dask workers."""
+        if landmarks < 0:
+            raise OptionError("landmarks", landmarks, "must be >= 0")
         n = self.shapes.is_rect.shape[0]
         if n < MESH_POLYGONS:
             return "none"
-        if landmarks < 0:
-            raise OptionError("landmarks", landmarks, "must be >= 0")
         polys = _polygons(self.shapes, np.full(n, self.base_inflation), self.options.sides)
         lo, hi = self.world.lo, self.world.hi
         key = mesh_key(polys, lo, hi, landmarks)

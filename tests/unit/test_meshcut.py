@@ -135,9 +135,12 @@ def test_a_cut_keeps_landmarks_admissible_and_changes_nothing_inside_obstacles()
     for _ in range(20):
         s = rng.uniform(0, 100, 2)
         a, b = sharp.polyline(s, g), plain.polyline(s, g)
-        assert a.found == b.found
+        # the bounds found on the mesh it was cut from hold in the cut
+        c = sharp.polyline(s, g, marked.landmark_bounds(g))
+        assert a.found == b.found == c.found
         if a.found:
             assert a.length == pytest.approx(b.length, abs=1e-6)
+            assert c.length == pytest.approx(b.length, abs=1e-6)
             assert a.expanded <= b.expanded
 
 

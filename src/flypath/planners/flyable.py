@@ -621,6 +621,9 @@ class _Search:
     """Whether the meshes carry the goal's distances (a landmark at the goal, :meth:`mesh`)."""
     first_expanded: int = field(default=0, init=False)
     """The search nodes the first mesh search expanded."""
+    bounds: tuple[np.ndarray, tuple[np.ndarray, np.ndarray]] | None = field(default=None,
+                                                                             init=False)
+    """The landmarks the goal's landmark bounds were found for, and those bounds."""
     ns: list[int] = field(default_factory=lambda: [0, 0])
     """Nanoseconds in the visibility search and in smoothing + certification."""
     rej: dict[str, int] = field(default_factory=lambda: dict.fromkeys(
@@ -720,7 +723,14 @@ class _Search:
         same from what it keeps)."""
         problem = self.problem
         if self.search_shapes.is_rect.shape[0] >= MESH_POLYGONS:
-            line = self.mesh(infl, sides).polyline(problem.start, problem.goal)
+            mesh = self.mesh(infl, sides)
+            bounds = None
+            if mesh.landmarks.shape[0]:
+                # the goal's landmark bounds hold for every cut of the mesh they came from
+                if self.bounds is None or self.bounds[0] is not mesh.landmarks:
+                    self.bounds = (mesh.landmarks, mesh.landmark_bounds(problem.goal))
+                bounds = self.bounds[1]
+            line = mesh.polyline(problem.start, problem.goal, bounds)
             self.first_expanded = self.first_expanded or line.expanded
             return line
         return shortest_polyline(problem.start, problem.goal,

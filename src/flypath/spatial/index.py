@@ -50,6 +50,20 @@ MAX_CELLS_PER_OBSTACLE = 4
 MAX_CELLS_PER_AXIS = 4096
 
 
+def box_cells(boxes: NDArray[np.float64], geo: NDArray[np.float64], nx: int, ny: int
+              ) -> tuple[NDArray[np.int64], ...]:
+    """The cells ``(ix0, ix1, iy0, iy1)`` each box ``(n, 4)`` is registered in, on the grid
+    ``geo`` of ``nx`` by ``ny`` cells (padded a hair, so a box on a cell's edge is in both)."""
+    pad = 1e-6 + 1e-9 * np.abs(boxes).max(axis=1, initial=0.0)
+    x0, y0, inv = geo[0], geo[1], geo[2]
+    with np.errstate(invalid="ignore"):
+        ix0 = np.clip(np.floor((boxes[:, 0] - pad - x0) * inv), 0, nx - 1).astype(np.int64)
+        ix1 = np.clip(np.floor((boxes[:, 2] + pad - x0) * inv), 0, nx - 1).astype(np.int64)
+        iy0 = np.clip(np.floor((boxes[:, 1] - pad - y0) * inv), 0, ny - 1).astype(np.int64)
+        iy1 = np.clip(np.floor((boxes[:, 3] + pad - y0) * inv), 0, ny - 1).astype(np.int64)
+    return ix0, ix1, iy0, iy1
+
+
 @dataclass(frozen=True, eq=False)
 class GridIndex:
     """The arrays the compiled checks take (``geo``, ``gidx``; layout in
@@ -113,14 +127,8 @@ class GridIndex:
             cell *= 1.25
         nx = max(1, math.ceil(size[0] / cell))
         ny = max(1, math.ceil(size[1] / cell))
-        inv = 1.0 / cell
-        geo = np.array([lo[0], lo[1], inv, cell])
-        pad = 1e-6 + 1e-9 * np.abs(b).max(axis=1, initial=0.0)
-        with np.errstate(invalid="ignore"):
-            ix0 = np.clip(np.floor((b[:, 0] - pad - lo[0]) * inv), 0, nx - 1).astype(np.int64)
-            ix1 = np.clip(np.floor((b[:, 2] + pad - lo[0]) * inv), 0, nx - 1).astype(np.int64)
-            iy0 = np.clip(np.floor((b[:, 1] - pad - lo[1]) * inv), 0, ny - 1).astype(np.int64)
-            iy1 = np.clip(np.floor((b[:, 3] + pad - lo[1]) * inv), 0, ny - 1).astype(np.int64)
+        geo = np.array([lo[0], lo[1], 1.0 / cell, cell])
+        ix0, ix1, iy0, iy1 = box_cells(b, geo, nx, ny)
         w = ix1 - ix0 + 1
         counts = w * (iy1 - iy0 + 1)
         total = int(counts.sum())

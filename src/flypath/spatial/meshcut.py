@@ -36,7 +36,7 @@ import shapely
 from numpy.typing import NDArray
 
 from flypath.spatial import visibility as _vis
-from flypath.spatial.index import GridIndex
+from flypath.spatial.index import GridIndex, box_cells
 from flypath.spatial.navmesh import NavMesh, _corners, _faces, _noded
 
 __all__ = ["cut"]
@@ -96,12 +96,7 @@ def _patched_index(index: GridIndex, new_id: Int, boxes: Float) -> GridIndex:
     alive = renum >= 0
     cells, renum = cells[alive], renum[alive]
     kept = int((new_id >= 0).sum())
-    inv = geo[2]
-    pad = 1e-6 + 1e-9 * np.abs(boxes).max(axis=1, initial=0.0)
-    ix0 = np.clip(np.floor((boxes[:, 0] - pad - geo[0]) * inv), 0, nx - 1).astype(np.int64)
-    ix1 = np.clip(np.floor((boxes[:, 2] + pad - geo[0]) * inv), 0, nx - 1).astype(np.int64)
-    iy0 = np.clip(np.floor((boxes[:, 1] - pad - geo[1]) * inv), 0, ny - 1).astype(np.int64)
-    iy1 = np.clip(np.floor((boxes[:, 3] + pad - geo[1]) * inv), 0, ny - 1).astype(np.int64)
+    ix0, ix1, iy0, iy1 = box_cells(boxes, geo, nx, ny)
     w = ix1 - ix0 + 1
     counts = w * (iy1 - iy0 + 1)
     owner = np.repeat(np.arange(boxes.shape[0], dtype=np.int64), counts)

@@ -918,6 +918,13 @@ class NavMesh:
         return replace(self, landmarks=np.vstack([self.landmarks, p[None]]),
                        lm=np.vstack([self.lm.reshape(-1, self.verts.shape[0]), row]))
 
+    def landmark_bounds(self, goal: ArrayLike) -> tuple[Float, Float]:
+        """What :meth:`polyline` takes as ``bounds`` for ``goal``: the landmarks' distances
+        and, per landmark, an upper bound of its distance to the goal. They hold for every cut
+        of this mesh too (:func:`~flypath.spatial.meshcut.cut`: its landmarks' distances are
+        this mesh's, and what the goal sees here bounds from above there)."""
+        return self._landmark_bounds(np.array(goal, dtype=float))
+
     def _landmark_bounds(self, goal: Float) -> tuple[Float, Float]:
         """The landmark rows and, per landmark, an upper bound of its distance to ``goal``: the
         least, over the vertices the goal sees, of the landmark's distance to the vertex plus
@@ -965,13 +972,22 @@ class NavMesh:
         return cls(index=index, fan=int(d["fan"]),
                    **{k: np.ascontiguousarray(d[k]) for k in _SAVED})
 
-    def polyline(self, start: ArrayLike, goal: ArrayLike) -> _vis.Polyline:
+    def polyline(self, start: ArrayLike, goal: ArrayLike,
+                 bounds: tuple[Float, Float] | None = None) -> _vis.Polyline:
         """The shortest polyline from ``start`` to ``goal`` (:class:`~flypath.spatial.visibility.
         Polyline`: ``owner`` the polygon each bend is a vertex of; ``expanded`` the search
-        nodes taken off the open list, ``visibility_tests`` those generated)."""
+        nodes taken off the open list, ``visibility_tests`` those generated). ``bounds``: the
+        :meth:`landmark_bounds` of this goal from this mesh or one it was cut from (found
+        here when not given)."""
         s = np.array(start, dtype=float)
         g = np.array(goal, dtype=float)
-        lm, ghi = self._landmark_bounds(g)
+        if bounds is None:
+            lm, ghi = self._landmark_bounds(g)
+        else:
+            lm, ghi = bounds
+            if lm.shape[1] < self.verts.shape[0]:  # vertices new in a cut bound nothing
+                lm = np.ascontiguousarray(np.hstack(
+                    [lm, np.full((lm.shape[0], self.verts.shape[0] - lm.shape[1]), -np.inf)]))
         length, pts, ids, stats = _search(s, g, self.verts, self.tri, self.adj, self.corner,
                                           self.pinch_at, self.pinch_tri, self.index.geo,
                                           self.index.gidx, self.fan, lm, ghi, np.empty(0),
