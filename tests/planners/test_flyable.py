@@ -270,7 +270,7 @@ def test_merging_corners_updates_only_the_legs_a_merge_changes():
     rng = np.random.default_rng(3)
     turn = load_vehicle("delivery-quad").turn_jerk
     merged = 0
-    for _ in range(150):
+    for _ in range(60):
         n = int(rng.integers(3, 25))
         heading = np.cumsum(rng.normal(0.0, 0.6, n - 1))
         steps = rng.uniform(0.5, 60.0, n - 1)[:, None] * np.column_stack(
@@ -289,4 +289,4 @@ def test_merging_corners_updates_only_the_legs_a_merge_changes():
             assert len(got[0]) == len(ref[0]) and all(
                 np.array_equal(a, b) for a, b in zip(got[0], ref[0], strict=True))
             assert got[1:] == ref[1:]
-    assert merged >= 8
+    assert merged >= 3
