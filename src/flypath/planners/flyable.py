@@ -493,8 +493,8 @@ def _smooth(pts: list[np.ndarray], legs: list[float]) -> tuple[np.ndarray, list[
 GROWTH_STEP_M = 0.25
 """A repair round grows an obstacle's extra inflation to twice what it was plus this (m), or by
 the depth the route came into its margin plus this where that is more (:meth:`_Search._wanted`:
-on generated 1 km cities 7-14 rounds where doubling alone took 10-14, lengths within 0.5 % of
-doubling's; on the bundled scenes the same or fewer rounds)."""
+on generated 1 km cities, seeds 0-4, 7-14 rounds where doubling alone took 10-14, lengths
+within 0.5 % of doubling's; on the bundled scenes the same or fewer rounds)."""
 SWEEP_NODES = 50_000
 """A repair round sweeps the goal's distances over the mesh (a landmark for the later rounds,
 :meth:`_Search.mesh`) where the first search expanded at least this many nodes. A sweep costs
