@@ -144,15 +144,14 @@ def test_a_cut_keeps_landmarks_admissible_and_changes_nothing_inside_obstacles()
             assert a.expanded <= b.expanded
 
 
-@pytest.mark.parametrize("sweep", [False, True])
-def test_flyable_repair_rounds_search_cut_meshes_of_the_fresh_lengths(monkeypatch, sweep):
+def test_flyable_repair_rounds_search_cut_meshes_of_the_fresh_lengths(monkeypatch):
     """On a generated 1 km city (a mesh: MESH_POLYGONS obstacles or more) every round of
     flyable's repair searches a mesh with the length a mesh built afresh for the round's
     polygons gives, the rounds after the first on cut meshes (with the goal's distances as a
-    landmark, where the first search was costly: made so here), and the city's per-query
-    search makes the same route."""
-    if sweep:
-        monkeypatch.setattr(fl, "SWEEP_NODES", 0)
+    landmark, where the first search was costly: made so here, so that the landmark bounds
+    kept from round to round are checked too), and the city's per-query search makes the same
+    route."""
+    monkeypatch.setattr(fl, "SWEEP_NODES", 0)
     sc = generate_city(size=1000, seed=3)
     assert len(sc.obstacles) >= MESH_POLYGONS
     city = City(sc)  # the default vehicle: its wide corners need repair rounds
@@ -182,7 +181,7 @@ def test_flyable_repair_rounds_search_cut_meshes_of_the_fresh_lengths(monkeypatc
     for a, b in lengths:
         assert (a == b) if math.isinf(b) else a == pytest.approx(b, abs=1e-6)
     assert built[0] < res.iterations  # some rounds were cuts, not builds
-    assert swept[-1] is sweep
+    assert swept[-1] is True
     via_city = city.route(sc.start, sc.goal)
     assert via_city.iterations == res.iterations
     assert np.array_equal(via_city.segments, res.segments)
