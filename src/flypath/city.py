@@ -569,8 +569,7 @@ class City:
                 mesh = mesh.with_landmarks(landmarks)
             if path is not None:
                 mesh.save(path, key)
-        self._mesh = (np.concatenate([np.asarray(lo, float), np.asarray(hi, float)]).tobytes(),
-                      mesh)
+        self._mesh = (_map_key(lo, hi), mesh)
         return how
 
     def _mesh_for(self, shapes: _Shapes, infl: NDArray[np.float64], sides: int, lo: ArrayLike,
@@ -582,7 +581,7 @@ class City:
             bool(np.all(infl == self.base_inflation))
         if not default:
             return NavMesh.build(_polygons(shapes, infl, sides), lo, hi)
-        key = np.concatenate([np.asarray(lo, float), np.asarray(hi, float)]).tobytes()
+        key = _map_key(lo, hi)
         if self._mesh is None or self._mesh[0] != key:
             self._mesh = (key, NavMesh.build(_polygons(shapes, infl, sides), lo, hi))
         return self._mesh[1]
@@ -612,6 +611,11 @@ class _Block:
     seams: NDArray[np.float64]
     nodes: NDArray[np.float64]
     nbr: NDArray[np.float64]
+
+
+def _map_key(lo: ArrayLike, hi: ArrayLike) -> bytes:
+    """What the kept mesh is of besides the default polygons: the map ``[lo, hi]``."""
+    return np.concatenate([np.asarray(lo, float), np.asarray(hi, float)]).tobytes()
 
 
 def _concat(blocks: list[_Block]) -> dict[str, tuple[NDArray[Any], NDArray[np.int64]]]:
@@ -665,11 +669,9 @@ class _CitySearch(_Search):
         self.caps = _caps(self.shapes, [self.problem.start, self.problem.goal], self.opts.sides)
         self.large = city.large
 
-    def polyline(self, infl: np.ndarray, sides: int) -> Polyline:
+    def visibility_polyline(self, infl: np.ndarray, sides: int) -> Polyline:
         city, problem = self.city, self.problem
         assert city is not None
-        if self.search_shapes.is_rect.shape[0] >= MESH_POLYGONS:
-            return super().polyline(infl, sides)  # the mesh, cut by the repair rounds
         return city.polyline(problem.start, problem.goal, self.search_shapes, infl, sides,
                              problem.world.lo, problem.world.hi)
 

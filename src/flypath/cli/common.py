@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 import re
+import time
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -14,6 +15,7 @@ from flypath.errors import OptionError
 from flypath.mission import route_scenario
 from flypath.planners import DEFAULT_MAX_ITER, PLANNERS
 from flypath.planners.options import OPTION_FLAGS, flag, parse_options
+from flypath.spatial.navmesh import MESH_POLYGONS
 from flypath.trajectory import SpeedLimits
 from flypath.vehicle import DEFAULT_VEHICLE, VEHICLES, Vehicle, load_vehicle
 from flypath.world import (
@@ -294,23 +296,21 @@ def add_mesh(p: argparse.ArgumentParser) -> None:
     """``--mesh FILE``: the city's navigation mesh kept in a file (:func:`keep_mesh`)."""
     p.add_argument("--mesh", metavar="FILE", default=None,
                    help="keep the city's navigation mesh with landmarks in FILE (.npz; cities "
-                        "of 300 obstacles or more): read when it was made for this scene and "
-                        "vehicle's search polygons, else built and written; every route's "
-                        "searches then expand far fewer nodes")
+                        f"of {MESH_POLYGONS} obstacles or more): read when it was made for this "
+                        "scene and vehicle's search polygons, else built and written; every "
+                        "route's searches then expand far fewer nodes")
 
 
 def keep_mesh(city: Any, path: str | None) -> None:
     """Prepare ``city``'s mesh from ``path`` (``City.keep_mesh``) and say how, on one line."""
     if path is None:
         return
-    import time  # noqa: PLC0415 - only here
-
     t0 = time.perf_counter()
     how = city.keep_mesh(path=path)
     took = time.perf_counter() - t0
     if how == "none":
-        print(f"mesh: not used ({city.shapes.is_rect.shape[0]} obstacles: fewer than 300 are "
-              f"searched without one); {printable(path)} left as it was")
+        print(f"mesh: not used ({len(city.world.obstacles)} obstacles: fewer than "
+              f"{MESH_POLYGONS} are searched without one); {printable(path)} left as it was")
     elif how == "read":
         print(f"mesh: read from {printable(path)} in {took:.2f} s")
     else:

@@ -733,6 +733,13 @@ class _Search:
             line = mesh.polyline(problem.start, problem.goal, bounds)
             self.first_expanded = self.first_expanded or line.expanded
             return line
+        return self.visibility_polyline(infl, sides)
+
+    def visibility_polyline(self, infl: np.ndarray, sides: int) -> Polyline:
+        """Below :data:`~flypath.spatial.navmesh.MESH_POLYGONS` shapes: the bitangent A* over
+        the search polygons at ``infl`` (a per-city search gives the same from what it
+        keeps)."""
+        problem = self.problem
         return shortest_polyline(problem.start, problem.goal,
                                  _polygons(self.search_shapes, infl, sides), problem.world.lo,
                                  problem.world.hi)

@@ -35,6 +35,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from flypath.spatial import grid as _grid
 from flypath.spatial import visibility as _vis
 from flypath.spatial.index import GridIndex, box_cells
 from flypath.spatial.navmesh import NavMesh, _corners, _faces, _noded
@@ -86,7 +87,7 @@ def _patched_index(index: GridIndex, new_id: Int, boxes: Float) -> GridIndex:
     ones, in the same cells (as :meth:`GridIndex.from_boxes` would place them)."""
     gidx, geo = index.gidx, index.geo
     nx, ny, n, total = int(gidx[0]), int(gidx[1]), int(gidx[2]), int(gidx[4])
-    s_off = 5
+    s_off = _grid.HEADER  # the layout of flypath.spatial.grid
     i_off = s_off + nx * ny + 1
     start = gidx[s_off: i_off]
     items = gidx[i_off: i_off + total]
@@ -269,8 +270,7 @@ def cut(mesh: NavMesh, polys: _vis.Polygons, owners: Int) -> NavMesh | None:
     boxes = np.column_stack([tv[:, :, 0].min(1), tv[:, :, 1].min(1), tv[:, :, 0].max(1),
                              tv[:, :, 1].max(1)])
     index = _patched_index(mesh.index, new_id[:-1], boxes)
-    fan = max(mesh.fan, int(np.bincount(nt.reshape(-1)).max(initial=0)) + 1)
-    fan = max(fan, int(np.bincount(tri.reshape(-1)).max(initial=0)) + 1)
+    fan = max(mesh.fan, int(np.bincount(tri.reshape(-1)).max(initial=0)) + 1)
     lm = mesh.lm
     if lm.shape[0]:
         lm = np.hstack([lm, np.full((lm.shape[0], verts.shape[0] - lm.shape[1]), np.inf)])
