@@ -282,7 +282,8 @@ def _jerk_profile(s: Float, v_acc: Float, kap: Float, limits: SpeedLimits) -> Fl
     grown by :data:`LP_GROWTH` (never above the accel-only speeds), so that the jerk bounds,
     which take the speed at its ceiling, hold for each solution; the last is kept. Where even
     the first is infeasible (a vehicle that cannot slow below ``v_min``, whose ceilings make
-    the bounds too tight), the rounds start from just above ``v_min`` instead."""
+    the bounds too tight), the rounds start from just above ``v_min`` instead; a round whose
+    grown ceiling is infeasible is solved again under :func:`_held_where_binding`'s."""
     x_acc = v_acc**2
     x_lo = np.full(len(s), limits.v_min**2)
     x_lo[0], x_lo[-1] = limits.v_start**2, limits.v_end**2
@@ -298,10 +299,36 @@ def _jerk_profile(s: Float, v_acc: Float, kap: Float, limits: SpeedLimits) -> Fl
     for growth in LP_GROWTH:
         ceiling = np.maximum(np.minimum(x_acc, growth**2 * np.maximum(x, floor_x)), x_lo)
         try:
-            x = _jerk_lp(s, kap, ceiling, x_lo, limits)
+            x_new = _jerk_lp(s, kap, ceiling, x_lo, limits)
         except OptionError:
-            continue  # the last solution stands; a smaller step may still climb
+            # grown everywhere, the jerk rows (which take the speed at its ceiling) leave no
+            # room, as where a fixed-wing must hold v_min through a spiral: grow only where the
+            # last solution still meets them, and that programme has it as a feasible point
+            ceiling = _held_where_binding(s, kap, x, ceiling, limits)
+            x_new = _jerk_lp(s, kap, ceiling, x_lo, limits)
+        x = x_new
     return np.sqrt(np.maximum(x, 0.0))
+
+
+def _held_where_binding(s: Float, kap: Float, x: Float, ceiling: Float,
+                        limits: SpeedLimits) -> Float:
+    """``ceiling`` lowered to ``x`` (the last round's solution) on the nodes of every row
+    ``x`` breaks with the speeds at ``ceiling``, until it breaks none, so that ``x`` is a
+    feasible point under the result: lowering a ceiling only loosens the jerk rows (their
+    bounds take the speed at it), and ``x`` met them under its own round's ceiling, which is
+    no lower than ``x``."""
+    out = ceiling.copy()
+    for _ in range(len(s)):
+        start, index, value, bound = _jerk_rows(s, kap, np.sqrt(out), limits)
+        rows = np.repeat(np.arange(len(bound)), np.diff(start))
+        ax = np.bincount(rows, weights=value * x[index], minlength=len(bound))
+        bad = np.abs(ax) > bound * (1.0 - 1e-9)
+        nodes = np.unique(index[bad[rows]])
+        nodes = nodes[out[nodes] > x[nodes]]
+        if not nodes.size:
+            break
+        out[nodes] = x[nodes]
+    return out
 
 
 def _jerk_lp(s: Float, kap: Float, x_hi: Float, x_lo: Float, limits: SpeedLimits) -> Float:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 
 import numpy as np
@@ -12,9 +13,10 @@ from hypothesis import strategies as st
 
 from flypath.errors import OptionError
 from flypath.geometry import bezier
-from flypath.geometry.corners import spiral_corner
+from flypath.geometry.corners import spiral_corner, spiral_min_leg
 from flypath.path import from_polyline
 from flypath.trajectory import CSV_COLUMNS, SpeedLimits, lateral_acceleration_at, speed_profile
+from flypath.vehicle import get_vehicle
 
 
 def test_straight_route_matches_the_analytic_profile():
@@ -129,6 +131,30 @@ def test_fixed_wing_profile_never_slows_below_its_minimum():
         speed_profile(from_polyline([[0, 0], [100, 0], [100, 100]]), limits)  # a corner
     with pytest.raises(OptionError, match="v_start"):
         SpeedLimits(v_max=18.0, v_min=12.0)  # a fixed-wing does not start from a hover
+
+
+def test_fixed_wing_profile_climbs_between_spirals_it_must_fly_at_v_min():
+    # a 60 deg corner whose spirals are as sharp as the fixed-wing may fly (at v_min only),
+    # between 60 m straights: grown everywhere, the jerk rows leave no room at the spirals, and
+    # the profile once stalled at 1.129 x the velocity-and-acceleration optimum; growing only
+    # where the last round's speeds still meet the rows lets the straights climb
+    vehicle = get_vehicle("fixed-wing")
+    gamma = math.radians(60.0)
+    d = spiral_min_leg(gamma, vehicle.kappa_max, vehicle.turn_jerk, speed="slowest")
+    c = np.array([60.0 + d, 0.0])
+    p2 = c + (60.0 + d) * np.array([math.cos(gamma), math.sin(gamma)])
+    corner = spiral_corner([0, 0], c, p2, d)
+    segs = np.concatenate([bezier.straight([0, 0], corner[0, 0])[None], corner,
+                           bezier.straight(corner[-1, 3], p2)[None]])
+    limits = SpeedLimits.for_vehicle(vehicle)
+    tr = speed_profile(segs, limits)
+    free = speed_profile(segs, dataclasses.replace(limits, j_max=None))
+    assert tr.duration_s <= 1.10 * free.duration_s
+    assert tr.speed.min() >= 12.0 - 1e-9 and tr.speed.max() <= 18.0 + 1e-9
+    q = tr.speed**2 * tr.curvature
+    assert np.abs(np.diff(q) / np.diff(tr.t)).max() <= 10.0 * (1 + 1e-6)
+    assert np.abs(_interval_jerk(tr)).max() <= 10.0 * (1 + 1e-6)
+    assert np.abs(tr.a_long).max() <= 1.5 * (1 + 1e-6)
 
 
 def _passes_by_loop(s, v_lim, limits):  # type: ignore[no-untyped-def]
