@@ -19,7 +19,7 @@ rest measures); then
 - the flight check in still air and in :data:`WIND`: for a multirotor ``simulate_route`` at
   the jerk-limited profile (the vehicle's RotorPy model, tilt limit and 0.10 m cross-track
   tolerance), for a fixed-wing ``simulate_fixed_wing`` (the coordinated-turn model, its bank
-  limit and 1.0 m tolerance).
+  limit and its clearance, 2.5 m, as the tolerance).
 
 Needs the ``bench`` and ``sim`` extras (tqdm, toppra; RotorPy). The script prints the
 tables; ``--out`` writes them as Markdown, ``--figures`` one figure per
@@ -66,9 +66,9 @@ WIND_LABEL = "wind 5 m/s to 135 deg + 1 m/s gusts"
 RATIO_TARGET = 1.10
 CROSS_TRACK_TARGET_M = 0.10
 CROSS_TRACK_AIM_M = 0.05
-FIXED_WING_TOLERANCE_M = 1.0
-"""The fixed-wing flight check's cross-track tolerance
-(:data:`flypath.sim.fixed_wing.FIXED_WING_CROSS_TRACK_TOLERANCE_M`)."""
+FIXED_WING_TOLERANCE_M = get_vehicle("fixed-wing").clearance_m
+"""The fixed-wing flight check's cross-track tolerance: the preset's clearance
+(:func:`flypath.sim.fixed_wing.cross_track_tolerance`)."""
 
 SCENES: dict[str, str] = {
     "low": "bundled `low`",
@@ -256,6 +256,8 @@ def run_case(vehicle_name: str, key: str, simulate: bool) -> tuple[Row, dict[str
     t0 = time.perf_counter()
     vehicle = get_vehicle(vehicle_name)
     sc = scene(key)
+    if vehicle.margin_for(sc.safety_margin) > sc.safety_margin:  # as `flypath plan` does
+        sc = sc.with_safety_margin(vehicle.clearance_m)
     row = Row(vehicle_name, key)
     segments, popups, row.message = plan(sc, vehicle, replan=bool(sc.events))
     art: dict[str, Any] = {"scenario": sc, "segments": segments, "popups": popups}
@@ -454,7 +456,8 @@ def _vehicle_line(v: Vehicle) -> str:
 METHOD = """\
 Columns. *route*: the planned route's length (for `popup` the flown route, re-planned twice
 around the pop-ups). *lower bound*: `flypath shortest` (visibility graph around the obstacles
-offset by the scene's safety margin, pop-ups included): no route is shorter. *jerk-limited*:
+offset by the margin the route keeps: the scene's safety margin, or the vehicle's clearance
+where larger (the fixed-wing's 2.5 m), pop-ups included): no route is shorter. *jerk-limited*:
 the duration of `speed_profile(route, SpeedLimits.for_vehicle(v))` (linear programmes in v²
 with velocity, lateral/longitudinal acceleration and jerk rows, HiGHS). *toppra v+a*: the
 time-optimal profile of the same route under velocity and acceleration limits alone, computed
@@ -482,7 +485,8 @@ rotor command at a rotor-speed limit (fixed-wing: the bank command beyond the ba
 the limit). The fixed-wing flies in flypath's coordinated-turn model
 (`flypath.sim.fixed_wing.simulate_fixed_wing`, `flypath simulate ROUTE --vehicle fixed-wing`:
 a point mass in coordinated turns, bank lag 0.3 s and at most 60°/s, path-following guidance;
-not a 6-DOF aircraft), with a 1.0 m cross-track tolerance, arriving at the route's start
+not a 6-DOF aircraft), with the preset's clearance (2.5 m, the room its routes keep) as the
+cross-track tolerance, arriving at the route's start
 established on it (crabbed into the wind).
 The wind rows fly the same route and profile in steady 5 m/s towards 135° (north-west, across
 the diagonal of the 100 m scenes) plus gusts of 1 m/s standard deviation (three sinusoids per

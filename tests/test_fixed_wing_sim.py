@@ -11,16 +11,20 @@ import math
 import numpy as np
 import pytest
 
+import flypath
 from flypath import formats
+from flypath.checking.checks import clearance
+from flypath.city import City
 from flypath.cli import main
 from flypath.errors import OptionError
+from flypath.geometry import bezier
 from flypath.path import from_polyline
 from flypath.planners import Budget, Problem, make_planner
 from flypath.replanning.loiter import loiter_loop
 from flypath.sim import Wind
 from flypath.sim.fixed_wing import FIXED_WING_CROSS_TRACK_TOLERANCE_M, simulate_fixed_wing
 from flypath.vehicle import get_vehicle
-from flypath.world import World
+from flypath.world import Scenario, World
 from flypath.world.obstacles import Circle
 
 FW = get_vehicle("fixed-wing")
@@ -75,6 +79,24 @@ def test_turns_at_the_planned_bank_leave_bank_to_correct_with():
     assert "bank_saturation" in res.failures and res.cmd_max_ratio > 1.0
 
 
+def test_the_vehicle_clearance_is_kept_by_the_api_and_the_city():
+    # a circle on the diagonal: the shortest route hugs it at exactly the margin it keeps
+    scene = Scenario(name="fw-clear", lo=(0.0, 0.0), hi=(800.0, 800.0), start=(100.0, 100.0),
+                     goal=(700.0, 700.0), obstacles=(Circle((400.0, 400.0), 60.0),))
+
+    def nearest(vehicle):  # type: ignore[no-untyped-def]
+        res = flypath.plan(scene, vehicle=vehicle)
+        assert res.success
+        pts = bezier.evaluate(res.segments, np.linspace(0.0, 1.0, 401)).reshape(-1, 2)
+        return float(clearance(scene.world(0.0), pts).min())
+
+    assert FW.clearance_m <= nearest(FW) < FW.clearance_m + 0.5
+    assert nearest(dataclasses.replace(FW, clearance_m=0.0)) < 0.5  # the scene's margin, 0
+    assert City(scene, FW).world.margin == pytest.approx(FW.clearance_m)
+    assert City(scene, "delivery-quad").world.margin == 0.0
+    assert City(scene.with_safety_margin(4.0), FW).world.margin == 4.0
+
+
 def test_bad_uses():
     with pytest.raises(OptionError, match="vehicle"):
         simulate_fixed_wing(from_polyline([[0, 0], [50, 0]]), vehicle=get_vehicle("heavy-lift"))
@@ -98,6 +120,11 @@ def test_simulate_cli_flies_a_fixed_wing(tmp_path, monkeypatch, capsys):
     assert out.startswith("flight check passed") and "coordinated-turn model" in out
     rec = json.loads((tmp_path / "sim.json").read_text())
     assert formats.violation("simulation", rec) is None
-    assert rec["result"]["cross_track_tolerance_m"] == FIXED_WING_CROSS_TRACK_TOLERANCE_M
+    # the route kept the vehicle's clearance (the scene has no margin), and the flight is
+    # checked against it: within it the aircraft touches nothing the route cleared
+    route = json.loads((tmp_path / "route.json").read_text())
+    assert route["params"]["safety_margin"] == FW.clearance_m == 2.5
+    assert route["verification"]["min_clearance_m"] >= FW.clearance_m
+    assert rec["result"]["cross_track_tolerance_m"] == FW.clearance_m
     assert main(["simulate", "route.json", "--scenario", "scene.json", "--vehicle",
                  "fixed-wing", "--no-plot", "--tilt-max", "20"]) == 2

@@ -46,7 +46,8 @@ def plan(
     for the paper's model; default the default preset) sizes the corners of the planners that
     bound the curvature rate, and gives the curvature limit: ``kappa_max`` if given, else the
     vehicle's when one is given, else the scenario's, else the default vehicle's (as
-    ``flypath plan --vehicle``)."""
+    ``flypath plan --vehicle``); and the safety margin: ``safety_margin`` (else the
+    scenario's), or the vehicle's ``clearance_m`` where that is larger."""
     scene = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     turn = None
     if vehicle != "point":
@@ -55,6 +56,9 @@ def plan(
             kappa_max = v.kappa_max if vehicle is not None or scene.kappa_max is None \
                 else scene.kappa_max
         turn = v.with_kappa_max(kappa_max).turn_jerk
+        margin = scene.safety_margin if safety_margin is None else safety_margin
+        if v.margin_for(margin) > margin:  # the vehicle keeps more room than the scene asks
+            safety_margin = v.clearance_m
     problem = Problem.from_scenario(
         scene, kappa_max=kappa_max, safety_margin=safety_margin, start_heading=start_heading,
         goal_heading=goal_heading, turn_jerk=turn,

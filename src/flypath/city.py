@@ -205,8 +205,9 @@ class City:
         The aircraft (a preset's name or a :class:`~flypath.vehicle.Vehicle`; default
         :data:`~flypath.vehicle.DEFAULT_VEHICLE`): its curvature limit and lateral-jerk limit go
         into every query as ``flypath plan --vehicle`` does, and its speed limits into the
-        flight times. ``None``: the point model (the scenario's ``kappa_max``, else 0.5; no jerk
-        limit; :data:`POINT_LIMITS`).
+        flight times; its ``clearance_m``, where more than the world's margin, is the margin
+        its routes keep (as ``flypath plan --vehicle``). ``None``: the point model (the
+        scenario's ``kappa_max``, else 0.5; no jerk limit; :data:`POINT_LIMITS`).
     kappa_max : float, optional
         Curvature limit (1/m) instead of the vehicle's.
     options : FlyableOptions, optional
@@ -222,8 +223,10 @@ class City:
         if isinstance(world, Scenario):
             scenario_kappa = world.kappa_max
             world = world.world()
-        self.world = world
         self.vehicle = None if vehicle is None else load_vehicle(vehicle)
+        if self.vehicle is not None and self.vehicle.margin_for(world.margin) > world.margin:
+            world = world.inflated(self.vehicle.clearance_m - world.margin)  # its clearance
+        self.world = world
         if kappa_max is None:
             kappa_max = self.vehicle.kappa_max if self.vehicle is not None else \
                 (scenario_kappa if scenario_kappa is not None else DEFAULT_KAPPA_MAX)

@@ -16,6 +16,13 @@ so that they never contradict each other:
   planned with :math:`\sigma_{max} = j_{max} / v_{turn}^3`, so that a turn entered at the turn
   speed stays within the jerk limit.
 
+* **Clearance.** ``clearance_m`` is the least clearance its routes keep from every obstacle,
+  zone and the boundary (m): room for its tracking error, as the scene's safety margin is.
+  Planning for a vehicle takes the larger of the two (:meth:`Vehicle.margin_for`), and a
+  fixed-wing's flight check takes it as its cross-track tolerance: a flight within it never
+  touches what the route cleared. The multirotor presets keep 0 (the scene's margin governs:
+  their check's 0.10 m tolerance is the bundled scenes' margin).
+
 Presets (:data:`VEHICLES`; ``--vehicle NAME`` on the command line, or ``--vehicle FILE`` with a
 JSON object of the same fields):
 
@@ -38,7 +45,9 @@ JSON object of the same fields):
     ``delivery-quad`` plans 5 m/s², a 27° tilt, against its 45°). Lateral jerk 10 m/s³
     (rolling into the bank at about 60°/s: :math:`g \dot\phi` near level flight). Flown in
     flypath's coordinated-turn model (:mod:`flypath.sim.fixed_wing`; RotorPy flies
-    multirotors).
+    multirotors). Its routes keep 2.5 m from everything (``clearance_m``): in 5 m/s of wind
+    with 1 m/s gusts its path loop tracks within 1.7-2.1 m, and tighter loops would saturate
+    the bank it keeps for corrections (``docs/results/fixed-wing-wind.md``).
 """
 
 from __future__ import annotations
@@ -83,6 +92,9 @@ class Vehicle:
     can_hover : bool
     rotorpy : str
         RotorPy parameter set ``simulate`` flies it with (``""``: none).
+    clearance_m : float
+        Least clearance (m) its routes keep from obstacles, zones and the boundary: room for
+        its tracking error (0: the scene's safety margin alone).
     description : str
     """
 
@@ -99,6 +111,7 @@ class Vehicle:
     can_hover: bool = True
     rotorpy: str = ""
     description: str = ""
+    clearance_m: float = 0.0
 
     def __post_init__(self) -> None:
         if self.kind not in ("multirotor", "fixed-wing"):
@@ -114,6 +127,9 @@ class Vehicle:
                                                        or self.thrust_to_weight > 1.0)):
             raise OptionError("vehicle.thrust_to_weight", self.thrust_to_weight,
                               "must be > 1 (it must lift itself), or 0 when not modelled")
+        if not (_is_number(self.clearance_m) and 0.0 <= self.clearance_m <= MAX_CLEARANCE_M):
+            raise OptionError("vehicle.clearance_m", self.clearance_m,
+                              f"must lie in [0, {MAX_CLEARANCE_M:g}] m")
         if self.can_hover != (self.v_min == 0.0):
             raise OptionError("vehicle.v_min", self.v_min,
                               "a vehicle hovers exactly when its v_min is 0")
@@ -142,6 +158,11 @@ class Vehicle:
         """Its lateral-jerk limit, as the planners size corners with it."""
         return TurnJerk(self.j_max, self.a_lat_max, self.v_max, self.v_min)
 
+    def margin_for(self, margin: float) -> float:
+        """The safety margin its routes are planned with on a scene of ``margin`` (m): the
+        larger of that and its ``clearance_m``."""
+        return max(float(margin), self.clearance_m)
+
     def with_kappa_max(self, kappa_max: float) -> Vehicle:
         """The same aircraft planned with another curvature limit (checked as above)."""
         return Vehicle(**{**asdict(self), "kappa_max": kappa_max})
@@ -159,6 +180,10 @@ def _positive(name: str, v: Any) -> None:
         raise OptionError(f"vehicle.{name}", v, "must be a finite number > 0")
 
 
+MAX_CLEARANCE_M = 100.0
+"""The largest ``clearance_m`` a vehicle may ask for (m)."""
+FIXED_WING_CLEARANCE_M = 2.5
+"""The ``fixed-wing`` preset's clearance (m; module docstring)."""
 FIXED_WING_PLAN_BANK_DEG = 25.0
 """The bank the ``fixed-wing`` preset's turns are planned at; it may bank 30° (module
 docstring)."""
@@ -177,8 +202,9 @@ VEHICLES: dict[str, Vehicle] = {v.name: v for v in (
             kappa_max=G * math.tan(math.radians(FIXED_WING_PLAN_BANK_DEG)) / 144.0,
             v_max=18.0, v_min=12.0, a_lat_max=G * math.tan(math.radians(FIXED_WING_PLAN_BANK_DEG)),
             a_long_max=1.5, j_max=10.0, tilt_max_deg=30.0, can_hover=False,
+            clearance_m=FIXED_WING_CLEARANCE_M,
             description="small delivery fixed-wing, 12-18 m/s, planned at a 25 deg bank "
-                        "(31.5 m turns), may bank 30"),
+                        "(31.5 m turns), may bank 30, keeps 2.5 m clear"),
 )}
 """The presets, by name (see the module docstring for their sources)."""
 DEFAULT_VEHICLE = "delivery-quad"

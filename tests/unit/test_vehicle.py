@@ -51,6 +51,16 @@ def test_a_contradiction_is_refused():
         Vehicle("x", "multirotor", 0.5, 5.0, 5.0, 2.0, 4.0, 45.0, thrust_to_weight=0.9)
 
 
+def test_clearance_is_a_floor_under_the_scene_margin():
+    fw = get_vehicle("fixed-wing")
+    assert fw.clearance_m == 2.5 and get_vehicle().clearance_m == 0.0
+    assert fw.margin_for(0.1) == 2.5 and fw.margin_for(4.0) == 4.0
+    assert get_vehicle().margin_for(0.1) == 0.1
+    for bad in (-0.1, math.nan, math.inf, 101.0, True):
+        with pytest.raises(OptionError, match="clearance_m"):
+            Vehicle("x", "multirotor", 0.5, 5.0, 5.0, 2.0, 4.0, 45.0, clearance_m=bad)
+
+
 def test_vehicle_files(tmp_path):
     good = dict(get_vehicle().to_dict(), name="my-quad", v_max=7.0)
     (tmp_path / "v.json").write_text(json.dumps(good))

@@ -338,6 +338,16 @@ def vehicle_from(args: argparse.Namespace, scenario_kappa: float | None = None
     return Vehicle(**{**v.to_dict(), **changes})
 
 
+def vehicle_clearance(scenario: Scenario, vehicle: Vehicle | None,
+                      safety_margin: float | None) -> tuple[Scenario, float | None]:
+    """The scenario (as :func:`load_scene` gave it) and the ``--safety-margin`` a vehicle's
+    routes are planned with: its ``clearance_m`` where that is more than the scenario's margin
+    (:meth:`~flypath.vehicle.Vehicle.margin_for`), else both as they are."""
+    if vehicle is None or vehicle.margin_for(scenario.safety_margin) == scenario.safety_margin:
+        return scenario, safety_margin
+    return scenario.with_safety_margin(vehicle.clearance_m), vehicle.clearance_m
+
+
 def point_limits(args: argparse.Namespace) -> SpeedLimits:
     """The speed limits of ``--vehicle point``: the flags given, else :data:`POINT_LIMITS`;
     no jerk limit."""

@@ -21,6 +21,7 @@ from flypath.cli.common import (
     planner_options,
     positive_int,
     printable,
+    vehicle_clearance,
     vehicle_from,
 )
 from flypath.planners import DEFAULT_PLANNER
@@ -71,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scene(args.scenario, args.footprints, args.safety_margin)
     options = planner_options(args, args.planner)
     vehicle = vehicle_from(args, scenario.kappa_max)
+    scenario, args.safety_margin = vehicle_clearance(scenario, vehicle, args.safety_margin)
     args.speed = args.speed or (5.0 if vehicle is None else vehicle.v_max)
     if vehicle is not None:
         args.kappa_max = vehicle.kappa_max

@@ -24,6 +24,7 @@ from flypath.cli.common import (
     load_scene,
     planner_options,
     printable,
+    vehicle_clearance,
     vehicle_from,
 )
 from flypath.path import PlanReport, plan_report, write_path
@@ -54,6 +55,7 @@ def run(args: argparse.Namespace) -> int:
     name = args.planner or DEFAULT_PLANNER
     planner = make_planner(name, **planner_options(args, name))
     vehicle = vehicle_from(args, scenario.kappa_max)
+    scenario, args.safety_margin = vehicle_clearance(scenario, vehicle, args.safety_margin)
     problem = Problem.from_scenario(
         scenario, kappa_max=args.kappa_max if vehicle is None else vehicle.kappa_max,
         safety_margin=args.safety_margin, start_heading=args.start_heading,

@@ -143,11 +143,7 @@ def _fly_fixed_wing(args: argparse.Namespace, segments: Any, world: Any, vehicle
                     limits: Any, wind: Any) -> Any:
     """A vehicle that cannot hover flies in the coordinated-turn model
     (:mod:`flypath.sim.fixed_wing`); RotorPy's controller options do not apply to it."""
-    from flypath.sim.fixed_wing import (
-        FIXED_WING_CROSS_TRACK_TOLERANCE_M,
-        FIXED_WING_GOAL_TOLERANCE_M,
-        simulate_fixed_wing,
-    )
+    from flypath.sim.fixed_wing import FIXED_WING_GOAL_TOLERANCE_M, simulate_fixed_wing
 
     for flag, value in (("--tilt-max", args.tilt_max), ("--integral", args.integral),
                         ("--profile", None if args.profile == "limits" else args.profile)):
@@ -159,9 +155,7 @@ def _fly_fixed_wing(args: argparse.Namespace, segments: Any, world: Any, vehicle
                                altitude=args.altitude, rate_hz=args.rate, wind=wind,
                                goal_tolerance_m=FIXED_WING_GOAL_TOLERANCE_M
                                if args.goal_tolerance is None else args.goal_tolerance,
-                               cross_track_tolerance_m=FIXED_WING_CROSS_TRACK_TOLERANCE_M
-                               if args.cross_track_tolerance is None
-                               else args.cross_track_tolerance)
+                               cross_track_tolerance_m=args.cross_track_tolerance)
 
 
 def _line(res: Any, args: argparse.Namespace, scene: str, planner: Any, vehicle: str,

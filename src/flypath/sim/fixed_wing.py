@@ -54,7 +54,7 @@ from flypath.vehicle import Vehicle
 from flypath.world.obstacles import World
 
 __all__ = ["BANK_TAU_S", "ROLL_RATE_DEG_S", "GAINS", "FIXED_WING_GOAL_TOLERANCE_M",
-           "FIXED_WING_CROSS_TRACK_TOLERANCE_M",
+           "FIXED_WING_CROSS_TRACK_TOLERANCE_M", "cross_track_tolerance",
            "simulate_fixed_wing"]
 
 Float = NDArray[np.float64]
@@ -74,9 +74,18 @@ FIXED_WING_GOAL_TOLERANCE_M = 5.0
 """How near the goal a fixed-wing's simulated flight must end to count as arrived (m): it
 cannot stop, and arrives at its minimum airspeed, crabbed into any wind."""
 FIXED_WING_CROSS_TRACK_TOLERANCE_M = 1.0
-"""The cross-track tolerance of a fixed-wing's flight check (m): its turns are tens of metres
-wide and its tracking is in metres, not centimetres (the route's clearance is kept by the
-safety margin, which the flown track is measured against too)."""
+"""The cross-track tolerance of a fixed-wing's flight check (m) when the vehicle keeps no
+clearance of its own: its turns are tens of metres wide and its tracking is in metres, not
+centimetres. A vehicle with a ``clearance_m`` is checked against that instead
+(:func:`cross_track_tolerance`)."""
+
+
+def cross_track_tolerance(vehicle: Vehicle) -> float:
+    """The default cross-track tolerance of ``vehicle``'s flight in this model (m): its
+    ``clearance_m``, the room its routes keep for its tracking (so a flight within it touches
+    nothing the route cleared), else :data:`FIXED_WING_CROSS_TRACK_TOLERANCE_M`."""
+    return vehicle.clearance_m if vehicle.clearance_m > 0 else \
+        FIXED_WING_CROSS_TRACK_TOLERANCE_M
 LOST_M = 50.0
 """A flight this far off the route has lost it (status ``lost_control``)."""
 
@@ -142,12 +151,12 @@ def simulate_fixed_wing(segments: ArrayLike, world: World | None = None, *, vehi
                         limits: SpeedLimits | None = None, altitude: float = 30.0,
                         rate_hz: float = 100.0, wind: Wind | None = None,
                         goal_tolerance_m: float = FIXED_WING_GOAL_TOLERANCE_M,
-                        cross_track_tolerance_m: float = FIXED_WING_CROSS_TRACK_TOLERANCE_M
-                        ) -> SimResult:
+                        cross_track_tolerance_m: float | None = None) -> SimResult:
     """Fly ``segments`` ``(m, 4, 2)`` with the fixed-wing ``vehicle`` in the coordinated-turn
     model (module docstring) and measure it; ``limits``: the speed profile's (default the
     vehicle's, ``SpeedLimits.for_vehicle``). The flight ends where the aircraft passes the end
-    of the route; ``goal_tolerance_m`` (default 5 m) is how near the goal that must be."""
+    of the route; ``goal_tolerance_m`` (default 5 m) is how near the goal that must be;
+    ``cross_track_tolerance_m`` defaults to :func:`cross_track_tolerance`."""
     if vehicle.can_hover:
         raise OptionError("vehicle", vehicle.name, "flies in RotorPy (simulate_route): this "
                                                    "model is for aircraft that cannot hover")
@@ -155,6 +164,8 @@ def simulate_fixed_wing(segments: ArrayLike, world: World | None = None, *, vehi
         raise OptionError("rate_hz", rate_hz, f"must lie in [{RATE_RANGE_HZ[0]:g}, "
                                               f"{RATE_RANGE_HZ[1]:g}] Hz")
     limits = limits or SpeedLimits.for_vehicle(vehicle)
+    if cross_track_tolerance_m is None:
+        cross_track_tolerance_m = cross_track_tolerance(vehicle)
     curve = ArcLengthCurve(segments)
     prof = speed_profile(curve.segments, limits)
     s_prof = prof.s * (curve.length / float(prof.s[-1]))
