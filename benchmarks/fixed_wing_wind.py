@@ -3,9 +3,9 @@ the path loop's bandwidth, on the default planner's routes for the ``fixed-wing`
 
     python benchmarks/fixed_wing_wind.py --out docs/results/fixed-wing-wind.md
 
-Per scene (bundled ``low`` and ``medium``), twice: keeping only the scene's 0.1 m margin (the
-preset with ``clearance_m`` 0) and keeping the preset's clearance (as ``flypath plan``),
-``flyable`` (5000 iterations, seed 0) plans the route
+Per scene (bundled ``low`` and ``medium``), twice: keeping only the scene's margin (0 for the
+bundled scenes: the preset with ``clearance_m`` 0) and keeping the preset's clearance (as
+``flypath plan``), ``flyable`` (5000 iterations, seed 0) plans the route
 (``Problem.from_scenario(..., kappa_max, turn_jerk)``), and
 :func:`flypath.sim.fixed_wing.simulate_fixed_wing` flies it in still air, in a steady 5 m/s
 wind to 135° and in the same wind with 1 m/s gusts (seed 0: the wind of
@@ -83,8 +83,8 @@ def main(argv: list[str] | None = None) -> int:
         "# The fixed-wing in wind: steady wind against gusts, and the path loop", "",
         "`python benchmarks/fixed_wing_wind.py --out docs/results/fixed-wing-wind.md`: the "
         "`fixed-wing` preset's `flyable` routes on the bundled scenes, flown in flypath's "
-        "coordinated-turn model. Each scene twice: planned keeping only the scene's 0.1 m "
-        "margin (the preset with `clearance_m` 0, checked at the 1 m tolerance of a "
+        "coordinated-turn model. Each scene twice: planned keeping only the scene's margin "
+        "(0 m; the preset with `clearance_m` 0, checked at the 1 m tolerance of a "
         "fixed-wing that keeps none), and keeping the preset's clearance "
         f"({preset.clearance_m:g} m, checked at that tolerance), as `flypath plan --vehicle "
         "fixed-wing` does. *min clearance*: of the flown track to the true obstacles.", "",

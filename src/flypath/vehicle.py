@@ -20,8 +20,7 @@ so that they never contradict each other:
   zone and the boundary (m): room for its tracking error, as the scene's safety margin is.
   Planning for a vehicle takes the larger of the two (:meth:`Vehicle.margin_for`), and a
   fixed-wing's flight check takes it as its cross-track tolerance: a flight within it never
-  touches what the route cleared. The multirotor presets keep 0 (the scene's margin governs:
-  their check's 0.10 m tolerance is the bundled scenes' margin).
+  touches what the route cleared. The multirotor presets keep 0 (the scene's margin governs).
 
 Presets (:data:`VEHICLES`; ``--vehicle NAME`` on the command line, or ``--vehicle FILE`` with a
 JSON object of the same fields):
