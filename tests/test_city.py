@@ -137,6 +137,28 @@ def test_a_kept_mesh_with_landmarks_is_read_again_and_changes_no_length(tmp_path
     assert f"mesh: read from {path}" in capsys.readouterr().out
 
 
+def test_plan_keeps_the_mesh_in_a_file_and_gives_the_same_route(tmp_path, capsys):
+    """``flypath plan --mesh FILE``: built and written, then read; the route's length is the
+    plain plan's; other planners and headings are refused with one line."""
+    from flypath.cli import main
+
+    scene = str(_scene_file(generate_city(600.0, 40.0, 10.0, seed=3), tmp_path))
+    mesh = tmp_path / "city.mesh.npz"
+    lengths = []
+    for extra, said in ((["--mesh", str(mesh)], "mesh: built"),
+                        (["--mesh", str(mesh)], f"mesh: read from {mesh}"), ([], None)):
+        out = tmp_path / f"r{len(lengths)}.json"
+        assert main(["plan", scene, "--no-plot", "--out", str(out), *extra]) == 0
+        text = capsys.readouterr().out
+        assert said is None and "mesh:" not in text or said in text
+        lengths.append(json.loads(out.read_text())["metrics"]["length_m"])
+    assert lengths[0] == pytest.approx(lengths[2], rel=1e-9) and lengths[1] == lengths[0]
+    for extra, why in ((["--planner", "rrt"], "only the flyable planner"),
+                       (["--start-heading", "45"], "heading")):
+        assert main(["plan", scene, "--no-plot", "--mesh", str(mesh), *extra]) == 2
+        assert why in capsys.readouterr().err
+
+
 def test_the_vehicle_repair_rounds_give_flyables_routes(scenario, points):
     # the default vehicle's full-speed corners need repair rounds (grown obstacles, bumps)
     city = City(scenario)

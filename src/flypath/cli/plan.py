@@ -13,6 +13,7 @@ from flypath.cli.common import (
     EXIT_NO_PATH,
     EXIT_OK,
     add_budget,
+    add_mesh,
     add_outputs,
     add_planner,
     add_problem,
@@ -20,6 +21,7 @@ from flypath.cli.common import (
     add_speed_limits,
     clearance_text,
     finite,
+    keep_mesh,
     limits_for,
     load_scene,
     planner_options,
@@ -27,8 +29,17 @@ from flypath.cli.common import (
     vehicle_clearance,
     vehicle_from,
 )
+from flypath.errors import OptionError
 from flypath.path import PlanReport, plan_report, write_path
-from flypath.planners import DEFAULT_PLANNER, Problem, default_budget, make_planner
+from flypath.planners import (
+    DEFAULT_PLANNER,
+    Budget,
+    PlanResult,
+    Problem,
+    default_budget,
+    make_planner,
+)
+from flypath.vehicle import Vehicle
 
 
 def add_parser(sub: Any) -> None:
@@ -44,6 +55,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--trajectory", default=None, metavar="CSV",
                    help="also write the time-stamped trajectory (speed profile) as CSV")
     add_speed_limits(p)
+    add_mesh(p)
     p.add_argument("--cruise-speed", type=finite("cruise-speed", 0.0), default=None,
                    help="speed of the paper's lateral-acceleration check (m/s, default: the "
                         "vehicle's v-max)")
@@ -62,7 +74,10 @@ def run(args: argparse.Namespace) -> int:
         goal_heading=args.goal_heading, turn_jerk=None if vehicle is None else vehicle.turn_jerk)
     budget = default_budget(planner, max_iter=args.max_iter, time_limit_s=args.time_limit,
                             time_budget_s=args.time_budget)
-    result = planner.solve(problem, budget=budget, rng=args.seed)
+    if args.mesh is None:
+        result = planner.solve(problem, budget=budget, rng=args.seed)
+    else:
+        result = _on_kept_mesh(args, planner, problem, vehicle, budget)
     margin = scenario.safety_margin if args.safety_margin is None else args.safety_margin
     report = plan_report(result, problem, scenario=scenario.name, seed=args.seed, budget=budget,
                          safety_margin=margin, cruise_speed=args.cruise_speed or (
@@ -87,6 +102,25 @@ def run(args: argparse.Namespace) -> int:
         wrote.append(plot)
     print(_line(report, printable(scenario.name), name, args.seed, wrote))
     return EXIT_OK if verified else EXIT_NO_PATH
+
+
+def _on_kept_mesh(args: argparse.Namespace, planner: Any, problem: Problem,
+                  vehicle: Vehicle | None, budget: Budget) -> PlanResult:
+    """``--mesh FILE``: ``flyable``'s route through the city's navigation mesh kept in FILE
+    (read, or built with landmarks and written: ``City.keep_mesh``); the same route, up to
+    ties between polylines of one length, as without it."""
+    if planner.name != "flyable":
+        raise OptionError("mesh", args.mesh, f"only the flyable planner searches a kept mesh, "
+                                             f"not {planner.name}")
+    if problem.start_heading is not None or problem.goal_heading is not None:
+        raise OptionError("mesh", args.mesh, "a route with a start or goal heading is planned "
+                                             "without a kept mesh (leave out --mesh, or the "
+                                             "headings)")
+    from flypath.city import City  # only here: a plain plan need not import it
+
+    city = City(problem.world, vehicle, kappa_max=problem.kappa_max, options=planner.options)
+    keep_mesh(city, args.mesh)
+    return city.route(problem.start, problem.goal, budget=budget, rng=args.seed)
 
 
 def _line(report: PlanReport, scene: str, name: str, seed: int, wrote: list[str]) -> str:
