@@ -305,7 +305,10 @@ def _jerk_profile(s: Float, v_acc: Float, kap: Float, limits: SpeedLimits) -> Fl
             # room, as where a fixed-wing must hold v_min through a spiral: grow only where the
             # last solution still meets them, and that programme has it as a feasible point
             ceiling = _held_where_binding(s, kap, x, ceiling, limits)
-            x_new = _jerk_lp(s, kap, ceiling, x_lo, limits)
+            try:
+                x_new = _jerk_lp(s, kap, ceiling, x_lo, limits)
+            except OptionError:  # only where the solver's tolerances disagree with ours
+                continue  # the last solution stands
         x = x_new
     return np.sqrt(np.maximum(x, 0.0))
 
