@@ -25,8 +25,12 @@ from pathlib import Path
 from flypath.planners import Budget, Problem, make_planner
 from flypath.sim import Wind
 from flypath.sim import fixed_wing as fw
+from flypath.trajectory import SpeedLimits, speed_profile
 from flypath.vehicle import Vehicle, get_vehicle
 from flypath.world import bundled_scenario
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from vehicle_flights import toppra_time  # noqa: E402  (the script beside this one)
 
 SCENES = ("low", "medium")
 WINDS = {"still air": None, "steady 5 m/s to 135 deg": (5.0, 0.0),
@@ -52,7 +56,9 @@ def _rows(name: str, vehicle: Vehicle, keeps: str) -> list[str]:
     route = make_planner("flyable").solve(problem, budget=Budget(max_iter=5000), rng=0)
     head = f"| {name} | {keeps} ({scene.safety_margin:g} m)"
     if not route.success:
-        return [f"{head} | – | – | no route | – | – | – | – |"]
+        return [f"{head} | – | – | – | – | no route | – | – | – | – |"]
+    t_jerk = speed_profile(route.segments, SpeedLimits.for_vehicle(vehicle)).duration_s
+    head += f" | {t_jerk:.2f} | {t_jerk / toppra_time(route.segments, vehicle)[0]:.3f}"
     world, own, out = scene.world(0.0), dict(fw.GAINS), []
     for label, wind in WINDS.items():
         out.append(f"{head} | {label} | the model's (~0.7 rad/s) | "
@@ -73,9 +79,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default=None, help="also write the tables as Markdown here")
     args = ap.parse_args(argv)
     preset = get_vehicle("fixed-wing")
-    rows = ["| scene | route keeps | wind | path loop | cross-track max (m) | tolerance (m) | "
-            "min clearance (m) | max bank (deg) | check |",
-            "|---|---|---|---|---:|---:|---:|---:|---|"]
+    rows = ["| scene | route keeps | jerk-limited flight (s) | over toppra's v+a | wind | path "
+            "loop | cross-track max (m) | tolerance (m) | min clearance (m) | max bank (deg) | "
+            "check |", "|---|---|---:|---:|---|---|---:|---:|---:|---:|---|"]
     for name in SCENES:
         rows += _rows(name, dataclasses.replace(preset, clearance_m=0.0), "the scene's margin")
         rows += _rows(name, preset, "the preset's clearance")
@@ -87,7 +93,11 @@ def main(argv: list[str] | None = None) -> int:
         "(0 m; the preset with `clearance_m` 0, checked at the 1 m tolerance of a "
         "fixed-wing that keeps none), and keeping the preset's clearance "
         f"({preset.clearance_m:g} m, checked at that tolerance), as `flypath plan --vehicle "
-        "fixed-wing` does. *min clearance*: of the flown track to the true obstacles.", "",
+        "fixed-wing` does. *jerk-limited flight*: the duration of the route's speed profile "
+        "(`SpeedLimits.for_vehicle`), and *over toppra's v+a* that over the time-optimal "
+        "profile under the velocity and acceleration limits alone (`toppra_time` of "
+        "`benchmarks/vehicle_flights.py`). *min clearance*: of the flown track to the true "
+        "obstacles.", "",
         *rows, ""])
     print(text)
     if args.out:
