@@ -104,9 +104,11 @@ def test_false_reject_rate_on_random_segments(medium):
     segs[:, 0] = p0
     t = np.linspace(0, 1, 2001)
     codes = cert.check_batch(segs)
-    dense_ok = np.array([not verify_path(world, s[None]).collides for s in segs])
     kappa_ok = bezier.curvature(segs, t).max(axis=1) <= 0.5
-    truly_ok = dense_ok & kappa_ok
+    # the dense check of the segments within kappa_max (a third of them): the others are not
+    # truly ok whatever it says
+    truly_ok = kappa_ok.copy()
+    truly_ok[kappa_ok] = [not verify_path(world, s[None]).collides for s in segs[kappa_ok]]
     accepted = codes == OK
     assert not (accepted & ~truly_ok).any()  # never accepts a bad one
     false_rejects = (~accepted & truly_ok).sum()
