@@ -123,8 +123,22 @@ def test_zero_curvature_points():
 
 
 def test_fly_cli(tmp_path, monkeypatch, capsys):
+    """``flypath fly`` writes the flight, its figure and, with ``--gif``, its animation. The
+    animation is drawn by ``flight_animation`` as the command calls it, with one frame every
+    4 s of the flight instead of every 0.5 s (7 frames, not 48: a frame costs 0.3-0.5 s)."""
+    from flypath.plotting import flight
+
     monkeypatch.chdir(tmp_path)
+    animated = []
+    draw = flight.flight_animation
+
+    def fewer_frames(*args, **kwargs):
+        animated.append(kwargs)
+        draw(*args, **kwargs, every_s=4.0)
+
+    monkeypatch.setattr(flight, "flight_animation", fewer_frames)
     assert main(["fly", "popup", "--seed", "0", "--gif", "f.gif"]) == 0
+    assert animated == [{"speed": 5.0}]  # the command's call, at the flight's speed
     rec = json.loads((tmp_path / "flight.json").read_text())
     assert rec["status"] == "reached_goal" and rec["segments"] and rec["plans"]
     assert rec["events"] and all("latency_ms" not in e for e in rec["events"])
