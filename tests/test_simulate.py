@@ -23,6 +23,7 @@ from flypath.world import load_scenario
 ARC = np.array([[[0, 0], [5, 0], [10, 2], [15, 5]], [[15, 5], [20, 8], [25, 10], [30, 10]]],
                dtype=float)
 CORNER = from_polyline([[0, 0], [12, 0], [12, 12]])  # one 90-degree polyline corner
+SHORT = from_polyline([[0, 0], [5, 0]])  # 5 s of flight (ARC: 11 s) where the verdict is tested
 LIMITS = SpeedLimits(v_max=5.0, a_lat_max=5.0, a_long_max=2.0)
 
 
@@ -225,10 +226,11 @@ def test_simulate_cli_end_to_end(rotorpy, tmp_path, monkeypatch, capsys):
 @pytest.mark.slow
 def test_simulate_ending_off_the_goal_is_not_a_success(rotorpy, tmp_path, monkeypatch, capsys):
     """A flight that ran to its end but stopped farther from the goal than the tolerance exits
-    1, says so, and leaves a good sim.json of an earlier run as it was."""
+    1, says so, and leaves a good sim.json of an earlier run as it was (a short straight route:
+    any flight ends farther than 1e-9 m from its goal)."""
     monkeypatch.chdir(tmp_path)
     (tmp_path / "scene.json").write_text(json.dumps(SCENE))
-    _route_file(tmp_path / "route.json", ARC)
+    _route_file(tmp_path / "route.json", SHORT)
     (tmp_path / "sim.json").write_text("earlier good result")
     assert main(["simulate", "route.json", "--scenario", "scene.json", "--no-plot",
                  "--goal-tolerance", "1e-9"]) == 1
@@ -270,10 +272,11 @@ def test_simulate_cli_without_rotorpy(tmp_path, monkeypatch, capsys):
 @pytest.mark.slow
 def test_simulate_fails_a_flight_off_the_track(rotorpy, tmp_path, monkeypatch, capsys):
     """The flight check is an acceptance test: a cross-track error beyond the tolerance fails
-    it (exit 1, one line naming the failure, the status and failures in the file)."""
+    it (exit 1, one line naming the failure, the status and failures in the file). A short
+    straight route: in a 3 m/s crosswind no flight keeps within 1e-6 m of its track."""
     monkeypatch.chdir(tmp_path)
     (tmp_path / "scene.json").write_text(json.dumps(SCENE))
-    _route_file(tmp_path / "route.json", ARC)
+    _route_file(tmp_path / "route.json", SHORT)
     assert main(["simulate", "route.json", "--scenario", "scene.json", "--no-plot",
                  "--cross-track-tolerance", "1e-6", "--wind", "3,90", "--gust", "0.5"]) == 1
     out = capsys.readouterr().out
@@ -307,9 +310,10 @@ def test_a_vehicle_is_flown_with_an_integral_term_that_holds_the_track_in_wind(r
     # the first gust of wind meets both alike; after it, the integral holds the track
     assert held.cross_track_max_m < plain.cross_track_max_m
     assert held.cross_track_mean_m < 0.5 * plain.cross_track_mean_m
-    # a RotorPy parameter set by name is flown with SE3Control as it is
-    assert simulate_route(line, None, limits=LIMITS, settle_s=0.0).params[
-        "position_integral"] == 0.0
+    # a RotorPy parameter set by name is flown with SE3Control as it is (a 1 m hop: the
+    # parameters are what is checked)
+    assert simulate_route(from_polyline([[0, 0], [1, 0]]), None, limits=LIMITS,
+                          settle_s=0.0).params["position_integral"] == 0.0
     with pytest.raises(OptionError, match="position_integral"):
         simulate_route(line, None, position_integral=50.0)
 
