@@ -115,8 +115,12 @@ def _verdict(pf: PathFile, route_path: str) -> tuple[bool | None, str]:
     if scene is not None:
         ok_margin = isinstance(margin, int | float) and not isinstance(margin, bool) \
             and math.isfinite(margin) and margin >= 0
-        v = verify_path(scene.world(float(margin) if ok_margin else None),  # type: ignore[arg-type]
-                        pf.segments)
+        if ok_margin:
+            scene = scene.with_safety_margin(float(margin))  # type: ignore[arg-type]
+        alt = params.get("altitude_m")
+        if isinstance(alt, int | float) and not isinstance(alt, bool) and math.isfinite(alt):
+            scene = scene.at_altitude(float(alt))  # its layer: the obstacles it flies over out
+        v = verify_path(scene.world(), pf.segments)
         if not v.collides:
             return False, "re-verified"
         seg, pt = v.first_hit_segment, v.first_hit_point

@@ -204,18 +204,22 @@ class PlanReport:
 
 def plan_report(result: PlanResult, problem: Problem, *, scenario: str, seed: int | None,
                 budget: Budget, safety_margin: float, limits: SpeedLimits | None = None,
-                cruise_speed: float = 5.0, vehicle: Vehicle | None = None) -> PlanReport:
+                cruise_speed: float = 5.0, vehicle: Vehicle | None = None,
+                altitude: float | None = None) -> PlanReport:
     """Measure and verify ``result`` (planned on ``problem`` with ``budget``) and build the
     path file's record: the planning parameters, metrics, exact verification and flyability
     (the lateral acceleration at ``cruise_speed`` and the flight time of the speed profile
     within ``limits``); with ``vehicle``, its fields and the curvature-rate limit it was planned
-    with."""
+    with; with ``altitude``, the cruise altitude whose layer it was planned in
+    (``params.altitude_m``)."""
     limits = limits or SpeedLimits()
     params: dict[str, Any] = {
         "kappa_max": problem.kappa_max, **result.options, "max_iter": budget.max_iter,
         "time_limit_s": budget.time_limit_s, "safety_margin": safety_margin,
         "start_heading": problem.start_heading, "goal_heading": problem.goal_heading,
     }
+    if altitude is not None:
+        params["altitude_m"] = float(altitude)
     if not result.success:
         record = path_record(result, scenario=scenario, seed=seed, params=params, metrics=None)
         return PlanReport(result, None, None, None, None, record)

@@ -236,10 +236,10 @@ def test_unknown_top_level_key(valid: dict[str, Any]) -> None:
 
 
 def test_unknown_key_inside_obstacle(valid: dict[str, Any]) -> None:
-    valid["obstacles"][1]["height"] = 30
+    valid["obstacles"][1]["colour"] = "red"  # ("height" is a key of every obstacle)
     err = _raises(valid)
-    _check(err, "obstacles[1].height", 30)
-    assert "height" in str(err)
+    _check(err, "obstacles[1].colour", "red")
+    assert "colour" in str(err)
 
 
 def test_unknown_key_inside_rect_is_not_a_circle_key(valid: dict[str, Any]) -> None:

@@ -348,6 +348,32 @@ def vehicle_clearance(scenario: Scenario, vehicle: Vehicle | None,
     return scenario.with_safety_margin(vehicle.clearance_m), vehicle.clearance_m
 
 
+def add_altitude(p: argparse.ArgumentParser) -> None:
+    """``--altitude M``: plan in the layer at a cruise altitude (:func:`at_altitude`)."""
+    p.add_argument("--altitude", type=finite("altitude", 0.0), default=None, metavar="M",
+                   help="cruise altitude (m above the ground): plan in its layer, flying over "
+                        "every obstacle whose height plus the safety margin is below it "
+                        "(obstacles without a height reach any altitude); within the "
+                        "scenario's altitude band (default 0-120 m). Default: no layer, every "
+                        "obstacle is a wall")
+
+
+def at_altitude(scenario: Scenario, altitude: float | None) -> Scenario:
+    """The scenario's layer at ``altitude`` (``Scenario.at_altitude``; ``None``: the scenario
+    as it is), after its margin is settled."""
+    return scenario if altitude is None else scenario.at_altitude(altitude)
+
+
+def route_altitude(record: Any) -> float | None:
+    """The cruise altitude a route or flight file was planned at (``params.altitude_m``), or
+    ``None``."""
+    params = record.get("params") if isinstance(record, dict) else None
+    alt = params.get("altitude_m") if isinstance(params, dict) else None
+    if isinstance(alt, int | float) and not isinstance(alt, bool) and math.isfinite(alt):
+        return float(alt)
+    return None
+
+
 def point_limits(args: argparse.Namespace) -> SpeedLimits:
     """The speed limits of ``--vehicle point``: the flags given, else :data:`POINT_LIMITS`;
     no jerk limit."""

@@ -24,6 +24,10 @@ SUFFIX = {"plan": "plan", "wpl": "waypoints", "geojson": "geojson", "csv": "csv"
 """The default output's suffix per format (``route.json`` -> ``route.<suffix>``)."""
 
 
+DEFAULT_ALT_M = 30.0
+"""A mission's cruise altitude above home (m) when neither ``--alt`` nor the route says."""
+
+
 def add_mission_options(p: argparse.ArgumentParser) -> None:
     """What a mission is built with (``export``, ``upload``, ``download --compare``): the
     origin, the altitude, the tolerance, the autopilot, the end, and the vehicle whose speed
@@ -32,8 +36,9 @@ def add_mission_options(p: argparse.ArgumentParser) -> None:
 
     p.add_argument("--origin", default=None, metavar="LAT,LON",
                    help="WGS84 origin of the local metres (default: the scenario's geo.origin)")
-    p.add_argument("--alt", type=finite("alt", 0.0), default=30.0,
-                   help="cruise altitude above home (m, default 30)")
+    p.add_argument("--alt", type=finite("alt", 0.0), default=None,
+                   help="cruise altitude above home (m; default: the altitude the route was "
+                        "planned at, `plan --altitude`, else 30)")
     p.add_argument("--tolerance", type=finite("tolerance", 0.0), default=0.05,
                    help="largest distance of the flown polyline (waypoints and the "
                         "autopilot's corners) from the curve (m, default 0.05)")
@@ -64,6 +69,20 @@ def add_parser(sub: Any) -> None:
     ex.set_defaults(run=run)
 
 
+def mission_altitude(args: argparse.Namespace, record: Any) -> float:
+    """``--alt``, else the altitude the route was planned at (``plan --altitude``), else 30 m;
+    below the planned altitude it is refused (the route flies over what is lower than that)."""
+    from flypath.cli.common import route_altitude
+
+    planned = route_altitude(record)
+    if args.alt is None:
+        return DEFAULT_ALT_M if planned is None else planned
+    if planned is not None and args.alt < planned:
+        raise OptionError("alt", args.alt, f"below the {planned:g} m the route was planned at "
+                                           f"(it flies over the obstacles lower than that)")
+    return float(args.alt)
+
+
 def origin_for(args: argparse.Namespace, record: Any) -> Any:
     from flypath.world.geo import LocalFrame
 
@@ -90,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
     warning = require_safe_route(pf, route_path=args.route,
                                  allow_unverified=args.allow_unverified)
     limits = mission_limits(args, pf.record)
+    args.alt = mission_altitude(args, pf.record)
     out = args.out or f"{os.path.splitext(args.route)[0]}.{SUFFIX[args.format]}"
     if args.format in OFFBOARD_FORMATS:
         sp = offboard_setpoints(pf.segments, args.rate, alt=args.alt, limits=limits)

@@ -10,10 +10,12 @@ from flypath._files import atomic_open, atomic_path, atomic_savefig, failed_name
 from flypath.cli.common import (
     EXIT_NO_PATH,
     EXIT_OK,
+    add_altitude,
     add_outputs,
     add_planner,
     add_problem,
     add_scene,
+    at_altitude,
     clearance_text,
     finite,
     json_default,
@@ -65,6 +67,7 @@ def add_parser(sub: Any) -> None:
                    help="also write the measured latency of each plan (latency_ms) in the "
                         "flight file (which then differs from run to run)")
     add_problem(p, headings=False)
+    add_altitude(p)
     p.set_defaults(run=run)
 
 
@@ -73,6 +76,7 @@ def run(args: argparse.Namespace) -> int:
     options = planner_options(args, args.planner)
     vehicle = vehicle_from(args, scenario.kappa_max)
     scenario, args.safety_margin = vehicle_clearance(scenario, vehicle, args.safety_margin)
+    scenario = at_altitude(scenario, args.altitude)
     args.speed = args.speed or (5.0 if vehicle is None else vehicle.v_max)
     if vehicle is not None:
         args.kappa_max = vehicle.kappa_max
@@ -88,7 +92,8 @@ def run(args: argparse.Namespace) -> int:
                           hover=vehicle is None or vehicle.can_hover)
     params = {"speed": args.speed, "sensor_range": args.sensor_range,
               "vehicle": "point" if vehicle is None else vehicle.name,
-              "replan_latency_s": res.replan_latency_s, **options}
+              "replan_latency_s": res.replan_latency_s, **options,
+              **({} if args.altitude is None else {"altitude_m": float(args.altitude)})}
     record, check = flight_record(scenario, res, planner=args.planner, seed=args.seed,
                                   params=params, safety_margin=args.safety_margin,
                                   timings=args.timings)

@@ -35,12 +35,25 @@ def add_parser(sub: Any) -> None:
                     default=DEFAULT_MARGIN_M, metavar="M",
                     help=f"city: clearance every route keeps from the buildings (m, default "
                          f"{DEFAULT_MARGIN_M:g})")
+    ge.add_argument("--heights", type=_heights, default=None, metavar="LO,HI",
+                    help="city: each building's height drawn from LO-HI m (same streets as "
+                         "without; default: no heights, every building a wall)")
     ge.add_argument("--density", choices=("low", "medium", "high"), default=None,
                     help="scene: obstacle density")
     ge.add_argument("--seed", type=seed, default=DEFAULT_SEED,
                     help="random seed, an integer >= 0 (default 0)")
     ge.add_argument("--out", default=None, help="scenario file (default: KIND.json)")
     ge.set_defaults(run=run, parser=ge)
+
+
+def _heights(text: str) -> tuple[float, float]:
+    lo, sep, hi = text.partition(",")
+    try:
+        if not sep:
+            raise ValueError
+        return float(lo), float(hi)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected LO,HI in metres, got {text!r}") from None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -53,8 +66,11 @@ def run(args: argparse.Namespace) -> int:
             parser.error("generate city: --density is for 'scene' (the city's density comes "
                          "from --block and --street)")
         scene = generate_city(args.size, args.block, args.street, seed=args.seed,
-                              angle=args.angle, safety_margin=args.safety_margin)
+                              angle=args.angle, safety_margin=args.safety_margin,
+                              heights=args.heights)
     else:
+        if args.heights is not None:
+            parser.error("generate scene: --heights is for 'city'")
         scene = generate_scene(args.density or "medium", seed=args.seed)
     out = args.out or f"{kind}.json"
     with atomic_open(out) as fh:

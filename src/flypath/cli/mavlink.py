@@ -101,12 +101,13 @@ def _route(route: str) -> Any:
 
 def _planned(args: argparse.Namespace, pf: Any, route: str) -> tuple[Any, list[Any]]:
     """(frame, the items sent to the autopilot) for the route ``pf`` and the options."""
-    from flypath.cli.export import mission_limits, origin_for
+    from flypath.cli.export import mission_altitude, mission_limits, origin_for
     from flypath.export import build_mission
     from flypath.mavlink import upload_items
 
     frame = origin_for(argparse.Namespace(origin=args.origin, route=route), pf.record)
-    m = build_mission(pf.segments, frame, alt=args.alt, tolerance=args.tolerance,
+    m = build_mission(pf.segments, frame, alt=mission_altitude(args, pf.record),
+                      tolerance=args.tolerance,
                       autopilot=args.autopilot, end=args.end,
                       limits=mission_limits(args, pf.record))
     return frame, upload_items(m.items, args.autopilot)

@@ -12,6 +12,7 @@ from flypath._files import atomic_savefig, failed_name
 from flypath.cli.common import (
     EXIT_NO_PATH,
     EXIT_OK,
+    add_altitude,
     add_budget,
     add_mesh,
     add_outputs,
@@ -19,6 +20,7 @@ from flypath.cli.common import (
     add_problem,
     add_scene,
     add_speed_limits,
+    at_altitude,
     clearance_text,
     finite,
     keep_mesh,
@@ -56,6 +58,7 @@ def add_parser(sub: Any) -> None:
                    help="also write the time-stamped trajectory (speed profile) as CSV")
     add_speed_limits(p)
     add_mesh(p)
+    add_altitude(p)
     p.add_argument("--cruise-speed", type=finite("cruise-speed", 0.0), default=None,
                    help="speed of the paper's lateral-acceleration check (m/s, default: the "
                         "vehicle's v-max)")
@@ -68,6 +71,11 @@ def run(args: argparse.Namespace) -> int:
     planner = make_planner(name, **planner_options(args, name))
     vehicle = vehicle_from(args, scenario.kappa_max)
     scenario, args.safety_margin = vehicle_clearance(scenario, vehicle, args.safety_margin)
+    whole = len(scenario.obstacles)
+    scenario = at_altitude(scenario, args.altitude)
+    scene = printable(scenario.name) + ("" if args.altitude is None else (
+        f" at {args.altitude:g} m (flying over {whole - len(scenario.obstacles)} of {whole} "
+        f"obstacles)"))
     problem = Problem.from_scenario(
         scenario, kappa_max=args.kappa_max if vehicle is None else vehicle.kappa_max,
         safety_margin=args.safety_margin, start_heading=args.start_heading,
@@ -82,7 +90,8 @@ def run(args: argparse.Namespace) -> int:
     report = plan_report(result, problem, scenario=scenario.name, seed=args.seed, budget=budget,
                          safety_margin=margin, cruise_speed=args.cruise_speed or (
                              5.0 if vehicle is None else vehicle.v_max),
-                         limits=limits_for(args, vehicle), vehicle=vehicle)
+                         limits=limits_for(args, vehicle), vehicle=vehicle,
+                         altitude=args.altitude)
     verified = result.success and report.verification is not None \
         and not report.verification.collides
     # a failure never takes the place of a good route: it is written under a name that says so
@@ -100,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
                                    kappa_max=problem.kappa_max,
                                    verification=report.verification), plot, dpi=120)
         wrote.append(plot)
-    print(_line(report, printable(scenario.name), name, args.seed, wrote))
+    print(_line(report, scene, name, args.seed, wrote))
     return EXIT_OK if verified else EXIT_NO_PATH
 
 

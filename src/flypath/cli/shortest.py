@@ -10,7 +10,9 @@ from typing import Any
 from flypath.cli.common import (
     EXIT_NO_PATH,
     EXIT_OK,
+    add_altitude,
     add_scene,
+    at_altitude,
     finite,
     load_scene,
     positive_int,
@@ -35,6 +37,7 @@ def add_parser(sub: Any) -> None:
                     "is a true lower bound for every route.",
     )
     add_scene(sh)
+    add_altitude(sh)
     sh.add_argument("--safety-margin", type=finite("safety-margin", 0.0, strict=False),
                     default=None,
                     help="keep this far from every obstacle (m; default: the scenario's)")
@@ -72,6 +75,7 @@ def run(args: argparse.Namespace) -> int:
     if args.sides < 3:
         raise OptionError("sides", args.sides, "must be >= 3")
     check_limit("sides", args.sides)
+    scenario = at_altitude(scenario, args.altitude)
     world = scenario.world(args.safety_margin)
     if args.mesh is None:
         length, pts = lower_bound(world.obstacles, scenario.start, scenario.goal, world.lo,
@@ -81,7 +85,9 @@ def run(args: argparse.Namespace) -> int:
     if not math.isfinite(length):
         print(f"no route: {printable(scenario.name)}: start and goal are not connected")
         return EXIT_NO_PATH
-    print(f"shortest route (lower bound): {printable(scenario.name)}: {length:.3f} m through "
+    layer = "" if args.altitude is None else f" at {args.altitude:g} m"
+    print(f"shortest route (lower bound): {printable(scenario.name)}{layer}: {length:.3f} m "
+          f"through "
           f"{len(pts) - 2} obstacle vertices, {world.margin:g} m from every obstacle "
           f"(circles as inscribed {args.sides}-gons"
           + (f", rounded corners as inscribed arcs of {min(args.sides, CORNER_SIDES)} sides "

@@ -16,6 +16,7 @@ from flypath.cli.common import (
     finite,
     limits_for,
     printable,
+    route_altitude,
     route_scenario,
     vehicle_from,
 )
@@ -41,8 +42,10 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--profile", choices=("limits", "constant"), default="limits",
                     help="limits: the speed profile (stops at polyline corners); constant: "
                          "v-max through corners and turns (default limits)")
-    p.add_argument("--altitude", type=finite("altitude"), default=30.0,
-                    help="flight altitude (m, default 30)")
+    p.add_argument("--altitude", type=finite("altitude"), default=None,
+                    help="flight altitude (m; default: the altitude the route was planned at "
+                         "(`plan --altitude`), else 30); a route planned in a layer is checked "
+                         "against that layer's obstacles")
     p.add_argument("--tilt-max", type=finite("tilt-max", 0.0), default=None,
                     help="clip the controller's desired force to this tilt (deg), as PX4's "
                          "position controller does (default: SE3 as it is)")
@@ -99,6 +102,15 @@ def run(args: argparse.Namespace) -> int:
         if args.scenario is not None:
             raise
         raise OptionError("scenario", name, f"{exc.message} (pass --scenario FILE)") from None
+    planned_at = route_altitude(pf.record)
+    if planned_at is not None:  # it flies over the lower obstacles at that altitude
+        scenario = scenario.with_safety_margin(_margin_of(pf.record, scenario)) \
+            .at_altitude(planned_at)
+    if planned_at is not None and args.altitude is not None and args.altitude != planned_at:
+        raise OptionError("altitude", args.altitude, f"the route was planned in the layer at "
+                                                     f"{planned_at:g} m, over the obstacles "
+                                                     f"below it: fly it there")
+    args.altitude = args.altitude if args.altitude is not None else planned_at or 30.0
     vehicle = vehicle_from(args, (pf.record.get("params") or {}).get("kappa_max"))
     limits = limits_for(args, vehicle)
     world = scenario.world(0.0)  # the flown track against the true obstacles, no margin
@@ -131,12 +143,17 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_plot and plot:
         atomic_savefig(sim_figure(scenario, pf.segments, res), plot, dpi=110)
         wrote.append(plot)
-    margin = (pf.record.get("params") or {}).get("safety_margin")
-    margin = scenario.safety_margin if margin is None else margin
+    margin = _margin_of(pf.record, scenario)
     print(_line(res, args, scenario.name, pf.record.get("planner"),
                 "px4_sihsim_quadx (point model)" if vehicle is None else vehicle.name,
                 limits.v_max, margin, wrote))
     return EXIT_OK if ok else EXIT_NO_PATH
+
+
+def _margin_of(record: Any, scenario: Any) -> float:
+    """The safety margin the route was planned with (its params), else the scenario's."""
+    margin = (record.get("params") or {}).get("safety_margin")
+    return float(scenario.safety_margin if margin is None else margin)
 
 
 def _fly_fixed_wing(args: argparse.Namespace, segments: Any, world: Any, vehicle: Any,

@@ -69,6 +69,10 @@ def plot_world(scenario: Scenario, ax: Any = None, *, world: World | None = None
     lo, hi = scenario.lo, scenario.hi
     artists.append(ax.add_patch(Rectangle(lo, hi[0] - lo[0], hi[1] - lo[1], fill=False,
                                           edgecolor="black", linewidth=1.0)))
+    for k, obs in enumerate(scenario.below):  # a layer's: flown over (drawn first, beneath)
+        artists.append(ax.add_patch(obstacle_patch(
+            obs, facecolor="0.92", edgecolor="0.6", linestyle="--", linewidth=0.8,
+            **({} if k else {"label": f"flown over at {scenario.cruise_altitude:g} m"}))))
     shown = world if world is not None else scenario.world()
     labelled: set[str] = set()
     for obs, kind in zip(shown.obstacles, shown.kinds, strict=True):

@@ -146,7 +146,8 @@ def _building(gen: np.random.Generator, x0: float, y0: float, x1: float, y1: flo
 
 def generate_city(size: float = 1000.0, block: float = 60.0, street: float = 12.0,
                   seed: int | np.random.Generator | None = None, *, angle: float = 0.0,
-                  safety_margin: float = DEFAULT_MARGIN_M) -> Scenario:
+                  safety_margin: float = DEFAULT_MARGIN_M,
+                  heights: tuple[float, float] | None = None) -> Scenario:
     """A city district ``size`` x ``size`` m (see the module docstring).
 
     Parameters
@@ -164,6 +165,9 @@ def generate_city(size: float = 1000.0, block: float = 60.0, street: float = 12.
         not fit in the map wholly are left out).
     safety_margin : float
         Written into the scene (m; default :data:`~flypath.world.importers.DEFAULT_MARGIN_M`).
+    heights : (float, float), optional
+        Each building's height drawn uniformly from this range (m, ``0 < lo <= hi``), after the
+        layout (the same seed gives the same streets with or without); without, no heights.
     """
     size = _positive("size", size)
     check_limit("city_size", size, field="size")
@@ -181,6 +185,10 @@ def generate_city(size: float = 1000.0, block: float = 60.0, street: float = 12.
             and 0 <= safety_margin < street / 2):
         raise OptionError("safety-margin", safety_margin,
                           f"must be >= 0 and less than half the street ({street / 2:g} m)")
+    if heights is not None and not (len(heights) == 2 and all(
+            isinstance(h, int | float) and math.isfinite(h) for h in heights)
+            and 0 < heights[0] <= heights[1] <= 10_000):
+        raise OptionError("heights", heights, "must be LO,HI with 0 < LO <= HI <= 10000 (m)")
     gen = _rng(seed)
     turn = _Turn(size, angle)
     period = block + street
@@ -201,11 +209,17 @@ def generate_city(size: float = 1000.0, block: float = 60.0, street: float = 12.
     # street crossings: centre lines at street / 2 + k * period, k = 0..nblocks
     lines = np.asarray(street / 2 + period * np.arange(nblocks + 1), dtype=float)
     start, goal = turn.ends(gen, lines, street)
+    if heights is not None:
+        for o, h in zip(obstacles, gen.uniform(heights[0], heights[1], len(obstacles)),
+                        strict=True):
+            o["height"] = round(float(h), 2)
     turned = f", turned {angle:g} degrees" if angle else ""
     data = {
         "name": f"city-{size:g}m" + (f"-{angle:g}deg" if angle else ""),
         "description": f"generated city: {size:g} m square, blocks {block:g} m, streets "
-                       f"{street:g} m{turned}, {len(obstacles)} buildings",
+                       f"{street:g} m{turned}, {len(obstacles)} buildings"
+                       + ("" if heights is None else
+                          f" {heights[0]:g}-{heights[1]:g} m tall"),
         "units": "m",
         "bounds": {"min": [0.0, 0.0], "max": [size, size]},
         "start": start,

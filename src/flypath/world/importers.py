@@ -30,6 +30,7 @@ from __future__ import annotations
 import io
 import math
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -271,6 +272,34 @@ def _feature_shapes(feat: Any, where: str, frame: LocalFrame
     return role, name, out
 
 
+LEVEL_M = 3.0
+"""Metres per storey, for an OSM footprint that gives ``building:levels`` but no ``height``."""
+_NUMBER = re.compile(r"^\s*([0-9]+(?:\.[0-9]*)?|\.[0-9]+)\s*(m|metres|meters|ft|feet|')?\s*$")
+
+
+def osm_height(props: Any) -> tuple[float | None, bool]:
+    """A footprint's height (m) from its OSM tags, and whether a tag was there but unreadable:
+    ``height`` (metres, or feet with ``ft`` / ``'``), else ``building:levels`` times
+    :data:`LEVEL_M`; ``None``: no usable height (the footprint is then a wall to any
+    altitude, which is safe)."""
+    if not isinstance(props, dict):
+        return None, False
+    for key, scale in (("height", 1.0), ("building:levels", LEVEL_M)):
+        raw = props.get(key)
+        if raw is None:
+            continue
+        if isinstance(raw, bool) or not isinstance(raw, int | float | str):
+            return None, True
+        m = _NUMBER.match(str(raw))
+        if m is None:
+            return None, True
+        value = float(m.group(1)) * scale * (0.3048 if m.group(2) in ("ft", "feet", "'") else 1.0)
+        if not (math.isfinite(value) and 0 < value <= 10_000):
+            return None, True
+        return round(value, 3), False
+    return None, False
+
+
 def _repaired(g: shapely.Polygon) -> tuple[list[shapely.Polygon], bool]:
     """``g`` as valid polygons (a self-intersecting ring keeps the area it encloses) and
     whether it needed repair."""
@@ -314,9 +343,13 @@ def import_geojson(path: str | os.PathLike[str], *, origin: tuple[float, float],
     obstacles: list[dict[str, Any]] = []
     zone_list: list[dict[str, Any]] = []
     boundary: list[shapely.Polygon] = []
-    repaired = 0
-    for role, zname, shapes in _projected([_feature_shapes(f, w, frame) for w, f in tagged],
-                                          frame):
+    repaired = unreadable = 0
+    tall = [osm_height(f.get("properties") if isinstance(f, dict) else None) for _, f in tagged]
+    for (role, zname, shapes), (height, bad) in zip(
+            _projected([_feature_shapes(f, w, frame) for w, f in tagged], frame), tall,
+            strict=True):
+        if role == "obstacle":
+            unreadable += bad
         for shape in shapes:
             if isinstance(shape, dict):  # a circular zone
                 zone_list.append({**shape, **({"name": zname} if zname else {})})
@@ -332,7 +365,7 @@ def import_geojson(path: str | os.PathLike[str], *, origin: tuple[float, float],
                 if role == "zone":
                     zone_list.append({**entry, **({"name": zname} if zname else {})})
                 else:
-                    obstacles.append(entry)
+                    obstacles.append(entry if height is None else {**entry, "height": height})
     if not obstacles and not zone_list:
         raise ScenarioError("features", len(tagged), "no Polygon or MultiPolygon footprints")
     if len(boundary) > 1:
@@ -353,6 +386,10 @@ def import_geojson(path: str | os.PathLike[str], *, origin: tuple[float, float],
     lo = np.floor(allpts.min(axis=0) - pad)
     hi = np.ceil(allpts.max(axis=0) + pad)
     note = f", {repaired} self-intersecting repaired" if repaired else ""
+    with_height = sum("height" in o for o in obstacles)
+    if with_height or unreadable:
+        note += f", {with_height} with heights" + (
+            f" ({unreadable} unreadable, taken as walls)" if unreadable else "")
     out: dict[str, Any] = {
         "name": name or Path(path).stem, "units": "m",
         "description": f"{len(obstacles)} building footprints from {Path(path).name} about "

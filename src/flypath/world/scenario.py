@@ -38,9 +38,13 @@ __all__ = [
     "bundled_scenario",
     "bundled_scenario_names",
     "DEFAULT_SCENARIO",
+    "DEFAULT_ALTITUDE_BAND",
 ]
 
 DEFAULT_SCENARIO = "medium"
+DEFAULT_ALTITUDE_BAND = (0.0, 120.0)
+"""The altitudes a scenario without an ``altitude`` band may be flown at (m above the ground):
+up to the 120 m (400 ft) ceiling of the EU's open category and the US Part 107 rules."""
 
 _TOP_REQUIRED = ("name", "bounds", "start", "goal", "obstacles")
 _TOP_OPTIONAL = (
@@ -50,6 +54,7 @@ _TOP_OPTIONAL = (
     "events",
     "kappa_max",
     "safety_margin",
+    "altitude",
     "start_heading",
     "geo",
     "footprints",
@@ -70,6 +75,8 @@ class Event:
     detected_at: tuple[float, float] | None = None
     reduced_from: Polygon | None = None
     """The footprint the obstacle was reduced from (``footprints: "paper"``), or ``None``."""
+    height: float | None = None
+    """Height of its top above the ground (m), or ``None``: a wall to any altitude."""
 
 
 @dataclass(frozen=True)
@@ -115,6 +122,53 @@ class Scenario:
     start_heading: float | None = None
     geo: Mapping[str, Any] | None = None
     source: str | None = field(default=None, compare=False)
+    heights: tuple[float | None, ...] = ()
+    """Per obstacle, the height of its top above the ground (m), or ``None``: a wall to any
+    altitude (``()``: none has a height)."""
+    altitude_band: tuple[float, float] | None = None
+    """The altitudes routes may cruise at (m above the ground; ``None``:
+    :data:`DEFAULT_ALTITUDE_BAND`)."""
+    cruise_altitude: float | None = None
+    """The altitude this scenario is the layer of (:meth:`at_altitude`), or ``None``."""
+    below: tuple[Obstacle, ...] = ()
+    """In a layer, the obstacles flown over (lower than its altitude less the margin)."""
+
+    def height_of(self, i: int) -> float | None:
+        """Obstacle ``i``'s height (m), or ``None`` (a wall to any altitude)."""
+        return self.heights[i] if self.heights else None
+
+    def at_altitude(self, altitude: float) -> Scenario:
+        """The layer at ``altitude`` (m above the ground), a 2-D scenario as every planner
+        takes: the obstacles (and pop-ups) whose height plus the safety margin reaches it; the
+        lower ones are flown over, the margin kept above them too. Zones and the boundary
+        reach every altitude. ``altitude`` must lie above 0 and within the band
+        (:attr:`altitude_band`); set the margin first (:meth:`with_safety_margin` refuses a
+        layer)."""
+        lo, hi = self.altitude_band or DEFAULT_ALTITUDE_BAND
+        if isinstance(altitude, bool) or not isinstance(altitude, int | float) \
+                or not (math.isfinite(altitude) and altitude > 0 and lo <= altitude <= hi):
+            raise ScenarioError("altitude", altitude, f"must lie in the scenario's altitude "
+                                                      f"band [{lo:g}, {hi:g}] m, above 0")
+        if self.cruise_altitude is not None:
+            raise ScenarioError("altitude", altitude, f"this scenario is already the layer at "
+                                                      f"{self.cruise_altitude:g} m")
+
+        def reaches(h: float | None) -> bool:
+            return h is None or h + self.safety_margin >= altitude
+
+        keep = [i for i in range(len(self.obstacles)) if reaches(self.height_of(i))]
+        return dataclasses.replace(
+            self, obstacles=tuple(self.obstacles[i] for i in keep),
+            reduced_from=tuple(self.reduced_from[i] for i in keep) if self.reduced_from else (),
+            heights=tuple(self.height_of(i) for i in keep) if self.heights else (),
+            events=tuple(e for e in self.events if reaches(e.height)),
+            cruise_altitude=float(altitude),
+            below=tuple(o for i, o in enumerate(self.obstacles) if i not in set(keep)))
+
+    @property
+    def flown_over(self) -> int:
+        """How many obstacles have a height (and so may be flown over at some altitude)."""
+        return sum(h is not None for h in self.heights)
 
     def world(self, safety_margin: float | None = None) -> World:
         """The planning world: the obstacles, the no-fly zones and the outside of the keep-in
@@ -136,6 +190,10 @@ class Scenario:
         would be: a start or goal within the margin of anything is a :class:`ScenarioError`."""
         if margin == self.safety_margin:
             return self
+        if self.cruise_altitude is not None:
+            raise ScenarioError("safety_margin", margin, f"set it before taking the layer at "
+                                                         f"{self.cruise_altitude:g} m (which "
+                                                         f"obstacles it flies over depends on it)")
         if isinstance(margin, bool) or not isinstance(margin, int | float) \
                 or not (math.isfinite(margin) and margin >= 0):
             raise ScenarioError("safety_margin", margin, "must be a finite number >= 0 (m)")
@@ -146,9 +204,11 @@ class Scenario:
     def to_dict(self) -> dict[str, Any]:
         """The scenario as JSON data (the file format; polygons written back as polygons)."""
         obstacles = []
-        for obs, fp in zip(self.obstacles, self.reduced_from or (None,) * len(self.obstacles),
-                           strict=True):
-            obstacles.append(fp.to_dict() if fp is not None else obs.to_dict())
+        for i, (obs, fp) in enumerate(zip(self.obstacles,
+                                          self.reduced_from or (None,) * len(self.obstacles),
+                                          strict=True)):
+            obstacles.append(_with_height(fp.to_dict() if fp is not None else obs.to_dict(),
+                                          self.height_of(i)))
         out: dict[str, Any] = {
             "format": formats.format_tag("scenario"),
             "name": self.name,
@@ -165,7 +225,8 @@ class Scenario:
             for ev in self.events:
                 d: dict[str, Any] = {
                     "type": "obstacle_appears",
-                    "obstacle": (ev.reduced_from or ev.obstacle).to_dict(),
+                    "obstacle": _with_height((ev.reduced_from or ev.obstacle).to_dict(),
+                                             ev.height),
                 }
                 if ev.detected_at is not None:
                     d["detected_at"] = list(ev.detected_at)
@@ -175,6 +236,8 @@ class Scenario:
             out["kappa_max"] = self.kappa_max
         if self.safety_margin:
             out["safety_margin"] = self.safety_margin
+        if self.altitude_band is not None:
+            out["altitude"] = {"min": self.altitude_band[0], "max": self.altitude_band[1]}
         if self.start_heading is not None:
             out["start_heading"] = self.start_heading
         if self.geo is not None:
@@ -186,6 +249,10 @@ class Scenario:
         if self.boundary is not None:
             out["boundary"] = {"points": [list(p) for p in self.boundary.exterior]}
         return out
+
+
+def _with_height(entry: dict[str, Any], height: float | None) -> dict[str, Any]:
+    return entry if height is None else {**entry, "height": height}
 
 
 def world_obstacles(scenario: Scenario) -> tuple[tuple[Obstacle, ...], tuple[str, ...]]:
@@ -279,15 +346,44 @@ def _polygon(obj: Mapping[str, Any], path: str) -> Polygon:
     return Polygon.of(pts, holes)
 
 
+def _height(obj: Mapping[str, Any], path: str) -> float | None:
+    """An obstacle's optional ``height`` (m, > 0)."""
+    if "height" not in obj:
+        return None
+    h = _number(obj["height"], f"{path}.height")
+    if h <= 0:
+        raise ScenarioError(f"{path}.height", obj["height"], "must be > 0 (m above the ground)")
+    return h
+
+
+def _altitude(raw: Any) -> tuple[float, float]:
+    """The ``altitude`` band: ``{"min": a, "max": b}``, 0 <= a < b (m)."""
+    obj = _require_mapping(raw, "altitude")
+    _check_keys(obj, "altitude", ("min", "max"))
+    a, b = _number(obj["min"], "altitude.min"), _number(obj["max"], "altitude.max")
+    if a < 0:
+        raise ScenarioError("altitude.min", obj["min"], "must be >= 0 (m above the ground)")
+    if not b > a:
+        raise ScenarioError("altitude.max", obj["max"], f"must be greater than min = {a:g}")
+    return a, b
+
+
 def _obstacle(value: Any, path: str, footprints: str = "true"
-              ) -> tuple[Obstacle, Polygon | None]:
-    """An obstacle and, under the paper's rule, the footprint it was reduced from."""
+              ) -> tuple[Obstacle, Polygon | None, float | None]:
+    """An obstacle, under the paper's rule the footprint it was reduced from, and its
+    height."""
     obj = _require_mapping(value, path)
     if "type" not in obj:
         raise ScenarioError(f"{path}.type", None, "missing required key")
+    obs, fp = _shape(obj, path, footprints)
+    return obs, fp, _height(obj, path)
+
+
+def _shape(obj: Mapping[str, Any], path: str, footprints: str
+           ) -> tuple[Obstacle, Polygon | None]:
     kind = obj["type"]
     if kind == "rect":
-        _check_keys(obj, path, ("type", "min", "max"))
+        _check_keys(obj, path, ("type", "min", "max"), ("height",))
         lo = _point(obj["min"], f"{path}.min")
         hi = _point(obj["max"], f"{path}.max")
         for axis, name in enumerate("xy"):
@@ -298,14 +394,14 @@ def _obstacle(value: Any, path: str, footprints: str = "true"
                 )
         return Rect(lo, hi), None
     if kind == "circle":
-        _check_keys(obj, path, ("type", "center", "radius"))
+        _check_keys(obj, path, ("type", "center", "radius"), ("height",))
         center = _point(obj["center"], f"{path}.center")
         radius = _number(obj["radius"], f"{path}.radius")
         if radius <= 0:
             raise ScenarioError(f"{path}.radius", obj["radius"], "radius must be > 0")
         return Circle(center, radius), None
     if kind == "polygon":
-        _check_keys(obj, path, ("type", "points"), ("holes",))
+        _check_keys(obj, path, ("type", "points"), ("holes", "height"))
         poly = _polygon(obj, path)
         if footprints == "paper":  # the outer ring's bounding rectangle or circle
             return reduce_polygon(np.array(poly.exterior)), poly
@@ -321,7 +417,10 @@ def _zones(raw: Any) -> tuple[Zone, ...]:
         path = f"zones[{i}]"
         obj = _require_mapping(z, path)
         name = _string(obj.get("name", ""), f"{path}.name")
-        shape, _ = _obstacle({k: v for k, v in obj.items() if k != "name"}, path)
+        if "height" in obj:
+            raise ScenarioError(f"{path}.height", obj["height"], "a no-fly zone reaches every "
+                                                                 "altitude (no height)")
+        shape, _, _ = _obstacle({k: v for k, v in obj.items() if k != "name"}, path)
         if isinstance(shape, Rect):  # a no-fly rectangle is a polygon
             shape = Polygon.of([shape.min, (shape.max[0], shape.min[1]), shape.max,
                                 (shape.min[0], shape.max[1])])
@@ -403,11 +502,11 @@ def _events(raw: Any, lo: tuple[float, float], hi: tuple[float, float], footprin
         _check_keys(e, path, ("type", "obstacle"), ("detected_at",))
         if e["type"] != "obstacle_appears":
             raise ScenarioError(f"{path}.type", e["type"], "expected 'obstacle_appears'")
-        obs, fp = _obstacle(e["obstacle"], f"{path}.obstacle", footprints)
+        obs, fp, height = _obstacle(e["obstacle"], f"{path}.obstacle", footprints)
         det = _point(e["detected_at"], f"{path}.detected_at") if "detected_at" in e else None
         if det is not None and not all(lo[a] <= det[a] <= hi[a] for a in (0, 1)):
             raise ScenarioError(f"{path}.detected_at", list(det), "must lie inside the bounds")
-        events.append(Event(obs, det, fp))
+        events.append(Event(obs, det, fp, height))
     return events
 
 
@@ -460,8 +559,10 @@ def _build_scenario(data: Any, source: str | None) -> Scenario:
     if not isinstance(raw_obs, list):
         raise ScenarioError("obstacles", raw_obs, "expected a list")
     parsed = [_obstacle(o, f"obstacles[{i}]", footprints) for i, o in enumerate(raw_obs)]
-    obstacles = tuple(o for o, _ in parsed)
-    reduced_from = tuple(fp for _, fp in parsed)
+    obstacles = tuple(o for o, _, _ in parsed)
+    reduced_from = tuple(fp for _, fp, _ in parsed)
+    heights = tuple(h for _, _, h in parsed)
+    band = _altitude(obj["altitude"]) if "altitude" in obj else None
     zones = _zones(obj.get("zones", []))
     boundary = _boundary(obj["boundary"], lo, hi) if "boundary" in obj else None
 
@@ -489,6 +590,7 @@ def _build_scenario(data: Any, source: str | None) -> Scenario:
         footprints=footprints, zones=zones, boundary=boundary, events=tuple(events),
         description=description, units=units, kappa_max=kappa_max, safety_margin=margin,
         start_heading=heading, geo=geo, source=source,
+        heights=heights if any(h is not None for h in heights) else (), altitude_band=band,
     )
     _check_ends(scenario)
     return scenario
