@@ -166,8 +166,7 @@ def generate_city(size: float = 1000.0, block: float = 60.0, street: float = 12.
     safety_margin : float
         Written into the scene (m; default :data:`~flypath.world.importers.DEFAULT_MARGIN_M`).
     heights : (float, float), optional
-        Each building's height drawn uniformly from this range (m, ``0 < lo <= hi``), after the
-        layout (the same seed gives the same streets with or without); without, no heights.
+        Building heights drawn uniformly from this range (m), after the layout (same streets).
     """
     size = _positive("size", size)
     check_limit("city_size", size, field="size")
@@ -185,10 +184,7 @@ def generate_city(size: float = 1000.0, block: float = 60.0, street: float = 12.
             and 0 <= safety_margin < street / 2):
         raise OptionError("safety-margin", safety_margin,
                           f"must be >= 0 and less than half the street ({street / 2:g} m)")
-    if heights is not None and not (len(heights) == 2 and all(
-            isinstance(h, int | float) and math.isfinite(h) for h in heights)
-            and 0 < heights[0] <= heights[1] <= 10_000):
-        raise OptionError("heights", heights, "must be LO,HI with 0 < LO <= HI <= 10000 (m)")
+    _check_heights(heights)
     gen = _rng(seed)
     turn = _Turn(size, angle)
     period = block + street
@@ -228,6 +224,13 @@ def generate_city(size: float = 1000.0, block: float = 60.0, street: float = 12.
         "safety_margin": float(safety_margin),
     }
     return scenario_from_dict(data, source="flypath generate city")
+
+
+def _check_heights(heights: Any) -> None:
+    if heights is not None and not (len(heights) == 2 and all(
+            isinstance(h, int | float) and math.isfinite(h) for h in heights)
+            and 0 < heights[0] <= heights[1] <= 10_000):
+        raise OptionError("heights", heights, "must be LO,HI with 0 < LO <= HI <= 10000 (m)")
 
 
 @dataclass(frozen=True)

@@ -300,6 +300,15 @@ def osm_height(props: Any) -> tuple[float | None, bool]:
     return None, False
 
 
+def _heights_note(obstacles: list[dict[str, Any]], unreadable: int) -> str:
+    """What the description says of the footprints' heights."""
+    with_height = sum("height" in o for o in obstacles)
+    if not (with_height or unreadable):
+        return ""
+    return f", {with_height} with heights" + (
+        f" ({unreadable} unreadable, taken as walls)" if unreadable else "")
+
+
 def _repaired(g: shapely.Polygon) -> tuple[list[shapely.Polygon], bool]:
     """``g`` as valid polygons (a self-intersecting ring keeps the area it encloses) and
     whether it needed repair."""
@@ -385,11 +394,8 @@ def import_geojson(path: str | os.PathLike[str], *, origin: tuple[float, float],
     allpts = np.array(pts, dtype=float)
     lo = np.floor(allpts.min(axis=0) - pad)
     hi = np.ceil(allpts.max(axis=0) + pad)
-    note = f", {repaired} self-intersecting repaired" if repaired else ""
-    with_height = sum("height" in o for o in obstacles)
-    if with_height or unreadable:
-        note += f", {with_height} with heights" + (
-            f" ({unreadable} unreadable, taken as walls)" if unreadable else "")
+    note = (f", {repaired} self-intersecting repaired" if repaired else "") \
+        + _heights_note(obstacles, unreadable)
     out: dict[str, Any] = {
         "name": name or Path(path).stem, "units": "m",
         "description": f"{len(obstacles)} building footprints from {Path(path).name} about "
