@@ -125,6 +125,8 @@ def test_straight_line_flight_tracks_within_a_centimetre(rotorpy):
 
     res = simulate_route(from_polyline([[0, 0], [10, 0]]), None, limits=LIMITS, settle_s=1.0)
     assert res.completed and res.params["vehicle"] == "px4_sihsim_quadx"
+    # a RotorPy parameter set by name is flown with SE3Control as it is (no position integral)
+    assert res.params["position_integral"] == 0.0
     assert res.cross_track_max_m < 0.01
     assert res.goal_error_m < 0.02 and res.altitude_error_max_m < 0.02
     assert 5.0 < res.tilt_max_deg < 25.0  # it tilts to accelerate at 2 m/s^2 (11.5 deg + lag)
@@ -310,10 +312,8 @@ def test_a_vehicle_is_flown_with_an_integral_term_that_holds_the_track_in_wind(r
     # the first gust of wind meets both alike; after it, the integral holds the track
     assert held.cross_track_max_m < plain.cross_track_max_m
     assert held.cross_track_mean_m < 0.5 * plain.cross_track_mean_m
-    # a RotorPy parameter set by name is flown with SE3Control as it is (a 1 m hop: the
-    # parameters are what is checked)
-    assert simulate_route(from_polyline([[0, 0], [1, 0]]), None, limits=LIMITS,
-                          settle_s=0.0).params["position_integral"] == 0.0
+    # a RotorPy parameter set by name: no integral (test_straight_line_flight_tracks_within_a_
+    # centimetre's flight checks it)
     with pytest.raises(OptionError, match="position_integral"):
         simulate_route(line, None, position_integral=50.0)
 
