@@ -280,7 +280,9 @@ def test_route_scenario_must_be_a_regular_file(route, tmp_path, kind, command):
     args = ["export", str(r), "--format", "csv", "--out", str(here / "m.csv")] \
         if command == "export" else ["simulate", str(r), "--no-plot", "--out",
                                      str(here / "sim.json")]
-    res = _run(args, tmp_path, timeout=30.0)  # a hang is a TimeoutExpired: a failure
+    # a hang is a TimeoutExpired: a failure; the plain kernels (FLYPATH_JIT=off): the run stops
+    # at the file, before any kernel runs, and 0.6 s sooner without importing numba
+    res = _run(args, tmp_path, timeout=30.0, FLYPATH_JIT="off")
     assert res.returncode == 2, res.stderr
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "not a regular file" in lines[0], res.stderr
@@ -401,7 +403,9 @@ def test_files_typed_on_the_command_line_must_be_regular(tmp_path, kind, command
         path = str(tmp_path / "x.json")
     args = ["plan", path, "--no-plot"] if command == "plan" else \
         ["export", path, "--format", "csv", "--origin", "47,8", "--out", str(tmp_path / "m.csv")]
-    res = _run(args, tmp_path, timeout=30.0)  # a hang is a TimeoutExpired: a failure
+    # a hang is a TimeoutExpired: a failure; the plain kernels (FLYPATH_JIT=off): the run stops
+    # at the file, before any kernel runs, and 0.6 s sooner without importing numba
+    res = _run(args, tmp_path, timeout=30.0, FLYPATH_JIT="off")
     assert res.returncode == 2, res.stderr
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "not a regular file" in lines[0], res.stderr
