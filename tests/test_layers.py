@@ -8,6 +8,7 @@ under ``TYPE_CHECKING``), so a lazy import cannot hide a back-edge.
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -137,13 +138,15 @@ def test_the_layering_test_sees_a_back_edge(tmp_path):
     assert names == ["flypath.cli"] and layer_of("flypath.cli") > layer_of("flypath.geometry")
 
 
-def _functions() -> list[tuple[str, str, int]]:
+@functools.cache
+def _functions() -> tuple[tuple[str, str, int], ...]:
+    """(module, function, lines) of every function, read once per process (ten tests ask)."""
     out = []
     for name, path in MODULES.items():
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
                 out.append((name, node.name, node.end_lineno - node.lineno + 1))
-    return out
+    return tuple(out)
 
 
 def test_no_function_over_the_limit():
