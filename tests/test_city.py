@@ -142,7 +142,7 @@ def test_plan_keeps_the_mesh_in_a_file_and_gives_the_same_route(tmp_path, capsys
     plain plan's; other planners and headings are refused with one line."""
     from flypath.cli import main
 
-    scene = str(_scene_file(generate_city(600.0, 40.0, 10.0, seed=3), tmp_path))
+    scene = str(_scene_file(generate_city(400.0, 30.0, 8.0, seed=3), tmp_path))  # 308 >= 300
     mesh = tmp_path / "city.mesh.npz"
     lengths = []
     for extra, said in ((["--mesh", str(mesh)], "mesh: built"),
