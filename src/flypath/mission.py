@@ -102,6 +102,7 @@ def _verdict(pf: PathFile, route_path: str) -> tuple[bool | None, str]:
     """(collides, how it is known): re-verified on the route's scenario where it loads, else
     the file's recorded verification; ``None`` when neither can tell."""
     from flypath.checking import verify_path
+    from flypath.path import planned_altitude
 
     rec: Any = pf.record
     params = rec.get("params") if isinstance(rec.get("params"), dict) else {}
@@ -117,9 +118,9 @@ def _verdict(pf: PathFile, route_path: str) -> tuple[bool | None, str]:
             and math.isfinite(margin) and margin >= 0
         if ok_margin:
             scene = scene.with_safety_margin(float(margin))  # type: ignore[arg-type]
-        alt = params.get("altitude_m")
-        if isinstance(alt, int | float) and not isinstance(alt, bool) and math.isfinite(alt):
-            scene = scene.at_altitude(float(alt))  # its layer: the obstacles it flies over out
+        alt = planned_altitude(rec)
+        if alt is not None:
+            scene = scene.at_altitude(alt)  # its layer: the obstacles it flies over left out
         v = verify_path(scene.world(), pf.segments)
         if not v.collides:
             return False, "re-verified"

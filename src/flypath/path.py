@@ -34,6 +34,7 @@ from flypath.vehicle import Vehicle
 __all__ = [
     "as_chain",
     "finite_or_none",
+    "planned_altitude",
     "from_polyline",
     "path_record",
     "write_path",
@@ -78,6 +79,16 @@ def from_polyline(points: ArrayLike) -> NDArray[np.float64]:
     if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 2:
         raise ValueError(f"a polyline needs shape (n >= 2, 2), got {p.shape}")
     return bezier.straight(p[:-1], p[1:])
+
+
+def planned_altitude(record: Any) -> float | None:
+    """The cruise altitude a route or flight file was planned at (``params.altitude_m``: the
+    layer of ``plan --altitude``), or ``None``."""
+    params = record.get("params") if isinstance(record, dict) else None
+    alt = params.get("altitude_m") if isinstance(params, dict) else None
+    if isinstance(alt, int | float) and not isinstance(alt, bool) and math.isfinite(alt):
+        return float(alt)
+    return None
 
 
 def finite_or_none(x: float) -> float | None:

@@ -117,6 +117,12 @@ def test_plan_shortest_and_export_at_an_altitude(tmp_path, monkeypatch, capsys):
     assert main(["export", "nolayer.json", "--format", "plan"]) != 0
     assert main(["plan", "layer-scene", "--altitude", "130", "--no-plot"]) == 2
     assert "altitude band" in capsys.readouterr().err
+    # the map page draws the layer: what the route flies over, dashed, not in its way
+    assert main(["view", "over.json", "--html", "over.html"]) == 0
+    page = (tmp_path / "over.html").read_text()
+    assert '<g class="flown-over"><rect x="60" y="30"' in page and "planned at 40 m" in page
+    assert main(["view", "over.json", "flat.json", "--html", "both.html"]) == 2
+    assert "different altitudes" in capsys.readouterr().err
 
 
 def test_osm_heights():

@@ -364,16 +364,6 @@ def at_altitude(scenario: Scenario, altitude: float | None) -> Scenario:
     return scenario if altitude is None else scenario.at_altitude(altitude)
 
 
-def route_altitude(record: Any) -> float | None:
-    """The cruise altitude a route or flight file was planned at (``params.altitude_m``), or
-    ``None``."""
-    params = record.get("params") if isinstance(record, dict) else None
-    alt = params.get("altitude_m") if isinstance(params, dict) else None
-    if isinstance(alt, int | float) and not isinstance(alt, bool) and math.isfinite(alt):
-        return float(alt)
-    return None
-
-
 def point_limits(args: argparse.Namespace) -> SpeedLimits:
     """The speed limits of ``--vehicle point``: the flags given, else :data:`POINT_LIMITS`;
     no jerk limit."""

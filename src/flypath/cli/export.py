@@ -72,9 +72,9 @@ def add_parser(sub: Any) -> None:
 def mission_altitude(args: argparse.Namespace, record: Any) -> float:
     """``--alt``, else the altitude the route was planned at (``plan --altitude``), else 30 m;
     below the planned altitude it is refused (the route flies over what is lower than that)."""
-    from flypath.cli.common import route_altitude
+    from flypath.path import planned_altitude
 
-    planned = route_altitude(record)
+    planned = planned_altitude(record)
     if args.alt is None:
         return DEFAULT_ALT_M if planned is None else planned
     if planned is not None and args.alt < planned:

@@ -16,13 +16,12 @@ from flypath.cli.common import (
     finite,
     limits_for,
     printable,
-    route_altitude,
     route_scenario,
     vehicle_from,
 )
 from flypath.errors import OptionError, ScenarioError
 from flypath.formats import format_tag
-from flypath.path import read_path
+from flypath.path import planned_altitude, read_path
 from flypath.world import load_scenario
 
 
@@ -102,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
         if args.scenario is not None:
             raise
         raise OptionError("scenario", name, f"{exc.message} (pass --scenario FILE)") from None
-    planned_at = route_altitude(pf.record)
+    planned_at = planned_altitude(pf.record)
     if planned_at is not None:  # it flies over the lower obstacles at that altitude
         scenario = scenario.with_safety_margin(_margin_of(pf.record, scenario)) \
             .at_altitude(planned_at)

@@ -38,7 +38,7 @@ from flypath.checking import clearance
 from flypath.errors import FlypathError, ScenarioError
 from flypath.geometry import bezier
 from flypath.mission import route_scenario
-from flypath.path import as_chain, read_path
+from flypath.path import as_chain, planned_altitude, read_path
 from flypath.world import Scenario, bundled_scenario_names, load_scenario
 from flypath.world.obstacles import Circle, Obstacle, Polygon, Rect, World
 
@@ -257,7 +257,25 @@ def map_view(inputs: list[ViewInput]) -> MapView:
                 detections.append(pos)
     routes.sort(key=lambda r: r.kind != "plan")  # abandoned plans beneath the routes
     det = np.asarray(detections, dtype=float).reshape(-1, 2)
-    return MapView(scene, tuple(routes), det)
+    return MapView(_layer_of(scene, drawn), tuple(routes), det)
+
+
+def _layer_of(scene: Scenario, drawn: list[ViewInput]) -> Scenario:
+    """The scene, or its layer at the altitude the drawn routes were planned at (``plan
+    --altitude``), so that what they fly over is drawn as such and not as in their way."""
+    alts = {planned_altitude(i.record) for i in drawn}
+    if len(alts) > 1:
+        raise ViewError("the files were planned at different altitudes ("
+                        + ", ".join("none" if a is None else f"{a:g} m" for a in alts)
+                        + "): view them apart")
+    alt = next(iter(alts), None)
+    if alt is None:
+        return scene
+    margin = _number(_nested(drawn[0].record, "params", "safety_margin"))
+    try:
+        return (scene if margin is None else scene.with_safety_margin(margin)).at_altitude(alt)
+    except FlypathError as exc:
+        raise ViewError(f"{drawn[0].source}: its layer at {alt:g} m: {exc}") from None
 
 
 def load_view(args: list[str]) -> MapView:
@@ -373,6 +391,9 @@ def _map_svg(view: MapView, digits: int) -> list[str]:
         out.append(f'<use href="#obstacle-shapes" class="margin" '
                    f'style="stroke-width:{_num(2 * sc.safety_margin, digits)}"/>')
     out.append('<use href="#obstacle-shapes" class="obstacles"/>')
+    if sc.below:  # a layer's: what its routes fly over
+        out.insert(0, '<g class="flown-over">' + "".join(_shape_svg(o, digits)
+                                                         for o in sc.below) + "</g>")
     footprints = [fp for fp in sc.reduced_from if fp is not None]
     if footprints:
         out.append('<g class="footprint">' + "".join(_shape_svg(fp, digits)
@@ -452,6 +473,9 @@ def _script_json(data: Any) -> str:
 
 def _legend(view: MapView) -> str:
     rows = []
+    if view.scenario.cruise_altitude is not None:
+        rows.append(f"<small>planned at {view.scenario.cruise_altitude:g} m: "
+                    f"{len(view.scenario.below)} obstacles flown over (dashed)</small>")
     for r, layer in enumerate(view.routes):
         what = {"route": "route", "flight": "flown route", "plan": "abandoned plan"}[layer.kind]
         time = f", {layer.flight_time_s:.1f} s" if layer.flight_time_s is not None else ""
