@@ -4,6 +4,7 @@ the compiled kernels against the same code run as plain Python (NUMBA_DISABLE_JI
 from __future__ import annotations
 
 import ast
+import functools
 import json
 import os
 import subprocess
@@ -12,6 +13,7 @@ import textwrap
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import flypath
 from flypath import _jit
@@ -19,9 +21,14 @@ from flypath import _jit
 ROOT = Path(flypath.__file__).parent
 
 
+@functools.cache
+def _tree(path: Path) -> ast.Module:
+    """A module's syntax tree, parsed once per process (two tests read every module)."""
+    return ast.parse(path.read_text(encoding="utf-8"))
+
+
 def _uses_kernel(path: Path) -> bool:
-    tree = ast.parse(path.read_text(encoding="utf-8"))
-    for node in ast.walk(tree):
+    for node in ast.walk(_tree(path)):
         if isinstance(node, ast.ImportFrom) and node.module == "flypath._jit" and any(
                 a.name == "kernel" for a in node.names):
             return True
@@ -41,7 +48,7 @@ def test_no_other_way_to_compile():
     for p in ROOT.rglob("*.py"):
         if p.name == "_jit.py":
             continue
-        for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
+        for node in ast.walk(_tree(p)):
             names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
                 [node.module or ""] if isinstance(node, ast.ImportFrom) else []
             if any(n == "numba" or n.startswith("numba.") for n in names):
@@ -147,6 +154,7 @@ _PLAN_PROBE = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 def test_flypath_plan_compiles_one_specialisation_of_what_it_runs(tmp_path):
     """What the first `flypath plan` compiles (docs/design.md, Kernels): every kernel once, for
     one tuple of argument types (a second one is a second compile: a frozen global array, an

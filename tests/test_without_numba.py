@@ -146,6 +146,7 @@ def test_cli_plan_without_numba(no_numba, tmp_path, monkeypatch):
                                   read_path(tmp_path / "compiled" / "route.json").segments)
 
 
+@pytest.mark.slow
 def test_the_subset_of_the_suite_passes_without_numba(no_numba):
     """The checks' reference tests, properties, visibility search and docstring examples, run
     by pytest in a child without numba (under this run's hypothesis profile)."""
