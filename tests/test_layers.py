@@ -83,7 +83,11 @@ def _imports(name: str) -> set[str]:
     return found
 
 
-GRAPH = {m: _imports(m) for m in MODULES}
+@functools.cache
+def _graph() -> dict[str, set[str]]:
+    """The flypath modules each module imports, read once per process when a test first asks
+    (not while the suite is collected: 1.8 s in every worker)."""
+    return {m: _imports(m) for m in MODULES}
 
 
 def layer_of(module: str) -> int:
@@ -101,12 +105,12 @@ def test_every_module_has_a_layer():
 
 def test_no_import_reaches_up():
     bad = sorted(f"{m} ({layer_of(m)}) imports {d} ({layer_of(d)})"
-                 for m, deps in GRAPH.items() for d in deps if layer_of(d) > layer_of(m))
+                 for m, deps in _graph().items() for d in deps if layer_of(d) > layer_of(m))
     assert bad == []
 
 
 def test_geometry_imports_nothing_else_of_flypath():
-    for m, deps in GRAPH.items():
+    for m, deps in _graph().items():
         if m.startswith("flypath.geometry"):
             assert all(d.startswith("flypath.geometry") for d in deps), (m, deps)
 
@@ -117,14 +121,14 @@ def test_no_import_cycle():
 
     def visit(m: str, stack: list[str]) -> None:
         state[m] = 1
-        for d in sorted(GRAPH[m]):
+        for d in sorted(_graph()[m]):
             if state.get(d) == 1:
                 cycles.append(stack[stack.index(d):] + [d])
             elif d not in state:
                 visit(d, [*stack, d])
         state[m] = 2
 
-    for m in sorted(GRAPH):
+    for m in sorted(_graph()):
         if m not in state:
             visit(m, [m])
     assert cycles == []
