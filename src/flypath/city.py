@@ -222,6 +222,12 @@ class City:
         scenario_kappa = None
         if isinstance(world, Scenario):
             scenario_kappa = world.kappa_max
+            clear = 0.0 if vehicle is None else load_vehicle(vehicle).clearance_m
+            if world.cruise_altitude is not None and clear > world.safety_margin:
+                raise ScenarioError("vehicle.clearance_m", clear, (
+                    f"more than the margin of the layer at {world.cruise_altitude:g} m "
+                    f"({world.safety_margin:g} m), which chose the roofs it flies over: take "
+                    f"the layer of the scenario with that margin"))
             world = world.world()
         self.vehicle = None if vehicle is None else load_vehicle(vehicle)
         if self.vehicle is not None and self.vehicle.margin_for(world.margin) > world.margin:

@@ -9,11 +9,14 @@ import json
 import numpy as np
 import pytest
 
+import flypath
 from flypath import formats
 from flypath.checking import verify_path
+from flypath.city import City
 from flypath.cli import main
 from flypath.errors import OptionError, ScenarioError
 from flypath.geometry import bezier
+from flypath.planners import Problem
 from flypath.world import load_scenario
 from flypath.world.generate import generate_city
 from flypath.world.importers import LEVEL_M, import_geojson, osm_height
@@ -34,7 +37,7 @@ SCENE = {
 def test_heights_and_the_band_are_read_and_written_back():
     s = load_scenario({**SCENE, "altitude": {"min": 20, "max": 90}})
     assert s.heights == (15.0, None, 38.0) and s.altitude_band == (20.0, 90.0)
-    assert s.events[0].height == 5.0 and s.flown_over == 2
+    assert s.events[0].height == 5.0
     again = load_scenario(s.to_dict())
     assert again.heights == s.heights and again.altitude_band == s.altitude_band
     assert again.events[0].height == 5.0
@@ -74,6 +77,19 @@ def test_the_layer_flies_over_what_is_lower_than_its_altitude_less_the_margin():
         layer.at_altitude(60.0)
     with pytest.raises(ScenarioError, match="before taking the layer"):
         layer.with_safety_margin(5.0)
+    # nor does any other road to a wider margin, or other footprints: the roofs it flies over
+    # were chosen with its own margin
+    with pytest.raises(ScenarioError, match="before taking the layer"):
+        layer.world(5.0)
+    with pytest.raises(ScenarioError, match="before taking the layer"):
+        Problem.from_scenario(layer, safety_margin=5.0)
+    with pytest.raises(ScenarioError, match="before taking the layer"):
+        flypath.plan(layer, vehicle="fixed-wing")  # its 2.5 m clearance
+    with pytest.raises(ScenarioError, match="clearance_m"):
+        City(layer, "fixed-wing")
+    with pytest.raises(ScenarioError, match="before the layer"):
+        layer.with_footprints("paper")
+    assert layer.world(2.0).margin == 2.0 and City(layer).world.margin == 2.0
     banded = load_scenario({**SCENE, "altitude": {"min": 30, "max": 60}})
     with pytest.raises(ScenarioError, match=r"\[30, 60\]"):
         banded.at_altitude(25.0)
@@ -114,7 +130,8 @@ def test_plan_shortest_and_export_at_an_altitude(tmp_path, monkeypatch, capsys):
     # without the altitude the route is re-verified on the whole scene, and refused
     del over["params"]["altitude_m"]
     (tmp_path / "nolayer.json").write_text(json.dumps(over))
-    assert main(["export", "nolayer.json", "--format", "plan"]) != 0
+    assert main(["export", "nolayer.json", "--format", "plan"]) == 2
+    assert "collides" in capsys.readouterr().err
     assert main(["plan", "layer-scene", "--altitude", "130", "--no-plot"]) == 2
     assert "altitude band" in capsys.readouterr().err
     # the map page draws the layer: what the route flies over, dashed, not in its way
@@ -132,8 +149,10 @@ def test_osm_heights():
     assert osm_height({"height": "40'"})[0] == pytest.approx(12.192)
     assert osm_height({"building:levels": "4"}) == (4 * LEVEL_M, False)
     assert osm_height({"height": "9", "building:levels": "10"}) == (9.0, False)
+    assert osm_height({"building:levels": 4, "roof:levels": 1}) == (5 * LEVEL_M, False)
     for bad in ({"height": "tall"}, {"height": -3}, {"height": True}, {"height": [1]},
-                {"building:levels": "many"}):
+                {"building:levels": "many"}, {"height": "0.0001"},
+                {"building:levels": 2, "roof:levels": "pitched"}):
         assert osm_height(bad) == (None, True)
     assert osm_height({"building": "yes"}) == (None, False) and osm_height(None) == (None, False)
 
@@ -162,7 +181,7 @@ def test_the_city_generator_draws_heights_on_the_same_streets():
     assert h.shape == (len(plain.obstacles),) and 5.0 <= h.min() and h.max() <= 100.0
     assert h.std() > 10.0  # drawn, not one value
     assert generate_city(600.0, seed=1, heights=(5.0, 100.0)).heights == tall.heights
-    for bad in ((0.0, 10.0), (20.0, 10.0), (5.0, float("inf"))):
+    for bad in ((0.0, 10.0), (0.001, 0.004), (20.0, 10.0), (5.0, float("inf"))):
         with pytest.raises(OptionError, match="heights"):
             generate_city(600.0, seed=1, heights=bad)
     with pytest.raises(SystemExit) as stop:
@@ -182,3 +201,15 @@ def test_fly_at_an_altitude_meets_only_the_pop_ups_that_reach_it(tmp_path, monke
         rec = json.loads((tmp_path / f"{name}.flight.json").read_text())
         assert rec["params"]["altitude_m"] == 40.0 and rec["status"] == "reached_goal"
         assert len(rec["events"]) == seen
+
+
+def test_the_map_page_of_a_flight_takes_its_layer_with_the_margin_it_was_flown_with(
+        tmp_path, monkeypatch, capsys):
+    # at 41 m with a 6 m margin the 38 m polygon still reaches the layer (44 m); with the
+    # scene's 2 m it would not (40 m): the page must use the flight's margin
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.json").write_text(json.dumps(SCENE))
+    assert main(["fly", "s.json", "--altitude", "41", "--safety-margin", "6", "--no-plot",
+                 "--out", "f.json"]) == 0
+    assert main(["view", "s.json", "f.json", "--html", "f.html"]) == 0
+    assert "planned at 41 m: 1 obstacles flown over" in (tmp_path / "f.html").read_text()

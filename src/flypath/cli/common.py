@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from flypath.checking import Verification
-from flypath.errors import OptionError
+from flypath.errors import OptionError, ScenarioError
 from flypath.mission import route_scenario
 from flypath.planners import DEFAULT_MAX_ITER, PLANNERS
 from flypath.planners.options import OPTION_FLAGS, flag, parse_options
@@ -310,7 +310,8 @@ def keep_mesh(city: Any, path: str | None) -> None:
     took = time.perf_counter() - t0
     if how == "none":
         print(f"mesh: not used ({len(city.world.obstacles)} obstacles: fewer than "
-              f"{MESH_POLYGONS} are searched without one); {printable(path)} left as it was")
+              f"{MESH_POLYGONS} are searched without one); {printable(path)} "
+              + ("left as it was" if Path(path).exists() else "not written"))
     elif how == "read":
         print(f"mesh: read from {printable(path)} in {took:.2f} s")
     else:
@@ -345,7 +346,12 @@ def vehicle_clearance(scenario: Scenario, vehicle: Vehicle | None,
     (:meth:`~flypath.vehicle.Vehicle.margin_for`), else both as they are."""
     if vehicle is None or vehicle.margin_for(scenario.safety_margin) == scenario.safety_margin:
         return scenario, safety_margin
-    return scenario.with_safety_margin(vehicle.clearance_m), vehicle.clearance_m
+    try:
+        return scenario.with_safety_margin(vehicle.clearance_m), vehicle.clearance_m
+    except ScenarioError as exc:
+        raise ScenarioError(exc.field, exc.value, f"{exc.message} (the clearance_m of "
+                                                  f"{vehicle.name}, more than the scenario's "
+                                                  f"margin)") from None
 
 
 def add_altitude(p: argparse.ArgumentParser) -> None:

@@ -61,7 +61,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--cross-track-tolerance", type=finite("cross-track-tolerance", 0.0),
                    default=None, metavar="M",
                    help="the flight fails beyond this cross-track error (m, default 0.10; a "
-                        "fixed-wing 1.0)")
+                        "fixed-wing: its clearance_m, 2.5 for the preset, else 1.0)")
     p.add_argument("--wind", type=_wind, default=None, metavar="SPEED[,DIR]",
                    help="steady wind (m/s) blowing towards DIR (degrees from east, default 0)")
     p.add_argument("--gust", type=finite("gust", 0.0, strict=False), default=0.0,

@@ -271,7 +271,10 @@ def _layer_of(scene: Scenario, drawn: list[ViewInput]) -> Scenario:
     alt = next(iter(alts), None)
     if alt is None:
         return scene
-    margin = _number(_nested(drawn[0].record, "params", "safety_margin"))
+    rec = drawn[0].record  # a route says its margin in params, a flight in its verification
+    margin = _number(_nested(rec, "params", "safety_margin"))
+    if margin is None:
+        margin = _number(_nested(rec, "verification", "safety_margin_m"))
     try:
         return (scene if margin is None else scene.with_safety_margin(margin)).at_altitude(alt)
     except FlypathError as exc:

@@ -229,8 +229,8 @@ def generate_city(size: float = 1000.0, block: float = 60.0, street: float = 12.
 def _check_heights(heights: Any) -> None:
     if heights is not None and not (len(heights) == 2 and all(
             isinstance(h, int | float) and math.isfinite(h) for h in heights)
-            and 0 < heights[0] <= heights[1] <= 10_000):
-        raise OptionError("heights", heights, "must be LO,HI with 0 < LO <= HI <= 10000 (m)")
+            and 0.1 <= heights[0] <= heights[1] <= 10_000):
+        raise OptionError("heights", heights, "must be LO,HI with 0.1 <= LO <= HI <= 10000 (m)")
 
 
 @dataclass(frozen=True)

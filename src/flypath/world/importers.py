@@ -279,9 +279,9 @@ _NUMBER = re.compile(r"^\s*([0-9]+(?:\.[0-9]*)?|\.[0-9]+)\s*(m|metres|meters|ft|
 
 def osm_height(props: Any) -> tuple[float | None, bool]:
     """A footprint's height (m) from its OSM tags, and whether a tag was there but unreadable:
-    ``height`` (metres, or feet with ``ft`` / ``'``), else ``building:levels`` times
-    :data:`LEVEL_M`; ``None``: no usable height (the footprint is then a wall to any
-    altitude, which is safe)."""
+    ``height`` (metres, or feet with ``ft`` / ``'``), else ``building:levels`` (plus
+    ``roof:levels``) times :data:`LEVEL_M` (an estimate: a taller storey is higher); ``None``:
+    no usable height (the footprint is then a wall to any altitude, which is safe)."""
     if not isinstance(props, dict):
         return None, False
     for key, scale in (("height", 1.0), ("building:levels", LEVEL_M)):
@@ -293,10 +293,17 @@ def osm_height(props: Any) -> tuple[float | None, bool]:
         m = _NUMBER.match(str(raw))
         if m is None:
             return None, True
-        value = float(m.group(1)) * scale * (0.3048 if m.group(2) in ("ft", "feet", "'") else 1.0)
+        value = round(float(m.group(1)) * scale
+                      * (0.3048 if m.group(2) in ("ft", "feet", "'") else 1.0), 3)
+        if key == "building:levels":
+            roof, bad = osm_height({"building:levels": props["roof:levels"]}) \
+                if "roof:levels" in props else (0.0, False)
+            if bad:
+                return None, True
+            value += roof or 0.0
         if not (math.isfinite(value) and 0 < value <= 10_000):
             return None, True
-        return round(value, 3), False
+        return value, False
     return None, False
 
 

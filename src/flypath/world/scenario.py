@@ -133,6 +133,10 @@ class Scenario:
     below: tuple[Obstacle, ...] = ()
     """In a layer, the obstacles flown over (lower than its altitude less the margin)."""
 
+    def _layer_settled(self) -> str:
+        return (f"set it before taking the layer at {self.cruise_altitude:g} m (which roofs it "
+                f"flies over, {self.safety_margin:g} m clear, depends on it)")
+
     def height_of(self, i: int) -> float | None:
         """Obstacle ``i``'s height (m), or ``None`` (a wall to any altitude)."""
         return self.heights[i] if self.heights else None
@@ -157,23 +161,24 @@ class Scenario:
             return h is None or h + self.safety_margin >= altitude
 
         keep = [i for i in range(len(self.obstacles)) if reaches(self.height_of(i))]
+        kept = set(keep)
         return dataclasses.replace(
             self, obstacles=tuple(self.obstacles[i] for i in keep),
             reduced_from=tuple(self.reduced_from[i] for i in keep) if self.reduced_from else (),
             heights=tuple(self.height_of(i) for i in keep) if self.heights else (),
             events=tuple(e for e in self.events if reaches(e.height)),
             cruise_altitude=float(altitude),
-            below=tuple(o for i, o in enumerate(self.obstacles) if i not in set(keep)))
-
-    @property
-    def flown_over(self) -> int:
-        """How many obstacles have a height (and so may be flown over at some altitude)."""
-        return sum(h is not None for h in self.heights)
+            below=tuple(o for i, o in enumerate(self.obstacles) if i not in kept))
 
     def world(self, safety_margin: float | None = None) -> World:
         """The planning world: the obstacles, the no-fly zones and the outside of the keep-in
-        boundary, with the safety margin ``safety_margin`` (default: the scenario's)."""
+        boundary, with the safety margin ``safety_margin`` (default: the scenario's; a layer,
+        :meth:`at_altitude`, refuses one larger than its own)."""
         margin = self.safety_margin if safety_margin is None else safety_margin
+        if self.cruise_altitude is not None and margin > self.safety_margin:
+            # a smaller one measures against the true shapes; a larger one would keep less
+            # than itself above the roofs the layer flies over
+            raise ScenarioError("safety_margin", margin, self._layer_settled())
         obstacles, kinds = world_obstacles(self)
         return World.from_obstacles(self.lo, self.hi, obstacles, margin=margin, kinds=kinds)
 
@@ -182,6 +187,9 @@ class Scenario:
         (:data:`FOOTPRINTS`)."""
         if footprints == self.footprints:
             return self
+        if self.cruise_altitude is not None:
+            raise ScenarioError("footprints", footprints, f"take them before the layer at "
+                                                          f"{self.cruise_altitude:g} m")
         return scenario_from_dict({**self.to_dict(), "footprints": footprints},
                                   source=self.source)
 
@@ -191,9 +199,7 @@ class Scenario:
         if margin == self.safety_margin:
             return self
         if self.cruise_altitude is not None:
-            raise ScenarioError("safety_margin", margin, f"set it before taking the layer at "
-                                                         f"{self.cruise_altitude:g} m (which "
-                                                         f"obstacles it flies over depends on it)")
+            raise ScenarioError("safety_margin", margin, self._layer_settled())
         if isinstance(margin, bool) or not isinstance(margin, int | float) \
                 or not (math.isfinite(margin) and margin >= 0):
             raise ScenarioError("safety_margin", margin, "must be a finite number >= 0 (m)")
