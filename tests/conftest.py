@@ -49,10 +49,10 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     profile, cut each property test to :func:`ci_examples` of its count.
 
     The slow tests first: pytest-xdist's workers then start them at once and end the run on
-    short tests (one of them started last kept a worker busy for 50 s after the other had
-    finished). ``@settings(max_examples=N)`` on a test takes precedence over any profile, so the
-    cut is made here, on the settings hypothesis keeps on the test function (read when it
-    runs)."""
+    short tests (the cold-cache warm-up test, started last on one worker in a run in collection
+    order, kept that worker busy 18 s after the other had finished). ``@settings(max_examples=N)``
+    on a test takes precedence over any profile, so the cut is made here, on the settings
+    hypothesis keeps on the test function (read when it runs)."""
     items.sort(key=lambda item: item.get_closest_marker("slow") is None)  # stable
     if settings.get_current_profile_name() != "ci":
         return
