@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from flypath.checking import SegmentChecker, points_in_obstacles, verify_path
+from flypath.checking import SegmentChecker, points_collide, points_in_obstacles, verify_path
 from flypath.checking.lines import segments_collide
 from flypath.errors import OptionError
 from flypath.geometry import bezier
@@ -447,6 +447,8 @@ def test_straight_routes_are_exactly_free_on_random_worlds(name, rects, circles,
     obstacles += [Circle((x, y), r) for x, y, r in circles]
     world = World.from_obstacles([0, 0], [100, 100], obstacles)
     problem = Problem(world, [5.0, 5.0], [95.0, 95.0])
+    # a rectangle may reach the goal (x + w up to 97): that problem is refused with no tree
+    assume(not bool(points_collide(world, problem.goal)))
     res = make_planner(name).solve(problem, budget=Budget(800), rng=seed)
     assert_straight_tree(res.tree, world)
     if not res.success:
