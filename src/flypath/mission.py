@@ -94,6 +94,23 @@ def route_scenario(ref: str, route: str) -> Scenario:
     return scenario_from_dict(data, source=str(path))
 
 
+def planned_scene(scene: Scenario, record: Any) -> Scenario:
+    """``scene`` as a route or flight file was planned on: with the margin it kept (a route's
+    ``params.safety_margin``, a flight's ``verification.safety_margin_m``; else the scene's)
+    and, planned at a cruise altitude (``plan --altitude``), its layer there."""
+    from flypath.path import planned_altitude
+
+    for outer, key in (("params", "safety_margin"), ("verification", "safety_margin_m")):
+        part = record.get(outer) if isinstance(record, dict) else None
+        margin = part.get(key) if isinstance(part, dict) else None
+        if isinstance(margin, int | float) and not isinstance(margin, bool) \
+                and math.isfinite(margin) and margin >= 0:
+            scene = scene.with_safety_margin(float(margin))
+            break
+    alt = planned_altitude(record)
+    return scene if alt is None else scene.at_altitude(alt)
+
+
 OVERRIDE = "--allow-unverified"
 """The flag that writes or sends an unsafe route anyway (``flypath export``, ``upload``)."""
 
@@ -102,11 +119,8 @@ def _verdict(pf: PathFile, route_path: str) -> tuple[bool | None, str]:
     """(collides, how it is known): re-verified on the route's scenario where it loads, else
     the file's recorded verification; ``None`` when neither can tell."""
     from flypath.checking import verify_path
-    from flypath.path import planned_altitude
 
     rec: Any = pf.record
-    params = rec.get("params") if isinstance(rec.get("params"), dict) else {}
-    margin = params.get("safety_margin")
     scene, why = None, "it names no scenario"
     if isinstance(rec.get("scenario"), str) and rec["scenario"]:
         try:
@@ -114,14 +128,7 @@ def _verdict(pf: PathFile, route_path: str) -> tuple[bool | None, str]:
         except (FlypathError, OSError) as exc:
             why = f"its scenario does not load ({exc})"
     if scene is not None:
-        ok_margin = isinstance(margin, int | float) and not isinstance(margin, bool) \
-            and math.isfinite(margin) and margin >= 0
-        if ok_margin:
-            scene = scene.with_safety_margin(float(margin))  # type: ignore[arg-type]
-        alt = planned_altitude(rec)
-        if alt is not None:
-            scene = scene.at_altitude(alt)  # its layer: the obstacles it flies over left out
-        v = verify_path(scene.world(), pf.segments)
+        v = verify_path(planned_scene(scene, rec).world(), pf.segments)
         if not v.collides:
             return False, "re-verified"
         seg, pt = v.first_hit_segment, v.first_hit_point

@@ -21,6 +21,7 @@ from flypath.cli.common import (
 )
 from flypath.errors import OptionError, ScenarioError
 from flypath.formats import format_tag
+from flypath.mission import planned_scene
 from flypath.path import planned_altitude, read_path
 from flypath.world import load_scenario
 
@@ -103,8 +104,7 @@ def run(args: argparse.Namespace) -> int:
         raise OptionError("scenario", name, f"{exc.message} (pass --scenario FILE)") from None
     planned_at = planned_altitude(pf.record)
     if planned_at is not None:  # it flies over the lower obstacles at that altitude
-        scenario = scenario.with_safety_margin(_margin_of(pf.record, scenario)) \
-            .at_altitude(planned_at)
+        scenario = planned_scene(scenario, pf.record)
     if planned_at is not None and args.altitude is not None and args.altitude != planned_at:
         raise OptionError("altitude", args.altitude, f"the route was planned in the layer at "
                                                      f"{planned_at:g} m, over the obstacles "
@@ -142,17 +142,12 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_plot and plot:
         atomic_savefig(sim_figure(scenario, pf.segments, res), plot, dpi=110)
         wrote.append(plot)
-    margin = _margin_of(pf.record, scenario)
+    margin = (pf.record.get("params") or {}).get("safety_margin")
+    margin = scenario.safety_margin if margin is None else margin
     print(_line(res, args, scenario.name, pf.record.get("planner"),
                 "px4_sihsim_quadx (point model)" if vehicle is None else vehicle.name,
                 limits.v_max, margin, wrote))
     return EXIT_OK if ok else EXIT_NO_PATH
-
-
-def _margin_of(record: Any, scenario: Any) -> float:
-    """The safety margin the route was planned with (its params), else the scenario's."""
-    margin = (record.get("params") or {}).get("safety_margin")
-    return float(scenario.safety_margin if margin is None else margin)
 
 
 def _fly_fixed_wing(args: argparse.Namespace, segments: Any, world: Any, vehicle: Any,

@@ -37,7 +37,7 @@ from flypath._files import atomic_open, parse_json, read_regular
 from flypath.checking import clearance
 from flypath.errors import FlypathError, ScenarioError
 from flypath.geometry import bezier
-from flypath.mission import route_scenario
+from flypath.mission import planned_scene, route_scenario
 from flypath.path import as_chain, planned_altitude, read_path
 from flypath.world import Scenario, bundled_scenario_names, load_scenario
 from flypath.world.obstacles import Circle, Obstacle, Polygon, Rect, World
@@ -271,12 +271,8 @@ def _layer_of(scene: Scenario, drawn: list[ViewInput]) -> Scenario:
     alt = next(iter(alts), None)
     if alt is None:
         return scene
-    rec = drawn[0].record  # a route says its margin in params, a flight in its verification
-    margin = _number(_nested(rec, "params", "safety_margin"))
-    if margin is None:
-        margin = _number(_nested(rec, "verification", "safety_margin_m"))
     try:
-        return (scene if margin is None else scene.with_safety_margin(margin)).at_altitude(alt)
+        return planned_scene(scene, drawn[0].record)
     except FlypathError as exc:
         raise ViewError(f"{drawn[0].source}: its layer at {alt:g} m: {exc}") from None
 
