@@ -338,18 +338,35 @@ def test_bumps_on_a_large_footprint_give_flyables_routes():
         assert np.array_equal(mine.segments, ref.segments) and _certified(city, mine.segments)
 
 
-def test_closest_obstacle_is_flyables(city):
-    # the box-pruned lookup gives the obstacle and point of flyable's distances to all, also
-    # with bumps (discs of radius 0, whose box is their centre) appended
-    from flypath.planners.flyable import _closest_obstacle
+def test_closest_obstacle_is_the_nearest_of_all(city, points):
+    # the lookup through the grid of boxes (all segments' distances at once, or the
+    # box-pruned distances to all) gives the obstacle and point that the distances to all
+    # shapes give, also with bumps (discs of radius 0,
+    # whose box is their centre) appended, near obstacles and far from them
+    from flypath.planners.base import Budget
+    from flypath.planners.flyable import (
+        CLOSEST_REACH_M,
+        CLOSEST_SAMPLES,
+        FlyableOptions,
+        _Search,
+    )
+    from flypath.planners.search import BudgetClock
 
     rng = np.random.default_rng(11)
-    bumps = city.shapes.with_bumps(rng.uniform(20.0, 380.0, size=(6, 2)))
-    for shapes in (city.shapes, bumps):
-        for _ in range(60):
-            a = rng.uniform(10.0, 390.0, 2)
-            seg = np.array([a, a + rng.normal(0, 8, 2), a + rng.normal(0, 8, 2),
-                            a + rng.normal(0, 12, 2)])
-            o, at = city.closest(shapes, seg)
-            ref_o, ref_at = _closest_obstacle(shapes, seg)
-            assert o == ref_o and np.array_equal(at, ref_at)
+    s = _Search(city.problem(points[0], points[1]), FlyableOptions(), BudgetClock(Budget()),
+                None, *city.kernel)
+    seen = {True: 0, False: 0}
+    for bumped in (False, True):
+        if bumped:
+            s.bumps = rng.uniform(20.0, 380.0, size=(6, 2))
+            s.search_shapes = s.shapes.with_bumps(s.bumps)
+        a = rng.uniform(10.0, 390.0, (80, 1, 2))
+        segs = a + np.concatenate([np.zeros((80, 1, 2)), rng.normal(0, 8, (80, 2, 2)),
+                                   rng.normal(0, 12, (80, 1, 2))], axis=1)
+        for seg, (o, at) in zip(segs, s.closest(segs), strict=True):  # all in one call
+            pts = bezier.evaluate(seg, CLOSEST_SAMPLES)
+            d = s.search_shapes.distances(pts)
+            ref = int(np.argmin(d.min(axis=0)))
+            assert o == ref and np.allclose(at, pts[int(np.argmin(d[:, ref]))], atol=1e-9)
+            seen[bool(d.min() <= city.shapes.margin + CLOSEST_REACH_M)] += 1
+    assert min(seen.values()) >= 10  # both ways of the lookup were taken

@@ -73,7 +73,6 @@ from flypath.planners.flyable import (
     Flyable,
     FlyableOptions,
     _caps,
-    _closest_obstacle,
     _polygons,
     _Search,
     _shape_boxes,
@@ -253,6 +252,7 @@ class City:
         self.boxes = _shape_boxes(self.shapes)
         self.cache = _CityCache()
         self._kernel: tuple[Any, tuple[Any, ...]] | None = None
+        self._grid: GridIndex | None = None
         # the visibility structure at the default inflation, built now, per obstacle: every
         # query reuses the blocks of the obstacles whose inflation it leaves at the default. A
         # city of MESH_POLYGONS obstacles or more is searched on a mesh (polyline) instead and
@@ -560,7 +560,8 @@ class City:
         :data:`~flypath.spatial.navmesh.MESH_POLYGONS` obstacles (searched without a mesh).
         With landmarks the routes have the lengths of a city without them, and are the same
         routes up to ties between polylines of one length; the mesh then goes with the city to
-        Dask workers."""
+        Dask workers. The city's certified check and its grid of the obstacles' boxes are made
+        with it, so that the first query starts warm."""
         if landmarks < 0:
             raise OptionError("landmarks", landmarks, "must be >= 0")
         n = self.shapes.is_rect.shape[0]
@@ -579,7 +580,17 @@ class City:
             if path is not None:
                 mesh.save(path, key)
         self._mesh = (_map_key(lo, hi), mesh)
+        _ = self.kernel  # made with the mesh: the first query starts warm
+        self.box_grid()
         return how
+
+    def box_grid(self) -> GridIndex:
+        """A grid of the obstacles' boxes (``flyable``'s closest-obstacle and local-repair
+        lookups), built once."""
+        if self._grid is None:
+            self._grid = GridIndex.from_boxes(self.boxes, self.boxes.shape[0], self.world.lo,
+                                              self.world.hi)
+        return self._grid
 
     def _mesh_for(self, shapes: _Shapes, infl: NDArray[np.float64], sides: int, lo: ArrayLike,
                   hi: ArrayLike) -> NavMesh:
@@ -594,15 +605,6 @@ class City:
         if self._mesh is None or self._mesh[0] != key:
             self._mesh = (key, NavMesh.build(_polygons(shapes, infl, sides), lo, hi))
         return self._mesh[1]
-
-    def closest(self, shapes: _Shapes, seg: NDArray[np.float64]
-                ) -> tuple[int, NDArray[np.float64]]:
-        """``flyable``'s ``_closest_obstacle(shapes, seg)``: the obstacle (or bump) ``seg``
-        comes closest to and the sample nearest it, with exact distances only to the shapes
-        whose box is no farther than the nearest one's distance (a lower bound: a circle's
-        distance is at least its box's less its radius)."""
-        n = shapes.is_rect.shape[0]
-        return _closest_obstacle(shapes, seg, self.boxes if n == self.boxes.shape[0] else None)
 
 
 @dataclass(frozen=True, eq=False)
@@ -677,6 +679,8 @@ class _CitySearch(_Search):
         self.bumps = np.zeros((0, 2))
         self.caps = _caps(self.shapes, [self.problem.start, self.problem.goal], self.opts.sides)
         self.large = city.large
+        self.boxes = city.boxes  # the shapes' boxes, kept by the city (bumps are appended)
+        self.near = city.box_grid()
 
     def visibility_polyline(self, infl: np.ndarray, sides: int) -> Polyline:
         city, problem = self.city, self.problem
@@ -689,9 +693,6 @@ class _CitySearch(_Search):
         assert city is not None
         return city._mesh_for(self.search_shapes, infl, sides, world.lo, world.hi)
 
-    def closest(self, seg: np.ndarray) -> Any:
-        assert self.city is not None
-        return self.city.closest(self.search_shapes, seg)
 
 
 def _run_chunk(city: City, pts: NDArray[np.float64], pairs: list[tuple[int, int]], seed: int

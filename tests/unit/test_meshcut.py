@@ -154,11 +154,14 @@ def test_flyable_repair_rounds_search_cut_meshes_of_the_fresh_lengths(monkeypatc
     monkeypatch.setattr(fl, "SWEEP_NODES", 0)
     sc = generate_city(size=1000, seed=3)
     assert len(sc.obstacles) >= MESH_POLYGONS
-    city = City(sc)  # the default vehicle: its wide corners need repair rounds
+    # the default vehicle: its wide corners need repair rounds; each round searches from
+    # start to goal (repair="global"; local repair re-searches stretches: test_stretch)
+    opts = fl.FlyableOptions(repair="global")
+    city = City(sc, options=opts)
     lengths: list[tuple[float, float]] = []
     built = [0]
     swept: list[bool] = []
-    orig_poly, orig_fresh = fl._Search.polyline, fl._Search.fresh_mesh
+    orig_poly, orig_fresh = fl._Search.global_polyline, fl._Search.fresh_mesh
 
     def checked(self, infl, sides):
         line = orig_poly(self, infl, sides)
@@ -173,9 +176,9 @@ def test_flyable_repair_rounds_search_cut_meshes_of_the_fresh_lengths(monkeypatc
         built[0] += 1
         return orig_fresh(self, infl, sides)
 
-    monkeypatch.setattr(fl._Search, "polyline", checked)
+    monkeypatch.setattr(fl._Search, "global_polyline", checked)
     monkeypatch.setattr(fl._Search, "fresh_mesh", counted)
-    res = fl.Flyable().solve(city.problem(sc.start, sc.goal), rng=0)
+    res = fl.Flyable(opts).solve(city.problem(sc.start, sc.goal), rng=0)
     assert res.success and res.iterations >= 3  # repair rounds happened
     assert len(lengths) == res.iterations
     for a, b in lengths:

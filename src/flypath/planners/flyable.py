@@ -60,6 +60,7 @@ Headings
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import asdict, dataclass, field
@@ -81,6 +82,7 @@ from flypath.geometry.corners import (
     spiral_corner,
     spiral_min_leg,
 )
+from flypath.planners import stretch
 from flypath.planners.base import (
     Budget,
     Capabilities,
@@ -98,6 +100,7 @@ from flypath.planners.base import (
 )
 from flypath.planners.g2_bezier_rrt import G2BezierRRT
 from flypath.planners.search import BudgetClock
+from flypath.spatial.index import GridIndex
 from flypath.spatial.meshcut import cut
 from flypath.spatial.navmesh import MESH_POLYGONS, NavMesh
 from flypath.spatial.visibility import Polygons, Polyline, shortest_polyline
@@ -151,6 +154,11 @@ class FlyableOptions:
         Certified collision tolerance (m).
     backend : {"auto", "numba", "numpy"}
         Check implementation.
+    repair : {"local", "global"}
+        How a repair round finds its polyline: ``"local"`` re-searches only the stretches of
+        the last one that the grown obstacles block (:mod:`flypath.planners.stretch`), keeping
+        the rest; ``"global"`` searches from start to goal again (the shortest polyline of the
+        round, at the cost of a whole search each round).
     """
 
     inflation: float = 0.3
@@ -158,6 +166,7 @@ class FlyableOptions:
     max_repairs: int = 16
     tolerance: float = 1e-3
     backend: Literal["auto", "numba", "numpy"] = "auto"
+    repair: Literal["local", "global"] = "local"
 
     def __post_init__(self) -> None:
         check_positive("inflation", self.inflation, "m", allow_zero=True)
@@ -165,6 +174,7 @@ class FlyableOptions:
         check_count("max_repairs", self.max_repairs, 0)
         check_positive("tolerance", self.tolerance, "m")
         check_choice("backend", self.backend, ("auto", "numba", "numpy"))
+        check_choice("repair", self.repair, ("local", "global"))
 
 
 MITRE_LIMIT = 1.0
@@ -236,23 +246,35 @@ class _Shapes:
                        np.r_[self.radius, np.zeros(b)], self.poly, self.geoms,
                        np.r_[self.convex, np.ones(b, dtype=bool)], self.margin)
 
-    @property
+    @functools.cached_property
     def is_poly(self) -> np.ndarray:
         out = np.zeros(self.is_rect.shape[0], dtype=bool)
         out[self.poly] = True
         return out
 
-    def distances(self, pts: np.ndarray) -> np.ndarray:
+    @functools.cached_property
+    def poly_pos(self) -> np.ndarray:
+        """Per shape, its polygon's index into ``geoms`` (-1 for the other kinds)."""
+        out = np.full(self.is_rect.shape[0], -1, dtype=np.int64)
+        out[self.poly] = np.arange(self.poly.shape[0])
+        return out
+
+    def distances(self, pts: np.ndarray, idx: np.ndarray | None = None) -> np.ndarray:
         """Distance ``(k, n)`` from each point ``(k, 2)`` to each obstacle (0 inside a
-        rectangle or a polygon, negative inside a circle)."""
+        rectangle or a polygon, negative inside a circle); with ``idx``, ``(k, len(idx))`` to
+        those obstacles only."""
+        if idx is None:
+            idx = np.arange(self.is_rect.shape[0])
         p = pts[:, None, :]
-        gap = np.maximum(np.maximum(self.lo - p, p - self.hi), 0.0)
+        gap = np.maximum(np.maximum(self.lo[idx] - p, p - self.hi[idx]), 0.0)
         rect_d = np.hypot(gap[..., 0], gap[..., 1])
-        circ_d = np.hypot(*(p - self.center).transpose(2, 0, 1)) - self.radius
-        out = np.where(self.is_rect, rect_d, circ_d)
-        if self.poly.shape[0]:
-            out[:, self.poly] = shapely.distance(shapely.points(pts)[:, None],
-                                                 self.geoms[None, :])
+        circ_d = np.hypot(*(p - self.center[idx]).transpose(2, 0, 1)) - self.radius[idx]
+        out = np.where(self.is_rect[idx], rect_d, circ_d)
+        pos = self.poly_pos[idx]
+        mine = np.flatnonzero(pos >= 0)
+        if mine.shape[0]:
+            out[:, mine] = shapely.distance(shapely.points(pts)[:, None],
+                                            self.geoms[pos[mine]][None, :])
         return out
 
 
@@ -339,7 +361,8 @@ def _polygons(shapes: _Shapes, infl: np.ndarray, sides: int) -> Polygons:
 
 
 def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
-                   turn: TurnJerk | None = None, fit: str = "slowest"
+                   turn: TurnJerk | None = None, fit: str = "slowest",
+                   memo: dict[Any, Any] | None = None
                    ) -> tuple[list[np.ndarray], list[int], list[float], list[float]] | list[Stuck]:
     """Legs per corner; merge neighbouring corners that do not fit on their common leg.
     Returns (vertices, owners, legs, base) with legs[k] for interior vertex k+1 (grown towards
@@ -347,17 +370,23 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
     growth, or, where two corners neither fit nor merge, the obstacles at them and the corners
     (to be given more room): every such place along the route, so that one repair round
     gives them all room (a long city route can have many). Corners must fit with their legs
-    for the ``fit`` speed (:func:`~flypath.geometry.corners.spiral_min_leg`)."""
+    for the ``fit`` speed (:func:`~flypath.geometry.corners.spiral_min_leg`). ``memo``: the
+    legs found before, by the corner's three vertices and ``fit`` (the same vehicle)."""
     no_room: list[Stuck] = []
     failed = False
 
     def corner(k: int) -> tuple[float, float]:
         """Interior vertex ``k``'s shortest legs and those for full speed (``turn``)."""
+        key = (pts[k - 1].tobytes(), pts[k].tobytes(), pts[k + 1].tobytes(), fit)
+        if memo is not None and key in memo:
+            return memo[key]  # type: ignore[no-any-return]
         g = deflection(pts[k - 1], pts[k], pts[k + 1])
-        if g < COLLINEAR_RAD:
-            return 0.0, 0.0
-        return (spiral_min_leg(g, kappa_max, turn, speed=fit) * LEG_MARGIN,
-                spiral_min_leg(g, kappa_max, turn) * LEG_MARGIN)
+        out = (0.0, 0.0) if g < COLLINEAR_RAD else (
+            spiral_min_leg(g, kappa_max, turn, speed=fit) * LEG_MARGIN,
+            spiral_min_leg(g, kappa_max, turn) * LEG_MARGIN)
+        if memo is not None:
+            memo[key] = out
+        return out
 
     both = [corner(k) for k in range(1, len(pts) - 1)]
     legs = [a for a, _ in both]  # legs[k - 1]: interior vertex k's
@@ -462,32 +491,47 @@ def _absorb_slivers(pts: list[np.ndarray], legs: list[float]) -> list[float]:
     return out
 
 
-def _smooth(pts: list[np.ndarray], legs: list[float]) -> tuple[np.ndarray, list[int]]:
+def _smooth(pts: list[np.ndarray], legs: list[float], memo: dict[Any, Any] | None = None
+            ) -> tuple[np.ndarray, list[int]]:
     """Straight legs and spiral corners along the polyline, as cubic segments, and for each
-    segment the corner it belongs to (index into ``legs``; -1 for a straight piece)."""
+    segment the corner it belongs to (index into ``legs``; -1 for a straight piece).
+    ``memo``: the spiral corners made before, by their three vertices and legs (a repair round
+    changes a few corners of a long route)."""
     n = len(pts)
     corners: list[np.ndarray | None] = []
     for k in range(1, n - 1):
         d = legs[k - 1]
         if d == 0.0:
             corners.append(None)
-        else:
-            corners.append(spiral_corner(pts[k - 1], pts[k], pts[k + 1], d))
-    out, owner = [], []
+            continue
+        key = (pts[k - 1].tobytes(), pts[k].tobytes(), pts[k + 1].tobytes(), d)
+        c = None if memo is None else memo.get(key)
+        if c is None:
+            c = spiral_corner(pts[k - 1], pts[k], pts[k + 1], d)
+            if memo is not None:
+                memo[key] = c
+        corners.append(c)
+    parts: list[np.ndarray | int] = []  # corners, and straight pieces by their number
+    ends: list[tuple[np.ndarray, np.ndarray]] = []
+    owner: list[int] = []
     cur = pts[0]
     for k in range(1, n):
         c = corners[k - 1] if k < n - 1 else None
         nxt = c[0, 0] if c is not None else pts[k]
         if float(np.hypot(*(nxt - cur))) > 1e-9:
-            out.append(bezier.straight(cur, nxt)[None])
+            parts.append(len(ends))
+            ends.append((cur, nxt))
             owner.append(-1)
         if c is not None:
-            out.append(c)
+            parts.append(c)
             owner += [k - 1] * c.shape[0]
             cur = c[-1, 3]
         else:
             cur = nxt
-    return np.concatenate(out), owner
+    straight = bezier.straight(np.array([a for a, _ in ends]).reshape(-1, 2),
+                               np.array([b for _, b in ends]).reshape(-1, 2))
+    return np.concatenate([straight[p][None] if isinstance(p, int) else p for p in parts]), \
+        owner
 
 
 GROWTH_STEP_M = 0.25
@@ -555,38 +599,105 @@ def _shape_boxes(shapes: _Shapes) -> NDArray[np.float64]:
 
 def _subset(shapes: _Shapes, idx: NDArray[np.int64]) -> _Shapes:
     """The shapes ``idx`` (increasing) as a ``_Shapes`` of their own, in that order."""
-    is_poly = shapes.is_poly
-    pos = np.cumsum(is_poly) - 1  # each polygon's index into poly/geoms
-    sel_poly = idx[is_poly[idx]]
+    pos = shapes.poly_pos[idx]
+    mine = pos >= 0
     return _Shapes(shapes.is_rect[idx], shapes.lo[idx], shapes.hi[idx], shapes.center[idx],
-                   shapes.radius[idx], np.flatnonzero(is_poly[idx]).astype(np.int64),
-                   shapes.geoms[pos[sel_poly]], shapes.convex[idx], shapes.margin)
+                   shapes.radius[idx], np.flatnonzero(mine).astype(np.int64),
+                   shapes.geoms[pos[mine]], shapes.convex[idx], shapes.margin)
+
+
+CLOSEST_REACH_M = 1.0
+""":meth:`_Search.closest` first looks among the shapes whose box is within the margin plus
+this (m) of a failing segment (a collision is within the margin of an obstacle), through a
+grid of the shapes' boxes; only where none is that near, among all."""
+CLOSEST_SAMPLES = np.linspace(0.0, 1.0, 65)
+"""The parameters at which a failing segment is measured against the obstacles."""
+_CLOSEST_B = bezier.bernstein_matrix(CLOSEST_SAMPLES)
+CLOSEST_ALL = 32
+"""Among this many shapes or fewer, :func:`_closest_obstacle` measures every one (no box
+bound first)."""
+
+
+def _closest_near(shapes: _Shapes, segs: np.ndarray, grid: GridIndex, n: int, reach: float
+                  ) -> tuple[NDArray[np.int64], np.ndarray, np.ndarray]:
+    """For each segment ``(F, 4, 2)``: among the obstacles whose box (in ``grid``, of the
+    first ``n`` shapes) meets its control points' box grown by ``reach`` and every bump, the
+    one it comes closest to, the sample nearest it and the distance (``inf`` with none). Every
+    shape within ``reach`` of the segment is among them, so where the distance is at most
+    ``reach`` it is :func:`_closest_obstacle`'s answer (ties to the lowest index), all
+    segments' distances in one pass."""
+    f_n = segs.shape[0]
+    pts = np.einsum("kj,fjd->fkd", _CLOSEST_B, segs)  # (F, K, 2)
+    lo = segs.min(axis=1) - reach
+    hi = segs.max(axis=1) + reach
+    bumps = np.arange(n, shapes.is_rect.shape[0])
+    cands = [np.r_[grid.query_box(lo[f, 0], lo[f, 1], hi[f, 0], hi[f, 1]), bumps]
+             for f in range(f_n)]
+    counts = np.array([c.shape[0] for c in cands], dtype=np.int64)
+    idx = np.full(f_n, -1, dtype=np.int64)
+    dist = np.full(f_n, math.inf)
+    at = pts[:, 0].copy()
+    if not counts.sum():
+        return idx, at, dist
+    pf = np.repeat(np.arange(f_n), counts)  # pair -> segment
+    pj = np.concatenate(cands).astype(np.int64)  # pair -> shape (increasing per segment)
+    p = pts[pf]  # (P, K, 2)
+    gap = np.maximum(np.maximum(shapes.lo[pj][:, None] - p, p - shapes.hi[pj][:, None]), 0.0)
+    d = np.where(shapes.is_rect[pj][:, None], np.hypot(gap[..., 0], gap[..., 1]),
+                 np.hypot(*(p - shapes.center[pj][:, None]).transpose(2, 0, 1))
+                 - shapes.radius[pj][:, None])
+    pos = shapes.poly_pos[pj]
+    mine = np.flatnonzero(pos >= 0)
+    if mine.shape[0]:
+        k = p.shape[1]
+        d[mine] = shapely.distance(shapely.points(p[mine].reshape(-1, 2)),
+                                   np.repeat(shapes.geoms[pos[mine]], k)).reshape(-1, k)
+    per = d.min(axis=1)  # (P,)
+    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    has = counts > 0
+    best = np.full(f_n, math.inf)
+    best[has] = np.minimum.reduceat(per, start[has])
+    for f in np.flatnonzero(has):
+        r = start[f] + int(np.argmax(per[start[f]: start[f] + counts[f]] == best[f]))
+        idx[f], dist[f] = pj[r], per[r]
+        at[f] = pts[f, int(np.argmin(d[r]))]
+    return idx, at, dist
 
 
 def _closest_obstacle(shapes: _Shapes, seg: np.ndarray,
-                      boxes: NDArray[np.float64] | None = None) -> Stuck:
-    """The obstacle (or bump) ``seg`` comes closest to, and the sample of ``seg`` nearest it
-    (-1 with no obstacles), with exact distances only to the shapes whose box is no farther
-    than the nearest one's distance (a lower bound: a circle's distance is at least its box's
-    less its radius): the same obstacle and point as the distances to all of them (ties go to
-    the lowest index either way). ``boxes``: :func:`_shape_boxes` of ``shapes``, if kept."""
-    pts = bezier.evaluate(seg, np.linspace(0.0, 1.0, 65))
-    if shapes.is_rect.shape[0] == 0:
-        return -1, pts[0]
-    boxes = _shape_boxes(shapes) if boxes is None else boxes
+                      boxes: NDArray[np.float64] | None = None,
+                      among: NDArray[np.int64] | None = None) -> tuple[int, np.ndarray, float]:
+    """The obstacle (or bump) ``seg`` comes closest to, the sample of ``seg`` nearest it and
+    its distance (-1 with no obstacles), with exact distances only to the shapes whose box is
+    no farther than the nearest one's distance (a lower bound: a circle's distance is at least
+    its box's less its radius): the same obstacle and point as the distances to all of them
+    (ties go to the lowest index either way). ``boxes``: :func:`_shape_boxes` of ``shapes``, if
+    kept; ``among``: only these shapes (increasing)."""
+    pts = _CLOSEST_B @ seg
+    if among is None:
+        among = np.arange(shapes.is_rect.shape[0])
+    if among.shape[0] == 0:
+        return -1, pts[0], math.inf
+    if among.shape[0] <= CLOSEST_ALL:
+        d = shapes.distances(pts, among)
+        per = d.min(axis=0)
+        k = int(np.argmin(per))
+        return int(among[k]), pts[int(np.argmin(d[:, k]))], float(per[k])
+    boxes = (_shape_boxes(shapes) if boxes is None else boxes)[among]
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     gap = np.maximum(np.maximum(boxes[:, :2] - hi, lo - boxes[:, 2:]), 0.0)
     lb = np.hypot(gap[:, 0], gap[:, 1])
-    circle = ~shapes.is_rect & ~shapes.is_poly
-    lb[circle] -= shapes.radius[circle]
+    circle = ~shapes.is_rect[among] & ~shapes.is_poly[among]
+    lb[circle] -= shapes.radius[among][circle]
     first = int(np.argmin(lb))
-    ub = float(_subset(shapes, np.array([first])).distances(pts).min())
+    ub = float(shapes.distances(pts, among[[first]]).min())
     # a bound a few ulps off (a bump's box is its centre) must not drop a tie: the slack
     # only adds candidates, and the minimum over more of them is the same
-    cand = np.union1d(np.flatnonzero(lb <= ub + CLOSEST_SLACK_M), [first])
-    d = _subset(shapes, cand).distances(pts)
-    k = int(np.argmin(d.min(axis=0)))
-    return int(cand[k]), pts[int(np.argmin(d[:, k]))]
+    cand = among[np.union1d(np.flatnonzero(lb <= ub + CLOSEST_SLACK_M), [first])]
+    d = shapes.distances(pts, cand)
+    per = d.min(axis=0)
+    k = int(np.argmin(per))
+    return int(cand[k]), pts[int(np.argmin(d[:, k]))], float(per[k])
 
 
 @dataclass(eq=False)
@@ -624,6 +735,15 @@ class _Search:
     bounds: tuple[np.ndarray, tuple[np.ndarray, np.ndarray]] | None = field(default=None,
                                                                              init=False)
     """The landmarks the goal's landmark bounds were found for, and those bounds."""
+    near: GridIndex | None = field(default=None, init=False)
+    """A grid of the obstacles' boxes (:meth:`closest`), once asked for."""
+    last: tuple[Polyline, np.ndarray, int] | None = field(default=None, init=False)
+    """The last polyline found, with the inflation and sides it is of (local repair)."""
+    checked: dict[bytes, int] = field(default_factory=dict, init=False)
+    """The certified check's verdict on each segment checked (by its control points)."""
+    memo: dict[str, dict[Any, Any]] = field(
+        default_factory=lambda: {"legs": {}, "spirals": {}}, init=False)
+    """Corners' legs and spirals made before (:func:`_merge_corners`, :func:`_smooth`)."""
     ns: list[int] = field(default_factory=lambda: [0, 0])
     """Nanoseconds in the visibility search and in smoothing + certification."""
     rej: dict[str, int] = field(default_factory=lambda: dict.fromkeys(
@@ -687,7 +807,8 @@ class _Search:
         if self.prefix is not None:
             pts = [self.prefix] + pts
             owners = [-1] + owners
-        merged = _merge_corners(pts, owners, problem.kappa_max, problem.turn_jerk, fit)
+        merged = _merge_corners(pts, owners, problem.kappa_max, problem.turn_jerk, fit,
+                                self.memo["legs"])
         if isinstance(merged, list):
             self.rej["no_room"] += 1
             self.ns[1] += perf() - t1
@@ -702,7 +823,8 @@ class _Search:
         grow: list[Stuck] = []
         for _ in range(len({f for f, _ in CORNER_SHARES}) + 2):
             legs = _mixed(vertices, full, base, share) if any(share) else None
-            segs, owner = _smooth(vertices, base if legs is None else legs)
+            segs, owner = _smooth(vertices, base if legs is None else legs,
+                                  self.memo["spirals"])
             grow, failed = self._certify(segs, owner)
             if not grow:
                 self.ns[1] += perf() - t1
@@ -717,6 +839,94 @@ class _Search:
         return None, grow
 
     def polyline(self, infl: np.ndarray, sides: int) -> Polyline:
+        """The polyline from start to goal around the search polygons at ``infl``: in a
+        repair round (``repair="local"``), the last one with the stretches the grown polygons
+        block re-searched (:meth:`local_polyline`); else, or where that does not apply, the
+        shortest (:meth:`global_polyline`)."""
+        if self.opts.repair == "local" and self.last is not None:
+            local = self.local_polyline(infl, sides)
+            if local is not None:
+                self.last = (local, infl.copy(), sides)
+                return local
+        line = self.global_polyline(infl, sides)
+        self.last = (line, infl.copy(), sides) if line.found else None
+        return line
+
+    def local_polyline(self, infl: np.ndarray, sides: int) -> Polyline | None:
+        """The last polyline with the stretches that the obstacles grown since block
+        re-searched (:mod:`flypath.planners.stretch`), or None where it does not apply (an
+        inflation that is not a growth of the last, other sides) or a stretch cannot be
+        re-searched in its box (the caller then searches the whole route)."""
+        assert self.last is not None
+        last, l_infl, l_sides = self.last
+        m = l_infl.shape[0]
+        if l_sides != sides or infl.shape[0] < m or not np.all(infl[:m] >= l_infl):
+            return None
+        changed = np.flatnonzero(np.r_[infl[:m] > l_infl,
+                                       np.ones(infl.shape[0] - m, dtype=bool)])
+        shapes = self.search_shapes
+        blocked = stretch.blocked_legs(last.points, _polygons(
+            _subset(shapes, changed), infl[changed], sides).geoms()) if changed.shape[0] \
+            else np.zeros(0, dtype=np.int64)
+        if not blocked.shape[0]:
+            return last  # still free, so still the shortest
+        world = self.problem.world
+        boxes = self.search_boxes()
+        reach = (shapes.margin + infl) * OFFSET_REACH + np.nan_to_num(shapes.radius) * (
+            1.0 / math.cos(math.pi / sides) - 1.0)
+        grid, far = self.box_grid(), float(reach.max(initial=0.0))
+        pts = last.points
+        pieces = []
+        expanded = 0
+        for a, b in stretch.stretches(blocked, pts.shape[0] - 1):
+            s, g = pts[a], pts[b]
+            for pad in stretch.PADS_M:
+                lo, hi = stretch.stretch_box(pts, a, b, pad, world.lo, world.hi)
+                among = np.r_[grid.query_box(lo[0] - far, lo[1] - far, hi[0] + far,
+                                             hi[1] + far), np.arange(self.n, boxes.shape[0])]
+                idx = among[stretch.near_shapes(boxes[among], reach[among], lo, hi)]
+                if idx.shape[0] > stretch.MAX_SHAPES:
+                    return None
+                polys = _polygons(_subset(shapes, idx), infl[idx], sides)
+                # a long stretch on a mesh of its box (the bitangent search's cost grows
+                # with the square of the shapes it is given)
+                sub = NavMesh.build(polys, lo, hi).polyline(s, g) \
+                    if idx.shape[0] >= stretch.BOX_SHAPES \
+                    else shortest_polyline(s, g, polys, lo, hi)
+                expanded += sub.expanded
+                if sub.found and not stretch.kept_in(sub.points, lo, hi, world.lo, world.hi,
+                                                      pad):
+                    break
+            else:
+                return None
+            owner = np.where(sub.owner >= 0, idx[np.maximum(sub.owner, 0)], -1)
+            pieces.append((a, b, sub.points, owner))
+        points, owner = stretch.splice(pts, last.owner, pieces)
+        length = float(np.hypot(*np.diff(points, axis=0).T).sum())
+        return Polyline(length, points, owner, expanded=expanded)
+
+    def box_grid(self) -> GridIndex:
+        """A grid of the obstacles' boxes (not the bumps'), built once."""
+        if self.near is None:
+            world = self.problem.world
+            self.near = GridIndex.from_boxes(self.search_boxes()[: self.n], self.n, world.lo,
+                                             world.hi)
+        return self.near
+
+    def search_boxes(self) -> NDArray[np.float64]:
+        """The search shapes' boxes (:func:`_shape_boxes`), kept from call to call (bumps
+        appended as they come)."""
+        n = self.search_shapes.is_rect.shape[0]
+        if self.boxes is None:
+            self.boxes = _shape_boxes(self.search_shapes)
+        elif self.boxes.shape[0] > n:  # the bumps dropped (the tightest polygons' round)
+            self.boxes = self.boxes[:n]
+        elif self.boxes.shape[0] < n:
+            new = _subset(self.search_shapes, np.arange(self.boxes.shape[0], n))
+            self.boxes = np.vstack([self.boxes, _shape_boxes(new)])
+        return self.boxes
+
+    def global_polyline(self, infl: np.ndarray, sides: int) -> Polyline:
         """The shortest polyline from start to goal around the search polygons at ``infl``:
         the bitangent A* below :data:`~flypath.spatial.navmesh.MESH_POLYGONS` shapes, Polyanya
         on :meth:`mesh` from there on (a per-city search, :class:`flypath.city.City`, gives the
@@ -779,27 +989,44 @@ class _Search:
         world = self.problem.world
         return NavMesh.build(_polygons(self.search_shapes, infl, sides), world.lo, world.hi)
 
-    def closest(self, seg: np.ndarray) -> Stuck:
-        """The obstacle (or bump) ``seg`` comes closest to, and where (:func:`_closest_obstacle`;
-        a per-city search gives the same from its index)."""
-        n = self.search_shapes.is_rect.shape[0]
-        if self.boxes is None or self.boxes.shape[0] != n:
-            self.boxes = _shape_boxes(self.search_shapes)
-        return _closest_obstacle(self.search_shapes, seg, self.boxes)
+    def closest(self, segs: np.ndarray) -> list[Stuck]:
+        """For each segment of ``segs`` ``(F, 4, 2)``, the obstacle (or bump) it comes closest
+        to and where (:func:`_closest_obstacle`'s answer): first among the shapes near it
+        (:func:`_closest_near`), else among all."""
+        shapes = self.search_shapes
+        boxes = self.search_boxes()
+        reach = shapes.margin + CLOSEST_REACH_M
+        o, at, d = _closest_near(shapes, segs, self.box_grid(), self.n, reach)
+        out: list[Stuck] = []
+        for f in range(segs.shape[0]):
+            if d[f] > reach:
+                of, atf, _ = _closest_obstacle(shapes, segs[f], boxes)
+                out.append((of, atf))
+            else:
+                out.append((int(o[f]), at[f]))
+        return out
 
     def _certify(self, segs: np.ndarray, owner: list[int]) -> tuple[list[Stuck], set[int]]:
-        """The segments' checks: the obstacles to grow (with where), and the corners failed."""
-        grow: list[Stuck] = []
-        failed: set[int] = set()
-        for seg, k in zip(segs, owner, strict=True):
-            code = self.kernel(np.ascontiguousarray(seg), *self.kargs)
+        """The segments' checks (each segment's verdict kept for the later rounds): the
+        obstacles to grow (with where), and the corners failed."""
+        failing: list[int] = []
+        checked = self.checked
+        for f, seg in enumerate(segs):
+            key = seg.tobytes()
+            code = checked.get(key)
+            if code is None:
+                code = checked[key] = int(self.kernel(np.ascontiguousarray(seg), *self.kargs))
             if code != OK:
                 self.rej[{1: "out_of_map", 2: "collision", 3: "curvature"}[code]] += 1
-                failed.add(k)
-                o, at = self.closest(seg)
-                large = 0 <= o < self.n and bool(self.large[o])
-                if large or all(o != g for g, _ in grow):
-                    grow.append((o, at))
+                failing.append(f)
+        grow: list[Stuck] = []
+        named: set[int] = set()
+        failed = {owner[f] for f in failing}
+        for o, at in self.closest(segs[failing]) if failing else []:
+            large = 0 <= o < self.n and bool(self.large[o])
+            if large or o not in named:
+                grow.append((o, at))
+                named.add(o)
         return grow, failed
 
     def _wanted(self, grow: list[int], where: list[np.ndarray], infl: np.ndarray
@@ -811,7 +1038,7 @@ class _Search:
         the route moves out by about the growth)."""
         g = np.asarray(grow, dtype=np.int64)
         depth = np.array([self.shapes.margin - float(
-            _subset(self.search_shapes, np.array([o])).distances(np.asarray(at, float)[None])[0, 0])
+            self.search_shapes.distances(np.asarray(at, float)[None], np.array([o]))[0, 0])
             for o, at in zip(grow, where, strict=True)])
         return np.maximum(2.0 * infl[g] + GROWTH_STEP_M,
                           infl[g] + np.maximum(depth, 0.0) + GROWTH_STEP_M)

@@ -46,16 +46,6 @@ Float = NDArray[np.float64]
 Int = NDArray[np.int64]
 
 
-def _geoms(pg: _vis.Polygons) -> NDArray[np.object_]:
-    """Each polygon of ``pg`` as a shapely polygon (its exterior and holes)."""
-    out = np.empty(len(pg), dtype=object)
-    rs, pr = pg.ring_start, pg.poly_ring
-    for i in range(len(pg)):  # a few polygons per repair round
-        rings = [pg.verts[rs[r]: rs[r + 1]] for r in range(pr[i], pr[i + 1])]
-        out[i] = shapely.Polygon(rings[0], rings[1:])
-    return out
-
-
 def _hole(mesh: NavMesh, grown: shapely.Geometry, boxes: Float) -> Int:
     """The triangles that meet ``grown`` (closed: touching counts), sorted; ``boxes``: the
     boxes of its parts."""
@@ -238,7 +228,7 @@ def cut(mesh: NavMesh, polys: _vis.Polygons, owners: Int) -> NavMesh | None:
     pg = _vis.as_polygons(polys)
     if not len(pg):
         return mesh
-    grown = shapely.union_all(_geoms(pg))
+    grown = shapely.union_all(pg.geoms())
     shapely.prepare(grown)
     hole = _hole(mesh, grown, pg.boxes)
     if not hole.shape[0]:

@@ -49,6 +49,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from flypath._jit import kernel
@@ -95,6 +96,15 @@ class Polygons:
     def args(self) -> tuple:  # type: ignore[type-arg]
         """The tuple the compiled loops take."""
         return (self.verts, self.ring_start, self.poly_ring, self.convex, self.boxes)
+
+    def geoms(self) -> NDArray[np.object_]:
+        """Each polygon as a shapely polygon (its exterior and holes)."""
+        out = np.empty(len(self), dtype=object)
+        rs, pr = self.ring_start, self.poly_ring
+        for i in range(len(self)):  # the few polygons a repair round grows
+            rings = [self.verts[rs[r]: rs[r + 1]] for r in range(pr[i], pr[i + 1])]
+            out[i] = shapely.Polygon(rings[0], rings[1:])
+        return out
 
     @classmethod
     def of(cls, polys: list[Float] | list[list[Float]], convex: list[bool] | None = None

@@ -1,0 +1,211 @@
+"""Local repair against whole-route repair: flyable's first route across whole cities.
+
+    python benchmarks/local_repair.py --sizes 1000 2000 --seeds 0 1 2 3 4 5 6 7 8 9 \
+        --out docs/results/local-repair
+    python benchmarks/local_repair.py --sizes 4000 --seeds 0 1 2 --out docs/results/local-repair-4km
+    python benchmarks/local_repair.py --sizes 8000 --seeds 0 1 2 --global-seeds 0 \
+        --out docs/results/local-repair-8km
+
+Cities from ``flypath generate city --size S --seed s``, the default vehicle, the city's own
+start and goal. Each city runs in a process of its own (its peak memory is its own), one step
+after another, each variant from a fresh :class:`flypath.city.City`:
+
+* **local** (now, ``FlyableOptions(repair="local")``, the default): the one-shot query (the
+  first round's mesh built in it), then the peak memory so far; then the city's kept mesh
+  with 4 landmarks (:meth:`City.keep_mesh`, timed as the *build*), its first query, the same
+  query again (*warm*), and the peak memory of build and queries;
+* **global** (before, ``repair="global"``: every round searches from start to goal again, on
+  a mesh cut from the first), one-shot and on a kept mesh, for the seeds in
+  ``--global-seeds`` (all by default).
+
+For each: the wall time, the repair rounds, the status, the length over the lower bound (the
+mesh's shortest polyline around the lower bound's polygons: the true footprints offset by the
+margin, circles as 16-gons) and the exact verification of the route (``verify_path`` on the
+true obstacles). Writes ``runs.csv``, ``summary.md`` and ``time-vs-buildings.png`` (log-log)
+under ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import multiprocessing as mp
+import platform
+import resource
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+
+def _rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def _timed(city: Any, sc: Any) -> tuple[Any, float]:
+    t = time.perf_counter()
+    res = city.route(sc.start, sc.goal)
+    return res, time.perf_counter() - t
+
+
+def _record(row: dict[str, object], key: str, res: Any, dt: float, bound: float,
+            world: Any) -> None:
+    from flypath.checking import verify_path
+    from flypath.metrics import path_metrics
+
+    row[f"{key}_s"] = dt
+    row[f"{key}_rounds"] = res.stats.get("rounds", res.iterations)
+    row[f"{key}_ok"] = bool(res.success)
+    if res.success:
+        row[f"{key}_over_bound"] = float(path_metrics(res.segments).length_m) / bound
+        row[f"{key}_verified"] = bool(verify_path(world, res.segments).ok)
+
+
+def _run(size: int, seed: int, with_global: bool) -> dict[str, object]:
+    from flypath.city import City
+    from flypath.planners.flyable import FlyableOptions
+    from flypath.spatial.navmesh import NavMesh
+    from flypath.world.generate import generate_city
+    from flypath.world.shortest import avoided_polygons
+
+    # compiled kernels loaded (from numba's cache) before anything is timed
+    warm = generate_city(size=500, seed=99)
+    City(warm).route(warm.start, warm.goal)
+    sc = generate_city(size=size, seed=seed)
+    world = sc.world(0.0)
+    row: dict[str, object] = {"size_m": size, "seed": seed, "buildings": len(sc.obstacles)}
+    polys = avoided_polygons(world.obstacles, margin=sc.safety_margin, sides=16)
+    bound = NavMesh.build(polys, world.lo, world.hi).polyline(sc.start, sc.goal).length
+    row["bound_m"] = bound
+    true_world = sc.world()
+    row["rss_start_mb"] = _rss_mb()
+    res, dt = _timed(City(sc), sc)
+    _record(row, "local", res, dt, bound, true_world)
+    row["local_rss_mb"] = _rss_mb()
+    city = City(sc)
+    t = time.perf_counter()
+    city.keep_mesh()
+    row["kept_build_s"] = time.perf_counter() - t
+    res, dt = _timed(city, sc)
+    _record(row, "local_kept", res, dt, bound, true_world)
+    res, dt = _timed(city, sc)
+    _record(row, "local_warm", res, dt, bound, true_world)
+    row["kept_rss_mb"] = _rss_mb()
+    del city
+    if with_global:
+        opts = FlyableOptions(repair="global")
+        res, dt = _timed(City(sc, options=opts), sc)
+        _record(row, "global", res, dt, bound, true_world)
+        city = City(sc, options=opts)
+        city.keep_mesh()
+        res, dt = _timed(city, sc)
+        _record(row, "global_kept", res, dt, bound, true_world)
+    return row
+
+
+def _in_own_process(size: int, seed: int, with_global: bool) -> dict[str, object]:
+    with ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn")) as ex:
+        return ex.submit(_run, size, seed, with_global).result()
+
+
+COLUMNS = (("local", "local, one-shot"), ("local_kept", "local, kept mesh: query"),
+           ("local_warm", "local, kept mesh: query again"), ("global", "global, one-shot"),
+           ("global_kept", "global, kept mesh: query"))
+
+
+def _summary(rows: list[dict[str, object]], sizes: list[int], cmd: str) -> list[str]:
+    lines = [f"# Local repair against whole-route repair ({platform.node()}, "
+             f"{time.strftime('%Y-%m-%d')})", "", f"`{cmd}`", "",
+             "Medians over the seeds (wall clock, one process per city, 2 cores, the default "
+             "vehicle); routes: found / verified of the seeds run; rounds: the median repair "
+             "rounds; length over the lower bound; peak RSS: the city's process after the "
+             "one-shot local query, and after the kept mesh's build and queries.", "",
+             "| city | buildings | seeds | variant | time | rounds | routes | length / bound |",
+             "|---|---|---|---|---|---|---|---|"]
+
+    def med(rs: list[dict[str, object]], k: str, fmt: str = ".3g") -> str:
+        v = [float(r[k]) for r in rs if k in r]  # type: ignore[arg-type]
+        return f"{np.median(v):{fmt}}" if v else "-"
+
+    for size in sizes:
+        rs = [r for r in rows if r["size_m"] == size]
+        head = f"| {size / 1000:g} km | {med(rs, 'buildings', '.0f')} |"
+        lines.append(f"{head} {len(rs)} | kept mesh: build (4 landmarks) | "
+                     f"{med(rs, 'kept_build_s')} s | | | |")
+        for key, label in COLUMNS:
+            have = [r for r in rs if f"{key}_s" in r]
+            if not have:
+                continue
+            ok = sum(bool(r.get(f"{key}_ok")) for r in have)
+            ver = sum(bool(r.get(f"{key}_verified")) for r in have)
+            lines.append(f"{head} {len(have)} | {label} | {med(have, f'{key}_s')} s | "
+                         f"{med(have, f'{key}_rounds', '.0f')} | {ok}/{len(have)}, {ver} "
+                         f"verified | {med(have, f'{key}_over_bound', '.4f')} |")
+    lines += ["", "| city | peak RSS, one-shot local (MB) | peak RSS, kept mesh (MB) |",
+              "|---|---|---|"]
+    for size in sizes:
+        rs = [r for r in rows if r["size_m"] == size]
+        lines.append(f"| {size / 1000:g} km | {med(rs, 'local_rss_mb', '.0f')} | "
+                     f"{med(rs, 'kept_rss_mb', '.0f')} |")
+    return lines
+
+
+def _figure(rows: list[dict[str, object]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    b = np.array([float(r["buildings"]) for r in rows])  # type: ignore[arg-type]
+    marks = {"local": "o", "local_kept": "s", "local_warm": "^", "global": "x",
+             "global_kept": "+"}
+    for key, label in COLUMNS:
+        sel = [i for i, r in enumerate(rows) if f"{key}_s" in r]
+        if sel:
+            ax.loglog(b[sel], [float(rows[i][f"{key}_s"]) for i in sel],  # type: ignore[arg-type]
+                      marks[key], label=label, alpha=0.8)
+    sel = [i for i, r in enumerate(rows) if "kept_build_s" in r]
+    ax.loglog(b[sel], [float(rows[i]["kept_build_s"]) for i in sel], ".",  # type: ignore[arg-type]
+              color="grey", label="kept mesh: build with 4 landmarks")
+    ax.axhline(1.0, color="k", lw=0.6, ls=":")
+    ax.set_xlabel("buildings")
+    ax.set_ylabel("time to the first route (s)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 2000])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--global-seeds", type=int, nargs="*", default=None,
+                    help="the seeds the global variants run for (default: all)")
+    ap.add_argument("--out", type=Path, default=Path("docs/results/local-repair"))
+    args = ap.parse_args()
+    glob = set(args.seeds if args.global_seeds is None else args.global_seeds)
+    rows = [_in_own_process(size, seed, seed in glob) for size, seed in
+            tqdm([(s, k) for s in args.sizes for k in args.seeds], desc="cities")]
+    args.out.mkdir(parents=True, exist_ok=True)
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    with open(args.out / "runs.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    cmd = "python benchmarks/local_repair.py " + " ".join(
+        ["--sizes", *map(str, args.sizes), "--seeds", *map(str, args.seeds)]
+        + ([] if args.global_seeds is None else
+           ["--global-seeds", *map(str, args.global_seeds)]))
+    lines = _summary(rows, args.sizes, cmd)
+    (args.out / "summary.md").write_text("\n".join(lines) + "\n")
+    _figure(rows, args.out / "time-vs-buildings.png")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
