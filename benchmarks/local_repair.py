@@ -71,9 +71,14 @@ def _run(size: int, seed: int, with_global: bool) -> dict[str, object]:
     from flypath.world.generate import generate_city
     from flypath.world.shortest import avoided_polygons
 
-    # compiled kernels loaded (from numba's cache) before anything is timed
-    warm = generate_city(size=500, seed=99)
-    City(warm).route(warm.start, warm.goal)
+    # compiled kernels loaded (from numba's cache) before anything is timed: a city searched
+    # on a mesh (with landmarks, cuts and local repair) of both variants
+    warm = generate_city(size=800, seed=99)
+    for opts in (FlyableOptions(), FlyableOptions(repair="global")):
+        w = City(warm, options=opts)
+        w.route(warm.start, warm.goal)
+        w.keep_mesh()
+        w.route(warm.start, warm.goal)
     sc = generate_city(size=size, seed=seed)
     world = sc.world(0.0)
     row: dict[str, object] = {"size_m": size, "seed": seed, "buildings": len(sc.obstacles)}

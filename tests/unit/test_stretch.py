@@ -21,24 +21,27 @@ from flypath.world.generate import generate_city
 from flypath.world.obstacles import Rect, World
 
 
-def test_stretches_take_extra_legs_each_side_and_never_overlap():
+def test_stretches_take_extra_legs_each_side():
     # 10 legs (vertices 0..10); blocked legs 4 and 5 -> vertices 2..8 with 2 extra legs
-    assert stretch.stretches(np.array([4, 5]), 10, extra=2) == [(2, 8)]
-    # far apart runs stay apart
-    assert stretch.stretches(np.array([1, 8]), 10, extra=1) == [(0, 3), (7, 10)]
-    # runs with one vertex between them that touches no blocked leg share it as an anchor
-    assert stretch.stretches(np.array([2, 5]), 10, extra=1) == [(1, 4), (4, 7)]
-    assert stretch.stretches(np.array([2, 5]), 10, extra=3) == [(0, 4), (4, 9)]
-    # runs with none between them are one
-    assert stretch.stretches(np.array([2, 4]), 10, extra=1) == [(1, 6)]
-    assert stretch.stretches(np.zeros(0, dtype=np.int64), 10) == []
+    for merge in (True, False):
+        assert stretch.stretches(np.array([4, 5]), 10, extra=2, merge=merge) == [(2, 8)]
+        # far apart runs stay apart
+        assert stretch.stretches(np.array([1, 8]), 10, extra=1, merge=merge) == \
+            [(0, 3), (7, 10)]
+        # runs with no vertex between them that touches no blocked leg are one
+        assert stretch.stretches(np.array([2, 4]), 10, extra=1, merge=merge) == [(1, 6)]
+        assert stretch.stretches(np.zeros(0, dtype=np.int64), 10, merge=merge) == []
+    # runs whose stretches would meet are one; without merging they share an anchor
+    assert stretch.stretches(np.array([2, 5]), 10, extra=1) == [(1, 7)]
+    assert stretch.stretches(np.array([2, 5]), 10, extra=1, merge=False) == [(1, 4), (4, 7)]
+    assert stretch.stretches(np.array([2, 5]), 10, extra=3, merge=False) == [(0, 4), (4, 9)]
 
 
-@given(st.sets(st.integers(0, 29), min_size=1), st.integers(1, 4))
-def test_property_stretch_anchors_touch_no_blocked_leg(blocked, extra):
+@given(st.sets(st.integers(0, 29), min_size=1), st.integers(1, 4), st.booleans())
+def test_property_stretch_anchors_touch_no_blocked_leg(blocked, extra, merge):
     legs = 30
     b = np.array(sorted(blocked))
-    out = stretch.stretches(b, legs, extra)
+    out = stretch.stretches(b, legs, extra, merge)
     covered = set()
     for k, (a, z) in enumerate(out):
         assert 0 <= a < z <= legs
@@ -129,9 +132,11 @@ def test_local_repair_rounds_are_free_and_the_route_verified(seed, monkeypatch):
     assert mine <= 1.02 * theirs
 
 
-def test_a_long_stretch_is_searched_on_the_mesh(monkeypatch):
-    # every stretch counts as long: the rounds re-search it between its anchors on the mesh
-    monkeypatch.setattr(stretch, "BOX_SHAPES", 0)
+@pytest.mark.parametrize("setting", ["BOX_SHAPES", "SPLIT_SHAPES"])
+def test_long_stretches_on_a_mesh_of_their_box_or_run_by_run(setting, monkeypatch):
+    # every stretch counts as long: re-searched between its anchors on a mesh of its box
+    # (BOX_SHAPES), or a stretch of several runs re-searched run by run (SPLIT_SHAPES)
+    monkeypatch.setattr(stretch, setting, 0)
     sc = generate_city(size=1000, seed=0)
     city = City(sc)
     res, seen = _rounds(city, sc.start, sc.goal, monkeypatch)

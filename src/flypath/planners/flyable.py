@@ -30,11 +30,13 @@ Steps
        exactly by the margin, and the map; curvature over the whole segment). Each segment
        that fails names the obstacle it comes closest to; those obstacles' inflation grows
        (all of them in one round: doubled plus a quarter metre, or by as much as the route came
-       into the obstacle's margin where that is more) and the search runs again (from
-       ``MESH_POLYGONS`` obstacles on, on the last mesh with the grown polygons cut out;
-       *local* inflation: only the obstacles that need room get it; a footprint over
-       :data:`LARGE_FOOTPRINT_M` across, such as a merged block of a grid map, gets a disc at
-       the corner instead). The first
+       into the obstacle's margin where that is more) and the polyline is searched again:
+       only the stretches of it that the grown polygons block, each between two vertices of
+       unblocked legs, in a box about it (*local repair*, :mod:`flypath.planners.stretch`;
+       ``repair="global"``: from start to goal, from ``MESH_POLYGONS`` obstacles on on the
+       last mesh with the grown polygons cut out). *Local* inflation: only the obstacles that
+       need room get it; a footprint over :data:`LARGE_FOOTPRINT_M` across, such as a merged
+       block of a grid map, gets a disc at the corner instead. The first
        :data:`FULL_SPEED_ROUNDS` rounds keep every corner's full-speed spirals; later ones may
        shorten a colliding corner's spirals, never below the length that keeps ``|dkappa/ds|``
        within ``sigma_max`` at the speed of the tightest turn (:data:`CORNER_SHARES`); only
@@ -878,7 +880,19 @@ class _Search:
         pts = last.points
         pieces = []
         expanded = 0
-        for a, b in stretch.stretches(blocked, pts.shape[0] - 1):
+        legs = pts.shape[0] - 1
+        spans: list[tuple[int, int]] = []
+        for a, b in stretch.stretches(blocked, legs):
+            # a stretch of runs close together is re-searched whole (it may move them
+            # together), unless its box is large (a long diagonal run of a big city): then run
+            # by run, between anchors they share
+            lo, hi = stretch.stretch_box(pts, a, b, stretch.PADS_M[0], world.lo, world.hi)
+            if grid.query_box(lo[0], lo[1], hi[0], hi[1]).shape[0] <= stretch.SPLIT_SHAPES:
+                spans.append((a, b))
+            else:
+                inside = blocked[(blocked >= a) & (blocked < b)]
+                spans += stretch.stretches(inside, legs, merge=False)
+        for a, b in spans:
             s, g = pts[a], pts[b]
             for pad in stretch.PADS_M:
                 lo, hi = stretch.stretch_box(pts, a, b, pad, world.lo, world.hi)

@@ -40,6 +40,9 @@ BOX_SHAPES = 150
 """A stretch whose box holds this many search shapes or more is re-searched on a navigation
 mesh of its box (built for it) instead of by the bitangent search, whose cost grows with the
 square of the shapes it is given."""
+SPLIT_SHAPES = 400
+"""A stretch of several runs whose box (at the first margin) meets more obstacles' boxes than
+this is re-searched run by run instead (:func:`stretches` without ``merge``)."""
 MAX_SHAPES = 5000
 """A stretch whose box holds more search shapes than this is not re-searched locally: the
 round searches the whole route."""
@@ -55,12 +58,23 @@ def blocked_legs(pts: Float, grown: NDArray[np.object_]) -> Int:
     return np.unique(hit[0]).astype(np.int64)
 
 
-def stretches(blocked: Int, legs: int, extra: int = EXTRA_LEGS) -> list[tuple[int, int]]:
+def stretches(blocked: Int, legs: int, extra: int = EXTRA_LEGS, merge: bool = True
+              ) -> list[tuple[int, int]]:
     """Runs of blocked legs with up to ``extra`` legs each side, as the vertices ``(a, b)``
     the stretch is re-searched between (the start is vertex 0, the goal vertex ``legs``). An
     anchor is an end of unblocked legs only (or the start or goal), so it is outside every
-    grown polygon; two runs with no such vertex between them are one stretch, and neighbouring
-    stretches may share an anchor but never overlap (each stays short: its box is searched)."""
+    grown polygon. Runs whose stretches would overlap are one stretch (``merge``), or, without
+    ``merge``, are one only where no such vertex lies between them, and neighbouring
+    stretches share an anchor instead of overlapping (each stays short)."""
+    if merge:
+        out: list[tuple[int, int]] = []
+        for k in blocked.tolist():
+            a, b = max(k - extra, 0), min(k + 1 + extra, legs)
+            if out and a <= out[-1][1]:
+                out[-1] = (out[-1][0], b)
+            else:
+                out.append((a, b))
+        return out
     runs: list[list[int]] = []
     for k in blocked.tolist():
         # vertices prev_end + 2 .. k - 1 would be anchors between the runs: none, one run
@@ -68,7 +82,7 @@ def stretches(blocked: Int, legs: int, extra: int = EXTRA_LEGS) -> list[tuple[in
             runs[-1][1] = k
         else:
             runs.append([k, k])
-    out: list[tuple[int, int]] = []
+    out = []
     for r, (first, last) in enumerate(runs):
         a = max(first - extra, 0)
         if out:
