@@ -7,7 +7,8 @@ rebuild it, and a city whose mesh (with landmarks) is built once.
 
 Cities from ``flypath generate city --size S --seed s``, the default vehicle, the city's own
 start and goal. Per city, in this process, one after another, each from a fresh
-:class:`flypath.city.City`:
+:class:`flypath.city.City`, every round searching from start to goal (``FlyableOptions(repair=
+"global")``; ``benchmarks/local_repair.py`` measures the default, local repair, against it):
 
 * **rebuild** (before): ``flyable``'s first route with every repair round triangulating the
   city again and no landmark (what it did before ``flypath.spatial.meshcut``: the cut is made to
@@ -60,6 +61,7 @@ def _run(size: int, seed: int) -> dict[str, object]:
     from flypath.checking import verify_path
     from flypath.city import City
     from flypath.metrics import path_metrics
+    from flypath.planners.flyable import FlyableOptions
     from flypath.spatial.navmesh import NavMesh
     from flypath.world.generate import generate_city
     from flypath.world.shortest import avoided_polygons
@@ -72,7 +74,7 @@ def _run(size: int, seed: int) -> dict[str, object]:
     row["bound_m"] = bound
     true_world = sc.world()
     for v in VARIANTS:
-        city = City(sc)
+        city = City(sc, options=FlyableOptions(repair="global"))
         if v == "kept":
             t = time.perf_counter()
             city.keep_mesh()

@@ -137,9 +137,15 @@ def sharpness(ctrl: ArrayLike, t: ArrayLike, signed: bool = False) -> FloatArray
     >>> bool(abs(sharpness([[r, 0], [r, c * r], [c * r, r], [0, r]], [0.5])[0]) < 0.02)
     True
     """
-    d1 = derivative(ctrl, t, 1)
-    d2 = derivative(ctrl, t, 2)
-    d3 = derivative(ctrl, t, 3)
+    return sharpness_on(ctrl, tuple(bernstein_matrix(t, r) for r in (1, 2, 3)), signed)
+
+
+def sharpness_on(ctrl: ArrayLike, mats: tuple[FloatArray, ...], signed: bool = False
+                 ) -> FloatArray:
+    """:func:`sharpness` at the parameters of ``mats``: their ``bernstein_matrix(t, r)`` for
+    ``r`` = 1, 2, 3, made once for parameters sampled again and again."""
+    p = _as_ctrl(ctrl)
+    d1, d2, d3 = (m @ p for m in mats)
     c12 = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
     c13 = d1[..., 0] * d3[..., 1] - d1[..., 1] * d3[..., 0]
     dot = d1[..., 0] * d2[..., 0] + d1[..., 1] * d2[..., 1]

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flypath.geometry.bezier import sharpness, straight
+from flypath.geometry.bezier import bernstein_matrix, sharpness, sharpness_on, straight
 
 __all__ = [
     "C1", "C2", "C3", "C4",
@@ -174,13 +174,21 @@ SHARPNESS_MARGIN = 1.01
 """Factor on the sampled peak curvature rate of the unit spiral pair (see above)."""
 
 
+@functools.cache
+def _coarse_grid() -> tuple[Float, tuple[Float, ...]]:
+    """The 4 097 parameters :func:`_unit_sharpness` samples first, with their derivative
+    matrices (made once: a new corner angle then costs three matrix products there)."""
+    t = np.linspace(0.0, 1.0, 4097)
+    return t, tuple(bernstein_matrix(t, r) for r in (1, 2, 3))
+
+
 @functools.lru_cache(maxsize=4096)
 def _unit_sharpness(gamma: float) -> float:
     if gamma < COLLINEAR_RAD:
         return 0.0
     half = spiral_corner((-1.0, 0.0), (0.0, 0.0), (math.cos(gamma), math.sin(gamma)), 1.0)[0]
-    t = np.linspace(0.0, 1.0, 4097)
-    k = sharpness(half, t)
+    t, mats = _coarse_grid()
+    k = sharpness_on(half, mats)
     i = int(np.argmax(k))
     fine = np.linspace(t[max(i - 1, 0)], t[min(i + 1, t.size - 1)], 2049)
     return SHARPNESS_MARGIN * float(max(k[i], sharpness(half, fine).max()))
