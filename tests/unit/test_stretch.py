@@ -203,3 +203,26 @@ def test_property_a_local_round_is_free_and_no_shorter_than_the_shortest(obstacl
         assert _free_of(line.points, list(polys.geoms()))
         assert line.length >= ref.length - 1e-6
         assert np.array_equal(line.points[0], start) and np.array_equal(line.points[-1], goal)
+
+
+def test_where_local_repair_finds_no_route_the_whole_route_rounds_run(monkeypatch):
+    # the local rounds made to find nothing: the rounds run again from the default inflation,
+    # each searching the whole route, and give a route of repair="global"'s length (the same
+    # up to ties: they start from the meshes the local rounds left)
+    sc = generate_city(size=1000, seed=2)
+    glob = City(sc, options=fl.FlyableOptions(repair="global")).route(sc.start, sc.goal)
+    orig = fl._Search.rounds_from_default
+    passes: list[bool] = []
+
+    def local_finds_nothing(self):
+        passes.append(self.whole)
+        segs, infl = orig(self)
+        return (segs, infl) if self.whole else (None, infl)
+
+    monkeypatch.setattr(fl._Search, "rounds_from_default", local_finds_nothing)
+    res = City(sc).route(sc.start, sc.goal)
+    assert passes == [False, True] and res.success
+    assert verify_path(sc.world(), res.segments).ok
+    mine = float(bezier.arc_length(res.segments).sum())
+    assert mine == pytest.approx(float(bezier.arc_length(glob.segments).sum()), rel=1e-3)
+    assert res.iterations > glob.iterations  # the local rounds counted too

@@ -739,6 +739,10 @@ class _Search:
     """The landmarks the goal's landmark bounds were found for, and those bounds."""
     near: GridIndex | None = field(default=None, init=False)
     """A grid of the obstacles' boxes (:meth:`closest`), once asked for."""
+    localised: bool = field(default=False, init=False)
+    """Whether a round's polyline came from local repair."""
+    whole: bool = field(default=False, init=False)
+    """Whether the rounds search the whole route (after local repair gave no route)."""
     last: tuple[Polyline, np.ndarray, int] | None = field(default=None, init=False)
     """The last polyline found, with the inflation and sides it is of (local repair)."""
     checked: dict[bytes, int] = field(default_factory=dict, init=False)
@@ -845,9 +849,10 @@ class _Search:
         repair round (``repair="local"``), the last one with the stretches the grown polygons
         block re-searched (:meth:`local_polyline`); else, or where that does not apply, the
         shortest (:meth:`global_polyline`)."""
-        if self.opts.repair == "local" and self.last is not None:
+        if self.opts.repair == "local" and not self.whole and self.last is not None:
             local = self.local_polyline(infl, sides)
             if local is not None:
+                self.localised |= local is not self.last[0]
                 self.last = (local, infl.copy(), sides)
                 return local
         line = self.global_polyline(infl, sides)
@@ -1058,6 +1063,18 @@ class _Search:
                           infl[g] + np.maximum(depth, 0.0) + GROWTH_STEP_M)
 
     def repair(self) -> tuple[np.ndarray | None, np.ndarray]:
+        """:meth:`rounds_from_default`; where local repair gave no route, those rounds again
+        searching the whole route each round (``repair="global"``'s), from the default
+        inflation (on generated 4 km cities, 1 of 10 routes was found only so)."""
+        segs, infl = self.rounds_from_default()
+        if segs is None and self.localised and not self.clock.expired():
+            self.whole, self.last = True, None
+            self.search_shapes, self.bumps, self.caps = self.shapes, self.bumps[:0], \
+                self.caps[: self.n]
+            segs, infl = self.rounds_from_default()
+        return segs, infl
+
+    def rounds_from_default(self) -> tuple[np.ndarray | None, np.ndarray]:
         """Search with the default inflation, growing the obstacles each failing round names
         (local inflation), for up to ``max_repairs`` rounds; then, with no polyline at all, once
         more with the tightest polygons. Returns the certified route (or None) and the
