@@ -4,9 +4,9 @@ block.
 A repair round of ``flyable`` grows some obstacles (or adds bumps) and needs the shortest
 polyline around the grown search polygons. The free space only shrinks, so every leg of the
 last polyline that meets no grown polygon is still free. :func:`blocked_legs` finds the legs
-that do meet one; :func:`stretches` groups them into runs with an unchanged leg on each side;
-each run is re-searched between two *anchors*, the far vertices of those unchanged legs (or the
-start or goal), over the search polygons near it only (:func:`near_shapes`, a box about the
+that do meet one; :func:`stretches` groups them into runs with :data:`EXTRA_LEGS` unblocked legs
+on each side; each run is re-searched between two *anchors*, the far vertices of those legs (or
+the start or goal), over the search polygons near it only (:func:`near_shapes`, a box about the
 stretch), and spliced in (:func:`splice`). The legs outside the stretches are kept as they were.
 
 The spliced polyline is free of every search polygon, and it is the shortest one that keeps
@@ -29,7 +29,8 @@ Int = NDArray[np.int64]
 
 EXTRA_LEGS = 2
 """Legs re-searched on each side of a blocked run besides the run itself: the anchors are the
-vertices this many legs away from it (one unchanged vertex each side may move)."""
+vertices this many legs away from it (so that as many unchanged vertices each side may
+move)."""
 PADS_M = (30.0, 120.0)
 """The margins (m) about a stretch within which it is re-searched, tried in turn: a re-searched
 stretch that comes within half of the margin of the box's edge (inside the map) may have been
