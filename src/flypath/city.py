@@ -694,7 +694,6 @@ class _CitySearch(_Search):
         return city._mesh_for(self.search_shapes, infl, sides, world.lo, world.hi)
 
 
-
 def _run_chunk(city: City, pts: NDArray[np.float64], pairs: list[tuple[int, int]], seed: int
                ) -> list[tuple[float, float, str, int, float]]:
     """A worker's chunk of queries."""

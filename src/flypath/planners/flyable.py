@@ -267,16 +267,19 @@ class _Shapes:
         those obstacles only."""
         if idx is None:
             idx = np.arange(self.is_rect.shape[0])
-        p = pts[:, None, :]
-        gap = np.maximum(np.maximum(self.lo[idx] - p, p - self.hi[idx]), 0.0)
-        rect_d = np.hypot(gap[..., 0], gap[..., 1])
-        circ_d = np.hypot(*(p - self.center[idx]).transpose(2, 0, 1)) - self.radius[idx]
-        out = np.where(self.is_rect[idx], rect_d, circ_d)
+        return self.pair_distances(np.broadcast_to(pts, (idx.shape[0], *pts.shape)), idx).T
+
+    def pair_distances(self, p: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """Distance ``(P, k)`` from the points ``p[i]`` (``(P, k, 2)``) to obstacle ``idx[i]``
+        (as :meth:`distances`)."""
+        gap = np.maximum(np.maximum(self.lo[idx][:, None] - p, p - self.hi[idx][:, None]), 0.0)
+        out = np.where(self.is_rect[idx][:, None], np.hypot(gap[..., 0], gap[..., 1]),
+                       np.hypot(*(p - self.center[idx][:, None]).transpose(2, 0, 1))
+                       - self.radius[idx][:, None])
         pos = self.poly_pos[idx]
         mine = np.flatnonzero(pos >= 0)
         if mine.shape[0]:
-            out[:, mine] = shapely.distance(shapely.points(pts)[:, None],
-                                            self.geoms[pos[mine]][None, :])
+            out[mine] = shapely.distance(shapely.points(p[mine]), self.geoms[pos[mine]][:, None])
         return out
 
 
@@ -291,7 +294,7 @@ def _caps(shapes: _Shapes, points: list[np.ndarray], sides: int) -> np.ndarray:
     circ_c = np.hypot(*(p - shapes.center).transpose(2, 0, 1)) / sec - shapes.radius - m
     c = 0.9 * np.where(shapes.is_rect, rect_c, circ_c)  # (k, n)
     if shapes.poly.shape[0]:
-        d = shapes.distances(np.asarray(points, dtype=float))[:, shapes.poly]
+        d = shapes.distances(np.asarray(points, dtype=float), shapes.poly)
         c[:, shapes.poly] = 0.9 * d / OFFSET_REACH - m
     return np.maximum(np.min(c, axis=0, initial=np.inf), -m)
 
@@ -643,17 +646,7 @@ def _closest_near(shapes: _Shapes, segs: np.ndarray, grid: GridIndex, n: int, re
         return idx, at, dist
     pf = np.repeat(np.arange(f_n), counts)  # pair -> segment
     pj = np.concatenate(cands).astype(np.int64)  # pair -> shape (increasing per segment)
-    p = pts[pf]  # (P, K, 2)
-    gap = np.maximum(np.maximum(shapes.lo[pj][:, None] - p, p - shapes.hi[pj][:, None]), 0.0)
-    d = np.where(shapes.is_rect[pj][:, None], np.hypot(gap[..., 0], gap[..., 1]),
-                 np.hypot(*(p - shapes.center[pj][:, None]).transpose(2, 0, 1))
-                 - shapes.radius[pj][:, None])
-    pos = shapes.poly_pos[pj]
-    mine = np.flatnonzero(pos >= 0)
-    if mine.shape[0]:
-        k = p.shape[1]
-        d[mine] = shapely.distance(shapely.points(p[mine].reshape(-1, 2)),
-                                   np.repeat(shapes.geoms[pos[mine]], k)).reshape(-1, k)
+    d = shapes.pair_distances(pts[pf], pj)  # (P, K)
     per = d.min(axis=1)  # (P,)
     start = np.concatenate([[0], np.cumsum(counts)[:-1]])
     has = counts > 0
@@ -680,22 +673,19 @@ def _closest_obstacle(shapes: _Shapes, seg: np.ndarray,
         among = np.arange(shapes.is_rect.shape[0])
     if among.shape[0] == 0:
         return -1, pts[0], math.inf
-    if among.shape[0] <= CLOSEST_ALL:
-        d = shapes.distances(pts, among)
-        per = d.min(axis=0)
-        k = int(np.argmin(per))
-        return int(among[k]), pts[int(np.argmin(d[:, k]))], float(per[k])
-    boxes = (_shape_boxes(shapes) if boxes is None else boxes)[among]
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    gap = np.maximum(np.maximum(boxes[:, :2] - hi, lo - boxes[:, 2:]), 0.0)
-    lb = np.hypot(gap[:, 0], gap[:, 1])
-    circle = ~shapes.is_rect[among] & ~shapes.is_poly[among]
-    lb[circle] -= shapes.radius[among][circle]
-    first = int(np.argmin(lb))
-    ub = float(shapes.distances(pts, among[[first]]).min())
-    # a bound a few ulps off (a bump's box is its centre) must not drop a tie: the slack
-    # only adds candidates, and the minimum over more of them is the same
-    cand = among[np.union1d(np.flatnonzero(lb <= ub + CLOSEST_SLACK_M), [first])]
+    cand = among
+    if among.shape[0] > CLOSEST_ALL:
+        boxes = (_shape_boxes(shapes) if boxes is None else boxes)[among]
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        gap = np.maximum(np.maximum(boxes[:, :2] - hi, lo - boxes[:, 2:]), 0.0)
+        lb = np.hypot(gap[:, 0], gap[:, 1])
+        circle = ~shapes.is_rect[among] & ~shapes.is_poly[among]
+        lb[circle] -= shapes.radius[among][circle]
+        first = int(np.argmin(lb))
+        ub = float(shapes.distances(pts, among[[first]]).min())
+        # a bound a few ulps off (a bump's box is its centre) must not drop a tie: the slack
+        # only adds candidates, and the minimum over more of them is the same
+        cand = among[np.union1d(np.flatnonzero(lb <= ub + CLOSEST_SLACK_M), [first])]
     d = shapes.distances(pts, cand)
     per = d.min(axis=0)
     k = int(np.argmin(per))
