@@ -25,6 +25,7 @@ import json
 import math
 import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -42,7 +43,7 @@ from flypath.mission import (
     write_plan,
     write_wpl,
 )
-from flypath.trajectory import SpeedLimits, speed_profile
+from flypath.trajectory import Ceiling, SpeedLimits, speed_profile
 from flypath.world.geo import LocalFrame
 
 __all__ = ["ExportError", "waypoints", "LocalFrame", "write_mission", "read_plan", "read_wpl",
@@ -86,6 +87,13 @@ def _chord_dev2(seg: Float) -> float:
 
 def waypoints(segments: ArrayLike, tolerance: float = 0.05, max_depth: int = 24) -> Float:
     """Polyline vertices ``(n, 2)`` within ``tolerance`` (m) of the route (see the module doc)."""
+    return _subdivide(segments, tolerance, max_depth)[0]
+
+
+def _subdivide(segments: ArrayLike, tolerance: float, max_depth: int = 24
+               ) -> tuple[Float, Float]:
+    """:func:`waypoints` and, per vertex, where on the chain it lies: segment index plus the
+    parameter (``i + t``)."""
     if not (math.isfinite(tolerance) and tolerance > 0):
         raise OptionError("tolerance", tolerance, "must be a finite number > 0 (m)")
     check_limit("tolerance", tolerance)
@@ -93,20 +101,58 @@ def waypoints(segments: ArrayLike, tolerance: float = 0.05, max_depth: int = 24)
     if segs.ndim != 3 or segs.shape[1:] != (4, 2) or segs.shape[0] == 0:
         raise ExportError(f"a route needs segments (m >= 1, 4, 2), got {segs.shape}")
     tol2 = tolerance * tolerance
-    out = [segs[0, 0]]
-    for seg in segs:
-        stack = [(seg, 0)]
+    out, where = [segs[0, 0]], [0.0]
+    for i, seg in enumerate(segs):
+        stack = [(seg, 0, 0.0, 1.0)]
         while stack:
-            piece, depth = stack.pop()
+            piece, depth, t0, t1 = stack.pop()
             if _chord_dev2(piece) <= tol2 or depth >= max_depth:
                 out.append(piece[3])
+                where.append(i + t1)
                 continue
             left, right = bezier.split(piece, 0.5)
-            stack.append((right, depth + 1))
-            stack.append((left, depth + 1))
-    return np.asarray(out)
+            mid = 0.5 * (t0 + t1)
+            stack.append((right, depth + 1, mid, t1))
+            stack.append((left, depth + 1, t0, mid))
+    return np.asarray(out), np.asarray(where)
 
 
+def _distance_at(segments: Float, where: Float, per: int = 256) -> Float:
+    """Horizontal distance along the chain (m) at the places ``i + t`` (trapezoid on ``per``
+    samples a segment, as :mod:`flypath.route3d` measures its profile's distances)."""
+    t = np.linspace(0.0, 1.0, per + 1)
+    d1 = bezier.derivative(segments, t, 1)
+    speed = np.hypot(d1[..., 0], d1[..., 1])
+    steps = 0.5 * (speed[:, 1:] + speed[:, :-1]) / per
+    table = np.concatenate([[0.0], np.cumsum(steps)])
+    return np.interp(np.asarray(where) * per, np.arange(table.size), table)
+
+
+def profile_waypoints(segments: ArrayLike, route3d: Any, tolerance: float
+                      ) -> tuple[Float, Float]:
+    """A 3-D route's waypoints ``(n, 2)`` and their altitudes above the start ``(n,)``: the
+    horizontal ones of :func:`waypoints` (half of ``tolerance``), and more along the climbs
+    and descents, so that the straight line between two waypoints stays within half of
+    ``tolerance`` of the profile too (a chord of ``z(s)`` over ``h`` strays at most
+    ``max|z''| h^2 / 8``)."""
+    segs = np.asarray(segments, dtype=float)
+    pts, where = _subdivide(segs, tolerance / 2)
+    s = _distance_at(segs, where)
+    prof = route3d.profile
+    runs = np.diff(prof.s)
+    bend = np.abs(np.diff(prof.z)) * (10.0 / math.sqrt(3.0)) / runs**2  # max |z''| per piece
+    step = np.full(runs.shape, np.inf)
+    step[bend > 0] = np.sqrt(8.0 * (tolerance / 2) / bend[bend > 0])
+    leg_step = np.full(s.size - 1, np.inf)
+    for j in np.flatnonzero(np.isfinite(step)):  # the legs that meet a climb or descent
+        meets = (s[:-1] < prof.s[j + 1]) & (s[1:] > prof.s[j])
+        leg_step[meets] = np.minimum(leg_step[meets], step[j])
+    parts = np.maximum(1, np.ceil(np.diff(s) / leg_step).astype(int))
+    frac = np.concatenate([np.arange(k) / k for k in parts])
+    leg = np.repeat(np.arange(parts.size), parts)
+    xy = np.vstack([pts[leg] + frac[:, None] * (pts[leg + 1] - pts[leg]), pts[-1:]])
+    sd = np.concatenate([s[leg] + frac * (s[leg + 1] - s[leg]), s[-1:]])
+    return xy, prof.at(sd) - route3d.start_z
 
 
 # -- complete missions ----------------------------------------------------------------------------
@@ -138,16 +184,18 @@ def acceptance_radii(points: ArrayLike, corner_tolerance: float) -> tuple[Float,
     return r, bound
 
 
-def leg_speeds(segments: ArrayLike, points: ArrayLike, limits: SpeedLimits) -> Float:
+def leg_speeds(segments: ArrayLike, points: ArrayLike, limits: SpeedLimits,
+               ceiling: Ceiling | None = None) -> Float:
     """The speed to command on each leg ``(n - 1,)``: the slowest speed of the speed profile
     (:func:`flypath.trajectory.speed_profile`, flown from and to cruise: the climb after the
     take-off and the braking for the landing are the autopilot's) over the leg, rounded down
     to a multiple of :data:`SPEED_STEP` (at least one step). A leg's place along the route is
-    its cumulative chord length scaled to the route's length."""
+    its cumulative chord length scaled to the route's length. ``ceiling``: a 3-D route's
+    (:func:`flypath.route3d.speed_ceiling`; the speeds are then horizontal)."""
     p = np.asarray(points, dtype=float)
     cruise = SpeedLimits(v_max=limits.v_max, a_lat_max=limits.a_lat_max,
                          a_long_max=limits.a_long_max, v_start=limits.v_max, v_end=limits.v_max)
-    prof = speed_profile(segments, cruise)
+    prof = speed_profile(segments, cruise, ceiling=ceiling)
     chord = np.r_[0.0, np.cumsum(np.hypot(*np.diff(p, axis=0).T))]
     s_wp = chord * (prof.s[-1] / chord[-1]) if chord[-1] > 0 else chord
     idx = np.clip(np.searchsorted(prof.s, s_wp), 0, prof.s.size - 1)
@@ -176,32 +224,54 @@ class Mission:
     wpnav_radius_m: float | None
     """ArduPilot: the ``WPNAV_RADIUS`` (m, the one corner-cutting bound Copter has) that keeps
     every corner within the tolerance: the smallest acceptance radius, at least 5 cm."""
+    altitudes: Float | None = None
+    """Per waypoint, its altitude above home (m)."""
 
 
 def build_mission(segments: ArrayLike, origin: LocalFrame, *, alt: float, tolerance: float,
                   autopilot: str = "px4", end: str = "land", limits: SpeedLimits | None = None,
-                  home_alt: float = 0.0) -> Mission:
+                  home_alt: float = 0.0, route3d: Any = None) -> Mission:
     """The route as a complete mission: home, take-off to ``alt`` above home, the waypoints
     (half of ``tolerance`` for the polyline, half for the autopilot's corners:
     :func:`acceptance_radii`), a ``DO_CHANGE_SPEED`` wherever the commanded leg speed changes
-    (:func:`leg_speeds`), and at the goal ``end``: ``land``, ``hold`` (loiter) or ``rtl``."""
+    (:func:`leg_speeds`), and at the goal ``end``: ``land``, ``hold`` (loiter) or ``rtl``.
+
+    With ``route3d`` (a :class:`flypath.route3d.Route3D` over ``segments``) the altitudes are
+    its own, above the start (``alt`` is not used): the take-off to its first altitude, every
+    waypoint at the profile's altitude (:func:`profile_waypoints`), and, where the goal's
+    altitude is not where the profile ends, a waypoint above the goal at that altitude before
+    ``end`` (a drop altitude; ``land`` at a goal on the ground lands from the profile's
+    end)."""
     if autopilot not in AUTOPILOTS:
         raise OptionError("autopilot", autopilot, f"must be one of {', '.join(AUTOPILOTS)}")
     if end not in ENDS:
         raise OptionError("end", end, f"must be one of {', '.join(ENDS)}")
-    if not (math.isfinite(alt) and alt > 0):
+    if route3d is None and not (math.isfinite(alt) and alt > 0):
         raise OptionError("alt", alt, "must be a finite number > 0 (m above home)")
     limits = limits or SpeedLimits()
-    pts = waypoints(segments, tolerance / 2)
+    ceiling = None
+    if route3d is None:
+        pts = waypoints(segments, tolerance / 2)
+        alts = np.full(pts.shape[0], float(alt))
+        takeoff = float(alt)
+    else:
+        from flypath.route3d import VERTICAL_MIN_M, speed_ceiling
+
+        pts, alts = profile_waypoints(segments, route3d, tolerance)
+        takeoff = float(alts[0]) if alts[0] > 0 else min(VERTICAL_MIN_M, float(alts.max()))
+        ceiling = speed_ceiling(route3d.profile, limits.v_max, limits.a_lat_max)
+        goal_alt = route3d.goal_z - route3d.start_z
+        if abs(goal_alt - alts[-1]) > 1e-9 and not (end == "land" and route3d.goal_z == 0):
+            pts, alts = np.vstack([pts, pts[-1:]]), np.r_[alts, goal_alt]
     radii, bound = acceptance_radii(pts, tolerance / 2)
-    speeds = leg_speeds(segments, pts, limits)
+    speeds = leg_speeds(segments, pts, limits, ceiling)
     ll = origin.to_lonlat(pts)
     lat, lon = ll[:, 1].astype(float), ll[:, 0].astype(float)
     yaw = math.nan if autopilot == "px4" else 0.0  # PX4: NaN keeps its yaw mode
     rel, none = MAV_FRAME["global_relative_alt"], MAV_FRAME["mission"]
     items = [MissionItem(MAV_CMD["waypoint"], MAV_FRAME["global"], (0.0, 0.0, 0.0, 0.0),
                          lat[0], lon[0], home_alt),
-             MissionItem(MAV_CMD["takeoff"], rel, (0.0, 0.0, 0.0, yaw), lat[0], lon[0], alt)]
+             MissionItem(MAV_CMD["takeoff"], rel, (0.0, 0.0, 0.0, yaw), lat[0], lon[0], takeoff)]
     commanded = math.nan
     for k in range(1, pts.shape[0]):
         if speeds[k - 1] != commanded:
@@ -209,11 +279,11 @@ def build_mission(segments: ArrayLike, origin: LocalFrame, *, alt: float, tolera
             items.append(MissionItem(MAV_CMD["change_speed"], none,
                                      (1.0, commanded, -1.0, 0.0), 0.0, 0.0, 0.0))
         items.append(MissionItem(MAV_CMD["waypoint"], rel, (0.0, float(radii[k]), 0.0, yaw),
-                                 lat[k], lon[k], alt))
-    items.append(_end_item(end, lat[-1], lon[-1], alt, yaw))
+                                 lat[k], lon[k], float(alts[k])))
+    items.append(_end_item(end, lat[-1], lon[-1], float(alts[-1]), yaw))
     wpnav = max(ARDUPILOT_MIN_WPNAV_RADIUS, float(radii.min())) if autopilot == "ardupilot" \
         else None
-    return Mission(items, pts, radii, bound, speeds, tolerance / 2, autopilot, wpnav)
+    return Mission(items, pts, radii, bound, speeds, tolerance / 2, autopilot, wpnav, alts)
 
 
 def _end_item(end: str, lat: float, lon: float, alt: float, yaw: float) -> MissionItem:
@@ -228,47 +298,53 @@ def _end_item(end: str, lat: float, lon: float, alt: float, yaw: float) -> Missi
 def write_mission(segments: ArrayLike, path: str | os.PathLike[str], fmt: str, *,
                   origin: LocalFrame, alt: float = 30.0, tolerance: float = 0.05,
                   autopilot: str = "px4", end: str = "land",
-                  limits: SpeedLimits | None = None) -> Mission:
+                  limits: SpeedLimits | None = None, route3d: Any = None) -> Mission:
     """Write the route as ``fmt`` (``plan``, ``wpl``, ``geojson`` or ``csv``; the offboard
-    formats: :func:`write_offboard`); returns the mission (:func:`build_mission`)."""
+    formats: :func:`write_offboard`); returns the mission (:func:`build_mission`; with
+    ``route3d``, at its altitudes)."""
     if fmt not in FORMATS or fmt in OFFBOARD_FORMATS:
         raise OptionError("format", fmt, f"must be one of {', '.join(FORMATS[:4])}")
     limits = limits or SpeedLimits()
     m = build_mission(segments, origin, alt=alt, tolerance=tolerance, autopilot=autopilot,
-                      end=end, limits=limits)
+                      end=end, limits=limits, route3d=route3d)
+    alts = m.altitudes if m.altitudes is not None else np.full(len(m.waypoints), alt)
     if fmt == "plan":
         write_plan(m.items, path, autopilot=autopilot, cruise_speed=limits.v_max,
                    hover_speed=limits.v_max)
     elif fmt == "wpl":
         write_wpl(m.items, path)
     elif fmt == "geojson":
-        _write_geojson(m.waypoints, path, origin, alt, tolerance)
+        _write_geojson(m.waypoints, path, origin, alts, tolerance)
     else:
-        _write_csv(m.waypoints, path, origin, alt)
+        _write_csv(m.waypoints, path, origin, alts)
     return m
 
 
-def _write_geojson(pts: Float, path: str | os.PathLike[str], origin: LocalFrame, alt: float,
+def _write_geojson(pts: Float, path: str | os.PathLike[str], origin: LocalFrame, alts: Float,
                    tolerance: float) -> None:
     ll = origin.to_lonlat(pts)
+    level = bool(np.all(alts == alts[0]))
     doc = {"type": "FeatureCollection", "features": [{
         "type": "Feature",
         "geometry": {"type": "LineString",
-                     "coordinates": [[float(lon), float(lat), alt] for lon, lat in ll]},
+                     "coordinates": [[float(lon), float(lat), float(z)]
+                                     for (lon, lat), z in zip(ll, alts, strict=True)]},
         "properties": {"generator": "flypath", "tolerance_m": tolerance,
-                       "origin": [origin.lat, origin.lon], "altitude_m": alt},
+                       "origin": [origin.lat, origin.lon],
+                       "altitude_m": float(alts[0]) if level else None},
     }]}
     with atomic_open(path) as fh:
         json.dump(doc, fh, indent=1)
 
 
-def _write_csv(pts: Float, path: str | os.PathLike[str], origin: LocalFrame, alt: float) -> None:
+def _write_csv(pts: Float, path: str | os.PathLike[str], origin: LocalFrame, alts: Float
+               ) -> None:
     ll = origin.to_lonlat(pts)
     with atomic_open(path, newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["seq", "x", "y", "lat", "lon", "alt"])
-        for i, ((x, y), (lon, lat)) in enumerate(zip(pts, ll, strict=True)):
-            w.writerow([i, f"{x:.4f}", f"{y:.4f}", f"{lat:.8f}", f"{lon:.8f}", f"{alt:g}"])
+        for i, ((x, y), (lon, lat), z) in enumerate(zip(pts, ll, alts, strict=True)):
+            w.writerow([i, f"{x:.4f}", f"{y:.4f}", f"{lat:.8f}", f"{lon:.8f}", f"{z:g}"])
 
 
 # -- offboard trajectory ------------------------------------------------------------------------
@@ -294,14 +370,22 @@ class Setpoints:
 
 
 def offboard_setpoints(segments: ArrayLike, rate: float, *, alt: float = 30.0,
-                       limits: SpeedLimits | None = None) -> Setpoints:
+                       limits: SpeedLimits | None = None, route3d: Any = None) -> Setpoints:
     """The speed profile (:func:`flypath.trajectory.speed_profile`, from and to a hover)
     resampled at ``rate`` Hz by linear interpolation in time (the last setpoint at the end),
-    at ``alt`` m above the start."""
+    at ``alt`` m above the start; with ``route3d``, at its profile's altitudes above the start
+    (the climbs' speed ceiling in the profile; the vertical take-off and landing, before the
+    first setpoint and after the last, are not in them)."""
     if not (math.isfinite(rate) and 0 < rate <= MAX_RATE_HZ):
         raise OptionError("rate", rate, f"must be a number in (0, {MAX_RATE_HZ:g}] (Hz)")
     segs = np.asarray(segments, dtype=float)
-    prof = speed_profile(segs, limits or SpeedLimits())
+    limits = limits or SpeedLimits()
+    ceiling = None
+    if route3d is not None:
+        from flypath.route3d import speed_ceiling
+
+        ceiling = speed_ceiling(route3d.profile, limits.v_max, limits.a_lat_max)
+    prof = speed_profile(segs, limits, ceiling=ceiling)
     n = int(math.floor(prof.duration_s * rate + 1e-9)) + 1
     t = np.arange(n) / rate
     if t[-1] < prof.duration_s:
@@ -311,11 +395,18 @@ def offboard_setpoints(segments: ArrayLike, rate: float, *, alt: float = 30.0,
         return np.interp(t, prof.t, values)
 
     zeros = np.zeros_like(t)
+    z, vz, az = zeros + alt, zeros, zeros
+    if route3d is not None:  # z(s): vz = v z', az = a_long z' + v^2 z''
+        s = at(prof.s)
+        slope, bend = route3d.profile.at(s, 1), route3d.profile.at(s, 2)
+        v = at(prof.speed)
+        z = route3d.profile.at(s) - route3d.start_z
+        vz, az = v * slope, at(prof.a_long) * slope + v * v * bend
     start = segs[0, 0]
     position = np.column_stack([at(prof.position[:, 0]) - start[0],
-                                at(prof.position[:, 1]) - start[1], zeros + alt])
-    velocity = np.column_stack([at(prof.velocity[:, 0]), at(prof.velocity[:, 1]), zeros])
-    accel = np.column_stack([at(prof.acceleration[:, 0]), at(prof.acceleration[:, 1]), zeros])
+                                at(prof.position[:, 1]) - start[1], z])
+    velocity = np.column_stack([at(prof.velocity[:, 0]), at(prof.velocity[:, 1]), vz])
+    accel = np.column_stack([at(prof.acceleration[:, 0]), at(prof.acceleration[:, 1]), az])
     yaw = at(np.unwrap(prof.heading))
     return Setpoints(t, position, velocity, accel, yaw, at(prof.curvature * prof.speed))
 

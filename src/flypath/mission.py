@@ -94,10 +94,10 @@ def route_scenario(ref: str, route: str) -> Scenario:
     return scenario_from_dict(data, source=str(path))
 
 
-def planned_scene(scene: Scenario, record: Any) -> Scenario:
+def planned_scene(scene: Scenario, record: Any, layer: bool = True) -> Scenario:
     """``scene`` as a route or flight file was planned on: with the margin it kept (a route's
     ``params.safety_margin``, a flight's ``verification.safety_margin_m``; else the scene's)
-    and, planned at a cruise altitude (``plan --altitude``), its layer there."""
+    and, planned at a cruise altitude (``plan --altitude``) and ``layer``, its layer there."""
     from flypath.path import planned_altitude
 
     for outer, key in (("params", "safety_margin"), ("verification", "safety_margin_m")):
@@ -108,11 +108,26 @@ def planned_scene(scene: Scenario, record: Any) -> Scenario:
             scene = scene.with_safety_margin(float(margin))
             break
     alt = planned_altitude(record)
-    return scene if alt is None else scene.at_altitude(alt)
+    return scene if alt is None or not layer else scene.at_altitude(alt)
 
 
 OVERRIDE = "--allow-unverified"
 """The flag that writes or sends an unsafe route anyway (``flypath export``, ``upload``)."""
+
+
+def _verdict_3d(scene: Scenario, route3d: Any, rec: Any) -> tuple[bool, str]:
+    """A 3-D route re-verified in 3-D (:func:`flypath.route3d.verify_route3d`) on ``scene``:
+    walls and roofs, at its own altitudes."""
+    from flypath.route3d import verify_route3d
+
+    limits = {"kappa_max": math.inf, "kappa_tau_max": math.inf, "climb_slope": math.inf,
+              "descent_slope": math.inf}  # the verdict is on collisions alone
+    v = verify_route3d(scene, route3d, limits)
+    if not v.collides:
+        return False, "re-verified in 3-D"
+    pt = v.first_hit_point
+    where = f" at ({pt[0]:.2f}, {pt[1]:.2f}, {pt[2]:.2f}) m" if pt else " in its layer"
+    return True, f"3-D verification on {rec['scenario']!r} fails{where}"
 
 
 def _verdict(pf: PathFile, route_path: str) -> tuple[bool | None, str]:
@@ -128,6 +143,11 @@ def _verdict(pf: PathFile, route_path: str) -> tuple[bool | None, str]:
         except (FlypathError, OSError) as exc:
             why = f"its scenario does not load ({exc})"
     if scene is not None:
+        from flypath.plan3d import route_of
+
+        route3d = route_of(rec, pf.segments)
+        if route3d is not None:
+            return _verdict_3d(planned_scene(scene, rec, layer=False), route3d, rec)
         v = verify_path(planned_scene(scene, rec).world(), pf.segments)
         if not v.collides:
             return False, "re-verified"

@@ -30,6 +30,7 @@ from __future__ import annotations
 import csv
 import math
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,6 +45,9 @@ __all__ = ["SpeedLimits", "Trajectory", "speed_profile", "lateral_acceleration_a
            "CSV_COLUMNS"]
 
 Float = NDArray[np.float64]
+Ceiling = Callable[[Float, Float], Float]
+"""A speed ceiling along a route: ``(s, kappa) -> v`` at arc lengths ``s`` (m), ``kappa`` the
+largest curvature near each (1/m)."""
 CSV_COLUMNS = ("t", "s", "x", "y", "vx", "vy", "ax", "ay", "speed", "heading", "curvature",
                "a_lat", "a_long", "j_long", "j_lat")
 
@@ -168,9 +172,11 @@ def _dense(segments: Float, per_segment: int) -> tuple[Float, Float, Float, Floa
 
 
 def speed_profile(segments: ArrayLike, limits: SpeedLimits | None = None, *,
-                  ds: float = 0.05) -> Trajectory:
+                  ds: float = 0.05, ceiling: Ceiling | None = None) -> Trajectory:
     """The fastest speed profile along a route within ``limits`` (see the module docstring),
-    sampled every ``ds`` metres of arc length (and at the end)."""
+    sampled every ``ds`` metres of arc length (and at the end). ``ceiling(s, kappa)``, where
+    given, is one more speed ceiling at the arc lengths ``s`` (the largest curvature near each
+    in ``kappa``): a 3-D route's climbs (:func:`flypath.route3d.speed_ceiling`)."""
     limits = limits or SpeedLimits()
     segs = np.asarray(segments, dtype=float)
     if segs.ndim != 3 or segs.shape[1:] != (4, 2) or segs.shape[0] == 0:
@@ -179,7 +185,7 @@ def speed_profile(segments: ArrayLike, limits: SpeedLimits | None = None, *,
         raise OptionError("ds", ds, "must be a finite number > 0 (m)")
     if limits.j_max is not None:
         ds = max(ds, LP_SPACING_M, _length(segs) / (LP_NODES - 1))
-    s, pos, heading, kap, v_lim = _grid(segs, limits, ds)
+    s, pos, heading, kap, v_lim = _grid(segs, limits, ds, ceiling)
     v = _accel_profile(s, v_lim, limits)
     if limits.j_max is not None:
         v = _jerk_profile(s, v, kap, limits)
@@ -220,9 +226,11 @@ def _jerk(t: Float, q: Float, h: Float | None = None, edge: float | None = None)
     return np.diff(a_ext) / (0.5 * (dt_ext[:-1] + dt_ext[1:]))
 
 
-def _grid(segs: Float, limits: SpeedLimits, ds: float) -> tuple[Float, ...]:
+def _grid(segs: Float, limits: SpeedLimits, ds: float, ceiling: Ceiling | None = None
+          ) -> tuple[Float, ...]:
     """Arc length every ``ds``, position, heading and signed curvature there, and the speed
-    ceiling: ``v_max``, the lateral-acceleration cap and a standstill at polyline corners."""
+    ceiling: ``v_max``, the lateral-acceleration cap, ``ceiling`` and a standstill at polyline
+    corners."""
     s_d, p_d, t_d, k_d = _dense(segs, 400)
     length = float(s_d[-1])
     n = max(2, int(math.ceil(length / ds)) + 1)
@@ -239,6 +247,8 @@ def _grid(segs: Float, limits: SpeedLimits, ds: float) -> tuple[Float, ...]:
     np.maximum.at(k_cap, np.clip(bins + 1, 0, n - 1), k_abs)
     with np.errstate(divide="ignore"):
         v_lim = np.minimum(limits.v_max, np.sqrt(limits.a_lat_max / k_cap))
+    if ceiling is not None:
+        v_lim = np.minimum(v_lim, ceiling(s, k_cap))
     # a corner (heading jump at a joint) can only be flown exactly from a standstill
     for s_corner in _corner_positions(segs):
         v_lim[int(np.argmin(np.abs(s - s_corner)))] = 0.0

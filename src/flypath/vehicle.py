@@ -30,7 +30,9 @@ JSON object of the same fields):
     four rotors of 5 N, so a thrust-to-weight ratio of 2.04), flown with PX4's multicopter
     position-control defaults: cruise ``MPC_XY_CRUISE`` 5 m/s, acceleration ``MPC_ACC_HOR``
     3 m/s² (``MPC_ACC_HOR_MAX`` 5 m/s² in turns), jerk ``MPC_JERK_AUTO`` 4 m/s³, tilt
-    ``MPC_TILTMAX_AIR`` 45°; curvature limit 0.5 1/m (the paper's default).
+    ``MPC_TILTMAX_AIR`` 45°; curvature limit 0.5 1/m (the paper's default); climbs at up to
+    3 m/s and descends at up to 1.5 m/s (``MPC_Z_V_AUTO_UP``, ``MPC_Z_V_AUTO_DN``), as the
+    other presets do unless said.
 ``heavy-lift``
     A heavy-lift multirotor like the paper's DJI Matrice 600 example: curvature limit 0.2 1/m
     (the paper's value for it), 8 m/s, 2.5 m/s² lateral, 1.5 m/s² longitudinal, 2 m/s³, tilt
@@ -46,7 +48,9 @@ JSON object of the same fields):
     flypath's coordinated-turn model (:mod:`flypath.sim.fixed_wing`; RotorPy flies
     multirotors). Its routes keep 2.5 m from everything (``clearance_m``): in 5 m/s of wind
     with 1 m/s gusts its path loop tracks within 1.7-2.1 m, and tighter loops would saturate
-    the bank it keeps for corrections (``docs/results/fixed-wing-wind.md``).
+    the bank it keeps for corrections (``docs/results/fixed-wing-wind.md``). Climbs at up to
+    3 m/s and descends at up to 2 m/s, never steeper than 10° (a small airframe's usual flight
+    path angle limit, the margin above the stall kept).
 """
 
 from __future__ import annotations
@@ -94,6 +98,12 @@ class Vehicle:
     clearance_m : float
         Least clearance (m) its routes keep from obstacles, zones and the boundary: room for
         its tracking error (0: the scene's safety margin alone).
+    climb_mps, descent_mps : float
+        Largest vertical speeds up and down (m/s); a 3-D route's climbs and descents keep them
+        at any speed up to ``v_max`` (:mod:`flypath.route3d`).
+    climb_angle_max_deg : float
+        Steepest climb or descent along a route (degrees from the horizontal; 90: only the
+        vertical speeds bound it, as for a multirotor).
     description : str
     """
 
@@ -111,12 +121,19 @@ class Vehicle:
     rotorpy: str = ""
     description: str = ""
     clearance_m: float = 0.0
+    climb_mps: float = 3.0
+    descent_mps: float = 1.5
+    climb_angle_max_deg: float = 90.0
 
     def __post_init__(self) -> None:
         if self.kind not in ("multirotor", "fixed-wing"):
             raise OptionError("vehicle.kind", self.kind, "must be 'multirotor' or 'fixed-wing'")
-        for name in ("kappa_max", "v_max", "a_lat_max", "a_long_max", "j_max", "tilt_max_deg"):
+        for name in ("kappa_max", "v_max", "a_lat_max", "a_long_max", "j_max", "tilt_max_deg",
+                     "climb_mps", "descent_mps", "climb_angle_max_deg"):
             _positive(name, getattr(self, name))
+        if self.climb_angle_max_deg > 90.0:
+            raise OptionError("vehicle.climb_angle_max_deg", self.climb_angle_max_deg,
+                              "must lie in (0, 90]")
         if not 0.0 < self.tilt_max_deg < 90.0:
             raise OptionError("vehicle.tilt_max_deg", self.tilt_max_deg, "must lie in (0, 90)")
         if not (_is_number(self.v_min) and 0.0 <= self.v_min <= self.v_max):
@@ -156,6 +173,15 @@ class Vehicle:
     def turn_jerk(self) -> TurnJerk:
         """Its lateral-jerk limit, as the planners size corners with it."""
         return TurnJerk(self.j_max, self.a_lat_max, self.v_max, self.v_min)
+
+    def slope_max(self, up: bool) -> float:
+        """The steepest slope (rise over horizontal run) of its climbs (``up``) or descents:
+        at ``v_max`` along that slope the vertical speed is ``climb_mps`` (``descent_mps``),
+        so at any slower speed it is less; and no steeper than ``climb_angle_max_deg``."""
+        vz = self.climb_mps if up else self.descent_mps
+        angle = math.radians(self.climb_angle_max_deg)
+        by_speed = math.inf if vz >= self.v_max else vz / math.sqrt(self.v_max**2 - vz**2)
+        return by_speed if angle >= math.pi / 2 else min(by_speed, math.tan(angle))
 
     def margin_for(self, margin: float) -> float:
         """The safety margin its routes are planned with on a scene of ``margin`` (m): the
@@ -201,7 +227,8 @@ VEHICLES: dict[str, Vehicle] = {v.name: v for v in (
             kappa_max=G * math.tan(math.radians(FIXED_WING_PLAN_BANK_DEG)) / 144.0,
             v_max=18.0, v_min=12.0, a_lat_max=G * math.tan(math.radians(FIXED_WING_PLAN_BANK_DEG)),
             a_long_max=1.5, j_max=10.0, tilt_max_deg=30.0, can_hover=False,
-            clearance_m=FIXED_WING_CLEARANCE_M,
+            clearance_m=FIXED_WING_CLEARANCE_M, climb_mps=3.0, descent_mps=2.0,
+            climb_angle_max_deg=10.0,
             description="small delivery fixed-wing, 12-18 m/s, planned at a 25 deg bank "
                         "(31.5 m turns), may bank 30, keeps 2.5 m clear"),
 )}

@@ -32,8 +32,9 @@ EXIT_OK, EXIT_NO_PATH, EXIT_BAD_INPUT = 0, 1, 2
 """Exit statuses (the module docstring); :mod:`flypath.cli.common` has the same."""
 
 COMMANDS = {
-    "plan": "plan", "planners": "listing", "scenes": "listing", "formats": "listing",
-    "export": "export", "upload": "mavlink", "download": "mavlink", "import": "import_map",
+    "plan": "plan", "plan3d": "plan3d", "planners": "listing", "scenes": "listing",
+    "formats": "listing", "export": "export", "upload": "mavlink", "download": "mavlink",
+    "import": "import_map",
     "fly": "fly", "shortest": "shortest", "generate": "generate", "simulate": "simulate",
     "bench": "bench", "view": "view", "matrix": "matrix", "tour": "tour",
 }

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from typing import Any
@@ -75,6 +76,12 @@ def mission_altitude(args: argparse.Namespace, record: Any) -> float:
     from flypath.path import planned_altitude
 
     planned = planned_altitude(record)
+    if isinstance(record, dict) and isinstance(record.get("route3d"), dict) \
+            and "profile" in record["route3d"]:
+        if args.alt is not None:
+            raise OptionError("alt", args.alt, "a 3-D route (flypath plan3d) flies its own "
+                                               "altitudes: leave --alt out")
+        return math.nan  # not used: the profile gives the altitudes
     if args.alt is None:
         return DEFAULT_ALT_M if planned is None else planned
     if planned is not None and args.alt < planned:
@@ -102,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
     from flypath.export import OFFBOARD_FORMATS, offboard_setpoints, write_mission, write_offboard
     from flypath.mission import require_safe_route
     from flypath.path import read_path
+    from flypath.plan3d import route_of
 
     pf = read_path(args.route)
     if pf.segments.shape[0] == 0:
@@ -110,20 +118,25 @@ def run(args: argparse.Namespace) -> int:
                                  allow_unverified=args.allow_unverified)
     limits = mission_limits(args, pf.record)
     args.alt = mission_altitude(args, pf.record)
+    route3d = route_of(pf.record, pf.segments)
+    height = f"altitude {args.alt:g} m" if route3d is None else (
+        f"altitudes of the 3-D route, {route3d.profile.z.min() - route3d.start_z:.1f}-"
+        f"{route3d.top_m - route3d.start_z:.1f} m")
     out = args.out or f"{os.path.splitext(args.route)[0]}.{SUFFIX[args.format]}"
     if args.format in OFFBOARD_FORMATS:
-        sp = offboard_setpoints(pf.segments, args.rate, alt=args.alt, limits=limits)
+        sp = offboard_setpoints(pf.segments, args.rate, alt=args.alt, limits=limits,
+                                route3d=route3d)
         write_offboard(sp, out, args.format)
         line = (f"wrote {out}: {sp.t.size} setpoints at {args.rate:g} Hz over "
-                f"{sp.t[-1]:.1f} s, altitude {args.alt:g} m, relative to the start")
+                f"{sp.t[-1]:.1f} s, {height}, relative to the start")
     else:
         frame = origin_for(args, pf.record)
         m = write_mission(pf.segments, out, args.format, origin=frame, alt=args.alt,
                           tolerance=args.tolerance, autopilot=args.autopilot, end=args.end,
-                          limits=limits)
+                          limits=limits, route3d=route3d)
         line = (f"wrote {out}: {len(m.items)} items, {len(m.waypoints)} waypoints within "
                 f"{args.tolerance:g} m of the route (corners included), origin "
-                f"({frame.lat}, {frame.lon}), altitude {args.alt:g} m, end {args.end}")
+                f"({frame.lat}, {frame.lon}), {height}, end {args.end}")
         if m.wpnav_radius_m is not None:
             line += f"; set WPNAV_RADIUS to {m.wpnav_radius_m * 100:.0f} cm or less"
     if warning:

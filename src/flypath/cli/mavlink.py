@@ -104,12 +104,14 @@ def _planned(args: argparse.Namespace, pf: Any, route: str) -> tuple[Any, list[A
     from flypath.cli.export import mission_altitude, mission_limits, origin_for
     from flypath.export import build_mission
     from flypath.mavlink import upload_items
+    from flypath.plan3d import route_of
 
     frame = origin_for(argparse.Namespace(origin=args.origin, route=route), pf.record)
     m = build_mission(pf.segments, frame, alt=mission_altitude(args, pf.record),
                       tolerance=args.tolerance,
                       autopilot=args.autopilot, end=args.end,
-                      limits=mission_limits(args, pf.record))
+                      limits=mission_limits(args, pf.record),
+                      route3d=route_of(pf.record, pf.segments))
     return frame, upload_items(m.items, args.autopilot)
 
 

@@ -130,6 +130,12 @@ class Scenario:
     :data:`DEFAULT_ALTITUDE_BAND`)."""
     cruise_altitude: float | None = None
     """The altitude this scenario is the layer of (:meth:`at_altitude`), or ``None``."""
+    start_altitude: float = 0.0
+    """Altitude of the start above the ground (m; 0: a depot on the ground): where a 3-D route
+    takes off from (:mod:`flypath.route3d`)."""
+    goal_altitude: float = 0.0
+    """Altitude of the goal above the ground (m; 0: landing; above: a drop or winch altitude):
+    where a 3-D route ends."""
     below: tuple[Obstacle, ...] = ()
     """In a layer, the obstacles flown over (lower than its altitude less the margin)."""
 
@@ -242,8 +248,14 @@ class Scenario:
             out["kappa_max"] = self.kappa_max
         if self.safety_margin:
             out["safety_margin"] = self.safety_margin
-        if self.altitude_band is not None:
-            out["altitude"] = {"min": self.altitude_band[0], "max": self.altitude_band[1]}
+        if self.altitude_band is not None or self.start_altitude or self.goal_altitude:
+            lo, hi = self.altitude_band or DEFAULT_ALTITUDE_BAND
+            band: dict[str, float] = {"min": lo, "max": hi}
+            if self.start_altitude:
+                band["start"] = self.start_altitude
+            if self.goal_altitude:
+                band["goal"] = self.goal_altitude
+            out["altitude"] = band
         if self.start_heading is not None:
             out["start_heading"] = self.start_heading
         if self.geo is not None:
@@ -362,16 +374,24 @@ def _height(obj: Mapping[str, Any], path: str) -> float | None:
     return h
 
 
-def _altitude(raw: Any) -> tuple[float, float]:
-    """The ``altitude`` band: ``{"min": a, "max": b}``, 0 <= a < b (m)."""
+def _altitude(raw: Any) -> tuple[tuple[float, float], float, float]:
+    """The ``altitude`` object: the band ``{"min": a, "max": b}``, 0 <= a < b (m), and the
+    optional ``start`` and ``goal`` altitudes, in [0, b] (m; default 0, the ground)."""
     obj = _require_mapping(raw, "altitude")
-    _check_keys(obj, "altitude", ("min", "max"))
+    _check_keys(obj, "altitude", ("min", "max"), ("start", "goal"))
     a, b = _number(obj["min"], "altitude.min"), _number(obj["max"], "altitude.max")
     if a < 0:
         raise ScenarioError("altitude.min", obj["min"], "must be >= 0 (m above the ground)")
     if not b > a:
         raise ScenarioError("altitude.max", obj["max"], f"must be greater than min = {a:g}")
-    return a, b
+    ends = []
+    for key in ("start", "goal"):
+        z = _number(obj.get(key, 0.0), f"altitude.{key}")
+        if not 0.0 <= z <= b:
+            raise ScenarioError(f"altitude.{key}", obj[key], f"must lie in [0, max = {b:g}] "
+                                                             f"(m above the ground)")
+        ends.append(z)
+    return (a, b), ends[0], ends[1]
 
 
 def _obstacle(value: Any, path: str, footprints: str = "true"
@@ -568,7 +588,7 @@ def _build_scenario(data: Any, source: str | None) -> Scenario:
     obstacles = tuple(o for o, _, _ in parsed)
     reduced_from = tuple(fp for _, fp, _ in parsed)
     heights = tuple(h for _, _, h in parsed)
-    band = _altitude(obj["altitude"]) if "altitude" in obj else None
+    band, start_z, goal_z = _altitude(obj["altitude"]) if "altitude" in obj else (None, 0., 0.)
     zones = _zones(obj.get("zones", []))
     boundary = _boundary(obj["boundary"], lo, hi) if "boundary" in obj else None
 
@@ -597,6 +617,7 @@ def _build_scenario(data: Any, source: str | None) -> Scenario:
         description=description, units=units, kappa_max=kappa_max, safety_margin=margin,
         start_heading=heading, geo=geo, source=source,
         heights=heights if any(h is not None for h in heights) else (), altitude_band=band,
+        start_altitude=start_z, goal_altitude=goal_z,
     )
     _check_ends(scenario)
     return scenario

@@ -1,0 +1,107 @@
+"""``flypath plan3d``: a 3-D route (take-off, climb, cruise, descent, landing) over the
+buildings lower than the cruise altitude it chooses; writes the route file and a figure."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+from flypath._files import atomic_savefig, failed_name
+from flypath.cli.common import (
+    EXIT_NO_PATH,
+    EXIT_OK,
+    add_outputs,
+    add_scene,
+    finite,
+    load_scene,
+    printable,
+    seed,
+)
+from flypath.errors import OptionError
+
+
+def _altitudes(text: str) -> list[float]:
+    try:
+        zs = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected altitudes in m, comma-separated, got "
+                                         f"{text!r}") from None
+    if not zs or not all(math.isfinite(z) and z > 0 for z in zs):
+        raise argparse.ArgumentTypeError(f"expected altitudes > 0 m, got {text!r}")
+    return zs
+
+
+def add_parser(sub: Any) -> None:
+    from flypath.plan3d import ALTITUDE_STEP_M, OBJECTIVES
+
+    p = sub.add_parser(
+        "plan3d", help="plan a 3-D route: the best cruise altitude, climb and descent over the "
+                       "lower buildings",
+        description="Plan a 3-D route on a scenario with building heights: the horizontal "
+                    "route in the layer at each cruise altitude of the band (every "
+                    f"{ALTITUDE_STEP_M:g} m), lifted by the lowest climb and descent that "
+                    "clear the roofs on the way, the best by --objective, verified in 3-D.")
+    add_scene(p)
+    add_outputs(p, "route.json", "route.png")
+    p.add_argument("--vehicle", default=None,
+                   help="preset name or JSON file (default: the default preset)")
+    p.add_argument("--safety-margin", type=finite("safety-margin", 0.0, strict=False),
+                   default=None, help="clearance from walls and roofs (m; default: the "
+                                      "scenario's, or the vehicle's clearance where larger)")
+    p.add_argument("--altitudes", type=_altitudes, default=None, metavar="Z1,Z2,...",
+                   help="the cruise altitudes to try (m; default: the band's, every "
+                        f"{ALTITUDE_STEP_M:g} m)")
+    p.add_argument("--objective", choices=OBJECTIVES, default="time",
+                   help="keep the fastest whole trip (default) or the shortest 3-D route")
+    p.add_argument("--seed", type=seed, default=0, help="the layer planner's seed (default 0)")
+    p.set_defaults(run=run)
+
+
+def _line(plan: Any, scene: str, wrote: list[str]) -> str:
+    tried = ", ".join(f"{c.altitude_m:g}" for c in plan.candidates)
+    if plan.route is None:
+        why = "; ".join(f"{c.altitude_m:g} m: {c.message}" for c in plan.candidates)
+        return f"no route: {scene}: no cruise altitude of {tried} m has one ({why}); " \
+               f"wrote {', '.join(wrote)}"
+    r, v = plan.route, plan.verification
+    lim = v.limits
+    check = "clear of every wall and roof" if not v.collides else (
+        f"COLLIDES at {tuple(round(x, 2) for x in v.first_hit_point or ())}"
+        if v.first_hit_point else "COLLIDES in the layer")
+    within = "within" if v.within_limits else "OUTSIDE"
+    return (f"{'route found' if plan.success else 'route REJECTED'}: {scene}: cruise "
+            f"{r.cruise_m:g} m (of {tried}; by {plan.objective}), take-off {r.takeoff_m:.1f} m, "
+            f"landing {r.landing_m:.1f} m, {plan.length_m:.1f} m in 3-D, trip "
+            f"{plan.trip_s:.1f} s; 3-D check: {check}; {within} limits: kappa "
+            f"{v.kappa_max:.3f} <= {lim['kappa_max']:.3g} 1/m, kappa*tau {v.kappa_tau_max:.3g} "
+            f"<= {lim['kappa_tau_max']:.3g} 1/m^2, climb slope {v.climb_slope_max:.3f} <= "
+            f"{lim['climb_slope']:.3f}, descent {v.descent_slope_max:.3f} <= "
+            f"{lim['descent_slope']:.3f}; {plan.time_s:.1f} s; wrote {', '.join(wrote)}")
+
+
+def run(args: argparse.Namespace) -> int:
+    from flypath.path import write_path
+    from flypath.plan3d import plan_3d, route_record
+    from flypath.vehicle import load_vehicle
+
+    scenario = load_scene(args.scenario, args.footprints, args.safety_margin)
+    if not scenario.heights:
+        raise OptionError("scenario", args.scenario, "has no building heights: every building "
+                                                     "is a wall, so plan it with 'flypath "
+                                                     "plan' (or import or generate heights)")
+    vehicle = load_vehicle(args.vehicle)
+    plan = plan_3d(scenario, vehicle=vehicle, altitudes=args.altitudes,
+                   objective=args.objective, seed=args.seed)
+    record = route_record(plan, scenario=scenario.name, seed=args.seed)
+    out, fig = (args.out, args.plot) if plan.success else \
+        (failed_name(args.out), args.plot and failed_name(args.plot))
+    write_path(out, record)
+    wrote = [out]
+    if not args.no_plot and fig and plan.route is not None:
+        from flypath.plotting.route3d import route3d_figure
+
+        atomic_savefig(route3d_figure(plan), fig, dpi=110)
+        wrote.append(fig)
+    print(_line(plan, printable(scenario.name), wrote))
+    return EXIT_OK if plan.success else EXIT_NO_PATH

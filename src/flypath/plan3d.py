@@ -1,0 +1,283 @@
+"""3-D planning: choose the cruise altitude, plan the horizontal route in its layer, lift it
+by the altitude profile (:mod:`flypath.route3d`) and verify it in 3-D.
+
+:func:`plan_3d` tries each candidate cruise altitude within the scenario's band (every
+:data:`ALTITUDE_STEP_M` from the band's floor, and its ceiling), plans the layer there with the
+default planner and :data:`~flypath.route3d.SPLIT` of the curvature limit, builds the profile
+(the lowest take-off and landing altitudes whose climb and descent clear the roofs on the way)
+and keeps the route that is best by ``objective``: the whole trip's time (``"time"``, the
+default: vertical legs at the vehicle's climb and descent speeds, the speed profile along the
+route with its 3-D speed held to ``v_max``) or its 3-D length (``"length"``).
+
+:func:`lower_bound_3d` is a bound no 3-D route can beat: any route's horizontal path avoids
+what reaches above its highest altitude Z, so it is no shorter than the shortest path in the
+layer at Z; it climbs from the start's altitude to Z and comes down to the goal's; and a curve
+of horizontal length H and vertical travel V is at least sqrt(H^2 + V^2) long (Minkowski's
+inequality). The bound is the least of that over Z in the band.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from flypath.errors import OptionError
+from flypath.planners.base import PlanResult
+from flypath.route3d import (
+    SPLIT,
+    Roofs,
+    Route3D,
+    Verification3D,
+    build_profile,
+    length_3d,
+    route_limits,
+    speed_ceiling,
+    verify_route3d,
+)
+from flypath.trajectory import Trajectory
+from flypath.vehicle import Vehicle, load_vehicle
+from flypath.world.scenario import DEFAULT_ALTITUDE_BAND, Scenario
+
+__all__ = ["ALTITUDE_STEP_M", "Candidate", "Plan3D", "plan_3d", "trip_time", "candidates",
+           "lower_bound_3d", "OBJECTIVES", "route_record", "route_of", "flight_profile"]
+
+ALTITUDE_STEP_M = 15.0
+"""Spacing of the candidate cruise altitudes (m)."""
+OBJECTIVES = ("time", "length")
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One cruise altitude tried: whether its layer had a route and a profile, and what it
+    measured."""
+
+    altitude_m: float
+    flown_over: int
+    found: bool
+    plan_s: float
+    length_m: float = math.nan
+    horizontal_m: float = math.nan
+    trip_s: float = math.nan
+    takeoff_m: float = math.nan
+    landing_m: float = math.nan
+    message: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class Plan3D:
+    """What :func:`plan_3d` returns: the chosen ``route`` (``None``: no altitude had one), its
+    verification, trip time and 3-D length, every candidate, and the time it all took."""
+
+    route: Route3D | None
+    verification: Verification3D | None
+    candidates: tuple[Candidate, ...]
+    objective: str
+    trip_s: float = math.nan
+    length_m: float = math.nan
+    time_s: float = 0.0
+    vehicle: Vehicle | None = field(default=None, repr=False)
+    result: PlanResult | None = field(default=None, repr=False)
+    """The chosen layer's planning result (its horizontal route)."""
+    scene: Scenario | None = field(default=None, repr=False)
+    """The scenario as planned (its margin settled for the vehicle)."""
+
+    @property
+    def success(self) -> bool:
+        return self.route is not None and self.verification is not None \
+            and self.verification.ok
+
+
+def candidates(scene: Scenario, step: float = ALTITUDE_STEP_M) -> list[float]:
+    """The cruise altitudes :func:`plan_3d` tries: from the band's floor (or ``step`` when it
+    is 0) every ``step`` m, and the ceiling; none below the start's or the goal's altitude."""
+    lo, hi = scene.altitude_band or DEFAULT_ALTITUDE_BAND
+    first = max(lo, scene.start_altitude, scene.goal_altitude)
+    if first <= 0:
+        first = step
+    zs = list(np.arange(first, hi, step)) + [hi]
+    return sorted({round(float(z), 6) for z in zs if first <= z <= hi})
+
+
+def trip_time(route: Route3D, vehicle: Vehicle) -> float:
+    """The whole trip's time (s): the vertical take-off at ``climb_mps`` and landing at
+    ``descent_mps``, and the speed profile of the route within the vehicle's limits, its
+    climbs included (:func:`~flypath.route3d.speed_ceiling`: the 3-D speed within ``v_max``,
+    the curve's acceleration within ``a_lat_max``)."""
+    return flight_profile(route, vehicle).duration_s + _vertical_s(route, vehicle)
+
+
+def flight_profile(route: Route3D, vehicle: Vehicle) -> Trajectory:
+    """The speed profile along ``route`` (horizontal speeds and distances; the altitude is
+    ``route.profile.at(s)``) within the vehicle's limits and its climbs' ceiling."""
+    from flypath.trajectory import SpeedLimits, speed_profile
+
+    return speed_profile(route.segments, SpeedLimits.for_vehicle(vehicle),
+                         ceiling=speed_ceiling(route.profile, vehicle.v_max,
+                                               vehicle.a_lat_max))
+
+
+def _vertical_s(route: Route3D, vehicle: Vehicle) -> float:
+    up, down = route.takeoff_m, route.landing_m
+    return (abs(up) / (vehicle.climb_mps if up >= 0 else vehicle.descent_mps)
+            + abs(down) / (vehicle.descent_mps if down >= 0 else vehicle.climb_mps))
+
+
+def _settled(scene: Scenario, vehicle: Vehicle) -> Scenario:
+    margin = vehicle.margin_for(scene.safety_margin)
+    return scene if margin == scene.safety_margin else scene.with_safety_margin(margin)
+
+
+def _try(scene: Scenario, z: float, vehicle: Vehicle, seed: int, options: dict[str, Any]
+         ) -> tuple[Candidate, Route3D | None, PlanResult]:
+    from flypath._api import plan
+
+    layer = scene.at_altitude(z)
+    flown = len(scene.obstacles) - len(layer.obstacles)
+    t0 = time.perf_counter()
+    res = plan(layer, vehicle=vehicle, kappa_max=SPLIT * vehicle.kappa_max, seed=seed,
+                       **options)
+    if not res.success:
+        return Candidate(z, flown, False, time.perf_counter() - t0,
+                         message=res.message or "no route in the layer"), None, res
+    roofs = Roofs.of(scene.obstacles, scene.heights, scene.safety_margin, below=z)
+    prof = build_profile(res.segments, roofs, margin=scene.safety_margin, cruise=z,
+                         start_z=scene.start_altitude, goal_z=scene.goal_altitude,
+                         kappa_max=vehicle.kappa_max, slope_up=vehicle.slope_max(True),
+                         slope_down=vehicle.slope_max(False), hover=vehicle.can_hover)
+    took = time.perf_counter() - t0
+    if prof is None:
+        return Candidate(z, flown, False, took, message="no climb or descent clears the roofs "
+                                                         "(the vehicle cannot hover)"), None, res
+    route = Route3D(res.segments, prof, scene.start_altitude, scene.goal_altitude, z)
+    from flypath.geometry import bezier
+
+    return Candidate(z, flown, True, took, length_m=length_3d(route),
+                     horizontal_m=float(bezier.arc_length(res.segments).sum()),
+                     trip_s=trip_time(route, vehicle), takeoff_m=route.takeoff_m,
+                     landing_m=route.landing_m), route, res
+
+
+def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
+            altitudes: list[float] | None = None, objective: str = "time", seed: int = 0,
+            **options: Any) -> Plan3D:
+    """The best 3-D route on ``scene`` over the cruise ``altitudes`` (default
+    :func:`candidates`) by ``objective`` (module docstring), exactly verified in 3-D;
+    ``options`` go to the layer's planner (:func:`flypath.plan`)."""
+    if objective not in OBJECTIVES:
+        raise OptionError("objective", objective, f"expected one of {', '.join(OBJECTIVES)}")
+    v = load_vehicle(vehicle)
+    t0 = time.perf_counter()
+    scene = _settled(scene, v)
+    zs = candidates(scene) if altitudes is None else [float(z) for z in altitudes]
+    if not zs:
+        raise OptionError("altitudes", altitudes, "no cruise altitude to try")
+    tried, routes = [], []
+    for z in zs:
+        cand, route, res = _try(scene, z, v, seed, options)
+        tried.append(cand)
+        if route is not None:
+            routes.append((cand, route, res))
+    if not routes:
+        return Plan3D(None, None, tuple(tried), objective, time_s=time.perf_counter() - t0,
+                      vehicle=v, result=res, scene=scene)
+    key = "trip_s" if objective == "time" else "length_m"
+    best, route, res = min(routes, key=lambda cr: getattr(cr[0], key))
+    ver = verify_route3d(scene, route, route_limits(v))
+    return Plan3D(route, ver, tuple(tried), objective, trip_s=best.trip_s,
+                  length_m=best.length_m, time_s=time.perf_counter() - t0, vehicle=v,
+                  result=res, scene=scene)
+
+
+def lower_bound_3d(scene: Scenario, vehicle: Vehicle | str | None = None,
+                   step: float = 5.0) -> float:
+    """A length (m) no 3-D route on ``scene`` is shorter than (module docstring), over the
+    levels ``L_0 < ... < L_k`` from the band's floor to its ceiling every ``step`` m: a route
+    whose highest altitude lies in ``(L_j, L_j+1]`` has a horizontal path no shorter than the
+    shortest path ``H_j+1`` in the layer at ``L_j+1`` and climbs and descends at least
+    ``V_j = (L_j - z_start) + (L_j - z_goal)``, so it is at least
+    ``min_j sqrt(H_j+1^2 + V_j^2)`` long."""
+    from flypath.world.shortest import lower_bound
+
+    v = load_vehicle(vehicle)
+    scene = _settled(scene, v)
+    lo, hi = scene.altitude_band or DEFAULT_ALTITUDE_BAND
+    levels = sorted({*np.arange(lo, hi, step).tolist(), hi})
+    best = math.inf
+    for below, level in zip(levels[:-1], levels[1:], strict=True):
+        world = scene.at_altitude(level).world()
+        h, _ = lower_bound(world.obstacles, scene.start, scene.goal, world.lo, world.hi,
+                           margin=world.margin)
+        climb = max(0.0, below - scene.start_altitude) + max(0.0, below - scene.goal_altitude)
+        best = min(best, math.hypot(h, climb))
+    return best
+
+
+def _verification_dict(ver: Verification3D) -> dict[str, Any]:
+    from flypath.path import finite_or_none
+
+    return {"ok": ver.ok, "collides": ver.collides, "within_limits": ver.within_limits,
+            "roof_hits": ver.roof_hits,
+            "min_roof_clearance_m": finite_or_none(ver.min_roof_clearance_m),
+            "kappa_max": ver.kappa_max, "kappa_tau_max": ver.kappa_tau_max,
+            "tau_turning_max": ver.tau_turning_max, "climb_slope_max": ver.climb_slope_max,
+            "descent_slope_max": ver.descent_slope_max, "limits": dict(ver.limits),
+            "samples_per_segment": ver.samples_per_segment}
+
+
+def route_record(plan: Plan3D, *, scenario: str, seed: int) -> dict[str, Any]:
+    """The route file of a 3-D plan: the horizontal route as a route planned at its cruise
+    altitude (``params.altitude_m``; what ``simulate``, ``export`` and ``view`` read), and the
+    ``route3d`` entry: the altitude profile, the vertical legs' ends, the trip, the 3-D
+    verification and every candidate altitude (``docs/formats.md``)."""
+    from flypath.metrics import path_metrics
+    from flypath.path import finite_or_none, path_record
+
+    res, v, scene = plan.result, plan.vehicle, plan.scene
+    if res is None or v is None or scene is None:
+        raise ValueError("a 3-D plan without a planning result has no route file")
+    params: dict[str, Any] = {"kappa_max": SPLIT * v.kappa_max, **res.options,
+                              "safety_margin": scene.safety_margin}
+    cands = [{k: finite_or_none(x) if isinstance(x, float) else x
+              for k, x in c.__dict__.items()} for c in plan.candidates]
+    block: dict[str, Any] = {"objective": plan.objective, "vehicle": v.to_dict(),
+                             "candidates": cands, "time_s": plan.time_s}
+    extra: dict[str, Any] = {"route3d": block}
+    metrics = None
+    if plan.route is not None and plan.verification is not None:
+        params["altitude_m"] = plan.route.cruise_m
+        metrics = path_metrics(res.segments)
+        ver2 = plan.verification.layer
+        extra["verification"] = {
+            "collides": ver2.collides, "min_clearance_m": finite_or_none(ver2.min_clearance_m),
+            "safety_margin_m": ver2.margin_m,
+            "min_zone_clearance_m": finite_or_none(ver2.min_zone_clearance_m),
+            "samples_per_segment": ver2.samples_per_segment}
+        block.update(plan.route.to_dict(), length_m=plan.length_m, trip_s=plan.trip_s,
+                     verification=_verification_dict(plan.verification))
+    return path_record(res, scenario=scenario, seed=seed, params=params, metrics=metrics,
+                       extra=extra)
+
+
+def route_of(record: Any, segments: Any) -> Route3D | None:
+    """The 3-D route a route file holds (its ``route3d`` entry), or ``None`` (a 2-D route)."""
+    from flypath.route3d import Profile, Route3DError
+
+    block = record.get("route3d") if isinstance(record, dict) else None
+    if not isinstance(block, dict) or "profile" not in block:
+        return None
+    prof = Profile.from_dict(block["profile"])
+    from flypath.geometry import bezier
+
+    length = float(bezier.arc_length(segments).sum())
+    if abs(prof.length - length) > 1e-3 * max(1.0, length):
+        raise Route3DError(f"route3d.profile spans {prof.length:.3f} m, the route "
+                           f"{length:.3f} m")
+    try:
+        return Route3D(segments, prof, float(block["start_z"]), float(block["goal_z"]),
+                       float(block["cruise_m"]))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise Route3DError(f"route3d: needs start_z, goal_z and cruise_m ({exc})") from None

@@ -1,0 +1,527 @@
+r"""3-D routes: take-off, climb, cruise, descent and landing, over buildings lower than the
+cruise altitude and around the others.
+
+A :class:`Route3D` is a horizontal route (cubic segments ``(m, 4, 2)``, planned in the layer
+at its cruise altitude, :meth:`flypath.world.Scenario.at_altitude`) lifted by an altitude
+:class:`Profile` :math:`z(s)`, a function of the horizontal distance flown :math:`s`:
+
+1. a vertical take-off above the start, from its altitude (the ground at a depot) to
+   :math:`z(0)`, at least :data:`VERTICAL_MIN_M` (a vehicle that cannot hover has none: it
+   climbs out along the route);
+2. a climb along the route to the cruise altitude, the cruise, a descent;
+3. a vertical landing above the goal, from :math:`z(H)` to the goal's altitude (the ground, or
+   the altitude a parcel is lowered from).
+
+Each climb and descent is a quintic smoothstep :math:`z = a + (b - a)\,q(u)`,
+:math:`q(u) = 10u^3 - 15u^4 + 6u^5`, :math:`u = (s - s_0)/L`: its slope and its second
+derivative are 0 at both ends, so the profile is :math:`C^2` and the 3-D curve is
+curvature-continuous wherever the horizontal route is. How the limits hold:
+
+* **Curvature.** With :math:`z` a function of the horizontal distance, the 3-D curvature is
+  :math:`K^2 = \kappa_h^2/(1 + z'^2)^2 + z''^2/(1 + z'^2)^3 \le \kappa_h^2 + z''^2`. The
+  horizontal route is planned (and its curvature certified) with :data:`SPLIT` of
+  ``kappa_max`` and every climb keeps :math:`|z''| \le \sqrt{1 - SPLIT^2}\,\kappa_{max}`, so
+  :math:`K \le \kappa_{max}`.
+* **Climb and descent.** :math:`|z'|` stays within :meth:`flypath.vehicle.Vehicle.slope_max`:
+  along that slope at ``v_max`` the vertical speed is ``climb_mps`` (``descent_mps``), so at
+  any speed the 3-D speed allows it is less.
+* **Obstacles.** The horizontal route keeps the margin from everything that reaches the
+  cruise altitude (the layer's exact verification); the climbs and descents keep it above the
+  roofs they pass over: the take-off altitude is the lowest from which the climb clears every
+  roof within the margin (plus the spacing of the samples) of the route, and
+  :func:`verify_route3d` checks it again, densely, against the true footprints: a point at
+  altitude :math:`z` within the margin (horizontally) of a footprint of height :math:`h`
+  collides when :math:`z < h + m`.
+* **Torsion.** Where the route climbs on a straight, the curve is planar (no torsion); where a
+  climb meets a turn, the osculating plane turns. Torsion itself is unbounded where the
+  curvature vanishes (the plane is undefined there), so what is bounded is what the vehicle
+  feels: :math:`K\tau`, the rate at which the curvature vector leaves its plane (the jerk
+  :math:`v^3 K \tau` across it). :func:`verify_route3d` measures it and the torsion where the
+  route turns (:math:`K \ge` :data:`TURNING` ``kappa_max``); the limit is the vehicle's
+  curvature-rate limit ``sigma_max``, as for the horizontal jerk.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+
+from flypath.errors import FlypathError
+from flypath.geometry import bezier
+from flypath.world.obstacles import Circle, Obstacle, Polygon, Rect
+
+__all__ = [
+    "SPLIT",
+    "TURNING",
+    "Profile",
+    "Route3D",
+    "Samples3D",
+    "Verification3D",
+    "sample_route",
+    "speed_ceiling",
+    "verify_route3d",
+    "roof_floor",
+    "build_profile",
+    "Route3DError",
+    "VERTICAL_MIN_M",
+]
+
+FloatArray = NDArray[np.float64]
+
+SPLIT = 0.98
+"""The share of ``kappa_max`` the horizontal route is planned with; the rest,
+:math:`\\sqrt{1 - SPLIT^2} = 0.199` of it, is the climbs' vertical curvature."""
+TURNING = 0.1
+"""Torsion is reported where the curvature is at least this share of ``kappa_max``."""
+VERTICAL_MIN_M = 5.0
+"""A vehicle that hovers takes off and lands vertically over at least this height (m), so it
+leaves and reaches the pad straight up and down, clear of what stands around it (PX4's default
+take-off altitude is 2.5 m)."""
+Q_SLOPE = 15.0 / 8.0
+"""Largest slope of the smoothstep ``q`` (at u = 1/2): a climb of ``dz`` over ``L`` rises at
+most ``Q_SLOPE dz / L``."""
+Q_CURV = 10.0 / math.sqrt(3.0)
+"""Largest ``|q''|`` (at u = 1/2 -+ sqrt(3)/6)."""
+
+
+class Route3DError(FlypathError, ValueError):
+    """A 3-D route or profile is malformed."""
+
+
+def _q(u: FloatArray, order: int) -> FloatArray:
+    """The quintic smoothstep and its derivatives (``order`` 0-3) on ``u`` in [0, 1]."""
+    if order == 0:
+        return u**3 * (10.0 - 15.0 * u + 6.0 * u * u)
+    if order == 1:
+        return 30.0 * u * u * (1.0 - u) ** 2
+    if order == 2:
+        return 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u)
+    if order == 3:
+        return 60.0 * (1.0 - 6.0 * u + 6.0 * u * u)
+    raise ValueError(f"order must be 0-3, got {order}")
+
+
+@dataclass(frozen=True)
+class Profile:
+    """Altitude along a route: knots ``s`` (horizontal distance, m, strictly increasing from 0
+    to the route's horizontal length) and ``z`` (m above the ground) there; between two knots
+    a smoothstep from one altitude to the next (level where they are equal)."""
+
+    s: FloatArray
+    z: FloatArray
+
+    def __post_init__(self) -> None:
+        s = np.asarray(self.s, dtype=float).reshape(-1)
+        z = np.asarray(self.z, dtype=float).reshape(-1)
+        if s.size < 2 or s.size != z.size:
+            raise Route3DError(f"a profile needs >= 2 knots and one altitude per knot, got "
+                               f"{s.size} knots and {z.size} altitudes")
+        if not (np.isfinite(s).all() and np.isfinite(z).all()):
+            raise Route3DError("a profile's knots and altitudes must be finite")
+        if s[0] != 0.0 or not (np.diff(s) > 0).all():
+            raise Route3DError("a profile's knots must start at 0 and increase strictly")
+        if (z < 0).any():
+            raise Route3DError("a profile's altitudes must be >= 0 (m above the ground)")
+        object.__setattr__(self, "s", s)
+        object.__setattr__(self, "z", z)
+
+    @classmethod
+    def level(cls, length: float, z: float) -> Profile:
+        return cls(np.array([0.0, length]), np.array([z, z]))
+
+    @property
+    def length(self) -> float:
+        return float(self.s[-1])
+
+    def at(self, s: ArrayLike, order: int = 0) -> FloatArray:
+        """``z`` (``order`` 0) or its ``order``-th derivative in ``s`` (1-3) at ``s``
+        (clamped to the profile's span)."""
+        s = np.asarray(s, dtype=float)
+        i = np.clip(np.searchsorted(self.s, s, side="right") - 1, 0, self.s.size - 2)
+        s0, run = self.s[i], self.s[i + 1] - self.s[i]
+        u = np.clip((s - s0) / run, 0.0, 1.0)
+        rise = self.z[i + 1] - self.z[i]
+        if order == 0:
+            return np.asarray(self.z[i] + rise * _q(u, 0))
+        return np.asarray(rise * _q(u, order) / run**order)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"s": self.s.tolist(), "z": self.z.tolist()}
+
+    @classmethod
+    def from_dict(cls, d: Any) -> Profile:
+        if not isinstance(d, dict) or set(d) != {"s", "z"}:
+            raise Route3DError('a profile is {"s": [...], "z": [...]}')
+        try:
+            return cls(np.asarray(d["s"], dtype=float), np.asarray(d["z"], dtype=float))
+        except (TypeError, ValueError) as exc:
+            raise Route3DError(f"a profile's knots and altitudes must be numbers ({exc})"
+                               ) from None
+
+
+def ramp_length(rise: float, slope: float, zpp: float) -> float:
+    """The shortest smoothstep run (m) for a climb of ``|rise|`` within ``slope`` and a vertical
+    curvature ``zpp`` (1/m)."""
+    rise = abs(rise)
+    return max(Q_SLOPE * rise / slope, math.sqrt(Q_CURV * rise / zpp))
+
+
+def ramp_rise(run: float, slope: float, zpp: float) -> float:
+    """The largest climb (m) a smoothstep of ``run`` (m) may make (inverse of
+    :func:`ramp_length`)."""
+    return min(run * slope / Q_SLOPE, zpp * run * run / Q_CURV)
+
+
+@dataclass(frozen=True, eq=False)
+class Route3D:
+    """A 3-D route (module docstring): the horizontal ``segments`` ``(m, 4, 2)``, the altitude
+    ``profile`` over them, the altitudes of the start and goal (the vertical legs run between
+    them and the profile's ends) and the cruise altitude whose layer the horizontal route was
+    planned in."""
+
+    segments: FloatArray
+    profile: Profile
+    start_z: float
+    goal_z: float
+    cruise_m: float
+
+    @property
+    def takeoff_m(self) -> float:
+        """Height of the vertical take-off (m)."""
+        return float(self.profile.z[0] - self.start_z)
+
+    @property
+    def landing_m(self) -> float:
+        """Height of the vertical landing (m; negative: a climb to the goal's altitude)."""
+        return float(self.profile.z[-1] - self.goal_z)
+
+    @property
+    def top_m(self) -> float:
+        return float(self.profile.z.max())
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``route3d`` entry of a route file."""
+        return {"profile": self.profile.to_dict(), "start_z": self.start_z,
+                "goal_z": self.goal_z, "cruise_m": self.cruise_m}
+
+
+@dataclass(frozen=True, eq=False)
+class Samples3D:
+    """A 3-D route sampled densely (:func:`sample_route`); per sample: ``points`` ``(n, 3)``,
+    the horizontal distance ``s``, the distance flown in 3-D ``s3`` (the curve alone, without
+    the vertical legs), the slope ``dz/ds``, the curvature ``kappa``, ``kappa_tau`` (curvature
+    times torsion) and the torsion ``tau`` (NaN where the route is straight)."""
+
+    points: FloatArray
+    s: FloatArray
+    s3: FloatArray
+    slope: FloatArray
+    kappa: FloatArray
+    kappa_tau: FloatArray
+    tau: FloatArray = field(repr=False)
+
+
+def _horizontal(segs: FloatArray, samples: int) -> tuple[FloatArray, ...]:
+    """Points, first three derivatives in t and the horizontal distance, per sample of one
+    grid over the chain (each segment's first sample after the first segment dropped)."""
+    t = np.linspace(0.0, 1.0, samples + 1)
+    pts = bezier.evaluate(segs, t)
+    d = [bezier.derivative(segs, t, k) for k in (1, 2, 3)]
+    speed = np.hypot(d[0][..., 0], d[0][..., 1])
+    ds = 0.5 * (speed[:, 1:] + speed[:, :-1]) * np.diff(t)
+    s = np.concatenate([[0.0], np.cumsum(ds)])
+    keep = [np.concatenate([[True], np.ones(samples, bool)])] + \
+        [np.concatenate([[False], np.ones(samples, bool)])] * (segs.shape[0] - 1)
+    mask = np.concatenate(keep)
+
+    def flat(a: FloatArray) -> FloatArray:
+        return a.reshape(-1, *a.shape[2:])[mask]
+
+    return flat(pts), flat(d[0]), flat(d[1]), flat(d[2]), s
+
+
+def sample_route(route: Route3D, samples: int = 2000) -> Samples3D:
+    """The 3-D curve of ``route`` at ``samples`` parameters per horizontal segment, with its
+    slope, curvature and torsion from the exact derivatives of the segments and the profile
+    (chain rule through the horizontal distance)."""
+    segs = np.asarray(route.segments, dtype=float)
+    p, d1, d2, d3, s = _horizontal(segs, samples)
+    sp = np.hypot(d1[:, 0], d1[:, 1])
+    dot12 = (d1 * d2).sum(axis=1)
+    s1, s2 = sp, dot12 / sp
+    s3 = ((d2 * d2).sum(axis=1) + (d1 * d3).sum(axis=1)) / sp - dot12**2 / sp**3
+    zs = [route.profile.at(s, k) for k in (0, 1, 2, 3)]
+    z1 = zs[1] * s1
+    z2 = zs[2] * s1**2 + zs[1] * s2
+    z3 = zs[3] * s1**3 + 3.0 * zs[2] * s1 * s2 + zs[1] * s3
+    r1 = np.column_stack([d1, z1])
+    r2 = np.column_stack([d2, z2])
+    r3 = np.column_stack([d3, z3])
+    c = np.cross(r1, r2)
+    cn = np.linalg.norm(c, axis=1)
+    n1 = np.linalg.norm(r1, axis=1)
+    kappa = cn / n1**3
+    triple = (c * r3).sum(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ktau = np.where(cn > 0, triple / (cn * n1**3), 0.0)
+        tau = np.where(cn > 0, triple / cn**2, np.nan)
+    arc = np.concatenate([[0.0], np.cumsum(0.5 * (n1[1:] + n1[:-1]) / samples)])
+    # the grid is uniform in t within a segment: dt = 1 / samples between neighbours
+    return Samples3D(points=np.column_stack([p, zs[0]]), s=s, s3=arc, slope=zs[1],
+                     kappa=kappa, kappa_tau=ktau, tau=tau)
+
+
+def speed_ceiling(profile: Profile, v_max: float, a_max: float
+                  ) -> Callable[[FloatArray, FloatArray], FloatArray]:
+    """The horizontal speed a climb allows (a :data:`flypath.trajectory.Ceiling`): the 3-D
+    speed ``v sqrt(1 + z'^2)`` within ``v_max``, and the acceleration of the curve flown at
+    ``v``, ``v^2 sqrt(kappa^2 + z''^2)``, within ``a_max``."""
+
+    def ceiling(s: FloatArray, kappa: FloatArray) -> FloatArray:
+        bend = np.hypot(kappa, profile.at(s, 2))
+        with np.errstate(divide="ignore"):
+            by_accel = np.sqrt(a_max / bend)
+        return np.minimum(v_max / np.sqrt(1.0 + profile.at(s, 1) ** 2), by_accel)
+
+    return ceiling
+
+
+def length_3d(route: Route3D, samples: int = 400) -> float:
+    """The distance flown (m): the vertical legs and the 3-D curve."""
+    return abs(route.takeoff_m) + abs(route.landing_m) + float(
+        sample_route(route, samples).s3[-1])
+
+
+# -- roofs ------------------------------------------------------------------------------------
+
+def _geometry(o: Obstacle) -> shapely.Geometry:
+    if isinstance(o, Rect):
+        return shapely.box(o.min[0], o.min[1], o.max[0], o.max[1])
+    if isinstance(o, Circle):
+        return shapely.Point(o.center)  # distance to the disc: to its centre less the radius
+    if isinstance(o, Polygon):
+        return o.geometry()
+    raise TypeError(f"not an obstacle: {o!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class Roofs:
+    """The obstacles that have a height, their tops plus the margin (``ceilings``), and an
+    index for "which are within a distance of these points" on their true footprints."""
+
+    obstacles: tuple[Obstacle, ...]
+    ceilings: FloatArray
+    radius: FloatArray
+    geoms: NDArray[Any]
+    tree: shapely.STRtree
+
+    @classmethod
+    def of(cls, obstacles: tuple[Obstacle, ...], heights: tuple[float | None, ...],
+           margin: float, below: float = math.inf) -> Roofs:
+        """Those of ``obstacles`` with a height whose top plus ``margin`` is below ``below``."""
+        keep = [i for i, h in enumerate(heights) if h is not None and h + margin < below]
+        obs = tuple(obstacles[i] for i in keep)
+        geoms = np.array([_geometry(o) for o in obs], dtype=object)
+        radius = np.array([o.radius if isinstance(o, Circle) else 0.0 for o in obs])
+        ceilings = np.array([float(heights[i]) + margin for i in keep])  # type: ignore[arg-type]
+        return cls(obs, ceilings, radius, geoms, shapely.STRtree(geoms))
+
+    def near(self, xy: FloatArray, dist: float) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """Pairs (point, roof) with the point closer than ``dist`` to the roof's footprint."""
+        if not len(self.obstacles) or not len(xy):
+            empty = np.zeros(0, dtype=np.intp)
+            return empty, empty
+        pts = shapely.points(xy)
+        reach = dist + float(self.radius.max(initial=0.0))
+        ip, io = self.tree.query(pts, predicate="dwithin", distance=reach)
+        d = shapely.distance(pts[ip], self.geoms[io]) - self.radius[io]
+        ok = d < dist
+        return ip[ok], io[ok]
+
+
+def roof_floor(roofs: Roofs, xy: FloatArray, dist: float) -> FloatArray:
+    """Per point, the lowest altitude clear of every roof within ``dist`` (0 where none is)."""
+    floor = np.zeros(len(xy))
+    ip, io = roofs.near(xy, dist)
+    np.maximum.at(floor, ip, roofs.ceilings[io])
+    return floor
+
+
+# -- the profile ------------------------------------------------------------------------------
+
+def _lowest_start(s: FloatArray, floor: FloatArray, z_from: float, z_to: float,
+                  slope: float, zpp: float, hover: bool) -> tuple[float, float]:
+    """The lowest altitude (and the run) a climb to ``z_to`` along the distances ``s`` may
+    start from, at least ``z_from``, clearing ``floor`` (bisection: a higher start is a
+    shorter climb and lies higher everywhere). Without ``hover`` it starts at ``z_from`` or
+    there is none (``nan``)."""
+
+    def clears(z0: float) -> bool:
+        run = ramp_length(z_to - z0, slope, zpp)
+        if run == 0.0:
+            return True
+        u = np.clip(s / run, 0.0, 1.0)
+        return bool((z0 + (z_to - z0) * _q(u, 0) >= floor).all())
+
+    if z_to <= z_from or clears(z_from):
+        return z_from, ramp_length(z_to - z_from, slope, zpp) if z_to > z_from else 0.0
+    if not hover:
+        return math.nan, math.nan
+    lo, hi = z_from, z_to
+    while hi - lo > 1e-3:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if clears(mid) else (mid, hi)
+    return hi, ramp_length(z_to - hi, slope, zpp)
+
+
+def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: float,
+                  start_z: float, goal_z: float, kappa_max: float, slope_up: float,
+                  slope_down: float, hover: bool = True, spacing: float = 0.5
+                  ) -> Profile | None:
+    """The altitude profile of a horizontal route planned in the layer at ``cruise``: climb
+    from the lowest take-off altitude that clears the roofs along the way, cruise, descend to
+    the lowest altitude that does, land (module docstring). ``roofs``: those flown over at
+    ``cruise``. ``None`` where a vehicle that cannot ``hover`` finds no climb or descent that
+    clears them, or the route is too short for both."""
+    if start_z > cruise or goal_z > cruise:
+        raise Route3DError(f"the start ({start_z:g} m) and the goal ({goal_z:g} m) must lie no "
+                           f"higher than the cruise altitude ({cruise:g} m)")
+    segs = np.asarray(segments, dtype=float)
+    zpp = math.sqrt(1.0 - SPLIT**2) * kappa_max
+    n = max(8, int(math.ceil(float(bezier.arc_length(segs).max()) / spacing)))
+    p, _, _, _, s = _horizontal(segs, n)
+    length = float(s[-1])
+    # samples at most `spacing` apart: a point between two lies within spacing/2 of one, and
+    # the profile between them is no lower than the lower of the two (it is monotone there)
+    floor = roof_floor(roofs, p, margin + 0.5 * spacing)
+    pad = np.pad(floor, 1, mode="edge")
+    floor = np.maximum(floor, np.maximum(pad[:-2], pad[2:]))
+    lift = VERTICAL_MIN_M if hover else 0.0
+    z_up, run_up = _lowest_start(s, floor, min(cruise, start_z + lift), cruise, slope_up, zpp,
+                                 hover)
+    back = length - s[::-1]
+    z_dn, run_dn = _lowest_start(back, floor[::-1], min(cruise, goal_z + lift), cruise,
+                                 slope_down, zpp, hover)
+    if math.isnan(z_up) or math.isnan(z_dn):
+        return None
+    if run_up + run_dn > length:  # shorten both in proportion: each starts higher
+        if not hover:
+            return None
+        k = length / (run_up + run_dn)
+        run_up, run_dn = run_up * k, run_dn * k
+        z_up = max(z_up, cruise - ramp_rise(run_up, slope_up, zpp))
+        z_dn = max(z_dn, cruise - ramp_rise(run_dn, slope_down, zpp))
+    knots, zs = [0.0], [z_up]
+    if run_up > 0:
+        knots.append(run_up)
+        zs.append(cruise)
+    if length - run_dn > knots[-1] + 1e-9:  # a level cruise between
+        knots.append(length - run_dn)
+        zs.append(cruise)
+    if knots[-1] < length:
+        knots.append(length)
+        zs.append(z_dn)
+    return Profile(np.array(knots), np.array(zs))
+
+
+# -- verification -----------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class Verification3D:
+    """:func:`verify_route3d`'s verdict. ``collides``: the horizontal route meets the margin of
+    what reaches its highest altitude (``layer``, the 2-D exact check), or a sample of the
+    3-D curve or of a vertical leg lies within the margin of a footprint (horizontally) and
+    lower than its top plus the margin. ``within_limits``: curvature, ``kappa_tau``, climb and
+    descent slopes within ``limits``."""
+
+    collides: bool
+    layer: Any
+    """The :class:`~flypath.checking.Verification` of the horizontal route in the layer at the
+    route's highest altitude."""
+    roof_hits: int
+    """Samples below a roof's top plus the margin, within the margin of its footprint."""
+    first_hit_point: tuple[float, float, float] | None
+    min_roof_clearance_m: float
+    """The least height above a roof's top plus the margin, over the samples within the margin
+    of its footprint (``inf``: the route passes over no roof that close)."""
+    kappa_max: float
+    kappa_tau_max: float
+    tau_turning_max: float
+    """The largest torsion where the route turns (curvature >= :data:`TURNING` of the limit;
+    0 where it never does)."""
+    climb_slope_max: float
+    descent_slope_max: float
+    limits: dict[str, float]
+    samples_per_segment: int
+
+    @property
+    def within_limits(self) -> bool:
+        lim, tol = self.limits, 1.0 + 1e-6
+        return (self.kappa_max <= lim["kappa_max"] * tol
+                and self.kappa_tau_max <= lim["kappa_tau_max"] * tol
+                and self.climb_slope_max <= lim["climb_slope"] * tol
+                and self.descent_slope_max <= lim["descent_slope"] * tol)
+
+    @property
+    def ok(self) -> bool:
+        return not self.collides and self.within_limits
+
+
+def route_limits(vehicle: Any, kappa_max: float | None = None) -> dict[str, float]:
+    """The limits a 3-D route of ``vehicle`` is held to (its curvature limit, or
+    ``kappa_max``; ``kappa_tau_max`` its curvature-rate limit)."""
+    v = vehicle if kappa_max is None else vehicle.with_kappa_max(kappa_max)
+    return {"kappa_max": v.kappa_max, "kappa_tau_max": v.sigma_max,
+            "climb_slope": v.slope_max(True), "descent_slope": v.slope_max(False)}
+
+
+def _legs(route: Route3D, xy0: ArrayLike, xy1: ArrayLike, step: float) -> FloatArray:
+    """Samples ``(k, 3)`` of the vertical take-off and landing, at most ``step`` apart."""
+    out = []
+    for xy, za, zb in ((xy0, route.start_z, route.profile.z[0]),
+                       (xy1, route.profile.z[-1], route.goal_z)):
+        k = max(2, int(math.ceil(abs(zb - za) / step)) + 1)
+        z = np.linspace(za, zb, k)
+        out.append(np.column_stack([np.broadcast_to(np.asarray(xy, float), (k, 2)), z]))
+    return np.vstack(out)
+
+
+def verify_route3d(scene: Any, route: Route3D, limits: dict[str, float],
+                   samples: int = 2000) -> Verification3D:
+    """Check ``route`` on ``scene`` (its margin settled: the one the route was planned with)
+    on exact geometry: the horizontal route in the layer at its highest altitude
+    (:func:`~flypath.checking.verify_path`), then every sample of the 3-D curve and of the
+    vertical legs against the true footprints of the roofs lower than that, at its own
+    altitude (module docstring); and the curvature, torsion and slopes against ``limits``
+    (:func:`route_limits`)."""
+    from flypath.checking import verify_path
+
+    segs = np.asarray(route.segments, dtype=float)
+    margin = float(scene.safety_margin)
+    layer = scene.at_altitude(route.top_m)
+    ver2 = verify_path(layer.world(), segs, samples)
+    smp = sample_route(route, samples)
+    pts = np.vstack([smp.points, _legs(route, segs[0, 0], segs[-1, 3], 0.1)])
+    roofs = Roofs.of(scene.obstacles, scene.heights, margin, below=route.top_m)
+    ip, io = roofs.near(pts[:, :2], margin)
+    above = pts[ip, 2] - roofs.ceilings[io]
+    hit = above < 0.0
+    first = None
+    if hit.any():
+        x, y, z = pts[ip[np.argmax(hit)]]
+        first = (float(x), float(y), float(z))
+    turning = smp.kappa >= TURNING * limits["kappa_max"]
+    return Verification3D(
+        collides=bool(ver2.collides or hit.any()), layer=ver2, roof_hits=int(hit.sum()),
+        first_hit_point=first, min_roof_clearance_m=float(above.min(initial=math.inf)),
+        kappa_max=float(smp.kappa.max()), kappa_tau_max=float(np.abs(smp.kappa_tau).max()),
+        tau_turning_max=float(np.abs(smp.tau[turning]).max(initial=0.0)),
+        climb_slope_max=float(max(0.0, smp.slope.max())),
+        descent_slope_max=float(max(0.0, -smp.slope.min())),
+        limits=dict(limits), samples_per_segment=samples)
