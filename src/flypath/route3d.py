@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -83,6 +83,8 @@ VERTICAL_MIN_M = 5.0
 """A vehicle that hovers takes off and lands vertically over at least this height (m), so it
 leaves and reaches the pad straight up and down, clear of what stands around it (PX4's default
 take-off altitude is 2.5 m)."""
+MIN_RUN_M = 1e-3
+"""The shortest piece of a profile (m): a climb over less is a step."""
 Q_SLOPE = 15.0 / 8.0
 """Largest slope of the smoothstep ``q`` (at u = 1/2): a climb of ``dz`` over ``L`` rises at
 most ``Q_SLOPE dz / L``."""
@@ -124,8 +126,9 @@ class Profile:
                                f"{s.size} knots and {z.size} altitudes")
         if not (np.isfinite(s).all() and np.isfinite(z).all()):
             raise Route3DError("a profile's knots and altitudes must be finite")
-        if s[0] != 0.0 or not (np.diff(s) > 0).all():
-            raise Route3DError("a profile's knots must start at 0 and increase strictly")
+        if s[0] != 0.0 or not (np.diff(s) >= MIN_RUN_M).all():
+            raise Route3DError(f"a profile's knots must start at 0 and increase by at least "
+                               f"{MIN_RUN_M:g} m")
         if (z < 0).any():
             raise Route3DError("a profile's altitudes must be >= 0 (m above the ground)")
         object.__setattr__(self, "s", s)
@@ -363,21 +366,23 @@ def _lowest_start(s: FloatArray, floor: FloatArray, z_from: float, z_to: float,
     there is none (``nan``)."""
 
     def clears(z0: float) -> bool:
-        run = ramp_length(z_to - z0, slope, zpp)
-        if run == 0.0:
+        if z0 >= z_to:
             return True
+        run = ramp_length(z_to - z0, slope, zpp)
         u = np.clip(s / run, 0.0, 1.0)
         return bool((z0 + (z_to - z0) * _q(u, 0) >= floor).all())
 
-    if z_to <= z_from or clears(z_from):
-        return z_from, ramp_length(z_to - z_from, slope, zpp) if z_to > z_from else 0.0
-    if not hover:
+    if clears(z_from):
+        z0 = z_from
+    elif not hover:
         return math.nan, math.nan
-    lo, hi = z_from, z_to
-    while hi - lo > 1e-3:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if clears(mid) else (mid, hi)
-    return hi, ramp_length(z_to - hi, slope, zpp)
+    else:
+        lo, z0 = z_from, z_to
+        while z0 - lo > 1e-3:
+            mid = 0.5 * (lo + z0)
+            lo, z0 = (lo, mid) if clears(mid) else (mid, z0)
+    run = ramp_length(z_to - z0, slope, zpp) if z_to > z0 else 0.0
+    return (z_to, 0.0) if run < MIN_RUN_M else (z0, run)
 
 
 def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: float,
@@ -459,6 +464,8 @@ class Verification3D:
     descent_slope_max: float
     limits: dict[str, float]
     samples_per_segment: int
+    in_band: bool = True
+    """The cruise altitude lies within the scenario's band and the route never above it."""
 
     @property
     def within_limits(self) -> bool:
@@ -470,7 +477,7 @@ class Verification3D:
 
     @property
     def ok(self) -> bool:
-        return not self.collides and self.within_limits
+        return not self.collides and self.within_limits and self.in_band
 
 
 def route_limits(vehicle: Any, kappa_max: float | None = None) -> dict[str, float]:
@@ -501,14 +508,18 @@ def verify_route3d(scene: Any, route: Route3D, limits: dict[str, float],
     altitude (module docstring); and the curvature, torsion and slopes against ``limits``
     (:func:`route_limits`)."""
     from flypath.checking import verify_path
+    from flypath.world.scenario import DEFAULT_ALTITUDE_BAND
 
     segs = np.asarray(route.segments, dtype=float)
     margin = float(scene.safety_margin)
-    layer = scene.at_altitude(route.top_m)
-    ver2 = verify_path(layer.world(), segs, samples)
+    lo, hi = scene.altitude_band or DEFAULT_ALTITUDE_BAND
+    top = route.top_m
+    # the layer at the route's top, wherever that is (a route out of the band is still checked)
+    wide = replace(scene, altitude_band=(0.0, max(hi, top)))
+    ver2 = verify_path(wide.at_altitude(max(top, 1e-9)).world(), segs, samples)
     smp = sample_route(route, samples)
     pts = np.vstack([smp.points, _legs(route, segs[0, 0], segs[-1, 3], 0.1)])
-    roofs = Roofs.of(scene.obstacles, scene.heights, margin, below=route.top_m)
+    roofs = Roofs.of(scene.obstacles, scene.heights, margin, below=top)
     ip, io = roofs.near(pts[:, :2], margin)
     above = pts[ip, 2] - roofs.ceilings[io]
     hit = above < 0.0
@@ -524,4 +535,5 @@ def verify_route3d(scene: Any, route: Route3D, limits: dict[str, float],
         tau_turning_max=float(np.abs(smp.tau[turning]).max(initial=0.0)),
         climb_slope_max=float(max(0.0, smp.slope.max())),
         descent_slope_max=float(max(0.0, -smp.slope.min())),
-        limits=dict(limits), samples_per_segment=samples)
+        limits=dict(limits), samples_per_segment=samples,
+        in_band=bool(lo <= route.cruise_m <= hi and top <= hi))

@@ -1,0 +1,428 @@
+"""3-D routes (flypath.route3d, flypath.plan3d): the altitude profile and its bounds, the 3-D
+curvature and torsion against finite differences, the check against roofs, the planner on
+generated and real (OSM) scenes with heights, and everything downstream (the route file,
+missions and setpoints at the profile's altitudes, the command line)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from flypath.cli import main
+from flypath.errors import FlypathError
+from flypath.geometry import bezier
+from flypath.path import read_path
+from flypath.plan3d import lower_bound_3d, plan_3d, route_of, route_record
+from flypath.route3d import (
+    Q_CURV,
+    Q_SLOPE,
+    SPLIT,
+    VERTICAL_MIN_M,
+    Profile,
+    Roofs,
+    Route3D,
+    Route3DError,
+    build_profile,
+    ramp_length,
+    ramp_rise,
+    route_limits,
+    sample_route,
+    verify_route3d,
+)
+from flypath.vehicle import Vehicle, get_vehicle
+from flypath.world.generate import generate_city
+from flypath.world.scenario import Scenario, load_scenario
+
+HELSINKI = Path(__file__).parents[1] / "benchmarks" / "data" / "osm" / "helsinki-buildings.geojson"
+
+
+def _banded(scene: Scenario, lo: float = 30.0, hi: float = 90.0, **ends: float) -> Scenario:
+    d = scene.to_dict()
+    d["altitude"] = {"min": lo, "max": hi, **ends}
+    return load_scenario(d)
+
+
+@pytest.fixture(scope="module")
+def city() -> Scenario:
+    return _banded(generate_city(400, seed=0, heights=(5.0, 100.0)))
+
+
+@pytest.fixture(scope="module")
+def city_plan(city: Scenario):  # type: ignore[no-untyped-def]
+    return plan_3d(city, altitudes=[30.0, 60.0])
+
+
+# -- the profile -------------------------------------------------------------------------------
+
+def test_profile_is_c2_and_its_derivatives_are_those_of_its_values() -> None:
+    prof = Profile(np.array([0.0, 40.0, 100.0, 180.0]), np.array([5.0, 30.0, 30.0, 12.0]))
+    for knot in prof.s[1:-1]:
+        for order in (0, 1, 2):
+            left, right = prof.at(knot - 1e-9, order), prof.at(knot + 1e-9, order)
+            assert left == pytest.approx(right, abs=1e-6)
+    s = np.linspace(0.5, 179.5, 500)
+    h = 1e-4
+    for order in (1, 2, 3):
+        fd = (prof.at(s + h, order - 1) - prof.at(s - h, order - 1)) / (2 * h)
+        np.testing.assert_allclose(prof.at(s, order), fd, atol=1e-5)
+    assert prof.at(0.0) == 5.0 and prof.at(180.0) == 12.0 and prof.at(70.0) == 30.0
+
+
+@pytest.mark.parametrize("s, z, said", [
+    ([0.0], [1.0], ">= 2 knots"), ([0.0, 1.0], [1.0], "one altitude per knot"),
+    ([1.0, 2.0], [1.0, 1.0], "start at 0"), ([0.0, 2.0, 2.0], [1.0, 1.0, 1.0], "increase"),
+    ([0.0, 1.0], [1.0, -1.0], ">= 0"), ([0.0, math.nan], [1.0, 1.0], "finite")])
+def test_a_bad_profile_is_refused(s: list[float], z: list[float], said: str) -> None:
+    with pytest.raises(Route3DError, match=said):
+        Profile(np.array(s), np.array(z))
+
+
+@settings(max_examples=200)
+@given(rise=st.floats(0.5, 120.0), slope=st.floats(0.05, 2.0), zpp=st.floats(0.005, 0.5))
+def test_a_ramp_of_the_shortest_run_keeps_its_slope_and_vertical_curvature(
+        rise: float, slope: float, zpp: float) -> None:
+    run = ramp_length(rise, slope, zpp)
+    assert ramp_rise(run, slope, zpp) == pytest.approx(rise, rel=1e-9)
+    prof = Profile(np.array([0.0, run]), np.array([0.0, rise]))
+    s = np.linspace(0.0, run, 4001)
+    assert np.abs(prof.at(s, 1)).max() <= slope * (1 + 1e-9)
+    assert np.abs(prof.at(s, 2)).max() <= zpp * (1 + 1e-6)
+    # and the bounds are reached: the run is the shortest
+    assert max(np.abs(prof.at(s, 1)).max() / slope, np.abs(prof.at(s, 2)).max() / zpp) \
+        == pytest.approx(1.0, rel=1e-4)
+    assert Q_SLOPE == pytest.approx(np.abs(Profile(np.array([0.0, 1.0]), np.array(
+        [0.0, 1.0])).at(s / run, 1)).max(), rel=1e-6)
+    assert Q_CURV == pytest.approx(np.abs(Profile(np.array([0.0, 1.0]), np.array(
+        [0.0, 1.0])).at(s / run, 2)).max(), rel=1e-5)
+
+
+# -- curvature and torsion ---------------------------------------------------------------------
+
+def _turning_route() -> Route3D:
+    """A quarter turn of radius 50 m (one cubic) after 60 m straight, climbing from 5 to 35 m
+    across the turn."""
+    k = 4.0 / 3.0 * math.tan(math.pi / 8)
+    r = 50.0
+    straight = bezier.straight(np.array([[0.0, 0.0]]), np.array([[60.0, 0.0]]))[0]
+    arc = np.array([[60.0, 0.0], [60.0 + k * r, 0.0], [60.0 + r, r - k * r], [60.0 + r, r]])
+    segs = np.stack([straight, arc])
+    length = float(bezier.arc_length(segs).sum())
+    prof = Profile(np.array([0.0, 30.0, length]), np.array([5.0, 5.0, 35.0]))
+    return Route3D(segs, prof, 0.0, 0.0, 35.0)
+
+
+def test_curvature_and_torsion_match_finite_differences_of_the_3d_curve() -> None:
+    route = _turning_route()
+    smp = sample_route(route, 4000)
+    p = smp.points
+    # derivatives in the 3-D arc length, by central differences on the dense samples
+    d = np.gradient(p, smp.s3, axis=0)
+    dd = np.gradient(d, smp.s3, axis=0)
+    ddd = np.gradient(dd, smp.s3, axis=0)
+    inner = np.ones(len(p), bool)  # away from the ends and the joint (a curvature jump)
+    inner[:200] = inner[-200:] = inner[3800:4200] = False
+    c = np.cross(d, dd)
+    k_fd = np.linalg.norm(c, axis=1) / np.linalg.norm(d, axis=1) ** 3
+    np.testing.assert_allclose(smp.kappa[inner], k_fd[inner], atol=2e-4)
+    turning = (smp.kappa > 0.005) & inner
+    with np.errstate(divide="ignore", invalid="ignore"):  # where the curve is straight
+        tau_fd = (c * ddd).sum(axis=1) / (np.linalg.norm(c, axis=1) ** 2)
+    np.testing.assert_allclose(smp.tau[turning], tau_fd[turning], atol=2e-3)
+    assert np.abs(smp.tau[turning]).max() > 1e-3  # the climb in the turn twists the curve
+
+
+@settings(max_examples=100)
+@given(rise=st.floats(1.0, 60.0), start=st.one_of(st.just(0.0), st.floats(0.01, 0.8)),
+       bend=st.floats(-0.4, 0.4))
+def test_the_3d_curvature_is_within_the_horizontal_and_vertical_split(
+        rise: float, start: float, bend: float) -> None:
+    """K^2 <= kappa_h^2 + z''^2 (the bound the planner's split rests on), on a curved
+    segment with a climb across it."""
+    seg = np.array([[[0.0, 0.0], [40.0, 0.0], [80.0, 40.0 * bend], [120.0, 80.0 * bend]]])
+    length = float(bezier.arc_length(seg).sum())
+    s0 = start * length
+    prof = Profile(np.array([0.0, s0, length]) if s0 > 0 else np.array([0.0, length]),
+                   np.array([5.0, 5.0, 5.0 + rise]) if s0 > 0 else np.array([5.0, 5.0 + rise]))
+    smp = sample_route(Route3D(seg, prof, 0.0, 0.0, 5.0 + rise), 2000)
+    t = np.linspace(0.0, 1.0, 2001)
+    kh = bezier.curvature(seg, t)[0]
+    zpp = prof.at(smp.s, 2)
+    assert (smp.kappa <= np.sqrt(kh**2 + zpp**2) * (1 + 1e-9) + 1e-12).all()
+    assert (np.abs(smp.kappa_tau) < np.inf).all()
+
+
+# -- roofs and the profile --------------------------------------------------------------------
+
+def _street(roof_at: float, roof_h: float, *, margin: float = 2.0, length: float = 380.0
+            ) -> tuple[Scenario, np.ndarray]:
+    """A straight street of ``length`` along y = 50 over one low building across it at
+    x = roof_at, a tall wall beside it; band 20-60 m."""
+    end = 10.0 + length
+    d = {"name": "street", "bounds": {"min": [0, 0], "max": [end + 10, 100]}, "start": [10, 50],
+         "goal": [end, 50], "safety_margin": margin, "altitude": {"min": 20, "max": 60},
+         "obstacles": [{"type": "rect", "min": [roof_at, 30], "max": [roof_at + 20, 70],
+                        "height": roof_h},
+                       {"type": "rect", "min": [150, 80], "max": [200, 100]}]}
+    scene = load_scenario(d)
+    segs = bezier.straight(np.array([[10.0, 50.0]]), np.array([[end, 50.0]]))
+    return scene, segs
+
+
+def _profile(scene: Scenario, segs: np.ndarray, cruise: float, v: Vehicle) -> Profile | None:
+    roofs = Roofs.of(scene.obstacles, scene.heights, scene.safety_margin, below=cruise)
+    return build_profile(segs, roofs, margin=scene.safety_margin, cruise=cruise,
+                         start_z=scene.start_altitude, goal_z=scene.goal_altitude,
+                         kappa_max=v.kappa_max, slope_up=v.slope_max(True),
+                         slope_down=v.slope_max(False), hover=v.can_hover)
+
+
+def test_the_take_off_is_as_low_as_the_roofs_along_the_climb_allow() -> None:
+    v = get_vehicle()
+    open_scene, segs = _street(300.0, 15.0)  # the roof is far from the take-off
+    prof = _profile(open_scene, segs, 40.0, v)
+    assert prof is not None and prof.z[0] == pytest.approx(VERTICAL_MIN_M)
+    near_scene, _ = _street(20.0, 15.0)  # a 15 m roof 8 m ahead of the start
+    near = _profile(near_scene, segs, 40.0, v)
+    assert near is not None and near.z[0] > VERTICAL_MIN_M + 1.0
+    for scene, p in ((open_scene, prof), (near_scene, near)):
+        route = Route3D(segs, p, 0.0, 0.0, 40.0)
+        ver = verify_route3d(scene, route, route_limits(v))
+        assert ver.ok and ver.roof_hits == 0
+        assert ver.climb_slope_max <= v.slope_max(True) * (1 + 1e-6)
+        assert ver.descent_slope_max <= v.slope_max(False) * (1 + 1e-6)
+    # lower by 10 cm at the take-off: the climb meets the roof's margin
+    low = Profile(near.s, near.z - np.r_[0.5, np.zeros(near.z.size - 1)])
+    bad = verify_route3d(near_scene, Route3D(segs, low, 0.0, 0.0, 40.0), route_limits(v))
+    assert bad.collides and bad.roof_hits > 0 and bad.min_roof_clearance_m < 0
+    assert bad.first_hit_point is not None and 20.0 - 2.0 <= bad.first_hit_point[0] <= 42.0
+
+
+@settings(max_examples=200)
+@given(roofs=st.lists(st.tuples(st.floats(15.0, 560.0), st.floats(-25.0, 25.0),
+                                st.floats(3.0, 40.0), st.floats(1.0, 55.0)),
+                      min_size=1, max_size=8),
+       cruise=st.floats(30.0, 60.0), start_z=st.floats(0.0, 10.0),
+       vehicle=st.sampled_from(["delivery-quad", "heavy-lift"]))
+def test_every_built_profile_clears_random_roofs_within_the_limits(
+        roofs: list[tuple[float, float, float, float]], cruise: float, start_z: float,
+        vehicle: str) -> None:
+    """Random low buildings (x, offset across the street, width, height) along a 600 m street:
+    the profile (when there is one) passes the 3-D verification and every limit."""
+    v = get_vehicle(vehicle)
+    obstacles = [{"type": "rect", "min": [x, 50 + dy - w / 2], "max": [x + w, 50 + dy + w / 2],
+                  "height": h} for x, dy, w, h in roofs
+                 if not (x - 2.5 < 10 < x + w + 2.5 or x - 2.5 < 610 < x + w + 2.5)
+                 and h + 2.0 < cruise]  # lower than the layer: the straight street is its route
+    scene = load_scenario({
+        "name": "street", "bounds": {"min": [0, 0], "max": [620, 100]}, "start": [10, 50],
+        "goal": [610, 50], "safety_margin": 2.0, "obstacles": obstacles,
+        "altitude": {"min": 20, "max": 90, "start": start_z}})
+    segs = bezier.straight(np.array([[10.0, 50.0]]), np.array([[610.0, 50.0]]))
+    prof = _profile(scene, segs, cruise, v)
+    assert prof is not None  # a hovering vehicle always has one (vertical legs) on 600 m
+    ver = verify_route3d(scene, Route3D(segs, prof, start_z, 0.0, cruise), route_limits(v))
+    assert ver.ok, (ver.roof_hits, ver.first_hit_point, ver.kappa_max, ver.climb_slope_max)
+
+
+def test_a_level_route_under_a_roof_collides_and_one_over_it_does_not() -> None:
+    v = get_vehicle()
+    scene, segs = _street(200.0, 25.0)
+    under = Route3D(segs, Profile.level(380.0, 26.0), 0.0, 0.0, 26.0)  # 1 m under 25 + 2
+    over = Route3D(segs, Profile.level(380.0, 27.5), 0.0, 0.0, 27.5)
+    assert verify_route3d(scene, under, route_limits(v)).collides
+    assert not verify_route3d(scene, over, route_limits(v)).collides
+
+
+def test_a_vehicle_that_cannot_hover_climbs_out_from_the_ground_or_has_no_profile() -> None:
+    fw = get_vehicle("fixed-wing")
+    scene, segs = _street(600.0, 10.0, length=1000.0)
+    prof = _profile(scene, segs, 30.0, fw)  # climbs 30 m over 333 m, descends over 503 m
+    assert prof is not None and prof.z[0] == 0.0 and prof.z[-1] == 0.0
+    ver = verify_route3d(scene, Route3D(segs, prof, 0.0, 0.0, 30.0), route_limits(fw))
+    assert ver.ok and ver.climb_slope_max == pytest.approx(fw.slope_max(True), rel=1e-3)
+    short, short_segs = _street(300.0, 10.0)  # 380 m: too short to climb and descend 30 m
+    assert _profile(short, short_segs, 30.0, fw) is None
+    blocked, bsegs = _street(20.0, 15.0, length=1000.0)  # a 17 m roof 8 m ahead: no climb
+    assert _profile(blocked, bsegs, 30.0, fw) is None
+
+
+def test_the_cruise_must_be_above_the_ends() -> None:
+    scene, segs = _street(300.0, 10.0)
+    roofs = Roofs.of(scene.obstacles, scene.heights, 2.0)
+    with pytest.raises(Route3DError, match="no higher than the cruise"):
+        build_profile(segs, roofs, margin=2.0, cruise=20.0, start_z=30.0, goal_z=0.0,
+                      kappa_max=0.5, slope_up=0.5, slope_down=0.3)
+
+
+# -- the planner ------------------------------------------------------------------------------
+
+def test_plan_3d_finds_a_verified_route_within_every_limit(city, city_plan) -> None:  # type: ignore[no-untyped-def]
+    p = city_plan
+    assert p.success and p.route is not None and p.verification is not None
+    v = p.verification
+    assert v.ok and v.within_limits and not v.collides
+    lim = route_limits(get_vehicle())
+    assert v.kappa_max <= lim["kappa_max"] and v.kappa_tau_max <= lim["kappa_tau_max"]
+    assert v.climb_slope_max <= lim["climb_slope"] * (1 + 1e-6)
+    # the horizontal route was planned with the split's share of the curvature limit
+    assert bezier.curvature(p.route.segments, np.linspace(0, 1, 200)).max() \
+        <= SPLIT * lim["kappa_max"] * (1 + 1e-6)
+    best = min((c for c in p.candidates if c.found), key=lambda c: c.trip_s)
+    assert p.route.cruise_m == best.altitude_m and p.trip_s == best.trip_s
+    assert p.length_m >= lower_bound_3d(city, step=15.0) - 1e-6
+
+
+def test_the_shortest_objective_is_no_longer_than_the_fastest(city, city_plan) -> None:  # type: ignore[no-untyped-def]
+    short = plan_3d(city, altitudes=[30.0, 60.0], objective="length")
+    assert short.length_m <= city_plan.length_m + 1e-9
+    assert short.length_m == min(c.length_m for c in short.candidates if c.found)
+    with pytest.raises(FlypathError, match="objective"):
+        plan_3d(city, objective="fast")
+
+
+def test_the_lower_bound_takes_the_best_of_every_highest_altitude() -> None:
+    scene, _ = _street(200.0, 25.0)
+    lb = lower_bound_3d(scene, step=10.0)
+    # flying over at 30+ (climbing 2 x 30) or around under it: the straight street is free
+    # horizontally at every layer, so the bound climbs only to the band's floor (20 m)
+    assert lb == pytest.approx(math.hypot(380.0, 40.0), rel=1e-6)
+    high = _banded(scene, 40.0, 60.0, goal=10.0)
+    assert lower_bound_3d(high, step=10.0) == pytest.approx(math.hypot(380.0, 70.0), rel=1e-6)
+
+
+def test_plan_3d_on_a_real_osm_scene_with_heights() -> None:
+    from flypath.world.importers import import_geojson
+
+    d = import_geojson(HELSINKI, origin=(60.164, 24.935), start=[526.0, 1570.0],
+                       goal=[332.0, 716.0])
+    scene = _banded(load_scenario(d))
+    assert sum(h is not None for h in scene.heights) >= 100
+    p = plan_3d(scene, altitudes=[30.0, 75.0])
+    assert p.success and p.verification is not None and p.verification.ok
+    assert p.length_m >= lower_bound_3d(scene, step=45.0)
+
+
+# -- downstream -------------------------------------------------------------------------------
+
+def test_the_route_file_holds_the_route_and_reads_back(city_plan, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    from flypath.path import write_path
+
+    rec = route_record(city_plan, scenario="city", seed=0)
+    path = tmp_path / "r.json"
+    write_path(path, rec)
+    pf = read_path(path)
+    back = route_of(pf.record, pf.segments)
+    assert back is not None and pf.record["params"]["altitude_m"] == city_plan.route.cruise_m
+    np.testing.assert_array_equal(back.profile.z, city_plan.route.profile.z)
+    assert pf.record["route3d"]["verification"]["ok"] is True
+    broken = json.loads(path.read_text())
+    broken["route3d"]["profile"]["s"][-1] += 50.0
+    with pytest.raises(Route3DError, match="spans"):
+        route_of(broken, pf.segments)
+
+
+def test_mission_waypoints_follow_the_profile_within_the_tolerance(city_plan) -> None:  # type: ignore[no-untyped-def]
+    from flypath.export import build_mission, profile_waypoints
+    from flypath.world.geo import LocalFrame
+
+    route = city_plan.route
+    tol = 0.05
+    pts, alts = profile_waypoints(route.segments, route, tol)
+    smp = sample_route(route, 400)
+    # along the polyline, its altitude at each dense sample's distance (chord lengths)
+    chord = np.r_[0.0, np.cumsum(np.hypot(*np.diff(pts, axis=0).T))]
+    z_line = np.interp(smp.s * chord[-1] / smp.s[-1], chord, alts)
+    assert np.abs(z_line - (smp.points[:, 2] - route.start_z)).max() <= tol
+    m = build_mission(route.segments, LocalFrame(60.0, 25.0), alt=math.nan, tolerance=tol,
+                      route3d=route)
+    takeoff = m.items[1]
+    assert takeoff.alt == pytest.approx(route.profile.z[0] - route.start_z)
+    wps = [it for it in m.items[2:-1] if it.command == 16]
+    np.testing.assert_allclose([w.alt for w in wps], alts[1:])
+    assert m.items[-1].command == 21  # lands from the profile's end (a goal on the ground)
+
+
+def test_offboard_setpoints_climb_with_the_profile(city_plan) -> None:  # type: ignore[no-untyped-def]
+    from flypath.export import offboard_setpoints
+    from flypath.trajectory import SpeedLimits
+
+    route, v = city_plan.route, get_vehicle()
+    sp = offboard_setpoints(route.segments, 20.0, limits=SpeedLimits.for_vehicle(v),
+                            route3d=route)
+    z = sp.position[:, 2]
+    assert z[0] == pytest.approx(route.profile.z[0]) and z[-1] == pytest.approx(
+        route.profile.z[-1])
+    # the vertical speed is the altitude's rate, within the vehicle's climb and descent
+    dz = np.gradient(z, sp.t)
+    np.testing.assert_allclose(sp.velocity[:, 2], dz, atol=0.15)
+    assert sp.velocity[:, 2].max() <= v.climb_mps * (1 + 1e-3)
+    assert -sp.velocity[:, 2].min() <= v.descent_mps * (1 + 1e-3)
+    # and the 3-D speed within v_max
+    assert np.linalg.norm(sp.velocity, axis=1).max() <= v.v_max * (1 + 1e-3)
+
+
+def test_plan3d_command_and_export(city: Scenario, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    scene = tmp_path / city.name  # the route names it; export re-verifies on it from there
+    scene.write_text(json.dumps(city.to_dict()))
+    out = tmp_path / "r.json"
+    assert main(["plan3d", str(scene), "--altitudes", "30,60", "--out", str(out),
+                 "--no-plot"]) == 0
+    line = capsys.readouterr().out
+    assert "route found" in line and "clear of every wall and roof" in line
+    csv_out = tmp_path / "r.csv"
+    assert main(["export", str(out), "--format", "csv", "--origin", "60,25",
+                 "--out", str(csv_out)]) == 0
+    rows = list(csv.DictReader(csv_out.open()))
+    alts = [float(r["alt"]) for r in rows]
+    assert max(alts) == pytest.approx(read_path(out).record["route3d"]["cruise_m"])
+    assert min(alts) < max(alts)
+    assert main(["export", str(out), "--alt", "50", "--origin", "60,25"]) == 2
+    assert "its own altitudes" in capsys.readouterr().err
+    # a profile lowered into the roofs is refused at export (re-verified in 3-D)
+    rec = json.loads(out.read_text())
+    rec["route3d"]["profile"]["z"] = [0.5 for _ in rec["route3d"]["profile"]["z"]]
+    low = tmp_path / "low.json"
+    low.write_text(json.dumps(rec))
+    assert main(["export", str(low), "--format", "csv", "--origin", "60,25",
+                 "--out", str(tmp_path / "low.csv")]) == 2
+    assert "3-D verification" in capsys.readouterr().err
+
+
+def test_plan3d_refuses_a_scene_without_heights(capsys) -> None:  # type: ignore[no-untyped-def]
+    assert main(["plan3d", "medium", "--no-plot", "--out", "/dev/null"]) == 2
+    assert "no building heights" in capsys.readouterr().err
+
+
+# -- scenario and vehicle fields ---------------------------------------------------------------
+
+def test_start_and_goal_altitudes_round_trip_and_are_checked() -> None:
+    scene, _ = _street(200.0, 10.0)
+    d = scene.to_dict()
+    d["altitude"] = {"min": 20, "max": 60, "start": 12.0, "goal": 8.0}
+    s = load_scenario(d)
+    assert (s.start_altitude, s.goal_altitude) == (12.0, 8.0)
+    assert load_scenario(s.to_dict()).goal_altitude == 8.0
+    assert s.at_altitude(30.0).start_altitude == 12.0
+    for bad in ({"start": -1}, {"goal": 61}, {"floor": 3}):
+        d["altitude"] = {"min": 20, "max": 60, **bad}
+        with pytest.raises(FlypathError):
+            load_scenario(d)
+
+
+def test_vehicle_slopes_hold_the_vertical_speeds_at_full_speed() -> None:
+    for v in (get_vehicle(), get_vehicle("heavy-lift"), get_vehicle("fixed-wing")):
+        for up, vz in ((True, v.climb_mps), (False, v.descent_mps)):
+            g = v.slope_max(up)
+            assert v.v_max * g / math.hypot(1.0, g) <= vz * (1 + 1e-12)
+            assert g <= math.tan(math.radians(v.climb_angle_max_deg)) + 1e-12
+    with pytest.raises(FlypathError, match="climb_angle_max_deg"):
+        Vehicle(**{**get_vehicle().to_dict(), "climb_angle_max_deg": 95.0})
+    with pytest.raises(FlypathError, match="descent_mps"):
+        Vehicle(**{**get_vehicle().to_dict(), "descent_mps": 0.0})
