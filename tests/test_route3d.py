@@ -426,3 +426,29 @@ def test_vehicle_slopes_hold_the_vertical_speeds_at_full_speed() -> None:
         Vehicle(**{**get_vehicle().to_dict(), "climb_angle_max_deg": 95.0})
     with pytest.raises(FlypathError, match="descent_mps"):
         Vehicle(**{**get_vehicle().to_dict(), "descent_mps": 0.0})
+
+
+def test_a_climbing_route_is_flown_in_rotorpy_within_the_flight_check() -> None:
+    """RotorPy flies the 3-D curve (its altitude from the profile, derivatives by the chain
+    rule): on the track, at the reference's altitude, over the roof it climbs across."""
+    import rotorpy  # noqa: F401  (in the test extra: missing is a failure, not a skip)
+
+    from flypath.sim.rotorpy_check import roof_clearance, simulate_route
+    from flypath.trajectory import SpeedLimits
+
+    v = get_vehicle()
+    scene, segs = _street(25.0, 5.0, length=64.0)  # a 5 m roof 15 m ahead, 2 m margin
+    prof = _profile(scene, segs, 12.0, v)
+    assert prof is not None and prof.z[0] == VERTICAL_MIN_M  # climbs over it along the way
+    route = Route3D(segs, prof, 0.0, 0.0, 12.0)
+    roofs = Roofs.of(scene.obstacles, scene.heights, 0.0, below=12.0)
+    res = simulate_route(segs, scene.at_altitude(20.0).world(0.0),
+                         limits=SpeedLimits.for_vehicle(v), vehicle=v, route3d=route,
+                         roofs=roofs, rate_hz=50.0, settle_s=1.0)
+    assert res.passed, res.failures
+    ref_z = res.reference[:, 2]
+    assert ref_z.min() == pytest.approx(min(prof.z), abs=1e-6)
+    assert ref_z.max() == pytest.approx(12.0, abs=1e-6)
+    assert res.altitude_error_max_m < 0.1 and res.cross_track_max_m < 0.1
+    assert 0.0 < res.roof_clearance_m < math.inf
+    assert res.roof_clearance_m == roof_clearance(roofs, res.position)

@@ -97,7 +97,7 @@ class Route3DError(FlypathError, ValueError):
 
 
 def _q(u: FloatArray, order: int) -> FloatArray:
-    """The quintic smoothstep and its derivatives (``order`` 0-3) on ``u`` in [0, 1]."""
+    """The quintic smoothstep and its derivatives (``order`` 0-4) on ``u`` in [0, 1]."""
     if order == 0:
         return u**3 * (10.0 - 15.0 * u + 6.0 * u * u)
     if order == 1:
@@ -106,7 +106,9 @@ def _q(u: FloatArray, order: int) -> FloatArray:
         return 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u)
     if order == 3:
         return 60.0 * (1.0 - 6.0 * u + 6.0 * u * u)
-    raise ValueError(f"order must be 0-3, got {order}")
+    if order == 4:
+        return 720.0 * u - 360.0
+    raise ValueError(f"order must be 0-4, got {order}")
 
 
 @dataclass(frozen=True)
@@ -143,7 +145,7 @@ class Profile:
         return float(self.s[-1])
 
     def at(self, s: ArrayLike, order: int = 0) -> FloatArray:
-        """``z`` (``order`` 0) or its ``order``-th derivative in ``s`` (1-3) at ``s``
+        """``z`` (``order`` 0) or its ``order``-th derivative in ``s`` (1-4) at ``s``
         (clamped to the profile's span)."""
         s = np.asarray(s, dtype=float)
         i = np.clip(np.searchsorted(self.s, s, side="right") - 1, 0, self.s.size - 2)

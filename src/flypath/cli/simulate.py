@@ -23,6 +23,8 @@ from flypath.errors import OptionError, ScenarioError
 from flypath.formats import format_tag
 from flypath.mission import planned_scene
 from flypath.path import planned_altitude, read_path
+from flypath.plan3d import route_of
+from flypath.route3d import Roofs
 from flypath.world import load_scenario
 
 
@@ -103,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
             raise
         raise OptionError("scenario", name, f"{exc.message} (pass --scenario FILE)") from None
     planned_at = planned_altitude(pf.record)
+    loaded = scenario
     if planned_at is not None:  # it flies over the lower obstacles at that altitude
         scenario = planned_scene(scenario, pf.record)
     if planned_at is not None and args.altitude is not None and args.altitude != planned_at:
@@ -112,12 +115,22 @@ def run(args: argparse.Namespace) -> int:
     args.altitude = args.altitude if args.altitude is not None else planned_at or 30.0
     vehicle = vehicle_from(args, (pf.record.get("params") or {}).get("kappa_max"))
     limits = limits_for(args, vehicle)
+    route3d = route_of(pf.record, pf.segments)
+    roofs = None
+    if route3d is not None:  # walls to its top, and the roofs it flies over, true tops
+        base = planned_scene(loaded, pf.record, layer=False)
+        scenario = base.at_altitude(route3d.top_m)
+        roofs = Roofs.of(base.obstacles, base.heights, 0.0, below=route3d.top_m)
     world = scenario.world(0.0)  # the flown track against the true obstacles, no margin
     wind = None
     if args.wind is not None or args.gust > 0:
         speed, direction = args.wind or (0.0, 0.0)
         wind = Wind(speed, direction, args.gust, seed=0)
     if vehicle is not None and not vehicle.can_hover:
+        if route3d is not None:
+            raise OptionError("vehicle", vehicle.name, "the fixed-wing model flies level "
+                                                       "routes only; a 3-D route is flown "
+                                                       "by the multirotor check")
         res = _fly_fixed_wing(args, pf.segments, world, vehicle, limits, wind)
     else:
         res = simulate_route(pf.segments, world, limits=limits, altitude=args.altitude,
@@ -129,7 +142,8 @@ def run(args: argparse.Namespace) -> int:
                              cross_track_tolerance_m=DEFAULT_CROSS_TRACK_TOLERANCE_M
                              if args.cross_track_tolerance is None
                              else args.cross_track_tolerance,
-                             wind=wind, position_integral=args.integral)
+                             wind=wind, position_integral=args.integral, route3d=route3d,
+                             roofs=roofs)
     record = {"format": format_tag("simulation"), "route": args.route, "scenario": scenario.name,
               "planner": pf.record.get("planner"), "seed": pf.record.get("seed"),
               **res.to_dict()}
@@ -174,6 +188,11 @@ def _line(res: Any, args: argparse.Namespace, scene: str, planner: Any, vehicle:
     clr = (f"min clearance {res.min_clearance_m:.2f} m to the obstacles (route "
            f"{res.route_clearance_m:.2f} m; margin {margin:g} m)"
            if math.isfinite(res.min_clearance_m) else "no obstacles")
+    if math.isfinite(res.roof_clearance_m):
+        clr += f", {res.roof_clearance_m:.2f} m above the roofs it flies over"
+    where = f"at {args.altitude:g} m" if res.params.get("climb") is None else (
+        f"along its altitude profile ({res.params['climb']}, altitude error max "
+        f"{res.altitude_error_max_m:.3f} m)")
     outcome = ("reached the goal" if res.reached_goal else
                f"ENDED {res.goal_error_m:.2f} m FROM THE GOAL (tolerance "
                f"{res.goal_tolerance_m:g} m)" if res.completed else
@@ -199,8 +218,8 @@ def _line(res: Any, args: argparse.Namespace, scene: str, planner: Any, vehicle:
            f"RotorPy {vehicle} with {control}")
     limit = "bank commands beyond the limit" if fixed_wing else "rotors at a limit"
     return (f"{verdict}: {printable(scene)}, {printable(planner)} route, {sim}"
-            f"{wind}, {args.profile} profile v_max {v_max:g} m/s at "
-            f"{args.altitude:g} m: {outcome}; cross-track max {res.cross_track_max_m:.3f} m "
+            f"{wind}, {args.profile} profile v_max {v_max:g} m/s {where}: {outcome}; "
+            f"cross-track max {res.cross_track_max_m:.3f} m "
             f"(tolerance {res.cross_track_tolerance_m:g}), mean {res.cross_track_mean_m:.3f} m; "
             f"{clr}; max {'bank' if fixed_wing else 'tilt'} {res.tilt_max_deg:.1f} deg{tilt}; "
             f"{limit} "

@@ -356,10 +356,13 @@ class FlightReference:
     """
 
     def __init__(self, curve: ArcLengthCurve, law: TimeLaw, *, altitude: float,
-                 profile: Profile, limits: SpeedLimits) -> None:
+                 profile: Profile, limits: SpeedLimits, climb: Any = None) -> None:
         self.curve = curve
         self.law = law
         self.altitude = float(altitude)
+        self.climb = climb
+        """A 3-D route's altitude profile (:class:`flypath.route3d.Profile`: ``z(s)``, the
+        altitude then follows it), or ``None`` (level at ``altitude``)."""
         self.profile = profile
         self.limits = limits
         self.duration = law.duration
@@ -368,10 +371,15 @@ class FlightReference:
         """Position and its first four derivatives ``(..., 3)`` at times ``t``."""
         s, s1, s2, s3, s4 = self.law(t)
         xs = self.curve.derivatives(s, (s1, s2, s3, s4))
-        out = []
-        for k, x in enumerate(xs):
-            z = np.full(x.shape[:-1] + (1,), self.altitude if k == 0 else 0.0)
-            out.append(np.concatenate([x, z], axis=-1))
+        if self.climb is None:
+            zs = [np.full(s.shape, self.altitude)] + [np.zeros(s.shape)] * 4
+        else:  # z(s(t)) and its time derivatives by the chain rule (Faa di Bruno)
+            z0, z1, z2, z3, z4 = (self.climb.at(s, k) for k in range(5))
+            zs = [z0, z1 * s1, z2 * s1**2 + z1 * s2,
+                  z3 * s1**3 + 3 * z2 * s1 * s2 + z1 * s3,
+                  z4 * s1**4 + 6 * z3 * s1**2 * s2 + z2 * (3 * s2**2 + 4 * s1 * s3) + z1 * s4]
+        out = [np.concatenate([x, z.reshape(x.shape[:-1] + (1,))], axis=-1)
+               for x, z in zip(xs, zs, strict=True)]
         return out[0], out[1], out[2], out[3], out[4]
 
     def update(self, t: float) -> dict[str, Any]:
@@ -385,13 +393,18 @@ class FlightReference:
 
 def flight_reference(segments: ArrayLike, limits: SpeedLimits | None = None, *,
                      altitude: float = 30.0, profile: Profile = "limits",
-                     smoothing_s: float = 0.5) -> FlightReference:
+                     smoothing_s: float = 0.5, route3d: Any = None) -> FlightReference:
     """The flight reference of a route.
 
     ``profile="limits"``: :func:`flypath.trajectory.speed_profile` within ``limits`` (slows in
     turns, stops at polyline corners). ``profile="constant"``: ``v_max`` throughout, through
     corners and turns alike (only the take-off acceleration and the final braking at
     ``a_long_max``), to show what a polyline's corners do to a real aircraft.
+
+    ``route3d`` (a :class:`flypath.route3d.Route3D` over ``segments``): the altitude follows
+    its profile (``altitude`` is then its cruise altitude) and the speed profile keeps its
+    climbs' ceiling (:func:`flypath.route3d.speed_ceiling`); from and to a hover at the
+    profile's ends (its vertical take-off and landing are not flown).
     """
     limits = limits or SpeedLimits()
     if not math.isfinite(altitude):
@@ -401,7 +414,12 @@ def flight_reference(segments: ArrayLike, limits: SpeedLimits | None = None, *,
         if limits.v_start != 0.0 or limits.v_end != 0.0:
             raise OptionError("v_start/v_end", (limits.v_start, limits.v_end),
                               "the simulated flight starts and ends in a hover (speed 0)")
-        tr = speed_profile(curve.segments, limits)
+        ceiling = None
+        if route3d is not None:
+            from flypath.route3d import speed_ceiling
+
+            ceiling = speed_ceiling(route3d.profile, limits.v_max, limits.a_lat_max)
+        tr = speed_profile(curve.segments, limits, ceiling=ceiling)
         scale = curve.length / float(tr.s[-1])
         law = TimeLaw(tr.t, tr.s * scale, tr.speed * scale, stops=curve.corners_s(),
                       smoothing_s=smoothing_s)
@@ -410,4 +428,7 @@ def flight_reference(segments: ArrayLike, limits: SpeedLimits | None = None, *,
         law = TimeLaw(t, s, v, smoothing_s=smoothing_s)
     else:
         raise OptionError("profile", profile, "must be 'limits' or 'constant'")
+    if route3d is not None:
+        return FlightReference(curve, law, altitude=route3d.cruise_m, profile=profile,
+                               limits=limits, climb=route3d.profile)
     return FlightReference(curve, law, altitude=altitude, profile=profile, limits=limits)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import importlib
 import math
 import pkgutil
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -31,7 +31,7 @@ from flypath.world.obstacles import World
 
 __all__ = ["VEHICLE", "VEHICLE_POSITION_INTEGRAL", "INTEGRAL_CAP_MPS2", "DEFAULT_GOAL_TOLERANCE_M",
            "DEFAULT_CROSS_TRACK_TOLERANCE_M", "FAILURES", "Wind", "RATE_RANGE_HZ", "SimResult",
-           "SimulatorMissing", "cross_track", "require_rotorpy", "simulate_route",
+           "SimulatorMissing", "cross_track", "require_rotorpy", "simulate_route", "roof_clearance",
            "vehicle_params"]
 
 Float = NDArray[np.float64]
@@ -146,7 +146,8 @@ class SimResult:
     ``tilt_max_deg`` (body z axis from vertical), ``saturation_share`` (share of steps with any
     rotor command at or beyond a rotor speed limit), ``cmd_max_ratio`` (largest rotor speed
     command / the maximum rotor speed), ``flight_time_s`` (duration of the reference),
-    ``altitude_error_max_m``, ``goal_error_m`` (horizontal distance to the goal at the end),
+    ``altitude_error_max_m`` (from the reference's altitude), ``goal_error_m`` (horizontal distance
+    to the goal at the end),
     ``simulator_status`` (RotorPy's exit status; ``TIMEOUT`` is the normal end of a flight run
     for a fixed time, ``OVER_SPEED`` / ``OVER_SPIN`` a loss of control), ``goal_tolerance_m``
     (how near the goal the flight must end to count as arrived), ``worst_index`` (the step of
@@ -184,6 +185,10 @@ class SimResult:
     saturation_failure: str = "rotor_saturation"
     """What a command at its limit is called: ``rotor_saturation`` (a multirotor's rotor
     speed), ``bank_saturation`` (a fixed-wing's bank, :mod:`flypath.sim.fixed_wing`)."""
+    roof_clearance_m: float = math.inf
+    """A 3-D route's flight: the least height of the flown track above the roofs it passes
+    over (their true footprints and tops; ``inf``: none, or a level flight). Below 0 it
+    entered a building (:attr:`collides`)."""
 
     @property
     def fixed_wing(self) -> bool:
@@ -234,13 +239,13 @@ class SimResult:
 
     @property
     def collides(self) -> bool:
-        return bool(self.min_clearance_m < 0.0)
+        return bool(self.min_clearance_m < 0.0 or self.roof_clearance_m < 0.0)
 
     def summary(self) -> dict[str, Any]:
         """The scalar results (JSON-ready; ``inf`` clearance written as ``None``)."""
         keys = ("cross_track_max_m", "cross_track_mean_m", "min_clearance_m",
                 "route_clearance_m", "tilt_max_deg", "saturation_share", "cmd_max_ratio",
-                "flight_time_s", "altitude_error_max_m", "goal_error_m")
+                "flight_time_s", "altitude_error_max_m", "goal_error_m", "roof_clearance_m")
         out: dict[str, Any] = {k: (float(getattr(self, k)) if math.isfinite(getattr(self, k))
                                    else None) for k in keys}
         out["status"] = self.status
@@ -399,7 +404,8 @@ def simulate_route(segments: ArrayLike, world: World | None = None, *,
                    goal_tolerance_m: float = DEFAULT_GOAL_TOLERANCE_M,
                    cross_track_tolerance_m: float = DEFAULT_CROSS_TRACK_TOLERANCE_M,
                    tilt_limit_deg: float | None = None, wind: Wind | None = None,
-                   position_integral: float | None = None) -> SimResult:
+                   position_integral: float | None = None, route3d: Any = None, roofs: Any = None
+                   ) -> SimResult:
     """Fly the route ``segments`` ``(m, 4, 2)`` at ``altitude`` in RotorPy and measure it.
 
     Parameters
@@ -437,12 +443,14 @@ def simulate_route(segments: ArrayLike, world: World | None = None, *,
         the vehicle's when ``vehicle`` is a :class:`~flypath.vehicle.Vehicle` and none is given.
     wind
         A :class:`Wind` (mean and gusts); ``None``: still air.
+    route3d, roofs
+        A :class:`flypath.route3d.Route3D` over ``segments`` to fly along its altitude profile
+        instead, and :class:`flypath.route3d.Roofs` (margin 0) for ``roof_clearance_m``.
     position_integral
         Integral gain (1/s^3) on the horizontal position error, added around the controller
-        (its acceleration capped at :data:`INTEGRAL_CAP_MPS2`); 0: SE3Control as it is.
-        ``None`` (default): :data:`VEHICLE_POSITION_INTEGRAL` when ``vehicle`` is a
-        :class:`~flypath.vehicle.Vehicle` (flown as its autopilot would), 0 for a RotorPy
-        parameter set named.
+        (its acceleration capped at :data:`INTEGRAL_CAP_MPS2`); 0: SE3Control as it is;
+        ``None`` (default): :data:`VEHICLE_POSITION_INTEGRAL` for a
+        :class:`~flypath.vehicle.Vehicle` (as its autopilot flies), 0 for a RotorPy set.
     """
     require_rotorpy()
     _check_options(rate_hz=rate_hz, goal_tolerance_m=goal_tolerance_m,
@@ -452,20 +460,29 @@ def simulate_route(segments: ArrayLike, world: World | None = None, *,
         tilt_limit_deg = vehicle.tilt_max_deg
     position_integral = _integral_gain(position_integral, vehicle)
     ref = reference or flight_reference(segments, limits, altitude=altitude, profile=profile,
-                                        smoothing_s=smoothing_s)
+                                        smoothing_s=smoothing_s, route3d=route3d)
     params = vehicle_params(vehicle)
     pts = ref.curve.sample(0.05)
     time, state, control, flat, exit_status = _fly(ref, params, pts, rate_hz=rate_hz,
                                                    settle_s=settle_s, aero=aero,
                                                    tilt_max_deg=tilt_max_deg, wind=wind,
                                                    position_integral=position_integral)
-    name = vehicle.name if isinstance(vehicle, Vehicle) else vehicle
-    run = {"vehicle": name, "rate_hz": rate_hz, "settle_s": settle_s, "aero": aero,
-           "tilt_max_deg": tilt_max_deg, "goal_tolerance_m": goal_tolerance_m,
-           "cross_track_tolerance_m": cross_track_tolerance_m, "tilt_limit_deg": tilt_limit_deg,
-           "wind": None if wind is None else wind.to_dict(),
-           "position_integral": position_integral}
-    return _measure(ref, params, pts, world, time, state, control, flat, exit_status, run)
+    run = {"vehicle": vehicle.name if isinstance(vehicle, Vehicle) else vehicle,
+           "rate_hz": rate_hz, "settle_s": settle_s, "aero": aero, "tilt_max_deg": tilt_max_deg,
+           "goal_tolerance_m": goal_tolerance_m, "tilt_limit_deg": tilt_limit_deg,
+           "cross_track_tolerance_m": cross_track_tolerance_m,
+           "wind": None if wind is None else wind.to_dict(), "position_integral": position_integral}
+    res = _measure(ref, params, pts, world, time, state, control, flat, exit_status, run)
+    return res if roofs is None else replace(res, roof_clearance_m=roof_clearance(
+        roofs, res.position))
+
+
+def roof_clearance(roofs: Any, position: ArrayLike) -> float:
+    """The least height of the points ``(n, 3)`` above the tops of the roofs whose footprints
+    they are over (``roofs``: :class:`flypath.route3d.Roofs`; ``inf``: over none)."""
+    pos = np.asarray(position, dtype=float)
+    ip, io = roofs.near(pos[:, :2], 1e-9)
+    return float((pos[ip, 2] - roofs.ceilings[io]).min(initial=math.inf))
 
 
 def _check_options(*, rate_hz: float, goal_tolerance_m: float, cross_track_tolerance_m: float,
@@ -566,7 +583,7 @@ def _measure(ref: FlightReference, params: dict[str, Any], pts: Float, world: Wo
         min_clearance_m=float(clr.min()), route_clearance_m=route_clr,
         tilt_max_deg=float(tilt.max()), saturation_share=float(at_limit.mean()),
         cmd_max_ratio=float(cmd.max() / w_max), flight_time_s=float(ref.duration),
-        altitude_error_max_m=float(np.abs(pos[:, 2] - ref.altitude).max()),
+        altitude_error_max_m=float(np.abs(pos[:, 2] - np.asarray(flat["x"])[:, 2]).max()),
         goal_error_m=float(np.hypot(*(pos[-1, :2] - goal))),
         simulator_status=getattr(exit_status, "name", str(exit_status)), worst_index=worst,
         goal_tolerance_m=run["goal_tolerance_m"],
@@ -586,6 +603,8 @@ def _measure(ref: FlightReference, params: dict[str, Any], pts: Float, world: Wo
                 "profile": ref.profile,
                 "v_max": ref.limits.v_max, "a_lat_max": ref.limits.a_lat_max,
                 "a_long_max": ref.limits.a_long_max, "altitude_m": ref.altitude,
+                "climb": None if ref.climb is None else
+                f"{ref.climb.z.min():.1f}-{ref.climb.z.max():.1f} m",
                 "rate_hz": run["rate_hz"], "settle_s": run["settle_s"],
                 "smoothing_s": ref.law.smoothing_s, "aero": run["aero"], "yaw": 0.0,
                 "tilt_max_deg": run["tilt_max_deg"], "wind": run["wind"],
