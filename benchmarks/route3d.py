@@ -14,7 +14,10 @@ goal on the ground):
   the others walls to any altitude), 20 start/goal problems (``--problems``) drawn by
   ``numpy.random.default_rng(0)``: points uniform in the map's bounds at least 20 m from its
   edges, each at least margin + 3 m (5 m) from every footprint, start and goal at least 600 m
-  apart (first the start, then goals for it; the points are in ``runs.csv``).
+  apart (first the start, then goals for it; the points are in ``runs.csv``), and connected
+  in the layer at the band's ceiling (a finite 2-D lower bound at 90 m): a point in a
+  courtyard closed by buildings without a height (walls to any altitude) has no route at any
+  altitude; such draws are left out and named in ``summary.md``.
 
 Per problem, default vehicle (``delivery-quad``) and planner (``flyable``, seed 0):
 
@@ -108,12 +111,15 @@ def _helsinki_dict() -> dict[str, Any]:
     return import_geojson(HELSINKI, origin=ORIGIN, start=p, goal=p)
 
 
-def helsinki_problems(n: int, seed: int = 0) -> tuple[dict[str, Any], list[tuple[Any, Any]]]:
-    """The scene data and ``n`` start/goal pairs (module docstring)."""
+def helsinki_problems(n: int, seed: int = 0
+                      ) -> tuple[dict[str, Any], list[tuple[Any, Any]], list[tuple[Any, Any]]]:
+    """The scene data, ``n`` start/goal pairs (module docstring) and the pairs left out as not
+    connected at the band's ceiling."""
     import shapely
 
     from flypath.route3d import _geometry
     from flypath.world.obstacles import Circle
+    from flypath.world.shortest import lower_bound
 
     d = _helsinki_dict()
     corner = [float(c) + 1.0 for c in d["bounds"]["min"]]  # >= 9 m from every footprint
@@ -125,6 +131,7 @@ def helsinki_problems(n: int, seed: int = 0) -> tuple[dict[str, Any], list[tuple
     lo = np.asarray(d["bounds"]["min"], float) + EDGE_M
     hi = np.asarray(d["bounds"]["max"], float) - EDGE_M
     rng = np.random.default_rng(seed)
+    top = scene.at_altitude(float(BAND["max"])).world()
 
     def clear() -> np.ndarray:
         while True:
@@ -134,15 +141,19 @@ def helsinki_problems(n: int, seed: int = 0) -> tuple[dict[str, Any], list[tuple
             if all(shapely.distance(pt, geoms[i]) - radius[i] >= need for i in near):
                 return p
 
-    out = []
+    out: list[tuple[Any, Any]] = []
+    dropped: list[tuple[Any, Any]] = []
     while len(out) < n:
         s = clear()
         for _ in range(50):
             g = clear()
             if np.hypot(*(g - s)) >= APART_M:
-                out.append((s.round(2).tolist(), g.round(2).tolist()))
+                pair = (s.round(2).tolist(), g.round(2).tolist())
+                h, _ = lower_bound(top.obstacles, tuple(pair[0]), tuple(pair[1]), top.lo,
+                                   top.hi, margin=top.margin)
+                (out if np.isfinite(h) else dropped).append(pair)
                 break
-    return d, out
+    return d, out, dropped
 
 
 # -- measurements -----------------------------------------------------------------------------
@@ -274,17 +285,21 @@ def _ratios(row: dict[str, Any]) -> None:
 
 # -- the run ----------------------------------------------------------------------------------
 
-def _cases(args: argparse.Namespace) -> list[tuple[str, int, Any]]:
-    """(kind, problem, a function giving its scene) per problem."""
+def _cases(args: argparse.Namespace) -> tuple[list[tuple[str, int, Any]], list[str]]:
+    """(kind, problem, a function giving its scene) per problem, and notes on the problems."""
     cases: list[tuple[str, int, Any]] = []
+    notes: list[str] = []
     if not args.skip_cities:
         cases += [("city", s, (lambda s=s: city(s))) for s in args.seeds]
     if not args.skip_helsinki and args.problems > 0:
-        d, probs = helsinki_problems(args.problems)
+        d, probs, dropped = helsinki_problems(args.problems)
         for i, (s, g) in enumerate(probs):
             cases.append(("helsinki", i, (lambda s=s, g=g: _with_band({**d, "start": s,
                                                                        "goal": g}))))
-    return cases
+        notes += [f"Helsinki: the draw {s} -> {g} left out, no route at the band's ceiling "
+                  f"(a point in a courtyard closed by buildings without a height)"
+                  for s, g in dropped]
+    return cases, notes
 
 
 def _example(plan: Any, path: Path, title: str) -> None:
@@ -296,19 +311,20 @@ def _example(plan: Any, path: Path, title: str) -> None:
     fig.savefig(path, dpi=110)
 
 
-def run(args: argparse.Namespace, out: Path) -> list[dict[str, Any]]:
+def run(args: argparse.Namespace, out: Path) -> tuple[list[dict[str, Any]], list[str]]:
     rows = []
     examples = {"city": False, "helsinki": False}
-    for kind, prob, make in tqdm(_cases(args), desc="problems", unit="problem"):
+    cases, notes = _cases(args)
+    for kind, prob, make in tqdm(cases, desc="problems", unit="problem"):
         row, plan = measure(make(), walls=not args.no_walls)
         rows.append({"kind": kind, "problem": prob, **row})
         if not examples[kind]:
             examples[kind] = True
             name = f"seed {prob}" if kind == "city" else f"problem {prob}"
-            _example(plan, out / f"example-{kind}.png",
-                     f"{'1 km city' if kind == 'city' else 'Helsinki (OSM)'}, {name}: "
-                     f"cruise {plan.route.cruise_m:g} m" if plan.route is not None else "")
-    return rows
+            where = "1 km city" if kind == "city" else "Helsinki (OSM)"
+            cruise = f": cruise {plan.route.cruise_m:g} m" if plan.route is not None else ""
+            _example(plan, out / f"example-{kind}.png", f"{where}, {name}{cruise}")
+    return rows, notes
 
 
 def _write_csv(rows: list[dict[str, Any]], path: Path) -> None:
@@ -420,7 +436,8 @@ def _odd(rows: list[dict[str, Any]]) -> list[str]:
     return out
 
 
-def summary(rows: list[dict[str, Any]], argv: list[str], wall_s: float) -> str:
+def summary(rows: list[dict[str, Any]], argv: list[str], wall_s: float,
+            notes: list[str]) -> str:
     cmd = " ".join(["python", "benchmarks/route3d.py", *argv])
     lines = ["# 3-D routes: verification, limits, length against the bound, gain over 2-D", "",
              f"`{cmd}` ({platform.machine()}, {os.cpu_count()} cores, Python "
@@ -432,6 +449,8 @@ def summary(rows: list[dict[str, Any]], argv: list[str], wall_s: float) -> str:
         if sel:
             lines += _table(kind, sel)
     odd = _odd(rows)
+    if notes:
+        lines += ["## Problems left out", "", *[f"- {n}" for n in notes], ""]
     lines += ["## Failures and routes above 1.05 x the bound", "", *(odd or ["None."]), "",
               "![route3d](route3d.png)", ""]
     return "\n".join(lines)
@@ -477,9 +496,9 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    rows = run(args, out)
+    rows, notes = run(args, out)
     _write_csv(rows, out / "runs.csv")
-    text = summary(rows, argv, time.perf_counter() - t0)
+    text = summary(rows, argv, time.perf_counter() - t0, notes)
     (out / "summary.md").write_text(text, encoding="utf-8")
     if rows:
         figure(rows, out / "route3d.png")

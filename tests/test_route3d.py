@@ -287,6 +287,18 @@ def test_the_shortest_objective_is_no_longer_than_the_fastest(city, city_plan) -
         plan_3d(city, objective="fast")
 
 
+def test_a_goal_walled_in_has_no_route_and_the_lower_layers_are_not_tried() -> None:
+    scene, _ = _street(200.0, 10.0)
+    d = scene.to_dict()
+    d["obstacles"] += [{"type": "rect", "min": a, "max": b} for a, b in (  # walls, no height
+        ([370, 30], [410, 34]), ([370, 66], [410, 70]), ([370, 30], [374, 70]),
+        ([406, 30], [410, 70]))]
+    p = plan_3d(load_scenario(d), altitudes=[25.0, 40.0, 60.0])
+    assert p.route is None and not p.success
+    assert [c.altitude_m for c in p.candidates] == [60.0] and not p.candidates[0].found
+    assert math.isinf(lower_bound_3d(load_scenario(d), step=20.0))
+
+
 def test_the_lower_bound_takes_the_best_of_every_highest_altitude() -> None:
     scene, _ = _street(200.0, 25.0)
     lb = lower_bound_3d(scene, step=10.0)

@@ -165,8 +165,10 @@ def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
             altitudes: list[float] | None = None, objective: str = "time", seed: int = 0,
             **options: Any) -> Plan3D:
     """The best 3-D route on ``scene`` over the cruise ``altitudes`` (default
-    :func:`candidates`) by ``objective`` (module docstring), exactly verified in 3-D;
-    ``options`` go to the layer's planner (:func:`flypath.plan`)."""
+    :func:`candidates`) by ``objective`` (module docstring) that passes the exact 3-D check
+    (:func:`~flypath.route3d.verify_route3d`: walls, roofs, every limit, the band); where
+    none passes, the best with its failed check. ``options`` go to the layer's planner
+    (:func:`flypath.plan`)."""
     if objective not in OBJECTIVES:
         raise OptionError("objective", objective, f"expected one of {', '.join(OBJECTIVES)}")
     v = load_vehicle(vehicle)
@@ -176,17 +178,27 @@ def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
     if not zs:
         raise OptionError("altitudes", altitudes, "no cruise altitude to try")
     tried, routes = [], []
-    for z in zs:
+    for z in sorted(zs, reverse=True):  # highest first: fewest obstacles
         cand, route, res = _try(scene, z, v, seed, options)
         tried.append(cand)
         if route is not None:
             routes.append((cand, route, res))
+        elif not tried[1:] and res is not None and not res.success:
+            break  # none at the highest altitude (a goal walled in): none lower either
+    tried.sort(key=lambda c: c.altitude_m)
     if not routes:
         return Plan3D(None, None, tuple(tried), objective, time_s=time.perf_counter() - t0,
                       vehicle=v, result=res, scene=scene)
     key = "trip_s" if objective == "time" else "length_m"
-    best, route, res = min(routes, key=lambda cr: getattr(cr[0], key))
-    ver = verify_route3d(scene, route, route_limits(v))
+    ranked = sorted(routes, key=lambda cr: getattr(cr[0], key))
+    chosen, ver = ranked[0], None
+    for pick in ranked:  # the best that passes the 3-D check, else the best
+        check = verify_route3d(scene, pick[1], route_limits(v))
+        if ver is None or check.ok:
+            chosen, ver = pick, check
+        if check.ok:
+            break
+    best, route, res = chosen
     return Plan3D(route, ver, tuple(tried), objective, trip_s=best.trip_s,
                   length_m=best.length_m, time_s=time.perf_counter() - t0, vehicle=v,
                   result=res, scene=scene)

@@ -401,7 +401,10 @@ def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: f
                            f"higher than the cruise altitude ({cruise:g} m)")
     segs = np.asarray(segments, dtype=float)
     zpp = math.sqrt(1.0 - SPLIT**2) * kappa_max
-    n = max(8, int(math.ceil(float(bezier.arc_length(segs).max()) / spacing)))
+    # |B'(t)| <= 3 max |P_j+1 - P_j| (the hodograph's hull): n samples a segment are then at
+    # most `spacing` apart along it
+    legs = np.linalg.norm(np.diff(segs, axis=1), axis=2).max()
+    n = max(8, int(math.ceil(3.0 * float(legs) / spacing)))
     p, _, _, _, s = _horizontal(segs, n)
     length = float(s[-1])
     # samples at most `spacing` apart: a point between two lies within spacing/2 of one, and
