@@ -139,7 +139,7 @@ def _try(scene: Scenario, z: float, vehicle: Vehicle, seed: int, options: dict[s
     flown = len(scene.obstacles) - len(layer.obstacles)
     t0 = time.perf_counter()
     res = plan(layer, vehicle=vehicle, kappa_max=SPLIT * vehicle.kappa_max, seed=seed,
-                       **options)
+               **options)
     if not res.success:
         return Candidate(z, flown, False, time.perf_counter() - t0,
                          message=res.message or "no route in the layer"), None, res

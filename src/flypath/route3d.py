@@ -276,10 +276,12 @@ def sample_route(route: Route3D, samples: int = 2000) -> Samples3D:
     with np.errstate(divide="ignore", invalid="ignore"):
         ktau = np.where(cn > 0, triple / (cn * n1**3), 0.0)
         tau = np.where(cn > 0, triple / cn**2, np.nan)
-    arc = np.concatenate([[0.0], np.cumsum(0.5 * (n1[1:] + n1[:-1]) / samples)])
-    # the grid is uniform in t within a segment: dt = 1 / samples between neighbours
-    return Samples3D(points=np.column_stack([p, zs[0]]), s=s, s3=arc, slope=zs[1],
-                     kappa=kappa, kappa_tau=ktau, tau=tau)
+    pts = np.column_stack([p, zs[0]])
+    # chords of the dense samples (each segment has its own parameter speed, so a trapezoid
+    # in t across a joint would mix two; a chord strays by ~ kappa^2 h^3 / 24)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    return Samples3D(points=pts, s=s, s3=arc, slope=zs[1], kappa=kappa, kappa_tau=ktau,
+                     tau=tau)
 
 
 def speed_ceiling(profile: Profile, v_max: float, a_max: float
