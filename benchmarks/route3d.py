@@ -24,7 +24,10 @@ Per problem, default vehicle (``delivery-quad``) and planner (``flyable``, seed 
 * **3-D (time)**: ``plan_3d(scene)`` (objective ``"time"``, cruise altitudes 30, 45, 60, 75,
   90 m): found, verified (``verify_route3d``: no collision in the layer nor with a roof, and
   curvature, kappa*tau, climb and descent slopes within the vehicle's limits; the measured
-  values and the limits are in ``runs.csv``), the chosen cruise altitude, the 3-D length, the
+  values and the limits are in ``runs.csv``), certified (``certify_route3d``: proven clear of
+  walls, zones and roofs, and the curvature and slopes bounded in closed form; the pieces
+  left undecided, the curvature bound and the subdivision levels it used are in ``runs.csv``),
+  the chosen cruise altitude, the 3-D length, the
   whole trip time (``trip_time``) and the time to the route: ``Plan3D.time_s`` (every
   altitude planned, the profile built, the route verified) and the wall clock around the call;
   ``first_route_s`` is the planning time up to the first altitude that gave a route.
@@ -72,7 +75,8 @@ TARGET = 1.05
 WALLS_AT_M = 30.0
 KINDS = ("city", "helsinki")
 KEYS = ["kind", "problem", "start_x", "start_y", "goal_x", "goal_y", "obstacles", "heights",
-        "found", "verified", "collides", "within_limits", "roof_hits", "min_roof_clearance_m",
+        "found", "verified", "certified", "cert_undecided", "cert_kappa_bound",
+        "cert_levels", "collides", "within_limits", "roof_hits", "min_roof_clearance_m",
         "kappa_max", "kappa_limit", "kappa_tau_max", "kappa_tau_limit", "tau_turning_max",
         "climb_slope_max", "climb_limit", "descent_slope_max", "descent_limit", "altitude_m",
         "takeoff_m", "landing_m", "legs_m", "horizontal_m", "hbound_m", "horizontal_vs_hbound",
@@ -225,7 +229,12 @@ def _verdict(plan: Any) -> dict[str, Any]:
         if c.found:
             first = acc
             break
+    cert = plan.certificate
     return {"found": True, "verified": ver.ok, "collides": ver.collides,
+            "certified": cert is not None and cert.ok,
+            "cert_undecided": None if cert is None else cert.roof_undecided,
+            "cert_kappa_bound": None if cert is None else cert.kappa_bound,
+            "cert_levels": None if cert is None else cert.levels,
             "within_limits": ver.within_limits, "roof_hits": ver.roof_hits,
             "min_roof_clearance_m": ver.min_roof_clearance_m, "kappa_max": ver.kappa_max,
             "kappa_limit": lim["kappa_max"], "kappa_tau_max": ver.kappa_tau_max,
@@ -368,6 +377,7 @@ def _table(kind: str, sel: list[dict[str, Any]]) -> list[str]:
     n = len(sel)
     found = sum(bool(r.get("found")) for r in sel)
     ver = sum(bool(r.get("verified")) for r in sel)
+    cert = sum(bool(r.get("certified")) for r in sel)
     lim = sum(bool(r.get("within_limits")) for r in sel)
     coll = sum(bool(r.get("collides")) for r in sel)
     under = sum(r.get("length_vs_bound", np.inf) <= TARGET for r in sel)
@@ -378,6 +388,7 @@ def _table(kind: str, sel: list[dict[str, Any]]) -> list[str]:
         ("problems", f"{n}"),
         ("found (SR)", f"{found}/{n} ({100.0 * found / n:.0f} %)"),
         ("verified in 3-D (no collision, limits held)", f"{ver}/{n}"),
+        ("certified in 3-D (proven clear, curvature and slopes bounded)", f"{cert}/{n}"),
         ("colliding / limits held", f"{coll} / {lim}"),
         ("max kappa / limit, max kappa*tau / limit",
          f"{_margin_used(sel, 'kappa_max', 'kappa_limit')}, "
@@ -429,6 +440,9 @@ def _odd(rows: list[dict[str, Any]]) -> list[str]:
         elif not r.get("verified"):
             out.append(f"- {tag}: 3-D verification failed (collides {r.get('collides')}, "
                        f"within limits {r.get('within_limits')}, roof hits {r.get('roof_hits')})")
+        elif not r.get("certified"):
+            out.append(f"- {tag}: not certified ({r.get('cert_undecided')} pieces undecided "
+                       f"near a roof, curvature bound {r.get('cert_kappa_bound')})")
         for key, obj in (("length_vs_bound", "time"), ("len_length_vs_bound", "length")):
             x = r.get(key)
             if x is not None and x > TARGET:
@@ -503,7 +517,7 @@ def main(argv: list[str] | None = None) -> int:
     if rows:
         figure(rows, out / "route3d.png")
     print(text)
-    return 0 if all(r.get("verified") for r in rows) else 1
+    return 0 if all(r.get("verified") and r.get("certified") for r in rows) else 1
 
 
 if __name__ == "__main__":

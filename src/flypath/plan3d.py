@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from flypath.certified3d import Certificate3D, certify_route3d
 from flypath.errors import OptionError
 from flypath.planners.base import PlanResult
 from flypath.route3d import (
@@ -84,11 +85,14 @@ class Plan3D:
     """The chosen layer's planning result (its horizontal route)."""
     scene: Scenario | None = field(default=None, repr=False)
     """The scenario as planned (its margin settled for the vehicle)."""
+    certificate: Certificate3D | None = None
+    """The route's certified 3-D check (:func:`~flypath.certified3d.certify_route3d`)."""
 
     @property
     def success(self) -> bool:
+        """A route that passes the exact 3-D check and the certified one."""
         return self.route is not None and self.verification is not None \
-            and self.verification.ok
+            and self.verification.ok and self.certificate is not None and self.certificate.ok
 
 
 def candidates(scene: Scenario, step: float = ALTITUDE_STEP_M) -> list[float]:
@@ -166,8 +170,9 @@ def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
             **options: Any) -> Plan3D:
     """The best 3-D route on ``scene`` over the cruise ``altitudes`` (default
     :func:`candidates`) by ``objective`` (module docstring) that passes the exact 3-D check
-    (:func:`~flypath.route3d.verify_route3d`: walls, roofs, every limit, the band); where
-    none passes, the best with its failed check. ``options`` go to the layer's planner
+    (:func:`~flypath.route3d.verify_route3d`: walls, roofs, every limit, the band) and the
+    certified one (:func:`~flypath.certified3d.certify_route3d`); where none passes, the best
+    with its failed checks. ``options`` go to the layer's planner
     (:func:`flypath.plan`)."""
     if objective not in OBJECTIVES:
         raise OptionError("objective", objective, f"expected one of {', '.join(OBJECTIVES)}")
@@ -191,17 +196,20 @@ def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
                       vehicle=v, result=res, scene=scene)
     key = "trip_s" if objective == "time" else "length_m"
     ranked = sorted(routes, key=lambda cr: getattr(cr[0], key))
-    chosen, ver = ranked[0], None
-    for pick in ranked:  # the best that passes the 3-D check, else the best
-        check = verify_route3d(scene, pick[1], route_limits(v))
-        if ver is None or check.ok:
-            chosen, ver = pick, check
-        if check.ok:
+    chosen, ver, cert = ranked[0], None, None
+    for pick in ranked:  # the best that passes both 3-D checks, else the best
+        limits = route_limits(v)
+        check, proof = verify_route3d(scene, pick[1], limits), \
+            certify_route3d(scene, pick[1], limits)
+        passed = check.ok and proof.ok
+        if ver is None or passed:
+            chosen, ver, cert = pick, check, proof
+        if passed:
             break
     best, route, res = chosen
     return Plan3D(route, ver, tuple(tried), objective, trip_s=best.trip_s,
                   length_m=best.length_m, time_s=time.perf_counter() - t0, vehicle=v,
-                  result=res, scene=scene)
+                  result=res, scene=scene, certificate=cert)
 
 
 def lower_bound_3d(scene: Scenario, vehicle: Vehicle | str | None = None,
@@ -271,6 +279,8 @@ def route_record(plan: Plan3D, *, scenario: str, seed: int) -> dict[str, Any]:
             "samples_per_segment": ver2.samples_per_segment}
         block.update(plan.route.to_dict(), length_m=plan.length_m, trip_s=plan.trip_s,
                      verification=_verification_dict(plan.verification))
+        if plan.certificate is not None:
+            block["certificate"] = plan.certificate.to_dict()
     return path_record(res, scenario=scenario, seed=seed, params=params, metrics=metrics,
                        extra=extra)
 

@@ -85,6 +85,10 @@ leaves and reaches the pad straight up and down, clear of what stands around it 
 take-off altitude is 2.5 m)."""
 MIN_RUN_M = 1e-3
 """The shortest piece of a profile (m): a climb over less is a step."""
+ROOF_SLACK_M = 0.01
+"""A climb or descent keeps at least this (m) above a roof's top plus the margin where it
+passes within the margin of its footprint, so that the certified check
+(:mod:`flypath.certified3d`) has room to prove it."""
 Q_SLOPE = 15.0 / 8.0
 """Largest slope of the smoothstep ``q`` (at u = 1/2): a climb of ``dz`` over ``L`` rises at
 most ``Q_SLOPE dz / L``."""
@@ -414,6 +418,7 @@ def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: f
     floor = roof_floor(roofs, p, margin + 0.5 * spacing)
     pad = np.pad(floor, 1, mode="edge")
     floor = np.maximum(floor, np.maximum(pad[:-2], pad[2:]))
+    floor = np.where(floor > 0, floor + ROOF_SLACK_M, 0.0)
     lift = VERTICAL_MIN_M if hover else 0.0
     z_up, run_up = _lowest_start(s, floor, min(cruise, start_z + lift), cruise, slope_up, zpp,
                                  hover)

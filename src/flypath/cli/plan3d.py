@@ -58,6 +58,18 @@ def add_parser(sub: Any) -> None:
     p.set_defaults(run=run)
 
 
+def _proof(c: Any) -> str:
+    if c is None:
+        return "none"
+    if c.ok:
+        return "proven clear and within the curvature and slope limits"
+    why = [*(["a collision"] if c.collides else []),
+           *([f"{c.layer_failing} segment(s) in the layer"] if c.layer_failing else []),
+           *([f"{c.roof_undecided} piece(s) undecided near a roof"] if c.roof_undecided
+             else []), *([] if c.within_limits else ["outside the limits"])]
+    return f"NOT PROVEN ({', '.join(why)})"
+
+
 def _line(plan: Any, scene: str, wrote: list[str]) -> str:
     tried = ", ".join(f"{c.altitude_m:g}" for c in plan.candidates)
     if plan.route is None:
@@ -70,6 +82,7 @@ def _line(plan: Any, scene: str, wrote: list[str]) -> str:
         f"COLLIDES at {tuple(round(x, 2) for x in v.first_hit_point or ())}"
         if v.first_hit_point else "COLLIDES in the layer")
     within = "within" if v.within_limits else "OUTSIDE"
+    proof = _proof(plan.certificate)
     return (f"{'route found' if plan.success else 'route REJECTED'}: {scene}: cruise "
             f"{r.cruise_m:g} m (of {tried}; by {plan.objective}), take-off {r.takeoff_m:.1f} m, "
             f"landing {r.landing_m:.1f} m, {plan.length_m:.1f} m in 3-D, trip "
@@ -77,7 +90,8 @@ def _line(plan: Any, scene: str, wrote: list[str]) -> str:
             f"{v.kappa_max:.3f} <= {lim['kappa_max']:.3g} 1/m, kappa*tau {v.kappa_tau_max:.3g} "
             f"<= {lim['kappa_tau_max']:.3g} 1/m^2, climb slope {v.climb_slope_max:.3f} <= "
             f"{lim['climb_slope']:.3f}, descent {v.descent_slope_max:.3f} <= "
-            f"{lim['descent_slope']:.3f}; {plan.time_s:.1f} s; wrote {', '.join(wrote)}")
+            f"{lim['descent_slope']:.3f}; certified: {proof}; {plan.time_s:.1f} s; "
+            f"wrote {', '.join(wrote)}")
 
 
 def run(args: argparse.Namespace) -> int:
