@@ -33,7 +33,12 @@ Per problem, default vehicle (``delivery-quad``) and planner (``flyable``, seed 
   ``first_route_s`` is the planning time up to the first altitude that gave a route.
   Where the length goes: ``horizontal_vs_hbound`` is the route's horizontal length over the
   2-D lower bound in its own layer, ``legs_m`` the vertical take-off plus landing.
-* **3-D (length)**: ``plan_3d(scene, objective="length")``, its length.
+* **3-D (length)**: ``plan_3d(scene, objective="length")``, its length (``--no-length``: not
+  run).
+
+``--planner NAME`` plans the layers of both 3-D plans with that planner (``plan_3d(scene,
+planner=NAME)``; ``g2-bezier-rrt``: the 3-D ``g2-bezier-rrt``); the 2-D comparisons keep the
+default planner.
 * **bound**: ``lower_bound_3d(scene)`` (levels every 5 m), timed; ``*_vs_bound`` is the 3-D
   length over it (the issue's target: <= 1.05).
 * **best 2-D**: what flypath flew before, a level route in the layer at z for each of the same
@@ -248,14 +253,18 @@ def _verdict(plan: Any) -> dict[str, Any]:
                                  for c in plan.candidates if c.found)}
 
 
-def measure(scene: Any, walls: bool = True) -> tuple[dict[str, Any], Any]:
-    """One problem's row (module docstring) and its 3-D (time) plan."""
+def measure(scene: Any, walls: bool = True, planner: str | None = None,
+            by_length: bool = True) -> tuple[dict[str, Any], Any]:
+    """One problem's row (module docstring) and its 3-D (time) plan; ``planner`` plans the
+    layers of both 3-D plans (default ``flyable``); without ``by_length`` the 3-D (length)
+    plan is skipped."""
     from flypath.plan3d import candidates, lower_bound_3d, plan_3d
     from flypath.vehicle import load_vehicle
 
     v = load_vehicle(None)
     t0 = time.perf_counter()
-    plan = plan_3d(scene)
+    opts = {} if planner is None else {"planner": planner}
+    plan = plan_3d(scene, **opts)
     row: dict[str, Any] = {**_verdict(plan), "wall_s": time.perf_counter() - t0,
                            "obstacles": len(scene.obstacles),
                            "heights": sum(h is not None for h in scene.heights),
@@ -264,10 +273,11 @@ def measure(scene: Any, walls: bool = True) -> tuple[dict[str, Any], Any]:
     t0 = time.perf_counter()
     row["bound_m"] = lower_bound_3d(scene)
     row["bound_s"] = time.perf_counter() - t0
-    by_len = plan_3d(scene, objective="length")
-    row.update(len_found=by_len.route is not None, len_time_s=by_len.time_s,
-               len_verified=by_len.success, len_length_m=by_len.length_m,
-               len_altitude_m=by_len.route.cruise_m if by_len.route is not None else None)
+    if by_length:
+        by_len = plan_3d(scene, objective="length", **opts)
+        row.update(len_found=by_len.route is not None, len_time_s=by_len.time_s,
+                   len_verified=by_len.success, len_length_m=by_len.length_m,
+                   len_altitude_m=by_len.route.cruise_m if by_len.route is not None else None)
     settled = plan.scene if plan.scene is not None else scene
     if plan.route is not None:
         row.update(_horizontal(settled, plan))
@@ -325,7 +335,8 @@ def run(args: argparse.Namespace, out: Path) -> tuple[list[dict[str, Any]], list
     examples = {"city": False, "helsinki": False}
     cases, notes = _cases(args)
     for kind, prob, make in tqdm(cases, desc="problems", unit="problem"):
-        row, plan = measure(make(), walls=not args.no_walls)
+        row, plan = measure(make(), walls=not args.no_walls, planner=args.planner,
+                            by_length=not args.no_length)
         rows.append({"kind": kind, "problem": prob, **row})
         if not examples[kind]:
             examples[kind] = True
@@ -451,12 +462,13 @@ def _odd(rows: list[dict[str, Any]]) -> list[str]:
 
 
 def summary(rows: list[dict[str, Any]], argv: list[str], wall_s: float,
-            notes: list[str]) -> str:
+            notes: list[str], planner: str | None = None) -> str:
     cmd = " ".join(["python", "benchmarks/route3d.py", *argv])
     lines = ["# 3-D routes: verification, limits, length against the bound, gain over 2-D", "",
              f"`{cmd}` ({platform.machine()}, {os.cpu_count()} cores, Python "
              f"{platform.python_version()}, one process; {wall_s:.0f} s in all). Band 30-90 m, "
-             f"default vehicle and planner; see the script's docstring for what each row is.",
+             f"default vehicle, planner {planner or 'flyable (the default)'}; see the "
+             f"script's docstring for what each row is.",
              ""]
     for kind in KINDS:
         sel = [r for r in rows if r["kind"] == kind]
@@ -470,7 +482,7 @@ def summary(rows: list[dict[str, Any]], argv: list[str], wall_s: float,
     return "\n".join(lines)
 
 
-def figure(rows: list[dict[str, Any]], path: Path) -> None:
+def figure(rows: list[dict[str, Any]], path: Path, planner: str | None = None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -492,7 +504,8 @@ def figure(rows: list[dict[str, Any]], path: Path) -> None:
         ax.boxplot(data, tick_labels=labels)
         ax.axhline(line, color="0.5", linestyle="--", linewidth=0.8)
         ax.set_title(title)
-    fig.suptitle("3-D routes, band 30-90 m, default planner and vehicle (delivery-quad)")
+    fig.suptitle(f"3-D routes, band 30-90 m, {planner or 'default'} planner, default vehicle "
+                 "(delivery-quad)")
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -506,16 +519,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--skip-helsinki", action="store_true")
     ap.add_argument("--skip-cities", action="store_true")
     ap.add_argument("--no-walls", action="store_true", help="skip the walls route")
+    ap.add_argument("--no-length", action="store_true", help="skip the 3-D (length) plan")
+    ap.add_argument("--planner", default=None,
+                    help="the layers' planner of the 3-D plans (default flyable)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     rows, notes = run(args, out)
     _write_csv(rows, out / "runs.csv")
-    text = summary(rows, argv, time.perf_counter() - t0, notes)
+    text = summary(rows, argv, time.perf_counter() - t0, notes, args.planner)
     (out / "summary.md").write_text(text, encoding="utf-8")
     if rows:
-        figure(rows, out / "route3d.png")
+        figure(rows, out / "route3d.png", args.planner)
     print(text)
     return 0 if all(r.get("verified") and r.get("certified") for r in rows) else 1
 

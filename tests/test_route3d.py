@@ -407,6 +407,29 @@ def test_plan3d_command_and_export(city: Scenario, tmp_path: Path, capsys) -> No
     assert "3-D verification" in capsys.readouterr().err
 
 
+def test_plan3d_with_g2_bezier_rrt_layers_is_curvature_continuous_and_proven(
+        city: Scenario, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """The 3-D g2-bezier-rrt: its layer's route (curvature-continuous joints) lifted by the C2
+    profile, so the 3-D curvature is continuous; verified and certified in 3-D."""
+    scene = tmp_path / city.name
+    scene.write_text(json.dumps(city.to_dict()))
+    out = tmp_path / "g2.json"
+    assert main(["plan3d", str(scene), "--planner", "g2-bezier-rrt", "--altitudes", "60",
+                 "--out", str(out), "--no-plot"]) == 0
+    line = capsys.readouterr().out
+    assert "route found" in line and "certified: proven clear" in line
+    pf = read_path(out)
+    assert pf.record["planner"] == "g2-bezier-rrt"
+    assert pf.record["route3d"]["certificate"]["ok"] is True
+    route = route_of(pf.record, pf.segments)
+    assert route is not None
+    # the horizontal curvature (signed) matches across every joint, and the profile is C2
+    k = bezier.curvature(pf.segments, np.array([0.0, 1.0]), signed=True)
+    np.testing.assert_allclose(k[1:, 0], k[:-1, 1], atol=1e-6)
+    smp = sample_route(route, 200)
+    assert np.abs(np.diff(smp.kappa)).max() < 0.01 * route_limits(get_vehicle())["kappa_max"]
+
+
 def test_plan3d_refuses_a_scene_without_heights(capsys) -> None:  # type: ignore[no-untyped-def]
     assert main(["plan3d", "medium", "--no-plot", "--out", "/dev/null"]) == 2
     assert "no building heights" in capsys.readouterr().err

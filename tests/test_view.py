@@ -221,6 +221,46 @@ def test_assets_are_package_data():
     assert "plotting/*.js" in patterns and "plotting/*.css" in patterns
 
 
+@pytest.fixture(scope="module")
+def route3d_file(tmp_path_factory):
+    """A 3-D route (``flypath plan3d``) on a 400 m city with 5-100 m buildings, cruise 60 m."""
+    from flypath.world.generate import generate_city
+
+    d = tmp_path_factory.mktemp("view3d")
+    scene = generate_city(400, seed=0, heights=(5.0, 100.0)).to_dict()
+    scene["altitude"] = {"min": 30, "max": 90}
+    path = d / scene["name"]  # the route file names its scene; the page loads it from there
+    path.write_text(json.dumps(scene), encoding="utf-8")
+    out = d / "r3d.json"
+    assert main(["plan3d", str(path), "--altitudes", "60", "--out", str(out), "--no-plot"]) == 0
+    return str(out)
+
+
+def test_a_3d_route_carries_its_altitudes_per_segment(route3d_file, files):
+    from flypath.plan3d import route_of
+
+    pf = read_path(route3d_file)
+    route = route_of(pf.record, pf.segments)
+    page = view_html(load_view([route3d_file]))
+    r = _data(page)["routes"][0]
+    alt = np.array(r["alt"])
+    assert alt.shape == (len(pf.segments), 2) and (alt[:, 0] <= alt[:, 1]).all()
+    assert alt[0, 0] == pytest.approx(route.profile.z[0], abs=0.01)  # the climb starts there
+    assert alt[-1, 0] == pytest.approx(route.profile.z[-1], abs=0.01)
+    assert alt.max() == pytest.approx(60.0) and (np.ptp(alt, axis=1) > 1).any()
+    # against dense samples of the profile along each segment
+    s = np.concatenate([[0.0], np.cumsum(bezier.arc_length(pf.segments))])
+    for i in range(len(pf.segments)):
+        z = route.profile.at(np.linspace(s[i], s[i + 1], 2001))
+        assert alt[i, 0] == pytest.approx(z.min(), abs=0.01)
+        assert alt[i, 1] == pytest.approx(z.max(), abs=0.01)
+    assert "3-D: take-off 0 to" in r["summary3d"] and "certified" in r["summary3d"]
+    assert "cruise 60 m" in page  # in the legend
+    # a level route has none
+    level = _data(view_html(load_view([files["route"]])))["routes"][0]
+    assert level["alt"] is None and level["summary3d"] == ""
+
+
 # --- in a real browser -------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
@@ -299,6 +339,18 @@ def test_page_in_a_browser(browser, files, tmp_path):
     assert page.get_attribute("#map", "viewBox") == home
     page.uncheck('#legend input[data-r="1"]')
     assert page.locator('g.route[data-r="1"]').is_hidden()
+    assert errors == [], errors
+    page.close()
+
+
+def test_3d_route_readout_in_a_browser(browser, route3d_file, tmp_path):
+    out = tmp_path / "page3d.html"
+    assert main(["view", route3d_file, "--html", str(out)]) == 0
+    page, errors = _open(browser, out)
+    page.mouse.move(*_screen_point(page, 'g.route .seg[data-s="0"]', 0.3))
+    text = page.inner_text("#readout")
+    assert re.search(r"altitude \d+\.\d\u2013\d+\.\d m above the ground", text), text
+    assert "cruise 60 m" in text and "certified" in text, text
     assert errors == [], errors
     page.close()
 

@@ -49,7 +49,7 @@ from numpy.typing import NDArray
 from flypath.geometry import bezier
 from flypath.route3d import Q_CURV, Q_SLOPE, SPLIT, Profile, Roofs, Route3D
 
-__all__ = ["Certificate3D", "certify_route3d", "profile_bounds", "profile_min",
+__all__ = ["Certificate3D", "certify_route3d", "profile_bounds", "profile_min", "profile_max",
            "SPAN_PAD_M", "MAX_LEVELS"]
 
 FloatArray = NDArray[np.float64]
@@ -119,6 +119,15 @@ def profile_min(profile: Profile, a: FloatArray, b: FloatArray) -> FloatArray:
     inner = (profile.s[None, :] > a[:, None]) & (profile.s[None, :] < b[:, None])
     knots = np.where(inner, profile.z[None, :], np.inf).min(axis=1, initial=np.inf)
     return np.asarray(np.minimum(ends, knots))
+
+
+def profile_max(profile: Profile, a: FloatArray, b: FloatArray) -> FloatArray:
+    """The greatest altitude of ``profile`` over each span ``[a, b]`` (as :func:`profile_min`)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    ends = np.maximum(profile.at(a), profile.at(b))
+    inner = (profile.s[None, :] > a[:, None]) & (profile.s[None, :] < b[:, None])
+    knots = np.where(inner, profile.z[None, :], -np.inf).max(axis=1, initial=-np.inf)
+    return np.asarray(np.maximum(ends, knots))
 
 
 def profile_bounds(profile: Profile) -> tuple[float, float, float]:

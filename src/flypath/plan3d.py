@@ -172,8 +172,8 @@ def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
     :func:`candidates`) by ``objective`` (module docstring) that passes the exact 3-D check
     (:func:`~flypath.route3d.verify_route3d`: walls, roofs, every limit, the band) and the
     certified one (:func:`~flypath.certified3d.certify_route3d`); where none passes, the best
-    with its failed checks. ``options`` go to the layer's planner
-    (:func:`flypath.plan`)."""
+    with its failed checks. ``options`` go to the layer's planner (:func:`flypath.plan`):
+    ``planner="g2-bezier-rrt"`` plans every layer with it, and its options with it."""
     if objective not in OBJECTIVES:
         raise OptionError("objective", objective, f"expected one of {', '.join(OBJECTIVES)}")
     v = load_vehicle(vehicle)

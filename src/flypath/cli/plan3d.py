@@ -12,13 +12,15 @@ from flypath.cli.common import (
     EXIT_NO_PATH,
     EXIT_OK,
     add_outputs,
+    add_planner,
     add_scene,
     finite,
     load_scene,
+    planner_options,
     printable,
-    seed,
 )
 from flypath.errors import OptionError
+from flypath.planners import DEFAULT_PLANNER
 
 
 def _altitudes(text: str) -> list[float]:
@@ -54,7 +56,7 @@ def add_parser(sub: Any) -> None:
                         f"{ALTITUDE_STEP_M:g} m)")
     p.add_argument("--objective", choices=OBJECTIVES, default="time",
                    help="keep the fastest whole trip (default) or the shortest 3-D route")
-    p.add_argument("--seed", type=seed, default=0, help="the layer planner's seed (default 0)")
+    add_planner(p, DEFAULT_PLANNER)
     p.set_defaults(run=run)
 
 
@@ -105,8 +107,9 @@ def run(args: argparse.Namespace) -> int:
                                                      "is a wall, so plan it with 'flypath "
                                                      "plan' (or import or generate heights)")
     vehicle = load_vehicle(args.vehicle)
+    options = planner_options(args, args.planner)
     plan = plan_3d(scenario, vehicle=vehicle, altitudes=args.altitudes,
-                   objective=args.objective, seed=args.seed)
+                   objective=args.objective, seed=args.seed, planner=args.planner, **options)
     record = route_record(plan, scenario=scenario.name, seed=args.seed)
     out, fig = (args.out, args.plot) if plan.success else \
         (failed_name(args.out), args.plot and failed_name(args.plot))

@@ -87,6 +87,11 @@ class RouteLayer:
     min_clearance_m: float | None = None
     """The file's exact verification (to the true obstacles; a flight's includes pop-ups)."""
     source: str = ""
+    altitudes: Float | None = None
+    """A 3-D route's (``flypath plan3d``): per segment, the least and greatest altitude of its
+    profile over it ``(m, 2)`` (m above the ground)."""
+    summary3d: str = ""
+    """A 3-D route's take-off, cruise, landing, 3-D length, trip and checks, in words."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -227,8 +232,9 @@ def _layers(item: ViewInput, color: str) -> list[RouteLayer]:
     clear = _number(_nested(rec, "verification", "min_clearance_m"))
     if item.kind == "route":
         time = _number(_nested(rec, "flyability", "flight_time_s"))
+        alts, text = _altitudes(item)
         return [RouteLayer(label, "route", item.segments, color, length, time, clear,
-                           item.source)]
+                           item.source, alts, text)]
     out = []
     plans = rec.get("plans") or []
     for i, plan in enumerate(plans[:-1] if len(plans) > 1 else []):
@@ -239,6 +245,39 @@ def _layers(item: ViewInput, color: str) -> list[RouteLayer]:
     out.append(RouteLayer(label, "flight", item.segments, color, length,
                           _number(rec.get("flight_time_s")), clear, item.source))
     return out
+
+
+def _altitudes(item: ViewInput) -> tuple[Float | None, str]:
+    """A 3-D route file's per-segment altitude range and its summary (:class:`RouteLayer`);
+    ``(None, "")`` for a level route."""
+    from flypath.certified3d import profile_max, profile_min
+    from flypath.plan3d import route_of
+
+    try:
+        route = route_of(item.record, item.segments)
+    except FlypathError as exc:
+        raise ViewError(f"{item.source}: {exc}") from None
+    if route is None:
+        return None, ""
+    length = bezier.arc_length(item.segments)
+    s1 = np.cumsum(length)
+    s0 = s1 - length
+    alts = np.column_stack([profile_min(route.profile, s0, s1),
+                            profile_max(route.profile, s0, s1)])
+    block = item.record["route3d"]
+    cert = (block.get("certificate") or {}).get("ok")
+    ver = (block.get("verification") or {}).get("ok")
+    parts = [f"3-D: take-off {route.start_z:g} to {route.profile.z[0]:.1f} m, cruise "
+             f"{route.cruise_m:g} m, landing {route.profile.z[-1]:.1f} to {route.goal_z:g} m"]
+    if _number(block.get("length_m")) is not None:
+        parts.append(f"{block['length_m']:.1f} m in 3-D")
+    if _number(block.get("trip_s")) is not None:
+        parts.append(f"trip {block['trip_s']:.1f} s")
+    if ver is not None:
+        parts.append("verified in 3-D" if ver else "3-D check FAILED")
+    if cert is not None:
+        parts.append("certified" if cert else "not certified")
+    return alts, ", ".join(parts)
 
 
 def map_view(inputs: list[ViewInput]) -> MapView:
@@ -453,6 +492,9 @@ def _page_data(view: MapView) -> dict[str, Any]:
                        "flight_time_s": layer.flight_time_s,
                        "min_clearance_m": layer.min_clearance_m,
                        "ctrl": np.round(layer.segments.reshape(-1, 8), 3).tolist(),
+                       "alt": None if layer.altitudes is None
+                       else np.round(layer.altitudes, 2).tolist(),
+                       "summary3d": layer.summary3d,
                        **_segment_stats(w, layer.segments)})
     return {"scene": {"name": sc.name, "lo": list(sc.lo), "hi": list(sc.hi),
                       "margin": sc.safety_margin, "obstacles": len(sc.obstacles),
@@ -482,6 +524,8 @@ def _legend(view: MapView) -> str:
                     f'<span class="swatch" style="background:{layer.color}"></span>'
                     f"{html.escape(layer.label)} <small>{what}, {layer.length_m:.1f} m{time}"
                     "</small></label>")
+        if layer.summary3d:
+            rows.append(f"<small>{html.escape(layer.summary3d)}</small>")
     return "".join(rows)
 
 

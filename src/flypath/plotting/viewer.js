@@ -112,10 +112,16 @@
         (k > 1e-9 ? " (radius " + metres(1 / k, 1) + ")" : " (straight)"),
       "clearance " + (c < 0 ? "\u2014 (no obstacles)" : metres(c)) + " (sampled)"
     ];
+    if (route.alt) {
+      var a = route.alt[s];
+      lines.push("altitude " + (a[1] - a[0] < 0.005 ? metres(a[0], 1) :
+        a[0].toFixed(1) + "\u2013" + metres(a[1], 1)) + " above the ground");
+    }
     var whole = "route " + metres(route.length_m);
     if (route.flight_time_s !== null) whole += ", flight time " + route.flight_time_s.toFixed(1) + " s";
     if (route.min_clearance_m !== null) whole += ", clearance " + metres(route.min_clearance_m, 3) + " (exact)";
     lines.push(whole);
+    if (route.summary3d) lines.push(route.summary3d);
     return lines.join("\n");
   }
 
