@@ -168,9 +168,9 @@ def test_geojson_zones_boundary_simplify_and_repair(tmp_path, monkeypatch):
     doc = {"type": "FeatureCollection", "features": [
         {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [_ll(wiggly)]}},
         {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [_ll(bowtie)]}},
-        {"type": "Feature", "properties": {"flypath": "zone", "name": "school"},
+        {"type": "Feature", "properties": {"flypath": "zone", "name": "school", "ceiling": 30},
          "geometry": {"type": "Polygon", "coordinates": [_ll(_square(60, 70, 5))]}},
-        {"type": "Feature", "properties": {"flypath": "zone", "radius": 6},
+        {"type": "Feature", "properties": {"flypath": "zone", "radius": 6, "floor": 40},
          "geometry": {"type": "Point", "coordinates": _ll([[20, 85]])[0]}},
         {"type": "Feature", "properties": {"flypath": "boundary"},
          "geometry": {"type": "Polygon", "coordinates": [
@@ -187,6 +187,9 @@ def test_geojson_zones_boundary_simplify_and_repair(tmp_path, monkeypatch):
     assert scene.safety_margin == 1.0
     assert [z.name for z in scene.zones] == ["school", "", "heliport"]
     assert isinstance(scene.zones[1].shape, Circle) and scene.zones[1].shape.radius == 6
+    # the altitudes a zone restricts (m above the ground)
+    assert [(z.floor, z.ceiling) for z in scene.zones] == [(0.0, 30.0), (40.0, None),
+                                                           (0.0, None)]
     assert scene.boundary is not None and scene.boundary.area == pytest.approx(10500, rel=1e-6)
     # simplified outwards: fewer vertices, never smaller than the footprint (1 mm rounding)
     simple = scene.obstacles[0].geometry()

@@ -435,6 +435,76 @@ def test_plan3d_refuses_a_scene_without_heights(capsys) -> None:  # type: ignore
     assert "no building heights" in capsys.readouterr().err
 
 
+# -- no-fly zones with a floor or a ceiling ----------------------------------------------------
+
+def _zoned(zone: dict, **extra) -> Scenario:  # type: ignore[type-arg]
+    """A 380 m street (y = 50) across a map 100 m wide, with one no-fly ``zone``."""
+    return load_scenario({
+        "name": "zoned", "bounds": {"min": [0, 0], "max": [400, 100]}, "start": [10, 50],
+        "goal": [390, 50], "safety_margin": 2.0, "altitude": {"min": 20, "max": 90},
+        "obstacles": [], "zones": [zone], **extra})
+
+
+def test_a_zone_floor_and_ceiling_round_trip_and_are_checked() -> None:
+    across = {"type": "rect", "min": [150, 0], "max": [200, 100]}
+    scene = _zoned({**across, "name": "crane", "ceiling": 20})
+    z = scene.zones[0]
+    assert (z.floor, z.ceiling) == (0.0, 20.0)
+    assert load_scenario(scene.to_dict()).zones[0].ceiling == 20.0
+    assert [z.blocks(a, 2.0) for a in (0.0, 22.0, 22.5)] == [True, True, False]
+    high = _zoned({**across, "floor": 50}).zones[0]
+    assert [high.blocks(a, 2.0) for a in (47.9, 48.0, 1e4)] == [False, True, True]
+    for bad, said in (({"floor": -1}, "floor"), ({"ceiling": 0}, "ceiling"),
+                      ({"floor": 30, "ceiling": 30}, "above the floor"),
+                      ({"height": 10}, "floor and a ceiling")):
+        with pytest.raises(FlypathError, match=said):
+            _zoned({**across, **bad})
+    # a start under a zone's floor is allowed; one inside its altitudes is not
+    over_start = {"type": "rect", "min": [0, 0], "max": [60, 100]}
+    assert _zoned({**over_start, "floor": 40}).start == (10.0, 50.0)
+    with pytest.raises(FlypathError, match=r"start: lies inside zones\[0\]"):
+        _zoned({**over_start, "ceiling": 40})
+
+
+def test_the_layer_flies_over_a_zone_under_its_ceiling_and_under_one_over_its_floor() -> None:
+    across = {"type": "rect", "min": [150, 0], "max": [200, 100]}
+    low = _zoned({**across, "ceiling": 20})
+    assert len(low.at_altitude(21.0).zones) == 1 and len(low.at_altitude(30.0).zones) == 0
+    high = _zoned({**across, "floor": 50})
+    assert len(high.at_altitude(30.0).zones) == 0 and len(high.at_altitude(60.0).zones) == 1
+
+
+def test_plan_3d_flies_over_a_zone_with_a_ceiling_and_proves_it() -> None:
+    """A zone across the whole street up to 20 m: no way around it, over it at 30 m."""
+    across = {"type": "rect", "min": [150, 0], "max": [200, 100]}
+    scene = _zoned({**across, "ceiling": 20})
+    p = plan_3d(scene, altitudes=[30.0])
+    assert p.success and p.certificate is not None and p.certificate.ok
+    smp = sample_route(p.route, 400)
+    over = (smp.points[:, 0] > 148.0) & (smp.points[:, 0] < 202.0)
+    assert smp.points[over, 2].min() >= 22.0  # above its ceiling plus the margin
+    assert not plan_3d(_zoned(across), altitudes=[30.0]).success  # to every altitude: none
+    # lowered into it, the checks find it
+    low = Route3D(p.route.segments, Profile.level(p.route.profile.length, 21.0), 0.0, 0.0,
+                  21.0)
+    assert verify_route3d(scene, low, route_limits(get_vehicle())).collides
+
+
+def test_plan_3d_cruises_under_a_zones_floor_and_the_bound_may_too() -> None:
+    """Controlled airspace from 40 m up over the whole map: only a cruise below it."""
+    everywhere = {"type": "rect", "min": [0, 0], "max": [400, 100], "floor": 40}
+    wall = {"type": "rect", "min": [150, 0], "max": [200, 70], "height": 80.0}
+    scene = _zoned(everywhere, obstacles=[wall])
+    p = plan_3d(scene, altitudes=[30.0, 60.0])  # 60 m is in the zone: no route there
+    assert p.success and p.route is not None and p.route.cruise_m == 30.0
+    assert [c.found for c in p.candidates] == [True, False]
+    assert sample_route(p.route, 200).points[:, 2].max() <= 38.0
+    free = load_scenario({**scene.to_dict(), "zones": []})
+    bound = lower_bound_3d(scene, step=15.0)
+    assert bound == pytest.approx(lower_bound_3d(free, step=15.0))  # flown under: not in it
+    assert p.length_m >= bound
+
+
 # -- scenario and vehicle fields ---------------------------------------------------------------
 
 def test_start_and_goal_altitudes_round_trip_and_are_checked() -> None:

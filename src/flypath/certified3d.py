@@ -233,7 +233,7 @@ def certify_route3d(scene: Any, route: Route3D, limits: dict[str, float],
     kmax = float(limits["kappa_max"])
     kappa_h = max(SPLIT * kmax, math.sqrt(max(0.0, kmax * kmax - zpp * zpp)))
     reasons = _layer_check(scene, segs, top, kappa_h, tolerance)
-    roofs = Roofs.of(scene.obstacles, scene.heights, margin, below=top)
+    roofs = Roofs.of_scene(scene, margin, below=top)
     first = _legs_hit(route, roofs, margin)
     collides, undecided, levels = first is not None, 0, 0
     if first is None:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -147,7 +147,7 @@ def _try(scene: Scenario, z: float, vehicle: Vehicle, seed: int, options: dict[s
     if not res.success:
         return Candidate(z, flown, False, time.perf_counter() - t0,
                          message=res.message or "no route in the layer"), None, res
-    roofs = Roofs.of(scene.obstacles, scene.heights, scene.safety_margin, below=z)
+    roofs = Roofs.of_scene(scene, scene.safety_margin, below=z)
     prof = build_profile(res.segments, roofs, margin=scene.safety_margin, cruise=z,
                          start_z=scene.start_altitude, goal_z=scene.goal_altitude,
                          kappa_max=vehicle.kappa_max, slope_up=vehicle.slope_max(True),
@@ -183,12 +183,14 @@ def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
     if not zs:
         raise OptionError("altitudes", altitudes, "no cruise altitude to try")
     tried, routes = [], []
+    # a lower layer holds all a higher one does, unless a zone may be flown under
+    nested = not any(z.floor > 0 for z in scene.zones)
     for z in sorted(zs, reverse=True):  # highest first: fewest obstacles
         cand, route, res = _try(scene, z, v, seed, options)
         tried.append(cand)
         if route is not None:
             routes.append((cand, route, res))
-        elif not tried[1:] and res is not None and not res.success:
+        elif not tried[1:] and res is not None and not res.success and nested:
             break  # none at the highest altitude (a goal walled in): none lower either
     tried.sort(key=lambda c: c.altitude_m)
     if not routes:
@@ -217,7 +219,8 @@ def lower_bound_3d(scene: Scenario, vehicle: Vehicle | str | None = None,
     """A length (m) no 3-D route on ``scene`` is shorter than (module docstring), over the
     levels ``L_0 < ... < L_k`` from the band's floor to its ceiling every ``step`` m: a route
     whose highest altitude lies in ``(L_j, L_j+1]`` has a horizontal path no shorter than the
-    shortest path ``H_j+1`` in the layer at ``L_j+1`` and climbs and descends at least
+    shortest path ``H_j+1`` in the layer at ``L_j+1`` (without the zones whose floor it may
+    fly under) and climbs and descends at least
     ``V_j = (L_j - z_start) + (L_j - z_goal)``, so it is at least
     ``min_j sqrt(H_j+1^2 + V_j^2)`` long."""
     from flypath.world.shortest import lower_bound
@@ -228,7 +231,12 @@ def lower_bound_3d(scene: Scenario, vehicle: Vehicle | str | None = None,
     levels = sorted({*np.arange(lo, hi, step).tolist(), hi})
     best = math.inf
     for below, level in zip(levels[:-1], levels[1:], strict=True):
-        world = scene.at_altitude(level).world()
+        layer = scene.at_altitude(level)
+        # a zone with a floor may be flown under lower down: only those from the ground up
+        # bar the horizontal path of every route that reaches `level`
+        layer = replace(layer, zones=tuple(z for z in layer.zones
+                                           if z.floor <= scene.safety_margin))
+        world = layer.world()
         h, _ = lower_bound(world.obstacles, scene.start, scene.goal, world.lo, world.hi,
                            margin=world.margin)
         climb = max(0.0, below - scene.start_altitude) + max(0.0, below - scene.goal_altitude)

@@ -343,6 +343,16 @@ class Roofs:
         ceilings = np.array([float(heights[i]) + margin for i in keep])  # type: ignore[arg-type]
         return cls(obs, ceilings, radius, geoms, shapely.STRtree(geoms))
 
+    @classmethod
+    def of_scene(cls, scene: Any, margin: float, below: float = math.inf) -> Roofs:
+        """The roofs of ``scene`` below ``below``: its obstacles with a height, and its no-fly
+        zones with a ceiling, their top its ceiling (a zone's floor is not used: below its
+        ceiling it is taken as solid down to the ground, the safe side)."""
+        zones = tuple(z for z in scene.zones if z.ceiling is not None)
+        return cls.of((*scene.obstacles, *(z.shape for z in zones)),
+                      (*(scene.heights or (None,) * len(scene.obstacles)),
+                       *(z.ceiling for z in zones)), margin, below)
+
     def near(self, xy: FloatArray, dist: float) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
         """Pairs (point, roof) with the point closer than ``dist`` to the roof's footprint."""
         if not len(self.obstacles) or not len(xy):
@@ -531,7 +541,7 @@ def verify_route3d(scene: Any, route: Route3D, limits: dict[str, float],
     ver2 = verify_path(wide.at_altitude(max(top, 1e-9)).world(), segs, samples)
     smp = sample_route(route, samples)
     pts = np.vstack([smp.points, _legs(route, segs[0, 0], segs[-1, 3], 0.1)])
-    roofs = Roofs.of(scene.obstacles, scene.heights, margin, below=top)
+    roofs = Roofs.of_scene(scene, margin, below=top)
     ip, io = roofs.near(pts[:, :2], margin)
     above = pts[ip, 2] - roofs.ceilings[io]
     hit = above < 0.0

@@ -102,8 +102,10 @@ def run(args: argparse.Namespace) -> int:
     from flypath.vehicle import load_vehicle
 
     scenario = load_scene(args.scenario, args.footprints, args.safety_margin)
-    if not scenario.heights:
-        raise OptionError("scenario", args.scenario, "has no building heights: every building "
+    if not scenario.heights and not any(z.floor > 0 or z.ceiling is not None
+                                        for z in scenario.zones):
+        raise OptionError("scenario", args.scenario, "has no building heights (nor a zone with "
+                                                     "a floor or a ceiling): every building "
                                                      "is a wall, so plan it with 'flypath "
                                                      "plan' (or import or generate heights)")
     vehicle = load_vehicle(args.vehicle)

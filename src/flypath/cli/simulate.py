@@ -120,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
     if route3d is not None:  # walls to its top, and the roofs it flies over, true tops
         base = planned_scene(loaded, pf.record, layer=False)
         scenario = base.at_altitude(route3d.top_m)
-        roofs = Roofs.of(base.obstacles, base.heights, 0.0, below=route3d.top_m)
+        roofs = Roofs.of_scene(base, 0.0, below=route3d.top_m)
     world = scenario.world(0.0)  # the flown track against the true obstacles, no margin
     wind = None
     if args.wind is not None or args.gust > 0:

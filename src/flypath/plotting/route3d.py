@@ -72,7 +72,7 @@ def route3d_figure(plan: Any, *, title: str | None = None) -> Any:
                           f"{route.goal_z:g} m", fontsize=10)
 
     axp = fig.add_subplot(gs[0, 1])
-    roofs = Roofs.of(scene.obstacles, scene.heights, scene.safety_margin)
+    roofs = Roofs.of_scene(scene, scene.safety_margin)
     floor = roof_floor(roofs, pts[:, :2], scene.safety_margin)
     beneath = np.where(floor > 0, floor, np.nan)
     axp.fill_between(s, 0, beneath, color="0.75", step="mid",

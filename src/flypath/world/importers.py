@@ -11,7 +11,8 @@ occupancy grids and Moving AI grid maps.
   within it, and joined with the original, so the result is never smaller than the footprint
   (it may be up to the tolerance larger). No-fly zones come from features whose property
   ``flypath`` is ``"zone"`` (``"name"`` names them; a ``Point`` with a ``radius`` in metres is a
-  circular zone), or from a second file where every feature is a zone; a feature with
+  circular zone; ``"floor"`` and ``"ceiling"``, in metres above the ground, the altitudes it
+  restricts), or from a second file where every feature is a zone; a feature with
   ``flypath: "boundary"`` is the keep-in operating area.
 * **Occupancy grids** (ROS ``map.yaml`` + PGM/PNG; Moving AI ``type octile`` maps): occupied
   cells are merged into one outline per connected block (holes kept, collinear vertices
@@ -226,6 +227,15 @@ def _projected(features: list[tuple[str, str, list[Any]]], frame: LocalFrame
     return out
 
 
+def _zone_limits(feat: Any) -> dict[str, Any]:
+    """A zone feature's ``floor`` and ``ceiling`` properties (m above the ground), as given:
+    the scenario checks them."""
+    props = feat.get("properties") if isinstance(feat, dict) else None
+    if not isinstance(props, dict):
+        return {}
+    return {k: props[k] for k in ("floor", "ceiling") if k in props}
+
+
 def _feature_shapes(feat: Any, where: str, frame: LocalFrame
                     ) -> tuple[str, str, list[Any]]:
     """(role, name, shapes) of one feature: role ``obstacle``, ``zone``, ``boundary`` or
@@ -361,14 +371,15 @@ def import_geojson(path: str | os.PathLike[str], *, origin: tuple[float, float],
     boundary: list[shapely.Polygon] = []
     repaired = unreadable = 0
     tall = [osm_height(f.get("properties") if isinstance(f, dict) else None) for _, f in tagged]
-    for (role, zname, shapes), (height, bad) in zip(
-            _projected([_feature_shapes(f, w, frame) for w, f in tagged], frame), tall,
+    limits = [_zone_limits(f) for _, f in tagged]
+    for (role, zname, shapes), (height, bad), lim in zip(
+            _projected([_feature_shapes(f, w, frame) for w, f in tagged], frame), tall, limits,
             strict=True):
         if role == "obstacle":
             unreadable += bad
         for shape in shapes:
             if isinstance(shape, dict):  # a circular zone
-                zone_list.append({**shape, **({"name": zname} if zname else {})})
+                zone_list.append({**shape, **({"name": zname} if zname else {}), **lim})
                 continue
             parts, fixed = _repaired(shape)
             repaired += fixed
@@ -379,7 +390,7 @@ def import_geojson(path: str | os.PathLike[str], *, origin: tuple[float, float],
                 entry = _polygon_entry(simplify_outwards(g, simplify) if role == "obstacle"
                                        else g, digits=4)
                 if role == "zone":
-                    zone_list.append({**entry, **({"name": zname} if zname else {})})
+                    zone_list.append({**entry, **({"name": zname} if zname else {}), **lim})
                 else:
                     obstacles.append(entry if height is None else {**entry, "height": height})
     if not obstacles and not zone_list:

@@ -82,15 +82,29 @@ class Event:
 @dataclass(frozen=True)
 class Zone:
     """A no-fly zone (an airport, a school, a crowd): a polygon or a circle the route must not
-    enter, like an obstacle, but reported as a zone."""
+    enter, like an obstacle, but reported as a zone. It restricts the altitudes from ``floor``
+    to ``ceiling`` (m above the ground; ``None``: every altitude above the floor): with the
+    safety margin kept below the floor and above the ceiling, it may be flown under or over
+    (:meth:`Scenario.at_altitude`)."""
 
     shape: Polygon | Circle
     name: str = ""
+    floor: float = 0.0
+    ceiling: float | None = None
+
+    def blocks(self, altitude: float, margin: float) -> bool:
+        """Whether ``altitude`` lies within the zone's altitudes widened by ``margin``."""
+        top = math.inf if self.ceiling is None else self.ceiling
+        return self.floor - margin <= altitude <= top + margin
 
     def to_dict(self) -> dict[str, Any]:
         out = dict(self.shape.to_dict())
         if self.name:
             out["name"] = self.name
+        if self.floor:
+            out["floor"] = self.floor
+        if self.ceiling is not None:
+            out["ceiling"] = self.ceiling
         return out
 
 
@@ -150,10 +164,11 @@ class Scenario:
     def at_altitude(self, altitude: float) -> Scenario:
         """The layer at ``altitude`` (m above the ground), a 2-D scenario as every planner
         takes: the obstacles (and pop-ups) whose height plus the safety margin reaches it; the
-        lower ones are flown over, the margin kept above them too. Zones and the boundary
-        reach every altitude. ``altitude`` must lie above 0 and within the band
-        (:attr:`altitude_band`); set the margin first (:meth:`with_safety_margin` refuses a
-        layer)."""
+        lower ones are flown over, the margin kept above them too. The no-fly zones whose
+        floor and ceiling, widened by the margin, hold it (:meth:`Zone.blocks`); the others are
+        flown under or over. The boundary reaches every altitude. ``altitude`` must lie
+        above 0 and within the band (:attr:`altitude_band`); set the margin first
+        (:meth:`with_safety_margin` refuses a layer)."""
         lo, hi = self.altitude_band or DEFAULT_ALTITUDE_BAND
         if isinstance(altitude, bool) or not isinstance(altitude, int | float) \
                 or not (math.isfinite(altitude) and altitude > 0 and lo <= altitude <= hi):
@@ -173,6 +188,7 @@ class Scenario:
             reduced_from=tuple(self.reduced_from[i] for i in keep) if self.reduced_from else (),
             heights=tuple(self.height_of(i) for i in keep) if self.heights else (),
             events=tuple(e for e in self.events if reaches(e.height)),
+            zones=tuple(z for z in self.zones if z.blocks(altitude, self.safety_margin)),
             cruise_altitude=float(altitude),
             below=tuple(o for i, o in enumerate(self.obstacles) if i not in kept))
 
@@ -435,6 +451,23 @@ def _shape(obj: Mapping[str, Any], path: str, footprints: str
     raise ScenarioError(f"{path}.type", kind, "expected 'rect', 'circle' or 'polygon'")
 
 
+def _zone_altitudes(obj: Mapping[str, Any], path: str) -> tuple[float, float | None]:
+    """A zone's optional ``floor`` (m, >= 0, default 0) and ``ceiling`` (m, above the floor)."""
+    floor = 0.0
+    if "floor" in obj:
+        floor = _number(obj["floor"], f"{path}.floor")
+        if floor < 0:
+            raise ScenarioError(f"{path}.floor", obj["floor"], "must be >= 0 (m above the "
+                                                               "ground)")
+    ceiling = None
+    if "ceiling" in obj:
+        ceiling = _number(obj["ceiling"], f"{path}.ceiling")
+        if not ceiling > floor:
+            raise ScenarioError(f"{path}.ceiling", obj["ceiling"], f"must lie above the floor "
+                                                                   f"({floor:g} m)")
+    return floor, ceiling
+
+
 def _zones(raw: Any) -> tuple[Zone, ...]:
     if not isinstance(raw, list):
         raise ScenarioError("zones", raw, "expected a list")
@@ -444,13 +477,15 @@ def _zones(raw: Any) -> tuple[Zone, ...]:
         obj = _require_mapping(z, path)
         name = _string(obj.get("name", ""), f"{path}.name")
         if "height" in obj:
-            raise ScenarioError(f"{path}.height", obj["height"], "a no-fly zone reaches every "
-                                                                 "altitude (no height)")
-        shape, _, _ = _obstacle({k: v for k, v in obj.items() if k != "name"}, path)
+            raise ScenarioError(f"{path}.height", obj["height"], "a no-fly zone has a floor "
+                                                                 "and a ceiling, not a height")
+        floor, ceiling = _zone_altitudes(obj, path)
+        shape, _, _ = _obstacle({k: v for k, v in obj.items()
+                                 if k not in ("name", "floor", "ceiling")}, path)
         if isinstance(shape, Rect):  # a no-fly rectangle is a polygon
             shape = Polygon.of([shape.min, (shape.max[0], shape.min[1]), shape.max,
                                 (shape.min[0], shape.max[1])])
-        out.append(Zone(shape, name))
+        out.append(Zone(shape, name, floor, ceiling))
     return tuple(out)
 
 
@@ -478,12 +513,15 @@ def _offset_contains(obs: Obstacle, p: tuple[float, float], margin: float) -> bo
 def _check_ends(scenario: Scenario) -> None:
     lo, hi, margin = scenario.lo, scenario.hi, scenario.safety_margin
     obstacles, kinds = world_obstacles(scenario)
-    for key, p in (("start", scenario.start), ("goal", scenario.goal)):
+    n_obs = len(scenario.obstacles)
+    for key, p, alt in (("start", scenario.start, scenario.start_altitude),
+                        ("goal", scenario.goal, scenario.goal_altitude)):
         if not all(lo[a] <= p[a] <= hi[a] for a in (0, 1)):
             raise ScenarioError(key, list(p), f"must lie inside the bounds {list(lo)}-{list(hi)}")
         extra = f" grown by safety_margin {margin} m" if margin else ""
-        n_obs = len(scenario.obstacles)
         for i, (obs, kind) in enumerate(zip(obstacles, kinds, strict=True)):
+            if kind == "zone" and not scenario.zones[i - n_obs].blocks(alt, margin):
+                continue  # under the zone's floor or over its ceiling
             if not _offset_contains(obs, p, margin):
                 continue
             if kind == "obstacle":
