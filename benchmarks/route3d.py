@@ -413,7 +413,7 @@ def _table(kind: str, sel: list[dict[str, Any]]) -> list[str]:
          f"{_med(sel, 'length_vs_bound')}, {_max(sel, 'length_vs_bound')}, {under}/{n}"),
         ("length / bound, objective length: median, max, <= 1.05",
          f"{_med(sel, 'len_length_vs_bound')}, {_max(sel, 'len_length_vs_bound')}, "
-         f"{under_l}/{n}"),
+         f"{under_l}/{n}" if _vals(sel, "len_length_vs_bound") else "not run"),
         ("horizontal / 2-D bound in the chosen layer: median, max",
          f"{_med(sel, 'horizontal_vs_hbound')}, {_max(sel, 'horizontal_vs_hbound')}"),
         ("vertical take-off + landing (m): median, max",

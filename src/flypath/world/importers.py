@@ -227,6 +227,13 @@ def _projected(features: list[tuple[str, str, list[Any]]], frame: LocalFrame
     return out
 
 
+def _heights_and_limits(feats: list[Any]) -> list[tuple[Any, ...]]:
+    """Per feature: its OSM height and whether a height tag was unreadable
+    (:func:`osm_height`), and its zone altitudes (:func:`_zone_limits`)."""
+    return [(*osm_height(f.get("properties") if isinstance(f, dict) else None),
+             _zone_limits(f)) for f in feats]
+
+
 def _zone_limits(feat: Any) -> dict[str, Any]:
     """A zone feature's ``floor`` and ``ceiling`` properties (m above the ground), as given:
     the scenario checks them."""
@@ -370,10 +377,9 @@ def import_geojson(path: str | os.PathLike[str], *, origin: tuple[float, float],
     zone_list: list[dict[str, Any]] = []
     boundary: list[shapely.Polygon] = []
     repaired = unreadable = 0
-    tall = [osm_height(f.get("properties") if isinstance(f, dict) else None) for _, f in tagged]
-    limits = [_zone_limits(f) for _, f in tagged]
-    for (role, zname, shapes), (height, bad), lim in zip(
-            _projected([_feature_shapes(f, w, frame) for w, f in tagged], frame), tall, limits,
+    tall = _heights_and_limits([f for _, f in tagged])
+    for (role, zname, shapes), (height, bad, lim) in zip(
+            _projected([_feature_shapes(f, w, frame) for w, f in tagged], frame), tall,
             strict=True):
         if role == "obstacle":
             unreadable += bad
