@@ -505,6 +505,16 @@ def test_plan_3d_cruises_under_a_zones_floor_and_the_bound_may_too() -> None:
     assert p.length_m >= bound
 
 
+def test_plan_under_a_zones_floor_needs_an_altitude_and_says_so(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    scene = _zoned({"type": "rect", "min": [0, 0], "max": [60, 100], "floor": 40})
+    path = tmp_path / "zf.json"
+    path.write_text(json.dumps(scene.to_dict()))
+    out = str(tmp_path / "r.json")
+    assert main(["plan", str(path), "--no-plot", "--out", out]) == 1
+    assert "plan below a zone's floor with --altitude" in capsys.readouterr().out
+    assert main(["plan", str(path), "--altitude", "30", "--no-plot", "--out", out]) == 0
+
+
 # -- scenario and vehicle fields ---------------------------------------------------------------
 
 def test_start_and_goal_altitudes_round_trip_and_are_checked() -> None:

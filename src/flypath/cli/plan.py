@@ -109,8 +109,17 @@ def run(args: argparse.Namespace) -> int:
                                    kappa_max=problem.kappa_max,
                                    verification=report.verification), plot, dpi=120)
         wrote.append(plot)
-    print(_line(report, scene, name, args.seed, wrote))
+    print(_line(report, scene, name, args.seed, wrote) + _floor_hint(scenario, result))
     return EXIT_OK if verified else EXIT_NO_PATH
+
+
+def _floor_hint(scenario: Any, result: PlanResult) -> str:
+    """Where a start or goal is refused by a zone it lies under: how to plan beneath it."""
+    if result.success or scenario.cruise_altitude is not None or result.status.value not in (
+            "invalid_start", "invalid_goal") or not any(z.floor > 0 for z in scenario.zones):
+        return ""
+    return ("; without --altitude every no-fly zone reaches every altitude, floors included: "
+            "plan below a zone's floor with --altitude, or with 'flypath plan3d'")
 
 
 def _on_kept_mesh(args: argparse.Namespace, planner: Any, problem: Problem,
