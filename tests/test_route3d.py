@@ -505,13 +505,35 @@ def test_plan_3d_cruises_under_a_zones_floor_and_the_bound_may_too() -> None:
     assert p.length_m >= bound
 
 
+def test_a_bridge_is_flown_under_below_its_base_and_over_above_its_top() -> None:
+    """A bridge across the whole map, from 40 to 50 m: under it at 30 m, over it at 60 m, no
+    way at 45 m."""
+    bridge = {"type": "rect", "min": [150, 0], "max": [200, 100], "height": 50.0, "base": 40.0}
+    scene = _zoned({"type": "circle", "center": [300, 90], "radius": 3}, obstacles=[bridge])
+    assert scene.bases == (40.0,) and load_scenario(scene.to_dict()).bases == (40.0,)
+    assert [len(scene.at_altitude(z).obstacles) for z in (37.9, 38.0, 52.0, 52.1)] == \
+        [0, 1, 1, 0]
+    p = plan_3d(scene, altitudes=[30.0, 45.0])  # 45 m first: none there, but lower there is
+    assert [c.found for c in p.candidates] == [True, False]
+    assert p.success and p.route.cruise_m == 30.0 and p.certificate.ok
+    smp = sample_route(p.route, 400)
+    under = (smp.points[:, 0] > 148.0) & (smp.points[:, 0] < 202.0)
+    assert under.any() and smp.points[under, 2].max() <= 38.0
+    assert plan_3d(scene, altitudes=[60.0]).success  # over it
+    assert lower_bound_3d(scene, step=15.0) == pytest.approx(
+        lower_bound_3d(load_scenario({**scene.to_dict(), "obstacles": []}), step=15.0))
+    # a start under the bridge is allowed (it is 38 m up with its margin)
+    assert _zoned({"type": "circle", "center": [300, 90], "radius": 3},
+                  obstacles=[{**bridge, "min": [0, 0], "max": [60, 100]}]).start == (10.0, 50.0)
+
+
 def test_plan_under_a_zones_floor_needs_an_altitude_and_says_so(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
     scene = _zoned({"type": "rect", "min": [0, 0], "max": [60, 100], "floor": 40})
     path = tmp_path / "zf.json"
     path.write_text(json.dumps(scene.to_dict()))
     out = str(tmp_path / "r.json")
     assert main(["plan", str(path), "--no-plot", "--out", out]) == 1
-    assert "plan below a zone's floor with --altitude" in capsys.readouterr().out
+    assert "plan below a zone's floor or a bridge with --altitude" in capsys.readouterr().out
     assert main(["plan", str(path), "--altitude", "30", "--no-plot", "--out", out]) == 0
 
 

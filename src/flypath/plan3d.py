@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -183,8 +183,8 @@ def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
     if not zs:
         raise OptionError("altitudes", altitudes, "no cruise altitude to try")
     tried, routes = [], []
-    # a lower layer holds all a higher one does, unless a zone may be flown under
-    nested = not any(z.floor > 0 for z in scene.zones)
+    # a lower layer holds all a higher one does, unless a bridge or a zone may be flown under
+    nested = not scene.bases and not any(z.floor > 0 for z in scene.zones)
     for z in sorted(zs, reverse=True):  # highest first: fewest obstacles
         cand, route, res = _try(scene, z, v, seed, options)
         tried.append(cand)
@@ -219,8 +219,8 @@ def lower_bound_3d(scene: Scenario, vehicle: Vehicle | str | None = None,
     """A length (m) no 3-D route on ``scene`` is shorter than (module docstring), over the
     levels ``L_0 < ... < L_k`` from the band's floor to its ceiling every ``step`` m: a route
     whose highest altitude lies in ``(L_j, L_j+1]`` has a horizontal path no shorter than the
-    shortest path ``H_j+1`` in the layer at ``L_j+1`` (without the zones whose floor it may
-    fly under) and climbs and descends at least
+    shortest path ``H_j+1`` in the layer at ``L_j+1`` (without the bridges and zones it may
+    fly under, :meth:`~flypath.world.Scenario.grounded`) and climbs and descends at least
     ``V_j = (L_j - z_start) + (L_j - z_goal)``, so it is at least
     ``min_j sqrt(H_j+1^2 + V_j^2)`` long."""
     from flypath.world.shortest import lower_bound
@@ -229,14 +229,12 @@ def lower_bound_3d(scene: Scenario, vehicle: Vehicle | str | None = None,
     scene = _settled(scene, v)
     lo, hi = scene.altitude_band or DEFAULT_ALTITUDE_BAND
     levels = sorted({*np.arange(lo, hi, step).tolist(), hi})
+    grounded = scene.grounded()
     best = math.inf
     for below, level in zip(levels[:-1], levels[1:], strict=True):
-        layer = scene.at_altitude(level)
-        # a zone with a floor may be flown under lower down: only those from the ground up
-        # bar the horizontal path of every route that reaches `level`
-        layer = replace(layer, zones=tuple(z for z in layer.zones
-                                           if z.floor <= scene.safety_margin))
-        world = layer.world()
+        # what a route may pass under lower down (a bridge, a zone's floor) bars no route that
+        # reaches `level`: only what stands from the ground up does
+        world = grounded.at_altitude(level).world()
         h, _ = lower_bound(world.obstacles, scene.start, scene.goal, world.lo, world.hi,
                            margin=world.margin)
         climb = max(0.0, below - scene.start_altitude) + max(0.0, below - scene.goal_altitude)

@@ -19,7 +19,7 @@ from flypath.geometry import bezier
 from flypath.planners import Problem
 from flypath.world import load_scenario
 from flypath.world.generate import generate_city
-from flypath.world.importers import LEVEL_M, import_geojson, osm_height
+from flypath.world.importers import LEVEL_M, import_geojson, osm_base, osm_height
 from flypath.world.obstacles import Rect
 
 SCENE = {
@@ -51,6 +51,17 @@ def test_heights_and_the_band_are_read_and_written_back():
      "height", True),
     ({"zones": [{"type": "circle", "center": [100, 40], "radius": 5, "height": 10}]}, "height",
      True),
+    ({"obstacles": [{"type": "rect", "min": [60, 30], "max": [80, 40], "base": 5}]}, "base",
+     False),  # a base without a height: the checks'
+    ({"obstacles": [{"type": "rect", "min": [60, 30], "max": [80, 40], "height": 10,
+                     "base": 10}]}, "base", False),  # not below the height: the checks'
+    ({"obstacles": [{"type": "rect", "min": [60, 30], "max": [80, 40], "height": 10,
+                     "base": -1}]}, "base", True),
+    ({"zones": [{"type": "circle", "center": [100, 40], "radius": 5, "base": 10}]}, "base",
+     True),
+    ({"events": [{"type": "obstacle_appears", "obstacle": {
+        "type": "circle", "center": [150, 104], "radius": 3, "height": 5, "base": 1}}]},
+     "base", False),  # a pop-up stands on the ground: the checks'
     ({"altitude": {"min": 50, "max": 50}}, "altitude.max", False),  # min < max: the checks'
     ({"altitude": {"min": -1, "max": 50}}, "altitude", True),
     ({"altitude": {"min": 10, "max": 50, "floor": 3}}, "altitude", True),
@@ -157,6 +168,16 @@ def test_osm_heights():
     assert osm_height({"building": "yes"}) == (None, False) and osm_height(None) == (None, False)
 
 
+def test_osm_bases():
+    assert osm_base({"min_height": "12 m"}, 20.0) == 12.0
+    assert osm_base({"building:min_level": 3}, 20.0) == 3 * LEVEL_M
+    assert osm_base({"min_height": 4, "building:min_level": 3}, 20.0) == 4.0
+    # unreadable, not below the top, or without a top: on the ground (the safe side)
+    for props, h in (({"min_height": "high"}, 20.0), ({"min_height": 25}, 20.0),
+                     ({"min_height": 5}, None), ({"building": "bridge"}, 20.0)):
+        assert osm_base(props, h) == 0.0
+
+
 def test_the_geojson_importer_writes_heights(tmp_path):
     def footprint(x: float, props: dict) -> dict:
         ring = [[x, 51.5], [x + 0.001, 51.5], [x + 0.001, 51.5006], [x, 51.5006], [x, 51.5]]
@@ -166,11 +187,14 @@ def test_the_geojson_importer_writes_heights(tmp_path):
     path = tmp_path / "b.geojson"
     path.write_text(json.dumps({"type": "FeatureCollection", "features": [
         footprint(-0.120, {"height": "12 m"}), footprint(-0.118, {"building:levels": 5}),
-        footprint(-0.116, {"height": "tall"}), footprint(-0.114, {})]}))
+        footprint(-0.116, {"height": "tall"}), footprint(-0.114, {}),
+        footprint(-0.112, {"height": 30, "min_height": 20})]}))  # a bridge
     data = import_geojson(path, origin=(51.5, -0.12), start=(-20, 30), goal=(500, 30))
-    assert [o.get("height") for o in data["obstacles"]] == [12.0, 15.0, None, None]
-    assert "2 with heights (1 unreadable, taken as walls)" in data["description"]
-    assert load_scenario(data).heights == (12.0, 15.0, None, None)
+    assert [o.get("height") for o in data["obstacles"]] == [12.0, 15.0, None, None, 30.0]
+    assert [o.get("base") for o in data["obstacles"]] == [None] * 4 + [20.0]
+    assert "3 with heights (1 unreadable, taken as walls)" in data["description"]
+    assert load_scenario(data).heights == (12.0, 15.0, None, None, 30.0)
+    assert load_scenario(data).bases == (0.0,) * 4 + (20.0,)
 
 
 def test_the_city_generator_draws_heights_on_the_same_streets():

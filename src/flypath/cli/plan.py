@@ -114,12 +114,15 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _floor_hint(scenario: Any, result: PlanResult) -> str:
-    """Where a start or goal is refused by a zone it lies under: how to plan beneath it."""
+    """Where a start or goal is refused by a zone or a bridge it lies under: how to plan
+    beneath it."""
     if result.success or scenario.cruise_altitude is not None or result.status.value not in (
-            "invalid_start", "invalid_goal") or not any(z.floor > 0 for z in scenario.zones):
+            "invalid_start", "invalid_goal") or not (
+            scenario.bases or any(z.floor > 0 for z in scenario.zones)):
         return ""
-    return ("; without --altitude every no-fly zone reaches every altitude, floors included: "
-            "plan below a zone's floor with --altitude, or with 'flypath plan3d'")
+    return ("; without --altitude every no-fly zone and every bridge reaches down to the "
+            "ground: plan below a zone's floor or a bridge with --altitude, or with 'flypath "
+            "plan3d'")
 
 
 def _on_kept_mesh(args: argparse.Namespace, planner: Any, problem: Problem,

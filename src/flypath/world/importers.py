@@ -227,11 +227,30 @@ def _projected(features: list[tuple[str, str, list[Any]]], frame: LocalFrame
     return out
 
 
+def osm_base(props: Any, height: float | None) -> float:
+    """A footprint's base (m) from its OSM tags: ``min_height`` (metres, or feet), else
+    ``building:min_level`` times :data:`LEVEL_M`; 0 (on the ground, the safe side) where there
+    is none, it cannot be read, or it is not below ``height``."""
+    if not isinstance(props, dict) or height is None:
+        return 0.0
+    for key in ("min_height", "building:min_level"):
+        if key in props:
+            value, bad = osm_height({"height" if key == "min_height" else "building:levels":
+                                     props[key]})
+            return value if not bad and value is not None and value < height else 0.0
+    return 0.0
+
+
 def _heights_and_limits(feats: list[Any]) -> list[tuple[Any, ...]]:
-    """Per feature: its OSM height and whether a height tag was unreadable
-    (:func:`osm_height`), and its zone altitudes (:func:`_zone_limits`)."""
-    return [(*osm_height(f.get("properties") if isinstance(f, dict) else None),
-             _zone_limits(f)) for f in feats]
+    """Per feature: its OSM height, whether a height tag was unreadable
+    (:func:`osm_height`), its zone altitudes (:func:`_zone_limits`) and its base
+    (:func:`osm_base`)."""
+    out = []
+    for f in feats:
+        props = f.get("properties") if isinstance(f, dict) else None
+        h, bad = osm_height(props)
+        out.append((h, bad, _zone_limits(f), osm_base(props, h)))
+    return out
 
 
 def _zone_limits(feat: Any) -> dict[str, Any]:
@@ -378,7 +397,7 @@ def import_geojson(path: str | os.PathLike[str], *, origin: tuple[float, float],
     boundary: list[shapely.Polygon] = []
     repaired = unreadable = 0
     tall = _heights_and_limits([f for _, f in tagged])
-    for (role, zname, shapes), (height, bad, lim) in zip(
+    for (role, zname, shapes), (height, bad, lim, base) in zip(
             _projected([_feature_shapes(f, w, frame) for w, f in tagged], frame), tall,
             strict=True):
         if role == "obstacle":
@@ -398,7 +417,8 @@ def import_geojson(path: str | os.PathLike[str], *, origin: tuple[float, float],
                 if role == "zone":
                     zone_list.append({**entry, **({"name": zname} if zname else {}), **lim})
                 else:
-                    obstacles.append(entry if height is None else {**entry, "height": height})
+                    obstacles.append(entry if height is None else {
+                        **entry, "height": height, **({"base": base} if base else {})})
     if not obstacles and not zone_list:
         raise ScenarioError("features", len(tagged), "no Polygon or MultiPolygon footprints")
     if len(boundary) > 1:

@@ -151,7 +151,11 @@ class Scenario:
     """Altitude of the goal above the ground (m; 0: landing; above: a drop or winch altitude):
     where a 3-D route ends."""
     below: tuple[Obstacle, ...] = ()
-    """In a layer, the obstacles flown over (lower than its altitude less the margin)."""
+    """In a layer, the obstacles flown over (lower than its altitude less the margin), or
+    under (a base above it plus the margin)."""
+    bases: tuple[float, ...] = ()
+    """Per obstacle, the altitude of its underside above the ground (m; 0: it stands on the
+    ground; ``()``: every one does): a bridge or an overhang."""
 
     def _layer_settled(self) -> str:
         return (f"set it before taking the layer at {self.cruise_altitude:g} m (which roofs it "
@@ -160,6 +164,22 @@ class Scenario:
     def height_of(self, i: int) -> float | None:
         """Obstacle ``i``'s height (m), or ``None`` (a wall to any altitude)."""
         return self.heights[i] if self.heights else None
+
+    def base_of(self, i: int) -> float:
+        """Obstacle ``i``'s base (m above the ground; 0: on the ground)."""
+        return self.bases[i] if self.bases else 0.0
+
+    def grounded(self) -> Scenario:
+        """This scenario without what a route may pass under at some altitude: the obstacles
+        whose base is above the safety margin and the zones whose floor is (what bars every
+        route from the ground up, as a lower bound needs)."""
+        m = self.safety_margin
+        keep = [i for i in range(len(self.obstacles)) if self.base_of(i) <= m]
+        return dataclasses.replace(
+            self, obstacles=tuple(self.obstacles[i] for i in keep),
+            reduced_from=tuple(self.reduced_from[i] for i in keep) if self.reduced_from else (),
+            heights=tuple(self.height_of(i) for i in keep) if self.heights else (),
+            bases=(), zones=tuple(z for z in self.zones if z.floor <= m))
 
     def at_altitude(self, altitude: float) -> Scenario:
         """The layer at ``altitude`` (m above the ground), a 2-D scenario as every planner
@@ -178,15 +198,18 @@ class Scenario:
             raise ScenarioError("altitude", altitude, f"this scenario is already the layer at "
                                                       f"{self.cruise_altitude:g} m")
 
-        def reaches(h: float | None) -> bool:
-            return h is None or h + self.safety_margin >= altitude
+        def reaches(h: float | None, base: float = 0.0) -> bool:
+            return (h is None or h + self.safety_margin >= altitude) \
+                and base - self.safety_margin <= altitude
 
-        keep = [i for i in range(len(self.obstacles)) if reaches(self.height_of(i))]
+        keep = [i for i in range(len(self.obstacles))
+                if reaches(self.height_of(i), self.base_of(i))]
         kept = set(keep)
         return dataclasses.replace(
             self, obstacles=tuple(self.obstacles[i] for i in keep),
             reduced_from=tuple(self.reduced_from[i] for i in keep) if self.reduced_from else (),
             heights=tuple(self.height_of(i) for i in keep) if self.heights else (),
+            bases=tuple(self.base_of(i) for i in keep) if self.bases else (),
             events=tuple(e for e in self.events if reaches(e.height)),
             zones=tuple(z for z in self.zones if z.blocks(altitude, self.safety_margin)),
             cruise_altitude=float(altitude),
@@ -235,8 +258,9 @@ class Scenario:
         for i, (obs, fp) in enumerate(zip(self.obstacles,
                                           self.reduced_from or (None,) * len(self.obstacles),
                                           strict=True)):
-            obstacles.append(_with_height(fp.to_dict() if fp is not None else obs.to_dict(),
-                                          self.height_of(i)))
+            entry = _with_height(fp.to_dict() if fp is not None else obs.to_dict(),
+                                 self.height_of(i))
+            obstacles.append({**entry, "base": self.base_of(i)} if self.base_of(i) else entry)
         out: dict[str, Any] = {
             "format": formats.format_tag("scenario"),
             "name": self.name,
@@ -390,6 +414,20 @@ def _height(obj: Mapping[str, Any], path: str) -> float | None:
     return h
 
 
+def _base(obj: Any, path: str, height: float | None) -> float:
+    """An obstacle's optional ``base`` (m, >= 0, below its height, which it needs)."""
+    if not isinstance(obj, Mapping) or "base" not in obj:
+        return 0.0
+    b = _number(obj["base"], f"{path}.base")
+    if height is None:
+        raise ScenarioError(f"{path}.base", obj["base"], "an obstacle with a base needs a "
+                                                         "height (its top)")
+    if not 0.0 <= b < height:
+        raise ScenarioError(f"{path}.base", obj["base"], f"must lie in [0, height = "
+                                                         f"{height:g}) (m above the ground)")
+    return b
+
+
 def _altitude(raw: Any) -> tuple[tuple[float, float], float, float]:
     """The ``altitude`` object: the band ``{"min": a, "max": b}``, 0 <= a < b (m), and the
     optional ``start`` and ``goal`` altitudes, in [0, b] (m; default 0, the ground)."""
@@ -425,7 +463,7 @@ def _shape(obj: Mapping[str, Any], path: str, footprints: str
            ) -> tuple[Obstacle, Polygon | None]:
     kind = obj["type"]
     if kind == "rect":
-        _check_keys(obj, path, ("type", "min", "max"), ("height",))
+        _check_keys(obj, path, ("type", "min", "max"), ("height", "base"))
         lo = _point(obj["min"], f"{path}.min")
         hi = _point(obj["max"], f"{path}.max")
         for axis, name in enumerate("xy"):
@@ -436,14 +474,14 @@ def _shape(obj: Mapping[str, Any], path: str, footprints: str
                 )
         return Rect(lo, hi), None
     if kind == "circle":
-        _check_keys(obj, path, ("type", "center", "radius"), ("height",))
+        _check_keys(obj, path, ("type", "center", "radius"), ("height", "base"))
         center = _point(obj["center"], f"{path}.center")
         radius = _number(obj["radius"], f"{path}.radius")
         if radius <= 0:
             raise ScenarioError(f"{path}.radius", obj["radius"], "radius must be > 0")
         return Circle(center, radius), None
     if kind == "polygon":
-        _check_keys(obj, path, ("type", "points"), ("holes", "height"))
+        _check_keys(obj, path, ("type", "points"), ("holes", "height", "base"))
         poly = _polygon(obj, path)
         if footprints == "paper":  # the outer ring's bounding rectangle or circle
             return reduce_polygon(np.array(poly.exterior)), poly
@@ -476,9 +514,10 @@ def _zones(raw: Any) -> tuple[Zone, ...]:
         path = f"zones[{i}]"
         obj = _require_mapping(z, path)
         name = _string(obj.get("name", ""), f"{path}.name")
-        if "height" in obj:
-            raise ScenarioError(f"{path}.height", obj["height"], "a no-fly zone has a floor "
-                                                                 "and a ceiling, not a height")
+        for key in ("height", "base"):
+            if key in obj:
+                raise ScenarioError(f"{path}.{key}", obj[key], f"a no-fly zone has a floor "
+                                                               f"and a ceiling, not a {key}")
         floor, ceiling = _zone_altitudes(obj, path)
         shape, _, _ = _obstacle({k: v for k, v in obj.items()
                                  if k not in ("name", "floor", "ceiling")}, path)
@@ -522,6 +561,8 @@ def _check_ends(scenario: Scenario) -> None:
         for i, (obs, kind) in enumerate(zip(obstacles, kinds, strict=True)):
             if kind == "zone" and not scenario.zones[i - n_obs].blocks(alt, margin):
                 continue  # under the zone's floor or over its ceiling
+            if kind == "obstacle" and scenario.base_of(i) - margin > alt:
+                continue  # under a bridge
             if not _offset_contains(obs, p, margin):
                 continue
             if kind == "obstacle":
@@ -567,6 +608,9 @@ def _events(raw: Any, lo: tuple[float, float], hi: tuple[float, float], footprin
         if e["type"] != "obstacle_appears":
             raise ScenarioError(f"{path}.type", e["type"], "expected 'obstacle_appears'")
         obs, fp, height = _obstacle(e["obstacle"], f"{path}.obstacle", footprints)
+        if isinstance(e["obstacle"], Mapping) and "base" in e["obstacle"]:
+            raise ScenarioError(f"{path}.obstacle.base", e["obstacle"]["base"],
+                                "a pop-up obstacle stands on the ground (no base)")
         det = _point(e["detected_at"], f"{path}.detected_at") if "detected_at" in e else None
         if det is not None and not all(lo[a] <= det[a] <= hi[a] for a in (0, 1)):
             raise ScenarioError(f"{path}.detected_at", list(det), "must lie inside the bounds")
@@ -626,6 +670,8 @@ def _build_scenario(data: Any, source: str | None) -> Scenario:
     obstacles = tuple(o for o, _, _ in parsed)
     reduced_from = tuple(fp for _, fp, _ in parsed)
     heights = tuple(h for _, _, h in parsed)
+    bases = tuple(_base(o, f"obstacles[{i}]", h) for i, (o, (_, _, h)) in
+                  enumerate(zip(raw_obs, parsed, strict=True)))
     band, start_z, goal_z = _altitude(obj["altitude"]) if "altitude" in obj else (None, 0., 0.)
     zones = _zones(obj.get("zones", []))
     boundary = _boundary(obj["boundary"], lo, hi) if "boundary" in obj else None
@@ -655,7 +701,7 @@ def _build_scenario(data: Any, source: str | None) -> Scenario:
         description=description, units=units, kappa_max=kappa_max, safety_margin=margin,
         start_heading=heading, geo=geo, source=source,
         heights=heights if any(h is not None for h in heights) else (), altitude_band=band,
-        start_altitude=start_z, goal_altitude=goal_z,
+        start_altitude=start_z, goal_altitude=goal_z, bases=bases if any(bases) else (),
     )
     _check_ends(scenario)
     return scenario
