@@ -253,6 +253,11 @@ def _heights_and_limits(feats: list[Any]) -> list[tuple[Any, ...]]:
     return out
 
 
+def _tops(height: float | None, base: float) -> dict[str, float]:
+    """An obstacle entry's ``height`` and ``base`` where it has them."""
+    return {} if height is None else {"height": height, **({"base": base} if base else {})}
+
+
 def _zone_limits(feat: Any) -> dict[str, Any]:
     """A zone feature's ``floor`` and ``ceiling`` properties (m above the ground), as given:
     the scenario checks them."""
@@ -417,8 +422,7 @@ def import_geojson(path: str | os.PathLike[str], *, origin: tuple[float, float],
                 if role == "zone":
                     zone_list.append({**entry, **({"name": zname} if zname else {}), **lim})
                 else:
-                    obstacles.append(entry if height is None else {
-                        **entry, "height": height, **({"base": base} if base else {})})
+                    obstacles.append({**entry, **_tops(height, base)})
     if not obstacles and not zone_list:
         raise ScenarioError("features", len(tagged), "no Polygon or MultiPolygon footprints")
     if len(boundary) > 1:
