@@ -134,7 +134,7 @@ def is_warm() -> bool:
     return same and bool(folders) and all(any(f.glob(tag)) for f in folders)
 
 
-BOOL_FLAGS = ("--no-plot", "--timings", "-h", "--help")
+BOOL_FLAGS = ("--no-plot", "--timings", "--3d", "-h", "--help")
 """The flags of ``plan`` and ``fly`` that take no value (a test keeps this list complete); the
 word after any other flag written without ``=`` is its value, never the scene."""
 

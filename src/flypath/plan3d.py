@@ -44,7 +44,8 @@ from flypath.vehicle import Vehicle, load_vehicle
 from flypath.world.scenario import DEFAULT_ALTITUDE_BAND, Scenario
 
 __all__ = ["ALTITUDE_STEP_M", "Candidate", "Plan3D", "plan_3d", "trip_time", "candidates",
-           "lower_bound_3d", "OBJECTIVES", "route_record", "route_of", "flight_profile"]
+           "lower_bound_3d", "OBJECTIVES", "route_record", "route_of", "flight_profile",
+           "verification3d_dict"]
 
 ALTITUDE_STEP_M = 15.0
 """Spacing of the candidate cruise altitudes (m)."""
@@ -242,7 +243,7 @@ def lower_bound_3d(scene: Scenario, vehicle: Vehicle | str | None = None,
     return best
 
 
-def _verification_dict(ver: Verification3D) -> dict[str, Any]:
+def verification3d_dict(ver: Verification3D) -> dict[str, Any]:
     from flypath.path import finite_or_none
 
     return {"ok": ver.ok, "collides": ver.collides, "within_limits": ver.within_limits,
@@ -284,7 +285,7 @@ def route_record(plan: Plan3D, *, scenario: str, seed: int) -> dict[str, Any]:
             "min_zone_clearance_m": finite_or_none(ver2.min_zone_clearance_m),
             "samples_per_segment": ver2.samples_per_segment}
         block.update(plan.route.to_dict(), length_m=plan.length_m, trip_s=plan.trip_s,
-                     verification=_verification_dict(plan.verification))
+                     verification=verification3d_dict(plan.verification))
         if plan.certificate is not None:
             block["certificate"] = plan.certificate.to_dict()
     return path_record(res, scenario=scenario, seed=seed, params=params, metrics=metrics,

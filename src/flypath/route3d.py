@@ -70,6 +70,7 @@ __all__ = [
     "build_profile",
     "Route3DError",
     "VERTICAL_MIN_M",
+    "footprint_geometry",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -311,7 +312,9 @@ def length_3d(route: Route3D, samples: int = 400) -> float:
 
 # -- roofs ------------------------------------------------------------------------------------
 
-def _geometry(o: Obstacle) -> shapely.Geometry:
+def footprint_geometry(o: Obstacle) -> shapely.Geometry:
+    """An obstacle's footprint as shapely geometry; a circle as its centre (the distance to
+    the disc is the distance to its centre less the radius)."""
     if isinstance(o, Rect):
         return shapely.box(o.min[0], o.min[1], o.max[0], o.max[1])
     if isinstance(o, Circle):
@@ -338,7 +341,7 @@ class Roofs:
         """Those of ``obstacles`` with a height whose top plus ``margin`` is below ``below``."""
         keep = [i for i, h in enumerate(heights) if h is not None and h + margin < below]
         obs = tuple(obstacles[i] for i in keep)
-        geoms = np.array([_geometry(o) for o in obs], dtype=object)
+        geoms = np.array([footprint_geometry(o) for o in obs], dtype=object)
         radius = np.array([o.radius if isinstance(o, Circle) else 0.0 for o in obs])
         ceilings = np.array([float(heights[i]) + margin for i in keep])  # type: ignore[arg-type]
         return cls(obs, ceilings, radius, geoms, shapely.STRtree(geoms))

@@ -68,12 +68,18 @@ def add_parser(sub: Any) -> None:
                         "flight file (which then differs from run to run)")
     add_problem(p, headings=False)
     add_altitude(p)
+    p.add_argument("--3d", dest="three_d", action="store_true",
+                   help="fly the 3-D route (flypath plan3d: the cruise altitude chosen, the "
+                        "climb, the descent planned when it begins from what the sensor has "
+                        "seen), checked in 3-D against every pop-up (docs/altitude.md)")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     scenario = load_scene(args.scenario, args.footprints, args.safety_margin)
     options = planner_options(args, args.planner)
+    if args.three_d:
+        return _run_3d(args, scenario, options)
     vehicle = vehicle_from(args, scenario.kappa_max)
     scenario, args.safety_margin = vehicle_clearance(scenario, vehicle, args.safety_margin)
     scenario = at_altitude(scenario, args.altitude)
@@ -139,3 +145,62 @@ def budget_text(res: FlightResult) -> str:
     said = "repeatable for the seed" if res.repeatable else \
         "NOT repeatable: the wall-clock budget depends on the machine"
     return f"re-plan budget {' and '.join(parts)} ({said})"
+
+
+def _run_3d(args: argparse.Namespace, scenario: Any, options: dict[str, Any]) -> int:
+    """``flypath fly --3d``: :func:`flypath.replanning.flight3d.fly_3d`, its flight file (the
+    horizontal flight in the cruise layer, and a ``route3d`` entry: the flown profile, its
+    checks against every pop-up, where each pop-up was seen)."""
+    from flypath.errors import OptionError
+    from flypath.plan3d import verification3d_dict
+    from flypath.replanning.flight3d import fly_3d
+    from flypath.vehicle import load_vehicle
+
+    if args.altitude is not None:
+        raise OptionError("altitude", args.altitude, "--3d chooses the cruise altitude")
+    if args.vehicle == "point" or args.kappa_max is not None or args.speed is not None:
+        raise OptionError("3d", True, "a 3-D flight takes its curvature limit and speed from "
+                                      "the vehicle (leave out --kappa-max and --speed)")
+    v = load_vehicle(args.vehicle)
+    got = fly_3d(scenario, vehicle=v, seed=args.seed, sensor_range=args.sensor_range,
+                 planner=args.planner, planner_options=options,
+                 replan_iterations=args.replan_iterations,
+                 replan_time_budget_s=args.replan_time_budget,
+                 replan_latency_s=args.replan_latency)
+    res, route = got.flight, got.route
+    if res is None or got.layer is None:
+        print(f"no 3-D route: {printable(scenario.name)}: no cruise altitude has one")
+        return EXIT_NO_PATH
+    params = {"speed": v.v_max, "sensor_range": args.sensor_range, "vehicle": v.name,
+              "replan_latency_s": res.replan_latency_s, **options,
+              "altitude_m": got.layer.cruise_altitude}
+    record, check = flight_record(got.layer, res, planner=args.planner, seed=args.seed,
+                                  params=params, timings=args.timings)
+    block: dict[str, Any] = {"detected_s": [x if x != float("inf") else None
+                                            for x in got.detected_s]}
+    if route is not None and got.verification is not None and got.certificate is not None:
+        block.update(route.to_dict(), verification=verification3d_dict(got.verification),
+                     certificate=got.certificate.to_dict())
+    record["route3d"] = block
+    ok = got.ok and check is not None and not check.collides
+    out = args.out if ok else failed_name(args.out)
+    with atomic_open(out) as fh:
+        json.dump(record, fh, indent=1, allow_nan=False, default=json_default)
+    wrote = [out]
+    if not args.no_plot and args.plot and route is not None:
+        from flypath.plotting.route3d import route3d_figure
+
+        plot = args.plot if ok else failed_name(args.plot)
+        atomic_savefig(route3d_figure(got.flown(), title=f"{scenario.name}: flown in 3-D, "
+                                      f"{len(res.joins)} re-plans, pop-ups drawn as "
+                                      f"obstacles"), plot, dpi=110)
+        wrote.append(plot)
+    v3 = got.verification
+    three = "no 3-D route" if v3 is None or got.certificate is None else (
+        ("clear of every wall, roof and pop-up" if not v3.collides else "COLLIDES")
+        + ("; certified" if got.certificate.ok else "; NOT certified"))
+    print(f"flight {res.status.value}: {printable(scenario.name)} in 3-D at "
+          f"{got.layer.cruise_altitude:g} m, {args.planner} (seed {args.seed}): "
+          f"{len(res.events)} detections in the layer, {len(res.joins)} re-plans; 3-D check: "
+          f"{three}; {res.message}; wrote {', '.join(wrote)}")
+    return EXIT_OK if ok else EXIT_NO_PATH

@@ -19,12 +19,12 @@ def _prisms(ax: Any, scene: Any, xy: np.ndarray, top: float) -> None:
     import shapely
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    from flypath.route3d import _geometry
+    from flypath.route3d import footprint_geometry
 
     line = shapely.LineString(xy)
     faces, colors = [], []
     for i, o in enumerate(scene.obstacles):
-        g = _geometry(o)
+        g = footprint_geometry(o)
         if g.geom_type == "Point":
             g = g.buffer(o.radius, 16)
         if g.distance(line) > NEAR_M:

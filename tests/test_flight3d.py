@@ -1,0 +1,128 @@
+"""The 3-D flight (flypath.replanning.flight3d, ``flypath fly --3d``): a pop-up that reaches
+the cruise altitude is re-planned around in the layer; a low one seen before the descent
+begins moves the descent; one seen only after it has begun is a failed 3-D check, not hidden;
+where along the route each pop-up was seen; the command and its flight file."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import shapely
+
+from flypath.cli import main
+from flypath.geometry import bezier
+from flypath.replanning.flight3d import detection_distances, fly_3d, with_popups
+from flypath.route3d import Roofs, sample_route
+from flypath.world.generate import generate_city
+from flypath.world.scenario import load_scenario
+
+CRANE = {"type": "obstacle_appears", "obstacle": {"type": "circle", "center": [220.3, 136.4],
+                                                  "radius": 3, "height": 150}}
+"""A crane on the route of the city below, far taller than the cruise: re-planned around."""
+
+
+def _city(events: list[dict[str, Any]]) -> dict[str, Any]:
+    d = generate_city(400, seed=0, heights=(5.0, 100.0)).to_dict()
+    d["altitude"] = {"min": 30, "max": 90}
+    d["events"] = events
+    return d
+
+
+@pytest.fixture(scope="module")
+def crane_flight():  # type: ignore[no-untyped-def]
+    return fly_3d(load_scenario(_city([CRANE])), altitudes=[30.0])
+
+
+def _beside(route: Any, a: float, b: float, over: float) -> dict[str, Any]:
+    """A low pop-up along the flown route from ``a`` to ``b`` m, 1-4 m to its side (within the
+    2 m margin), ``over`` m taller than the route's altitude at ``b``."""
+    smp = sample_route(route, 200)
+    keep = (smp.s >= a) & (smp.s <= b)
+    strip = shapely.LineString(smp.points[keep, :2]).offset_curve(2.5).buffer(
+        1.5, cap_style="flat").simplify(0.2)
+    ring = np.asarray(strip.exterior.coords)[:-1].round(3).tolist()
+    return {"type": "obstacle_appears", "obstacle": {
+        "type": "polygon", "points": ring, "height": round(float(route.profile.at(b)) + over, 2)}}
+
+
+def test_a_pop_up_above_the_cruise_is_flown_around_in_the_layer(crane_flight) -> None:  # type: ignore[no-untyped-def]
+    f = crane_flight
+    assert f.ok and f.flight.reached and len(f.flight.joins) >= 1
+    assert f.route.cruise_m == 30.0 and f.layer.cruise_altitude == 30.0
+    # the flown horizontal route keeps the margin from the crane, and the climb is the planned
+    seg = f.route.segments
+    crane = shapely.Point(220.3, 136.4)
+    pts = bezier.evaluate(seg, np.linspace(0, 1, 200)).reshape(-1, 2)
+    assert shapely.distance(shapely.points(pts), crane).min() - 3.0 >= 2.0 - 1e-6
+    p0 = f.plan.route.profile
+    np.testing.assert_allclose(f.route.profile.s[:2], p0.s[:2])
+    np.testing.assert_allclose(f.route.profile.z[:2], p0.z[:2])
+    assert f.certificate.ok and not f.verification.collides
+    # seen where the flown route first comes within the sensor's range of it
+    assert 150.0 < f.detected_s[0] < 260.0
+
+
+def test_a_low_pop_up_seen_before_the_descent_moves_it(crane_flight) -> None:  # type: ignore[no-untyped-def]
+    r = crane_flight.route
+    begins = float(r.profile.s[-2])
+    fence = _beside(r, begins - 30.0, begins + 40.0, 1.0)  # seen ~45 m before the descent
+    f = fly_3d(load_scenario(_city([CRANE, fence])), altitudes=[30.0])
+    assert f.detected_s[1] < begins
+    assert f.ok, (f.verification.first_hit_point, f.certificate.to_dict())
+    assert float(f.route.profile.s[-2]) > begins + 20.0  # begins later, over the fence
+    np.testing.assert_allclose(f.route.segments, r.segments)  # flown over, not around
+    # without the fence the same descent would have met it
+    met = with_popups(load_scenario(_city([CRANE, fence])))
+    roofs = Roofs.of_scene(met, met.safety_margin, below=30.0)
+    pts = sample_route(r, 200).points
+    ip, io = roofs.near(pts[:, :2], met.safety_margin)
+    assert (pts[ip, 2] < roofs.ceilings[io]).any()
+
+
+def test_a_low_pop_up_seen_after_the_descent_began_fails_the_3d_check(crane_flight) -> None:  # type: ignore[no-untyped-def]
+    r = crane_flight.route
+    begins = float(r.profile.s[-2])
+    late = _beside(r, begins + 25.0, begins + 45.0, 1.0)  # seen once the descent has begun
+    f = fly_3d(load_scenario(_city([CRANE, late])), altitudes=[30.0])
+    assert f.detected_s[1] > begins
+    assert not f.ok and f.verification.collides and f.certificate.collides
+    np.testing.assert_allclose(f.route.profile.s[-2], begins)  # planned without it
+
+
+def test_detection_distances_follow_the_route_and_the_sensor_range() -> None:
+    d = {"name": "line", "bounds": {"min": [0, 0], "max": [300, 100]}, "start": [10, 50],
+         "goal": [290, 50], "obstacles": [], "events": [
+             {"type": "obstacle_appears", "obstacle": {"type": "circle", "center": [150, 70],
+                                                      "radius": 5}},  # 15 m off the route
+             {"type": "obstacle_appears", "obstacle": {"type": "rect", "min": [200, 80],
+                                                      "max": [210, 90]},
+              "detected_at": [100, 50]},
+             {"type": "obstacle_appears", "obstacle": {"type": "circle", "center": [150, 95],
+                                                      "radius": 2}}]}  # never within 15 m
+    scene = load_scenario(d)
+    seg = bezier.straight(np.array([[10.0, 50.0]]), np.array([[290.0, 50.0]]))
+    got = detection_distances(scene, seg, 15.0)
+    assert got[0] == pytest.approx(140.0, abs=0.5)  # x = 150 - 0 (15 m off, 15 m range)
+    assert got[1] == pytest.approx(89.0, abs=0.5)  # within 1 m of detected_at
+    assert got[2] == np.inf
+
+
+def test_fly_3d_command_writes_the_flown_profile(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    scene = tmp_path / "city.json"
+    scene.write_text(json.dumps(_city([CRANE])))
+    out = tmp_path / "f.json"
+    assert main(["fly", str(scene), "--3d", "--out", str(out), "--no-plot"]) == 0
+    line = capsys.readouterr().out
+    assert "in 3-D at" in line and "certified" in line and "clear of every wall" in line
+    rec = json.loads(out.read_text())
+    block = rec["route3d"]
+    assert block["certificate"]["ok"] and block["verification"]["ok"]
+    assert len(block["detected_s"]) == 1 and block["detected_s"][0] > 0
+    assert block["profile"]["s"][-1] == pytest.approx(
+        float(bezier.arc_length(np.asarray(rec["segments"])).sum()), rel=1e-3)
+    assert main(["fly", str(scene), "--3d", "--altitude", "30", "--out", str(out)]) == 2
+    assert "chooses the cruise altitude" in capsys.readouterr().err
