@@ -39,7 +39,7 @@ not certified: :func:`~flypath.route3d.verify_route3d` measures it on dense samp
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -47,7 +47,7 @@ import shapely
 from numpy.typing import NDArray
 
 from flypath.geometry import bezier
-from flypath.route3d import Q_CURV, Q_SLOPE, SPLIT, Profile, Roofs, Route3D
+from flypath.route3d import Q_SLOPE, SPLIT, Profile, Roofs, Route3D, top_layer
 
 __all__ = ["Certificate3D", "certify_route3d", "profile_bounds", "profile_min", "profile_max",
            "SPAN_PAD_M", "MAX_LEVELS"]
@@ -132,20 +132,16 @@ def profile_max(profile: Profile, a: FloatArray, b: FloatArray) -> FloatArray:
 
 def profile_bounds(profile: Profile) -> tuple[float, float, float]:
     """Closed-form maxima over the profile: ``|z''|``, the climb slope and the descent slope."""
-    rise, run = np.diff(profile.z), np.diff(profile.s)
-    zpp = float((np.abs(rise) * Q_CURV / run**2).max(initial=0.0))
-    slope = rise * Q_SLOPE / run
+    zpp = float(profile.piece_curvature().max(initial=0.0))
+    slope = np.diff(profile.z) * Q_SLOPE / np.diff(profile.s)
     return zpp, float(max(0.0, slope.max(initial=0.0))), float(max(0.0, -slope.min(initial=0.0)))
 
 
 def _layer_check(scene: Any, segs: FloatArray, top: float, kappa_h: float, tolerance: float
                  ) -> tuple[str, ...]:
     from flypath.checking import REASONS, SegmentChecker
-    from flypath.world.scenario import DEFAULT_ALTITUDE_BAND
 
-    hi = (scene.altitude_band or DEFAULT_ALTITUDE_BAND)[1]
-    wide = replace(scene, altitude_band=(0.0, max(hi, top)))
-    checker = SegmentChecker(wide.at_altitude(max(top, 1e-9)).world(), kappa_max=kappa_h,
+    checker = SegmentChecker(top_layer(scene, top).world(), kappa_max=kappa_h,
                              mode="certified", tolerance=tolerance)
     codes = checker.check_batch(segs)
     return tuple(REASONS[int(c)] for c in codes if c != 0)

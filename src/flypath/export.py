@@ -139,9 +139,8 @@ def profile_waypoints(segments: ArrayLike, route3d: Any, tolerance: float
     pts, where = _subdivide(segs, tolerance / 2)
     s = _distance_at(segs, where)
     prof = route3d.profile
-    runs = np.diff(prof.s)
-    bend = np.abs(np.diff(prof.z)) * (10.0 / math.sqrt(3.0)) / runs**2  # max |z''| per piece
-    step = np.full(runs.shape, np.inf)
+    bend = prof.piece_curvature()  # max |z''| per piece
+    step = np.full(bend.shape, np.inf)
     step[bend > 0] = np.sqrt(8.0 * (tolerance / 2) / bend[bend > 0])
     leg_step = np.full(s.size - 1, np.inf)
     for j in np.flatnonzero(np.isfinite(step)):  # the legs that meet a climb or descent

@@ -71,6 +71,7 @@ __all__ = [
     "Route3DError",
     "VERTICAL_MIN_M",
     "footprint_geometry",
+    "top_layer",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -160,6 +161,11 @@ class Profile:
         if order == 0:
             return np.asarray(self.z[i] + rise * _q(u, 0))
         return np.asarray(rise * _q(u, order) / run**order)
+
+    def piece_curvature(self) -> FloatArray:
+        """Per piece, the largest ``|z''|`` (1/m): a smoothstep's, ``Q_CURV |rise| / run^2``
+        (0 on a level piece)."""
+        return np.asarray(np.abs(np.diff(self.z)) * Q_CURV / np.diff(self.s) ** 2)
 
     def to_dict(self) -> dict[str, Any]:
         return {"s": self.s.tolist(), "z": self.z.tolist()}
@@ -524,6 +530,15 @@ def _legs(route: Route3D, xy0: ArrayLike, xy1: ArrayLike, step: float) -> FloatA
     return np.vstack(out)
 
 
+def top_layer(scene: Any, top: float) -> Any:
+    """The layer of ``scene`` at a route's highest altitude ``top``, wherever that is (the band
+    widened to hold it: a route out of the band is still checked)."""
+    from flypath.world.scenario import DEFAULT_ALTITUDE_BAND
+
+    hi = (scene.altitude_band or DEFAULT_ALTITUDE_BAND)[1]
+    return replace(scene, altitude_band=(0.0, max(hi, top))).at_altitude(max(top, 1e-9))
+
+
 def verify_route3d(scene: Any, route: Route3D, limits: dict[str, float],
                    samples: int = 2000) -> Verification3D:
     """Check ``route`` on ``scene`` (its margin settled: the one the route was planned with)
@@ -539,9 +554,7 @@ def verify_route3d(scene: Any, route: Route3D, limits: dict[str, float],
     margin = float(scene.safety_margin)
     lo, hi = scene.altitude_band or DEFAULT_ALTITUDE_BAND
     top = route.top_m
-    # the layer at the route's top, wherever that is (a route out of the band is still checked)
-    wide = replace(scene, altitude_band=(0.0, max(hi, top)))
-    ver2 = verify_path(wide.at_altitude(max(top, 1e-9)).world(), segs, samples)
+    ver2 = verify_path(top_layer(scene, top).world(), segs, samples)
     smp = sample_route(route, samples)
     pts = np.vstack([smp.points, _legs(route, segs[0, 0], segs[-1, 3], 0.1)])
     roofs = Roofs.of_scene(scene, margin, below=top)

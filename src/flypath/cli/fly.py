@@ -152,6 +152,7 @@ def _run_3d(args: argparse.Namespace, scenario: Any, options: dict[str, Any]) ->
     horizontal flight in the cruise layer, and a ``route3d`` entry: the flown profile, its
     checks against every pop-up, where each pop-up was seen)."""
     from flypath.errors import OptionError
+    from flypath.path import finite_or_none
     from flypath.plan3d import verification3d_dict
     from flypath.replanning.flight3d import fly_3d
     from flypath.vehicle import load_vehicle
@@ -176,8 +177,7 @@ def _run_3d(args: argparse.Namespace, scenario: Any, options: dict[str, Any]) ->
               "altitude_m": got.layer.cruise_altitude}
     record, check = flight_record(got.layer, res, planner=args.planner, seed=args.seed,
                                   params=params, timings=args.timings)
-    block: dict[str, Any] = {"detected_s": [x if x != float("inf") else None
-                                            for x in got.detected_s]}
+    block: dict[str, Any] = {"detected_s": [finite_or_none(x) for x in got.detected_s]}
     if route is not None and got.verification is not None and got.certificate is not None:
         block.update(route.to_dict(), verification=verification3d_dict(got.verification),
                      certificate=got.certificate.to_dict())

@@ -87,10 +87,14 @@ class Flight3D:
                        length_m=length_3d(self.route))
 
 
-def with_popups(scene: Scenario) -> Scenario:
-    """``scene`` with its pop-ups as obstacles (what a flown route met), no events."""
+def with_popups(scene: Scenario, known: Any = None) -> Scenario:
+    """``scene`` with its pop-ups as obstacles (what a flown route met), no events; with
+    ``known`` (a flag per pop-up), only those flagged."""
     d = scene.to_dict()
-    d["obstacles"] = [*d["obstacles"], *(e["obstacle"] for e in d.pop("events", []))]
+    events = d.pop("events", [])
+    flags = [True] * len(events) if known is None else list(known)
+    d["obstacles"] = [*d["obstacles"],
+                      *(e["obstacle"] for e, k in zip(events, flags, strict=True) if k)]
     return load_scenario(d)
 
 
@@ -124,10 +128,7 @@ def _descent(scene: Scenario, segs: np.ndarray, z: float, v: Vehicle, seen: np.n
     known = seen <= -1.0  # none of the pop-ups yet
     prof = None
     for _ in range(8):
-        d = scene.to_dict()
-        d["obstacles"] = [*d["obstacles"], *(e["obstacle"] for e, k in
-                                             zip(d.pop("events", []), known, strict=True) if k)]
-        now = load_scenario(d)
+        now = with_popups(scene, known)
         prof = build_profile(segs, Roofs.of_scene(now, now.safety_margin, below=z),
                              margin=now.safety_margin, cruise=z, start_z=now.start_altitude,
                              goal_z=now.goal_altitude, kappa_max=v.kappa_max,
