@@ -44,7 +44,7 @@ from tqdm import tqdm
 CRANE_OFFSET_M = 4.0
 """The crane's centre beside the route (m): its 3 m radius comes 1 m from the route, inside the
 2 m margin, and leaves the street open."""
-KEYS = ["seed", "case", "reached", "verified", "certified", "collides", "replans",
+KEYS = ["seed", "case", "reached", "verified", "certified", "collides", "replans", "turns_at_rest",
         "crane_seen_s", "popup_seen_s", "descent_planned_s", "descent_flown_s", "wall_s",
         "message"]
 
@@ -100,6 +100,7 @@ def fly(seed: int, case: str, events: list[dict[str, Any]]) -> dict[str, Any]:
                            "reached": f.flight is not None and f.flight.reached}
     if f.flight is not None:
         row["replans"] = len(f.flight.joins)
+        row["turns_at_rest"] = sum(bool(j.get("at_rest")) for j in f.flight.joins)
         row["message"] = f.flight.message
     if f.route is not None and f.verification is not None and f.certificate is not None:
         row.update(verified=f.verification.ok, certified=f.certificate.ok,
@@ -142,8 +143,9 @@ def summary(rows: list[dict[str, Any]], argv: list[str], wall: float) -> str:
              f"{os.cpu_count()} cores, Python {platform.python_version()}; {wall:.0f} s). "
              "See the script's docstring for the cases.", "",
              "| case | flights | reached | verified and certified in 3-D | re-plans (median) "
+             "| turned on the spot (stopped short of the crane) "
              "| pop-up seen before the descent began | descent moved later (median, m) "
-             "| wall (median, s) |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
+             "| wall (median, s) |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for case in ("fence", "late"):
         sel = [r for r in rows if r["case"] == case]
         if not sel:
@@ -155,10 +157,11 @@ def summary(rows: list[dict[str, Any]], argv: list[str], wall: float) -> str:
                  if r.get("descent_flown_s") is not None
                  and r.get("descent_planned_s") is not None]
         lines.append(f"| {case} | {len(sel)} | {sum(bool(r['reached']) for r in sel)} | {ok} | "
-                     f"{statistics.median([r.get('replans', 0) for r in sel]):.0f} | {before} | "
+                     f"{statistics.median([r.get('replans', 0) for r in sel]):.0f} | "
+                     f"{sum(r.get('turns_at_rest', 0) > 0 for r in sel)} | {before} | "
                      f"{statistics.median(moved):.1f} | "
                      f"{statistics.median([r.get('wall_s', 0.0) for r in sel]):.1f} |" if moved else
-                     f"| {case} | {len(sel)} | – | – | – | – | – | – |")
+                     f"| {case} | {len(sel)} | – | – | – | – | – | – | – |")
     lines += ["", "Per flight: `runs.csv`. A **late** pop-up is expected to fail the 3-D check "
               "(seen after the descent began: the flight re-plans the horizontal route only); "
               "the row counts that it is reported, not hidden.", "",

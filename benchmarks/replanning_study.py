@@ -48,14 +48,17 @@ def main(argv: list[str] | None = None) -> int:
             m = path_metrics(res.segments)
             lat = [p["latency_ms"] for p in res.plans[1:]]
             its = [p["iterations"] for p in res.plans[1:]]
+            moving = [j for j in res.joins if not j.get("at_rest")]
             rows.append({
                 "planner": planner, "seed": seed, "status": res.status.value,
                 "detections": len(res.events), "replans": len(res.joins),
                 "collides": v.collides, "min_clearance_m": v.min_clearance_m,
                 "kappa_max": v.kappa_max, "kappa_jump": m.kappa_jump,
-                "join_position": max((j["position"] for j in res.joins), default=0.0),
-                "join_heading": max((j["heading"] for j in res.joins), default=0.0),
-                "join_curvature": max((j["curvature"] for j in res.joins), default=0.0),
+                # a turn on the spot at rest is a corner by design, counted apart
+                "turns_at_rest": sum(bool(j.get("at_rest")) for j in res.joins),
+                "join_position": max((j["position"] for j in moving), default=0.0),
+                "join_heading": max((j["heading"] for j in moving), default=0.0),
+                "join_curvature": max((j["curvature"] for j in moving), default=0.0),
                 "latency_max_ms": max(lat, default=float("nan")),
                 "latencies_ms": ";".join(f"{x:.3f}" for x in lat),
                 "replan_iterations": ";".join(str(x) for x in its),
@@ -80,13 +83,15 @@ def main(argv: list[str] | None = None) -> int:
         "flown routes "
         "checked on exact geometry (2001 samples per segment) against all obstacles, pop-ups "
         "included. Join jumps: position, heading and signed curvature between the kept route "
-        "and the new plan. Rows: `replanning-runs.csv`.",
+        "and the new plan, over the joins flown in motion (a turn on the spot at rest, after "
+        "a stop short of the pop-up, is a corner by design and counted apart). Rows: "
+        "`replanning-runs.csv`.",
         "",
-        "| planner | reached goal | flown route collides | re-plans (mean) | max join jump: "
-        "position / heading / curvature | kappa_max on the flown route | curvature jump (max, "
-        "all joints) | re-plan iterations median / max | re-plan latency median / max (ms) "
-        "| flown length (m) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| planner | reached goal | flown route collides | re-plans (mean) | turns at rest "
+        "| max join jump: position / heading / curvature | kappa_max on the flown route "
+        "| curvature jump (max, all joints) | re-plan iterations median / max "
+        "| re-plan latency median / max (ms) | flown length (m) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for p in PLANNERS:
         sel = [r for r in rows if r["planner"] == p]
@@ -96,6 +101,7 @@ def main(argv: list[str] | None = None) -> int:
         lines.append(
             f"| {p} | {reached}/{len(sel)} | {sum(r['collides'] for r in sel)} "
             f"| {np.mean([r['replans'] for r in sel]):.2f} "
+            f"| {sum(r['turns_at_rest'] for r in sel)} "
             f"| {max(r['join_position'] for r in sel):.1e} / "
             f"{max(r['join_heading'] for r in sel):.1e} / "
             f"{max(r['join_curvature'] for r in sel):.1e} "

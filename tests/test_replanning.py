@@ -84,6 +84,72 @@ def test_sealed_goal_ends_in_the_stated_safe_manoeuvre():
     assert len(res.plans) > 2  # it kept trying while holding
 
 
+def _closed_street():
+    """A 4 m street between two blocks, closed 50 m in by a pop-up: no U-turn fits in it."""
+    data = {"name": "closed", "bounds": {"min": [0, 0], "max": [100, 100]}, "start": [10, 50],
+            "goal": [90, 50],
+            "obstacles": [{"type": "rect", "min": [20, 0], "max": [80, 48]},
+                          {"type": "rect", "min": [20, 52], "max": [80, 90]}],
+            "events": [{"type": "obstacle_appears",
+                        "obstacle": {"type": "rect", "min": [60, 48], "max": [61, 52]}}]}
+    return scenario_from_dict(data)
+
+
+def test_a_multirotor_stopped_short_of_a_closed_street_turns_on_the_spot():
+    from flypath.replanning.flight import STOP_MARGIN_M
+
+    scene = _closed_street()
+    res = simulate_flight(scene, "flyable", seed=0)
+    assert res.status is FlightStatus.REACHED
+    # the re-plans with its heading found nothing; the one from rest did
+    assert [p["status"] for p in res.plans[1:-1]] and \
+        all(p["status"] != "solved" and "at_rest" not in p for p in res.plans[1:-1])
+    last = res.plans[-1]
+    assert last["at_rest"] and last["reason"] == "turn at rest" and last["status"] == "solved"
+    assert last["start"]["heading"] is None
+    (join,) = res.joins
+    assert join["at_rest"] and join["position"] <= 1e-9
+    assert join["heading"] > math.radians(150)  # back the way it came
+    # it stopped about 1 m short of the pop-up (its face at x = 60; the first colliding point
+    # is found on samples 0.1 m apart), where the kept route ends
+    at = np.asarray(last["start"]["position"])
+    assert abs(at[1] - 50.0) <= 1e-9 and 0.0 <= 60.0 - STOP_MARGIN_M - at[0] <= 0.2
+    k = int(np.argmin(np.hypot(*(res.segments[:, 3] - at).T)))
+    np.testing.assert_allclose(res.segments[k, 3], at, atol=1e-9)
+    assert res.segments[: k + 1, :, 0].max() <= at[0] + 1e-9
+    np.testing.assert_allclose(res.segments[-1, 3], [90, 90 - 40])
+    assert not verify_path(_all_obstacles(scene, res), res.segments).collides
+    # the turn takes its time at the yaw rate
+    quick = simulate_flight(scene, "flyable", seed=0, yaw_rate_deg_s=1e9)
+    assert res.flight_time_s - quick.flight_time_s == pytest.approx(
+        join["heading"] / math.radians(45.0), abs=0.11)
+    with pytest.raises(OptionError):
+        simulate_flight(scene, "flyable", yaw_rate_deg_s=0.0)
+
+
+def test_the_flight_file_of_a_turn_at_rest_conforms(tmp_path, monkeypatch, capsys):
+    import jsonschema
+
+    from flypath import formats
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "closed.json").write_text(json.dumps(_closed_street().to_dict()))
+    assert main(["fly", "closed.json", "--vehicle", "point", "--no-plot"]) == 0
+    out = capsys.readouterr().out
+    assert "1 turned on the spot at rest" in out and "largest join jump 0.0e+00" in out
+    rec = json.loads((tmp_path / "flight.json").read_text())
+    jsonschema.Draft7Validator(formats.schema("flight")).validate(rec)
+    assert formats.violation("flight", rec) is None
+    assert rec["joins"][0]["at_rest"] and rec["metrics"]["sharpness_max"] is None
+
+
+def test_an_aircraft_that_cannot_hover_never_turns_at_rest():
+    res = simulate_flight(_closed_street(), "flyable", seed=0, hover=False)
+    assert not res.reached
+    assert not any(p.get("at_rest") for p in res.plans)
+    assert not any(j.get("at_rest") for j in res.joins)
+
+
 def test_popup_scene_both_events():
     scene = bundled_scenario("popup")
     res = simulate_flight(scene, "flyable", seed=0)

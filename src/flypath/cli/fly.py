@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from typing import Any
 
 from flypath._files import atomic_open, atomic_path, atomic_savefig, failed_name
@@ -123,8 +124,9 @@ def run(args: argparse.Namespace) -> int:
             flight_animation(scenario, res, tmp, speed=args.speed)
         wrote.append(gif)
     lat = [p["latency_ms"] for p in res.plans[1:]]
-    worst = max((max(j["position"], j["heading"], j["curvature"]) for j in res.joins),
-                default=0.0)
+    worst = max((max(j["position"], j["heading"], j["curvature"]) for j in res.joins
+                 if not j.get("at_rest")), default=0.0)
+    turns = [math.degrees(j["heading"]) for j in res.joins if j.get("at_rest")]
     checked = "no route" if check is None else (
         ("collision-free (pop-ups included)" if not check.collides else "COLLIDES")
         + f", {clearance_text(check)}")
@@ -132,7 +134,10 @@ def run(args: argparse.Namespace) -> int:
           f"(seed {args.seed}): "
           f"{len(res.events)} detections, {len(res.joins)} re-plans"
           + (f" (latency max {max(lat):.1f} ms)" if lat else "")
-          + f", largest join jump {worst:.1e}; flown route {checked}; {res.message}; "
+          + f", largest join jump {worst:.1e}"
+          + (f" ({len(turns)} turned on the spot at rest, up to {max(turns):.0f} deg)"
+             if turns else "")
+          + f"; flown route {checked}; {res.message}; "
           f"{budget_text(res)}; wrote {', '.join(wrote)}")
     return EXIT_OK if ok else EXIT_NO_PATH
 

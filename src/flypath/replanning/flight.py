@@ -20,9 +20,14 @@ Budget and repeatability
 Safe manoeuvre (when no route is found within the re-plan budget)
     The aircraft keeps to the still-free part of its route and brakes (``decel`` m/s², default 2)
     to stop 1 m before the first blocked segment, re-planning once per simulated second; a
-    multirotor then hovers there. If it has stopped and no route is found for ``hold_s`` (10 s),
-    the flight ends with status ``held``: hovering at a safe point, not a crash. If the blocked
-    segment is closer than the braking distance the flight ends ``unavoidable``.
+    multirotor then hovers there. Once at rest it **turns on the spot**: its re-plans start
+    from where it stopped with no start heading (:meth:`Replanner.replan_at_rest`), so the new
+    route may leave in any direction, back the way it came included (a street closed ahead
+    with no room to turn in it). The turn is flown at rest at ``yaw_rate_deg_s`` (45°/s,
+    PX4's default automatic-mode yaw rate) and counted in the flight time; the join is marked
+    ``at_rest``, its heading jump the turn. If no route is found for ``hold_s`` (10 s) after it
+    stopped, the flight ends with status ``held``: hovering at a safe point, not a crash. If
+    the blocked segment is closer than the braking distance the flight ends ``unavoidable``.
 
     An aircraft that cannot hover (``hover=False``: a fixed-wing) never slows down: it leaves
     its route at a zero-curvature point ahead and flies a **loiter loop** clear of every known
@@ -71,11 +76,14 @@ from flypath.world.obstacles import Circle, Obstacle, Rect, World
 from flypath.world.scenario import Event, Scenario
 
 __all__ = ["FlightStatus", "FlightResult", "simulate_flight", "join_jumps", "flight_world",
-           "flight_record", "DETECT_AT_RADIUS_M", "STOP_MARGIN_M"]
+           "flight_record", "DETECT_AT_RADIUS_M", "STOP_MARGIN_M", "YAW_RATE_DEG_S"]
 
 Float = NDArray[np.float64]
 DETECT_AT_RADIUS_M = 1.0
 STOP_MARGIN_M = 1.0
+YAW_RATE_DEG_S = 45.0
+"""The rate (°/s) at which a multirotor at rest turns to a new route's heading (PX4's
+``MPC_YAWRAUTO_MAX`` default)."""
 
 
 class FlightStatus(enum.Enum):
@@ -147,11 +155,14 @@ class _Flight:
 
     def __init__(self, scenario: Scenario, replanner: Replanner, rng: np.random.Generator,
                  pending: list[Event], *, speed: float, sensor_range: float, dt: float,
-                 decel: float, hold_s: float, hover: bool = True) -> None:
+                 decel: float, hold_s: float, hover: bool = True,
+                 yaw_rate_deg_s: float = YAW_RATE_DEG_S) -> None:
         self.scenario, self.replanner, self.rng = scenario, replanner, rng
         self.pending = pending
         self.speed, self.sensor_range, self.dt = speed, sensor_range, dt
         self.decel, self.hold_s, self.hover = decel, hold_s, hover
+        self.yaw_rate = math.radians(yaw_rate_deg_s)
+        self.turning_until = -math.inf  # turning on the spot (at rest) until this time
         self.loiters: list[dict[str, Any]] = []
         self.loiter_since: float | None = None  # loitering (cannot hover) since this time
         self.loiter_s = 0.0  # how long to loiter before holding: hold_s, at least one lap
@@ -181,24 +192,33 @@ class _Flight:
             self.chain = RouteChain(first.segments)
         return first.success
 
-    def try_replan(self, reason: str) -> bool:
+    def at_rest(self) -> bool:
+        """A multirotor stopped short of a blocked route (it may turn on the spot)."""
+        return self.hover and self.stop_at is not None and self.s >= self.stop_at - 1e-6
+
+    def try_replan(self, reason: str, at_rest: bool = False) -> bool:
         assert self.chain is not None
-        rp = self.replanner.replan(self.chain, self.s, self.v, rng=self.rng)
+        rp = self.replanner.replan_at_rest(self.chain, self.s, rng=self.rng) if at_rest \
+            else self.replanner.replan(self.chain, self.s, self.v, rng=self.rng)
         self.plans.append({
             "t": self.t, "latency_ms": rp.latency_ms, "reason": reason,
             "start": {"position": rp.position.tolist(),
-                      "heading": finite_or_none(rp.heading),
+                      "heading": None if at_rest else finite_or_none(rp.heading),
                       "curvature": rp.curvature},
             "status": rp.result.status.value if rp.result else "no_join_point",
             "iterations": int(rp.result.iterations) if rp.result else 0,
             "segments": rp.result.segments.tolist() if rp.result else [], "kinked": rp.kinked,
+            **({"at_rest": True} if at_rest else {}),
         })
         if not rp.success or rp.result is None:
             return False
         new = rp.result.segments
         if rp.kept.shape[0]:
-            self.joins.append({"t": self.t, "s": rp.join_s, **join_jumps(rp.kept, new),
-                               "kinked": rp.kinked})
+            jumps = join_jumps(rp.kept, new)
+            self.joins.append({"t": self.t, "s": rp.join_s, **jumps, "kinked": rp.kinked,
+                               **({"at_rest": True} if at_rest else {})})
+            if at_rest:  # the turn on the spot, at rest
+                self.turning_until = self.t + jumps["heading"] / self.yaw_rate
             self.chain = RouteChain(np.concatenate([rp.kept, new]))
         else:
             self.chain = RouteChain(new)
@@ -211,7 +231,9 @@ class _Flight:
     def move(self) -> np.ndarray:
         """One time step along the route (braking towards ``stop_at`` when holding)."""
         assert self.chain is not None
-        if self.stop_at is not None:
+        if self.t < self.turning_until:  # turning on the spot
+            self.v = 0.0
+        elif self.stop_at is not None:
             self.v = min(self.speed, math.sqrt(max(0.0, 2.0 * self.decel * (self.stop_at
                                                                              - self.s))))
         else:
@@ -299,9 +321,12 @@ class _Flight:
     def hold(self) -> bool:
         """While holding: retry now and then; True once stopped (or loitering) for
         ``hold_s``."""
-        if self.t >= self.next_retry and not self.try_replan(
-                "retry while holding" if self.hover else "retry while loitering"):
-            self.next_retry = self.t + 1.0
+        if self.t >= self.next_retry:
+            rest = self.at_rest()
+            reason = "turn at rest" if rest else \
+                "retry while holding" if self.hover else "retry while loitering"
+            if not self.try_replan(reason, at_rest=rest):
+                self.next_retry = self.t + 1.0
         if self.loiter_since is not None:
             return self.t - self.loiter_since >= self.loiter_s
         if self.stop_at is not None and self.s >= self.stop_at - 1e-6:
@@ -355,14 +380,16 @@ def simulate_flight(
     max_iter: int = 5000,
     events: Any = None,
     hover: bool = True,
+    yaw_rate_deg_s: float = YAW_RATE_DEG_S,
 ) -> FlightResult:
     """Fly ``scenario`` with ``planner``, detecting its ``events`` (or the given ones) and
     re-planning (see the module docstring). The same for a seed unless a wall-clock budget
     ``replan_time_budget_s`` is given (see :class:`Replanner` for the re-plan options;
     ``turn_jerk``: the vehicle's, for planners that bound the rate of change of curvature;
-    ``hover=False``: an aircraft that cannot hover, whose safe manoeuvre is a loiter loop)."""
+    ``hover=False``: an aircraft that cannot hover, whose safe manoeuvre is a loiter loop;
+    ``yaw_rate_deg_s``: how fast a multirotor at rest turns to a new route, °/s)."""
     for name, value in (("speed", speed), ("sensor_range", sensor_range), ("dt", dt),
-                        ("decel", decel)):
+                        ("decel", decel), ("yaw_rate_deg_s", yaw_rate_deg_s)):
         if not (math.isfinite(value) and value > 0):
             raise OptionError(name, value, "must be a finite number > 0")
     margin = scenario.safety_margin if safety_margin is None else safety_margin
@@ -378,7 +405,7 @@ def simulate_flight(
     step = sensing_step(dt, speed, sensor_range)
     flight = _Flight(scenario, replanner, np.random.default_rng(seed), pending, speed=speed,
                      sensor_range=sensor_range, dt=step, decel=decel, hold_s=hold_s,
-                     hover=hover)
+                     hover=hover, yaw_rate_deg_s=yaw_rate_deg_s)
     problem = Problem(world, np.asarray(scenario.start, float), np.asarray(scenario.goal, float),
                       kappa_max=kmax, start_heading=scenario.start_heading, turn_jerk=turn_jerk)
     if not flight.first_plan(problem, max_iter):
@@ -454,7 +481,9 @@ def flight_record(scenario: Scenario, result: FlightResult, *, planner: str, see
         "plans": result.plans if timings else _untimed(result.plans),
         "events": result.events if timings else _untimed(result.events),
         "joins": result.joins, "flight_time_s": result.flight_time_s,
-        "metrics": None if metrics is None else metrics.to_dict(),
+        # a turn on the spot is a corner: sharpness infinite there, written as null
+        "metrics": None if metrics is None else {k: finite_or_none(x) for k, x
+                                                 in metrics.to_dict().items()},
         "verification": None if check is None else {
             "collides": check.collides, "min_clearance_m": finite_or_none(check.min_clearance_m),
             "safety_margin_m": check.margin_m,

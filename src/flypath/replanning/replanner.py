@@ -19,6 +19,12 @@ The join
     heading (the straight-edge baselines) still re-plans, from the same point without one, and the
     join is reported as kinked.
 
+At rest
+    A multirotor that has stopped short of a blocked route can turn on the spot:
+    :meth:`Replanner.replan_at_rest` keeps the old route up to where it stands and plans from
+    there with no start heading, so the new route may leave in any direction (the flight loop,
+    :mod:`flypath.replanning.flight`, flies the turn at rest and marks the join ``at_rest``).
+
 The budget
     By default each re-plan may run ``replan_iterations`` iterations of the planner's main loop
     (:data:`DEFAULT_REPLAN_ITERATIONS`), so a flight is the same for a seed on any machine and
@@ -83,6 +89,9 @@ class Replan:
     kinked: bool = False
     """The planner could not honour the start heading: the join has a heading jump."""
     reason: str = ""
+    at_rest: bool = False
+    """Planned from rest with no start heading (:meth:`Replanner.replan_at_rest`): the join
+    may turn on the spot."""
 
 
 class Replanner:
@@ -231,8 +240,10 @@ class Replanner:
         return None
 
     def first_hit(self, chain: RouteChain, s_from: float, samples: int = 400) -> float | None:
-        """Arc length of the first point ahead of ``s_from`` that collides in the known map
-        (dense samples of the first segment that is not certified free); None if free."""
+        """Arc length of the first point ahead of ``s_from`` that collides in the known map,
+        or a little before it: the last free sample before the first colliding one (dense
+        samples of the first segment that is not certified free), so that stopping short of it
+        stops short of the obstacle; None if free."""
         start = self.first_blocked(chain, s_from)
         if start is None:
             return None
@@ -242,7 +253,7 @@ class Replanner:
         hit = np.nonzero(points_collide(self._world, pts))[0]
         if hit.size == 0:  # within the certified tolerance only: treat the segment end as hit
             return float(chain.offsets[k + 1])
-        local = np.interp(ts[hit[0]], chain._t, chain._cum[k])
+        local = np.interp(ts[max(int(hit[0]) - 1, 0)], chain._t, chain._cum[k])
         return float(chain.offsets[k] + local)
 
     def free_between(self, chain: RouteChain, s_from: float, k_end: int, t_end: float) -> bool:
@@ -317,3 +328,23 @@ class Replanner:
         latency = (time.perf_counter() - t0) * 1e3
         return Replan(result.success, kept, s_join, position, heading, result, latency,
                       curvature, kinked=kinked, reason="" if result.success else result.message)
+
+    def replan_at_rest(self, chain: RouteChain, s_now: float,
+                       rng: int | np.random.Generator | None = None) -> Replan:
+        """The aircraft is at rest at ``s_now`` (a multirotor hovering short of a blocked
+        route): keep ``chain`` up to there and plan from that point with no start heading,
+        since at rest it can turn on the spot to whatever heading the new route leaves along,
+        back down the street it came by included. ``heading`` is the one it is at rest with
+        (the old route's); the join's heading jump is the turn."""
+        k, t = chain.locate(s_now)
+        kept, _ = chain.split(k, t)
+        position = kept[-1, 3].copy() if kept.shape[0] else chain.point(s_now)
+        tan = chain.tangent(k, t)
+        heading = math.atan2(float(tan[1]), float(tan[0]))
+        problem = Problem(self._world, position, self.goal, kappa_max=self.kappa_max,
+                          goal_heading=self.goal_heading, turn_jerk=self.turn_jerk)
+        t0 = time.perf_counter()
+        result = self.planner.solve(problem, budget=self.budget, rng=rng)
+        latency = (time.perf_counter() - t0) * 1e3
+        return Replan(result.success, kept, s_now, position, heading, result, latency,
+                      reason="" if result.success else result.message, at_rest=True)
