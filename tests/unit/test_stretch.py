@@ -132,10 +132,37 @@ def test_local_repair_rounds_are_free_and_the_route_verified(seed, monkeypatch):
     assert mine <= 1.02 * theirs
 
 
+def test_on_a_city_mesh_the_stretches_are_searched_on_the_rounds_cut_mesh(monkeypatch):
+    # a 1 km city is searched on a mesh: each round's stretches on that mesh, cut once per
+    # round, between their anchors (no box); the rounds stay free and the route verified
+    calls: list[bool] = []
+    orig = fl._Search.mesh_stretch
+
+    def counted(self, s, g, infl, sides):
+        line = orig(self, s, g, infl, sides)
+        calls.append(line is not None and line.found)
+        return line
+
+    monkeypatch.setattr(fl._Search, "mesh_stretch", counted)
+    sc = generate_city(size=1000, seed=0)
+    res, seen = _rounds(City(sc), sc.start, sc.goal, monkeypatch)
+    assert res.success and calls and all(calls)
+    for points, polys in seen:
+        assert _free_of(points, polys)
+    assert verify_path(sc.world(), res.segments).ok
+
+
+def _in_boxes(monkeypatch) -> None:
+    """Stretches searched in their boxes, as on a map searched without a mesh."""
+    monkeypatch.setattr(fl._Search, "mesh_stretch", lambda self, *a: None)
+
+
 @pytest.mark.parametrize("setting", ["BOX_SHAPES", "SPLIT_SHAPES"])
 def test_long_stretches_on_a_mesh_of_their_box_or_run_by_run(setting, monkeypatch):
-    # every stretch counts as long: re-searched between its anchors on a mesh of its box
-    # (BOX_SHAPES), or a stretch of several runs re-searched run by run (SPLIT_SHAPES)
+    # searched in boxes, every stretch counts as long: re-searched between its anchors on a
+    # mesh of its box (BOX_SHAPES), or a stretch of several runs re-searched run by run
+    # (SPLIT_SHAPES)
+    _in_boxes(monkeypatch)
     monkeypatch.setattr(stretch, setting, 0)
     sc = generate_city(size=1000, seed=0)
     city = City(sc)
@@ -149,6 +176,7 @@ def test_long_stretches_on_a_mesh_of_their_box_or_run_by_run(setting, monkeypatc
 def test_a_stretch_kept_in_by_its_boxes_is_searched_whole(monkeypatch):
     # boxes too tight for any detour: every local round gives up and the round searches the
     # whole route, as repair="global" does, so the routes are the same
+    _in_boxes(monkeypatch)
     monkeypatch.setattr(stretch, "PADS_M", (0.0,))
     monkeypatch.setattr(stretch, "kept_in", lambda *a: True)
     monkeypatch.setattr(stretch, "BOX_SHAPES", 10 ** 9)

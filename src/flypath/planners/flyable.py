@@ -889,6 +889,13 @@ class _Search:
                 spans += stretch.stretches(inside, legs, merge=False)
         for a, b in spans:
             s, g = pts[a], pts[b]
+            sub = self.mesh_stretch(s, g, infl, sides)
+            if sub is not None:
+                if not sub.found:
+                    return None
+                expanded += sub.expanded
+                pieces.append((a, b, sub.points, sub.owner))
+                continue
             for pad in stretch.PADS_M:
                 lo, hi = stretch.stretch_box(pts, a, b, pad, world.lo, world.hi)
                 among = np.r_[grid.query_box(lo[0] - far, lo[1] - far, hi[0] + far,
@@ -913,6 +920,18 @@ class _Search:
         points, owner = stretch.splice(pts, last.owner, pieces)
         length = float(np.hypot(*np.diff(points, axis=0).T).sum())
         return Polyline(length, points, owner, expanded=expanded)
+
+    def mesh_stretch(self, s: np.ndarray, g: np.ndarray, infl: np.ndarray, sides: int
+                     ) -> Polyline | None:
+        """Where the search keeps a mesh of the whole map (a city of
+        :data:`~flypath.spatial.navmesh.MESH_POLYGONS` obstacles or more): the stretch from
+        ``s`` to ``g`` searched on the round's mesh (:meth:`mesh`: the last one with the grown
+        polygons cut out, once per round, no landmark added), the shortest polyline between
+        the anchors in the whole free space (never kept in by a box). None without a mesh (the
+        stretch is searched in its box)."""
+        if not self.meshes:
+            return None
+        return self.mesh(infl, sides, sweep=False).polyline(s, g)
 
     def box_grid(self) -> GridIndex:
         """A grid of the obstacles' boxes (not the bumps'), built once."""
@@ -963,12 +982,13 @@ class _Search:
                                  _polygons(self.search_shapes, infl, sides), problem.world.lo,
                                  problem.world.hi)
 
-    def mesh(self, infl: np.ndarray, sides: int) -> NavMesh:
+    def mesh(self, infl: np.ndarray, sides: int, sweep: bool = True) -> NavMesh:
         """The navigation mesh of the search polygons at ``infl``. A repair round only grows
         obstacles (or adds bumps): its mesh is the last one searched (else the first one
         built) with the grown polygons cut out (:func:`~flypath.spatial.meshcut.cut`: the same
         free space, re-triangulated only around them). Anything else (a smaller inflation,
-        other sides) builds one afresh (:meth:`fresh_mesh`)."""
+        other sides) builds one afresh (:meth:`fresh_mesh`). ``sweep=False``: no landmark
+        at the goal is added (the searches are not to the goal)."""
         for base, b_infl, b_sides in reversed(self.meshes):
             m = b_infl.shape[0]
             if b_sides != sides or infl.shape[0] < m or not np.all(infl[:m] >= b_infl):
@@ -977,7 +997,7 @@ class _Search:
                                            np.ones(infl.shape[0] - m, dtype=bool)])
             if not changed.shape[0]:
                 return base
-            if not self.swept and self.first_expanded >= SWEEP_NODES:
+            if sweep and not self.swept and self.first_expanded >= SWEEP_NODES:
                 # a repair round after a costly search: the goal's distances in this mesh
                 # bound those in every cut of it from below (a landmark at the goal), so that
                 # the rounds' searches expand little more than the route's own corridor

@@ -6,8 +6,10 @@ polyline around the grown search polygons. The free space only shrinks, so every
 last polyline that meets no grown polygon is still free. :func:`blocked_legs` finds the legs
 that do meet one; :func:`stretches` groups them into runs with :data:`EXTRA_LEGS` unblocked legs
 on each side; each run is re-searched between two *anchors*, the far vertices of those legs (or
-the start or goal), over the search polygons near it only (:func:`near_shapes`, a box about the
-stretch), and spliced in (:func:`splice`). The legs outside the stretches are kept as they were.
+the start or goal), and spliced in (:func:`splice`). The legs outside the stretches are kept as
+they were. Where ``flyable`` searches a mesh of the whole map (a city), a round's stretches are
+searched on that mesh with the round's grown polygons cut out (once per round); elsewhere each
+over the search polygons near it only (:func:`near_shapes`, a box about the stretch).
 
 The spliced polyline is free of every search polygon, and it is the shortest one that keeps
 the unchanged legs; a global search (``FlyableOptions(repair="global")``) may find a shorter
