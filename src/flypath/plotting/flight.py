@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from typing import Any
 
@@ -70,9 +71,10 @@ def flight_figure(scenario: Scenario, result: FlightResult, *, kappa_max: float 
         axz.plot(*p, "o", color="black", markerfacecolor="none", markersize=12)
         axz.set_xlim(p[0] - zoom_m, p[0] + zoom_m)
         axz.set_ylim(p[1] - zoom_m, p[1] + zoom_m)
+        turn = (f"turned {math.degrees(j['heading']):.0f} deg on the spot, at rest"
+                if j.get("at_rest") else f"heading {j['heading']:.1e} rad")
         axz.set_title(f"first join (t = {j['t']:.1f} s), jumps:\nposition {j['position']:.1e} m, "
-                      f"heading {j['heading']:.1e} rad,\ncurvature {j['curvature']:.1e} 1/m",
-                      fontsize=8)
+                      f"{turn},\ncurvature {j['curvature']:.1e} 1/m", fontsize=8)
     else:
         axz.text(0.5, 0.5, "no re-plan", ha="center", va="center", transform=axz.transAxes)
         axz.set_axis_off()
