@@ -126,3 +126,24 @@ def test_fly_3d_command_writes_the_flown_profile(tmp_path: Path, capsys) -> None
         float(bezier.arc_length(np.asarray(rec["segments"])).sum()), rel=1e-3)
     assert main(["fly", str(scene), "--3d", "--altitude", "30", "--out", str(out)]) == 2
     assert "chooses the cruise altitude" in capsys.readouterr().err
+
+
+def test_a_street_closed_ahead_is_left_by_a_turn_on_the_spot_in_3d() -> None:
+    """A street between two blocks taller than the band, closed by a crane: no way round it in
+    the street, so the multirotor stops, turns on the spot and flies round the block; the flown
+    3-D route passes both checks, and its trip counts the turn."""
+    from flypath.plan3d import trip_time
+
+    d = {"name": "closed3d", "bounds": {"min": [0, 0], "max": [200, 200]}, "start": [20, 100],
+         "goal": [180, 100], "altitude": {"min": 30, "max": 90},
+         "obstacles": [{"type": "rect", "min": [40, 0], "max": [160, 96], "height": 120},
+                       {"type": "rect", "min": [40, 104], "max": [160, 180], "height": 120}],
+         "events": [{"type": "obstacle_appears", "obstacle": {
+             "type": "rect", "min": [110, 96], "max": [112, 104], "height": 150}}]}
+    f = fly_3d(load_scenario(d), altitudes=[30.0])
+    assert f.flight is not None and f.flight.reached and f.ok
+    (join,) = [j for j in f.flight.joins if j.get("at_rest")]
+    assert join["heading"] > np.radians(150) and f.flight.turns_s > 3.0
+    assert f.route is not None and f.plan.vehicle is not None
+    assert f.flown().trip_s == pytest.approx(trip_time(f.route, f.plan.vehicle)
+                                             + f.flight.turns_s)

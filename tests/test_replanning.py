@@ -121,8 +121,8 @@ def test_a_multirotor_stopped_short_of_a_closed_street_turns_on_the_spot():
     assert not verify_path(_all_obstacles(scene, res), res.segments).collides
     # the turn takes its time at the yaw rate
     quick = simulate_flight(scene, "flyable", seed=0, yaw_rate_deg_s=1e9)
-    assert res.flight_time_s - quick.flight_time_s == pytest.approx(
-        join["heading"] / math.radians(45.0), abs=0.11)
+    assert res.turns_s == pytest.approx(join["heading"] / math.radians(45.0))
+    assert res.flight_time_s - quick.flight_time_s == pytest.approx(res.turns_s, abs=0.11)
     with pytest.raises(OptionError):
         simulate_flight(scene, "flyable", yaw_rate_deg_s=0.0)
 

@@ -119,6 +119,8 @@ class FlightResult:
     """The flight loop's time step (s), :func:`sensing_step`."""
     loiters: list[dict[str, Any]] = field(default_factory=list)
     """Each loiter loop entered (aircraft that cannot hover): when, where, its size."""
+    turns_s: float = 0.0
+    """The time spent turning on the spot at rest (s), in ``flight_time_s``."""
 
     @property
     def reached(self) -> bool:
@@ -163,6 +165,7 @@ class _Flight:
         self.decel, self.hold_s, self.hover = decel, hold_s, hover
         self.yaw_rate = math.radians(yaw_rate_deg_s)
         self.turning_until = -math.inf  # turning on the spot (at rest) until this time
+        self.turns_s = 0.0
         self.loiters: list[dict[str, Any]] = []
         self.loiter_since: float | None = None  # loitering (cannot hover) since this time
         self.loiter_s = 0.0  # how long to loiter before holding: hold_s, at least one lap
@@ -219,6 +222,7 @@ class _Flight:
                                **({"at_rest": True} if at_rest else {})})
             if at_rest:  # the turn on the spot, at rest
                 self.turning_until = self.t + jumps["heading"] / self.yaw_rate
+                self.turns_s += jumps["heading"] / self.yaw_rate
             self.chain = RouteChain(np.concatenate([rp.kept, new]))
         else:
             self.chain = RouteChain(new)
@@ -424,6 +428,7 @@ def simulate_flight(
     result = FlightResult(status, flight.flown(status), flight.plans, flight.events,
                           flight.joins, flight.t, popups, msg)
     result.loiters = flight.loiters
+    result.turns_s = flight.turns_s
     return _stated(result, replanner, step)
 
 

@@ -78,12 +78,14 @@ class Flight3D:
 
     def flown(self) -> Plan3D:
         """The flown 3-D route as a :class:`~flypath.plan3d.Plan3D` (its scene with the
-        pop-ups as obstacles; its trip time and 3-D length), for the figure and the files."""
+        pop-ups as obstacles; its trip time, the turns on the spot at rest included, and 3-D
+        length), for the figure and the files."""
         if self.route is None or self.plan.scene is None or self.plan.vehicle is None:
             raise ValueError("the flight has no flown 3-D route")
+        turns = self.flight.turns_s if self.flight is not None else 0.0
         return replace(self.plan, route=self.route, verification=self.verification,
                        certificate=self.certificate, scene=with_popups(self.plan.scene),
-                       trip_s=trip_time(self.route, self.plan.vehicle),
+                       trip_s=trip_time(self.route, self.plan.vehicle) + turns,
                        length_m=length_3d(self.route))
 
 
