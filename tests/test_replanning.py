@@ -117,7 +117,7 @@ def test_a_multirotor_stopped_short_of_a_closed_street_turns_on_the_spot():
     k = int(np.argmin(np.hypot(*(res.segments[:, 3] - at).T)))
     np.testing.assert_allclose(res.segments[k, 3], at, atol=1e-9)
     assert res.segments[: k + 1, :, 0].max() <= at[0] + 1e-9
-    np.testing.assert_allclose(res.segments[-1, 3], [90, 90 - 40])
+    np.testing.assert_allclose(res.segments[-1, 3], [90, 50])  # the goal
     assert not verify_path(_all_obstacles(scene, res), res.segments).collides
     # the turn takes its time at the yaw rate
     quick = simulate_flight(scene, "flyable", seed=0, yaw_rate_deg_s=1e9)
