@@ -200,8 +200,8 @@ def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
     key = "trip_s" if objective == "time" else "length_m"
     ranked = sorted(routes, key=lambda cr: getattr(cr[0], key))
     chosen, ver, cert = ranked[0], None, None
+    limits = route_limits(v)
     for pick in ranked:  # the best that passes both 3-D checks, else the best
-        limits = route_limits(v)
         check, proof = verify_route3d(scene, pick[1], limits), \
             certify_route3d(scene, pick[1], limits)
         passed = check.ok and proof.ok

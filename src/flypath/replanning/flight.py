@@ -165,7 +165,6 @@ class _Flight:
         self.decel, self.hold_s, self.hover = decel, hold_s, hover
         self.yaw_rate = math.radians(yaw_rate_deg_s)
         self.turning_until = -math.inf  # turning on the spot (at rest) until this time
-        self.turns_s = 0.0
         self.loiters: list[dict[str, Any]] = []
         self.loiter_since: float | None = None  # loitering (cannot hover) since this time
         self.loiter_s = 0.0  # how long to loiter before holding: hold_s, at least one lap
@@ -222,7 +221,6 @@ class _Flight:
                                **({"at_rest": True} if at_rest else {})})
             if at_rest:  # the turn on the spot, at rest
                 self.turning_until = self.t + jumps["heading"] / self.yaw_rate
-                self.turns_s += jumps["heading"] / self.yaw_rate
             self.chain = RouteChain(np.concatenate([rp.kept, new]))
         else:
             self.chain = RouteChain(new)
@@ -333,7 +331,7 @@ class _Flight:
                 self.next_retry = self.t + 1.0
         if self.loiter_since is not None:
             return self.t - self.loiter_since >= self.loiter_s
-        if self.stop_at is not None and self.s >= self.stop_at - 1e-6:
+        if self.at_rest():
             self.stopped_since = self.t if self.stopped_since is None else self.stopped_since
             return self.t - self.stopped_since >= self.hold_s
         return False
@@ -428,7 +426,8 @@ def simulate_flight(
     result = FlightResult(status, flight.flown(status), flight.plans, flight.events,
                           flight.joins, flight.t, popups, msg)
     result.loiters = flight.loiters
-    result.turns_s = flight.turns_s
+    result.turns_s = sum(j["heading"] for j in flight.joins if j.get("at_rest")) \
+        / flight.yaw_rate
     return _stated(result, replanner, step)
 
 

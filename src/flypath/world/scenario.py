@@ -175,11 +175,16 @@ class Scenario:
         route from the ground up, as a lower bound needs)."""
         m = self.safety_margin
         keep = [i for i in range(len(self.obstacles)) if self.base_of(i) <= m]
-        return dataclasses.replace(
-            self, obstacles=tuple(self.obstacles[i] for i in keep),
-            reduced_from=tuple(self.reduced_from[i] for i in keep) if self.reduced_from else (),
-            heights=tuple(self.height_of(i) for i in keep) if self.heights else (),
-            bases=(), zones=tuple(z for z in self.zones if z.floor <= m))
+        return dataclasses.replace(self, **{**self._obstacles_kept(keep), "bases": ()},
+                                   zones=tuple(z for z in self.zones if z.floor <= m))
+
+    def _obstacles_kept(self, keep: list[int]) -> dict[str, Any]:
+        """The fields that hold one entry per obstacle, of the obstacles ``keep`` only."""
+        return {"obstacles": tuple(self.obstacles[i] for i in keep),
+                "reduced_from": tuple(self.reduced_from[i] for i in keep)
+                if self.reduced_from else (),
+                "heights": tuple(self.height_of(i) for i in keep) if self.heights else (),
+                "bases": tuple(self.base_of(i) for i in keep) if self.bases else ()}
 
     def at_altitude(self, altitude: float) -> Scenario:
         """The layer at ``altitude`` (m above the ground), a 2-D scenario as every planner
@@ -206,10 +211,7 @@ class Scenario:
                 if reaches(self.height_of(i), self.base_of(i))]
         kept = set(keep)
         return dataclasses.replace(
-            self, obstacles=tuple(self.obstacles[i] for i in keep),
-            reduced_from=tuple(self.reduced_from[i] for i in keep) if self.reduced_from else (),
-            heights=tuple(self.height_of(i) for i in keep) if self.heights else (),
-            bases=tuple(self.base_of(i) for i in keep) if self.bases else (),
+            self, **self._obstacles_kept(keep),
             events=tuple(e for e in self.events if reaches(e.height)),
             zones=tuple(z for z in self.zones if z.blocks(altitude, self.safety_margin)),
             cruise_altitude=float(altitude),
