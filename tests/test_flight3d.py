@@ -147,3 +147,23 @@ def test_a_street_closed_ahead_is_left_by_a_turn_on_the_spot_in_3d() -> None:
     assert f.route is not None and f.plan.vehicle is not None
     assert f.flown().trip_s == pytest.approx(trip_time(f.route, f.plan.vehicle)
                                              + f.flight.turns_s)
+
+
+def test_fly_3d_command_exits_1_when_the_flight_does_not_arrive(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    # the street and the way round the block both closed by cranes: no route, the flight
+    # holds, and the command says so with exit 1 and a .failed file
+    crane = {"type": "rect", "min": [110, 96], "max": [112, 104], "height": 150}
+    detour = {"type": "rect", "min": [100, 180], "max": [102, 200], "height": 150}
+    d = {"name": "sealed3d", "bounds": {"min": [0, 0], "max": [200, 200]}, "start": [20, 100],
+         "goal": [180, 100], "altitude": {"min": 30, "max": 90},
+         "obstacles": [{"type": "rect", "min": [40, 0], "max": [160, 96], "height": 120},
+                       {"type": "rect", "min": [40, 104], "max": [160, 180], "height": 120}],
+         "events": [{"type": "obstacle_appears", "obstacle": o} for o in (crane, detour)]}
+    scene = tmp_path / "sealed.json"
+    scene.write_text(json.dumps(d))
+    out = tmp_path / "f.json"
+    assert main(["fly", str(scene), "--3d", "--out", str(out), "--no-plot"]) == 1
+    assert "flight held" in capsys.readouterr().out
+    assert not out.exists()
+    rec = json.loads((tmp_path / "f.failed.json").read_text())
+    assert rec["status"] == "held" and "profile" not in rec["route3d"]
