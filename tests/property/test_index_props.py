@@ -75,6 +75,20 @@ def test_box_query_returns_every_obstacle_meeting_the_box_once(seed, data):
 
 @settings(max_examples=300, deadline=None)
 @given(seed=seeds, data=st.data())
+def test_query_points_returns_every_box_holding_a_point_once(seed, data):
+    w = world(seed)
+    pts = np.array([data.draw(point(w)) for _ in range(data.draw(st.integers(1, 6)))])
+    got = w.index.query_points(pts)
+    assert len(set(got.tolist())) == len(got), "an obstacle reported twice"
+    assert np.all(np.diff(got) > 0)
+    boxes = obstacle_boxes(w)
+    holds = ((boxes[None, :, 0] <= pts[:, None, 0]) & (boxes[None, :, 2] >= pts[:, None, 0])
+             & (boxes[None, :, 1] <= pts[:, None, 1]) & (boxes[None, :, 3] >= pts[:, None, 1]))
+    assert set(np.flatnonzero(holds.any(axis=0)).tolist()) <= set(got.tolist())
+
+
+@settings(max_examples=300, deadline=None)
+@given(seed=seeds, data=st.data())
 def test_point_queries_equal_brute_force(seed, data):
     w = world(seed)
     pts = np.array([data.draw(point(w)) for _ in range(40)])

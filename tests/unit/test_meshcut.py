@@ -106,6 +106,54 @@ def test_property_a_cut_gives_a_fresh_meshs_length(boxes, which, grow, s, g):
         _assert_clear(a, _as_polygons(now))
 
 
+def _area(mesh):
+    """The area of the mesh's live triangles."""
+    v = mesh.verts[mesh.tri[mesh.alive]]
+    return float(0.5 * np.abs((v[:, 1, 0] - v[:, 0, 0]) * (v[:, 2, 1] - v[:, 0, 1])
+                              - (v[:, 1, 1] - v[:, 0, 1]) * (v[:, 2, 0] - v[:, 0, 0])).sum())
+
+
+def test_a_cut_leaves_its_mesh_as_it_was_and_tiles_the_fresh_free_space(tmp_path):
+    """Cuts of cuts: the mesh cut from is unchanged (its arrays and its answers), the cut's
+    live triangles cover the free space a fresh build covers (the same area), no live triangle
+    is joined to a dead one, and a cut mesh saved and loaded answers as it did."""
+    rng = np.random.default_rng(21)
+    _, parts = _scene(rng, "grid")
+    mesh = NavMesh.build(_as_polygons(parts), LO, HI)
+    now = list(parts)
+    for _ in range(3):
+        idx, grown, discs = _grow(rng, now)
+        for i, q in zip(idx, grown, strict=True):
+            now[i] = q
+        owners = np.r_[idx, np.arange(len(now), len(now) + len(discs))]
+        now += discs
+        before = {f: np.copy(getattr(mesh, f)) for f in ("verts", "tri", "adj", "alive",
+                                                          "corner", "pinch_at", "pinch_tri")}
+        ends = [(rng.uniform(0, 100, 2), rng.uniform(0, 100, 2)) for _ in range(6)]
+        answers = [mesh.polyline(s, g).length for s, g in ends]
+        cut_mesh = cut(mesh, _as_polygons(grown + discs), owners)
+        assert cut_mesh is not None and cut_mesh is not mesh
+        for f, a in before.items():
+            assert np.array_equal(getattr(mesh, f), a), f
+        assert [mesh.polyline(s, g).length for s, g in ends] == answers
+        fresh = NavMesh.build(_as_polygons(now), LO, HI)
+        assert _area(cut_mesh) == pytest.approx(_area(fresh), rel=1e-9)
+        assert cut_mesh.n_triangles == np.count_nonzero(cut_mesh.alive)
+        live = cut_mesh.adj[cut_mesh.alive]
+        assert cut_mesh.alive[live[live >= 0]].all()
+        assert (cut_mesh.adj[~cut_mesh.alive] == -1).all()
+        mesh = cut_mesh
+    assert not mesh.alive.all()  # dead triangles kept in place
+    path = tmp_path / "cut.npz"
+    mesh.save(path, "k")
+    again = NavMesh.load(path, "k")
+    assert again is not None and again.extra_from == mesh.extra_from
+    for _ in range(10):
+        s, g = rng.uniform(0, 100, 2), rng.uniform(0, 100, 2)
+        a, b = again.polyline(s, g), mesh.polyline(s, g)
+        assert a.found == b.found and (not a.found or a.length == b.length)
+
+
 def test_a_cut_keeps_landmarks_admissible_and_changes_nothing_inside_obstacles():
     rng = np.random.default_rng(5)
     _, parts = _scene(rng, "courtyards")
@@ -130,8 +178,9 @@ def test_a_cut_keeps_landmarks_admissible_and_changes_nothing_inside_obstacles()
     plain = cut(mesh, _as_polygons(grown + discs), owners)
     sharp = cut(marked, _as_polygons(grown + discs), owners)
     assert sharp is not None and plain is not None
-    assert sharp.lm.shape == (1, sharp.verts.shape[0])
-    assert np.isinf(sharp.lm[0, mesh.verts.shape[0]:]).all()  # new vertices bound nothing
+    # the landmark's distances are those of the mesh it was swept on: the vertices the cut
+    # added have none (and bound nothing)
+    assert np.array_equal(sharp.lm, marked.lm) and sharp.verts.shape[0] > mesh.verts.shape[0]
     for _ in range(20):
         s = rng.uniform(0, 100, 2)
         a, b = sharp.polyline(s, g), plain.polyline(s, g)

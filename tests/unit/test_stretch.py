@@ -150,12 +150,6 @@ def test_on_a_city_mesh_the_stretches_are_searched_on_the_rounds_cut_mesh(monkey
     for points, polys in seen:
         assert _free_of(points, polys)
     assert verify_path(sc.world(), res.segments).ok
-    # a mesh over the size limit: the stretches go to their boxes
-    calls.clear()
-    monkeypatch.setattr(fl, "STRETCH_MESH_TRIANGLES", 0)
-    again = City(sc).route(sc.start, sc.goal)
-    assert again.success and calls and not any(calls)
-    assert verify_path(sc.world(), again.segments).ok
 
 
 def _in_boxes(monkeypatch) -> None:

@@ -692,12 +692,6 @@ def _closest_obstacle(shapes: _Shapes, seg: np.ndarray,
     return int(cand[k]), pts[int(np.argmin(d[:, k]))], float(per[k])
 
 
-STRETCH_MESH_TRIANGLES = 50_000
-"""Local repair searches a round's stretches on the round's cut mesh of the whole map
-(:meth:`_Search.mesh_stretch`) up to this many triangles; a cut copies the mesh's arrays (time
-linear in its triangles), so beyond it a mesh of each stretch's box costs less (measured,
-``benchmarks/stretch_search.py``: 20 % less time per query at 1 and 2 km, 4 500 and 19 000
-triangles; the same at 4 km, 78 000)."""
 
 
 @dataclass(eq=False)
@@ -935,10 +929,9 @@ class _Search:
         :data:`~flypath.spatial.navmesh.MESH_POLYGONS` obstacles or more): the stretch from
         ``s`` to ``g`` searched on the round's mesh (:meth:`mesh`: the last one with the grown
         polygons cut out, once per round, no landmark added), the shortest polyline between
-        the anchors in the whole free space (never kept in by a box). None without a mesh, or
-        with one of more than :data:`STRETCH_MESH_TRIANGLES` triangles (the stretch is then
-        searched in its box)."""
-        if not self.meshes or self.meshes[-1][0].tri.shape[0] > STRETCH_MESH_TRIANGLES:
+        the anchors in the whole free space (never kept in by a box). None without a mesh (the
+        stretch is then searched in its box)."""
+        if not self.meshes:
             return None
         return self.mesh(infl, sides, sweep=False).polyline(s, g)
 

@@ -99,6 +99,24 @@ class GridIndex:
         n = _grid.gather(self.geo, self.gidx, float(x0), float(y0), float(x1), float(y1), out)
         return np.sort(out[:n])
 
+    def query_points(self, pts: NDArray[np.float64]) -> NDArray[np.int64]:
+        """Ids of the obstacles registered in the cells of the points ``(k, 2)`` (every one
+        whose box holds a point among them), each once, sorted; vectorised."""
+        nx, ny = self.shape
+        geo, gidx = self.geo, self.gidx
+        p = np.asarray(pts, dtype=float).reshape(-1, 2)
+        with np.errstate(invalid="ignore"):
+            ci = np.clip(np.floor((p[:, 0] - geo[0]) * geo[2]), 0, nx - 1)
+            cj = np.clip(np.floor((p[:, 1] - geo[1]) * geo[2]), 0, ny - 1)
+        cells = np.unique(np.nan_to_num(cj).astype(np.int64) * nx
+                          + np.nan_to_num(ci).astype(np.int64))
+        s_off = _grid.HEADER
+        begin = gidx[s_off + cells]
+        counts = gidx[s_off + cells + 1] - begin
+        at = np.repeat(begin - (np.cumsum(counts) - counts), counts) \
+            + np.arange(int(counts.sum()), dtype=np.int64)
+        return np.unique(gidx[s_off + nx * ny + 1 + at])
+
     @classmethod
     def none(cls, n_obstacles: int, n_rects: int) -> GridIndex:
         """The *no index* value: checks loop over all obstacles."""
@@ -107,10 +125,12 @@ class GridIndex:
 
     @classmethod
     def from_boxes(cls, boxes: NDArray[np.float64], n_rects: int, lo: NDArray[np.float64],
-                   hi: NDArray[np.float64], cell: float | None = None) -> GridIndex:
+                   hi: NDArray[np.float64], cell: float | None = None,
+                   cells_per_box: int = MAX_CELLS_PER_OBSTACLE) -> GridIndex:
         """Grid over the region ``[lo, hi]`` for boxes ``(n, 4)`` (``xmin, ymin, xmax, ymax``;
-        the first ``n_rects`` are rectangles). Boxes outside the region land in its edge
-        cells."""
+        the first ``n_rects`` are rectangles), of cells of side ``cell`` (default: about one box
+        per cell) grown until there are at most ``cells_per_box * n + 16``. Boxes outside the
+        region land in its edge cells."""
         b = np.asarray(boxes, dtype=float).reshape(-1, 4)
         n = b.shape[0]
         lo = np.asarray(lo, dtype=float)
@@ -122,7 +142,7 @@ class GridIndex:
             raise ValueError(f"cell size must be a finite number > 0 (m), got {cell!r}")
         # keep the grid size proportional to the obstacle count
         while (math.ceil(size[0] / cell) * math.ceil(size[1] / cell)
-               > MAX_CELLS_PER_OBSTACLE * n + 16
+               > cells_per_box * n + 16
                or max(size) / cell > MAX_CELLS_PER_AXIS):
             cell *= 1.25
         nx = max(1, math.ceil(size[0] / cell))

@@ -16,8 +16,17 @@ distance; a bump is a new disc), so the new free space is the old one less the g
 3. the new triangles are joined to each other and, edge by edge, to the triangles around the
    hole (the hole's boundary is kept vertex for vertex: every edge to a triangle outside must be
    found again, else :func:`cut` returns ``None`` and the caller builds the mesh afresh);
-4. corners and pinches are found again, and the grid of triangles is patched (dead triangles
-   dropped, new ones added in the same cells) rather than rebuilt.
+4. the triangle ids are kept: the hole's triangles stay in place, marked dead
+   (:attr:`NavMesh.alive`; nothing live is joined to them), the new ones are appended and go
+   into a grid of their own (:attr:`NavMesh.extra`, rebuilt from the boxes of all the
+   triangles the cuts of this mesh added, a few thousand at most), so the mesh's own grid of
+   triangles is shared, not patched; corners and pinches are found again only around the
+   hole (its triangles found through the grids, at the cells of its vertices).
+
+Nothing in a cut walks the whole mesh: its cost is the hole's, plus copying the arrays it
+appends to (a cut of a 2 km city's mesh took 22 ms when the grid was patched and the
+triangles renumbered, 13 ms so; an 8 km city's mesh, 0.9 million triangles, is cut in the
+same time plus the copies). The mesh cut from is left as it was.
 
 The result is a triangulation of the same free space as :meth:`NavMesh.build` would make of the
 grown polygons, so Polyanya gives the same shortest lengths (tested against fresh builds; the
@@ -35,10 +44,8 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from flypath.spatial import grid as _grid
 from flypath.spatial import visibility as _vis
-from flypath.spatial.index import GridIndex, box_cells
-from flypath.spatial.navmesh import NavMesh, _corners, _faces, _noded
+from flypath.spatial.navmesh import NavMesh, _corners, _extra_grid, _faces, _noded
 
 __all__ = ["cut"]
 
@@ -46,76 +53,38 @@ Float = NDArray[np.float64]
 Int = NDArray[np.int64]
 
 
-def _hole(mesh: NavMesh, grown: shapely.Geometry, boxes: Float) -> Int:
-    """The triangles that meet ``grown`` (closed: touching counts), sorted; ``boxes``: the
-    boxes of its parts."""
-    cand = np.unique(np.concatenate(
-        [mesh.index.query_box(*b) for b in boxes] or [np.zeros(0, dtype=np.int64)]))
-    if not cand.shape[0]:
-        return cand
-    return cand[shapely.intersects(grown, shapely.polygons(mesh.verts[mesh.tri[cand]]))]
+def _hole(mesh: NavMesh, grown: shapely.Geometry, boxes: Float
+          ) -> tuple[Int, NDArray[np.object_]]:
+    """The live triangles that meet ``grown`` (closed: touching counts), sorted, and their
+    shapely polygons; ``boxes``: the boxes of its parts."""
+    assert mesh.extra is not None and mesh.alive is not None
+    found = [mesh.index.query_box(*b) for b in boxes] \
+        + [mesh.extra_from + mesh.extra.query_box(*b) for b in boxes]
+    cand = np.unique(np.concatenate(found or [np.zeros(0, dtype=np.int64)]))
+    cand = cand[mesh.alive[cand]]
+    polys = shapely.polygons(mesh.verts[mesh.tri[cand]])
+    meets = shapely.intersects(grown, polys)
+    return cand[meets], polys[meets]
 
 
-def _in_triangles(pts: Float, corners: Float) -> NDArray[np.bool_]:
-    """Per point ``(k, 2)``: strictly inside one of the anticlockwise triangles ``(h, 3, 2)``
-    (a face's point is never on an edge of the hole's triangles: it is a triangle's centroid,
-    and the hole's edges are constraints)."""
-    a, b, c = corners[:, 0][None], corners[:, 1][None], corners[:, 2][None]
-    p = pts[:, None, :]
-
-    def side(u: Float, v: Float) -> Float:
-        return (v[..., 0] - u[..., 0]) * (p[..., 1] - u[..., 1]) \
-            - (v[..., 1] - u[..., 1]) * (p[..., 0] - u[..., 0])
-
-    inside = (side(a, b) > 0) & (side(b, c) > 0) & (side(c, a) > 0)
-    return np.asarray(inside.any(axis=1), dtype=bool)
+def _in_triangles(pts: Float, triangles: NDArray[np.object_]) -> NDArray[np.bool_]:
+    """Per point ``(k, 2)``: strictly inside one of the ``triangles`` (shapely polygons; a
+    face's point is never on an edge of the hole's triangles: it is a triangle's centroid, and
+    the hole's edges are constraints)."""
+    inside = np.zeros(pts.shape[0], dtype=bool)
+    at, _ = shapely.STRtree(triangles).query(shapely.points(pts), predicate="within")
+    inside[at] = True
+    return inside
 
 
-def _patched_index(index: GridIndex, new_id: Int, boxes: Float) -> GridIndex:
-    """``index`` (a grid of the mesh's triangles) with each old id ``i`` renumbered
-    ``new_id[i]`` (dropped where -1) and ``boxes`` ``(k, 4)`` added as the ids after the kept
-    ones, in the same cells (as :meth:`GridIndex.from_boxes` would place them)."""
-    gidx, geo = index.gidx, index.geo
-    nx, ny, n, total = int(gidx[0]), int(gidx[1]), int(gidx[2]), int(gidx[4])
-    s_off = _grid.HEADER  # the layout of flypath.spatial.grid
-    i_off = s_off + nx * ny + 1
-    start = gidx[s_off: i_off]
-    items = gidx[i_off: i_off + total]
-    first = gidx[i_off + total: i_off + total + 2 * n].reshape(-1, 2)
-    cells = np.repeat(np.arange(nx * ny, dtype=np.int64), np.diff(start))
-    renum = new_id[items]
-    alive = renum >= 0
-    cells, renum = cells[alive], renum[alive]
-    kept = int((new_id >= 0).sum())
-    ix0, ix1, iy0, iy1 = box_cells(boxes, geo, nx, ny)
-    w = ix1 - ix0 + 1
-    counts = w * (iy1 - iy0 + 1)
-    owner = np.repeat(np.arange(boxes.shape[0], dtype=np.int64), counts)
-    k = np.arange(int(counts.sum()), dtype=np.int64) - np.repeat(np.cumsum(counts) - counts,
-                                                                   counts)
-    add_cells = (iy0[owner] + k // w[owner]) * nx + ix0[owner] + k % w[owner]
-    order = np.argsort(add_cells, kind="stable")
-    add_cells, add_items = add_cells[order], owner[order] + kept
-    at = np.searchsorted(cells, add_cells, side="right")
-    cells = np.insert(cells, at, add_cells)
-    items = np.insert(renum, at, add_items)
-    new_start = np.zeros(nx * ny + 1, dtype=np.int64)
-    np.cumsum(np.bincount(cells, minlength=nx * ny), out=new_start[1:])
-    new_first = np.zeros((kept + boxes.shape[0], 2), dtype=np.int64)
-    old = np.flatnonzero(new_id >= 0)
-    new_first[new_id[old]] = first[old]
-    new_first[kept:] = np.column_stack([ix0, iy0])
-    m = kept + boxes.shape[0]
-    out = np.concatenate([np.array([nx, ny, m, m, items.shape[0]], dtype=np.int64), new_start,
-                          items, new_first.reshape(-1)]).astype(np.int64)
-    return GridIndex(geo.copy(), out)
-
-
-def _pslg(mesh: NavMesh, ht: Int, b0: Int, b1: Int, pg: _vis.Polygons, owners: Int
-          ) -> tuple[Float, Int, Int, Int]:
+def _pslg(mesh: NavMesh, ht: Int, b0: Int, b1: Int, wall: NDArray[np.bool_],
+          pg: _vis.Polygons, owners: Int) -> tuple[Float, Int, Int, Int]:
     """The plane graph to triangulate: the hole's boundary edges ``b0 -> b1`` (global vertex
-    ids) and the grown polygons' rings, noded where they cross (as the build does). Returns its
-    vertices (sorted), segments, the vertices' owners, and the hole's vertex ids ``hv``."""
+    ids; ``wall``: those with no triangle outside) and the grown polygons' rings, noded where
+    they cross (as the build does). Only walls and grown rings are noded: an edge with a
+    triangle outside the hole meets no grown polygon (else that triangle would be in the
+    hole). Returns its vertices (sorted), segments, the vertices' owners, and the hole's vertex
+    ids ``hv``."""
     rs = pg.ring_start
     sizes = np.diff(rs)
     ring = np.repeat(np.arange(sizes.shape[0]), sizes)
@@ -127,6 +96,7 @@ def _pslg(mesh: NavMesh, ht: Int, b0: Int, b1: Int, pg: _vis.Polygons, owners: I
     own = np.concatenate([mesh.owner[hv], owners[poly_of]]).astype(np.int64)
     local = np.searchsorted(hv, np.stack([b0, b1], axis=1))
     segs = np.vstack([local, hv.shape[0] + np.column_stack([kk, nxt])]).astype(np.int64)
+    may_cross = np.concatenate([wall, np.ones(kk.shape[0], dtype=bool)])
     uniq_c, inv = np.unique(pts.view(np.complex128).reshape(-1), return_inverse=True)
     uniq = np.ascontiguousarray(uniq_c.view(np.float64).reshape(-1, 2))
     inv = inv.reshape(-1)
@@ -135,17 +105,22 @@ def _pslg(mesh: NavMesh, ht: Int, b0: Int, b1: Int, pg: _vis.Polygons, owners: I
     np.minimum.at(owner_u, inv, np.where(own < 0, none, own))  # the lowest polygon owns it
     owner_u[owner_u == none] = -1
     segs = np.sort(inv[segs], axis=1)
-    segs = np.unique(segs[segs[:, 0] != segs[:, 1]], axis=0)
-    uniq, segs, owner_u = _noded(uniq, segs, owner_u, np.ones(segs.shape[0], dtype=bool))
+    real = segs[:, 0] != segs[:, 1]
+    n = np.int64(uniq.shape[0] + 1)
+    key, back = np.unique(segs[real, 0] * n + segs[real, 1], return_inverse=True)
+    crossing = np.zeros(key.shape[0], dtype=bool)
+    np.logical_or.at(crossing, back.reshape(-1), may_cross[real])
+    segs = np.column_stack([key // n, key % n])
+    uniq, segs, owner_u = _noded(uniq, segs, owner_u, crossing)
     return uniq, segs, owner_u, hv
 
 
-def _free_faces(uniq: Float, segs: Int, hole_corners: Float, grown: shapely.Geometry
-                ) -> tuple[Float, Int, Int, NDArray[np.bool_]]:
+def _free_faces(uniq: Float, segs: Int, hole_polys: NDArray[np.object_],
+                grown: shapely.Geometry) -> tuple[Float, Int, Int, NDArray[np.bool_]]:
     """Triangle's triangulation of the plane graph: vertices, triangles (anticlockwise), their
     neighbours (-1: none) and which are free (their face, triangles joined across edges that
-    are no constraint, has the centroid of its largest triangle in the hole, whose triangles'
-    corners are ``hole_corners`` ``(h, 3, 2)``, and in no grown polygon)."""
+    are no constraint, has the centroid of its largest triangle in the hole, whose triangles
+    are ``hole_polys``, and in no grown polygon)."""
     import triangle  # noqa: PLC0415 - a dependency; imported by the mesh's build already
 
     out = triangle.triangulate({"vertices": uniq, "segments": segs}, "pQn")
@@ -166,12 +141,12 @@ def _free_faces(uniq: Float, segs: Int, hole_corners: Float, grown: shapely.Geom
     order = np.lexsort((np.abs(cross), face))
     big[face[order]] = order  # the last (largest) of each face wins
     cen = lv[lt[big]].mean(axis=1)
-    free = _in_triangles(cen, hole_corners) & ~shapely.intersects_xy(grown, cen[:, 0], cen[:, 1])
+    free = _in_triangles(cen, hole_polys) & ~shapely.intersects_xy(grown, cen[:, 0], cen[:, 1])
     return lv, lt, la, free[face]
 
 
-def _fill(mesh: NavMesh, hole: Int, grown: shapely.Geometry, pg: _vis.Polygons,
-          owners: Int) -> tuple[Float, Int, Int, Int, Int] | None:
+def _fill(mesh: NavMesh, hole: Int, hole_polys: NDArray[np.object_], grown: shapely.Geometry,
+          pg: _vis.Polygons, owners: Int) -> tuple[Float, Int, Int, Int, Int] | None:
     """Triangulate the hole less the grown polygons. Returns the vertices after the cut
     (old ones first), the new vertices' owners, the new triangles ``(k, 3)`` (global vertex
     ids, anticlockwise), their adjacency ``(k, 3)`` among themselves (-1: none), and per new
@@ -185,8 +160,8 @@ def _fill(mesh: NavMesh, hole: Int, grown: shapely.Geometry, pg: _vis.Polygons,
     bt, bk = np.nonzero(~in_hole[ha])  # the hole's boundary edges (the last slot: -1)
     b0, b1 = ht[bt, bk], ht[bt, (bk + 1) % 3]
     outside = ha[bt, bk]
-    uniq, segs, owner_u, hv = _pslg(mesh, ht, b0, b1, pg, owners)
-    lv, lt, la, keep = _free_faces(uniq, segs, verts[ht], grown)
+    uniq, segs, owner_u, hv = _pslg(mesh, ht, b0, b1, outside < 0, pg, owners)
+    lv, lt, la, keep = _free_faces(uniq, segs, hole_polys, grown)
     # local vertices -> global ids: the hole's own vertices by position, the rest appended
     lc = lv.view(np.complex128).reshape(-1)
     hc = np.ascontiguousarray(verts[hv]).view(np.complex128).reshape(-1)
@@ -230,68 +205,77 @@ def cut(mesh: NavMesh, polys: _vis.Polygons, owners: Int) -> NavMesh | None:
         return mesh
     grown = shapely.union_all(pg.geoms())
     shapely.prepare(grown)
-    hole = _hole(mesh, grown, pg.boxes)
+    hole, hole_polys = _hole(mesh, grown, pg.boxes)
     if not hole.shape[0]:
         return mesh
-    filled = _fill(mesh, hole, grown, pg, np.asarray(owners, dtype=np.int64))
+    filled = _fill(mesh, hole, hole_polys, grown, pg, np.asarray(owners, dtype=np.int64))
     if filled is None:
         return None
     verts, owner_new, nt, na, across = filled
+    assert mesh.alive is not None
     t = mesh.tri.shape[0]
-    dead = np.zeros(t, dtype=bool)
-    dead[hole] = True
-    new_id = np.full(t + 1, -1, dtype=np.int64)
-    kept = t - hole.shape[0]
-    new_id[:-1][~dead] = np.arange(kept)
-    tri = np.vstack([mesh.tri[~dead], nt])
-    adj = new_id[mesh.adj[~dead]]
+    alive = np.concatenate([mesh.alive, np.ones(nt.shape[0], dtype=bool)])
+    alive[hole] = False
+    tri = np.ascontiguousarray(np.vstack([mesh.tri, nt]))
+    adj = np.vstack([mesh.adj, np.where(across >= 0, across, np.where(na >= 0, na + t, -1))])
+    adj[hole] = -1  # dead: nothing is joined to them, and they to nothing
     # the old triangles' edges into the hole: to the new triangle across, found in `across`
     k_new = np.nonzero(across >= 0)
-    adj[new_id[across[k_new]], _slot(mesh.tri, across[k_new], nt[k_new[0]], k_new[1])] = \
-        kept + k_new[0]
-    na = np.where(across >= 0, new_id[np.maximum(across, 0)], np.where(na >= 0, na + kept, -1))
-    adj = np.ascontiguousarray(np.vstack([adj, na]))
-    tri = np.ascontiguousarray(tri)
-    corner, pinch_at, pinch_tri = _corners_after(mesh, verts, tri, adj, new_id[:-1],
-                                                 np.unique(np.concatenate(
-                                                     [mesh.tri[hole].reshape(-1),
-                                                      nt.reshape(-1)])))
+    adj[across[k_new], _slot(mesh.tri, across[k_new], nt[k_new[0]], k_new[1])] = \
+        t + k_new[0]
+    adj = np.ascontiguousarray(adj)
     tv = verts[nt]
-    boxes = np.column_stack([tv[:, :, 0].min(1), tv[:, :, 1].min(1), tv[:, :, 0].max(1),
-                             tv[:, :, 1].max(1)])
-    index = _patched_index(mesh.index, new_id[:-1], boxes)
-    fan = max(mesh.fan, int(np.bincount(tri.reshape(-1)).max(initial=0)) + 1)
-    lm = mesh.lm
-    if lm.shape[0]:
-        lm = np.hstack([lm, np.full((lm.shape[0], verts.shape[0] - lm.shape[1]), np.inf)])
-    return replace(mesh, verts=np.ascontiguousarray(verts), tri=tri, adj=adj, corner=corner,
-                   owner=np.concatenate([mesh.owner, owner_new]).astype(np.int64),
-                   pinch_at=pinch_at, pinch_tri=pinch_tri, index=index, fan=fan, lm=lm)
+    boxes = np.vstack([mesh.extra_boxes, np.column_stack(
+        [tv[:, :, 0].min(1), tv[:, :, 1].min(1), tv[:, :, 0].max(1), tv[:, :, 1].max(1)])])
+    extra = _extra_grid(boxes, mesh.index, mesh.lo, mesh.hi)
+    out = replace(mesh, verts=np.ascontiguousarray(verts), tri=tri, adj=adj, alive=alive,
+                  owner=np.concatenate([mesh.owner, owner_new]).astype(np.int64),
+                  extra_boxes=boxes, extra=extra)
+    affected = np.unique(np.concatenate([mesh.tri[hole].reshape(-1), nt.reshape(-1)]))
+    corner, pinch_at, pinch_tri, fan = _corners_after(mesh, out, affected)
+    return replace(out, corner=corner, pinch_at=pinch_at, pinch_tri=pinch_tri,
+                   fan=max(mesh.fan, fan))
 
 
-def _corners_after(mesh: NavMesh, verts: Float, tri: Int, adj: Int, new_id: Int,
-                   affected: Int) -> tuple[NDArray[np.bool_], Int, Int]:
-    """:func:`~flypath.spatial.navmesh._corners` of the cut mesh, found again only for the
-    ``affected`` vertices (those of the hole's and the new triangles: every other vertex has
-    the same triangles around it, renumbered by ``new_id``)."""
+def _around(mesh: NavMesh, pts: Float) -> Int:
+    """The live triangles of ``mesh`` registered in the grid cells of the points ``pts``
+    (a triangle is registered in every cell its box meets, so those with a corner at a point
+    are among them)."""
+    assert mesh.extra is not None and mesh.alive is not None
+    ids = np.concatenate([mesh.index.query_points(pts),
+                          mesh.extra_from + mesh.extra.query_points(pts)])
+    return ids[mesh.alive[ids]]
+
+
+def _corners_after(mesh: NavMesh, out: NavMesh, affected: Int
+                   ) -> tuple[NDArray[np.bool_], Int, Int, int]:
+    """:func:`~flypath.spatial.navmesh._corners` of the cut mesh ``out`` (of ``mesh``), found
+    again only for the ``affected`` vertices (those of the hole's and the new triangles: every
+    other vertex has the same triangles around it); and the most triangles around one of them."""
+    verts, tri, adj = out.verts, out.tri, out.adj
     nv = verts.shape[0]
     mark = np.zeros(nv, dtype=bool)
     mark[affected] = True
-    sub = np.flatnonzero(mark[tri].any(axis=1))  # every triangle around an affected vertex
-    c_sub, pa_sub, pt_sub = _corners(verts, tri[sub], adj[sub])
+    cand = _around(out, verts[affected])
+    sub = cand[mark[tri[cand]].any(axis=1)]  # every triangle around an affected vertex
+    vs, local = np.unique(tri[sub], return_inverse=True)  # their vertices, numbered here
+    c_loc, pa_loc, pt_sub = _corners(verts[vs], local.reshape(-1, 3), adj[sub])
+    c_sub = np.zeros(nv, dtype=bool)
+    c_sub[vs] = c_loc
     corner = np.concatenate([mesh.corner, np.zeros(nv - mesh.corner.shape[0], dtype=bool)])
     corner[affected] = c_sub[affected]
     old_v = np.repeat(np.arange(mesh.pinch_at.shape[0] - 1, dtype=np.int64),
                       np.diff(mesh.pinch_at))
     stay = ~mark[old_v]
-    new_v = np.repeat(np.arange(nv, dtype=np.int64), np.diff(pa_sub))
+    new_v = np.repeat(vs, np.diff(pa_loc))
     take = mark[new_v]
     pv = np.concatenate([old_v[stay], new_v[take]])
-    pt = np.concatenate([new_id[mesh.pinch_tri[stay]], sub[pt_sub[take]]])
+    pt = np.concatenate([mesh.pinch_tri[stay], sub[pt_sub[take]]])
     order = np.argsort(pv, kind="stable")
     pinch_at = np.zeros(nv + 1, dtype=np.int64)
     np.cumsum(np.bincount(pv, minlength=nv), out=pinch_at[1:])
-    return corner, pinch_at, np.ascontiguousarray(pt[order]).astype(np.int64)
+    fan = int(np.bincount(local.reshape(-1)).max(initial=0)) + 1
+    return corner, pinch_at, np.ascontiguousarray(pt[order]).astype(np.int64), fan
 
 
 def _slot(tri: Int, t: Int, nt: Int, k: Int) -> Int:

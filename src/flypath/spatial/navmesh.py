@@ -50,6 +50,7 @@ import hashlib
 import math
 import os
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -159,19 +160,28 @@ def _in_tri(x, y, verts, tri, t):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _locate(x, y, verts, tri, geo, gidx, out):  # type: ignore[no-untyped-def]
-    """The triangles that contain (x, y), into ``out``; returns how many."""
+def _locate_in(x, y, verts, tri, alive, geo, gidx, base, out, n):  # type: ignore[no-untyped-def]
+    """The live triangles of one grid (its ids plus ``base``) that contain (x, y), into
+    ``out`` after its first ``n``; returns how many ``out`` holds then."""
     nx, ny, s_off, i_off = _grid.layout(gidx)
     ci = _grid.cell_lo((x - geo[0]) * geo[2], nx)
     cj = _grid.cell_lo((y - geo[1]) * geo[2], ny)
     c = cj * nx + ci
-    n = 0
     for k in range(gidx[s_off + c], gidx[s_off + c + 1]):
-        t = gidx[i_off + k]
-        if n < out.shape[0] and _in_tri(x, y, verts, tri, t):
+        t = base + gidx[i_off + k]
+        if n < out.shape[0] and alive[t] and _in_tri(x, y, verts, tri, t):
             out[n] = t
             n += 1
     return n
+
+
+@kernel
+def _locate(x, y, verts, tri, alive, geo, gidx, geo2, gidx2, t0, out):  # type: ignore[no-untyped-def]
+    """The triangles that contain (x, y), into ``out``; returns how many. ``geo``, ``gidx``:
+    the grid of the triangles the mesh was built with; ``geo2``, ``gidx2``: of those a cut
+    added (ids from ``t0`` on); ``alive``: False for those a cut took out."""
+    n = _locate_in(x, y, verts, tri, alive, geo, gidx, 0, out, 0)
+    return _locate_in(x, y, verts, tri, alive, geo2, gidx2, t0, out, n)
 
 
 @kernel
@@ -260,19 +270,23 @@ def _f(g, rx, ry, lx, ly, qx, qy, lv, rv, gx, gy, verts, lm, ghi):  # type: igno
     landmark ``L`` beyond the goal: for ``p`` on the interval and ``u`` an end of the edge,
     ``|r p| + d(p, goal) >= dist(r, interval) + d(L, u) - max |u p| - d(L, goal)`` (the triangle
     inequality twice). ``lm`` ``(K, V)``: exact distances from each landmark to every vertex;
-    ``ghi`` ``(K,)``: upper bounds of its distance to the goal. ``gx`` NaN: no goal (a
-    landmark's sweep), 0."""
+    ``ghi`` ``(K,)``: upper bounds of its distance to the goal; vertices from ``V`` on (added
+    by a cut since the landmarks were swept) have no distances and bound nothing. ``gx`` NaN:
+    no goal (a landmark's sweep), 0."""
     if math.isnan(gx):
         return g
     h = _h(rx, ry, lx, ly, qx, qy, gx, gy)
-    if lm.shape[0]:
+    w = lm.shape[1]  # a cut's new vertices (from w on) have no distances
+    if lm.shape[0] and (lv < w or rv < w):
         near = math.sqrt(_grid.seg_dist2(rx, ry, lx, ly, qx, qy))
         su = max(math.hypot(verts[lv, 0] - lx, verts[lv, 1] - ly),
                  math.hypot(verts[lv, 0] - qx, verts[lv, 1] - qy))
         sw = max(math.hypot(verts[rv, 0] - lx, verts[rv, 1] - ly),
                  math.hypot(verts[rv, 0] - qx, verts[rv, 1] - qy))
-        for k in range(lm.shape[0]):
-            h = max(h, near + max(lm[k, lv] - su, lm[k, rv] - sw) - ghi[k])
+        for k in range(lm.shape[0]):  # a vertex the landmark never reached: no bound
+            a = lm[k, lv] - su if lv < w and lm[k, lv] < math.inf else -math.inf
+            b = lm[k, rv] - sw if rv < w and lm[k, rv] < math.inf else -math.inf
+            h = max(h, near + max(a, b) - ghi[k])
     return g + h
 
 
@@ -544,13 +558,14 @@ def _compact(F, N, hv, cnt):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx, fan, lm,
-            ghi, up, turns, keep):  # type: ignore[no-untyped-def]
+def _search(start, goal, verts, tri, adj, alive, corner, pinch_at, pinch_tri, geo, gidx, geo2,
+            gidx2, t0, fan, lm, ghi, up, turns, keep):  # type: ignore[no-untyped-def]
     """Polyanya from ``start`` to ``goal`` (see the module docstring). Returns (length, path
     points ``(k, 2)``, path vertex ids ``(k,)`` with -1 for start, goal and a turn off a vertex,
-    stats ``[expanded, generated]``); length inf when the goal cannot be reached. ``fan``: the
-    most triangles around a vertex. ``pinch_at`` ``(V + 1,)`` / ``pinch_tri``: per vertex
-    where free space meets itself at one point, every triangle around it (CSR).
+    stats ``[expanded, generated]``); length inf when the goal cannot be reached. ``alive``,
+    ``geo``, ``gidx``, ``geo2``, ``gidx2``, ``t0``: where the triangles are (:func:`_locate`).
+    ``fan``: the most triangles around a vertex. ``pinch_at`` ``(V + 1,)`` / ``pinch_tri``: per
+    vertex where free space meets itself at one point, every triangle around it (CSR).
     ``lm``, ``ghi``: landmark bounds (:func:`_f`; ``(0, V)`` and ``(0,)`` for none). A goal of
     NaN sweeps the whole mesh (a landmark's distances) and writes into ``up`` ``(V,)`` every
     vertex's shortest length from the start (the least over the roots that see it); with
@@ -567,8 +582,8 @@ def _search(start, goal, verts, tri, adj, corner, pinch_at, pinch_tri, geo, gidx
         pinch_g[i] = math.inf
     found = np.empty(fan, dtype=np.int64)  # a point on a vertex is in all its triangles
     end = np.empty(fan, dtype=np.int64)
-    ns = _locate(sx, sy, verts, tri, geo, gidx, found)
-    ne = 0 if sweep else _locate(gx, gy, verts, tri, geo, gidx, end)
+    ns = _locate(sx, sy, verts, tri, alive, geo, gidx, geo2, gidx2, t0, found)
+    ne = 0 if sweep else _locate(gx, gy, verts, tri, alive, geo, gidx, geo2, gidx2, t0, end)
     if ns == 0 or (ne == 0 and not sweep):
         return math.inf, np.empty((0, 2)), np.empty(0, dtype=np.int64), stats
     goal_tri = end[0] if ne else -1
@@ -752,8 +767,13 @@ def _noded(pts: Float, segs: NDArray[np.int64], owner: NDArray[np.int64],
 # --- the mesh --------------------------------------------------------------------------------
 
 _SAVED = ("verts", "tri", "adj", "corner", "owner", "pinch_at", "pinch_tri", "lo", "hi",
-          "landmarks", "lm")
-"""The :class:`NavMesh` fields a mesh file holds as they are (with the grid's arrays)."""
+          "landmarks", "lm", "alive", "extra_boxes")
+"""The :class:`NavMesh` fields a mesh file holds as they are (with the grids' arrays)."""
+
+
+def _no_boxes() -> Float:
+    return np.zeros((0, 4))
+
 
 @dataclass(frozen=True, eq=False)
 class NavMesh:
@@ -762,7 +782,12 @@ class NavMesh:
     ``k + 1``; -1 where an obstacle or the map's edge is), ``corner`` ``(V,)`` (where a path
     may bend: an obstacle's convex corner or a pinch, :func:`_corners`), ``owner`` ``(V,)``
     (the polygon a vertex is a vertex of, -1 for the map's corners and for points where
-    polygon edges cross), and a grid of the triangles for locating the start and goal."""
+    polygon edges cross), and a grid of the triangles for locating the start and goal.
+
+    A cut (:func:`flypath.spatial.meshcut.cut`) keeps the triangle ids: the triangles it takes
+    out stay in place, marked dead in ``alive`` (nothing live is joined to them), and those it
+    adds are appended, from ``extra_from`` on, with a grid of their own (``extra``, over
+    ``extra_boxes``), so that a cut costs what its hole costs, not what the city does."""
 
     verts: Float
     tri: NDArray[np.int64]
@@ -779,17 +804,47 @@ class NavMesh:
     landmarks: Float = field(default_factory=lambda: np.zeros((0, 2)))
     """Landmark points ``(K, 2)`` (:meth:`with_landmarks`), none by default."""
     lm: Float = field(default_factory=lambda: np.zeros((0, 0)))
-    """``(K, V)``: each landmark's shortest distance to every vertex (inf where unreached)."""
+    """``(K, W)``: each landmark's shortest distance to every vertex (inf where unreached);
+    ``W < V`` after a cut (the vertices it added have no distances)."""
+    alive: NDArray[np.bool_] | None = None
+    """``(T,)``: False for a triangle a cut took out (None when built: all alive)."""
+    extra_boxes: Float = field(default_factory=_no_boxes)
+    """The boxes of the triangles cuts added (ids ``extra_from`` on), none when built."""
+    extra_from: int = -1
+    """The first triangle id ``extra`` holds (-1 when built: ``T``)."""
+    extra: GridIndex | None = None
+    """The grid of the triangles cuts added (made from ``extra_boxes`` when not given)."""
+
+    def __post_init__(self) -> None:
+        t = self.tri.shape[0]
+        if self.alive is None:
+            object.__setattr__(self, "alive", np.ones(t, dtype=bool))
+        if self.extra_from < 0:
+            object.__setattr__(self, "extra_from", t - self.extra_boxes.shape[0])
+        if self.extra is None:
+            object.__setattr__(self, "extra", _extra_grid(self.extra_boxes, self.index, self.lo,
+                                                          self.hi))
+
+    def _args(self) -> tuple[object, ...]:
+        """The mesh as :func:`_search` takes it (after the start and goal)."""
+        assert self.extra is not None
+        return (self.verts, self.tri, self.adj, self.alive, self.corner, self.pinch_at,
+                self.pinch_tri, self.index.geo, self.index.gidx, self.extra.geo,
+                self.extra.gidx, self.extra_from, self.fan)
 
     @property
     def n_triangles(self) -> int:
-        return int(self.tri.shape[0])
+        """The live triangles."""
+        assert self.alive is not None
+        return int(np.count_nonzero(self.alive))
 
     @property
     def nbytes(self) -> int:
         """Memory held by the mesh's arrays (bytes)."""
+        assert self.alive is not None and self.extra is not None
         return int(self.verts.nbytes + self.tri.nbytes + self.adj.nbytes + self.corner.nbytes
-                   + self.owner.nbytes + self.index.gidx.nbytes + self.lm.nbytes)
+                   + self.owner.nbytes + self.index.gidx.nbytes + self.lm.nbytes
+                   + self.alive.nbytes + self.extra.gidx.nbytes + self.extra_boxes.nbytes)
 
     @classmethod
     def build(cls, polys: _vis.Polygons | list[Float], lo: ArrayLike, hi: ArrayLike) -> NavMesh:
@@ -892,16 +947,15 @@ class NavMesh:
         targets = np.array([[lo[0], lo[1]], [hi[0], hi[1]], [hi[0], lo[1]], [lo[0], hi[1]],
                             [mid[0], lo[1]], [mid[0], hi[1]], [lo[0], mid[1]], [hi[0], mid[1]]])
         targets = np.vstack([targets] * (count // 8 + 1))[:count]
-        used = np.unique(self.tri.reshape(-1))
+        used = np.unique(self.tri[np.asarray(self.alive)].reshape(-1))
         pts = np.zeros((count, 2))
         lm = np.full((count, self.verts.shape[0]), np.inf)
         none_f = np.zeros((0, self.verts.shape[0]))
         for k in range(count):
             # a vertex: where the goal sees it, its distance to the goal is the straight line
             pts[k] = self.verts[used[int(np.argmin(np.hypot(*(self.verts[used] - targets[k]).T)))]]
-            _search(pts[k], np.array([np.nan, np.nan]), self.verts, self.tri, self.adj,
-                    self.corner, self.pinch_at, self.pinch_tri, self.index.geo, self.index.gidx,
-                    self.fan, none_f, np.zeros(0), lm[k], True, keep_nodes)
+            _search(pts[k], np.array([np.nan, np.nan]), *self._args(), none_f, np.zeros(0),
+                    lm[k], True, keep_nodes)
         return replace(self, landmarks=pts, lm=lm)
 
     def with_landmark(self, point: ArrayLike, *, keep_nodes: int = SWEEP_COMPACT_NODES
@@ -910,13 +964,16 @@ class NavMesh:
         own distances make the sharpest bound for the searches towards it), swept as
         :meth:`with_landmarks` sweeps its own."""
         p = np.array(point, dtype=float).reshape(2)
-        row = np.full((1, self.verts.shape[0]), np.inf)
-        none_f = np.zeros((0, self.verts.shape[0]))
-        _search(p, np.array([np.nan, np.nan]), self.verts, self.tri, self.adj, self.corner,
-                self.pinch_at, self.pinch_tri, self.index.geo, self.index.gidx, self.fan,
-                none_f, np.zeros(0), row[0], True, keep_nodes)
+        nv = self.verts.shape[0]
+        row = np.full((1, nv), np.inf)
+        none_f = np.zeros((0, nv))
+        _search(p, np.array([np.nan, np.nan]), *self._args(), none_f, np.zeros(0), row[0], True,
+                keep_nodes)
+        old = np.full((self.landmarks.shape[0], nv), np.inf)
+        if old.shape[0]:  # the older landmarks never reached the vertices a cut added since
+            old[:, : self.lm.shape[1]] = self.lm
         return replace(self, landmarks=np.vstack([self.landmarks, p[None]]),
-                       lm=np.vstack([self.lm.reshape(-1, self.verts.shape[0]), row]))
+                       lm=np.vstack([old, row]))
 
     def landmark_bounds(self, goal: ArrayLike) -> tuple[Float, Float]:
         """What :meth:`polyline` takes as ``bounds`` for ``goal``: the landmarks' distances
@@ -934,17 +991,17 @@ class NavMesh:
         if not self.landmarks.shape[0]:
             return np.zeros((0, nv)), np.zeros(0)
         seen = np.full(nv, np.inf)
-        _search(goal, np.array([np.nan, np.nan]), self.verts, self.tri, self.adj, self.corner,
-                self.pinch_at, self.pinch_tri, self.index.geo, self.index.gidx, self.fan,
-                np.zeros((0, nv)), np.zeros(0), seen, False, SWEEP_COMPACT_NODES)
-        w = np.flatnonzero(np.isfinite(seen))
+        _search(goal, np.array([np.nan, np.nan]), *self._args(), np.zeros((0, nv)), np.zeros(0),
+                seen, False, SWEEP_COMPACT_NODES)
+        # the vertices a cut added since the landmarks were swept have no distances
+        w = np.flatnonzero(np.isfinite(seen[: self.lm.shape[1]]))
         if not w.shape[0]:
             return np.zeros((0, nv)), np.zeros(0)
         ghi = (self.lm[:, w] + seen[w][None, :]).min(axis=1)
         keep = np.isfinite(ghi)
-        # a vertex a landmark never reached (another part of the map) bounds nothing
-        lm = np.where(np.isfinite(self.lm[keep]), self.lm[keep], -np.inf)
-        return np.ascontiguousarray(lm), np.ascontiguousarray(ghi[keep])
+        if keep.all():  # the rows as they are (the search skips the vertices they never reached)
+            return self.lm, ghi
+        return np.ascontiguousarray(self.lm[keep]), np.ascontiguousarray(ghi[keep])
 
     def save(self, path: str | os.PathLike[str], key: str) -> None:
         """Write the mesh (and its landmarks) to ``path`` (a NumPy ``.npz``, no pickles),
@@ -952,7 +1009,8 @@ class NavMesh:
         arrays = {f: getattr(self, f) for f in _SAVED}
         with atomic_open(path, "wb") as fh:
             np.savez(fh, format=np.array(MESH_FORMAT), key=np.array(key),
-                     geo=self.index.geo, gidx=self.index.gidx, fan=np.array(self.fan), **arrays)
+                     geo=self.index.geo, gidx=self.index.gidx, fan=np.array(self.fan),
+                     extra_from=np.array(self.extra_from), **arrays)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str], key: str) -> NavMesh | None:
@@ -969,8 +1027,8 @@ class NavMesh:
         except (OSError, ValueError, KeyError):
             return None
         index = GridIndex(np.ascontiguousarray(d["geo"]), np.ascontiguousarray(d["gidx"]))
-        return cls(index=index, fan=int(d["fan"]),
-                   **{k: np.ascontiguousarray(d[k]) for k in _SAVED})
+        arrays: dict[str, Any] = {k: np.ascontiguousarray(d[k]) for k in _SAVED}
+        return cls(index=index, fan=int(d["fan"]), extra_from=int(d["extra_from"]), **arrays)
 
     def polyline(self, start: ArrayLike, goal: ArrayLike,
                  bounds: tuple[Float, Float] | None = None) -> _vis.Polyline:
@@ -981,17 +1039,9 @@ class NavMesh:
         here when not given)."""
         s = np.array(start, dtype=float)
         g = np.array(goal, dtype=float)
-        if bounds is None:
-            lm, ghi = self._landmark_bounds(g)
-        else:
-            lm, ghi = bounds
-            if lm.shape[1] < self.verts.shape[0]:  # vertices new in a cut bound nothing
-                lm = np.ascontiguousarray(np.hstack(
-                    [lm, np.full((lm.shape[0], self.verts.shape[0] - lm.shape[1]), -np.inf)]))
-        length, pts, ids, stats = _search(s, g, self.verts, self.tri, self.adj, self.corner,
-                                          self.pinch_at, self.pinch_tri, self.index.geo,
-                                          self.index.gidx, self.fan, lm, ghi, np.empty(0),
-                                          True, 0)
+        # vertices new in a cut have no column in the bounds, and bound nothing
+        lm, ghi = self._landmark_bounds(g) if bounds is None else bounds
+        length, pts, ids, stats = _search(s, g, *self._args(), lm, ghi, np.empty(0), True, 0)
         if not math.isfinite(length):
             return _vis.Polyline(math.inf, np.zeros((0, 2)), np.zeros(0, dtype=np.int64),
                                  self.verts.shape[0], int(stats[0]), int(stats[1]))
@@ -1003,8 +1053,20 @@ class NavMesh:
                              int(stats[0]), int(stats[1]))
 
 
-MESH_FORMAT = "flypath-navmesh/1"
+MESH_FORMAT = "flypath-navmesh/2"
 """The ``format`` stamp of a mesh file (:meth:`NavMesh.save`)."""
+
+
+EXTRA_CELLS_PER_TRIANGLE = 16
+"""The grid of the triangles cuts added (:attr:`NavMesh.extra`) has up to this many cells per
+triangle (a few thousand triangles along a route: cells about as small as the mesh's own)."""
+
+
+def _extra_grid(boxes: Float, index: GridIndex, lo: Float, hi: Float) -> GridIndex:
+    """The grid of the triangles cuts added (their ``boxes``), in cells no smaller than those
+    of the mesh's own grid ``index``."""
+    return GridIndex.from_boxes(boxes, boxes.shape[0], lo, hi, cell=index.cell,
+                                cells_per_box=EXTRA_CELLS_PER_TRIANGLE)
 
 
 def mesh_key(polys: _vis.Polygons | list[Float], lo: ArrayLike, hi: ArrayLike,
