@@ -54,7 +54,7 @@ def test_a_city_route_that_needs_shortened_corners_keeps_the_curvature_rate():
     # a 1 km city whose route needs more repair rounds than keep full-speed corners: the
     # shortened corners are still sized for the tightest turn's speed (before, the rounds ran
     # out and corners were fitted for the slowest speed: |dkappa/ds| 11 against 0.126)
-    problem = Problem.from_scenario(generate_city(1000.0, seed=9), kappa_max=QUAD.kappa_max,
+    problem = Problem.from_scenario(generate_city(1000.0, seed=10), kappa_max=QUAD.kappa_max,
                                     turn_jerk=QUAD.turn_jerk)
     res = make_planner("flyable").solve(problem, budget=Budget(max_iter=5000), rng=0)
     assert res.success and res.iterations > FULL_SPEED_ROUNDS

@@ -254,3 +254,27 @@ def test_where_local_repair_finds_no_route_the_whole_route_rounds_run(monkeypatc
     mine = float(bezier.arc_length(res.segments).sum())
     assert mine == pytest.approx(float(bezier.arc_length(glob.segments).sum()), rel=1e-3)
     assert res.iterations > glob.iterations  # the local rounds counted too
+
+
+def test_a_round_with_corners_short_of_room_also_grows_what_the_rest_collides_with(
+        monkeypatch):
+    """A round whose polyline has corners with no room for their spirals grows, besides their
+    obstacles, those the rest of the route's corners collide with (the pieces between them
+    smoothed and checked): on a 1 km city that needs such rounds, fewer rounds than when such
+    a round grows only the corners with no room, and a verified route."""
+    sc = generate_city(size=1000, seed=9)
+    named: list[int] = []
+    orig = fl._Search.collisions_apart
+
+    def spied(self, pts, owners, at, fit):
+        out = orig(self, pts, owners, at, fit)
+        named.append(len(out))
+        return out
+
+    monkeypatch.setattr(fl._Search, "collisions_apart", spied)
+    res = City(sc).route(sc.start, sc.goal)
+    assert res.success and verify_path(sc.world(), res.segments).ok
+    assert named and max(named) > 0
+    monkeypatch.setattr(fl._Search, "collisions_apart", lambda self, *a: [])
+    alone = City(sc).route(sc.start, sc.goal)
+    assert alone.success and res.iterations < alone.iterations

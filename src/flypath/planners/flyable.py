@@ -809,11 +809,13 @@ class _Search:
                                 self.memo["legs"])
         if isinstance(merged, list):
             self.rej["no_room"] += 1
-            self.ns[1] += perf() - t1
             # grow the obstacles at the corners with no room (else the first one on the
-            # route): pushes the corners apart
-            return None, merged or [(o, p) for o, p in zip(owners, pts, strict=True)
-                                    if o >= 0][:1]
+            # route): pushes the corners apart; and, in the same round, those the rest of the
+            # route's corners collide with
+            stuck = merged or [(o, p) for o, p in zip(owners, pts, strict=True) if o >= 0][:1]
+            stuck = stuck + self.collisions_apart(pts, owners, [p for _, p in stuck], fit)
+            self.ns[1] += perf() - t1
+            return None, stuck
         vertices, full, base = merged[0], merged[2], merged[3]
         # the full-speed corners; a corner that collides gets shorter legs, in steps towards
         # the shortest (then flown slower), the others keeping theirs; at last all the shortest
@@ -835,6 +837,37 @@ class _Search:
                 share[k] = max(min_share, next((f for f, _ in CORNER_SHARES if f < share[k]), 0.0))
         self.ns[1] += perf() - t1
         return None, grow
+
+    def collisions_apart(self, pts: list[np.ndarray], owners: list[int],
+                         at: list[np.ndarray], fit: str) -> list[Stuck]:
+        """Where the polyline's corners at the points ``at`` have no room: the obstacles the
+        other corners' full-speed spirals collide with. The polyline is cut at those corners
+        and each piece between them smoothed (its ends as ends: no spiral there) and checked
+        as :meth:`attempt` checks a route, so that a round which gives the corners with no
+        room more room also grows what the rest of the route needs (one round instead of
+        two: the rest of the route is kept by the next round's local search)."""
+        problem = self.problem
+        split = {p.tobytes() for p in at}
+        cuts = [0] + [k for k in range(1, len(pts) - 1) if pts[k].tobytes() in split] \
+            + [len(pts) - 1]
+        grow: list[Stuck] = []
+        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            if b - a < 2:
+                continue  # a straight leg of the polyline: free
+            merged = _merge_corners(pts[a: b + 1], owners[a: b + 1], problem.kappa_max,
+                                    problem.turn_jerk, fit, self.memo["legs"])
+            if isinstance(merged, list):
+                continue  # no room there either: the next round sees it
+            segs, owner = _smooth(merged[0], merged[2], self.memo["spirals"])
+            # the corners next to those with no room are searched again with them (their
+            # stretch reaches EXTRA_LEGS legs each way): what they hit now tells nothing
+            n = len(merged[0])
+            lo = stretch.EXTRA_LEGS if a > 0 else 0
+            hi = n - 1 - stretch.EXTRA_LEGS if b < len(pts) - 1 else n
+            far = [f for f, o in enumerate(owner) if o < 0 or lo <= o + 1 < hi]
+            if far:
+                grow += self._certify(segs[far], [owner[f] for f in far])[0]
+        return grow
 
     def polyline(self, infl: np.ndarray, sides: int) -> Polyline:
         """The polyline from start to goal around the search polygons at ``infl``: in a
