@@ -13,6 +13,7 @@ from flypath.geometry import bezier
 from flypath.geometry.corners import (
     TurnJerk,
     spiral_corner,
+    spiral_corners,
     spiral_max_curvature,
     spiral_max_sharpness,
     spiral_min_leg,
@@ -30,6 +31,34 @@ BRUTE = np.linspace(0.0, 1.0, 200_001)
 def _corner(gamma: float, d: float, offset: float = 0.0) -> np.ndarray:
     return spiral_corner((offset - 100.0, 0.0), (offset, 0.0),
                          (offset + 100.0 * math.cos(gamma), 100.0 * math.sin(gamma)), d)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.tuples(st.floats(-3.1, 3.1), st.floats(0.0, 2.9), LEGS,
+                          st.floats(1.0, 200.0)), min_size=1, max_size=12))
+def test_corners_made_at_once_are_those_made_one_by_one(spec):
+    """Many corners (any heading, straight-on ones among them) in one call: each the corner
+    made alone from a plain rotation of the pair (the tangents and the apex by hand)."""
+    prev, corner, nxt, legs = [], [], [], []
+    for k, (heading, gamma, d, far) in enumerate(spec):
+        w = np.array([10.0 * k, -3.0 * k])
+        t_in = np.array([math.cos(heading), math.sin(heading)])
+        t_out = np.array([math.cos(heading + gamma), math.sin(heading + gamma)])
+        prev.append(w - far * t_in)
+        corner.append(w)
+        nxt.append(w + far * t_out)
+        legs.append(d)
+    got = spiral_corners(np.array(prev), np.array(corner), np.array(nxt), np.array(legs))
+    assert got.shape == (len(spec), 2, 4, 2)
+    for k in range(len(spec)):
+        one = spiral_corner(prev[k], corner[k], nxt[k], legs[k])
+        np.testing.assert_array_equal(got[k], one)
+        # the ends on the legs, the halves joined at the apex, symmetric about it
+        t_in = (corner[k] - prev[k]) / np.hypot(*(corner[k] - prev[k]))
+        t_out = (nxt[k] - corner[k]) / np.hypot(*(nxt[k] - corner[k]))
+        np.testing.assert_allclose(one[0, 0], corner[k] - legs[k] * t_in, atol=1e-9)
+        np.testing.assert_allclose(one[1, 3], corner[k] + legs[k] * t_out, atol=1e-9)
+        np.testing.assert_array_equal(one[0, 3], one[1, 0])
 
 
 @settings(max_examples=200, deadline=None)

@@ -51,6 +51,7 @@ __all__ = [
     "TurnJerk",
     "SHARPNESS_MARGIN",
     "spiral_corner",
+    "spiral_corners",
     "single_corner",
     "curved_start_fraction",
     "COLLINEAR_RAD",
@@ -208,27 +209,44 @@ def spiral_corner(prev: ArrayLike, corner: ArrayLike, nxt: ArrayLike, d: float) 
     ``corner + d t_out``. A straight-on corner (deflection below :data:`COLLINEAR_RAD`) gives two
     straight cubics through ``corner``.
     """
+    return spiral_corners(np.reshape(np.asarray(prev, float), (1, 2)),
+                          np.reshape(np.asarray(corner, float), (1, 2)),
+                          np.reshape(np.asarray(nxt, float), (1, 2)), np.array([float(d)]))[0]
+
+
+def spiral_corners(prev: Float, corner: Float, nxt: Float, d: Float) -> Float:
+    """:func:`spiral_corner` of many corners at once: ``prev``, ``corner``, ``nxt`` ``(m, 2)``,
+    legs ``d`` ``(m,)``; returns ``(m, 2, 4, 2)``."""
     w = np.asarray(corner, float)
-    t_in = _unit(w - np.asarray(prev, float))
-    t_out = _unit(np.asarray(nxt, float) - w)
-    b0 = w - d * t_in
-    e0 = w + d * t_out
-    gamma = abs(math.atan2(t_in[0] * t_out[1] - t_in[1] * t_out[0], float(t_in @ t_out)))
-    if gamma < COLLINEAR_RAD:
-        return np.stack([straight(b0, w), straight(w, e0)])
-    beta = 0.5 * gamma
-    h = C3 * d
-    g = C2 * C3 * d
-    k = 6.0 * C3 * math.cos(beta) / (C2 + 4.0) * d  # the published apex leg (see below)
+    v_in = w - np.asarray(prev, float)
+    v_out = np.asarray(nxt, float) - w
+    n_in = np.hypot(v_in[:, 0], v_in[:, 1])
+    n_out = np.hypot(v_out[:, 0], v_out[:, 1])
+    if not (np.all(n_in != 0.0) and np.all(n_out != 0.0)):
+        raise ValueError("zero-length leg")
+    t_in = v_in / n_in[:, None]
+    t_out = v_out / n_out[:, None]
+    dd = np.asarray(d, float)[:, None]
+    b0 = w - dd * t_in
+    e0 = w + dd * t_out
+    gamma = np.abs(np.arctan2(t_in[:, 0] * t_out[:, 1] - t_in[:, 1] * t_out[:, 0],
+                              t_in[:, 0] * t_out[:, 0] + t_in[:, 1] * t_out[:, 1]))
+    h = C3 * dd
+    g = C2 * C3 * dd  # the published apex leg 6 C3 cos(gamma / 2) / (C2 + 4) d: see below
     b1 = b0 + g * t_in
     b2 = b1 + h * t_in
     e1 = e0 - g * t_out
     e2 = e1 - h * t_out
     # with the exact c1, B2 + k u_d is the midpoint of B2 E2; computing it as the midpoint
     # makes the halves mirror images to rounding (equal heading and curvature at the apex)
-    del k
     b3 = 0.5 * (b2 + e2)
-    return np.stack([np.stack([b0, b1, b2, b3]), np.stack([b3, e2, e1, e0])])
+    out = np.stack([np.stack([b0, b1, b2, b3], axis=1), np.stack([b3, e2, e1, e0], axis=1)],
+                   axis=1)
+    on = gamma < COLLINEAR_RAD
+    if on.any():
+        out[on, 0] = straight(b0[on], w[on])
+        out[on, 1] = straight(w[on], e0[on])
+    return out
 
 
 def single_corner(corner: ArrayLike, start: ArrayLike, end: ArrayLike) -> Float:

@@ -81,7 +81,7 @@ from flypath.geometry.corners import (
     MIN_PIECE_M,
     TurnJerk,
     deflection,
-    spiral_corner,
+    spiral_corners,
     spiral_min_leg,
 )
 from flypath.planners import stretch
@@ -398,12 +398,13 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
     want = [b for _, b in both]
     first = 0  # legs before this one fit or cannot be merged (merges only change later ones)
     scan = 0  # legs before this one are known to fit (or to have no room)
+    span = _leg_lengths(pts)
     while True:
         n = len(pts)
         bad = -1
         for k in range(max(first, scan), n - 1):  # leg from vertex k to k + 1
             need = (legs[k - 1] if k >= 1 else 0.0) + (legs[k] if k < n - 2 else 0.0)
-            if need > float(np.hypot(*(pts[k + 1] - pts[k]))):
+            if need > span[k]:
                 bad = k
                 break
         if bad < 0:
@@ -419,6 +420,7 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
             continue
         pts = pts[:bad] + [x] + pts[bad + 2 :]
         owners = owners[:bad] + [-2] + owners[bad + 2 :]
+        span[bad - 1: bad + 2] = _leg_lengths(pts[bad - 1: bad + 2])
         # vertices bad and bad + 1 are one now; it and its neighbours turn by other angles,
         # and only the legs touching them can stop fitting (those before were checked)
         legs[bad - 1: bad + 1] = [0.0]
@@ -427,6 +429,14 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
             if 1 <= v <= len(pts) - 2:
                 legs[v - 1], want[v - 1] = corner(v)
         scan = bad - 2
+
+
+def _leg_lengths(pts: list[np.ndarray]) -> list[float]:
+    """The lengths of the polyline's legs (m), leg ``k`` from vertex ``k`` to ``k + 1``."""
+    if len(pts) < 2:
+        return []
+    d = np.diff(np.asarray(pts), axis=0)
+    return np.hypot(d[:, 0], d[:, 1]).tolist()  # type: ignore[no-any-return]
 
 
 def _merged(pts: list[np.ndarray], bad: int) -> np.ndarray | None:
@@ -456,13 +466,13 @@ def _widen(pts: list[np.ndarray], legs: list[float], want: list[float]) -> list[
     so the result always fits; straight pieces stay >= MIN_PIECE_M)."""
     out = list(legs)
     n = len(pts)
+    span = _leg_lengths(pts)
     for k in range(1, n - 1):
         d = out[k - 1]
         target = max(LEG_FLOOR_M, want[k - 1])
         if d == 0.0 or d >= target:
             continue
-        len_in = float(np.hypot(*(pts[k] - pts[k - 1])))
-        len_out = float(np.hypot(*(pts[k + 1] - pts[k])))
+        len_in, len_out = span[k - 1], span[k]
         used_in = out[k - 2] if k >= 2 else 0.0
         used_out = out[k] if k <= n - 3 else 0.0
         room = min(len_in - used_in, len_out - used_out) - MIN_PIECE_M
@@ -478,10 +488,11 @@ def _absorb_slivers(pts: list[np.ndarray], legs: list[float]) -> list[float]:
     false curvature jump at its joints."""
     out = list(legs)
     n = len(pts)
+    span = _leg_lengths(pts)
 
     def piece(k: int) -> float:  # straight length left on the leg from vertex k to k + 1
         used = (out[k - 1] if k >= 1 else 0.0) + (out[k] if k <= n - 3 else 0.0)
-        return float(np.hypot(*(pts[k + 1] - pts[k]))) - used
+        return span[k] - used
 
     for k in range(n - 1):
         r = piece(k)
@@ -503,19 +514,24 @@ def _smooth(pts: list[np.ndarray], legs: list[float], memo: dict[Any, Any] | Non
     ``memo``: the spiral corners made before, by their three vertices and legs (a repair round
     changes a few corners of a long route)."""
     n = len(pts)
-    corners: list[np.ndarray | None] = []
+    corners: list[np.ndarray | None] = [None] * max(n - 2, 0)
+    missing: list[tuple[int, Any]] = []
     for k in range(1, n - 1):
         d = legs[k - 1]
         if d == 0.0:
-            corners.append(None)
             continue
         key = (pts[k - 1].tobytes(), pts[k].tobytes(), pts[k + 1].tobytes(), d)
-        c = None if memo is None else memo.get(key)
-        if c is None:
-            c = spiral_corner(pts[k - 1], pts[k], pts[k + 1], d)
+        corners[k - 1] = None if memo is None else memo.get(key)
+        if corners[k - 1] is None:
+            missing.append((k, key))
+    if missing:  # the corners not made before, all at once
+        ks = np.array([k for k, _ in missing])
+        p = np.asarray(pts)
+        made = spiral_corners(p[ks - 1], p[ks], p[ks + 1], np.array([legs[k - 1] for k in ks]))
+        for (k, key), c in zip(missing, made, strict=True):
+            corners[k - 1] = c
             if memo is not None:
                 memo[key] = c
-        corners.append(c)
     parts: list[np.ndarray | int] = []  # corners, and straight pieces by their number
     ends: list[tuple[np.ndarray, np.ndarray]] = []
     owner: list[int] = []
@@ -523,7 +539,7 @@ def _smooth(pts: list[np.ndarray], legs: list[float], memo: dict[Any, Any] | Non
     for k in range(1, n):
         c = corners[k - 1] if k < n - 1 else None
         nxt = c[0, 0] if c is not None else pts[k]
-        if float(np.hypot(*(nxt - cur))) > 1e-9:
+        if math.hypot(nxt[0] - cur[0], nxt[1] - cur[1]) > 1e-9:
             parts.append(len(ends))
             ends.append((cur, nxt))
             owner.append(-1)
@@ -572,9 +588,10 @@ def _mixed(pts: list[np.ndarray], full: list[float], base: list[float], share: l
     """Per corner ``base + share (full - base)``, or None where that leaves a straight sliver
     shorter than MIN_PIECE_M between two corners."""
     legs = [b + f * (a - b) for a, b, f in zip(full, base, share, strict=True)]
+    span = _leg_lengths(pts)
     for k in range(len(pts) - 1):
         used = (legs[k - 1] if k >= 1 else 0.0) + (legs[k] if k < len(legs) else 0.0)
-        gap = float(np.hypot(*(pts[k + 1] - pts[k]))) - used
+        gap = span[k] - used
         if 1e-12 < gap < MIN_PIECE_M or gap < -1e-12:
             return None
     return legs
