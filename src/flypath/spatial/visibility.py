@@ -99,11 +99,14 @@ class Polygons:
 
     def geoms(self) -> NDArray[np.object_]:
         """Each polygon as a shapely polygon (its exterior and holes)."""
-        out = np.empty(len(self), dtype=object)
+        n = len(self)
+        if not n:
+            return np.empty(0, dtype=object)
         rs, pr = self.ring_start, self.poly_ring
-        for i in range(len(self)):  # the few polygons a repair round grows
-            rings = [self.verts[rs[r]: rs[r + 1]] for r in range(pr[i], pr[i + 1])]
-            out[i] = shapely.Polygon(rings[0], rings[1:])
+        rings = shapely.linearrings(self.verts, indices=np.repeat(
+            np.arange(rs.shape[0] - 1), np.diff(rs)))
+        out: NDArray[np.object_] = shapely.polygons(
+            rings, indices=np.repeat(np.arange(n), np.diff(pr)))
         return out
 
     @classmethod
