@@ -75,6 +75,19 @@ def test_box_query_returns_every_obstacle_meeting_the_box_once(seed, data):
 
 @settings(max_examples=300, deadline=None)
 @given(seed=seeds, data=st.data())
+def test_query_boxes_returns_what_each_box_query_does_together(seed, data):
+    w = world(seed)
+    boxes = []
+    for _ in range(data.draw(st.integers(1, 5))):
+        a, b = data.draw(point(w)), data.draw(point(w))
+        boxes.append(np.r_[np.minimum(a, b), np.maximum(a, b)])
+    got = w.index.query_boxes(np.array(boxes))
+    each = np.unique(np.concatenate([w.index.query_box(*b) for b in boxes]))
+    np.testing.assert_array_equal(got, each)
+
+
+@settings(max_examples=300, deadline=None)
+@given(seed=seeds, data=st.data())
 def test_query_points_returns_every_box_holding_a_point_once(seed, data):
     w = world(seed)
     pts = np.array([data.draw(point(w)) for _ in range(data.draw(st.integers(1, 6)))])

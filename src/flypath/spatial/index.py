@@ -99,23 +99,57 @@ class GridIndex:
         n = _grid.gather(self.geo, self.gidx, float(x0), float(y0), float(x1), float(y1), out)
         return np.sort(out[:n])
 
-    def query_points(self, pts: NDArray[np.float64]) -> NDArray[np.int64]:
-        """Ids of the obstacles registered in the cells of the points ``(k, 2)`` (every one
-        whose box holds a point among them), each once, sorted; vectorised."""
+    def query_boxes(self, boxes: NDArray[np.float64]) -> NDArray[np.int64]:
+        """Ids of the obstacles registered in a cell one of the ``boxes`` ``(k, 4)`` meets
+        (every one that meets a box, and possibly some that do not), each once, sorted;
+        vectorised (what :meth:`query_box` gives for each box, together)."""
         nx, ny = self.shape
-        geo, gidx = self.geo, self.gidx
-        p = np.asarray(pts, dtype=float).reshape(-1, 2)
-        with np.errstate(invalid="ignore"):
-            ci = np.clip(np.floor((p[:, 0] - geo[0]) * geo[2]), 0, nx - 1)
-            cj = np.clip(np.floor((p[:, 1] - geo[1]) * geo[2]), 0, ny - 1)
-        cells = np.unique(np.nan_to_num(cj).astype(np.int64) * nx
-                          + np.nan_to_num(ci).astype(np.int64))
+        if not self.enabled:
+            return np.arange(self.n_obstacles, dtype=np.int64)
+        b = np.asarray(boxes, dtype=float).reshape(-1, 4)
+        geo = self.geo
+
+        def cell(v: NDArray[np.float64], n: int, nan: int) -> NDArray[np.int64]:
+            # the cells gather's cell_lo / cell_hi give (NaN: ``nan``)
+            with np.errstate(invalid="ignore"):
+                c = np.clip(np.floor(v), 0, n - 1)
+            return np.where(np.isnan(c), nan, c).astype(np.int64)
+
+        ix0 = cell((b[:, 0] - geo[0]) * geo[2], nx, 0)
+        ix1 = cell((b[:, 2] - geo[0]) * geo[2], nx, nx - 1)
+        iy0 = cell((b[:, 1] - geo[1]) * geo[2], ny, 0)
+        iy1 = cell((b[:, 3] - geo[1]) * geo[2], ny, ny - 1)
+        w = ix1 - ix0 + 1
+        counts = w * (iy1 - iy0 + 1)
+        owner = np.repeat(np.arange(b.shape[0], dtype=np.int64), counts)
+        k = np.arange(int(counts.sum()), dtype=np.int64) - np.repeat(np.cumsum(counts) - counts,
+                                                                      counts)
+        cells = np.unique((iy0[owner] + k // w[owner]) * nx + ix0[owner] + k % w[owner])
+        return self._items(cells)
+
+    def _items(self, cells: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The ids registered in ``cells`` (distinct cell numbers), each once, sorted."""
+        nx, ny = self.shape
+        gidx = self.gidx
         s_off = _grid.HEADER
         begin = gidx[s_off + cells]
         counts = gidx[s_off + cells + 1] - begin
         at = np.repeat(begin - (np.cumsum(counts) - counts), counts) \
             + np.arange(int(counts.sum()), dtype=np.int64)
         return np.unique(gidx[s_off + nx * ny + 1 + at])
+
+    def query_points(self, pts: NDArray[np.float64]) -> NDArray[np.int64]:
+        """Ids of the obstacles registered in the cells of the points ``(k, 2)`` (every one
+        whose box holds a point among them), each once, sorted; vectorised."""
+        nx, ny = self.shape
+        geo = self.geo
+        p = np.asarray(pts, dtype=float).reshape(-1, 2)
+        with np.errstate(invalid="ignore"):
+            ci = np.clip(np.floor((p[:, 0] - geo[0]) * geo[2]), 0, nx - 1)
+            cj = np.clip(np.floor((p[:, 1] - geo[1]) * geo[2]), 0, ny - 1)
+        cells = np.unique(np.nan_to_num(cj).astype(np.int64) * nx
+                          + np.nan_to_num(ci).astype(np.int64))
+        return self._items(cells)
 
     @classmethod
     def none(cls, n_obstacles: int, n_rects: int) -> GridIndex:

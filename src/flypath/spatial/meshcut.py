@@ -58,11 +58,17 @@ def _hole(mesh: NavMesh, grown: shapely.Geometry, boxes: Float
     """The live triangles that meet ``grown`` (closed: touching counts), sorted, and their
     shapely polygons; ``boxes``: the boxes of its parts."""
     assert mesh.extra is not None and mesh.alive is not None
-    found = [mesh.index.query_box(*b) for b in boxes] \
-        + [mesh.extra_from + mesh.extra.query_box(*b) for b in boxes]
-    cand = np.unique(np.concatenate(found or [np.zeros(0, dtype=np.int64)]))
+    cand = np.concatenate([mesh.index.query_boxes(boxes),
+                           mesh.extra_from + mesh.extra.query_boxes(boxes)])
     cand = cand[mesh.alive[cand]]
-    polys = shapely.polygons(mesh.verts[mesh.tri[cand]])
+    # a triangle whose box meets no grown polygon's box meets no grown polygon
+    tv = mesh.verts[mesh.tri[cand]]
+    lo, hi = tv.min(axis=1), tv.max(axis=1)
+    near = ((lo[:, None, 0] <= boxes[None, :, 2]) & (hi[:, None, 0] >= boxes[None, :, 0])
+            & (lo[:, None, 1] <= boxes[None, :, 3]) & (hi[:, None, 1] >= boxes[None, :, 1])
+            ).any(axis=1)
+    cand = cand[near]
+    polys = shapely.polygons(tv[near])
     meets = shapely.intersects(grown, polys)
     return cand[meets], polys[meets]
 
