@@ -10,6 +10,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from flypath.geometry import bezier
+from flypath.geometry import corners as corners_mod
 from flypath.geometry.corners import (
     TurnJerk,
     spiral_corner,
@@ -59,6 +60,21 @@ def test_corners_made_at_once_are_those_made_one_by_one(spec):
         np.testing.assert_allclose(one[0, 0], corner[k] - legs[k] * t_in, atol=1e-9)
         np.testing.assert_allclose(one[1, 3], corner[k] + legs[k] * t_out, atol=1e-9)
         np.testing.assert_array_equal(one[0, 3], one[1, 0])
+
+
+def test_sharp_corners_bound_holds_against_brute_force_and_angles_are_measured_at_once():
+    """Near a reversal the peak of the curvature rate is narrow (at 3.1 rad, within 0.2 % of
+    the apex): the sampled bound still holds against 200 001 samples; and angles measured in
+    one batch (prime_unit_sharpness) are what each one alone gives."""
+    gammas = np.linspace(2.9, 3.1, 41)
+    for g in gammas:
+        brute = float(bezier.sharpness(_corner(float(g), 1.0), BRUTE).max())
+        assert spiral_max_sharpness(float(g), 1.0) >= brute
+    fresh = np.array([0.0, 0.4 + 1e-7, 1.3 + 1e-7, 1.9 + 1e-7, 2.6 + 1e-7, 3.05 + 1e-7])
+    corners_mod.prime_unit_sharpness(fresh)
+    batch = [spiral_max_sharpness(float(g), 1.0) for g in fresh]
+    alone = [float(corners_mod._unit_sharpness_many(np.array([g]))[0]) for g in fresh]
+    assert batch == alone and batch[0] == 0.0  # a straight-on corner has none
 
 
 @settings(max_examples=200, deadline=None)

@@ -33,19 +33,20 @@ Shapes: points ``(2,)``, polylines ``(n, 2)``; corners return ``(k, 4, 2)`` segm
 
 from __future__ import annotations
 
-import functools
+import collections
 import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flypath.geometry.bezier import bernstein_matrix, sharpness, sharpness_on, straight
+from flypath.geometry.bezier import straight
 
 __all__ = [
     "C1", "C2", "C3", "C4",
     "deflection",
     "spiral_min_leg",
+    "prime_unit_sharpness",
     "spiral_max_curvature",
     "spiral_max_sharpness",
     "TurnJerk",
@@ -165,9 +166,9 @@ def spiral_max_sharpness(gamma: float, d: float) -> float:
     r"""Largest rate of change of curvature :math:`|d\kappa/ds|` (1/m²) along the spiral pair
     of a ``gamma`` corner with legs ``d``: the pair scales with ``d``, so this is
     :math:`F(\gamma) / d^2` with :math:`F` measured once per angle on the unit pair (the
-    largest of 4 097 samples of the first half, refined on 2 049 more around the largest, and
+    largest of 1 025 samples of the first half, refined on 513 more around the largest, and
     raised by 1 % — :data:`SHARPNESS_MARGIN` — for what lies between samples; checked against
-    200 000-sample brute force in the tests)."""
+    200 000-sample brute force in the tests, up to 3.1 rad)."""
     return _unit_sharpness(gamma) / (d * d)
 
 
@@ -175,24 +176,86 @@ SHARPNESS_MARGIN = 1.01
 """Factor on the sampled peak curvature rate of the unit spiral pair (see above)."""
 
 
-@functools.cache
-def _coarse_grid() -> tuple[Float, tuple[Float, ...]]:
-    """The 4 097 parameters :func:`_unit_sharpness` samples first, with their derivative
-    matrices (made once: a new corner angle then costs three matrix products there)."""
-    t = np.linspace(0.0, 1.0, 4097)
-    return t, tuple(bernstein_matrix(t, r) for r in (1, 2, 3))
+COARSE_SAMPLES = 1025
+"""Parameters of the first half of the unit spiral pair :func:`_unit_sharpness` samples first;
+then as many again, :data:`FINE_SAMPLES`, between the neighbours of the largest."""
+FINE_SAMPLES = 513
+_SHARPNESS_CACHE: collections.OrderedDict[float, float] = collections.OrderedDict()
+_SHARPNESS_CACHE_SIZE = 1 << 15
+"""The corner angles whose unit sharpness is kept (the last used; a long city route has a few
+thousand corners, and a repair round keeps most of them)."""
+_CHUNK = 256
 
 
-@functools.lru_cache(maxsize=4096)
 def _unit_sharpness(gamma: float) -> float:
-    if gamma < COLLINEAR_RAD:
-        return 0.0
-    half = spiral_corner((-1.0, 0.0), (0.0, 0.0), (math.cos(gamma), math.sin(gamma)), 1.0)[0]
-    t, mats = _coarse_grid()
-    k = sharpness_on(half, mats)
-    i = int(np.argmax(k))
-    fine = np.linspace(t[max(i - 1, 0)], t[min(i + 1, t.size - 1)], 2049)
-    return SHARPNESS_MARGIN * float(max(k[i], sharpness(half, fine).max()))
+    """``F(gamma)``: the largest curvature rate of the unit spiral pair (see
+    :func:`spiral_max_sharpness`), kept for the angles met last."""
+    f = _SHARPNESS_CACHE.get(gamma)
+    if f is None:
+        prime_unit_sharpness([gamma])
+        f = _SHARPNESS_CACHE[gamma]
+    else:
+        _SHARPNESS_CACHE.move_to_end(gamma)
+    return f
+
+
+def prime_unit_sharpness(gammas: ArrayLike) -> None:
+    """Measure ``F`` for every angle of ``gammas`` not measured yet, all at once (what a
+    route's corners need before their legs are sized one by one)."""
+    g = np.unique(np.asarray(gammas, dtype=float).reshape(-1))
+    new = np.array([x for x in g.tolist() if x not in _SHARPNESS_CACHE], dtype=float)
+    if not new.shape[0]:
+        return
+    for k in range(0, new.shape[0], _CHUNK):
+        part = new[k: k + _CHUNK]
+        for x, f in zip(part.tolist(), _unit_sharpness_many(part).tolist(), strict=True):
+            _SHARPNESS_CACHE[x] = f
+    while len(_SHARPNESS_CACHE) > _SHARPNESS_CACHE_SIZE:
+        _SHARPNESS_CACHE.popitem(last=False)
+
+
+def _half_sharpness(p: Float, t: Float) -> Float:
+    """``|dkappa/ds|`` of the cubics ``p`` ``(m, 4, 2)`` at the parameters ``t`` ``(m, k)``
+    (as :func:`~flypath.geometry.bezier.sharpness`, from the derivatives' own Bernstein
+    forms)."""
+    a = (p[:, 1] - p[:, 0])[:, None]  # (m, 1, 2)
+    b = (p[:, 2] - p[:, 1])[:, None]
+    c = (p[:, 3] - p[:, 2])[:, None]
+    u = t[..., None]
+    s = 1.0 - u
+    d1 = 3.0 * (s * s * a + 2.0 * s * u * b + u * u * c)
+    d2 = 6.0 * (s * (b - a) + u * (c - b))
+    d3 = 6.0 * (c - 2.0 * b + a)
+    c12 = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
+    c13 = d1[..., 0] * d3[..., 1] - d1[..., 1] * d3[..., 0]
+    dot = d1[..., 0] * d2[..., 0] + d1[..., 1] * d2[..., 1]
+    q = d1[..., 0] * d1[..., 0] + d1[..., 1] * d1[..., 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # (c13 / q^1.5 - 3 c12 dot / q^2.5) / sqrt(q), with no powers
+        k_s = (c13 * q - 3.0 * c12 * dot) / (q * q * q)
+    return np.abs(np.where(q > 0.0, k_s, np.inf))
+
+
+def _unit_sharpness_many(gammas: Float) -> Float:
+    """``F`` of each angle: the largest of :data:`COARSE_SAMPLES` samples of the first half
+    of the unit pair (the halves mirror each other), refined on :data:`FINE_SAMPLES` more
+    around the largest, times :data:`SHARPNESS_MARGIN`; 0 for a straight-on corner."""
+    g = np.asarray(gammas, dtype=float)
+    out = np.zeros(g.shape[0])
+    on = g >= COLLINEAR_RAD
+    m = int(on.sum())
+    if not m:
+        return out
+    nxt = np.column_stack([np.cos(g[on]), np.sin(g[on])])
+    half = spiral_corners(np.tile([-1.0, 0.0], (m, 1)), np.zeros((m, 2)), nxt, np.ones(m))[:, 0]
+    t = np.linspace(0.0, 1.0, COARSE_SAMPLES)
+    k = _half_sharpness(half, np.broadcast_to(t, (m, t.shape[0])))
+    i = np.argmax(k, axis=1)
+    fine = np.linspace(t[np.maximum(i - 1, 0)], t[np.minimum(i + 1, t.shape[0] - 1)],
+                       FINE_SAMPLES, axis=1)
+    best = np.maximum(k[np.arange(m), i], _half_sharpness(half, fine).max(axis=1))
+    out[on] = SHARPNESS_MARGIN * best
+    return out
 
 
 def spiral_max_curvature(gamma: float, d: float) -> float:

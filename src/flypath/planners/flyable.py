@@ -81,6 +81,7 @@ from flypath.geometry.corners import (
     MIN_PIECE_M,
     TurnJerk,
     deflection,
+    prime_unit_sharpness,
     spiral_corners,
     spiral_min_leg,
 )
@@ -393,6 +394,11 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
             memo[key] = out
         return out
 
+    if turn is not None:  # the angles new to this vehicle's corners, measured at once
+        prime_unit_sharpness([deflection(pts[k - 1], pts[k], pts[k + 1])
+                              for k in range(1, len(pts) - 1) if memo is None or (
+                                  pts[k - 1].tobytes(), pts[k].tobytes(), pts[k + 1].tobytes(),
+                                  fit) not in memo])
     both = [corner(k) for k in range(1, len(pts) - 1)]
     legs = [a for a, _ in both]  # legs[k - 1]: interior vertex k's
     want = [b for _, b in both]
