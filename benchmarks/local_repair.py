@@ -13,12 +13,15 @@ after another, each variant from a fresh :class:`flypath.city.City`:
 * **local** (now, ``FlyableOptions(repair="local")``, the default): the one-shot query (the
   first round's mesh built in it), then the peak memory so far; then the city's kept mesh
   with 4 landmarks (:meth:`City.keep_mesh`, timed as the *build*), its first query, the same
-  query again (*warm*), and the peak memory of build and queries;
+  query again (*warm*: the corner angles the first one measured kept, as they are for a
+  process's later queries near the same streets), and the peak memory of build and queries;
 * **global** (before, ``repair="global"``: every round searches from start to goal again, on
   a mesh cut from the first), one-shot and on a kept mesh, for the seeds in
   ``--global-seeds`` (all by default).
 
-For each: the wall time, the repair rounds, the status, the length over the lower bound (the
+Every query but the *warm* one measures its corners' angles itself
+(:func:`flypath.geometry.corners.forget_unit_sharpness` first), as the first query of a process
+does. For each: the wall time, the repair rounds, the status, the length over the lower bound (the
 mesh's shortest polyline around the lower bound's polygons: the true footprints offset by the
 margin, circles as 16-gons) and the exact verification of the route (``verify_path`` on the
 true obstacles). Writes ``runs.csv``, ``summary.md`` and ``time-vs-buildings.png`` (log-log)
@@ -45,7 +48,13 @@ def _rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def _timed(city: Any, sc: Any) -> tuple[Any, float]:
+def _timed(city: Any, sc: Any, fresh: bool = True) -> tuple[Any, float]:
+    """One query, timed; ``fresh``: with its corner angles measured in it (as in a process's
+    first query), not taken from the queries before."""
+    from flypath.geometry.corners import forget_unit_sharpness
+
+    if fresh:
+        forget_unit_sharpness()
     t = time.perf_counter()
     res = city.route(sc.start, sc.goal)
     return res, time.perf_counter() - t
@@ -96,7 +105,7 @@ def _run(size: int, seed: int, with_global: bool) -> dict[str, object]:
     row["kept_build_s"] = time.perf_counter() - t
     res, dt = _timed(city, sc)
     _record(row, "local_kept", res, dt, bound, true_world)
-    res, dt = _timed(city, sc)
+    res, dt = _timed(city, sc, fresh=False)
     _record(row, "local_warm", res, dt, bound, true_world)
     row["kept_rss_mb"] = _rss_mb()
     del city

@@ -47,6 +47,7 @@ __all__ = [
     "deflection",
     "spiral_min_leg",
     "prime_unit_sharpness",
+    "forget_unit_sharpness",
     "spiral_max_curvature",
     "spiral_max_sharpness",
     "TurnJerk",
@@ -197,6 +198,12 @@ def _unit_sharpness(gamma: float) -> float:
     else:
         _SHARPNESS_CACHE.move_to_end(gamma)
     return f
+
+
+def forget_unit_sharpness() -> None:
+    """Forget every angle measured (so that a timed query measures its own, as the first query
+    of a process does)."""
+    _SHARPNESS_CACHE.clear()
 
 
 def prime_unit_sharpness(gammas: ArrayLike) -> None:
