@@ -167,9 +167,10 @@ def spiral_max_sharpness(gamma: float, d: float) -> float:
     r"""Largest rate of change of curvature :math:`|d\kappa/ds|` (1/m²) along the spiral pair
     of a ``gamma`` corner with legs ``d``: the pair scales with ``d``, so this is
     :math:`F(\gamma) / d^2` with :math:`F` measured once per angle on the unit pair (the
-    largest of 1 025 samples of the first half, refined on 513 more around the largest, and
-    raised by 1 % — :data:`SHARPNESS_MARGIN` — for what lies between samples; checked against
-    200 000-sample brute force in the tests, up to 3.1 rad)."""
+    largest of 257 samples of the first half, refined on 257 more around the largest, up to
+    3 rad, and of 4 097 and 2 049 more beyond, :data:`SAMPLES`; raised by 1 % —
+    :data:`SHARPNESS_MARGIN` — for what lies between samples; checked against 200 000-sample
+    brute force in the tests, up to 3.1 rad)."""
     return _unit_sharpness(gamma) / (d * d)
 
 
@@ -177,10 +178,12 @@ SHARPNESS_MARGIN = 1.01
 """Factor on the sampled peak curvature rate of the unit spiral pair (see above)."""
 
 
-COARSE_SAMPLES = 1025
-"""Parameters of the first half of the unit spiral pair :func:`_unit_sharpness` samples first;
-then as many again, :data:`FINE_SAMPLES`, between the neighbours of the largest."""
-FINE_SAMPLES = 513
+SAMPLES = ((3.0, 257, 257), (math.pi, 4097, 2049))
+"""Per range of corner angles (up to, rad): the parameters of the first half of the unit spiral
+pair :func:`_unit_sharpness` samples first, then how many more it samples between the
+neighbours of the largest. Up to 3 rad the peak is broad (checked against 200 001 samples:
+within 4e-7); towards a reversal it narrows to a fraction of a thousandth of the curve, and
+is sampled as densely as before."""
 _SHARPNESS_CACHE: collections.OrderedDict[float, float] = collections.OrderedDict()
 _SHARPNESS_CACHE_SIZE = 1 << 15
 """The corner angles whose unit sharpness is kept (the last used; a long city route has a few
@@ -244,25 +247,31 @@ def _half_sharpness(p: Float, t: Float) -> Float:
 
 
 def _unit_sharpness_many(gammas: Float) -> Float:
-    """``F`` of each angle: the largest of :data:`COARSE_SAMPLES` samples of the first half
-    of the unit pair (the halves mirror each other), refined on :data:`FINE_SAMPLES` more
-    around the largest, times :data:`SHARPNESS_MARGIN`; 0 for a straight-on corner."""
+    """``F`` of each angle: the largest of the samples of the first half of the unit pair (the
+    halves mirror each other; :data:`SAMPLES`), refined around the largest, times
+    :data:`SHARPNESS_MARGIN`; 0 for a straight-on corner."""
     g = np.asarray(gammas, dtype=float)
     out = np.zeros(g.shape[0])
-    on = g >= COLLINEAR_RAD
-    m = int(on.sum())
-    if not m:
-        return out
-    nxt = np.column_stack([np.cos(g[on]), np.sin(g[on])])
+    low = COLLINEAR_RAD
+    for high, coarse, fine in SAMPLES:
+        on = np.flatnonzero((g >= low) & ((g <= high) if high < math.pi else (g >= low)))
+        low = np.nextafter(high, math.inf)
+        if on.shape[0]:
+            out[on] = SHARPNESS_MARGIN * _sampled_max(g[on], coarse, fine)
+    return out
+
+
+def _sampled_max(g: Float, coarse: int, fine: int) -> Float:
+    """The largest sampled curvature rate of the first half of the unit pair of each angle."""
+    m = g.shape[0]
+    nxt = np.column_stack([np.cos(g), np.sin(g)])
     half = spiral_corners(np.tile([-1.0, 0.0], (m, 1)), np.zeros((m, 2)), nxt, np.ones(m))[:, 0]
-    t = np.linspace(0.0, 1.0, COARSE_SAMPLES)
+    t = np.linspace(0.0, 1.0, coarse)
     k = _half_sharpness(half, np.broadcast_to(t, (m, t.shape[0])))
     i = np.argmax(k, axis=1)
-    fine = np.linspace(t[np.maximum(i - 1, 0)], t[np.minimum(i + 1, t.shape[0] - 1)],
-                       FINE_SAMPLES, axis=1)
-    best = np.maximum(k[np.arange(m), i], _half_sharpness(half, fine).max(axis=1))
-    out[on] = SHARPNESS_MARGIN * best
-    return out
+    near = np.linspace(t[np.maximum(i - 1, 0)], t[np.minimum(i + 1, t.shape[0] - 1)], fine,
+                       axis=1)
+    return np.asarray(np.maximum(k[np.arange(m), i], _half_sharpness(half, near).max(axis=1)))
 
 
 def spiral_max_curvature(gamma: float, d: float) -> float:
