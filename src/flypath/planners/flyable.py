@@ -836,7 +836,11 @@ class _Search:
             # route): pushes the corners apart; and, in the same round, those the rest of the
             # route's corners collide with
             stuck = merged or [(o, p) for o, p in zip(owners, pts, strict=True) if o >= 0][:1]
-            stuck = stuck + self.collisions_apart(pts, owners, [p for _, p in stuck], fit)
+            # (local rounds only: the whole-route rounds, the fallback where local ones find
+            # no route, keep to what their own checks name; with it, a 4 km city whose local
+            # rounds found no route found none at all)
+            if self.opts.repair == "local" and not self.whole:
+                stuck = stuck + self.collisions_apart(pts, owners, [p for _, p in stuck], fit)
             self.ns[1] += perf() - t1
             return None, stuck
         vertices, full, base = merged[0], merged[2], merged[3]

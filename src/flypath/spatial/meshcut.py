@@ -23,10 +23,11 @@ distance; a bump is a new disc), so the new free space is the old one less the g
    triangles is shared, not patched; corners and pinches are found again only around the
    hole (its triangles found through the grids, at the cells of its vertices).
 
-Nothing in a cut walks the whole mesh: its cost is the hole's, plus copying the arrays it
-appends to (a cut of a 2 km city's mesh took 22 ms when the grid was patched and the
-triangles renumbered, 13 ms so; an 8 km city's mesh, 0.9 million triangles, is cut in the
-same time plus the copies). The mesh cut from is left as it was.
+Nothing in a cut searches the whole mesh: its cost is the hole's, plus copying the arrays it
+appends to and the vertices' pinch lists (a cut of a 2 km city's mesh, 19 000 triangles, took
+22 ms when the grid was patched and the triangles renumbered, ~11 ms so; on an 8 km city's,
+0.9 million triangles, a cut of one or two obstacles takes ~20 ms, most of it those copies).
+The mesh cut from is left as it was.
 
 The result is a triangulation of the same free space as :meth:`NavMesh.build` would make of the
 grown polygons, so Polyanya gives the same shortest lengths (tested against fresh builds; the
