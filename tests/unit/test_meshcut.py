@@ -11,7 +11,7 @@ import pytest
 import shapely
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from test_navmesh import _COORD, _END, _SIZE, HI, LO, _assert_clear, _scene  # tests/unit on path
+from test_navmesh import _END, _SIZE, HI, LO, _assert_clear, _scene  # tests/unit on path
 
 from flypath.city import City
 from flypath.planners import flyable as fl
@@ -78,14 +78,18 @@ def test_a_cut_mesh_gives_a_fresh_meshs_lengths(kind):
     assert found >= 60
 
 
+_INNER = st.integers(10, 120).map(lambda v: v / 2.0)  # 5-60 m: grown boxes stay in the map
+_LEFT = st.integers(0, 198).map(lambda v: (0.5, v / 2.0 + 0.25))  # west of every grown box
+
+
 @settings(max_examples=40, deadline=None)
-@given(st.lists(st.tuples(_COORD, _COORD, _SIZE, _SIZE), min_size=1, max_size=8),
+@given(st.lists(st.tuples(_INNER, _INNER, _SIZE, _SIZE), min_size=1, max_size=8),
        st.lists(st.integers(0, 7), min_size=1, max_size=4),
-       st.integers(1, 8).map(lambda v: v / 2.0), st.tuples(_END, _END), st.tuples(_END, _END))
+       st.integers(1, 8).map(lambda v: v / 2.0), _LEFT, st.tuples(_END, _END))
 def test_property_a_cut_gives_a_fresh_meshs_length(boxes, which, grow, s, g):
     """Boxes on a half-metre lattice (as the mesh's own property test), some of them grown by
-    0.5-4 m: the cut mesh and a mesh of the grown boxes give the same length."""
-    assume(all(0.0 < x and 0.0 < y and x + w < 100.0 and y + h < 100.0 for x, y, w, h in boxes))
+    0.5-4 m, inside the map by construction: the cut mesh and a mesh of the grown boxes give
+    the same length, from a start west of them all to any free goal."""
     polys = [shapely.box(x, y, x + w, y + h) for x, y, w, h in boxes]
     idx = np.unique([i % len(polys) for i in which])
     grown = [shapely.box(*(np.asarray(polys[i].bounds) + [-grow, -grow, grow, grow]))
@@ -93,10 +97,7 @@ def test_property_a_cut_gives_a_fresh_meshs_length(boxes, which, grow, s, g):
     now = list(polys)
     for i, q in zip(idx, grown, strict=True):
         now[i] = q
-    assume(all(0.0 < q.bounds[0] and 0.0 < q.bounds[1] and q.bounds[2] < 100.0
-               and q.bounds[3] < 100.0 for q in grown))
-    for px, py in (s, g):
-        assume(not any(q.intersects(shapely.Point(px, py)) for q in now))
+    assume(not any(q.intersects(shapely.Point(*g)) for q in now))
     cut_mesh = cut(NavMesh.build(_as_polygons(polys), LO, HI), _as_polygons(grown), idx)
     assert cut_mesh is not None
     a, b = cut_mesh.polyline(s, g), NavMesh.build(_as_polygons(now), LO, HI).polyline(s, g)
