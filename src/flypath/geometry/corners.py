@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flypath.geometry.bezier import straight
+from flypath.geometry.bezier import bernstein_matrix, sharpness_on, straight
 
 __all__ = [
     "C1", "C2", "C3", "C4",
@@ -224,28 +224,6 @@ def prime_unit_sharpness(gammas: ArrayLike) -> None:
         _SHARPNESS_CACHE.popitem(last=False)
 
 
-def _half_sharpness(p: Float, t: Float) -> Float:
-    """``|dkappa/ds|`` of the cubics ``p`` ``(m, 4, 2)`` at the parameters ``t`` ``(m, k)``
-    (as :func:`~flypath.geometry.bezier.sharpness`, from the derivatives' own Bernstein
-    forms)."""
-    a = (p[:, 1] - p[:, 0])[:, None]  # (m, 1, 2)
-    b = (p[:, 2] - p[:, 1])[:, None]
-    c = (p[:, 3] - p[:, 2])[:, None]
-    u = t[..., None]
-    s = 1.0 - u
-    d1 = 3.0 * (s * s * a + 2.0 * s * u * b + u * u * c)
-    d2 = 6.0 * (s * (b - a) + u * (c - b))
-    d3 = 6.0 * (c - 2.0 * b + a)
-    c12 = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
-    c13 = d1[..., 0] * d3[..., 1] - d1[..., 1] * d3[..., 0]
-    dot = d1[..., 0] * d2[..., 0] + d1[..., 1] * d2[..., 1]
-    q = d1[..., 0] * d1[..., 0] + d1[..., 1] * d1[..., 1]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        # (c13 / q^1.5 - 3 c12 dot / q^2.5) / sqrt(q), with no powers
-        k_s = (c13 * q - 3.0 * c12 * dot) / (q * q * q)
-    return np.abs(np.where(q > 0.0, k_s, np.inf))
-
-
 def _unit_sharpness_many(gammas: Float) -> Float:
     """``F`` of each angle: the largest of the samples of the first half of the unit pair (the
     halves mirror each other; :data:`SAMPLES`), refined around the largest, times
@@ -267,11 +245,12 @@ def _sampled_max(g: Float, coarse: int, fine: int) -> Float:
     nxt = np.column_stack([np.cos(g), np.sin(g)])
     half = spiral_corners(np.tile([-1.0, 0.0], (m, 1)), np.zeros((m, 2)), nxt, np.ones(m))[:, 0]
     t = np.linspace(0.0, 1.0, coarse)
-    k = _half_sharpness(half, np.broadcast_to(t, (m, t.shape[0])))
+    k = sharpness_on(half, tuple(bernstein_matrix(t, r) for r in (1, 2, 3)))  # (m, coarse)
     i = np.argmax(k, axis=1)
     near = np.linspace(t[np.maximum(i - 1, 0)], t[np.minimum(i + 1, t.shape[0] - 1)], fine,
-                       axis=1)
-    return np.asarray(np.maximum(k[np.arange(m), i], _half_sharpness(half, near).max(axis=1)))
+                       axis=1)  # (m, fine): each angle's own parameters
+    mats = tuple(bernstein_matrix(near.reshape(-1), r).reshape(m, fine, 4) for r in (1, 2, 3))
+    return np.asarray(np.maximum(k[np.arange(m), i], sharpness_on(half, mats).max(axis=1)))
 
 
 def spiral_max_curvature(gamma: float, d: float) -> float:

@@ -381,24 +381,26 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
     no_room: list[Stuck] = []
     failed = False
 
+    def key(k: int) -> tuple[bytes, bytes, bytes, str]:
+        """Interior vertex ``k``'s corner in ``memo``."""
+        return pts[k - 1].tobytes(), pts[k].tobytes(), pts[k + 1].tobytes(), fit
+
     def corner(k: int) -> tuple[float, float]:
         """Interior vertex ``k``'s shortest legs and those for full speed (``turn``)."""
-        key = (pts[k - 1].tobytes(), pts[k].tobytes(), pts[k + 1].tobytes(), fit)
-        if memo is not None and key in memo:
-            return memo[key]  # type: ignore[no-any-return]
+        if memo is not None and key(k) in memo:
+            return memo[key(k)]  # type: ignore[no-any-return]
         g = deflection(pts[k - 1], pts[k], pts[k + 1])
         out = (0.0, 0.0) if g < COLLINEAR_RAD else (
             spiral_min_leg(g, kappa_max, turn, speed=fit) * LEG_MARGIN,
             spiral_min_leg(g, kappa_max, turn) * LEG_MARGIN)
         if memo is not None:
-            memo[key] = out
+            memo[key(k)] = out
         return out
 
     if turn is not None:  # the angles new to this vehicle's corners, measured at once
         prime_unit_sharpness([deflection(pts[k - 1], pts[k], pts[k + 1])
-                              for k in range(1, len(pts) - 1) if memo is None or (
-                                  pts[k - 1].tobytes(), pts[k].tobytes(), pts[k + 1].tobytes(),
-                                  fit) not in memo])
+                              for k in range(1, len(pts) - 1)
+                              if memo is None or key(k) not in memo])
     both = [corner(k) for k in range(1, len(pts) - 1)]
     legs = [a for a, _ in both]  # legs[k - 1]: interior vertex k's
     want = [b for _, b in both]

@@ -64,6 +64,26 @@ def box_cells(boxes: NDArray[np.float64], geo: NDArray[np.float64], nx: int, ny:
     return ix0, ix1, iy0, iy1
 
 
+def _cell_runs(ix0: NDArray[np.int64], ix1: NDArray[np.int64], iy0: NDArray[np.int64],
+               iy1: NDArray[np.int64], nx: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Every cell of each box's cell range ``[ix0, ix1] x [iy0, iy1]``: (the box, the cell),
+    box by box, row by row."""
+    w = ix1 - ix0 + 1
+    counts = w * (iy1 - iy0 + 1)
+    owner = np.repeat(np.arange(counts.shape[0], dtype=np.int64), counts)
+    k = np.arange(int(counts.sum()), dtype=np.int64) - np.repeat(np.cumsum(counts) - counts,
+                                                                  counts)
+    return owner, (iy0[owner] + k // w[owner]) * nx + ix0[owner] + k % w[owner]
+
+
+def _cell_of(v: NDArray[np.float64], n: int, nan: int) -> NDArray[np.int64]:
+    """The cells the compiled queries give coordinates ``v`` (already ``(x - x0) * inv``):
+    clipped to ``[0, n)``, NaN to ``nan`` (``grid.cell_lo``: 0, ``grid.cell_hi``: ``n - 1``)."""
+    with np.errstate(invalid="ignore"):
+        c = np.clip(np.floor(v), 0, n - 1)
+    return np.where(np.isnan(c), nan, c).astype(np.int64)
+
+
 @dataclass(frozen=True, eq=False)
 class GridIndex:
     """The arrays the compiled checks take (``geo``, ``gidx``; layout in
@@ -108,23 +128,11 @@ class GridIndex:
             return np.arange(self.n_obstacles, dtype=np.int64)
         b = np.asarray(boxes, dtype=float).reshape(-1, 4)
         geo = self.geo
-
-        def cell(v: NDArray[np.float64], n: int, nan: int) -> NDArray[np.int64]:
-            # the cells gather's cell_lo / cell_hi give (NaN: ``nan``)
-            with np.errstate(invalid="ignore"):
-                c = np.clip(np.floor(v), 0, n - 1)
-            return np.where(np.isnan(c), nan, c).astype(np.int64)
-
-        ix0 = cell((b[:, 0] - geo[0]) * geo[2], nx, 0)
-        ix1 = cell((b[:, 2] - geo[0]) * geo[2], nx, nx - 1)
-        iy0 = cell((b[:, 1] - geo[1]) * geo[2], ny, 0)
-        iy1 = cell((b[:, 3] - geo[1]) * geo[2], ny, ny - 1)
-        w = ix1 - ix0 + 1
-        counts = w * (iy1 - iy0 + 1)
-        owner = np.repeat(np.arange(b.shape[0], dtype=np.int64), counts)
-        k = np.arange(int(counts.sum()), dtype=np.int64) - np.repeat(np.cumsum(counts) - counts,
-                                                                      counts)
-        cells = np.unique((iy0[owner] + k // w[owner]) * nx + ix0[owner] + k % w[owner])
+        _, cells = _cell_runs(_cell_of((b[:, 0] - geo[0]) * geo[2], nx, 0),
+                              _cell_of((b[:, 2] - geo[0]) * geo[2], nx, nx - 1),
+                              _cell_of((b[:, 1] - geo[1]) * geo[2], ny, 0),
+                              _cell_of((b[:, 3] - geo[1]) * geo[2], ny, ny - 1), nx)
+        cells = np.unique(cells)
         return self._items(cells)
 
     def _items(self, cells: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -144,11 +152,8 @@ class GridIndex:
         nx, ny = self.shape
         geo = self.geo
         p = np.asarray(pts, dtype=float).reshape(-1, 2)
-        with np.errstate(invalid="ignore"):
-            ci = np.clip(np.floor((p[:, 0] - geo[0]) * geo[2]), 0, nx - 1)
-            cj = np.clip(np.floor((p[:, 1] - geo[1]) * geo[2]), 0, ny - 1)
-        cells = np.unique(np.nan_to_num(cj).astype(np.int64) * nx
-                          + np.nan_to_num(ci).astype(np.int64))
+        cells = np.unique(_cell_of((p[:, 1] - geo[1]) * geo[2], ny, 0) * nx
+                          + _cell_of((p[:, 0] - geo[0]) * geo[2], nx, 0))
         return self._items(cells)
 
     @classmethod
@@ -183,14 +188,8 @@ class GridIndex:
         ny = max(1, math.ceil(size[1] / cell))
         geo = np.array([lo[0], lo[1], 1.0 / cell, cell])
         ix0, ix1, iy0, iy1 = box_cells(b, geo, nx, ny)
-        w = ix1 - ix0 + 1
-        counts = w * (iy1 - iy0 + 1)
-        total = int(counts.sum())
-        owner = np.repeat(np.arange(n, dtype=np.int64), counts)
-        k = np.arange(total, dtype=np.int64) - np.repeat(np.cumsum(counts) - counts, counts)
-        cx = ix0[owner] + k % w[owner]
-        cy = iy0[owner] + k // w[owner]
-        cells = cy * nx + cx
+        owner, cells = _cell_runs(ix0, ix1, iy0, iy1, nx)
+        total = int(cells.shape[0])
         order = np.argsort(cells, kind="stable")
         items = owner[order]
         start = np.zeros(nx * ny + 1, dtype=np.int64)

@@ -39,6 +39,7 @@ space (vertices new in the cut have no distances and bound nothing).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -46,7 +47,15 @@ import shapely
 from numpy.typing import NDArray
 
 from flypath.spatial import visibility as _vis
-from flypath.spatial.navmesh import NavMesh, _corners, _extra_grid, _faces, _noded
+from flypath.spatial.index import GridIndex
+from flypath.spatial.navmesh import (
+    NavMesh,
+    _corners,
+    _extra_grid,
+    _faces,
+    _noded,
+    _triangle_boxes,
+)
 
 __all__ = ["cut"]
 
@@ -58,15 +67,12 @@ def _hole(mesh: NavMesh, grown: shapely.Geometry, boxes: Float
           ) -> tuple[Int, NDArray[np.object_]]:
     """The live triangles that meet ``grown`` (closed: touching counts), sorted, and their
     shapely polygons; ``boxes``: the boxes of its parts."""
-    assert mesh.extra is not None and mesh.alive is not None
-    cand = np.concatenate([mesh.index.query_boxes(boxes),
-                           mesh.extra_from + mesh.extra.query_boxes(boxes)])
-    cand = cand[mesh.alive[cand]]
+    cand = _live(mesh, lambda grid: grid.query_boxes(boxes))
     # a triangle whose box meets no grown polygon's box meets no grown polygon
     tv = mesh.verts[mesh.tri[cand]]
-    lo, hi = tv.min(axis=1), tv.max(axis=1)
-    near = ((lo[:, None, 0] <= boxes[None, :, 2]) & (hi[:, None, 0] >= boxes[None, :, 0])
-            & (lo[:, None, 1] <= boxes[None, :, 3]) & (hi[:, None, 1] >= boxes[None, :, 1])
+    tb = _triangle_boxes(tv)
+    near = ((tb[:, None, 0] <= boxes[None, :, 2]) & (tb[:, None, 2] >= boxes[None, :, 0])
+            & (tb[:, None, 1] <= boxes[None, :, 3]) & (tb[:, None, 3] >= boxes[None, :, 1])
             ).any(axis=1)
     cand = cand[near]
     polys = shapely.polygons(tv[near])
@@ -231,9 +237,7 @@ def cut(mesh: NavMesh, polys: _vis.Polygons, owners: Int) -> NavMesh | None:
     adj[across[k_new], _slot(mesh.tri, across[k_new], nt[k_new[0]], k_new[1])] = \
         t + k_new[0]
     adj = np.ascontiguousarray(adj)
-    tv = verts[nt]
-    boxes = np.vstack([mesh.extra_boxes, np.column_stack(
-        [tv[:, :, 0].min(1), tv[:, :, 1].min(1), tv[:, :, 0].max(1), tv[:, :, 1].max(1)])])
+    boxes = np.vstack([mesh.extra_boxes, _triangle_boxes(verts[nt])])
     extra = _extra_grid(boxes, mesh.index, mesh.lo, mesh.hi)
     out = replace(mesh, verts=np.ascontiguousarray(verts), tri=tri, adj=adj, alive=alive,
                   owner=np.concatenate([mesh.owner, owner_new]).astype(np.int64),
@@ -244,13 +248,11 @@ def cut(mesh: NavMesh, polys: _vis.Polygons, owners: Int) -> NavMesh | None:
                    fan=max(mesh.fan, fan))
 
 
-def _around(mesh: NavMesh, pts: Float) -> Int:
-    """The live triangles of ``mesh`` registered in the grid cells of the points ``pts``
-    (a triangle is registered in every cell its box meets, so those with a corner at a point
-    are among them)."""
+def _live(mesh: NavMesh, ask: Callable[[GridIndex], Int]) -> Int:
+    """The live triangles of ``mesh`` that ``ask`` finds in its two grids (the one it was built
+    with, and the one of the triangles its cuts added)."""
     assert mesh.extra is not None and mesh.alive is not None
-    ids = np.concatenate([mesh.index.query_points(pts),
-                          mesh.extra_from + mesh.extra.query_points(pts)])
+    ids = np.concatenate([ask(mesh.index), mesh.extra_from + ask(mesh.extra)])
     return ids[mesh.alive[ids]]
 
 
@@ -263,7 +265,9 @@ def _corners_after(mesh: NavMesh, out: NavMesh, affected: Int
     nv = verts.shape[0]
     mark = np.zeros(nv, dtype=bool)
     mark[affected] = True
-    cand = _around(out, verts[affected])
+    # a triangle is registered in every cell its box meets: those with a corner at an
+    # affected vertex are in that vertex's cell
+    cand = _live(out, lambda grid: grid.query_points(verts[affected]))
     sub = cand[mark[tri[cand]].any(axis=1)]  # every triangle around an affected vertex
     vs, local = np.unique(tri[sub], return_inverse=True)  # their vertices, numbered here
     c_loc, pa_loc, pt_sub = _corners(verts[vs], local.reshape(-1, 3), adj[sub])

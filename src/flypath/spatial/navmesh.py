@@ -920,9 +920,7 @@ class NavMesh:
         tri = np.ascontiguousarray(tri[keep])
         adj = np.ascontiguousarray(new_id[adj[keep]])
         corner, pinch_at, pinch_tri = _corners(verts, tri, adj)
-        tv = verts[tri]
-        boxes = np.column_stack([tv[:, :, 0].min(1), tv[:, :, 1].min(1), tv[:, :, 0].max(1),
-                                 tv[:, :, 1].max(1)])
+        boxes = _triangle_boxes(verts[tri])
         index = GridIndex.from_boxes(boxes, boxes.shape[0], lo_a, hi_a)
         fan = int(np.bincount(tri.reshape(-1), minlength=1).max(initial=0)) + 1
         return cls(verts, tri, adj, corner, owner, pinch_at, pinch_tri, index, lo_a, hi_a, fan)
@@ -1060,6 +1058,12 @@ MESH_FORMAT = "flypath-navmesh/2"
 EXTRA_CELLS_PER_TRIANGLE = 16
 """The grid of the triangles cuts added (:attr:`NavMesh.extra`) has up to this many cells per
 triangle (a few thousand triangles along a route: cells about as small as the mesh's own)."""
+
+
+def _triangle_boxes(corners: Float) -> Float:
+    """The boxes ``(k, 4)`` (``xmin, ymin, xmax, ymax``) of triangles given by their corners
+    ``(k, 3, 2)``."""
+    return np.column_stack([corners.min(axis=1), corners.max(axis=1)])
 
 
 def _extra_grid(boxes: Float, index: GridIndex, lo: Float, hi: Float) -> GridIndex:
