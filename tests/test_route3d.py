@@ -393,13 +393,17 @@ def test_plan3d_command_and_export(city: Scenario, tmp_path: Path, capsys) -> No
                  "--out", str(csv_out)]) == 0
     rows = list(csv.DictReader(csv_out.open()))
     alts = [float(r["alt"]) for r in rows]
-    assert max(alts) == pytest.approx(read_path(out).record["route3d"]["cruise_m"])
+    block = read_path(out).record["route3d"]
+    # the taut profile climbs no higher than the roofs need: its top, within the cruise
+    assert max(alts) == pytest.approx(max(block["profile"]["z"]), abs=1e-3)
+    assert max(alts) <= block["cruise_m"] + 1e-9
     assert min(alts) < max(alts)
     assert main(["export", str(out), "--alt", "50", "--origin", "60,25"]) == 2
     assert "its own altitudes" in capsys.readouterr().err
     # a profile lowered into the roofs is refused at export (re-verified in 3-D)
     rec = json.loads(out.read_text())
     rec["route3d"]["profile"]["z"] = [0.5 for _ in rec["route3d"]["profile"]["z"]]
+    rec["route3d"]["profile"].pop("dz", None)  # level at 0.5 m
     low = tmp_path / "low.json"
     low.write_text(json.dumps(rec))
     assert main(["export", str(low), "--format", "csv", "--origin", "60,25",
@@ -427,7 +431,9 @@ def test_plan3d_with_g2_bezier_rrt_layers_is_curvature_continuous_and_proven(
     k = bezier.curvature(pf.segments, np.array([0.0, 1.0]), signed=True)
     np.testing.assert_allclose(k[1:, 0], k[:-1, 1], atol=1e-6)
     smp = sample_route(route, 200)
-    assert np.abs(np.diff(smp.kappa)).max() < 0.01 * route_limits(get_vehicle())["kappa_max"]
+    # no jump: between samples the 3-D curvature changes within the vehicle's curvature rate
+    rate = np.abs(np.diff(smp.kappa)) / np.diff(smp.s3)
+    assert rate.max() <= route_limits(get_vehicle())["kappa_tau_max"]
 
 
 def test_plan3d_refuses_a_scene_without_heights(capsys) -> None:  # type: ignore[no-untyped-def]

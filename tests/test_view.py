@@ -247,7 +247,8 @@ def test_a_3d_route_carries_its_altitudes_per_segment(route3d_file, files):
     assert alt.shape == (len(pf.segments), 2) and (alt[:, 0] <= alt[:, 1]).all()
     assert alt[0, 0] == pytest.approx(route.profile.z[0], abs=0.01)  # the climb starts there
     assert alt[-1, 0] == pytest.approx(route.profile.z[-1], abs=0.01)
-    assert alt.max() == pytest.approx(60.0) and (np.ptp(alt, axis=1) > 1).any()
+    assert alt.max() == pytest.approx(route.profile.z.max(), abs=0.01) and alt.max() <= 60.0
+    assert (np.ptp(alt, axis=1) > 1).any()
     # against dense samples of the profile along each segment
     s = np.concatenate([[0.0], np.cumsum(bezier.arc_length(pf.segments))])
     for i in range(len(pf.segments)):

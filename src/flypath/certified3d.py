@@ -23,9 +23,12 @@ where the proof fails:
   (horizontally) of a roof's margin and within its altitude. The vertical take-off and landing
   stand at one point each, and are checked exactly.
 * **Curvature.** The 3-D curvature is at most :math:`\sqrt{\kappa_h^2 + z''^2}`
-  (:mod:`flypath.route3d`). The profile's :math:`|z''|` and slope have closed-form maxima per
-  piece (a smoothstep's, :data:`~flypath.route3d.Q_CURV` and
-  :data:`~flypath.route3d.Q_SLOPE`); the horizontal curvature is certified within
+  (:mod:`flypath.route3d`). The profile's :math:`|z''|` and slope take their maxima per
+  piece at its ends or where the next derivative vanishes (a polynomial's roots:
+  :meth:`~flypath.route3d.Profile.piece_curvature`,
+  :meth:`~flypath.route3d.Profile.piece_slopes`; a smoothstep's are
+  :data:`~flypath.route3d.Q_CURV` and :data:`~flypath.route3d.Q_SLOPE`); the horizontal
+  curvature is certified within
   :math:`\sqrt{\kappa_{max}^2 - \max z''^2}` (at least :data:`~flypath.route3d.SPLIT` of
   ``kappa_max``, what the horizontal route was planned with), so the bound is
   ``kappa_max``.
@@ -47,7 +50,7 @@ import shapely
 from numpy.typing import NDArray
 
 from flypath.geometry import bezier
-from flypath.route3d import Q_SLOPE, SPLIT, Profile, Roofs, Route3D, top_layer
+from flypath.route3d import SPLIT, Profile, Roofs, Route3D, top_layer
 
 __all__ = ["Certificate3D", "certify_route3d", "profile_bounds", "profile_min", "profile_max",
            "SPAN_PAD_M", "MAX_LEVELS"]
@@ -134,10 +137,11 @@ def profile_max(profile: Profile, a: FloatArray, b: FloatArray) -> FloatArray:
 
 
 def profile_bounds(profile: Profile) -> tuple[float, float, float]:
-    """Closed-form maxima over the profile: ``|z''|``, the climb slope and the descent slope."""
+    """The maxima over the profile, piece by piece at its ends and where the next derivative
+    vanishes: ``|z''|``, the climb slope and the descent slope."""
     zpp = float(profile.piece_curvature().max(initial=0.0))
-    slope = np.diff(profile.z) * Q_SLOPE / np.diff(profile.s)
-    return zpp, float(max(0.0, slope.max(initial=0.0))), float(max(0.0, -slope.min(initial=0.0)))
+    lo, hi = profile.piece_slopes()
+    return zpp, float(max(0.0, hi.max(initial=0.0))), float(max(0.0, -lo.min(initial=0.0)))
 
 
 def _layer_check(scene: Any, segs: FloatArray, top: float, kappa_h: float, tolerance: float

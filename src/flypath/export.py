@@ -371,10 +371,11 @@ class Setpoints:
 def offboard_setpoints(segments: ArrayLike, rate: float, *, alt: float = 30.0,
                        limits: SpeedLimits | None = None, route3d: Any = None) -> Setpoints:
     """The speed profile (:func:`flypath.trajectory.speed_profile`, from and to a hover)
-    resampled at ``rate`` Hz by linear interpolation in time (the last setpoint at the end),
-    at ``alt`` m above the start; with ``route3d``, at its profile's altitudes above the start
-    (the climbs' speed ceiling in the profile; the vertical take-off and landing, before the
-    first setpoint and after the last, are not in them)."""
+    resampled at ``rate`` Hz (the distance within each of its steps from its constant
+    acceleration, the positions the route's there, the rest interpolated in time; the last
+    setpoint at the end), at ``alt`` m above the start; with ``route3d``, at its profile's
+    altitudes above the start (the climbs' speed ceiling in the profile; the vertical take-off
+    and landing, before the first setpoint and after the last, are not in them)."""
     if not (math.isfinite(rate) and 0 < rate <= MAX_RATE_HZ):
         raise OptionError("rate", rate, f"must be a number in (0, {MAX_RATE_HZ:g}] (Hz)")
     segs = np.asarray(segments, dtype=float)
@@ -393,17 +394,28 @@ def offboard_setpoints(segments: ArrayLike, rate: float, *, alt: float = 30.0,
     def at(values: Float) -> Float:
         return np.interp(t, prof.t, values)
 
+    # the distance flown by t: the speed is linear in time between the profile's samples (its
+    # distances are their trapezoids), so the distance is quadratic there; the positions are
+    # then the route's at that distance, where the profile's samples lie close together
+    k = np.clip(np.searchsorted(prof.t, t, side="right") - 1, 0, len(prof.t) - 2)
+    span, tau = prof.t[k + 1] - prof.t[k], t - prof.t[k]
+    dv = prof.speed[k + 1] - prof.speed[k]
+    rate = np.divide(dv, span, out=np.zeros_like(dv), where=span > 0)
+    s = np.minimum(prof.s[k] + prof.speed[k] * tau + 0.5 * rate * tau**2, prof.s[-1])
+
+    def along(values: Float) -> Float:
+        return np.interp(s, prof.s, values)
+
     zeros = np.zeros_like(t)
     z, vz, az = zeros + alt, zeros, zeros
     if route3d is not None:  # z(s): vz = v z', az = a_long z' + v^2 z''
-        s = at(prof.s)
         slope, bend = route3d.profile.at(s, 1), route3d.profile.at(s, 2)
         v = at(prof.speed)
         z = route3d.profile.at(s) - route3d.start_z
         vz, az = v * slope, at(prof.a_long) * slope + v * v * bend
     start = segs[0, 0]
-    position = np.column_stack([at(prof.position[:, 0]) - start[0],
-                                at(prof.position[:, 1]) - start[1], z])
+    position = np.column_stack([along(prof.position[:, 0]) - start[0],
+                                along(prof.position[:, 1]) - start[1], z])
     velocity = np.column_stack([at(prof.velocity[:, 0]), at(prof.velocity[:, 1]), vz])
     accel = np.column_stack([at(prof.acceleration[:, 0]), at(prof.acceleration[:, 1]), az])
     yaw = at(np.unwrap(prof.heading))

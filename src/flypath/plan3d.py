@@ -29,6 +29,7 @@ from flypath.certified3d import Certificate3D, certify_route3d
 from flypath.errors import OptionError
 from flypath.planners.base import PlanResult
 from flypath.route3d import (
+    PROFILE_SHAPES,
     SPLIT,
     Roofs,
     Route3D,
@@ -136,8 +137,8 @@ def _settled(scene: Scenario, vehicle: Vehicle) -> Scenario:
     return scene if margin == scene.safety_margin else scene.with_safety_margin(margin)
 
 
-def _try(scene: Scenario, z: float, vehicle: Vehicle, seed: int, options: dict[str, Any]
-         ) -> tuple[Candidate, Route3D | None, PlanResult]:
+def _try(scene: Scenario, z: float, vehicle: Vehicle, seed: int, options: dict[str, Any],
+         shape: str = "taut") -> tuple[Candidate, Route3D | None, PlanResult]:
     from flypath._api import plan
 
     layer = scene.at_altitude(z)
@@ -152,7 +153,9 @@ def _try(scene: Scenario, z: float, vehicle: Vehicle, seed: int, options: dict[s
     prof = build_profile(res.segments, roofs, margin=scene.safety_margin, cruise=z,
                          start_z=scene.start_altitude, goal_z=scene.goal_altitude,
                          kappa_max=vehicle.kappa_max, slope_up=vehicle.slope_max(True),
-                         slope_down=vehicle.slope_max(False), hover=vehicle.can_hover)
+                         slope_down=vehicle.slope_max(False), hover=vehicle.can_hover,
+                         shape=shape, top_min=(scene.altitude_band or DEFAULT_ALTITUDE_BAND)[0],
+                         sigma_max=vehicle.sigma_max)
     took = time.perf_counter() - t0
     if prof is None:
         return Candidate(z, flown, False, took, message="no climb or descent clears the roofs "
@@ -168,15 +171,20 @@ def _try(scene: Scenario, z: float, vehicle: Vehicle, seed: int, options: dict[s
 
 def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
             altitudes: list[float] | None = None, objective: str = "time", seed: int = 0,
-            **options: Any) -> Plan3D:
+            profile: str = "taut", **options: Any) -> Plan3D:
     """The best 3-D route on ``scene`` over the cruise ``altitudes`` (default
     :func:`candidates`) by ``objective`` (module docstring) that passes the exact 3-D check
     (:func:`~flypath.route3d.verify_route3d`: walls, roofs, every limit, the band) and the
     certified one (:func:`~flypath.certified3d.certify_route3d`); where none passes, the best
-    with its failed checks. ``options`` go to the layer's planner (:func:`flypath.plan`):
-    ``planner="g2-bezier-rrt"`` plans every layer with it, and its options with it."""
+    with its failed checks. ``profile``: the shape of the altitude profile
+    (:func:`~flypath.route3d.build_profile`: ``"taut"``, the shortest over the roofs, or
+    ``"ramps"``, a climb to the cruise altitude and a descent from it). ``options`` go to the
+    layer's planner (:func:`flypath.plan`): ``planner="g2-bezier-rrt"`` plans every layer
+    with it, and its options with it."""
     if objective not in OBJECTIVES:
         raise OptionError("objective", objective, f"expected one of {', '.join(OBJECTIVES)}")
+    if profile not in PROFILE_SHAPES:
+        raise OptionError("profile", profile, f"expected one of {', '.join(PROFILE_SHAPES)}")
     v = load_vehicle(vehicle)
     t0 = time.perf_counter()
     scene = _settled(scene, v)
@@ -187,7 +195,7 @@ def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
     # a lower layer holds all a higher one does, unless a bridge or a zone may be flown under
     nested = not scene.bases and not any(z.floor > 0 for z in scene.zones)
     for z in sorted(zs, reverse=True):  # highest first: fewest obstacles
-        cand, route, res = _try(scene, z, v, seed, options)
+        cand, route, res = _try(scene, z, v, seed, options, profile)
         tried.append(cand)
         if route is not None:
             routes.append((cand, route, res))

@@ -68,6 +68,7 @@ __all__ = [
     "verify_route3d",
     "roof_floor",
     "build_profile",
+    "PROFILE_SHAPES",
     "Route3DError",
     "VERTICAL_MIN_M",
     "footprint_geometry",
@@ -85,6 +86,8 @@ VERTICAL_MIN_M = 5.0
 """A vehicle that hovers takes off and lands vertically over at least this height (m), so it
 leaves and reaches the pad straight up and down, clear of what stands around it (PX4's default
 take-off altitude is 2.5 m)."""
+PROFILE_SHAPES = ("taut", "ramps")
+"""The shapes of :func:`build_profile`'s profiles."""
 MIN_RUN_M = 1e-3
 """The shortest piece of a profile (m): a climb over less is a step."""
 ROOF_SLACK_M = 0.01
@@ -117,23 +120,55 @@ def _q(u: FloatArray, order: int) -> FloatArray:
     raise ValueError(f"order must be 0-4, got {order}")
 
 
+_BASIS = np.array([[1.0, 0.0, 0.0, -10.0, 15.0, -6.0],   # the altitude at u = 0
+                   [0.0, 0.0, 0.0, 10.0, -15.0, 6.0],    # at u = 1: the smoothstep q(u)
+                   [0.0, 1.0, 0.0, -6.0, 8.0, -3.0],     # the slope at u = 0 (times the run)
+                   [0.0, 0.0, 0.0, -4.0, 7.0, -3.0]])    # at u = 1
+"""Quintic Hermite basis in ``u`` (coefficients of ``u^0..u^5``) with zero second derivative
+at both ends: a piece with both slopes 0 is the smoothstep."""
+
+
+def _extremes(coef: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Per row of polynomial coefficients (``u^0..``), its least and greatest value on
+    ``[0, 1]``: at an end or at a real root of its derivative inside (numpy's roots)."""
+    poly = np.polynomial.polynomial
+    lo, hi = np.empty(len(coef)), np.empty(len(coef))
+    for k, c in enumerate(coef):  # one polynomial a piece: a profile has few
+        d = np.trim_zeros(poly.polyder(c), "b")
+        u = [0.0, 1.0]
+        if d.size > 1:
+            r = poly.polyroots(d)
+            u += [float(x.real) for x in r if abs(x.imag) < 1e-9 and 0.0 < x.real < 1.0]
+        v = poly.polyval(np.array(u), c)
+        lo[k], hi[k] = v.min(), v.max()
+    return lo, hi
+
+
 @dataclass(frozen=True)
 class Profile:
     """Altitude along a route: knots ``s`` (horizontal distance, m, strictly increasing from 0
-    to the route's horizontal length) and ``z`` (m above the ground) there; between two knots
-    a smoothstep from one altitude to the next (level where they are equal)."""
+    to the route's horizontal length), ``z`` (m above the ground) there and the slopes ``dz``
+    (``dz/ds``; default 0). Between two knots a quintic from one altitude and slope to the
+    next, its second derivative 0 at both: with both slopes 0 the smoothstep, with both the
+    chord's slope the straight line. Each piece is monotone (checked): its least and greatest
+    altitudes are at its ends."""
 
     s: FloatArray
     z: FloatArray
+    dz: FloatArray | None = None
+    _coef: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         s = np.asarray(self.s, dtype=float).reshape(-1)
         z = np.asarray(self.z, dtype=float).reshape(-1)
-        if s.size < 2 or s.size != z.size:
-            raise Route3DError(f"a profile needs >= 2 knots and one altitude per knot, got "
-                               f"{s.size} knots and {z.size} altitudes")
-        if not (np.isfinite(s).all() and np.isfinite(z).all()):
-            raise Route3DError("a profile's knots and altitudes must be finite")
+        dz = np.zeros_like(z) if self.dz is None else \
+            np.asarray(self.dz, dtype=float).reshape(-1)
+        if s.size < 2 or s.size != z.size or dz.size != z.size:
+            raise Route3DError(f"a profile needs >= 2 knots, one altitude per knot and one "
+                               f"slope per knot, got {s.size} knots, {z.size} altitudes and "
+                               f"{dz.size} slopes")
+        if not (np.isfinite(s).all() and np.isfinite(z).all() and np.isfinite(dz).all()):
+            raise Route3DError("a profile's knots, altitudes and slopes must be finite")
         if s[0] != 0.0 or not (np.diff(s) >= MIN_RUN_M).all():
             raise Route3DError(f"a profile's knots must start at 0 and increase by at least "
                                f"{MIN_RUN_M:g} m")
@@ -141,6 +176,17 @@ class Profile:
             raise Route3DError("a profile's altitudes must be >= 0 (m above the ground)")
         object.__setattr__(self, "s", s)
         object.__setattr__(self, "z", z)
+        object.__setattr__(self, "dz", dz)
+        run = np.diff(s)
+        coef = np.column_stack([z[:-1], z[1:], dz[:-1] * run, dz[1:] * run]) @ _BASIS
+        object.__setattr__(self, "_coef", coef)
+        rise = np.diff(z)
+        d_lo, d_hi = _extremes(np.polynomial.polynomial.polyder(coef, axis=1))
+        tol = 1e-9 * np.maximum(1.0, np.abs(rise))
+        if ((rise >= 0) & (d_lo < -tol)).any() or ((rise <= 0) & (d_hi > tol)).any():
+            raise Route3DError("each piece of a profile must be monotone: its slopes at both "
+                               "knots of its rise's sign (0 on a level piece), and not so "
+                               "steep that it turns back")
 
     @classmethod
     def level(cls, length: float, z: float) -> Profile:
@@ -150,35 +196,65 @@ class Profile:
     def length(self) -> float:
         return float(self.s[-1])
 
+    @property
+    def slopes(self) -> FloatArray:
+        """The slopes at the knots (``dz/ds``)."""
+        assert self.dz is not None
+        return self.dz
+
+    def _piece_poly(self, order: int) -> FloatArray:
+        c = self._coef
+        return np.asarray(np.polynomial.polynomial.polyder(c, order, axis=1)) if order else c
+
     def at(self, s: ArrayLike, order: int = 0) -> FloatArray:
         """``z`` (``order`` 0) or its ``order``-th derivative in ``s`` (1-4) at ``s``
         (clamped to the profile's span)."""
+        if order not in range(5):
+            raise ValueError(f"order must be 0-4, got {order}")
         s = np.asarray(s, dtype=float)
         i = np.clip(np.searchsorted(self.s, s, side="right") - 1, 0, self.s.size - 2)
         s0, run = self.s[i], self.s[i + 1] - self.s[i]
         u = np.clip((s - s0) / run, 0.0, 1.0)
-        rise = self.z[i + 1] - self.z[i]
-        if order == 0:
-            return np.asarray(self.z[i] + rise * _q(u, 0))
-        return np.asarray(rise * _q(u, order) / run**order)
+        c = self._piece_poly(order)[i]
+        out = c[..., -1]
+        for k in range(c.shape[-1] - 2, -1, -1):  # Horner
+            out = out * u + c[..., k]
+        return np.asarray(out / run**order)
 
     def piece_curvature(self) -> FloatArray:
-        """Per piece, the largest ``|z''|`` (1/m): a smoothstep's, ``Q_CURV |rise| / run^2``
-        (0 on a level piece)."""
-        return np.asarray(np.abs(np.diff(self.z)) * Q_CURV / np.diff(self.s) ** 2)
+        """Per piece, the largest ``|z''|`` (1/m), at an end or where the third derivative
+        vanishes: ``Q_CURV |rise| / run^2`` for a smoothstep, 0 on a straight or level
+        piece."""
+        lo, hi = _extremes(self._piece_poly(2))
+        return np.asarray(np.maximum(np.abs(lo), np.abs(hi)) / np.diff(self.s) ** 2)
+
+    def piece_slopes(self) -> tuple[FloatArray, FloatArray]:
+        """Per piece, the least and greatest slope ``z'``, at an end or where ``z''``
+        vanishes: ``Q_SLOPE rise / run`` for a smoothstep."""
+        lo, hi = _extremes(self._piece_poly(1))
+        run = np.diff(self.s)
+        return np.asarray(lo / run), np.asarray(hi / run)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"s": self.s.tolist(), "z": self.z.tolist()}
+        """``{"s", "z"}``, and ``"dz"`` where a slope is not 0."""
+        out: dict[str, Any] = {"s": self.s.tolist(), "z": self.z.tolist()}
+        if np.any(self.slopes != 0):
+            out["dz"] = self.slopes.tolist()
+        return out
 
     @classmethod
     def from_dict(cls, d: Any) -> Profile:
-        if not isinstance(d, dict) or set(d) != {"s", "z"}:
-            raise Route3DError('a profile is {"s": [...], "z": [...]}')
+        if not isinstance(d, dict) or not {"s", "z"} <= set(d) <= {"s", "z", "dz"}:
+            raise Route3DError('a profile is {"s": [...], "z": [...]}, with an optional '
+                               '"dz": [...]')
         try:
-            return cls(np.asarray(d["s"], dtype=float), np.asarray(d["z"], dtype=float))
+            return cls(np.asarray(d["s"], dtype=float), np.asarray(d["z"], dtype=float),
+                       None if "dz" not in d else np.asarray(d["dz"], dtype=float))
         except (TypeError, ValueError) as exc:
-            raise Route3DError(f"a profile's knots and altitudes must be numbers ({exc})"
-                               ) from None
+            if isinstance(exc, Route3DError):
+                raise
+            raise Route3DError(f"a profile's knots, altitudes and slopes must be numbers "
+                               f"({exc})") from None
 
 
 def ramp_length(rise: float, slope: float, zpp: float) -> float:
@@ -412,15 +488,156 @@ def _lowest_start(s: FloatArray, floor: FloatArray, z_from: float, z_to: float,
     return (z_to, 0.0) if run < MIN_RUN_M else (z0, run)
 
 
+def _envelope(s: FloatArray, floor: FloatArray, slope_up: float, slope_down: float
+              ) -> FloatArray:
+    """The lowest altitudes a profile within the slopes may pass at ``s`` and still clear
+    ``floor``: before a roof it must have climbed to within ``slope_up`` times the distance
+    of its top, after one it may have come down by ``slope_down`` times it."""
+    e = np.maximum(floor, np.maximum.accumulate(floor + slope_down * s) - slope_down * s)
+    return np.asarray(np.maximum(e, np.maximum.accumulate((e - slope_up * s)[::-1])[::-1]
+                                 + slope_up * s))
+
+
+def _upper_hull(s: FloatArray, e: FloatArray) -> FloatArray:
+    """The vertices ``(s, z)`` of the upper convex hull of the points ``(s, e)``, left to right
+    (GEOS's hull of them and two points below both ends)."""
+    low = float(e.min()) - 1.0
+    pts = np.column_stack([np.r_[s[0], s, s[-1]], np.r_[low, e, low]])
+    ring = shapely.get_coordinates(shapely.convex_hull(shapely.multipoints(pts)))
+    return np.unique(ring[ring[:, 1] > low + 0.5], axis=0)
+
+
+def _chord_slopes(v: FloatArray) -> FloatArray:
+    """The slopes of the chain ``v``'s chords, those within 1e-9 of level made level."""
+    m = np.diff(v[:, 1]) / np.diff(v[:, 0])
+    return np.asarray(np.where(np.abs(m) < 1e-9, 0.0, m))
+
+
+def _corners(m: FloatArray, zpp: float, zppp: float
+             ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Per inner corner of a concave chain of chord slopes ``m``: how far its rounding reaches
+    before and after it, and the run from the slope before to 0 where it is the top (the
+    slope changes sign; 0 elsewhere). A rounding from slope ``a`` to ``b`` over ``L`` (the
+    slope going as ``3u^2 - 2u^3``) has ``|z''| <= 1.5 |b - a| / L`` and its derivative
+    within ``6 |b - a| / L^2``: each run is the shortest within ``zpp`` and ``zppp``."""
+    ml, mr = m[:-1], m[1:]
+
+    def run(dm: FloatArray) -> FloatArray:
+        dm = np.maximum(dm, 0.0)  # a concave chain's; rounding may leave -1e-17
+        need = np.maximum(1.5 * dm / zpp, np.sqrt(6.0 * dm / zppp))
+        return np.asarray(np.maximum(need * (1.0 + 1e-6), 2.0 * MIN_RUN_M))
+
+    top = (ml > 0.0) & (mr < 0.0)
+    both = run(ml - mr)
+    up, down = np.where(top, run(np.abs(ml)), 0.0), np.where(top, run(np.abs(mr)), 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        x = np.where(top, (ml * up + mr * down) / (2.0 * (ml - mr)), 0.0)  # the top's place
+    before = np.where(top, up - x, 0.5 * both)
+    after = np.where(top, x + down, 0.5 * both)
+    return before, after, up
+
+
+def _rounded(v: FloatArray, zpp: float, zppp: float, hover: bool) -> FloatArray | None:
+    """Merge vertices of the concave chain ``v`` until each corner's rounding
+    (:func:`_corners`) fits between its neighbours': two corners become the meeting point of
+    the chords beyond them (above the chord between them); a corner too near an end moves
+    that end up the next chord (a taller vertical leg; ``None`` without ``hover``)."""
+    v = v.copy()
+    while len(v) > 2:
+        m = _chord_slopes(v)
+        before, after, _ = _corners(m, zpp, zppp)
+        gap = np.diff(v[:, 0]) - np.r_[0.0, after] - np.r_[before, 0.0]
+        if (gap >= MIN_RUN_M).all():
+            return v
+        j = int(np.argmin(gap))  # the chord j .. j+1 is too short
+        if 0 < j < len(v) - 2:
+            sj = (v[j + 1, 1] - v[j, 1] + m[j - 1] * v[j, 0] - m[j + 1] * v[j + 1, 0]) \
+                / (m[j - 1] - m[j + 1])
+            sj = min(max(sj, v[j, 0]), v[j + 1, 0])  # where it lies, but for rounding
+            v = np.vstack([v[:j], [[sj, v[j, 1] + m[j - 1] * (sj - v[j, 0])]], v[j + 2:]])
+        elif not hover:
+            return None
+        elif j == 0:  # the start climbs the second chord's line
+            v = np.vstack([[[v[0, 0], v[1, 1] - m[1] * (v[1, 0] - v[0, 0])]], v[2:]])
+        else:
+            v = np.vstack([v[:-2], [[v[-1, 0], v[-2, 1] + m[-2] * (v[-1, 0] - v[-2, 0])]]])
+    return v
+
+
+def _chain_profile(v: FloatArray, zpp: float, zppp: float) -> Profile:
+    """The profile along the concave chain ``v`` with its corners rounded (:func:`_corners`):
+    straight pieces on the chords (a piece with both slopes the chord's is straight), and
+    across each corner a piece from one chord's slope to the next's, split at the top where
+    the slope changes sign (0 there), so that every piece is monotone."""
+    m = _chord_slopes(v)
+    before, after, up = _corners(m, zpp, zppp)
+    knots = [(v[0, 0], v[0, 1], m[0])]
+    for j in range(1, len(v) - 1):
+        ml, mr, a, b, u = m[j - 1], m[j], before[j - 1], after[j - 1], up[j - 1]
+        knots.append((v[j, 0] - a, v[j, 1] - ml * a, ml))
+        if u > 0.0:  # the top: a half rounding each side of it
+            knots.append((v[j, 0] - a + u, v[j, 1] - ml * a + 0.5 * ml * u, 0.0))
+        knots.append((v[j, 0] + b, v[j, 1] + mr * b, mr))
+    knots.append((v[-1, 0], v[-1, 1], m[-1]))
+    k = np.array(knots)
+    return Profile(k[:, 0] - k[0, 0], np.maximum(k[:, 1], 0.0), k[:, 2])
+
+
+def _taut(s: FloatArray, floor: FloatArray, a_min: float, b_min: float, slope_up: float,
+          slope_down: float, zpp: float, zppp: float, hover: bool, top_min: float,
+          top_max: float) -> Profile | None:
+    """The shortest profile of its kind clearing ``floor`` (module docstring of
+    :func:`build_profile`): the upper convex hull of the lowest altitudes within the slopes,
+    its corners rounded; raised where a rounding dips below the floor. ``None`` where it
+    cannot be had (then :func:`build_profile` climbs to the cruise)."""
+    target = floor.copy()
+    if target.max(initial=0.0) < top_min:  # the band's floor is reached where the roofs peak
+        target[int(np.argmax(target)) if target.max(initial=0.0) > 0 else len(target) // 2] \
+            = top_min
+    need = target.copy()
+    for _ in range(8):
+        e = _envelope(s, need, slope_up * (1 - 1e-9), slope_down * (1 - 1e-9))
+        if not hover and (e[0] > a_min or e[-1] > b_min):
+            return None
+        e[0], e[-1] = max(a_min, e[0]), max(b_min, e[-1])
+        v = _rounded(_upper_hull(s, e), zpp, zppp, hover)
+        if v is None or v[:, 1].max() > top_max or (not hover and (
+                v[0, 1] > a_min or v[-1, 1] > b_min)):
+            return None
+        try:
+            prof = _chain_profile(v, zpp, zppp)
+        except Route3DError:  # not expected (a piece that turns back): the ramps then
+            return None
+        lo, hi = prof.piece_slopes()
+        if prof.piece_curvature().max() > zpp or hi.max() > slope_up or -lo.min() > slope_down:
+            return None  # not expected (the chords are within the slopes): the ramps then
+        short = target - prof.at(s)
+        if short.max() <= 0.0:
+            return prof
+        need = np.where(short > 0.0, need + short + 1e-3, need)  # the sag made good
+    return None
+
+
 def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: float,
                   start_z: float, goal_z: float, kappa_max: float, slope_up: float,
-                  slope_down: float, hover: bool = True, spacing: float = 0.5
+                  slope_down: float, hover: bool = True, spacing: float = 0.5,
+                  shape: str = "ramps", top_min: float = 0.0, sigma_max: float = math.inf
                   ) -> Profile | None:
-    """The altitude profile of a horizontal route planned in the layer at ``cruise``: climb
-    from the lowest take-off altitude that clears the roofs along the way, cruise, descend to
-    the lowest altitude that does, land (module docstring). ``roofs``: those flown over at
-    ``cruise``. ``None`` where a vehicle that cannot ``hover`` finds no climb or descent that
-    clears them, or the route is too short for both."""
+    """The altitude profile of a horizontal route planned in the layer at ``cruise``
+    (``roofs``: those flown over there), in one of two shapes (``shape``):
+
+    * ``"ramps"``: climb from the lowest take-off altitude that clears the roofs along the
+      way to ``cruise``, cruise, descend to the lowest altitude that does, land (module
+      docstring);
+    * ``"taut"``: the shortest of its kind, a string pulled taut over the roofs: the upper
+      convex hull of the lowest altitudes that clear them within the slopes (and reach
+      ``top_min`` somewhere: the band's floor), straight climbs and descents along its
+      chords, their corners rounded within the vertical curvature; it climbs no higher than
+      the roofs need (at most ``cruise``) and as gently as they allow. Where it cannot be had
+      (a vehicle that cannot hover and a roof in its way), the ramps.
+
+    ``None`` where a vehicle that cannot ``hover`` finds no climb or descent that clears the
+    roofs, or the route is too short for both."""
     if start_z > cruise or goal_z > cruise:
         raise Route3DError(f"the start ({start_z:g} m) and the goal ({goal_z:g} m) must lie no "
                            f"higher than the cruise altitude ({cruise:g} m)")
@@ -439,6 +656,14 @@ def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: f
     floor = np.maximum(floor, np.maximum(pad[:-2], pad[2:]))
     floor = np.where(floor > 0, floor + ROOF_SLACK_M, 0.0)
     lift = VERTICAL_MIN_M if hover else 0.0
+    if shape not in PROFILE_SHAPES:
+        raise ValueError(f"shape must be one of {PROFILE_SHAPES}, got {shape!r}")
+    if shape == "taut":
+        taut = _taut(s, floor, min(cruise, start_z + lift), min(cruise, goal_z + lift),
+                     slope_up, slope_down, zpp, math.sqrt(1.0 - SPLIT**2) * sigma_max, hover,
+                     min(top_min, cruise), cruise)
+        if taut is not None:
+            return taut
     z_up, run_up = _lowest_start(s, floor, min(cruise, start_z + lift), cruise, slope_up, zpp,
                                  hover)
     back = length - s[::-1]

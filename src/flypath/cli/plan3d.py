@@ -36,14 +36,15 @@ def _altitudes(text: str) -> list[float]:
 
 def add_parser(sub: Any) -> None:
     from flypath.plan3d import ALTITUDE_STEP_M, OBJECTIVES
+    from flypath.route3d import PROFILE_SHAPES
 
     p = sub.add_parser(
         "plan3d", help="plan a 3-D route: the best cruise altitude, climb and descent over the "
                        "lower buildings",
         description="Plan a 3-D route on a scenario with building heights: the horizontal "
                     "route in the layer at each cruise altitude of the band (every "
-                    f"{ALTITUDE_STEP_M:g} m), lifted by the lowest climb and descent that "
-                    "clear the roofs on the way, the best by --objective, verified in 3-D.")
+                    f"{ALTITUDE_STEP_M:g} m), lifted by the shortest profile that clears the "
+                    "roofs on the way (--profile), the best by --objective, verified in 3-D.")
     add_scene(p)
     add_outputs(p, "route.json", "route.png")
     p.add_argument("--vehicle", default=None,
@@ -56,6 +57,10 @@ def add_parser(sub: Any) -> None:
                         f"{ALTITUDE_STEP_M:g} m)")
     p.add_argument("--objective", choices=OBJECTIVES, default="time",
                    help="keep the fastest whole trip (default) or the shortest 3-D route")
+    p.add_argument("--profile", choices=PROFILE_SHAPES, default="taut",
+                   help="the altitude profile: taut, the shortest over the roofs (default: "
+                        "as gentle as they allow, no higher than they need), or ramps, a "
+                        "climb to the cruise altitude and a descent from it")
     add_planner(p, DEFAULT_PLANNER)
     p.set_defaults(run=run)
 
@@ -111,7 +116,8 @@ def run(args: argparse.Namespace) -> int:
     vehicle = load_vehicle(args.vehicle)
     options = planner_options(args, args.planner)
     plan = plan_3d(scenario, vehicle=vehicle, altitudes=args.altitudes,
-                   objective=args.objective, seed=args.seed, planner=args.planner, **options)
+                   objective=args.objective, seed=args.seed, profile=args.profile,
+                   planner=args.planner, **options)
     record = route_record(plan, scenario=scenario.name, seed=args.seed)
     out, fig = (args.out, args.plot) if plan.success else \
         (failed_name(args.out), args.plot and failed_name(args.plot))

@@ -169,8 +169,10 @@ def fly_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None, seed: int =
     (``replan_iterations``, ``replan_time_budget_s``, ``replan_latency_s``)."""
     v = load_vehicle(vehicle)
     opts = dict(planner_options or {})
+    # the climb is planned at take-off for whatever route is flown, and the descent where it
+    # begins: a climb to the cruise altitude and a descent from it (the ramps)
     plan = plan_3d(scene, vehicle=v, altitudes=altitudes, objective=objective, seed=seed,
-                   planner=planner, **opts)
+                   planner=planner, profile="ramps", **opts)
     empty = tuple(math.inf for _ in scene.events)
     if not plan.success or plan.route is None or plan.scene is None:
         return Flight3D(plan, None, None, None, None, empty, None)

@@ -1,0 +1,161 @@
+"""Altitude profiles with slopes at their knots (flypath.route3d.Profile) and the taut profile
+(build_profile(shape="taut")): derivatives, exact per-piece maxima, monotone pieces, the file
+form, and on random roofs: clear of every roof, within the slopes, the vertical curvature and
+its rate, and no longer than the climb to the cruise altitude (the ramps)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from flypath.route3d import (
+    SPLIT,
+    VERTICAL_MIN_M,
+    Profile,
+    Roofs,
+    Route3D,
+    Route3DError,
+    build_profile,
+    length_3d,
+    roof_floor,
+)
+from flypath.world.obstacles import Rect
+
+KAPPA, SIGMA, UP, DOWN = 0.5, 0.1265, 0.75, 0.3145
+ZPP, ZPPP = math.sqrt(1 - SPLIT**2) * KAPPA, math.sqrt(1 - SPLIT**2) * SIGMA
+
+
+@st.composite
+def profiles(draw: st.DrawFn) -> Profile:
+    """Monotone pieces: each knot's slope of the sign of both rises beside it (0 at a top,
+    a valley or a level), small enough not to turn back."""
+    n = draw(st.integers(2, 6))
+    runs = draw(st.lists(st.floats(1.0, 200.0), min_size=n - 1, max_size=n - 1))
+    z = np.array(draw(st.lists(st.floats(0.0, 100.0), min_size=n, max_size=n)))
+    s = np.r_[0.0, np.cumsum(runs)]
+    chord = np.diff(z) / np.diff(s)
+    left, right = np.r_[chord[0], chord], np.r_[chord, chord[-1]]
+    same = np.sign(left) == np.sign(right)
+    share = np.array(draw(st.lists(st.floats(0.0, 1.0), min_size=n, max_size=n)))
+    dz = np.where(same, share * np.where(np.abs(left) < np.abs(right), left, right), 0.0)
+    return Profile(s, z, dz)
+
+
+@settings(max_examples=60, deadline=None)
+@given(prof=profiles())
+def test_a_sloped_profile_is_c2_and_its_maxima_are_those_of_dense_samples(prof: Profile
+                                                                          ) -> None:
+    knots = prof.s
+    np.testing.assert_allclose(prof.at(knots), prof.z, atol=1e-9)
+    np.testing.assert_allclose(prof.at(knots, 1), prof.slopes, atol=1e-9)
+    np.testing.assert_allclose(prof.at(knots, 2), 0.0, atol=1e-9)
+    lo, hi = prof.piece_slopes()
+    bend = prof.piece_curvature()
+    for i in range(len(knots) - 1):
+        s = np.linspace(knots[i], knots[i + 1], 4001)
+        d1, d2 = prof.at(s, 1), prof.at(s, 2)
+        assert lo[i] <= d1.min() + 1e-9 and d1.max() <= hi[i] + 1e-9
+        assert d1.min() == pytest.approx(lo[i], rel=1e-5, abs=1e-6)
+        assert d1.max() == pytest.approx(hi[i], rel=1e-5, abs=1e-6)
+        assert np.abs(d2).max() <= bend[i] + 1e-12
+        assert np.abs(d2).max() == pytest.approx(bend[i], rel=1e-4, abs=1e-9)
+        z = prof.at(s)  # monotone: its extremes at the knots
+        assert z.min() >= min(prof.z[i], prof.z[i + 1]) - 1e-9
+        assert z.max() <= max(prof.z[i], prof.z[i + 1]) + 1e-9
+    inner = np.linspace(0.0, prof.length, 997)[1:-1]
+    h = 1e-5
+    for order in (1, 2, 3):
+        fd = (prof.at(inner + h, order - 1) - prof.at(inner - h, order - 1)) / (2 * h)
+        np.testing.assert_allclose(prof.at(inner, order), fd, atol=1e-4)
+
+
+def test_a_piece_with_both_slopes_its_chords_is_straight_and_file_form_round_trips() -> None:
+    prof = Profile(np.array([0.0, 50.0]), np.array([5.0, 25.0]), np.array([0.4, 0.4]))
+    s = np.linspace(0.0, 50.0, 11)
+    np.testing.assert_allclose(prof.at(s), 5.0 + 0.4 * s, atol=1e-12)
+    back = Profile.from_dict(prof.to_dict())
+    np.testing.assert_array_equal(back.slopes, prof.slopes)
+    assert "dz" not in Profile(np.array([0.0, 9.0]), np.array([1.0, 2.0])).to_dict()
+
+
+@pytest.mark.parametrize("dz, said", [
+    ([-0.5, 0.0], "monotone"),      # starts down on a rise
+    ([0.0, 0.1], "monotone"),       # a level piece with a slope
+    ([3.0, 3.0], "monotone"),       # overshoots its rise and comes back
+    ([0.1], "one slope per knot"), ([0.1, math.inf], "finite")])
+def test_a_bad_sloped_profile_is_refused(dz: list[float], said: str) -> None:
+    z = [0.0, 0.0] if dz == [0.0, 0.1] else [0.0, 10.0]
+    with pytest.raises(Route3DError, match=said):
+        Profile(np.array([0.0, 10.0]), np.array(z), np.array(dz))
+    with pytest.raises(Route3DError, match="optional"):
+        Profile.from_dict({"s": [0, 1], "z": [0, 1], "slope": [0, 0]})
+
+
+def _street(length: float) -> np.ndarray:
+    xs = np.linspace(0.0, length, 5)
+    return np.stack([np.column_stack([np.linspace(a, b, 4), np.zeros(4)])
+                     for a, b in zip(xs[:-1], xs[1:], strict=True)])
+
+
+@st.composite
+def streets(draw: st.DrawFn) -> tuple[np.ndarray, Roofs, float]:
+    """A straight route along y = 0 and buildings beside it or under it, each with a
+    height below the cruise."""
+    length = draw(st.floats(150.0, 900.0))
+    cruise = draw(st.sampled_from([45.0, 60.0, 90.0]))
+    n = draw(st.integers(0, 8))
+    boxes, heights = [], []
+    for _ in range(n):
+        x0 = draw(st.floats(0.0, length - 5.0))
+        w = draw(st.floats(3.0, 60.0))
+        y0 = draw(st.floats(-20.0, 5.0))
+        boxes.append(Rect((x0, y0), (min(x0 + w, length), y0 + draw(st.floats(3.0, 30.0)))))
+        heights.append(draw(st.floats(2.0, cruise - 3.0)))
+    roofs = Roofs.of(tuple(boxes), tuple(heights), 2.0, below=cruise)
+    return _street(length), roofs, cruise
+
+
+def _profile(segs: np.ndarray, roofs: Roofs, cruise: float, shape: str) -> Profile | None:
+    return build_profile(segs, roofs, margin=2.0, cruise=cruise, start_z=0.0, goal_z=0.0,
+                         kappa_max=KAPPA, slope_up=UP, slope_down=DOWN, shape=shape,
+                         top_min=30.0, sigma_max=SIGMA)
+
+
+@settings(max_examples=40, deadline=None)
+@given(street=streets())
+def test_the_taut_profile_clears_every_roof_within_every_limit_and_is_shortest(
+        street: tuple[np.ndarray, Roofs, float]) -> None:
+    segs, roofs, cruise = street
+    taut, ramps = _profile(segs, roofs, cruise, "taut"), _profile(segs, roofs, cruise, "ramps")
+    assert taut is not None and ramps is not None
+    s = np.linspace(0.0, taut.length, 40001)
+    xy = np.column_stack([s, np.zeros_like(s)])  # the route is the x axis, s = x
+    z = taut.at(s)
+    assert (z >= roof_floor(roofs, xy, 2.0) - 1e-9).all()  # above every roof within the margin
+    lo, hi = taut.piece_slopes()
+    assert hi.max() <= UP and -lo.min() <= DOWN
+    assert taut.piece_curvature().max() <= ZPP
+    third = np.abs(taut.at(s, 3))
+    assert third.max() <= ZPPP * (1 + 1e-6)
+    assert z.max() <= cruise and z.max() >= min(30.0, cruise) - 1e-9  # reaches the band's floor
+    assert taut.z[0] >= VERTICAL_MIN_M and taut.z[-1] >= VERTICAL_MIN_M
+    lengths = [length_3d(Route3D(segs, p, 0.0, 0.0, cruise), 800) for p in (taut, ramps)]
+    assert lengths[0] <= lengths[1] + 1e-6
+
+
+def test_the_taut_profile_flies_low_between_the_pad_and_a_tall_roof() -> None:
+    """A 50 m roof half-way: the ramps climb to the 90 m cruise, the taut profile climbs no
+    higher than the roof and the margin (and the slack), straight and as gently as it can."""
+    segs = _street(800.0)
+    roofs = Roofs.of((Rect((380.0, -10.0), (420.0, 10.0)),), (50.0,), 2.0, below=90.0)
+    taut, ramps = _profile(segs, roofs, 90.0, "taut"), _profile(segs, roofs, 90.0, "ramps")
+    assert taut is not None and ramps is not None
+    assert ramps.z.max() == 90.0 and 52.01 <= taut.z.max() <= 52.2
+    # straight from the take-off towards the roof's edge (margin and samples' spacing off)
+    assert taut.slopes[0] == pytest.approx((taut.z.max() - VERTICAL_MIN_M) / 377.75, rel=0.02)
+    lengths = [length_3d(Route3D(segs, p, 0.0, 0.0, 90.0), 800) for p in (taut, ramps)]
+    assert lengths[0] < lengths[1] - 20.0
