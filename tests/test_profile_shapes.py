@@ -68,6 +68,8 @@ def test_a_sloped_profile_is_c2_and_its_maxima_are_those_of_dense_samples(prof: 
         assert z.max() <= max(prof.z[i], prof.z[i + 1]) + 1e-9
     inner = np.linspace(0.0, prof.length, 997)[1:-1]
     h = 1e-5
+    # the third derivative jumps at a knot
+    inner = inner[np.abs(inner[:, None] - knots[None, :]).min(axis=1) > 2 * h]
     for order in (1, 2, 3):
         fd = (prof.at(inner + h, order - 1) - prof.at(inner - h, order - 1)) / (2 * h)
         np.testing.assert_allclose(prof.at(inner, order), fd, atol=1e-4)
