@@ -126,14 +126,14 @@ def helsinki_problems(n: int, seed: int = 0
     connected at the band's ceiling."""
     import shapely
 
-    from flypath.route3d import _geometry
+    from flypath.route3d import footprint_geometry
     from flypath.world.obstacles import Circle
     from flypath.world.shortest import lower_bound
 
     d = _helsinki_dict()
     corner = [float(c) + 1.0 for c in d["bounds"]["min"]]  # >= 9 m from every footprint
     scene = _with_band({**d, "start": corner, "goal": [corner[0] + 1.0, corner[1]]})
-    geoms = [_geometry(o) for o in scene.obstacles]
+    geoms = [footprint_geometry(o) for o in scene.obstacles]
     radius = np.array([o.radius if isinstance(o, Circle) else 0.0 for o in scene.obstacles])
     tree = shapely.STRtree(geoms)
     need = float(scene.safety_margin) + CLEAR_EXTRA_M
@@ -201,7 +201,9 @@ def _walls(scene_dict: dict[str, Any], v: Any) -> dict[str, Any]:
 
     d = dict(scene_dict)
     d.pop("altitude", None)
-    d["obstacles"] = [{k: x for k, x in o.items() if k != "height"} for o in d["obstacles"]]
+    # every building a wall, from the ground up (a bridge too)
+    d["obstacles"] = [{k: x for k, x in o.items() if k not in ("height", "base")}
+                      for o in d["obstacles"]]
     res = flypath.plan(load_scenario(d), vehicle=v)
     if not res.success:
         return {"walls_found": False}

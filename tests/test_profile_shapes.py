@@ -161,3 +161,23 @@ def test_the_taut_profile_flies_low_between_the_pad_and_a_tall_roof() -> None:
     assert taut.slopes[0] == pytest.approx((taut.z.max() - VERTICAL_MIN_M) / 377.75, rel=0.02)
     lengths = [length_3d(Route3D(segs, p, 0.0, 0.0, 90.0), 800) for p in (taut, ramps)]
     assert lengths[0] < lengths[1] - 20.0
+
+
+def test_plan3d_taut_is_no_longer_than_ramps_and_both_pass_both_3d_checks() -> None:
+    from flypath.errors import OptionError
+    from flypath.plan3d import plan_3d
+    from flypath.world.generate import generate_city
+    from flypath.world.scenario import load_scenario
+
+    d = generate_city(400, seed=0, heights=(5.0, 100.0)).to_dict()
+    d["altitude"] = {"min": 30.0, "max": 90.0}
+    city = load_scenario(d)
+    taut, ramps = (plan_3d(city, altitudes=[60.0], profile=p, objective="length")
+                   for p in ("taut", "ramps"))
+    assert taut.success and ramps.success  # exact 3-D check and certified check
+    assert taut.route is not None and ramps.route is not None
+    np.testing.assert_array_equal(taut.route.segments, ramps.route.segments)  # one layer
+    assert taut.length_m < ramps.length_m and taut.trip_s <= ramps.trip_s
+    assert taut.route.top_m <= ramps.route.top_m == 60.0
+    with pytest.raises(OptionError, match="profile"):
+        plan_3d(city, altitudes=[60.0], profile="steps")

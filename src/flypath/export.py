@@ -400,8 +400,8 @@ def offboard_setpoints(segments: ArrayLike, rate: float, *, alt: float = 30.0,
     k = np.clip(np.searchsorted(prof.t, t, side="right") - 1, 0, len(prof.t) - 2)
     span, tau = prof.t[k + 1] - prof.t[k], t - prof.t[k]
     dv = prof.speed[k + 1] - prof.speed[k]
-    rate = np.divide(dv, span, out=np.zeros_like(dv), where=span > 0)
-    s = np.minimum(prof.s[k] + prof.speed[k] * tau + 0.5 * rate * tau**2, prof.s[-1])
+    a_step = np.divide(dv, span, out=np.zeros_like(dv), where=span > 0)
+    s = np.minimum(prof.s[k] + prof.speed[k] * tau + 0.5 * a_step * tau**2, prof.s[-1])
 
     def along(values: Float) -> Float:
         return np.interp(s, prof.s, values)

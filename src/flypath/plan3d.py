@@ -4,8 +4,9 @@ by the altitude profile (:mod:`flypath.route3d`) and verify it in 3-D.
 :func:`plan_3d` tries each candidate cruise altitude within the scenario's band (every
 :data:`ALTITUDE_STEP_M` from the band's floor, and its ceiling), plans the layer there with the
 default planner and :data:`~flypath.route3d.SPLIT` of the curvature limit, builds the profile
-(the lowest take-off and landing altitudes whose climb and descent clear the roofs on the way)
-and keeps the route that is best by ``objective``: the whole trip's time (``"time"``, the
+(:func:`~flypath.route3d.build_profile`: by default the taut one, the shortest that clears the
+roofs on the way; or the ramps, a climb to the cruise altitude and a descent from it) and
+keeps the route that is best by ``objective``: the whole trip's time (``"time"``, the
 default: vertical legs at the vehicle's climb and descent speeds, the speed profile along the
 route with its 3-D speed held to ``v_max``) or its 3-D length (``"length"``).
 

@@ -8,14 +8,17 @@ at its cruise altitude, :meth:`flypath.world.Scenario.at_altitude`) lifted by an
 1. a vertical take-off above the start, from its altitude (the ground at a depot) to
    :math:`z(0)`, at least :data:`VERTICAL_MIN_M` (a vehicle that cannot hover has none: it
    climbs out along the route);
-2. a climb along the route to the cruise altitude, the cruise, a descent;
+2. a climb along the route, the flight over the lower roofs, a descent (:func:`build_profile`:
+   the taut profile, the shortest over the roofs; or the ramps, a climb to the cruise
+   altitude, level, a descent);
 3. a vertical landing above the goal, from :math:`z(H)` to the goal's altitude (the ground, or
    the altitude a parcel is lowered from).
 
-Each climb and descent is a quintic smoothstep :math:`z = a + (b - a)\,q(u)`,
-:math:`q(u) = 10u^3 - 15u^4 + 6u^5`, :math:`u = (s - s_0)/L`: its slope and its second
-derivative are 0 at both ends, so the profile is :math:`C^2` and the 3-D curve is
-curvature-continuous wherever the horizontal route is. How the limits hold:
+Between two knots the profile is the quintic with the knots' altitudes and slopes whose second
+derivative is 0 at both (with both slopes 0 the smoothstep :math:`z = a + (b - a)\,q(u)`,
+:math:`q(u) = 10u^3 - 15u^4 + 6u^5`, :math:`u = (s - s_0)/L`), so the profile is :math:`C^2`
+and the 3-D curve is curvature-continuous wherever the horizontal route is. How the limits
+hold:
 
 * **Curvature.** With :math:`z` a function of the horizontal distance, the 3-D curvature is
   :math:`K^2 = \kappa_h^2/(1 + z'^2)^2 + z''^2/(1 + z'^2)^3 \le \kappa_h^2 + z''^2`. The
@@ -27,8 +30,8 @@ curvature-continuous wherever the horizontal route is. How the limits hold:
   any speed the 3-D speed allows it is less.
 * **Obstacles.** The horizontal route keeps the margin from everything that reaches the
   cruise altitude (the layer's exact verification); the climbs and descents keep it above the
-  roofs they pass over: the take-off altitude is the lowest from which the climb clears every
-  roof within the margin (plus the spacing of the samples) of the route, and
+  roofs they pass over: the profile clears every roof within the margin (plus the spacing of
+  the samples) of the route, at its top plus the margin, and
   :func:`verify_route3d` checks it again, densely, against the true footprints: a point at
   altitude :math:`z` within the margin (horizontally) of a footprint of height :math:`h`
   collides when :math:`z < h + m`.
