@@ -175,12 +175,14 @@ def _street(roof_at: float, roof_h: float, *, margin: float = 2.0, length: float
     return scene, segs
 
 
-def _profile(scene: Scenario, segs: np.ndarray, cruise: float, v: Vehicle) -> Profile | None:
+def _profile(scene: Scenario, segs: np.ndarray, cruise: float, v: Vehicle,
+             shape: str = "ramps") -> Profile | None:
     roofs = Roofs.of(scene.obstacles, scene.heights, scene.safety_margin, below=cruise)
     return build_profile(segs, roofs, margin=scene.safety_margin, cruise=cruise,
                          start_z=scene.start_altitude, goal_z=scene.goal_altitude,
                          kappa_max=v.kappa_max, slope_up=v.slope_max(True),
-                         slope_down=v.slope_max(False), hover=v.can_hover)
+                         slope_down=v.slope_max(False), hover=v.can_hover, shape=shape,
+                         sigma_max=v.sigma_max)
 
 
 def test_the_take_off_is_as_low_as_the_roofs_along_the_climb_allow() -> None:
@@ -571,9 +573,11 @@ def test_vehicle_slopes_hold_the_vertical_speeds_at_full_speed() -> None:
         Vehicle(**{**get_vehicle().to_dict(), "descent_mps": 0.0})
 
 
-def test_a_climbing_route_is_flown_in_rotorpy_within_the_flight_check() -> None:
+@pytest.mark.parametrize("shape", ["ramps", "taut"])
+def test_a_climbing_route_is_flown_in_rotorpy_within_the_flight_check(shape: str) -> None:
     """RotorPy flies the 3-D curve (its altitude from the profile, derivatives by the chain
-    rule): on the track, at the reference's altitude, over the roof it climbs across."""
+    rule): on the track, at the reference's altitude, over the roof it climbs across; the
+    ramps to the cruise, the taut profile just over the roof."""
     import rotorpy  # noqa: F401  (in the test extra: missing is a failure, not a skip)
 
     from flypath.sim.rotorpy_check import roof_clearance, simulate_route
@@ -581,7 +585,7 @@ def test_a_climbing_route_is_flown_in_rotorpy_within_the_flight_check() -> None:
 
     v = get_vehicle()
     scene, segs = _street(25.0, 5.0, length=64.0)  # a 5 m roof 15 m ahead, 2 m margin
-    prof = _profile(scene, segs, 12.0, v)
+    prof = _profile(scene, segs, 12.0, v, shape)
     assert prof is not None and prof.z[0] == VERTICAL_MIN_M  # climbs over it along the way
     route = Route3D(segs, prof, 0.0, 0.0, 12.0)
     roofs = Roofs.of(scene.obstacles, scene.heights, 0.0, below=12.0)
@@ -591,7 +595,9 @@ def test_a_climbing_route_is_flown_in_rotorpy_within_the_flight_check() -> None:
     assert res.passed, res.failures
     ref_z = res.reference[:, 2]
     assert ref_z.min() == pytest.approx(min(prof.z), abs=1e-6)
-    assert ref_z.max() == pytest.approx(12.0, abs=1e-6)
+    assert ref_z.max() == pytest.approx(prof.z.max(), abs=1e-6)
+    # the ramps climb to the cruise, the taut profile to the roof's top and the margin
+    assert prof.z.max() == 12.0 if shape == "ramps" else 7.0 < prof.z.max() < 7.2
     assert res.altitude_error_max_m < 0.1 and res.cross_track_max_m < 0.1
     assert 0.0 < res.roof_clearance_m < math.inf
     assert res.roof_clearance_m == roof_clearance(roofs, res.position)
