@@ -176,8 +176,32 @@ def test_plan3d_taut_is_no_longer_than_ramps_and_both_pass_both_3d_checks() -> N
                    for p in ("taut", "ramps"))
     assert taut.success and ramps.success  # exact 3-D check and certified check
     assert taut.route is not None and ramps.route is not None
-    np.testing.assert_array_equal(taut.route.segments, ramps.route.segments)  # one layer
     assert taut.length_m < ramps.length_m and taut.trip_s <= ramps.trip_s
     assert taut.route.top_m <= ramps.route.top_m == 60.0
     with pytest.raises(OptionError, match="profile"):
         plan_3d(city, altitudes=[60.0], profile="steps")
+
+
+def test_a_roof_beside_the_pad_is_flown_around_when_climbing_over_it_costs_more() -> None:
+    """A 40 m building 4 m ahead of the start, across the street: climbing over it needs a
+    40 m vertical take-off, so plan3d also plans the layer flying around it (and what else
+    no climb from a 5 m take-off clears) and keeps the faster trip."""
+    from flypath.errors import ScenarioError
+    from flypath.plan3d import plan_3d
+    from flypath.world.scenario import load_scenario
+
+    d = {"name": "pad", "bounds": {"min": [0, 0], "max": [400, 100]}, "start": [10, 50],
+         "goal": [380, 50], "safety_margin": 2.0, "altitude": {"min": 30, "max": 90},
+         "obstacles": [{"type": "rect", "min": [16, 35], "max": [30, 65], "height": 40.0},
+                       {"type": "rect", "min": [150, 0], "max": [170, 40], "height": 20.0}]}
+    scene = load_scenario(d)
+    plan = plan_3d(scene, altitudes=[60.0])
+    assert plan.success and plan.route is not None
+    plain, around = plan.candidates
+    assert plain.around == 0 and plain.found and plain.takeoff_m > 35.0
+    assert around.around == 1 and around.found and around.takeoff_m == VERTICAL_MIN_M
+    assert plan.trip_s == around.trip_s < plain.trip_s
+    layer = scene.at_altitude(60.0, (0,))
+    assert len(layer.obstacles) == 1 and len(scene.at_altitude(60.0).obstacles) == 0
+    with pytest.raises(ScenarioError, match="around"):
+        scene.at_altitude(60.0, (2,))

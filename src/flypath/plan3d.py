@@ -25,17 +25,21 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import shapely
 
 from flypath.certified3d import Certificate3D, certify_route3d
 from flypath.errors import OptionError
 from flypath.planners.base import PlanResult
 from flypath.route3d import (
     PROFILE_SHAPES,
+    ROOF_SLACK_M,
     SPLIT,
+    VERTICAL_MIN_M,
     Roofs,
     Route3D,
     Verification3D,
     build_profile,
+    footprint_geometry,
     length_3d,
     route_limits,
     speed_ceiling,
@@ -43,6 +47,7 @@ from flypath.route3d import (
 )
 from flypath.trajectory import Trajectory
 from flypath.vehicle import Vehicle, load_vehicle
+from flypath.world.obstacles import Circle
 from flypath.world.scenario import DEFAULT_ALTITUDE_BAND, Scenario
 
 __all__ = ["ALTITUDE_STEP_M", "Candidate", "Plan3D", "plan_3d", "trip_time", "candidates",
@@ -69,6 +74,8 @@ class Candidate:
     takeoff_m: float = math.nan
     landing_m: float = math.nan
     message: str = ""
+    around: int = 0
+    """Buildings lower than the altitude flown around beside the pads (:func:`plan_3d`)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,19 +145,54 @@ def _settled(scene: Scenario, vehicle: Vehicle) -> Scenario:
     return scene if margin == scene.safety_margin else scene.with_safety_margin(margin)
 
 
+def _tall(route: Route3D, vehicle: Vehicle) -> bool:
+    """Whether a vertical leg of ``route`` is taller than the shortest (by 0.5 m)."""
+    lift = VERTICAL_MIN_M if vehicle.can_hover else 0.0
+    return bool(route.profile.z[0] > min(route.cruise_m, route.start_z + lift) + 0.5
+                or route.profile.z[-1] > min(route.cruise_m, route.goal_z + lift) + 0.5)
+
+
+def _around(scene: Scenario, z: float, vehicle: Vehicle) -> tuple[int, ...]:
+    """The obstacles lower than the layer at ``z`` that no climb from the start's shortest
+    take-off within the vehicle's slope could clear, nor any descent to the goal's: those
+    whose top plus the margin (and :data:`~flypath.route3d.ROOF_SLACK_M`) lies above the
+    take-off's top plus the slope times their distance from the pad (the route's distance to
+    them is no less), less the margin and half a metre."""
+    m = scene.safety_margin
+    low = [i for i in range(len(scene.obstacles)) if (h := scene.height_of(i)) is not None
+           and h + m < z and scene.base_of(i) <= m]
+    if not low:
+        return ()
+    lift = VERTICAL_MIN_M if vehicle.can_hover else 0.0
+    obs = [scene.obstacles[i] for i in low]
+    geoms = np.array([footprint_geometry(o) for o in obs], dtype=object)
+    radius = np.array([o.radius if isinstance(o, Circle) else 0.0 for o in obs])
+    ceiling = np.array([float(scene.height_of(i) or 0.0) for i in low]) + m + ROOF_SLACK_M
+
+    def reach(p: Any, z0: float, slope: float) -> Any:
+        d = shapely.distance(geoms, shapely.Point(p)) - radius - m - 0.5
+        return z0 + lift + slope * np.maximum(d, 0.0)
+
+    far = (ceiling > reach(scene.start, scene.start_altitude, vehicle.slope_max(True))) | \
+        (ceiling > reach(scene.goal, scene.goal_altitude, vehicle.slope_max(False)))
+    return tuple(low[k] for k in np.flatnonzero(far))
+
+
 def _try(scene: Scenario, z: float, vehicle: Vehicle, seed: int, options: dict[str, Any],
-         shape: str = "taut") -> tuple[Candidate, Route3D | None, PlanResult]:
+         shape: str = "taut", around: tuple[int, ...] = ()
+         ) -> tuple[Candidate, Route3D | None, PlanResult]:
     from flypath._api import plan
 
-    layer = scene.at_altitude(z)
+    layer = scene.at_altitude(z, around)
     flown = len(scene.obstacles) - len(layer.obstacles)
     t0 = time.perf_counter()
     res = plan(layer, vehicle=vehicle, kappa_max=SPLIT * vehicle.kappa_max, seed=seed,
                **options)
     if not res.success:
         return Candidate(z, flown, False, time.perf_counter() - t0,
-                         message=res.message or "no route in the layer"), None, res
-    roofs = Roofs.of_scene(scene, scene.safety_margin, below=z)
+                         message=res.message or "no route in the layer",
+                         around=len(around)), None, res
+    roofs = Roofs.of_scene(scene, scene.safety_margin, below=z, without=around)
     prof = build_profile(res.segments, roofs, margin=scene.safety_margin, cruise=z,
                          start_z=scene.start_altitude, goal_z=scene.goal_altitude,
                          kappa_max=vehicle.kappa_max, slope_up=vehicle.slope_max(True),
@@ -160,14 +202,15 @@ def _try(scene: Scenario, z: float, vehicle: Vehicle, seed: int, options: dict[s
     took = time.perf_counter() - t0
     if prof is None:
         return Candidate(z, flown, False, took, message="no climb or descent clears the roofs "
-                                                         "(the vehicle cannot hover)"), None, res
+                                                         "(the vehicle cannot hover)",
+                         around=len(around)), None, res
     route = Route3D(res.segments, prof, scene.start_altitude, scene.goal_altitude, z)
     from flypath.geometry import bezier
 
     return Candidate(z, flown, True, took, length_m=length_3d(route),
                      horizontal_m=float(bezier.arc_length(res.segments).sum()),
                      trip_s=trip_time(route, vehicle), takeoff_m=route.takeoff_m,
-                     landing_m=route.landing_m), route, res
+                     landing_m=route.landing_m, around=len(around)), route, res
 
 
 def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
@@ -202,6 +245,14 @@ def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
             routes.append((cand, route, res))
         elif not tried[1:] and res is not None and not res.success and nested:
             break  # none at the highest altitude (a goal walled in): none lower either
+        if profile == "taut" and res.success and (route is None or _tall(route, v)) \
+                and (around := _around(scene, z, v)):
+            # a roof beside a pad made the take-off or landing taller (or, for a vehicle that
+            # cannot hover, left no climb): the same layer flown around what it cannot clear
+            alt, alt_route, alt_res = _try(scene, z, v, seed, options, profile, around)
+            tried.append(alt)
+            if alt_route is not None:
+                routes.append((alt, alt_route, alt_res))
     tried.sort(key=lambda c: c.altitude_m)
     if not routes:
         return Plan3D(None, None, tuple(tried), objective, time_s=time.perf_counter() - t0,

@@ -432,14 +432,18 @@ class Roofs:
         return cls(obs, ceilings, radius, geoms, shapely.STRtree(geoms))
 
     @classmethod
-    def of_scene(cls, scene: Any, margin: float, below: float = math.inf) -> Roofs:
-        """The roofs of ``scene`` below ``below``: its obstacles with a height, and its no-fly
-        zones with a ceiling, their top its ceiling (a zone's floor is not used: below its
-        ceiling it is taken as solid down to the ground, the safe side)."""
+    def of_scene(cls, scene: Any, margin: float, below: float = math.inf,
+                 without: tuple[int, ...] = ()) -> Roofs:
+        """The roofs of ``scene`` below ``below``: its obstacles with a height (but those
+        ``without``: flown around), and its no-fly zones with a ceiling, their top its ceiling
+        (a zone's floor is not used: below its ceiling it is taken as solid down to the
+        ground, the safe side)."""
         zones = tuple(z for z in scene.zones if z.ceiling is not None)
-        return cls.of((*scene.obstacles, *(z.shape for z in zones)),
-                      (*(scene.heights or (None,) * len(scene.obstacles)),
-                       *(z.ceiling for z in zones)), margin, below)
+        heights = scene.heights or (None,) * len(scene.obstacles)
+        keep = [i for i in range(len(scene.obstacles)) if i not in set(without)]
+        return cls.of((*(scene.obstacles[i] for i in keep), *(z.shape for z in zones)),
+                      (*(heights[i] for i in keep), *(z.ceiling for z in zones)), margin,
+                      below)
 
     def near(self, xy: FloatArray, dist: float) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
         """Pairs (point, roof) with the point closer than ``dist`` to the roof's footprint."""
@@ -586,6 +590,20 @@ def _chain_profile(v: FloatArray, zpp: float, zppp: float) -> Profile:
     return Profile(k[:, 0] - k[0, 0], np.maximum(k[:, 1], 0.0), k[:, 2])
 
 
+def _summit(s: FloatArray, a: float, b: float, top: float, slope_up: float,
+            slope_down: float) -> int:
+    """The sample where a route from ``a`` to ``b`` that must reach ``top`` is shortest doing
+    so (two straight lines meet there, as a ray reflects), within the slopes where they
+    allow it."""
+    length = float(s[-1])
+    up, down = max(top - a, 0.0), max(top - b, 0.0)
+    at = length * up / (up + down) if up + down > 0 else 0.5 * length
+    lo, hi = up / slope_up, length - down / slope_down
+    if lo <= hi:
+        at = min(max(at, lo), hi)
+    return int(np.clip(np.searchsorted(s, at), 0, len(s) - 1))
+
+
 def _taut(s: FloatArray, floor: FloatArray, a_min: float, b_min: float, slope_up: float,
           slope_down: float, zpp: float, zppp: float, hover: bool, top_min: float,
           top_max: float) -> Profile | None:
@@ -594,9 +612,8 @@ def _taut(s: FloatArray, floor: FloatArray, a_min: float, b_min: float, slope_up
     its corners rounded; raised where a rounding dips below the floor. ``None`` where it
     cannot be had (then :func:`build_profile` climbs to the cruise)."""
     target = floor.copy()
-    if target.max(initial=0.0) < top_min:  # the band's floor is reached where the roofs peak
-        target[int(np.argmax(target)) if target.max(initial=0.0) > 0 else len(target) // 2] \
-            = top_min
+    if target.max(initial=0.0) < top_min:  # the band's floor must be reached somewhere
+        target[_summit(s, a_min, b_min, top_min, slope_up, slope_down)] = top_min
     need = target.copy()
     for _ in range(8):
         e = _envelope(s, need, slope_up * (1 - 1e-9), slope_down * (1 - 1e-9))

@@ -186,14 +186,16 @@ class Scenario:
                 "heights": tuple(self.height_of(i) for i in keep) if self.heights else (),
                 "bases": tuple(self.base_of(i) for i in keep) if self.bases else ()}
 
-    def at_altitude(self, altitude: float) -> Scenario:
+    def at_altitude(self, altitude: float, around: tuple[int, ...] = ()) -> Scenario:
         """The layer at ``altitude`` (m above the ground), a 2-D scenario as every planner
         takes: the obstacles (and pop-ups) whose height plus the safety margin reaches it; the
         lower ones are flown over, the margin kept above them too. The no-fly zones whose
         floor and ceiling, widened by the margin, hold it (:meth:`Zone.blocks`); the others are
         flown under or over. The boundary reaches every altitude. ``altitude`` must lie
         above 0 and within the band (:attr:`altitude_band`); set the margin first
-        (:meth:`with_safety_margin` refuses a layer)."""
+        (:meth:`with_safety_margin` refuses a layer). ``around``: indices of obstacles kept
+        too though lower, flown around (those beside a pad that a climb from it could not
+        clear)."""
         lo, hi = self.altitude_band or DEFAULT_ALTITUDE_BAND
         if isinstance(altitude, bool) or not isinstance(altitude, int | float) \
                 or not (math.isfinite(altitude) and altitude > 0 and lo <= altitude <= hi):
@@ -207,8 +209,11 @@ class Scenario:
             return (h is None or h + self.safety_margin >= altitude) \
                 and base - self.safety_margin <= altitude
 
+        if any(not 0 <= i < len(self.obstacles) for i in around):
+            raise ScenarioError("around", list(around), f"obstacle indices are 0 to "
+                                                        f"{len(self.obstacles) - 1}")
         keep = [i for i in range(len(self.obstacles))
-                if reaches(self.height_of(i), self.base_of(i))]
+                if reaches(self.height_of(i), self.base_of(i)) or i in around]
         kept = set(keep)
         return dataclasses.replace(
             self, **self._obstacles_kept(keep),
