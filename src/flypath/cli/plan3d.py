@@ -78,9 +78,10 @@ def _proof(c: Any) -> str:
 
 
 def _line(plan: Any, scene: str, wrote: list[str]) -> str:
-    tried = ", ".join(f"{c.altitude_m:g}" for c in plan.candidates)
+    tried = ", ".join(f"{z:g}" for z in sorted({c.altitude_m for c in plan.candidates}))
     if plan.route is None:
-        why = "; ".join(f"{c.altitude_m:g} m: {c.message}" for c in plan.candidates)
+        why = "; ".join(f"{c.altitude_m:g} m{' around the pads' if c.around else ''}: "
+                        f"{c.message}" for c in plan.candidates)
         return f"no route: {scene}: no cruise altitude of {tried} m has one ({why}); " \
                f"wrote {', '.join(wrote)}"
     r, v = plan.route, plan.verification
