@@ -205,3 +205,19 @@ def test_a_roof_beside_the_pad_is_flown_around_when_climbing_over_it_costs_more(
     assert len(layer.obstacles) == 1 and len(scene.at_altitude(60.0).obstacles) == 0
     with pytest.raises(ScenarioError, match="around"):
         scene.at_altitude(60.0, (2,))
+
+
+def test_the_taut_profile_comes_down_from_a_raised_pad_within_its_slope() -> None:
+    """A start 25 m up (a rooftop pad) and a goal on the ground 200 m away, slopes 0.1: the
+    take-off's top bounds the descent after it (from 30 m at 0.1 a metre: 10 m at the goal),
+    where the ramps would climb to the cruise and land 53 m."""
+    segs = _street(200.0)
+    roofs = Roofs.of((), (), 2.0)
+    prof = build_profile(segs, roofs, margin=2.0, cruise=60.0, start_z=25.0, goal_z=0.0,
+                         kappa_max=0.2, slope_up=0.1, slope_down=0.1, shape="taut",
+                         sigma_max=SIGMA)
+    assert prof is not None
+    assert prof.z[0] == pytest.approx(25.0 + VERTICAL_MIN_M)
+    assert prof.z[-1] == pytest.approx(25.0 + VERTICAL_MIN_M - 0.1 * 200.0, abs=1e-3)
+    lo, hi = prof.piece_slopes()
+    assert -lo.min() <= 0.1 and hi.max() <= 1e-9  # straight down the slope, never up

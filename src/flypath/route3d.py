@@ -615,11 +615,16 @@ def _taut(s: FloatArray, floor: FloatArray, a_min: float, b_min: float, slope_up
     if target.max(initial=0.0) < top_min:  # the band's floor must be reached somewhere
         target[_summit(s, a_min, b_min, top_min, slope_up, slope_down)] = top_min
     need = target.copy()
+    up, down = slope_up * (1 - 1e-9), slope_down * (1 - 1e-9)
     for _ in range(8):
-        e = _envelope(s, need, slope_up * (1 - 1e-9), slope_down * (1 - 1e-9))
-        if not hover and (e[0] > a_min or e[-1] > b_min):
-            return None
-        e[0], e[-1] = max(a_min, e[0]), max(b_min, e[-1])
+        if not hover:
+            e = _envelope(s, need, up, down)
+            if e[0] > a_min or e[-1] > b_min:
+                return None
+        # the take-off's and the landing's tops bound what follows and precedes them too
+        ends = need.copy()
+        ends[0], ends[-1] = max(a_min, ends[0]), max(b_min, ends[-1])
+        e = _envelope(s, ends, up, down)
         v = _rounded(_upper_hull(s, e), zpp, zppp, hover)
         if v is None or v[:, 1].max() > top_max or (not hover and (
                 v[0, 1] > a_min or v[-1, 1] > b_min)):
