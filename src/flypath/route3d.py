@@ -89,6 +89,9 @@ VERTICAL_MIN_M = 5.0
 """A vehicle that hovers takes off and lands vertically over at least this height (m), so it
 leaves and reaches the pad straight up and down, clear of what stands around it (PX4's default
 take-off altitude is 2.5 m)."""
+TAUT_ROUNDS = 16
+"""At most this many hulls for the taut profile (each raised where the last one's rounded
+corners dipped below a roof), then the ramps."""
 PROFILE_SHAPES = ("taut", "ramps")
 """The shapes of :func:`build_profile`'s profiles."""
 MIN_RUN_M = 1e-3
@@ -616,7 +619,7 @@ def _taut(s: FloatArray, floor: FloatArray, a_min: float, b_min: float, slope_up
         target[_summit(s, a_min, b_min, top_min, slope_up, slope_down)] = top_min
     need = target.copy()
     up, down = slope_up * (1 - 1e-9), slope_down * (1 - 1e-9)
-    for _ in range(8):
+    for _ in range(TAUT_ROUNDS):
         if not hover:
             e = _envelope(s, need, up, down)
             if e[0] > a_min or e[-1] > b_min:
@@ -639,7 +642,8 @@ def _taut(s: FloatArray, floor: FloatArray, a_min: float, b_min: float, slope_up
         short = target - prof.at(s)
         if short.max() <= 0.0:
             return prof
-        need = np.where(short > 0.0, need + short + 1e-3, need)  # the sag made good
+        # the sag made good, and half again: the corner's rounding moves with the hull
+        need = np.where(short > 0.0, need + 1.5 * short + 1e-3, need)
     return None
 
 
