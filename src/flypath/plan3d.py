@@ -39,7 +39,6 @@ from flypath.route3d import (
     Route3D,
     Verification3D,
     build_profile,
-    footprint_geometry,
     length_3d,
     route_limits,
     speed_ceiling,
@@ -47,7 +46,6 @@ from flypath.route3d import (
 )
 from flypath.trajectory import Trajectory
 from flypath.vehicle import Vehicle, load_vehicle
-from flypath.world.obstacles import Circle
 from flypath.world.scenario import DEFAULT_ALTITUDE_BAND, Scenario
 
 __all__ = ["ALTITUDE_STEP_M", "Candidate", "Plan3D", "plan_3d", "trip_time", "candidates",
@@ -164,13 +162,12 @@ def _around(scene: Scenario, z: float, vehicle: Vehicle) -> tuple[int, ...]:
     if not low:
         return ()
     lift = VERTICAL_MIN_M if vehicle.can_hover else 0.0
-    obs = [scene.obstacles[i] for i in low]
-    geoms = np.array([footprint_geometry(o) for o in obs], dtype=object)
-    radius = np.array([o.radius if isinstance(o, Circle) else 0.0 for o in obs])
-    ceiling = np.array([float(scene.height_of(i) or 0.0) for i in low]) + m + ROOF_SLACK_M
+    roofs = Roofs.of(tuple(scene.obstacles[i] for i in low),
+                     tuple(scene.height_of(i) for i in low), m)
+    ceiling = roofs.ceilings + ROOF_SLACK_M
 
     def reach(p: Any, z0: float, slope: float) -> Any:
-        d = shapely.distance(geoms, shapely.Point(p)) - radius - m - 0.5
+        d = shapely.distance(roofs.geoms, shapely.Point(p)) - roofs.radius - m - 0.5
         return z0 + lift + slope * np.maximum(d, 0.0)
 
     far = (ceiling > reach(scene.start, scene.start_altitude, vehicle.slope_max(True))) | \

@@ -111,21 +111,6 @@ class Route3DError(FlypathError, ValueError):
     """A 3-D route or profile is malformed."""
 
 
-def _q(u: FloatArray, order: int) -> FloatArray:
-    """The quintic smoothstep and its derivatives (``order`` 0-4) on ``u`` in [0, 1]."""
-    if order == 0:
-        return u**3 * (10.0 - 15.0 * u + 6.0 * u * u)
-    if order == 1:
-        return 30.0 * u * u * (1.0 - u) ** 2
-    if order == 2:
-        return 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u)
-    if order == 3:
-        return 60.0 * (1.0 - 6.0 * u + 6.0 * u * u)
-    if order == 4:
-        return 720.0 * u - 360.0
-    raise ValueError(f"order must be 0-4, got {order}")
-
-
 _BASIS = np.array([[1.0, 0.0, 0.0, -10.0, 15.0, -6.0],   # the altitude at u = 0
                    [0.0, 0.0, 0.0, 10.0, -15.0, 6.0],    # at u = 1: the smoothstep q(u)
                    [0.0, 1.0, 0.0, -6.0, 8.0, -3.0],     # the slope at u = 0 (times the run)
@@ -443,7 +428,8 @@ class Roofs:
         ground, the safe side)."""
         zones = tuple(z for z in scene.zones if z.ceiling is not None)
         heights = scene.heights or (None,) * len(scene.obstacles)
-        keep = [i for i in range(len(scene.obstacles)) if i not in set(without)]
+        drop = set(without)
+        keep = [i for i in range(len(scene.obstacles)) if i not in drop]
         return cls.of((*(scene.obstacles[i] for i in keep), *(z.shape for z in zones)),
                       (*(heights[i] for i in keep), *(z.ceiling for z in zones)), margin,
                       below)
@@ -483,7 +469,8 @@ def _lowest_start(s: FloatArray, floor: FloatArray, z_from: float, z_to: float,
             return True
         run = ramp_length(z_to - z0, slope, zpp)
         u = np.clip(s / run, 0.0, 1.0)
-        return bool((z0 + (z_to - z0) * _q(u, 0) >= floor).all())
+        q = np.polynomial.polynomial.polyval(u, _BASIS[1])  # the smoothstep
+        return bool((z0 + (z_to - z0) * q >= floor).all())
 
     if clears(z_from):
         z0 = z_from

@@ -212,8 +212,9 @@ class Scenario:
         if any(not 0 <= i < len(self.obstacles) for i in around):
             raise ScenarioError("around", list(around), f"obstacle indices are 0 to "
                                                         f"{len(self.obstacles) - 1}")
+        also = set(around)
         keep = [i for i in range(len(self.obstacles))
-                if reaches(self.height_of(i), self.base_of(i)) or i in around]
+                if reaches(self.height_of(i), self.base_of(i)) or i in also]
         kept = set(keep)
         return dataclasses.replace(
             self, **self._obstacles_kept(keep),
