@@ -64,17 +64,43 @@ def test_corners_made_at_once_are_those_made_one_by_one(spec):
 
 def test_sharp_corners_bound_holds_against_brute_force_and_angles_are_measured_at_once():
     """Near a reversal the peak of the curvature rate is narrow (at 3.1 rad, within 0.2 % of
-    the apex): the sampled bound still holds against 200 001 samples; and angles measured in
-    one batch (prime_unit_sharpness) are what each one alone gives."""
+    the apex): the bound (from the table up to 3 rad, measured beyond) still holds against
+    200 001 samples; and angles beyond the table measured in one batch
+    (prime_unit_sharpness) are what each one alone gives."""
     gammas = np.linspace(2.9, 3.1, 41)
     for g in gammas:
         brute = float(bezier.sharpness(_corner(float(g), 1.0), BRUTE).max())
         assert spiral_max_sharpness(float(g), 1.0) >= brute
-    fresh = np.array([0.0, 0.4 + 1e-7, 1.3 + 1e-7, 1.9 + 1e-7, 2.6 + 1e-7, 3.05 + 1e-7])
-    corners_mod.prime_unit_sharpness(fresh)
+    fresh = np.array([3.0 + 1e-7, 3.02 + 1e-7, 3.05 + 1e-7, 3.1 + 1e-7])
+    corners_mod.forget_unit_sharpness()
+    corners_mod.prime_unit_sharpness(np.r_[0.0, 1.3, fresh])
+    assert sorted(corners_mod._SHARPNESS_CACHE) == fresh.tolist()  # none from the table
     batch = [spiral_max_sharpness(float(g), 1.0) for g in fresh]
     alone = [float(corners_mod._unit_sharpness_many(np.array([g]))[0]) for g in fresh]
-    assert batch == alone and batch[0] == 0.0  # a straight-on corner has none
+    assert batch == alone and spiral_max_sharpness(0.0, 1.0) == 0.0  # straight on: none
+
+
+def test_the_shipped_table_is_what_is_measured_now():
+    """Rows of the table shipped with the package (src/flypath/data) measured again: the same
+    (so benchmarks/unit_sharpness_table.py made it from today's measurement), and its length
+    covers the grid up to TABLE_TOP."""
+    shipped = corners_mod._table()
+    n = round(corners_mod.TABLE_TOP / corners_mod.TABLE_STEP)
+    assert shipped.shape == (n + 1,)
+    rows = np.r_[0, 1, 2, np.random.default_rng(7).integers(3, n, 200), n]
+    np.testing.assert_allclose(shipped[rows], corners_mod.unit_sharpness_table(rows),
+                               rtol=1e-12)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.one_of(st.floats(min_value=corners_mod.COLLINEAR_RAD, max_value=1e-3),
+                 st.floats(min_value=1e-3, max_value=corners_mod.TABLE_TOP)))
+def test_a_table_reading_bounds_the_measured_rate_closely(gamma):
+    """Between its grid angles the table's reading is never below what measuring the angle
+    itself gives, and at most 0.6 % above it."""
+    read = corners_mod._unit_sharpness(gamma)
+    measured = float(corners_mod._unit_sharpness_many(np.array([gamma]))[0])
+    assert measured <= read <= measured * 1.006
 
 
 @settings(max_examples=200, deadline=None)

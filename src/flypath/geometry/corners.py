@@ -34,6 +34,7 @@ Shapes: points ``(2,)``, polylines ``(n, 2)``; corners return ``(k, 4, 2)`` segm
 from __future__ import annotations
 
 import collections
+import functools
 import math
 from dataclasses import dataclass
 
@@ -48,6 +49,9 @@ __all__ = [
     "spiral_min_leg",
     "prime_unit_sharpness",
     "forget_unit_sharpness",
+    "unit_sharpness_table",
+    "TABLE_TOP",
+    "TABLE_STEP",
     "spiral_max_curvature",
     "spiral_max_sharpness",
     "TurnJerk",
@@ -166,11 +170,14 @@ def spiral_min_leg(gamma: float, kappa_max: float, turn: TurnJerk | None = None,
 def spiral_max_sharpness(gamma: float, d: float) -> float:
     r"""Largest rate of change of curvature :math:`|d\kappa/ds|` (1/m²) along the spiral pair
     of a ``gamma`` corner with legs ``d``: the pair scales with ``d``, so this is
-    :math:`F(\gamma) / d^2` with :math:`F` measured once per angle on the unit pair (the
-    largest of 257 samples of the first half, refined on 257 more around the largest, up to
-    3 rad, and of 4 097 and 2 049 more beyond, :data:`SAMPLES`; raised by 1 % —
+    :math:`F(\gamma) / d^2`, :math:`F` the unit pair's. :math:`F` is measured on the unit pair
+    (the largest of 257 samples of the first half, refined on 257 more around the largest, up
+    to 3 rad, and of 4 097 and 2 049 more beyond, :data:`SAMPLES`; raised by 1 % —
     :data:`SHARPNESS_MARGIN` — for what lies between samples; checked against 200 000-sample
-    brute force in the tests, up to 3.1 rad)."""
+    brute force in the tests, up to 3.1 rad). Up to :data:`TABLE_TOP` it is read from a table
+    of those measurements made once (:func:`unit_sharpness_table`, shipped with the package):
+    the larger of the two grid angles about ``gamma``, which bounds it there
+    (:func:`_from_table`); beyond, measured for each angle met."""
     return _unit_sharpness(gamma) / (d * d)
 
 
@@ -180,20 +187,72 @@ SHARPNESS_MARGIN = 1.01
 
 SAMPLES = ((3.0, 257, 257), (math.pi, 4097, 2049))
 """Per range of corner angles (up to, rad): the parameters of the first half of the unit spiral
-pair :func:`_unit_sharpness` samples first, then how many more it samples between the
+pair :func:`_unit_sharpness_many` samples first, then how many more it samples between the
 neighbours of the largest. Up to 3 rad the peak is broad (checked against 200 001 samples:
 within 4e-7); towards a reversal it narrows to a fraction of a thousandth of the curve, and
 is sampled as densely as before."""
+TABLE_TOP = 3.0
+"""Corner angles (rad) up to which ``F`` comes from the table (172 degrees; a sharper corner is
+rare and its ``F`` climbs steeply towards a reversal: it is measured)."""
+TABLE_STEP = TABLE_TOP / 12_000
+"""The table's grid step (rad). The table holds ``G = F(gamma) / tan(gamma / 2)``, smooth and
+near 12.6 at small angles (``F`` itself goes to 0 there), whose logarithm changes by at most
+~21 per radian (near 3 rad): between two grid angles ``G`` is at most ~0.5 % below the larger
+of the two, so the larger bounds it (up to the curvature of a smooth maximum between them,
+~1e-8 relative, covered by :data:`TABLE_MARGIN`) and costs at most that much in leg length."""
+TABLE_MARGIN = 1.0 + 1e-6
+"""Factor on a table reading (see :data:`TABLE_STEP`)."""
+TABLE_FILE = "unit_sharpness.npy"
+"""The table, in ``flypath/data`` (:func:`unit_sharpness_table`, written by
+``python benchmarks/unit_sharpness_table.py``; a test measures rows of it again)."""
 _SHARPNESS_CACHE: collections.OrderedDict[float, float] = collections.OrderedDict()
-_SHARPNESS_CACHE_SIZE = 1 << 15
-"""The corner angles whose unit sharpness is kept (the last used; a long city route has a few
-thousand corners, and a repair round keeps most of them)."""
+_SHARPNESS_CACHE_SIZE = 1 << 12
+"""The corner angles beyond :data:`TABLE_TOP` whose unit sharpness is kept (the last used)."""
 _CHUNK = 256
+
+
+def unit_sharpness_table(index: ArrayLike | None = None) -> Float:
+    """The table of ``G = F / tan(gamma / 2)`` at the grid angles ``k TABLE_STEP``, ``k = 0 ..
+    TABLE_TOP / TABLE_STEP`` (row 0: the limit at 0, measured at 1e-6 rad), measured now (as
+    :func:`_unit_sharpness_many` measures ``F``; ~2.5 s for the whole table); with ``index``,
+    those rows only."""
+    n = round(TABLE_TOP / TABLE_STEP)
+    k = np.arange(n + 1) if index is None else np.asarray(index, dtype=np.int64)
+    g = np.where(k == 0, 1e-6, k * TABLE_STEP)
+    return np.asarray(_unit_sharpness_many(g) / np.tan(0.5 * g))
+
+
+@functools.cache
+def _table() -> Float:
+    """The shipped table (:data:`TABLE_FILE`), read once; measured here if it is missing."""
+    from importlib import resources
+
+    res = resources.files("flypath") / "data" / TABLE_FILE
+    try:
+        with res.open("rb") as fh:
+            table = np.load(fh)
+    except FileNotFoundError:
+        table = unit_sharpness_table()
+    table.setflags(write=False)
+    return table
+
+
+def _from_table(gamma: float) -> float:
+    """``F(gamma)`` for ``COLLINEAR_RAD <= gamma <= TABLE_TOP``: ``tan(gamma / 2)`` times the
+    larger ``G`` of the grid angles about ``gamma``, times :data:`TABLE_MARGIN`."""
+    table = _table()
+    k = min(int(gamma / TABLE_STEP), table.shape[0] - 2)
+    return math.tan(0.5 * gamma) * max(float(table[k]), float(table[k + 1])) * TABLE_MARGIN
 
 
 def _unit_sharpness(gamma: float) -> float:
     """``F(gamma)``: the largest curvature rate of the unit spiral pair (see
-    :func:`spiral_max_sharpness`), kept for the angles met last."""
+    :func:`spiral_max_sharpness`): 0 straight on, from the table up to :data:`TABLE_TOP`,
+    measured beyond (kept for the angles met last)."""
+    if gamma < COLLINEAR_RAD:
+        return 0.0
+    if gamma <= TABLE_TOP:
+        return _from_table(gamma)
     f = _SHARPNESS_CACHE.get(gamma)
     if f is None:
         prime_unit_sharpness([gamma])
@@ -204,16 +263,18 @@ def _unit_sharpness(gamma: float) -> float:
 
 
 def forget_unit_sharpness() -> None:
-    """Forget every angle measured (so that a timed query measures its own, as the first query
-    of a process does)."""
+    """Forget every angle measured beyond :data:`TABLE_TOP` (so that a timed query measures its
+    own, as the first query of a process does)."""
     _SHARPNESS_CACHE.clear()
 
 
 def prime_unit_sharpness(gammas: ArrayLike) -> None:
-    """Measure ``F`` for every angle of ``gammas`` not measured yet, all at once (what a
-    route's corners need before their legs are sized one by one)."""
+    """Measure ``F`` for every angle of ``gammas`` beyond :data:`TABLE_TOP` not measured yet,
+    all at once (what a route's corners need before their legs are sized one by one); the
+    others come from the table."""
     g = np.unique(np.asarray(gammas, dtype=float).reshape(-1))
-    new = np.array([x for x in g.tolist() if x not in _SHARPNESS_CACHE], dtype=float)
+    new = np.array([x for x in g[g > TABLE_TOP].tolist() if x not in _SHARPNESS_CACHE],
+                   dtype=float)
     if not new.shape[0]:
         return
     for k in range(0, new.shape[0], _CHUNK):
