@@ -22,11 +22,11 @@ after another, each variant from a fresh :class:`flypath.city.City`:
 Every query but the *warm* one forgets the corner angles measured before it
 (:func:`flypath.geometry.corners.forget_unit_sharpness` first), as the first query of a process
 knows none (since the shipped table of the unit spiral's curvature rate, only corners sharper
-than 3 rad are measured in a query). For each: the wall time, the repair rounds, the status, the length over the lower bound (the
-mesh's shortest polyline around the lower bound's polygons: the true footprints offset by the
-margin, circles as 16-gons) and the exact verification of the route (``verify_path`` on the
-true obstacles). Writes ``runs.csv``, ``summary.md`` and ``time-vs-buildings.png`` (log-log)
-under ``--out``.
+than 3 rad are measured in a query). For each: the wall time, the repair rounds, the status,
+the length over the lower bound (the mesh's shortest polyline around the lower bound's
+polygons: the true footprints offset by the margin, circles as 16-gons) and the exact
+verification of the route (``verify_path`` on the true obstacles). Writes ``runs.csv``,
+``summary.md`` and ``time-vs-buildings.png`` (log-log) under ``--out``.
 """
 
 from __future__ import annotations

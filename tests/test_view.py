@@ -262,6 +262,45 @@ def test_a_3d_route_carries_its_altitudes_per_segment(route3d_file, files):
     assert level["alt"] is None and level["summary3d"] == ""
 
 
+def _strip_points(page: str, element: str) -> np.ndarray:
+    m = re.search(rf'<{element} class="{"alt" if element == "polyline" else "roofs"}" '
+                  r'points="([^"]+)"', page)
+    assert m, element
+    return np.array([[float(v) for v in p.split(",")] for p in m.group(1).split()])
+
+
+def test_a_3d_route_draws_its_altitude_along_it_under_the_map(route3d_file, files):
+    """The profile strip: the route's altitude against the distance along it (drawing units
+    back to metres) is the profile's, from the take-off to the landing, above the roofs it
+    passes over; a level route's page has none."""
+    from flypath.plan3d import route_of
+    from flypath.plotting.html import STRIP_H, STRIP_W
+
+    pf = read_path(route3d_file)
+    route = route_of(pf.record, pf.segments)
+    page = view_html(load_view([route3d_file]))
+    data = _data(page)
+    assert '<body class="with-strip">' in page and data["routes"][0]["strip"]
+    smax = data["strip"]["smax"]
+    length = float(bezier.arc_length(pf.segments).sum())
+    assert smax == pytest.approx(length, rel=1e-5)  # sampled distances
+    ticks = [float(t) for t in re.findall(r'<span class="tick y"[^>]*>([\d.]+)</span>', page)]
+    zmax = 1.08 * 90.0  # the band's ceiling is above the route
+    assert ticks[0] == 0 and max(ticks) < zmax
+    alt = _strip_points(page, "polyline")
+    s = alt[:, 0] / STRIP_W * smax
+    z = (1.0 - alt[:, 1] / STRIP_H) * zmax
+    assert s[0] == pytest.approx(0.0, abs=0.01) and s[-1] == pytest.approx(length, abs=0.01)
+    assert np.all(np.diff(s) >= -1e-6)
+    np.testing.assert_allclose(z, route.profile.at(s), atol=0.01 * zmax / STRIP_H + 1e-3)
+    roofs = _strip_points(page, "polygon")[1:-1]
+    top = (1.0 - roofs[:, 1] / STRIP_H) * zmax
+    assert top.max() > 5.0  # it passes over roofs (the scene's are 5-100 m)
+    assert np.all(z >= top - 0.02)  # and stays above them plus the margin
+    level = view_html(load_view([files["route"]]))
+    assert 'id="profile"' not in level and _data(level)["strip"] is None
+
+
 # --- in a real browser -------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
@@ -352,6 +391,21 @@ def test_3d_route_readout_in_a_browser(browser, route3d_file, tmp_path):
     text = page.inner_text("#readout")
     assert re.search(r"altitude \d+\.\d\u2013\d+\.\d m above the ground", text), text
     assert "cruise 60 m" in text and "certified" in text, text
+    hl = page.locator("#strip-hl")  # the segment's stretch shaded on the profile strip
+    assert hl.is_visible() and float(hl.get_attribute("x")) == pytest.approx(0.0, abs=1e-6)
+    # hover the strip 40 % along: the segment there is read out and shaded
+    data = page.evaluate("window.flypathView.data")
+    r = data["routes"][0]
+    box = page.locator("#strip").bounding_box()
+    page.mouse.move(box["x"] + 0.4 * box["width"], box["y"] + 0.5 * box["height"])
+    at = 0.4 * data["strip"]["smax"]
+    s = next(i for i in range(len(r["len"])) if at < r["s0"][i] + r["len"][i])
+    assert f"segment {s} of {len(r['len'])}" in page.inner_text("#readout")
+    k = data["strip"]["width"] / data["strip"]["smax"]
+    assert float(hl.get_attribute("x")) == pytest.approx(r["s0"][s] * k, rel=1e-6)
+    page.mouse.move(box["x"] + 0.5 * box["width"], box["y"] - 200)  # off the strip, the map
+    page.uncheck('#legend input[data-r="0"]')
+    assert page.locator("g.strip-route").is_hidden() and hl.is_hidden()
     assert errors == [], errors
     page.close()
 

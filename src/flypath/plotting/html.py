@@ -73,6 +73,26 @@ class ViewInput:
     segments: Float = field(default_factory=lambda: np.zeros((0, 4, 2)))
 
 
+STRIP_POINTS = 1200
+"""About this many samples of a 3-D route's altitude go into the page's profile strip."""
+STRIP_W, STRIP_H = 1000.0, 100.0
+"""The profile strip's drawing units (it is stretched to the page's width)."""
+
+
+@dataclass(frozen=True, eq=False)
+class AltitudeStrip:
+    """A 3-D route's altitude along it, for the page's profile strip: per sample, the
+    horizontal distance ``s`` (m from the take-off), the altitude ``z`` and ``roofs``, the
+    highest roof top plus the safety margin within the margin of the route there (0 where
+    none: what the route must stay above); and the vertical legs' ends."""
+
+    s: Float
+    z: Float
+    roofs: Float
+    start_z: float
+    goal_z: float
+
+
 @dataclass(frozen=True, eq=False)
 class RouteLayer:
     """A drawn route: the planned route of a route file, the flown route of a flight
@@ -92,6 +112,8 @@ class RouteLayer:
     profile over it ``(m, 2)`` (m above the ground)."""
     summary3d: str = ""
     """A 3-D route's take-off, cruise, landing, 3-D length, trip and checks, in words."""
+    strip: AltitudeStrip | None = None
+    """A 3-D route's altitude along it, for the profile strip under the map."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -225,16 +247,17 @@ def _scene_of(inputs: list[ViewInput]) -> Scenario:
                         "the scene file too") from None
 
 
-def _layers(item: ViewInput, color: str) -> list[RouteLayer]:
+def _layers(item: ViewInput, color: str, scene: Scenario) -> list[RouteLayer]:
     label = item.drone or Path(item.source).stem
     rec = item.record
     length = float(bezier.arc_length(item.segments).sum()) if item.segments.size else 0.0
     clear = _number(_nested(rec, "verification", "min_clearance_m"))
     if item.kind == "route":
         time = _number(_nested(rec, "flyability", "flight_time_s"))
-        alts, text = _altitudes(item)
+        alts, text, route = _altitudes(item)
         return [RouteLayer(label, "route", item.segments, color, length, time, clear,
-                           item.source, alts, text)]
+                           item.source, alts, text,
+                           None if route is None else _strip(route, scene))]
     out = []
     plans = rec.get("plans") or []
     for i, plan in enumerate(plans[:-1] if len(plans) > 1 else []):
@@ -247,9 +270,9 @@ def _layers(item: ViewInput, color: str) -> list[RouteLayer]:
     return out
 
 
-def _altitudes(item: ViewInput) -> tuple[Float | None, str]:
-    """A 3-D route file's per-segment altitude range and its summary (:class:`RouteLayer`);
-    ``(None, "")`` for a level route."""
+def _altitudes(item: ViewInput) -> tuple[Float | None, str, Any]:
+    """A 3-D route file's per-segment altitude range, its summary (:class:`RouteLayer`) and
+    its :class:`~flypath.route3d.Route3D`; ``(None, "", None)`` for a level route."""
     from flypath.certified3d import profile_max, profile_min
     from flypath.plan3d import route_of
 
@@ -258,7 +281,7 @@ def _altitudes(item: ViewInput) -> tuple[Float | None, str]:
     except FlypathError as exc:
         raise ViewError(f"{item.source}: {exc}") from None
     if route is None:
-        return None, ""
+        return None, "", None
     length = bezier.arc_length(item.segments)
     s1 = np.cumsum(length)
     s0 = s1 - length
@@ -277,7 +300,7 @@ def _altitudes(item: ViewInput) -> tuple[Float | None, str]:
         parts.append("verified in 3-D" if ver else "3-D check FAILED")
     if cert is not None:
         parts.append("certified" if cert else "not certified")
-    return alts, ", ".join(parts)
+    return alts, ", ".join(parts), route
 
 
 def map_view(inputs: list[ViewInput]) -> MapView:
@@ -287,7 +310,7 @@ def map_view(inputs: list[ViewInput]) -> MapView:
     detections: list[Any] = []
     drawn = [i for i in inputs if i.kind != "scenario"]
     for n, item in enumerate(drawn):
-        routes.extend(_layers(item, PALETTE[n % len(PALETTE)]))
+        routes.extend(_layers(item, PALETTE[n % len(PALETTE)], scene))
         events = (item.record.get("events") or []) if item.kind == "flight" else []
         for ev in events:
             pos = ev.get("position") if isinstance(ev, dict) else None
@@ -494,12 +517,14 @@ def _page_data(view: MapView) -> dict[str, Any]:
                        "ctrl": np.round(layer.segments.reshape(-1, 8), 3).tolist(),
                        "alt": None if layer.altitudes is None
                        else np.round(layer.altitudes, 2).tolist(),
-                       "summary3d": layer.summary3d,
+                       "summary3d": layer.summary3d, "strip": layer.strip is not None,
                        **_segment_stats(w, layer.segments)})
+    scale = _strip_scale(view)
     return {"scene": {"name": sc.name, "lo": list(sc.lo), "hi": list(sc.hi),
                       "margin": sc.safety_margin, "obstacles": len(sc.obstacles),
                       "zones": len(sc.zones), "popups": len(sc.events)},
-            "geo": geo_fit(sc), "routes": routes}
+            "geo": geo_fit(sc), "routes": routes,
+            "strip": None if scale is None else {"smax": scale[0], "width": STRIP_W}}
 
 
 def _asset(name: str) -> str:
@@ -529,6 +554,94 @@ def _legend(view: MapView) -> str:
     return "".join(rows)
 
 
+def _strip(route: Any, scene: Scenario) -> AltitudeStrip:
+    from flypath.route3d import Roofs, roof_floor, sample_route
+
+    per = max(4, min(64, -(-STRIP_POINTS // max(1, route.segments.shape[0]))))
+    smp = sample_route(route, per)
+    margin = scene.safety_margin
+    roofs = roof_floor(Roofs.of_scene(scene, margin), smp.points[:, :2], margin)
+    return AltitudeStrip(smp.s, smp.points[:, 2], roofs, float(route.start_z),
+                         float(route.goal_z))
+
+
+def _nice_step(span: float, most: int) -> float:
+    """The smallest of 1, 2, 2.5, 5 times a power of ten giving at most ``most`` steps."""
+    if span <= 0:
+        return 1.0
+    base = 10.0 ** math.floor(math.log10(span / most))
+    return next(k * base for k in (1.0, 2.0, 2.5, 5.0, 10.0) if span / (k * base) <= most)
+
+
+def _strip_scale(view: MapView) -> tuple[float, float] | None:
+    """The profile strip's distance and altitude ranges (m), or None (no 3-D route)."""
+    strips = [r.strip for r in view.routes if r.strip is not None]
+    if not strips:
+        return None
+    from flypath.world.scenario import DEFAULT_ALTITUDE_BAND
+
+    top = (view.scenario.altitude_band or DEFAULT_ALTITUDE_BAND)[1]
+    smax = max(float(st.s[-1]) for st in strips) or 1.0
+    zmax = 1.08 * max(top, *(float(max(st.z.max(), st.start_z, st.goal_z)) for st in strips))
+    return smax, zmax
+
+
+def _strip_html(view: MapView) -> str:
+    """The profile strip under the map (empty without a 3-D route): each 3-D route's altitude
+    against the distance along it, the roofs beneath it, the altitude band; an SVG stretched
+    to the page's width, its tick labels as HTML placed by fractions of it."""
+    scale = _strip_scale(view)
+    if scale is None:
+        return ""
+    smax, zmax = scale
+
+    def xy(s: Float, z: Float) -> str:
+        x = np.round(STRIP_W * np.asarray(s) / smax, 2)
+        y = np.round(STRIP_H * (1.0 - np.asarray(z) / zmax), 2)
+        return " ".join(f"{a:g},{b:g}" for a, b in zip(x.tolist(), y.tolist(), strict=True))
+
+    from flypath.world.scenario import DEFAULT_ALTITUDE_BAND
+
+    band = view.scenario.altitude_band or DEFAULT_ALTITUDE_BAND
+    out = []
+    for layer in view.routes:
+        st = layer.strip
+        if st is None:
+            continue
+        under = xy(np.r_[st.s[0], st.s, st.s[-1]], np.r_[0.0, st.roofs, 0.0])
+        out.append(f'<polygon class="roofs" points="{under}"/>')
+    out += [f'<polyline class="band" points="{xy(np.array([0.0, smax]), np.array([z, z]))}"/>'
+            for z in band]
+    for r, layer in enumerate(view.routes):
+        st = layer.strip
+        if st is None:
+            continue
+        legs = (f"M{xy(st.s[:1], np.array([st.start_z]))}L{xy(st.s[:1], st.z[:1])}"
+                f"M{xy(st.s[-1:], st.z[-1:])}L{xy(st.s[-1:], np.array([st.goal_z]))}")
+        out.append(f'<g class="route strip-route" data-r="{r}" style="stroke:{layer.color}">'
+                   f'<polyline class="alt" points="{xy(st.s, st.z)}"/>'
+                   f'<path class="leg" d="{legs}"/></g>')
+    out.append('<rect id="strip-hl" class="hidden" x="0" y="0" width="0" '
+               f'height="{STRIP_H:g}"/>')
+    ticks = []
+    dz, ds = _nice_step(zmax, 5), _nice_step(smax, 8)
+    for z in np.arange(0.0, zmax, dz):
+        f = 1.0 - z / zmax
+        ticks.append(f'<span class="tick y" style="top:calc(22px + {100 * f:.3f}% - '
+                     f'{44 * f:.3f}px)">{z:g}</span>')
+    for s in np.arange(0.0, smax * (1 + 1e-9), ds):
+        f = s / smax
+        ticks.append(f'<span class="tick x" style="left:calc(46px + {100 * f:.3f}% - '
+                     f'{58 * f:.3f}px)">{s:g}</span>')
+    caption = (f"altitude (m) along the route (m); grey: the roofs beneath plus the "
+               f"{view.scenario.safety_margin:g} m margin; dashed: the band "
+               f"{band[0]:g}-{band[1]:g} m")
+    return (f'<div id="profile"><span class="caption">{html.escape(caption)}</span>'
+            f'<svg id="strip" xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {STRIP_W:g} '
+            f'{STRIP_H:g}" preserveAspectRatio="none">{"".join(out)}</svg>{"".join(ticks)}'
+            "</div>")
+
+
 def view_html(view: MapView, *, title: str | None = None) -> str:
     """The page, as text: self-contained (inline SVG, style and script; no network)."""
     return _page(view, title, _page_data(view))
@@ -542,12 +655,15 @@ def _page(view: MapView, title: str | None, data: dict[str, Any]) -> str:
     box = (f"{_num(x0 - pad, digits)} {_num(-y1 - pad, digits)} "
            f"{_num(x1 - x0 + 2 * pad, digits)} {_num(y1 - y0 + 2 * pad, digits)}")
     name = html.escape(title or f"flypath: {sc.name}")
+    strip = _strip_html(view)
+    body_class = ' class="with-strip"' if strip else ""
     body = "".join(_map_svg(view, digits) + _routes_svg(view, digits)
                    + ['<path id="highlight" d=""/>'] + _markers_svg(view, digits))
     return (
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
         "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
-        f"<title>{name}</title><style>{_asset('viewer.css')}</style></head><body>"
+        f"<title>{name}</title><style>{_asset('viewer.css')}</style></head>"
+        f"<body{body_class}>"
         f'<header><b>{html.escape(sc.name)}</b> <span id="counts">{len(sc.obstacles)} '
         f"obstacles, {len(sc.zones)} no-fly zones, {len(sc.events)} pop-ups, "
         f'{sum(r.kind != "plan" for r in view.routes)} routes</span>'
@@ -555,7 +671,7 @@ def _page(view: MapView, title: str | None, data: dict[str, Any]) -> str:
         f'<div id="legend">{_legend(view)}</div>'
         f'<svg id="map" xmlns="http://www.w3.org/2000/svg" viewBox="{box}" '
         f'data-home="{box}"><g id="world" transform="scale(1 -1)">{body}</g></svg>'
-        '<div id="readout" hidden></div><div id="pointer"></div>'
+        f'{strip}<div id="readout" hidden></div><div id="pointer"></div>'
         f'<script type="application/json" id="flypath-data">{_script_json(data)}'
         f"</script><script>{_asset('viewer.js')}</script></body></html>\n")
 

@@ -10,6 +10,8 @@
   var highlight = document.getElementById("highlight");
   var readout = document.getElementById("readout");
   var pointer = document.getElementById("pointer");
+  var strip = document.getElementById("strip");          // a 3-D route's altitude profile
+  var stripHl = document.getElementById("strip-hl");
   var home = svg.getAttribute("data-home").split(" ").map(Number);
   var view = home.slice();
   var hidden = {};        // route index -> true while its legend box is unticked
@@ -125,7 +127,21 @@
     return lines.join("\n");
   }
 
+  function markStrip(hit) {  // the segment's stretch of the profile strip, shaded
+    if (!stripHl) return;
+    var route = hit ? data.routes[hit.r] : null;
+    if (!route || !route.strip) {
+      stripHl.classList.add("hidden");
+      return;
+    }
+    var k = data.strip.width / data.strip.smax;
+    stripHl.setAttribute("x", String(route.s0[hit.s] * k));
+    stripHl.setAttribute("width", String(Math.max(route.len[hit.s] * k, 0.5)));
+    stripHl.classList.remove("hidden");
+  }
+
   function show(hit) {
+    markStrip(hit);
     if (!hit) {
       readout.hidden = true;
       readout.textContent = "";
@@ -214,6 +230,32 @@
     if (w < home[2] * 1e-4 || w > home[2] * 20) return;
     setView([p.x - (p.x - view[0]) / f, p.y - (p.y - view[1]) / f, w, h]);
   }, {passive: false});
+
+  function stripHit(ev) {  // the segment of the first shown 3-D route at the pointer's distance
+    var box = strip.getBoundingClientRect();
+    var d = (ev.clientX - box.left) / (box.width || 1) * data.strip.smax;
+    for (var r = 0; r < data.routes.length; r++) {
+      var route = data.routes[r];
+      if (hidden[r] || !route.strip) continue;
+      for (var s = 0; s < route.len.length; s++) {
+        if (d < route.s0[s] + route.len[s] || s === route.len.length - 1) return {r: r, s: s};
+      }
+    }
+    return null;
+  }
+
+  if (strip) {
+    strip.addEventListener("pointermove", function (ev) {
+      if (!pinned) show(stripHit(ev));
+    });
+    strip.addEventListener("pointerleave", function () {
+      if (!pinned) show(null);
+    });
+    strip.addEventListener("click", function (ev) {
+      pinned = stripHit(ev);
+      show(pinned);
+    });
+  }
 
   document.getElementById("fit").addEventListener("click", function () {
     setView(home.slice());
