@@ -278,3 +278,39 @@ def test_a_round_with_corners_short_of_room_also_grows_what_the_rest_collides_wi
     monkeypatch.setattr(fl._Search, "collisions_apart", lambda self, *a: [])
     alone = City(sc).route(sc.start, sc.goal)
     assert alone.success and res.iterations < alone.iterations
+
+
+def test_the_anytime_loop_shortens_a_locally_repaired_city_route(monkeypatch):
+    """After local repair, a whole search at a smaller inflation does not find the polyline
+    the local rounds kept (it collides elsewhere): the anytime trials keep the polyline and
+    re-search only the stretches about the corners of the obstacle they shrink. On a 1 km city,
+    with 40 rounds past the first route (an iteration budget: the same every run), the route
+    gets shorter, each trial's polyline no longer than the last, and the route stays certified
+    and exactly verified."""
+    from flypath.checking import OK, SegmentChecker
+    from flypath.planners.base import Budget
+
+    sc = generate_city(size=1000, seed=0)
+    city = City(sc)
+    first = city.route(sc.start, sc.goal)
+    rounds = int(first.stats["rounds"])
+    lengths = []
+    shrunk = fl._Search.shrunk_polyline
+
+    def spy(self, infl, sides, i):
+        line = shrunk(self, infl, sides, i)
+        if line is not None:
+            lengths.append((self.last[0].length, line.length))
+        return line
+
+    monkeypatch.setattr(fl._Search, "shrunk_polyline", spy)
+    res = city.route(sc.start, sc.goal, budget=Budget(max_iter=rounds + 40, stop_at_first=False))
+    l1 = float(bezier.arc_length(first.segments).sum())
+    l2 = float(bezier.arc_length(res.segments).sum())
+    assert res.success and res.stats["first_length_m"] == pytest.approx(l1)
+    assert l2 < 0.99 * l1, (l1, l2)
+    assert lengths and all(new <= old + 1e-9 for old, new in lengths)
+    assert res.iterations <= rounds + 41
+    check = SegmentChecker(city.world, kappa_max=city.kappa_max, mode="certified")
+    assert all(check.check(s) == OK for s in res.segments)
+    assert verify_path(sc.world(), res.segments).ok

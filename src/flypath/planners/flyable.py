@@ -808,18 +808,21 @@ class _Search:
         return self.clock.iterations
 
     def attempt(self, infl: np.ndarray, sides: int | None = None, min_share: float = 0.0,
-                fit: str = "slowest") -> tuple[np.ndarray | None, list[Stuck]]:
+                fit: str = "slowest", line: Polyline | None = None
+                ) -> tuple[np.ndarray | None, list[Stuck]]:
         """One search + smoothing + certification: (segments or None, obstacles to grow).
         Every segment is checked, and each failing one names the obstacle it comes closest to,
         so that one round repairs all the corners that need room (a long city route can have
         several). A corner that collides may shorten its spirals down to ``min_share`` of the way
         from its shortest legs to its full-speed ones (1: not at all, the collision is repaired
-        by growing the obstacle instead), the shortest being those for the ``fit`` speed."""
+        by growing the obstacle instead), the shortest being those for the ``fit`` speed.
+        ``line``: the polyline to smooth, found by the caller (else searched here)."""
         perf = time.perf_counter_ns
         problem = self.problem
         self.clock.tick()
         t0 = perf()
-        line = self.polyline(infl, sides or self.opts.sides)
+        if line is None:
+            line = self.polyline(infl, sides or self.opts.sides)
         t1 = perf()
         self.ns[0] += t1 - t0
         if not line.found:
@@ -932,13 +935,8 @@ class _Search:
         if not blocked.shape[0]:
             return last  # still free, so still the shortest
         world = self.problem.world
-        boxes = self.search_boxes()
-        reach = (shapes.margin + infl) * OFFSET_REACH + np.nan_to_num(shapes.radius) * (
-            1.0 / math.cos(math.pi / sides) - 1.0)
-        grid, far = self.box_grid(), float(reach.max(initial=0.0))
+        grid = self.box_grid()
         pts = last.points
-        pieces = []
-        expanded = 0
         legs = pts.shape[0] - 1
         spans: list[tuple[int, int]] = []
         for a, b in stretch.stretches(blocked, legs):
@@ -951,39 +949,83 @@ class _Search:
             else:
                 inside = blocked[(blocked >= a) & (blocked < b)]
                 spans += stretch.stretches(inside, legs, merge=False)
+        return self.respliced(last, spans, infl, sides, mesh=True)
+
+    def respliced(self, last: Polyline, spans: list[tuple[int, int]], infl: np.ndarray,
+                  sides: int, mesh: bool) -> Polyline | None:
+        """``last`` with the stretches between the vertices ``spans`` (in route order, not
+        overlapping) re-searched around the search polygons at ``infl``: on the round's mesh
+        where the search keeps one and ``mesh`` (an inflation grown from the mesh's), else
+        each in a box about it (:meth:`box_stretch`); None where one cannot be."""
+        pts = last.points
+        pieces = []
+        expanded = 0
+        reach: np.ndarray | None = None
         for a, b in spans:
             s, g = pts[a], pts[b]
-            sub = self.mesh_stretch(s, g, infl, sides)
+            sub = self.mesh_stretch(s, g, infl, sides) if mesh else None
             if sub is not None:
                 if not sub.found:
                     return None
                 expanded += sub.expanded
                 pieces.append((a, b, sub.points, sub.owner))
                 continue
-            for pad in stretch.PADS_M:
-                lo, hi = stretch.stretch_box(pts, a, b, pad, world.lo, world.hi)
-                among = np.r_[grid.query_box(lo[0] - far, lo[1] - far, hi[0] + far,
-                                             hi[1] + far), np.arange(self.n, boxes.shape[0])]
-                idx = among[stretch.near_shapes(boxes[among], reach[among], lo, hi)]
-                if idx.shape[0] > stretch.MAX_SHAPES:
-                    return None
-                polys = _polygons(_subset(shapes, idx), infl[idx], sides)
-                # a long stretch on a mesh of its box (the bitangent search's cost grows
-                # with the square of the shapes it is given)
-                sub = NavMesh.build(polys, lo, hi).polyline(s, g) \
-                    if idx.shape[0] >= stretch.BOX_SHAPES \
-                    else shortest_polyline(s, g, polys, lo, hi)
-                expanded += sub.expanded
-                if sub.found and not stretch.kept_in(sub.points, lo, hi, world.lo, world.hi,
-                                                      pad):
-                    break
-            else:
+            if reach is None:
+                shapes = self.search_shapes
+                reach = (shapes.margin + infl) * OFFSET_REACH + np.nan_to_num(
+                    shapes.radius) * (1.0 / math.cos(math.pi / sides) - 1.0)
+            found = self.box_stretch(pts, a, b, infl, sides, reach)
+            if found is None:
                 return None
-            owner = np.where(sub.owner >= 0, idx[np.maximum(sub.owner, 0)], -1)
+            sub, owner = found
+            expanded += sub.expanded
             pieces.append((a, b, sub.points, owner))
         points, owner = stretch.splice(pts, last.owner, pieces)
         length = float(np.hypot(*np.diff(points, axis=0).T).sum())
         return Polyline(length, points, owner, expanded=expanded)
+
+    def box_stretch(self, pts: np.ndarray, a: int, b: int, infl: np.ndarray, sides: int,
+                    reach: np.ndarray) -> tuple[Polyline, NDArray[np.int64]] | None:
+        """The stretch from vertex ``a`` to ``b`` of ``pts`` searched over the search polygons
+        near it (``reach``: how far each reaches beyond its box), in a box about it, larger
+        while the box may have kept it from a shorter way (:data:`stretch.PADS_M`): the
+        polyline and its vertices' owners among all shapes; None where none is found."""
+        world = self.problem.world
+        shapes = self.search_shapes
+        boxes = self.search_boxes()
+        grid, far = self.box_grid(), float(reach.max(initial=0.0))
+        s, g = pts[a], pts[b]
+        for pad in stretch.PADS_M:
+            lo, hi = stretch.stretch_box(pts, a, b, pad, world.lo, world.hi)
+            among = np.r_[grid.query_box(lo[0] - far, lo[1] - far, hi[0] + far, hi[1] + far),
+                          np.arange(self.n, boxes.shape[0])]
+            idx = among[stretch.near_shapes(boxes[among], reach[among], lo, hi)]
+            if idx.shape[0] > stretch.MAX_SHAPES:
+                return None
+            polys = _polygons(_subset(shapes, idx), infl[idx], sides)
+            # a long stretch on a mesh of its box (the bitangent search's cost grows with
+            # the square of the shapes it is given)
+            sub = NavMesh.build(polys, lo, hi).polyline(s, g) \
+                if idx.shape[0] >= stretch.BOX_SHAPES \
+                else shortest_polyline(s, g, polys, lo, hi)
+            if sub.found and not stretch.kept_in(sub.points, lo, hi, world.lo, world.hi, pad):
+                return sub, np.where(sub.owner >= 0, idx[np.maximum(sub.owner, 0)], -1)
+        return None
+
+    def shrunk_polyline(self, infl: np.ndarray, sides: int, shrunk: int) -> Polyline | None:
+        """Local repair's last polyline with the stretches about the vertices obstacle (or
+        bump) ``shrunk`` owns re-searched, in boxes, around the search polygons at ``infl``
+        (``shrunk``'s smaller than the last's, the others as they were): the anytime loop's
+        trial. None where the polyline has no such vertex (it wraps no corner of ``shrunk``,
+        so the shortest near it stays where it is) or a stretch cannot be re-searched."""
+        assert self.last is not None
+        last = self.last[0]
+        at = np.flatnonzero(last.owner == shrunk)
+        legs = last.points.shape[0] - 1
+        if not at.shape[0]:
+            return None
+        blocked = np.unique(np.clip(np.r_[at - 1, at], 0, legs - 1))
+        return self.respliced(last, stretch.stretches(blocked, legs), infl, sides, mesh=False)
 
     def mesh_stretch(self, s: np.ndarray, g: np.ndarray, infl: np.ndarray, sides: int
                      ) -> Polyline | None:
@@ -1192,22 +1234,38 @@ class _Search:
                 ) -> tuple[np.ndarray, np.ndarray, float]:
         """Anytime: halve each obstacle's extra inflation in turn (largest first), keeping a
         change when the result is certified and shorter (than ``best_len``, m), until nothing
-        improves or the budget ends. Returns the route, its inflation and its length."""
+        improves or the budget ends. Returns the route, its inflation and its length. After
+        local repair, a trial keeps the route's polyline and re-searches only the stretches
+        about the corners of the obstacle it shrinks (:meth:`shrunk_polyline`; an obstacle
+        the polyline wraps no corner of is not tried): a whole search at the smaller
+        inflation would not find the polyline the local rounds kept, and collides."""
+        local = self.opts.repair == "local" and not self.whole and self.last is not None
         improved = True
         while improved:
             improved = False
-            for i in np.argsort(-infl):
-                if infl[i] <= MIN_INFLATION_M:
-                    continue
+            order = np.argsort(-infl)
+            if local:  # the obstacles whose corners the polyline wraps
+                assert self.last is not None
+                order = order[np.isin(order, self.last[0].owner)]
+            for i in order[infl[order] > MIN_INFLATION_M]:
                 if self.clock.expired():
                     return segs, infl, best_len
                 trial = infl.copy()
                 trial[i] = max(0.5 * infl[i], MIN_INFLATION_M)
-                cand, _ = self.attempt(trial, fit="turn")
+                line = None
+                if local:
+                    assert self.last is not None
+                    last, _, sides = self.last
+                    line = self.shrunk_polyline(trial, sides, int(i))
+                    if line is None or line.length >= last.length - 1e-9:
+                        continue  # the same polyline: the same route
+                cand, _ = self.attempt(trial, fit="turn", line=line)
                 if cand is not None:
                     length = float(bezier.arc_length(cand).sum())
                     if length < best_len - 1e-9:
                         segs, best_len, infl = cand, length, trial
+                        if line is not None:
+                            self.last = (line, trial.copy(), sides)
                         improved = True
         return segs, infl, best_len
 
