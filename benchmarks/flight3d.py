@@ -16,9 +16,9 @@ and goal, the default vehicle and planner), the 3-D plan is made first
   cruise altitude less the margin, so that it stays out of the layer): seen before the
   descent begins, it must move the descent;
 * **late**: the same, from 40 m to 70 m after the descent begins, on the seeds in
-  ``--late-seeds`` only (a separate flight): seen after the descent began, it is expected to
-  fail the 3-D check (the flight re-plans the horizontal route only); it measures that the
-  failure is reported.
+  ``--late-seeds`` only (a separate flight): seen after the descent began, the descent is
+  re-planned from where it was seen (levelled off, then down again over what is known by
+  then; the 3-D checks must pass).
 
 Per flight: reached, the 3-D check and the certificate against every pop-up, re-plans, where
 each pop-up was seen against where the descent began, the descent's start moved by the fence,
@@ -162,9 +162,10 @@ def summary(rows: list[dict[str, Any]], argv: list[str], wall: float) -> str:
                      f"{statistics.median(moved):.1f} | "
                      f"{statistics.median([r.get('wall_s', 0.0) for r in sel]):.1f} |" if moved else
                      f"| {case} | {len(sel)} | – | – | – | – | – | – | – |")
-    lines += ["", "Per flight: `runs.csv`. A **late** pop-up is expected to fail the 3-D check "
-              "(seen after the descent began: the flight re-plans the horizontal route only); "
-              "the row counts that it is reported, not hidden.", "",
+    lines += ["", "Per flight: `runs.csv`. A **late** pop-up is seen after the descent began: "
+              "the descent is re-planned from there (levelled off, down again beyond what is "
+              "known by then); *descent moved later* is where the flown descent's last "
+              "stretch begins against the planned one's.", "",
               "Not reached:", "", *([f"- seed {r['seed']} ({r['case']}): {r.get('message')}"
                                      for r in rows if not r.get("reached")] or ["None."]), ""]
     return "\n".join(lines)

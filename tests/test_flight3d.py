@@ -1,6 +1,8 @@
 """The 3-D flight (flypath.replanning.flight3d, ``flypath fly --3d``): a pop-up that reaches
 the cruise altitude is re-planned around in the layer; a low one seen before the descent
-begins moves the descent; one seen only after it has begun is a failed 3-D check, not hidden;
+begins moves the descent; one seen after it has begun re-plans it from there (levelled off,
+flown over, down again beyond), and where that cannot clear it, it is a failed 3-D check, not
+hidden;
 where along the route each pop-up was seen; the command and its flight file."""
 
 from __future__ import annotations
@@ -83,12 +85,47 @@ def test_a_low_pop_up_seen_before_the_descent_moves_it(crane_flight) -> None:  #
     assert (pts[ip, 2] < roofs.ceilings[io]).any()
 
 
-def test_a_low_pop_up_seen_after_the_descent_began_fails_the_3d_check(crane_flight) -> None:  # type: ignore[no-untyped-def]
+def test_a_low_pop_up_seen_after_the_descent_began_re_plans_the_descent(crane_flight) -> None:  # type: ignore[no-untyped-def]
+    """Seen once the descent has begun: the descent is flown as planned up to where it was
+    seen, levelled off from there (C2: the knot carries the slope and second derivative it
+    had) before the pop-up, and planned again from the level altitude over what is known now
+    (level over it where it must be); the flown route passes both 3-D checks."""
     r = crane_flight.route
     begins = float(r.profile.s[-2])
-    late = _beside(r, begins + 25.0, begins + 45.0, 1.0)  # seen once the descent has begun
+    late = _beside(r, begins + 40.0, begins + 70.0, 1.0)
     f = fly_3d(load_scenario(_city([CRANE, late])), altitudes=[30.0])
-    assert f.detected_s[1] > begins
+    seen = f.detected_s[1]
+    assert begins < seen < begins + 40.0
+    assert f.ok, (f.verification.first_hit_point, f.certificate.to_dict())
+    p = f.route.profile
+    cut = int(np.flatnonzero(np.isclose(p.s, seen))[0])  # the re-plan's knot
+    assert p.dz[cut] < 0 and p.ddz[cut] != 0  # mid-descent
+    u = np.linspace(0.0, seen, 200)
+    np.testing.assert_allclose(p.at(u), r.profile.at(u), atol=1e-9)  # flown as planned
+    for order in (0, 1, 2):
+        left, right = p.at(np.array([seen - 1e-6, seen + 1e-6]), order)
+        assert abs(left - right) <= 1e-3 * max(1.0, abs(left))
+    assert p.dz[cut + 1] == 0 and p.ddz[cut + 1] == 0  # levelled off, then down again
+    assert float(p.s[cut + 1]) < begins + 40.0 and p.z[-1] < p.z[cut + 1]
+    # without the re-plan the descent would have met it
+    met = with_popups(load_scenario(_city([CRANE, late])))
+    roofs = Roofs.of_scene(met, met.safety_margin, below=30.0)
+    pts = sample_route(r, 200).points
+    ip, io = roofs.near(pts[:, :2], met.safety_margin)
+    assert (pts[ip, 2] < roofs.ceilings[io]).any()
+
+
+def test_a_low_pop_up_seen_too_low_in_the_descent_fails_the_3d_check(crane_flight) -> None:  # type: ignore[no-untyped-def]
+    """Seen where the aircraft is already lower than its top plus the margin: levelling off
+    cannot clear it (the flight does not climb back), so the flown route fails the 3-D check
+    and the failure is reported, not hidden; the descent is the one planned without it."""
+    r = crane_flight.route
+    begins = float(r.profile.s[-2])
+    a, b = begins + 70.0, begins + 90.0
+    over = float(r.profile.at(a - 15.0) - r.profile.at(b)) + 1.0
+    late = _beside(r, a, b, over)
+    f = fly_3d(load_scenario(_city([CRANE, late])), altitudes=[30.0])
+    assert begins < f.detected_s[1] < a
     assert not f.ok and f.verification.collides and f.certificate.collides
     np.testing.assert_allclose(f.route.profile.s[-2], begins)  # planned without it
 

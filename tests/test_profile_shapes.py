@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from flypath.route3d import (
@@ -88,7 +88,7 @@ def test_a_piece_with_both_slopes_its_chords_is_straight_and_file_form_round_tri
     ([-0.5, 0.0], "monotone"),      # starts down on a rise
     ([0.0, 0.1], "monotone"),       # a level piece with a slope
     ([3.0, 3.0], "monotone"),       # overshoots its rise and comes back
-    ([0.1], "one slope per knot"), ([0.1, math.inf], "finite")])
+    ([0.1], "one slope and one second"), ([0.1, math.inf], "finite")])
 def test_a_bad_sloped_profile_is_refused(dz: list[float], said: str) -> None:
     z = [0.0, 0.0] if dz == [0.0, 0.1] else [0.0, 10.0]
     with pytest.raises(Route3DError, match=said):
@@ -221,3 +221,39 @@ def test_the_taut_profile_comes_down_from_a_raised_pad_within_its_slope() -> Non
     assert prof.z[-1] == pytest.approx(25.0 + VERTICAL_MIN_M - 0.1 * 200.0, abs=1e-3)
     lo, hi = prof.piece_slopes()
     assert -lo.min() <= 0.1 and hi.max() <= 1e-9  # straight down the slope, never up
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0.0, 60.0), min_size=2, max_size=6), st.floats(0.05, 0.95))
+def test_a_profile_cut_mid_piece_is_the_same_curve_and_stays_c2(zs, where):
+    """Cut anywhere, the profile up to there (a knot with the altitude, slope and second
+    derivative it has there) is the same curve; a piece from that knot on to a level
+    altitude joins it with equal z, z' and z'' (C2), reads back from its dict, and a
+    non-monotone one is refused."""
+    zs = sorted(zs, reverse=True)  # a descent: monotone pieces
+    prof = Profile(np.arange(len(zs)) * 40.0, np.array(zs))
+    at = float(prof.s[-1]) * where
+    assume(np.abs(prof.s - at).min() > 1.0)
+    head = prof.cut(at)
+    u = np.linspace(0.0, at, 301)
+    for order in (0, 1, 2, 3):
+        np.testing.assert_allclose(head.at(u, order), prof.at(u, order), atol=1e-8)
+    z, dz = head.z[-1], head.dz[-1]
+    assume(dz < -1e-3)
+    run = max(20.0, 4.0 * abs(dz) / 0.2)
+    assume(z + 0.5 * dz * run >= 0.0)
+    try:
+        tail = Profile(np.r_[head.s, at + run], np.r_[head.z, z + 0.5 * dz * run],
+                       np.r_[head.dz, 0.0], np.r_[head.ddz, 0.0])
+    except Route3DError as exc:
+        assert "monotone" in str(exc)
+        return
+    for order in (0, 1, 2):
+        left, right = tail.at(np.array([at - 1e-7, at + 1e-7]), order)
+        assert abs(left - right) <= 1e-4 * max(1.0, abs(left))
+    back = Profile.from_dict(tail.to_dict())
+    np.testing.assert_allclose(back.at(u, 0), tail.at(u, 0))
+    assert ("ddz" in tail.to_dict()) == bool(np.any(tail.ddz != 0))
+    with pytest.raises(Route3DError, match="monotone"):
+        Profile(np.array([0.0, 10.0]), np.array([20.0, 10.0]), np.array([0.0, 0.0]),
+                np.array([0.0, -2.0]))  # comes back up before it ends

@@ -76,7 +76,7 @@ def test_profile_is_c2_and_its_derivatives_are_those_of_its_values() -> None:
 
 
 @pytest.mark.parametrize("s, z, said", [
-    ([0.0], [1.0], ">= 2 knots"), ([0.0, 1.0], [1.0], "one altitude per knot"),
+    ([0.0], [1.0], ">= 2 knots"), ([0.0, 1.0], [1.0], "one altitude, one slope"),
     ([1.0, 2.0], [1.0, 1.0], "start at 0"), ([0.0, 2.0, 2.0], [1.0, 1.0, 1.0], "increase"),
     ([0.0, 1.0], [1.0, -1.0], ">= 0"), ([0.0, math.nan], [1.0, 1.0], "finite")])
 def test_a_bad_profile_is_refused(s: list[float], z: list[float], said: str) -> None:

@@ -70,6 +70,7 @@ __all__ = [
     "speed_ceiling",
     "verify_route3d",
     "roof_floor",
+    "route_floor",
     "build_profile",
     "PROFILE_SHAPES",
     "Route3DError",
@@ -114,9 +115,12 @@ class Route3DError(FlypathError, ValueError):
 _BASIS = np.array([[1.0, 0.0, 0.0, -10.0, 15.0, -6.0],   # the altitude at u = 0
                    [0.0, 0.0, 0.0, 10.0, -15.0, 6.0],    # at u = 1: the smoothstep q(u)
                    [0.0, 1.0, 0.0, -6.0, 8.0, -3.0],     # the slope at u = 0 (times the run)
-                   [0.0, 0.0, 0.0, -4.0, 7.0, -3.0]])    # at u = 1
-"""Quintic Hermite basis in ``u`` (coefficients of ``u^0..u^5``) with zero second derivative
-at both ends: a piece with both slopes 0 is the smoothstep."""
+                   [0.0, 0.0, 0.0, -4.0, 7.0, -3.0],     # at u = 1
+                   [0.0, 0.0, 0.5, -1.5, 1.5, -0.5],     # z'' at u = 0 (times the run^2)
+                   [0.0, 0.0, 0.0, 0.5, -1.0, 0.5]])     # at u = 1
+"""Quintic Hermite basis in ``u`` (coefficients of ``u^0..u^5``): the altitudes, slopes and
+second derivatives at both ends. With the second derivatives 0 (every knot but where a
+flight re-planned mid-piece) a piece with both slopes 0 is the smoothstep."""
 
 
 def _extremes(coef: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -138,28 +142,33 @@ def _extremes(coef: FloatArray) -> tuple[FloatArray, FloatArray]:
 @dataclass(frozen=True)
 class Profile:
     """Altitude along a route: knots ``s`` (horizontal distance, m, strictly increasing from 0
-    to the route's horizontal length), ``z`` (m above the ground) there and the slopes ``dz``
-    (``dz/ds``; default 0). Between two knots a quintic from one altitude and slope to the
-    next, its second derivative 0 at both: with both slopes 0 the smoothstep, with both the
-    chord's slope the straight line. Each piece is monotone (checked): its least and greatest
-    altitudes are at its ends."""
+    to the route's horizontal length), ``z`` (m above the ground) there, the slopes ``dz``
+    (``dz/ds``; default 0) and the second derivatives ``ddz`` (1/m; default 0). Between two
+    knots the quintic with the knots' altitudes, slopes and second derivatives: with the slopes
+    and second derivatives 0 the smoothstep, with both slopes the chord's the straight line.
+    The profile is C2 (a knot with ``ddz`` not 0 is where a flight re-planned its descent
+    mid-piece: :mod:`flypath.replanning.flight3d`). Each piece is monotone (checked): its least
+    and greatest altitudes are at its ends."""
 
     s: FloatArray
     z: FloatArray
     dz: FloatArray | None = None
+    ddz: FloatArray | None = None
     _coef: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         s = np.asarray(self.s, dtype=float).reshape(-1)
         z = np.asarray(self.z, dtype=float).reshape(-1)
-        dz = np.zeros_like(z) if self.dz is None else \
-            np.asarray(self.dz, dtype=float).reshape(-1)
-        if s.size < 2 or s.size != z.size or dz.size != z.size:
-            raise Route3DError(f"a profile needs >= 2 knots, one altitude per knot and one "
-                               f"slope per knot, got {s.size} knots, {z.size} altitudes and "
-                               f"{dz.size} slopes")
-        if not (np.isfinite(s).all() and np.isfinite(z).all() and np.isfinite(dz).all()):
-            raise Route3DError("a profile's knots, altitudes and slopes must be finite")
+        dz, ddz = (np.zeros_like(z) if a is None else np.asarray(a, dtype=float).reshape(-1)
+                   for a in (self.dz, self.ddz))
+        if s.size < 2 or s.size != z.size or dz.size != z.size or ddz.size != z.size:
+            raise Route3DError(f"a profile needs >= 2 knots and one altitude, one slope and "
+                               f"one second derivative per knot, got {s.size} knots, "
+                               f"{z.size} altitudes, {dz.size} slopes and {ddz.size} second "
+                               f"derivatives")
+        if not all(np.isfinite(a).all() for a in (s, z, dz, ddz)):
+            raise Route3DError("a profile's knots, altitudes, slopes and second derivatives "
+                               "must be finite")
         if s[0] != 0.0 or not (np.diff(s) >= MIN_RUN_M).all():
             raise Route3DError(f"a profile's knots must start at 0 and increase by at least "
                                f"{MIN_RUN_M:g} m")
@@ -168,8 +177,10 @@ class Profile:
         object.__setattr__(self, "s", s)
         object.__setattr__(self, "z", z)
         object.__setattr__(self, "dz", dz)
+        object.__setattr__(self, "ddz", ddz)
         run = np.diff(s)
-        coef = np.column_stack([z[:-1], z[1:], dz[:-1] * run, dz[1:] * run]) @ _BASIS
+        coef = np.column_stack([z[:-1], z[1:], dz[:-1] * run, dz[1:] * run,
+                                ddz[:-1] * run**2, ddz[1:] * run**2]) @ _BASIS
         object.__setattr__(self, "_coef", coef)
         rise = np.diff(z)
         d_lo, d_hi = _extremes(np.polynomial.polynomial.polyder(coef, axis=1))
@@ -178,6 +189,19 @@ class Profile:
             raise Route3DError("each piece of a profile must be monotone: its slopes at both "
                                "knots of its rise's sign (0 on a level piece), and not so "
                                "steep that it turns back")
+
+    def cut(self, at: float) -> Profile:
+        """The profile up to ``at`` (m, inside its span, at least ``MIN_RUN_M`` past a knot),
+        with a knot there that carries the altitude, slope and second derivative the profile
+        has there: the same curve, since a piece is the quintic its ends' values fix."""
+        k = int(np.searchsorted(self.s, at, side="right"))
+        if not self.s[0] + MIN_RUN_M <= at <= self.s[-1] or at - self.s[k - 1] < MIN_RUN_M:
+            raise Route3DError(f"a profile is cut inside its span, at least {MIN_RUN_M:g} m "
+                               f"past a knot, got {at:g} m")
+        assert self.dz is not None and self.ddz is not None
+        z, dz, ddz = (float(self.at(at, order)) for order in (0, 1, 2))
+        return Profile(np.r_[self.s[:k], at], np.r_[self.z[:k], z], np.r_[self.dz[:k], dz],
+                       np.r_[self.ddz[:k], ddz])
 
     @classmethod
     def level(cls, length: float, z: float) -> Profile:
@@ -227,25 +251,31 @@ class Profile:
         return np.asarray(lo / run), np.asarray(hi / run)
 
     def to_dict(self) -> dict[str, Any]:
-        """``{"s", "z"}``, and ``"dz"`` where a slope is not 0."""
+        """``{"s", "z"}``, ``"dz"`` where a slope is not 0 and ``"ddz"`` where a second
+        derivative is not."""
         out: dict[str, Any] = {"s": self.s.tolist(), "z": self.z.tolist()}
+        assert self.ddz is not None
         if np.any(self.slopes != 0):
             out["dz"] = self.slopes.tolist()
+        if np.any(self.ddz != 0):
+            out["ddz"] = self.ddz.tolist()
         return out
 
     @classmethod
     def from_dict(cls, d: Any) -> Profile:
-        if not isinstance(d, dict) or not {"s", "z"} <= set(d) <= {"s", "z", "dz"}:
+        if not isinstance(d, dict) or not {"s", "z"} <= set(d) <= {"s", "z", "dz", "ddz"}:
             raise Route3DError('a profile is {"s": [...], "z": [...]}, with an optional '
-                               '"dz": [...]')
+                               '"dz": [...] and "ddz": [...]')
         try:
-            return cls(np.asarray(d["s"], dtype=float), np.asarray(d["z"], dtype=float),
-                       None if "dz" not in d else np.asarray(d["dz"], dtype=float))
+            dz, ddz = (None if k not in d else np.asarray(d[k], dtype=float)
+                       for k in ("dz", "ddz"))
+            return cls(np.asarray(d["s"], dtype=float), np.asarray(d["z"], dtype=float), dz,
+                       ddz)
         except (TypeError, ValueError) as exc:
             if isinstance(exc, Route3DError):
                 raise
-            raise Route3DError(f"a profile's knots, altitudes and slopes must be numbers "
-                               f"({exc})") from None
+            raise Route3DError(f"a profile's knots, altitudes, slopes and second derivatives "
+                               f"must be numbers ({exc})") from None
 
 
 def ramp_length(rise: float, slope: float, zpp: float) -> float:
@@ -634,6 +664,26 @@ def _taut(s: FloatArray, floor: FloatArray, a_min: float, b_min: float, slope_up
     return None
 
 
+def route_floor(segments: ArrayLike, roofs: Roofs, margin: float, spacing: float = 0.5
+                ) -> tuple[FloatArray, FloatArray]:
+    """Samples of the horizontal route ``segments`` at most ``spacing`` apart: their distance
+    along it ``s`` and the lowest altitude a profile may have there to clear ``roofs`` by
+    ``margin`` (0 where none is near; what :func:`build_profile` plans over). A monotone piece
+    of profile no lower than it at the samples clears the roofs between them too: a point
+    between two samples lies within ``spacing / 2`` of one, and each sample's floor is the
+    largest of its own and its neighbours'."""
+    segs = np.asarray(segments, dtype=float)
+    # |B'(t)| <= 3 max |P_j+1 - P_j| (the hodograph's hull): n samples a segment are then at
+    # most `spacing` apart along it
+    legs = np.linalg.norm(np.diff(segs, axis=1), axis=2).max()
+    n = max(8, int(math.ceil(3.0 * float(legs) / spacing)))
+    p, _, _, _, s = _horizontal(segs, n)
+    floor = roof_floor(roofs, p, margin + 0.5 * spacing)
+    pad = np.pad(floor, 1, mode="edge")
+    floor = np.maximum(floor, np.maximum(pad[:-2], pad[2:]))
+    return s, np.where(floor > 0, floor + ROOF_SLACK_M, 0.0)
+
+
 def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: float,
                   start_z: float, goal_z: float, kappa_max: float, slope_up: float,
                   slope_down: float, hover: bool = True, spacing: float = 0.5,
@@ -657,20 +707,9 @@ def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: f
     if start_z > cruise or goal_z > cruise:
         raise Route3DError(f"the start ({start_z:g} m) and the goal ({goal_z:g} m) must lie no "
                            f"higher than the cruise altitude ({cruise:g} m)")
-    segs = np.asarray(segments, dtype=float)
     zpp = math.sqrt(1.0 - SPLIT**2) * kappa_max
-    # |B'(t)| <= 3 max |P_j+1 - P_j| (the hodograph's hull): n samples a segment are then at
-    # most `spacing` apart along it
-    legs = np.linalg.norm(np.diff(segs, axis=1), axis=2).max()
-    n = max(8, int(math.ceil(3.0 * float(legs) / spacing)))
-    p, _, _, _, s = _horizontal(segs, n)
+    s, floor = route_floor(segments, roofs, margin, spacing)
     length = float(s[-1])
-    # samples at most `spacing` apart: a point between two lies within spacing/2 of one, and
-    # the profile between them is no lower than the lower of the two (it is monotone there)
-    floor = roof_floor(roofs, p, margin + 0.5 * spacing)
-    pad = np.pad(floor, 1, mode="edge")
-    floor = np.maximum(floor, np.maximum(pad[:-2], pad[2:]))
-    floor = np.where(floor > 0, floor + ROOF_SLACK_M, 0.0)
     lift = VERTICAL_MIN_M if hover else 0.0
     if shape not in PROFILE_SHAPES:
         raise ValueError(f"shape must be one of {PROFILE_SHAPES}, got {shape!r}")

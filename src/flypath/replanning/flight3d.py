@@ -12,11 +12,19 @@ climb, the descent), then flies it:
 * **the descent** is planned when it begins, over the route as flown, from what is known by
   then: the scenario's obstacles and every pop-up the sensor has seen by that point along the
   route (within ``sensor_range`` of the flown route, or within 1 m of its ``detected_at``;
-  the pop-ups lower than the cruise altitude included: they stand under the descent).
+  the pop-ups lower than the cruise altitude included: they stand under the descent);
+* **a pop-up seen after the descent began** that the descent would meet re-plans it from
+  where it was seen: flown as planned up to there, levelled off as soon as the vertical
+  curvature allows (a knot that keeps the slope and second derivative the descent had there,
+  so the profile stays C2), then a descent planned from that level over what is known by
+  then, to the lowest landing altitude that clears it (:func:`_late`). Where the level-off
+  comes lower than the pop-up needs (seen too late: the flight does not climb back), the
+  descent stays as it was.
 
 The flown 3-D route is then checked against everything that was there, every pop-up included:
 :func:`~flypath.route3d.verify_route3d` and :func:`~flypath.certified3d.certify_route3d`. A
-pop-up that meets the climb (seen too late) is a failed check, not hidden.
+pop-up that meets the climb, or the descent where it could not be re-planned, is a failed
+check, not hidden.
 """
 
 from __future__ import annotations
@@ -35,13 +43,18 @@ from flypath.replanning.flight import DETECT_AT_RADIUS_M, FlightResult, simulate
 from flypath.route3d import (
     MIN_RUN_M,
     SPLIT,
+    VERTICAL_MIN_M,
     Profile,
     Roofs,
     Route3D,
+    Route3DError,
     Verification3D,
+    _lowest_start,
     build_profile,
     footprint_geometry,
     length_3d,
+    ramp_rise,
+    route_floor,
     route_limits,
     verify_route3d,
 )
@@ -160,6 +173,106 @@ def _descent(scene: Scenario, segs: np.ndarray, z: float, v: Vehicle, seen: np.n
     return Profile(np.array(knots), np.array(zs))
 
 
+LEVEL_OFF_TRIES = 12
+"""Runs tried for the level-off of a re-planned descent (:func:`_level_off`), each half again
+as long as the last, from the shortest the vertical curvature allows."""
+
+
+def _level_off(head: Profile, zpp: float) -> tuple[float, float] | None:
+    """Where (m along the route) and at what altitude a descent cut at the end of ``head`` can
+    be level again: the shortest run over which the quintic from the end's altitude, slope and
+    second derivative to a level one (its altitude half the slope times the run lower, as
+    with the slope falling evenly) is monotone and within ``zpp``; None where none is."""
+    assert head.dz is not None and head.ddz is not None
+    s0, z0, m0, c0 = float(head.s[-1]), float(head.z[-1]), float(head.dz[-1]), \
+        float(head.ddz[-1])
+    run = max(10.0 * MIN_RUN_M, 2.0 * abs(m0) / zpp, math.sqrt(abs(c0)) / zpp)
+    for _ in range(LEVEL_OFF_TRIES):
+        z1 = z0 + 0.5 * m0 * run
+        if z1 >= 0.0:
+            try:
+                piece = Profile(np.array([0.0, run]), np.array([z0, z1]), np.array([m0, 0.0]),
+                                np.array([c0, 0.0]))
+            except Route3DError:
+                piece = None
+            if piece is not None and float(piece.piece_curvature()[0]) <= zpp:
+                return s0 + run, z1
+        run *= 1.5
+    return None
+
+
+def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v: Vehicle,
+                   goal_z: float) -> Profile | None:
+    """``prof`` re-planned from ``at`` (m along the route, where a pop-up under its descent
+    was seen) over ``floor`` (:func:`~flypath.route3d.route_floor` at ``s``): flown as planned
+    up to there, levelled off as soon as the vertical curvature allows, level over what is
+    now known, then a descent to the lowest landing altitude that clears it (for a vehicle
+    that hovers, the rest of the way down a vertical landing where the route is too short
+    for the descent). None where the level-off comes too low (it would have to climb back)
+    or no descent clears the floor."""
+    zpp = math.sqrt(1.0 - SPLIT**2) * v.kappa_max
+    knot = prof.s[np.searchsorted(prof.s, at, side="right") - 1]
+    at = max(at, float(knot) + 10.0 * MIN_RUN_M)
+    length = float(prof.s[-1])
+    if at >= length - 10.0 * MIN_RUN_M:
+        return None
+    head = prof.cut(at)
+    level = _level_off(head, zpp)
+    if level is None or level[0] >= length - 10.0 * MIN_RUN_M:
+        return None
+    s_l, z_l = level
+    ahead = s >= s_l
+    lift = VERTICAL_MIN_M if v.can_hover else 0.0
+    back = length - s[ahead][::-1]
+    z_dn, run_dn = _lowest_start(back, floor[ahead][::-1], min(z_l, goal_z + lift), z_l,
+                                 v.slope_max(False), zpp, v.can_hover)
+    if math.isnan(z_dn):
+        return None
+    if run_dn > length - s_l:  # too short for the descent: land the rest vertically
+        if not v.can_hover:
+            return None
+        run_dn = length - s_l
+        z_dn = max(z_dn, z_l - ramp_rise(run_dn, v.slope_max(False), zpp))
+    assert head.dz is not None and head.ddz is not None
+    knots, zs = [s_l], [z_l]
+    if length - run_dn > s_l + 10.0 * MIN_RUN_M:
+        knots.append(length - run_dn)
+        zs.append(z_l)
+    if knots[-1] < length:
+        knots.append(length)
+        zs.append(z_dn)
+    else:
+        zs[-1] = z_dn
+    n = len(knots)
+    out = Profile(np.r_[head.s, knots], np.r_[head.z, zs], np.r_[head.dz, np.zeros(n)],
+                  np.r_[head.ddz, np.zeros(n)])
+    mine = s >= at
+    return out if (out.at(s[mine]) >= floor[mine] - 1e-9).all() else None
+
+
+def _late(scene: Scenario, segs: np.ndarray, z: float, v: Vehicle, seen: np.ndarray,
+          prof: Profile) -> Profile:
+    """The flown profile with its descent re-planned where a pop-up under it was seen after
+    it began (:func:`_descent_after`; in the order they were seen, each from what was known
+    by then); where that cannot be done, the profile as it was (its 3-D check then fails:
+    reported, not hidden)."""
+    begins = float(prof.s[-2]) if prof.z[-1] < z else float(prof.s[-1])
+    for i in np.argsort(seen):
+        at = float(seen[i])
+        if not begins < at < float(prof.s[-1]):
+            continue
+        now = with_popups(scene, seen <= at)
+        s, floor = route_floor(segs, Roofs.of_scene(now, now.safety_margin, below=z),
+                               now.safety_margin)
+        if (prof.at(s) >= floor).all():
+            continue  # still clear of it
+        new = _descent_after(prof, s, floor, at, v, scene.goal_altitude)
+        if new is None:
+            break
+        prof = new
+    return prof
+
+
 def fly_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None, seed: int = 0,
            sensor_range: float = 15.0, altitudes: list[float] | None = None,
            objective: str = "time", planner: str = "flyable",
@@ -191,6 +304,7 @@ def fly_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None, seed: int =
     prof = _descent(plan.scene, segs, z, v, seen, float(p0.z[0]), run_up)
     if prof is None:
         return Flight3D(plan, res, None, None, None, tuple(seen), layer)
+    prof = _late(plan.scene, segs, z, v, seen, prof)
     route = Route3D(segs, prof, plan.scene.start_altitude, plan.scene.goal_altitude, z)
     met = with_popups(plan.scene)
     limits = route_limits(v)
