@@ -5,7 +5,8 @@ its flown 3-D route verified and certified against every pop-up, on generated ci
 
 Per city (``generate_city(1000, seed=s, heights=(5, 100))``, band 30-90 m, the city's start
 and goal, the default vehicle and planner), the 3-D plan is made first
-(``plan_3d(scene)``) and three pop-ups are put on it, unknown at take-off:
+(``plan_3d(scene, profile="ramps")``, what ``fly_3d`` plans) and three pop-ups are put on it,
+unknown at take-off:
 
 * **crane**: a mast of radius 3 m, 150 m tall, beside the planned route half-way (its centre
   4 m to the side: 1 m from the route, within the margin, the street left open): it reaches
@@ -121,7 +122,9 @@ def run(args: argparse.Namespace) -> list[dict[str, Any]]:
     flown: dict[int, tuple[dict[str, Any], Any]] = {}
     for seed, case in tqdm(cases, desc="flights", unit="flight"):
         if seed not in flown:  # the crane alone: the horizontal flight the low pop-ups keep
-            mast = crane(plan_3d(_city(seed, [])).route)
+            # the route fly --3d plans (the ramps: the taut profile's plan may go round the
+            # roofs beside the pads, another horizontal route)
+            mast = crane(plan_3d(_city(seed, []), profile="ramps").route)
             flown[seed] = mast, fly_3d(_city(seed, [mast]))
         mast, alone = flown[seed]
         route = alone.route

@@ -106,6 +106,12 @@ def test_a_low_pop_up_seen_after_the_descent_began_re_plans_the_descent(crane_fl
         left, right = p.at(np.array([seen - 1e-6, seen + 1e-6]), order)
         assert abs(left - right) <= 1e-3 * max(1.0, abs(left))
     assert p.dz[cut + 1] == 0 and p.ddz[cut + 1] == 0  # levelled off, then down again
+    from flypath.route3d import SPLIT
+    from flypath.vehicle import load_vehicle
+
+    v, share = load_vehicle(None), (1.0 - SPLIT**2) ** 0.5  # the vertical share of the limits
+    assert p.piece_curvature()[cut] <= share * v.kappa_max * (1 + 1e-9)
+    assert p.piece_rate()[cut] <= share * v.sigma_max * (1 + 1e-9)
     assert float(p.s[cut + 1]) < begins + 40.0 and p.z[-1] < p.z[cut + 1]
     # without the re-plan the descent would have met it
     met = with_popups(load_scenario(_city([CRANE, late])))

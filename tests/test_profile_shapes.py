@@ -251,6 +251,10 @@ def test_a_profile_cut_mid_piece_is_the_same_curve_and_stays_c2(zs, where):
     for order in (0, 1, 2):
         left, right = tail.at(np.array([at - 1e-7, at + 1e-7]), order)
         assert abs(left - right) <= 1e-4 * max(1.0, abs(left))
+    dense = np.linspace(0.0, float(tail.s[-1]), 4001)
+    rate = np.abs(tail.at(dense, 3)).max()  # piece_rate: the largest third derivative
+    assert rate <= tail.piece_rate().max() * (1 + 1e-9) + 1e-12
+    assert tail.piece_rate().max() <= rate * 1.01 + 1e-9
     back = Profile.from_dict(tail.to_dict())
     np.testing.assert_allclose(back.at(u, 0), tail.at(u, 0))
     assert ("ddz" in tail.to_dict()) == bool(np.any(tail.ddz != 0))

@@ -243,6 +243,12 @@ class Profile:
         lo, hi = _extremes(self._piece_poly(2))
         return np.asarray(np.maximum(np.abs(lo), np.abs(hi)) / np.diff(self.s) ** 2)
 
+    def piece_rate(self) -> FloatArray:
+        """Per piece, the largest third derivative ``|d3z/ds3|`` (1/m^2), at an end or where
+        the fourth vanishes."""
+        lo, hi = _extremes(self._piece_poly(3))
+        return np.asarray(np.maximum(np.abs(lo), np.abs(hi)) / np.diff(self.s) ** 3)
+
     def piece_slopes(self) -> tuple[FloatArray, FloatArray]:
         """Per piece, the least and greatest slope ``z'``, at an end or where ``z''``
         vanishes: ``Q_SLOPE rise / run`` for a smoothstep."""

@@ -173,16 +173,18 @@ def _descent(scene: Scenario, segs: np.ndarray, z: float, v: Vehicle, seen: np.n
     return Profile(np.array(knots), np.array(zs))
 
 
-LEVEL_OFF_TRIES = 12
+LEVEL_OFF_TRIES = 16
 """Runs tried for the level-off of a re-planned descent (:func:`_level_off`), each half again
 as long as the last, from the shortest the vertical curvature allows."""
 
 
-def _level_off(head: Profile, zpp: float) -> tuple[float, float] | None:
+def _level_off(head: Profile, zpp: float, zppp: float) -> tuple[float, float] | None:
     """Where (m along the route) and at what altitude a descent cut at the end of ``head`` can
     be level again: the shortest run over which the quintic from the end's altitude, slope and
     second derivative to a level one (its altitude half the slope times the run lower, as
-    with the slope falling evenly) is monotone and within ``zpp``; None where none is."""
+    with the slope falling evenly) is monotone, its second derivative within ``zpp`` and its
+    third within ``zppp`` (the share of the curvature rate the profile may take, as the taut
+    profile's corners do); None where none is."""
     assert head.dz is not None and head.ddz is not None
     s0, z0, m0, c0 = float(head.s[-1]), float(head.z[-1]), float(head.dz[-1]), \
         float(head.ddz[-1])
@@ -195,7 +197,8 @@ def _level_off(head: Profile, zpp: float) -> tuple[float, float] | None:
                                 np.array([c0, 0.0]))
             except Route3DError:
                 piece = None
-            if piece is not None and float(piece.piece_curvature()[0]) <= zpp:
+            if piece is not None and float(piece.piece_curvature()[0]) <= zpp \
+                    and float(piece.piece_rate()[0]) <= zppp:
                 return s0 + run, z1
         run *= 1.5
     return None
@@ -210,14 +213,15 @@ def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v
     that hovers, the rest of the way down a vertical landing where the route is too short
     for the descent). None where the level-off comes too low (it would have to climb back)
     or no descent clears the floor."""
-    zpp = math.sqrt(1.0 - SPLIT**2) * v.kappa_max
+    share = math.sqrt(1.0 - SPLIT**2)
+    zpp = share * v.kappa_max
     knot = prof.s[np.searchsorted(prof.s, at, side="right") - 1]
     at = max(at, float(knot) + 10.0 * MIN_RUN_M)
     length = float(prof.s[-1])
     if at >= length - 10.0 * MIN_RUN_M:
         return None
     head = prof.cut(at)
-    level = _level_off(head, zpp)
+    level = _level_off(head, zpp, share * v.sigma_max)
     if level is None or level[0] >= length - 10.0 * MIN_RUN_M:
         return None
     s_l, z_l = level
@@ -244,8 +248,11 @@ def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v
     else:
         zs[-1] = z_dn
     n = len(knots)
-    out = Profile(np.r_[head.s, knots], np.r_[head.z, zs], np.r_[head.dz, np.zeros(n)],
-                  np.r_[head.ddz, np.zeros(n)])
+    try:
+        out = Profile(np.r_[head.s, knots], np.r_[head.z, zs], np.r_[head.dz, np.zeros(n)],
+                      np.r_[head.ddz, np.zeros(n)])
+    except Route3DError:
+        return None
     mine = s >= at
     return out if (out.at(s[mine]) >= floor[mine] - 1e-9).all() else None
 
