@@ -86,10 +86,16 @@ def test_a_low_pop_up_seen_before_the_descent_moves_it(crane_flight) -> None:  #
 
 
 def test_a_low_pop_up_seen_after_the_descent_began_re_plans_the_descent(crane_flight) -> None:  # type: ignore[no-untyped-def]
-    """Seen once the descent has begun: the descent is flown as planned up to where it was
-    seen, levelled off from there (C2: the knot carries the slope and second derivative it
-    had) before the pop-up, and planned again from the level altitude over what is known now
-    (level over it where it must be); the flown route passes both 3-D checks."""
+    """Seen once the descent has begun: the descent is flown as planned up to where the
+    re-plan takes effect (the flight's look-ahead, speed x latency + 1 m, past where it was
+    seen), levelled off from there (C2: the knot carries the slope and second derivative it
+    had) before the pop-up, within the vertical shares of the curvature and its rate, and
+    planned again from the level altitude over what is known now; the flown route passes both
+    3-D checks."""
+    from flypath.route3d import SPLIT
+    from flypath.vehicle import load_vehicle
+
+    v, share = load_vehicle(None), (1.0 - SPLIT**2) ** 0.5  # the vertical share of the limits
     r = crane_flight.route
     begins = float(r.profile.s[-2])
     late = _beside(r, begins + 40.0, begins + 70.0, 1.0)
@@ -98,18 +104,15 @@ def test_a_low_pop_up_seen_after_the_descent_began_re_plans_the_descent(crane_fl
     assert begins < seen < begins + 40.0
     assert f.ok, (f.verification.first_hit_point, f.certificate.to_dict())
     p = f.route.profile
-    cut = int(np.flatnonzero(np.isclose(p.s, seen))[0])  # the re-plan's knot
+    at = seen + v.v_max * f.flight.replan_latency_s + 1.0
+    cut = int(np.flatnonzero(np.isclose(p.s, at))[0])  # the re-plan's knot
     assert p.dz[cut] < 0 and p.ddz[cut] != 0  # mid-descent
-    u = np.linspace(0.0, seen, 200)
+    u = np.linspace(0.0, at, 200)
     np.testing.assert_allclose(p.at(u), r.profile.at(u), atol=1e-9)  # flown as planned
     for order in (0, 1, 2):
-        left, right = p.at(np.array([seen - 1e-6, seen + 1e-6]), order)
+        left, right = p.at(np.array([at - 1e-6, at + 1e-6]), order)
         assert abs(left - right) <= 1e-3 * max(1.0, abs(left))
     assert p.dz[cut + 1] == 0 and p.ddz[cut + 1] == 0  # levelled off, then down again
-    from flypath.route3d import SPLIT
-    from flypath.vehicle import load_vehicle
-
-    v, share = load_vehicle(None), (1.0 - SPLIT**2) ** 0.5  # the vertical share of the limits
     assert p.piece_curvature()[cut] <= share * v.kappa_max * (1 + 1e-9)
     assert p.piece_rate()[cut] <= share * v.sigma_max * (1 + 1e-9)
     assert float(p.s[cut + 1]) < begins + 40.0 and p.z[-1] < p.z[cut + 1]
@@ -210,3 +213,20 @@ def test_fly_3d_command_exits_1_when_the_flight_does_not_arrive(tmp_path: Path, 
     assert not out.exists()
     rec = json.loads((tmp_path / "f.failed.json").read_text())
     assert rec["status"] == "held" and "profile" not in rec["route3d"]
+
+
+def test_a_descent_re_plan_just_past_a_knot_is_refused_not_raised() -> None:
+    """A re-plan that would take effect within a centimetre of two knots (pop-ups seen
+    right after one another) has no room for its cut: None (the profile stays as it was),
+    not an error; a little further on it is re-planned."""
+    from flypath.replanning.flight3d import _descent_after
+    from flypath.route3d import Profile
+    from flypath.vehicle import load_vehicle
+
+    prof = Profile(np.array([0.0, 100.0, 100.01, 200.0]), np.array([30.0, 30.0, 30.0, 10.0]))
+    s = np.linspace(0.0, 200.0, 2001)
+    floor = np.zeros_like(s)
+    v = load_vehicle(None)
+    assert _descent_after(prof, s, floor, 100.005, v, 0.0) is None
+    later = _descent_after(prof, s, floor, 150.0, v, 0.0)
+    assert later is not None and float(later.at(150.0)) == pytest.approx(float(prof.at(150.0)))

@@ -431,3 +431,24 @@ def test_lat_lon_readout_in_a_browser(browser, geo_scene, tmp_path):
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(pytest.main([__file__, "-q"]))
+
+
+def test_the_altitude_strip_of_a_long_route_stays_near_its_sample_budget():
+    """A 3-D route of 1 000 segments: the strip keeps about STRIP_POINTS samples (every k-th
+    of the route's own, the last kept), from the take-off to the landing."""
+    from flypath.geometry.bezier import straight
+    from flypath.plotting.html import STRIP_POINTS, _strip
+    from flypath.route3d import Profile, Route3D
+    from flypath.world.generate import generate_city
+
+    x = np.linspace(10.0, 390.0, 1001)
+    segs = straight(np.column_stack([x[:-1], np.full(1000, 200.0)]),
+                    np.column_stack([x[1:], np.full(1000, 200.0)]))
+    length = float(bezier.arc_length(segs).sum())
+    route = Route3D(segs, Profile(np.array([0.0, 100.0, length]), np.array([5.0, 40.0, 40.0])),
+                    0.0, 0.0, 40.0)
+    st = _strip(route, generate_city(400, seed=0, heights=(5.0, 100.0)))
+    assert STRIP_POINTS <= st.s.shape[0] <= 2 * STRIP_POINTS
+    assert st.s[0] == 0.0 and st.s[-1] == pytest.approx(length)
+    np.testing.assert_allclose(st.z, route.profile.at(st.s), atol=1e-9)
+    assert st.roofs.shape == st.s.shape and (st.roofs >= 0).all()

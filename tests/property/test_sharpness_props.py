@@ -89,7 +89,7 @@ def test_the_shipped_table_is_what_is_measured_now():
     assert shipped.shape == (n + 1,)
     rows = np.r_[0, 1, 2, np.random.default_rng(7).integers(3, n, 200), n]
     np.testing.assert_allclose(shipped[rows], corners_mod.unit_sharpness_table(rows),
-                               rtol=1e-12)
+                               rtol=1e-8)  # another CPU may round a sample differently
 
 
 @settings(max_examples=300, deadline=None)

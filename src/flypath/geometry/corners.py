@@ -197,8 +197,8 @@ rare and its ``F`` climbs steeply towards a reversal: it is measured)."""
 TABLE_STEP = TABLE_TOP / 12_000
 """The table's grid step (rad). The table holds ``G = F(gamma) / tan(gamma / 2)``, smooth and
 near 12.6 at small angles (``F`` itself goes to 0 there), whose logarithm changes by at most
-~21 per radian (near 3 rad): between two grid angles ``G`` is at most ~0.5 % below the larger
-of the two, so the larger bounds it (up to the curvature of a smooth maximum between them,
+~21 per radian (near 3 rad): between two grid angles ``G`` is at most ~0.55 % below the
+larger of the two, so the larger bounds it (up to the curvature of a smooth maximum between them,
 ~1e-8 relative, covered by :data:`TABLE_MARGIN`) and costs at most that much in leg length."""
 TABLE_MARGIN = 1.0 + 1e-6
 """Factor on a table reading (see :data:`TABLE_STEP`)."""
@@ -224,14 +224,18 @@ def unit_sharpness_table(index: ArrayLike | None = None) -> Float:
 
 @functools.cache
 def _table() -> Float:
-    """The shipped table (:data:`TABLE_FILE`), read once; measured here if it is missing."""
+    """The shipped table (:data:`TABLE_FILE`), read once; measured here (~2.5 s) if it is
+    missing or not of this grid (a table written for another step would read wrong rows)."""
     from importlib import resources
 
     res = resources.files("flypath") / "data" / TABLE_FILE
+    rows = round(TABLE_TOP / TABLE_STEP) + 1
     try:
         with res.open("rb") as fh:
             table = np.load(fh)
     except FileNotFoundError:
+        table = None
+    if table is None or table.shape != (rows,) or not np.isfinite(table).all():
         table = unit_sharpness_table()
     table.setflags(write=False)
     return table

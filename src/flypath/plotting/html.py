@@ -559,10 +559,13 @@ def _strip(route: Any, scene: Scenario) -> AltitudeStrip:
 
     per = max(4, min(64, -(-STRIP_POINTS // max(1, route.segments.shape[0]))))
     smp = sample_route(route, per)
+    # a route of many segments: every k-th sample, the last kept (about STRIP_POINTS)
+    keep = np.unique(np.r_[np.arange(0, smp.s.shape[0], max(1, smp.s.shape[0] // STRIP_POINTS)),
+                           smp.s.shape[0] - 1])
+    pts, s = smp.points[keep], smp.s[keep]
     margin = scene.safety_margin
-    roofs = roof_floor(Roofs.of_scene(scene, margin), smp.points[:, :2], margin)
-    return AltitudeStrip(smp.s, smp.points[:, 2], roofs, float(route.start_z),
-                         float(route.goal_z))
+    roofs = roof_floor(Roofs.of_scene(scene, margin), pts[:, :2], margin)
+    return AltitudeStrip(s, pts[:, 2], roofs, float(route.start_z), float(route.goal_z))
 
 
 def _nice_step(span: float, most: int) -> float:
@@ -603,21 +606,18 @@ def _strip_html(view: MapView) -> str:
     from flypath.world.scenario import DEFAULT_ALTITUDE_BAND
 
     band = view.scenario.altitude_band or DEFAULT_ALTITUDE_BAND
-    out = []
-    for layer in view.routes:
-        st = layer.strip
-        if st is None:
-            continue
-        under = xy(np.r_[st.s[0], st.s, st.s[-1]], np.r_[0.0, st.roofs, 0.0])
-        out.append(f'<polygon class="roofs" points="{under}"/>')
-    out += [f'<polyline class="band" points="{xy(np.array([0.0, smax]), np.array([z, z]))}"/>'
-            for z in band]
+    out = [f'<polyline class="band" points="{xy(np.array([0.0, smax]), np.array([z, z]))}"/>'
+           for z in band]
     for r, layer in enumerate(view.routes):
         st = layer.strip
         if st is None:
             continue
+        under = xy(np.r_[st.s[0], st.s, st.s[-1]], np.r_[0.0, st.roofs, 0.0])
         legs = (f"M{xy(st.s[:1], np.array([st.start_z]))}L{xy(st.s[:1], st.z[:1])}"
                 f"M{xy(st.s[-1:], st.z[-1:])}L{xy(st.s[-1:], np.array([st.goal_z]))}")
+        # the roofs beneath first (under every route's line), each in its route's group
+        out.insert(0, f'<g class="route strip-roofs" data-r="{r}">'
+                      f'<polygon class="roofs" points="{under}"/></g>')
         out.append(f'<g class="route strip-route" data-r="{r}" style="stroke:{layer.color}">'
                    f'<polyline class="alt" points="{xy(st.s, st.z)}"/>'
                    f'<path class="leg" d="{legs}"/></g>')

@@ -231,14 +231,14 @@
     setView([p.x - (p.x - view[0]) / f, p.y - (p.y - view[1]) / f, w, h]);
   }, {passive: false});
 
-  function stripHit(ev) {  // the segment of the first shown 3-D route at the pointer's distance
-    var box = strip.getBoundingClientRect();
-    var d = (ev.clientX - box.left) / (box.width || 1) * data.strip.smax;
+  function stripHit(ev) {  // the segment at the pointer's distance of the first shown 3-D
+    var box = strip.getBoundingClientRect();  // route that reaches it
+    var d = Math.max(0, (ev.clientX - box.left) / (box.width || 1) * data.strip.smax);
     for (var r = 0; r < data.routes.length; r++) {
       var route = data.routes[r];
       if (hidden[r] || !route.strip) continue;
       for (var s = 0; s < route.len.length; s++) {
-        if (d < route.s0[s] + route.len[s] || s === route.len.length - 1) return {r: r, s: s};
+        if (d <= route.s0[s] + route.len[s]) return {r: r, s: s};
       }
     }
     return null;

@@ -151,7 +151,7 @@ def _descent(scene: Scenario, segs: np.ndarray, z: float, v: Vehicle, seen: np.n
                              hover=v.can_hover)
         if prof is None:
             return None
-        begins = float(prof.s[-2]) if prof.z[-1] < z else float(prof.s[-1])
+        begins = _descent_begins(prof, z)
         again = seen <= begins
         if (again == known).all():
             break
@@ -173,56 +173,69 @@ def _descent(scene: Scenario, segs: np.ndarray, z: float, v: Vehicle, seen: np.n
     return Profile(np.array(knots), np.array(zs))
 
 
-LEVEL_OFF_TRIES = 16
-"""Runs tried for the level-off of a re-planned descent (:func:`_level_off`), each half again
-as long as the last, from the shortest the vertical curvature allows."""
+LEVEL_OFF_TRIES = 24
+"""Runs tried for the level-off of a re-planned descent (:func:`_level_off`), each a quarter
+longer than the last, from the shortest the vertical curvature could allow."""
+LEVEL_OFF_SHARES = (0.5, 0.35, 0.65, 0.2, 0.8)
+"""The altitudes tried for a level-off over a run: the run times the slope there times each of
+these below the cut (0.5: as if the slope fell evenly; less where the descent is already
+flattening out, more where it is still steepening)."""
+STEP_M = 10.0 * MIN_RUN_M
+"""The least stretch (m) between two knots a re-plan puts in."""
 
 
 def _level_off(head: Profile, zpp: float, zppp: float) -> tuple[float, float] | None:
     """Where (m along the route) and at what altitude a descent cut at the end of ``head`` can
-    be level again: the shortest run over which the quintic from the end's altitude, slope and
-    second derivative to a level one (its altitude half the slope times the run lower, as
-    with the slope falling evenly) is monotone, its second derivative within ``zpp`` and its
-    third within ``zppp`` (the share of the curvature rate the profile may take, as the taut
-    profile's corners do); None where none is."""
+    be level again: over the shortest run (tried from the shortest the vertical curvature
+    could allow, :data:`LEVEL_OFF_TRIES`), the first altitude (:data:`LEVEL_OFF_SHARES`) for
+    which the quintic from the end's altitude, slope and second derivative to a level one is
+    monotone, its second derivative within ``zpp`` and its third within ``zppp`` (the share of
+    the curvature rate the profile may take, as the taut profile's corners do); None where
+    none of those is."""
     assert head.dz is not None and head.ddz is not None
     s0, z0, m0, c0 = float(head.s[-1]), float(head.z[-1]), float(head.dz[-1]), \
         float(head.ddz[-1])
-    run = max(10.0 * MIN_RUN_M, 2.0 * abs(m0) / zpp, math.sqrt(abs(c0)) / zpp)
+    run = max(STEP_M, 0.5 * abs(m0) / zpp, 0.5 * math.sqrt(abs(c0)) / zpp)
     for _ in range(LEVEL_OFF_TRIES):
-        z1 = z0 + 0.5 * m0 * run
-        if z1 >= 0.0:
+        for share in LEVEL_OFF_SHARES:
+            z1 = z0 + share * m0 * run
+            if z1 < 0.0:
+                continue
             try:
                 piece = Profile(np.array([0.0, run]), np.array([z0, z1]), np.array([m0, 0.0]),
                                 np.array([c0, 0.0]))
             except Route3DError:
-                piece = None
-            if piece is not None and float(piece.piece_curvature()[0]) <= zpp \
+                continue
+            if float(piece.piece_curvature()[0]) <= zpp \
                     and float(piece.piece_rate()[0]) <= zppp:
                 return s0 + run, z1
-        run *= 1.5
+        run *= 1.25
     return None
 
 
 def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v: Vehicle,
                    goal_z: float) -> Profile | None:
-    """``prof`` re-planned from ``at`` (m along the route, where a pop-up under its descent
-    was seen) over ``floor`` (:func:`~flypath.route3d.route_floor` at ``s``): flown as planned
-    up to there, levelled off as soon as the vertical curvature allows, level over what is
-    now known, then a descent to the lowest landing altitude that clears it (for a vehicle
-    that hovers, the rest of the way down a vertical landing where the route is too short
-    for the descent). None where the level-off comes too low (it would have to climb back)
-    or no descent clears the floor."""
+    """``prof`` re-planned from ``at`` (m along the route, where the re-plan takes effect
+    after a pop-up under its descent was seen) over ``floor``
+    (:func:`~flypath.route3d.route_floor` at ``s``): flown as planned up to there, levelled
+    off as soon as the vertical limits allow, level over what is now known, then a descent to
+    the lowest landing altitude that clears it (for a vehicle that hovers, the rest of the way
+    down a vertical landing where the route is too short for the descent). None where the
+    level-off comes too low (it would have to climb back) or no descent clears the floor."""
     share = math.sqrt(1.0 - SPLIT**2)
     zpp = share * v.kappa_max
-    knot = prof.s[np.searchsorted(prof.s, at, side="right") - 1]
-    at = max(at, float(knot) + 10.0 * MIN_RUN_M)
     length = float(prof.s[-1])
-    if at >= length - 10.0 * MIN_RUN_M:
+    if at >= length - STEP_M:
         return None
-    head = prof.cut(at)
+    try:
+        k = int(np.searchsorted(prof.s, at, side="right"))
+        if at - float(prof.s[k - 1]) < STEP_M:  # just past a knot: a little later
+            at = float(prof.s[k - 1]) + STEP_M
+        head = prof.cut(at)
+    except Route3DError:
+        return None  # no room for a cut there (a knot within a centimetre)
     level = _level_off(head, zpp, share * v.sigma_max)
-    if level is None or level[0] >= length - 10.0 * MIN_RUN_M:
+    if level is None or level[0] >= length - STEP_M:
         return None
     s_l, z_l = level
     ahead = s >= s_l
@@ -239,7 +252,7 @@ def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v
         z_dn = max(z_dn, z_l - ramp_rise(run_dn, v.slope_max(False), zpp))
     assert head.dz is not None and head.ddz is not None
     knots, zs = [s_l], [z_l]
-    if length - run_dn > s_l + 10.0 * MIN_RUN_M:
+    if length - run_dn > s_l + STEP_M:
         knots.append(length - run_dn)
         zs.append(z_l)
     if knots[-1] < length:
@@ -258,26 +271,34 @@ def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v
 
 
 def _late(scene: Scenario, segs: np.ndarray, z: float, v: Vehicle, seen: np.ndarray,
-          prof: Profile) -> Profile:
+          prof: Profile, lead: float) -> Profile:
     """The flown profile with its descent re-planned where a pop-up under it was seen after
-    it began (:func:`_descent_after`; in the order they were seen, each from what was known
-    by then); where that cannot be done, the profile as it was (its 3-D check then fails:
+    it began (:func:`_descent_after`, from ``lead`` m past where it was seen: the look-ahead
+    of the flight's re-plans; in the order they were seen, each from what was known by then);
+    where that cannot be done, the profile as it was there (its 3-D check then fails:
     reported, not hidden)."""
-    begins = float(prof.s[-2]) if prof.z[-1] < z else float(prof.s[-1])
+    begins = _descent_begins(prof, z)
     for i in np.argsort(seen):
-        at = float(seen[i])
-        if not begins < at < float(prof.s[-1]):
+        seen_at = float(seen[i])
+        if not begins < seen_at < float(prof.s[-1]):
             continue
-        now = with_popups(scene, seen <= at)
+        now = with_popups(scene, seen <= seen_at)
         s, floor = route_floor(segs, Roofs.of_scene(now, now.safety_margin, below=z),
                                now.safety_margin)
-        if (prof.at(s) >= floor).all():
-            continue  # still clear of it
+        at = seen_at + lead
+        ahead = s >= at
+        if (prof.at(s[ahead]) >= floor[ahead]).all():
+            continue  # still clear of it (what lies behind was flown: not re-planned)
         new = _descent_after(prof, s, floor, at, v, scene.goal_altitude)
-        if new is None:
-            break
-        prof = new
+        if new is not None:
+            prof = new
     return prof
+
+
+def _descent_begins(prof: Profile, z: float) -> float:
+    """Where (m) the descent from the cruise altitude ``z`` begins: the last knot but one where
+    the profile ends below ``z``, else its end."""
+    return float(prof.s[-2]) if prof.z[-1] < z else float(prof.s[-1])
 
 
 def fly_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None, seed: int = 0,
@@ -311,7 +332,7 @@ def fly_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None, seed: int =
     prof = _descent(plan.scene, segs, z, v, seen, float(p0.z[0]), run_up)
     if prof is None:
         return Flight3D(plan, res, None, None, None, tuple(seen), layer)
-    prof = _late(plan.scene, segs, z, v, seen, prof)
+    prof = _late(plan.scene, segs, z, v, seen, prof, v.v_max * res.replan_latency_s + 1.0)
     route = Route3D(segs, prof, plan.scene.start_altitude, plan.scene.goal_altitude, z)
     met = with_popups(plan.scene)
     limits = route_limits(v)
