@@ -51,6 +51,15 @@ def _beside(route: Any, a: float, b: float, over: float) -> dict[str, Any]:
         "type": "polygon", "points": ring, "height": round(float(route.profile.at(b)) + over, 2)}}
 
 
+def _meets(route: Any, popup: dict[str, Any]) -> bool:
+    """Whether ``route`` comes within the margin of ``popup`` lower than its top plus it."""
+    met = with_popups(load_scenario(_city([CRANE, popup])))
+    roofs = Roofs.of_scene(met, met.safety_margin, below=30.0)
+    pts = sample_route(route, 200).points
+    ip, io = roofs.near(pts[:, :2], met.safety_margin)
+    return bool((pts[ip, 2] < roofs.ceilings[io]).any())
+
+
 def test_a_pop_up_above_the_cruise_is_flown_around_in_the_layer(crane_flight) -> None:  # type: ignore[no-untyped-def]
     f = crane_flight
     assert f.ok and f.flight.reached and len(f.flight.joins) >= 1
@@ -77,12 +86,7 @@ def test_a_low_pop_up_seen_before_the_descent_moves_it(crane_flight) -> None:  #
     assert f.ok, (f.verification.first_hit_point, f.certificate.to_dict())
     assert float(f.route.profile.s[-2]) > begins + 20.0  # begins later, over the fence
     np.testing.assert_allclose(f.route.segments, r.segments)  # flown over, not around
-    # without the fence the same descent would have met it
-    met = with_popups(load_scenario(_city([CRANE, fence])))
-    roofs = Roofs.of_scene(met, met.safety_margin, below=30.0)
-    pts = sample_route(r, 200).points
-    ip, io = roofs.near(pts[:, :2], met.safety_margin)
-    assert (pts[ip, 2] < roofs.ceilings[io]).any()
+    assert _meets(r, fence)  # without the fence the same descent would have met it
 
 
 def test_a_low_pop_up_seen_after_the_descent_began_re_plans_the_descent(crane_flight) -> None:  # type: ignore[no-untyped-def]
@@ -116,12 +120,7 @@ def test_a_low_pop_up_seen_after_the_descent_began_re_plans_the_descent(crane_fl
     assert p.piece_curvature()[cut] <= share * v.kappa_max * (1 + 1e-9)
     assert p.piece_rate()[cut] <= share * v.sigma_max * (1 + 1e-9)
     assert float(p.s[cut + 1]) < begins + 40.0 and p.z[-1] < p.z[cut + 1]
-    # without the re-plan the descent would have met it
-    met = with_popups(load_scenario(_city([CRANE, late])))
-    roofs = Roofs.of_scene(met, met.safety_margin, below=30.0)
-    pts = sample_route(r, 200).points
-    ip, io = roofs.near(pts[:, :2], met.safety_margin)
-    assert (pts[ip, 2] < roofs.ceilings[io]).any()
+    assert _meets(r, late)  # without the re-plan the descent would have met it
 
 
 def test_a_low_pop_up_seen_too_low_in_the_descent_fails_the_3d_check(crane_flight) -> None:  # type: ignore[no-untyped-def]
