@@ -290,3 +290,33 @@ def test_merging_corners_updates_only_the_legs_a_merge_changes():
                 np.array_equal(a, b) for a, b in zip(got[0], ref[0], strict=True))
             assert got[1:] == ref[1:]
     assert merged >= 3
+
+
+def test_only_corners_sharper_than_the_table_are_measured_and_at_once(monkeypatch):
+    """Sizing a route's corners measures the curvature rate of those sharper than the shipped
+    table reaches (TABLE_TOP), all of them before the legs are sized (one batch), and no
+    other angle: the table gives those."""
+    import numpy as np
+
+    from flypath.geometry import corners as corners_mod
+    from flypath.geometry.corners import TABLE_TOP, TurnJerk, deflection
+    from flypath.planners.flyable import _merge_corners
+
+    pts = [np.array(p, dtype=float) for p in
+           ([0, 0], [100, 0], [100, 100], [0, 103], [200, 110], [200, 300])]
+    turn = TurnJerk(4.0, 5.0, 5.0)
+    angles = [deflection(pts[k - 1], pts[k], pts[k + 1]) for k in range(1, len(pts) - 1)]
+    sharp = [g for g in angles if g > TABLE_TOP]
+    assert sharp and len(sharp) < len(angles)
+    corners_mod.forget_unit_sharpness()
+    batches = []
+    real = corners_mod._unit_sharpness_many
+
+    def spy(g):
+        batches.append(np.asarray(g).tolist())
+        return real(g)
+
+    monkeypatch.setattr(corners_mod, "_unit_sharpness_many", spy)
+    _merge_corners(list(pts), [-1, 1, 2, 3, 4, -1], 0.5, turn, "turn")
+    assert batches and sorted(batches[0]) == sorted(sharp)
+    assert sorted(corners_mod._SHARPNESS_CACHE) == sorted(sharp)

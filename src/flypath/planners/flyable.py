@@ -79,6 +79,7 @@ from flypath.geometry.corners import (
     LEG_FLOOR_M,
     LEG_MARGIN,
     MIN_PIECE_M,
+    TABLE_TOP,
     TurnJerk,
     deflection,
     prime_unit_sharpness,
@@ -397,10 +398,14 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
             memo[key(k)] = out
         return out
 
-    if turn is not None:  # the angles new to this vehicle's corners, measured at once
-        prime_unit_sharpness([deflection(pts[k - 1], pts[k], pts[k + 1])
-                              for k in range(1, len(pts) - 1)
-                              if memo is None or key(k) not in memo])
+    if turn is not None and len(pts) > 2:
+        # the corners sharper than the curvature-rate table (rare), measured at once: found
+        # roughly in one pass, their angles then as corner() will take them
+        p = np.asarray(pts)
+        a, b = p[1:-1] - p[:-2], p[2:] - p[1:-1]
+        rough = np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], (a * b).sum(axis=1)))
+        prime_unit_sharpness([deflection(pts[k], pts[k + 1], pts[k + 2])
+                              for k in np.flatnonzero(rough > TABLE_TOP - 1e-6).tolist()])
     both = [corner(k) for k in range(1, len(pts) - 1)]
     legs = [a for a, _ in both]  # legs[k - 1]: interior vertex k's
     want = [b for _, b in both]
