@@ -229,3 +229,41 @@ def test_a_descent_re_plan_just_past_a_knot_is_refused_not_raised() -> None:
     assert _descent_after(prof, s, floor, 100.005, v, 0.0) is None
     later = _descent_after(prof, s, floor, 150.0, v, 0.0)
     assert later is not None and float(later.at(150.0)) == pytest.approx(float(prof.at(150.0)))
+
+
+def test_a_3d_flight_re_planned_late_draws_its_flown_altitude_on_the_map_page(
+        crane_flight, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    """``flypath view`` of a ``fly --3d`` flight: the flown route gets the altitude strip of
+    its flown profile (the re-planned descent with its ``ddz`` knot read back from the file),
+    the roofs beneath counting the pop-ups it met."""
+    import re
+
+    from flypath.plotting.html import load_view, view_html
+
+    r = crane_flight.route
+    begins = float(r.profile.s[-2])
+    late = _beside(r, begins + 40.0, begins + 70.0, 1.0)
+    d = _city([CRANE, late])
+    scene = tmp_path / d["name"]
+    scene.write_text(json.dumps(d))
+    out = tmp_path / "f.json"
+    assert main(["fly", str(scene), "--3d", "--out", str(out), "--no-plot"]) == 0
+    rec = json.loads(out.read_text())
+    assert "ddz" in rec["route3d"]["profile"]  # the re-plan's knot
+    view = load_view([str(scene), str(out)])
+    page = view_html(view)
+    data = json.loads(re.search(r'id="flypath-data">(.*?)</script>', page, re.S).group(1))
+    flown = [x for x in data["routes"] if x["kind"] == "flight"]
+    assert len(flown) == 1 and flown[0]["strip"] and flown[0]["alt"] is not None
+    assert 'class="route strip-route"' in page
+    strip = next(x.strip for x in view.routes if x.kind == "flight")
+    assert strip is not None
+    np.testing.assert_allclose(strip.z, _profile_of(rec).at(strip.s), atol=1e-6)
+    top = late["obstacle"]["height"] + d.get("safety_margin", 2.0)  # the pop-up's ceiling
+    assert np.isclose(strip.roofs, top, atol=1e-6).any()  # beneath the flown route
+
+
+def _profile_of(rec: dict[str, Any]) -> Any:
+    from flypath.route3d import Profile
+
+    return Profile.from_dict(rec["route3d"]["profile"])

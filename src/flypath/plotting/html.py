@@ -265,8 +265,15 @@ def _layers(item: ViewInput, color: str, scene: Scenario) -> list[RouteLayer]:
         if segs.ndim == 3 and segs.shape[0] and segs.shape[1:] == (4, 2):
             out.append(RouteLayer(f"{label} plan {i}", "plan", segs, "#8a8a8a",
                                   float(bezier.arc_length(segs).sum()), source=item.source))
+    alts, text, route = _altitudes(item)  # a 3-D flight (fly --3d): its flown profile
+    strip = None
+    if route is not None:
+        from flypath.replanning.flight3d import with_popups
+
+        strip = _strip(route, with_popups(scene))  # the roofs beneath: the pop-ups met too
     out.append(RouteLayer(label, "flight", item.segments, color, length,
-                          _number(rec.get("flight_time_s")), clear, item.source))
+                          _number(rec.get("flight_time_s")), clear, item.source, alts, text,
+                          strip))
     return out
 
 
