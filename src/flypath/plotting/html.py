@@ -562,6 +562,8 @@ def _legend(view: MapView) -> str:
 
 
 def _strip(route: Any, scene: Scenario) -> AltitudeStrip:
+    """The :class:`AltitudeStrip` of a :class:`~flypath.route3d.Route3D` over ``scene``'s
+    roofs (as the figure of ``plan3d`` draws its profile panel)."""
     from flypath.route3d import Roofs, roof_floor, sample_route
 
     per = max(4, min(64, -(-STRIP_POINTS // max(1, route.segments.shape[0]))))
