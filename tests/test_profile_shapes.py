@@ -139,8 +139,9 @@ def test_the_taut_profile_clears_every_roof_within_every_limit_and_is_shortest(
     z = taut.at(s)
     assert (z >= roof_floor(roofs, xy, 2.0) - 1e-9).all()  # above every roof within the margin
     lo, hi = taut.piece_slopes()
-    assert hi.max() <= UP and -lo.min() <= DOWN
-    assert taut.piece_curvature().max() <= ZPP
+    tol = 1 + 1e-9  # to rounding: the chords and corners are made at the limits
+    assert hi.max() <= UP * tol and -lo.min() <= DOWN * tol
+    assert taut.piece_curvature().max() <= ZPP * tol
     third = np.abs(taut.at(s, 3))
     assert third.max() <= ZPPP * (1 + 1e-6)
     assert z.max() <= cruise and z.max() >= min(30.0, cruise) - 1e-9  # reaches the band's floor
