@@ -34,7 +34,6 @@ from flypath.route3d import (
     PROFILE_SHAPES,
     ROOF_SLACK_M,
     SPLIT,
-    VERTICAL_MIN_M,
     Roofs,
     Route3D,
     Verification3D,
@@ -43,6 +42,7 @@ from flypath.route3d import (
     route_limits,
     speed_ceiling,
     verify_route3d,
+    vertical_leg_m,
 )
 from flypath.trajectory import Trajectory
 from flypath.vehicle import Vehicle, load_vehicle
@@ -145,7 +145,7 @@ def _settled(scene: Scenario, vehicle: Vehicle) -> Scenario:
 
 def _tall(route: Route3D, vehicle: Vehicle) -> bool:
     """Whether a vertical leg of ``route`` is taller than the shortest (by 0.5 m)."""
-    lift = VERTICAL_MIN_M if vehicle.can_hover else 0.0
+    lift = vertical_leg_m(vehicle.can_hover)
     return bool(route.profile.z[0] > min(route.cruise_m, route.start_z + lift) + 0.5
                 or route.profile.z[-1] > min(route.cruise_m, route.goal_z + lift) + 0.5)
 
@@ -161,7 +161,7 @@ def _around(scene: Scenario, z: float, vehicle: Vehicle) -> tuple[int, ...]:
            and h + m < z and scene.base_of(i) <= m]
     if not low:
         return ()
-    lift = VERTICAL_MIN_M if vehicle.can_hover else 0.0
+    lift = vertical_leg_m(vehicle.can_hover)
     roofs = Roofs.of(tuple(scene.obstacles[i] for i in low),
                      tuple(scene.height_of(i) for i in low), m)
     ceiling = roofs.ceilings + ROOF_SLACK_M

@@ -71,6 +71,7 @@ __all__ = [
     "verify_route3d",
     "roof_floor",
     "route_floor",
+    "vertical_leg_m",
     "build_profile",
     "PROFILE_SHAPES",
     "Route3DError",
@@ -90,6 +91,14 @@ VERTICAL_MIN_M = 5.0
 """A vehicle that hovers takes off and lands vertically over at least this height (m), so it
 leaves and reaches the pad straight up and down, clear of what stands around it (PX4's default
 take-off altitude is 2.5 m)."""
+
+
+def vertical_leg_m(hover: bool) -> float:
+    """The least height (m) of the vertical take-off and landing: :data:`VERTICAL_MIN_M` for a
+    vehicle that hovers, none for one that cannot."""
+    return VERTICAL_MIN_M if hover else 0.0
+
+
 TAUT_ROUNDS = 16
 """At most this many hulls for the taut profile (each raised where the last one's rounded
 corners dipped below a roof), then the ramps."""
@@ -716,7 +725,7 @@ def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: f
     zpp = math.sqrt(1.0 - SPLIT**2) * kappa_max
     s, floor = route_floor(segments, roofs, margin, spacing)
     length = float(s[-1])
-    lift = VERTICAL_MIN_M if hover else 0.0
+    lift = vertical_leg_m(hover)
     if shape not in PROFILE_SHAPES:
         raise ValueError(f"shape must be one of {PROFILE_SHAPES}, got {shape!r}")
     if shape == "taut":

@@ -43,7 +43,6 @@ from flypath.replanning.flight import DETECT_AT_RADIUS_M, FlightResult, simulate
 from flypath.route3d import (
     MIN_RUN_M,
     SPLIT,
-    VERTICAL_MIN_M,
     Profile,
     Roofs,
     Route3D,
@@ -57,6 +56,7 @@ from flypath.route3d import (
     route_floor,
     route_limits,
     verify_route3d,
+    vertical_leg_m,
 )
 from flypath.vehicle import Vehicle, load_vehicle
 from flypath.world.obstacles import Circle
@@ -239,7 +239,7 @@ def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v
         return None
     s_l, z_l = level
     ahead = s >= s_l
-    lift = VERTICAL_MIN_M if v.can_hover else 0.0
+    lift = vertical_leg_m(v.can_hover)
     back = length - s[ahead][::-1]
     z_dn, run_dn = _lowest_start(back, floor[ahead][::-1], min(z_l, goal_z + lift), z_l,
                                  v.slope_max(False), zpp, v.can_hover)
@@ -251,15 +251,12 @@ def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v
         run_dn = length - s_l
         z_dn = max(z_dn, z_l - ramp_rise(run_dn, v.slope_max(False), zpp))
     assert head.dz is not None and head.ddz is not None
-    knots, zs = [s_l], [z_l]
+    knots, zs = [s_l], [z_l]  # s_l is short of the end (above)
     if length - run_dn > s_l + STEP_M:
         knots.append(length - run_dn)
         zs.append(z_l)
-    if knots[-1] < length:
-        knots.append(length)
-        zs.append(z_dn)
-    else:
-        zs[-1] = z_dn
+    knots.append(length)
+    zs.append(z_dn)
     n = len(knots)
     try:
         out = Profile(np.r_[head.s, knots], np.r_[head.z, zs], np.r_[head.dz, np.zeros(n)],
