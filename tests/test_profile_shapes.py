@@ -20,7 +20,9 @@ from flypath.route3d import (
     Route3D,
     Route3DError,
     build_profile,
+    holds_floor,
     length_3d,
+    ramp_length,
     roof_floor,
 )
 from flypath.world.obstacles import Rect
@@ -145,6 +147,7 @@ def test_the_taut_profile_clears_every_roof_within_every_limit_and_is_shortest(
     third = np.abs(taut.at(s, 3))
     assert third.max() <= ZPPP * (1 + 1e-6)
     assert z.max() <= cruise and z.max() >= min(30.0, cruise) - 1e-9  # reaches the band's floor
+    assert holds_floor(taut, min(30.0, cruise), UP, DOWN, ZPP)  # and holds it
     assert taut.z[0] >= VERTICAL_MIN_M and taut.z[-1] >= VERTICAL_MIN_M
     lengths = [length_3d(Route3D(segs, p, 0.0, 0.0, cruise), 800) for p in (taut, ramps)]
     assert lengths[0] <= lengths[1] + 1e-6
@@ -152,16 +155,65 @@ def test_the_taut_profile_clears_every_roof_within_every_limit_and_is_shortest(
 
 def test_the_taut_profile_flies_low_between_the_pad_and_a_tall_roof() -> None:
     """A 50 m roof half-way: the ramps climb to the 90 m cruise, the taut profile climbs no
-    higher than the roof and the margin (and the slack), straight and as gently as it can."""
+    higher than the roof and the margin (and the slack): up to the band's 30 m floor as the
+    steepest ramp would, then straight and as gently as it can towards the roof's edge."""
     segs = _street(800.0)
     roofs = Roofs.of((Rect((380.0, -10.0), (420.0, 10.0)),), (50.0,), 2.0, below=90.0)
     taut, ramps = _profile(segs, roofs, 90.0, "taut"), _profile(segs, roofs, 90.0, "ramps")
     assert taut is not None and ramps is not None
     assert ramps.z.max() == 90.0 and 52.01 <= taut.z.max() <= 52.2
-    # straight from the take-off towards the roof's edge (margin and samples' spacing off)
-    assert taut.slopes[0] == pytest.approx((taut.z.max() - VERTICAL_MIN_M) / 377.75, rel=0.02)
+    reach = ramp_length(30.0 - VERTICAL_MIN_M, UP, ZPP)  # the floor, held from there
+    assert taut.at(reach) >= 30.0 and holds_floor(taut, 30.0, UP, DOWN, ZPP)
+    assert taut.slopes[0] <= UP * (1 + 1e-9)
+    # from the floor straight towards the roof's edge (margin and samples' spacing off)
+    s = np.linspace(reach + 20.0, 350.0, 50)
+    assert np.ptp(taut.at(s, 1)) < 1e-9  # one chord
+    assert taut.at(s[0], 1) == pytest.approx((taut.z.max() - taut.at(s[0])) / (377.75 - s[0]),
+                                             rel=0.05)
     lengths = [length_3d(Route3D(segs, p, 0.0, 0.0, 90.0), 800) for p in (taut, ramps)]
     assert lengths[0] < lengths[1] - 20.0
+
+
+def test_the_taut_profile_holds_the_band_floor_over_low_roofs() -> None:
+    """No roof near the route: the taut profile no longer reaches the 30 m floor once in the
+    middle (the string pulled taut from pad to pad) but climbs to it within the steepest
+    ramp's run, holds it, and comes down within the steepest ramp's run of the goal; a
+    route too short for both reaches it once."""
+    roofs = Roofs.of((), (), 2.0)
+    for length in (600.0, 1200.0):
+        prof = _profile(_street(length), roofs, 60.0, "taut")
+        assert prof is not None and holds_floor(prof, 30.0, UP, DOWN, ZPP)
+        up = ramp_length(30.0 - VERTICAL_MIN_M, UP, ZPP)
+        down = ramp_length(30.0 - VERTICAL_MIN_M, DOWN, ZPP)
+        s = np.linspace(up, length - down, 2001)
+        assert (prof.at(s) >= 30.0 - 1e-6).all() and prof.z.max() <= 30.0 + 1e-6
+    short = _profile(_street(150.0), roofs, 60.0, "taut")
+    assert short is not None and 30.0 - 1e-9 <= short.z.max() <= 31.0
+    assert holds_floor(short, 30.0, UP, DOWN, ZPP)
+
+
+def test_holds_floor_allows_the_climb_out_and_the_approach_only() -> None:
+    """A profile below the floor is refused unless that is on its way up from the take-off
+    or down to the landing, each within the steepest ramp's run (to the route's top); a
+    flight's approach may begin sooner, where its descent began."""
+    ramp_up = ramp_length(40.0, UP, ZPP)  # 5 m -> 45 m
+    ramp_dn = ramp_length(40.0, DOWN, ZPP)
+    ramps = Profile(np.array([0.0, ramp_up, 800.0 - ramp_dn, 800.0]),
+                    np.array([5.0, 45.0, 45.0, 5.0]))
+    assert holds_floor(ramps, 30.0, UP, DOWN, ZPP)
+    dip = Profile(np.array([0.0, ramp_up, 400.0, 450.0, 800.0 - ramp_dn, 800.0]),
+                  np.array([5.0, 45.0, 45.0, 25.0, 45.0, 5.0]), np.zeros(6))
+    assert not holds_floor(dip, 30.0, UP, DOWN, ZPP)  # below it mid-route
+    late = Profile(np.array([0.0, 2.0 * ramp_up, 800.0 - ramp_dn, 800.0]),
+                   np.array([5.0, 45.0, 45.0, 5.0]))
+    assert not holds_floor(late, 30.0, UP, DOWN, ZPP)  # climbs too gently to it
+    early = Profile(np.array([0.0, ramp_up, 800.0 - 2.0 * ramp_dn, 800.0]),
+                    np.array([5.0, 45.0, 45.0, 5.0]))
+    assert not holds_floor(early, 30.0, UP, DOWN, ZPP)  # leaves it too soon
+    assert holds_floor(early, 30.0, UP, DOWN, ZPP, approach=800.0 - 2.0 * ramp_dn)
+    low = Profile.level(800.0, 29.0)
+    assert not holds_floor(low, 30.0, UP, DOWN, ZPP) and holds_floor(low, 0.0, UP, DOWN, ZPP)
+    assert holds_floor(Profile.level(800.0, 30.0), 30.0, UP, DOWN, ZPP)
 
 
 def test_plan3d_taut_is_no_longer_than_ramps_and_both_pass_both_3d_checks() -> None:

@@ -242,6 +242,26 @@ def test_a_level_route_under_a_roof_collides_and_one_over_it_does_not() -> None:
     assert not verify_route3d(scene, over, route_limits(v)).collides
 
 
+def test_a_route_below_the_band_floor_mid_route_is_out_of_the_band() -> None:
+    """A route over low roofs that dips under the band's 30 m floor between its climb-out and
+    its approach fails the band (the exact check's verdict); the same route at the floor
+    passes; the plan's own route holds it."""
+    v = get_vehicle()
+    lim = route_limits(v)
+    scene, segs = _street(200.0, 10.0)
+    scene = _banded(scene)
+    zpp = math.sqrt(1.0 - SPLIT**2) * lim["kappa_max"]
+    up, down = (ramp_length(25.0, lim[k], zpp) for k in ("climb_slope", "descent_slope"))
+    ver = {}
+    for key, mid in (("ok", 30.0), ("dip", 25.0)):  # the steepest ramps up and down
+        prof = Profile(np.array([0.0, up, 150.0, 180.0, 210.0, 380.0 - down, 380.0]),
+                       np.array([5.0, 30.0, 30.0, mid, 30.0, 30.0, 5.0]), np.zeros(7))
+        ver[key] = verify_route3d(scene, Route3D(segs, prof, 0.0, 0.0, 30.0), lim)
+    assert ver["ok"].floor_held and ver["ok"].in_band and ver["ok"].ok
+    assert not ver["dip"].floor_held and not ver["dip"].in_band and not ver["dip"].ok
+    assert not ver["dip"].collides and ver["dip"].within_limits
+
+
 def test_a_vehicle_that_cannot_hover_climbs_out_from_the_ground_or_has_no_profile() -> None:
     fw = get_vehicle("fixed-wing")
     scene, segs = _street(600.0, 10.0, length=1000.0)
@@ -269,7 +289,7 @@ def test_plan_3d_finds_a_verified_route_within_every_limit(city, city_plan) -> N
     p = city_plan
     assert p.success and p.route is not None and p.verification is not None
     v = p.verification
-    assert v.ok and v.within_limits and not v.collides
+    assert v.ok and v.within_limits and not v.collides and v.floor_held
     lim = route_limits(get_vehicle())
     assert v.kappa_max <= lim["kappa_max"] and v.kappa_tau_max <= lim["kappa_tau_max"]
     assert v.climb_slope_max <= lim["climb_slope"] * (1 + 1e-6)

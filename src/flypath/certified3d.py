@@ -114,26 +114,15 @@ class Certificate3D:
                 "tolerance_m": self.tolerance_m, "levels": self.levels}
 
 
-def _profile_extreme(profile: Profile, a: FloatArray, b: FloatArray, pick: np.ufunc,
-                     none: float) -> FloatArray:
-    """``pick`` (``np.minimum`` or ``np.maximum``) of ``profile`` over each span ``[a, b]``:
-    each piece is monotone, so it is at an end or at a knot inside (``none``: no knot)."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    ends = pick(profile.at(a), profile.at(b))
-    inner = (profile.s[None, :] > a[:, None]) & (profile.s[None, :] < b[:, None])
-    knots = pick.reduce(np.where(inner, profile.z[None, :], none), axis=1, initial=none)
-    return np.asarray(pick(ends, knots))
-
-
 def profile_min(profile: Profile, a: FloatArray, b: FloatArray) -> FloatArray:
     """The least altitude of ``profile`` over each span ``[a, b]`` of horizontal distance
     (exact: each piece is monotone, so it is at an end or at a knot inside)."""
-    return _profile_extreme(profile, a, b, np.minimum, np.inf)
+    return profile.span_extreme(a, b, np.minimum)
 
 
 def profile_max(profile: Profile, a: FloatArray, b: FloatArray) -> FloatArray:
     """The greatest altitude of ``profile`` over each span ``[a, b]`` (as :func:`profile_min`)."""
-    return _profile_extreme(profile, a, b, np.maximum, -np.inf)
+    return profile.span_extreme(a, b, np.maximum)
 
 
 def profile_bounds(profile: Profile) -> tuple[float, float, float]:

@@ -304,7 +304,7 @@ def verification3d_dict(ver: Verification3D) -> dict[str, Any]:
     from flypath.path import finite_or_none
 
     return {"ok": ver.ok, "collides": ver.collides, "within_limits": ver.within_limits,
-            "in_band": ver.in_band,
+            "in_band": ver.in_band, "floor_held": ver.floor_held,
             "roof_hits": ver.roof_hits,
             "min_roof_clearance_m": finite_or_none(ver.min_roof_clearance_m),
             "kappa_max": ver.kappa_max, "kappa_tau_max": ver.kappa_tau_max,

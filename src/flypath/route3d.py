@@ -28,6 +28,9 @@ hold:
 * **Climb and descent.** :math:`|z'|` stays within :meth:`flypath.vehicle.Vehicle.slope_max`:
   along that slope at ``v_max`` the vertical speed is ``climb_mps`` (``descent_mps``), so at
   any speed the 3-D speed allows it is less.
+* **The band.** Below its floor only on the climb-out and the approach (:func:`holds_floor`:
+  within the run of the steepest climb from the take-off to the route's top, and of the
+  steepest descent from there to the landing), never above its ceiling.
 * **Obstacles.** The horizontal route keeps the margin from everything that reaches the
   cruise altitude (the layer's exact verification); the climbs and descents keep it above the
   roofs they pass over: the profile clears every roof within the margin (plus the spacing of
@@ -72,6 +75,8 @@ __all__ = [
     "roof_floor",
     "route_floor",
     "vertical_leg_m",
+    "floor_stretch",
+    "holds_floor",
     "build_profile",
     "PROFILE_SHAPES",
     "Route3DError",
@@ -245,6 +250,17 @@ class Profile:
             out = out * u + c[..., k]
         return np.asarray(out / run**order)
 
+    def span_extreme(self, a: ArrayLike, b: ArrayLike, pick: np.ufunc) -> FloatArray:
+        """``pick`` (``np.minimum`` or ``np.maximum``) of the profile over each span ``[a, b]``
+        of horizontal distance, exactly: each piece is monotone, so it is at an end of the
+        span or at a knot inside."""
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        none = np.inf if pick is np.minimum else -np.inf
+        ends = pick(self.at(a), self.at(b))
+        inner = (self.s > a[..., None]) & (self.s < b[..., None])
+        knots = pick.reduce(np.where(inner, self.z, none), axis=-1, initial=none)
+        return np.asarray(pick(ends, knots))
+
     def piece_curvature(self) -> FloatArray:
         """Per piece, the largest ``|z''|`` (1/m), at an end or where the third derivative
         vanishes: ``Q_CURV |rise| / run^2`` for a smoothstep, 0 on a straight or level
@@ -304,6 +320,42 @@ def ramp_rise(run: float, slope: float, zpp: float) -> float:
     """The largest climb (m) a smoothstep of ``run`` (m) may make (inverse of
     :func:`ramp_length`)."""
     return min(run * slope / Q_SLOPE, zpp * run * run / Q_CURV)
+
+
+FLOOR_TOL_M = 1e-6
+"""A profile holds the band's floor (:func:`holds_floor`) to within this (m)."""
+
+
+def floor_stretch(z0: float, z1: float, top: float, length: float, slope_up: float,
+                  slope_down: float, zpp: float) -> tuple[float, float]:
+    """Where a profile of horizontal ``length`` from ``z0`` to ``z1`` (the tops of the
+    take-off and the landing) whose highest altitude is ``top`` must hold the band's floor:
+    from the run of the steepest ramp from ``z0`` up to ``top`` (:func:`ramp_length`, the
+    climb of the ramps) to that of the steepest ramp down from ``top`` to ``z1`` before the
+    end. Below the floor is the climb-out before the first, the approach after the second."""
+    up = ramp_length(top - z0, slope_up, zpp) if top > z0 else 0.0
+    down = ramp_length(top - z1, slope_down, zpp) if top > z1 else 0.0
+    return up, length - down
+
+
+def holds_floor(profile: Profile, floor: float, slope_up: float, slope_down: float,
+                zpp: float, approach: float = math.inf) -> bool:
+    """Whether ``profile`` keeps to the band's ``floor`` (m) but on its climb-out and its
+    approach (:func:`floor_stretch`; the approach from ``approach`` m on where that is sooner:
+    where a flight's descent began, :func:`flypath.replanning.fly_3d`): it reaches the floor,
+    and over the stretch between (if the two do not overlap) its least altitude is the
+    floor's (exact: each piece is monotone, so the least altitude is at an end of the
+    stretch or at a knot inside)."""
+    if floor <= 0.0:
+        return True
+    z = profile.z
+    top = float(z.max())  # at a knot: each piece is monotone
+    if top < floor - FLOOR_TOL_M:
+        return False
+    lo, hi = floor_stretch(float(z[0]), float(z[-1]), top, profile.length, slope_up,
+                           slope_down, zpp)
+    hi = min(hi, approach)
+    return bool(lo >= hi or profile.span_extreme(lo, hi, np.minimum) >= floor - FLOOR_TOL_M)
 
 
 @dataclass(frozen=True, eq=False)
@@ -639,27 +691,54 @@ def _summit(s: FloatArray, a: float, b: float, top: float, slope_up: float,
     return int(np.clip(np.searchsorted(s, at), 0, len(s) - 1))
 
 
+def _floor_target(s: FloatArray, floor: float, z0: float, z1: float, slope_up: float,
+                  slope_down: float, zpp: float, zppp: float
+                  ) -> tuple[FloatArray, FloatArray] | None:
+    """What the taut profile from ``z0`` to ``z1`` must hold of the band's ``floor`` at the
+    samples ``s``, and where its hull is led to reach it (``None``: the route is too short to
+    hold it; it must then reach it somewhere). The floor is held from the run of the
+    steepest ramp from ``z0`` up to the floor (no later than :func:`floor_stretch` asks, the
+    route's top being no lower), likewise before the end; the hull's corner is put the reach
+    of a full-slope corner's rounding (:func:`_corners`) before that, where a straight climb
+    allows."""
+    lo, hi = floor_stretch(z0, z1, floor, float(s[-1]), slope_up, slope_down, zpp)
+    if floor <= 0.0 or lo >= hi:
+        return None
+    half = _corners(np.array([slope_up, 0.0, -slope_down]), zpp, zppp)[0]
+    up = max((floor - z0) / slope_up, lo - float(half[0]))
+    down = max((floor - z1) / slope_down, float(s[-1]) - hi - float(half[1]))
+    hold = np.where((s >= lo) & (s <= hi), floor - 0.1 * FLOOR_TOL_M, 0.0)
+    lead = np.where((s >= up) & (s <= s[-1] - down), floor, 0.0)
+    return hold, lead
+
+
 def _taut(s: FloatArray, floor: FloatArray, a_min: float, b_min: float, slope_up: float,
           slope_down: float, zpp: float, zppp: float, hover: bool, top_min: float,
           top_max: float) -> Profile | None:
-    """The shortest profile of its kind clearing ``floor`` (module docstring of
-    :func:`build_profile`): the upper convex hull of the lowest altitudes within the slopes,
-    its corners rounded; raised where a rounding dips below the floor. ``None`` where it
-    cannot be had (then :func:`build_profile` climbs to the cruise)."""
-    target = floor.copy()
-    if target.max(initial=0.0) < top_min:  # the band's floor must be reached somewhere
-        target[_summit(s, a_min, b_min, top_min, slope_up, slope_down)] = top_min
-    need = target.copy()
+    """The shortest profile of its kind clearing ``floor`` and holding the band's floor
+    ``top_min`` but on its climb-out and approach (module docstring of :func:`build_profile`):
+    the upper convex hull of the lowest altitudes within the slopes, its corners rounded;
+    raised where a rounding dips below what it must clear. ``None`` where it cannot be had
+    (then :func:`build_profile` climbs to the cruise)."""
+    need = floor.copy()
     up, down = slope_up * (1 - 1e-9), slope_down * (1 - 1e-9)
+    ends_z = (a_min, b_min)
     for _ in range(TAUT_ROUNDS):
+        held = _floor_target(s, top_min, *ends_z, slope_up, slope_down, zpp, zppp)
+        target, lead = (floor, need) if held is None else \
+            (np.maximum(floor, held[0]), np.maximum(need, held[1]))
+        if held is None and target.max(initial=0.0) < top_min:  # reach the floor somewhere
+            target = target.copy()
+            target[_summit(s, a_min, b_min, top_min, slope_up, slope_down)] = top_min
+            lead = np.maximum(lead, target)
         if not hover:
-            e = _envelope(s, need, up, down)
+            e = _envelope(s, lead, up, down)
             if e[0] > a_min or e[-1] > b_min:
                 return None
         # the take-off's and the landing's tops bound what follows and precedes them too
-        ends = need.copy()
-        ends[0], ends[-1] = max(a_min, ends[0]), max(b_min, ends[-1])
-        e = _envelope(s, ends, up, down)
+        lead = lead.copy()
+        lead[0], lead[-1] = max(a_min, lead[0]), max(b_min, lead[-1])
+        e = _envelope(s, lead, up, down)
         v = _rounded(_upper_hull(s, e), zpp, zppp, hover)
         if v is None or v[:, 1].max() > top_max or (not hover and (
                 v[0, 1] > a_min or v[-1, 1] > b_min)):
@@ -672,10 +751,11 @@ def _taut(s: FloatArray, floor: FloatArray, a_min: float, b_min: float, slope_up
         if prof.piece_curvature().max() > zpp or hi.max() > slope_up or -lo.min() > slope_down:
             return None  # not expected (the chords are within the slopes): the ramps then
         short = target - prof.at(s)
-        if short.max() <= 0.0:
+        if short.max() <= 0.0 and holds_floor(prof, top_min, slope_up, slope_down, zpp):
             return prof
         # the sag made good, and half again: the corner's rounding moves with the hull
-        need = np.where(short > 0.0, need + 1.5 * short + 1e-3, need)
+        need = np.where(short > 0.0, np.maximum(need, lead) + 1.5 * short + 1e-3, need)
+        ends_z = (float(prof.z[0]), float(prof.z[-1]))  # a taller leg holds the floor sooner
     return None
 
 
@@ -711,8 +791,9 @@ def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: f
       way to ``cruise``, cruise, descend to the lowest altitude that does, land (module
       docstring);
     * ``"taut"``: the shortest of its kind, a string pulled taut over the roofs: the upper
-      convex hull of the lowest altitudes that clear them within the slopes (and reach
-      ``top_min`` somewhere: the band's floor), straight climbs and descents along its
+      convex hull of the lowest altitudes that clear them within the slopes (and hold
+      ``top_min``, the band's floor, but on the climb-out and the approach:
+      :func:`holds_floor`; reach it, on a route too short), straight climbs and descents along its
       chords, their corners rounded within the vertical curvature; it climbs no higher than
       the roofs need (at most ``cruise``) and as gently as they allow. Where it cannot be had
       (a vehicle that cannot hover and a roof in its way), the ramps.
@@ -791,7 +872,12 @@ class Verification3D:
     limits: dict[str, float]
     samples_per_segment: int
     in_band: bool = True
-    """The cruise altitude lies within the scenario's band and the route never above it."""
+    """The cruise altitude lies within the scenario's band, the route never above it and never
+    below its floor but on the climb-out and the approach (``floor_held``)."""
+    floor_held: bool = True
+    """The route holds the band's floor but on its climb-out and approach (:func:`holds_floor`:
+    no further from the take-off than the steepest ramp from its top to the route's top, nor
+    from the landing)."""
 
     @property
     def within_limits(self) -> bool:
@@ -835,13 +921,14 @@ def top_layer(scene: Any, top: float) -> Any:
 
 
 def verify_route3d(scene: Any, route: Route3D, limits: dict[str, float],
-                   samples: int = 2000) -> Verification3D:
+                   samples: int = 2000, approach: float = math.inf) -> Verification3D:
     """Check ``route`` on ``scene`` (its margin settled: the one the route was planned with)
     on exact geometry: the horizontal route in the layer at its highest altitude
     (:func:`~flypath.checking.verify_path`), then every sample of the 3-D curve and of the
     vertical legs against the true footprints of the roofs lower than that, at its own
-    altitude (module docstring); and the curvature, torsion and slopes against ``limits``
-    (:func:`route_limits`)."""
+    altitude (module docstring); the curvature, torsion and slopes against ``limits``
+    (:func:`route_limits`); and the band (its floor held but on the climb-out and the
+    approach, from ``approach`` m on where that is sooner: :func:`holds_floor`)."""
     from flypath.checking import verify_path
     from flypath.world.scenario import DEFAULT_ALTITUDE_BAND
 
@@ -861,6 +948,8 @@ def verify_route3d(scene: Any, route: Route3D, limits: dict[str, float],
         x, y, z = pts[ip[np.argmax(hit)]]
         first = (float(x), float(y), float(z))
     turning = smp.kappa >= TURNING * limits["kappa_max"]
+    held = holds_floor(route.profile, lo, limits["climb_slope"], limits["descent_slope"],
+                       math.sqrt(1.0 - SPLIT**2) * limits["kappa_max"], approach)
     return Verification3D(
         collides=bool(ver2.collides or hit.any()), layer=ver2, roof_hits=int(hit.sum()),
         first_hit_point=first, min_roof_clearance_m=float(above.min(initial=math.inf)),
@@ -869,4 +958,4 @@ def verify_route3d(scene: Any, route: Route3D, limits: dict[str, float],
         climb_slope_max=float(max(0.0, smp.slope.max())),
         descent_slope_max=float(max(0.0, -smp.slope.min())),
         limits=dict(limits), samples_per_segment=samples,
-        in_band=bool(lo <= route.cruise_m <= hi and top <= hi))
+        in_band=bool(lo <= route.cruise_m <= hi and top <= hi and held), floor_held=held)

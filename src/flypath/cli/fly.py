@@ -156,6 +156,7 @@ def _run_3d(args: argparse.Namespace, scenario: Any, options: dict[str, Any]) ->
     """``flypath fly --3d``: :func:`flypath.replanning.flight3d.fly_3d`, its flight file (the
     horizontal flight in the cruise layer, and a ``route3d`` entry: the flown profile, its
     checks against every pop-up, where each pop-up was seen)."""
+    from flypath.cli.plan3d import band_text
     from flypath.errors import OptionError
     from flypath.path import finite_or_none
     from flypath.plan3d import verification3d_dict
@@ -203,6 +204,7 @@ def _run_3d(args: argparse.Namespace, scenario: Any, options: dict[str, Any]) ->
     v3 = got.verification
     three = "no 3-D route" if v3 is None or got.certificate is None else (
         ("clear of every wall, roof and pop-up" if not v3.collides else "COLLIDES")
+        + ("" if v3.in_band else "; " + band_text(v3))
         + ("; certified" if got.certificate.ok else "; NOT certified"))
     print(f"flight {res.status.value}: {printable(scenario.name)} in 3-D at "
           f"{got.layer.cruise_altitude:g} m, {args.planner} (seed {args.seed}): "

@@ -77,6 +77,12 @@ def _proof(c: Any) -> str:
     return f"NOT PROVEN ({', '.join(why)})"
 
 
+def band_text(v: Any) -> str:
+    """Why the 3-D check's verdict ``v`` is out of the band."""
+    return "OUT OF THE BAND" + ("" if v.floor_held else " (below its floor between the "
+                                "climb-out and the approach)")
+
+
 def _line(plan: Any, scene: str, wrote: list[str]) -> str:
     tried = ", ".join(f"{z:g}" for z in sorted({c.altitude_m for c in plan.candidates}))
     if plan.route is None:
@@ -90,6 +96,7 @@ def _line(plan: Any, scene: str, wrote: list[str]) -> str:
         f"COLLIDES at {tuple(round(x, 2) for x in v.first_hit_point or ())}"
         if v.first_hit_point else "COLLIDES in the layer")
     within = "within" if v.within_limits else "OUTSIDE"
+    check += "" if v.in_band else "; " + band_text(v)
     proof = _proof(plan.certificate)
     return (f"{'route found' if plan.success else 'route REJECTED'}: {scene}: cruise "
             f"{r.cruise_m:g} m (of {tried}; by {plan.objective}), take-off {r.takeoff_m:.1f} m, "

@@ -329,9 +329,10 @@ def fly_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None, seed: int =
     prof = _descent(plan.scene, segs, z, v, seen, float(p0.z[0]), run_up)
     if prof is None:
         return Flight3D(plan, res, None, None, None, tuple(seen), layer)
+    begins = _descent_begins(prof, z)  # the approach: below the band's floor after it
     prof = _late(plan.scene, segs, z, v, seen, prof, v.v_max * res.replan_latency_s + 1.0)
     route = Route3D(segs, prof, plan.scene.start_altitude, plan.scene.goal_altitude, z)
     met = with_popups(plan.scene)
     limits = route_limits(v)
-    return Flight3D(plan, res, route, verify_route3d(met, route, limits),
+    return Flight3D(plan, res, route, verify_route3d(met, route, limits, approach=begins),
                     certify_route3d(met, route, limits), tuple(seen), layer)
