@@ -187,6 +187,10 @@ def test_the_taut_profile_holds_the_band_floor_over_low_roofs() -> None:
         down = ramp_length(30.0 - VERTICAL_MIN_M, DOWN, ZPP)
         s = np.linspace(up, length - down, 2001)
         assert (prof.at(s) >= 30.0 - 1e-6).all() and prof.z.max() <= 30.0 + 1e-6
+    # cruising at the floor: still the taut profile (a straight climb), not the ramps
+    level = _profile(_street(900.0), roofs, 30.0, "taut")
+    assert level is not None and level.slopes[0] > 0.0 and level.z.max() == 30.0
+    assert holds_floor(level, 30.0, UP, DOWN, ZPP)
     short = _profile(_street(150.0), roofs, 60.0, "taut")
     assert short is not None and 30.0 - 1e-9 <= short.z.max() <= 31.0
     assert holds_floor(short, 30.0, UP, DOWN, ZPP)

@@ -740,6 +740,8 @@ def _taut(s: FloatArray, floor: FloatArray, a_min: float, b_min: float, slope_up
         lead[0], lead[-1] = max(a_min, lead[0]), max(b_min, lead[-1])
         e = _envelope(s, lead, up, down)
         v = _rounded(_upper_hull(s, e), zpp, zppp, hover)
+        if v is not None and v[:, 1].max() <= top_max + 1e-9:  # a plateau at the cruise
+            v[:, 1] = np.minimum(v[:, 1], top_max)  # (the envelope's sums round up)
         if v is None or v[:, 1].max() > top_max or (not hover and (
                 v[0, 1] > a_min or v[-1, 1] > b_min)):
             return None
