@@ -32,6 +32,7 @@ import math
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -294,29 +295,30 @@ def _jerk_profile(s: Float, v_acc: Float, kap: Float, limits: SpeedLimits) -> Fl
     the first is infeasible (a vehicle that cannot slow below ``v_min``, whose ceilings make
     the bounds too tight), the rounds start from just above ``v_min`` instead; a round whose
     grown ceiling is infeasible is solved again under :func:`_held_where_binding`'s."""
+    lp = _JerkLP()
     x_acc = v_acc**2
     x_lo = np.full(len(s), limits.v_min**2)
     x_lo[0], x_lo[-1] = limits.v_start**2, limits.v_end**2
     floor_x = np.maximum((0.05 * limits.v_max) ** 2, x_lo)
     try:
-        x = _jerk_lp(s, kap, np.maximum(x_acc, x_lo), x_lo, limits)
+        x = lp.solve(s, kap, np.maximum(x_acc, x_lo), x_lo, limits)
     except OptionError:
         if limits.v_min <= 0:
             raise
         # from the floor: the route flown at v_min throughout (infeasible only when the
         # vehicle cannot fly it at all)
-        x = _jerk_lp(s, kap, x_lo, x_lo, limits)
+        x = lp.solve(s, kap, x_lo, x_lo, limits)
     for growth in LP_GROWTH:
         ceiling = np.maximum(np.minimum(x_acc, growth**2 * np.maximum(x, floor_x)), x_lo)
         try:
-            x_new = _jerk_lp(s, kap, ceiling, x_lo, limits)
+            x_new = lp.solve(s, kap, ceiling, x_lo, limits)
         except OptionError:
             # grown everywhere, the jerk rows (which take the speed at its ceiling) leave no
             # room, as where a fixed-wing must hold v_min through a spiral: grow only where the
             # last solution still meets them, and that programme has it as a feasible point
             ceiling = _held_where_binding(s, kap, x, ceiling, limits)
             try:
-                x_new = _jerk_lp(s, kap, ceiling, x_lo, limits)
+                x_new = lp.solve(s, kap, ceiling, x_lo, limits)
             except OptionError:  # only where the solver's tolerances disagree with ours
                 continue  # the last solution stands
         x = x_new
@@ -344,37 +346,61 @@ def _held_where_binding(s: Float, kap: Float, x: Float, ceiling: Float,
     return out
 
 
-def _jerk_lp(s: Float, kap: Float, x_hi: Float, x_lo: Float, limits: SpeedLimits) -> Float:
-    """One round: the largest time-weighted ``x`` within ``[x_lo, x_hi]`` and the rows of
-    :func:`_jerk_rows` (which take the speed at ``sqrt(x_hi)``), solved by HiGHS (dual
-    simplex, through its own Python bindings ``highspy``)."""
-    import highspy
+class _JerkLP:
+    """The jerk-limited profile's linear programmes (:func:`_jerk_profile`), one after
+    another on the same samples: a round keeps the last one's rows (their columns and values
+    depend only on the samples and the curvature; the ceilings, the rows' bounds and the
+    weights change), so HiGHS's dual simplex starts from the last round's basis (about five
+    times faster a round than from scratch; the same optimum). A programme with other rows, or
+    after one that was not solved, is built afresh."""
 
-    x_hi = x_hi.copy()
-    x_hi[0], x_hi[-1] = x_lo[0], x_lo[-1]
-    start, index, value, bound = _jerk_rows(s, kap, np.sqrt(x_hi), limits)
-    h = np.diff(s)
-    # maximise sum(w x): w is the flight time's sensitivity to x at the ceiling
-    # (d(ds / v) / dx = -ds / (2 v^3)), so slow stretches count most, as in the time itself
-    v_ref = np.maximum(np.sqrt(x_hi), 0.1 * limits.v_max)
-    weight = (np.concatenate([[0.0], h]) + np.concatenate([h, [0.0]])) / v_ref**3
-    lp = highspy.HighsLp()
-    lp.num_col_, lp.num_row_ = len(s), len(bound)
-    lp.col_cost_, lp.col_lower_, lp.col_upper_ = -weight, x_lo, x_hi
-    lp.row_lower_, lp.row_upper_ = -bound, bound
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kRowwise
-    lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = start, index, value
-    solver = highspy.Highs()
-    solver.setOptionValue("output_flag", False)
-    solver.setOptionValue("solver", "simplex")
-    solver.passModel(lp)
-    solver.run()
-    status = solver.getModelStatus()
-    if status != highspy.HighsModelStatus.kOptimal:
-        raise OptionError("route", f"{len(s)} profile nodes",
-                          f"no speed profile within the jerk limit {limits.j_max:g} m/s^3 "
-                          f"({solver.modelStatusToString(status)})")
-    return np.clip(np.asarray(solver.getSolution().col_value), x_lo, x_hi)
+    def __init__(self) -> None:
+        self.solver: Any = None
+        self.rows: tuple[bytes, bytes, bytes] | None = None
+
+    def solve(self, s: Float, kap: Float, x_hi: Float, x_lo: Float,
+              limits: SpeedLimits) -> Float:
+        """One round: the largest time-weighted ``x`` within ``[x_lo, x_hi]`` and the rows of
+        :func:`_jerk_rows` (which take the speed at ``sqrt(x_hi)``), solved by HiGHS (dual
+        simplex, through its own Python bindings ``highspy``)."""
+        import highspy
+
+        x_hi = x_hi.copy()
+        x_hi[0], x_hi[-1] = x_lo[0], x_lo[-1]
+        start, index, value, bound = _jerk_rows(s, kap, np.sqrt(x_hi), limits)
+        h = np.diff(s)
+        # maximise sum(w x): w is the flight time's sensitivity to x at the ceiling
+        # (d(ds / v) / dx = -ds / (2 v^3)), so slow stretches count most, as in the time
+        v_ref = np.maximum(np.sqrt(x_hi), 0.1 * limits.v_max)
+        weight = (np.concatenate([[0.0], h]) + np.concatenate([h, [0.0]])) / v_ref**3
+        rows = (start.tobytes(), index.tobytes(), value.tobytes())
+        solver = self.solver
+        if solver is not None and rows == self.rows:
+            n, m = len(s), len(bound)
+            cols = np.arange(n, dtype=np.int32)
+            solver.changeColsBounds(n, cols, x_lo, x_hi)
+            solver.changeColsCost(n, cols, -weight)
+            solver.changeRowsBounds(m, np.arange(m, dtype=np.int32), -bound, bound)
+        else:
+            lp = highspy.HighsLp()
+            lp.num_col_, lp.num_row_ = len(s), len(bound)
+            lp.col_cost_, lp.col_lower_, lp.col_upper_ = -weight, x_lo, x_hi
+            lp.row_lower_, lp.row_upper_ = -bound, bound
+            lp.a_matrix_.format_ = highspy.MatrixFormat.kRowwise
+            lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = start, index, value
+            solver = highspy.Highs()
+            solver.setOptionValue("output_flag", False)
+            solver.setOptionValue("solver", "simplex")
+            solver.passModel(lp)
+            self.solver, self.rows = solver, rows
+        solver.run()
+        status = solver.getModelStatus()
+        if status != highspy.HighsModelStatus.kOptimal:
+            self.solver = self.rows = None  # the next round starts afresh
+            raise OptionError("route", f"{len(s)} profile nodes",
+                              f"no speed profile within the jerk limit {limits.j_max:g} m/s^3 "
+                              f"({solver.modelStatusToString(status)})")
+        return np.clip(np.asarray(solver.getSolution().col_value), x_lo, x_hi)
 
 
 def _jerk_rows(s: Float, kap: Float, v_ub: Float, limits: SpeedLimits

@@ -122,6 +122,38 @@ def test_jerk_limited_turns_keep_lateral_jerk():
     assert np.abs(_interval_jerk(tr)).max() <= 4.0 * (1 + 1e-6)
 
 
+@pytest.mark.parametrize("vehicle", ["delivery-quad", "fixed-wing"])
+def test_warm_started_rounds_reach_what_rounds_from_scratch_do(monkeypatch, vehicle):
+    """The jerk-limited rounds start HiGHS from the last round's basis: the same profile as
+    each round built and solved from scratch (a turn, then a spiral pair at the fixed-wing's
+    sharpest, where some rounds are infeasible and start afresh)."""
+    import flypath.trajectory as trajectory
+
+    v = get_vehicle(vehicle)
+    gamma = math.radians(60.0)
+    d = spiral_min_leg(gamma, v.kappa_max, v.turn_jerk, speed="slowest")
+    c = np.array([60.0 + d, 0.0])
+    p2 = c + (60.0 + d) * np.array([math.cos(gamma), math.sin(gamma)])
+    corner = spiral_corner([0, 0], c, p2, d)
+    segs = np.concatenate([bezier.straight([0, 0], corner[0, 0])[None], corner,
+                           bezier.straight(corner[-1, 3], p2)[None]])
+    limits = SpeedLimits.for_vehicle(v)
+    warm = speed_profile(segs, limits)
+    solve = trajectory._JerkLP.solve
+    calls = []
+
+    def from_scratch(self, *args):  # type: ignore[no-untyped-def]
+        calls.append(1)
+        self.solver = self.rows = None
+        return solve(self, *args)
+
+    monkeypatch.setattr(trajectory._JerkLP, "solve", from_scratch)
+    cold = speed_profile(segs, limits)
+    assert len(calls) >= 8  # every round
+    np.testing.assert_allclose(warm.speed, cold.speed, rtol=1e-7, atol=1e-9)
+    assert warm.duration_s == pytest.approx(cold.duration_s, rel=1e-9)
+
+
 def test_fixed_wing_profile_never_slows_below_its_minimum():
     limits = SpeedLimits(v_max=18.0, a_lat_max=5.66, a_long_max=1.5, v_start=12.0, v_end=12.0,
                          j_max=10.0, v_min=12.0)
