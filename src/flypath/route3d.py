@@ -494,6 +494,10 @@ def footprint_geometry(o: Obstacle) -> shapely.Geometry:
     raise TypeError(f"not an obstacle: {o!r}")
 
 
+NEAR_RUN = 32
+"""Points per query of :meth:`Roofs.near`'s tree (a route's samples, neighbours in turn)."""
+
+
 @dataclass(frozen=True, eq=False)
 class Roofs:
     """The obstacles that have a height, their tops plus the margin (``ceilings``), and an
@@ -536,12 +540,21 @@ class Roofs:
         if not len(self.obstacles) or not len(xy):
             empty = np.zeros(0, dtype=np.intp)
             return empty, empty
-        pts = shapely.points(xy)
+        xy = np.asarray(xy, dtype=float)
         reach = dist + float(self.radius.max(initial=0.0))
-        ip, io = self.tree.query(pts, predicate="dwithin", distance=reach)
-        d = shapely.distance(pts[ip], self.geoms[io]) - self.radius[io]
+        # the tree is asked once per run of NEAR_RUN points (neighbours along a route), with
+        # the run's box grown by the reach; each point then against its run's roofs only
+        first = np.arange(0, len(xy), NEAR_RUN)
+        lo = np.minimum.reduceat(xy, first, axis=0) - reach
+        hi = np.maximum.reduceat(xy, first, axis=0) + reach
+        ir, io = self.tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
+        size = np.diff(np.r_[first, len(xy)])[ir]
+        ip = np.repeat(first[ir] - np.cumsum(size) + size, size) + np.arange(size.sum())
+        io = np.repeat(io, size)
+        d = shapely.distance(shapely.points(xy[ip]), self.geoms[io]) - self.radius[io]
         ok = d < dist
-        return ip[ok], io[ok]
+        order = np.lexsort((io[ok], ip[ok]))  # by point, then roof
+        return ip[ok][order], io[ok][order]
 
 
 def roof_floor(roofs: Roofs, xy: FloatArray, dist: float) -> FloatArray:
@@ -761,6 +774,32 @@ def _taut(s: FloatArray, floor: FloatArray, a_min: float, b_min: float, slope_up
     return None
 
 
+def _spaced(segs: FloatArray, spacing: float) -> tuple[FloatArray, FloatArray]:
+    """Points of the chain ``segs`` at most ``spacing`` apart along it, and their distance
+    along it: each segment at equal steps of its parameter, as many as
+    ``3 max |P_j+1 - P_j| / spacing`` (at least 8; ``|B'(t)|`` is at most that over the
+    hodograph's hull), its distances the trapezoids of ``|B'|`` scaled to its arc length
+    (:func:`~flypath.geometry.bezier.arc_length`), so that they meet at its end; a segment's
+    first point (the last one's end) once."""
+    legs = np.linalg.norm(np.diff(segs, axis=1), axis=2).max(axis=1)
+    n = np.maximum(8, np.ceil(3.0 * legs / spacing)).astype(np.intp)
+    seg = np.repeat(np.arange(segs.shape[0]), n + 1)
+    first = np.cumsum(n + 1) - (n + 1)
+    t = (np.arange(seg.size) - first[seg]) / n[seg]
+    ctrl = segs[seg]
+    pts = np.einsum("kj,kjd->kd", bezier.bernstein_matrix(t), ctrl)
+    vel = np.einsum("kj,kjd->kd", bezier.bernstein_matrix(t, 1), ctrl)
+    speed = np.hypot(vel[:, 0], vel[:, 1])
+    inner = seg[1:] == seg[:-1]  # steps within a segment (not from one's end to the next)
+    ds = np.where(inner, 0.5 * (speed[1:] + speed[:-1]) * np.diff(t), 0.0)
+    total = np.bincount(seg[1:], weights=ds, minlength=segs.shape[0])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.where(total > 0, bezier.arc_length(segs) / total, 1.0)
+    s = np.concatenate([[0.0], np.cumsum(ds * scale[seg[1:]])])
+    keep = np.r_[True, inner]
+    return pts[keep], s[keep]
+
+
 def route_floor(segments: ArrayLike, roofs: Roofs, margin: float, spacing: float = 0.5
                 ) -> tuple[FloatArray, FloatArray]:
     """Samples of the horizontal route ``segments`` at most ``spacing`` apart: their distance
@@ -769,12 +808,7 @@ def route_floor(segments: ArrayLike, roofs: Roofs, margin: float, spacing: float
     of profile no lower than it at the samples clears the roofs between them too: a point
     between two samples lies within ``spacing / 2`` of one, and each sample's floor is the
     largest of its own and its neighbours'."""
-    segs = np.asarray(segments, dtype=float)
-    # |B'(t)| <= 3 max |P_j+1 - P_j| (the hodograph's hull): n samples a segment are then at
-    # most `spacing` apart along it
-    legs = np.linalg.norm(np.diff(segs, axis=1), axis=2).max()
-    n = max(8, int(math.ceil(3.0 * float(legs) / spacing)))
-    p, _, _, _, s = _horizontal(segs, n)
+    p, s = _spaced(np.asarray(segments, dtype=float), spacing)
     floor = roof_floor(roofs, p, margin + 0.5 * spacing)
     pad = np.pad(floor, 1, mode="edge")
     floor = np.maximum(floor, np.maximum(pad[:-2], pad[2:]))
