@@ -551,7 +551,7 @@ class Roofs:
         size = np.diff(np.r_[first, len(xy)])[ir]
         ip = np.repeat(first[ir] - np.cumsum(size) + size, size) + np.arange(size.sum())
         io = np.repeat(io, size)
-        d = shapely.distance(shapely.points(xy[ip]), self.geoms[io]) - self.radius[io]
+        d = shapely.distance(shapely.points(xy)[ip], self.geoms[io]) - self.radius[io]
         ok = d < dist
         order = np.lexsort((io[ok], ip[ok]))  # by point, then roof
         return ip[ok][order], io[ok][order]
