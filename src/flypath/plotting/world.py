@@ -57,6 +57,14 @@ _STYLE = {"obstacle": {"facecolor": "0.55", "edgecolor": "0.3", "alpha": 0.8},
                       "label": "outside the operating area"}}
 
 
+def _put(ax: Any, patch: Any) -> Any:
+    """``patch`` on ``ax`` as one of many (a city's buildings): clipped to the axes like any
+    patch, but out of the layout's bounding boxes and without a data-limit update each (the
+    map's bounds set the limits), which cost a figure of a city seconds."""
+    patch.set_in_layout(False)
+    return ax.add_artist(patch)
+
+
 def plot_world(scenario: Scenario, ax: Any = None, *, world: World | None = None) -> list[Any]:
     """Map bounds, obstacles as their true shapes (grey; the footprints the paper's rule
     reduced, dashed), no-fly zones (red, hatched), the outside of the keep-in boundary (blue),
@@ -70,7 +78,7 @@ def plot_world(scenario: Scenario, ax: Any = None, *, world: World | None = None
     artists.append(ax.add_patch(Rectangle(lo, hi[0] - lo[0], hi[1] - lo[1], fill=False,
                                           edgecolor="black", linewidth=1.0)))
     for k, obs in enumerate(scenario.below):  # a layer's: flown over (drawn first, beneath)
-        artists.append(ax.add_patch(obstacle_patch(
+        artists.append(_put(ax, obstacle_patch(
             obs, facecolor="0.92", edgecolor="0.6", linestyle="--", linewidth=0.8,
             **({} if k else {"label": f"flown over at {scenario.cruise_altitude:g} m"}))))
     shown = world if world is not None else scenario.world()
@@ -80,12 +88,12 @@ def plot_world(scenario: Scenario, ax: Any = None, *, world: World | None = None
         if style.get("label") in labelled:
             style.pop("label")
         labelled.add(str(style.get("label")))
-        artists.append(ax.add_patch(obstacle_patch(obs, **style)))
+        artists.append(_put(ax, obstacle_patch(obs, **style)))
     for fp in scenario.reduced_from or ():
         if fp is not None:
-            artists.append(ax.add_patch(geometry_patch(fp.geometry(), fill=False,
-                                                       edgecolor="black", linestyle="--",
-                                                       linewidth=0.8)))
+            artists.append(_put(ax, geometry_patch(fp.geometry(), fill=False,
+                                                   edgecolor="black", linestyle="--",
+                                                   linewidth=0.8)))
     if shown.margin > 0:
         grown = shapely.union_all([_geometry(o).buffer(shown.margin, quad_segs=16)
                                    for o in shown.obstacles])
