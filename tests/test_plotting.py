@@ -35,7 +35,7 @@ def test_plot_world_draws_every_kind(tmp_path):
     assert len(courtyard.get_path().vertices) == 10  # exterior and hole, each closed
     # the buildings: clipped to the axes, out of the layout (a city's thousand patches)
     buildings = ax.patches[1: 1 + len(scene.world().obstacles)]
-    assert all(not p.get_in_layout() and p.get_clip_path() is not None for p in buildings)
+    assert all(not p.get_in_layout() and p.get_clip_box() is not None for p in buildings)
     assert ax.patches[0].get_in_layout()  # the map's bounds are not
     paper = scenario_from_dict({**SCENE, "footprints": "paper"})
     fig2 = Figure()
