@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -204,6 +205,54 @@ def test_the_take_off_is_as_low_as_the_roofs_along_the_climb_allow() -> None:
     bad = verify_route3d(near_scene, Route3D(segs, low, 0.0, 0.0, 40.0), route_limits(v))
     assert bad.collides and bad.roof_hits > 0 and bad.min_roof_clearance_m < 0
     assert bad.first_hit_point is not None and 20.0 - 2.0 <= bad.first_hit_point[0] <= 42.0
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), dist=st.sampled_from([1e-9, 0.5, 2.25, 10.0]),
+       walk=st.booleans())
+def test_roofs_near_finds_every_pair_a_brute_force_does(seed: int, dist: float,
+                                                        walk: bool) -> None:
+    """Roofs.near (runs of points to the tree, then exact distances) against every point's
+    distance to every footprint (rectangles, circles, polygons): the same pairs, by point;
+    on points along a walk (a route's samples) and scattered over the map."""
+    from flypath.world.obstacles import Circle, Polygon, Rect
+
+    rng = np.random.default_rng(seed)
+    obs = []
+    for _ in range(int(rng.integers(1, 30))):
+        x, y = rng.uniform(0, 300, 2)
+        kind = rng.integers(3)
+        obs.append(Rect((x, y), (x + rng.uniform(1, 30), y + rng.uniform(1, 30))) if kind == 0
+                   else Circle((x, y), float(rng.uniform(0.5, 20))) if kind == 1
+                   else Polygon(tuple(map(tuple, [[x, y], [x + 20, y + 3], [x + 5, y + 15]]))))
+    roofs = Roofs.of(tuple(obs), tuple(rng.uniform(5, 50, len(obs))), 2.0)
+    n = int(rng.integers(1, 300))
+    xy = np.cumsum(rng.normal(0, 1.5, (n, 2)), axis=0) + 150 if walk \
+        else rng.uniform(-20, 320, (n, 2))
+    ip, io = roofs.near(xy, dist)
+    d = np.array([[float(shapely.distance(shapely.Point(p), g)) for g in roofs.geoms]
+                  for p in xy]) - roofs.radius
+    want = np.argwhere(d < dist)
+    assert sorted(zip(ip.tolist(), io.tolist(), strict=True)) == [tuple(w) for w in want.tolist()]
+    assert (np.diff(ip) >= 0).all()  # by point
+
+
+def test_route_floor_samples_are_at_most_the_spacing_apart_and_measure_the_route() -> None:
+    """route_floor samples each segment at its own step: consecutive samples at most the
+    spacing apart, the distance at each segment's end its arc length so far, ends exact."""
+    from flypath.route3d import route_floor
+
+    segs = bezier.straight(np.array([[0.0, 0.0], [300.0, 0.0], [300.0, 2.0]]),
+                           np.array([[300.0, 0.0], [300.0, 2.0], [310.0, 40.0]]))
+    segs[2, 1] = [303.0, 10.0]  # a curved one
+    roofs = Roofs.of((), (), 2.0)
+    s, floor = route_floor(segs, roofs, 2.0, spacing=0.5)
+    total = np.cumsum(bezier.arc_length(segs))
+    assert s[-1] == pytest.approx(total[-1], rel=1e-12) and s[0] == 0.0
+    assert (np.diff(s) > 0).all() and np.diff(s).max() <= 0.5 * (1 + 1e-9)
+    for end in total[:-1]:
+        assert np.abs(s - end).min() < 1e-9  # a sample at every joint
+    assert len(s) < 2 * total[-1] / 0.5 + 40 and not floor.any()  # not one step for all
 
 
 @settings(max_examples=200)

@@ -64,6 +64,7 @@ from flypath.world.obstacles import Circle, Obstacle, Polygon, Rect
 
 __all__ = [
     "SPLIT",
+    "VERTICAL_SHARE",
     "TURNING",
     "Profile",
     "Route3D",
@@ -89,7 +90,10 @@ FloatArray = NDArray[np.float64]
 
 SPLIT = 0.98
 """The share of ``kappa_max`` the horizontal route is planned with; the rest,
-:math:`\\sqrt{1 - SPLIT^2} = 0.199` of it, is the climbs' vertical curvature."""
+:data:`VERTICAL_SHARE` of it, is the climbs' vertical curvature."""
+VERTICAL_SHARE = math.sqrt(1.0 - SPLIT**2)
+"""The share of ``kappa_max`` (and of ``sigma_max``) the climbs' vertical curvature (and its
+rate) may use: 0.199."""
 TURNING = 0.1
 """Torsion is reported where the curvature is at least this share of ``kappa_max``."""
 VERTICAL_MIN_M = 5.0
@@ -496,6 +500,8 @@ def footprint_geometry(o: Obstacle) -> shapely.Geometry:
 
 NEAR_RUN = 32
 """Points per query of :meth:`Roofs.near`'s tree (a route's samples, neighbours in turn)."""
+NEAR_SPAN_M = 40.0
+"""A run of :data:`NEAR_RUN` points spread wider than this (m) is asked point by point."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -536,22 +542,30 @@ class Roofs:
                       below)
 
     def near(self, xy: FloatArray, dist: float) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
-        """Pairs (point, roof) with the point closer than ``dist`` to the roof's footprint."""
+        """Pairs (point, roof) with the point closer than ``dist`` to the roof's footprint,
+        sorted by point. Fastest on points in order along a route (runs of neighbours)."""
         if not len(self.obstacles) or not len(xy):
             empty = np.zeros(0, dtype=np.intp)
             return empty, empty
         xy = np.asarray(xy, dtype=float)
+        pts = shapely.points(xy)
         reach = dist + float(self.radius.max(initial=0.0))
         # the tree is asked once per run of NEAR_RUN points (neighbours along a route), with
-        # the run's box grown by the reach; each point then against its run's roofs only
+        # the run's box grown by the reach; each point then against its run's roofs only. A
+        # run spread wider than NEAR_SPAN_M (points far apart) asks it point by point
         first = np.arange(0, len(xy), NEAR_RUN)
-        lo = np.minimum.reduceat(xy, first, axis=0) - reach
-        hi = np.maximum.reduceat(xy, first, axis=0) + reach
-        ir, io = self.tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
-        size = np.diff(np.r_[first, len(xy)])[ir]
-        ip = np.repeat(first[ir] - np.cumsum(size) + size, size) + np.arange(size.sum())
-        io = np.repeat(io, size)
-        d = shapely.distance(shapely.points(xy)[ip], self.geoms[io]) - self.radius[io]
+        lo, hi = np.minimum.reduceat(xy, first, axis=0), np.maximum.reduceat(xy, first, axis=0)
+        size = np.diff(np.r_[first, len(xy)])
+        wide = (hi - lo).max(axis=1) > NEAR_SPAN_M
+        ir, io = self.tree.query(shapely.box(*(lo - reach).T, *(hi + reach).T)[~wide])
+        ir = np.flatnonzero(~wide)[ir]
+        n = size[ir]
+        ip = np.repeat(first[ir] - np.cumsum(n) + n, n) + np.arange(n.sum())
+        io = np.repeat(io, n)
+        one = np.flatnonzero(np.repeat(wide, size))
+        jp, jo = self.tree.query(pts[one], predicate="dwithin", distance=reach)
+        ip, io = np.r_[ip, one[jp]], np.r_[io, jo]
+        d = shapely.distance(pts[ip], self.geoms[io]) - self.radius[io]
         ok = d < dist
         order = np.lexsort((io[ok], ip[ok]))  # by point, then roof
         return ip[ok][order], io[ok][order]
@@ -839,7 +853,7 @@ def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: f
     if start_z > cruise or goal_z > cruise:
         raise Route3DError(f"the start ({start_z:g} m) and the goal ({goal_z:g} m) must lie no "
                            f"higher than the cruise altitude ({cruise:g} m)")
-    zpp = math.sqrt(1.0 - SPLIT**2) * kappa_max
+    zpp = VERTICAL_SHARE * kappa_max
     s, floor = route_floor(segments, roofs, margin, spacing)
     length = float(s[-1])
     lift = vertical_leg_m(hover)
@@ -847,7 +861,7 @@ def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: f
         raise ValueError(f"shape must be one of {PROFILE_SHAPES}, got {shape!r}")
     if shape == "taut":
         taut = _taut(s, floor, min(cruise, start_z + lift), min(cruise, goal_z + lift),
-                     slope_up, slope_down, zpp, math.sqrt(1.0 - SPLIT**2) * sigma_max, hover,
+                     slope_up, slope_down, zpp, VERTICAL_SHARE * sigma_max, hover,
                      min(top_min, cruise), cruise)
         if taut is not None:
             return taut
@@ -913,7 +927,7 @@ class Verification3D:
     floor_held: bool = True
     """The route holds the band's floor but on its climb-out and approach (:func:`holds_floor`:
     no further from the take-off than the steepest ramp from its top to the route's top, nor
-    from the landing)."""
+    from the landing or from where a flight's descent began, ``approach``)."""
 
     @property
     def within_limits(self) -> bool:
@@ -985,7 +999,7 @@ def verify_route3d(scene: Any, route: Route3D, limits: dict[str, float],
         first = (float(x), float(y), float(z))
     turning = smp.kappa >= TURNING * limits["kappa_max"]
     held = holds_floor(route.profile, lo, limits["climb_slope"], limits["descent_slope"],
-                       math.sqrt(1.0 - SPLIT**2) * limits["kappa_max"], approach)
+                       VERTICAL_SHARE * limits["kappa_max"], approach)
     return Verification3D(
         collides=bool(ver2.collides or hit.any()), layer=ver2, roof_hits=int(hit.sum()),
         first_hit_point=first, min_roof_clearance_m=float(above.min(initial=math.inf)),

@@ -378,10 +378,12 @@ class _JerkLP:
         if solver is not None and rows == self.rows:
             n, m = len(s), len(bound)
             cols = np.arange(n, dtype=np.int32)
-            solver.changeColsBounds(n, cols, x_lo, x_hi)
-            solver.changeColsCost(n, cols, -weight)
-            solver.changeRowsBounds(m, np.arange(m, dtype=np.int32), -bound, bound)
-        else:
+            done = (solver.changeColsBounds(n, cols, x_lo, x_hi),
+                    solver.changeColsCost(n, cols, -weight),
+                    solver.changeRowsBounds(m, np.arange(m, dtype=np.int32), -bound, bound))
+            if any(st != highspy.HighsStatus.kOk for st in done):
+                solver = None  # not taken: built afresh
+        if solver is None or rows != self.rows:
             lp = highspy.HighsLp()
             lp.num_col_, lp.num_row_ = len(s), len(bound)
             lp.col_cost_, lp.col_lower_, lp.col_upper_ = -weight, x_lo, x_hi

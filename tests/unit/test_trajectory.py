@@ -138,8 +138,20 @@ def test_warm_started_rounds_reach_what_rounds_from_scratch_do(monkeypatch, vehi
     segs = np.concatenate([bezier.straight([0, 0], corner[0, 0])[None], corner,
                            bezier.straight(corner[-1, 3], p2)[None]])
     limits = SpeedLimits.for_vehicle(v)
-    warm = speed_profile(segs, limits)
     solve = trajectory._JerkLP.solve
+    reused = []
+
+    def watched(self, *args):  # type: ignore[no-untyped-def]
+        before = self.solver
+        out = solve(self, *args)
+        reused.append(before is not None and self.solver is before)
+        return out
+
+    monkeypatch.setattr(trajectory._JerkLP, "solve", watched)
+    warm = speed_profile(segs, limits)
+    # the rounds start from the last one's basis: every one after the first for the quad;
+    # some for the fixed-wing, whose infeasible rounds start afresh
+    assert all(reused[1:]) if vehicle == "delivery-quad" else any(reused)
     calls = []
 
     def from_scratch(self, *args):  # type: ignore[no-untyped-def]

@@ -43,6 +43,7 @@ from flypath.replanning.flight import DETECT_AT_RADIUS_M, FlightResult, simulate
 from flypath.route3d import (
     MIN_RUN_M,
     SPLIT,
+    VERTICAL_SHARE,
     Profile,
     Roofs,
     Route3D,
@@ -222,8 +223,7 @@ def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v
     the lowest landing altitude that clears it (for a vehicle that hovers, the rest of the way
     down a vertical landing where the route is too short for the descent). None where the
     level-off comes too low (it would have to climb back) or no descent clears the floor."""
-    share = math.sqrt(1.0 - SPLIT**2)
-    zpp = share * v.kappa_max
+    zpp = VERTICAL_SHARE * v.kappa_max
     length = float(prof.s[-1])
     if at >= length - STEP_M:
         return None
@@ -234,7 +234,7 @@ def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v
         head = prof.cut(at)
     except Route3DError:
         return None  # no room for a cut there (a knot within a centimetre)
-    level = _level_off(head, zpp, share * v.sigma_max)
+    level = _level_off(head, zpp, VERTICAL_SHARE * v.sigma_max)
     if level is None or level[0] >= length - STEP_M:
         return None
     s_l, z_l = level
