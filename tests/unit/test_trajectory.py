@@ -122,6 +122,18 @@ def test_jerk_limited_turns_keep_lateral_jerk():
     assert np.abs(_interval_jerk(tr)).max() <= 4.0 * (1 + 1e-6)
 
 
+def _sharpest_corner(vehicle):  # type: ignore[no-untyped-def]
+    """A 60 deg corner between 60 m straights, its spirals as sharp as ``vehicle`` may fly
+    them at its slowest."""
+    gamma = math.radians(60.0)
+    d = spiral_min_leg(gamma, vehicle.kappa_max, vehicle.turn_jerk, speed="slowest")
+    c = np.array([60.0 + d, 0.0])
+    p2 = c + (60.0 + d) * np.array([math.cos(gamma), math.sin(gamma)])
+    corner = spiral_corner([0, 0], c, p2, d)
+    return np.concatenate([bezier.straight([0, 0], corner[0, 0])[None], corner,
+                           bezier.straight(corner[-1, 3], p2)[None]])
+
+
 @pytest.mark.parametrize("vehicle", ["delivery-quad", "fixed-wing"])
 def test_warm_started_rounds_reach_what_rounds_from_scratch_do(monkeypatch, vehicle):
     """The jerk-limited rounds start HiGHS from the last round's basis: the same profile as
@@ -130,13 +142,7 @@ def test_warm_started_rounds_reach_what_rounds_from_scratch_do(monkeypatch, vehi
     import flypath.trajectory as trajectory
 
     v = get_vehicle(vehicle)
-    gamma = math.radians(60.0)
-    d = spiral_min_leg(gamma, v.kappa_max, v.turn_jerk, speed="slowest")
-    c = np.array([60.0 + d, 0.0])
-    p2 = c + (60.0 + d) * np.array([math.cos(gamma), math.sin(gamma)])
-    corner = spiral_corner([0, 0], c, p2, d)
-    segs = np.concatenate([bezier.straight([0, 0], corner[0, 0])[None], corner,
-                           bezier.straight(corner[-1, 3], p2)[None]])
+    segs = _sharpest_corner(v)
     limits = SpeedLimits.for_vehicle(v)
     solve = trajectory._JerkLP.solve
     reused = []
@@ -183,13 +189,7 @@ def test_fixed_wing_profile_climbs_between_spirals_it_must_fly_at_v_min():
     # the profile once stalled at 1.129 x the velocity-and-acceleration optimum; growing only
     # where the last round's speeds still meet the rows lets the straights climb
     vehicle = get_vehicle("fixed-wing")
-    gamma = math.radians(60.0)
-    d = spiral_min_leg(gamma, vehicle.kappa_max, vehicle.turn_jerk, speed="slowest")
-    c = np.array([60.0 + d, 0.0])
-    p2 = c + (60.0 + d) * np.array([math.cos(gamma), math.sin(gamma)])
-    corner = spiral_corner([0, 0], c, p2, d)
-    segs = np.concatenate([bezier.straight([0, 0], corner[0, 0])[None], corner,
-                           bezier.straight(corner[-1, 3], p2)[None]])
+    segs = _sharpest_corner(vehicle)
     limits = SpeedLimits.for_vehicle(vehicle)
     tr = speed_profile(segs, limits)
     free = speed_profile(segs, dataclasses.replace(limits, j_max=None))
