@@ -146,11 +146,27 @@ def test_the_taut_profile_clears_every_roof_within_every_limit_and_is_shortest(
     assert taut.piece_curvature().max() <= ZPP * tol
     third = np.abs(taut.at(s, 3))
     assert third.max() <= ZPPP * (1 + 1e-6)
+    assert ramps.piece_rate().max() <= ZPPP * (1 + 1e-9)  # and the ramps (where taut falls back)
     assert z.max() <= cruise and z.max() >= min(30.0, cruise) - 1e-9  # reaches the band's floor
-    assert holds_floor(taut, min(30.0, cruise), UP, DOWN, ZPP)  # and holds it
+    assert holds_floor(taut, min(30.0, cruise), UP, DOWN, ZPP, zppp=ZPPP)  # and holds it
     assert taut.z[0] >= VERTICAL_MIN_M and taut.z[-1] >= VERTICAL_MIN_M
     lengths = [length_3d(Route3D(segs, p, 0.0, 0.0, cruise), 800) for p in (taut, ramps)]
     assert lengths[0] <= lengths[1] + 1e-6
+
+
+def test_a_short_climb_from_a_roof_beside_the_pad_keeps_the_curvature_rate() -> None:
+    """A 42 m roof at the take-off, 1 m under the cruise with its margin: the take-off is
+    vertical to above it, then the climb to the cruise is short; the taut profile cannot
+    round its corner there (the ramps then). A climb of under a metre within the slope and the
+    curvature would still jerk (the smoothstep's third derivative, 60 rise / run^3): its run
+    is the longer one the curvature rate allows."""
+    roofs = Roofs.of((Rect((0.0, 0.0), (3.0, 3.0)),), (42.0,), 2.0, below=45.0)
+    prof = _profile(_street(150.0), roofs, 45.0, "taut")
+    assert prof is not None and prof.z[0] > 44.0 and prof.z.max() == 45.0
+    rise, run = 45.0 - prof.z[0], prof.s[1]
+    assert run == pytest.approx(ramp_length(rise, UP, ZPP, ZPPP), rel=1e-9)
+    assert run > ramp_length(rise, UP, ZPP) * 1.5
+    assert prof.piece_rate().max() == pytest.approx(ZPPP, rel=1e-9)
 
 
 def test_the_taut_profile_flies_low_between_the_pad_and_a_tall_roof() -> None:
@@ -162,8 +178,8 @@ def test_the_taut_profile_flies_low_between_the_pad_and_a_tall_roof() -> None:
     taut, ramps = _profile(segs, roofs, 90.0, "taut"), _profile(segs, roofs, 90.0, "ramps")
     assert taut is not None and ramps is not None
     assert ramps.z.max() == 90.0 and 52.01 <= taut.z.max() <= 52.2
-    reach = ramp_length(30.0 - VERTICAL_MIN_M, UP, ZPP)  # the floor, held from there
-    assert taut.at(reach) >= 30.0 and holds_floor(taut, 30.0, UP, DOWN, ZPP)
+    reach = ramp_length(30.0 - VERTICAL_MIN_M, UP, ZPP, ZPPP)  # the floor, held from there
+    assert taut.at(reach) >= 30.0 and holds_floor(taut, 30.0, UP, DOWN, ZPP, zppp=ZPPP)
     assert taut.slopes[0] <= UP * (1 + 1e-9)
     # from the floor straight towards the roof's edge (margin and samples' spacing off)
     s = np.linspace(reach + 20.0, 350.0, 50)
@@ -182,42 +198,44 @@ def test_the_taut_profile_holds_the_band_floor_over_low_roofs() -> None:
     roofs = Roofs.of((), (), 2.0)
     for length in (600.0, 1200.0):
         prof = _profile(_street(length), roofs, 60.0, "taut")
-        assert prof is not None and holds_floor(prof, 30.0, UP, DOWN, ZPP)
-        up = ramp_length(30.0 - VERTICAL_MIN_M, UP, ZPP)
-        down = ramp_length(30.0 - VERTICAL_MIN_M, DOWN, ZPP)
+        assert prof is not None and holds_floor(prof, 30.0, UP, DOWN, ZPP, zppp=ZPPP)
+        up = ramp_length(30.0 - VERTICAL_MIN_M, UP, ZPP, ZPPP)
+        down = ramp_length(30.0 - VERTICAL_MIN_M, DOWN, ZPP, ZPPP)
         s = np.linspace(up, length - down, 2001)
         assert (prof.at(s) >= 30.0 - 1e-6).all() and prof.z.max() <= 30.0 + 1e-6
     # cruising at the floor: still the taut profile (a straight climb), not the ramps
     level = _profile(_street(900.0), roofs, 30.0, "taut")
     assert level is not None and level.slopes[0] > 0.0 and level.z.max() == 30.0
-    assert holds_floor(level, 30.0, UP, DOWN, ZPP)
+    assert holds_floor(level, 30.0, UP, DOWN, ZPP, zppp=ZPPP)
     short = _profile(_street(150.0), roofs, 60.0, "taut")
     assert short is not None and 30.0 - 1e-9 <= short.z.max() <= 31.0
-    assert holds_floor(short, 30.0, UP, DOWN, ZPP)
+    assert holds_floor(short, 30.0, UP, DOWN, ZPP, zppp=ZPPP)
 
 
 def test_holds_floor_allows_the_climb_out_and_the_approach_only() -> None:
     """A profile below the floor is refused unless that is on its way up from the take-off
     or down to the landing, each within the steepest ramp's run (to the route's top); a
     flight's approach may begin sooner, where its descent began."""
-    ramp_up = ramp_length(40.0, UP, ZPP)  # 5 m -> 45 m
-    ramp_dn = ramp_length(40.0, DOWN, ZPP)
+    ramp_up = ramp_length(40.0, UP, ZPP, ZPPP)  # 5 m -> 45 m
+    ramp_dn = ramp_length(40.0, DOWN, ZPP, ZPPP)
     ramps = Profile(np.array([0.0, ramp_up, 800.0 - ramp_dn, 800.0]),
                     np.array([5.0, 45.0, 45.0, 5.0]))
-    assert holds_floor(ramps, 30.0, UP, DOWN, ZPP)
+    assert holds_floor(ramps, 30.0, UP, DOWN, ZPP, zppp=ZPPP)
     dip = Profile(np.array([0.0, ramp_up, 400.0, 450.0, 800.0 - ramp_dn, 800.0]),
                   np.array([5.0, 45.0, 45.0, 25.0, 45.0, 5.0]), np.zeros(6))
-    assert not holds_floor(dip, 30.0, UP, DOWN, ZPP)  # below it mid-route
+    assert not holds_floor(dip, 30.0, UP, DOWN, ZPP, zppp=ZPPP)  # below it mid-route
     late = Profile(np.array([0.0, 2.0 * ramp_up, 800.0 - ramp_dn, 800.0]),
                    np.array([5.0, 45.0, 45.0, 5.0]))
-    assert not holds_floor(late, 30.0, UP, DOWN, ZPP)  # climbs too gently to it
+    assert not holds_floor(late, 30.0, UP, DOWN, ZPP, zppp=ZPPP)  # climbs too gently to it
     early = Profile(np.array([0.0, ramp_up, 800.0 - 2.0 * ramp_dn, 800.0]),
                     np.array([5.0, 45.0, 45.0, 5.0]))
-    assert not holds_floor(early, 30.0, UP, DOWN, ZPP)  # leaves it too soon
-    assert holds_floor(early, 30.0, UP, DOWN, ZPP, approach=800.0 - 2.0 * ramp_dn)
+    assert not holds_floor(early, 30.0, UP, DOWN, ZPP, zppp=ZPPP)  # leaves it too soon
+    assert holds_floor(early, 30.0, UP, DOWN, ZPP, approach=800.0 - 2.0 * ramp_dn,
+                       zppp=ZPPP)
     low = Profile.level(800.0, 29.0)
-    assert not holds_floor(low, 30.0, UP, DOWN, ZPP) and holds_floor(low, 0.0, UP, DOWN, ZPP)
-    assert holds_floor(Profile.level(800.0, 30.0), 30.0, UP, DOWN, ZPP)
+    assert not holds_floor(low, 30.0, UP, DOWN, ZPP, zppp=ZPPP)
+    assert holds_floor(low, 0.0, UP, DOWN, ZPP, zppp=ZPPP)
+    assert holds_floor(Profile.level(800.0, 30.0), 30.0, UP, DOWN, ZPP, zppp=ZPPP)
 
 
 def test_plan3d_taut_is_no_longer_than_ramps_and_both_pass_both_3d_checks() -> None:

@@ -23,6 +23,7 @@ from flypath.path import read_path
 from flypath.plan3d import lower_bound_3d, plan_3d, route_of, route_record
 from flypath.route3d import (
     Q_CURV,
+    Q_RATE,
     Q_SLOPE,
     SPLIT,
     VERTICAL_MIN_M,
@@ -86,22 +87,21 @@ def test_a_bad_profile_is_refused(s: list[float], z: list[float], said: str) -> 
 
 
 @settings(max_examples=200)
-@given(rise=st.floats(0.5, 120.0), slope=st.floats(0.05, 2.0), zpp=st.floats(0.005, 0.5))
-def test_a_ramp_of_the_shortest_run_keeps_its_slope_and_vertical_curvature(
-        rise: float, slope: float, zpp: float) -> None:
-    run = ramp_length(rise, slope, zpp)
-    assert ramp_rise(run, slope, zpp) == pytest.approx(rise, rel=1e-9)
+@given(rise=st.floats(0.5, 120.0), slope=st.floats(0.05, 2.0), zpp=st.floats(0.005, 0.5),
+       zppp=st.one_of(st.just(math.inf), st.floats(1e-4, 0.5)))
+def test_a_ramp_of_the_shortest_run_keeps_its_slope_and_vertical_curvature_and_its_rate(
+        rise: float, slope: float, zpp: float, zppp: float) -> None:
+    run = ramp_length(rise, slope, zpp, zppp)
+    assert ramp_rise(run, slope, zpp, zppp) == pytest.approx(rise, rel=1e-9)
     prof = Profile(np.array([0.0, run]), np.array([0.0, rise]))
     s = np.linspace(0.0, run, 4001)
-    assert np.abs(prof.at(s, 1)).max() <= slope * (1 + 1e-9)
-    assert np.abs(prof.at(s, 2)).max() <= zpp * (1 + 1e-6)
-    # and the bounds are reached: the run is the shortest
-    assert max(np.abs(prof.at(s, 1)).max() / slope, np.abs(prof.at(s, 2)).max() / zpp) \
-        == pytest.approx(1.0, rel=1e-4)
-    assert Q_SLOPE == pytest.approx(np.abs(Profile(np.array([0.0, 1.0]), np.array(
-        [0.0, 1.0])).at(s / run, 1)).max(), rel=1e-6)
-    assert Q_CURV == pytest.approx(np.abs(Profile(np.array([0.0, 1.0]), np.array(
-        [0.0, 1.0])).at(s / run, 2)).max(), rel=1e-5)
+    used = (np.abs(prof.at(s, 1)).max() / slope, np.abs(prof.at(s, 2)).max() / zpp,
+            np.abs(prof.at(s, 3)).max() / zppp)
+    assert max(used) <= 1 + 1e-6
+    assert max(used) == pytest.approx(1.0, rel=1e-4)  # and a bound is reached: the shortest
+    unit = Profile(np.array([0.0, 1.0]), np.array([0.0, 1.0]))
+    for order, q in ((1, Q_SLOPE), (2, Q_CURV), (3, Q_RATE)):
+        assert q == pytest.approx(np.abs(unit.at(s / run, order)).max(), rel=1e-5)
 
 
 # -- curvature and torsion ---------------------------------------------------------------------
@@ -300,7 +300,8 @@ def test_a_route_below_the_band_floor_mid_route_is_out_of_the_band() -> None:
     scene, segs = _street(200.0, 10.0)
     scene = _banded(scene)
     zpp = math.sqrt(1.0 - SPLIT**2) * lim["kappa_max"]
-    up, down = (ramp_length(25.0, lim[k], zpp) for k in ("climb_slope", "descent_slope"))
+    zppp = math.sqrt(1.0 - SPLIT**2) * lim["kappa_tau_max"]
+    up, down = (ramp_length(25.0, lim[k], zpp, zppp) for k in ("climb_slope", "descent_slope"))
     ver = {}
     for key, mid in (("ok", 30.0), ("dip", 25.0)):  # the steepest ramps up and down
         prof = Profile(np.array([0.0, up, 150.0, 180.0, 210.0, 380.0 - down, 380.0]),
@@ -653,7 +654,7 @@ def test_a_climbing_route_is_flown_in_rotorpy_within_the_flight_check(shape: str
     from flypath.trajectory import SpeedLimits
 
     v = get_vehicle()
-    scene, segs = _street(25.0, 5.0, length=64.0)  # a 5 m roof 15 m ahead, 2 m margin
+    scene, segs = _street(25.0, 5.0, length=80.0)  # a 5 m roof 15 m ahead, 2 m margin
     prof = _profile(scene, segs, 12.0, v, shape)
     assert prof is not None and prof.z[0] == VERTICAL_MIN_M  # climbs over it along the way
     route = Route3D(segs, prof, 0.0, 0.0, 12.0)

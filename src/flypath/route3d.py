@@ -124,6 +124,8 @@ Q_SLOPE = 15.0 / 8.0
 most ``Q_SLOPE dz / L``."""
 Q_CURV = 10.0 / math.sqrt(3.0)
 """Largest ``|q''|`` (at u = 1/2 -+ sqrt(3)/6)."""
+Q_RATE = 60.0
+"""Largest ``|q'''|`` (at u = 0 and 1)."""
 
 
 class Route3DError(FlypathError, ValueError):
@@ -313,17 +315,19 @@ class Profile:
                                f"must be numbers ({exc})") from None
 
 
-def ramp_length(rise: float, slope: float, zpp: float) -> float:
-    """The shortest smoothstep run (m) for a climb of ``|rise|`` within ``slope`` and a vertical
-    curvature ``zpp`` (1/m)."""
+def ramp_length(rise: float, slope: float, zpp: float, zppp: float = math.inf) -> float:
+    """The shortest smoothstep run (m) for a climb of ``|rise|`` within ``slope``, a vertical
+    curvature ``zpp`` (1/m) and its rate ``zppp`` (1/m^2)."""
     rise = abs(rise)
-    return max(Q_SLOPE * rise / slope, math.sqrt(Q_CURV * rise / zpp))
+    return max(Q_SLOPE * rise / slope, math.sqrt(Q_CURV * rise / zpp),
+               (Q_RATE * rise / zppp) ** (1.0 / 3.0))
 
 
-def ramp_rise(run: float, slope: float, zpp: float) -> float:
+def ramp_rise(run: float, slope: float, zpp: float, zppp: float = math.inf) -> float:
     """The largest climb (m) a smoothstep of ``run`` (m) may make (inverse of
     :func:`ramp_length`)."""
-    return min(run * slope / Q_SLOPE, zpp * run * run / Q_CURV)
+    rate = zppp * run**3 / Q_RATE if math.isfinite(zppp) else math.inf
+    return min(run * slope / Q_SLOPE, zpp * run * run / Q_CURV, rate)
 
 
 FLOOR_TOL_M = 1e-6
@@ -331,19 +335,20 @@ FLOOR_TOL_M = 1e-6
 
 
 def floor_stretch(z0: float, z1: float, top: float, length: float, slope_up: float,
-                  slope_down: float, zpp: float) -> tuple[float, float]:
+                  slope_down: float, zpp: float, zppp: float = math.inf
+                  ) -> tuple[float, float]:
     """Where a profile of horizontal ``length`` from ``z0`` to ``z1`` (the tops of the
     take-off and the landing) whose highest altitude is ``top`` must hold the band's floor:
     from the run of the steepest ramp from ``z0`` up to ``top`` (:func:`ramp_length`, the
     climb of the ramps) to that of the steepest ramp down from ``top`` to ``z1`` before the
     end. Below the floor is the climb-out before the first, the approach after the second."""
-    up = ramp_length(top - z0, slope_up, zpp) if top > z0 else 0.0
-    down = ramp_length(top - z1, slope_down, zpp) if top > z1 else 0.0
+    up = ramp_length(top - z0, slope_up, zpp, zppp) if top > z0 else 0.0
+    down = ramp_length(top - z1, slope_down, zpp, zppp) if top > z1 else 0.0
     return up, length - down
 
 
 def holds_floor(profile: Profile, floor: float, slope_up: float, slope_down: float,
-                zpp: float, approach: float = math.inf) -> bool:
+                zpp: float, approach: float = math.inf, zppp: float = math.inf) -> bool:
     """Whether ``profile`` keeps to the band's ``floor`` (m) but on its climb-out and its
     approach (:func:`floor_stretch`; the approach from ``approach`` m on where that is sooner:
     where a flight's descent began, :func:`flypath.replanning.fly_3d`): it reaches the floor,
@@ -357,7 +362,7 @@ def holds_floor(profile: Profile, floor: float, slope_up: float, slope_down: flo
     if top < floor - FLOOR_TOL_M:
         return False
     lo, hi = floor_stretch(float(z[0]), float(z[-1]), top, profile.length, slope_up,
-                           slope_down, zpp)
+                           slope_down, zpp, zppp)
     hi = min(hi, approach)
     return bool(lo >= hi or profile.span_extreme(lo, hi, np.minimum) >= floor - FLOOR_TOL_M)
 
@@ -582,7 +587,7 @@ def roof_floor(roofs: Roofs, xy: FloatArray, dist: float) -> FloatArray:
 # -- the profile ------------------------------------------------------------------------------
 
 def _lowest_start(s: FloatArray, floor: FloatArray, z_from: float, z_to: float,
-                  slope: float, zpp: float, hover: bool) -> tuple[float, float]:
+                  slope: float, zpp: float, zppp: float, hover: bool) -> tuple[float, float]:
     """The lowest altitude (and the run) a climb to ``z_to`` along the distances ``s`` may
     start from, at least ``z_from``, clearing ``floor`` (bisection: a higher start is a
     shorter climb and lies higher everywhere). Without ``hover`` it starts at ``z_from`` or
@@ -591,7 +596,7 @@ def _lowest_start(s: FloatArray, floor: FloatArray, z_from: float, z_to: float,
     def clears(z0: float) -> bool:
         if z0 >= z_to:
             return True
-        run = ramp_length(z_to - z0, slope, zpp)
+        run = ramp_length(z_to - z0, slope, zpp, zppp)
         u = np.clip(s / run, 0.0, 1.0)
         q = np.polynomial.polynomial.polyval(u, _BASIS[1])  # the smoothstep
         return bool((z0 + (z_to - z0) * q >= floor).all())
@@ -605,7 +610,7 @@ def _lowest_start(s: FloatArray, floor: FloatArray, z_from: float, z_to: float,
         while z0 - lo > 1e-3:
             mid = 0.5 * (lo + z0)
             lo, z0 = (lo, mid) if clears(mid) else (mid, z0)
-    run = ramp_length(z_to - z0, slope, zpp) if z_to > z0 else 0.0
+    run = ramp_length(z_to - z0, slope, zpp, zppp) if z_to > z0 else 0.0
     return (z_to, 0.0) if run < MIN_RUN_M else (z0, run)
 
 
@@ -728,7 +733,7 @@ def _floor_target(s: FloatArray, floor: float, z0: float, z1: float, slope_up: f
     route's top being no lower), likewise before the end; the hull's corner is put the reach
     of a full-slope corner's rounding (:func:`_corners`) before that, where a straight climb
     allows."""
-    lo, hi = floor_stretch(z0, z1, floor, float(s[-1]), slope_up, slope_down, zpp)
+    lo, hi = floor_stretch(z0, z1, floor, float(s[-1]), slope_up, slope_down, zpp, zppp)
     if floor <= 0.0 or lo >= hi:
         return None
     half = _corners(np.array([slope_up, 0.0, -slope_down]), zpp, zppp)[0]
@@ -780,7 +785,8 @@ def _taut(s: FloatArray, floor: FloatArray, a_min: float, b_min: float, slope_up
         if prof.piece_curvature().max() > zpp or hi.max() > slope_up or -lo.min() > slope_down:
             return None  # not expected (the chords are within the slopes): the ramps then
         short = target - prof.at(s)
-        if short.max() <= 0.0 and holds_floor(prof, top_min, slope_up, slope_down, zpp):
+        if short.max() <= 0.0 and holds_floor(prof, top_min, slope_up, slope_down, zpp,
+                                                 zppp=zppp):
             return prof
         # the sag made good, and half again: the corner's rounding moves with the hull
         need = np.where(short > 0.0, np.maximum(need, lead) + 1.5 * short + 1e-3, need)
@@ -853,7 +859,7 @@ def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: f
     if start_z > cruise or goal_z > cruise:
         raise Route3DError(f"the start ({start_z:g} m) and the goal ({goal_z:g} m) must lie no "
                            f"higher than the cruise altitude ({cruise:g} m)")
-    zpp = VERTICAL_SHARE * kappa_max
+    zpp, zppp = VERTICAL_SHARE * kappa_max, VERTICAL_SHARE * sigma_max
     s, floor = route_floor(segments, roofs, margin, spacing)
     length = float(s[-1])
     lift = vertical_leg_m(hover)
@@ -861,15 +867,15 @@ def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: f
         raise ValueError(f"shape must be one of {PROFILE_SHAPES}, got {shape!r}")
     if shape == "taut":
         taut = _taut(s, floor, min(cruise, start_z + lift), min(cruise, goal_z + lift),
-                     slope_up, slope_down, zpp, VERTICAL_SHARE * sigma_max, hover,
+                     slope_up, slope_down, zpp, zppp, hover,
                      min(top_min, cruise), cruise)
         if taut is not None:
             return taut
     z_up, run_up = _lowest_start(s, floor, min(cruise, start_z + lift), cruise, slope_up, zpp,
-                                 hover)
+                                 zppp, hover)
     back = length - s[::-1]
     z_dn, run_dn = _lowest_start(back, floor[::-1], min(cruise, goal_z + lift), cruise,
-                                 slope_down, zpp, hover)
+                                 slope_down, zpp, zppp, hover)
     if math.isnan(z_up) or math.isnan(z_dn):
         return None
     if run_up + run_dn > length:  # shorten both in proportion: each starts higher
@@ -877,8 +883,8 @@ def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: f
             return None
         k = length / (run_up + run_dn)
         run_up, run_dn = run_up * k, run_dn * k
-        z_up = max(z_up, cruise - ramp_rise(run_up, slope_up, zpp))
-        z_dn = max(z_dn, cruise - ramp_rise(run_dn, slope_down, zpp))
+        z_up = max(z_up, cruise - ramp_rise(run_up, slope_up, zpp, zppp))
+        z_dn = max(z_dn, cruise - ramp_rise(run_dn, slope_down, zpp, zppp))
     knots, zs = [0.0], [z_up]
     if run_up > 0:
         knots.append(run_up)
@@ -999,7 +1005,8 @@ def verify_route3d(scene: Any, route: Route3D, limits: dict[str, float],
         first = (float(x), float(y), float(z))
     turning = smp.kappa >= TURNING * limits["kappa_max"]
     held = holds_floor(route.profile, lo, limits["climb_slope"], limits["descent_slope"],
-                       VERTICAL_SHARE * limits["kappa_max"], approach)
+                       VERTICAL_SHARE * limits["kappa_max"], approach,
+                       VERTICAL_SHARE * limits["kappa_tau_max"])
     return Verification3D(
         collides=bool(ver2.collides or hit.any()), layer=ver2, roof_hits=int(hit.sum()),
         first_hit_point=first, min_roof_clearance_m=float(above.min(initial=math.inf)),

@@ -223,7 +223,7 @@ def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v
     the lowest landing altitude that clears it (for a vehicle that hovers, the rest of the way
     down a vertical landing where the route is too short for the descent). None where the
     level-off comes too low (it would have to climb back) or no descent clears the floor."""
-    zpp = VERTICAL_SHARE * v.kappa_max
+    zpp, zppp = VERTICAL_SHARE * v.kappa_max, VERTICAL_SHARE * v.sigma_max
     length = float(prof.s[-1])
     if at >= length - STEP_M:
         return None
@@ -234,7 +234,7 @@ def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v
         head = prof.cut(at)
     except Route3DError:
         return None  # no room for a cut there (a knot within a centimetre)
-    level = _level_off(head, zpp, VERTICAL_SHARE * v.sigma_max)
+    level = _level_off(head, zpp, zppp)
     if level is None or level[0] >= length - STEP_M:
         return None
     s_l, z_l = level
@@ -242,14 +242,14 @@ def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v
     lift = vertical_leg_m(v.can_hover)
     back = length - s[ahead][::-1]
     z_dn, run_dn = _lowest_start(back, floor[ahead][::-1], min(z_l, goal_z + lift), z_l,
-                                 v.slope_max(False), zpp, v.can_hover)
+                                 v.slope_max(False), zpp, zppp, v.can_hover)
     if math.isnan(z_dn):
         return None
     if run_dn > length - s_l:  # too short for the descent: land the rest vertically
         if not v.can_hover:
             return None
         run_dn = length - s_l
-        z_dn = max(z_dn, z_l - ramp_rise(run_dn, v.slope_max(False), zpp))
+        z_dn = max(z_dn, z_l - ramp_rise(run_dn, v.slope_max(False), zpp, zppp))
     assert head.dz is not None and head.ddz is not None
     knots, zs = [s_l], [z_l]  # s_l is short of the end (above)
     if length - run_dn > s_l + STEP_M:
