@@ -275,11 +275,38 @@ def test_a_roof_beside_the_pad_is_flown_around_when_climbing_over_it_costs_more(
     plain, around = plan.candidates
     assert plain.around == 0 and plain.found and plain.takeoff_m > 35.0
     assert around.around == 1 and around.found and around.takeoff_m == VERTICAL_MIN_M
-    assert plan.trip_s == around.trip_s < plain.trip_s
+    # the climb over it is slower by its trip's lower bound alone: its trip is not computed
+    assert plan.trip_s == around.trip_s < plain.trip_bound_s and math.isnan(plain.trip_s)
     layer = scene.at_altitude(60.0, (0,))
     assert len(layer.obstacles) == 1 and len(scene.at_altitude(60.0).obstacles) == 0
     with pytest.raises(ScenarioError, match="around"):
         scene.at_altitude(60.0, (2,))
+
+
+def test_plan3d_flies_around_only_the_roofs_that_make_a_leg_taller() -> None:
+    """A 40 m roof across the street 6 m ahead (A, a little nearer its south side), a second
+    one (C) where the way south of A passes, and a third (B) behind the pad: each within reach
+    of no climb from a 5 m take-off. The layer is planned around A (its route then passes C:
+    a 14 m take-off), then around A and C (the way north: 5 m), never around B, which no
+    route meets (the cone of every roof no climb could clear holds all three)."""
+    from flypath.plan3d import _around, plan_3d
+    from flypath.vehicle import get_vehicle
+    from flypath.world.scenario import load_scenario
+
+    d = {"name": "pads", "bounds": {"min": [0, 0], "max": [400, 100]}, "start": [10, 50],
+         "goal": [380, 50], "safety_margin": 2.0, "altitude": {"min": 30, "max": 90},
+         "obstacles": [{"type": "rect", "min": [16, 38], "max": [30, 65], "height": 40.0},
+                       {"type": "rect", "min": [40, 25], "max": [60, 35.5], "height": 40.0},
+                       {"type": "rect", "min": [0, 0], "max": [12, 20], "height": 40.0}]}
+    scene = load_scenario(d)
+    plan = plan_3d(scene, altitudes=[60.0])
+    assert plan.success and plan.route is not None
+    assert [c.around for c in plan.candidates] == [0, 1, 2]
+    plain, round1, round2 = plan.candidates
+    assert plain.takeoff_m > 35.0 and 5.0 < round1.takeoff_m < 35.0
+    assert round2.takeoff_m == round2.landing_m == VERTICAL_MIN_M
+    assert plan.trip_s == round2.trip_s and plan.route.segments[:, :, 1].max() > 67.0
+    assert _around(scene, 60.0, get_vehicle()) == (0, 1, 2)
 
 
 def test_the_taut_profile_comes_down_from_a_raised_pad_within_its_slope() -> None:

@@ -346,8 +346,14 @@ def test_plan_3d_finds_a_verified_route_within_every_limit(city, city_plan) -> N
     # the horizontal route was planned with the split's share of the curvature limit
     assert bezier.curvature(p.route.segments, np.linspace(0, 1, 200)).max() \
         <= SPLIT * lim["kappa_max"] * (1 + 1e-6)
-    best = min((c for c in p.candidates if c.found), key=lambda c: c.trip_s)
+    # the fastest: the least trip computed, and no candidate's bound below it (the others'
+    # trips were not needed); the bound is below every trip computed
+    found = [c for c in p.candidates if c.found]
+    timed = [c for c in found if not math.isnan(c.trip_s)]
+    best = min(timed, key=lambda c: c.trip_s)
     assert p.route.cruise_m == best.altitude_m and p.trip_s == best.trip_s
+    assert all(c.trip_bound_s >= p.trip_s for c in found if math.isnan(c.trip_s))
+    assert all(c.trip_bound_s <= c.trip_s for c in timed) and len(timed) < len(found)
     assert p.length_m >= lower_bound_3d(city, step=15.0) - 1e-6
 
 

@@ -409,9 +409,11 @@ def offboard_setpoints(segments: ArrayLike, rate: float, *, alt: float = 30.0,
     zeros = np.zeros_like(t)
     z, vz, az = zeros + alt, zeros, zeros
     if route3d is not None:  # z(s): vz = v z', az = a_long z' + v^2 z''
-        slope, bend = route3d.profile.at(s, 1), route3d.profile.at(s, 2)
+        # the profile's distances (its samples' arc lengths) end where the speed profile's do
+        sz = s * (route3d.profile.length / prof.s[-1])
+        slope, bend = route3d.profile.at(sz, 1), route3d.profile.at(sz, 2)
         v = at(prof.speed)
-        z = route3d.profile.at(s) - route3d.start_z
+        z = route3d.profile.at(sz) - route3d.start_z
         vz, az = v * slope, at(prof.a_long) * slope + v * v * bend
     start = segs[0, 0]
     position = np.column_stack([along(prof.position[:, 0]) - start[0],

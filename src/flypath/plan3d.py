@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -40,6 +40,7 @@ from flypath.route3d import (
     build_profile,
     length_3d,
     route_limits,
+    spaced_points,
     speed_ceiling,
     verify_route3d,
     vertical_leg_m,
@@ -48,12 +49,15 @@ from flypath.trajectory import Trajectory
 from flypath.vehicle import Vehicle, load_vehicle
 from flypath.world.scenario import DEFAULT_ALTITUDE_BAND, Scenario
 
-__all__ = ["ALTITUDE_STEP_M", "Candidate", "Plan3D", "plan_3d", "trip_time", "candidates",
-           "lower_bound_3d", "OBJECTIVES", "route_record", "route_of", "flight_profile",
-           "verification3d_dict"]
+__all__ = ["ALTITUDE_STEP_M", "AROUND_ROUNDS", "Candidate", "Plan3D", "plan_3d", "trip_time",
+           "trip_bound", "candidates", "lower_bound_3d", "OBJECTIVES", "route_record",
+           "route_of", "flight_profile", "verification3d_dict"]
 
 ALTITUDE_STEP_M = 15.0
 """Spacing of the candidate cruise altitudes (m)."""
+AROUND_ROUNDS = 5
+"""At most this many plans of a layer flying around more of the roofs beside the pads
+(:func:`plan_3d`), then once around every roof no climb could clear."""
 OBJECTIVES = ("time", "length")
 
 
@@ -69,11 +73,15 @@ class Candidate:
     length_m: float = math.nan
     horizontal_m: float = math.nan
     trip_s: float = math.nan
+    """The whole trip's time (:func:`trip_time`); ``nan`` where it was not needed (a slower
+    candidate than the chosen one by ``trip_bound_s``, or any but the chosen one by length)."""
     takeoff_m: float = math.nan
     landing_m: float = math.nan
     message: str = ""
     around: int = 0
     """Buildings lower than the altitude flown around beside the pads (:func:`plan_3d`)."""
+    trip_bound_s: float = math.nan
+    """A lower bound of ``trip_s`` (:func:`trip_bound`)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,6 +130,16 @@ def trip_time(route: Route3D, vehicle: Vehicle) -> float:
     return flight_profile(route, vehicle).duration_s + _vertical_s(route, vehicle)
 
 
+def trip_bound(route: Route3D, vehicle: Vehicle) -> float:
+    """A lower bound (s) of :func:`trip_time`, a tenth of its cost: the speed profile's time
+    without its jerk limit (:func:`~flypath.trajectory.duration_bound`)."""
+    from flypath.trajectory import SpeedLimits, duration_bound
+
+    return duration_bound(route.segments, SpeedLimits.for_vehicle(vehicle),
+                          ceiling=speed_ceiling(route.profile, vehicle.v_max,
+                                                vehicle.a_lat_max)) + _vertical_s(route, vehicle)
+
+
 def flight_profile(route: Route3D, vehicle: Vehicle) -> Trajectory:
     """The speed profile along ``route`` (horizontal speeds and distances; the altitude is
     ``route.profile.at(s)``) within the vehicle's limits and its climbs' ceiling."""
@@ -150,6 +168,19 @@ def _tall(route: Route3D, vehicle: Vehicle) -> bool:
                 or route.profile.z[-1] > min(route.cruise_m, route.goal_z + lift) + 0.5)
 
 
+def _low(scene: Scenario, z: float, without: tuple[int, ...] = ()
+         ) -> tuple[list[int], Roofs | None]:
+    """The obstacles (but ``without``) lower than the layer at ``z`` less the margin, standing
+    on the ground (within the margin), and their roofs (``None`` where there are none)."""
+    m = scene.safety_margin
+    low = [i for i in range(len(scene.obstacles)) if (h := scene.height_of(i)) is not None
+           and h + m < z and scene.base_of(i) <= m and i not in without]
+    if not low:
+        return low, None
+    return low, Roofs.of(tuple(scene.obstacles[i] for i in low),
+                         tuple(scene.height_of(i) for i in low), m)
+
+
 def _around(scene: Scenario, z: float, vehicle: Vehicle) -> tuple[int, ...]:
     """The obstacles lower than the layer at ``z`` that no climb from the start's shortest
     take-off within the vehicle's slope could clear, nor any descent to the goal's: those
@@ -157,13 +188,10 @@ def _around(scene: Scenario, z: float, vehicle: Vehicle) -> tuple[int, ...]:
     take-off's top plus the slope times their distance from the pad (the route's distance to
     them is no less), less the margin and half a metre."""
     m = scene.safety_margin
-    low = [i for i in range(len(scene.obstacles)) if (h := scene.height_of(i)) is not None
-           and h + m < z and scene.base_of(i) <= m]
-    if not low:
+    low, roofs = _low(scene, z)
+    if roofs is None:
         return ()
     lift = vertical_leg_m(vehicle.can_hover)
-    roofs = Roofs.of(tuple(scene.obstacles[i] for i in low),
-                     tuple(scene.height_of(i) for i in low), m)
     ceiling = roofs.ceilings + ROOF_SLACK_M
 
     def reach(p: Any, z0: float, slope: float) -> Any:
@@ -173,6 +201,52 @@ def _around(scene: Scenario, z: float, vehicle: Vehicle) -> tuple[int, ...]:
     far = (ceiling > reach(scene.start, scene.start_altitude, vehicle.slope_max(True))) | \
         (ceiling > reach(scene.goal, scene.goal_altitude, vehicle.slope_max(False)))
     return tuple(low[k] for k in np.flatnonzero(far))
+
+
+def _in_the_way(scene: Scenario, route: Route3D, vehicle: Vehicle, around: tuple[int, ...]
+                ) -> tuple[int, ...]:
+    """The obstacles lower than ``route``'s layer (but those ``around``) it passes within the
+    margin of higher than a climb from the start's shortest take-off within the vehicle's
+    slope could reach at that distance along the route, or a descent to the goal's (less half
+    a metre, as :func:`_around`): those that made its take-off or landing taller."""
+    low, roofs = _low(scene, route.cruise_m, around)
+    if roofs is None:
+        return ()
+    p, s = spaced_points(route.segments, 0.5)
+    ip, io = roofs.near(p, scene.safety_margin + 0.25)
+    lift = vertical_leg_m(vehicle.can_hover)
+    ceiling = roofs.ceilings[io] + ROOF_SLACK_M
+    up = scene.start_altitude + lift + vehicle.slope_max(True) * np.maximum(s[ip] - 0.5, 0.0)
+    down = scene.goal_altitude + lift + vehicle.slope_max(False) \
+        * np.maximum(s[-1] - s[ip] - 0.5, 0.0)
+    return tuple(sorted({low[k] for k in io[(ceiling > up) | (ceiling > down)]}))
+
+
+def _flown_around(scene: Scenario, z: float, vehicle: Vehicle, seed: int,
+                  options: dict[str, Any], shape: str, route: Route3D | None
+                  ) -> list[tuple[Candidate, Route3D | None, PlanResult]]:
+    """The layer at ``z`` planned again flying around the roofs beside the pads that made
+    ``route``'s take-off or landing taller (:func:`_in_the_way`), and again around those the
+    new route meets, until its legs are the shortest (at most :data:`AROUND_ROUNDS` plans;
+    each a candidate); where that does not settle (or there is no ``route``: a vehicle that
+    cannot hover found no climb), once around every roof no climb could clear
+    (:func:`_around`)."""
+    out: list[tuple[Candidate, Route3D | None, PlanResult]] = []
+    around: tuple[int, ...] = ()
+    for _ in range(AROUND_ROUNDS if route is not None else 0):
+        assert route is not None
+        more = _in_the_way(scene, route, vehicle, around)
+        if not more:
+            return out  # taller for another reason (a roof over a pad): no more to fly around
+        around = tuple(sorted({*around, *more}))
+        out.append(_try(scene, z, vehicle, seed, options, shape, around))
+        route = out[-1][1]
+        if route is None or not _tall(route, vehicle):
+            return out
+    cone = _around(scene, z, vehicle)
+    if cone and cone != around:
+        out.append(_try(scene, z, vehicle, seed, options, shape, cone))
+    return out
 
 
 def _try(scene: Scenario, z: float, vehicle: Vehicle, seed: int, options: dict[str, Any],
@@ -206,7 +280,7 @@ def _try(scene: Scenario, z: float, vehicle: Vehicle, seed: int, options: dict[s
 
     return Candidate(z, flown, True, took, length_m=length_3d(route),
                      horizontal_m=float(bezier.arc_length(res.segments).sum()),
-                     trip_s=trip_time(route, vehicle), takeoff_m=route.takeoff_m,
+                     trip_bound_s=trip_bound(route, vehicle), takeoff_m=route.takeoff_m,
                      landing_m=route.landing_m, around=len(around)), route, res
 
 
@@ -242,34 +316,67 @@ def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
             routes.append((cand, route, res))
         elif not tried[1:] and res is not None and not res.success and nested:
             break  # none at the highest altitude (a goal walled in): none lower either
-        if profile == "taut" and res.success and (route is None or _tall(route, v)) \
-                and (around := _around(scene, z, v)):
+        if profile == "taut" and res.success and (route is None or _tall(route, v)):
             # a roof beside a pad made the take-off or landing taller (or, for a vehicle that
             # cannot hover, left no climb): the same layer flown around what it cannot clear
-            alt, alt_route, alt_res = _try(scene, z, v, seed, options, profile, around)
-            tried.append(alt)
-            if alt_route is not None:
-                routes.append((alt, alt_route, alt_res))
+            for alt, alt_route, alt_res in _flown_around(scene, z, v, seed, options, profile,
+                                                         route):
+                tried.append(alt)
+                if alt_route is not None:
+                    routes.append((alt, alt_route, alt_res))
     tried.sort(key=lambda c: c.altitude_m)
     if not routes:
         return Plan3D(None, None, tuple(tried), objective, time_s=time.perf_counter() - t0,
                       vehicle=v, result=res, scene=scene)
-    key = "trip_s" if objective == "time" else "length_m"
-    ranked = sorted(routes, key=lambda cr: getattr(cr[0], key))
-    chosen, ver, cert = ranked[0], None, None
-    limits = route_limits(v)
-    for pick in ranked:  # the best that passes both 3-D checks, else the best
-        check, proof = verify_route3d(scene, pick[1], limits), \
-            certify_route3d(scene, pick[1], limits)
-        passed = check.ok and proof.ok
-        if ver is None or passed:
-            chosen, ver, cert = pick, check, proof
-        if passed:
-            break
-    best, route, res = chosen
-    return Plan3D(route, ver, tuple(tried), objective, trip_s=best.trip_s,
+    pick, ver, cert, trips = _choose(scene, routes, objective, v)
+    tried = [replace(c, trip_s=trips[id(c)]) if id(c) in trips else c for c in tried]
+    best, route, res = routes[pick]
+    return Plan3D(route, ver, tuple(tried), objective, trip_s=trips[id(best)],
                   length_m=best.length_m, time_s=time.perf_counter() - t0, vehicle=v,
                   result=res, scene=scene, certificate=cert)
+
+
+def _choose(scene: Scenario, routes: list[tuple[Candidate, Route3D, PlanResult]],
+            objective: str, vehicle: Vehicle
+            ) -> tuple[int, Verification3D, Certificate3D, dict[int, float]]:
+    """The best of ``routes`` by ``objective`` that passes both 3-D checks (else the best),
+    its checks, and the trip times computed (by the candidate's ``id``). By time, a branch and
+    bound: the trip times of the candidates in the order of their bounds, up to the first
+    bound above the fastest trip known; the fastest of those is checked, and if it fails, the
+    next. By length, only the chosen one's."""
+    limits = route_limits(vehicle)
+    trips: dict[int, float] = {}
+
+    def trip(i: int) -> float:
+        c = routes[i][0]
+        if id(c) not in trips:
+            trips[id(c)] = trip_time(routes[i][1], vehicle)
+        return trips[id(c)]
+
+    key = "trip_bound_s" if objective == "time" else "length_m"
+    left = sorted(range(len(routes)), key=lambda i: getattr(routes[i][0], key))
+    chosen: tuple[int, Verification3D, Certificate3D] | None = None
+    while left:
+        pick = left[0]
+        if objective == "time":
+            fastest = min((trips[id(routes[i][0])] for i in left if id(routes[i][0]) in trips),
+                          default=math.inf)
+            for i in left:  # by bound
+                if routes[i][0].trip_bound_s > fastest * (1 + 1e-9):
+                    break
+                fastest = min(fastest, trip(i))
+            pick = min((i for i in left if id(routes[i][0]) in trips),
+                       key=lambda i: (trips[id(routes[i][0])], left.index(i)))
+        left.remove(pick)
+        check, proof = verify_route3d(scene, routes[pick][1], limits), \
+            certify_route3d(scene, routes[pick][1], limits)
+        if chosen is None or (check.ok and proof.ok):
+            chosen = (pick, check, proof)
+        if check.ok and proof.ok:
+            break
+    assert chosen is not None
+    trip(chosen[0])
+    return (*chosen, trips)
 
 
 def lower_bound_3d(scene: Scenario, vehicle: Vehicle | str | None = None,

@@ -75,6 +75,7 @@ __all__ = [
     "verify_route3d",
     "roof_floor",
     "route_floor",
+    "spaced_points",
     "vertical_leg_m",
     "floor_stretch",
     "holds_floor",
@@ -794,7 +795,7 @@ def _taut(s: FloatArray, floor: FloatArray, a_min: float, b_min: float, slope_up
     return None
 
 
-def _spaced(segs: FloatArray, spacing: float) -> tuple[FloatArray, FloatArray]:
+def spaced_points(segs: FloatArray, spacing: float) -> tuple[FloatArray, FloatArray]:
     """Points of the chain ``segs`` at most ``spacing`` apart along it, and their distance
     along it: each segment at equal steps of its parameter, as many as
     ``3 max |P_j+1 - P_j| / spacing`` (at least 8; ``|B'(t)|`` is at most that over the
@@ -828,7 +829,7 @@ def route_floor(segments: ArrayLike, roofs: Roofs, margin: float, spacing: float
     of profile no lower than it at the samples clears the roofs between them too: a point
     between two samples lies within ``spacing / 2`` of one, and each sample's floor is the
     largest of its own and its neighbours'."""
-    p, s = _spaced(np.asarray(segments, dtype=float), spacing)
+    p, s = spaced_points(np.asarray(segments, dtype=float), spacing)
     floor = roof_floor(roofs, p, margin + 0.5 * spacing)
     pad = np.pad(floor, 1, mode="edge")
     floor = np.maximum(floor, np.maximum(pad[:-2], pad[2:]))

@@ -42,8 +42,8 @@ from flypath.errors import OptionError
 from flypath.geometry import bezier
 from flypath.vehicle import Vehicle
 
-__all__ = ["SpeedLimits", "Trajectory", "speed_profile", "lateral_acceleration_at",
-           "CSV_COLUMNS"]
+__all__ = ["SpeedLimits", "Trajectory", "speed_profile", "duration_bound",
+           "lateral_acceleration_at", "CSV_COLUMNS"]
 
 Float = NDArray[np.float64]
 Ceiling = Callable[[Float, Float], Float]
@@ -179,21 +179,11 @@ def speed_profile(segments: ArrayLike, limits: SpeedLimits | None = None, *,
     given, is one more speed ceiling at the arc lengths ``s`` (the largest curvature near each
     in ``kappa``): a 3-D route's climbs (:func:`flypath.route3d.speed_ceiling`)."""
     limits = limits or SpeedLimits()
-    segs = np.asarray(segments, dtype=float)
-    if segs.ndim != 3 or segs.shape[1:] != (4, 2) or segs.shape[0] == 0:
-        raise ValueError(f"a route needs segments (m >= 1, 4, 2), got {segs.shape}")
-    if not (math.isfinite(ds) and ds > 0):
-        raise OptionError("ds", ds, "must be a finite number > 0 (m)")
-    if limits.j_max is not None:
-        ds = max(ds, LP_SPACING_M, _length(segs) / (LP_NODES - 1))
-    s, pos, heading, kap, v_lim = _grid(segs, limits, ds, ceiling)
+    s, pos, heading, kap, v_lim = _sampled(segments, limits, ds, ceiling)
     v = _accel_profile(s, v_lim, limits)
     if limits.j_max is not None:
         v = _jerk_profile(s, v, kap, limits)
-    vs = v[:-1] + v[1:]
-    if (vs <= 0).any():
-        raise OptionError("v_start", limits.v_start, "the profile never moves")
-    t = np.concatenate([[0.0], np.cumsum(2.0 * np.diff(s) / vs)])
+    t = _times(s, v, limits)
     tangent = np.column_stack([np.cos(heading), np.sin(heading)])
     normal = np.column_stack([-tangent[:, 1], tangent[:, 0]])
     # longitudinal acceleration from v dv/ds (central differences in s)
@@ -205,6 +195,44 @@ def speed_profile(segments: ArrayLike, limits: SpeedLimits | None = None, *,
                       heading=np.arctan2(np.sin(heading), np.cos(heading)), curvature=kap,
                       a_lat=a_lat, a_long=a_long, limits=limits,
                       j_long=_jerk(t, v * v, np.diff(s), 0.0), j_lat=_jerk(t, v * v * kap))
+
+
+def duration_bound(segments: ArrayLike, limits: SpeedLimits | None = None, *,
+                   ds: float = 0.05, ceiling: Ceiling | None = None) -> float:
+    """A lower bound (s) of ``speed_profile(segments, limits, ds=ds, ceiling=ceiling)``'s
+    duration, a fraction of its cost where there is a jerk limit: the time at the passes'
+    speeds on the same samples (raised to ``v_min`` where they are below it), which every
+    round of the jerk-limited profile stays under (within 0.5 % of it on city routes)."""
+    limits = limits or SpeedLimits()
+    s, _, _, _, v_lim = _sampled(segments, limits, ds, ceiling)
+    v = _accel_profile(s, v_lim, limits)
+    if limits.j_max is not None:
+        x_lo = np.full(len(s), limits.v_min**2)
+        x_lo[0], x_lo[-1] = limits.v_start**2, limits.v_end**2
+        v = np.sqrt(np.maximum(v * v, x_lo))
+    return float(_times(s, v, limits)[-1])
+
+
+def _sampled(segments: ArrayLike, limits: SpeedLimits, ds: float, ceiling: Ceiling | None
+             ) -> tuple[Float, ...]:
+    """:func:`_grid` of the checked ``segments`` every ``ds`` (with a jerk limit, no closer
+    than the linear programmes' samples)."""
+    segs = np.asarray(segments, dtype=float)
+    if segs.ndim != 3 or segs.shape[1:] != (4, 2) or segs.shape[0] == 0:
+        raise ValueError(f"a route needs segments (m >= 1, 4, 2), got {segs.shape}")
+    if not (math.isfinite(ds) and ds > 0):
+        raise OptionError("ds", ds, "must be a finite number > 0 (m)")
+    if limits.j_max is not None:
+        ds = max(ds, LP_SPACING_M, _length(segs) / (LP_NODES - 1))
+    return _grid(segs, limits, ds, ceiling)
+
+
+def _times(s: Float, v: Float, limits: SpeedLimits) -> Float:
+    """The time at each sample flying the speeds ``v`` at the arc lengths ``s``."""
+    vs = v[:-1] + v[1:]
+    if (vs <= 0).any():
+        raise OptionError("v_start", limits.v_start, "the profile never moves")
+    return np.concatenate([[0.0], np.cumsum(2.0 * np.diff(s) / vs)])
 
 
 def _length(segs: Float) -> float:

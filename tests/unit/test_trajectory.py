@@ -229,3 +229,51 @@ def test_the_vectorised_passes_are_the_recurrences(n, v_start, v_end, a_long, se
     assert np.all(mine <= v_lim) and mine[0] <= v_start and mine[-1] <= v_end
     assert np.allclose(mine, ref, rtol=1e-8, atol=1e-6)
     assert np.all(mine[v_lim == 0.0] == 0.0)
+
+
+def _smooth_chain(pts: np.ndarray) -> np.ndarray:
+    """A C1 chain of cubics through ``pts`` (Catmull-Rom tangents)."""
+    tan = np.gradient(pts, axis=0)
+    return np.stack([np.stack([a, a + ta / 3.0, b - tb / 3.0, b])
+                     for a, b, ta, tb in zip(pts[:-1], pts[1:], tan[:-1], tan[1:], strict=True)])
+
+
+@settings(max_examples=60, deadline=None)
+@given(steps=st.lists(st.tuples(st.floats(10.0, 120.0), st.floats(-1.5, 1.5)), min_size=2,
+                      max_size=6),
+       vehicle=st.sampled_from(["delivery-quad", "heavy-lift"]), slow=st.booleans())
+def test_the_duration_bound_is_below_the_jerk_limited_profiles_duration(steps, vehicle, slow):
+    """Random smooth routes (runs and turns; C1 only, so a vehicle that hovers: the
+    fixed-wing's jerk rows need G2 joins at v_min), with and without a speed ceiling along
+    them: the bound never exceeds the jerk-limited profile's duration (the rounds stay under
+    the passes' speeds) and equals the passes' own duration without a jerk limit."""
+    from flypath.trajectory import duration_bound
+
+    heading = np.cumsum([0.0] + [turn for _, turn in steps])
+    run = np.array([0.0] + [r for r, _ in steps])
+    pts = np.cumsum(np.column_stack([run * np.cos(heading), run * np.sin(heading)]), axis=0)
+    segs = _smooth_chain(pts)
+    limits = SpeedLimits.for_vehicle(get_vehicle(vehicle))
+
+    def ceiling(s, kappa):  # type: ignore[no-untyped-def]
+        return limits.v_max * (0.6 + 0.4 * np.cos(s / 15.0) ** 2)
+
+    kw = {"ceiling": ceiling} if slow else {}
+    tr = speed_profile(segs, limits, **kw)
+    bound = duration_bound(segs, limits, **kw)
+    assert bound <= tr.duration_s * (1 + 1e-9)
+    assert bound >= 0.5 * tr.duration_s
+    free = dataclasses.replace(limits, j_max=None)
+    assert duration_bound(segs, free, **kw) == pytest.approx(
+        speed_profile(segs, free, **kw).duration_s, rel=1e-12)
+
+
+def test_the_duration_bound_holds_for_the_fixed_wing_at_its_sharpest():
+    """The spiral pair the fixed-wing flies at v_min (its rounds start afresh where the grown
+    ceilings are infeasible): still at most the duration (8 % under it)."""
+    from flypath.trajectory import duration_bound
+
+    v = get_vehicle("fixed-wing")
+    segs, limits = _sharpest_corner(v), SpeedLimits.for_vehicle(v)
+    duration = speed_profile(segs, limits).duration_s
+    assert 0.9 * duration <= duration_bound(segs, limits) <= duration
