@@ -5,8 +5,9 @@ its flown 3-D route verified and certified against every pop-up, on generated ci
 
 Per city (``generate_city(1000, seed=s, heights=(5, 100))``, band 30-90 m, the city's start
 and goal, the default vehicle and planner), the 3-D plan is made first
-(``plan_3d(scene, profile="ramps")``, what ``fly_3d`` plans) and three pop-ups are put on it,
-unknown at take-off:
+(``plan_3d(scene, profile="ramps")``, what ``fly_3d(..., profile="ramps")`` plans: the
+cases below measure the ramps' flight, its climb planned at take-off and its descent where it
+begins) and three pop-ups are put on it, unknown at take-off:
 
 * **crane**: a mast of radius 3 m, 150 m tall, beside the planned route half-way (its centre
   4 m to the side: 1 m from the route, within the margin, the street left open): it reaches
@@ -24,6 +25,13 @@ unknown at take-off:
 Per flight: reached, the 3-D check and the certificate against every pop-up, re-plans, where
 each pop-up was seen against where the descent began, the descent's start moved by the fence,
 the wall time. Writes ``runs.csv`` and ``summary.md``.
+
+**profiles** (``--profiles``): per seed, the crane beside the route each profile plans
+(``plan_3d(scene, profile=p)``: the taut one may fly another layer, around the roofs beside the
+pads), flown with ``fly_3d(..., profile=p)`` for ``p`` = taut (``fly --3d --profile taut``:
+the taut profile until a change ahead, then re-planned taut from there) and ramps (the
+default), side by side: both
+checks, the flown trip and 3-D length. Writes ``profiles.csv``.
 """
 
 from __future__ import annotations
@@ -96,7 +104,7 @@ def fly(seed: int, case: str, events: list[dict[str, Any]]) -> dict[str, Any]:
     from flypath.replanning.flight3d import fly_3d
 
     t0 = time.perf_counter()
-    f = fly_3d(_city(seed, events))
+    f = fly_3d(_city(seed, events), profile="ramps")
     row: dict[str, Any] = {"seed": seed, "case": case, "wall_s": time.perf_counter() - t0,
                            "reached": f.flight is not None and f.flight.reached}
     if f.flight is not None:
@@ -125,7 +133,7 @@ def run(args: argparse.Namespace) -> list[dict[str, Any]]:
             # the route fly --3d plans (the ramps: the taut profile's plan may go round the
             # roofs beside the pads, another horizontal route)
             mast = crane(plan_3d(_city(seed, []), profile="ramps").route)
-            flown[seed] = mast, fly_3d(_city(seed, [mast]))
+            flown[seed] = mast, fly_3d(_city(seed, [mast]), profile="ramps")
         mast, alone = flown[seed]
         route = alone.route
         if route is None:
@@ -138,6 +146,60 @@ def run(args: argparse.Namespace) -> list[dict[str, Any]]:
         row["descent_planned_s"] = float(route.profile.s[-2])
         rows.append(row)
     return rows
+
+
+PROFILE_KEYS = ["seed", "profile", "cruise_m", "replans", "verified", "certified", "trip_s",
+                "length_m", "wall_s"]
+
+
+def profiles(seeds: list[int]) -> list[dict[str, Any]]:
+    """The crane flights of each profile (module docstring)."""
+    from flypath.plan3d import plan_3d
+    from flypath.replanning.flight3d import fly_3d
+
+    rows = []
+    for seed, shape in tqdm([(s, p) for s in seeds for p in ("taut", "ramps")],
+                            desc="profiles", unit="flight"):
+        mast = crane(plan_3d(_city(seed, []), profile=shape).route)
+        t0 = time.perf_counter()
+        f = fly_3d(_city(seed, [mast]), profile=shape)
+        row: dict[str, Any] = {"seed": seed, "profile": shape,
+                               "wall_s": time.perf_counter() - t0}
+        if f.route is not None and f.verification is not None and f.certificate is not None:
+            flown = f.flown()
+            row.update(cruise_m=f.route.cruise_m, verified=f.verification.ok,
+                       certified=f.certificate.ok, trip_s=flown.trip_s,
+                       length_m=flown.length_m,
+                       replans=len(f.flight.joins) if f.flight is not None else None)
+        rows.append(row)
+    return rows
+
+
+def profiles_summary(rows: list[dict[str, Any]]) -> list[str]:
+    lines = ["", "## Taut against ramps (`--profiles`): the crane beside each one's route", "",
+             "| profile | flights | verified and certified | re-plans (median) "
+             "| trip (median, s) | 3-D length (median, m) | wall (median, s) |",
+             "|---|---:|---:|---:|---:|---:|---:|"]
+    for shape in ("taut", "ramps"):
+        sel = [r for r in rows if r["profile"] == shape]
+        ok = [r for r in sel if r.get("verified") and r.get("certified")]
+
+        def med(key: str, rs: list[dict[str, Any]] = ok) -> float:
+            return statistics.median([r[key] for r in rs]) if rs else float("nan")
+
+        lines.append(f"| {shape} | {len(sel)} | {len(ok)} | {med('replans'):.0f} | "
+                     f"{med('trip_s'):.1f} | {med('length_m'):.0f} | "
+                     f"{statistics.median([r['wall_s'] for r in sel]):.1f} |")
+    pairs = [(a, b) for a in rows for b in rows if a["seed"] == b["seed"]
+             and a["profile"] == "taut" and b["profile"] == "ramps"
+             and a.get("trip_s") and b.get("trip_s")]
+    if pairs:
+        trip = statistics.median([a["trip_s"] / b["trip_s"] for a, b in pairs])
+        length = statistics.median([a["length_m"] / b["length_m"] for a, b in pairs])
+        faster = sum(a["trip_s"] < b["trip_s"] for a, b in pairs)
+        lines += ["", f"Taut / ramps, same seed: trip {trip:.3f}, 3-D length {length:.3f} "
+                      f"(medians); the taut flight faster on {faster} of {len(pairs)}."]
+    return lines
 
 
 def summary(rows: list[dict[str, Any]], argv: list[str], wall: float) -> str:
@@ -180,6 +242,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, nargs="+", default=list(range(10)))
     ap.add_argument("--late-seeds", type=int, nargs="*", default=[0, 1, 2])
     ap.add_argument("--out", default="docs/results/flight3d")
+    ap.add_argument("--profiles", action="store_true",
+                    help="also fly the crane with the taut profile and the ramps, side by side")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -190,7 +254,16 @@ def main(argv: list[str] | None = None) -> int:
         w.writeheader()
         for r in rows:
             w.writerow({k: r.get(k) for k in KEYS})
-    text = summary(rows, argv, time.perf_counter() - t0)
+    extra: list[str] = []
+    if args.profiles:
+        both = profiles(args.seeds)
+        with (out / "profiles.csv").open("w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=PROFILE_KEYS)
+            w.writeheader()
+            for r in both:
+                w.writerow({k: r.get(k) for k in PROFILE_KEYS})
+        extra = profiles_summary(both)
+    text = summary(rows, argv, time.perf_counter() - t0) + "\n".join(extra) + "\n"
     (out / "summary.md").write_text(text, encoding="utf-8")
     print(text)
     fence = [r for r in rows if r["case"] == "fence"]

@@ -82,7 +82,8 @@ def _built(scene: Scenario, segs: np.ndarray, cruise: float) -> Profile:
     roofs = Roofs.of(scene.obstacles, scene.heights, scene.safety_margin, below=cruise)
     prof = build_profile(segs, roofs, margin=scene.safety_margin, cruise=cruise,
                          start_z=0.0, goal_z=0.0, kappa_max=v.kappa_max,
-                         slope_up=v.slope_max(True), slope_down=v.slope_max(False))
+                         slope_up=v.slope_max(True), slope_down=v.slope_max(False),
+                         sigma_max=v.sigma_max)
     assert prof is not None
     return prof
 

@@ -36,7 +36,7 @@ def _city(events: list[dict[str, Any]]) -> dict[str, Any]:
 
 @pytest.fixture(scope="module")
 def crane_flight():  # type: ignore[no-untyped-def]
-    return fly_3d(load_scenario(_city([CRANE])), altitudes=[30.0])
+    return fly_3d(load_scenario(_city([CRANE])), altitudes=[30.0], profile="ramps")
 
 
 def _beside(route: Any, a: float, b: float, over: float) -> dict[str, Any]:
@@ -81,7 +81,7 @@ def test_a_low_pop_up_seen_before_the_descent_moves_it(crane_flight) -> None:  #
     r = crane_flight.route
     begins = float(r.profile.s[-2])
     fence = _beside(r, begins - 30.0, begins + 40.0, 1.0)  # seen ~45 m before the descent
-    f = fly_3d(load_scenario(_city([CRANE, fence])), altitudes=[30.0])
+    f = fly_3d(load_scenario(_city([CRANE, fence])), altitudes=[30.0], profile="ramps")
     assert f.detected_s[1] < begins
     assert f.ok, (f.verification.first_hit_point, f.certificate.to_dict())
     assert float(f.route.profile.s[-2]) > begins + 20.0  # begins later, over the fence
@@ -103,7 +103,7 @@ def test_a_low_pop_up_seen_after_the_descent_began_re_plans_the_descent(crane_fl
     r = crane_flight.route
     begins = float(r.profile.s[-2])
     late = _beside(r, begins + 40.0, begins + 70.0, 1.0)
-    f = fly_3d(load_scenario(_city([CRANE, late])), altitudes=[30.0])
+    f = fly_3d(load_scenario(_city([CRANE, late])), altitudes=[30.0], profile="ramps")
     seen = f.detected_s[1]
     assert begins < seen < begins + 40.0
     assert f.ok, (f.verification.first_hit_point, f.certificate.to_dict())
@@ -132,9 +132,9 @@ def test_a_low_pop_up_seen_too_low_in_the_descent_fails_the_3d_check(crane_fligh
     a, b = begins + 70.0, begins + 90.0
     over = float(r.profile.at(a - 15.0) - r.profile.at(b)) + 1.0
     late = _beside(r, a, b, over)
-    f = fly_3d(load_scenario(_city([CRANE, late])), altitudes=[30.0])
+    f = fly_3d(load_scenario(_city([CRANE, late])), altitudes=[30.0], profile="ramps")
     assert begins < f.detected_s[1] < a
-    assert not f.ok and f.verification.collides and f.certificate.collides
+    assert not f.ok and f.verification.collides and not f.certificate.clear
     np.testing.assert_allclose(f.route.profile.s[-2], begins)  # planned without it
 
 
@@ -185,7 +185,7 @@ def test_a_street_closed_ahead_is_left_by_a_turn_on_the_spot_in_3d() -> None:
                        {"type": "rect", "min": [40, 104], "max": [160, 180], "height": 120}],
          "events": [{"type": "obstacle_appears", "obstacle": {
              "type": "rect", "min": [110, 96], "max": [112, 104], "height": 150}}]}
-    f = fly_3d(load_scenario(d), altitudes=[30.0])
+    f = fly_3d(load_scenario(d), altitudes=[30.0], profile="ramps")
     assert f.flight is not None and f.flight.reached and f.ok
     (join,) = [j for j in f.flight.joins if j.get("at_rest")]
     assert join["heading"] > np.radians(150) and f.flight.turns_s > 3.0
@@ -267,3 +267,69 @@ def _profile_of(rec: dict[str, Any]) -> Any:
     from flypath.route3d import Profile
 
     return Profile.from_dict(rec["route3d"]["profile"])
+
+
+def test_a_taut_flight_flies_its_plan_until_the_re_plan_then_a_taut_rest() -> None:
+    """``fly --3d --profile taut``: the taut profile planned at take-off (60 m layer, flown around
+    the roofs beside the pads), exactly, up to the join of the re-plan around the crane; from
+    there levelled off, joined to a taut profile over the new route; verified and certified
+    against the crane, and shorter and faster than the ramps' flight of the same scene (which
+    climbs to its 30 m cruise and stays there)."""
+    scene = load_scenario(_city([CRANE]))
+    f = fly_3d(scene, profile="taut")
+    ramps = fly_3d(scene, profile="ramps")
+    assert f.ok and ramps.ok and f.flight is not None and f.route is not None
+    assert f.plan.around and f.layer is not None and f.route.cruise_m == 60.0
+    join = f.flight.joins[0]["s"]
+    s = np.linspace(0.0, join - 1e-3, 400)
+    np.testing.assert_allclose(f.route.profile.at(s), f.plan.route.profile.at(s), atol=1e-9)
+    assert f.route.profile.z.max() <= f.route.cruise_m
+    flown, other = f.flown(), ramps.flown()
+    assert flown.trip_s < other.trip_s and flown.length_m < other.length_m
+    # C2 through the re-plan: the slope and the second derivative are continuous
+    for order in (1, 2):
+        np.testing.assert_allclose(f.route.profile.at(f.route.profile.s[1:-1] - 1e-6, order),
+                                   f.route.profile.at(f.route.profile.s[1:-1] + 1e-6, order),
+                                   atol=1e-4)
+
+
+def test_a_low_pop_up_under_the_taut_profile_is_climbed_over() -> None:
+    """A pop-up lower than the cruise but 3 m taller than the taut profile where it stands,
+    seen 40 m ahead: the profile is re-planned from there (levelled off, up over it), clear of
+    it in the exact and the certified 3-D checks; without the re-plan the flight would meet
+    it."""
+    plain = fly_3d(load_scenario(_city([])), profile="taut")
+    assert plain.route is not None
+    popup = _beside(plain.route, 150.0, 200.0, 3.0)
+    f = fly_3d(load_scenario(_city([popup])), sensor_range=40.0, profile="taut")
+    assert f.ok and f.route is not None and f.flight is not None and not f.flight.joins
+    assert 100.0 < f.detected_s[0] < 150.0
+    assert f.route.profile.at(200.0) > plain.route.profile.at(200.0) + 3.0
+    met = with_popups(load_scenario(_city([popup])))
+    roofs = Roofs.of_scene(met, met.safety_margin, below=f.route.cruise_m)
+    pts = sample_route(plain.route, 200).points
+    ip, io = roofs.near(pts[:, :2], met.safety_margin)
+    assert (pts[ip, 2] < roofs.ceilings[io]).any()  # the planned profile would have met it
+
+
+def test_a_low_pop_up_seen_too_late_for_the_taut_profile_fails_the_3d_check() -> None:
+    """The same pop-up 4 m taller than the taut profile, seen 3 m from it: no climb within the
+    vertical limits clears it from there, so the profile stays as it was and the flight fails
+    its 3-D check (reported, not hidden)."""
+    plain = fly_3d(load_scenario(_city([])), profile="taut")
+    assert plain.route is not None
+    popup = _beside(plain.route, 150.0, 200.0, 4.0)
+    f = fly_3d(load_scenario(_city([popup])), sensor_range=3.0, profile="taut")
+    assert f.route is not None and f.verification is not None and f.certificate is not None
+    # it reaches above the route's top there: a wall of the route's layer, met within the margin
+    assert not f.ok and f.verification.collides and f.verification.layer.collides
+    assert not f.certificate.clear
+    np.testing.assert_allclose(f.route.profile.at(np.linspace(0.0, 140.0, 50)),
+                               plain.route.profile.at(np.linspace(0.0, 140.0, 50)), atol=1e-9)
+
+
+def test_the_profile_option_belongs_to_a_3d_flight(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    scene = tmp_path / "city.json"
+    scene.write_text(json.dumps(_city([])))
+    assert main(["fly", str(scene), "--profile", "taut", "--no-plot"]) == 2
+    assert "with --3d" in capsys.readouterr().err

@@ -330,7 +330,7 @@ def test_the_cruise_must_be_above_the_ends() -> None:
     roofs = Roofs.of(scene.obstacles, scene.heights, 2.0)
     with pytest.raises(Route3DError, match="no higher than the cruise"):
         build_profile(segs, roofs, margin=2.0, cruise=20.0, start_z=30.0, goal_z=0.0,
-                      kappa_max=0.5, slope_up=0.5, slope_down=0.3)
+                      kappa_max=0.5, slope_up=0.5, slope_down=0.3, sigma_max=0.1)
 
 
 # -- the planner ------------------------------------------------------------------------------

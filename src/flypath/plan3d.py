@@ -82,6 +82,8 @@ class Candidate:
     """Buildings lower than the altitude flown around beside the pads (:func:`plan_3d`)."""
     trip_bound_s: float = math.nan
     """A lower bound of ``trip_s`` (:func:`trip_bound`)."""
+    flown_around: tuple[int, ...] = ()
+    """Those buildings (their indices in the scenario's obstacles)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,6 +104,9 @@ class Plan3D:
     scene: Scenario | None = field(default=None, repr=False)
     """The scenario as planned (its margin settled for the vehicle)."""
     certificate: Certificate3D | None = None
+    around: tuple[int, ...] = ()
+    """The buildings lower than the cruise altitude the chosen route flies around (the layer
+    is ``scene.at_altitude(route.cruise_m, around)``)."""
     """The route's certified 3-D check (:func:`~flypath.certified3d.certify_route3d`)."""
 
     @property
@@ -262,7 +267,7 @@ def _try(scene: Scenario, z: float, vehicle: Vehicle, seed: int, options: dict[s
     if not res.success:
         return Candidate(z, flown, False, time.perf_counter() - t0,
                          message=res.message or "no route in the layer",
-                         around=len(around)), None, res
+                         around=len(around), flown_around=around), None, res
     roofs = Roofs.of_scene(scene, scene.safety_margin, below=z, without=around)
     prof = build_profile(res.segments, roofs, margin=scene.safety_margin, cruise=z,
                          start_z=scene.start_altitude, goal_z=scene.goal_altitude,
@@ -274,14 +279,15 @@ def _try(scene: Scenario, z: float, vehicle: Vehicle, seed: int, options: dict[s
     if prof is None:
         return Candidate(z, flown, False, took, message="no climb or descent clears the roofs "
                                                          "(the vehicle cannot hover)",
-                         around=len(around)), None, res
+                         around=len(around), flown_around=around), None, res
     route = Route3D(res.segments, prof, scene.start_altitude, scene.goal_altitude, z)
     from flypath.geometry import bezier
 
     return Candidate(z, flown, True, took, length_m=length_3d(route),
                      horizontal_m=float(bezier.arc_length(res.segments).sum()),
                      trip_bound_s=trip_bound(route, vehicle), takeoff_m=route.takeoff_m,
-                     landing_m=route.landing_m, around=len(around)), route, res
+                     landing_m=route.landing_m, around=len(around),
+                     flown_around=around), route, res
 
 
 def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
@@ -333,7 +339,7 @@ def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
     best, route, res = routes[pick]
     return Plan3D(route, ver, tuple(tried), objective, trip_s=trips[id(best)],
                   length_m=best.length_m, time_s=time.perf_counter() - t0, vehicle=v,
-                  result=res, scene=scene, certificate=cert)
+                  result=res, scene=scene, certificate=cert, around=best.flown_around)
 
 
 def _choose(scene: Scenario, routes: list[tuple[Candidate, Route3D, PlanResult]],

@@ -839,7 +839,7 @@ def route_floor(segments: ArrayLike, roofs: Roofs, margin: float, spacing: float
 def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: float,
                   start_z: float, goal_z: float, kappa_max: float, slope_up: float,
                   slope_down: float, hover: bool = True, spacing: float = 0.5,
-                  shape: str = "ramps", top_min: float = 0.0, sigma_max: float = math.inf
+                  shape: str = "ramps", top_min: float = 0.0, sigma_max: float
                   ) -> Profile | None:
     """The altitude profile of a horizontal route planned in the layer at ``cruise``
     (``roofs``: those flown over there), in one of two shapes (``shape``):
@@ -854,6 +854,10 @@ def build_profile(segments: ArrayLike, roofs: Roofs, *, margin: float, cruise: f
       chords, their corners rounded within the vertical curvature; it climbs no higher than
       the roofs need (at most ``cruise``) and as gently as they allow. Where it cannot be had
       (a vehicle that cannot hover and a roof in its way), the ramps.
+
+    Every climb and descent keeps :data:`VERTICAL_SHARE` of the vehicle's curvature limit
+    ``kappa_max`` (its vertical curvature) and of its curvature-rate limit ``sigma_max`` (the
+    rate of that), within the slopes.
 
     ``None`` where a vehicle that cannot ``hover`` finds no climb or descent that clears the
     roofs, or the route is too short for both."""

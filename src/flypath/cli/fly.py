@@ -72,7 +72,12 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--3d", dest="three_d", action="store_true",
                    help="fly the 3-D route (flypath plan3d: the cruise altitude chosen, the "
                         "climb, the descent planned when it begins from what the sensor has "
-                        "seen), checked in 3-D against every pop-up (docs/altitude.md)")
+                        "seen; --profile taut: the taut profile re-planned at each change "
+                        "ahead), checked in 3-D against every pop-up (docs/altitude.md)")
+    p.add_argument("--profile", choices=("taut", "ramps"), default=None,
+                   help="with --3d, the altitude profile flown: ramps (default: a climb to "
+                        "the cruise altitude, the descent planned where it begins) or taut "
+                        "(the shortest over the roofs, re-planned at each change ahead)")
     p.set_defaults(run=run)
 
 
@@ -81,6 +86,11 @@ def run(args: argparse.Namespace) -> int:
     options = planner_options(args, args.planner)
     if args.three_d:
         return _run_3d(args, scenario, options)
+    if args.profile is not None:
+        from flypath.errors import OptionError
+
+        raise OptionError("profile", args.profile, "is the altitude profile of a 3-D flight "
+                                                   "(with --3d)")
     vehicle = vehicle_from(args, scenario.kappa_max)
     scenario, args.safety_margin = vehicle_clearance(scenario, vehicle, args.safety_margin)
     scenario = at_altitude(scenario, args.altitude)
@@ -171,6 +181,7 @@ def _run_3d(args: argparse.Namespace, scenario: Any, options: dict[str, Any]) ->
     v = load_vehicle(args.vehicle)
     got = fly_3d(scenario, vehicle=v, seed=args.seed, sensor_range=args.sensor_range,
                  planner=args.planner, planner_options=options,
+                 profile=args.profile or "ramps",
                  replan_iterations=args.replan_iterations,
                  replan_time_budget_s=args.replan_time_budget,
                  replan_latency_s=args.replan_latency)

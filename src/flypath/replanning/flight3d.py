@@ -1,7 +1,12 @@
 r"""A 3-D flight with pop-up obstacles and re-planning (``flypath fly --3d``).
 
 :func:`fly_3d` plans the 3-D route (:func:`flypath.plan3d.plan_3d`: the cruise altitude, the
-climb, the descent), then flies it:
+climb, the descent), then flies it. With the taut profile (``profile="taut"``) the horizontal
+route is flown as below, and the profile planned at take-off is flown until a change ahead (a
+re-plan of the route, or a pop-up seen that the profile would meet), then re-planned from
+there over the route known then (:func:`_taut_flight`). With the ramps (the default: the
+horizontal re-plans are made in the layer at the cruise altitude, where the ramps fly, while
+a taut flight may be too low to climb over the roofs a re-planned route meets at once):
 
 * **the horizontal route** in the layer at the cruise altitude, with the flight loop of
   ``flypath fly`` (:func:`~flypath.replanning.simulate_flight`): the pop-ups that reach the
@@ -50,9 +55,11 @@ from flypath.route3d import (
     Route3DError,
     Verification3D,
     _lowest_start,
+    _taut,
     build_profile,
     footprint_geometry,
     length_3d,
+    ramp_length,
     ramp_rise,
     route_floor,
     route_limits,
@@ -61,7 +68,7 @@ from flypath.route3d import (
 )
 from flypath.vehicle import Vehicle, load_vehicle
 from flypath.world.obstacles import Circle
-from flypath.world.scenario import Scenario, load_scenario
+from flypath.world.scenario import DEFAULT_ALTITUDE_BAND, Scenario, load_scenario
 
 __all__ = ["Flight3D", "fly_3d", "detection_distances", "with_popups"]
 
@@ -137,10 +144,12 @@ def detection_distances(scene: Scenario, segments: Any, sensor_range: float) -> 
 
 
 def _descent(scene: Scenario, segs: np.ndarray, z: float, v: Vehicle, seen: np.ndarray,
-             z0: float, run_up: float) -> Profile | None:
-    """The flown route's profile: the climb planned at take-off (``z0`` over ``run_up``), the
+             head: Profile | None) -> Profile | None:
+    """The flown route's profile of the ramps: ``head`` (the climb planned at take-off, to
+    the cruise altitude ``z``; ``None``: at ``z`` from the start), level at ``z``, then the
     descent planned where it begins from what was seen by then (iterated until the pop-ups
-    seen before it begins are the ones it was planned with)."""
+    seen before it begins are the ones it was planned with). Where there is no room for both,
+    the descent's own profile (checked after)."""
     known = seen <= -1.0  # none of the pop-ups yet
     prof = None
     for _ in range(8):
@@ -149,7 +158,7 @@ def _descent(scene: Scenario, segs: np.ndarray, z: float, v: Vehicle, seen: np.n
                              margin=now.safety_margin, cruise=z, start_z=now.start_altitude,
                              goal_z=now.goal_altitude, kappa_max=v.kappa_max,
                              slope_up=v.slope_max(True), slope_down=v.slope_max(False),
-                             hover=v.can_hover)
+                             hover=v.can_hover, sigma_max=v.sigma_max)
         if prof is None:
             return None
         begins = _descent_begins(prof, z)
@@ -160,18 +169,20 @@ def _descent(scene: Scenario, segs: np.ndarray, z: float, v: Vehicle, seen: np.n
     assert prof is not None
     length = float(prof.s[-1])  # the profile's own measure of the route
     run_dn = length - float(prof.s[-2]) if prof.z[-1] < z else 0.0
-    if run_up + run_dn > length - MIN_RUN_M:
+    s0, z0, dz0, ddz0 = (np.zeros(1), np.array([z]), np.zeros(1), np.zeros(1)) \
+        if head is None else (head.s, head.z, head.dz, head.ddz)
+    assert dz0 is not None and ddz0 is not None
+    if float(s0[-1]) + run_dn > length - MIN_RUN_M:
         return prof  # no room for both as planned: the descent's own profile, checked after
-    knots, zs = [0.0], [z0]
-    if run_up > 0:
-        knots.append(run_up)
-        zs.append(z)
+    knots, zs = [], []
     if run_dn > 0:
         knots.append(length - run_dn)
         zs.append(z)
     knots.append(length)
     zs.append(float(prof.z[-1]))
-    return Profile(np.array(knots), np.array(zs))
+    n = len(knots)
+    return Profile(np.r_[s0, knots], np.r_[z0, zs], np.r_[dz0, np.zeros(n)],
+                   np.r_[ddz0, np.zeros(n)])
 
 
 LEVEL_OFF_TRIES = 24
@@ -185,14 +196,15 @@ STEP_M = 10.0 * MIN_RUN_M
 """The least stretch (m) between two knots a re-plan puts in."""
 
 
-def _level_off(head: Profile, zpp: float, zppp: float) -> tuple[float, float] | None:
+def _level_off(head: Profile, zpp: float, zppp: float, z_max: float = math.inf
+               ) -> tuple[float, float] | None:
     """Where (m along the route) and at what altitude a descent cut at the end of ``head`` can
     be level again: over the shortest run (tried from the shortest the vertical curvature
     could allow, :data:`LEVEL_OFF_TRIES`), the first altitude (:data:`LEVEL_OFF_SHARES`) for
     which the quintic from the end's altitude, slope and second derivative to a level one is
     monotone, its second derivative within ``zpp`` and its third within ``zppp`` (the share of
-    the curvature rate the profile may take, as the taut profile's corners do); None where
-    none of those is."""
+    the curvature rate the profile may take, as the taut profile's corners do), no higher
+    than ``z_max``; None where none of those is."""
     assert head.dz is not None and head.ddz is not None
     s0, z0, m0, c0 = float(head.s[-1]), float(head.z[-1]), float(head.dz[-1]), \
         float(head.ddz[-1])
@@ -200,7 +212,7 @@ def _level_off(head: Profile, zpp: float, zppp: float) -> tuple[float, float] | 
     for _ in range(LEVEL_OFF_TRIES):
         for share in LEVEL_OFF_SHARES:
             z1 = z0 + share * m0 * run
-            if z1 < 0.0:
+            if not 0.0 <= z1 <= z_max:
                 continue
             try:
                 piece = Profile(np.array([0.0, run]), np.array([z0, z1]), np.array([m0, 0.0]),
@@ -214,31 +226,55 @@ def _level_off(head: Profile, zpp: float, zppp: float) -> tuple[float, float] | 
     return None
 
 
-def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v: Vehicle,
-                   goal_z: float) -> Profile | None:
-    """``prof`` re-planned from ``at`` (m along the route, where the re-plan takes effect
-    after a pop-up under its descent was seen) over ``floor``
-    (:func:`~flypath.route3d.route_floor` at ``s``): flown as planned up to there, levelled
-    off as soon as the vertical limits allow, level over what is now known, then a descent to
-    the lowest landing altitude that clears it (for a vehicle that hovers, the rest of the way
-    down a vertical landing where the route is too short for the descent). None where the
-    level-off comes too low (it would have to climb back) or no descent clears the floor."""
-    zpp, zppp = VERTICAL_SHARE * v.kappa_max, VERTICAL_SHARE * v.sigma_max
-    length = float(prof.s[-1])
-    if at >= length - STEP_M:
+def _cut(prof: Profile, at: float) -> tuple[Profile, float] | None:
+    """``prof`` cut at ``at`` (a little later where that is just past a knot) and where it was
+    cut; None where there is no room (a knot within a centimetre, or the end)."""
+    if at >= float(prof.s[-1]) - STEP_M:
         return None
     try:
         k = int(np.searchsorted(prof.s, at, side="right"))
         if at - float(prof.s[k - 1]) < STEP_M:  # just past a knot: a little later
             at = float(prof.s[k - 1]) + STEP_M
-        head = prof.cut(at)
+        return prof.cut(at), at
     except Route3DError:
         return None  # no room for a cut there (a knot within a centimetre)
-    level = _level_off(head, zpp, zppp)
+
+
+def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v: Vehicle,
+                   goal_z: float, length: float | None = None, cap: float | None = None,
+                   hold: float = 0.0) -> Profile | None:
+    """``prof`` re-planned from ``at`` (m along the route, where the re-plan takes effect
+    after a pop-up under its descent was seen) over ``floor``
+    (:func:`~flypath.route3d.route_floor` at ``s``; the route ``length`` m long, by default
+    the profile's): flown as planned up to there, levelled off as soon as the vertical limits
+    allow, level over what is now known, then a descent to the lowest landing altitude that
+    clears it (for a vehicle that hovers, the rest of the way down a vertical landing where
+    the route is too short for the descent). With a ``cap`` (the cruise altitude), levelled
+    off no higher than it and then climbed, as steeply as the vehicle may, to what lies
+    ahead where that is higher (the highest floor ahead, and ``hold``: the band's floor), at
+    most the cap. None where the level-off comes too low (without a cap: it would have to
+    climb back) or no descent clears the floor."""
+    zpp, zppp = VERTICAL_SHARE * v.kappa_max, VERTICAL_SHARE * v.sigma_max
+    length = float(prof.s[-1]) if length is None else length
+    cut = _cut(prof, min(at, length))
+    if cut is None:
+        return None
+    head, at = cut
+    level = _level_off(head, zpp, zppp, math.inf if cap is None else cap)
     if level is None or level[0] >= length - STEP_M:
         return None
     s_l, z_l = level
+    knots, zs = [s_l], [z_l]
+    if cap is not None:
+        need = min(cap, max(hold, float(floor[s >= s_l].max(initial=0.0))))
+        if need > z_l + 1e-9:  # climb to it
+            s_l += ramp_length(need - z_l, v.slope_max(True), zpp, zppp)
+            z_l = need
+            knots.append(s_l)
+            zs.append(z_l)
     ahead = s >= s_l
+    if not ahead.any():
+        return None
     lift = vertical_leg_m(v.can_hover)
     back = length - s[ahead][::-1]
     z_dn, run_dn = _lowest_start(back, floor[ahead][::-1], min(z_l, goal_z + lift), z_l,
@@ -251,7 +287,6 @@ def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v
         run_dn = length - s_l
         z_dn = max(z_dn, z_l - ramp_rise(run_dn, v.slope_max(False), zpp, zppp))
     assert head.dz is not None and head.ddz is not None
-    knots, zs = [s_l], [z_l]  # s_l is short of the end (above)
     if length - run_dn > s_l + STEP_M:
         knots.append(length - run_dn)
         zs.append(z_l)
@@ -298,24 +333,144 @@ def _descent_begins(prof: Profile, z: float) -> float:
     return float(prof.s[-2]) if prof.z[-1] < z else float(prof.s[-1])
 
 
+BLEND_RUNS_M = (5.0, 10.0, 20.0, 40.0, 80.0, 160.0)
+"""The runs tried for the piece that joins a level-off to a taut profile re-planned after it
+(:func:`_taut_rest`), shortest first."""
+
+
+def _taut_rest(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v: Vehicle,
+               goal_z: float, cap: float, hold: float) -> Profile | None:
+    """``prof`` re-planned from ``at`` over ``floor`` (at ``s``, to the route's end) as a taut
+    profile: flown as planned up to there, levelled off (:func:`_level_off`, no higher than
+    ``cap``), then the taut profile over the rest from that altitude (holding the band's floor
+    ``hold``), joined to the level-off by a quintic over the shortest of
+    :data:`BLEND_RUNS_M` that is monotone, within the vertical curvature, its rate and the
+    slopes, and clear of the floor; None where there is none."""
+    zpp, zppp = VERTICAL_SHARE * v.kappa_max, VERTICAL_SHARE * v.sigma_max
+    up, down = v.slope_max(True), v.slope_max(False)
+    cut = _cut(prof, at)
+    if cut is None:
+        return None
+    head, at = cut
+    level = _level_off(head, zpp, zppp, cap)
+    length = float(s[-1])
+    if level is None or level[0] >= length - STEP_M:
+        return None
+    s_l, z_l = level
+    ahead = s > s_l
+    ss, fl = np.r_[0.0, s[ahead] - s_l], np.r_[floor[ahead][0], floor[ahead]]
+    lift = vertical_leg_m(v.can_hover)
+    tail = _taut(ss, fl, z_l, min(cap, goal_z + lift), up, down, zpp, zppp, v.can_hover,
+                 min(hold, cap), cap)
+    if tail is None:
+        return None
+    assert head.dz is not None and head.ddz is not None and tail.dz is not None \
+        and tail.ddz is not None
+    for w in BLEND_RUNS_M:
+        if w >= tail.length - STEP_M:
+            return None
+        zt, mt, ct = (float(tail.at(w, order)) for order in (0, 1, 2))
+        try:
+            piece = Profile(np.array([0.0, w]), np.array([z_l, zt]), np.array([0.0, mt]),
+                            np.array([0.0, ct]))
+        except Route3DError:
+            continue  # not monotone
+        lo, hi = piece.piece_slopes()
+        near = ss <= w
+        if piece.piece_curvature()[0] > zpp or piece.piece_rate()[0] > zppp \
+                or hi[0] > up or -lo[0] > down or (piece.at(ss[near]) < fl[near]).any():
+            continue
+        k = tail.s > w
+        try:
+            return Profile(np.r_[head.s, s_l, s_l + w, s_l + tail.s[k]],
+                           np.r_[head.z, z_l, zt, tail.z[k]],
+                           np.r_[head.dz, 0.0, mt, tail.dz[k]],
+                           np.r_[head.ddz, 0.0, ct, tail.ddz[k]])
+        except Route3DError:
+            return None
+    return None
+
+
+def _known_routes(res: FlightResult, segs: np.ndarray) -> list[tuple[float, np.ndarray]] | None:
+    """Per re-plan of the flight ``res`` that changed its route, where along the flown route
+    ``segs`` it took effect (its join) and the whole route known from then on: the flown
+    route up to the join and the re-plan's new segments. None where a re-plan replaced the
+    route from its start (no join)."""
+    replans = [p for p in res.plans[1:] if p["segments"]]
+    if len(replans) != len(res.joins):
+        return None
+    ends = np.cumsum(bezier.arc_length(segs))
+    out = []
+    for join, p in zip(res.joins, replans, strict=True):
+        k = int(np.argmin(np.abs(ends - float(join["s"])))) + 1  # the kept segments
+        out.append((float(join["s"]), np.concatenate([segs[:k], np.asarray(p["segments"])])))
+    return out
+
+
+def _taut_flight(plan: Plan3D, res: FlightResult, segs: np.ndarray, seen: np.ndarray,
+                 v: Vehicle, lead: float) -> tuple[Profile | None, float]:
+    """The flown profile of a taut flight, and where its approach began (for the band's
+    floor; ``inf``: its own). The taut profile planned at take-off is flown until something
+    changes ahead: a re-plan of the horizontal route (from its join) or a pop-up seen that the
+    profile would meet (from ``lead`` m past where it was seen). From there it is re-planned
+    over the route known then, with what is known then (:func:`_descent_after` with the
+    cruise as its cap: levelled off, up to what lies ahead where that is higher, level, down
+    to the landing), and so on at each change. A pop-up it cannot be re-planned for leaves
+    the profile as it was (its 3-D check fails: reported, not hidden); a re-plan of the route
+    it cannot follow, None."""
+    assert plan.route is not None and plan.scene is not None
+    scene, z, prof = plan.scene, plan.route.cruise_m, plan.route.profile
+    band = (scene.altitude_band or DEFAULT_ALTITUDE_BAND)[0]
+    routes = _known_routes(res, segs)
+    if routes is None or not np.array_equal(np.asarray(res.plans[0]["segments"]),
+                                            plan.route.segments):
+        return None, math.inf  # not expected: the flight's first route is the plan's
+    known = plan.route.segments
+    changes = sorted([(s_j, 0, j) for j, (s_j, _) in enumerate(routes)]
+                     + [(float(d), 1, i) for i, d in enumerate(seen) if math.isfinite(d)])
+    begins = math.inf
+    for d, popup, i in changes:
+        if not popup:
+            known = routes[i][1]
+        now = with_popups(scene, seen <= d)  # (what the layer flies around is no roof of it)
+        roofs = Roofs.of_scene(now, now.safety_margin, below=z, without=plan.around)
+        s, floor = route_floor(known, roofs, now.safety_margin)
+        at = d + lead if popup else d
+        ahead = s >= at
+        if popup and (prof.at(np.minimum(s[ahead], prof.length)) >= floor[ahead]).all():
+            continue  # still clear of it
+        down = bool(prof.at(min(at, prof.length), 1) < 0.0)  # on its way down already
+        hold = 0.0 if down else band
+        new = _taut_rest(prof, s, floor, at, v, scene.goal_altitude, z, hold) or \
+            _descent_after(prof, s, floor, at, v, scene.goal_altitude, float(s[-1]), cap=z,
+                           hold=hold)
+        if new is None:
+            if popup:  # seen too late to clear it: flown as it was (the 3-D check fails)
+                continue
+            return None, math.inf  # a new route with no profile
+        prof = new
+        begins = min(begins, at) if down else begins
+    return prof, begins
+
+
 def fly_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None, seed: int = 0,
            sensor_range: float = 15.0, altitudes: list[float] | None = None,
            objective: str = "time", planner: str = "flyable",
-           planner_options: dict[str, Any] | None = None, **flight: Any) -> Flight3D:
+           planner_options: dict[str, Any] | None = None, profile: str = "ramps",
+           **flight: Any) -> Flight3D:
     """Plan the 3-D route on ``scene`` and fly it with its pop-ups (module docstring);
-    ``flight``: the other options of :func:`~flypath.replanning.simulate_flight`
-    (``replan_iterations``, ``replan_time_budget_s``, ``replan_latency_s``)."""
+    ``profile``: the shape flown (:func:`~flypath.route3d.build_profile`); ``flight``: the
+    other options of :func:`~flypath.replanning.simulate_flight` (``replan_iterations``,
+    ``replan_time_budget_s``, ``replan_latency_s``)."""
     v = load_vehicle(vehicle)
     opts = dict(planner_options or {})
-    # the climb is planned at take-off for whatever route is flown, and the descent where it
-    # begins: a climb to the cruise altitude and a descent from it (the ramps)
     plan = plan_3d(scene, vehicle=v, altitudes=altitudes, objective=objective, seed=seed,
-                   planner=planner, profile="ramps", **opts)
+                   planner=planner, profile=profile, **opts)
     empty = tuple(math.inf for _ in scene.events)
     if not plan.success or plan.route is None or plan.scene is None:
         return Flight3D(plan, None, None, None, None, empty, None)
     z = plan.route.cruise_m
-    layer = plan.scene.at_altitude(z)
+    layer = plan.scene.at_altitude(z, plan.around)
     res = simulate_flight(layer, planner, seed=seed, speed=v.v_max, sensor_range=sensor_range,
                           safety_margin=layer.safety_margin, kappa_max=SPLIT * v.kappa_max,
                           turn_jerk=v.turn_jerk, decel=v.a_long_max, hover=v.can_hover,
@@ -324,13 +479,18 @@ def fly_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None, seed: int =
         return Flight3D(plan, res, None, None, None, empty, layer)
     segs = np.asarray(res.segments, dtype=float)
     seen = detection_distances(plan.scene, segs, sensor_range)
-    p0 = plan.route.profile
-    run_up = float(p0.s[1]) if p0.z[0] < z else 0.0
-    prof = _descent(plan.scene, segs, z, v, seen, float(p0.z[0]), run_up)
+    lead = v.v_max * res.replan_latency_s + 1.0
+    if profile == "taut":  # re-planned at each change (re-plans of late pop-ups included)
+        prof, begins = _taut_flight(plan, res, segs, seen, v, lead)
+    else:  # the climb planned at take-off for whatever route is flown, the descent where
+        p0 = plan.route.profile  # it begins
+        head = Profile(p0.s[:2], p0.z[:2]) if p0.z[0] < z else None
+        prof = _descent(plan.scene, segs, z, v, seen, head)
+        begins = math.inf if prof is None else _descent_begins(prof, z)
     if prof is None:
         return Flight3D(plan, res, None, None, None, tuple(seen), layer)
-    begins = _descent_begins(prof, z)  # the approach: below the band's floor after it
-    prof = _late(plan.scene, segs, z, v, seen, prof, v.v_max * res.replan_latency_s + 1.0)
+    if profile != "taut":
+        prof = _late(plan.scene, segs, z, v, seen, prof, lead)
     route = Route3D(segs, prof, plan.scene.start_altitude, plan.scene.goal_altitude, z)
     met = with_popups(plan.scene)
     limits = route_limits(v)
