@@ -333,3 +333,24 @@ def test_the_profile_option_belongs_to_a_3d_flight(tmp_path: Path, capsys) -> No
     scene.write_text(json.dumps(_city([])))
     assert main(["fly", str(scene), "--profile", "taut", "--no-plot"]) == 2
     assert "with --3d" in capsys.readouterr().err
+
+
+def test_a_taut_flight_re_planned_over_a_roof_keeps_flying_over_it() -> None:
+    """City 4 of the flight benchmark (1 km), a crane beside its taut route half-way: the
+    route re-planned around it joins the old one while the taut flight is 1 cm above a roof
+    it keeps passing over; the new route's samples there ask 3 mm more than the old one's,
+    within the roofs' slack (once, no re-plan could be had and the flight had no 3-D route)."""
+    from flypath.plan3d import plan_3d
+    from flypath.route3d import sample_route
+
+    d = generate_city(1000, seed=4, heights=(5.0, 100.0)).to_dict()
+    d["altitude"] = {"min": 30, "max": 90}
+    smp = sample_route(plan_3d(load_scenario(d)).route, 200)
+    i = int(np.argmin(abs(smp.s - 0.5 * smp.s[-1])))
+    tangent = smp.points[i + 1, :2] - smp.points[i - 1, :2]
+    centre = smp.points[i, :2] + 4.0 * np.array([-tangent[1], tangent[0]]) / np.hypot(*tangent)
+    d["events"] = [{"type": "obstacle_appears", "obstacle": {
+        "type": "circle", "center": centre.round(3).tolist(), "radius": 3.0, "height": 150.0}}]
+    f = fly_3d(load_scenario(d), profile="taut")
+    assert f.flight is not None and len(f.flight.joins) == 1
+    assert f.route is not None and f.ok

@@ -47,6 +47,7 @@ from flypath.plan3d import Plan3D, plan_3d, trip_time
 from flypath.replanning.flight import DETECT_AT_RADIUS_M, FlightResult, simulate_flight
 from flypath.route3d import (
     MIN_RUN_M,
+    ROOF_SLACK_M,
     SPLIT,
     VERTICAL_SHARE,
     Profile,
@@ -435,6 +436,9 @@ def _taut_flight(plan: Plan3D, res: FlightResult, segs: np.ndarray, seen: np.nda
         now = with_popups(scene, seen <= d)  # (what the layer flies around is no roof of it)
         roofs = Roofs.of_scene(now, now.safety_margin, below=z, without=plan.around)
         s, floor = route_floor(known, roofs, now.safety_margin)
+        # half the roofs' slack: the new route's samples beside the join are not the old
+        # route's, and the profile flown to it kept the slack over those (mm apart)
+        floor = np.where(floor > 0.0, floor - 0.5 * ROOF_SLACK_M, 0.0)
         at = d + lead if popup else d
         ahead = s >= at
         if popup and (prof.at(np.minimum(s[ahead], prof.length)) >= floor[ahead]).all():
