@@ -312,6 +312,32 @@ def test_a_route_below_the_band_floor_mid_route_is_out_of_the_band() -> None:
     assert not ver["dip"].collides and ver["dip"].within_limits
 
 
+def test_the_3d_check_holds_the_vertical_curvature_rate() -> None:
+    """A 1 m step up over 8 m mid-route, within the slope and the vertical curvature: its
+    third derivative (60 rise / run^3 for the smoothstep, 0.117 1/m^2) is 4.6x the vertical
+    share of the curvature-rate limit, and the 3-D check says so, exactly; over the run
+    :func:`ramp_length` gives it, it passes."""
+    v = get_vehicle()
+    lim = route_limits(v)
+    scene, segs = _street(200.0, 10.0)
+    scene = _banded(scene)
+    zpp = math.sqrt(1.0 - SPLIT**2) * lim["kappa_max"]
+    zppp = math.sqrt(1.0 - SPLIT**2) * lim["kappa_tau_max"]
+    up = ramp_length(25.0, lim["climb_slope"], zpp, zppp)
+    down = ramp_length(26.0, lim["descent_slope"], zpp, zppp)
+    ver = {}
+    for key, run in (("fast", 8.0), ("slow", ramp_length(1.0, lim["climb_slope"], zpp, zppp))):
+        assert 1.0 <= ramp_rise(run, lim["climb_slope"], zpp)  # the slope and z'' allow it
+        prof = Profile(np.array([0.0, up, 150.0, 150.0 + run, 380.0 - down, 380.0]),
+                       np.array([5.0, 30.0, 30.0, 31.0, 31.0, 5.0]))
+        ver[key] = verify_route3d(scene, Route3D(segs, prof, 0.0, 0.0, 31.0), lim)
+        assert ver[key].vertical_rate_max == pytest.approx(60.0 / run**3, rel=1e-9)
+    assert not ver["fast"].within_limits and not ver["fast"].ok
+    assert ver["fast"].climb_slope_max <= lim["climb_slope"]
+    assert ver["slow"].within_limits and ver["slow"].ok
+    assert ver["slow"].vertical_rate_max == pytest.approx(zppp, rel=1e-9)
+
+
 def test_a_vehicle_that_cannot_hover_climbs_out_from_the_ground_or_has_no_profile() -> None:
     fw = get_vehicle("fixed-wing")
     scene, segs = _street(600.0, 10.0, length=1000.0)

@@ -104,10 +104,10 @@ class Plan3D:
     scene: Scenario | None = field(default=None, repr=False)
     """The scenario as planned (its margin settled for the vehicle)."""
     certificate: Certificate3D | None = None
+    """The route's certified 3-D check (:func:`~flypath.certified3d.certify_route3d`)."""
     around: tuple[int, ...] = ()
     """The buildings lower than the cruise altitude the chosen route flies around (the layer
     is ``scene.at_altitude(route.cruise_m, around)``)."""
-    """The route's certified 3-D check (:func:`~flypath.certified3d.certify_route3d`)."""
 
     @property
     def success(self) -> bool:
@@ -422,7 +422,8 @@ def verification3d_dict(ver: Verification3D) -> dict[str, Any]:
             "min_roof_clearance_m": finite_or_none(ver.min_roof_clearance_m),
             "kappa_max": ver.kappa_max, "kappa_tau_max": ver.kappa_tau_max,
             "tau_turning_max": ver.tau_turning_max, "climb_slope_max": ver.climb_slope_max,
-            "descent_slope_max": ver.descent_slope_max, "limits": dict(ver.limits),
+            "descent_slope_max": ver.descent_slope_max,
+            "vertical_rate_max": ver.vertical_rate_max, "limits": dict(ver.limits),
             "samples_per_segment": ver.samples_per_segment}
 
 

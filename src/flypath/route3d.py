@@ -939,12 +939,18 @@ class Verification3D:
     """The route holds the band's floor but on its climb-out and approach (:func:`holds_floor`:
     no further from the take-off than the steepest ramp from its top to the route's top, nor
     from the landing or from where a flight's descent began, ``approach``)."""
+    vertical_rate_max: float = 0.0
+    """The profile's largest ``|d3z/ds3|`` (1/m^2, exact per piece:
+    :meth:`Profile.piece_rate`), the rate of the vertical curvature, held to
+    :data:`VERTICAL_SHARE` of the curvature-rate limit ``kappa_tau_max`` as the climbs are
+    planned."""
 
     @property
     def within_limits(self) -> bool:
         lim, tol = self.limits, 1.0 + 1e-6
         return (self.kappa_max <= lim["kappa_max"] * tol
                 and self.kappa_tau_max <= lim["kappa_tau_max"] * tol
+                and self.vertical_rate_max <= VERTICAL_SHARE * lim["kappa_tau_max"] * tol
                 and self.climb_slope_max <= lim["climb_slope"] * tol
                 and self.descent_slope_max <= lim["descent_slope"] * tol)
 
@@ -1019,5 +1025,6 @@ def verify_route3d(scene: Any, route: Route3D, limits: dict[str, float],
         tau_turning_max=float(np.abs(smp.tau[turning]).max(initial=0.0)),
         climb_slope_max=float(max(0.0, smp.slope.max())),
         descent_slope_max=float(max(0.0, -smp.slope.min())),
+        vertical_rate_max=float(route.profile.piece_rate().max(initial=0.0)),
         limits=dict(limits), samples_per_segment=samples,
         in_band=bool(lo <= route.cruise_m <= hi and top <= hi and held), floor_held=held)
