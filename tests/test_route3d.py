@@ -291,16 +291,20 @@ def test_a_level_route_under_a_roof_collides_and_one_over_it_does_not() -> None:
     assert not verify_route3d(scene, over, route_limits(v)).collides
 
 
+def _banded_street() -> tuple[dict[str, float], Scenario, np.ndarray, float, float]:
+    """The default vehicle's limits, the 200 m street with a 10 m roof banded 30-90 m, and the
+    climbs' vertical curvature and its rate."""
+    lim = route_limits(get_vehicle())
+    scene, segs = _street(200.0, 10.0)
+    return (lim, _banded(scene), segs, math.sqrt(1.0 - SPLIT**2) * lim["kappa_max"],
+            math.sqrt(1.0 - SPLIT**2) * lim["kappa_tau_max"])
+
+
 def test_a_route_below_the_band_floor_mid_route_is_out_of_the_band() -> None:
     """A route over low roofs that dips under the band's 30 m floor between its climb-out and
     its approach fails the band (the exact check's verdict); the same route at the floor
     passes; the plan's own route holds it."""
-    v = get_vehicle()
-    lim = route_limits(v)
-    scene, segs = _street(200.0, 10.0)
-    scene = _banded(scene)
-    zpp = math.sqrt(1.0 - SPLIT**2) * lim["kappa_max"]
-    zppp = math.sqrt(1.0 - SPLIT**2) * lim["kappa_tau_max"]
+    lim, scene, segs, zpp, zppp = _banded_street()
     up, down = (ramp_length(25.0, lim[k], zpp, zppp) for k in ("climb_slope", "descent_slope"))
     ver = {}
     for key, mid in (("ok", 30.0), ("dip", 25.0)):  # the steepest ramps up and down
@@ -317,12 +321,7 @@ def test_the_3d_check_holds_the_vertical_curvature_rate() -> None:
     third derivative (60 rise / run^3 for the smoothstep, 0.117 1/m^2) is 4.6x the vertical
     share of the curvature-rate limit, and the 3-D check says so, exactly; over the run
     :func:`ramp_length` gives it, it passes."""
-    v = get_vehicle()
-    lim = route_limits(v)
-    scene, segs = _street(200.0, 10.0)
-    scene = _banded(scene)
-    zpp = math.sqrt(1.0 - SPLIT**2) * lim["kappa_max"]
-    zppp = math.sqrt(1.0 - SPLIT**2) * lim["kappa_tau_max"]
+    lim, scene, segs, zpp, zppp = _banded_street()
     up = ramp_length(25.0, lim["climb_slope"], zpp, zppp)
     down = ramp_length(26.0, lim["descent_slope"], zpp, zppp)
     ver = {}
