@@ -61,6 +61,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 import os
 import platform
 import statistics
@@ -251,7 +252,10 @@ def _verdict(plan: Any) -> dict[str, Any]:
             "altitude_m": route.cruise_m, "takeoff_m": route.takeoff_m,
             "landing_m": route.landing_m, "length_m": plan.length_m, "trip_s": plan.trip_s,
             "time_s": plan.time_s, "first_route_s": first,
-            "cands_3d": ";".join(f"{c.altitude_m:g}:{c.trip_s:.1f}:{c.length_m:.1f}"
+            # a trip not computed (slower than the chosen by its bound): ">" the bound
+            "cands_3d": ";".join(f"{c.altitude_m:g}:"
+                                 + (f">{c.trip_bound_s:.1f}" if math.isnan(c.trip_s)
+                                    else f"{c.trip_s:.1f}") + f":{c.length_m:.1f}"
                                  for c in plan.candidates if c.found)}
 
 

@@ -18,7 +18,7 @@ import shapely
 from flypath.cli import main
 from flypath.geometry import bezier
 from flypath.replanning.flight3d import detection_distances, fly_3d, with_popups
-from flypath.route3d import Roofs, sample_route
+from flypath.route3d import Roofs, route_limits, sample_route, verify_route3d
 from flypath.world.generate import generate_city
 from flypath.world.scenario import load_scenario
 
@@ -354,3 +354,29 @@ def test_a_taut_flight_re_planned_over_a_roof_keeps_flying_over_it() -> None:
     f = fly_3d(load_scenario(d), profile="taut")
     assert f.flight is not None and len(f.flight.joins) == 1
     assert f.route is not None and f.ok
+
+
+def test_a_taut_re_plan_on_the_glide_from_a_roof_holds_the_band_floor() -> None:
+    """A 50 m roof early on a 1.5 km street (band 30-90 m): the taut profile glides down from
+    above it to the band's floor over a kilometre. A low pop-up on that glide re-plans it:
+    the glide is not yet the approach (the floor rule's, from the route's top), so the rest
+    still holds the floor, and the 3-D check holds it to that (once the re-plan took the glide
+    for the approach, left the floor 475 m before the landing and was not told)."""
+    def street(events: list[dict[str, Any]]) -> Any:
+        return load_scenario({
+            "name": "glide", "bounds": {"min": [0, 0], "max": [1530, 100]}, "start": [10, 50],
+            "goal": [1510, 50], "safety_margin": 2.0, "altitude": {"min": 30, "max": 90},
+            "obstacles": [{"type": "rect", "min": [200, 30], "max": [230, 70], "height": 50}],
+            "events": events})
+
+    plain = fly_3d(street([]), altitudes=[60.0], profile="taut")
+    assert plain.ok and plain.route is not None
+    h = round(float(plain.route.profile.at(690.0)) + 2.0, 2)
+    popup = {"type": "obstacle_appears",
+             "obstacle": {"type": "rect", "min": [700, 30], "max": [710, 70], "height": h}}
+    f = fly_3d(street([popup]), altitudes=[60.0], profile="taut", sensor_range=60.0)
+    assert f.route is not None and f.verification is not None and f.plan.vehicle is not None
+    assert f.ok and f.verification.floor_held
+    assert f.route.profile.at(700.0) > plain.route.profile.at(700.0) + 2.0  # re-planned
+    lim = route_limits(f.plan.vehicle)
+    assert verify_route3d(with_popups(f.plan.scene), f.route, lim).floor_held  # its own rule

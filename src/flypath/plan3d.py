@@ -233,20 +233,23 @@ def _flown_around(scene: Scenario, z: float, vehicle: Vehicle, seed: int,
     """The layer at ``z`` planned again flying around the roofs beside the pads that made
     ``route``'s take-off or landing taller (:func:`_in_the_way`), and again around those the
     new route meets, until its legs are the shortest (at most :data:`AROUND_ROUNDS` plans;
-    each a candidate); where that does not settle (or there is no ``route``: a vehicle that
-    cannot hover found no climb), once around every roof no climb could clear
-    (:func:`_around`)."""
+    each a candidate); where that does not settle, a round has no route or profile, or there
+    is no ``route`` (a vehicle that cannot hover found no climb), once around every roof no
+    climb could clear (:func:`_around`)."""
     out: list[tuple[Candidate, Route3D | None, PlanResult]] = []
     around: tuple[int, ...] = ()
-    for _ in range(AROUND_ROUNDS if route is not None else 0):
-        assert route is not None
+    for _ in range(AROUND_ROUNDS):
+        if route is None:
+            break
         more = _in_the_way(scene, route, vehicle, around)
         if not more:
             return out  # taller for another reason (a roof over a pad): no more to fly around
         around = tuple(sorted({*around, *more}))
         out.append(_try(scene, z, vehicle, seed, options, shape, around))
         route = out[-1][1]
-        if route is None or not _tall(route, vehicle):
+        if route is None:
+            break  # no route or no profile around these: the cone may still have one
+        if not _tall(route, vehicle):
             return out
     cone = _around(scene, z, vehicle)
     if cone and cone != around:

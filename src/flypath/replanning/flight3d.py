@@ -58,6 +58,7 @@ from flypath.route3d import (
     _lowest_start,
     _taut,
     build_profile,
+    floor_stretch,
     footprint_geometry,
     length_3d,
     ramp_length,
@@ -80,7 +81,8 @@ SAMPLE_M = 0.5
 @dataclass(frozen=True, eq=False)
 class Flight3D:
     """What :func:`fly_3d` returns: the plan at take-off, the flight of its horizontal route in
-    the cruise layer, the flown 3-D route (``None`` when the flight did not reach the goal),
+    the cruise layer, the flown 3-D route (``None`` when the flight did not reach the goal, or
+    no profile could be had for it: a taut flight's re-planned route it could not follow),
     its checks against every obstacle and pop-up, and where along the flown route each pop-up
     became known (``inf``: never)."""
 
@@ -408,6 +410,16 @@ def _known_routes(res: FlightResult, segs: np.ndarray) -> list[tuple[float, np.n
     return out
 
 
+def _approach(prof: Profile, v: Vehicle) -> float:
+    """Where (m) the approach of ``prof`` may begin by the band's floor rule
+    (:func:`~flypath.route3d.floor_stretch` from its top): a re-plan from there on may stay
+    below the floor; one before it holds it."""
+    z = prof.z
+    return floor_stretch(float(z[0]), float(z[-1]), float(z.max()), prof.length,
+                         v.slope_max(True), v.slope_max(False), VERTICAL_SHARE * v.kappa_max,
+                         VERTICAL_SHARE * v.sigma_max)[1]
+
+
 def _taut_flight(plan: Plan3D, res: FlightResult, segs: np.ndarray, seen: np.ndarray,
                  v: Vehicle, lead: float) -> tuple[Profile | None, float]:
     """The flown profile of a taut flight, and where its approach began (for the band's
@@ -443,7 +455,7 @@ def _taut_flight(plan: Plan3D, res: FlightResult, segs: np.ndarray, seen: np.nda
         ahead = s >= at
         if popup and (prof.at(np.minimum(s[ahead], prof.length)) >= floor[ahead]).all():
             continue  # still clear of it
-        down = bool(prof.at(min(at, prof.length), 1) < 0.0)  # on its way down already
+        down = at >= _approach(prof, v)  # on its way down to the landing already
         hold = 0.0 if down else band
         new = _taut_rest(prof, s, floor, at, v, scene.goal_altitude, z, hold) or \
             _descent_after(prof, s, floor, at, v, scene.goal_altitude, float(s[-1]), cap=z,
