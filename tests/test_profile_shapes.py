@@ -148,7 +148,7 @@ def test_the_taut_profile_clears_every_roof_within_every_limit_and_is_shortest(
     assert third.max() <= ZPPP * (1 + 1e-6)
     assert ramps.piece_rate().max() <= ZPPP * (1 + 1e-9)  # and the ramps (where taut falls back)
     assert z.max() <= cruise and z.max() >= min(30.0, cruise) - 1e-9  # reaches the band's floor
-    assert holds_floor(taut, min(30.0, cruise), UP, DOWN, ZPP, zppp=ZPPP)  # and holds it
+    assert holds_floor(taut, min(30.0, cruise), UP, DOWN, ZPP, ZPPP)  # and holds it
     assert taut.z[0] >= VERTICAL_MIN_M and taut.z[-1] >= VERTICAL_MIN_M
     lengths = [length_3d(Route3D(segs, p, 0.0, 0.0, cruise), 800) for p in (taut, ramps)]
     assert lengths[0] <= lengths[1] + 1e-6
@@ -165,7 +165,7 @@ def test_a_short_climb_from_a_roof_beside_the_pad_keeps_the_curvature_rate() -> 
     assert prof is not None and prof.z[0] > 44.0 and prof.z.max() == 45.0
     rise, run = 45.0 - prof.z[0], prof.s[1]
     assert run == pytest.approx(ramp_length(rise, UP, ZPP, ZPPP), rel=1e-9)
-    assert run > ramp_length(rise, UP, ZPP) * 1.5
+    assert run > ramp_length(rise, UP, ZPP, math.inf) * 1.5
     assert prof.piece_rate().max() == pytest.approx(ZPPP, rel=1e-9)
 
 
@@ -179,7 +179,7 @@ def test_the_taut_profile_flies_low_between_the_pad_and_a_tall_roof() -> None:
     assert taut is not None and ramps is not None
     assert ramps.z.max() == 90.0 and 52.01 <= taut.z.max() <= 52.2
     reach = ramp_length(30.0 - VERTICAL_MIN_M, UP, ZPP, ZPPP)  # the floor, held from there
-    assert taut.at(reach) >= 30.0 and holds_floor(taut, 30.0, UP, DOWN, ZPP, zppp=ZPPP)
+    assert taut.at(reach) >= 30.0 and holds_floor(taut, 30.0, UP, DOWN, ZPP, ZPPP)
     assert taut.slopes[0] <= UP * (1 + 1e-9)
     # from the floor straight towards the roof's edge (margin and samples' spacing off)
     s = np.linspace(reach + 20.0, 350.0, 50)
@@ -198,7 +198,7 @@ def test_the_taut_profile_holds_the_band_floor_over_low_roofs() -> None:
     roofs = Roofs.of((), (), 2.0)
     for length in (600.0, 1200.0):
         prof = _profile(_street(length), roofs, 60.0, "taut")
-        assert prof is not None and holds_floor(prof, 30.0, UP, DOWN, ZPP, zppp=ZPPP)
+        assert prof is not None and holds_floor(prof, 30.0, UP, DOWN, ZPP, ZPPP)
         up = ramp_length(30.0 - VERTICAL_MIN_M, UP, ZPP, ZPPP)
         down = ramp_length(30.0 - VERTICAL_MIN_M, DOWN, ZPP, ZPPP)
         s = np.linspace(up, length - down, 2001)
@@ -206,10 +206,10 @@ def test_the_taut_profile_holds_the_band_floor_over_low_roofs() -> None:
     # cruising at the floor: still the taut profile (a straight climb), not the ramps
     level = _profile(_street(900.0), roofs, 30.0, "taut")
     assert level is not None and level.slopes[0] > 0.0 and level.z.max() == 30.0
-    assert holds_floor(level, 30.0, UP, DOWN, ZPP, zppp=ZPPP)
+    assert holds_floor(level, 30.0, UP, DOWN, ZPP, ZPPP)
     short = _profile(_street(150.0), roofs, 60.0, "taut")
     assert short is not None and 30.0 - 1e-9 <= short.z.max() <= 31.0
-    assert holds_floor(short, 30.0, UP, DOWN, ZPP, zppp=ZPPP)
+    assert holds_floor(short, 30.0, UP, DOWN, ZPP, ZPPP)
 
 
 def test_holds_floor_allows_the_climb_out_and_the_approach_only() -> None:
@@ -220,22 +220,21 @@ def test_holds_floor_allows_the_climb_out_and_the_approach_only() -> None:
     ramp_dn = ramp_length(40.0, DOWN, ZPP, ZPPP)
     ramps = Profile(np.array([0.0, ramp_up, 800.0 - ramp_dn, 800.0]),
                     np.array([5.0, 45.0, 45.0, 5.0]))
-    assert holds_floor(ramps, 30.0, UP, DOWN, ZPP, zppp=ZPPP)
+    assert holds_floor(ramps, 30.0, UP, DOWN, ZPP, ZPPP)
     dip = Profile(np.array([0.0, ramp_up, 400.0, 450.0, 800.0 - ramp_dn, 800.0]),
                   np.array([5.0, 45.0, 45.0, 25.0, 45.0, 5.0]), np.zeros(6))
-    assert not holds_floor(dip, 30.0, UP, DOWN, ZPP, zppp=ZPPP)  # below it mid-route
+    assert not holds_floor(dip, 30.0, UP, DOWN, ZPP, ZPPP)  # below it mid-route
     late = Profile(np.array([0.0, 2.0 * ramp_up, 800.0 - ramp_dn, 800.0]),
                    np.array([5.0, 45.0, 45.0, 5.0]))
-    assert not holds_floor(late, 30.0, UP, DOWN, ZPP, zppp=ZPPP)  # climbs too gently to it
+    assert not holds_floor(late, 30.0, UP, DOWN, ZPP, ZPPP)  # climbs too gently to it
     early = Profile(np.array([0.0, ramp_up, 800.0 - 2.0 * ramp_dn, 800.0]),
                     np.array([5.0, 45.0, 45.0, 5.0]))
-    assert not holds_floor(early, 30.0, UP, DOWN, ZPP, zppp=ZPPP)  # leaves it too soon
-    assert holds_floor(early, 30.0, UP, DOWN, ZPP, approach=800.0 - 2.0 * ramp_dn,
-                       zppp=ZPPP)
+    assert not holds_floor(early, 30.0, UP, DOWN, ZPP, ZPPP)  # leaves it too soon
+    assert holds_floor(early, 30.0, UP, DOWN, ZPP, ZPPP, approach=800.0 - 2.0 * ramp_dn)
     low = Profile.level(800.0, 29.0)
-    assert not holds_floor(low, 30.0, UP, DOWN, ZPP, zppp=ZPPP)
-    assert holds_floor(low, 0.0, UP, DOWN, ZPP, zppp=ZPPP)
-    assert holds_floor(Profile.level(800.0, 30.0), 30.0, UP, DOWN, ZPP, zppp=ZPPP)
+    assert not holds_floor(low, 30.0, UP, DOWN, ZPP, ZPPP)
+    assert holds_floor(low, 0.0, UP, DOWN, ZPP, ZPPP)
+    assert holds_floor(Profile.level(800.0, 30.0), 30.0, UP, DOWN, ZPP, ZPPP)
 
 
 def test_plan3d_taut_is_no_longer_than_ramps_and_both_pass_both_3d_checks() -> None:

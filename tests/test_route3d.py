@@ -326,7 +326,7 @@ def test_the_3d_check_holds_the_vertical_curvature_rate() -> None:
     down = ramp_length(26.0, lim["descent_slope"], zpp, zppp)
     ver = {}
     for key, run in (("fast", 8.0), ("slow", ramp_length(1.0, lim["climb_slope"], zpp, zppp))):
-        assert 1.0 <= ramp_rise(run, lim["climb_slope"], zpp)  # the slope and z'' allow it
+        assert 1.0 <= ramp_rise(run, lim["climb_slope"], zpp, math.inf)  # slope, z'' allow it
         prof = Profile(np.array([0.0, up, 150.0, 150.0 + run, 380.0 - down, 380.0]),
                        np.array([5.0, 30.0, 30.0, 31.0, 31.0, 5.0]))
         ver[key] = verify_route3d(scene, Route3D(segs, prof, 0.0, 0.0, 31.0), lim)

@@ -316,15 +316,15 @@ class Profile:
                                f"must be numbers ({exc})") from None
 
 
-def ramp_length(rise: float, slope: float, zpp: float, zppp: float = math.inf) -> float:
+def ramp_length(rise: float, slope: float, zpp: float, zppp: float) -> float:
     """The shortest smoothstep run (m) for a climb of ``|rise|`` within ``slope``, a vertical
-    curvature ``zpp`` (1/m) and its rate ``zppp`` (1/m^2)."""
+    curvature ``zpp`` (1/m) and its rate ``zppp`` (1/m^2; ``inf``: unbounded)."""
     rise = abs(rise)
     return max(Q_SLOPE * rise / slope, math.sqrt(Q_CURV * rise / zpp),
                (Q_RATE * rise / zppp) ** (1.0 / 3.0))
 
 
-def ramp_rise(run: float, slope: float, zpp: float, zppp: float = math.inf) -> float:
+def ramp_rise(run: float, slope: float, zpp: float, zppp: float) -> float:
     """The largest climb (m) a smoothstep of ``run`` (m) may make (inverse of
     :func:`ramp_length`)."""
     rate = zppp * run**3 / Q_RATE if math.isfinite(zppp) else math.inf
@@ -336,8 +336,7 @@ FLOOR_TOL_M = 1e-6
 
 
 def floor_stretch(z0: float, z1: float, top: float, length: float, slope_up: float,
-                  slope_down: float, zpp: float, zppp: float = math.inf
-                  ) -> tuple[float, float]:
+                  slope_down: float, zpp: float, zppp: float) -> tuple[float, float]:
     """Where a profile of horizontal ``length`` from ``z0`` to ``z1`` (the tops of the
     take-off and the landing) whose highest altitude is ``top`` must hold the band's floor:
     from the run of the steepest ramp from ``z0`` up to ``top`` (:func:`ramp_length`, the
@@ -349,7 +348,7 @@ def floor_stretch(z0: float, z1: float, top: float, length: float, slope_up: flo
 
 
 def holds_floor(profile: Profile, floor: float, slope_up: float, slope_down: float,
-                zpp: float, approach: float = math.inf, zppp: float = math.inf) -> bool:
+                zpp: float, zppp: float, approach: float = math.inf) -> bool:
     """Whether ``profile`` keeps to the band's ``floor`` (m) but on its climb-out and its
     approach (:func:`floor_stretch`; the approach from ``approach`` m on where that is sooner:
     where a flight's descent began, :func:`flypath.replanning.fly_3d`): it reaches the floor,
@@ -787,7 +786,7 @@ def _taut(s: FloatArray, floor: FloatArray, a_min: float, b_min: float, slope_up
             return None  # not expected (the chords are within the slopes): the ramps then
         short = target - prof.at(s)
         if short.max() <= 0.0 and holds_floor(prof, top_min, slope_up, slope_down, zpp,
-                                                 zppp=zppp):
+                                                 zppp):
             return prof
         # the sag made good, and half again: the corner's rounding moves with the hull
         need = np.where(short > 0.0, np.maximum(need, lead) + 1.5 * short + 1e-3, need)
@@ -1016,8 +1015,8 @@ def verify_route3d(scene: Any, route: Route3D, limits: dict[str, float],
         first = (float(x), float(y), float(z))
     turning = smp.kappa >= TURNING * limits["kappa_max"]
     held = holds_floor(route.profile, lo, limits["climb_slope"], limits["descent_slope"],
-                       VERTICAL_SHARE * limits["kappa_max"], approach,
-                       VERTICAL_SHARE * limits["kappa_tau_max"])
+                       VERTICAL_SHARE * limits["kappa_max"],
+                       VERTICAL_SHARE * limits["kappa_tau_max"], approach)
     return Verification3D(
         collides=bool(ver2.collides or hit.any()), layer=ver2, roof_hits=int(hit.sum()),
         first_hit_point=first, min_roof_clearance_m=float(above.min(initial=math.inf)),

@@ -243,6 +243,28 @@ def _cut(prof: Profile, at: float) -> tuple[Profile, float] | None:
         return None  # no room for a cut there (a knot within a centimetre)
 
 
+def _vertical(v: Vehicle) -> tuple[float, float]:
+    """The climbs' vertical curvature and its rate for ``v`` (:data:`VERTICAL_SHARE` of its
+    curvature limit and of its curvature-rate limit)."""
+    return VERTICAL_SHARE * v.kappa_max, VERTICAL_SHARE * v.sigma_max
+
+
+def _levelled(prof: Profile, at: float, length: float, v: Vehicle, cap: float
+              ) -> tuple[Profile, float, float, float] | None:
+    """``prof`` cut at ``at`` (:func:`_cut`) and levelled off after it no higher than ``cap``
+    (:func:`_level_off`): the flown head, where it was cut, where and at what altitude it is
+    level; None where it cannot be cut or is level only within a step of the route's
+    ``length``."""
+    cut = _cut(prof, at)
+    if cut is None:
+        return None
+    head, at = cut
+    level = _level_off(head, *_vertical(v), cap)
+    if level is None or level[0] >= length - STEP_M:
+        return None
+    return head, at, *level
+
+
 def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v: Vehicle,
                    goal_z: float, length: float | None = None, cap: float | None = None,
                    hold: float = 0.0) -> Profile | None:
@@ -257,16 +279,12 @@ def _descent_after(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v
     ahead where that is higher (the highest floor ahead, and ``hold``: the band's floor), at
     most the cap. None where the level-off comes too low (without a cap: it would have to
     climb back) or no descent clears the floor."""
-    zpp, zppp = VERTICAL_SHARE * v.kappa_max, VERTICAL_SHARE * v.sigma_max
+    zpp, zppp = _vertical(v)
     length = float(prof.s[-1]) if length is None else length
-    cut = _cut(prof, min(at, length))
-    if cut is None:
+    levelled = _levelled(prof, min(at, length), length, v, math.inf if cap is None else cap)
+    if levelled is None:
         return None
-    head, at = cut
-    level = _level_off(head, zpp, zppp, math.inf if cap is None else cap)
-    if level is None or level[0] >= length - STEP_M:
-        return None
-    s_l, z_l = level
+    head, at, s_l, z_l = levelled
     knots, zs = [s_l], [z_l]
     if cap is not None:
         need = min(cap, max(hold, float(floor[s >= s_l].max(initial=0.0))))
@@ -349,17 +367,12 @@ def _taut_rest(prof: Profile, s: np.ndarray, floor: np.ndarray, at: float, v: Ve
     ``hold``), joined to the level-off by a quintic over the shortest of
     :data:`BLEND_RUNS_M` that is monotone, within the vertical curvature, its rate and the
     slopes, and clear of the floor; None where there is none."""
-    zpp, zppp = VERTICAL_SHARE * v.kappa_max, VERTICAL_SHARE * v.sigma_max
+    zpp, zppp = _vertical(v)
     up, down = v.slope_max(True), v.slope_max(False)
-    cut = _cut(prof, at)
-    if cut is None:
+    levelled = _levelled(prof, at, float(s[-1]), v, cap)
+    if levelled is None:
         return None
-    head, at = cut
-    level = _level_off(head, zpp, zppp, cap)
-    length = float(s[-1])
-    if level is None or level[0] >= length - STEP_M:
-        return None
-    s_l, z_l = level
+    head, at, s_l, z_l = levelled
     ahead = s > s_l
     ss, fl = np.r_[0.0, s[ahead] - s_l], np.r_[floor[ahead][0], floor[ahead]]
     lift = vertical_leg_m(v.can_hover)
@@ -416,8 +429,7 @@ def _approach(prof: Profile, v: Vehicle) -> float:
     below the floor; one before it holds it."""
     z = prof.z
     return floor_stretch(float(z[0]), float(z[-1]), float(z.max()), prof.length,
-                         v.slope_max(True), v.slope_max(False), VERTICAL_SHARE * v.kappa_max,
-                         VERTICAL_SHARE * v.sigma_max)[1]
+                         v.slope_max(True), v.slope_max(False), *_vertical(v))[1]
 
 
 def _taut_flight(plan: Plan3D, res: FlightResult, segs: np.ndarray, seen: np.ndarray,
