@@ -138,21 +138,28 @@ def trip_time(route: Route3D, vehicle: Vehicle) -> float:
 def trip_bound(route: Route3D, vehicle: Vehicle) -> float:
     """A lower bound (s) of :func:`trip_time`, a tenth of its cost: the speed profile's time
     without its jerk limit (:func:`~flypath.trajectory.duration_bound`)."""
-    from flypath.trajectory import SpeedLimits, duration_bound
+    from flypath.trajectory import duration_bound
 
-    return duration_bound(route.segments, SpeedLimits.for_vehicle(vehicle),
-                          ceiling=speed_ceiling(route.profile, vehicle.v_max,
-                                                vehicle.a_lat_max)) + _vertical_s(route, vehicle)
+    limits, ceiling = _speed_limits(route, vehicle)
+    return duration_bound(route.segments, limits, ceiling=ceiling) + _vertical_s(route, vehicle)
 
 
 def flight_profile(route: Route3D, vehicle: Vehicle) -> Trajectory:
     """The speed profile along ``route`` (horizontal speeds and distances; the altitude is
     ``route.profile.at(s)``) within the vehicle's limits and its climbs' ceiling."""
-    from flypath.trajectory import SpeedLimits, speed_profile
+    from flypath.trajectory import speed_profile
 
-    return speed_profile(route.segments, SpeedLimits.for_vehicle(vehicle),
-                         ceiling=speed_ceiling(route.profile, vehicle.v_max,
-                                               vehicle.a_lat_max))
+    limits, ceiling = _speed_limits(route, vehicle)
+    return speed_profile(route.segments, limits, ceiling=ceiling)
+
+
+def _speed_limits(route: Route3D, vehicle: Vehicle) -> tuple[Any, Any]:
+    """The vehicle's speed limits and the climbs' speed ceiling along ``route``: what its
+    speed profile and that profile's bound are both held to."""
+    from flypath.trajectory import SpeedLimits
+
+    return SpeedLimits.for_vehicle(vehicle), speed_ceiling(route.profile, vehicle.v_max,
+                                                           vehicle.a_lat_max)
 
 
 def _vertical_s(route: Route3D, vehicle: Vehicle) -> float:

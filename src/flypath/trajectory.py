@@ -207,9 +207,7 @@ def duration_bound(segments: ArrayLike, limits: SpeedLimits | None = None, *,
     s, _, _, _, v_lim = _sampled(segments, limits, ds, ceiling)
     v = _accel_profile(s, v_lim, limits)
     if limits.j_max is not None:
-        x_lo = np.full(len(s), limits.v_min**2)
-        x_lo[0], x_lo[-1] = limits.v_start**2, limits.v_end**2
-        v = np.sqrt(np.maximum(v * v, x_lo))
+        v = np.sqrt(np.maximum(v * v, _x_floor(len(s), limits)))
     return float(_times(s, v, limits)[-1])
 
 
@@ -225,6 +223,14 @@ def _sampled(segments: ArrayLike, limits: SpeedLimits, ds: float, ceiling: Ceili
     if limits.j_max is not None:
         ds = max(ds, LP_SPACING_M, _length(segs) / (LP_NODES - 1))
     return _grid(segs, limits, ds, ceiling)
+
+
+def _x_floor(n: int, limits: SpeedLimits) -> Float:
+    """The least ``x = v^2`` of the jerk-limited profile's ``n`` samples: ``v_min^2``, from
+    ``v_start`` and to ``v_end``."""
+    x_lo = np.full(n, limits.v_min**2)
+    x_lo[0], x_lo[-1] = limits.v_start**2, limits.v_end**2
+    return x_lo
 
 
 def _times(s: Float, v: Float, limits: SpeedLimits) -> Float:
@@ -325,8 +331,7 @@ def _jerk_profile(s: Float, v_acc: Float, kap: Float, limits: SpeedLimits) -> Fl
     grown ceiling is infeasible is solved again under :func:`_held_where_binding`'s."""
     lp = _JerkLP()
     x_acc = v_acc**2
-    x_lo = np.full(len(s), limits.v_min**2)
-    x_lo[0], x_lo[-1] = limits.v_start**2, limits.v_end**2
+    x_lo = _x_floor(len(s), limits)
     floor_x = np.maximum((0.05 * limits.v_max) ** 2, x_lo)
     try:
         x = lp.solve(s, kap, np.maximum(x_acc, x_lo), x_lo, limits)
