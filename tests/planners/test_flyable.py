@@ -320,3 +320,29 @@ def test_only_corners_sharper_than_the_table_are_measured_and_at_once(monkeypatc
     _merge_corners(list(pts), [-1, 1, 2, 3, 4, -1], 0.5, turn, "turn")
     assert batches and sorted(batches[0]) == sorted(sharp)
     assert sorted(corners_mod._SHARPNESS_CACHE) == sorted(sharp)
+
+
+def test_caps_are_exact_near_the_ends_and_never_let_an_end_in():
+    """Each obstacle's cap on its extra inflation: a polygon footprint's is measured exactly
+    wherever it is under EXACT_CAP_M, and one far away keeps its box's, which is no more than
+    the exact cap (so its search polygon still keeps the start and goal out)."""
+    import numpy as np
+    import shapely
+
+    from flypath.planners import flyable as fl
+    from flypath.world.generate import generate_city
+
+    sc = generate_city(size=800, seed=4)
+    shapes = fl._Shapes.of(sc.world())
+    ends = [np.asarray(sc.start, float), np.asarray(sc.goal, float)]
+    caps = fl._caps(shapes, ends, 16)
+    poly = shapes.poly
+    d = np.array([[shapely.distance(shapely.Point(*e), shapes.geoms[k]) for k in
+                   range(poly.shape[0])] for e in ends])
+    exact = np.maximum((0.9 * d / fl.OFFSET_REACH - shapes.margin).min(axis=0), -shapes.margin)
+    near = exact < fl.EXACT_CAP_M
+    assert near.sum() >= 1 and (~near).sum() >= 10
+    assert np.array_equal(caps[poly][near], exact[near])
+    assert (caps[poly][~near] <= exact[~near] + 1e-9).all()  # (the same, to rounding, where
+    # a box corner is the nearest point)
+    assert (caps[poly][~near] >= fl.EXACT_CAP_M).all()

@@ -107,6 +107,42 @@ def test_property_a_cut_gives_a_fresh_meshs_length(boxes, which, grow, s, g):
         _assert_clear(a, _as_polygons(now))
 
 
+_COORD = st.integers(0, 40).map(lambda v: v / 4.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(_COORD, _COORD, _COORD, _COORD), min_size=1, max_size=6),
+       st.lists(st.lists(st.tuples(_COORD, _COORD), min_size=3, max_size=5, unique=True),
+                min_size=1, max_size=4))
+def test_property_only_segments_that_cannot_cross_are_left_unnoded(walls, rings):
+    """The cut nodes a wall or a grown ring's edge only where it may meet another ring or a
+    wall: every wall and ring edge that touches a segment of another ring or a wall (a wall
+    that touches a ring) is marked, whatever the rest."""
+    from flypath.spatial.meshcut import _to_node
+
+    pts, src, ring = [], [], []
+    for x0, y0, x1, y1 in walls:
+        pts += [(x0, y0), (x1, y1)]
+        src.append((len(pts) - 2, len(pts) - 1))
+    for r, vs in enumerate(rings):
+        base = len(pts)
+        pts += vs
+        src += [(base + k, base + (k + 1) % len(vs)) for k in range(len(vs))]
+        ring += [r] * len(vs)
+    pts_a, src_a = np.array(pts, dtype=float), np.array(src, dtype=np.int64)
+    marked = _to_node(pts_a, src_a, np.array(ring, dtype=np.int64), len(walls))
+    lines = shapely.linestrings(pts_a[src_a])
+    group = np.r_[np.full(len(walls), -1), ring]
+    for i in range(len(src)):
+        for j in range(len(src)):
+            if group[i] != group[j] and shapely.intersects(lines[i], lines[j]):
+                assert marked[i] and marked[j]
+    # a ring alone, far from every other segment, is left as it is
+    far = _to_node(np.array([[0.0, 0], [1, 0], [50, 50], [51, 50], [51, 51]]),
+                   np.array([[0, 1], [2, 3], [3, 4], [4, 2]]), np.zeros(3, dtype=np.int64), 1)
+    assert not far.any()
+
+
 def _area(mesh):
     """The area of the mesh's live triangles."""
     v = mesh.verts[mesh.tri[mesh.alive]]

@@ -224,6 +224,35 @@ def test_landmarks_sharpen_the_search_and_change_no_length():
         mesh.with_landmarks(-1)
 
 
+def test_a_goal_on_a_vertex_takes_its_own_landmark_distances_as_the_sweep_would():
+    """A stretch's anchor is a vertex: its landmark bounds are the landmarks' distances to
+    it, read off, the same as the least over what it sees (the sweep a point off the vertices
+    still gets); a cut's new vertex has none and is swept as before."""
+    from flypath.spatial.navmesh import SWEEP_COMPACT_NODES, _search
+
+    rng = np.random.default_rng(5)
+    polys = [rect_polygon([10.0 * i + 1, 10.0 * j + 1], [10.0 * i + 9, 10.0 * j + 9])
+             for i in range(10) for j in range(10) if rng.random() < 0.8]
+    mesh = NavMesh.build(polys, LO, HI).with_landmarks(3)
+    nv = mesh.verts.shape[0]
+
+    def swept(g):
+        seen = np.full(nv, np.inf)
+        _search(g, np.array([np.nan, np.nan]), *mesh._args(), np.zeros((0, nv)), np.zeros(0),
+                seen, False, SWEEP_COMPACT_NODES)
+        w = np.flatnonzero(np.isfinite(seen))
+        return (mesh.lm[:, w] + seen[w][None, :]).min(axis=1)
+
+    corners = np.flatnonzero(mesh.corner)
+    for v in rng.choice(corners, 25, replace=False):
+        lm, ghi = mesh.landmark_bounds(mesh.verts[v])
+        assert lm is mesh.lm and np.array_equal(ghi, mesh.lm[:, v])
+        assert np.allclose(ghi, swept(mesh.verts[v].copy()), rtol=0, atol=1e-9)
+    off = mesh.verts[corners[0]] + [1e-3, 0.0]  # beside a corner, in a street
+    _, ghi = mesh.landmark_bounds(off)
+    assert np.array_equal(ghi, swept(off))
+
+
 def test_shortest_keeps_its_mesh_and_reuses_it_only_for_the_same_scene(tmp_path, capsys):
     from flypath.cli import main
 

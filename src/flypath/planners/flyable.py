@@ -257,6 +257,11 @@ class _Shapes:
         return out
 
     @functools.cached_property
+    def poly_boxes(self) -> np.ndarray:
+        """The polygon footprints' boxes ``(len(poly), 4)``, in ``poly`` order."""
+        return shapely.bounds(self.geoms).reshape(-1, 4)
+
+    @functools.cached_property
     def poly_pos(self) -> np.ndarray:
         """Per shape, its polygon's index into ``geoms`` (-1 for the other kinds)."""
         out = np.full(self.is_rect.shape[0], -1, dtype=np.int64)
@@ -296,9 +301,23 @@ def _caps(shapes: _Shapes, points: list[np.ndarray], sides: int) -> np.ndarray:
     circ_c = np.hypot(*(p - shapes.center).transpose(2, 0, 1)) / sec - shapes.radius - m
     c = 0.9 * np.where(shapes.is_rect, rect_c, circ_c)  # (k, n)
     if shapes.poly.shape[0]:
-        d = shapes.distances(np.asarray(points, dtype=float), shapes.poly)
-        c[:, shapes.poly] = 0.9 * d / OFFSET_REACH - m
+        # a polygon's distance is at least its box's: measured exactly only where that cap
+        # could come under EXACT_CAP_M (a city's far polygons keep their box's, smaller, cap)
+        box = shapes.poly_boxes
+        gap = np.maximum(np.maximum(box[None, :, :2] - p, p - box[None, :, 2:]), 0.0)
+        c_poly = 0.9 * np.hypot(gap[..., 0], gap[..., 1]) / OFFSET_REACH - m  # (k, P)
+        near = np.flatnonzero(c_poly.min(axis=0) < EXACT_CAP_M)
+        if near.shape[0]:
+            d = shapes.distances(np.asarray(points, dtype=float), shapes.poly[near])
+            c_poly[:, near] = 0.9 * d / OFFSET_REACH - m
+        c[:, shapes.poly] = c_poly
     return np.maximum(np.min(c, axis=0, initial=np.inf), -m)
+
+
+EXACT_CAP_M = 50.0
+""":func:`_caps` measures a polygon footprint's cap exactly where its box's would come under
+this (m); beyond, the box's (a lower bound: still keeps the points out) stands, as no repair
+round grows an obstacle so far."""
 
 
 def _packed(shapes: _Shapes, d: np.ndarray, sides: int
@@ -1177,9 +1196,8 @@ class _Search:
         by that depth plus the step at once (a corner keeps its shape as its obstacle grows:
         the route moves out by about the growth)."""
         g = np.asarray(grow, dtype=np.int64)
-        depth = np.array([self.shapes.margin - float(
-            self.search_shapes.distances(np.asarray(at, float)[None], np.array([o]))[0, 0])
-            for o, at in zip(grow, where, strict=True)])
+        at = np.asarray(where, dtype=float).reshape(-1, 1, 2)
+        depth = self.shapes.margin - self.search_shapes.pair_distances(at, g)[:, 0]
         return np.maximum(2.0 * infl[g] + GROWTH_STEP_M,
                           infl[g] + np.maximum(depth, 0.0) + GROWTH_STEP_M)
 

@@ -46,6 +46,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from flypath._jit import kernel
 from flypath.spatial import visibility as _vis
 from flypath.spatial.index import GridIndex
 from flypath.spatial.navmesh import (
@@ -63,10 +64,10 @@ Float = NDArray[np.float64]
 Int = NDArray[np.int64]
 
 
-def _hole(mesh: NavMesh, grown: shapely.Geometry, boxes: Float
+def _hole(mesh: NavMesh, grown: shapely.STRtree, boxes: Float
           ) -> tuple[Int, NDArray[np.object_]]:
-    """The live triangles that meet ``grown`` (closed: touching counts), sorted, and their
-    shapely polygons; ``boxes``: the boxes of its parts."""
+    """The live triangles that meet a grown polygon (``grown``: a tree of them; closed:
+    touching counts), sorted, and their shapely polygons; ``boxes``: the polygons' boxes."""
     cand = _live(mesh, lambda grid: grid.query_boxes(boxes))
     # a triangle whose box meets no grown polygon's box meets no grown polygon
     tv = mesh.verts[mesh.tri[cand]]
@@ -76,7 +77,8 @@ def _hole(mesh: NavMesh, grown: shapely.Geometry, boxes: Float
             ).any(axis=1)
     cand = cand[near]
     polys = shapely.polygons(tv[near])
-    meets = shapely.intersects(grown, polys)
+    meets = np.zeros(polys.shape[0], dtype=bool)
+    meets[grown.query(polys, predicate="intersects")[0]] = True
     return cand[meets], polys[meets]
 
 
@@ -108,8 +110,12 @@ def _pslg(mesh: NavMesh, ht: Int, b0: Int, b1: Int, wall: NDArray[np.bool_],
     pts = np.ascontiguousarray(np.vstack([mesh.verts[hv], pg.verts]))
     own = np.concatenate([mesh.owner[hv], owners[poly_of]]).astype(np.int64)
     local = np.searchsorted(hv, np.stack([b0, b1], axis=1))
-    segs = np.vstack([local, hv.shape[0] + np.column_stack([kk, nxt])]).astype(np.int64)
-    may_cross = np.concatenate([wall, np.ones(kk.shape[0], dtype=bool)])
+    raw = np.vstack([local, hv.shape[0] + np.column_stack([kk, nxt])]).astype(np.int64)
+    # walls and grown rings may cross, only where their boxes meet another ring's
+    walls = np.flatnonzero(wall)
+    may_cross = np.zeros(raw.shape[0], dtype=bool)
+    may_cross[np.r_[walls, b0.shape[0] + kk]] = _to_node(pts, raw[np.r_[walls, b0.shape[0] + kk]],
+                                                         ring, walls.shape[0])
     uniq_c, inv = np.unique(pts.view(np.complex128).reshape(-1), return_inverse=True)
     uniq = np.ascontiguousarray(uniq_c.view(np.float64).reshape(-1, 2))
     inv = inv.reshape(-1)
@@ -117,7 +123,7 @@ def _pslg(mesh: NavMesh, ht: Int, b0: Int, b1: Int, wall: NDArray[np.bool_],
     owner_u = np.full(uniq.shape[0], none, dtype=np.int64)
     np.minimum.at(owner_u, inv, np.where(own < 0, none, own))  # the lowest polygon owns it
     owner_u[owner_u == none] = -1
-    segs = np.sort(inv[segs], axis=1)
+    segs = np.sort(inv[raw], axis=1)
     real = segs[:, 0] != segs[:, 1]
     n = np.int64(uniq.shape[0] + 1)
     key, back = np.unique(segs[real, 0] * n + segs[real, 1], return_inverse=True)
@@ -128,8 +134,52 @@ def _pslg(mesh: NavMesh, ht: Int, b0: Int, b1: Int, wall: NDArray[np.bool_],
     return uniq, segs, owner_u, hv
 
 
+@kernel
+def _meeting(ring_box, wall_box):  # type: ignore[no-untyped-def]
+    """Which grown rings (their boxes ``(R, 4)``) meet another ring's box or a wall's box
+    (``(W, 4)``), and which walls meet a ring's box: closed boxes, touching counts."""
+    r_n, w_n = ring_box.shape[0], wall_box.shape[0]
+    ring = np.zeros(r_n, dtype=np.bool_)
+    wall = np.zeros(w_n, dtype=np.bool_)
+    for i in range(r_n):
+        x0, y0, x1, y1 = ring_box[i, 0], ring_box[i, 1], ring_box[i, 2], ring_box[i, 3]
+        for j in range(i + 1, r_n):
+            if ring_box[j, 0] <= x1 and ring_box[j, 2] >= x0 and ring_box[j, 1] <= y1 \
+                    and ring_box[j, 3] >= y0:
+                ring[i] = True
+                ring[j] = True
+        for k in range(w_n):
+            if wall_box[k, 0] <= x1 and wall_box[k, 2] >= x0 and wall_box[k, 1] <= y1 \
+                    and wall_box[k, 3] >= y0:
+                ring[i] = True
+                wall[k] = True
+    return ring, wall
+
+
+def _to_node(pts: Float, src: Int, ring: Int, n_walls: int) -> NDArray[np.bool_]:
+    """Per source segment ``src`` ``(k, 2)`` into ``pts`` (the walls first, ``n_walls`` of
+    them, then the grown rings' edges, ``ring`` their ring): may it cross another? A wall is an
+    edge of the mesh (walls meet only at vertices) and a grown ring is simple, so only a
+    wall and a ring, or two rings, can cross: a ring's edges are noded where its box meets
+    another ring's or a wall's, a wall where it meets a ring's box."""
+    a, b = pts[src[:, 0]], pts[src[:, 1]]
+    box = np.column_stack([np.minimum(a, b), np.maximum(a, b)])
+    rb = box[n_walls:]
+    order = np.argsort(ring, kind="stable")
+    first = np.r_[0, np.flatnonzero(np.diff(ring[order])) + 1]
+    ring_box = np.column_stack([np.minimum.reduceat(rb[order, 0], first),
+                                np.minimum.reduceat(rb[order, 1], first),
+                                np.maximum.reduceat(rb[order, 2], first),
+                                np.maximum.reduceat(rb[order, 3], first)]) \
+        if ring.shape[0] else np.zeros((0, 4))
+    r_mark, w_mark = _meeting(np.ascontiguousarray(ring_box), np.ascontiguousarray(box[:n_walls]))
+    of_ring = np.zeros(ring.shape[0], dtype=np.int64)
+    of_ring[order] = np.cumsum(np.r_[0, np.diff(ring[order]) != 0]) if ring.shape[0] else 0
+    return np.concatenate([w_mark, r_mark[of_ring]])
+
+
 def _free_faces(uniq: Float, segs: Int, hole_polys: NDArray[np.object_],
-                grown: shapely.Geometry) -> tuple[Float, Int, Int, NDArray[np.bool_]]:
+                grown: shapely.STRtree) -> tuple[Float, Int, Int, NDArray[np.bool_]]:
     """Triangle's triangulation of the plane graph: vertices, triangles (anticlockwise), their
     neighbours (-1: none) and which are free (their face, triangles joined across edges that
     are no constraint, has the centroid of its largest triangle in the hole, whose triangles
@@ -154,11 +204,13 @@ def _free_faces(uniq: Float, segs: Int, hole_polys: NDArray[np.object_],
     order = np.lexsort((np.abs(cross), face))
     big[face[order]] = order  # the last (largest) of each face wins
     cen = lv[lt[big]].mean(axis=1)
-    free = _in_triangles(cen, hole_polys) & ~shapely.intersects_xy(grown, cen[:, 0], cen[:, 1])
+    in_grown = np.zeros(cen.shape[0], dtype=bool)
+    in_grown[grown.query(shapely.points(cen), predicate="intersects")[0]] = True
+    free = _in_triangles(cen, hole_polys) & ~in_grown
     return lv, lt, la, free[face]
 
 
-def _fill(mesh: NavMesh, hole: Int, hole_polys: NDArray[np.object_], grown: shapely.Geometry,
+def _fill(mesh: NavMesh, hole: Int, hole_polys: NDArray[np.object_], grown: shapely.STRtree,
           pg: _vis.Polygons, owners: Int) -> tuple[Float, Int, Int, Int, Int] | None:
     """Triangulate the hole less the grown polygons. Returns the vertices after the cut
     (old ones first), the new vertices' owners, the new triangles ``(k, 3)`` (global vertex
@@ -216,8 +268,7 @@ def cut(mesh: NavMesh, polys: _vis.Polygons, owners: Int) -> NavMesh | None:
     pg = _vis.as_polygons(polys)
     if not len(pg):
         return mesh
-    grown = shapely.union_all(pg.geoms())
-    shapely.prepare(grown)
+    grown = shapely.STRtree(pg.geoms())
     hole, hole_polys = _hole(mesh, grown, pg.boxes)
     if not hole.shape[0]:
         return mesh

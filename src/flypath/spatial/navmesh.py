@@ -185,6 +185,19 @@ def _locate(x, y, verts, tri, alive, geo, gidx, geo2, gidx2, t0, out):  # type: 
 
 
 @kernel
+def _vertex_at(x, y, verts, tri, alive, geo, gidx, geo2, gidx2, t0, fan):  # type: ignore[no-untyped-def]
+    """The vertex at exactly (x, y) (a corner of a triangle that contains it), or -1."""
+    out = np.empty(fan, dtype=np.int64)
+    n = _locate(x, y, verts, tri, alive, geo, gidx, geo2, gidx2, t0, out)
+    for i in range(n):
+        for k in range(3):
+            v = tri[out[i], k]
+            if verts[v, 0] == x and verts[v, 1] == y:
+                return v
+    return -1
+
+
+@kernel
 def _grow(a, n):  # type: ignore[no-untyped-def]
     """``a`` ``(m, k)`` in an array of twice the rows (its first ``n`` copied)."""
     b = np.empty((2 * a.shape[0] + 16, a.shape[1]), dtype=a.dtype)
@@ -988,6 +1001,14 @@ class NavMesh:
         nv = self.verts.shape[0]
         if not self.landmarks.shape[0]:
             return np.zeros((0, nv)), np.zeros(0)
+        assert self.extra is not None
+        v = _vertex_at(goal[0], goal[1], self.verts, self.tri, self.alive, self.index.geo,
+                       self.index.gidx, self.extra.geo, self.extra.gidx, self.extra_from,
+                       self.fan)
+        if 0 <= v < self.lm.shape[1] and np.isfinite(self.lm[:, v]).all():
+            # a goal on a vertex the landmarks reached (a stretch's anchor): its own distances,
+            # which the least over what it sees would come to (the triangle inequality)
+            return self.lm, np.ascontiguousarray(self.lm[:, v])
         seen = np.full(nv, np.inf)
         _search(goal, np.array([np.nan, np.nan]), *self._args(), np.zeros((0, nv)), np.zeros(0),
                 seen, False, SWEEP_COMPACT_NODES)
