@@ -18,6 +18,7 @@ KERNEL_MODULES = (
     "spatial/grid.py",
     "spatial/visibility.py",
     "spatial/navmesh.py",
+    "spatial/meshcut.py",
     "checking/_kernels.py",
     "checking/_certified_impl.py",
     "checking/lines.py",

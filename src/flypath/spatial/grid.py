@@ -41,6 +41,7 @@ from numpy.typing import ArrayLike
 from flypath._jit import HAVE_NUMBA, kernel
 
 __all__ = ["HAVE_NUMBA", "HEADER", "layout", "cell_lo", "cell_hi", "gather", "subset",
+           "boxes_items", "points_items", "pack",
            "point_hits", "points_hit", "clearance_points", "in_piece", "piece_dist2",
            "seg_dist2", "pieces_flag", "warm"]
 
@@ -102,6 +103,100 @@ def gather(geo, gidx, x0, y0, x1, y1, out):  # type: ignore[no-untyped-def]
                     out[n] = o
                     n += 1
     return n
+
+
+@kernel
+def pack(ix0, ix1, iy0, iy1, nx, ny, n_rects):  # type: ignore[no-untyped-def]
+    """``gidx`` (the layout above) of the boxes registered in the cell ranges ``[ix0, ix1] x
+    [iy0, iy1]`` (one per box) of an ``nx`` by ``ny`` grid: each cell's ids in box order."""
+    n = ix0.shape[0]
+    cells = nx * ny
+    count = np.zeros(cells + 1, dtype=np.int64)
+    for b in range(n):
+        for j in range(iy0[b], iy1[b] + 1):
+            for i in range(ix0[b], ix1[b] + 1):
+                count[j * nx + i + 1] += 1
+    for c in range(cells):
+        count[c + 1] += count[c]
+    total = count[cells]
+    gidx = np.empty(HEADER + cells + 1 + total + 2 * n, dtype=np.int64)
+    gidx[0], gidx[1], gidx[2], gidx[3], gidx[4] = nx, ny, n, n_rects, total
+    s_off, i_off = HEADER, HEADER + cells + 1
+    for c in range(cells + 1):
+        gidx[s_off + c] = count[c]
+    for b in range(n):  # boxes in order: each cell's ids come out sorted
+        for j in range(iy0[b], iy1[b] + 1):
+            for i in range(ix0[b], ix1[b] + 1):
+                c = j * nx + i
+                gidx[i_off + count[c]] = b
+                count[c] += 1
+    f_off = i_off + total
+    for b in range(n):
+        gidx[f_off + 2 * b] = ix0[b]
+        gidx[f_off + 2 * b + 1] = iy0[b]
+    return gidx
+
+
+@kernel
+def _cells_items(gidx, cells, k):  # type: ignore[no-untyped-def]
+    """The ids registered in the first ``k`` of ``cells``, each once, sorted."""
+    nx, ny, s_off, i_off = layout(gidx)
+    seen = np.zeros(gidx[2], dtype=np.bool_)
+    out = np.empty(gidx[2], dtype=np.int64)
+    n = 0
+    for q in range(k):
+        c = cells[q]
+        for t in range(gidx[s_off + c], gidx[s_off + c + 1]):
+            o = gidx[i_off + t]
+            if not seen[o]:
+                seen[o] = True
+                out[n] = o
+                n += 1
+    return np.sort(out[:n])
+
+
+@kernel
+def boxes_items(geo, gidx, boxes):  # type: ignore[no-untyped-def]
+    """The ids registered in a cell one of the ``boxes`` ``(k, 4)`` meets, each once, sorted
+    (an enabled grid)."""
+    nx, ny = gidx[0], gidx[1]
+    total = 0
+    for b in range(boxes.shape[0]):
+        i0 = cell_lo((boxes[b, 0] - geo[0]) * geo[2], nx)
+        i1 = cell_hi((boxes[b, 2] - geo[0]) * geo[2], nx)
+        j0 = cell_lo((boxes[b, 1] - geo[1]) * geo[2], ny)
+        j1 = cell_hi((boxes[b, 3] - geo[1]) * geo[2], ny)
+        total += (i1 - i0 + 1) * (j1 - j0 + 1)
+    cells = np.empty(total, dtype=np.int64)
+    k = 0
+    mark = np.zeros(nx * ny, dtype=np.bool_) if total > 64 else np.zeros(0, dtype=np.bool_)
+    for b in range(boxes.shape[0]):
+        i0 = cell_lo((boxes[b, 0] - geo[0]) * geo[2], nx)
+        i1 = cell_hi((boxes[b, 2] - geo[0]) * geo[2], nx)
+        j0 = cell_lo((boxes[b, 1] - geo[1]) * geo[2], ny)
+        j1 = cell_hi((boxes[b, 3] - geo[1]) * geo[2], ny)
+        for j in range(j0, j1 + 1):
+            for i in range(i0, i1 + 1):
+                c = j * nx + i
+                if mark.shape[0]:
+                    if mark[c]:
+                        continue
+                    mark[c] = True
+                cells[k] = c
+                k += 1
+    return _cells_items(gidx, cells, k)
+
+
+@kernel
+def points_items(geo, gidx, pts):  # type: ignore[no-untyped-def]
+    """The ids registered in the cells of the points ``(k, 2)``, each once, sorted (an enabled
+    grid)."""
+    nx, ny = gidx[0], gidx[1]
+    cells = np.empty(pts.shape[0], dtype=np.int64)
+    for q in range(pts.shape[0]):
+        cells[q] = cell_lo((pts[q, 1] - geo[1]) * geo[2], ny) * nx \
+            + cell_lo((pts[q, 0] - geo[0]) * geo[2], nx)
+    return _cells_items(gidx, cells, pts.shape[0])
 
 
 @kernel

@@ -64,26 +64,6 @@ def box_cells(boxes: NDArray[np.float64], geo: NDArray[np.float64], nx: int, ny:
     return ix0, ix1, iy0, iy1
 
 
-def _cell_runs(ix0: NDArray[np.int64], ix1: NDArray[np.int64], iy0: NDArray[np.int64],
-               iy1: NDArray[np.int64], nx: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """Every cell of each box's cell range ``[ix0, ix1] x [iy0, iy1]``: (the box, the cell),
-    box by box, row by row."""
-    w = ix1 - ix0 + 1
-    counts = w * (iy1 - iy0 + 1)
-    owner = np.repeat(np.arange(counts.shape[0], dtype=np.int64), counts)
-    k = np.arange(int(counts.sum()), dtype=np.int64) - np.repeat(np.cumsum(counts) - counts,
-                                                                  counts)
-    return owner, (iy0[owner] + k // w[owner]) * nx + ix0[owner] + k % w[owner]
-
-
-def _cell_of(v: NDArray[np.float64], n: int, nan: int) -> NDArray[np.int64]:
-    """The cells the compiled queries give coordinates ``v`` (already ``(x - x0) * inv``):
-    clipped to ``[0, n)``, NaN to ``nan`` (``grid.cell_lo``: 0, ``grid.cell_hi``: ``n - 1``)."""
-    with np.errstate(invalid="ignore"):
-        c = np.clip(np.floor(v), 0, n - 1)
-    return np.where(np.isnan(c), nan, c).astype(np.int64)
-
-
 @dataclass(frozen=True, eq=False)
 class GridIndex:
     """The arrays the compiled checks take (``geo``, ``gidx``; layout in
@@ -123,38 +103,18 @@ class GridIndex:
         """Ids of the obstacles registered in a cell one of the ``boxes`` ``(k, 4)`` meets
         (every one that meets a box, and possibly some that do not), each once, sorted;
         vectorised (what :meth:`query_box` gives for each box, together)."""
-        nx, ny = self.shape
         if not self.enabled:
             return np.arange(self.n_obstacles, dtype=np.int64)
-        b = np.asarray(boxes, dtype=float).reshape(-1, 4)
-        geo = self.geo
-        _, cells = _cell_runs(_cell_of((b[:, 0] - geo[0]) * geo[2], nx, 0),
-                              _cell_of((b[:, 2] - geo[0]) * geo[2], nx, nx - 1),
-                              _cell_of((b[:, 1] - geo[1]) * geo[2], ny, 0),
-                              _cell_of((b[:, 3] - geo[1]) * geo[2], ny, ny - 1), nx)
-        cells = np.unique(cells)
-        return self._items(cells)
-
-    def _items(self, cells: NDArray[np.int64]) -> NDArray[np.int64]:
-        """The ids registered in ``cells`` (distinct cell numbers), each once, sorted."""
-        nx, ny = self.shape
-        gidx = self.gidx
-        s_off = _grid.HEADER
-        begin = gidx[s_off + cells]
-        counts = gidx[s_off + cells + 1] - begin
-        at = np.repeat(begin - (np.cumsum(counts) - counts), counts) \
-            + np.arange(int(counts.sum()), dtype=np.int64)
-        return np.unique(gidx[s_off + nx * ny + 1 + at])
+        b = np.ascontiguousarray(np.asarray(boxes, dtype=float).reshape(-1, 4))
+        return _grid.boxes_items(self.geo, self.gidx, b)  # type: ignore[no-any-return]
 
     def query_points(self, pts: NDArray[np.float64]) -> NDArray[np.int64]:
         """Ids of the obstacles registered in the cells of the points ``(k, 2)`` (every one
-        whose box holds a point among them), each once, sorted; vectorised."""
-        nx, ny = self.shape
-        geo = self.geo
-        p = np.asarray(pts, dtype=float).reshape(-1, 2)
-        cells = np.unique(_cell_of((p[:, 1] - geo[1]) * geo[2], ny, 0) * nx
-                          + _cell_of((p[:, 0] - geo[0]) * geo[2], nx, 0))
-        return self._items(cells)
+        whose box holds a point among them), each once, sorted."""
+        if not self.enabled:
+            return np.arange(self.n_obstacles, dtype=np.int64)
+        p = np.ascontiguousarray(np.asarray(pts, dtype=float).reshape(-1, 2))
+        return _grid.points_items(self.geo, self.gidx, p)  # type: ignore[no-any-return]
 
     @classmethod
     def none(cls, n_obstacles: int, n_rects: int) -> GridIndex:
@@ -188,14 +148,5 @@ class GridIndex:
         ny = max(1, math.ceil(size[1] / cell))
         geo = np.array([lo[0], lo[1], 1.0 / cell, cell])
         ix0, ix1, iy0, iy1 = box_cells(b, geo, nx, ny)
-        owner, cells = _cell_runs(ix0, ix1, iy0, iy1, nx)
-        total = int(cells.shape[0])
-        order = np.argsort(cells, kind="stable")
-        items = owner[order]
-        start = np.zeros(nx * ny + 1, dtype=np.int64)
-        np.cumsum(np.bincount(cells, minlength=nx * ny), out=start[1:])
-        first = np.column_stack([ix0, iy0]).reshape(-1)
-        gidx = np.concatenate([np.array([nx, ny, n, n_rects, total], dtype=np.int64), start,
-                               items, first]).astype(np.int64)
-        return cls(geo, gidx)
+        return cls(geo, _grid.pack(ix0, ix1, iy0, iy1, nx, ny, n_rects))
 
