@@ -14,7 +14,8 @@ rounds, certified check and ``g2-bezier-rrt`` fallback. What it keeps between qu
   the few near its endpoints or grown by a repair round) reuses its pieces. A city of
   :data:`~flypath.spatial.navmesh.MESH_POLYGONS` obstacles or more keeps none: its queries
   search a navigation mesh of their polygons, as ``flyable`` does, and the city keeps the mesh
-  of the default inflation (every obstacle at the margin plus ``options.inflation``: what the
+  of the default inflation (every obstacle at the margin plus ``options.inflation_for`` its
+  obstacle count: what the
   first attempt of every query whose ends are not near an obstacle searches), built on the
   first such query and reused by the next; a query whose first polygons differ gets a mesh of
   its own, and its repair rounds cut their grown polygons out of the mesh, as in ``flyable``;
@@ -257,7 +258,7 @@ class City:
         # query reuses the blocks of the obstacles whose inflation it leaves at the default. A
         # city of MESH_POLYGONS obstacles or more is searched on a mesh (polyline) instead and
         # needs none
-        self.base_inflation = float(self.options.inflation)
+        self.base_inflation = self.options.inflation_for(n)
         self.parts = _concat(self._blocks(_polygons(self.shapes, np.full(n, self.base_inflation),
                                                     self.options.sides))) \
             if n < MESH_POLYGONS else None

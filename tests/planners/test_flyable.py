@@ -346,3 +346,45 @@ def test_caps_are_exact_near_the_ends_and_never_let_an_end_in():
     assert (caps[poly][~near] <= exact[~near] + 1e-9).all()  # (the same, to rounding, where
     # a box corner is the nearest point)
     assert (caps[poly][~near] >= fl.EXACT_CAP_M).all()
+
+
+def test_the_default_inflation_is_the_scenes_below_mesh_size_and_the_citys_from_there():
+    """0.3 m on the paper's scenes, 1 m on a city (and what was given, where given); the route
+    records the inflation its rounds started from."""
+    from flypath.planners import flyable as fl
+    from flypath.spatial.navmesh import MESH_POLYGONS
+
+    opts = fl.FlyableOptions()
+    assert opts.inflation is None
+    assert opts.inflation_for(MESH_POLYGONS - 1) == fl.SCENE_INFLATION_M == 0.3
+    assert opts.inflation_for(MESH_POLYGONS) == fl.CITY_INFLATION_M == 1.0
+    assert fl.FlyableOptions(inflation=0.5).inflation_for(10 * MESH_POLYGONS) == 0.5
+    with pytest.raises(OptionError, match="inflation"):
+        fl.FlyableOptions(inflation=-1.0)
+    res = make_planner("flyable").solve(Problem.from_scenario(bundled_scenario("medium")), rng=0)
+    assert res.success and res.options["inflation"] == 0.3
+
+
+def test_a_city_whose_default_gives_no_route_is_repaired_again_from_the_scenes():
+    """A 1 km city whose whole-route rounds from the city's 1 m find no certified route: the
+    rounds start over from 0.3 m (before any fallback) and find one, which the result says."""
+    from flypath.city import City
+    from flypath.planners import flyable as fl
+    from flypath.world.generate import generate_city
+
+    sc = generate_city(size=1000, seed=3)
+    seen: list[tuple[float, bool]] = []
+    orig = fl._Search.rounds_from_default
+
+    def spy(self):
+        out = orig(self)
+        seen.append((self.base, out[0] is not None))
+        return out
+
+    import unittest.mock as um
+
+    with um.patch.object(fl._Search, "rounds_from_default", spy):
+        res = City(sc, options=fl.FlyableOptions(repair="global")).route(sc.start, sc.goal)
+    assert seen == [(1.0, False), (0.3, True)]
+    assert res.success and "fallback" not in res.stats and res.options["inflation"] == 0.3
+    assert not verify_path(sc.world(), res.segments).collides

@@ -53,10 +53,12 @@ def test_routes_keep_the_vehicles_curvature_rate(planner, scene):
 def test_a_city_route_that_needs_shortened_corners_keeps_the_curvature_rate():
     # a 1 km city whose route needs more repair rounds than keep full-speed corners: the
     # shortened corners are still sized for the tightest turn's speed (before, the rounds ran
-    # out and corners were fitted for the slowest speed: |dkappa/ds| 11 against 0.126)
+    # out and corners were fitted for the slowest speed: |dkappa/ds| 11 against 0.126); from
+    # 0.3 m of inflation (a city's default 1 m finds it in 3 rounds)
     problem = Problem.from_scenario(generate_city(1000.0, seed=10), kappa_max=QUAD.kappa_max,
                                     turn_jerk=QUAD.turn_jerk)
-    res = make_planner("flyable").solve(problem, budget=Budget(max_iter=5000), rng=0)
+    res = make_planner("flyable", inflation=0.3).solve(problem, budget=Budget(max_iter=5000),
+                                                       rng=0)
     assert res.success and res.iterations > FULL_SPEED_ROUNDS
     assert not verify_path(problem.world, res.segments).collides
     assert problem.sigma_max is not None

@@ -116,7 +116,10 @@ def _rounds(city: City, a, b, monkeypatch) -> tuple[object, list[tuple[np.ndarra
 @pytest.mark.parametrize("seed", [0, 2, 5])
 def test_local_repair_rounds_are_free_and_the_route_verified(seed, monkeypatch):
     sc = generate_city(size=1000, seed=seed)
-    city = City(sc)  # the default vehicle: full-speed corners need repair rounds
+    # the default vehicle: full-speed corners need repair rounds, from 0.3 m several (from a
+    # city's default 1 m, fewer)
+    opts = fl.FlyableOptions(inflation=fl.SCENE_INFLATION_M)
+    city = City(sc, options=opts)
     res, seen = _rounds(city, sc.start, sc.goal, monkeypatch)
     assert res.success and res.iterations >= 3 and len(seen) == res.iterations
     for points, polys in seen:
@@ -125,7 +128,8 @@ def test_local_repair_rounds_are_free_and_the_route_verified(seed, monkeypatch):
     assert verify_path(sc.world(), res.segments).ok
     # against the whole-route search of every round: about as short (the local rounds keep
     # the legs no grown obstacle blocks; a whole search may find another way)
-    glob = City(sc, options=fl.FlyableOptions(repair="global")).route(sc.start, sc.goal)
+    glob = City(sc, options=fl.FlyableOptions(inflation=fl.SCENE_INFLATION_M, repair="global")
+                ).route(sc.start, sc.goal)
     assert glob.success
     mine = float(bezier.arc_length(res.segments).sum())
     theirs = float(bezier.arc_length(glob.segments).sum())
@@ -182,7 +186,8 @@ def test_a_stretch_kept_in_by_its_boxes_is_searched_whole(monkeypatch):
     monkeypatch.setattr(stretch, "BOX_SHAPES", 10 ** 9)
     sc = generate_city(size=1000, seed=2)
     mine = City(sc).route(sc.start, sc.goal)
-    glob = City(sc, options=fl.FlyableOptions(repair="global")).route(sc.start, sc.goal)
+    glob = City(sc, options=fl.FlyableOptions(inflation=fl.SCENE_INFLATION_M, repair="global")
+                ).route(sc.start, sc.goal)
     assert mine.success and mine.iterations == glob.iterations
     assert np.array_equal(mine.segments, glob.segments)
 
@@ -238,7 +243,8 @@ def test_where_local_repair_finds_no_route_the_whole_route_rounds_run(monkeypatc
     # each searching the whole route, and give a route of repair="global"'s length (the same
     # up to ties: they start from the meshes the local rounds left)
     sc = generate_city(size=1000, seed=2)
-    glob = City(sc, options=fl.FlyableOptions(repair="global")).route(sc.start, sc.goal)
+    glob = City(sc, options=fl.FlyableOptions(inflation=fl.SCENE_INFLATION_M, repair="global")
+                ).route(sc.start, sc.goal)
     orig = fl._Search.rounds_from_default
     passes: list[bool] = []
 

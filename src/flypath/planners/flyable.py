@@ -141,14 +141,30 @@ CAPABILITIES = Capabilities(start_heading=True, goal_heading=True, start_curvatu
 on maps of rectangles and polygons without a margin, where the visibility graph is exact."""
 
 
+SCENE_INFLATION_M = 0.3
+"""``flyable``'s default extra inflation (m) on a map of fewer than
+:data:`~flypath.spatial.navmesh.MESH_POLYGONS` obstacles (the paper's scenes: 1 m would make
+their routes 0.4-1.5 % longer, for no time to gain)."""
+
+CITY_INFLATION_M = 1.0
+"""``flyable``'s default extra inflation (m) on a map of
+:data:`~flypath.spatial.navmesh.MESH_POLYGONS` obstacles or more (a city): its repair rounds
+grow fewer obstacles than from 0.3 m (every full-speed corner collides there, and each round's
+new corners too), so its routes come about twice as fast and no longer
+(``benchmarks/default_inflation.py``, docs/city-scale.md)."""
+
+
 @dataclass(frozen=True)
 class FlyableOptions:
     """Options of ``flyable``.
 
     Attributes
     ----------
-    inflation : float
-        Extra inflation (m) of every obstacle for the search, beyond the safety margin.
+    inflation : float or None
+        Extra inflation (m) of every obstacle for the search, beyond the safety margin. None
+        (the default): :data:`SCENE_INFLATION_M` on a map of fewer than
+        :data:`~flypath.spatial.navmesh.MESH_POLYGONS` obstacles, :data:`CITY_INFLATION_M`
+        from there on (:meth:`inflation_for`).
     sides : int
         Sides of the circumscribed polygons standing in for circles (>= 6).
     max_repairs : int
@@ -165,7 +181,7 @@ class FlyableOptions:
         round, at the cost of a whole search each round).
     """
 
-    inflation: float = 0.3
+    inflation: float | None = None
     sides: int = 16
     max_repairs: int = 16
     tolerance: float = 1e-3
@@ -173,12 +189,19 @@ class FlyableOptions:
     repair: Literal["local", "global"] = "local"
 
     def __post_init__(self) -> None:
-        check_positive("inflation", self.inflation, "m", allow_zero=True)
+        if self.inflation is not None:
+            check_positive("inflation", self.inflation, "m", allow_zero=True)
         check_count("sides", self.sides, 6, limit="sides")
         check_count("max_repairs", self.max_repairs, 0)
         check_positive("tolerance", self.tolerance, "m")
         check_choice("backend", self.backend, ("auto", "numba", "numpy"))
         check_choice("repair", self.repair, ("local", "global"))
+
+    def inflation_for(self, n: int) -> float:
+        """The extra inflation (m) of a map of ``n`` obstacles: ``inflation`` where given."""
+        if self.inflation is not None:
+            return float(self.inflation)
+        return SCENE_INFLATION_M if n < MESH_POLYGONS else CITY_INFLATION_M
 
 
 MITRE_LIMIT = 1.0
@@ -629,9 +652,10 @@ def _mixed(pts: list[np.ndarray], full: list[float], base: list[float], share: l
     return legs
 
 
-def _grown(infl: np.ndarray, opts: FlyableOptions, caps: np.ndarray) -> dict[int, float]:
-    """The obstacles whose inflation differs from the default (index: m), for the stats."""
-    base = np.minimum(opts.inflation, caps)
+def _grown(infl: np.ndarray, base_m: float, caps: np.ndarray) -> dict[int, float]:
+    """The obstacles whose inflation differs from the rounds' first, ``base_m`` (index: m),
+    for the stats."""
+    base = np.minimum(base_m, caps)
     return {int(i): float(infl[i]) for i in np.flatnonzero(infl != base)}
 
 
@@ -784,6 +808,8 @@ class _Search:
     """Whether a round's polyline came from local repair."""
     whole: bool = field(default=False, init=False)
     """Whether the rounds search the whole route (after local repair gave no route)."""
+    base: float = field(default=0.0, init=False)
+    """The extra inflation the rounds start from (:meth:`repair`)."""
     last: tuple[Polyline, np.ndarray, int] | None = field(default=None, init=False)
     """The last polyline found, with the inflation and sides it is of (local repair)."""
     checked: dict[bytes, int] = field(default_factory=dict, init=False)
@@ -1204,22 +1230,35 @@ class _Search:
     def repair(self) -> tuple[np.ndarray | None, np.ndarray]:
         """:meth:`rounds_from_default`; where local repair gave no route, those rounds again
         searching the whole route each round (``repair="global"``'s), from the default
-        inflation (on generated 4 km cities, 1 of 10 routes was found only so)."""
+        inflation (on generated 4 km cities, 1 of 10 routes was found only so). A city's
+        default (:data:`CITY_INFLATION_M`) that gives no route hands over to the rounds from
+        :data:`SCENE_INFLATION_M` (a generated 1 km city's route was found only from there)."""
+        first = self.opts.inflation_for(self.n)
+        self.base = first
         segs, infl = self.rounds_from_default()
+        if segs is None and first != SCENE_INFLATION_M and self.opts.inflation is None \
+                and not self.clock.expired():
+            self.base, self.last, self.localised = SCENE_INFLATION_M, None, False
+            self._reset_shapes()
+            segs, infl = self.rounds_from_default()
         if segs is None and self.localised and not self.clock.expired():
             self.whole, self.last = True, None
-            self.search_shapes, self.bumps, self.caps = self.shapes, self.bumps[:0], \
-                self.caps[: self.n]
+            self._reset_shapes()
             segs, infl = self.rounds_from_default()
         return segs, infl
 
+    def _reset_shapes(self) -> None:
+        """The search shapes as they came (no bumps), for rounds that start over."""
+        self.search_shapes, self.bumps, self.caps = self.shapes, self.bumps[:0], \
+            self.caps[: self.n]
+
     def rounds_from_default(self) -> tuple[np.ndarray | None, np.ndarray]:
-        """Search with the default inflation, growing the obstacles each failing round names
-        (local inflation), for up to ``max_repairs`` rounds; then, with no polyline at all, once
-        more with the tightest polygons. Returns the certified route (or None) and the
-        inflation it was found with."""
+        """Search with the default inflation (:attr:`base`), growing the obstacles each
+        failing round names (local inflation), for up to ``max_repairs`` rounds; then, with no
+        polyline at all, once more with the tightest polygons. Returns the certified route (or
+        None) and the inflation it was found with."""
         opts = self.opts
-        infl = np.minimum(np.full(self.caps.shape[0], float(opts.inflation)), self.caps)
+        infl = np.minimum(np.full(self.caps.shape[0], self.base), self.caps)
         segs: np.ndarray | None = None
         for r in range(opts.max_repairs + 1):
             if self.clock.expired():
@@ -1411,17 +1450,18 @@ class Flyable:
         """The repair rounds of search ``s`` (and, with ``stop_at_first`` off, the anytime
         improvement), or the fallback when they give no route (a per-city search,
         :class:`flypath.city.City`, runs its own ``_Search`` through this too)."""
-        opts = self.options
         segs, infl = s.repair()
+        record = {**record, "inflation": s.base}  # the default resolved: what the rounds used
         if segs is None:
             return self._no_route(s, s.problem, budget, rng, record, infl)
         first_ms = s.clock.elapsed_ms()
         length = float(bezier.arc_length(segs).sum())
-        stats: dict[str, object] = {"rounds": s.rounds, "inflation_m": _grown(infl, opts, s.caps),
+        stats: dict[str, object] = {"rounds": s.rounds,
+                                    "inflation_m": _grown(infl, s.base, s.caps),
                                     "first_route_ms": first_ms, "first_length_m": length}
         if not budget.stop_at_first:
             segs, infl, length = s.improve(segs, infl, length)
-            stats.update(inflation_m=_grown(infl, opts, s.caps), rounds=s.rounds)
+            stats.update(inflation_m=_grown(infl, s.base, s.caps), rounds=s.rounds)
         return s.result(PlanStatus.SOLVED, segs, record, stats, f"route of {len(segs)} segments, "
                         f"{length:.1f} m, {s.rounds} search rounds")
 
@@ -1430,8 +1470,8 @@ class Flyable:
         """No certified visibility route: no route at all (exact on rectangles), none from
         this lead point, or the certified tree planner as the fallback (never an unchecked
         route)."""
-        stats: dict[str, object] = {"rounds": s.rounds, "inflation_m": _grown(infl, self.options,
-                                                                              s.caps)}
+        stats: dict[str, object] = {"rounds": s.rounds,
+                                    "inflation_m": _grown(infl, s.base, s.caps)}
         world = problem.world
         if s.rej["no_path"] >= 2 and world.margin == 0 and \
                 all(isinstance(o, Rect | Polygon) for o in world.obstacles):
