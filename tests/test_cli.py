@@ -35,7 +35,7 @@ def test_default_plan_writes_route_and_figure(in_tmp, capsys):
                                       "c2_jump"}
     assert set(record["timing_ms"]) == {"total", "tree", "bezier"}
     assert record["params"]["kappa_max"] == 0.5 and record["params"]["max_iter"] == 5000
-    assert record["params"]["inflation"] == 0.3
+    assert record["params"]["inflation"] is None  # flyable's default (0.3 m on a scene of 14)
     assert record["metrics"]["kappa_max"] <= 0.5
     segs = read_path(in_tmp / "route.json").segments
     np.testing.assert_allclose(segs[0, 0], [10, 10])

@@ -349,8 +349,8 @@ def test_caps_are_exact_near_the_ends_and_never_let_an_end_in():
 
 
 def test_the_default_inflation_is_the_scenes_below_mesh_size_and_the_citys_from_there():
-    """0.3 m on the paper's scenes, 1 m on a city (and what was given, where given); the route
-    records the inflation its rounds started from."""
+    """0.3 m on the paper's scenes, 1 m on a city (and what was given, where given); the
+    result's stats say which the rounds started from."""
     from flypath.planners import flyable as fl
     from flypath.spatial.navmesh import MESH_POLYGONS
 
@@ -362,7 +362,8 @@ def test_the_default_inflation_is_the_scenes_below_mesh_size_and_the_citys_from_
     with pytest.raises(OptionError, match="inflation"):
         fl.FlyableOptions(inflation=-1.0)
     res = make_planner("flyable").solve(Problem.from_scenario(bundled_scenario("medium")), rng=0)
-    assert res.success and res.options["inflation"] == 0.3
+    assert res.success and res.options["inflation"] is None
+    assert res.stats["base_inflation_m"] == 0.3
 
 
 def test_a_city_whose_default_gives_no_route_is_repaired_again_from_the_scenes():
@@ -386,5 +387,5 @@ def test_a_city_whose_default_gives_no_route_is_repaired_again_from_the_scenes()
     with um.patch.object(fl._Search, "rounds_from_default", spy):
         res = City(sc, options=fl.FlyableOptions(repair="global")).route(sc.start, sc.goal)
     assert seen == [(1.0, False), (0.3, True)]
-    assert res.success and "fallback" not in res.stats and res.options["inflation"] == 0.3
+    assert res.success and "fallback" not in res.stats and res.stats["base_inflation_m"] == 0.3
     assert not verify_path(sc.world(), res.segments).collides

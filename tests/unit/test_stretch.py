@@ -185,7 +185,8 @@ def test_a_stretch_kept_in_by_its_boxes_is_searched_whole(monkeypatch):
     monkeypatch.setattr(stretch, "kept_in", lambda *a: True)
     monkeypatch.setattr(stretch, "BOX_SHAPES", 10 ** 9)
     sc = generate_city(size=1000, seed=2)
-    mine = City(sc).route(sc.start, sc.goal)
+    mine = City(sc, options=fl.FlyableOptions(inflation=fl.SCENE_INFLATION_M)
+                ).route(sc.start, sc.goal)
     glob = City(sc, options=fl.FlyableOptions(inflation=fl.SCENE_INFLATION_M, repair="global")
                 ).route(sc.start, sc.goal)
     assert mine.success and mine.iterations == glob.iterations
@@ -254,7 +255,8 @@ def test_where_local_repair_finds_no_route_the_whole_route_rounds_run(monkeypatc
         return (segs, infl) if self.whole else (None, infl)
 
     monkeypatch.setattr(fl._Search, "rounds_from_default", local_finds_nothing)
-    res = City(sc).route(sc.start, sc.goal)
+    res = City(sc, options=fl.FlyableOptions(inflation=fl.SCENE_INFLATION_M)
+               ).route(sc.start, sc.goal)
     assert passes == [False, True] and res.success
     assert verify_path(sc.world(), res.segments).ok
     mine = float(bezier.arc_length(res.segments).sum())

@@ -1451,12 +1451,11 @@ class Flyable:
         improvement), or the fallback when they give no route (a per-city search,
         :class:`flypath.city.City`, runs its own ``_Search`` through this too)."""
         segs, infl = s.repair()
-        record = {**record, "inflation": s.base}  # the default resolved: what the rounds used
         if segs is None:
             return self._no_route(s, s.problem, budget, rng, record, infl)
         first_ms = s.clock.elapsed_ms()
         length = float(bezier.arc_length(segs).sum())
-        stats: dict[str, object] = {"rounds": s.rounds,
+        stats: dict[str, object] = {"rounds": s.rounds, "base_inflation_m": s.base,
                                     "inflation_m": _grown(infl, s.base, s.caps),
                                     "first_route_ms": first_ms, "first_length_m": length}
         if not budget.stop_at_first:
