@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _runs import write_runs  # benchmarks/ on the path (run as a script)
 from tqdm import tqdm
 
 VARIANTS = ("rebuild", "cut", "kept")
@@ -176,12 +177,7 @@ def main() -> None:
     _run(1000, 99)  # compiles what the routes need, untimed
     rows = [_run(size, seed) for size, seed in
             tqdm([(s, k) for s in args.sizes for k in args.seeds], desc="cities")]
-    args.out.mkdir(parents=True, exist_ok=True)
-    keys = list(dict.fromkeys(k for r in rows for k in r))
-    with open(args.out / "runs.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        w.writerows(rows)
+    write_runs(args.out, rows)
     lines = _summary(rows, args.sizes, args.seeds)
     (args.out / "summary.md").write_text("\n".join(lines) + "\n")
     _figure(rows, args.out / "time-vs-buildings.png")

@@ -26,13 +26,13 @@ problems both found).
 from __future__ import annotations
 
 import argparse
-import csv
 import platform
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _runs import write_runs  # benchmarks/ on the path (run as a script)
 from tqdm import tqdm
 
 from flypath.checking import verify_path
@@ -154,12 +154,7 @@ def main() -> None:
         for x in args.inflations:
             row = (_city if is_city else _small)(name, sc, x)
             rows.append({"group": group, "inflation": x, **row})
-    args.out.mkdir(parents=True, exist_ok=True)
-    keys = list(dict.fromkeys(k for r in rows for k in r))
-    with open(args.out / "runs.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        w.writerows(rows)
+    write_runs(args.out, rows)
     cmd = "python benchmarks/default_inflation.py " + " ".join(
         f"--{k.replace('_', '-')} {' '.join(map(str, v)) if isinstance(v, list) else v}"
         for k, v in vars(args).items())

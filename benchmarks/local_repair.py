@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _runs import write_runs  # benchmarks/ on the path (run as a script)
 from tqdm import tqdm
 
 
@@ -232,12 +233,7 @@ def main() -> None:
     glob = set(args.seeds if args.global_seeds is None else args.global_seeds)
     rows = [_in_own_process(size, seed, seed in glob) for size, seed in
             tqdm([(s, k) for s in args.sizes for k in args.seeds], desc="cities")]
-    args.out.mkdir(parents=True, exist_ok=True)
-    keys = list(dict.fromkeys(k for r in rows for k in r))
-    with open(args.out / "runs.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        w.writerows(rows)
+    write_runs(args.out, rows)
     cmd = "python benchmarks/local_repair.py " + " ".join(
         ["--sizes", *map(str, args.sizes), "--seeds", *map(str, args.seeds)]
         + ([] if args.global_seeds is None else
