@@ -37,6 +37,7 @@ from tqdm import tqdm
 
 from flypath.checking import verify_path
 from flypath.city import City
+from flypath.cli.common import vehicle_clearance
 from flypath.geometry import bezier
 from flypath.geometry.corners import forget_unit_sharpness
 from flypath.planners import Budget, Problem, make_planner
@@ -52,11 +53,9 @@ REAL = Path(__file__).resolve().parent / "real_maps.py"
 def _problem(sc: Scenario) -> Problem:
     """The problem ``flypath plan`` solves for ``sc`` with the default vehicle."""
     v = load_vehicle(None)
-    margin = v.margin_for(sc.safety_margin)
-    if margin != sc.safety_margin:
-        sc = sc.with_safety_margin(margin)
+    sc, margin = vehicle_clearance(sc, v, None)
     return Problem.from_scenario(sc, kappa_max=sc.kappa_max or v.kappa_max,
-                                 turn_jerk=v.turn_jerk)
+                                 safety_margin=margin, turn_jerk=v.turn_jerk)
 
 
 def _row(res: Any, dt: float, world: Any) -> dict[str, Any]:

@@ -275,10 +275,7 @@ def _code_indexed(ax, ay, bx, by, bounds, obs, geo, gidx):  # type: ignore[no-un
     dy = by - ay
     l2 = dx * dx + dy * dy
     lox, hix, loy, hiy = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
-    i0 = _grid.cell_lo((lox - geo[0]) * geo[2], nx)
-    i1 = _grid.cell_hi((hix - geo[0]) * geo[2], nx)
-    j0 = _grid.cell_lo((loy - geo[1]) * geo[2], ny)
-    j1 = _grid.cell_hi((hiy - geo[1]) * geo[2], ny)
+    i0, i1, j0, j1 = _grid.box_range(geo, nx, ny, lox, loy, hix, hiy)
     for j in range(j0, j1 + 1):
         for i in range(i0, i1 + 1):
             c = j * nx + i

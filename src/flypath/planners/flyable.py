@@ -671,7 +671,7 @@ def _shape_boxes(shapes: _Shapes) -> NDArray[np.float64]:
                      np.column_stack([shapes.center - shapes.radius[:, None],
                                       shapes.center + shapes.radius[:, None]]))
     if shapes.poly.shape[0]:
-        boxes[shapes.poly] = shapely.bounds(shapes.geoms)
+        boxes[shapes.poly] = shapes.poly_boxes
     return boxes
 
 

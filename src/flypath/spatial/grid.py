@@ -41,7 +41,7 @@ from numpy.typing import ArrayLike
 from flypath._jit import HAVE_NUMBA, kernel
 
 __all__ = ["HAVE_NUMBA", "HEADER", "layout", "cell_lo", "cell_hi", "gather", "subset",
-           "boxes_items", "points_items", "pack",
+           "box_range", "boxes_items", "points_items", "pack",
            "point_hits", "points_hit", "clearance_points", "in_piece", "piece_dist2",
            "seg_dist2", "pieces_flag", "warm"]
 
@@ -78,6 +78,13 @@ def cell_hi(v, n):  # type: ignore[no-untyped-def]
 
 
 @kernel
+def box_range(geo, nx, ny, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
+    """The cells ``(i0, i1, j0, j1)`` the box ``[x0, x1] x [y0, y1]`` meets."""
+    return (cell_lo((x0 - geo[0]) * geo[2], nx), cell_hi((x1 - geo[0]) * geo[2], nx),
+            cell_lo((y0 - geo[1]) * geo[2], ny), cell_hi((y1 - geo[1]) * geo[2], ny))
+
+
+@kernel
 def gather(geo, gidx, x0, y0, x1, y1, out):  # type: ignore[no-untyped-def]
     """Write into ``out`` the ids of the obstacles registered in a cell that meets the box
     ``[x0, x1] x [y0, y1]``, each once; return how many."""
@@ -87,10 +94,7 @@ def gather(geo, gidx, x0, y0, x1, y1, out):  # type: ignore[no-untyped-def]
         for k in range(n):
             out[k] = k
         return n
-    i0 = cell_lo((x0 - geo[0]) * geo[2], nx)
-    i1 = cell_hi((x1 - geo[0]) * geo[2], nx)
-    j0 = cell_lo((y0 - geo[1]) * geo[2], ny)
-    j1 = cell_hi((y1 - geo[1]) * geo[2], ny)
+    i0, i1, j0, j1 = box_range(geo, nx, ny, x0, y0, x1, y1)
     f_off = i_off + gidx[4]
     n = 0
     for j in range(j0, j1 + 1):
@@ -162,19 +166,15 @@ def boxes_items(geo, gidx, boxes):  # type: ignore[no-untyped-def]
     nx, ny = gidx[0], gidx[1]
     total = 0
     for b in range(boxes.shape[0]):
-        i0 = cell_lo((boxes[b, 0] - geo[0]) * geo[2], nx)
-        i1 = cell_hi((boxes[b, 2] - geo[0]) * geo[2], nx)
-        j0 = cell_lo((boxes[b, 1] - geo[1]) * geo[2], ny)
-        j1 = cell_hi((boxes[b, 3] - geo[1]) * geo[2], ny)
+        i0, i1, j0, j1 = box_range(geo, nx, ny, boxes[b, 0], boxes[b, 1], boxes[b, 2],
+                                   boxes[b, 3])
         total += (i1 - i0 + 1) * (j1 - j0 + 1)
     cells = np.empty(total, dtype=np.int64)
     k = 0
     mark = np.zeros(nx * ny, dtype=np.bool_) if total > 64 else np.zeros(0, dtype=np.bool_)
     for b in range(boxes.shape[0]):
-        i0 = cell_lo((boxes[b, 0] - geo[0]) * geo[2], nx)
-        i1 = cell_hi((boxes[b, 2] - geo[0]) * geo[2], nx)
-        j0 = cell_lo((boxes[b, 1] - geo[1]) * geo[2], ny)
-        j1 = cell_hi((boxes[b, 3] - geo[1]) * geo[2], ny)
+        i0, i1, j0, j1 = box_range(geo, nx, ny, boxes[b, 0], boxes[b, 1], boxes[b, 2],
+                                   boxes[b, 3])
         for j in range(j0, j1 + 1):
             for i in range(i0, i1 + 1):
                 c = j * nx + i

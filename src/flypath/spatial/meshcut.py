@@ -113,9 +113,9 @@ def _pslg(mesh: NavMesh, ht: Int, b0: Int, b1: Int, wall: NDArray[np.bool_],
     raw = np.vstack([local, hv.shape[0] + np.column_stack([kk, nxt])]).astype(np.int64)
     # walls and grown rings may cross, only where their boxes meet another ring's
     walls = np.flatnonzero(wall)
+    sel = np.r_[walls, b0.shape[0] + kk]
     may_cross = np.zeros(raw.shape[0], dtype=bool)
-    may_cross[np.r_[walls, b0.shape[0] + kk]] = _to_node(pts, raw[np.r_[walls, b0.shape[0] + kk]],
-                                                         ring, walls.shape[0])
+    may_cross[sel] = _to_node(pts, raw[sel], ring, walls.shape[0])
     uniq_c, inv = np.unique(pts.view(np.complex128).reshape(-1), return_inverse=True)
     uniq = np.ascontiguousarray(uniq_c.view(np.float64).reshape(-1, 2))
     inv = inv.reshape(-1)
@@ -165,17 +165,12 @@ def _to_node(pts: Float, src: Int, ring: Int, n_walls: int) -> NDArray[np.bool_]
     a, b = pts[src[:, 0]], pts[src[:, 1]]
     box = np.column_stack([np.minimum(a, b), np.maximum(a, b)])
     rb = box[n_walls:]
-    order = np.argsort(ring, kind="stable")
-    first = np.r_[0, np.flatnonzero(np.diff(ring[order])) + 1]
-    ring_box = np.column_stack([np.minimum.reduceat(rb[order, 0], first),
-                                np.minimum.reduceat(rb[order, 1], first),
-                                np.maximum.reduceat(rb[order, 2], first),
-                                np.maximum.reduceat(rb[order, 3], first)]) \
-        if ring.shape[0] else np.zeros((0, 4))
-    r_mark, w_mark = _meeting(np.ascontiguousarray(ring_box), np.ascontiguousarray(box[:n_walls]))
-    of_ring = np.zeros(ring.shape[0], dtype=np.int64)
-    of_ring[order] = np.cumsum(np.r_[0, np.diff(ring[order]) != 0]) if ring.shape[0] else 0
-    return np.concatenate([w_mark, r_mark[of_ring]])
+    n_rings = int(ring.max(initial=-1)) + 1
+    ring_box = np.column_stack([np.full((n_rings, 2), np.inf), np.full((n_rings, 2), -np.inf)])
+    for k, at in enumerate((np.minimum, np.minimum, np.maximum, np.maximum)):
+        at.at(ring_box[:, k], ring, rb[:, k])
+    r_mark, w_mark = _meeting(ring_box, np.ascontiguousarray(box[:n_walls]))
+    return np.concatenate([w_mark, r_mark[ring]])
 
 
 def _free_faces(uniq: Float, segs: Int, hole_polys: NDArray[np.object_],

@@ -385,10 +385,8 @@ def _visible(ax, ay, bx, by, polys, seams, geo, gidx, stamp, qid):  # type: igno
         py0 = ay + t0 * (by - ay)
         px1 = ax + t1 * (bx - ax)
         py1 = ay + t1 * (by - ay)
-        i0 = _grid.cell_lo((min(px0, px1) - pad - geo[0]) * geo[2], nx)
-        i1 = _grid.cell_hi((max(px0, px1) + pad - geo[0]) * geo[2], nx)
-        j0 = _grid.cell_lo((min(py0, py1) - pad - geo[1]) * geo[2], ny)
-        j1 = _grid.cell_hi((max(py0, py1) + pad - geo[1]) * geo[2], ny)
+        i0, i1, j0, j1 = _grid.box_range(geo, nx, ny, min(px0, px1) - pad, min(py0, py1) - pad,
+                                         max(px0, px1) + pad, max(py0, py1) + pad)
         for j in range(j0, j1 + 1):
             for i in range(i0, i1 + 1):
                 c = j * nx + i
