@@ -273,8 +273,9 @@ def test_a_taut_flight_flies_its_plan_until_the_re_plan_then_a_taut_rest() -> No
     """``fly --3d --profile taut``: the taut profile planned at take-off (60 m layer, flown around
     the roofs beside the pads), exactly, up to the join of the re-plan around the crane; from
     there levelled off, joined to a taut profile over the new route; verified and certified
-    against the crane, and shorter and faster than the ramps' flight of the same scene (which
-    climbs to its 30 m cruise and stays there)."""
+    against the crane, and about as short and fast as the ramps' flight of the same scene
+    (which climbs to its 30 m cruise and stays there, over roofs the 60 m layer goes around:
+    their routes in plan differ, and either may be the shorter by a metre or two)."""
     scene = load_scenario(_city([CRANE]))
     f = fly_3d(scene, profile="taut")
     ramps = fly_3d(scene, profile="ramps")
@@ -285,7 +286,7 @@ def test_a_taut_flight_flies_its_plan_until_the_re_plan_then_a_taut_rest() -> No
     np.testing.assert_allclose(f.route.profile.at(s), f.plan.route.profile.at(s), atol=1e-9)
     assert f.route.profile.z.max() <= f.route.cruise_m
     flown, other = f.flown(), ramps.flown()
-    assert flown.trip_s < other.trip_s and flown.length_m < other.length_m
+    assert flown.trip_s < 1.02 * other.trip_s and flown.length_m < 1.02 * other.length_m
     # C2 through the re-plan: the slope and the second derivative are continuous
     for order in (1, 2):
         np.testing.assert_allclose(f.route.profile.at(f.route.profile.s[1:-1] - 1e-6, order),

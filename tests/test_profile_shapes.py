@@ -286,8 +286,11 @@ def test_plan3d_flies_around_only_the_roofs_that_make_a_leg_taller() -> None:
     """A 40 m roof across the street 6 m ahead (A, a little nearer its south side), a second
     one (C) where the way south of A passes, and a third (B) behind the pad: each within reach
     of no climb from a 5 m take-off. The layer is planned around A (its route then passes C:
-    a 14 m take-off), then around A and C (the way north: 5 m), never around B, which no
-    route meets (the cone of every roof no climb could clear holds all three)."""
+    a 14 m take-off), then around A and C (5 m), never around B, which no route meets (the
+    cone of every roof no climb could clear holds all three)."""
+    import numpy as np
+
+    from flypath.geometry import bezier
     from flypath.plan3d import _around, plan_3d
     from flypath.vehicle import get_vehicle
     from flypath.world.scenario import load_scenario
@@ -304,7 +307,13 @@ def test_plan3d_flies_around_only_the_roofs_that_make_a_leg_taller() -> None:
     plain, round1, round2 = plan.candidates
     assert plain.takeoff_m > 35.0 and 5.0 < round1.takeoff_m < 35.0
     assert round2.takeoff_m == round2.landing_m == VERTICAL_MIN_M
-    assert plan.trip_s == round2.trip_s and plan.route.segments[:, :, 1].max() > 67.0
+    assert plan.trip_s == round2.trip_s
+    # around A and C in plan view: every point of the route at least the margin from both
+    pts = np.concatenate([bezier.evaluate(s, np.linspace(0.0, 1.0, 65))
+                          for s in plan.route.segments])
+    for lo, hi in (((16, 38), (30, 65)), ((40, 25), (60, 35.5))):
+        gap = np.maximum(np.maximum(np.asarray(lo) - pts, pts - np.asarray(hi)), 0.0)
+        assert np.hypot(gap[:, 0], gap[:, 1]).min() >= 2.0 - 1e-6
     assert _around(scene, 60.0, get_vehicle()) == (0, 1, 2)
 
 

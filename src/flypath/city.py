@@ -12,7 +12,8 @@ rounds, certified check and ``g2-bezier-rrt`` fallback. What it keeps between qu
   non-convex footprint: the largest per-query cost of ``flyable`` on a generated city), kept
   per obstacle and per polygon: an obstacle whose inflation a query does not change (all but
   the few near its endpoints or grown by a repair round) reuses its pieces. A city of
-  :data:`~flypath.spatial.navmesh.MESH_POLYGONS` obstacles or more keeps none: its queries
+  :data:`~flypath.spatial.navmesh.MESH_POLYGONS` obstacles or
+  :data:`~flypath.spatial.navmesh.MESH_VERTICES` vertices or more keeps none: its queries
   search a navigation mesh of their polygons, as ``flyable`` does, and the city keeps the mesh
   of the default inflation (every obstacle at the margin plus ``options.inflation_for`` its
   obstacle count: what the
@@ -83,7 +84,7 @@ from flypath.planners.flyable import (
 from flypath.planners.search import BudgetClock
 from flypath.spatial import visibility as _vis
 from flypath.spatial.index import GridIndex
-from flypath.spatial.navmesh import MESH_POLYGONS, NavMesh, mesh_key
+from flypath.spatial.navmesh import NavMesh, mesh_key, meshed
 from flypath.spatial.visibility import Polygons, Polyline
 from flypath.trajectory import SpeedLimits, speed_profile
 from flypath.vehicle import DEFAULT_VEHICLE, Vehicle, load_vehicle
@@ -256,12 +257,11 @@ class City:
         self._grid: GridIndex | None = None
         # the visibility structure at the default inflation, built now, per obstacle: every
         # query reuses the blocks of the obstacles whose inflation it leaves at the default. A
-        # city of MESH_POLYGONS obstacles or more is searched on a mesh (polyline) instead and
-        # needs none
+        # city of MESH_POLYGONS obstacles or MESH_VERTICES vertices or more is searched on a
+        # mesh (polyline) instead and needs none
         self.base_inflation = self.options.inflation_for(n)
-        self.parts = _concat(self._blocks(_polygons(self.shapes, np.full(n, self.base_inflation),
-                                                    self.options.sides))) \
-            if n < MESH_POLYGONS else None
+        polys = _polygons(self.shapes, np.full(n, self.base_inflation), self.options.sides)
+        self.parts = None if meshed(polys) else _concat(self._blocks(polys))
         self._mesh: tuple[bytes, NavMesh] | None = None  # (map, mesh) of the default polygons
 
     # -- pickling (Dask): the compiled check is rebuilt where the city is unpickled ----------
@@ -450,7 +450,7 @@ class City:
         fresh = self._blocks(_polygons(_subset(shapes, changed), infl[changed], sides)) \
             if changed.shape[0] else []
         parts = self.parts
-        assert parts is not None, "a city of MESH_POLYGONS obstacles or more has no blocks"
+        assert parts is not None, "a city searched on a mesh has no blocks"
 
         def splice(name: str) -> NDArray[Any]:
             whole, offs = parts[name]
@@ -496,8 +496,8 @@ class City:
     def polyline(self, start: ArrayLike, goal: ArrayLike, shapes: _Shapes,
                  infl: NDArray[np.float64], sides: int, lo: ArrayLike, hi: ArrayLike
                  ) -> Polyline:
-        """``shortest_polyline(start, goal, _polygons(shapes, infl, sides), lo, hi)`` below
-        :data:`~flypath.spatial.navmesh.MESH_POLYGONS` shapes: the bitangent search
+        """``shortest_polyline(start, goal, _polygons(shapes, infl, sides), lo, hi)`` where the
+        city is searched without a mesh (:attr:`parts`): the bitangent search
         (:func:`~flypath.spatial.visibility.shortest_polyline`: its steps, in its order, on the
         same arrays) with the polygons, pieces and nodes of :meth:`search_polygons`. (From
         there on a query searches a mesh, :meth:`_mesh_for`, cut by its repair rounds.)"""
@@ -558,7 +558,8 @@ class City:
         polygons, map and landmark count, else build it and write it there
         (:meth:`~flypath.spatial.navmesh.NavMesh.save`). Returns what happened: ``"built"``,
         ``"read"``, or ``"none"`` for a city of fewer than
-        :data:`~flypath.spatial.navmesh.MESH_POLYGONS` obstacles (searched without a mesh).
+        :data:`~flypath.spatial.navmesh.MESH_POLYGONS` obstacles and
+        :data:`~flypath.spatial.navmesh.MESH_VERTICES` vertices (searched without a mesh).
         With landmarks the routes have the lengths of a city without them, and are the same
         routes up to ties between polylines of one length; the mesh then goes with the city to
         Dask workers. The city's certified check and its grid of the obstacles' boxes are made
@@ -566,7 +567,7 @@ class City:
         if landmarks < 0:
             raise OptionError("landmarks", landmarks, "must be >= 0")
         n = self.shapes.is_rect.shape[0]
-        if n < MESH_POLYGONS:
+        if self.parts is not None:
             return "none"
         polys = _polygons(self.shapes, np.full(n, self.base_inflation), self.options.sides)
         lo, hi = self.world.lo, self.world.hi
@@ -679,9 +680,13 @@ class _CitySearch(_Search):
         self.search_shapes = self.shapes
         self.bumps = np.zeros((0, 2))
         self.caps = _caps(self.shapes, [self.problem.start, self.problem.goal], self.opts.sides)
-        self.large = city.large
+        self.large = city.large.copy()  # a search may mark footprints held back by its ends
         self.boxes = city.boxes  # the shapes' boxes, kept by the city (bumps are appended)
         self.near = city.box_grid()
+
+    def uses_mesh(self, infl: np.ndarray, sides: int) -> bool:
+        assert self.city is not None
+        return self.city.parts is None
 
     def visibility_polyline(self, infl: np.ndarray, sides: int) -> Polyline:
         city, problem = self.city, self.problem

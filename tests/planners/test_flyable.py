@@ -228,14 +228,79 @@ def test_every_corner_with_no_room_is_named_in_one_pass():
     assert sorted(o for o, _ in out) == [3, 4, 7, 8]
 
 
+def test_a_merged_corner_with_no_room_names_what_it_was_made_of():
+    """Two corners of obstacles 5 and 6 merge into one that has no room beside the goal: both
+    obstacles are named (a merged corner has no obstacle of its own: before, none was, and the
+    rounds grew the route's first obstacle instead, far from the trouble)."""
+    import numpy as np
+
+    from flypath.planners.flyable import _merge_corners
+
+    pts = [np.array(p, dtype=float) for p in [(0, 0), (100, 0), (101, 0.4), (102, 3)]]
+    out = _merge_corners(pts, [-1, 5, 6, -1], 0.05)
+    assert isinstance(out, list)
+    assert sorted(o for o, _ in out) == [5, 6]
+
+
+def test_vertices_in_line_do_not_stop_a_merge():
+    """A raster map's staircase outline, offset, puts vertices exactly on the polyline's legs
+    (the shortest polyline touches them). They are dropped before the corners are sized: a
+    corner beside one merges with the next as it does without it, where before the straight
+    vertex left no intersection of the outer legs and the corner had no room."""
+    import numpy as np
+
+    from flypath.planners.flyable import _drop_straight, _merge_corners
+    from flypath.vehicle import load_vehicle
+
+    turn = load_vehicle(None).turn_jerk
+    plain = [np.array(p, dtype=float) for p in [(0, 0), (40, 0), (44, -4), (80, -60)]]
+    # the same route, with vertices on the legs either side of the sharp corner
+    stairs = [plain[0], np.array([38.0, 0.0]), plain[1], np.array([41.0, -1.0]),
+              np.array([42.0, -2.0]), plain[2], plain[3]]
+    kept, own = _drop_straight(stairs, [-1, 1, 2, 3, 4, 5, -1])
+    assert [p.tolist() for p in kept] == [p.tolist() for p in plain] and own == [-1, 2, 5, -1]
+    ref = _merge_corners(list(plain), [-1, 2, 5, -1], 0.5, turn, "turn")
+    got = _merge_corners(stairs, [-1, 1, 2, 3, 4, 5, -1], 0.5, turn, "turn")
+    assert not isinstance(ref, list) and not isinstance(got, list)
+    assert [p.tolist() for p in got[0]] == [p.tolist() for p in ref[0]]
+    assert got[2:] == ref[2:]
+
+
+def test_the_corners_beside_the_ends_fit_at_the_slowest_speed():
+    """A corner 3 m before the goal fits only at the speed the vehicle can fly it slowest (it
+    stops at the goal): with ``slow_ends`` it is sized so, and its legs are the shortest for
+    that speed; without, it has no room. The start's side likewise."""
+    import numpy as np
+
+    from flypath.geometry.corners import deflection, spiral_min_leg
+    from flypath.planners.flyable import LEG_MARGIN, _merge_corners
+    from flypath.vehicle import load_vehicle
+
+    turn = load_vehicle(None).turn_jerk
+    pts = [np.array(p, dtype=float) for p in [(0, 0), (60, 0), (62.5, -1.6)]]
+    assert isinstance(_merge_corners(list(pts), [-1, 4, -1], 0.5, turn, "turn"), list)
+    got = _merge_corners(list(pts), [-1, 4, -1], 0.5, turn, "turn", slow_ends=(False, True))
+    assert not isinstance(got, list)
+    g = deflection(*pts)
+    assert got[3][0] == spiral_min_leg(g, 0.5, turn, speed="slowest") * LEG_MARGIN
+    assert got[3][0] < spiral_min_leg(g, 0.5, turn, speed="turn") * LEG_MARGIN
+    back = [*reversed(pts), np.array([0.0, -60.0])]  # the short leg first, then a far corner
+    assert not isinstance(_merge_corners(list(back), [-1, 4, 5, -1], 0.5, turn, "turn",
+                                         slow_ends=(True, False)), list)
+    assert isinstance(_merge_corners(list(back), [-1, 4, 5, -1], 0.5, turn, "turn",
+                                     slow_ends=(False, True)), list)
+
+
 def _merge_reference(pts, owners, kappa_max, turn, fit):
-    """``_merge_corners`` as it was written first: every leg recomputed after each merge."""
+    """``_merge_corners`` as it was written first: every leg recomputed after each merge (a
+    merged corner with no room names the obstacles of all the corners it was made of)."""
     import numpy as np
 
     from flypath.geometry.corners import COLLINEAR_RAD, LEG_MARGIN, deflection, spiral_min_leg
     from flypath.planners.flyable import _merged, _widen
 
     no_room, failed, first = [], False, 0
+    origin = [[(o, p)] if o >= 0 else [] for o, p in zip(owners, pts, strict=True)]
     while True:
         n = len(pts)
         gs = [deflection(pts[k - 1], pts[k], pts[k + 1]) for k in range(1, n - 1)]
@@ -252,11 +317,11 @@ def _merge_reference(pts, owners, kappa_max, turn, fit):
         x = _merged(pts, bad)
         if x is None:
             failed = True
-            no_room += [(o, p) for o, p in zip(owners[bad: bad + 2], pts[bad: bad + 2],
-                                               strict=True) if o >= 0]
+            no_room += origin[bad] + origin[bad + 1]
             first = bad + 1
             continue
         pts, owners = pts[:bad] + [x] + pts[bad + 2:], owners[:bad] + [-2] + owners[bad + 2:]
+        origin = origin[:bad] + [origin[bad] + origin[bad + 1]] + origin[bad + 2:]
 
 
 def test_merging_corners_updates_only_the_legs_a_merge_changes():
@@ -367,8 +432,10 @@ def test_the_default_inflation_is_the_scenes_below_mesh_size_and_the_citys_from_
 
 
 def test_a_city_whose_default_gives_no_route_is_repaired_again_from_the_scenes():
-    """A 1 km city whose whole-route rounds from the city's 1 m find no certified route: the
-    rounds start over from 0.3 m (before any fallback) and find one, which the result says."""
+    """A 1 km city whose rounds from the city's 1 m find no certified route (made so here:
+    their route is thrown away; on this city they once found none, before the rounds took
+    back a growth that closes the way): the rounds start over from 0.3 m (before any
+    fallback) and find one, which the result says."""
     from flypath.city import City
     from flypath.planners import flyable as fl
     from flypath.world.generate import generate_city
@@ -380,12 +447,53 @@ def test_a_city_whose_default_gives_no_route_is_repaired_again_from_the_scenes()
     def spy(self):
         out = orig(self)
         seen.append((self.base, out[0] is not None))
-        return out
+        return (None, out[1]) if self.base == 1.0 else out
 
     import unittest.mock as um
 
     with um.patch.object(fl._Search, "rounds_from_default", spy):
         res = City(sc, options=fl.FlyableOptions(repair="global")).route(sc.start, sc.goal)
-    assert seen == [(1.0, False), (0.3, True)]
+    assert seen == [(1.0, True), (0.3, True)]
     assert res.success and "fallback" not in res.stats and res.stats["base_inflation_m"] == 0.3
     assert not verify_path(sc.world(), res.segments).collides
+
+
+@pytest.mark.parametrize("name, start, goal, slowest", [
+    ("Boston_0_256", (1.0, 493.0), (483.0, 3.0), False),
+    ("London_0_256", (205.0, 7.0), (219.0, 477.0), False),
+    ("London_0_256", (141.0, 23.0), (223.0, 505.0), True)])
+def test_real_street_maps_with_the_default_vehicle(name, start, goal, slowest):
+    """Two of the longest official problems of the Moving AI street maps (imported at 2 m
+    cells: a few blocks with long staircase outlines, the goal in a notch of one), planned as
+    ``flypath plan`` plans them (the default vehicle: its curvature rate and clearance):
+    ``flyable``'s own certified route, no fallback, exactly verified, near the lower bound.
+    Before, staircase vertices in line stopped corners merging, a merged corner with no room
+    named no obstacle (the rounds grew the route's first one), a corner beside the goal had
+    to fit at speed, and a growth that closed a street ended the rounds: all fell back to
+    ``g2-bezier-rrt``, which found nothing in 20-40 s. The third passes the map's top edge
+    over a block's corner in a street 0.2 m wider than its margins: the fallback finds
+    nothing there still, and then the rounds with every corner sized for the slowest speed
+    from the first do."""
+    from pathlib import Path
+
+    from flypath.cli.common import vehicle_clearance
+    from flypath.geometry import bezier
+    from flypath.vehicle import load_vehicle
+    from flypath.world import scenario_from_dict
+    from flypath.world.importers import import_movingai
+
+    maps = Path(__file__).resolve().parents[2] / "benchmarks" / "data" / "realmaps"
+    sc = scenario_from_dict(import_movingai(maps / f"{name}.map", start=start, goal=goal,
+                                            cell=2.0))
+    vehicle = load_vehicle(None)
+    sc, margin = vehicle_clearance(sc, vehicle, None)
+    problem = Problem.from_scenario(sc, kappa_max=vehicle.kappa_max, safety_margin=margin,
+                                    turn_jerk=vehicle.turn_jerk)
+    res = make_planner("flyable").solve(problem, budget=Budget(max_iter=5000,
+                                                               stop_at_first=True), rng=0)
+    assert res.success and "fallback" not in res.stats, res.message
+    assert res.stats.get("slowest", False) is slowest and res.iterations <= 5000
+    assert verify_path(problem.world, res.segments).ok
+    w = problem.world
+    bound = lower_bound(w.obstacles, sc.start, sc.goal, w.lo, w.hi, margin=w.margin)[0]
+    assert bezier.arc_length(res.segments).sum() <= 1.02 * bound

@@ -171,12 +171,37 @@ def test_shortest_polyline_switches_to_the_mesh_for_many_polygons(monkeypatch):
     polys = [rect_polygon(c - 1.5, c + 1.5) for c in centres]
     s, g = np.array([1.0, 1.0]), np.array([99.0, 98.0])
     monkeypatch.setattr(navmesh, "MESH_POLYGONS", 10**9)
+    monkeypatch.setattr(navmesh, "MESH_VERTICES", 10**9)
     astar = navmesh.shortest_polyline(s, g, polys, LO, HI)
     monkeypatch.setattr(navmesh, "MESH_POLYGONS", 10)
     mesh = navmesh.shortest_polyline(s, g, polys, LO, HI)
     assert astar.found and mesh.found
     assert mesh.length == pytest.approx(astar.length, abs=1e-9)
     assert mesh.nodes != astar.nodes  # the mesh's vertex count, not the graph's: it did switch
+
+
+def test_few_polygons_with_long_outlines_are_searched_on_the_mesh(monkeypatch):
+    """A raster street map's blocks are few polygons of many vertices: from ``MESH_VERTICES``
+    vertices on (however few the polygons) the call searches the mesh, with the bitangent
+    A*'s length."""
+    from flypath.spatial.visibility import as_polygons
+
+    t = np.linspace(0.0, 2.0 * np.pi, 240, endpoint=False)
+    ring = np.column_stack([np.cos(t), np.sin(t)])
+    polys = [c + r * ring for c, r in (((30.0, 30.0), 12.0), ((70.0, 35.0), 9.0),
+                                        ((45.0, 70.0), 14.0), ((80.0, 75.0), 8.0),
+                                        ((15.0, 80.0), 6.0))]
+    pg = as_polygons(polys)
+    assert len(pg) < navmesh.MESH_POLYGONS
+    assert pg.verts.shape[0] >= navmesh.MESH_VERTICES and navmesh.meshed(pg)
+    s, g = np.array([1.0, 1.0]), np.array([99.0, 98.0])
+    mesh = navmesh.shortest_polyline(s, g, polys, LO, HI)
+    monkeypatch.setattr(navmesh, "MESH_VERTICES", 10**9)
+    assert not navmesh.meshed(pg)
+    astar = navmesh.shortest_polyline(s, g, polys, LO, HI)
+    assert astar.found and mesh.found
+    assert mesh.length == pytest.approx(astar.length, abs=1e-9)
+    assert mesh.nodes != astar.nodes
 
 
 def test_a_start_on_a_vertex_with_a_wide_fan_of_triangles():

@@ -71,6 +71,39 @@ def test_splice_replaces_the_stretches_and_keeps_the_anchors_owners():
     assert o.tolist() == [-1, 10, 40, 12, 43, 14, 15, -1]
 
 
+def test_a_splice_that_goes_out_and_back_along_the_same_way_loses_the_loop():
+    """Two stretches sharing an anchor may each reach it from the same side: the spliced
+    polyline goes out to the anchor and back (a 180-degree corner no spiral can fly). The
+    loop is cut out: the route goes on from where it first passed that point."""
+    pts = np.array([[0.0, 0.0], [4.0, 0.0], [6.0, 1.0], [10.0, 0.0]])
+    owner = np.array([-1, 10, 11, -1])
+    out = np.array([[0.0, 0.0], [5.0, 2.0], [6.0, 1.0]])  # to the shared anchor, vertex 2
+    back = np.array([[6.0, 1.0], [5.0, 2.0], [10.0, 0.0]])  # and back the same way
+    p, o = stretch.splice(pts, owner, [(0, 2, out, np.array([-1, 40, -1])),
+                                       (2, 3, back, np.array([-1, 40, -1]))])
+    assert p.tolist() == [[0, 0], [5, 2], [10, 0]]
+    assert o.tolist() == [-1, 40, -1]
+
+
+@given(st.lists(st.tuples(st.integers(0, 6), st.integers(0, 6)), min_size=2, max_size=30))
+def test_property_without_loops_keeps_a_path_of_the_same_legs(cells):
+    """Whatever the polyline, the loops cut out leave a polyline from the same start to the
+    same goal, no vertex twice, every leg one of the polyline's own legs or a join at a vertex
+    passed twice (so free wherever the polyline was), and no longer."""
+    pts = np.array(cells, dtype=float)
+    owner = np.arange(pts.shape[0])
+    p, o = stretch.without_loops(pts, owner)
+    assert p[0].tolist() == pts[0].tolist() and p[-1].tolist() == pts[-1].tolist()
+    assert len({tuple(v) for v in p.tolist()}) == p.shape[0]
+    legs = {(tuple(a), tuple(b)) for a, b in zip(pts[:-1].tolist(), pts[1:].tolist(),
+                                                 strict=True)}
+    assert all((tuple(a), tuple(b)) in legs
+               for a, b in zip(p[:-1].tolist(), p[1:].tolist(), strict=True))
+    length = lambda q: float(np.hypot(*np.diff(q, axis=0).T).sum())  # noqa: E731
+    assert length(p) <= length(pts) + 1e-9
+    assert all(pts[k].tolist() == v for k, v in zip(o.tolist(), p.tolist(), strict=True))
+
+
 def test_blocked_legs_are_those_meeting_a_grown_polygon():
     pts = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [20.0, 10.0]])
     grown = np.array([shapely.box(4.0, -1.0, 6.0, 1.0), shapely.box(20.0, 12.0, 22.0, 14.0),

@@ -15,7 +15,7 @@ from flypath.errors import OptionError, ScenarioError
 from flypath.mission import route_scenario
 from flypath.planners import DEFAULT_MAX_ITER, PLANNERS
 from flypath.planners.options import OPTION_FLAGS, flag, parse_options
-from flypath.spatial.navmesh import MESH_POLYGONS
+from flypath.spatial.navmesh import MESH_POLYGONS, MESH_VERTICES
 from flypath.trajectory import SpeedLimits
 from flypath.vehicle import DEFAULT_VEHICLE, VEHICLES, Vehicle, load_vehicle
 from flypath.world import (
@@ -295,8 +295,9 @@ POINT_LIMITS = {"v_max": 10.0, "a_lat_max": 5.0, "a_long_max": 2.0}
 def add_mesh(p: argparse.ArgumentParser) -> None:
     """``--mesh FILE``: the city's navigation mesh kept in a file (:func:`keep_mesh`)."""
     p.add_argument("--mesh", metavar="FILE", default=None,
-                   help="keep the city's navigation mesh with landmarks in FILE (.npz; cities "
-                        f"of {MESH_POLYGONS} obstacles or more): read when it was made for this "
+                   help="keep the city's navigation mesh with landmarks in FILE (.npz; maps "
+                        f"of {MESH_POLYGONS} obstacles or {MESH_VERTICES} outline vertices or "
+                        "more): read when it was made for this "
                         "scene and vehicle's search polygons, else built and written; every "
                         "route's searches then expand far fewer nodes")
 
@@ -309,8 +310,9 @@ def keep_mesh(city: Any, path: str | None) -> None:
     how = city.keep_mesh(path=path)
     took = time.perf_counter() - t0
     if how == "none":
-        print(f"mesh: not used ({len(city.world.obstacles)} obstacles: fewer than "
-              f"{MESH_POLYGONS} are searched without one); {printable(path)} "
+        print(f"mesh: not used ({len(city.world.obstacles)} obstacles: maps of fewer than "
+              f"{MESH_POLYGONS} and {MESH_VERTICES} outline vertices are searched without "
+              f"one); {printable(path)} "
               + ("left as it was" if Path(path).exists() else "not written"))
     elif how == "read":
         print(f"mesh: read from {printable(path)} in {took:.2f} s")

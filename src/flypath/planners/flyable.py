@@ -21,11 +21,15 @@ Steps
        goal stay outside.
     2. Visibility graph over start, goal and the polygon vertices, searched by A* over its
        bitangent edges (:func:`~flypath.spatial.visibility.shortest_polyline`, exact, memory
-       linear in the vertices): the shortest polyline.
+       linear in the vertices): the shortest polyline; from ``MESH_POLYGONS`` polygons or
+       ``MESH_VERTICES`` vertices on, Polyanya on a navigation mesh
+       (:class:`~flypath.spatial.navmesh.NavMesh`, the same lengths).
     3. Each interior vertex gets a spiral with the shortest legs that keep ``kappa <= kappa_max``
-       (``d = c4 sin(beta) / (kappa_max cos^2 beta)``, a hair longer for rounding). Where two
-       corners do not fit on their common leg they are *merged* into one corner at the
-       intersection of the outer legs (the turn is taken in one place).
+       (``d = c4 sin(beta) / (kappa_max cos^2 beta)``, a hair longer for rounding) and, with a
+       curvature rate, the rate at the tightest turn's speed (the corners next to the start and
+       goal: at the slowest speed, the vehicle being at rest there). Vertices exactly in line
+       are dropped first. Where two corners do not fit on their common leg they are *merged*
+       into one corner at the intersection of the outer legs (the turn is taken in one place).
     4. Every segment passes the **certified** check (collision with the true obstacles offset
        exactly by the margin, and the map; curvature over the whole segment). Each segment
        that fails names the obstacle it comes closest to; those obstacles' inflation grows
@@ -33,11 +37,14 @@ Steps
        into the obstacle's margin where that is more) and the polyline is searched again:
        only the stretches of it that the grown polygons block, each between two vertices of
        unblocked legs, in a box about it (*local repair*, :mod:`flypath.planners.stretch`;
-       ``repair="global"``: from start to goal, from ``MESH_POLYGONS`` obstacles on on the
-       last mesh with the grown polygons cut out). *Local* inflation: only the obstacles that
+       ``repair="global"``: from start to goal, where the search keeps a mesh on the last one
+       with the grown polygons cut out). *Local* inflation: only the obstacles that
        need room get it; a footprint over :data:`LARGE_FOOTPRINT_M` across, such as a merged
-       block of a grid map, gets a disc at the corner instead. The first
-       :data:`FULL_SPEED_ROUNDS` rounds keep every corner's full-speed spirals; later ones may
+       block of a grid map, or one held back by the start or goal beside it, gets a disc at
+       the corner instead. A growth after which no polyline is left (it closed a street) is
+       taken back and those obstacles are held where they were. The first
+       :data:`FULL_SPEED_ROUNDS` rounds (fewer where nothing can grow any more) keep every
+       corner's full-speed spirals; later ones may
        shorten a colliding corner's spirals, never below the length that keeps ``|dkappa/ds|``
        within ``sigma_max`` at the speed of the tightest turn (:data:`CORNER_SHARES`); only
        the last round may go below it (:data:`LAST_RESORT`: the route then reports its
@@ -106,7 +113,7 @@ from flypath.planners.g2_bezier_rrt import G2BezierRRT
 from flypath.planners.search import BudgetClock
 from flypath.spatial.index import GridIndex
 from flypath.spatial.meshcut import cut
-from flypath.spatial.navmesh import MESH_POLYGONS, NavMesh
+from flypath.spatial.navmesh import MESH_POLYGONS, MESH_VERTICES, NavMesh, meshed
 from flypath.spatial.visibility import Polygons, Polyline, shortest_polyline
 from flypath.spatial.visibility import warm as warm_visibility
 from flypath.world.obstacles import Circle, Polygon, Rect, World
@@ -411,7 +418,8 @@ def _polygons(shapes: _Shapes, infl: np.ndarray, sides: int) -> Polygons:
 
 def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
                    turn: TurnJerk | None = None, fit: str = "slowest",
-                   memo: dict[Any, Any] | None = None
+                   memo: dict[Any, Any] | None = None,
+                   slow_ends: tuple[bool, bool] = (False, False)
                    ) -> tuple[list[np.ndarray], list[int], list[float], list[float]] | list[Stuck]:
     """Legs per corner; merge neighbouring corners that do not fit on their common leg.
     Returns (vertices, owners, legs, base) with legs[k] for interior vertex k+1 (grown towards
@@ -419,35 +427,29 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
     growth, or, where two corners neither fit nor merge, the obstacles at them and the corners
     (to be given more room): every such place along the route, so that one repair round
     gives them all room (a long city route can have many). Corners must fit with their legs
-    for the ``fit`` speed (:func:`~flypath.geometry.corners.spiral_min_leg`). ``memo``: the
-    legs found before, by the corner's three vertices and ``fit`` (the same vehicle)."""
+    for the ``fit`` speed (:func:`~flypath.geometry.corners.spiral_min_leg`); with
+    ``slow_ends``, the corner next to the start (first) or the goal (second) fits at the
+    slowest speed instead (the vehicle is at rest there: it takes off from the start and stops
+    at the goal, and the speed profile slows down for that corner where it has to; its legs
+    still grow towards the full-speed ones where there is room). ``memo``: the legs found
+    before, by the corner's three vertices and its fit (the same vehicle)."""
     no_room: list[Stuck] = []
     failed = False
-
-    def key(k: int) -> tuple[bytes, bytes, bytes, str]:
-        """Interior vertex ``k``'s corner in ``memo``."""
-        return pts[k - 1].tobytes(), pts[k].tobytes(), pts[k + 1].tobytes(), fit
+    pts, owners = _drop_straight(pts, owners)
+    # per vertex, the obstacles' corners it stands for (all those of a merged corner)
+    origin = [[(o, p)] if o >= 0 else [] for o, p in zip(owners, pts, strict=True)]
 
     def corner(k: int) -> tuple[float, float]:
         """Interior vertex ``k``'s shortest legs and those for full speed (``turn``)."""
-        if memo is not None and key(k) in memo:
-            return memo[key(k)]  # type: ignore[no-any-return]
-        g = deflection(pts[k - 1], pts[k], pts[k + 1])
-        out = (0.0, 0.0) if g < COLLINEAR_RAD else (
-            spiral_min_leg(g, kappa_max, turn, speed=fit) * LEG_MARGIN,
-            spiral_min_leg(g, kappa_max, turn) * LEG_MARGIN)
-        if memo is not None:
-            memo[key(k)] = out
-        return out
+        slow = (k == 1 and slow_ends[0]) or (k == len(pts) - 2 and slow_ends[1])
+        return _corner_legs(pts[k - 1], pts[k], pts[k + 1], kappa_max, turn,
+                            "slowest" if slow else fit, memo)
 
     if turn is not None and len(pts) > 2:
         # the corners sharper than the curvature-rate table (rare), measured at once: found
         # roughly in one pass, their angles then as corner() will take them
-        p = np.asarray(pts)
-        a, b = p[1:-1] - p[:-2], p[2:] - p[1:-1]
-        rough = np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], (a * b).sum(axis=1)))
-        prime_unit_sharpness([deflection(pts[k], pts[k + 1], pts[k + 2])
-                              for k in np.flatnonzero(rough > TABLE_TOP - 1e-6).tolist()])
+        prime_unit_sharpness([deflection(pts[k], pts[k + 1], pts[k + 2]) for k in
+                              np.flatnonzero(_turns(pts) > TABLE_TOP - 1e-6).tolist()])
     both = [corner(k) for k in range(1, len(pts) - 1)]
     legs = [a for a, _ in both]  # legs[k - 1]: interior vertex k's
     want = [b for _, b in both]
@@ -469,12 +471,12 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
         if x is None:
             # a corner next to the start or goal, or an S-bend: the obstacles get room
             failed = True
-            no_room += [(o, p) for o, p in zip(owners[bad: bad + 2], pts[bad: bad + 2],
-                                               strict=True) if o >= 0]
+            no_room += origin[bad] + origin[bad + 1]
             first = bad + 1
             continue
         pts = pts[:bad] + [x] + pts[bad + 2 :]
         owners = owners[:bad] + [-2] + owners[bad + 2 :]
+        origin = origin[:bad] + [origin[bad] + origin[bad + 1]] + origin[bad + 2 :]
         span[bad - 1: bad + 2] = _leg_lengths(pts[bad - 1: bad + 2])
         # vertices bad and bad + 1 are one now; it and its neighbours turn by other angles,
         # and only the legs touching them can stop fitting (those before were checked)
@@ -484,6 +486,48 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
             if 1 <= v <= len(pts) - 2:
                 legs[v - 1], want[v - 1] = corner(v)
         scan = bad - 2
+
+
+def _corner_legs(a: np.ndarray, v: np.ndarray, b: np.ndarray, kappa_max: float,
+                 turn: TurnJerk | None, fit: str, memo: dict[Any, Any] | None
+                 ) -> tuple[float, float]:
+    """The corner at ``v`` (from ``a``, on to ``b``): its shortest legs for the ``fit`` speed
+    and its legs for full speed (:func:`~flypath.geometry.corners.spiral_min_leg`), or zeros
+    for no turn; ``memo``: those found before, by the three vertices and ``fit``."""
+    key = (a.tobytes(), v.tobytes(), b.tobytes(), fit)
+    if memo is not None and key in memo:
+        return memo[key]  # type: ignore[no-any-return]
+    g = deflection(a, v, b)
+    out = (0.0, 0.0) if g < COLLINEAR_RAD else (
+        spiral_min_leg(g, kappa_max, turn, speed=fit) * LEG_MARGIN,
+        spiral_min_leg(g, kappa_max, turn) * LEG_MARGIN)
+    if memo is not None:
+        memo[key] = out
+    return out
+
+
+def _drop_straight(pts: list[np.ndarray], owners: list[int]
+                   ) -> tuple[list[np.ndarray], list[int]]:
+    """The polyline without its interior vertices that turn by less than
+    :data:`~flypath.geometry.corners.COLLINEAR_RAD` (the same line). A shortest polyline
+    touches every vertex lying on it: the offset steps of a raster map's staircase outline
+    line up, and such a vertex beside a real corner would stop the corner merging with its
+    neighbour (no intersection of the outer legs), leaving it no room."""
+    if len(pts) < 3:
+        return pts, owners
+    keep = np.r_[True, _turns(pts) >= COLLINEAR_RAD, True]
+    if keep.all():
+        return pts, owners
+    idx = np.flatnonzero(keep).tolist()
+    return [pts[k] for k in idx], [owners[k] for k in idx]
+
+
+def _turns(pts: list[np.ndarray]) -> np.ndarray:
+    """The turn (rad, in ``[0, pi]``) at each interior vertex of the polyline (as
+    :func:`~flypath.geometry.corners.deflection` gives it, up to rounding)."""
+    p = np.asarray(pts)
+    a, b = p[1:-1] - p[:-2], p[2:] - p[1:-1]
+    return np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], (a * b).sum(axis=1)))
 
 
 def _leg_lengths(pts: list[np.ndarray]) -> list[float]:
@@ -804,12 +848,16 @@ class _Search:
     """The landmarks the goal's landmark bounds were found for, and those bounds."""
     near: GridIndex | None = field(default=None, init=False)
     """A grid of the obstacles' boxes (:meth:`closest`), once asked for."""
+    on_mesh: bool | None = field(default=None, init=False)
+    """Whether the whole-route searches use a mesh (:meth:`uses_mesh`), once decided."""
     localised: bool = field(default=False, init=False)
     """Whether a round's polyline came from local repair."""
     whole: bool = field(default=False, init=False)
     """Whether the rounds search the whole route (after local repair gave no route)."""
     base: float = field(default=0.0, init=False)
     """The extra inflation the rounds start from (:meth:`repair`)."""
+    slowest: bool = field(default=False, init=False)
+    """Whether every round sizes the corners for the slowest speed (:meth:`slowest_rounds`)."""
     last: tuple[Polyline, np.ndarray, int] | None = field(default=None, init=False)
     """The last polyline found, with the inflation and sides it is of (local repair)."""
     checked: dict[bytes, int] = field(default_factory=dict, init=False)
@@ -884,7 +932,7 @@ class _Search:
             pts = [self.prefix] + pts
             owners = [-1] + owners
         merged = _merge_corners(pts, owners, problem.kappa_max, problem.turn_jerk, fit,
-                                self.memo["legs"])
+                                self.memo["legs"], (self.prefix is None, True))
         if isinstance(merged, list):
             self.rej["no_room"] += 1
             # grow the obstacles at the corners with no room (else the first one on the
@@ -937,9 +985,12 @@ class _Search:
             if b - a < 2:
                 continue  # a straight leg of the polyline: free
             merged = _merge_corners(pts[a: b + 1], owners[a: b + 1], problem.kappa_max,
-                                    problem.turn_jerk, fit, self.memo["legs"])
+                                    problem.turn_jerk, fit, self.memo["legs"],
+                                    (a == 0 and self.prefix is None, b == len(pts) - 1))
             if isinstance(merged, list):
                 continue  # no room there either: the next round sees it
+            if len(merged[0]) < 3:
+                continue  # its vertices in one line: free
             segs, owner = _smooth(merged[0], merged[2], self.memo["spirals"])
             # the corners next to those with no room are searched again with them (their
             # stretch reaches EXTRA_LEGS legs each way): what they hit now tells nothing
@@ -1056,7 +1107,7 @@ class _Search:
             # a long stretch on a mesh of its box (the bitangent search's cost grows with
             # the square of the shapes it is given)
             sub = NavMesh.build(polys, lo, hi).polyline(s, g) \
-                if idx.shape[0] >= stretch.BOX_SHAPES \
+                if idx.shape[0] >= stretch.BOX_SHAPES or polys.verts.shape[0] >= MESH_VERTICES \
                 else shortest_polyline(s, g, polys, lo, hi)
             if sub.found and not stretch.kept_in(sub.points, lo, hi, world.lo, world.hi, pad):
                 return sub, np.where(sub.owner >= 0, idx[np.maximum(sub.owner, 0)], -1)
@@ -1079,8 +1130,7 @@ class _Search:
 
     def mesh_stretch(self, s: np.ndarray, g: np.ndarray, infl: np.ndarray, sides: int
                      ) -> Polyline | None:
-        """Where the search keeps a mesh of the whole map (a city of
-        :data:`~flypath.spatial.navmesh.MESH_POLYGONS` obstacles or more): the stretch from
+        """Where the search keeps a mesh of the whole map (:meth:`uses_mesh`): the stretch from
         ``s`` to ``g`` searched on the round's mesh (:meth:`mesh`: the last one with the grown
         polygons cut out, once per round, no landmark added), the shortest polyline between
         the anchors in the whole free space (never kept in by a box). None without a mesh (the
@@ -1112,11 +1162,12 @@ class _Search:
 
     def global_polyline(self, infl: np.ndarray, sides: int) -> Polyline:
         """The shortest polyline from start to goal around the search polygons at ``infl``:
-        the bitangent A* below :data:`~flypath.spatial.navmesh.MESH_POLYGONS` shapes, Polyanya
-        on :meth:`mesh` from there on (a per-city search, :class:`flypath.city.City`, gives the
+        the bitangent A* below :data:`~flypath.spatial.navmesh.MESH_POLYGONS` shapes and
+        :data:`~flypath.spatial.navmesh.MESH_VERTICES` vertices, Polyanya on :meth:`mesh` from
+        there on (:meth:`uses_mesh`; a per-city search, :class:`flypath.city.City`, gives the
         same from what it keeps)."""
         problem = self.problem
-        if self.search_shapes.is_rect.shape[0] >= MESH_POLYGONS:
+        if self.uses_mesh(infl, sides):
             mesh = self.mesh(infl, sides)
             bounds = None
             if mesh.landmarks.shape[0]:
@@ -1129,8 +1180,18 @@ class _Search:
             return line
         return self.visibility_polyline(infl, sides)
 
+    def uses_mesh(self, infl: np.ndarray, sides: int) -> bool:
+        """Whether the whole-route searches use a mesh: decided at the first, as
+        :func:`~flypath.spatial.navmesh.shortest_polyline` decides for its polygons
+        (:func:`~flypath.spatial.navmesh.meshed`), and kept for the later rounds (their bumps
+        and growth do not change it)."""
+        if self.on_mesh is None:
+            self.on_mesh = self.search_shapes.is_rect.shape[0] >= MESH_POLYGONS or \
+                meshed(_polygons(self.search_shapes, infl, sides))
+        return self.on_mesh
+
     def visibility_polyline(self, infl: np.ndarray, sides: int) -> Polyline:
-        """Below :data:`~flypath.spatial.navmesh.MESH_POLYGONS` shapes: the bitangent A* over
+        """Without a mesh (:meth:`uses_mesh`): the bitangent A* over
         the search polygons at ``infl`` (a per-city search gives the same from what it
         keeps)."""
         problem = self.problem
@@ -1247,6 +1308,17 @@ class _Search:
             segs, infl = self.rounds_from_default()
         return segs, infl
 
+    def slowest_rounds(self) -> tuple[np.ndarray | None, np.ndarray]:
+        """The rounds once more with every corner's legs for the slowest speed from the first
+        round (:data:`LAST_RESORT`; local repair): a narrow way whose corners fit only so,
+        before the full-speed rounds' growth took its room (on a real street map's top edge,
+        a street 0.2 m wider than its margins). Such corners are flown slowly, and a 3-D
+        profile climbing through them may exceed its torsion limit: ``flyable`` tries them
+        only after its fallback found nothing."""
+        self.slowest, self.whole, self.last, self.localised = True, False, None, False
+        self._reset_shapes()
+        return self.rounds_from_default()
+
     def _reset_shapes(self) -> None:
         """The search shapes as they came (no bumps), for rounds that start over."""
         self.search_shapes, self.bumps, self.caps = self.shapes, self.bumps[:0], \
@@ -1255,23 +1327,42 @@ class _Search:
     def rounds_from_default(self) -> tuple[np.ndarray | None, np.ndarray]:
         """Search with the default inflation (:attr:`base`), growing the obstacles each
         failing round names (local inflation), for up to ``max_repairs`` rounds; then, with no
-        polyline at all, once more with the tightest polygons. Returns the certified route (or
+        polyline at all, once more with the tightest polygons. A growth that closes the way
+        (no polyline the round after) is taken back and those obstacles are held where they
+        were; where nothing can grow any more, the rounds go on to shorten the colliding
+        corners' spirals (:data:`CORNER_SHARES`) at once. Returns the certified route (or
         None) and the inflation it was found with."""
         opts = self.opts
         infl = np.minimum(np.full(self.caps.shape[0], self.base), self.caps)
         segs: np.ndarray | None = None
+        shorten_from = FULL_SPEED_ROUNDS  # the first round that may shorten spirals
+        held: dict[int, float] = {}  # obstacles whose growth closed the way: their inflation
+        undo: tuple[list[int], np.ndarray, Any] | None = None  # the last growth, to take back
+        final = self.slowest  # the last resort's rounds, at once
         for r in range(opts.max_repairs + 1):
             if self.clock.expired():
                 break
             # the first rounds make room for full-speed corners; later ones may shorten them,
             # a step further each round
-            late = r - FULL_SPEED_ROUNDS
-            share, fit = (1.0, "turn") if late < 0 else LAST_RESORT \
-                if r == opts.max_repairs else CORNER_SHARES[min(late, len(CORNER_SHARES) - 1)]
+            late = r - shorten_from
+            share, fit = LAST_RESORT if final or r == opts.max_repairs else (1.0, "turn") \
+                if late < 0 else CORNER_SHARES[min(late, len(CORNER_SHARES) - 1)]
+            closed = self.rej["no_path"]
             segs, stuck = self.attempt(infl, min_share=share, fit=fit)
+            if segs is None and undo is not None and self.rej["no_path"] > closed:
+                grown, before, self.last = undo  # the inflation before it, and its polyline
+                infl[grown] = before
+                held.update(zip(grown, before.tolist(), strict=True))
+                undo = None
+                shorten_from = min(shorten_from, r + 1)
+                continue
             grow: list[int] = []
             where: list[np.ndarray] = []
             for o, at in stuck:
+                if 0 <= o < self.n and self.shapes.is_poly[o] and infl[o] >= self.caps[o]:
+                    # a footprint held back by the start or goal near it: room corner by
+                    # corner elsewhere on it from now on, as for a large one
+                    self.large[o] = True
                 if 0 <= o < self.n and self.large[o]:
                     o, infl = self._bump(o, at, infl)
                 if o >= 0 and o not in grow:
@@ -1280,8 +1371,18 @@ class _Search:
             if segs is not None or not grow:
                 break
             new = np.minimum(self.caps[grow], self._wanted(grow, where, infl))
+            new = np.minimum(new, [held.get(g, math.inf) for g in grow])
             if not (new > infl[grow]).any():
-                break
+                # nothing can grow: shorter spirals where it was held back for closing the way,
+                # else the last resort's (shortest) ones at once
+                if late < 0 and held:
+                    shorten_from, undo = r + 1, None
+                    continue
+                if final or (share, fit) == LAST_RESORT:
+                    break
+                final, undo = True, None
+                continue
+            undo = (grow, infl[grow].copy(), self.last)
             infl[grow] = np.maximum(new, infl[grow])
         max_iter = self.clock.max_iter
         if segs is None and self.rej["no_path"] and (max_iter is None or self.rounds < max_iter):
@@ -1468,7 +1569,9 @@ class Flyable:
                   record: dict[str, Any], infl: np.ndarray) -> PlanResult:
         """No certified visibility route: no route at all (exact on rectangles), none from
         this lead point, or the certified tree planner as the fallback (never an unchecked
-        route)."""
+        route) and, where it finds none for a vehicle with a curvature rate, the rounds with
+        every corner at the slowest speed (:meth:`_Search.slowest_rounds`; the fallback's
+        budget keeps their iterations)."""
         stats: dict[str, object] = {"rounds": s.rounds,
                                     "inflation_m": _grown(infl, s.base, s.caps)}
         world = problem.world
@@ -1481,15 +1584,28 @@ class Flyable:
             return s.result(PlanStatus.NO_PATH, None, record, stats,
                             "no certified route from this lead point")
         left = s.clock.seconds_left()
-        fb_iter = None if budget.max_iter is None else max(1, budget.max_iter - s.rounds)
+        keep = self.options.max_repairs + 2 if problem.turn_jerk is not None else 0
+        fb_iter = None if budget.max_iter is None else max(1, budget.max_iter - s.rounds - keep)
         fb_budget = Budget(max_iter=fb_iter if fb_iter is not None or left is not None
                            else 5000, time_limit_s=left, stop_at_first=True)
         res = G2BezierRRT().solve(problem, budget=fb_budget, rng=normalize_rng(rng))
+        rounds = s.rounds
+        s.clock.iterations += res.iterations  # the fallback's count against the budget
+        if not res.success and keep:
+            segs, infl = s.slowest_rounds() if not s.clock.expired() else (None, infl)
+            if segs is not None:
+                length = float(bezier.arc_length(segs).sum())
+                return s.result(PlanStatus.SOLVED, segs, record, {
+                    "rounds": s.rounds, "base_inflation_m": s.base, "slowest": True,
+                    "inflation_m": _grown(infl, s.base, s.caps),
+                    "first_route_ms": s.clock.elapsed_ms(), "first_length_m": length},
+                    f"route of {len(segs)} segments, {length:.1f} m, every corner sized for "
+                    f"the slowest speed (g2-bezier-rrt: {res.message})")
         return PlanResult(
             status=res.status, planner=self.name, segments=res.segments,
             timing=Timing(s.clock.elapsed_ms(), s.ns[0] * 1e-6 + res.timing.tree_ms,
                           s.ns[1] * 1e-6 + res.timing.bezier_ms),
-            iterations=s.rounds + res.iterations, tree=res.tree, rejections=s.rej,
+            iterations=s.rounds, tree=res.tree, rejections=s.rej,
             stats={**stats, "fallback": "g2-bezier-rrt", **res.stats}, options=record,
-            message=f"visibility route not certified after {s.rounds} rounds; "
+            message=f"visibility route not certified after {rounds} rounds; "
                     f"g2-bezier-rrt: {res.message}")

@@ -142,4 +142,27 @@ def splice(pts: Float, owner: Int, pieces: list[tuple[int, int, Float, Int]]
         at = b + 1
     out_p.append(pts[at:])
     out_o.append(owner[at:])
-    return np.vstack(out_p), np.concatenate(out_o).astype(np.int64)
+    return without_loops(np.vstack(out_p), np.concatenate(out_o).astype(np.int64))
+
+
+def without_loops(pts: Float, owner: Int) -> tuple[Float, Int]:
+    """The polyline ``pts``/``owner`` with every loop cut out: where a vertex comes again, the
+    vertices after its first visit up to the second go (the route goes on from the same
+    point, its legs unchanged, no longer). Neighbouring stretches share an anchor, and two
+    re-searched pieces may each reach it from the same side: out and back along the same way,
+    a corner turning by 180 degrees that no spiral can fly."""
+    keep: list[int] = []
+    seen: dict[bytes, int] = {}  # vertex -> its place in keep
+    for i in range(pts.shape[0]):
+        key = pts[i].tobytes()
+        at = seen.get(key)
+        if at is None:
+            seen[key] = len(keep)
+            keep.append(i)
+            continue
+        for j in keep[at + 1:]:
+            del seen[pts[j].tobytes()]
+        del keep[at + 1:]
+    if len(keep) == pts.shape[0]:
+        return pts, owner
+    return pts[keep], owner[keep]

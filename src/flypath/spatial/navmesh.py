@@ -61,7 +61,8 @@ from flypath.spatial import grid as _grid
 from flypath.spatial import visibility as _vis
 from flypath.spatial.index import GridIndex
 
-__all__ = ["NavMesh", "MESH_FORMAT", "MESH_POLYGONS", "mesh_key", "shortest_polyline"]
+__all__ = ["NavMesh", "MESH_FORMAT", "MESH_POLYGONS", "MESH_VERTICES", "meshed", "mesh_key",
+           "shortest_polyline"]
 
 Float = NDArray[np.float64]
 _EPS = 1e-9
@@ -1113,16 +1114,31 @@ the square of the city (on a 2 km generated city of 2 200 polygons: 0.7 s to bui
 0.2 s to search it, against 10.6 s for the bitangent A*; below a few hundred polygons the A* is
 as fast and needs no mesh)."""
 
+MESH_VERTICES = 1000
+"""From this many polygon vertices on, :func:`shortest_polyline` searches a navigation mesh
+too, however few the polygons: the bitangent search's cost grows with the vertices, and a
+raster street map's blocks are few polygons with long staircase outlines (Boston's Moving AI
+map at 2 m cells: 83 search polygons of 23 500 vertices, 2.5 s for the bitangent A* against
+0.5 s to build a mesh and 0.04 s to search it; on generated cities the two cost the same at
+about 800-1 000 vertices)."""
+
+
+def meshed(polys: _vis.Polygons) -> bool:
+    """Whether :func:`shortest_polyline` searches a mesh for ``polys``
+    (:data:`MESH_POLYGONS` polygons or :data:`MESH_VERTICES` vertices); the planners that keep
+    a mesh across repair rounds or queries decide as it does."""
+    return len(polys) >= MESH_POLYGONS or int(polys.verts.shape[0]) >= MESH_VERTICES
+
 
 def shortest_polyline(start: ArrayLike, goal: ArrayLike,
                       polys: _vis.Polygons | list[Float] | tuple[Float, NDArray[np.int64], Float],
                       lo: ArrayLike, hi: ArrayLike) -> _vis.Polyline:
     """The shortest polyline from ``start`` to ``goal`` around ``polys`` in the map
     ``[lo, hi]``: :func:`~flypath.spatial.visibility.shortest_polyline` (bitangent A*) below
-    :data:`MESH_POLYGONS` polygons, a mesh built for the query and Polyanya from there on. What
-    the planners and the lower bound call."""
+    :data:`MESH_POLYGONS` polygons and :data:`MESH_VERTICES` vertices, a mesh built for the
+    query and Polyanya from there on (:func:`meshed`). What the lower bound calls."""
     pg = _vis.as_polygons(polys)
-    if len(pg) >= MESH_POLYGONS:
+    if meshed(pg):
         return NavMesh.build(pg, lo, hi).polyline(start, goal)
     return _vis.shortest_polyline(start, goal, pg, lo, hi)
 
