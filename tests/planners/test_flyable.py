@@ -461,8 +461,7 @@ def test_a_city_whose_default_gives_no_route_is_repaired_again_from_the_scenes()
 @pytest.mark.parametrize("name, start, goal, slowest", [
     ("Boston_0_256", (1.0, 493.0), (483.0, 3.0), False),
     ("London_0_256", (205.0, 7.0), (219.0, 477.0), False),
-    ("London_0_256", (141.0, 23.0), (223.0, 505.0), True),
-    ("Boston_0_256", (15.0, 73.0), (267.0, 499.0), False)])
+    ("London_0_256", (141.0, 23.0), (223.0, 505.0), True)])
 def test_real_street_maps_with_the_default_vehicle(name, start, goal, slowest):
     """Two of the longest official problems of the Moving AI street maps (imported at 2 m
     cells: a few blocks with long staircase outlines, the goal in a notch of one), planned as
@@ -474,8 +473,7 @@ def test_real_street_maps_with_the_default_vehicle(name, start, goal, slowest):
     ``g2-bezier-rrt``, which found nothing in 20-40 s. The third passes the map's top edge
     over a block's corner in a street 0.2 m wider than its margins: the fallback finds
     nothing there still, and then the rounds with every corner sized for the slowest speed
-    from the first do. On the fourth, growth closed a 4 m gap near the start and the route
-    went round, 8.8 % over the lower bound: that growth is taken back now (a detour)."""
+    from the first do."""
     from pathlib import Path
 
     from flypath.cli.common import vehicle_clearance

@@ -666,16 +666,6 @@ SWEEP_NODES = 50_000
 sweep then saves about what it costs) and ~170 000 at 4 km (the rounds after it expand
 14 000-55 000 instead)."""
 
-DETOUR_SHARE = 0.02
-"""A repair round's growth after which the polyline is longer by this share of it, and by
-:data:`DETOUR_M`, is taken back like one that leaves no polyline at all: it closed a street,
-and the way round costs more than slowing down for the corners in it (on the Boston street
-map's problem (15, 73) -> (267, 499), growth closed a 4 m gap: the polyline came 18 m longer
-in one round, and the route 8.8 % over its lower bound)."""
-DETOUR_M = 10.0
-"""The least detour (m) :data:`DETOUR_SHARE` takes back (a short scene's growth may add a few
-metres to a 100 m route)."""
-
 FULL_SPEED_ROUNDS = 8
 """Repair rounds that keep every corner's full-speed spirals (growing obstacles instead);
 later rounds may shorten the spirals of a corner that collides (:data:`CORNER_SHARES`)."""
@@ -1318,15 +1308,6 @@ class _Search:
             segs, infl = self.rounds_from_default()
         return segs, infl
 
-    def _detour(self, before: tuple[Polyline, np.ndarray, int] | None) -> bool:
-        """Whether this round's polyline is longer than ``before`` (the last round's) by more
-        than :data:`DETOUR_SHARE` of it and :data:`DETOUR_M`: its growth closed a street, and
-        the way round is longer than slowing down for the corners there would be."""
-        if before is None or self.last is None:
-            return False
-        was = before[0].length
-        return self.last[0].length > was + max(DETOUR_SHARE * was, DETOUR_M)
-
     def slowest_rounds(self) -> tuple[np.ndarray | None, np.ndarray]:
         """The rounds once more with every corner's legs for the slowest speed from the first
         round (:data:`LAST_RESORT`; local repair): a narrow way whose corners fit only so,
@@ -1368,8 +1349,7 @@ class _Search:
                 if late < 0 else CORNER_SHARES[min(late, len(CORNER_SHARES) - 1)]
             closed = self.rej["no_path"]
             segs, stuck = self.attempt(infl, min_share=share, fit=fit)
-            if segs is None and undo is not None and (self.rej["no_path"] > closed
-                                                      or self._detour(undo[2])):
+            if segs is None and undo is not None and self.rej["no_path"] > closed:
                 grown, before, self.last = undo  # the inflation before it, and its polyline
                 infl[grown] = before
                 held.update(zip(grown, before.tolist(), strict=True))
