@@ -32,30 +32,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _runs import write_runs  # benchmarks/ on the path (run as a script)
+import real_maps as rm  # benchmarks/ on the path (run as a script)
+from _runs import write_runs
 from tqdm import tqdm
 
 from flypath.checking import verify_path
 from flypath.city import City
-from flypath.cli.common import vehicle_clearance
 from flypath.geometry import bezier
 from flypath.geometry.corners import forget_unit_sharpness
-from flypath.planners import Budget, Problem, make_planner
+from flypath.planners import Budget, make_planner
 from flypath.planners.base import DEFAULT_MAX_ITER
 from flypath.planners.flyable import FlyableOptions
-from flypath.vehicle import load_vehicle
 from flypath.world import Scenario, bundled_scenario, bundled_scenario_names
 from flypath.world.generate import generate_city, generate_scene
-
-REAL = Path(__file__).resolve().parent / "real_maps.py"
-
-
-def _problem(sc: Scenario) -> Problem:
-    """The problem ``flypath plan`` solves for ``sc`` with the default vehicle."""
-    v = load_vehicle(None)
-    sc, margin = vehicle_clearance(sc, v, None)
-    return Problem.from_scenario(sc, kappa_max=sc.kappa_max or v.kappa_max,
-                                 safety_margin=margin, turn_jerk=v.turn_jerk)
 
 
 def _row(res: Any, dt: float, world: Any) -> dict[str, Any]:
@@ -68,7 +57,7 @@ def _row(res: Any, dt: float, world: Any) -> dict[str, Any]:
 
 
 def _small(name: str, sc: Scenario, x: float) -> dict[str, Any]:
-    problem = _problem(sc)
+    problem = rm.planned_problem(sc)  # as flypath plan solves it
     planner = make_planner("flyable", inflation=x)
     forget_unit_sharpness()
     t = time.perf_counter()
@@ -88,14 +77,8 @@ def _city(name: str, sc: Scenario, x: float) -> dict[str, Any]:
 
 def _scenes(args: argparse.Namespace) -> list[tuple[str, str, Scenario, bool]]:
     """(group, name, scenario, is a city)."""
-    import importlib.util
-
     out = [("bundled", n, bundled_scenario(n), False) for n in bundled_scenario_names()]
     out += [("random", f"high-{s}", generate_scene("high", seed=s), False) for s in args.seeds]
-    spec = importlib.util.spec_from_file_location("real_maps", REAL)
-    assert spec is not None and spec.loader is not None
-    rm = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(rm)
     for m in rm.MAPS:
         path = rm.MAP_DIR / f"{m}.map"
         height = int(next(line.split()[1] for line in path.read_text().splitlines()

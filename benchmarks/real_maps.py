@@ -13,9 +13,13 @@ each (start and goal at cell centres). Per problem:
   it meets the polygons shrunk by 1e-7 m: touching and sliding along a wall are allowed, as
   the bound allows them), searched by Dijkstra (heapq);
 * the default planner ``flyable`` (seed 0) and ``g2-bezier-rrt`` (seeds 0..4): success, length
-  over the independent shortest length, every route verified (dense resampling, the margin).
+  over the independent shortest length, every route verified (dense resampling, the margin),
+  the repair rounds and whether ``flyable`` fell back to the tree planner.
 
-Writes ``summary.md`` and ``runs.csv``.
+The planners solve what ``flypath plan`` solves (``--vehicle default``: the default vehicle's
+curvature limit, curvature rate and clearance), or, with ``--vehicle point``, the paper's
+point at the scenario's curvature limit alone (no curvature rate: what this benchmark ran
+before 2026-12-25). Writes ``summary.md`` and ``runs.csv``.
 """
 
 from __future__ import annotations
@@ -36,8 +40,10 @@ import shapely
 from tqdm import tqdm
 
 from flypath.checking import verify_path
+from flypath.cli.common import vehicle_clearance
 from flypath.geometry import bezier
 from flypath.planners import Problem, default_budget, make_planner
+from flypath.vehicle import load_vehicle
 from flypath.world import Scenario, scenario_from_dict
 from flypath.world.importers import import_movingai
 from flypath.world.shortest import avoided_polygons, lower_bound
@@ -58,6 +64,18 @@ def scene(path: Path, problem: tuple[int, int, int, int, float], height: int) ->
     centre = lambda x, y: ((x + 0.5) * CELL, (height - 1 - y + 0.5) * CELL)  # noqa: E731
     data = import_movingai(path, start=centre(sx, sy), goal=centre(gx, gy), cell=CELL)
     return scenario_from_dict(data, source=str(path))
+
+
+def planned_problem(sc: Scenario, vehicle: str = "default") -> Problem:
+    """The problem ``flypath plan`` solves for ``sc``: with the default vehicle (its curvature
+    limit, curvature rate and clearance), or, for ``"point"``, the scenario's curvature limit
+    alone."""
+    if vehicle == "point":
+        return Problem.from_scenario(sc)
+    v = load_vehicle(None)
+    sc, margin = vehicle_clearance(sc, v, None)
+    return Problem.from_scenario(sc, kappa_max=sc.kappa_max or v.kappa_max,
+                                 safety_margin=margin, turn_jerk=v.turn_jerk)
 
 
 class DenseGraph:
@@ -142,7 +160,8 @@ class DenseGraph:
         return best
 
 
-def run_map(name: str, n_problems: int, seeds: int) -> list[dict[str, Any]]:
+def run_map(name: str, n_problems: int, seeds: int, vehicle: str = "default",
+            planners: list[str] | None = None) -> list[dict[str, Any]]:
     path = MAP_DIR / f"{name}.map"
     height = int(next(line.split()[1] for line in path.read_text().splitlines()
                       if line.startswith("height")))
@@ -159,10 +178,11 @@ def run_map(name: str, n_problems: int, seeds: int) -> list[dict[str, Any]]:
     dense = DenseGraph(geoms, world.lo, world.hi)
     dense_s = time.perf_counter() - t0
     rows = []
-    planners = {"flyable": [0], "g2-bezier-rrt": list(range(seeds))}
+    seeds_of = {"flyable": [0], "g2-bezier-rrt": list(range(seeds))}
+    runs = {p: seeds_of[p] for p in planners or seeds_of}
     for prob in tqdm(problems, desc=name, unit="problem"):
         s = scene(path, prob, height)
-        problem = Problem.from_scenario(s)
+        problem = planned_problem(s, vehicle)
         w = problem.world
         t0 = time.perf_counter()
         bound = lower_bound(w.obstacles, s.start, s.goal, w.lo, w.hi, margin=w.margin)[0]
@@ -173,14 +193,16 @@ def run_map(name: str, n_problems: int, seeds: int) -> list[dict[str, Any]]:
                 "shortest_ms": bound_ms, "independent_m": independent,
                 "dense_nodes": len(dense.nodes), "dense_candidates": dense.candidates,
                 "dense_build_s": dense_s}
-        for planner, plan_seeds in planners.items():
+        for planner, plan_seeds in runs.items():
             p = make_planner(planner)
             for seed in plan_seeds:
                 t0 = time.perf_counter()
                 res = p.solve(problem, budget=default_budget(p), rng=seed)
-                row = {**base, "planner": planner, "seed": seed, "status": res.status.value,
-                       "ms": 1e3 * (time.perf_counter() - t0),
-                       "fallback": bool(res.stats.get("fallback"))}
+                row = {**base, "planner": planner, "seed": seed, "vehicle": vehicle,
+                       "status": res.status.value, "ms": 1e3 * (time.perf_counter() - t0),
+                       "fallback": bool(res.stats.get("fallback")),
+                       "rounds": res.stats.get("rounds"),
+                       "first_route_ms": res.stats.get("first_route_ms")}
                 if res.success:
                     v = verify_path(w, res.segments)
                     length = float(bezier.arc_length(res.segments).sum())
@@ -197,13 +219,18 @@ def summary(rows: list[dict[str, Any]], wall: float, argv: str) -> str:
         f"`python benchmarks/real_maps.py {argv}` on {platform.machine()} ({os.cpu_count()} "
         f"cores), Python {sys.version.split()[0]}; {wall:.0f} s. Rows: `runs.csv`. Maps "
         "imported with 2 m cells (blocked cells merged into outlines, the grid's default safety "
-        "margin); the ten longest official problems each. Ratio = route length / the "
-        "independent shortest length.",
+        "margin); the longest official problems of each. Vehicle: "
+        + ("the default (as `flypath plan`: its curvature limit, curvature rate and clearance)"
+           if rows and rows[0]["vehicle"] == "default" else
+           "the paper's point (the curvature limit alone)")
+        + ". Ratio = route length / the independent shortest length; fell back = `flyable` "
+        "routes that came from its `g2-bezier-rrt` fallback; first = `flyable`'s time to its "
+        "first route (then it shortens it: ms is the whole run).",
         "",
         "| map | problems | margin (m) | outlines | shortest = independent (max diff, m) | "
-        "shortest ms (median) | planner | runs | SR (verified) | ratio: median (max) | "
-        "min clearance (m) | median ms |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "shortest ms (median) | planner | runs | SR (verified) | fell back | "
+        "ratio: median (max) | min clearance (m) | first ms (median) | median ms |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name in MAPS:
         mine = [r for r in rows if r["map"] == name]
@@ -214,14 +241,19 @@ def summary(rows: list[dict[str, Any]], wall: float, argv: str) -> str:
         sms = np.median([r["shortest_ms"] for r in per.values()])
         for planner in ("flyable", "g2-bezier-rrt"):
             sel = [r for r in mine if r["planner"] == planner]
+            if not sel:
+                continue
             ok = [r for r in sel if r["status"] == "solved" and r.get("verified")]
             ratios = [r["ratio"] for r in ok]
+            firsts = [r["first_route_ms"] for r in ok if r.get("first_route_ms") is not None]
             lines.append(
                 f"| {name} | {len(per)} | {mine[0]['margin_m']:g} | {mine[0]['outlines']} "
                 f"| {diff:.1e} | {sms:.0f} | {planner} | {len(sel)} "
-                f"| {100 * len(ok) / len(sel):.0f} % | "
+                f"| {100 * len(ok) / len(sel):.0f} % "
+                f"| {sum(bool(r['fallback']) for r in ok) if planner == 'flyable' else '–'} | "
                 + (f"{np.median(ratios):.4f} ({max(ratios):.4f})" if ratios else "–")
                 + f" | {min((r['min_clearance_m'] for r in ok), default=math.nan):.3f} "
+                f"| {f'{np.median(firsts):.0f}' if firsts else '–'} "
                 f"| {np.median([r['ms'] for r in sel]):.0f} |")
     return "\n".join(lines) + "\n"
 
@@ -231,12 +263,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--problems", type=int, default=10, help="longest problems per map")
     ap.add_argument("--seeds", type=int, default=5, help="g2-bezier-rrt seeds per problem")
     ap.add_argument("--maps", nargs="+", default=list(MAPS))
+    ap.add_argument("--vehicle", choices=("default", "point"), default="default",
+                    help="plan as flypath plan does (the default vehicle) or for the paper's "
+                         "point (the curvature limit alone)")
+    ap.add_argument("--planners", nargs="+", default=["flyable", "g2-bezier-rrt"],
+                    choices=("flyable", "g2-bezier-rrt"))
     ap.add_argument("--out", default="docs/results/real-maps")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    rows = [r for m in args.maps for r in run_map(m, args.problems, args.seeds)]
+    rows = [r for m in args.maps
+            for r in run_map(m, args.problems, args.seeds, args.vehicle, args.planners)]
     wall = time.perf_counter() - t0
     keys = list(dict.fromkeys(k for r in rows for k in r))
     with open(out / "runs.csv", "w", newline="") as fh:

@@ -50,7 +50,9 @@ Steps
        the last round may go below it (:data:`LAST_RESORT`: the route then reports its
        ``|dkappa/ds|`` and the speed profile slows that corner down).
     5. If no certified route comes out of ``max_repairs`` rounds, the planner falls back to
-       ``g2-bezier-rrt`` (also certified). It never returns an unchecked route.
+       ``g2-bezier-rrt`` (also certified); where that finds none, for a vehicle with a
+       curvature rate, the rounds run once more with every corner sized for the slowest speed
+       (:meth:`_Search.slowest_rounds`). It never returns an unchecked route.
 
 Anytime
     With ``Budget(stop_at_first=False)`` (``flypath plan --time-budget S``) the first route is
