@@ -296,8 +296,8 @@ def add_mesh(p: argparse.ArgumentParser) -> None:
     """``--mesh FILE``: the city's navigation mesh kept in a file (:func:`keep_mesh`)."""
     p.add_argument("--mesh", metavar="FILE", default=None,
                    help="keep the city's navigation mesh with landmarks in FILE (.npz; maps "
-                        f"of {MESH_POLYGONS} obstacles or {MESH_VERTICES} outline vertices or "
-                        "more): read when it was made for this "
+                        f"of {MESH_POLYGONS} obstacles or {MESH_VERTICES} search-polygon vertices "
+                        "or more): read when it was made for this "
                         "scene and vehicle's search polygons, else built and written; every "
                         "route's searches then expand far fewer nodes")
 
@@ -311,8 +311,8 @@ def keep_mesh(city: Any, path: str | None) -> None:
     took = time.perf_counter() - t0
     if how == "none":
         print(f"mesh: not used ({len(city.world.obstacles)} obstacles: maps of fewer than "
-              f"{MESH_POLYGONS} and {MESH_VERTICES} outline vertices are searched without "
-              f"one); {printable(path)} "
+              f"{MESH_POLYGONS} and {MESH_VERTICES} search-polygon vertices are searched "
+              f"without one); {printable(path)} "
               + ("left as it was" if Path(path).exists() else "not written"))
     elif how == "read":
         print(f"mesh: read from {printable(path)} in {took:.2f} s")
