@@ -1331,8 +1331,9 @@ class _Search:
         failing round names (local inflation), for up to ``max_repairs`` rounds; then, with no
         polyline at all, once more with the tightest polygons. A growth that closes the way
         (no polyline the round after) is taken back and those obstacles are held where they
-        were; where nothing can grow any more, the rounds go on to shorten the colliding
-        corners' spirals (:data:`CORNER_SHARES`) at once. Returns the certified route (or
+        were; where nothing can grow any more, the colliding corners' spirals shorten
+        (:data:`CORNER_SHARES`) from the next round on if growth was held back, else the last
+        resort's round (:data:`LAST_RESORT`) comes at once. Returns the certified route (or
         None) and the inflation it was found with."""
         opts = self.opts
         infl = np.minimum(np.full(self.caps.shape[0], self.base), self.caps)
