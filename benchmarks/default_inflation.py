@@ -80,11 +80,8 @@ def _scenes(args: argparse.Namespace) -> list[tuple[str, str, Scenario, bool]]:
     out = [("bundled", n, bundled_scenario(n), False) for n in bundled_scenario_names()]
     out += [("random", f"high-{s}", generate_scene("high", seed=s), False) for s in args.seeds]
     for m in rm.MAPS:
-        path = rm.MAP_DIR / f"{m}.map"
-        height = int(next(line.split()[1] for line in path.read_text().splitlines()
-                          if line.startswith("height")))
-        for k, prob in enumerate(rm.longest_problems(rm.MAP_DIR / f"{m}.map.scen", args.maps)):
-            out.append(("real maps", f"{m}-{k}", rm.scene(path, prob, height), False))
+        out += [("real maps", f"{m}-{k}", sc, False)
+                for k, (_, sc) in enumerate(rm.map_scenes(m, args.maps))]
     for size in args.sizes:
         out += [(f"cities {size / 1000:g} km", f"city-{size}-{s}", generate_city(size=size, seed=s),
                  True) for s in args.seeds]

@@ -78,6 +78,15 @@ def planned_problem(sc: Scenario, vehicle: str = "default") -> Problem:
                                  safety_margin=margin, turn_jerk=v.turn_jerk)
 
 
+def map_scenes(name: str, n: int) -> list[tuple[tuple[int, int, int, int, float], Scenario]]:
+    """Map ``name``'s ``n`` longest official problems, each with its scenario (:func:`scene`)."""
+    path = MAP_DIR / f"{name}.map"
+    height = int(next(line.split()[1] for line in path.read_text().splitlines()
+                      if line.startswith("height")))
+    return [(prob, scene(path, prob, height))
+            for prob in longest_problems(MAP_DIR / f"{name}.map.scen", n)]
+
+
 class DenseGraph:
     """The visibility graph of a map's polygons, built with numpy and shapely alone: nodes are
     the polygon vertices where the boundary turns convex (the only ones a shortest path bends
@@ -162,12 +171,8 @@ class DenseGraph:
 
 def run_map(name: str, n_problems: int, seeds: int, vehicle: str = "default",
             planners: list[str] | None = None) -> list[dict[str, Any]]:
-    path = MAP_DIR / f"{name}.map"
-    height = int(next(line.split()[1] for line in path.read_text().splitlines()
-                      if line.startswith("height")))
-    problems = longest_problems(MAP_DIR / f"{name}.map.scen", n_problems)
-    first = scene(path, problems[0], height)
-    world = first.world()
+    problems = map_scenes(name, n_problems)
+    world = problems[0][1].world()
     t0 = time.perf_counter()
     polys = avoided_polygons(world.obstacles, margin=world.margin)
     geoms = []
@@ -180,8 +185,7 @@ def run_map(name: str, n_problems: int, seeds: int, vehicle: str = "default",
     rows = []
     seeds_of = {"flyable": [0], "g2-bezier-rrt": list(range(seeds))}
     runs = {p: seeds_of[p] for p in planners or seeds_of}
-    for prob in tqdm(problems, desc=name, unit="problem"):
-        s = scene(path, prob, height)
+    for prob, s in tqdm(problems, desc=name, unit="problem"):
         problem = planned_problem(s, vehicle)
         w = problem.world
         t0 = time.perf_counter()

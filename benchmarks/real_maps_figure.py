@@ -35,14 +35,10 @@ def main() -> None:
     fig = Figure(figsize=(13.0, 6.8), layout="constrained")
     for i, name in enumerate(rm.MAPS):
         ax = fig.add_subplot(1, len(rm.MAPS), i + 1)
-        path = rm.MAP_DIR / f"{name}.map"
-        height = int(next(line.split()[1] for line in path.read_text().splitlines()
-                          if line.startswith("height")))
-        problems = rm.longest_problems(rm.MAP_DIR / f"{name}.map.scen", args.problems)
+        problems = rm.map_scenes(name, args.problems)
         colors = route_colors(len(problems))
         found = 0
-        for k, prob in enumerate(tqdm(problems, desc=name, unit="problem")):
-            sc = rm.scene(path, prob, height)
+        for k, (_, sc) in enumerate(tqdm(problems, desc=name, unit="problem")):
             if k == 0:
                 plot_world(sc, ax)
             problem = rm.planned_problem(sc)

@@ -84,7 +84,7 @@ from flypath.planners.flyable import (
 from flypath.planners.search import BudgetClock
 from flypath.spatial import visibility as _vis
 from flypath.spatial.index import GridIndex
-from flypath.spatial.navmesh import NavMesh, mesh_key, meshed
+from flypath.spatial.navmesh import MESH_POLYGONS, NavMesh, mesh_key, meshed
 from flypath.spatial.visibility import Polygons, Polyline
 from flypath.trajectory import SpeedLimits, speed_profile
 from flypath.vehicle import DEFAULT_VEHICLE, Vehicle, load_vehicle
@@ -260,8 +260,9 @@ class City:
         # city of MESH_POLYGONS obstacles or MESH_VERTICES vertices or more is searched on a
         # mesh (polyline) instead and needs none
         self.base_inflation = self.options.inflation_for(n)
-        polys = _polygons(self.shapes, np.full(n, self.base_inflation), self.options.sides)
-        self.parts = None if meshed(polys) else _concat(self._blocks(polys))
+        polys = None if n >= MESH_POLYGONS else _polygons(
+            self.shapes, np.full(n, self.base_inflation), self.options.sides)
+        self.parts = None if polys is None or meshed(polys) else _concat(self._blocks(polys))
         self._mesh: tuple[bytes, NavMesh] | None = None  # (map, mesh) of the default polygons
 
     # -- pickling (Dask): the compiled check is rebuilt where the city is unpickled ----------

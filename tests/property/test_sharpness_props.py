@@ -154,3 +154,15 @@ def test_max_sharpness_finds_the_peak(gamma, d):
     found = bezier.max_sharpness(segs)
     np.testing.assert_array_less(brute, found * (1 + 1e-6) + 1e-12)
     assert np.all(found <= brute * 1.001 + 1e-12)
+
+
+@given(st.lists(st.tuples(st.floats(-50, 50, allow_nan=False),
+                          st.floats(-50, 50, allow_nan=False)), min_size=3, max_size=20))
+def test_property_deflections_are_each_vertex_deflection(points):
+    """The polyline's turns at once are :func:`corners.deflection` vertex by vertex."""
+    pts = np.array(points, dtype=float)
+    got = corners_mod.deflections(pts)
+    want = [corners_mod.deflection(pts[k - 1], pts[k], pts[k + 1])
+            for k in range(1, pts.shape[0] - 1)]
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    assert ((got >= 0.0) & (got <= math.pi)).all()

@@ -46,6 +46,7 @@ from flypath.geometry.bezier import bernstein_matrix, sharpness_on, straight
 __all__ = [
     "C1", "C2", "C3", "C4",
     "deflection",
+    "deflections",
     "spiral_min_leg",
     "prime_unit_sharpness",
     "forget_unit_sharpness",
@@ -100,6 +101,14 @@ def deflection(prev: ArrayLike, corner: ArrayLike, nxt: ArrayLike) -> float:
     a = np.asarray(corner, float) - np.asarray(prev, float)
     b = np.asarray(nxt, float) - np.asarray(corner, float)
     return abs(math.atan2(a[0] * b[1] - a[1] * b[0], a[0] * b[0] + a[1] * b[1]))
+
+
+def deflections(pts: ArrayLike) -> np.ndarray:
+    """:func:`deflection` at every interior vertex of the polyline ``pts`` ``(n, 2)`` at once
+    (``(n - 2,)``, equal up to rounding)."""
+    p = np.asarray(pts, dtype=float)
+    a, b = p[1:-1] - p[:-2], p[2:] - p[1:-1]
+    return np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], (a * b).sum(axis=1)))
 
 
 @dataclass(frozen=True)

@@ -91,6 +91,7 @@ from flypath.geometry.corners import (
     TABLE_TOP,
     TurnJerk,
     deflection,
+    deflections,
     prime_unit_sharpness,
     spiral_corners,
     spiral_min_leg,
@@ -115,7 +116,7 @@ from flypath.planners.g2_bezier_rrt import G2BezierRRT
 from flypath.planners.search import BudgetClock
 from flypath.spatial.index import GridIndex
 from flypath.spatial.meshcut import cut
-from flypath.spatial.navmesh import MESH_POLYGONS, MESH_VERTICES, NavMesh, meshed
+from flypath.spatial.navmesh import MESH_POLYGONS, NavMesh, meshed
 from flypath.spatial.visibility import Polygons, Polyline, shortest_polyline
 from flypath.spatial.visibility import warm as warm_visibility
 from flypath.world.obstacles import Circle, Polygon, Rect, World
@@ -451,7 +452,7 @@ def _merge_corners(pts: list[np.ndarray], owners: list[int], kappa_max: float,
         # the corners sharper than the curvature-rate table (rare), measured at once: found
         # roughly in one pass, their angles then as corner() will take them
         prime_unit_sharpness([deflection(pts[k], pts[k + 1], pts[k + 2]) for k in
-                              np.flatnonzero(_turns(pts) > TABLE_TOP - 1e-6).tolist()])
+                              np.flatnonzero(deflections(pts) > TABLE_TOP - 1e-6).tolist()])
     both = [corner(k) for k in range(1, len(pts) - 1)]
     legs = [a for a, _ in both]  # legs[k - 1]: interior vertex k's
     want = [b for _, b in both]
@@ -517,19 +518,11 @@ def _drop_straight(pts: list[np.ndarray], owners: list[int]
     neighbour (no intersection of the outer legs), leaving it no room."""
     if len(pts) < 3:
         return pts, owners
-    keep = np.r_[True, _turns(pts) >= COLLINEAR_RAD, True]
+    keep = np.r_[True, deflections(pts) >= COLLINEAR_RAD, True]
     if keep.all():
         return pts, owners
     idx = np.flatnonzero(keep).tolist()
     return [pts[k] for k in idx], [owners[k] for k in idx]
-
-
-def _turns(pts: list[np.ndarray]) -> np.ndarray:
-    """The turn (rad, in ``[0, pi]``) at each interior vertex of the polyline (as
-    :func:`~flypath.geometry.corners.deflection` gives it, up to rounding)."""
-    p = np.asarray(pts)
-    a, b = p[1:-1] - p[:-2], p[2:] - p[1:-1]
-    return np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], (a * b).sum(axis=1)))
 
 
 def _leg_lengths(pts: list[np.ndarray]) -> list[float]:
@@ -1109,7 +1102,7 @@ class _Search:
             # a long stretch on a mesh of its box (the bitangent search's cost grows with
             # the square of the shapes it is given)
             sub = NavMesh.build(polys, lo, hi).polyline(s, g) \
-                if idx.shape[0] >= stretch.BOX_SHAPES or polys.verts.shape[0] >= MESH_VERTICES \
+                if idx.shape[0] >= stretch.BOX_SHAPES or meshed(polys) \
                 else shortest_polyline(s, g, polys, lo, hi)
             if sub.found and not stretch.kept_in(sub.points, lo, hi, world.lo, world.hi, pad):
                 return sub, np.where(sub.owner >= 0, idx[np.maximum(sub.owner, 0)], -1)
@@ -1435,6 +1428,15 @@ class _Search:
                         improved = True
         return segs, infl, best_len
 
+    def found(self, segs: np.ndarray, infl: np.ndarray, rounds: int
+              ) -> tuple[dict[str, object], float]:
+        """The stats of the first route ``segs`` found, at ``infl`` in ``rounds`` of this
+        search's own, and its length (m)."""
+        length = float(bezier.arc_length(segs).sum())
+        return {"rounds": rounds, "base_inflation_m": self.base,
+                "inflation_m": _grown(infl, self.base, self.caps),
+                "first_route_ms": self.clock.elapsed_ms(), "first_length_m": length}, length
+
     def result(self, status: PlanStatus, segments: np.ndarray | None, record: dict[str, Any],
                stats: dict[str, object], message: str) -> PlanResult:
         return PlanResult(
@@ -1557,11 +1559,7 @@ class Flyable:
         segs, infl = s.repair()
         if segs is None:
             return self._no_route(s, s.problem, budget, rng, record, infl)
-        first_ms = s.clock.elapsed_ms()
-        length = float(bezier.arc_length(segs).sum())
-        stats: dict[str, object] = {"rounds": s.rounds, "base_inflation_m": s.base,
-                                    "inflation_m": _grown(infl, s.base, s.caps),
-                                    "first_route_ms": first_ms, "first_length_m": length}
+        stats, length = s.found(segs, infl, s.rounds)
         if not budget.stop_at_first:
             segs, infl, length = s.improve(segs, infl, length)
             stats.update(inflation_m=_grown(infl, s.base, s.caps), rounds=s.rounds)
@@ -1598,12 +1596,9 @@ class Flyable:
             after = s.rounds
             segs, infl = s.slowest_rounds() if not s.clock.expired() else (None, infl)
             if segs is not None:
-                length = float(bezier.arc_length(segs).sum())
+                stats, length = s.found(segs, infl, rounds + s.rounds - after)
                 return s.result(PlanStatus.SOLVED, segs, record, {
-                    "rounds": rounds + s.rounds - after, "base_inflation_m": s.base,
-                    "slowest": True, "fallback_iterations": res.iterations,
-                    "inflation_m": _grown(infl, s.base, s.caps),
-                    "first_route_ms": s.clock.elapsed_ms(), "first_length_m": length},
+                    **stats, "slowest": True, "fallback_iterations": res.iterations},
                     f"route of {len(segs)} segments, {length:.1f} m, every corner sized for "
                     f"the slowest speed (g2-bezier-rrt: {res.message})")
         return PlanResult(
