@@ -108,7 +108,9 @@ def deflections(pts: ArrayLike) -> np.ndarray:
     (``(n - 2,)``, equal up to rounding)."""
     p = np.asarray(pts, dtype=float)
     a, b = p[1:-1] - p[:-2], p[2:] - p[1:-1]
-    return np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], (a * b).sum(axis=1)))
+    # the same products as deflection's, so even a zero leg's signed zeros agree
+    return np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
+                             a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]))
 
 
 @dataclass(frozen=True)
