@@ -98,13 +98,13 @@ def plot_world(scenario: Scenario, ax: Any = None, *, world: World | None = None
         grown = shapely.union_all([_geometry(o).buffer(shown.margin, quad_segs=16)
                                    for o in shown.obstacles])
         if not grown.is_empty:
-            artists.append(ax.add_patch(geometry_patch(
+            artists.append(_put(ax, geometry_patch(
                 grown, fill=False, edgecolor="tab:red", linestyle=":", linewidth=0.8,
                 label=f"safety margin {shown.margin:g} m")))
     if scenario.boundary is not None:
-        artists.append(ax.add_patch(geometry_patch(scenario.boundary.geometry(), fill=False,
-                                                   edgecolor="tab:blue", linewidth=1.2,
-                                                   label="operating area")))
+        artists.append(_put(ax, geometry_patch(scenario.boundary.geometry(), fill=False,
+                                               edgecolor="tab:blue", linewidth=1.2,
+                                               label="operating area")))
     artists.extend(ax.plot(*scenario.start, marker="o", color="tab:green", markersize=8,
                            linestyle="none", label="start"))
     artists.extend(ax.plot(*scenario.goal, marker="*", color="tab:red", markersize=12,
