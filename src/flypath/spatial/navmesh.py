@@ -727,23 +727,54 @@ def _corners(verts: Float, tri: NDArray[np.int64], adj: NDArray[np.int64]
     return corner, pinch_at, pinch_tri
 
 
-def _crossing(boxes: Float, lo: Float, hi: Float, seg_poly: NDArray[np.int64]
+def _crossing(pts: Float, segs: NDArray[np.int64], seg_poly: NDArray[np.int64]
               ) -> NDArray[np.bool_]:
-    """Per segment: may it cross or overlap another? Those of polygons whose box meets another
-    polygon's box or reaches the map's edge, and the map's edges; the segments of a polygon
-    alone in its box cross nothing (its own edges are a simple ring)."""
+    """Per segment: may it cross or overlap another? Those whose box meets the box of another
+    polygon's segment or of the map's edges, and the map's edges; the others cross nothing (a
+    polygon's own edges are a simple ring, and segments that meet share their end vertex).
+    Asked of the segments, not of the polygons' boxes: the footprints of a street block touch
+    their neighbours along a few edges, and only those need noding (at 2 km, 6 000 of 15 700
+    segments where the polygons' boxes marked 13 300)."""
     import shapely  # noqa: PLC0415 - a dependency; only the mesh needs it here
 
-    n = boxes.shape[0]
-    shared = np.zeros(n + 1, dtype=bool)  # the last: the map's edges (polygon -1)
-    shared[n] = True
-    if n:
-        geoms = shapely.box(boxes[:, 0], boxes[:, 1], boxes[:, 2], boxes[:, 3])
-        a, b = shapely.STRtree(geoms).query(geoms, predicate="intersects")
-        shared[a[a != b]] = True
-        shared[:n] |= (boxes[:, 0] <= lo[0]) | (boxes[:, 1] <= lo[1]) | (boxes[:, 2] >= hi[0]) \
-            | (boxes[:, 3] >= hi[1])
-    return shared[np.where(seg_poly < 0, n, seg_poly)]
+    lines = shapely.linestrings(pts[segs])
+    a, b = shapely.STRtree(lines).query(lines)  # the segments' boxes (exact comparisons)
+    out = seg_poly < 0
+    out[a[seg_poly[a] != seg_poly[b]]] = True
+    return out
+
+
+def _components(a: NDArray[np.int64], b: NDArray[np.int64], n: int) -> NDArray[np.int64]:
+    """Connected components of the graph of ``n`` nodes and edges ``(a[k], b[k])``: each
+    node's component, numbered ``0..`` in order of their least node (label propagation with
+    pointer jumping)."""
+    label = np.arange(n, dtype=np.int64)
+    while True:
+        low = np.minimum(label[a], label[b])
+        new = label.copy()
+        np.minimum.at(new, a, low)
+        np.minimum.at(new, b, low)
+        new = new[new]
+        if np.array_equal(new, label):
+            break
+        label = new
+    return np.unique(label, return_inverse=True)[1].reshape(-1).astype(np.int64)
+
+
+def _member(keys: NDArray[np.int64], table: NDArray[np.int64]) -> NDArray[np.bool_]:
+    """``np.isin(keys, table)`` for a sorted ``table``, by binary search (an 8 km city's
+    triangle edges: ~0.3 s, ~0.7 s by ``np.isin``)."""
+    if not table.shape[0]:
+        return np.zeros(keys.shape, dtype=bool)
+    at = np.minimum(np.searchsorted(table, keys), table.shape[0] - 1)
+    return table[at] == keys
+
+
+def _sorted_unique(a: NDArray[Any]) -> NDArray[Any]:
+    """``np.unique(a)`` of a 1-D array by one sort (numpy 2's hashing ``unique`` took 0.6 s
+    for 0.7 million complex values against 0.13 s so)."""
+    s = np.sort(a)
+    return s[np.concatenate([[True], s[1:] != s[:-1]])] if s.shape[0] else s
 
 
 def _noded(pts: Float, segs: NDArray[np.int64], owner: NDArray[np.int64],
@@ -756,13 +787,19 @@ def _noded(pts: Float, segs: NDArray[np.int64], owner: NDArray[np.int64],
 
     old_c = np.ascontiguousarray(pts).view(np.complex128).reshape(-1)  # sorted already
     if crossing.any():
-        lines = shapely.multilinestrings(shapely.linestrings(pts[segs[crossing]]))
-        parts = shapely.get_parts(shapely.node(lines))
+        lines = shapely.linestrings(pts[segs[crossing]])
+        # noded group by group (segments joined by touching boxes): GEOS's noding of one
+        # city-wide collection grew faster than the segments (4 km: 0.60 s, 0.32 s so)
+        a, b = shapely.STRtree(lines).query(lines)
+        group = _components(a, b, lines.shape[0])
+        order = np.argsort(group, kind="stable")
+        parts = shapely.get_parts(shapely.node(
+            shapely.multilinestrings(lines[order], indices=group[order])))
         coords, part = shapely.get_coordinates(parts, return_index=True)
     else:
         coords, part = np.zeros((0, 2)), np.zeros(0, dtype=np.int64)
     cc = np.ascontiguousarray(coords).view(np.complex128).reshape(-1)
-    uniq_c = np.unique(np.concatenate([old_c, cc]))
+    uniq_c = _sorted_unique(np.concatenate([old_c, cc]))
     inv = np.searchsorted(uniq_c, cc)
     same = part[1:] == part[:-1]
     kept = np.searchsorted(uniq_c, old_c)[segs[~crossing]]
@@ -770,7 +807,7 @@ def _noded(pts: Float, segs: NDArray[np.int64], owner: NDArray[np.int64],
     new_segs = np.sort(new_segs, axis=1)
     new_segs = new_segs[new_segs[:, 0] != new_segs[:, 1]]
     n = np.int64(uniq_c.shape[0] + 1)
-    key = np.unique(new_segs[:, 0] * n + new_segs[:, 1])
+    key = _sorted_unique(new_segs[:, 0] * n + new_segs[:, 1])
     at = np.clip(np.searchsorted(old_c, uniq_c), 0, old_c.shape[0] - 1)
     known = old_c[at] == uniq_c
     new_owner = np.where(known, owner[at], -1).astype(np.int64)
@@ -898,8 +935,7 @@ class NavMesh:
         key, once = np.unique(segs[:, 0] * nu + segs[:, 1], return_index=True)
         segs = np.column_stack([key // nu, key % nu])
         seg_poly = seg_poly[once]
-        uniq, segs, owner_u = _noded(uniq, segs, owner_u,
-                                     _crossing(pg.boxes, lo_a, hi_a, seg_poly))
+        uniq, segs, owner_u = _noded(uniq, segs, owner_u, _crossing(uniq, segs, seg_poly))
         out = triangle.triangulate({"vertices": uniq, "segments": segs}, "pQn")
         verts = np.ascontiguousarray(out["vertices"], dtype=float)
         tri = np.ascontiguousarray(out["triangles"], dtype=np.int64)
@@ -921,7 +957,7 @@ class NavMesh:
         e0 = np.minimum(tri, tri[:, [1, 2, 0]])
         e1 = np.maximum(tri, tri[:, [1, 2, 0]])
         out_segs = np.sort(np.asarray(out["segments"], dtype=np.int64), axis=1)
-        wall = np.isin(e0 * nv + e1, out_segs[:, 0] * nv + out_segs[:, 1])
+        wall = _member(e0 * nv + e1, np.sort(out_segs[:, 0] * nv + out_segs[:, 1]))
         face, first = _faces(adj, wall)
         fc = verts[tri[first]].mean(axis=1)
         grid = GridIndex.from_boxes(pg.boxes, len(pg), lo_a, hi_a) if len(pg) else \
