@@ -404,7 +404,8 @@ def _polygon(obj: Mapping[str, Any], path: str) -> Polygon:
         raise ScenarioError(f"{path}.holes", raw_holes, "expected a list of rings")
     holes = [_ring_points(h, f"{path}.holes[{i}]") for i, h in enumerate(raw_holes)]
     geom = shapely.Polygon(pts, holes)
-    if shapely.MultiPoint(pts).convex_hull.area <= 0:  # all points on a line
+    # all points on a line (the points as one array: a Point object each cost 30 us)
+    if shapely.area(shapely.convex_hull(shapely.multipoints(np.asarray(pts, float)))) <= 0:
         raise ScenarioError(f"{path}.points", obj["points"], "polygon has zero area")
     if not geom.is_valid:
         reason = shapely.is_valid_reason(geom)
