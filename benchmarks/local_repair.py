@@ -24,7 +24,8 @@ Every query but the *warm* one forgets the corner angles measured before it
 knows none (since the shipped table of the unit spiral's curvature rate, only corners sharper
 than 3 rad are measured in a query). For each: the wall time, the repair rounds, the status,
 the length over the lower bound (the mesh's shortest polyline around the lower bound's
-polygons: the true footprints offset by the margin, circles as 16-gons) and the exact
+polygons: the true footprints offset by the margin, circles as 16-gons; searched after the
+queries, so that its own memory is not in theirs) and the exact
 verification of the route (``verify_path`` on the true obstacles). Writes ``runs.csv``,
 ``summary.md`` and ``time-vs-buildings.png`` (log-log) under ``--out``.
 """
@@ -62,8 +63,7 @@ def _timed(city: Any, sc: Any, fresh: bool = True) -> tuple[Any, float]:
     return res, time.perf_counter() - t
 
 
-def _record(row: dict[str, object], key: str, res: Any, dt: float, bound: float,
-            world: Any) -> None:
+def _record(row: dict[str, object], key: str, res: Any, dt: float, world: Any) -> None:
     from flypath.checking import verify_path
     from flypath.metrics import path_metrics
 
@@ -71,7 +71,7 @@ def _record(row: dict[str, object], key: str, res: Any, dt: float, bound: float,
     row[f"{key}_rounds"] = res.stats.get("rounds", res.iterations)
     row[f"{key}_ok"] = bool(res.success)
     if res.success:
-        row[f"{key}_over_bound"] = float(path_metrics(res.segments).length_m) / bound
+        row[f"{key}_length_m"] = float(path_metrics(res.segments).length_m)
         row[f"{key}_verified"] = bool(verify_path(world, res.segments).ok)
 
 
@@ -91,34 +91,41 @@ def _run(size: int, seed: int, with_global: bool) -> dict[str, object]:
         w.keep_mesh()
         w.route(warm.start, warm.goal)
     sc = generate_city(size=size, seed=seed)
-    world = sc.world(0.0)
     row: dict[str, object] = {"size_m": size, "seed": seed, "buildings": len(sc.obstacles)}
-    polys = avoided_polygons(world.obstacles, margin=sc.safety_margin, sides=16)
-    bound = NavMesh.build(polys, world.lo, world.hi).polyline(sc.start, sc.goal).length
-    row["bound_m"] = bound
     true_world = sc.world()
     row["rss_start_mb"] = _rss_mb()
     res, dt = _timed(City(sc), sc)
-    _record(row, "local", res, dt, bound, true_world)
+    _record(row, "local", res, dt, true_world)
     row["local_rss_mb"] = _rss_mb()
     city = City(sc)
     t = time.perf_counter()
     city.keep_mesh()
     row["kept_build_s"] = time.perf_counter() - t
     res, dt = _timed(city, sc)
-    _record(row, "local_kept", res, dt, bound, true_world)
+    _record(row, "local_kept", res, dt, true_world)
     res, dt = _timed(city, sc, fresh=False)
-    _record(row, "local_warm", res, dt, bound, true_world)
+    _record(row, "local_warm", res, dt, true_world)
     row["kept_rss_mb"] = _rss_mb()
     del city
     if with_global:
         opts = FlyableOptions(repair="global")
         res, dt = _timed(City(sc, options=opts), sc)
-        _record(row, "global", res, dt, bound, true_world)
+        _record(row, "global", res, dt, true_world)
         city = City(sc, options=opts)
         city.keep_mesh()
         res, dt = _timed(city, sc)
-        _record(row, "global_kept", res, dt, bound, true_world)
+        _record(row, "global_kept", res, dt, true_world)
+        del city
+    # the lower bound last: its search without landmarks (1.2 million nodes at 8 km) would
+    # otherwise stand in the peak memory of the queries above
+    world = sc.world(0.0)
+    polys = avoided_polygons(world.obstacles, margin=sc.safety_margin, sides=16)
+    bound = NavMesh.build(polys, world.lo, world.hi).polyline(sc.start, sc.goal).length
+    row["bound_m"] = bound
+    for key, _ in COLUMNS:
+        if f"{key}_length_m" in row:
+            row[f"{key}_over_bound"] = float(row[f"{key}_length_m"]) / bound  # type: ignore[arg-type]
+    row["bound_rss_mb"] = _rss_mb()
     return row
 
 
@@ -137,8 +144,10 @@ def _summary(rows: list[dict[str, object]], sizes: list[int], cmd: str) -> list[
              f"{time.strftime('%Y-%m-%d')})", "", f"`{cmd}`", "",
              "Medians over the seeds (wall clock, one process per city, 2 cores, the default "
              "vehicle); routes: found / verified of the seeds run; rounds: the median repair "
-             "rounds; length over the lower bound; peak RSS: the city's process after the "
-             "one-shot local query, and after the kept mesh's build and queries.", "",
+             "rounds; length over the lower bound; peak RSS: the city's process (the "
+             "warm-up city and the generated city in it) after the one-shot local query, and "
+             "after the kept mesh's build and queries (the lower bound is searched after "
+             "them).", "",
              "| city | buildings | seeds | variant | time | rounds | routes | length / bound |",
              "|---|---|---|---|---|---|---|---|"]
 
