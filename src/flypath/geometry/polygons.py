@@ -12,7 +12,8 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["rect_polygon", "circle_polygon", "convex_pieces", "convex_decomposition"]
+__all__ = ["rect_polygon", "circle_polygon", "convex_pieces", "convex_decomposition",
+           "convex_decompositions"]
 
 Float = NDArray[np.float64]
 
@@ -52,29 +53,53 @@ def convex_decomposition(exterior: ArrayLike, holes: Sequence[ArrayLike] = ()
     >>> [p.shape for p in pieces], seams.shape
     ([(4, 2), (4, 2)], (1, 2, 2))
     """
+    return convex_decompositions([(exterior, holes)])[0]
+
+
+def convex_decompositions(polygons: Sequence[tuple[ArrayLike, Sequence[ArrayLike]]]
+                          ) -> list[tuple[list[Float], Float]]:
+    """:func:`convex_decomposition` of each ``(exterior, holes)`` in ``polygons``, with one
+    triangulation call and one vertex numbering for all of them (a city's footprints: 0.65 ms
+    a polygon one by one, most of it in the calls around the merging)."""
     import shapely
 
-    poly = shapely.Polygon(np.asarray(exterior, float), [np.asarray(h, float) for h in holes])
-    tris = shapely.get_parts(shapely.constrained_delaunay_triangles(poly))
-    if not len(tris):
-        return [], np.zeros((0, 2, 2))
+    if not len(polygons):
+        return []
+    geoms = [shapely.Polygon(np.asarray(e, float), [np.asarray(h, float) for h in hs])
+             for e, hs in polygons]
+    tris, of = shapely.get_parts(shapely.constrained_delaunay_triangles(geoms),
+                                 return_index=True)
     xy = shapely.get_coordinates(shapely.get_exterior_ring(tris)).reshape(-1, 4, 2)[:, :3]
     e0 = xy[:, 1] - xy[:, 0]
     e1 = xy[:, 2] - xy[:, 0]
     area2 = e0[:, 0] * e1[:, 1] - e0[:, 1] * e1[:, 0]
-    xy = xy[area2 != 0.0]
-    xy = np.where((area2[area2 != 0.0] < 0)[:, None, None], xy[:, ::-1], xy)  # counter-clockwise
-    verts, vid = np.unique(xy.reshape(-1, 2), axis=0, return_inverse=True)
-    vid = vid.reshape(-1)
-    t = xy.shape[0]
+    flat = area2 != 0.0
+    xy, of = xy[flat], of[flat]
+    xy = np.where((area2[flat] < 0)[:, None, None], xy[:, ::-1], xy)  # counter-clockwise
+    flat_xy = np.ascontiguousarray(xy.reshape(-1, 2))
+    uniq, vid = np.unique(flat_xy.view(np.complex128).reshape(-1), return_inverse=True)
+    verts: Float = np.ascontiguousarray(uniq).view(np.float64).reshape(-1, 2)
+    first = np.searchsorted(of, np.arange(len(polygons) + 1)).tolist()
+    vids = vid.reshape(-1).tolist()
+    px, py = verts[:, 0].tolist(), verts[:, 1].tolist()
+    return [_merged(verts, px, py, vids[3 * first[k]: 3 * first[k + 1]])
+            for k in range(len(polygons))]
+
+
+def _merged(verts: Float, px: list[float], py: list[float], v: list[int]
+            ) -> tuple[list[Float], Float]:
+    """Hertel and Mehlhorn's merging (:func:`convex_decomposition`) of the counter-clockwise
+    triangles whose corners are the vertex ids ``v`` (three a triangle) into ``verts`` (and
+    its coordinates ``px``, ``py`` as lists)."""
+    t = len(v) // 3
+    if not t:
+        return [], np.zeros((0, 2, 2))
     corner = np.arange(3 * t)
     nxt = (corner - corner % 3 + (corner % 3 + 1) % 3).tolist()
     prv = (corner - corner % 3 + (corner % 3 + 2) % 3).tolist()
-    v = vid.tolist()
     edge = {(v[c], v[nxt[c]]): c for c in range(3 * t)}
     alive = [True] * (3 * t)
     seams: list[tuple[int, int]] = []
-    px, py = verts[:, 0].tolist(), verts[:, 1].tolist()
 
     def convex_at(before: int, at: int, after: int) -> bool:
         return ((px[at] - px[before]) * (py[after] - py[at])

@@ -53,7 +53,7 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from flypath._jit import kernel
-from flypath.geometry.polygons import convex_decomposition, rect_polygon
+from flypath.geometry.polygons import convex_decompositions, rect_polygon
 from flypath.spatial import grid as _grid
 from flypath.spatial.index import GridIndex
 
@@ -656,17 +656,20 @@ def search_shapes(polys: Polygons) -> tuple[Polygons, Float]:
     whole city block's."""
     if polys.convex.all():
         return polys, np.zeros((0, 4))
+    each = [[polys.verts[polys.ring_start[r]: polys.ring_start[r + 1]]
+             for r in range(int(polys.poly_ring[i]), int(polys.poly_ring[i + 1]))]
+            for i in range(len(polys))]
+    cut = iter(convex_decompositions([(ring[0], ring[1:]) for ring, convex
+                                      in zip(each, polys.convex, strict=True) if not convex]))
     rings: list[Float] = []
     seams: list[Float] = []
-    for i in range(len(polys)):
-        r0, r1 = int(polys.poly_ring[i]), int(polys.poly_ring[i + 1])
-        ring = [polys.verts[polys.ring_start[r]: polys.ring_start[r + 1]] for r in range(r0, r1)]
-        if polys.convex[i]:
+    for ring, convex in zip(each, polys.convex, strict=True):
+        if convex:
             rings.append(ring[0])
             continue
-        pieces, cut = convex_decomposition(ring[0], ring[1:])
+        pieces, seam = next(cut)
         rings += pieces
-        seams.append(cut.reshape(-1, 4))
+        seams.append(seam.reshape(-1, 4))
     return Polygons.of(rings), np.ascontiguousarray(np.vstack(seams), dtype=float)
 
 

@@ -38,7 +38,7 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
-from flypath.geometry.polygons import convex_pieces
+from flypath.geometry.polygons import convex_decompositions, convex_pieces
 from flypath.spatial.index import GridIndex
 
 __all__ = ["Rect", "Circle", "Polygon", "Obstacle", "World", "reduce_polygon",
@@ -154,6 +154,15 @@ class Polygon:
 Obstacle = Rect | Circle | Polygon
 
 
+def _decompose(polygons: Sequence[Polygon]) -> None:
+    """Each polygon's :attr:`Polygon.pieces` made now where not yet, all in one
+    :func:`~flypath.geometry.polygons.convex_decompositions` (a world's footprints)."""
+    todo = [p for p in polygons if "pieces" not in p.__dict__]
+    for p, (pieces, _) in zip(todo, convex_decompositions([(p.exterior, p.holes) for p in todo]),
+                              strict=True):
+        p.__dict__["pieces"] = tuple(pieces)  # what the cached property would have kept
+
+
 def bounding_circle(points: ArrayLike) -> Circle:
     """Minimum enclosing circle of ``points`` ``(n, 2)`` (shapely), radius nudged up so every
     vertex is inside despite rounding."""
@@ -230,6 +239,7 @@ class World:
         rmax = np.array([r.max for r in rects], dtype=float) if rects else _empty((0, 2))
         cc = np.array([c.center for c in circles], dtype=float) if circles else _empty((0, 2))
         cr = np.array([c.radius for c in circles], dtype=float) if circles else _empty((0,))
+        _decompose([o for o in obstacles if isinstance(o, Polygon)])
         pieces = [(i, p) for i, o in enumerate(obstacles) if isinstance(o, Polygon)
                   for p in o.pieces]
         pv = np.vstack([p for _, p in pieces]) if pieces else _empty((0, 2))
