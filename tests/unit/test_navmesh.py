@@ -264,7 +264,7 @@ def test_a_goal_on_a_vertex_takes_its_own_landmark_distances_as_the_sweep_would(
     def swept(g):
         seen = np.full(nv, np.inf)
         _search(g, np.array([np.nan, np.nan]), *mesh._args(), np.zeros((0, nv)), np.zeros(0),
-                seen, False, SWEEP_COMPACT_NODES)
+                seen, False, SWEEP_COMPACT_NODES, math.inf)
         w = np.flatnonzero(np.isfinite(seen))
         return (mesh.lm[:, w] + seen[w][None, :]).min(axis=1)
 
@@ -276,6 +276,34 @@ def test_a_goal_on_a_vertex_takes_its_own_landmark_distances_as_the_sweep_would(
     off = mesh.verts[corners[0]] + [1e-3, 0.0]  # beside a corner, in a street
     _, ghi = mesh.landmark_bounds(off)
     assert np.array_equal(ghi, swept(off))
+
+
+def test_a_capped_search_finds_the_shortest_within_the_cap_and_gives_up_beyond_it():
+    """``cap``: the same polyline where the shortest is no longer than the cap, none where it
+    is longer; and a goal walled in is given up on after the nodes within the cap, not after
+    the whole mesh (what a repair round's stretch search had to do where grown obstacles
+    shut an anchor in)."""
+    rng = np.random.default_rng(11)
+    for _ in range(40):
+        pg, _ = _scene(rng, "grid")
+        mesh = NavMesh.build(pg, LO, HI)
+        s, g = rng.uniform(0, 100, 2), rng.uniform(0, 100, 2)
+        full = mesh.polyline(s, g)
+        if not full.found:
+            continue
+        within = mesh.polyline(s, g, cap=full.length + 1e-6)
+        assert within.found and within.length == full.length
+        assert np.array_equal(within.points, full.points)
+        assert not mesh.polyline(s, g, cap=full.length * (1 - 1e-6) - 1e-9).found
+    # a goal in a closed courtyard at one corner of a city of blocks
+    blocks = [shapely.box(10.0 * i + 1, 10.0 * j + 1, 10.0 * i + 9, 10.0 * j + 9)
+              for i in range(10) for j in range(10) if (i, j) != (9, 9)]
+    court = shapely.box(90.5, 90.5, 99.5, 99.5).difference(shapely.box(92, 92, 98, 98))
+    mesh = NavMesh.build(_union_polygons([*blocks, court])[0], LO, HI)
+    walled = mesh.polyline([0.5, 0.5], [95.0, 95.0])
+    capped = mesh.polyline([0.5, 0.5], [95.0, 95.0], cap=1.05 * math.dist([0.5, 0.5], [95, 95]))
+    assert not walled.found and not capped.found
+    assert 1 < capped.expanded and capped.expanded * 20 < walled.expanded  # 62 against 7 344
 
 
 def test_shortest_keeps_its_mesh_and_reuses_it_only_for_the_same_scene(tmp_path, capsys):

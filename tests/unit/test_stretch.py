@@ -175,8 +175,8 @@ def test_on_a_city_mesh_the_stretches_are_searched_on_the_rounds_cut_mesh(monkey
     calls: list[bool] = []
     orig = fl._Search.mesh_stretch
 
-    def counted(self, s, g, infl, sides):
-        line = orig(self, s, g, infl, sides)
+    def counted(self, s, g, infl, sides, cap):
+        line = orig(self, s, g, infl, sides, cap)
         calls.append(line is not None and line.found)
         return line
 

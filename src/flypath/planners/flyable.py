@@ -1059,7 +1059,8 @@ class _Search:
         reach: np.ndarray | None = None
         for a, b in spans:
             s, g = pts[a], pts[b]
-            sub = self.mesh_stretch(s, g, infl, sides) if mesh else None
+            was = float(np.hypot(*np.diff(pts[a: b + 1], axis=0).T).sum())
+            sub = self.mesh_stretch(s, g, infl, sides, was + stretch.DETOUR_M) if mesh else None
             if sub is not None:
                 if not sub.found:
                     return None
@@ -1123,16 +1124,16 @@ class _Search:
         blocked = np.unique(np.clip(np.r_[at - 1, at], 0, legs - 1))
         return self.respliced(last, stretch.stretches(blocked, legs), infl, sides, mesh=False)
 
-    def mesh_stretch(self, s: np.ndarray, g: np.ndarray, infl: np.ndarray, sides: int
-                     ) -> Polyline | None:
+    def mesh_stretch(self, s: np.ndarray, g: np.ndarray, infl: np.ndarray, sides: int,
+                     cap: float = math.inf) -> Polyline | None:
         """Where the search keeps a mesh of the whole map (:meth:`uses_mesh`): the stretch from
         ``s`` to ``g`` searched on the round's mesh (:meth:`mesh`: the last one with the grown
         polygons cut out, once per round, no landmark added), the shortest polyline between
-        the anchors in the whole free space (never kept in by a box). None without a mesh (the
-        stretch is then searched in its box)."""
+        the anchors in the whole free space (never kept in by a box), not found where longer
+        than ``cap`` (m). None without a mesh (the stretch is then searched in its box)."""
         if not self.meshes:
             return None
-        return self.mesh(infl, sides, sweep=False).polyline(s, g)
+        return self.mesh(infl, sides, sweep=False).polyline(s, g, cap=cap)
 
     def box_grid(self) -> GridIndex:
         """A grid of the obstacles' boxes (not the bumps'), built once."""

@@ -33,6 +33,14 @@ EXTRA_LEGS = 2
 """Legs re-searched on each side of a blocked run besides the run itself: the anchors are the
 vertices this many legs away from it (so that as many unchanged vertices each side may
 move)."""
+DETOUR_M = 2 * 120.0
+"""How much longer (m) than the stretch it replaces a stretch re-searched on a mesh of the
+whole map may be: beyond, the round searches the whole route again, as where a stretch's box
+holds no way (:data:`PADS_M`: a stretch searched in its last box, 120 m each way, comes at
+most about that much longer). Without the cap, an anchor that the grown polygons shut in made
+the search sweep the whole city to find no way (8 km, 45 000 buildings: 1.7 million nodes,
+17 s) before the whole route was searched."""
+
 PADS_M = (30.0, 120.0)
 """The margins (m) about a stretch within which it is re-searched, tried in turn: a re-searched
 stretch that comes within half of the margin of the box's edge (inside the map) may have been

@@ -573,7 +573,7 @@ def _compact(F, N, hv, cnt):  # type: ignore[no-untyped-def]
 
 @kernel
 def _search(start, goal, verts, tri, adj, alive, corner, pinch_at, pinch_tri, geo, gidx, geo2,
-            gidx2, t0, fan, lm, ghi, up, turns, keep):  # type: ignore[no-untyped-def]
+            gidx2, t0, fan, lm, ghi, up, turns, keep, cap):  # type: ignore[no-untyped-def]
     """Polyanya from ``start`` to ``goal`` (see the module docstring). Returns (length, path
     points ``(k, 2)``, path vertex ids ``(k,)`` with -1 for start, goal and a turn off a vertex,
     stats ``[expanded, generated]``); length inf when the goal cannot be reached. ``alive``,
@@ -584,7 +584,8 @@ def _search(start, goal, verts, tri, adj, alive, corner, pinch_at, pinch_tri, ge
     NaN sweeps the whole mesh (a landmark's distances) and writes into ``up`` ``(V,)`` every
     vertex's shortest length from the start (the least over the roots that see it); with
     ``turns`` False, only what the start sees (no turn at a corner); a sweep keeps about
-    ``keep`` nodes at most (:data:`SWEEP_COMPACT_NODES`)."""
+    ``keep`` nodes at most (:data:`SWEEP_COMPACT_NODES`). ``cap``: no path (inf) once the
+    least ``f`` left is larger (``inf`` for none)."""
     stats = np.zeros(2, dtype=np.int64)
     sx, sy, gx, gy = start[0], start[1], goal[0], goal[1]
     sweep = math.isnan(gx)
@@ -609,6 +610,8 @@ def _search(start, goal, verts, tri, adj, alive, corner, pinch_at, pinch_tri, ge
     for i in range(ns):
         for j in range(ne):
             if found[i] == end[j] or _same(sx, sy, gx, gy):  # one triangle: a straight line
+                if math.hypot(gx - sx, gy - sy) > cap:
+                    return math.inf, np.empty((0, 2)), np.empty(0, dtype=np.int64), stats
                 pts = np.empty((2, 2), dtype=np.float64)
                 pts[0, 0], pts[0, 1], pts[1, 0], pts[1, 1] = sx, sy, gx, gy
                 ids = np.empty(2, dtype=np.int64)
@@ -629,6 +632,8 @@ def _search(start, goal, verts, tri, adj, alive, corner, pinch_at, pinch_tri, ge
             F, N = _compact(F, N, hv, cnt)
         u = _pop(hk, hv, cnt)
         stats[0] += 1
+        if F[u, 5] > cap:
+            break  # every way left is longer than the cap
         if N[u, 3] == goal_tri:
             final = u
             break
@@ -1003,7 +1008,7 @@ class NavMesh:
             # a vertex: where the goal sees it, its distance to the goal is the straight line
             pts[k] = self.verts[used[int(np.argmin(np.hypot(*(self.verts[used] - targets[k]).T)))]]
             _search(pts[k], np.array([np.nan, np.nan]), *self._args(), none_f, np.zeros(0),
-                    lm[k], True, keep_nodes)
+                    lm[k], True, keep_nodes, math.inf)
         return replace(self, landmarks=pts, lm=lm)
 
     def with_landmark(self, point: ArrayLike, *, keep_nodes: int = SWEEP_COMPACT_NODES
@@ -1016,7 +1021,7 @@ class NavMesh:
         row = np.full((1, nv), np.inf)
         none_f = np.zeros((0, nv))
         _search(p, np.array([np.nan, np.nan]), *self._args(), none_f, np.zeros(0), row[0], True,
-                keep_nodes)
+                keep_nodes, math.inf)
         old = np.full((self.landmarks.shape[0], nv), np.inf)
         if old.shape[0]:  # the older landmarks never reached the vertices a cut added since
             old[:, : self.lm.shape[1]] = self.lm
@@ -1048,7 +1053,7 @@ class NavMesh:
             return self.lm, np.ascontiguousarray(self.lm[:, v])
         seen = np.full(nv, np.inf)
         _search(goal, np.array([np.nan, np.nan]), *self._args(), np.zeros((0, nv)), np.zeros(0),
-                seen, False, SWEEP_COMPACT_NODES)
+                seen, False, SWEEP_COMPACT_NODES, math.inf)
         # the vertices a cut added since the landmarks were swept have no distances
         w = np.flatnonzero(np.isfinite(seen[: self.lm.shape[1]]))
         if not w.shape[0]:
@@ -1087,17 +1092,22 @@ class NavMesh:
         return cls(index=index, fan=int(d["fan"]), extra_from=int(d["extra_from"]), **arrays)
 
     def polyline(self, start: ArrayLike, goal: ArrayLike,
-                 bounds: tuple[Float, Float] | None = None) -> _vis.Polyline:
+                 bounds: tuple[Float, Float] | None = None, cap: float = math.inf
+                 ) -> _vis.Polyline:
         """The shortest polyline from ``start`` to ``goal`` (:class:`~flypath.spatial.visibility.
         Polyline`: ``owner`` the polygon each bend is a vertex of; ``expanded`` the search
         nodes taken off the open list, ``visibility_tests`` those generated). ``bounds``: the
         :meth:`landmark_bounds` of this goal from this mesh or one it was cut from (found
-        here when not given)."""
+        here when not given). ``cap`` (m): none found (length inf) where the shortest is
+        longer; the search then stops once every way left is longer (found, it is the
+        shortest: the heuristic is a lower bound), instead of sweeping the whole mesh to
+        prove that there is no way at all."""
         s = np.array(start, dtype=float)
         g = np.array(goal, dtype=float)
         # vertices new in a cut have no column in the bounds, and bound nothing
         lm, ghi = self._landmark_bounds(g) if bounds is None else bounds
-        length, pts, ids, stats = _search(s, g, *self._args(), lm, ghi, np.empty(0), True, 0)
+        length, pts, ids, stats = _search(s, g, *self._args(), lm, ghi, np.empty(0), True, 0,
+                                          float(cap))
         if not math.isfinite(length):
             return _vis.Polyline(math.inf, np.zeros((0, 2)), np.zeros(0, dtype=np.int64),
                                  self.verts.shape[0], int(stats[0]), int(stats[1]))
