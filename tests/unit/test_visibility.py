@@ -203,6 +203,32 @@ def test_search_shapes_are_convex_pieces_and_seams():
     assert not shapely.intersects(ell.buffer(-1e-7), shapely.LineString(line.points))
 
 
+def test_convex_decompositions_at_once_are_each_polygons_own():
+    """Decomposed together (one triangulation call, one vertex numbering across polygons that
+    share vertices: touching L shapes, a courtyard, a turned star) the pieces and seams are
+    each polygon's own, and the pieces cover it exactly."""
+    from flypath.geometry.polygons import convex_decomposition, convex_decompositions
+
+    ell = [(0, 0), (4, 0), (4, 1), (1, 1), (1, 4), (0, 4)]
+    twin = [(4, 0), (8, 0), (8, 4), (7, 4), (7, 1), (4, 1)]  # shares the edge x = 4, y 0-1
+    court = ([(10, 0), (16, 0), (16, 6), (10, 6)], [[(12, 2), (12, 4), (14, 4), (14, 2)]])
+    a = np.linspace(0, 2 * math.pi, 11)[:-1] + 0.3
+    r = np.where(np.arange(10) % 2 == 0, 3.0, 1.2)
+    star = np.column_stack([20 + r * np.cos(a), 3 + r * np.sin(a)])
+    items = [(ell, []), (twin, []), court, (star, [])]
+    together = convex_decompositions(items)
+    assert len(together) == len(items)
+    for (ext, holes), (pieces, seams) in zip(items, together, strict=True):
+        alone, alone_seams = convex_decomposition(ext, holes)
+        assert len(pieces) == len(alone) and len(pieces) > 1
+        for p, q in zip(pieces, alone, strict=True):
+            assert np.array_equal(p, q)
+        assert np.array_equal(seams, alone_seams)
+        union = shapely.union_all([shapely.Polygon(p) for p in pieces])
+        assert union.symmetric_difference(shapely.Polygon(ext, holes)).area < 1e-9
+    assert convex_decompositions([]) == []
+
+
 def test_lower_bound_has_no_seams_between_touching_obstacles():
     """Two rectangles touching along y = 2: the old search slid along the shared edge (length
     10); merged, the route goes round (2 sqrt 8 + 6)."""
