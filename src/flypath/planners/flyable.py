@@ -1059,8 +1059,8 @@ class _Search:
         reach: np.ndarray | None = None
         for a, b in spans:
             s, g = pts[a], pts[b]
-            was = float(np.hypot(*np.diff(pts[a: b + 1], axis=0).T).sum())
-            sub = self.mesh_stretch(s, g, infl, sides, was + stretch.DETOUR_M) if mesh else None
+            sub = self.mesh_stretch(s, g, infl, sides, sum(_leg_lengths(list(pts[a: b + 1])))
+                                    + stretch.DETOUR_M) if mesh else None
             if sub is not None:
                 if not sub.found:
                     return None

@@ -54,6 +54,7 @@ from flypath.spatial.navmesh import (
     _corners,
     _extra_grid,
     _faces,
+    _member,
     _noded,
     _triangle_boxes,
 )
@@ -194,7 +195,7 @@ def _free_faces(uniq: Float, segs: Int, hole_polys: NDArray[np.object_],
     out_segs = np.sort(np.asarray(out["segments"], dtype=np.int64), axis=1)
     e0 = np.minimum(lt, lt[:, [1, 2, 0]])
     e1 = np.maximum(lt, lt[:, [1, 2, 0]])
-    face, first = _faces(la, np.isin(e0 * nl + e1, out_segs[:, 0] * nl + out_segs[:, 1]))
+    face, first = _faces(la, _member(e0 * nl + e1, np.sort(out_segs[:, 0] * nl + out_segs[:, 1])))
     big = np.full(first.shape[0], -1, dtype=np.int64)
     order = np.lexsort((np.abs(cross), face))
     big[face[order]] = order  # the last (largest) of each face wins

@@ -733,20 +733,21 @@ def _corners(verts: Float, tri: NDArray[np.int64], adj: NDArray[np.int64]
 
 
 def _crossing(pts: Float, segs: NDArray[np.int64], seg_poly: NDArray[np.int64]
-              ) -> NDArray[np.bool_]:
+              ) -> tuple[NDArray[np.bool_], Any]:
     """Per segment: may it cross or overlap another? Those whose box meets the box of another
     polygon's segment or of the map's edges, and the map's edges; the others cross nothing (a
     polygon's own edges are a simple ring, and segments that meet share their end vertex).
     Asked of the segments, not of the polygons' boxes: the footprints of a street block touch
     their neighbours along a few edges, and only those need noding (at 2 km, 6 000 of 15 700
-    segments where the polygons' boxes marked 13 300)."""
+    segments where the polygons' boxes marked 13 300). Also returns what :func:`_noded` takes
+    as ``near``: the segments as lines and the pairs whose boxes meet."""
     import shapely  # noqa: PLC0415 - a dependency; only the mesh needs it here
 
     lines = shapely.linestrings(pts[segs])
     a, b = shapely.STRtree(lines).query(lines)  # the segments' boxes (exact comparisons)
     out = seg_poly < 0
     out[a[seg_poly[a] != seg_poly[b]]] = True
-    return out
+    return out, (lines, a, b)
 
 
 def _components(a: NDArray[np.int64], b: NDArray[np.int64], n: int) -> NDArray[np.int64]:
@@ -783,19 +784,28 @@ def _sorted_unique(a: NDArray[Any]) -> NDArray[Any]:
 
 
 def _noded(pts: Float, segs: NDArray[np.int64], owner: NDArray[np.int64],
-           crossing: NDArray[np.bool_]) -> tuple[Float, NDArray[np.int64], NDArray[np.int64]]:
+           crossing: NDArray[np.bool_], near: Any = None
+           ) -> tuple[Float, NDArray[np.int64], NDArray[np.int64]]:
     """The segments cut where they cross or overlap (GEOS's noding, ``shapely.node``, over the
     segments ``crossing`` marks; the others are kept as they are), so that the triangulation is
     given a plane graph (Triangle's own handling of crossing segments fails on near-degenerate
-    overlaps). New points (crossings) are owned by no polygon."""
+    overlaps). New points (crossings) are owned by no polygon. ``near``: every segment as a
+    line and the pairs whose boxes meet, where the caller has them (:func:`_crossing`)."""
     import shapely  # noqa: PLC0415 - a dependency; only the mesh needs it here
 
     old_c = np.ascontiguousarray(pts).view(np.complex128).reshape(-1)  # sorted already
     if crossing.any():
-        lines = shapely.linestrings(pts[segs[crossing]])
+        if near is None:
+            lines = shapely.linestrings(pts[segs[crossing]])
+            a, b = shapely.STRtree(lines).query(lines)
+        else:  # the pairs among the crossing segments, numbered among them
+            every, a, b = near
+            lines = every[crossing]
+            both = crossing[a] & crossing[b]
+            at = np.cumsum(crossing) - 1
+            a, b = at[a[both]], at[b[both]]
         # noded group by group (segments joined by touching boxes): GEOS's noding of one
         # city-wide collection grew faster than the segments (4 km: 0.60 s, 0.32 s so)
-        a, b = shapely.STRtree(lines).query(lines)
         group = _components(a, b, lines.shape[0])
         order = np.argsort(group, kind="stable")
         parts = shapely.get_parts(shapely.node(
@@ -940,7 +950,8 @@ class NavMesh:
         key, once = np.unique(segs[:, 0] * nu + segs[:, 1], return_index=True)
         segs = np.column_stack([key // nu, key % nu])
         seg_poly = seg_poly[once]
-        uniq, segs, owner_u = _noded(uniq, segs, owner_u, _crossing(uniq, segs, seg_poly))
+        crossing, near = _crossing(uniq, segs, seg_poly)
+        uniq, segs, owner_u = _noded(uniq, segs, owner_u, crossing, near)
         out = triangle.triangulate({"vertices": uniq, "segments": segs}, "pQn")
         verts = np.ascontiguousarray(out["vertices"], dtype=float)
         tri = np.ascontiguousarray(out["triangles"], dtype=np.int64)
