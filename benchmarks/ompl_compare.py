@@ -279,7 +279,14 @@ def _states_xy(path: Any, dubins: bool) -> tuple[Float, Float]:
 
 
 def run_ompl(ompl: tuple[Any, Any, Any], scene: Scene, name: str, seed: int,
-             time_limit: float, clock: str = "cpu") -> tuple[dict[str, Any], Float | None]:
+             time_limit: float, clock: str = "cpu", stop_at_first: bool = False,
+             reach_m: float | None = None) -> tuple[dict[str, Any], Float | None]:
+    """One OMPL run: its row (times, the route's checks) and its route's points (None without
+    one). The row's ``first_cpu_ms`` / ``first_ms`` and ``first_length_m``: when the first exact
+    solution was there (the termination condition looks after every iteration) and its
+    length; ``stop_at_first``: stop there (else the planner runs to ``time_limit``). With
+    ``reach_m``, ``reach_cpu_ms`` / ``reach_ms``: when its best route was first no longer than
+    that (absent if never)."""
     ob, og, ou = ompl
     dubins = name == "DubinsRRTstar"
     # OMPL warns that a seed set after its first generator "will not lead to deterministic
@@ -294,15 +301,30 @@ def run_ompl(ompl: tuple[Any, Any, Any], scene: Scene, name: str, seed: int,
     planner = cls(si)
     planner.setProblemDefinition(pdef)
     planner.setup()
+    first: dict[str, float] = {}
+    # RRT* keeps its best route to itself until the run ends (then adds it to the problem
+    # definition): its best cost (the length, with this objective) says when it has one
+    best = (lambda: planner.bestCost().value()) if hasattr(planner, "bestCost") else \
+        (lambda: pdef.getSolutionPath().length() if pdef.hasExactSolution() else math.inf)
+
+    def done() -> bool:
+        # the limit counts this process's CPU time (``clock="cpu"``: not other jobs' load)
+        cpu_s = time.process_time() - c0
+        if (not first or (reach_m is not None and "reach_ms" not in first)) \
+                and math.isfinite(length := best()):
+            ms = 1e3 * (time.perf_counter() - t0)
+            if not first:
+                first.update(first_cpu_ms=1e3 * cpu_s, first_ms=ms, first_length_m=length)
+            if reach_m is not None and length <= reach_m:
+                first.update(reach_cpu_ms=1e3 * cpu_s, reach_ms=ms)
+        spent = cpu_s if clock == "cpu" else time.perf_counter() - t0
+        return spent >= time_limit or (stop_at_first and bool(first))
+
     c0, t0 = time.process_time(), time.perf_counter()
-    if clock == "cpu":  # the limit counts this process's CPU time, not other jobs' load
-        planner.solve(ob.PlannerTerminationCondition(
-            lambda: time.process_time() - c0 >= time_limit))
-    else:
-        planner.solve(float(time_limit))
+    planner.solve(ob.PlannerTerminationCondition(done))
     cpu, ms = 1e3 * (time.process_time() - c0), 1e3 * (time.perf_counter() - t0)
     row: dict[str, Any] = {"library": "ompl", "planner": name, "total_ms": ms, "cpu_ms": cpu,
-                           "solved": bool(pdef.hasExactSolution())}
+                           "solved": bool(pdef.hasExactSolution()), **first}
     if isinstance(planner, og.RRTstar):
         row["iterations"] = planner.numIterations()
     if not row["solved"]:
