@@ -497,3 +497,88 @@ def test_real_street_maps_with_the_default_vehicle(name, start, goal, slowest):
     w = problem.world
     bound = lower_bound(w.obstacles, sc.start, sc.goal, w.lo, w.hi, margin=w.margin)[0]
     assert bezier.arc_length(res.segments).sum() <= 1.02 * bound
+
+
+def test_nearest_points_of_rectangles_circles_and_polygons():
+    """``_Shapes.nearest``: the point of each obstacle nearest a point outside it lies on its
+    boundary, at the obstacle's distance from the point (shapely's, for all three kinds)."""
+    import numpy as np
+    import shapely
+
+    from flypath.planners import flyable as fl
+
+    obstacles = [Rect((10, 10), (20, 30)), Circle((50, 50), 7),
+                 Polygon([(70, 10), (90, 10), (90, 30), (80, 20), (70, 30)])]
+    world = World.from_obstacles([0, 0], [100, 100], obstacles)
+    shapes = fl._Shapes.of(world)
+    geoms = [shapely.box(10, 10, 20, 30), shapely.Point(50, 50).buffer(7, 4096),
+             shapely.Polygon([(70, 10), (90, 10), (90, 30), (80, 20), (70, 30)])]
+    rng = np.random.default_rng(0)
+    for i, g in enumerate(geoms):
+        pts = rng.uniform(0, 100, (200, 2))
+        pts = pts[shapely.distance(g, shapely.points(pts)) > 0.5]
+        foot = shapes.nearest(pts, np.full(len(pts), i))
+        d = shapes.pair_distances(pts[:, None, :], np.full(len(pts), i))[:, 0]
+        assert np.allclose(np.hypot(*(pts - foot).T), d, atol=1e-9)
+        assert np.allclose(shapely.distance(g, shapely.points(pts)), d, atol=1e-3)
+        assert shapely.distance(g.boundary, shapely.points(foot)).max() < 1e-3
+
+
+def test_tightening_pulls_a_city_route_in_and_keeps_it_certified(monkeypatch):
+    """A city route's polyline wraps its obstacles at their inflation, which the sharpest of
+    their corners needed: tightening moves the other vertices in towards the obstacles by what
+    their curves keep clear, and keeps the route certified, exactly verified and no slower.
+    On a 1 km city (seed 5) it is 0.4 % shorter than the route as the rounds found it."""
+    import numpy as np
+
+    from flypath.city import City
+    from flypath.geometry import bezier
+    from flypath.planners import flyable as fl
+    from flypath.world.generate import generate_city
+
+    sc = generate_city(size=1000, seed=5)
+    city = City(sc)
+    tight = city.route(sc.start, sc.goal)
+    monkeypatch.setattr(fl._Search, "tighten", lambda self, segs, line: segs)
+    plain = city.route(sc.start, sc.goal)
+    assert tight.success and plain.success
+    short, long_ = (float(bezier.arc_length(r.segments).sum()) for r in (tight, plain))
+    assert short < 0.997 * long_, (short, long_)
+    assert tight.stats["first_length_m"] == pytest.approx(short)
+    check = SegmentChecker(city.world, kappa_max=city.kappa_max, mode="certified")
+    assert (check.check_batch(tight.segments) == 0).all()
+    assert verify_path(sc.world(), tight.segments).ok
+    assert city.flight_time(tight.segments) <= city.flight_time(plain.segments) + 1e-6
+    assert np.abs(bezier.curvature(tight.segments, np.linspace(0, 1, 33))).max() \
+        <= city.kappa_max + 1e-9
+
+
+def test_tightening_steps_back_where_a_corner_would_turn_sharper(monkeypatch):
+    """Vertices pulled in along a rounded corner come closer together, its corners' legs
+    find less room, and a sharper corner is flown slower (a real street map's route: 2.3 s
+    slower for 2 m shorter before the guard): such vertices step back, and the route flies
+    no slower than the one the rounds found."""
+    from pathlib import Path
+
+    from flypath.cli.common import vehicle_clearance
+    from flypath.planners import flyable as fl
+    from flypath.trajectory import SpeedLimits, speed_profile
+    from flypath.vehicle import load_vehicle
+    from flypath.world import scenario_from_dict
+    from flypath.world.importers import import_movingai
+
+    maps = Path(__file__).resolve().parents[2] / "benchmarks" / "data" / "realmaps"
+    sc = scenario_from_dict(import_movingai(maps / "London_0_256.map", start=(205.0, 7.0),
+                                            goal=(219.0, 477.0), cell=2.0))
+    vehicle = load_vehicle(None)
+    sc, margin = vehicle_clearance(sc, vehicle, None)
+    problem = Problem.from_scenario(sc, kappa_max=vehicle.kappa_max, safety_margin=margin,
+                                    turn_jerk=vehicle.turn_jerk)
+    budget = Budget(max_iter=5000, stop_at_first=True)
+    tight = make_planner("flyable").solve(problem, budget=budget, rng=0)
+    monkeypatch.setattr(fl._Search, "tighten", lambda self, segs, line: segs)
+    plain = make_planner("flyable").solve(problem, budget=budget, rng=0)
+    limits = SpeedLimits.for_vehicle(vehicle)
+    assert tight.success and plain.success and verify_path(problem.world, tight.segments).ok
+    assert speed_profile(tight.segments, limits).duration_s <= \
+        speed_profile(plain.segments, limits).duration_s + 1e-6

@@ -309,6 +309,22 @@ class _Shapes:
             idx = np.arange(self.is_rect.shape[0])
         return self.pair_distances(np.broadcast_to(pts, (idx.shape[0], *pts.shape)), idx).T
 
+    def nearest(self, pts: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """The point ``(k, 2)`` of obstacle ``idx[i]`` nearest ``pts[i]`` (points outside it)."""
+        out = np.clip(pts, self.lo[idx], self.hi[idx])
+        pos = self.poly_pos[idx]
+        disc = ~self.is_rect[idx] & (pos < 0)
+        if disc.any():
+            c = self.center[idx[disc]]
+            d = pts[disc] - c
+            r = np.hypot(d[:, 0], d[:, 1])
+            out[disc] = c + d * (self.radius[idx[disc]] / np.maximum(r, 1e-300))[:, None]
+        mine = np.flatnonzero(pos >= 0)
+        if mine.shape[0]:
+            lines = shapely.shortest_line(self.geoms[pos[mine]], shapely.points(pts[mine]))
+            out[mine] = shapely.get_coordinates(lines).reshape(-1, 2, 2)[:, 0]
+        return out
+
     def pair_distances(self, p: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """Distance ``(P, k)`` from the points ``p[i]`` (``(P, k, 2)``) to obstacle ``idx[i]``
         (as :meth:`distances`)."""
@@ -649,6 +665,21 @@ def _smooth(pts: list[np.ndarray], legs: list[float], memo: dict[Any, Any] | Non
         owner
 
 
+TIGHTEN_GAP_M = 0.05
+"""What a tightened corner's curve keeps clear of the margin (m; :meth:`_Search.tighten`)."""
+TIGHTEN_STEP_M = 0.01
+"""A tightening round moves only the vertices that can come at least this much closer (m)."""
+TIGHTEN_TRIES = 8
+"""Smoothings of a tightened route at most (the vertices about what failed step back between
+them). A second round (the clearances measured again on the tightened route) took generated
+1 km cities' routes 0.04 % shorter (seeds 0-5), for 70 % more smoothings: not done."""
+TIGHTEN_SAMPLES = 9
+"""Points per segment a corner's clearance and curvature are measured at
+(:meth:`_Search._near`)."""
+TIGHTEN_SHARPER = 1.0
+"""A tightened corner may turn at most this much sharper (its largest curvature) than before
+(1.02 let a real street map's route fly 0.07 s slower, 1 km cities' routes 0.1 % shorter)."""
+
 GROWTH_STEP_M = 0.25
 """A repair round grows an obstacle's extra inflation to twice what it was plus this (m), or by
 the depth the route came into its margin plus this where that is more (:meth:`_Search._wanted`:
@@ -855,6 +886,8 @@ class _Search:
     """Whether every round sizes the corners for the slowest speed (:meth:`slowest_rounds`)."""
     last: tuple[Polyline, np.ndarray, int] | None = field(default=None, init=False)
     """The last polyline found, with the inflation and sides it is of (local repair)."""
+    fit: tuple[float, str] = field(default=(1.0, "turn"), init=False)
+    """The ``min_share`` and ``fit`` of the last :meth:`attempt` that gave a route."""
     checked: dict[bytes, int] = field(default_factory=dict, init=False)
     """The certified check's verdict on each segment checked (by its control points)."""
     memo: dict[str, dict[Any, Any]] = field(
@@ -911,7 +944,6 @@ class _Search:
         by growing the obstacle instead), the shortest being those for the ``fit`` speed.
         ``line``: the polyline to smooth, found by the caller (else searched here)."""
         perf = time.perf_counter_ns
-        problem = self.problem
         self.clock.tick()
         t0 = perf()
         if line is None:
@@ -921,6 +953,19 @@ class _Search:
         if not line.found:
             self.rej["no_path"] += 1
             return None, []
+        segs, stuck = self.fitted(line, min_share, fit)
+        self.ns[1] += perf() - t1
+        if segs is not None:
+            self.fit = (min_share, fit)
+        return segs, stuck
+
+    def fitted(self, line: Polyline, min_share: float = 0.0, fit: str = "slowest",
+               apart: bool = True) -> tuple[np.ndarray | None, list[Stuck]]:
+        """The route along polyline ``line`` (after the lead from :attr:`prefix`), smoothed
+        and certified as :meth:`attempt` says (``min_share``, ``fit``), or None and the
+        obstacles to grow; ``apart``: where corners have no room, also what the rest of the
+        route's corners collide with (:meth:`collisions_apart`, local rounds only)."""
+        problem = self.problem
         pts = [p.copy() for p in line.points]
         owners = [int(o) for o in line.owner]
         if self.prefix is not None:
@@ -937,9 +982,8 @@ class _Search:
             # (local rounds only: the whole-route rounds, the fallback where local ones find
             # no route, keep to what their own checks name; with it, a 4 km city whose local
             # rounds found no route found none at all)
-            if self.opts.repair == "local" and not self.whole:
+            if apart and self.opts.repair == "local" and not self.whole:
                 stuck = stuck + self.collisions_apart(pts, owners, [p for _, p in stuck], fit)
-            self.ns[1] += perf() - t1
             return None, stuck
         vertices, full, base = merged[0], merged[2], merged[3]
         # the full-speed corners; a corner that collides gets shorter legs, in steps towards
@@ -952,7 +996,6 @@ class _Search:
                                   self.memo["spirals"])
             grow, failed = self._certify(segs, owner)
             if not grow:
-                self.ns[1] += perf() - t1
                 return segs, []
             corners = failed - {-1}
             if legs is None or full == base or not corners \
@@ -960,7 +1003,6 @@ class _Search:
                 break
             for k in corners:
                 share[k] = max(min_share, next((f for f, _ in CORNER_SHARES if f < share[k]), 0.0))
-        self.ns[1] += perf() - t1
         return None, grow
 
     def collisions_apart(self, pts: list[np.ndarray], owners: list[int],
@@ -1393,12 +1435,13 @@ class _Search:
     def improve(self, segs: np.ndarray, infl: np.ndarray, best_len: float
                 ) -> tuple[np.ndarray, np.ndarray, float]:
         """Anytime: halve each obstacle's extra inflation in turn (largest first), keeping a
-        change when the result is certified and shorter (than ``best_len``, m), until nothing
-        improves or the budget ends. Returns the route, its inflation and its length. After
-        local repair, a trial keeps the route's polyline and re-searches only the stretches
-        about the corners of the obstacle it shrinks (:meth:`shrunk_polyline`; an obstacle
-        the polyline wraps no corner of is not tried): a whole search at the smaller
-        inflation would not find the polyline the local rounds kept, and collides."""
+        change when the result, tightened (:meth:`tighten`), is certified and shorter (than
+        ``best_len``, m), until nothing improves or the budget ends. Returns the route, its
+        inflation and its length. After local repair, a trial keeps the route's polyline and
+        re-searches only the stretches about the corners of the obstacle it shrinks
+        (:meth:`shrunk_polyline`; an obstacle the polyline wraps no corner of is not tried): a
+        whole search at the smaller inflation would not find the polyline the local rounds
+        kept, and collides."""
         local = self.opts.repair == "local" and not self.whole and self.last is not None
         improved = True
         while improved:
@@ -1421,6 +1464,8 @@ class _Search:
                         continue  # the same polyline: the same route
                 cand, _ = self.attempt(trial, fit="turn", line=line)
                 if cand is not None:
+                    assert self.last is not None  # the polyline searched, where not given
+                    cand = self.tighten(cand, self.last[0] if line is None else line)
                     length = float(bezier.arc_length(cand).sum())
                     if length < best_len - 1e-9:
                         segs, best_len, infl = cand, length, trial
@@ -1428,6 +1473,79 @@ class _Search:
                             self.last = (line, trial.copy(), sides)
                         improved = True
         return segs, infl, best_len
+
+    def tighten(self, segs: np.ndarray, line: Polyline) -> np.ndarray:
+        """The route ``segs`` pulled in towards the obstacles it wraps: each vertex of its
+        polyline ``line`` that is an obstacle's moves straight towards the obstacle's
+        nearest point by what its corner's curve keeps clear of the margin there beyond
+        :data:`TIGHTEN_GAP_M`, all at once, and the route is smoothed and certified again;
+        the vertices about what the new one collides with, has no room at or turns sharper at
+        than before (:data:`TIGHTEN_SHARPER`) step back, up to :data:`TIGHTEN_TRIES` times.
+        Kept when certified and shorter. An obstacle's
+        inflation is the room its *sharpest* corner needs (a city route's first polyline: at
+        1 m, obstacles grown to 2.25 m): the polyline's other corners wrap it wider than their
+        curves ask. Bumps' vertices stay where they are."""
+        own = line.owner
+        k = np.flatnonzero((own >= 0) & (own < self.n))
+        foot = self.shapes.nearest(line.points[k], own[k])
+        out = line.points[k] - foot
+        dist = np.hypot(out[:, 0], out[:, 1])
+        margin = self.shapes.margin
+        keep = dist > margin + MIN_INFLATION_M
+        k, foot, out, dist = k[keep], foot[keep], out[keep], dist[keep]
+        if not k.shape[0]:
+            return segs
+        o, unit, now = own[k], out / dist[:, None], dist - margin  # offsets beyond the margin
+        clear, sharp = self._near(segs, line.points[k], o)
+        step = np.clip(clear - margin - TIGHTEN_GAP_M, 0.0, now - MIN_INFLATION_M)
+        step[step <= TIGHTEN_STEP_M] = 0.0
+        if not step.any():
+            return segs
+        trial = now - step
+        pts = line.points.copy()
+        share, fit = self.fit
+        for t in range(1, TIGHTEN_TRIES + 1):
+            pts[k] = foot + (margin + trial)[:, None] * unit
+            cand, stuck = self.fitted(Polyline(line.length, pts, own), share, fit, apart=False)
+            back = np.zeros(k.shape[0], dtype=bool)
+            if cand is not None:
+                # a corner that turns sharper than before (its legs found less room: the
+                # vertices closer together) is flown slower: its vertices step back
+                worse = self._near(cand, pts[k], o)[1] > TIGHTEN_SHARPER * sharp
+                if not worse.any():
+                    shorter = bezier.arc_length(cand).sum() < bezier.arc_length(segs).sum()
+                    return cand if shorter else segs
+                stuck = []
+                for j in np.flatnonzero(worse).tolist():
+                    back[max(j - t, 0): j + t + 1] = True
+            # back: the vertices of what it failed at, and those within t of the vertex
+            # nearest where (a corner's room and curve hang on its neighbours too)
+            back |= np.isin(o, [s for s, _ in stuck])
+            for _, p in stuck:
+                j = int(np.argmin(np.hypot(*(pts[k] - p).T)))
+                back[max(j - t, 0): j + t + 1] = True
+            back &= trial < now
+            if not back.any():
+                break
+            trial[back] = now[back]
+        return segs
+
+    def _near(self, segs: np.ndarray, at: np.ndarray, owner: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """Per vertex ``at[i]`` of obstacle ``owner[i]``, over the route's points nearer that
+        vertex than any other (the route ``segs`` sampled at :data:`TIGHTEN_SAMPLES` points
+        per segment): their least distance to that obstacle (``inf`` for none) and their
+        largest curvature (1/m; 0 for none)."""
+        t = np.linspace(0.0, 1.0, TIGHTEN_SAMPLES)
+        pts = bezier.evaluate(segs, t).reshape(-1, 2)
+        on, near = shapely.STRtree(shapely.points(at)).query_nearest(shapely.points(pts),
+                                                                     all_matches=False)
+        d = self.shapes.pair_distances(pts[on][:, None, :], owner[near])[:, 0]
+        clear = np.full(at.shape[0], np.inf)
+        np.minimum.at(clear, near, d)
+        sharp = np.zeros(at.shape[0])
+        np.maximum.at(sharp, near, bezier.curvature(segs, t).reshape(-1)[on])
+        return clear, sharp
 
     def found(self, segs: np.ndarray, infl: np.ndarray, rounds: int
               ) -> tuple[dict[str, object], float]:
@@ -1560,6 +1678,8 @@ class Flyable:
         segs, infl = s.repair()
         if segs is None:
             return self._no_route(s, s.problem, budget, rng, record, infl)
+        if s.last is not None:  # the polyline of the route found
+            segs = s.tighten(segs, s.last[0])
         stats, length = s.found(segs, infl, s.rounds)
         if not budget.stop_at_first:
             segs, infl, length = s.improve(segs, infl, length)
