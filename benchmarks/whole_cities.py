@@ -169,7 +169,8 @@ def _summary(rows: list[dict[str, object]], sizes: list[int], cmd: str) -> list[
             lines.append(f"| {size / 1000:g} km | {found}/{len(rs)}, {ver} | "
                          f"{med(rs, 'ompl_first_s')} s | "
                          f"{med(rs, 'ompl_first_over_bound', '.3f')} | "
-                         f"{med(rs, 'ompl_reach_flyable_s')} s ({reach}/{len(rs)}) | "
+                         f"{med(rs, 'ompl_reach_flyable_s')}{' s' if reach else ''} "
+                         f"({reach}/{len(rs)}) | "
                          f"{med(rs, 'ompl_over_bound', '.4f')} |")
     return lines
 
@@ -180,7 +181,7 @@ def _figure(rows: list[dict[str, object]], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.5, 4.4))
+    fig, ax = plt.subplots(figsize=(9.0, 4.4))
     b = np.array([float(r["buildings"]) for r in rows])  # type: ignore[arg-type]
     for key, label, mark in [("mesh_query_s", "mesh query (Polyanya)", "o"),
                              ("landmark_query_s", "mesh query with landmarks", "o"),
@@ -198,9 +199,28 @@ def _figure(rows: list[dict[str, object]], path: Path) -> None:
     ax.set_xlabel("buildings")
     ax.set_ylabel("time (s)")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
+
+
+def _replot(dirs: list[Path], out: Path) -> None:
+    kept: dict[tuple[float, float], dict[str, object]] = {}  # a later run of a city wins
+    for d in dirs:
+        with open(d / "runs.csv", newline="") as fh:
+            for r in csv.DictReader(fh):
+                kept[(float(r["size_m"]), float(r["seed"]))] = {
+                    k: (v == "True" if v in ("True", "False") else float(v))
+                    for k, v in r.items() if v != ""}
+    rows = list(kept.values())
+    sizes = sorted({int(float(r["size_m"])) for r in rows})  # type: ignore[arg-type]
+    cmd = "python benchmarks/whole_cities.py --replot " + " ".join(str(d) for d in dirs)
+    lines = _summary(rows, sizes, cmd)
+    lines[2] += " (the runs' own commands are in their summaries)"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "all-sizes.md").write_text("\n".join(lines) + "\n")
+    _figure(rows, out / "time-vs-buildings-all.png")
+    print("\n".join(lines))
 
 
 def main() -> None:
@@ -219,15 +239,23 @@ def main() -> None:
     ap.add_argument("--ompl-max", type=int, default=8000,
                     help="largest city (m) OMPL is run on (default 8000)")
     ap.add_argument("--out", type=Path, default=Path("docs/results/whole-cities"))
+    ap.add_argument("--replot", type=Path, nargs="+", default=None, metavar="DIR",
+                    help="run nothing: read the runs.csv of these earlier runs (a city in "
+                         "several: the last one's row) and write one summary and one figure of "
+                         "them all under --out (all-sizes.md, time-vs-buildings-all.png)")
     args = ap.parse_args()
+    if args.replot:
+        _replot(args.replot, args.out)
+        return
     from flypath.spatial.navmesh import NavMesh
     from flypath.spatial.visibility import warm
 
     warm()
     NavMesh.build([np.array([[1.0, 1.0], [2.0, 1.0], [2.0, 2.0]])], [0, 0], [5, 5]).polyline(
         [0.5, 0.5], [4.0, 4.0])
-    # compiles what a first route needs (and OMPL's line checks), untimed
-    _run(300, 0, 0, True, args.landmarks, min(args.ompl_time, 0.1))
+    # compiles what a first route needs (an 800 m city: ~400 buildings, so flyable searches a
+    # mesh, cuts it and repairs locally; and OMPL's line checks), untimed
+    _run(800, 99, 0, True, args.landmarks, min(args.ompl_time, 0.1))
     rows = []
     jobs = [(s, k) for s in args.sizes for k in args.seeds]
     for size, seed in tqdm(jobs, desc="cities"):
