@@ -83,7 +83,8 @@ def test_start_hugging_an_obstacle():
 
 
 @pytest.mark.parametrize("option, value", [("inflation", -1.0), ("sides", 4), ("max_repairs", -1),
-                                           ("tolerance", 0.0), ("backend", "x")])
+                                           ("tolerance", 0.0), ("backend", "x"),
+                                           ("repair", "some"), ("tighten", "yes")])
 def test_bad_options(option, value):
     with pytest.raises(OptionError) as err:
         make_planner("flyable", **{option: value})
@@ -524,7 +525,7 @@ def test_nearest_points_of_rectangles_circles_and_polygons():
         assert shapely.distance(g.boundary, shapely.points(foot)).max() < 1e-3
 
 
-def test_tightening_pulls_a_city_route_in_and_keeps_it_certified(monkeypatch):
+def test_tightening_pulls_a_city_route_in_and_keeps_it_certified():
     """A city route's polyline wraps its obstacles at their inflation, which the sharpest of
     their corners needed: tightening moves the other vertices in towards the obstacles by what
     their curves keep clear, and keeps the route certified, exactly verified and no slower.
@@ -533,14 +534,13 @@ def test_tightening_pulls_a_city_route_in_and_keeps_it_certified(monkeypatch):
 
     from flypath.city import City
     from flypath.geometry import bezier
-    from flypath.planners import flyable as fl
+    from flypath.planners.flyable import FlyableOptions
     from flypath.world.generate import generate_city
 
     sc = generate_city(size=1000, seed=5)
     city = City(sc)
     tight = city.route(sc.start, sc.goal)
-    monkeypatch.setattr(fl._Search, "tighten", lambda self, segs, line: segs)
-    plain = city.route(sc.start, sc.goal)
+    plain = City(sc, options=FlyableOptions(tighten=False)).route(sc.start, sc.goal)
     assert tight.success and plain.success
     short, long_ = (float(bezier.arc_length(r.segments).sum()) for r in (tight, plain))
     assert short < 0.997 * long_, (short, long_)
@@ -553,7 +553,7 @@ def test_tightening_pulls_a_city_route_in_and_keeps_it_certified(monkeypatch):
         <= city.kappa_max + 1e-9
 
 
-def test_tightening_steps_back_where_a_corner_would_turn_sharper(monkeypatch):
+def test_tightening_steps_back_where_a_corner_would_turn_sharper():
     """Vertices pulled in along a rounded corner come closer together, its corners' legs
     find less room, and a sharper corner is flown slower (a real street map's route: 2.3 s
     slower for 2 m shorter before the guard): such vertices step back, and the route flies
@@ -561,7 +561,6 @@ def test_tightening_steps_back_where_a_corner_would_turn_sharper(monkeypatch):
     from pathlib import Path
 
     from flypath.cli.common import vehicle_clearance
-    from flypath.planners import flyable as fl
     from flypath.trajectory import SpeedLimits, speed_profile
     from flypath.vehicle import load_vehicle
     from flypath.world import scenario_from_dict
@@ -576,8 +575,7 @@ def test_tightening_steps_back_where_a_corner_would_turn_sharper(monkeypatch):
                                     turn_jerk=vehicle.turn_jerk)
     budget = Budget(max_iter=5000, stop_at_first=True)
     tight = make_planner("flyable").solve(problem, budget=budget, rng=0)
-    monkeypatch.setattr(fl._Search, "tighten", lambda self, segs, line: segs)
-    plain = make_planner("flyable").solve(problem, budget=budget, rng=0)
+    plain = make_planner("flyable", tighten=False).solve(problem, budget=budget, rng=0)
     limits = SpeedLimits.for_vehicle(vehicle)
     assert tight.success and plain.success and verify_path(problem.world, tight.segments).ok
     assert speed_profile(tight.segments, limits).duration_s <= \

@@ -82,6 +82,7 @@ import shapely
 from numpy.typing import NDArray
 
 from flypath.checking import OK, SegmentChecker, points_collide
+from flypath.errors import OptionError
 from flypath.geometry import bezier
 from flypath.geometry.corners import (
     COLLINEAR_RAD,
@@ -189,6 +190,9 @@ class FlyableOptions:
         the last one that the grown obstacles block (:mod:`flypath.planners.stretch`), keeping
         the rest; ``"global"`` searches from start to goal again (the shortest polyline of the
         round, at the cost of a whole search each round).
+    tighten : bool
+        Pull the certified route in towards the obstacles it wraps, where its corners keep
+        more room than they need (:meth:`_Search.tighten`; every anytime trial too).
     """
 
     inflation: float | None = None
@@ -197,6 +201,7 @@ class FlyableOptions:
     tolerance: float = 1e-3
     backend: Literal["auto", "numba", "numpy"] = "auto"
     repair: Literal["local", "global"] = "local"
+    tighten: bool = True
 
     def __post_init__(self) -> None:
         if self.inflation is not None:
@@ -206,6 +211,8 @@ class FlyableOptions:
         check_positive("tolerance", self.tolerance, "m")
         check_choice("backend", self.backend, ("auto", "numba", "numpy"))
         check_choice("repair", self.repair, ("local", "global"))
+        if not isinstance(self.tighten, bool):
+            raise OptionError("tighten", self.tighten, "must be true or false")
 
     def inflation_for(self, n: int) -> float:
         """The extra inflation (m) of a map of ``n`` obstacles: ``inflation`` where given."""
@@ -1463,9 +1470,10 @@ class _Search:
                     if line is None or line.length >= last.length - 1e-9:
                         continue  # the same polyline: the same route
                 cand, _ = self.attempt(trial, fit="turn", line=line)
-                if cand is not None:
+                if cand is not None and self.opts.tighten:
                     assert self.last is not None  # the polyline searched, where not given
                     cand = self.tighten(cand, self.last[0] if line is None else line)
+                if cand is not None:
                     length = float(bezier.arc_length(cand).sum())
                     if length < best_len - 1e-9:
                         segs, best_len, infl = cand, length, trial
@@ -1678,7 +1686,7 @@ class Flyable:
         segs, infl = s.repair()
         if segs is None:
             return self._no_route(s, s.problem, budget, rng, record, infl)
-        if s.last is not None:  # the polyline of the route found
+        if s.last is not None and s.opts.tighten:  # s.last: the route's polyline
             segs = s.tighten(segs, s.last[0])
         stats, length = s.found(segs, infl, s.rounds)
         if not budget.stop_at_first:
