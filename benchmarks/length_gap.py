@@ -75,7 +75,7 @@ def _figure(drawn: Any, extra: float, path: Path) -> None:
     ax.plot(*bound.points.T, "b-", lw=0.8, label="lower bound (margin)")
     ax.plot(*closed.points.T, "g--", lw=0.8, label=f"shortest at margin + {extra:g} m")
     ax.set_aspect("equal")
-    ax.legend(loc="upper right", fontsize=8)
+    ax.legend(loc="lower right", fontsize=8, framealpha=0.9)
     ax.set_title(f"{sc.name}")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
