@@ -33,7 +33,6 @@ verification of the route (``verify_path`` on the true obstacles). Writes ``runs
 from __future__ import annotations
 
 import argparse
-import csv
 import multiprocessing as mp
 import platform
 import resource
@@ -43,7 +42,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _runs import write_runs  # benchmarks/ on the path (run as a script)
+from _runs import read_runs, write_runs  # benchmarks/ on the path (run as a script)
 from tqdm import tqdm
 
 
@@ -206,14 +205,7 @@ def _figure(rows: list[dict[str, object]], path: Path) -> None:
 
 
 def _replot(dirs: list[Path], out: Path) -> None:
-    kept: dict[tuple[float, float], dict[str, object]] = {}  # a later run of a city wins
-    for d in dirs:
-        with open(d / "runs.csv", newline="") as fh:
-            for r in csv.DictReader(fh):
-                row: dict[str, object] = {k: (v == "True" if v in ("True", "False") else float(v))
-                                          for k, v in r.items() if v != ""}
-                kept[(float(r["size_m"]), float(r["seed"]))] = row
-    rows = list(kept.values())
+    rows = read_runs(dirs)  # a later run of a city wins
     sizes = sorted({int(float(r["size_m"])) for r in rows})  # type: ignore[arg-type]
     cmd = "python benchmarks/local_repair.py --replot " + " ".join(str(d) for d in dirs)
     lines = _summary(rows, sizes, cmd)

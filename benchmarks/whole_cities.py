@@ -31,13 +31,13 @@ Writes ``runs.csv``, ``summary.md`` and ``time-vs-buildings.png`` (log-log) unde
 from __future__ import annotations
 
 import argparse
-import csv
 import platform
 import resource
 import time
 from pathlib import Path
 
 import numpy as np
+from _runs import read_runs, write_runs  # benchmarks/ on the path (run as a script)
 from tqdm import tqdm
 
 
@@ -205,14 +205,7 @@ def _figure(rows: list[dict[str, object]], path: Path) -> None:
 
 
 def _replot(dirs: list[Path], out: Path) -> None:
-    kept: dict[tuple[float, float], dict[str, object]] = {}  # a later run of a city wins
-    for d in dirs:
-        with open(d / "runs.csv", newline="") as fh:
-            for r in csv.DictReader(fh):
-                kept[(float(r["size_m"]), float(r["seed"]))] = {
-                    k: (v == "True" if v in ("True", "False") else float(v))
-                    for k, v in r.items() if v != ""}
-    rows = list(kept.values())
+    rows = read_runs(dirs)  # a later run of a city wins
     sizes = sorted({int(float(r["size_m"])) for r in rows})  # type: ignore[arg-type]
     cmd = "python benchmarks/whole_cities.py --replot " + " ".join(str(d) for d in dirs)
     lines = _summary(rows, sizes, cmd)
@@ -261,13 +254,7 @@ def main() -> None:
     for size, seed in tqdm(jobs, desc="cities"):
         rows.append(_run(size, seed, args.astar_max, size <= args.flyable_max, args.landmarks,
                          args.ompl_time if size <= args.ompl_max else 0.0))
-    args.out.mkdir(parents=True, exist_ok=True)
-    keys = sorted({k for r in rows for k in r}, key=lambda k: list(rows[0]).index(k)
-                  if k in rows[0] else 99)
-    with open(args.out / "runs.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        w.writerows(rows)
+    write_runs(args.out, rows)
     cmd = "python benchmarks/whole_cities.py " + " ".join(
         ["--sizes", *map(str, args.sizes), "--seeds", *map(str, args.seeds)]
         + ([f"--ompl-time {args.ompl_time:g}", f"--ompl-max {args.ompl_max}"]
