@@ -675,7 +675,7 @@ def _smooth(pts: list[np.ndarray], legs: list[float], memo: dict[Any, Any] | Non
 TIGHTEN_GAP_M = 0.05
 """What a tightened corner's curve keeps clear of the margin (m; :meth:`_Search.tighten`)."""
 TIGHTEN_STEP_M = 0.01
-"""A tightening round moves only the vertices that can come at least this much closer (m)."""
+"""Tightening moves only the vertices that can come at least this much closer (m)."""
 TIGHTEN_TRIES = 8
 """Smoothings of a tightened route at most (the vertices about what failed step back between
 them). A second round (the clearances measured again on the tightened route) took generated
@@ -1472,7 +1472,9 @@ class _Search:
                 cand, _ = self.attempt(trial, fit="turn", line=line)
                 if cand is not None and self.opts.tighten:
                     assert self.last is not None  # the polyline searched, where not given
+                    t0 = time.perf_counter_ns()
                     cand = self.tighten(cand, self.last[0] if line is None else line)
+                    self.ns[1] += time.perf_counter_ns() - t0
                 if cand is not None:
                     length = float(bezier.arc_length(cand).sum())
                     if length < best_len - 1e-9:
@@ -1687,7 +1689,9 @@ class Flyable:
         if segs is None:
             return self._no_route(s, s.problem, budget, rng, record, infl)
         if s.last is not None and s.opts.tighten:  # s.last: the route's polyline
+            t0 = time.perf_counter_ns()
             segs = s.tighten(segs, s.last[0])
+            s.ns[1] += time.perf_counter_ns() - t0  # smoothing and certification
         stats, length = s.found(segs, infl, s.rounds)
         if not budget.stop_at_first:
             segs, infl, length = s.improve(segs, infl, length)
