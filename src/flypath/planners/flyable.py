@@ -1491,10 +1491,10 @@ class _Search:
         :data:`TIGHTEN_GAP_M`, all at once, and the route is smoothed and certified again;
         the vertices about what the new one collides with, has no room at or turns sharper at
         than before (:data:`TIGHTEN_SHARPER`) step back, up to :data:`TIGHTEN_TRIES` times.
-        Kept when certified and shorter. An obstacle's
-        inflation is the room its *sharpest* corner needs (a city route's first polyline: at
-        1 m, obstacles grown to 2.25 m): the polyline's other corners wrap it wider than their
-        curves ask. Bumps' vertices stay where they are."""
+        Kept when certified and shorter. An obstacle's inflation is the room its *sharpest*
+        corner needs (a city route's first polyline: at 1 m, obstacles grown to 2.25 m): the
+        polyline's other corners wrap it wider than their curves ask. Bumps' vertices stay
+        where they are."""
         own = line.owner
         k = np.flatnonzero((own >= 0) & (own < self.n))
         foot = self.shapes.nearest(line.points[k], own[k])
