@@ -192,7 +192,8 @@ class FlyableOptions:
         round, at the cost of a whole search each round).
     tighten : bool
         Pull the certified route in towards the obstacles it wraps, where its corners keep
-        more room than they need (:meth:`_Search.tighten`; every anytime trial too).
+        more room than they need, and certify it again (every anytime trial too; false: the
+        route as the repair rounds found it).
     """
 
     inflation: float | None = None
