@@ -60,11 +60,53 @@ def convex_decompositions(polygons: Sequence[tuple[ArrayLike, Sequence[ArrayLike
                           ) -> list[tuple[list[Float], Float]]:
     """:func:`convex_decomposition` of each ``(exterior, holes)`` in ``polygons``, with one
     triangulation call and one vertex numbering for all of them (a city's footprints: 0.65 ms
-    a polygon one by one, most of it in the calls around the merging)."""
-    import shapely
-
+    a polygon one by one, most of it in the calls around the merging). A convex polygon
+    without holes is its own piece (its ring, counter-clockwise), with no triangulation."""
     if not len(polygons):
         return []
+    rings = [np.asarray(e, float).reshape(-1, 2) for e, _ in polygons]
+    turn = _turns(rings)
+    out: list[tuple[list[Float], Float] | None] = [None] * len(polygons)
+    rest = []
+    for k, (ring, (_, holes)) in enumerate(zip(rings, polygons, strict=True)):
+        if len(holes) or turn[k] == 0:
+            rest.append(k)
+        else:
+            out[k] = ([ring if turn[k] > 0 else ring[::-1].copy()], np.zeros((0, 2, 2)))
+    if rest:
+        for k, made in zip(rest, _decomposed([polygons[k] for k in rest]), strict=True):
+            out[k] = made
+    return [o for o in out if o is not None]
+
+
+def _turns(rings: list[Float]) -> NDArray[np.int64]:
+    """Per ring ``(n, 2)`` (not closed): 1 where every corner turns left or runs straight on
+    (convex, counter-clockwise), -1 where every one turns right or runs straight on (convex,
+    clockwise), 0 otherwise (not convex, or fewer than 3 points)."""
+    sizes = np.array([r.shape[0] for r in rings], dtype=np.int64)
+    out = np.zeros(len(rings), dtype=np.int64)
+    full = np.flatnonzero(sizes >= 3)
+    if not full.shape[0]:
+        return out
+    sizes = sizes[full]
+    pts = np.concatenate([rings[k] for k in full])
+    first = np.cumsum(sizes) - sizes
+    start, size = np.repeat(first, sizes), np.repeat(sizes, sizes)
+    i = np.arange(pts.shape[0])
+    a = pts - pts[start + (i - start - 1) % size]
+    b = pts[start + (i - start + 1) % size] - pts
+    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    lo, hi = np.minimum.reduceat(cross, first), np.maximum.reduceat(cross, first)
+    out[full] = np.where((lo >= 0.0) & (hi > 0.0), 1, np.where((hi <= 0.0) & (lo < 0.0), -1, 0))
+    return out
+
+
+def _decomposed(polygons: Sequence[tuple[ArrayLike, Sequence[ArrayLike]]]
+                ) -> list[tuple[list[Float], Float]]:
+    """:func:`convex_decompositions` by one constrained Delaunay triangulation of them all
+    and Hertel and Mehlhorn's merging of each polygon's triangles."""
+    import shapely
+
     geoms = [shapely.Polygon(np.asarray(e, float), [np.asarray(h, float) for h in hs])
              for e, hs in polygons]
     tris, of = shapely.get_parts(shapely.constrained_delaunay_triangles(geoms),

@@ -120,7 +120,7 @@ from flypath.spatial.meshcut import cut
 from flypath.spatial.navmesh import MESH_POLYGONS, NavMesh, meshed
 from flypath.spatial.visibility import Polygons, Polyline, shortest_polyline
 from flypath.spatial.visibility import warm as warm_visibility
-from flypath.world.obstacles import Circle, Polygon, Rect, World
+from flypath.world.obstacles import Circle, Polygon, Rect, World, polygon_geometries
 
 Stuck = tuple[int, np.ndarray]
 """An obstacle (or bump) to give more room, and the point of the route where it is needed."""
@@ -274,8 +274,7 @@ class _Shapes:
             else:
                 polys.append(i)
                 footprints.append(o)
-        geoms = np.empty(len(footprints), dtype=object)
-        geoms[:] = [f.geometry() for f in footprints]
+        geoms = polygon_geometries(footprints)
         convex = np.ones(n, dtype=bool)
         convex[polys] = [f.convex for f in footprints]
         return cls(is_rect, lo, hi, center, radius, np.array(polys, dtype=np.int64), geoms,
