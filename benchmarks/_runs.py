@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import argparse
 import csv
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -30,3 +32,29 @@ def read_runs(dirs: list[Path]) -> list[dict[str, object]]:
                     k: (v == "True" if v in ("True", "False") else float(v))
                     for k, v in r.items() if v != ""}
     return list(kept.values())
+
+
+def replot(dirs: list[Path], out: Path, script: str,
+           summary: Callable[[list[dict[str, object]], list[int], str], list[str]],
+           figure: Callable[[list[dict[str, object]], Path], None]) -> None:
+    """``script``'s ``--replot``: the rows of ``dirs`` (:func:`read_runs`) in one summary,
+    ``out/all-sizes.md`` (``summary(rows, sizes, command)``, its third line the command) and
+    one figure, ``out/time-vs-buildings-all.png`` (``figure(rows, path)``); the summary
+    printed."""
+    rows = read_runs(dirs)  # a later run of a city wins
+    sizes = sorted({int(float(r["size_m"])) for r in rows})  # type: ignore[arg-type]
+    cmd = f"python benchmarks/{script} --replot " + " ".join(str(d) for d in dirs)
+    lines = summary(rows, sizes, cmd)
+    lines[2] += " (the runs' own commands are in their summaries)"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "all-sizes.md").write_text("\n".join(lines) + "\n")
+    figure(rows, out / "time-vs-buildings-all.png")
+    print("\n".join(lines))
+
+
+def add_replot(ap: argparse.ArgumentParser) -> None:
+    """The ``--replot DIR ...`` option of :func:`replot`."""
+    ap.add_argument("--replot", type=Path, nargs="+", default=None, metavar="DIR",
+                    help="run nothing: read the runs.csv of these earlier runs (a city in "
+                         "several: the last one's row) and write one summary and one figure of "
+                         "them all under --out (all-sizes.md, time-vs-buildings-all.png)")

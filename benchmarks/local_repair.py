@@ -42,7 +42,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _runs import read_runs, write_runs  # benchmarks/ on the path (run as a script)
+from _runs import add_replot, replot, write_runs  # benchmarks/ on the path (run as a script)
 from tqdm import tqdm
 
 
@@ -204,18 +204,6 @@ def _figure(rows: list[dict[str, object]], path: Path) -> None:
     fig.savefig(path, dpi=120)
 
 
-def _replot(dirs: list[Path], out: Path) -> None:
-    rows = read_runs(dirs)  # a later run of a city wins
-    sizes = sorted({int(float(r["size_m"])) for r in rows})  # type: ignore[arg-type]
-    cmd = "python benchmarks/local_repair.py --replot " + " ".join(str(d) for d in dirs)
-    lines = _summary(rows, sizes, cmd)
-    lines[2] += " (the runs' own commands are in their summaries)"
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "all-sizes.md").write_text("\n".join(lines) + "\n")
-    _figure(rows, out / "time-vs-buildings-all.png")
-    print("\n".join(lines))
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 2000])
@@ -223,13 +211,10 @@ def main() -> None:
     ap.add_argument("--global-seeds", type=int, nargs="*", default=None,
                     help="the seeds the global variants run for (default: all)")
     ap.add_argument("--out", type=Path, default=Path("docs/results/local-repair"))
-    ap.add_argument("--replot", type=Path, nargs="+", default=None, metavar="DIR",
-                    help="run nothing: read the runs.csv of these earlier runs (a city in "
-                         "several: the last one's row) and write one summary and one figure "
-                         "of them all under --out (all-sizes.md, time-vs-buildings-all.png)")
+    add_replot(ap)
     args = ap.parse_args()
     if args.replot:
-        _replot(args.replot, args.out)
+        replot(args.replot, args.out, "local_repair.py", _summary, _figure)
         return
     glob = set(args.seeds if args.global_seeds is None else args.global_seeds)
     rows = [_in_own_process(size, seed, seed in glob) for size, seed in

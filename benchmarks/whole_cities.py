@@ -37,7 +37,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _runs import read_runs, write_runs  # benchmarks/ on the path (run as a script)
+from _runs import add_replot, replot, write_runs  # benchmarks/ on the path (run as a script)
 from tqdm import tqdm
 
 
@@ -204,18 +204,6 @@ def _figure(rows: list[dict[str, object]], path: Path) -> None:
     fig.savefig(path, dpi=120)
 
 
-def _replot(dirs: list[Path], out: Path) -> None:
-    rows = read_runs(dirs)  # a later run of a city wins
-    sizes = sorted({int(float(r["size_m"])) for r in rows})  # type: ignore[arg-type]
-    cmd = "python benchmarks/whole_cities.py --replot " + " ".join(str(d) for d in dirs)
-    lines = _summary(rows, sizes, cmd)
-    lines[2] += " (the runs' own commands are in their summaries)"
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "all-sizes.md").write_text("\n".join(lines) + "\n")
-    _figure(rows, out / "time-vs-buildings-all.png")
-    print("\n".join(lines))
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 2000, 4000, 8000])
@@ -232,13 +220,10 @@ def main() -> None:
     ap.add_argument("--ompl-max", type=int, default=8000,
                     help="largest city (m) OMPL is run on (default 8000)")
     ap.add_argument("--out", type=Path, default=Path("docs/results/whole-cities"))
-    ap.add_argument("--replot", type=Path, nargs="+", default=None, metavar="DIR",
-                    help="run nothing: read the runs.csv of these earlier runs (a city in "
-                         "several: the last one's row) and write one summary and one figure of "
-                         "them all under --out (all-sizes.md, time-vs-buildings-all.png)")
+    add_replot(ap)
     args = ap.parse_args()
     if args.replot:
-        _replot(args.replot, args.out)
+        replot(args.replot, args.out, "whole_cities.py", _summary, _figure)
         return
     from flypath.spatial.navmesh import NavMesh
     from flypath.spatial.visibility import warm
