@@ -14,7 +14,8 @@ What runs
     everywhere (range, goal bias, rewiring), the path-length objective, ``--time-limit``
     seconds per run (of this process's CPU time by default, ``--clock cpu``, so that other jobs
     on a shared machine do not cut OMPL's search short); RRT and RRTConnect return their first
-    route, the RRT* planners use the whole time. flypath: ``flyable``, ``g2-bezier-rrt``,
+    route, the RRT* planners use the whole time (``runs.csv`` has when their first route came,
+    ``first_cpu_ms``, and its length, ``first_length_m``). flypath: ``flyable``, ``g2-bezier-rrt``,
     ``bezier-rrt`` (C1 variant), ``rrt`` (first route) and ``rrt-star`` (whole budget), with
     the 5 000-iteration budget of ``flypath bench``. Seeds: ``run_seeds(0, runs)`` of
     ``flypath.benchmark.runner``, those of ``flypath bench --seed 0``; OMPL gets the same
@@ -279,14 +280,13 @@ def _states_xy(path: Any, dubins: bool) -> tuple[Float, Float]:
 
 
 def run_ompl(ompl: tuple[Any, Any, Any], scene: Scene, name: str, seed: int,
-             time_limit: float, clock: str = "cpu", stop_at_first: bool = False,
-             reach_m: float | None = None) -> tuple[dict[str, Any], Float | None]:
+             time_limit: float, clock: str = "cpu", reach_m: float | None = None
+             ) -> tuple[dict[str, Any], Float | None]:
     """One OMPL run: its row (times, the route's checks) and its route's points (None without
     one). The row's ``first_cpu_ms`` / ``first_ms`` and ``first_length_m``: when the first exact
     solution was there (the termination condition looks after every iteration) and its
-    length; ``stop_at_first``: stop there (else the planner runs to ``time_limit``). With
-    ``reach_m``, ``reach_cpu_ms`` / ``reach_ms``: when its best route was first no longer than
-    that (absent if never)."""
+    length. With ``reach_m``, ``reach_cpu_ms`` / ``reach_ms``: when its best route was first
+    no longer than that (absent if never)."""
     ob, og, ou = ompl
     dubins = name == "DubinsRRTstar"
     # OMPL warns that a seed set after its first generator "will not lead to deterministic
@@ -301,7 +301,7 @@ def run_ompl(ompl: tuple[Any, Any, Any], scene: Scene, name: str, seed: int,
     planner = cls(si)
     planner.setProblemDefinition(pdef)
     planner.setup()
-    first: dict[str, float] = {}
+    marks: dict[str, float] = {}
     # RRT* keeps its best route to itself until the run ends (then adds it to the problem
     # definition): its best cost (the length, with this objective) says when it has one
     best = (lambda: planner.bestCost().value()) if hasattr(planner, "bestCost") else \
@@ -310,21 +310,20 @@ def run_ompl(ompl: tuple[Any, Any, Any], scene: Scene, name: str, seed: int,
     def done() -> bool:
         # the limit counts this process's CPU time (``clock="cpu"``: not other jobs' load)
         cpu_s = time.process_time() - c0
-        if (not first or (reach_m is not None and "reach_ms" not in first)) \
+        if (not marks or (reach_m is not None and "reach_ms" not in marks)) \
                 and math.isfinite(length := best()):
             ms = 1e3 * (time.perf_counter() - t0)
-            if not first:
-                first.update(first_cpu_ms=1e3 * cpu_s, first_ms=ms, first_length_m=length)
+            if not marks:
+                marks.update(first_cpu_ms=1e3 * cpu_s, first_ms=ms, first_length_m=length)
             if reach_m is not None and length <= reach_m:
-                first.update(reach_cpu_ms=1e3 * cpu_s, reach_ms=ms)
-        spent = cpu_s if clock == "cpu" else time.perf_counter() - t0
-        return spent >= time_limit or (stop_at_first and bool(first))
+                marks.update(reach_cpu_ms=1e3 * cpu_s, reach_ms=ms)
+        return (cpu_s if clock == "cpu" else time.perf_counter() - t0) >= time_limit
 
     c0, t0 = time.process_time(), time.perf_counter()
     planner.solve(ob.PlannerTerminationCondition(done))
     cpu, ms = 1e3 * (time.process_time() - c0), 1e3 * (time.perf_counter() - t0)
     row: dict[str, Any] = {"library": "ompl", "planner": name, "total_ms": ms, "cpu_ms": cpu,
-                           "solved": bool(pdef.hasExactSolution()), **first}
+                           "solved": bool(pdef.hasExactSolution()), **marks}
     if isinstance(planner, og.RRTstar):
         row["iterations"] = planner.numIterations()
     if not row["solved"]:
@@ -510,9 +509,9 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - t0
     load1 = os.getloadavg()[0]
     keys = ["scene", "library", "planner", "run", "seed", "solved", "collided", "length_m",
-            "ompl_length_m", "lower_bound_m", "ratio", "cpu_ms", "total_ms", "iterations",
-            "kappa_max",
-            "kappa_jump", "heading_jump_rad", "tangent_err_rad", "min_clearance_m"]
+            "ompl_length_m", "lower_bound_m", "ratio", "cpu_ms", "total_ms", "first_cpu_ms",
+            "first_ms", "first_length_m", "iterations", "kappa_max", "kappa_jump",
+            "heading_jump_rad", "tangent_err_rad", "min_clearance_m"]
     with open(out / "runs.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
