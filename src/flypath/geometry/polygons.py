@@ -111,7 +111,8 @@ def _decomposed(polygons: Sequence[tuple[ArrayLike, Sequence[ArrayLike]]]
              for e, hs in polygons]
     tris, of = shapely.get_parts(shapely.constrained_delaunay_triangles(geoms),
                                  return_index=True)
-    xy = shapely.get_coordinates(shapely.get_exterior_ring(tris)).reshape(-1, 4, 2)[:, :3]
+    # a triangle has no holes: its coordinates are its closed exterior ring, 4 points
+    xy = shapely.get_coordinates(tris).reshape(-1, 4, 2)[:, :3]
     e0 = xy[:, 1] - xy[:, 0]
     e1 = xy[:, 2] - xy[:, 0]
     area2 = e0[:, 0] * e1[:, 1] - e0[:, 1] * e1[:, 0]
