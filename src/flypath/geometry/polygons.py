@@ -66,17 +66,11 @@ def convex_decompositions(polygons: Sequence[tuple[ArrayLike, Sequence[ArrayLike
         return []
     rings = [np.asarray(e, float).reshape(-1, 2) for e, _ in polygons]
     turn = _turns(rings)
-    out: list[tuple[list[Float], Float] | None] = [None] * len(polygons)
-    rest = []
-    for k, (ring, (_, holes)) in enumerate(zip(rings, polygons, strict=True)):
-        if len(holes) or turn[k] == 0:
-            rest.append(k)
-        else:
-            out[k] = ([ring if turn[k] > 0 else ring[::-1].copy()], np.zeros((0, 2, 2)))
-    if rest:
-        for k, made in zip(rest, _decomposed([polygons[k] for k in rest]), strict=True):
-            out[k] = made
-    return [o for o in out if o is not None]
+    rest = [k for k, (_, holes) in enumerate(polygons) if len(holes) or turn[k] == 0]
+    made = iter(_decomposed([polygons[k] for k in rest]) if rest else [])
+    return [next(made) if len(holes) or turn[k] == 0 else
+            ([ring if turn[k] > 0 else ring[::-1].copy()], np.zeros((0, 2, 2)))
+            for k, (ring, (_, holes)) in enumerate(zip(rings, polygons, strict=True))]
 
 
 def _turns(rings: list[Float]) -> NDArray[np.int64]:

@@ -923,8 +923,8 @@ class _Search:
         footprint's point nearest ``at`` (an existing one there, or a new one starting at the
         footprint's inflation, at least 0: the footprint may be shrunk where it is near the
         start or goal). Returns its index and the inflation extended to it."""
-        geom = self.shapes.geoms[int(np.searchsorted(self.shapes.poly, o))]
-        c = np.asarray(shapely.shortest_line(geom, shapely.Point(at)).coords[0])
+        c = self.shapes.nearest(np.asarray(at, dtype=float).reshape(1, 2),
+                                np.array([o], dtype=np.int64))[0]
         if self.bumps.shape[0]:
             near = np.flatnonzero(np.hypot(*(self.bumps - c).T) < 1e-6)
             if near.shape[0]:
