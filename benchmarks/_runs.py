@@ -8,6 +8,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 
 def write_runs(out: Path, rows: list[dict[str, Any]]) -> None:
     """``out/runs.csv`` of ``rows`` (the columns every row has any of, in first-seen order),
@@ -18,6 +20,13 @@ def write_runs(out: Path, rows: list[dict[str, Any]]) -> None:
         w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         w.writerows(rows)
+
+
+def median_text(rows: list[dict[str, Any]] | list[dict[str, object]], key: str,
+                fmt: str = ".3g") -> str:
+    """The median of ``key`` over the rows that have it, formatted (``"-"`` for none)."""
+    v = [float(r[key]) for r in rows if key in r]  # type: ignore[arg-type]
+    return f"{np.median(v):{fmt}}" if v else "-"
 
 
 def read_runs(dirs: list[Path]) -> list[dict[str, object]]:

@@ -28,7 +28,6 @@ route (``verify_path`` on the true obstacles). Writes ``runs.csv``, ``summary.md
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import platform
 import resource
@@ -37,7 +36,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _runs import write_runs  # benchmarks/ on the path (run as a script)
+from _runs import add_replot, median_text, replot, write_runs  # benchmarks/ on the path
 from tqdm import tqdm
 
 VARIANTS = ("rebuild", "cut", "kept")
@@ -103,10 +102,7 @@ def _summary(rows: list[dict[str, object]], sizes: list[int], seeds: list[int]) 
              "peak RSS MB |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
 
-    def med(rs: list[dict[str, object]], k: str, fmt: str = ".3g") -> str:
-        v = [float(r[k]) for r in rs if k in r]  # type: ignore[arg-type]
-        return f"{np.median(v):{fmt}}" if v else "-"
-
+    med = median_text
     def found(rs: list[dict[str, object]], v: str) -> str:
         ok = sum(bool(r.get(f"{v}_ok")) for r in rs)
         ver = sum(bool(r.get(f"{v}_verified")) for r in rs)
@@ -120,6 +116,13 @@ def _summary(rows: list[dict[str, object]], sizes: list[int], seeds: list[int]) 
             f"| {med(rs, 'cut_rounds', '.0f')} | {found(rs, 'cut')} | "
             f"{med(rs, 'kept_build_s')} s | {med(rs, 'kept_s')} s | {found(rs, 'kept')} | "
             f"{med(rs, 'cut_over_bound', '.4f')} | {med(rs, 'peak_rss_mb', '.0f')} |")
+    return lines
+
+
+def _replotted(rows: list[dict[str, object]], sizes: list[int], cmd: str) -> list[str]:
+    """:func:`_summary` of earlier runs' ``rows`` with ``cmd`` as its command line."""
+    lines = _summary(rows, sizes, sorted({int(float(r["seed"])) for r in rows}))  # type: ignore[arg-type]
+    lines[2] = f"`{cmd}`"
     return lines
 
 
@@ -151,28 +154,10 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 2000, 4000])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--out", type=Path, default=Path("docs/results/city-routes"))
-    ap.add_argument("--replot", type=Path, nargs="+", default=None, metavar="DIR",
-                    help="run nothing: read the runs.csv of these earlier runs and write one "
-                         "summary and one figure of them all under --out (all-sizes.md, "
-                         "time-vs-buildings-all.png)")
+    add_replot(ap)
     args = ap.parse_args()
     if args.replot:
-        rows = []
-        for d in args.replot:
-            with open(d / "runs.csv", newline="") as fh:
-                rows += [{k: v for k, v in r.items() if v != ""} for r in csv.DictReader(fh)]
-        for r in rows:
-            for k, v in r.items():
-                r[k] = v == "True" if v in ("True", "False") else float(v)
-        sizes = sorted({int(float(r["size_m"])) for r in rows})  # type: ignore[arg-type]
-        seeds = sorted({int(float(r["seed"])) for r in rows})  # type: ignore[arg-type]
-        lines = _summary(rows, sizes, seeds)
-        lines[2] = "`python benchmarks/city_routes.py --replot " + " ".join(
-            str(d) for d in args.replot) + "` (the runs' own commands are in their summaries)"
-        args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "all-sizes.md").write_text("\n".join(lines) + "\n")
-        _figure(rows, args.out / "time-vs-buildings-all.png")
-        print("\n".join(lines))
+        replot(args.replot, args.out, "city_routes.py", _replotted, _figure)
         return
     _run(1000, 99)  # compiles what the routes need, untimed
     rows = [_run(size, seed) for size, seed in

@@ -42,7 +42,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _runs import add_replot, replot, write_runs  # benchmarks/ on the path (run as a script)
+from _runs import (  # benchmarks/ on the path (run as a script)
+    add_replot,
+    median_text,
+    replot,
+    write_runs,
+)
 from tqdm import tqdm
 
 
@@ -150,10 +155,7 @@ def _summary(rows: list[dict[str, object]], sizes: list[int], cmd: str) -> list[
              "| city | buildings | seeds | variant | time | rounds | routes | length / bound |",
              "|---|---|---|---|---|---|---|---|"]
 
-    def med(rs: list[dict[str, object]], k: str, fmt: str = ".3g") -> str:
-        v = [float(r[k]) for r in rs if k in r]  # type: ignore[arg-type]
-        return f"{np.median(v):{fmt}}" if v else "-"
-
+    med = median_text
     for size in sizes:
         rs = [r for r in rows if r["size_m"] == size]
         head = f"| {size / 1000:g} km | {med(rs, 'buildings', '.0f')} |"

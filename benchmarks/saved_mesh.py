@@ -27,8 +27,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-from _runs import write_runs  # benchmarks/ on the path (run as a script)
+from _runs import median_text, write_runs  # benchmarks/ on the path (run as a script)
 from tqdm import tqdm
 
 from flypath.checking import verify_path
@@ -80,7 +79,7 @@ def _summary(rows: list[dict[str, Any]], sizes: list[int], cmd: str) -> list[str
         rs = [r for r in rows if r["size_m"] == size]
 
         def med(k: str, fmt: str = ".3g", rs: list[dict[str, Any]] = rs) -> str:
-            return f"{np.median([r[k] for r in rs if k in r]):{fmt}}"
+            return median_text(rs, k, fmt)
 
         found = sum(r["found"] for r in rs)
         ver = sum(bool(r.get("verified")) for r in rs)

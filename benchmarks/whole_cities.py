@@ -37,7 +37,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _runs import add_replot, replot, write_runs  # benchmarks/ on the path (run as a script)
+from _runs import (  # benchmarks/ on the path (run as a script)
+    add_replot,
+    median_text,
+    replot,
+    write_runs,
+)
 from tqdm import tqdm
 
 
@@ -127,11 +132,6 @@ def _ompl(row: dict[str, object], sc: object, bound: float, limit: float) -> Non
         row["ompl_verified"] = not out["collided"]
 
 
-def _med(rs: list[dict[str, object]], k: str, fmt: str = ".3g") -> str:
-    v = [float(r[k]) for r in rs if k in r]  # type: ignore[arg-type]
-    return f"{np.median(v):{fmt}}" if v else "-"
-
-
 def _summary(rows: list[dict[str, object]], sizes: list[int], cmd: str) -> list[str]:
     lines = [f"# Whole cities ({platform.node()}, {time.strftime('%Y-%m-%d')})", "",
              f"`{cmd}`", "", "Medians over the seeds (s, wall clock, one process, 2 cores):", "",
@@ -139,7 +139,7 @@ def _summary(rows: list[dict[str, object]], sizes: list[int], cmd: str) -> list[
              "| query with landmarks | expanded | bitangent A* | same length | flyable (City) "
              "| flyable / bound | verified | peak RSS MB |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    med = _med
+    med = median_text
     for size in sizes:
         rs = [r for r in rows if r["size_m"] == size]
         same = [bool(r["same_length"]) for r in rs if "same_length" in r] + [
