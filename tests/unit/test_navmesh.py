@@ -324,3 +324,49 @@ def test_shortest_keeps_its_mesh_and_reuses_it_only_for_the_same_scene(tmp_path,
     path.write_bytes(b"not a mesh")
     assert main(["shortest", "medium", "--mesh", str(path)]) == 0
     assert "built" in capsys.readouterr().out
+
+
+def _brute_pairs(pts, segs, owner):
+    p, q = pts[segs[:, 0]], pts[segs[:, 1]]
+    lo, hi = np.minimum(p, q), np.maximum(p, q)
+    meet = (lo[:, None, :] <= hi[None, :, :]).all(axis=2) \
+        & (lo[None, :, :] <= hi[:, None, :]).all(axis=2)
+    if owner is not None:
+        meet &= owner[:, None] != owner[None, :]
+    a, b = np.nonzero(np.triu(meet, 1))
+    return np.column_stack([a, b])
+
+
+_FEW = st.integers(0, 12).map(float)  # a coarse lattice: boxes touch, overlap, degenerate
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(_FEW, _FEW, _FEW, _FEW, st.integers(-1, 3)), min_size=1,
+                max_size=40), st.booleans())
+def test_segment_pairs_whose_boxes_meet_are_all_found_through_the_grid(rows, by_owner):
+    """The noding's candidate pairs: every pair of segments whose (closed) boxes meet, of
+    different owners where owners are given, each once and in order, as an all-pairs test
+    finds them."""
+    arr = np.array(rows, dtype=float)
+    pts = np.ascontiguousarray(arr[:, :4].reshape(-1, 2))
+    segs = np.arange(pts.shape[0], dtype=np.int64).reshape(-1, 2)
+    owner = arr[:, 4].astype(np.int64) if by_owner else None
+    got = navmesh._meeting_pairs(pts, segs, owner)
+    assert np.array_equal(got, _brute_pairs(pts, segs, owner))
+
+
+def test_a_triangles_wall_edges_are_the_segments_given_to_the_triangulation():
+    """``_wall_edges`` against the keys of the segments looked up one by one."""
+    import triangle
+
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(0, 100, (200, 2))
+    segs = np.array([[i, i + 1] for i in range(0, 200, 4)], dtype=np.int64)
+    out = triangle.triangulate({"vertices": pts, "segments": segs}, "pQn")
+    tri = np.asarray(out["triangles"], dtype=np.int64)
+    walls = navmesh._wall_edges(tri, np.asarray(out["segments"], dtype=np.int64),
+                                out["vertices"].shape[0])
+    keys = {tuple(sorted(s)) for s in np.asarray(out["segments"]).tolist()}
+    want = np.array([[tuple(sorted((t[k], t[(k + 1) % 3]))) in keys for k in range(3)]
+                     for t in tri.tolist()])
+    assert want.any() and np.array_equal(walls, want)

@@ -54,9 +54,9 @@ from flypath.spatial.navmesh import (
     _corners,
     _extra_grid,
     _faces,
-    _member,
     _noded,
     _triangle_boxes,
+    _wall_edges,
 )
 
 __all__ = ["cut"]
@@ -191,11 +191,8 @@ def _free_faces(uniq: Float, segs: Int, hole_polys: NDArray[np.object_],
     cw = cross < 0
     lt[cw] = lt[cw][:, [0, 2, 1]]
     la[cw] = la[cw][:, [2, 1, 0]]
-    nl = np.int64(lv.shape[0] + 1)
-    out_segs = np.sort(np.asarray(out["segments"], dtype=np.int64), axis=1)
-    e0 = np.minimum(lt, lt[:, [1, 2, 0]])
-    e1 = np.maximum(lt, lt[:, [1, 2, 0]])
-    face, first = _faces(la, _member(e0 * nl + e1, np.sort(out_segs[:, 0] * nl + out_segs[:, 1])))
+    face, first = _faces(la, _wall_edges(
+        lt, np.ascontiguousarray(out["segments"], dtype=np.int64), lv.shape[0]))
     big = np.full(first.shape[0], -1, dtype=np.int64)
     order = np.lexsort((np.abs(cross), face))
     big[face[order]] = order  # the last (largest) of each face wins

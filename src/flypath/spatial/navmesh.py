@@ -732,22 +732,61 @@ def _corners(verts: Float, tri: NDArray[np.int64], adj: NDArray[np.int64]
     return corner, pinch_at, pinch_tri
 
 
+@kernel
+def _box_pairs(boxes, owner, geo, gidx):  # type: ignore[no-untyped-def]
+    """The pairs ``(a, b)``, ``a < b``, of the ``boxes`` ``(n, 4)`` that meet (closed boxes:
+    touching counts) and whose ``owner`` differs (all pairs where ``owner`` is empty), found
+    through the grid ``(geo, gidx)`` of those boxes: ``(k, 2)``, by ``a`` then ``b``."""
+    n = boxes.shape[0]
+    found = np.empty(n, dtype=np.int64)
+    out = np.empty((max(4 * n, 16), 2), dtype=np.int64)
+    k = 0
+    anyone = owner.shape[0] == 0
+    for a in range(n):
+        x0, y0, x1, y1 = boxes[a, 0], boxes[a, 1], boxes[a, 2], boxes[a, 3]
+        m = _grid.gather(geo, gidx, x0, y0, x1, y1, found)
+        for q in range(m):
+            b = found[q]
+            if b <= a or not (anyone or owner[a] != owner[b]):
+                continue
+            if boxes[b, 0] <= x1 and x0 <= boxes[b, 2] and boxes[b, 1] <= y1 \
+                    and y0 <= boxes[b, 3]:
+                if k == out.shape[0]:
+                    out = _grow(out, k)
+                out[k, 0] = a
+                out[k, 1] = b
+                k += 1
+    res = out[:k].copy()
+    return res[np.argsort(res[:, 0] * n + res[:, 1], kind="mergesort")]
+
+
+def _meeting_pairs(pts: Float, segs: NDArray[np.int64], owner: NDArray[np.int64] | None = None
+                   ) -> NDArray[np.int64]:
+    """:func:`_box_pairs` of the segments ``segs`` of ``pts`` (their boxes, on a grid of
+    them), with different ``owner`` where given: ``(k, 2)``."""
+    if not segs.shape[0]:
+        return np.zeros((0, 2), dtype=np.int64)
+    p, q = pts[segs[:, 0]], pts[segs[:, 1]]
+    boxes = np.ascontiguousarray(np.column_stack([np.minimum(p, q), np.maximum(p, q)]))
+    lo, hi = boxes[:, :2].min(axis=0), boxes[:, 2:].max(axis=0)
+    index = GridIndex.from_boxes(boxes, boxes.shape[0], lo, hi)
+    own = np.zeros(0, dtype=np.int64) if owner is None else np.ascontiguousarray(owner)
+    return _box_pairs(boxes, own, index.geo, index.gidx)  # type: ignore[no-any-return]
+
+
 def _crossing(pts: Float, segs: NDArray[np.int64], seg_poly: NDArray[np.int64]
-              ) -> tuple[NDArray[np.bool_], Any]:
+              ) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
     """Per segment: may it cross or overlap another? Those whose box meets the box of another
     polygon's segment or of the map's edges, and the map's edges; the others cross nothing (a
     polygon's own edges are a simple ring, and segments that meet share their end vertex).
     Asked of the segments, not of the polygons' boxes: the footprints of a street block touch
     their neighbours along a few edges, and only those need noding (at 2 km, 6 000 of 15 700
     segments where the polygons' boxes marked 13 300). Also returns what :func:`_noded` takes
-    as ``near``: the segments as lines and the pairs whose boxes meet."""
-    import shapely  # noqa: PLC0415 - a dependency; only the mesh needs it here
-
-    lines = shapely.linestrings(pts[segs])
-    a, b = shapely.STRtree(lines).query(lines)  # the segments' boxes (exact comparisons)
+    as ``pairs``: those pairs of segments (of different polygons) whose boxes meet."""
+    pairs = _meeting_pairs(pts, segs, seg_poly)
     out = seg_poly < 0
-    out[a[seg_poly[a] != seg_poly[b]]] = True
-    return out, (lines, a, b)
+    out[pairs.reshape(-1)] = True
+    return out, pairs
 
 
 def _components(a: NDArray[np.int64], b: NDArray[np.int64], n: int) -> NDArray[np.int64]:
@@ -767,13 +806,33 @@ def _components(a: NDArray[np.int64], b: NDArray[np.int64], n: int) -> NDArray[n
     return np.unique(label, return_inverse=True)[1].reshape(-1).astype(np.int64)
 
 
-def _member(keys: NDArray[np.int64], table: NDArray[np.int64]) -> NDArray[np.bool_]:
-    """``np.isin(keys, table)`` for a sorted ``table``, by binary search (an 8 km city's
-    triangle edges: ~0.3 s, ~0.7 s by ``np.isin``)."""
-    if not table.shape[0]:
-        return np.zeros(keys.shape, dtype=bool)
-    at = np.minimum(np.searchsorted(table, keys), table.shape[0] - 1)
-    return table[at] == keys
+@kernel
+def _wall_edges(tri, segs, nv):  # type: ignore[no-untyped-def]
+    """Per edge of each triangle (edge ``k`` from vertex ``k`` to ``k + 1``): is it one of the
+    ``segments`` ``(s, 2)`` (of ``nv`` vertices)? ``(m, 3)`` booleans, through the segments
+    listed per lower vertex (an 8 km city's triangle edges: 25 ms, 0.22 s by a binary search
+    of the sorted keys)."""
+    at = np.zeros(nv + 1, dtype=np.int64)
+    for s in range(segs.shape[0]):
+        at[min(segs[s, 0], segs[s, 1]) + 1] += 1
+    for v in range(nv):
+        at[v + 1] += at[v]
+    upper = np.empty(segs.shape[0], dtype=np.int64)
+    fill = at[:nv].copy()
+    for s in range(segs.shape[0]):
+        v = min(segs[s, 0], segs[s, 1])
+        upper[fill[v]] = max(segs[s, 0], segs[s, 1])
+        fill[v] += 1
+    out = np.zeros(tri.shape, dtype=np.bool_)
+    for t in range(tri.shape[0]):
+        for k in range(3):
+            a = min(tri[t, k], tri[t, (k + 1) % 3])
+            b = max(tri[t, k], tri[t, (k + 1) % 3])
+            for j in range(at[a], at[a + 1]):
+                if upper[j] == b:
+                    out[t, k] = True
+                    break
+    return out
 
 
 def _sorted_unique(a: NDArray[Any]) -> NDArray[Any]:
@@ -784,33 +843,37 @@ def _sorted_unique(a: NDArray[Any]) -> NDArray[Any]:
 
 
 def _noded(pts: Float, segs: NDArray[np.int64], owner: NDArray[np.int64],
-           crossing: NDArray[np.bool_], near: Any = None
+           crossing: NDArray[np.bool_], pairs: NDArray[np.int64] | None = None
            ) -> tuple[Float, NDArray[np.int64], NDArray[np.int64]]:
     """The segments cut where they cross or overlap (GEOS's noding, ``shapely.node``, over the
     segments ``crossing`` marks; the others are kept as they are), so that the triangulation is
     given a plane graph (Triangle's own handling of crossing segments fails on near-degenerate
-    overlaps). New points (crossings) are owned by no polygon. ``near``: every segment as a
-    line and the pairs whose boxes meet, where the caller has them (:func:`_crossing`)."""
+    overlaps). New points (crossings) are owned by no polygon. ``pairs``: the pairs of
+    segments (numbered among all) that may cross, where the caller has them
+    (:func:`_crossing`); else every pair of ``crossing`` segments whose boxes meet."""
     import shapely  # noqa: PLC0415 - a dependency; only the mesh needs it here
 
     old_c = np.ascontiguousarray(pts).view(np.complex128).reshape(-1)  # sorted already
     if crossing.any():
-        if near is None:
-            lines = shapely.linestrings(pts[segs[crossing]])
-            a, b = shapely.STRtree(lines).query(lines)
-        else:  # the pairs among the crossing segments, numbered among them
-            every, a, b = near
-            lines = every[crossing]
-            both = crossing[a] & crossing[b]
-            at = np.cumsum(crossing) - 1
-            a, b = at[a[both]], at[b[both]]
+        some = segs[crossing]
+        if pairs is None:
+            pr = _meeting_pairs(pts, some)
+        else:  # numbered among the crossing segments (both of a pair are)
+            pr = (np.cumsum(crossing) - 1)[pairs]
         # noded group by group (segments joined by touching boxes): GEOS's noding of one
         # city-wide collection grew faster than the segments (4 km: 0.60 s, 0.32 s so)
-        group = _components(a, b, lines.shape[0])
+        group = _components(pr[:, 0], pr[:, 1], some.shape[0])
         order = np.argsort(group, kind="stable")
-        parts = shapely.get_parts(shapely.node(
-            shapely.multilinestrings(lines[order], indices=group[order])))
-        coords, part = shapely.get_coordinates(parts, return_index=True)
+        lines = np.arange(0, 2 * some.shape[0] + 1, 2, dtype=np.int64)
+        members = np.searchsorted(group[order], np.arange(int(group.max()) + 2))
+        noded = shapely.node(shapely.from_ragged_array(
+            shapely.GeometryType.MULTILINESTRING,
+            np.ascontiguousarray(pts[some[order]].reshape(-1, 2)), (lines, members)))
+        coords = shapely.get_coordinates(noded)
+        if coords.shape[0] == 2 * int(shapely.get_num_geometries(noded).sum()):
+            part = np.repeat(np.arange(coords.shape[0] // 2), 2)  # every piece one segment
+        else:
+            coords, part = shapely.get_coordinates(shapely.get_parts(noded), return_index=True)
     else:
         coords, part = np.zeros((0, 2)), np.zeros(0, dtype=np.int64)
     cc = np.ascontiguousarray(coords).view(np.complex128).reshape(-1)
@@ -950,8 +1013,8 @@ class NavMesh:
         key, once = np.unique(segs[:, 0] * nu + segs[:, 1], return_index=True)
         segs = np.column_stack([key // nu, key % nu])
         seg_poly = seg_poly[once]
-        crossing, near = _crossing(uniq, segs, seg_poly)
-        uniq, segs, owner_u = _noded(uniq, segs, owner_u, crossing, near)
+        crossing, pairs = _crossing(uniq, segs, seg_poly)
+        uniq, segs, owner_u = _noded(uniq, segs, owner_u, crossing, pairs)
         out = triangle.triangulate({"vertices": uniq, "segments": segs}, "pQn")
         verts = np.ascontiguousarray(out["vertices"], dtype=float)
         tri = np.ascontiguousarray(out["triangles"], dtype=np.int64)
@@ -969,11 +1032,8 @@ class NavMesh:
             adj[cw] = adj[cw][:, [2, 1, 0]]
         # faces: triangles joined across edges that are no polygon's edge, each wholly inside
         # or outside every polygon; one centroid per face decides
-        nv = np.int64(verts.shape[0] + 1)
-        e0 = np.minimum(tri, tri[:, [1, 2, 0]])
-        e1 = np.maximum(tri, tri[:, [1, 2, 0]])
-        out_segs = np.sort(np.asarray(out["segments"], dtype=np.int64), axis=1)
-        wall = _member(e0 * nv + e1, np.sort(out_segs[:, 0] * nv + out_segs[:, 1]))
+        wall = _wall_edges(tri, np.ascontiguousarray(out["segments"], dtype=np.int64),
+                           verts.shape[0])
         face, first = _faces(adj, wall)
         fc = verts[tri[first]].mean(axis=1)
         grid = GridIndex.from_boxes(pg.boxes, len(pg), lo_a, hi_a) if len(pg) else \
