@@ -700,6 +700,11 @@ class _CitySearch(_Search):
         assert city is not None
         return city._mesh_for(self.search_shapes, infl, sides, world.lo, world.hi)
 
+    def may_take_corridor(self) -> bool:
+        city, world = self.city, self.problem.world
+        assert city is not None
+        return city._mesh is None or city._mesh[0] != _map_key(world.lo, world.hi)
+
 
 def _run_chunk(city: City, pts: NDArray[np.float64], pairs: list[tuple[int, int]], seed: int
                ) -> list[tuple[float, float, str, int, float]]:

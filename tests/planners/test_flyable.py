@@ -84,7 +84,8 @@ def test_start_hugging_an_obstacle():
 
 @pytest.mark.parametrize("option, value", [("inflation", -1.0), ("sides", 4), ("max_repairs", -1),
                                            ("tolerance", 0.0), ("backend", "x"),
-                                           ("repair", "some"), ("tighten", "yes")])
+                                           ("repair", "some"), ("tighten", "yes"),
+                                           ("corridor", -1.0)])
 def test_bad_options(option, value):
     with pytest.raises(OptionError) as err:
         make_planner("flyable", **{option: value})
@@ -580,3 +581,80 @@ def test_tightening_steps_back_where_a_corner_would_turn_sharper():
     assert tight.success and plain.success and verify_path(problem.world, tight.segments).ok
     assert speed_profile(tight.segments, limits).duration_s <= \
         speed_profile(plain.segments, limits).duration_s + 1e-6
+
+
+# -- the corridor -----------------------------------------------------------------------------
+
+
+def _certified_and_verified(world, res, kappa_max):
+    check = SegmentChecker(world, kappa_max=kappa_max, mode="certified")
+    assert (check.check_batch(res.segments) == 0).all()
+    assert verify_path(world, res.segments).ok
+
+
+def test_a_city_trip_is_first_searched_in_a_corridor_about_it():
+    """On a 2 km city the first search takes the 200 m corridor; the route is certified,
+    exactly verified, and about as long as the one searched on the whole map's mesh."""
+    from flypath.city import City
+    from flypath.planners.flyable import FlyableOptions
+    from flypath.world.generate import generate_city
+
+    sc = generate_city(size=2000, seed=1)
+    city = City(sc)
+    res = city.route(sc.start, sc.goal)
+    whole = City(sc, options=FlyableOptions(corridor=0.0)).route(sc.start, sc.goal)
+    assert res.success and whole.success
+    assert res.stats["corridor_m"] == 200.0 and whole.stats["corridor_m"] == 0.0
+    _certified_and_verified(city.world, res, city.kappa_max)
+    assert verify_path(sc.world(), res.segments).ok
+    length, whole_length = (path_metrics(r.segments).length_m for r in (res, whole))
+    assert length <= 1.01 * whole_length
+
+
+def _walled_field(gap_at: float):
+    """A 3 km by 3 km map with 320 small boxes in a far corner (a meshed map) and a wall
+    across the trip, from 300 m below the line to ``gap_at`` above it."""
+    boxes = [Rect((2600 + 20 * i, 100 + 20 * j), (2605 + 20 * i, 105 + 20 * j))
+             for i in range(16) for j in range(20)]
+    wall = Rect((1400, 1200), (1420, 1500 + gap_at))
+    return World.from_obstacles([0, 0], [3000, 3000], [*boxes, wall], margin=2.0)
+
+
+@pytest.mark.parametrize("gap_at, half", [(300.0, 400.0), (196.5, 400.0), (150.0, 200.0)])
+def test_a_corridor_whose_way_is_walled_is_searched_again_twice_as_wide(gap_at, half):
+    """A wall ending 300 m from the line closes the 200 m corridor; one whose grown end
+    (margin 2 m, inflation 1 m) comes 0.5 m from the corridor's wall leaves a polyline that
+    close to it; both are searched again in the 400 m corridor. One ending 150 m from the
+    line leaves the 200 m corridor's polyline clear of its walls. The route goes round the
+    wall's end, as on the whole map."""
+    world = _walled_field(gap_at)
+    problem = Problem(world, [100, 1500], [2900, 1500])
+    res = make_planner("flyable").solve(problem, rng=0)
+    whole = make_planner("flyable", corridor=0.0).solve(problem, rng=0)
+    assert res.status is PlanStatus.SOLVED and whole.status is PlanStatus.SOLVED
+    assert res.stats["corridor_m"] == half
+    assert verify_path(world, res.segments).ok
+    assert path_metrics(res.segments).length_m == pytest.approx(
+        path_metrics(whole.segments).length_m, rel=1e-6)
+
+
+def test_a_corridor_that_gives_no_route_hands_over_to_the_whole_map(monkeypatch):
+    """Where the rounds find no route in the corridor (its walls closing what the whole map
+    leaves open), the search starts over on the whole map's mesh."""
+    from flypath.planners import flyable
+
+    world = _walled_field(-250.0)  # no wall across the 200 m corridor: it is taken
+    problem = Problem(world, [100, 1500], [2900, 1500])
+    rounds = flyable._Search.rounds_from_default
+    seen = []
+
+    def closed_in_a_corridor(self):
+        segs, infl = rounds(self)
+        seen.append(self.ring is not None)
+        return (None, infl) if self.ring is not None else (segs, infl)
+
+    monkeypatch.setattr(flyable._Search, "rounds_from_default", closed_in_a_corridor)
+    res = make_planner("flyable").solve(problem, rng=0)
+    assert res.status is PlanStatus.SOLVED and res.stats["corridor_m"] == 0.0
+    assert seen[0] is True and seen[-1] is False
+    assert verify_path(world, res.segments).ok

@@ -74,7 +74,7 @@ from __future__ import annotations
 import functools
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -115,6 +115,7 @@ from flypath.planners.base import (
 )
 from flypath.planners.g2_bezier_rrt import G2BezierRRT
 from flypath.planners.search import BudgetClock
+from flypath.spatial import corridor as _corridor
 from flypath.spatial.index import GridIndex
 from flypath.spatial.meshcut import cut
 from flypath.spatial.navmesh import MESH_POLYGONS, NavMesh, meshed
@@ -194,6 +195,11 @@ class FlyableOptions:
         Pull the certified route in towards the obstacles it wraps, where its corners keep
         more room than they need, and certify it again (every anytime trial too; false: the
         route as the repair rounds found it).
+    corridor : float
+        The half-width (m) of the corridor about the trip a first search on a mesh takes
+        (:meth:`_Search.corridor_polyline`: twice as wide where the polyline comes close to
+        its walls; the whole map where the corridor would cover much of it); 0: the whole
+        map's mesh from the start.
     """
 
     inflation: float | None = None
@@ -203,6 +209,7 @@ class FlyableOptions:
     backend: Literal["auto", "numba", "numpy"] = "auto"
     repair: Literal["local", "global"] = "local"
     tighten: bool = True
+    corridor: float = _corridor.CORRIDOR_HALF_M
 
     def __post_init__(self) -> None:
         if self.inflation is not None:
@@ -214,6 +221,7 @@ class FlyableOptions:
         check_choice("repair", self.repair, ("local", "global"))
         if not isinstance(self.tighten, bool):
             raise OptionError("tighten", self.tighten, "must be true or false")
+        check_positive("corridor", self.corridor, "m", allow_zero=True)
 
     def inflation_for(self, n: int) -> float:
         """The extra inflation (m) of a map of ``n`` obstacles: ``inflation`` where given."""
@@ -741,6 +749,12 @@ CLOSEST_SLACK_M = 1e-6
 (:func:`_closest_obstacle`): rounding in the box bounds never leaves one out."""
 
 
+def _ring_area(ring: NDArray[np.float64]) -> float:
+    """The area of the polygon ``ring`` ``(k, 2)`` (the shoelace formula; anticlockwise > 0)."""
+    x, y = ring[:, 0], ring[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
 def _shape_boxes(shapes: _Shapes) -> NDArray[np.float64]:
     """Each shape's box ``(n, 4)``: a rectangle's own, a circle's (or bump's) about its
     centre, a polygon's bounds."""
@@ -887,6 +901,12 @@ class _Search:
     """Whether a round's polyline came from local repair."""
     whole: bool = field(default=False, init=False)
     """Whether the rounds search the whole route (after local repair gave no route)."""
+    ring: np.ndarray | None = field(default=None, init=False)
+    """The corridor the meshes are of (:meth:`corridor_polyline`); None: the whole map's."""
+    ring_half: float = field(default=0.0, init=False)
+    """That corridor's half-width (m; 0 for none)."""
+    corridor: bool = field(default=True, init=False)
+    """Whether a first search may take a corridor (:meth:`corridor_polyline`)."""
     base: float = field(default=0.0, init=False)
     """The extra inflation the rounds start from (:meth:`repair`)."""
     slowest: bool = field(default=False, init=False)
@@ -1213,6 +1233,10 @@ class _Search:
         same from what it keeps)."""
         problem = self.problem
         if self.uses_mesh(infl, sides):
+            if not self.meshes and self.corridor:
+                line = self.corridor_polyline(infl, sides)
+                if line is not None:
+                    return line
             mesh = self.mesh(infl, sides)
             bounds = None
             if mesh.landmarks.shape[0]:
@@ -1270,9 +1294,59 @@ class _Search:
             if mesh is not None:
                 self.meshes[1:] = [(mesh, infl.copy(), sides)]
                 return mesh
-        mesh = self.fresh_mesh(infl, sides)
+        mesh = self.fresh_mesh(infl, sides) if self.ring is None else \
+            self.corridor_mesh(infl, sides, self.ring)
         self.meshes[:] = [(mesh, infl.copy(), sides)]
         return mesh
+
+    def may_take_corridor(self) -> bool:
+        """Whether a first search may be of a corridor: where no mesh of the whole map is
+        kept for it (a per-city search may keep one)."""
+        return True
+
+    def corridor_polyline(self, infl: np.ndarray, sides: int) -> Polyline | None:
+        """The first whole-route search on the mesh of a corridor about the trip
+        (:mod:`flypath.spatial.corridor`): :data:`~flypath.spatial.corridor.CORRIDOR_HALF_M`
+        to either side, twice as wide while the polyline found comes within
+        :data:`~flypath.spatial.corridor.WALL_PAD_M` of a wall or none is found, until the
+        corridor would cover :data:`~flypath.spatial.corridor.CORRIDOR_SHARE` of the map
+        (None: the whole map's mesh then). The corridor's mesh is kept as the rounds' base
+        (their meshes are cuts of it)."""
+        world, problem = self.problem.world, self.problem
+        area = float(np.prod(np.asarray(world.hi, dtype=float) - np.asarray(world.lo,
+                                                                             dtype=float)))
+        half = self.opts.corridor
+        while half > 0.0 and self.may_take_corridor():
+            ring = _corridor.corridor(problem.start, problem.goal, half, world.lo, world.hi)
+            if ring is None or _ring_area(ring) > _corridor.CORRIDOR_SHARE * area:
+                break
+            mesh = self.corridor_mesh(infl, sides, ring)
+            line = mesh.polyline(problem.start, problem.goal)
+            if line.found and _corridor.wall_clearance(line.points, ring, world.lo, world.hi) \
+                    > _corridor.WALL_PAD_M:
+                self.ring, self.ring_half = ring, half
+                self.meshes[:] = [(mesh, infl.copy(), sides)]
+                self.first_expanded = self.first_expanded or line.expanded
+                return line
+            half *= 2.0
+        self.corridor = False
+        return None
+
+    def corridor_mesh(self, infl: np.ndarray, sides: int, ring: np.ndarray) -> NavMesh:
+        """The mesh of the corridor ``ring`` around the search polygons at ``infl`` that may
+        meet it (their boxes, grown by more than any offset of the search polygons), its
+        vertices owned by the obstacles' own numbers."""
+        world, shapes = self.problem.world, self.search_shapes
+        radius = np.where(shapes.is_rect | shapes.is_poly, 0.0, np.nan_to_num(shapes.radius))
+        pad = 3.0 * (shapes.margin + infl) + 0.1 * radius + 2.0  # circles' radius only
+        boxes = self.search_boxes() + np.column_stack([-pad, -pad, pad, pad])
+        idx = np.flatnonzero(_corridor.boxes_meet(boxes, ring))
+        mesh = NavMesh.build(_polygons(_subset(shapes, idx), infl[idx], sides), world.lo,
+                             world.hi, region=ring)
+        owner = np.full_like(mesh.owner, -1)
+        mine = mesh.owner >= 0
+        owner[mine] = idx[mesh.owner[mine]]
+        return replace(mesh, owner=owner)
 
     def fresh_mesh(self, infl: np.ndarray, sides: int) -> NavMesh:
         """A mesh built for the search polygons at ``infl`` (a per-city search may have it
@@ -1351,6 +1425,13 @@ class _Search:
             self.whole, self.last = True, None
             self._reset_shapes()
             segs, infl = self.rounds_from_default()
+        if segs is None and self.ring is not None and not self.clock.expired():
+            # a corridor's walls may have closed what the whole map leaves open
+            self.ring, self.ring_half, self.corridor = None, 0.0, False
+            self.whole, self.last = False, None
+            self.base, self.localised, self.meshes[:] = first, False, []
+            self._reset_shapes()
+            segs, infl = self.repair()
         return segs, infl
 
     def slowest_rounds(self) -> tuple[np.ndarray | None, np.ndarray]:
@@ -1564,7 +1645,8 @@ class _Search:
         length = float(bezier.arc_length(segs).sum())
         return {"rounds": rounds, "base_inflation_m": self.base,
                 "inflation_m": _grown(infl, self.base, self.caps),
-                "first_route_ms": self.clock.elapsed_ms(), "first_length_m": length}, length
+                "first_route_ms": self.clock.elapsed_ms(), "first_length_m": length,
+                "corridor_m": self.ring_half}, length
 
     def result(self, status: PlanStatus, segments: np.ndarray | None, record: dict[str, Any],
                stats: dict[str, object], message: str) -> PlanResult:

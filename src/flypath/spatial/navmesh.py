@@ -649,14 +649,22 @@ def _search(start, goal, verts, tri, adj, alive, corner, pinch_at, pinch_tri, ge
 
 
 @kernel
-def _free_triangles(cent, polys, lo, hi, geo, gidx):  # type: ignore[no-untyped-def]
-    """Per triangle centroid: inside the map and inside no polygon (any polygon, holes too)."""
+def _free_triangles(cent, polys, ring, geo, gidx):  # type: ignore[no-untyped-def]
+    """Per triangle centroid: strictly inside the map (the convex anticlockwise ``ring``
+    ``(k, 2)``) and inside no polygon (any polygon, holes too)."""
     n_poly = polys[4].shape[0]
     keep = np.empty(cent.shape[0], dtype=np.bool_)
     nx, ny, s_off, i_off = _grid.layout(gidx)
+    m = ring.shape[0]
     for i in range(cent.shape[0]):
         x, y = cent[i, 0], cent[i, 1]
-        keep[i] = lo[0] < x < hi[0] and lo[1] < y < hi[1]
+        keep[i] = True
+        for k in range(m):
+            ax, ay = ring[k, 0], ring[k, 1]
+            bx, by = ring[(k + 1) % m, 0], ring[(k + 1) % m, 1]
+            if (bx - ax) * (y - ay) - (by - ay) * (x - ax) <= 0.0:
+                keep[i] = False
+                break
         if not keep[i] or nx == 0:
             continue
         ci = _grid.cell_lo((x - geo[0]) * geo[2], nx)
@@ -900,6 +908,44 @@ _SAVED = ("verts", "tri", "adj", "corner", "owner", "pinch_at", "pinch_tri", "lo
 """The :class:`NavMesh` fields a mesh file holds as they are (with the grids' arrays)."""
 
 
+def _graph(pg: _vis.Polygons, corners: Float
+           ) -> tuple[Float, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """The polygons' edges and the map's ring ``corners`` as one graph: its vertices (one per
+    position, sorted), segments (each once, as vertex pairs), each vertex's polygon (the
+    lowest of those at its position; -1 for the map's) and each segment's."""
+    nc = corners.shape[0]
+    nv0 = pg.verts.shape[0]
+    rs = pg.ring_start
+    sizes = np.diff(rs)
+    ring = np.repeat(np.arange(sizes.shape[0]), sizes)
+    k = np.arange(nv0)
+    nxt = np.where(k == rs[1:][ring] - 1, rs[:-1][ring], k + 1)
+    owner0 = np.repeat(np.arange(len(pg)), np.diff(pg.poly_ring))[ring] if nv0 else \
+        np.zeros(0, dtype=np.int64)
+    pts = np.vstack([pg.verts, corners])
+    ring_k = np.arange(nc)
+    segs = np.vstack([np.column_stack([k, nxt]),
+                      nv0 + np.column_stack([ring_k, (ring_k + 1) % nc])]).astype(np.int64)
+    own = np.concatenate([owner0, np.full(nc, -1)]).astype(np.int64)
+    # one vertex per position (touching footprints share corners); the lowest polygon owns it
+    pts = np.ascontiguousarray(pts)
+    uniq_c, inv = np.unique(pts.view(np.complex128).reshape(-1), return_inverse=True)
+    uniq = np.ascontiguousarray(uniq_c.view(np.float64).reshape(-1, 2))
+    inv = inv.reshape(-1)
+    owner_u = np.full(uniq.shape[0], -1, dtype=np.int64)
+    order = np.argsort(np.where(own < 0, np.iinfo(np.int64).max, own), kind="stable")[::-1]
+    owner_u[inv[order]] = own[order]
+    segs = np.sort(inv[segs], axis=1)
+    real = segs[:, 0] != segs[:, 1]
+    # segment k runs from vertex k: its polygon is the vertex's (-1: the map's edges)
+    segs, seg_poly = segs[real], own[real]
+    nu = np.int64(uniq.shape[0] + 1)
+    key, once = np.unique(segs[:, 0] * nu + segs[:, 1], return_index=True)
+    segs = np.column_stack([key // nu, key % nu])
+    seg_poly = seg_poly[once]
+    return uniq, segs, owner_u, seg_poly
+
+
 def _no_boxes() -> Float:
     return np.zeros((0, 4))
 
@@ -976,43 +1022,26 @@ class NavMesh:
                    + self.alive.nbytes + self.extra.gidx.nbytes + self.extra_boxes.nbytes)
 
     @classmethod
-    def build(cls, polys: _vis.Polygons | list[Float], lo: ArrayLike, hi: ArrayLike) -> NavMesh:
-        """The mesh of the map ``[lo, hi]`` around ``polys`` (see the module docstring)."""
+    def build(cls, polys: _vis.Polygons | list[Float], lo: ArrayLike, hi: ArrayLike,
+              region: ArrayLike | None = None) -> NavMesh:
+        """The mesh of the map ``[lo, hi]`` around ``polys`` (see the module docstring).
+        ``region``: the free space only inside this convex polygon ``(k, 2)`` (anticlockwise,
+        within the map; its edges walls, as the map's are): a corridor's mesh."""
         import triangle  # noqa: PLC0415 - a dependency; its import costs ~50 ms
 
         pg = _vis.as_polygons(polys)
         lo_a = np.array(lo, dtype=float)
         hi_a = np.array(hi, dtype=float)
         corners = np.array([[lo_a[0], lo_a[1]], [hi_a[0], lo_a[1]], [hi_a[0], hi_a[1]],
-                            [lo_a[0], hi_a[1]]])
-        nv0 = pg.verts.shape[0]
-        rs = pg.ring_start
-        sizes = np.diff(rs)
-        ring = np.repeat(np.arange(sizes.shape[0]), sizes)
-        k = np.arange(nv0)
-        nxt = np.where(k == rs[1:][ring] - 1, rs[:-1][ring], k + 1)
-        owner0 = np.repeat(np.arange(len(pg)), np.diff(pg.poly_ring))[ring] if nv0 else \
-            np.zeros(0, dtype=np.int64)
-        pts = np.vstack([pg.verts, corners])
-        segs = np.vstack([np.column_stack([k, nxt]),
-                          nv0 + np.array([[0, 1], [1, 2], [2, 3], [3, 0]])]).astype(np.int64)
-        own = np.concatenate([owner0, [-1, -1, -1, -1]]).astype(np.int64)
-        # one vertex per position (touching footprints share corners); the lowest polygon owns it
-        pts = np.ascontiguousarray(pts)
-        uniq_c, inv = np.unique(pts.view(np.complex128).reshape(-1), return_inverse=True)
-        uniq = np.ascontiguousarray(uniq_c.view(np.float64).reshape(-1, 2))
-        inv = inv.reshape(-1)
-        owner_u = np.full(uniq.shape[0], -1, dtype=np.int64)
-        order = np.argsort(np.where(own < 0, np.iinfo(np.int64).max, own), kind="stable")[::-1]
-        owner_u[inv[order]] = own[order]
-        segs = np.sort(inv[segs], axis=1)
-        real = segs[:, 0] != segs[:, 1]
-        # segment k runs from vertex k: its polygon is the vertex's (-1: the map's edges)
-        segs, seg_poly = segs[real], own[real]
-        nu = np.int64(uniq.shape[0] + 1)
-        key, once = np.unique(segs[:, 0] * nu + segs[:, 1], return_index=True)
-        segs = np.column_stack([key // nu, key % nu])
-        seg_poly = seg_poly[once]
+                            [lo_a[0], hi_a[1]]]) if region is None else \
+            np.ascontiguousarray(np.asarray(region, dtype=float).reshape(-1, 2))
+        nc = corners.shape[0]
+        if nc < 3:
+            raise ValueError(f"a mesh's region needs 3 or more vertices, got {nc}")
+        e = np.roll(corners, -1, axis=0) - corners
+        if not (e[:, 0] * np.roll(e[:, 1], -1) - e[:, 1] * np.roll(e[:, 0], -1) > 0).all():
+            raise ValueError("a mesh's region must be a convex polygon, anticlockwise")
+        uniq, segs, owner_u, seg_poly = _graph(pg, corners)
         crossing, pairs = _crossing(uniq, segs, seg_poly)
         uniq, segs, owner_u = _noded(uniq, segs, owner_u, crossing, pairs)
         out = triangle.triangulate({"vertices": uniq, "segments": segs}, "pQn")
@@ -1038,7 +1067,7 @@ class NavMesh:
         fc = verts[tri[first]].mean(axis=1)
         grid = GridIndex.from_boxes(pg.boxes, len(pg), lo_a, hi_a) if len(pg) else \
             GridIndex.from_boxes(np.zeros((0, 4)), 0, lo_a, hi_a)
-        free = _free_triangles(np.ascontiguousarray(fc), pg.args(), lo_a, hi_a, grid.geo,
+        free = _free_triangles(np.ascontiguousarray(fc), pg.args(), corners, grid.geo,
                                grid.gidx)
         keep = free[face]
         new_id = np.full(tri.shape[0] + 1, -1, dtype=np.int64)

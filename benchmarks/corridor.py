@@ -1,0 +1,164 @@
+"""A city's one-shot route, its first search in a corridor against the whole map's mesh.
+
+    python benchmarks/corridor.py --sizes 1000 2000 4000 8000 --seeds 0 1 2 3 4 5 6 7 8 9 \
+        --out docs/results/corridor
+
+Cities from ``flypath generate city --size S --seed s``, the default vehicle, the city's own
+start and goal. Each city runs in a process of its own (its peak memory its own), after a
+warm-up city (the kernels' first load not timed): the *one-shot* query, as ``flypath plan``
+answers it (a fresh :class:`flypath.city.City`, nothing built before; the city's own
+construction, its world and the footprints' pieces, counted in), first with the default
+options (the first search in the 200 m corridor about the trip,
+``FlyableOptions(corridor=200)``), then on the whole map's mesh (``corridor=0``), the peak
+memory after each. For each: the wall time, the corridor taken (0: the whole map), the
+status, the length over the lower bound (the mesh's shortest polyline around the true
+footprints offset by the margin, circles as 16-gons; searched last, so that its own memory
+is not in the queries'), and the exact verification (``verify_path`` on the true obstacles).
+Every query forgets the corner angles measured before it
+(:func:`flypath.geometry.corners.forget_unit_sharpness`), as a process's first query knows
+none. Writes ``runs.csv``, ``summary.md`` and ``time-vs-buildings.png`` (log-log) under
+``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+import platform
+import resource
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+from _runs import median_text, write_runs  # benchmarks/ on the path (run as a script)
+from tqdm import tqdm
+
+VARIANTS = (("corridor", "first search in a corridor (default)", 200.0),
+            ("whole", "first search on the whole map's mesh", 0.0))
+
+
+def _rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def _run(size: int, seed: int) -> dict[str, object]:
+    from flypath.checking import verify_path
+    from flypath.city import City
+    from flypath.geometry.corners import forget_unit_sharpness
+    from flypath.metrics import path_metrics
+    from flypath.planners.flyable import FlyableOptions
+    from flypath.spatial.navmesh import NavMesh
+    from flypath.world.generate import generate_city
+    from flypath.world.shortest import avoided_polygons
+
+    warm = generate_city(size=800, seed=99)
+    for _, _, half in VARIANTS:
+        City(warm, options=FlyableOptions(corridor=half)).route(warm.start, warm.goal)
+    sc = generate_city(size=size, seed=seed)
+    row: dict[str, object] = {"size_m": size, "seed": seed, "buildings": len(sc.obstacles)}
+    world = sc.world()
+    for key, _, half in VARIANTS:
+        forget_unit_sharpness()
+        t = time.perf_counter()
+        res = City(sc, options=FlyableOptions(corridor=half)).route(sc.start, sc.goal)
+        row[f"{key}_s"] = time.perf_counter() - t
+        row[f"{key}_ok"] = bool(res.success)
+        row[f"{key}_rss_mb"] = _rss_mb()
+        if res.success:
+            row[f"{key}_corridor_m"] = float(res.stats.get("corridor_m", 0.0))  # type: ignore[arg-type]
+            row[f"{key}_length_m"] = float(path_metrics(res.segments).length_m)
+            row[f"{key}_verified"] = bool(verify_path(world, res.segments).ok)
+    bare = sc.world(0.0)
+    polys = avoided_polygons(bare.obstacles, margin=sc.safety_margin, sides=16)
+    bound = NavMesh.build(polys, bare.lo, bare.hi).polyline(sc.start, sc.goal).length
+    row["bound_m"] = bound
+    for key, _, _ in VARIANTS:
+        if f"{key}_length_m" in row:
+            row[f"{key}_over_bound"] = float(row[f"{key}_length_m"]) / bound  # type: ignore[arg-type]
+    if "corridor_length_m" in row and "whole_length_m" in row:
+        row["length_ratio"] = float(row["corridor_length_m"]) / float(  # type: ignore[arg-type]
+            row["whole_length_m"])  # type: ignore[arg-type]
+    return row
+
+
+def _in_own_process(size: int, seed: int) -> dict[str, object]:
+    with ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn")) as ex:
+        return ex.submit(_run, size, seed).result()
+
+
+def _summary(rows: list[dict[str, object]], sizes: list[int], cmd: str) -> list[str]:
+    lines = [f"# One-shot routes: a corridor against the whole map ({platform.node()}, "
+             f"{time.strftime('%Y-%m-%d')})", "", f"`{cmd}`", "",
+             "Medians over the seeds (wall clock, one process per city, 2 cores, the default "
+             "vehicle; the city's construction counted in); routes: found / exactly "
+             "verified; corridor: the half-width the first search took (the most of the "
+             "seeds; 0: the whole map); peak RSS: the process after that query (the "
+             "corridor's runs first).", "",
+             "| city | buildings | seeds | first search | time (largest) | corridor | routes "
+             "| length / bound | length / whole map's (largest) | peak RSS MB |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    med = median_text
+    for size in sizes:
+        rs = [r for r in rows if r["size_m"] == size]
+        head = f"| {size / 1000:g} km | {med(rs, 'buildings', '.0f')} | {len(rs)} |"
+        for key, label, _ in VARIANTS:
+            have = [r for r in rs if f"{key}_s" in r]
+            ok = sum(bool(r.get(f"{key}_ok")) for r in have)
+            ver = sum(bool(r.get(f"{key}_verified")) for r in have)
+            worst = max(float(r[f"{key}_s"]) for r in have)  # type: ignore[arg-type]
+            taken = max((float(r[f"{key}_corridor_m"]) for r in have  # type: ignore[arg-type]
+                         if f"{key}_corridor_m" in r), default=0.0)
+            ratio = ""
+            if key == "corridor":
+                top = max((float(r["length_ratio"]) for r in have  # type: ignore[arg-type]
+                           if "length_ratio" in r), default=float("nan"))
+                ratio = f"{med(have, 'length_ratio', '.4f')} ({top:.4f})"
+            lines.append(f"{head} {label} | {med(have, f'{key}_s')} s ({worst:.3g} s) | "
+                         f"{taken:g} m | {ok}/{len(have)}, {ver} verified | "
+                         f"{med(have, f'{key}_over_bound', '.4f')} | {ratio} | "
+                         f"{med(have, f'{key}_rss_mb', '.0f')} |")
+    return lines
+
+
+def _figure(rows: list[dict[str, object]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    b = np.array([float(r["buildings"]) for r in rows])  # type: ignore[arg-type]
+    for (key, label, _), mark in zip(VARIANTS, ("o", "x"), strict=True):
+        sel = [i for i, r in enumerate(rows) if f"{key}_s" in r]
+        ax.loglog(b[sel], [float(rows[i][f"{key}_s"]) for i in sel],  # type: ignore[arg-type]
+                  mark, label=label, alpha=0.8)
+    ax.axhline(1.0, color="k", lw=0.6, ls=":")
+    ax.set_xlabel("buildings")
+    ax.set_ylabel("one-shot time to the first route (s)")
+    ax.set_title("flyable on generated cities, 1-8 km")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 2000, 4000, 8000])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--out", type=Path, default=Path("docs/results/corridor"))
+    args = ap.parse_args()
+    rows = [_in_own_process(size, seed) for size, seed in
+            tqdm([(s, k) for s in args.sizes for k in args.seeds], desc="cities")]
+    write_runs(args.out, rows)
+    cmd = "python benchmarks/corridor.py " + " ".join(
+        ["--sizes", *map(str, args.sizes), "--seeds", *map(str, args.seeds)])
+    lines = _summary(rows, args.sizes, cmd)
+    (args.out / "summary.md").write_text("\n".join(lines) + "\n")
+    _figure(rows, args.out / "time-vs-buildings.png")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
