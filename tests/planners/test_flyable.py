@@ -594,7 +594,8 @@ def _certified_and_verified(world, res, kappa_max):
 
 def test_a_city_trip_is_first_searched_in_a_corridor_about_it():
     """On a 2 km city the first search takes the 200 m corridor; the route is certified,
-    exactly verified, and about as long as the one searched on the whole map's mesh."""
+    exactly verified, and about as long as the one searched on the whole map's mesh (which a
+    city keeping that mesh searches)."""
     from flypath.city import City
     from flypath.planners.flyable import FlyableOptions
     from flypath.world.generate import generate_city
@@ -609,6 +610,10 @@ def test_a_city_trip_is_first_searched_in_a_corridor_about_it():
     assert verify_path(sc.world(), res.segments).ok
     length, whole_length = (path_metrics(r.segments).length_m for r in (res, whole))
     assert length <= 1.01 * whole_length
+    # a city that keeps the whole map's mesh searches it, not a corridor
+    city.keep_mesh(landmarks=0)
+    kept = city.route(sc.start, sc.goal)
+    assert kept.success and kept.stats["corridor_m"] == 0.0
 
 
 def _walled_field(gap_at: float):

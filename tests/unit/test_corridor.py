@@ -130,4 +130,5 @@ def test_a_region_of_fewer_than_three_vertices_or_not_convex_anticlockwise_is_re
     for bad in (square[::-1], square[[0, 2, 1, 3]]):
         with pytest.raises(ValueError, match="convex polygon, anticlockwise"):
             NavMesh.build([], LO, HI, region=bad)
-    assert NavMesh.build([], LO, HI, region=square).n_triangles == 2
+    line = NavMesh.build([], LO, HI, region=square).polyline([20.0, 20.0], [80.0, 80.0])
+    assert line.found and line.length == pytest.approx(math.hypot(60.0, 60.0))

@@ -370,3 +370,17 @@ def test_a_triangles_wall_edges_are_the_segments_given_to_the_triangulation():
     want = np.array([[tuple(sorted((t[k], t[(k + 1) % 3]))) in keys for k in range(3)]
                      for t in tri.tolist()])
     assert want.any() and np.array_equal(walls, want)
+
+
+def test_the_maps_edges_go_to_the_noding_in_short_pieces_along_the_same_lines():
+    ring = np.array([[0.0, 0.0], [1000.0, 0.0], [1000.0, 120.0], [0.0, 600.0]])
+    pieces = navmesh._pieces_of_ring(ring, 50.0)
+    nxt = np.roll(pieces, -1, axis=0)
+    assert np.hypot(*(nxt - pieces).T).max() <= 50.0 + 1e-9
+    # every vertex of the ring is there, in order, and the pieces lie on its edges
+    at = [int(np.flatnonzero((pieces == v).all(axis=1))[0]) for v in ring]
+    assert at == sorted(at) and at[0] == 0
+    poly = shapely.Polygon(ring)
+    assert shapely.distance(poly.exterior, shapely.points(pieces)).max() < 1e-9
+    assert (pieces[: at[1] + 1, 1] == 0.0).all()  # an edge along an axis keeps it exactly
+    assert shapely.Polygon(pieces).area == pytest.approx(poly.area)

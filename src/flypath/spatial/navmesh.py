@@ -908,11 +908,31 @@ _SAVED = ("verts", "tri", "adj", "corner", "owner", "pinch_at", "pinch_tri", "lo
 """The :class:`NavMesh` fields a mesh file holds as they are (with the grids' arrays)."""
 
 
+WALL_PIECE_M = 50.0
+"""The map's (or a corridor's) edges go to the noding in pieces this long at most (m)."""
+
+
+def _pieces_of_ring(ring: Float, piece: float) -> Float:
+    """The closed polygon ``ring`` ``(k, 2)`` with each edge cut evenly into pieces no longer
+    than ``piece``: its vertices, the ring's own among them."""
+    nxt = np.roll(ring, -1, axis=0)
+    n = np.maximum(np.ceil(np.hypot(*(nxt - ring).T) / piece), 1).astype(np.int64)
+    edge = np.repeat(np.arange(ring.shape[0]), n)
+    t = (np.arange(edge.shape[0]) - np.repeat(np.cumsum(n) - n, n)) / n[edge]
+    out = ring[edge] + t[:, None] * (nxt[edge] - ring[edge])
+    # an edge along an axis keeps that coordinate exactly
+    same = (ring[edge] == nxt[edge])
+    return np.where(same, ring[edge], out)
+
+
 def _graph(pg: _vis.Polygons, corners: Float
            ) -> tuple[Float, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
     """The polygons' edges and the map's ring ``corners`` as one graph: its vertices (one per
     position, sorted), segments (each once, as vertex pairs), each vertex's polygon (the
-    lowest of those at its position; -1 for the map's) and each segment's."""
+    lowest of those at its position; -1 for the map's) and each segment's. The map's edges are
+    cut in pieces of :data:`WALL_PIECE_M` at most: the noding goes group by group of segments
+    whose boxes meet, and a long edge would join every footprint along it in one group."""
+    corners = _pieces_of_ring(corners, WALL_PIECE_M)
     nc = corners.shape[0]
     nv0 = pg.verts.shape[0]
     rs = pg.ring_start
