@@ -1,14 +1,19 @@
-"""What the benchmarks share: writing their rows and reading them back."""
+"""What the benchmarks share: running a city in a process of its own, writing their rows and
+summaries, and reading them back."""
 
 from __future__ import annotations
 
 import argparse
 import csv
+import multiprocessing as mp
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
+
+T = TypeVar("T")
 
 
 def write_runs(out: Path, rows: list[dict[str, Any]]) -> None:
@@ -20,6 +25,25 @@ def write_runs(out: Path, rows: list[dict[str, Any]]) -> None:
         w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         w.writerows(rows)
+
+
+def in_own_process(fn: Callable[..., T], *args: Any) -> T:
+    """``fn(*args)`` in a fresh (spawned) process of its own: its peak memory and its imports
+    its own. ``fn`` must be a module-level function of the benchmark script."""
+    with ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn")) as ex:
+        return ex.submit(fn, *args).result()
+
+
+def finish(out: Path, rows: list[dict[str, Any]], lines: list[str],
+           figure: Callable[[list[dict[str, Any]], Path], None] | None = None,
+           name: str = "time-vs-buildings.png") -> None:
+    """A run's end: ``out/runs.csv`` (:func:`write_runs`), ``out/summary.md`` of ``lines``,
+    the figure ``figure(rows, out / name)`` where given, and the summary printed."""
+    write_runs(out, rows)
+    (out / "summary.md").write_text("\n".join(lines) + "\n")
+    if figure is not None:
+        figure(rows, out / name)
+    print("\n".join(lines))
 
 
 def median_text(rows: list[dict[str, Any]] | list[dict[str, object]], key: str,

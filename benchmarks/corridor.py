@@ -17,21 +17,20 @@ is not in the queries'), and the exact verification (``verify_path`` on the true
 Every query forgets the corner angles measured before it
 (:func:`flypath.geometry.corners.forget_unit_sharpness`), as a process's first query knows
 none. Writes ``runs.csv``, ``summary.md`` and ``time-vs-buildings.png`` (log-log) under
-``--out``.
+``--out``; ``--draw SIZE SEED`` draws that city's two routes and the corridor
+(``corridor-route.png``, nothing timed).
 """
 
 from __future__ import annotations
 
 import argparse
-import multiprocessing as mp
 import platform
 import resource
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
-from _runs import median_text, write_runs  # benchmarks/ on the path (run as a script)
+from _runs import finish, in_own_process, median_text  # benchmarks/ on the path (a script)
 from tqdm import tqdm
 
 VARIANTS = (("corridor", "first search in a corridor (default)", 200.0),
@@ -80,11 +79,6 @@ def _run(size: int, seed: int) -> dict[str, object]:
         row["length_ratio"] = float(row["corridor_length_m"]) / float(  # type: ignore[arg-type]
             row["whole_length_m"])  # type: ignore[arg-type]
     return row
-
-
-def _in_own_process(size: int, seed: int) -> dict[str, object]:
-    with ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn")) as ex:
-        return ex.submit(_run, size, seed).result()
 
 
 def _summary(rows: list[dict[str, object]], sizes: list[int], cmd: str) -> list[str]:
@@ -143,21 +137,56 @@ def _figure(rows: list[dict[str, object]], path: Path) -> None:
     fig.savefig(path, dpi=120)
 
 
+def _draw(size: int, seed: int, path: Path) -> None:
+    """City ``(size, seed)``: both routes and the corridor the first search took."""
+    from matplotlib.figure import Figure
+
+    from flypath.city import City
+    from flypath.metrics import path_metrics
+    from flypath.planners.flyable import FlyableOptions
+    from flypath.plotting.routes import plot_path
+    from flypath.plotting.world import plot_world
+    from flypath.spatial.corridor import corridor
+    from flypath.world.generate import generate_city
+
+    sc = generate_city(size=size, seed=seed)
+    fig = Figure(figsize=(8, 8), layout="constrained")
+    ax = fig.add_subplot()
+    plot_world(sc, ax)
+    half = 0.0
+    for (key, label, h), color in zip(VARIANTS, ("tab:blue", "tab:orange"), strict=True):
+        res = City(sc, options=FlyableOptions(corridor=h)).route(sc.start, sc.goal)
+        if key == "corridor":
+            half = float(res.stats.get("corridor_m", 0.0))  # type: ignore[arg-type]
+        length = path_metrics(res.segments).length_m
+        plot_path(res.segments, ax, color=color, linewidth=1.6,
+                  label=f"{label}: {length:.0f} m")
+    ring = corridor(sc.start, sc.goal, half, sc.world().lo, sc.world().hi) if half else None
+    if ring is not None:
+        closed = np.vstack([ring, ring[:1]])
+        ax.plot(closed[:, 0], closed[:, 1], "k--", lw=1.0, label=f"the {half:g} m corridor")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(f"flyable's one-shot route, generated {size / 1000:g} km city, seed {seed}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 2000, 4000, 8000])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--out", type=Path, default=Path("docs/results/corridor"))
+    ap.add_argument("--draw", type=int, nargs=2, metavar=("SIZE", "SEED"), default=None,
+                    help="run nothing: draw this city's routes and corridor under --out")
     args = ap.parse_args()
-    rows = [_in_own_process(size, seed) for size, seed in
+    if args.draw:
+        _draw(*args.draw, args.out / "corridor-route.png")
+        return
+    rows = [in_own_process(_run, size, seed) for size, seed in
             tqdm([(s, k) for s in args.sizes for k in args.seeds], desc="cities")]
-    write_runs(args.out, rows)
     cmd = "python benchmarks/corridor.py " + " ".join(
         ["--sizes", *map(str, args.sizes), "--seeds", *map(str, args.seeds)])
-    lines = _summary(rows, args.sizes, cmd)
-    (args.out / "summary.md").write_text("\n".join(lines) + "\n")
-    _figure(rows, args.out / "time-vs-buildings.png")
-    print("\n".join(lines))
+    finish(args.out, rows, _summary(rows, args.sizes, cmd), _figure)
 
 
 if __name__ == "__main__":

@@ -33,20 +33,19 @@ verification of the route (``verify_path`` on the true obstacles). Writes ``runs
 from __future__ import annotations
 
 import argparse
-import multiprocessing as mp
 import platform
 import resource
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from _runs import (  # benchmarks/ on the path (run as a script)
     add_replot,
+    finish,
+    in_own_process,
     median_text,
     replot,
-    write_runs,
 )
 from tqdm import tqdm
 
@@ -133,11 +132,6 @@ def _run(size: int, seed: int, with_global: bool) -> dict[str, object]:
     return row
 
 
-def _in_own_process(size: int, seed: int, with_global: bool) -> dict[str, object]:
-    with ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn")) as ex:
-        return ex.submit(_run, size, seed, with_global).result()
-
-
 COLUMNS = (("local", "local, one-shot"), ("local_kept", "local, kept mesh: query"),
            ("local_warm", "local, kept mesh: query again"), ("global", "global, one-shot"),
            ("global_kept", "global, kept mesh: query"))
@@ -219,17 +213,13 @@ def main() -> None:
         replot(args.replot, args.out, "local_repair.py", _summary, _figure)
         return
     glob = set(args.seeds if args.global_seeds is None else args.global_seeds)
-    rows = [_in_own_process(size, seed, seed in glob) for size, seed in
+    rows = [in_own_process(_run, size, seed, seed in glob) for size, seed in
             tqdm([(s, k) for s in args.sizes for k in args.seeds], desc="cities")]
-    write_runs(args.out, rows)
     cmd = "python benchmarks/local_repair.py " + " ".join(
         ["--sizes", *map(str, args.sizes), "--seeds", *map(str, args.seeds)]
         + ([] if args.global_seeds is None else
            ["--global-seeds", *map(str, args.global_seeds)]))
-    lines = _summary(rows, args.sizes, cmd)
-    (args.out / "summary.md").write_text("\n".join(lines) + "\n")
-    _figure(rows, args.out / "time-vs-buildings.png")
-    print("\n".join(lines))
+    finish(args.out, rows, _summary(rows, args.sizes, cmd), _figure)
 
 
 if __name__ == "__main__":

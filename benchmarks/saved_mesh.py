@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from _runs import median_text, write_runs  # benchmarks/ on the path (run as a script)
+from _runs import finish, median_text  # benchmarks/ on the path (run as a script)
 from tqdm import tqdm
 
 from flypath.checking import verify_path
@@ -104,12 +104,9 @@ def main() -> None:
         city.route(warm.start, warm.goal)
         rows = [_run(size, seed, Path(tmp)) for size, seed in
                 tqdm([(s, k) for s in args.sizes for k in args.seeds], desc="cities")]
-    write_runs(args.out, rows)
     cmd = "python benchmarks/saved_mesh.py " + " ".join(
         ["--sizes", *map(str, args.sizes), "--seeds", *map(str, args.seeds)])
-    lines = _summary(rows, args.sizes, cmd)
-    (args.out / "summary.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    finish(args.out, rows, _summary(rows, args.sizes, cmd))
 
 
 if __name__ == "__main__":

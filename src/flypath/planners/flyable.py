@@ -266,27 +266,25 @@ class _Shapes:
 
     @classmethod
     def of(cls, world: World) -> _Shapes:
-        n = len(world.obstacles)
-        is_rect = np.array([isinstance(o, Rect) for o in world.obstacles], dtype=bool)
+        """The world's obstacles, from its own arrays (its rectangles' corners and circles'
+        centres and radii are kept in obstacle order)."""
+        obs = world.obstacles
+        n = len(obs)
+        is_rect = np.fromiter((isinstance(o, Rect) for o in obs), dtype=bool, count=n)
+        is_circle = np.fromiter((isinstance(o, Circle) for o in obs), dtype=bool, count=n)
         lo = np.full((n, 2), np.nan)
         hi = np.full((n, 2), np.nan)
         center = np.full((n, 2), np.nan)
         radius = np.full(n, np.nan)
-        polys: list[int] = []
-        footprints: list[Polygon] = []
-        for i, o in enumerate(world.obstacles):
-            if isinstance(o, Rect):
-                lo[i], hi[i] = o.min, o.max
-            elif isinstance(o, Circle):
-                center[i], radius[i] = o.center, o.radius
-            else:
-                polys.append(i)
-                footprints.append(o)
-        geoms = polygon_geometries(footprints)
+        lo[is_rect], hi[is_rect] = world.rect_min, world.rect_max
+        center[is_circle], radius[is_circle] = world.circle_center, world.circle_radius
+        polys = np.flatnonzero(~is_rect & ~is_circle)
+        footprints = [obs[i] for i in polys.tolist()]
+        geoms = polygon_geometries(footprints)  # type: ignore[arg-type]
         convex = np.ones(n, dtype=bool)
-        convex[polys] = [f.convex for f in footprints]
-        return cls(is_rect, lo, hi, center, radius, np.array(polys, dtype=np.int64), geoms,
-                   convex, world.margin)
+        convex[polys] = [f.convex for f in footprints]  # type: ignore[union-attr]
+        return cls(is_rect, lo, hi, center, radius, polys.astype(np.int64), geoms, convex,
+                   world.margin)
 
     def with_bumps(self, centres: np.ndarray) -> _Shapes:
         """These shapes and discs of radius 0 at ``centres`` ``(b, 2)`` (appended after the
