@@ -46,6 +46,33 @@ def finish(out: Path, rows: list[dict[str, Any]], lines: list[str],
     print("\n".join(lines))
 
 
+def buildings_figure(rows: list[dict[str, Any]], series: list[tuple[str, str, str]],
+                     path: Path, ylabel: str, title: str, one_second: bool = True) -> None:
+    """A log-log figure of each of ``series`` (``(key, label, marker)``: ``row[key]`` in
+    seconds) against the rows' ``buildings``, a dotted line at 1 s where ``one_second``,
+    written to ``path``."""
+    import matplotlib  # noqa: PLC0415 - only the figures need it
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for key, label, mark in series:
+        have = [r for r in rows if key in r]
+        ax.loglog([float(r["buildings"]) for r in have], [float(r[key]) for r in have], mark,
+                  label=label, alpha=0.8)
+    if one_second:
+        ax.axhline(1.0, color="k", lw=0.6, ls=":")
+    ax.set_xlabel("buildings")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def median_text(rows: list[dict[str, Any]] | list[dict[str, object]], key: str,
                 fmt: str = ".3g") -> str:
     """The median of ``key`` over the rows that have it, formatted (``"-"`` for none)."""

@@ -30,7 +30,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _runs import finish, in_own_process, median_text  # benchmarks/ on the path (a script)
+from _runs import (  # benchmarks/ on the path (run as a script)
+    buildings_figure,
+    finish,
+    in_own_process,
+    median_text,
+)
 from tqdm import tqdm
 
 VARIANTS = (("corridor", "first search in a corridor (default)", 200.0),
@@ -116,25 +121,10 @@ def _summary(rows: list[dict[str, object]], sizes: list[int], cmd: str) -> list[
 
 
 def _figure(rows: list[dict[str, object]], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    b = np.array([float(r["buildings"]) for r in rows])  # type: ignore[arg-type]
-    for (key, label, _), mark in zip(VARIANTS, ("o", "x"), strict=True):
-        sel = [i for i, r in enumerate(rows) if f"{key}_s" in r]
-        ax.loglog(b[sel], [float(rows[i][f"{key}_s"]) for i in sel],  # type: ignore[arg-type]
-                  mark, label=label, alpha=0.8)
-    ax.axhline(1.0, color="k", lw=0.6, ls=":")
-    ax.set_xlabel("buildings")
-    ax.set_ylabel("one-shot time to the first route (s)")
-    ax.set_title("flyable on generated cities, 1-8 km")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    series = [(f"{key}_s", label, mark)
+              for (key, label, _), mark in zip(VARIANTS, ("o", "x"), strict=True)]
+    buildings_figure(rows, series, path, "one-shot time to the first route (s)",  # type: ignore[arg-type]
+                     "flyable on generated cities, 1-8 km")
 
 
 def _draw(size: int, seed: int, path: Path) -> None:

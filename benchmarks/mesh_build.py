@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _runs import finish  # benchmarks/ on the path (run as a script)
+from _runs import buildings_figure, finish  # benchmarks/ on the path (run as a script)
 from tqdm import tqdm
 
 HERE = Path(__file__).resolve()
@@ -86,22 +86,9 @@ def _summary(rows: list[dict[str, Any]], sizes: list[int], cmd: str) -> list[str
 
 
 def _figure(rows: list[dict[str, Any]], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for key, label in (("before_s", "before"), ("now_s", "now")):
-        ax.loglog([r["buildings"] for r in rows], [r[key] for r in rows], "o", label=label,
-                  alpha=0.7)
-    ax.set_xlabel("buildings")
-    ax.set_ylabel("mesh build (s, least of the repeats)")
-    ax.set_title("The navigation mesh's build, generated cities")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    buildings_figure(rows, [("before_s", "before", "o"), ("now_s", "now", "o")], path,
+                     "mesh build (s, least of the repeats)",
+                     "The navigation mesh's build, generated cities", one_second=False)
 
 
 def main() -> None:
