@@ -43,7 +43,9 @@ def _run(size: int, seed: int, folder: Path) -> dict[str, Any]:
     sc = generate_city(size=size, seed=seed)
     row: dict[str, Any] = {"size_m": size, "seed": seed, "buildings": len(sc.obstacles)}
     t = time.perf_counter()
-    City(sc).keep_mesh(path=path)
+    if City(sc).keep_mesh(path=path) == "none":
+        raise SystemExit(f"a {size} m city ({len(sc.obstacles)} buildings) is searched without "
+                         "a mesh: nothing to save (1 000 m or more)")
     row["build_s"] = time.perf_counter() - t
     row["file_mb"] = path.stat().st_size / 1e6
     sc = generate_city(size=size, seed=seed)  # a new scene object: nothing kept from above
