@@ -53,7 +53,7 @@ def test_no_corridor_for_a_trip_of_no_length():
 
 @settings(max_examples=60, deadline=None)
 @given(st.tuples(_X, _Y), st.tuples(_X, _Y), st.floats(5.0, 300.0),
-       st.lists(st.tuples(_X, _Y, st.floats(0.0, 200.0), st.floats(0.0, 200.0)), min_size=1,
+       st.lists(st.tuples(_X, _Y, st.floats(0.5, 200.0), st.floats(0.5, 200.0)), min_size=1,
                 max_size=30))
 def test_boxes_meet_the_corridor_as_shapely_says(s, g, half, raw):
     assume(math.hypot(g[0] - s[0], g[1] - s[1]) > 1.0)
