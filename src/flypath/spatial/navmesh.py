@@ -7,7 +7,8 @@ Harabor & Grastien, IJCAI 2017), an exact any-angle search over a navigation mes
 per query depends on the triangles near the route, not on the buildings far from it:
 
 * **the mesh** (:class:`NavMesh`, built once per set of polygons by :meth:`NavMesh.build`): a
-  constrained Delaunay triangulation of the map rectangle with every polygon edge as a
+  constrained Delaunay triangulation of the map rectangle (or of a convex region in it, such
+  as the corridor about a trip of :mod:`flypath.spatial.corridor`) with every polygon edge as a
   constraint, by Shewchuk's *Triangle* (the ``triangle`` package; segments that cross are split
   at their crossing), keeping the triangles whose centroid is inside the map and inside no
   polygon (each triangle lies wholly inside or outside each polygon, since no constraint crosses
