@@ -15,6 +15,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from flypath.geometry.polygons import point_segment_dist2, segment_segment_dist2
+
 __all__ = ["points_hit", "segment_piece_hits", "signed_distance"]
 
 Float = NDArray[np.float64]
@@ -31,18 +33,6 @@ def _rect_hits(p: Float, rects: Float, margin: float) -> NDArray[np.bool_]:
         gap = np.maximum(np.maximum(lo - q, q - hi), 0.0)
         inside |= (gap[..., 0] * gap[..., 0] + gap[..., 1] * gap[..., 1]) <= margin * margin
     return np.asarray(inside.any(axis=-1))
-
-
-def _edge_dist2(p: Float, a: Float, b: Float) -> Float:
-    """``(k, e)``: squared distance from points ``(k, 2)`` to segments ``a[e] -> b[e]``."""
-    d = b - a
-    ll = (d * d).sum(axis=-1)
-    rel = p[:, None, :] - a[None]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = np.where(ll > 0.0, (rel * d[None]).sum(axis=-1) / ll, 0.0)
-    t = np.clip(t, 0.0, 1.0)
-    c = a[None] + t[..., None] * d[None] - p[:, None, :]
-    return np.asarray((c * c).sum(axis=-1))
 
 
 def _piece_edges(pv: Float, ps: NDArray[np.int64], q: int) -> tuple[Float, Float]:
@@ -67,7 +57,7 @@ def points_hit(p: Float, obs: tuple[Any, ...]) -> NDArray[np.bool_]:
         a, b = _piece_edges(pv, ps, q)
         inside = _in_piece(p, a, b)
         if margin > 0.0:
-            inside |= _edge_dist2(p, a, b).min(axis=-1) <= margin * margin
+            inside |= point_segment_dist2(p, a, b).min(axis=-1) <= margin * margin
         hit |= inside
     return hit
 
@@ -88,17 +78,9 @@ def signed_distance(p: Float, rects: Float, radii: Float, pv: Float, ps: NDArray
         best = np.minimum(best, (np.hypot(d[..., 0], d[..., 1]) - radii[None, :, 2]).min(-1))
     for k in range(ps.shape[0] - 1):
         a, b = _piece_edges(pv, ps, k)
-        d = np.sqrt(_edge_dist2(p, a, b).min(axis=-1))
+        d = np.sqrt(point_segment_dist2(p, a, b).min(axis=-1))
         best = np.minimum(best, np.where(_in_piece(p, a, b), -d, d))
     return best
-
-
-def _seg_seg_dist2(p0: Float, p1: Float, a: Float, b: Float) -> Float:
-    """``(m, e)``: squared distance between segments ``p0[m] -> p1[m]`` and ``a[e] -> b[e]``
-    that do not cross (the smallest end-point-to-segment distance)."""
-    out = np.minimum(_edge_dist2(p0, a, b), _edge_dist2(p1, a, b))
-    out = np.minimum(out, _edge_dist2(a, p0, p1).T)
-    return np.minimum(out, _edge_dist2(b, p0, p1).T)
 
 
 def segment_piece_hits(p: Float, q: Float, pv: Float, ps: NDArray[np.int64], margin: float
@@ -123,6 +105,6 @@ def segment_piece_hits(p: Float, q: Float, pv: Float, ps: NDArray[np.int64], mar
         t1 = np.minimum(hi.min(axis=1), 1.0)
         crosses = (t0 <= t1) & ~out.any(axis=1)
         if margin > 0.0:
-            crosses |= _seg_seg_dist2(p, q, a, b).min(axis=1) <= margin * margin
+            crosses |= segment_segment_dist2(p, q, a, b).min(axis=1) <= margin * margin
         hit |= crosses
     return hit

@@ -46,6 +46,7 @@ from numpy.typing import ArrayLike, NDArray
 from flypath._jit import kernel
 from flypath.checking import _reference
 from flypath.checking._kernels import COLLISION, OK, OUT_OF_MAP
+from flypath.geometry.polygons import segment_segment_dist2
 from flypath.spatial import grid as _grid
 from flypath.spatial.index import GridIndex
 from flypath.world.obstacles import World, obstacle_rows
@@ -97,7 +98,7 @@ def segment_codes(world: World, a: ArrayLike, b: ArrayLike) -> NDArray[np.int8]:
         for x0, y0, x1, y1 in np.hstack([world.rect_min, world.rect_max]):
             corners = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
             edges = (corners, np.roll(corners, -1, axis=0))
-            hit |= _reference._seg_seg_dist2(p, q, *edges).min(axis=1) \
+            hit |= segment_segment_dist2(p, q, *edges).min(axis=1) \
                 <= world.margin * world.margin
     if world.n_pieces:
         hit |= _reference.segment_piece_hits(p, q, world.piece_verts, world.piece_start,

@@ -13,9 +13,29 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["rect_polygon", "circle_polygon", "convex_pieces", "convex_decomposition",
-           "convex_decompositions"]
+           "convex_decompositions", "point_segment_dist2", "segment_segment_dist2"]
 
 Float = NDArray[np.float64]
+
+
+def point_segment_dist2(p: Float, a: Float, b: Float) -> Float:
+    """``(k, e)``: squared distance from points ``(k, 2)`` to segments ``a[e] -> b[e]``."""
+    d = b - a
+    ll = (d * d).sum(axis=-1)
+    rel = p[:, None, :] - a[None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(ll > 0.0, (rel * d[None]).sum(axis=-1) / ll, 0.0)
+    t = np.clip(t, 0.0, 1.0)
+    c = a[None] + t[..., None] * d[None] - p[:, None, :]
+    return np.asarray((c * c).sum(axis=-1))
+
+
+def segment_segment_dist2(p0: Float, p1: Float, a: Float, b: Float) -> Float:
+    """``(m, e)``: squared distance between segments ``p0[m] -> p1[m]`` and ``a[e] -> b[e]``
+    that do not cross (the smallest end-point-to-segment distance)."""
+    out = np.minimum(point_segment_dist2(p0, a, b), point_segment_dist2(p1, a, b))
+    out = np.minimum(out, point_segment_dist2(a, p0, p1).T)
+    return np.minimum(out, point_segment_dist2(b, p0, p1).T)
 
 
 def rect_polygon(lo: ArrayLike, hi: ArrayLike) -> Float:

@@ -16,6 +16,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from flypath.geometry.polygons import segment_segment_dist2
+
 __all__ = ["CORRIDOR_HALF_M", "CORRIDOR_SHARE", "WALL_PAD_M", "corridor", "boxes_meet",
            "wall_clearance"]
 
@@ -106,16 +108,6 @@ def wall_clearance(points: ArrayLike, ring: ArrayLike, lo: ArrayLike, hi: ArrayL
     a, b = r[~on_map], q[~on_map]
     if not a.shape[0] or not p.shape[0]:
         return float("inf")
+    # the legs lie inside the convex corridor: none crosses a wall
     legs_a, legs_b = (p[:-1], p[1:]) if p.shape[0] > 1 else (p, p)
-    return float(min(_point_segment(p, a, b).min(),
-                     _point_segment(np.vstack([a, b]), legs_a, legs_b).min()))
-
-
-def _point_segment(pts: Float, a: Float, b: Float) -> Float:
-    """Distances ``(k, m)`` from each of the points ``(k, 2)`` to each segment ``a[j]-b[j]``."""
-    ab = b - a
-    ap = pts[:, None, :] - a[None, :, :]
-    den = np.maximum((ab * ab).sum(axis=1), 1e-300)
-    t = np.clip((ap * ab[None]).sum(axis=2) / den[None], 0.0, 1.0)
-    near = a[None] + t[..., None] * ab[None]
-    return np.hypot(*(pts[:, None, :] - near).transpose(2, 0, 1))
+    return float(np.sqrt(segment_segment_dist2(legs_a, legs_b, a, b).min()))
