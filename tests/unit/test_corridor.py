@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from flypath.geometry.polygons import rect_polygon
 from flypath.spatial import visibility as vis
-from flypath.spatial.corridor import boxes_meet, corridor, wall_clearance
+from flypath.spatial.corridor import boxes_meet, corridor, map_share, wall_clearance
 from flypath.spatial.navmesh import NavMesh
 from flypath.world.shortest import _is_convex, _rings
 
@@ -41,6 +41,7 @@ def test_the_corridor_is_the_rectangle_about_the_trip_clipped_to_the_map(s, g, h
     poly = shapely.Polygon(ring)
     assert poly.is_valid and shapely.is_ccw(poly.exterior)
     assert poly.area == pytest.approx(want.area, rel=1e-9, abs=1e-6)
+    assert map_share(ring, LO, HI) == pytest.approx(want.area / 600_000.0, rel=1e-9, abs=1e-12)
     assert poly.symmetric_difference(want).area < 1e-6 * max(want.area, 1.0)
     assert (ring >= LO).all() and (ring <= HI).all()
     for p in (s, g):

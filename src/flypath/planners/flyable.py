@@ -747,12 +747,6 @@ CLOSEST_SLACK_M = 1e-6
 (:func:`_closest_obstacle`): rounding in the box bounds never leaves one out."""
 
 
-def _ring_area(ring: NDArray[np.float64]) -> float:
-    """The area of the polygon ``ring`` ``(k, 2)`` (the shoelace formula; anticlockwise > 0)."""
-    x, y = ring[:, 0], ring[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
-
-
 def _shape_boxes(shapes: _Shapes) -> NDArray[np.float64]:
     """Each shape's box ``(n, 4)``: a rectangle's own, a circle's (or bump's) about its
     centre, a polygon's bounds."""
@@ -1311,12 +1305,11 @@ class _Search:
         (None: the whole map's mesh then). The corridor's mesh is kept as the rounds' base
         (their meshes are cuts of it)."""
         world, problem = self.problem.world, self.problem
-        area = float(np.prod(np.asarray(world.hi, dtype=float) - np.asarray(world.lo,
-                                                                             dtype=float)))
         half = self.opts.corridor
         while half > 0.0 and self.may_take_corridor():
             ring = _corridor.corridor(problem.start, problem.goal, half, world.lo, world.hi)
-            if ring is None or _ring_area(ring) > _corridor.CORRIDOR_SHARE * area:
+            if ring is None or _corridor.map_share(ring, world.lo, world.hi) \
+                    > _corridor.CORRIDOR_SHARE:
                 break
             mesh = self.corridor_mesh(infl, sides, ring)
             line = mesh.polyline(problem.start, problem.goal)

@@ -18,8 +18,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from flypath.geometry.polygons import segment_segment_dist2
 
-__all__ = ["CORRIDOR_HALF_M", "CORRIDOR_SHARE", "WALL_PAD_M", "corridor", "boxes_meet",
-           "wall_clearance"]
+__all__ = ["CORRIDOR_HALF_M", "CORRIDOR_SHARE", "WALL_PAD_M", "corridor", "map_share",
+           "boxes_meet", "wall_clearance"]
 
 Float = NDArray[np.float64]
 
@@ -53,6 +53,15 @@ def corridor(start: ArrayLike, goal: ArrayLike, half: float, lo: ArrayLike, hi: 
             if ring.shape[0] < 3:
                 return None
     return ring
+
+
+def map_share(ring: ArrayLike, lo: ArrayLike, hi: ArrayLike) -> float:
+    """The share of the map ``[lo, hi]`` the anticlockwise polygon ``ring`` covers (its area,
+    by the shoelace formula, over the map's)."""
+    r = np.asarray(ring, dtype=float).reshape(-1, 2)
+    x, y = r[:, 0], r[:, 1]
+    area = 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    return area / float(np.prod(np.asarray(hi, dtype=float) - np.asarray(lo, dtype=float)))
 
 
 def _clip(ring: Float, axis: int, bound: float, keep: float) -> Float:
