@@ -73,6 +73,19 @@ def buildings_figure(rows: list[dict[str, Any]], series: list[tuple[str, str, st
     plt.close(fig)
 
 
+def bound_polyline(sc: Any, margin: float | None = None) -> Any:
+    """The benchmarks' lower bound of the scenario ``sc``: the navigation mesh's shortest
+    polyline from its start to its goal around its true footprints offset by ``margin``
+    (default: its safety margin), circles as 16-gons (a :class:`Polyline`)."""
+    from flypath.spatial.navmesh import NavMesh  # noqa: PLC0415 - after the process starts
+    from flypath.world.shortest import avoided_polygons  # noqa: PLC0415
+
+    world = sc.world(0.0)
+    polys = avoided_polygons(world.obstacles, margin=sc.safety_margin if margin is None
+                             else margin, sides=16)
+    return NavMesh.build(polys, world.lo, world.hi).polyline(sc.start, sc.goal)
+
+
 def median_text(rows: list[dict[str, Any]] | list[dict[str, object]], key: str,
                 fmt: str = ".3g") -> str:
     """The median of ``key`` over the rows that have it, formatted (``"-"`` for none)."""

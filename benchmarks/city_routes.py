@@ -36,7 +36,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _runs import add_replot, median_text, replot, write_runs  # benchmarks/ on the path
+from _runs import (  # benchmarks/ on the path (run as a script)
+    add_replot,
+    bound_polyline,
+    median_text,
+    replot,
+    write_runs,
+)
 from tqdm import tqdm
 
 VARIANTS = ("rebuild", "cut", "kept")
@@ -62,15 +68,11 @@ def _run(size: int, seed: int) -> dict[str, object]:
     from flypath.city import City
     from flypath.metrics import path_metrics
     from flypath.planners.flyable import FlyableOptions
-    from flypath.spatial.navmesh import NavMesh
     from flypath.world.generate import generate_city
-    from flypath.world.shortest import avoided_polygons
 
     sc = generate_city(size=size, seed=seed)
-    world = sc.world(0.0)
     row: dict[str, object] = {"size_m": size, "seed": seed, "buildings": len(sc.obstacles)}
-    polys = avoided_polygons(world.obstacles, margin=sc.safety_margin, sides=16)
-    bound = NavMesh.build(polys, world.lo, world.hi).polyline(sc.start, sc.goal).length
+    bound = bound_polyline(sc).length
     row["bound_m"] = bound
     true_world = sc.world()
     for v in VARIANTS:

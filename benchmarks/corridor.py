@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 from _runs import (  # benchmarks/ on the path (run as a script)
+    bound_polyline,
     buildings_figure,
     finish,
     in_own_process,
@@ -52,9 +53,7 @@ def _run(size: int, seed: int) -> dict[str, object]:
     from flypath.geometry.corners import forget_unit_sharpness
     from flypath.metrics import path_metrics
     from flypath.planners.flyable import FlyableOptions
-    from flypath.spatial.navmesh import NavMesh
     from flypath.world.generate import generate_city
-    from flypath.world.shortest import avoided_polygons
 
     warm = generate_city(size=800, seed=99)
     for _, _, half in VARIANTS:
@@ -73,9 +72,7 @@ def _run(size: int, seed: int) -> dict[str, object]:
             row[f"{key}_corridor_m"] = float(res.stats.get("corridor_m", 0.0))  # type: ignore[arg-type]
             row[f"{key}_length_m"] = float(path_metrics(res.segments).length_m)
             row[f"{key}_verified"] = bool(verify_path(world, res.segments).ok)
-    bare = sc.world(0.0)
-    polys = avoided_polygons(bare.obstacles, margin=sc.safety_margin, sides=16)
-    bound = NavMesh.build(polys, bare.lo, bare.hi).polyline(sc.start, sc.goal).length
+    bound = bound_polyline(sc).length
     row["bound_m"] = bound
     for key, _, _ in VARIANTS:
         if f"{key}_length_m" in row:

@@ -24,24 +24,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _runs import write_runs  # benchmarks/ on the path (run as a script)
+from _runs import bound_polyline, write_runs  # benchmarks/ on the path (run as a script)
 from tqdm import tqdm
 
 from flypath.city import City
 from flypath.geometry import bezier
-from flypath.spatial.navmesh import NavMesh
 from flypath.world import Scenario
 from flypath.world.generate import generate_city
-from flypath.world.shortest import avoided_polygons
 
 
 def _lines(sc: Scenario, extra: float) -> tuple[Any, Any]:
-    world = sc.world(0.0)
-    out = []
-    for m in (sc.safety_margin, sc.safety_margin + extra):
-        polys = avoided_polygons(world.obstacles, margin=m, sides=16)
-        out.append(NavMesh.build(polys, world.lo, world.hi).polyline(sc.start, sc.goal))
-    return out[0], out[1]
+    return bound_polyline(sc), bound_polyline(sc, sc.safety_margin + extra)
 
 
 def _run(size: int, seed: int, extra: float) -> tuple[dict[str, Any], Any]:

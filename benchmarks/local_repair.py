@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 from _runs import (  # benchmarks/ on the path (run as a script)
     add_replot,
+    bound_polyline,
     finish,
     in_own_process,
     median_text,
@@ -81,9 +82,7 @@ def _record(row: dict[str, object], key: str, res: Any, dt: float, world: Any) -
 def _run(size: int, seed: int, with_global: bool) -> dict[str, object]:
     from flypath.city import City
     from flypath.planners.flyable import FlyableOptions
-    from flypath.spatial.navmesh import NavMesh
     from flypath.world.generate import generate_city
-    from flypath.world.shortest import avoided_polygons
 
     # compiled kernels loaded (from numba's cache) before anything is timed: a city searched
     # on a mesh (with landmarks, cuts and local repair) of both variants
@@ -121,9 +120,7 @@ def _run(size: int, seed: int, with_global: bool) -> dict[str, object]:
         del city
     # the lower bound last: its search without landmarks (1.2 million nodes at 8 km) would
     # otherwise stand in the peak memory of the queries above
-    world = sc.world(0.0)
-    polys = avoided_polygons(world.obstacles, margin=sc.safety_margin, sides=16)
-    bound = NavMesh.build(polys, world.lo, world.hi).polyline(sc.start, sc.goal).length
+    bound = bound_polyline(sc).length
     row["bound_m"] = bound
     for key, _ in COLUMNS:
         if f"{key}_length_m" in row:

@@ -27,15 +27,13 @@ import time
 from pathlib import Path
 from typing import Any
 
-from _runs import finish, median_text  # benchmarks/ on the path (run as a script)
+from _runs import bound_polyline, finish, median_text  # benchmarks/ on the path (a script)
 from tqdm import tqdm
 
 from flypath.checking import verify_path
 from flypath.city import City
 from flypath.geometry import bezier
-from flypath.spatial.navmesh import NavMesh
 from flypath.world.generate import generate_city
-from flypath.world.shortest import avoided_polygons
 
 
 def _run(size: int, seed: int, folder: Path) -> dict[str, Any]:
@@ -58,9 +56,7 @@ def _run(size: int, seed: int, folder: Path) -> dict[str, Any]:
     t3 = time.perf_counter()
     row.update(city_s=t1 - t0, read_s=t2 - t1, query_s=t3 - t2, total_s=t3 - t0,
                found=bool(res.success))
-    world = sc.world(0.0)
-    polys = avoided_polygons(world.obstacles, margin=sc.safety_margin, sides=16)
-    bound = NavMesh.build(polys, world.lo, world.hi).polyline(sc.start, sc.goal).length
+    bound = bound_polyline(sc).length
     if res.success:
         row["over_bound"] = float(bezier.arc_length(res.segments).sum()) / bound
         row["verified"] = bool(verify_path(sc.world(), res.segments).ok)
