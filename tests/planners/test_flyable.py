@@ -663,3 +663,24 @@ def test_a_corridor_that_gives_no_route_hands_over_to_the_whole_map(monkeypatch)
     assert res.status is PlanStatus.SOLVED and res.stats["corridor_m"] == 0.0
     assert seen[0] is True and seen[-1] is False
     assert verify_path(world, res.segments).ok
+
+
+def test_a_route_is_one_chain_where_two_corners_meet_with_no_straight_between():
+    """Tightening moved two corners together here, their ends 7e-15 m apart and no straight
+    piece between (a hypothesis example): every segment still starts exactly where the one
+    before it ends, and the last ends at the goal."""
+    from flypath.vehicle import load_vehicle
+
+    rects = [(15.0, 15.0, 2.0, 2.0), (15.0, 29.0, 14.0, 2.0), (44.0, 31.0, 2.0, 14.0),
+             (60.5625, 73.875, 14.0, 2.0)]
+    obstacles = [Rect((x, y), (x + w, y + h)) for x, y, w, h in rects]
+    world = World.from_obstacles([0, 0], [100, 100], [*obstacles, Circle((50.0, 54.9375), 3.875)])
+    turn = load_vehicle(None).with_kappa_max(0.5).turn_jerk
+    problem = Problem(world, [5.0, 5.0], [95.0, 95.0], kappa_max=0.5, turn_jerk=turn)
+    res = make_planner("flyable").solve(problem, budget=Budget(max_iter=300, stop_at_first=True),
+                                        rng=0)
+    assert res.status is PlanStatus.SOLVED
+    segs = res.segments
+    assert (segs[1:, 0] == segs[:-1, 3]).all()
+    assert (segs[0, 0] == problem.start).all() and (segs[-1, 3] == problem.goal).all()
+    assert verify_path(world, segs).ok

@@ -674,8 +674,12 @@ def _smooth(pts: list[np.ndarray], legs: list[float], memo: dict[Any, Any] | Non
             cur = nxt
     straight = bezier.straight(np.array([a for a, _ in ends]).reshape(-1, 2),
                                np.array([b for _, b in ends]).reshape(-1, 2))
-    return np.concatenate([straight[p][None] if isinstance(p, int) else p for p in parts]), \
-        owner
+    segs = np.concatenate([straight[p][None] if isinstance(p, int) else p for p in parts])
+    # where no straight piece fits between two corners (or a corner and the goal), their
+    # ends may be rounded apart by an ulp: each segment starts where the one before ends
+    segs[1:, 0] = segs[:-1, 3]
+    segs[-1, 3] = pts[-1]
+    return segs, owner
 
 
 TIGHTEN_GAP_M = 0.05
