@@ -27,6 +27,10 @@ Per problem, default vehicle (``delivery-quad``) and planner (``flyable``, seed 
   values and the limits are in ``runs.csv``), certified (``certify_route3d``: proven clear of
   walls, zones and roofs, and the curvature and slopes bounded in closed form; the pieces
   left undecided, the curvature bound and the subdivision levels it used are in ``runs.csv``),
+  its curve as quintic 3-D Bézier pieces certified (``certify_curve3d``: the pieces' hulls
+  against the prisms, curvature, kappa*tau and slopes bounded over each piece; the bounds, the
+  fit to the profile, the largest curvature jump at a join and the time to fit and certify
+  the curve alone are in ``runs.csv``),
   the chosen cruise altitude, the 3-D length, the
   whole trip time (``trip_time``) and the time to the route: ``Plan3D.time_s`` (every
   altitude planned, the profile built, the route verified) and the wall clock around the call;
@@ -82,7 +86,10 @@ WALLS_AT_M = 30.0
 KINDS = ("city", "helsinki")
 KEYS = ["kind", "problem", "start_x", "start_y", "goal_x", "goal_y", "obstacles", "heights",
         "found", "verified", "certified", "cert_undecided", "cert_kappa_bound",
-        "cert_levels", "collides", "within_limits", "roof_hits", "min_roof_clearance_m",
+        "cert_levels", "curve_certified", "curve_pieces", "curve_fit_m",
+        "curve_kappa_bound", "curve_kappa_tau_bound", "curve_climb_bound", "curve_descent_bound",
+        "curve_joins_kappa_gap", "curve_s", "collides", "within_limits", "roof_hits",
+        "min_roof_clearance_m",
         "kappa_max", "kappa_limit", "kappa_tau_max", "kappa_tau_limit", "tau_turning_max",
         "climb_slope_max", "climb_limit", "descent_slope_max", "descent_limit", "altitude_m",
         "takeoff_m", "landing_m", "legs_m", "horizontal_m", "hbound_m", "horizontal_vs_hbound",
@@ -237,8 +244,22 @@ def _verdict(plan: Any) -> dict[str, Any]:
         if c.found:
             first = acc
             break
-    cert = plan.certificate
+    from flypath.plan3d import curve_of
+
+    cert, curve = plan.certificate, plan.curve_certificate
+    t = time.perf_counter()
+    if curve is not None:  # timed again: plan_3d's time holds it, but not on its own
+        curve_of(plan.scene, route, lim)
     return {"found": True, "verified": ver.ok, "collides": ver.collides,
+            "curve_certified": curve is not None and curve.ok,
+            "curve_pieces": None if curve is None else curve.pieces,
+            "curve_fit_m": None if plan.curve is None else plan.curve.fit_error_m,
+            "curve_kappa_bound": None if curve is None else curve.kappa_bound,
+            "curve_kappa_tau_bound": None if curve is None else curve.kappa_tau_bound,
+            "curve_climb_bound": None if curve is None else curve.climb_slope_bound,
+            "curve_descent_bound": None if curve is None else curve.descent_slope_bound,
+            "curve_joins_kappa_gap": None if curve is None else curve.join_curvature_gap,
+            "curve_s": time.perf_counter() - t,
             "certified": cert is not None and cert.ok,
             "cert_undecided": None if cert is None else cert.roof_undecided,
             "cert_kappa_bound": None if cert is None else cert.kappa_bound,
@@ -395,6 +416,7 @@ def _table(kind: str, sel: list[dict[str, Any]]) -> list[str]:
     found = sum(bool(r.get("found")) for r in sel)
     ver = sum(bool(r.get("verified")) for r in sel)
     cert = sum(bool(r.get("certified")) for r in sel)
+    curve = sum(bool(r.get("curve_certified")) for r in sel)
     lim = sum(bool(r.get("within_limits")) for r in sel)
     coll = sum(bool(r.get("collides")) for r in sel)
     under = sum(r.get("length_vs_bound", np.inf) <= TARGET for r in sel)
@@ -406,6 +428,17 @@ def _table(kind: str, sel: list[dict[str, Any]]) -> list[str]:
         ("found (SR)", f"{found}/{n} ({100.0 * found / n:.0f} %)"),
         ("verified in 3-D (no collision, limits held)", f"{ver}/{n}"),
         ("certified in 3-D (proven clear, curvature and slopes bounded)", f"{cert}/{n}"),
+        ("its 3-D Bézier curve certified (clear; curvature, K tau, slopes bounded)",
+         f"{curve}/{n}"),
+        ("the curve's bounds / limit, largest: curvature, K tau, climb, descent",
+         f"{_margin_used(sel, 'curve_kappa_bound', 'kappa_limit')}, "
+         f"{_margin_used(sel, 'curve_kappa_tau_bound', 'kappa_tau_limit')}, "
+         f"{_margin_used(sel, 'curve_climb_bound', 'climb_limit')}, "
+         f"{_margin_used(sel, 'curve_descent_bound', 'descent_limit')}"),
+        ("the curve: quintic pieces, fit to the profile (m), largest curvature jump at a join "
+         "(1/m), time to fit and certify (s): medians",
+         f"{_med(sel, 'curve_pieces', '.0f')}, {_med(sel, 'curve_fit_m', '.1e')}, "
+         f"{_max(sel, 'curve_joins_kappa_gap', '.1e')} (max), {_med(sel, 'curve_s', '.3f')}"),
         ("colliding / limits held", f"{coll} / {lim}"),
         ("max kappa / limit, max kappa*tau / limit",
          f"{_margin_used(sel, 'kappa_max', 'kappa_limit')}, "
@@ -460,6 +493,11 @@ def _odd(rows: list[dict[str, Any]]) -> list[str]:
         elif not r.get("certified"):
             out.append(f"- {tag}: not certified ({r.get('cert_undecided')} pieces undecided "
                        f"near a roof, curvature bound {r.get('cert_kappa_bound')})")
+        elif not r.get("curve_certified"):
+            out.append(f"- {tag}: the 3-D Bézier curve not certified (bounds: curvature "
+                       f"{r.get('curve_kappa_bound')}, K tau {r.get('curve_kappa_tau_bound')}, "
+                       f"climb {r.get('curve_climb_bound')}, descent "
+                       f"{r.get('curve_descent_bound')})")
         for key, obj in (("length_vs_bound", "time"), ("len_length_vs_bound", "length")):
             x = r.get(key)
             if x is not None and x > TARGET:
@@ -539,7 +577,8 @@ def main(argv: list[str] | None = None) -> int:
     if rows:
         figure(rows, out / "route3d.png", args.planner)
     print(text)
-    return 0 if all(r.get("verified") and r.get("certified") for r in rows) else 1
+    return 0 if all(r.get("verified") and r.get("certified") and r.get("curve_certified")
+                    for r in rows) else 1
 
 
 if __name__ == "__main__":

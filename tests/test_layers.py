@@ -25,7 +25,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("flypath.world",),
     ("flypath.vehicle",),
     ("flypath.checking", "flypath.metrics", "flypath.trajectory", "flypath.route3d",
-     "flypath.certified3d"),
+     "flypath.certified3d", "flypath.bezier3d"),
     ("flypath.planners",),
     ("flypath.path", "flypath.replanning", "flypath.export", "flypath.sim", "flypath.mission",
      "flypath.mavlink", "flypath.city", "flypath.tour", "flypath._api", "flypath.plan3d"),

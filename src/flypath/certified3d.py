@@ -36,7 +36,8 @@ where the proof fails:
 The profile is a function of the horizontal arc length; the arc lengths here are 16-point
 Gauss-Legendre quadratures of each piece (relative error below 1e-12 away from cusps), and
 each piece's span is widened by :data:`SPAN_PAD_M` on both sides. Torsion (``kappa_tau``) is
-not certified: :func:`~flypath.route3d.verify_route3d` measures it on dense samples.
+not certified here (:func:`~flypath.route3d.verify_route3d` measures it on dense samples):
+:func:`flypath.bezier3d.certify_curve3d` bounds it on the route written as 3-D Bézier curves.
 """
 
 from __future__ import annotations

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 import shapely
 
+from flypath.bezier3d import Curve3D, CurveCertificate3D, certify_curve3d, to_curve3d
 from flypath.certified3d import Certificate3D, certify_route3d
 from flypath.errors import OptionError
 from flypath.planners.base import PlanResult
@@ -36,6 +37,7 @@ from flypath.route3d import (
     SPLIT,
     Roofs,
     Route3D,
+    Route3DError,
     Verification3D,
     build_profile,
     length_3d,
@@ -51,7 +53,7 @@ from flypath.world.scenario import DEFAULT_ALTITUDE_BAND, Scenario
 
 __all__ = ["ALTITUDE_STEP_M", "AROUND_ROUNDS", "Candidate", "Plan3D", "plan_3d", "trip_time",
            "trip_bound", "candidates", "lower_bound_3d", "OBJECTIVES", "route_record",
-           "route_of", "flight_profile", "verification3d_dict"]
+           "route_of", "flight_profile", "verification3d_dict", "curve_of"]
 
 ALTITUDE_STEP_M = 15.0
 """Spacing of the candidate cruise altitudes (m)."""
@@ -108,12 +110,30 @@ class Plan3D:
     around: tuple[int, ...] = ()
     """The buildings lower than the cruise altitude the chosen route flies around (the layer
     is ``scene.at_altitude(route.cruise_m, around)``)."""
+    curve: Curve3D | None = None
+    """The route's curve as quintic 3-D Bézier pieces (:func:`~flypath.bezier3d.to_curve3d`)."""
+    curve_certificate: CurveCertificate3D | None = None
+    """Its certified check (:func:`~flypath.bezier3d.certify_curve3d`): obstacles, curvature,
+    ``K tau`` and the slopes, proven over the polynomial curve itself."""
 
     @property
     def success(self) -> bool:
-        """A route that passes the exact 3-D check and the certified one."""
+        """A route that passes the exact 3-D check and both certified ones (the lifted route's
+        and its 3-D Bézier curve's)."""
         return self.route is not None and self.verification is not None \
-            and self.verification.ok and self.certificate is not None and self.certificate.ok
+            and self.verification.ok and self.certificate is not None and self.certificate.ok \
+            and self.curve_certificate is not None and self.curve_certificate.ok
+
+
+def curve_of(scene: Scenario, route: Route3D, limits: dict[str, float]
+             ) -> tuple[Curve3D | None, CurveCertificate3D | None]:
+    """``route``'s 3-D Bézier curve and its certified check on ``scene`` (its margin
+    settled), or ``None`` for both where the curve cannot be fitted to the profile."""
+    try:
+        curve = to_curve3d(route)
+    except Route3DError:
+        return None, None
+    return curve, certify_curve3d(scene, curve, route, limits)
 
 
 def candidates(scene: Scenario, step: float = ALTITUDE_STEP_M) -> list[float]:
@@ -344,19 +364,22 @@ def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
     if not routes:
         return Plan3D(None, None, tuple(tried), objective, time_s=time.perf_counter() - t0,
                       vehicle=v, result=res, scene=scene)
-    pick, ver, cert, trips = _choose(scene, routes, objective, v)
+    pick, ver, cert, curve, trips = _choose(scene, routes, objective, v)
     tried = [replace(c, trip_s=trips[id(c)]) if id(c) in trips else c for c in tried]
     best, route, res = routes[pick]
     return Plan3D(route, ver, tuple(tried), objective, trip_s=trips[id(best)],
                   length_m=best.length_m, time_s=time.perf_counter() - t0, vehicle=v,
-                  result=res, scene=scene, certificate=cert, around=best.flown_around)
+                  result=res, scene=scene, certificate=cert, around=best.flown_around,
+                  curve=curve[0], curve_certificate=curve[1])
 
 
 def _choose(scene: Scenario, routes: list[tuple[Candidate, Route3D, PlanResult]],
             objective: str, vehicle: Vehicle
-            ) -> tuple[int, Verification3D, Certificate3D, dict[int, float]]:
-    """The best of ``routes`` by ``objective`` that passes both 3-D checks (else the best),
-    its checks, and the trip times computed (by the candidate's ``id``). By time, a branch and
+            ) -> tuple[int, Verification3D, Certificate3D,
+                       tuple[Curve3D | None, CurveCertificate3D | None], dict[int, float]]:
+    """The best of ``routes`` by ``objective`` that passes the 3-D checks (else the best),
+    its checks (the exact one, the certified one, its curve and the curve's), and the trip
+    times computed (by the candidate's ``id``). By time, a branch and
     bound: the trip times of the candidates in the order of their bounds, up to the first
     bound above the fastest trip known; the fastest of those is checked, and if it fails, the
     next. By length, only the chosen one's."""
@@ -371,7 +394,8 @@ def _choose(scene: Scenario, routes: list[tuple[Candidate, Route3D, PlanResult]]
 
     key = "trip_bound_s" if objective == "time" else "length_m"
     left = sorted(range(len(routes)), key=lambda i: getattr(routes[i][0], key))
-    chosen: tuple[int, Verification3D, Certificate3D] | None = None
+    chosen: tuple[int, Verification3D, Certificate3D,
+                  tuple[Curve3D | None, CurveCertificate3D | None]] | None = None
     while left:
         pick = left[0]
         if objective == "time":
@@ -386,9 +410,12 @@ def _choose(scene: Scenario, routes: list[tuple[Candidate, Route3D, PlanResult]]
         left.remove(pick)
         check, proof = verify_route3d(scene, routes[pick][1], limits), \
             certify_route3d(scene, routes[pick][1], limits)
-        if chosen is None or (check.ok and proof.ok):
-            chosen = (pick, check, proof)
-        if check.ok and proof.ok:
+        curve = curve_of(scene, routes[pick][1], limits) if check.ok and proof.ok \
+            else (None, None)
+        good = curve[1] is not None and curve[1].ok
+        if chosen is None or good:
+            chosen = (pick, check, proof, curve)
+        if good:
             break
     assert chosen is not None
     trip(chosen[0])
@@ -469,6 +496,9 @@ def route_record(plan: Plan3D, *, scenario: str, seed: int) -> dict[str, Any]:
                      verification=verification3d_dict(plan.verification))
         if plan.certificate is not None:
             block["certificate"] = plan.certificate.to_dict()
+        if plan.curve is not None and plan.curve_certificate is not None:
+            block["curve"] = {**plan.curve.to_dict(),
+                              "certificate": plan.curve_certificate.to_dict()}
     return path_record(res, scenario=scenario, seed=seed, params=params, metrics=metrics,
                        extra=extra)
 

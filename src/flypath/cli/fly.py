@@ -195,20 +195,25 @@ def _run_3d(args: argparse.Namespace, scenario: Any, options: dict[str, Any]) ->
     record, check = flight_record(got.layer, res, planner=args.planner, seed=args.seed,
                                   params=params, timings=args.timings)
     block: dict[str, Any] = {"detected_s": [finite_or_none(x) for x in got.detected_s]}
+    flown = got.flown() if route is not None else None
+    curve = None if flown is None else flown.curve_certificate
     if route is not None and got.verification is not None and got.certificate is not None:
         block.update(route.to_dict(), verification=verification3d_dict(got.verification),
                      certificate=got.certificate.to_dict())
+        if flown is not None and flown.curve is not None and curve is not None:
+            block["curve"] = {**flown.curve.to_dict(), "certificate": curve.to_dict()}
     record["route3d"] = block
-    ok = got.ok and check is not None and not check.collides
+    ok = got.ok and check is not None and not check.collides and curve is not None \
+        and curve.ok
     out = args.out if ok else failed_name(args.out)
     with atomic_open(out) as fh:
         json.dump(record, fh, indent=1, allow_nan=False, default=json_default)
     wrote = [out]
-    if not args.no_plot and args.plot and route is not None:
+    if not args.no_plot and args.plot and flown is not None:
         from flypath.plotting.route3d import route3d_figure
 
         plot = args.plot if ok else failed_name(args.plot)
-        atomic_savefig(route3d_figure(got.flown(), title=f"{scenario.name}: flown in 3-D, "
+        atomic_savefig(route3d_figure(flown, title=f"{scenario.name}: flown in 3-D, "
                                       f"{len(res.joins)} re-plans, pop-ups drawn as "
                                       f"obstacles"), plot, dpi=110)
         wrote.append(plot)
@@ -216,7 +221,9 @@ def _run_3d(args: argparse.Namespace, scenario: Any, options: dict[str, Any]) ->
     three = "no 3-D route" if v3 is None or got.certificate is None else (
         ("clear of every wall, roof and pop-up" if not v3.collides else "COLLIDES")
         + ("" if v3.in_band else "; " + band_text(v3))
-        + ("; certified" if got.certificate.ok else "; NOT certified"))
+        + ("; certified" if got.certificate.ok else "; NOT certified")
+        + ("; its 3-D Bezier curve certified" if curve is not None and curve.ok
+           else "; its 3-D Bezier curve NOT certified"))
     print(f"flight {res.status.value}: {printable(scenario.name)} in 3-D at "
           f"{got.layer.cruise_altitude:g} m, {args.planner} (seed {args.seed}): "
           f"{len(res.events)} detections in the layer, {len(res.joins)} re-plans; 3-D check: "

@@ -77,6 +77,22 @@ def _proof(c: Any) -> str:
     return f"NOT PROVEN ({', '.join(why)})"
 
 
+def _curve_proof(plan: Any) -> str:
+    c = plan.curve_certificate
+    if c is None:
+        return "none (not fitted)" if plan.curve is None else "none"
+    head = f"its 3-D Bezier curve ({c.pieces} quintic pieces): "
+    if c.ok:
+        return head + (f"proven clear, kappa <= {c.kappa_bound:.3g}, kappa*tau <= "
+                       f"{c.kappa_tau_bound:.3g}, climb <= {c.climb_slope_bound:.3f}, descent "
+                       f"<= {c.descent_slope_bound:.3f}")
+    why = [*(["a collision"] if c.collides else []),
+           *([f"{c.layer_failing} piece(s) in the layer"] if c.layer_failing else []),
+           *([f"{c.roof_undecided} piece(s) undecided near a roof"] if c.roof_undecided
+             else []), *([] if c.within_limits else ["outside the limits"])]
+    return head + f"NOT PROVEN ({', '.join(why) or 'a gap between pieces'})"
+
+
 def band_text(v: Any) -> str:
     """Why the 3-D check's verdict ``v`` is out of the band."""
     return "OUT OF THE BAND" + ("" if v.floor_held else " (below its floor between the "
@@ -105,7 +121,8 @@ def _line(plan: Any, scene: str, wrote: list[str]) -> str:
             f"{v.kappa_max:.3f} <= {lim['kappa_max']:.3g} 1/m, kappa*tau {v.kappa_tau_max:.3g} "
             f"<= {lim['kappa_tau_max']:.3g} 1/m^2, climb slope {v.climb_slope_max:.3f} <= "
             f"{lim['climb_slope']:.3f}, descent {v.descent_slope_max:.3f} <= "
-            f"{lim['descent_slope']:.3f}; certified: {proof}; {plan.time_s:.1f} s; "
+            f"{lim['descent_slope']:.3f}; certified: {proof}; {_curve_proof(plan)}; "
+            f"{plan.time_s:.1f} s; "
             f"wrote {', '.join(wrote)}")
 
 

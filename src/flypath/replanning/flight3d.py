@@ -43,7 +43,7 @@ import shapely
 
 from flypath.certified3d import Certificate3D, certify_route3d
 from flypath.geometry import bezier
-from flypath.plan3d import Plan3D, plan_3d, trip_time
+from flypath.plan3d import Plan3D, curve_of, plan_3d, trip_time
 from flypath.replanning.flight import DETECT_AT_RADIUS_M, FlightResult, simulate_flight
 from flypath.route3d import (
     MIN_RUN_M,
@@ -107,8 +107,11 @@ class Flight3D:
         if self.route is None or self.plan.scene is None or self.plan.vehicle is None:
             raise ValueError("the flight has no flown 3-D route")
         turns = self.flight.turns_s if self.flight is not None else 0.0
+        scene = with_popups(self.plan.scene)
+        curve, proof = curve_of(scene, self.route, route_limits(self.plan.vehicle))
         return replace(self.plan, route=self.route, verification=self.verification,
-                       certificate=self.certificate, scene=with_popups(self.plan.scene),
+                       certificate=self.certificate, scene=scene, curve=curve,
+                       curve_certificate=proof,
                        trip_s=trip_time(self.route, self.plan.vehicle) + turns,
                        length_m=length_3d(self.route))
 

@@ -1,0 +1,459 @@
+r"""A 3-D route as 3-D Bézier curves, and their certified check.
+
+A :class:`~flypath.route3d.Route3D` is a horizontal route of cubics lifted by an altitude
+profile :math:`z(s)` of the horizontal distance; :func:`to_curve3d` writes it as
+:class:`Curve3D`, one polynomial curve in 3-D per piece: quintic Bézier curves
+``(k, 6, 3)``. A piece is a part of one horizontal cubic between two of its parameters (the
+cubics are cut where the profile has a knot, and halved where the fit needs it); its
+horizontal control points are those of that part, raised to degree 5 (the same curve), and its
+altitude is the quintic in the piece's own parameter with the profile's altitude, first and
+second derivative at both ends (by the chain rule through the horizontal distance). Two pieces
+that meet share those, so the curve is curvature-continuous wherever the horizontal route is;
+between its ends a piece follows the profile to within :data:`FIT_TOL_M` in altitude and
+:data:`FIT_SLOPE_TOL` in slope (measured on :data:`FIT_SAMPLES` points a piece; a piece that
+misses is halved).
+
+:func:`certify_curve3d` proves the curve itself, not the profile it was fitted to:
+
+* **Obstacles.** Each piece lies in the convex hull of its control points: horizontally in the
+  hull of their ``(x, y)``, and no lower than their least altitude. What reaches the curve's
+  highest control point (walls, the taller buildings, no-fly zones, the keep-in boundary)
+  gets the certified 2-D check of the horizontal parts (:mod:`flypath.checking.certified`);
+  a lower roof is cleared by a piece whose horizontal hull keeps the margin from its footprint
+  or whose least control altitude is at least its top plus the margin (the prism of the
+  footprint up to its top, grown by the margin); a piece not cleared is halved (de Casteljau),
+  and an end of a piece, a point of the curve, found within it is a real collision. The
+  vertical take-off and landing are checked exactly at their points.
+* **Curvature** :math:`K = |r' \times r''| / |r'|^3`: the cross product is a polynomial whose
+  Bernstein coefficients bound it (:func:`flypath.geometry.bernstein.cross`), and
+  :math:`|r'|` is at least the least projection of the hodograph's control points on their
+  mean direction.
+* **What the vehicle feels of torsion** :math:`K\tau = (r' \times r'') \cdot r''' /
+  (|r' \times r''|\,|r'|^3)`: the numerator over :math:`|r' \times r''|` is the component of
+  :math:`r'''` across the osculating plane, at most its component across the tangent
+  (:math:`|r' \times r'''| / |r'|`) and at most the numerator's bound over the cross product's
+  least projection on its mean direction; over :math:`|r'|^3` as above. It is held to the
+  curvature-rate limit (``kappa_tau_max``) wherever the curvature is at least
+  :data:`KTAU_FLAT` (on a piece whose curvature bound is below it the osculating plane is not
+  defined to the vehicle).
+* **Climb and descent** :math:`z'/|(x', y')|`: the altitude's derivative is a polynomial of
+  its own, the horizontal speed bounded below as :math:`|r'|` is.
+
+Each bound holds over its whole piece; a piece whose bounds are not all within the limits is
+halved, up to :data:`LIMIT_LEVELS` times, and one whose exact values at its ends or middle break
+a limit is a real violation. The bounds reported are the largest over the pieces the proof
+ended with.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flypath.certified3d import MAX_LEVELS, _hits, _layer_check, _legs_hit
+from flypath.geometry import bernstein, bezier
+from flypath.route3d import Roofs, Route3D, Route3DError
+
+__all__ = ["Curve3D", "CurveCertificate3D", "to_curve3d", "certify_curve3d",
+           "sample_curve3d", "DEGREE", "FIT_TOL_M", "FIT_SLOPE_TOL", "LIMIT_LEVELS",
+           "LIMIT_RTOL", "KTAU_FLAT"]
+
+FloatArray = NDArray[np.float64]
+
+DEGREE = 5
+"""The degree of the pieces: quintic, as the profile's pieces are in the horizontal distance."""
+FIT_TOL_M = 1e-4
+"""A piece's altitude stays this close (m) to the profile's (on its fit samples)."""
+FIT_SLOPE_TOL = 1e-7
+"""... and its slope this close to the profile's."""
+FIT_SAMPLES = 17
+"""Points a piece, ends included, the fit is measured on."""
+FIT_ROUNDS = 20
+"""Halvings at most of a piece whose fit misses."""
+LIMIT_LEVELS = 24
+"""Halvings at most of a piece in the proof of the limits."""
+KTAU_FLAT = 1e-4
+"""``K tau`` is held where the curvature is at least this (1/m; a radius of 10 km): on a piece
+straighter than that (an inflection of an S-bend, a straight) the osculating plane is not
+defined to the vehicle, which feels the rate of its curvature vector in the plane
+(``d kappa / ds``, held by the speed profile's jerk limit), and ``K tau`` is taken as 0 there."""
+LIMIT_RTOL = 1e-6
+"""A bound within this share over a limit still holds it (the sampled 3-D check's rounding)."""
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
+_GL_T, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W
+
+
+@dataclass(frozen=True, eq=False)
+class Curve3D:
+    """A 3-D route's curve (module docstring): ``ctrl`` ``(k, 6, 3)``, and per piece the
+    horizontal segment it is a part of and that part's parameters ``[t0, t1]``."""
+
+    ctrl: FloatArray
+    segment: NDArray[np.intp]
+    t0: FloatArray
+    t1: FloatArray
+    fit_error_m: float
+    """The largest altitude difference to the profile on the fit's samples (m)."""
+    fit_slope_error: float
+    """The largest slope difference to the profile there."""
+
+    def horizontal(self, segments: FloatArray) -> FloatArray:
+        """The pieces' horizontal parts as cubics ``(k, 4, 2)`` of the route's ``segments``."""
+        return bernstein.split_at(np.asarray(segments, dtype=float)[self.segment], self.t0,
+                                  self.t1)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``route3d.curve`` entry of a route file."""
+        return {"degree": DEGREE, "control_points": self.ctrl.tolist(),
+                "fit_error_m": self.fit_error_m, "fit_slope_error": self.fit_slope_error}
+
+
+def _speed(segs: FloatArray, t: FloatArray) -> FloatArray:
+    """``|B'(t)|`` of each cubic ``segs[i]`` at ``t[i, ...]``."""
+    h = 3.0 * np.diff(segs, axis=-2)  # (k, 3, 2)
+    shape = t.shape
+    if not t.size:
+        return np.zeros(shape)
+    t = t.reshape(len(segs), -1)[..., None]
+    d = (1 - t) ** 2 * h[:, None, 0] + 2 * t * (1 - t) * h[:, None, 1] + t**2 * h[:, None, 2]
+    return np.hypot(d[..., 0], d[..., 1]).reshape(shape)
+
+
+def _arc_to(segs: FloatArray, t: FloatArray) -> FloatArray:
+    """The horizontal distance from each cubic's start to its parameter ``t[i]`` (16-point
+    Gauss-Legendre over 8 equal parts)."""
+    edges = np.linspace(0.0, 1.0, 9)
+    u = (edges[:-1, None] + (1.0 / 8) * _GL_T).ravel()
+    w = np.tile(_GL_W / 8, 8)
+    return np.asarray(t * (_speed(segs, t[:, None] * u[None, :]) @ w))
+
+
+def _param_at(segs: FloatArray, lengths: FloatArray, s: FloatArray) -> FloatArray:
+    """The parameter of each cubic at the horizontal distance ``s[i]`` from its start
+    (Newton's method on :func:`_arc_to`)."""
+    t = np.clip(s / lengths, 0.0, 1.0)
+    for _ in range(30):
+        step = (_arc_to(segs, t) - s) / np.maximum(_speed(segs, t), 1e-300)
+        t = np.clip(t - step, 0.0, 1.0)
+        if np.abs(step).max(initial=0.0) < 1e-14:
+            break
+    return t
+
+
+def _hermite(route: Route3D, segs: FloatArray, start: FloatArray, seg: NDArray[np.intp],
+             t: FloatArray, span: FloatArray) -> FloatArray:
+    """The altitude and its first two derivatives in a piece's own parameter (of ``span``
+    of the cubic's), ``(k, 3)``, at the parameters ``t`` of the cubics ``seg``."""
+    c = segs[seg]
+    s = start[seg] + _arc_to(c, t)
+    h = 3.0 * np.diff(c, axis=1)
+    g = 2.0 * np.diff(h, axis=1)
+    w = t[:, None]
+    d1 = (1 - w) ** 2 * h[:, 0] + 2 * w * (1 - w) * h[:, 1] + w**2 * h[:, 2]
+    d2 = (1 - w) * g[:, 0] + w * g[:, 1]
+    v = np.hypot(d1[:, 0], d1[:, 1])
+    z, zs, zss = (route.profile.at(s, k) for k in (0, 1, 2))
+    return np.column_stack([z, zs * v * span, (zss * v * v + zs * (d1 * d2).sum(1) / v)
+                            * span**2])
+
+
+def _pieces(route: Route3D, segs: FloatArray, start: FloatArray, seg: NDArray[np.intp],
+            t0: FloatArray, t1: FloatArray) -> FloatArray:
+    """Quintic pieces ``(k, 6, 3)`` over the cubics ``seg`` between ``t0`` and ``t1``."""
+    xy = bernstein.elevate(bernstein.split_at(segs[seg], t0, t1), DEGREE)
+    a = _hermite(route, segs, start, seg, t0, t1 - t0)
+    b = _hermite(route, segs, start, seg, t1, t1 - t0)
+    z = np.column_stack([a[:, 0], a[:, 0] + a[:, 1] / 5, a[:, 0] + 2 * a[:, 1] / 5 + a[:, 2] / 20,
+                         b[:, 0] - 2 * b[:, 1] / 5 + b[:, 2] / 20, b[:, 0] - b[:, 1] / 5,
+                         b[:, 0]])
+    return np.concatenate([xy, z[..., None]], axis=-1)
+
+
+def _fit_misses(route: Route3D, segs: FloatArray, start: FloatArray, seg: NDArray[np.intp],
+                t0: FloatArray, t1: FloatArray, ctrl: FloatArray) -> tuple[FloatArray, ...]:
+    """Per piece, its largest altitude and slope difference to the profile's on the fit's
+    samples."""
+    u = np.linspace(0.0, 1.0, FIT_SAMPLES)
+    t = t0[:, None] + (t1 - t0)[:, None] * u
+    k = len(seg)
+    rep = np.repeat(seg, FIT_SAMPLES)
+    s = start[rep] + _arc_to(segs[rep], t.ravel())
+    pts = bernstein.evaluate(ctrl, u)
+    vel = bernstein.evaluate(bernstein.hodograph(ctrl), u)
+    dz = np.abs(pts[..., 2] - route.profile.at(s).reshape(k, -1)).max(axis=1)
+    slope = vel[..., 2] / np.hypot(vel[..., 0], vel[..., 1])
+    ds = np.abs(slope - route.profile.at(s, 1).reshape(k, -1)).max(axis=1)
+    return dz, ds
+
+
+def to_curve3d(route: Route3D, tolerance: float = FIT_TOL_M,
+               slope_tolerance: float = FIT_SLOPE_TOL) -> Curve3D:
+    """The curve of ``route`` as quintic 3-D Bézier pieces (module docstring), each within
+    ``tolerance`` (m) of the profile's altitude and ``slope_tolerance`` of its slope."""
+    if not (tolerance > 0 and slope_tolerance > 0):
+        raise ValueError(f"the fit's tolerances must be > 0, got {tolerance!r} and "
+                         f"{slope_tolerance!r}")
+    segs = np.asarray(route.segments, dtype=float)
+    lengths = bezier.arc_length(segs)
+    start = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
+    knots = route.profile.s[1:-1]
+    where = np.clip(np.searchsorted(start, knots, side="right") - 1, 0, len(segs) - 1)
+    inner = knots - start[where]
+    cut = (inner > 1e-9) & (inner < lengths[where] - 1e-9)  # a knot at a joint cuts nothing
+    tk = _param_at(segs[where[cut]], lengths[where[cut]], inner[cut])
+    seg = np.concatenate([np.arange(len(segs)), where[cut]])
+    tt = np.concatenate([np.zeros(len(segs)), tk])
+    order = np.lexsort((tt, seg))
+    seg, tt = seg[order], tt[order]
+    last = np.r_[seg[1:] != seg[:-1], True]
+    t0, t1 = tt, np.where(last, 1.0, np.r_[tt[1:], 1.0])
+    done: list[tuple[Any, ...]] = []
+    worst = [0.0, 0.0]
+    for _ in range(FIT_ROUNDS):
+        ctrl = _pieces(route, segs, start, seg, t0, t1)
+        dz, ds = _fit_misses(route, segs, start, seg, t0, t1, ctrl)
+        miss = (dz > tolerance) | (ds > slope_tolerance)
+        keep = ~miss
+        done.append((seg[keep], t0[keep], t1[keep], ctrl[keep]))
+        worst = [max(worst[0], float(dz[keep].max(initial=0.0))),
+                 max(worst[1], float(ds[keep].max(initial=0.0)))]
+        if not miss.any():
+            break
+        mid = 0.5 * (t0[miss] + t1[miss])
+        seg = np.repeat(seg[miss], 2)
+        t0 = np.column_stack([t0[miss], mid]).ravel()
+        t1 = np.column_stack([mid, t1[miss]]).ravel()
+    else:
+        raise Route3DError(f"the 3-D curve could not be fitted to its profile within "
+                           f"{tolerance:g} m in {FIT_ROUNDS} halvings")
+    seg, t0, t1, ctrl = (np.concatenate([d[i] for d in done]) for i in range(4))
+    order = np.lexsort((t0, seg))
+    return Curve3D(ctrl=ctrl[order], segment=seg[order], t0=t0[order], t1=t1[order],
+                   fit_error_m=worst[0], fit_slope_error=worst[1])
+
+
+def _derivatives(ctrl: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    d1 = bernstein.hodograph(ctrl)
+    d2 = bernstein.hodograph(d1)
+    return d1, d2, bernstein.hodograph(d2)
+
+
+def _least_along_mean(v: FloatArray) -> FloatArray:
+    """Per polynomial curve ``(k, n, d)``: a lower bound of its length over ``[0, 1]``, its
+    control points' least projection on their mean direction (0 where that is not > 0)."""
+    mean = v.sum(axis=1)
+    norm = np.linalg.norm(mean, axis=1)
+    u = mean / np.where(norm > 0, norm, 1.0)[:, None]
+    least = np.einsum("knd,kd->kn", v, u).min(axis=1)
+    return np.where(norm > 0, np.maximum(least, 0.0), 0.0)
+
+
+def _slope_proven(d1: FloatArray, cap: float) -> NDArray[np.bool_]:
+    """Per piece, ``|z'| <= cap |(x', y')|`` proven over it: the polynomial
+    ``cap^2 (x'^2 + y'^2) - z'^2`` has no negative Bernstein coefficient."""
+    flat2 = bernstein.dot(d1[..., :2], d1[..., :2])
+    return np.asarray((cap * cap * flat2 - bernstein.product(d1[..., 2], d1[..., 2]))
+                      .min(axis=1) >= 0.0)
+
+
+def _bounds(ctrl: FloatArray, cap: FloatArray) -> FloatArray:
+    """Per piece, upper bounds ``(k, 4)`` of the curvature, ``|K tau|``, the climb slope and
+    the descent slope over the whole piece (module docstring; ``inf`` where the speed may
+    vanish). A slope whose ratio bound is over its ``cap`` but which the polynomial test
+    (:func:`_slope_proven`) holds within it is bounded by the cap."""
+    d1, d2, d3 = _derivatives(ctrl)
+    speed = _least_along_mean(d1)
+    flat = _least_along_mean(d1[..., :2])
+    c = bernstein.cross(d1, d2)
+    cmax = np.linalg.norm(c, axis=-1).max(axis=1)
+    across = np.abs(bernstein.dot(c, d3)).max(axis=1)
+    cmin = _least_along_mean(c)
+    # r''' across the tangent, |r' x r'''| / |r'|: what of it may lie across the plane
+    normal = np.linalg.norm(bernstein.cross(d1, d3), axis=-1).max(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rate = np.where(cmin > 0, np.minimum(normal / speed, across / cmin), normal / speed)
+        cube = speed**3
+        kappa = np.where(cmax > 0, cmax / cube, 0.0)
+        ktau = np.where((rate > 0) & ~(kappa <= KTAU_FLAT), rate / cube, 0.0)
+        lo, hi = bernstein.bounds(d1[..., 2])
+        climb = np.where(hi > 0, hi / flat, 0.0)
+        descent = np.where(lo < 0, -lo / flat, 0.0)
+    for k, col in ((2, climb), (3, descent)):
+        over = ~(col <= cap[k])
+        if over.any():
+            col[np.flatnonzero(over)[_slope_proven(d1[over], float(cap[k]))]] = cap[k]
+    return np.nan_to_num(np.column_stack([kappa, ktau, climb, descent]), nan=np.inf)
+
+
+def _exact(ctrl: FloatArray, t: FloatArray) -> FloatArray:
+    """Curvature, ``|K tau|``, climb and descent slope ``(k, len(t), 4)`` at ``t``."""
+    d1, d2, d3 = (bernstein.evaluate(d, t) for d in _derivatives(ctrl))
+    c = np.cross(d1, d2)
+    cn = np.linalg.norm(c, axis=-1)
+    n1 = np.linalg.norm(d1, axis=-1)
+    flat = np.hypot(d1[..., 0], d1[..., 1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kappa = cn / n1**3
+        ktau = np.where(kappa > KTAU_FLAT, np.abs((c * d3).sum(-1)) / (cn * n1**3), 0.0)
+        slope = d1[..., 2] / flat
+    return np.nan_to_num(np.stack([kappa, ktau, np.maximum(slope, 0), np.maximum(-slope, 0)],
+                                  axis=-1), nan=np.inf)
+
+
+def _limits_proof(ctrl: FloatArray, limit: FloatArray) -> tuple[FloatArray, int, bool]:
+    """(the bounds of the four quantities over the curve, pieces left undecided, a limit
+    found broken at a point)."""
+    q, worst, cap = ctrl - ctrl[:, :1], np.zeros(4), limit * (1.0 + LIMIT_RTOL)
+    # each piece from its own first point: the derivatives of tiny pieces keep their digits
+    for _ in range(LIMIT_LEVELS):
+        b = _bounds(q, cap)
+        bad = (b > cap).any(axis=1)
+        worst = np.maximum(worst, b[~bad].max(axis=0, initial=0.0))
+        if not bad.any():
+            return worst, 0, False
+        q = q[bad]
+        at = _exact(q, np.array([0.0, 0.5, 1.0])).max(axis=1)
+        if (at > cap).any():
+            return np.maximum(worst, b[bad].max(axis=0)), int(bad.sum()), True
+        left, right = bernstein.split(q)
+        q = np.concatenate([left, right])
+    return np.maximum(worst, _bounds(q, cap).max(axis=0, initial=0.0)), len(q), False
+
+
+def _join_gaps(ctrl: FloatArray) -> tuple[float, float, float]:
+    """The largest gap in position (m), unit tangent and curvature vector (1/m) where one
+    piece meets the next."""
+    if len(ctrl) < 2:
+        return 0.0, 0.0, 0.0
+    ends = []
+    for piece, t in ((ctrl[:-1], 1.0), (ctrl[1:], 0.0)):
+        p, d1, d2 = (bernstein.evaluate(d, [t])[:, 0] for d in
+                     (piece, *_derivatives(piece)[:2]))
+        n = np.linalg.norm(d1, axis=1)[:, None]
+        ends.append((p, d1 / n, np.cross(np.cross(d1, d2), d1) / n**4))
+    (p0, t0, k0), (p1, t1, k1) = ends
+    return (float(np.linalg.norm(p1 - p0, axis=1).max()),
+            float(np.linalg.norm(t1 - t0, axis=1).max()),
+            float(np.linalg.norm(k1 - k0, axis=1).max()))
+
+
+@dataclass(frozen=True)
+class CurveCertificate3D:
+    """:func:`certify_curve3d`'s verdict on a :class:`Curve3D`. ``clear``: proven free of
+    everything, with the margin; ``collides``: a point of the curve found within a roof's
+    margin and below its top plus the margin. The four bounds hold over the whole curve."""
+
+    clear: bool
+    collides: bool
+    layer_failing: int
+    layer_reasons: tuple[str, ...]
+    roof_undecided: int
+    first_hit_point: tuple[float, float, float] | None
+    kappa_bound: float
+    kappa_tau_bound: float
+    climb_slope_bound: float
+    descent_slope_bound: float
+    limits_undecided: int
+    """Pieces whose bounds were still over a limit after :data:`LIMIT_LEVELS` halvings."""
+    limit_broken: bool
+    """A point of the curve breaks a limit (curvature, ``K tau`` or a slope)."""
+    join_position_gap_m: float
+    join_tangent_gap: float
+    join_curvature_gap: float
+    """The largest jump of the curvature vector (1/m) where two pieces meet: 0 (to rounding)
+    wherever the horizontal route is curvature-continuous."""
+    pieces: int
+    limits: dict[str, float]
+    tolerance_m: float
+
+    @property
+    def within_limits(self) -> bool:
+        lim, tol = self.limits, 1.0 + LIMIT_RTOL
+        return (not self.limit_broken and self.limits_undecided == 0
+                and self.kappa_bound <= lim["kappa_max"] * tol
+                and self.kappa_tau_bound <= lim["kappa_tau_max"] * tol
+                and self.climb_slope_bound <= lim["climb_slope"] * tol
+                and self.descent_slope_bound <= lim["descent_slope"] * tol)
+
+    @property
+    def ok(self) -> bool:
+        return self.clear and self.within_limits and self.join_position_gap_m <= 1e-9
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        out["layer_reasons"] = list(self.layer_reasons)
+        out["first_hit_point"] = None if self.first_hit_point is None \
+            else list(self.first_hit_point)
+        out["limits"] = dict(self.limits)
+        return {"ok": self.ok, **out}
+
+
+def _roof_proof(ctrl: FloatArray, roofs: Roofs, margin: float, tolerance: float
+                ) -> tuple[bool, int, tuple[float, float, float] | None]:
+    """(a collision found, pieces undecided, the first colliding point) against the lower
+    roofs: the pieces' hulls, halved where they do not clear a roof."""
+    import shapely
+
+    q, undecided = ctrl, 0
+    for _ in range(MAX_LEVELS):
+        hulls = shapely.convex_hull(shapely.multipoints(q[..., :2]))
+        bad = _hits(roofs, hulls, q[..., 2].min(axis=1), margin)
+        if not bad.any():
+            return False, undecided, None
+        q = q[bad]
+        ends = np.concatenate([q[:, 0], q[:, -1]])
+        hit = _hits(roofs, shapely.points(ends[:, :2]), ends[:, 2], margin)
+        if hit.any():
+            x, y, z = ends[np.argmax(hit)]
+            return True, undecided, (float(x), float(y), float(z))
+        size = np.linalg.norm(q[:, :, None, :2] - q[:, None, :, :2], axis=-1).max(axis=(1, 2))
+        small = size < tolerance
+        undecided += int(small.sum())
+        left, right = bernstein.split(q[~small])
+        q = np.concatenate([left, right])
+    return False, undecided + len(q), None
+
+
+def certify_curve3d(scene: Any, curve: Curve3D, route: Route3D, limits: dict[str, float],
+                    tolerance: float = 1e-3) -> CurveCertificate3D:
+    """Prove ``curve`` (of ``route``, whose vertical legs it joins) on ``scene`` (its margin
+    settled) free of every obstacle, roof and zone, and within ``limits``
+    (:func:`~flypath.route3d.route_limits`: curvature, ``K tau``, climb and descent), or say
+    where the proof fails (module docstring). ``tolerance`` (m): pieces whose control points
+    span less than that horizontally are not split further against a roof."""
+    if not (math.isfinite(tolerance) and tolerance > 0):
+        raise ValueError(f"tolerance must be a finite number > 0 (m), got {tolerance!r}")
+    ctrl = np.asarray(curve.ctrl, dtype=float)
+    margin = float(scene.safety_margin)
+    top = float(ctrl[..., 2].max())
+    reasons = _layer_check(scene, curve.horizontal(route.segments), top, math.inf, tolerance)
+    roofs = Roofs.of_scene(scene, margin, below=top)
+    first = _legs_hit(route, roofs, margin)
+    collides, undecided = first is not None, 0
+    if first is None:
+        collides, undecided, first = _roof_proof(ctrl, roofs, margin, tolerance)
+    lim = np.array([limits["kappa_max"], limits["kappa_tau_max"], limits["climb_slope"],
+                    limits["descent_slope"]], dtype=float)
+    bounds, open_, broken = _limits_proof(ctrl, lim)
+    gaps = _join_gaps(ctrl)
+    return CurveCertificate3D(
+        clear=not reasons and not collides and undecided == 0, collides=collides,
+        layer_failing=len(reasons), layer_reasons=reasons, roof_undecided=undecided,
+        first_hit_point=first, kappa_bound=float(bounds[0]), kappa_tau_bound=float(bounds[1]),
+        climb_slope_bound=float(bounds[2]), descent_slope_bound=float(bounds[3]),
+        limits_undecided=open_, limit_broken=broken, join_position_gap_m=gaps[0],
+        join_tangent_gap=gaps[1], join_curvature_gap=gaps[2], pieces=len(ctrl),
+        limits=dict(limits), tolerance_m=tolerance)
+
+
+def sample_curve3d(curve: Curve3D, samples: int = 64) -> tuple[FloatArray, FloatArray]:
+    """Points ``(k * samples, 3)`` of the curve and, per point, its curvature, ``|K tau|``,
+    climb and descent slope ``(k * samples, 4)``, from the pieces' exact derivatives."""
+    t = np.linspace(0.0, 1.0, samples)
+    pts = bernstein.evaluate(curve.ctrl, t).reshape(-1, 3)
+    return pts, _exact(np.asarray(curve.ctrl, dtype=float), t).reshape(-1, 4)

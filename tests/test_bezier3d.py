@@ -1,0 +1,247 @@
+"""A 3-D route as quintic 3-D Bézier pieces (flypath.bezier3d): the curve is the route's
+(its horizontal parts exactly, its altitude within the fit's tolerance of the profile), its
+certified bounds are never below the curve's own values on dense samples, a proven curve has
+no sample in a roof and a colliding one is never proven, each limit is caught when broken,
+the joins are curvature-continuous where the horizontal route is, and plan_3d keeps and writes
+the certified curve."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from flypath.bezier3d import (
+    DEGREE,
+    FIT_SLOPE_TOL,
+    FIT_TOL_M,
+    certify_curve3d,
+    sample_curve3d,
+    to_curve3d,
+)
+from flypath.geometry import bernstein, bezier, corners
+from flypath.plan3d import plan_3d, route_record
+from flypath.route3d import Profile, Roofs, Route3D, route_limits
+from flypath.vehicle import get_vehicle
+from flypath.world.generate import generate_city
+from flypath.world.scenario import Scenario, load_scenario
+
+LIMITS = route_limits(get_vehicle())
+NO_LIMITS = {k: math.inf for k in LIMITS}
+
+
+def _chain() -> np.ndarray:
+    """An S-shaped chain of two cubics from (10, 50) to (410, 50), C1 at the joint (its
+    curvature flips sign there)."""
+    return np.array([[[10.0, 50.0], [80.0, 10.0], [140.0, 10.0], [210.0, 50.0]],
+                     [[210.0, 50.0], [280.0, 90.0], [340.0, 90.0], [410.0, 50.0]]])
+
+
+def _route(pieces: list[tuple[float, float, float]], z0: float = 20.0) -> Route3D:
+    """The chain lifted by a profile of ``(run share, altitude, slope)`` knots."""
+    segs = _chain()
+    length = float(bezier.arc_length(segs).sum())
+    runs = np.array([r for r, _, _ in pieces])
+    s = np.concatenate([[0.0], np.cumsum(runs * length / runs.sum())])
+    s[-1] = length
+    z = np.array([z0] + [zz for _, zz, _ in pieces])
+    rise = np.diff(z)
+    # a slope of the rise's sign at a knot between two pieces that rise alike (monotone)
+    dz = np.zeros_like(z)
+    for k in range(1, len(z) - 1):
+        if rise[k - 1] * rise[k] > 0:
+            dz[k] = math.copysign(min(abs(pieces[k - 1][2]), abs(rise[k - 1]) / np.diff(s)[k - 1],
+                                      abs(rise[k]) / np.diff(s)[k]), rise[k])
+    return Route3D(segs, Profile(s, z, dz), z0, float(z[-1]), float(z.max()))
+
+
+knots = st.lists(st.tuples(st.floats(0.05, 1.0), st.floats(0.0, 40.0), st.floats(0.0, 1.0)),
+                 min_size=1, max_size=4)
+
+
+def _along(route: Route3D, seg: int, t: float) -> float:
+    """The horizontal distance to parameter ``t`` of segment ``seg`` (bezier's own split and
+    arc length: not the module's quadrature)."""
+    segs = np.asarray(route.segments)
+    before = float(bezier.arc_length(segs[:seg]).sum())
+    if t <= 0.0:
+        return before
+    return before + float(bezier.arc_length(bezier.split(segs[seg], t)[0], pieces=32))
+
+
+@settings(max_examples=25, deadline=None)
+@given(pieces=knots)
+def test_the_curve_is_the_route_horizontally_and_the_profile_in_altitude(
+        pieces: list[tuple[float, float, float]]) -> None:
+    route = _route(pieces)
+    curve = to_curve3d(route)
+    assert curve.ctrl.shape[1:] == (DEGREE + 1, 3)
+    assert curve.fit_error_m <= FIT_TOL_M and curve.fit_slope_error <= FIT_SLOPE_TOL
+    u = np.linspace(0.0, 1.0, 9)
+    pts = bernstein.evaluate(curve.ctrl, u)
+    segs = np.asarray(route.segments)
+    for j in range(0, len(curve.ctrl), max(1, len(curve.ctrl) // 6)):
+        t = curve.t0[j] + (curve.t1[j] - curve.t0[j]) * u
+        xy = bezier.evaluate(segs[curve.segment[j]], t)
+        assert np.allclose(pts[j, :, :2], xy, atol=1e-9)
+        z = route.profile.at(np.array([_along(route, int(curve.segment[j]), float(x))
+                                       for x in t]))
+        assert np.abs(pts[j, :, 2] - z).max() <= FIT_TOL_M + 1e-9
+    # one chain from the start, on the ground profile's first altitude, to the goal
+    assert np.allclose(curve.ctrl[0, 0], [10.0, 50.0, route.profile.z[0]])
+    assert np.allclose(curve.ctrl[-1, -1], [410.0, 50.0, route.profile.z[-1]])
+    assert np.abs(curve.ctrl[1:, 0] - curve.ctrl[:-1, -1]).max() <= 1e-9
+
+
+def _roofs_scene(roofs: list[tuple[float, float, float, float]], top: float) -> Scenario:
+    return load_scenario({
+        "name": "roofs", "bounds": {"min": [0, 0], "max": [420, 100]}, "start": [10, 50],
+        "goal": [410, 50], "safety_margin": 2.0, "altitude": {"min": 0, "max": 120},
+        "obstacles": [{"type": "rect", "min": [x, y], "max": [x + w, y + w], "height": h}
+                      for x, y, w, h in roofs if h + 2.0 < top]})
+
+
+@settings(max_examples=40, deadline=None)
+@given(roofs=st.lists(st.tuples(st.floats(30.0, 370.0), st.floats(0.0, 100.0),
+                                st.floats(2.0, 30.0), st.floats(1.0, 35.0)),
+                      min_size=1, max_size=6),
+       pieces=knots)
+def test_bounds_hold_on_dense_samples_and_a_proven_curve_meets_no_roof(
+        roofs: list[tuple[float, float, float, float]],
+        pieces: list[tuple[float, float, float]]) -> None:
+    route = _route(pieces)
+    scene = _roofs_scene(roofs, route.top_m)
+    curve = to_curve3d(route)
+    cert = certify_curve3d(scene, curve, route, NO_LIMITS)
+    pts, values = sample_curve3d(curve, 300)
+    bounds = [cert.kappa_bound, cert.kappa_tau_bound, cert.climb_slope_bound,
+              cert.descent_slope_bound]
+    for k, b in enumerate(bounds):  # never below the curve's own values
+        assert values[:, k].max() <= b * (1 + 1e-9) + 1e-12
+    r = Roofs.of(scene.obstacles, scene.heights, 2.0, below=float(curve.ctrl[..., 2].max()))
+    ip, io = r.near(pts[:, :2], 2.0)
+    sampled_hit = bool((pts[ip, 2] < r.ceilings[io]).any())
+    if cert.clear:
+        assert not sampled_hit
+    if sampled_hit:
+        assert not cert.clear
+    if cert.collides and cert.first_hit_point is not None:
+        p = np.array([cert.first_hit_point])
+        jp, jo = r.near(p[:, :2], 2.0)
+        assert (r.ceilings[jo] > p[jp, 2]).any()
+
+
+def _street(roof_h: float, z: float) -> tuple[Scenario, Route3D]:
+    """A straight street along y = 50 at altitude ``z`` over a building across it."""
+    scene = load_scenario({
+        "name": "street", "bounds": {"min": [0, 0], "max": [400, 100]}, "start": [10, 50],
+        "goal": [390, 50], "safety_margin": 2.0, "altitude": {"min": 20, "max": 60},
+        "obstacles": [{"type": "rect", "min": [200, 30], "max": [220, 70], "height": roof_h}]})
+    segs = bezier.straight(np.array([[10.0, 50.0]]), np.array([[390.0, 50.0]]))
+    return scene, Route3D(segs, Profile.level(380.0, z), 0.0, 0.0, z)
+
+
+def test_a_curve_under_a_roof_is_refused_and_one_over_it_is_proven() -> None:
+    scene, route = _street(25.0, 26.9)  # under the roof's 25 m plus the 2 m margin
+    under = certify_curve3d(scene, to_curve3d(route), route, NO_LIMITS)
+    assert not under.clear and not under.ok and under.layer_reasons == ("collision",)
+    scene, route = _street(25.0, 27.5)
+    over = certify_curve3d(scene, to_curve3d(route), route, NO_LIMITS)
+    assert over.clear and over.ok
+    # a dip into the roof: down to 20 m over it and up again
+    dip = Route3D(route.segments, Profile(np.array([0.0, 150.0, 200.0, 230.0, 380.0]),
+                                          np.array([27.5, 27.5, 20.0, 27.5, 27.5])),
+                  0.0, 0.0, 27.5)
+    cert = certify_curve3d(scene, to_curve3d(dip), dip, NO_LIMITS)
+    assert cert.collides and not cert.clear and cert.first_hit_point is not None
+    x, y, z = cert.first_hit_point
+    assert 198.0 <= x <= 222.0 and z < 27.0
+
+
+@pytest.fixture(scope="module")
+def planned() -> object:
+    d = generate_city(400, seed=1, heights=(5.0, 100.0)).to_dict()
+    d["altitude"] = {"min": 30, "max": 90}
+    return plan_3d(load_scenario(d), altitudes=[30.0, 75.0])
+
+
+def test_plan_3d_keeps_a_certified_curve_and_writes_it(planned: object) -> None:
+    p = planned
+    assert p.success and p.curve is not None and p.curve_certificate is not None
+    cert = p.curve_certificate
+    assert cert.ok and cert.limits_undecided == 0 and not cert.limit_broken
+    # flyable's corners are curvature-continuous: so are the curve's joins
+    assert cert.join_tangent_gap <= 1e-8 and cert.join_curvature_gap <= 1e-8
+    _, values = sample_curve3d(p.curve, 200)
+    lim = np.array([LIMITS[k] for k in ("kappa_max", "kappa_tau_max", "climb_slope",
+                                        "descent_slope")])
+    assert (values.max(axis=0) <= lim * (1 + 1e-6)).all()
+    block = route_record(p, scenario="city", seed=0)["route3d"]["curve"]
+    assert block["degree"] == 5 and block["certificate"]["ok"] is True
+    ctrl = np.array(block["control_points"])
+    assert ctrl.shape == p.curve.ctrl.shape
+    start = p.scene.start
+    assert np.allclose(ctrl[0, 0], [start[0], start[1], p.route.profile.z[0]])
+
+
+@pytest.mark.parametrize("key", ["kappa_max", "kappa_tau_max", "climb_slope",
+                                 "descent_slope"])
+def test_each_limit_broken_is_caught(planned: object, key: str) -> None:
+    p = planned
+    _, values = sample_curve3d(p.curve, 200)
+    k = ["kappa_max", "kappa_tau_max", "climb_slope", "descent_slope"].index(key)
+    tight = {**LIMITS, key: 0.5 * float(values[:, k].max())}
+    cert = certify_curve3d(p.scene, p.curve, p.route, tight)
+    assert not cert.within_limits and not cert.ok and cert.limit_broken
+    assert cert.clear  # the obstacles' proof does not depend on the limits
+
+
+def test_a_curvature_jump_at_a_join_is_measured() -> None:
+    route = _route([(1.0, 20.0, 0.0)])  # level: the curve's curvature is the chain's
+    cert = certify_curve3d(_roofs_scene([], 30.0), to_curve3d(route), route, NO_LIMITS)
+    segs = np.asarray(route.segments)
+    k_end = bezier.curvature(segs[0], [1.0], signed=True)[0]
+    k_start = bezier.curvature(segs[1], [0.0], signed=True)[0]
+    assert cert.join_curvature_gap == pytest.approx(abs(k_end - k_start), rel=1e-6)
+    assert cert.join_tangent_gap <= 1e-9 and cert.join_position_gap_m <= 1e-9
+
+
+def test_bad_tolerances_are_refused() -> None:
+    route = _route([(1.0, 20.0, 0.0)])
+    with pytest.raises(ValueError, match="tolerances"):
+        to_curve3d(route, tolerance=0.0)
+    with pytest.raises(ValueError, match="tolerance"):
+        certify_curve3d(_roofs_scene([], 30.0), to_curve3d(route), route, LIMITS,
+                        tolerance=math.nan)
+
+
+def test_a_climb_into_a_spiral_holds_k_tau_where_the_curve_turns(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """A straight climb (slope 0.5) into a spiral corner whose curvature grows from 0 at 0.58
+    1/m^2: the osculating plane is not defined where the spiral begins, and the fitted
+    curve's K tau there is rounding of its plane; held where the curvature is at least
+    KTAU_FLAT, the proof goes through, and without that rule it cannot."""
+    import flypath.bezier3d as b3
+
+    c = corners.spiral_corner([0.0, 50.0], [30.0, 50.0],
+                              [30.0 + 20.0 * math.cos(1.0), 50.0 + 20.0 * math.sin(1.0)], 3.0)
+    end = c[-1, 3]
+    out = end + 10.0 * (end - c[-1, 2]) / np.linalg.norm(end - c[-1, 2])
+    segs = np.concatenate([bezier.straight(np.array([[0.0, 50.0]]), c[:1, 0]), c,
+                           bezier.straight(end[None], out[None])])
+    length = float(bezier.arc_length(segs).sum())
+    route = Route3D(segs, Profile(np.array([0.0, length]), np.array([5.0, 5.0 + 0.5 * length]),
+                                  np.array([0.5, 0.5])), 5.0, 5.0 + 0.5 * length, 40.0)
+    assert bezier.sharpness(c, np.linspace(0.0, 1.0, 1001)).max() > LIMITS["kappa_tau_max"]
+    scene = _roofs_scene([], 100.0)
+    curve = to_curve3d(route)
+    cert = certify_curve3d(scene, curve, route, LIMITS)
+    assert cert.ok and cert.kappa_tau_bound <= LIMITS["kappa_tau_max"] * (1 + 1e-6)
+    _, values = sample_curve3d(curve, 400)  # where it turns, within the bound
+    turning = values[:, 0] >= b3.KTAU_FLAT
+    assert values[turning, 1].max() <= cert.kappa_tau_bound * (1 + 1e-9)
+    monkeypatch.setattr(b3, "KTAU_FLAT", 0.0)
+    assert not certify_curve3d(scene, curve, route, LIMITS).ok
