@@ -166,6 +166,10 @@ def test_fly_3d_command_writes_the_flown_profile(tmp_path: Path, capsys) -> None
     rec = json.loads(out.read_text())
     block = rec["route3d"]
     assert block["certificate"]["ok"] and block["verification"]["ok"]
+    # the flown route (around the crane) as 3-D Bézier curves, proven
+    assert "its 3-D Bezier curve certified" in line and block["curve"]["certificate"]["ok"]
+    first = block["curve"]["control_points"][0][0]
+    assert first[:2] == pytest.approx(rec["segments"][0][0])
     assert len(block["detected_s"]) == 1 and block["detected_s"][0] > 0
     assert block["profile"]["s"][-1] == pytest.approx(
         float(bezier.arc_length(np.asarray(rec["segments"])).sum()), rel=1e-3)

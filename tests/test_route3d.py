@@ -491,6 +491,10 @@ def test_plan3d_command_and_export(city: Scenario, tmp_path: Path, capsys) -> No
                  "--no-plot"]) == 0
     line = capsys.readouterr().out
     assert "route found" in line and "clear of every wall and roof" in line
+    assert "quintic pieces): proven clear" in line
+    curve = read_path(out).record["route3d"]["curve"]
+    assert curve["certificate"]["ok"] is True and curve["degree"] == 5
+    assert len(curve["control_points"]) == curve["certificate"]["pieces"]
     csv_out = tmp_path / "r.csv"
     assert main(["export", str(out), "--format", "csv", "--origin", "60,25",
                  "--out", str(csv_out)]) == 0
@@ -528,6 +532,9 @@ def test_plan3d_with_g2_bezier_rrt_layers_is_curvature_continuous_and_proven(
     pf = read_path(out)
     assert pf.record["planner"] == "g2-bezier-rrt"
     assert pf.record["route3d"]["certificate"]["ok"] is True
+    # and its 3-D Bézier curve: proven, curvature-continuous where its pieces meet
+    curve = pf.record["route3d"]["curve"]["certificate"]
+    assert curve["ok"] is True and curve["join_curvature_gap"] <= 1e-5
     route = route_of(pf.record, pf.segments)
     assert route is not None
     # the horizontal curvature (signed) matches across every joint, and the profile is C2

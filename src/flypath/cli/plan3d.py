@@ -70,11 +70,16 @@ def _proof(c: Any) -> str:
         return "none"
     if c.ok:
         return "proven clear and within the curvature and slope limits"
+    return f"NOT PROVEN ({_why(c, 'segment')})"
+
+
+def _why(c: Any, unit: str) -> str:
+    """What a certificate (the route's or its curve's) did not prove."""
     why = [*(["a collision"] if c.collides else []),
-           *([f"{c.layer_failing} segment(s) in the layer"] if c.layer_failing else []),
+           *([f"{c.layer_failing} {unit}(s) in the layer"] if c.layer_failing else []),
            *([f"{c.roof_undecided} piece(s) undecided near a roof"] if c.roof_undecided
              else []), *([] if c.within_limits else ["outside the limits"])]
-    return f"NOT PROVEN ({', '.join(why)})"
+    return ", ".join(why) or "a gap between pieces"
 
 
 def _curve_proof(plan: Any) -> str:
@@ -86,11 +91,7 @@ def _curve_proof(plan: Any) -> str:
         return head + (f"proven clear, kappa <= {c.kappa_bound:.3g}, kappa*tau <= "
                        f"{c.kappa_tau_bound:.3g}, climb <= {c.climb_slope_bound:.3f}, descent "
                        f"<= {c.descent_slope_bound:.3f}")
-    why = [*(["a collision"] if c.collides else []),
-           *([f"{c.layer_failing} piece(s) in the layer"] if c.layer_failing else []),
-           *([f"{c.roof_undecided} piece(s) undecided near a roof"] if c.roof_undecided
-             else []), *([] if c.within_limits else ["outside the limits"])]
-    return head + f"NOT PROVEN ({', '.join(why) or 'a gap between pieces'})"
+    return head + f"NOT PROVEN ({_why(c, 'piece')})"
 
 
 def band_text(v: Any) -> str:
