@@ -245,3 +245,20 @@ def test_a_climb_into_a_spiral_holds_k_tau_where_the_curve_turns(
     assert values[turning, 1].max() <= cert.kappa_tau_bound * (1 + 1e-9)
     monkeypatch.setattr(b3, "KTAU_FLAT", 0.0)
     assert not certify_curve3d(scene, curve, route, LIMITS).ok
+
+
+def test_a_curve_that_stops_has_no_finite_bound_and_its_file_entry_says_none() -> None:
+    """A piece whose speed vanishes (a cusp: its first two control points equal) cannot be
+    bounded: not proven, and the route file's entry holds None, not inf (strict JSON)."""
+    import json
+
+    seg = np.array([[[10.0, 50.0], [10.0, 50.0], [200.0, 80.0], [390.0, 50.0]]])
+    length = float(bezier.arc_length(seg, pieces=64)[0])
+    route = Route3D(seg, Profile.level(length, 30.0), 30.0, 30.0, 30.0)
+    scene, _ = _street(10.0, 30.0)
+    curve = to_curve3d(route)
+    cert = certify_curve3d(scene, curve, route, LIMITS)
+    assert not cert.ok and not cert.within_limits
+    d = cert.to_dict()
+    assert d["ok"] is False and None in (d["kappa_bound"], d["kappa_tau_bound"])
+    json.dumps(d, allow_nan=False)  # no inf nor NaN in the file

@@ -157,9 +157,10 @@ def _hermite(route: Route3D, segs: FloatArray, start: FloatArray, seg: NDArray[n
     d1 = (1 - w) ** 2 * h[:, 0] + 2 * w * (1 - w) * h[:, 1] + w**2 * h[:, 2]
     d2 = (1 - w) * g[:, 0] + w * g[:, 1]
     v = np.hypot(d1[:, 0], d1[:, 1])
+    # dv/dt; where the cubic stops (a cusp, never in a planned route) its one-sided |B''|
+    vdot = np.divide((d1 * d2).sum(1), v, out=np.hypot(d2[:, 0], d2[:, 1]), where=v > 0)
     z, zs, zss = (route.profile.at(s, k) for k in (0, 1, 2))
-    return np.column_stack([z, zs * v * span, (zss * v * v + zs * (d1 * d2).sum(1) / v)
-                            * span**2])
+    return np.column_stack([z, zs * v * span, (zss * v * v + zs * vdot) * span**2])
 
 
 def _pieces(route: Route3D, segs: FloatArray, start: FloatArray, seg: NDArray[np.intp],
@@ -186,8 +187,11 @@ def _fit_misses(route: Route3D, segs: FloatArray, start: FloatArray, seg: NDArra
     pts = bernstein.evaluate(ctrl, u)
     vel = bernstein.evaluate(bernstein.hodograph(ctrl), u)
     dz = np.abs(pts[..., 2] - route.profile.at(s).reshape(k, -1)).max(axis=1)
-    slope = vel[..., 2] / np.hypot(vel[..., 0], vel[..., 1])
-    ds = np.abs(slope - route.profile.at(s, 1).reshape(k, -1)).max(axis=1)
+    flat = np.hypot(vel[..., 0], vel[..., 1])
+    slope = np.divide(vel[..., 2], flat, out=np.zeros_like(flat), where=flat > 0)
+    # (where the curve stops, a cusp, its slope is not defined: not measured there)
+    off = np.where(flat > 0, np.abs(slope - route.profile.at(s, 1).reshape(k, -1)), 0.0)
+    ds = off.max(axis=1)
     return dz, ds
 
 
@@ -287,7 +291,7 @@ def _bounds(ctrl: FloatArray, cap: FloatArray) -> FloatArray:
         over = ~(col <= cap[k])
         if over.any():
             col[np.flatnonzero(over)[_slope_proven(d1[over], float(cap[k]))]] = cap[k]
-    return np.nan_to_num(np.column_stack([kappa, ktau, climb, descent]), nan=np.inf)
+    return np.nan_to_num(np.column_stack([kappa, ktau, climb, descent]), nan=np.inf, posinf=np.inf)
 
 
 def _exact(ctrl: FloatArray, t: FloatArray) -> FloatArray:
@@ -302,7 +306,7 @@ def _exact(ctrl: FloatArray, t: FloatArray) -> FloatArray:
         ktau = np.where(kappa > KTAU_FLAT, np.abs((c * d3).sum(-1)) / (cn * n1**3), 0.0)
         slope = d1[..., 2] / flat
     return np.nan_to_num(np.stack([kappa, ktau, np.maximum(slope, 0), np.maximum(-slope, 0)],
-                                  axis=-1), nan=np.inf)
+                                  axis=-1), nan=np.inf, posinf=np.inf)
 
 
 def _limits_proof(ctrl: FloatArray, limit: FloatArray) -> tuple[FloatArray, int, bool]:
@@ -385,7 +389,11 @@ class CurveCertificate3D:
         return self.clear and self.within_limits and self.join_position_gap_m <= 1e-9
 
     def to_dict(self) -> dict[str, Any]:
+        """The ``route3d.curve.certificate`` entry (a bound that is not finite: ``None``)."""
         out: dict[str, Any] = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        for k, x in out.items():
+            if isinstance(x, float) and not math.isfinite(x):
+                out[k] = None
         out["layer_reasons"] = list(self.layer_reasons)
         out["first_hit_point"] = None if self.first_hit_point is None \
             else list(self.first_hit_point)
