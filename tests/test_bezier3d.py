@@ -262,3 +262,51 @@ def test_a_curve_that_stops_has_no_finite_bound_and_its_file_entry_says_none() -
     d = cert.to_dict()
     assert d["ok"] is False and None in (d["kappa_bound"], d["kappa_tau_bound"])
     json.dumps(d, allow_nan=False)  # no inf nor NaN in the file
+
+
+@pytest.mark.parametrize("k", [0, 1, 2])
+def test_a_limit_just_above_the_curves_own_maximum_is_never_reported_broken(k: int) -> None:
+    """A 60 m climbing piece at city coordinates with one limit a hair above its maximum
+    (found on 200 001 points): the proof may halve it many times and end undecided, but a
+    breach is looked for on the piece itself, not on sub-pieces whose digits are gone (it
+    was reported broken, K tau 0.36 against 1.3e-4, when it was)."""
+    from flypath.bezier3d import _exact, _limits_proof
+
+    piece = np.array([[0, 0, 30], [12, 1, 31], [24, 4, 32.5], [36, 9, 34], [47, 16, 35],
+                      [58, 25, 35.5]], float) + [800.0, 900.0, 0.0]
+    most = _exact(piece[None], np.linspace(0.0, 1.0, 200_001))[0].max(axis=0)
+    limit = np.full(4, np.inf)
+    limit[k] = most[k] * (1 + 1e-7)
+    bounds, undecided, broken = _limits_proof(piece[None], limit)
+    assert not broken
+    assert bounds[k] >= most[k] * (1 - 1e-9)  # still a bound
+    if undecided == 0:
+        assert bounds[k] <= limit[k] * (1 + 1e-6)
+
+
+@settings(max_examples=30, deadline=None)
+@given(pieces=knots, scale=st.floats(0.3, 3.0))
+def test_within_finite_limits_proven_means_within_them_on_dense_samples(
+        pieces: list[tuple[float, float, float]], scale: float) -> None:
+    """Limits near the curve's own maxima (scaled), so the proof subdivides and uses the
+    polynomial slope test: a curve proven within them is within them on dense samples (K tau
+    where the curvature is above KTAU_FLAT), and one whose samples break them is not
+    proven."""
+    import flypath.bezier3d as b3
+
+    route = _route(pieces)
+    curve = to_curve3d(route)
+    _, values = sample_curve3d(curve, 400)
+    turning = values[:, 0] > b3.KTAU_FLAT
+    most = np.array([values[:, 0].max(), values[turning, 1].max(initial=0.0),
+                     values[:, 2].max(), values[:, 3].max()])
+    keys = ("kappa_max", "kappa_tau_max", "climb_slope", "descent_slope")
+    limits = {k: float(m * scale) if m > 0 else math.inf for k, m in zip(keys, most,
+                                                                        strict=True)}
+    cert = certify_curve3d(_roofs_scene([], 100.0), curve, route, limits)
+    lim = np.array([limits[k] for k in keys]) * (1 + 1e-6)
+    within = bool((most <= lim).all())
+    if cert.within_limits:
+        assert within
+    if not within:
+        assert not cert.within_limits

@@ -76,6 +76,8 @@ FIT_ROUNDS = 20
 """Halvings at most of a piece whose fit misses."""
 LIMIT_LEVELS = 24
 """Halvings at most of a piece in the proof of the limits."""
+LIMIT_PIECES = 100_000
+"""Pieces at most pending in the proof of the limits (more are left undecided)."""
 KTAU_FLAT = 1e-4
 """``K tau`` is held where the curvature is at least this (1/m; a radius of 10 km): on a piece
 straighter than that (an inflection of an S-bend, a straight) the osculating plane is not
@@ -295,8 +297,10 @@ def _bounds(ctrl: FloatArray, cap: FloatArray) -> FloatArray:
 
 
 def _exact(ctrl: FloatArray, t: FloatArray) -> FloatArray:
-    """Curvature, ``|K tau|``, climb and descent slope ``(k, len(t), 4)`` at ``t``."""
-    d1, d2, d3 = (bernstein.evaluate(d, t) for d in _derivatives(ctrl))
+    """Curvature, ``|K tau|``, climb and descent slope ``(k, m, 4)`` at the parameters ``t``,
+    ``(m,)`` for every piece or ``(k, m)``, each piece its own."""
+    at = bernstein.evaluate if np.ndim(t) == 1 else bernstein.evaluate_each
+    d1, d2, d3 = (at(d, t) for d in _derivatives(ctrl))
     c = np.cross(d1, d2)
     cn = np.linalg.norm(c, axis=-1)
     n1 = np.linalg.norm(d1, axis=-1)
@@ -312,21 +316,30 @@ def _exact(ctrl: FloatArray, t: FloatArray) -> FloatArray:
 def _limits_proof(ctrl: FloatArray, limit: FloatArray) -> tuple[FloatArray, int, bool]:
     """(the bounds of the four quantities over the curve, pieces left undecided, a limit
     found broken at a point)."""
-    q, worst, cap = ctrl - ctrl[:, :1], np.zeros(4), limit * (1.0 + LIMIT_RTOL)
-    # each piece from its own first point: the derivatives of tiny pieces keep their digits
+    base = ctrl - ctrl[:, :1]
+    q, worst, cap = base, np.zeros(4), limit * (1.0 + LIMIT_RTOL)
+    # each sub-piece: the piece it is part of and its parameters there
+    owner, lo, hi = np.arange(len(ctrl)), np.zeros(len(ctrl)), np.ones(len(ctrl))
     for _ in range(LIMIT_LEVELS):
-        b = _bounds(q, cap)
+        q = q - q[:, :1]  # from its own first point: the derivatives of small pieces keep
+        b = _bounds(q, cap)  # their digits
         bad = (b > cap).any(axis=1)
         worst = np.maximum(worst, b[~bad].max(axis=0, initial=0.0))
         if not bad.any():
             return worst, 0, False
-        q = q[bad]
-        at = _exact(q, np.array([0.0, 0.5, 1.0])).max(axis=1)
-        if (at > cap).any():
+        q, owner, lo, hi = q[bad], owner[bad], lo[bad], hi[bad]
+        # a breach is looked for on the piece itself, at the sub-piece's ends and middle (a
+        # sub-piece many halvings down has lost digits: its own values are not evidence)
+        t = lo[:, None] + (hi - lo)[:, None] * np.array([0.0, 0.5, 1.0])
+        if (_exact(base[owner], t).max(axis=1) > cap).any():
             return np.maximum(worst, b[bad].max(axis=0)), int(bad.sum()), True
+        if len(q) > LIMIT_PIECES:
+            break
         left, right = bernstein.split(q)
-        q = np.concatenate([left, right])
-    return np.maximum(worst, _bounds(q, cap).max(axis=0, initial=0.0)), len(q), False
+        mid = 0.5 * (lo + hi)
+        q, owner = np.concatenate([left, right]), np.concatenate([owner, owner])
+        lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
+    return np.maximum(worst, _bounds(q - q[:, :1], cap).max(axis=0, initial=0.0)), len(q), False
 
 
 def _join_gaps(ctrl: FloatArray) -> tuple[float, float, float]:
@@ -339,7 +352,8 @@ def _join_gaps(ctrl: FloatArray) -> tuple[float, float, float]:
         p, d1, d2 = (bernstein.evaluate(d, [t])[:, 0] for d in
                      (piece, *_derivatives(piece)[:2]))
         n = np.linalg.norm(d1, axis=1)[:, None]
-        ends.append((p, d1 / n, np.cross(np.cross(d1, d2), d1) / n**4))
+        with np.errstate(divide="ignore", invalid="ignore"):  # a cusp: inf, so a gap
+            ends.append((p, d1 / n, np.cross(np.cross(d1, d2), d1) / n**4))
     (p0, t0, k0), (p1, t1, k1) = ends
     return (float(np.linalg.norm(p1 - p0, axis=1).max()),
             float(np.linalg.norm(t1 - t0, axis=1).max()),
@@ -350,7 +364,9 @@ def _join_gaps(ctrl: FloatArray) -> tuple[float, float, float]:
 class CurveCertificate3D:
     """:func:`certify_curve3d`'s verdict on a :class:`Curve3D`. ``clear``: proven free of
     everything, with the margin; ``collides``: a point of the curve found within a roof's
-    margin and below its top plus the margin. The four bounds hold over the whole curve."""
+    margin and below its top plus the margin. The bounds hold over the whole curve (``K tau``'s
+    where the curvature is above :data:`KTAU_FLAT`), computed in floating point as the 2-D
+    certified check's are."""
 
     clear: bool
     collides: bool

@@ -377,8 +377,9 @@ def _choose(scene: Scenario, routes: list[tuple[Candidate, Route3D, PlanResult]]
             objective: str, vehicle: Vehicle
             ) -> tuple[int, Verification3D, Certificate3D,
                        tuple[Curve3D | None, CurveCertificate3D | None], dict[int, float]]:
-    """The best of ``routes`` by ``objective`` that passes the 3-D checks (else the best),
-    its checks (the exact one, the certified one, its curve and the curve's), and the trip
+    """The best of ``routes`` by ``objective`` that passes the 3-D checks (else the best of
+    those that pass the route's two, else the best), its checks (the exact one, the certified
+    one, its curve and the curve's), and the trip
     times computed (by the candidate's ``id``). By time, a branch and
     bound: the trip times of the candidates in the order of their bounds, up to the first
     bound above the fastest trip known; the fastest of those is checked, and if it fails, the
@@ -396,6 +397,7 @@ def _choose(scene: Scenario, routes: list[tuple[Candidate, Route3D, PlanResult]]
     left = sorted(range(len(routes)), key=lambda i: getattr(routes[i][0], key))
     chosen: tuple[int, Verification3D, Certificate3D,
                   tuple[Curve3D | None, CurveCertificate3D | None]] | None = None
+    best_rank = -1
     while left:
         pick = left[0]
         if objective == "time":
@@ -410,12 +412,12 @@ def _choose(scene: Scenario, routes: list[tuple[Candidate, Route3D, PlanResult]]
         left.remove(pick)
         check, proof = verify_route3d(scene, routes[pick][1], limits), \
             certify_route3d(scene, routes[pick][1], limits)
-        curve = curve_of(scene, routes[pick][1], limits) if check.ok and proof.ok \
-            else (None, None)
-        good = curve[1] is not None and curve[1].ok
-        if chosen is None or good:
-            chosen = (pick, check, proof, curve)
-        if good:
+        checked = check.ok and proof.ok
+        curve = curve_of(scene, routes[pick][1], limits) if checked else (None, None)
+        rank = 2 if curve[1] is not None and curve[1].ok else int(checked)
+        if chosen is None or rank > best_rank:  # else the first that passed the most
+            chosen, best_rank = (pick, check, proof, curve), rank
+        if rank == 2:
             break
     assert chosen is not None
     trip(chosen[0])

@@ -85,7 +85,10 @@ def _why(c: Any, unit: str) -> str:
 def _curve_proof(plan: Any) -> str:
     c = plan.curve_certificate
     if c is None:
-        return "none (not fitted)" if plan.curve is None else "none"
+        v, r = plan.verification, plan.certificate
+        checked = v is not None and v.ok and r is not None and r.ok
+        return "its 3-D Bezier curve: " + ("COULD NOT BE FITTED to the profile" if checked
+                                           else "not written (the route failed its checks)")
     head = f"its 3-D Bezier curve ({c.pieces} quintic pieces): "
     if c.ok:
         return head + (f"proven clear, kappa <= {c.kappa_bound:.3g}, kappa*tau <= "

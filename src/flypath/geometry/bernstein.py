@@ -23,8 +23,8 @@ from math import comb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["evaluate", "hodograph", "split", "split_at", "elevate", "product", "cross",
-           "dot", "bounds"]
+__all__ = ["evaluate", "evaluate_each", "hodograph", "split", "split_at", "elevate", "product",
+           "cross", "dot", "bounds"]
 
 FloatArray = NDArray[np.float64]
 
@@ -50,6 +50,17 @@ def evaluate(ctrl: ArrayLike, t: ArrayLike) -> FloatArray:
     i = np.arange(n + 1)
     basis = _binomials(n) * t[:, None] ** i * (1.0 - t[:, None]) ** (n - i)
     return np.einsum("ki,...id->...kd", basis, p)
+
+
+def evaluate_each(ctrl: ArrayLike, t: ArrayLike) -> FloatArray:
+    """Points ``(k, m, d)`` of each curve ``ctrl[i]`` ``(k, n + 1, d)`` at its own ``m``
+    parameters ``t[i]`` ``(k, m)``."""
+    p = _ctrl(ctrl)
+    n = p.shape[-2] - 1
+    t = np.asarray(t, dtype=float)[..., None]
+    i = np.arange(n + 1)
+    basis = _binomials(n) * t**i * (1.0 - t) ** (n - i)
+    return np.einsum("kmi,kid->kmd", basis, p)
 
 
 def hodograph(ctrl: ArrayLike) -> FloatArray:
