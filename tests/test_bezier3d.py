@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from flypath.bezier3d import (
@@ -310,3 +310,35 @@ def test_within_finite_limits_proven_means_within_them_on_dense_samples(
         assert within
     if not within:
         assert not cert.within_limits
+
+
+@settings(max_examples=6, deadline=None)
+@given(seed=st.integers(0, 10_000), size=st.sampled_from([300.0, 400.0]))
+def test_every_plan_3d_curve_is_clear_and_within_the_limits_on_exact_geometry(
+        seed: int, size: float) -> None:
+    """Verify, don't trust: on random tall cities, a plan_3d route's proven curve is checked
+    on dense samples of the curve itself: its horizontal parts against what reaches its top
+    (the exact 2-D verification), its points against the lower roofs at their own altitude,
+    its curvature, K tau (where it turns) and slopes against the vehicle's limits."""
+    import flypath.bezier3d as b3
+    from flypath.checking import verify_path
+    from flypath.route3d import top_layer
+
+    d = generate_city(size, seed=seed, heights=(5.0, 100.0)).to_dict()
+    d["altitude"] = {"min": 30, "max": 90}
+    p = plan_3d(load_scenario(d), altitudes=[30.0, 60.0])
+    assume(p.success)  # a city drawn without a route at these altitudes proves nothing
+    curve, scene = p.curve, p.scene
+    top = float(curve.ctrl[..., 2].max())
+    assert not verify_path(top_layer(scene, top).world(),
+                           curve.horizontal(p.route.segments), 1000).collides
+    pts, values = sample_curve3d(curve, 400)
+    margin = float(scene.safety_margin)
+    roofs = Roofs.of_scene(scene, margin, below=top)
+    ip, io = roofs.near(pts[:, :2], margin)
+    assert not (pts[ip, 2] < roofs.ceilings[io]).any()
+    lim = np.array([LIMITS[k] for k in ("kappa_max", "kappa_tau_max", "climb_slope",
+                                        "descent_slope")]) * (1 + 1e-6)
+    turning = values[:, 0] > b3.KTAU_FLAT
+    assert (values[:, [0, 2, 3]].max(axis=0) <= lim[[0, 2, 3]]).all()
+    assert values[turning, 1].max(initial=0.0) <= lim[1]
