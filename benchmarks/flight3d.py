@@ -22,7 +22,8 @@ begins) and three pop-ups are put on it, unknown at take-off:
   re-planned from where it was seen (levelled off, then down again over what is known by
   then; the 3-D checks must pass).
 
-Per flight: reached, the 3-D check and the certificate against every pop-up, re-plans, where
+Per flight: reached, the 3-D check and the certificate against every pop-up (and the flown
+route's 3-D Bézier curve proven, ``certify_curve3d``), re-plans, where
 each pop-up was seen against where the descent began, the descent's start moved by the fence,
 the wall time. Writes ``runs.csv`` and ``summary.md``.
 
@@ -53,7 +54,8 @@ from tqdm import tqdm
 CRANE_OFFSET_M = 4.0
 """The crane's centre beside the route (m): its 3 m radius comes 1 m from the route, inside the
 2 m margin, and leaves the street open."""
-KEYS = ["seed", "case", "reached", "verified", "certified", "collides", "replans", "turns_at_rest",
+KEYS = ["seed", "case", "reached", "verified", "certified", "curve_certified", "collides",
+        "replans", "turns_at_rest",
         "crane_seen_s", "popup_seen_s", "descent_planned_s", "descent_flown_s", "wall_s",
         "message"]
 
@@ -113,6 +115,7 @@ def fly(seed: int, case: str, events: list[dict[str, Any]]) -> dict[str, Any]:
         row["message"] = f.flight.message
     if f.route is not None and f.verification is not None and f.certificate is not None:
         row.update(verified=f.verification.ok, certified=f.certificate.ok,
+                   curve_certified=f.curve_certificate is not None and f.curve_certificate.ok,
                    collides=f.verification.collides,
                    descent_flown_s=float(f.route.profile.s[-2]))
     row["crane_seen_s"] = f.detected_s[0] if f.detected_s else None
@@ -148,7 +151,8 @@ def run(args: argparse.Namespace) -> list[dict[str, Any]]:
     return rows
 
 
-PROFILE_KEYS = ["seed", "profile", "cruise_m", "replans", "verified", "certified", "trip_s",
+PROFILE_KEYS = ["seed", "profile", "cruise_m", "replans", "verified", "certified",
+                "curve_certified", "trip_s",
                 "length_m", "wall_s"]
 
 
@@ -169,6 +173,8 @@ def profiles(seeds: list[int]) -> list[dict[str, Any]]:
             flown = f.flown()
             row.update(cruise_m=f.route.cruise_m, verified=f.verification.ok,
                        certified=f.certificate.ok, trip_s=flown.trip_s,
+                       curve_certified=f.curve_certificate is not None
+                       and f.curve_certificate.ok,
                        length_m=flown.length_m,
                        replans=len(f.flight.joins) if f.flight is not None else None)
         rows.append(row)
@@ -177,9 +183,10 @@ def profiles(seeds: list[int]) -> list[dict[str, Any]]:
 
 def profiles_summary(rows: list[dict[str, Any]]) -> list[str]:
     lines = ["", "## Taut against ramps (`--profiles`): the crane beside each one's route", "",
-             "| profile | flights | verified and certified | re-plans (median) "
-             "| trip (median, s) | 3-D length (median, m) | wall (median, s) |",
-             "|---|---:|---:|---:|---:|---:|---:|"]
+             "| profile | flights | verified and certified | its 3-D Bézier curve proven "
+             "| re-plans (median) | trip (median, s) | 3-D length (median, m) "
+             "| wall (median, s) |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|"]
     for shape in ("taut", "ramps"):
         sel = [r for r in rows if r["profile"] == shape]
         ok = [r for r in sel if r.get("verified") and r.get("certified")]
@@ -187,7 +194,8 @@ def profiles_summary(rows: list[dict[str, Any]]) -> list[str]:
         def med(key: str, rs: list[dict[str, Any]] = ok) -> float:
             return statistics.median([r[key] for r in rs]) if rs else float("nan")
 
-        lines.append(f"| {shape} | {len(sel)} | {len(ok)} | {med('replans'):.0f} | "
+        curve = sum(bool(r.get("curve_certified")) for r in sel)
+        lines.append(f"| {shape} | {len(sel)} | {len(ok)} | {curve} | {med('replans'):.0f} | "
                      f"{med('trip_s'):.1f} | {med('length_m'):.0f} | "
                      f"{statistics.median([r['wall_s'] for r in sel]):.1f} |")
     pairs = [(a, b) for a in rows for b in rows if a["seed"] == b["seed"]
@@ -207,10 +215,11 @@ def summary(rows: list[dict[str, Any]], argv: list[str], wall: float) -> str:
              f"`python benchmarks/flight3d.py {' '.join(argv)}` ({platform.machine()}, "
              f"{os.cpu_count()} cores, Python {platform.python_version()}; {wall:.0f} s). "
              "See the script's docstring for the cases.", "",
-             "| case | flights | reached | verified and certified in 3-D | re-plans (median) "
+             "| case | flights | reached | verified and certified in 3-D "
+             "| its 3-D Bézier curve proven | re-plans (median) "
              "| turned on the spot (stopped short of the crane) "
              "| pop-up seen before the descent began | descent moved later (median, m) "
-             "| wall (median, s) |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "| wall (median, s) |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for case in ("fence", "late"):
         sel = [r for r in rows if r["case"] == case]
         if not sel:
@@ -221,12 +230,14 @@ def summary(rows: list[dict[str, Any]], argv: list[str], wall: float) -> str:
         moved = [r["descent_flown_s"] - r["descent_planned_s"] for r in sel
                  if r.get("descent_flown_s") is not None
                  and r.get("descent_planned_s") is not None]
+        curve = sum(bool(r.get("curve_certified")) for r in sel)
         lines.append(f"| {case} | {len(sel)} | {sum(bool(r['reached']) for r in sel)} | {ok} | "
+                     f"{curve} | "
                      f"{statistics.median([r.get('replans', 0) for r in sel]):.0f} | "
                      f"{sum(r.get('turns_at_rest', 0) > 0 for r in sel)} | {before} | "
                      f"{statistics.median(moved):.1f} | "
                      f"{statistics.median([r.get('wall_s', 0.0) for r in sel]):.1f} |" if moved else
-                     f"| {case} | {len(sel)} | – | – | – | – | – | – | – |")
+                     f"| {case} | {len(sel)} | – | – | – | – | – | – | – | – |")
     lines += ["", "Per flight: `runs.csv`. A **late** pop-up is seen after the descent began: "
               "the descent is re-planned from there (levelled off, down again beyond what is "
               "known by then); *descent moved later* is where the flown descent's last "

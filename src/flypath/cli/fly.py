@@ -196,15 +196,14 @@ def _run_3d(args: argparse.Namespace, scenario: Any, options: dict[str, Any]) ->
                                   params=params, timings=args.timings)
     block: dict[str, Any] = {"detected_s": [finite_or_none(x) for x in got.detected_s]}
     flown = got.flown() if route is not None else None
-    curve = None if flown is None else flown.curve_certificate
+    curve = got.curve_certificate
     if route is not None and got.verification is not None and got.certificate is not None:
         block.update(route.to_dict(), verification=verification3d_dict(got.verification),
                      certificate=got.certificate.to_dict())
-        if flown is not None and flown.curve is not None and curve is not None:
-            block["curve"] = {**flown.curve.to_dict(), "certificate": curve.to_dict()}
+        if got.curve is not None and curve is not None:
+            block["curve"] = {**got.curve.to_dict(), "certificate": curve.to_dict()}
     record["route3d"] = block
-    ok = got.ok and check is not None and not check.collides and curve is not None \
-        and curve.ok
+    ok = got.ok and check is not None and not check.collides
     out = args.out if ok else failed_name(args.out)
     with atomic_open(out) as fh:
         json.dump(record, fh, indent=1, allow_nan=False, default=json_default)

@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 import shapely
 
+from flypath.bezier3d import Curve3D, CurveCertificate3D
 from flypath.certified3d import Certificate3D, certify_route3d
 from flypath.geometry import bezier
 from flypath.plan3d import Plan3D, curve_of, plan_3d, trip_time
@@ -94,11 +95,17 @@ class Flight3D:
     detected_s: tuple[float, ...]
     layer: Scenario | None
     """The cruise layer the horizontal route was flown in."""
+    curve: Curve3D | None = None
+    """The flown route as quintic 3-D Bézier pieces (:func:`~flypath.plan3d.curve_of`)."""
+    curve_certificate: CurveCertificate3D | None = None
+    """Their certified check against every obstacle and pop-up."""
 
     @property
     def ok(self) -> bool:
+        """The flown route passes its exact 3-D check and both certified ones."""
         return self.route is not None and self.verification is not None \
-            and self.verification.ok and self.certificate is not None and self.certificate.ok
+            and self.verification.ok and self.certificate is not None and self.certificate.ok \
+            and self.curve_certificate is not None and self.curve_certificate.ok
 
     def flown(self) -> Plan3D:
         """The flown 3-D route as a :class:`~flypath.plan3d.Plan3D` (its scene with the
@@ -107,11 +114,9 @@ class Flight3D:
         if self.route is None or self.plan.scene is None or self.plan.vehicle is None:
             raise ValueError("the flight has no flown 3-D route")
         turns = self.flight.turns_s if self.flight is not None else 0.0
-        scene = with_popups(self.plan.scene)
-        curve, proof = curve_of(scene, self.route, route_limits(self.plan.vehicle))
         return replace(self.plan, route=self.route, verification=self.verification,
-                       certificate=self.certificate, scene=scene, curve=curve,
-                       curve_certificate=proof,
+                       certificate=self.certificate, scene=with_popups(self.plan.scene),
+                       curve=self.curve, curve_certificate=self.curve_certificate,
                        trip_s=trip_time(self.route, self.plan.vehicle) + turns,
                        length_m=length_3d(self.route))
 
@@ -525,5 +530,6 @@ def fly_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None, seed: int =
     route = Route3D(segs, prof, plan.scene.start_altitude, plan.scene.goal_altitude, z)
     met = with_popups(plan.scene)
     limits = route_limits(v)
+    curve, proof = curve_of(met, route, limits)
     return Flight3D(plan, res, route, verify_route3d(met, route, limits, approach=begins),
-                    certify_route3d(met, route, limits), tuple(seen), layer)
+                    certify_route3d(met, route, limits), tuple(seen), layer, curve, proof)
