@@ -27,7 +27,7 @@ Per problem, default vehicle (``delivery-quad``) and planner (``flyable``, seed 
   values and the limits are in ``runs.csv``), certified (``certify_route3d``: proven clear of
   walls, zones and roofs, and the curvature and slopes bounded in closed form; the pieces
   left undecided, the curvature bound and the subdivision levels it used are in ``runs.csv``),
-  its curve as quintic 3-D Bézier pieces certified (``certify_curve3d``: the pieces' hulls
+  its curve as 3-D Bézier pieces (degree 7) certified (``certify_curve3d``: the pieces' hulls
   against the prisms, curvature, kappa*tau and slopes bounded over each piece; the bounds, the
   fit to the profile, the largest curvature jump at a join and the time to fit and certify
   the curve alone are in ``runs.csv``),
@@ -435,7 +435,7 @@ def _table(kind: str, sel: list[dict[str, Any]]) -> list[str]:
          f"{_margin_used(sel, 'curve_kappa_tau_bound', 'kappa_tau_limit')}, "
          f"{_margin_used(sel, 'curve_climb_bound', 'climb_limit')}, "
          f"{_margin_used(sel, 'curve_descent_bound', 'descent_limit')}"),
-        ("the curve: quintic pieces, fit to the profile (m), largest curvature jump at a join "
+        ("the curve: pieces, fit to the profile (m), largest curvature jump at a join "
          "(1/m), time to fit and certify (s): medians",
          f"{_med(sel, 'curve_pieces', '.0f')}, {_med(sel, 'curve_fit_m', '.1e')}, "
          f"{_max(sel, 'curve_joins_kappa_gap', '.1e')} (max), {_med(sel, 'curve_s', '.3f')}"),

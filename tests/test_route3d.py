@@ -491,9 +491,9 @@ def test_plan3d_command_and_export(city: Scenario, tmp_path: Path, capsys) -> No
                  "--no-plot"]) == 0
     line = capsys.readouterr().out
     assert "route found" in line and "clear of every wall and roof" in line
-    assert "quintic pieces): proven clear" in line
+    assert "pieces of degree 7): proven clear" in line
     curve = read_path(out).record["route3d"]["curve"]
-    assert curve["certificate"]["ok"] is True and curve["degree"] == 5
+    assert curve["certificate"]["ok"] is True and curve["degree"] == 7
     assert len(curve["control_points"]) == curve["certificate"]["pieces"]
     csv_out = tmp_path / "r.csv"
     assert main(["export", str(out), "--format", "csv", "--origin", "60,25",

@@ -2,13 +2,15 @@ r"""A 3-D route as 3-D Bézier curves, and their certified check.
 
 A :class:`~flypath.route3d.Route3D` is a horizontal route of cubics lifted by an altitude
 profile :math:`z(s)` of the horizontal distance; :func:`to_curve3d` writes it as
-:class:`Curve3D`, one polynomial curve in 3-D per piece: quintic Bézier curves
-``(k, 6, 3)``. A piece is a part of one horizontal cubic between two of its parameters (the
+:class:`Curve3D`, one polynomial curve in 3-D per piece: Bézier curves of degree 7
+``(k, 8, 3)``. A piece is a part of one horizontal cubic between two of its parameters (the
 cubics are cut where the profile has a knot, and halved where the fit needs it); its
-horizontal control points are those of that part, raised to degree 5 (the same curve), and its
-altitude is the quintic in the piece's own parameter with the profile's altitude, first and
-second derivative at both ends (by the chain rule through the horizontal distance). Two pieces
-that meet share those, so the curve is curvature-continuous wherever the horizontal route is;
+horizontal control points are those of that part, raised to degree 7 (the same curve), and its
+altitude is the polynomial of degree 7 in the piece's own parameter with the profile's
+altitude and first three derivatives at both ends (by the chain rule through the horizontal
+distance; the third, which sets ``K tau``, from the profile's piece on the piece's own side of
+a knot). Two pieces that meet share the first two, so the curve is curvature-continuous
+wherever the horizontal route is;
 between its ends a piece follows the profile to within :data:`FIT_TOL_M` in altitude and
 :data:`FIT_SLOPE_TOL` in slope (measured on :data:`FIT_SAMPLES` points a piece; a piece that
 misses is halved).
@@ -64,12 +66,16 @@ __all__ = ["Curve3D", "CurveCertificate3D", "to_curve3d", "certify_curve3d",
 
 FloatArray = NDArray[np.float64]
 
-DEGREE = 5
-"""The degree of the pieces: quintic, as the profile's pieces are in the horizontal distance."""
+DEGREE = 7
+"""The degree of the pieces: 7, so that the altitude matches the profile's first three derivatives
+at both ends (the third sets what the vehicle feels of torsion, ``K tau``)."""
 FIT_TOL_M = 1e-4
 """A piece's altitude stays this close (m) to the profile's (on its fit samples)."""
 FIT_SLOPE_TOL = 1e-7
 """... and its slope this close to the profile's."""
+CUT_MIN_M = 1e-3
+"""A cubic is cut at a profile's knot only where the knot is at least this far (m) from its
+ends (the profile's shortest piece, :data:`flypath.route3d.MIN_RUN_M`)."""
 FIT_SAMPLES = 17
 """Points a piece, ends included, the fit is measured on."""
 FIT_ROUNDS = 20
@@ -92,7 +98,7 @@ _GL_T, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W
 
 @dataclass(frozen=True, eq=False)
 class Curve3D:
-    """A 3-D route's curve (module docstring): ``ctrl`` ``(k, 6, 3)``, and per piece the
+    """A 3-D route's curve (module docstring): ``ctrl`` ``(k, 8, 3)``, and per piece the
     horizontal segment it is a part of and that part's parameters ``[t0, t1]``."""
 
     ctrl: FloatArray
@@ -148,9 +154,11 @@ def _param_at(segs: FloatArray, lengths: FloatArray, s: FloatArray) -> FloatArra
 
 
 def _hermite(route: Route3D, segs: FloatArray, start: FloatArray, seg: NDArray[np.intp],
-             t: FloatArray, span: FloatArray) -> FloatArray:
-    """The altitude and its first two derivatives in a piece's own parameter (of ``span``
-    of the cubic's), ``(k, 3)``, at the parameters ``t`` of the cubics ``seg``."""
+             t: FloatArray, span: FloatArray, inward: FloatArray) -> FloatArray:
+    """The altitude and its first three derivatives in a piece's own parameter (of ``span``
+    of the cubic's), ``(k, 4)``, at the parameters ``t`` of the cubics ``seg``; the third
+    from the profile's piece ``inward`` m along the route from there (the profile's third
+    derivative may jump at a knot: each piece takes its own side)."""
     c = segs[seg]
     s = start[seg] + _arc_to(c, t)
     h = 3.0 * np.diff(c, axis=1)
@@ -158,22 +166,36 @@ def _hermite(route: Route3D, segs: FloatArray, start: FloatArray, seg: NDArray[n
     w = t[:, None]
     d1 = (1 - w) ** 2 * h[:, 0] + 2 * w * (1 - w) * h[:, 1] + w**2 * h[:, 2]
     d2 = (1 - w) * g[:, 0] + w * g[:, 1]
+    d3 = g[:, 1] - g[:, 0]
     v = np.hypot(d1[:, 0], d1[:, 1])
-    # dv/dt; where the cubic stops (a cusp, never in a planned route) its one-sided |B''|
-    vdot = np.divide((d1 * d2).sum(1), v, out=np.hypot(d2[:, 0], d2[:, 1]), where=v > 0)
+    # dv/dt and d2v/dt2; where the cubic stops (a cusp, never in a planned route) its
+    # one-sided |B''| and 0
+    dot12 = (d1 * d2).sum(1)
+    vdot = np.divide(dot12, v, out=np.hypot(d2[:, 0], d2[:, 1]), where=v > 0)
+    vddot = np.divide((d2 * d2).sum(1) + (d1 * d3).sum(1) - vdot**2, v, out=np.zeros_like(v),
+                      where=v > 0)
     z, zs, zss = (route.profile.at(s, k) for k in (0, 1, 2))
-    return np.column_stack([z, zs * v * span, (zss * v * v + zs * vdot) * span**2])
+    zsss = route.profile.at(s + inward, 3)
+    return np.column_stack([z, zs * v * span, (zss * v * v + zs * vdot) * span**2,
+                            (zsss * v**3 + 3.0 * zss * v * vdot + zs * vddot) * span**3])
 
 
 def _pieces(route: Route3D, segs: FloatArray, start: FloatArray, seg: NDArray[np.intp],
             t0: FloatArray, t1: FloatArray) -> FloatArray:
-    """Quintic pieces ``(k, 6, 3)`` over the cubics ``seg`` between ``t0`` and ``t1``."""
+    """Pieces ``(k, DEGREE + 1, 3)`` over the cubics ``seg`` between ``t0`` and ``t1``: the
+    altitude the degree-7 polynomial with the profile's altitude and first three derivatives
+    at both ends."""
     xy = bernstein.elevate(bernstein.split_at(segs[seg], t0, t1), DEGREE)
-    a = _hermite(route, segs, start, seg, t0, t1 - t0)
-    b = _hermite(route, segs, start, seg, t1, t1 - t0)
-    z = np.column_stack([a[:, 0], a[:, 0] + a[:, 1] / 5, a[:, 0] + 2 * a[:, 1] / 5 + a[:, 2] / 20,
-                         b[:, 0] - 2 * b[:, 1] / 5 + b[:, 2] / 20, b[:, 0] - b[:, 1] / 5,
-                         b[:, 0]])
+    nudge = np.minimum(1e-9, 0.25 * (_arc_to(segs[seg], t1) - _arc_to(segs[seg], t0)))
+    a = _hermite(route, segs, start, seg, t0, t1 - t0, nudge)
+    b = _hermite(route, segs, start, seg, t1, t1 - t0, -nudge)
+    n = DEGREE
+    f1, f2, f3 = n, n * (n - 1), n * (n - 1) * (n - 2)
+    lo = [a[:, 0], a[:, 0] + a[:, 1] / f1, a[:, 0] + 2 * a[:, 1] / f1 + a[:, 2] / f2,
+          a[:, 0] + 3 * a[:, 1] / f1 + 3 * a[:, 2] / f2 + a[:, 3] / f3]
+    hi = [b[:, 0] - 3 * b[:, 1] / f1 + 3 * b[:, 2] / f2 - b[:, 3] / f3,
+          b[:, 0] - 2 * b[:, 1] / f1 + b[:, 2] / f2, b[:, 0] - b[:, 1] / f1, b[:, 0]]
+    z = np.column_stack(lo + hi)
     return np.concatenate([xy, z[..., None]], axis=-1)
 
 
@@ -199,7 +221,7 @@ def _fit_misses(route: Route3D, segs: FloatArray, start: FloatArray, seg: NDArra
 
 def to_curve3d(route: Route3D, tolerance: float = FIT_TOL_M,
                slope_tolerance: float = FIT_SLOPE_TOL) -> Curve3D:
-    """The curve of ``route`` as quintic 3-D Bézier pieces (module docstring), each within
+    """The curve of ``route`` as 3-D Bézier pieces of degree 7 (module docstring), each within
     ``tolerance`` (m) of the profile's altitude and ``slope_tolerance`` of its slope."""
     if not (tolerance > 0 and slope_tolerance > 0):
         raise ValueError(f"the fit's tolerances must be > 0, got {tolerance!r} and "
@@ -210,7 +232,9 @@ def to_curve3d(route: Route3D, tolerance: float = FIT_TOL_M,
     knots = route.profile.s[1:-1]
     where = np.clip(np.searchsorted(start, knots, side="right") - 1, 0, len(segs) - 1)
     inner = knots - start[where]
-    cut = (inner > 1e-9) & (inner < lengths[where] - 1e-9)  # a knot at a joint cuts nothing
+    # a knot within CUT_MIN_M of a joint cuts nothing: a piece that short keeps no digits of its
+    # third derivative (its control points at city coordinates), and the fit spans the knot
+    cut = (inner > CUT_MIN_M) & (inner < lengths[where] - CUT_MIN_M)
     tk = _param_at(segs[where[cut]], lengths[where[cut]], inner[cut])
     seg = np.concatenate([np.arange(len(segs)), where[cut]])
     tt = np.concatenate([np.zeros(len(segs)), tk])

@@ -111,7 +111,7 @@ class Plan3D:
     """The buildings lower than the cruise altitude the chosen route flies around (the layer
     is ``scene.at_altitude(route.cruise_m, around)``)."""
     curve: Curve3D | None = None
-    """The route's curve as quintic 3-D Bézier pieces (:func:`~flypath.bezier3d.to_curve3d`)."""
+    """The route's curve as 3-D Bézier pieces (:func:`~flypath.bezier3d.to_curve3d`)."""
     curve_certificate: CurveCertificate3D | None = None
     """Its certified check (:func:`~flypath.bezier3d.certify_curve3d`): obstacles, curvature,
     ``K tau`` and the slopes, proven over the polynomial curve itself."""

@@ -83,13 +83,15 @@ def _why(c: Any, unit: str) -> str:
 
 
 def _curve_proof(plan: Any) -> str:
+    from flypath.bezier3d import DEGREE
+
     c = plan.curve_certificate
     if c is None:
         v, r = plan.verification, plan.certificate
         checked = v is not None and v.ok and r is not None and r.ok
         return "its 3-D Bezier curve: " + ("COULD NOT BE FITTED to the profile" if checked
                                            else "not written (the route failed its checks)")
-    head = f"its 3-D Bezier curve ({c.pieces} quintic pieces): "
+    head = f"its 3-D Bezier curve ({c.pieces} pieces of degree {DEGREE}): "
     if c.ok:
         return head + (f"proven clear, kappa <= {c.kappa_bound:.3g}, kappa*tau <= "
                        f"{c.kappa_tau_bound:.3g}, climb <= {c.climb_slope_bound:.3f}, descent "

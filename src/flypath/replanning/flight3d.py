@@ -96,7 +96,7 @@ class Flight3D:
     layer: Scenario | None
     """The cruise layer the horizontal route was flown in."""
     curve: Curve3D | None = None
-    """The flown route as quintic 3-D Bézier pieces (:func:`~flypath.plan3d.curve_of`)."""
+    """The flown route as 3-D Bézier pieces (:func:`~flypath.plan3d.curve_of`)."""
     curve_certificate: CurveCertificate3D | None = None
     """Their certified check against every obstacle and pop-up."""
 
