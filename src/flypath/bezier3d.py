@@ -85,10 +85,11 @@ LIMIT_LEVELS = 24
 LIMIT_PIECES = 100_000
 """Pieces at most pending in the proof of the limits (more are left undecided)."""
 KTAU_FLAT = 1e-4
-"""``K tau`` is held where the curvature is at least this (1/m; a radius of 10 km): on a piece
-straighter than that (an inflection of an S-bend, a straight) the osculating plane is not
-defined to the vehicle, which feels the rate of its curvature vector in the plane
-(``d kappa / ds``, held by the speed profile's jerk limit), and ``K tau`` is taken as 0 there."""
+"""``K tau`` is held on the pieces whose curvature bound is above this (1/m; a radius of 10 km):
+where the curvature passes 0 (a straight into a spiral, an S-bend's inflection) the osculating
+plane is not defined, and no bound of its turning holds across that point but the rate of the
+curvature vector, there the horizontal route's curvature rate (held by the speed profile's
+jerk limit); ``K tau`` is taken as 0 on such a piece."""
 LIMIT_RTOL = 1e-6
 """A bound within this share over a limit still holds it (the sampled 3-D check's rounding)."""
 
