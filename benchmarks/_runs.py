@@ -6,6 +6,8 @@ from __future__ import annotations
 import argparse
 import csv
 import multiprocessing as mp
+import platform
+import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -84,6 +86,12 @@ def bound_polyline(sc: Any, margin: float | None = None) -> Any:
     polys = avoided_polygons(world.obstacles, margin=sc.safety_margin if margin is None
                              else margin, sides=16)
     return NavMesh.build(polys, world.lo, world.hi).polyline(sc.start, sc.goal)
+
+
+def heading(title: str, cmd: str) -> list[str]:
+    """A summary's first lines: ``title`` with the machine and the day, and the command that
+    made it."""
+    return [f"# {title} ({platform.node()}, {time.strftime('%Y-%m-%d')})", "", f"`{cmd}`", ""]
 
 
 def median_text(rows: list[dict[str, Any]] | list[dict[str, object]], key: str,

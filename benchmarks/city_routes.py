@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import platform
 import resource
 import time
 from pathlib import Path
@@ -39,6 +38,7 @@ import numpy as np
 from _runs import (  # benchmarks/ on the path (run as a script)
     add_replot,
     bound_polyline,
+    heading,
     median_text,
     replot,
     write_runs,
@@ -93,10 +93,8 @@ def _run(size: int, seed: int) -> dict[str, object]:
 
 
 def _summary(rows: list[dict[str, object]], sizes: list[int], seeds: list[int]) -> list[str]:
-    lines = [f"# Flyable routes across whole cities ({platform.node()}, "
-             f"{time.strftime('%Y-%m-%d')})", "",
-             "`python benchmarks/city_routes.py " + " ".join(
-                 ["--sizes", *map(str, sizes), "--seeds", *map(str, seeds)]) + "`", "",
+    lines = [*heading("Flyable routes across whole cities", "python benchmarks/city_routes.py "
+                      + " ".join(["--sizes", *map(str, sizes), "--seeds", *map(str, seeds)])),
              "Medians over the seeds (wall clock, one process, 2 cores, the default vehicle); "
              "routes: found / verified of the seeds; rounds: the median repair rounds.", "",
              "| city | buildings | rebuild (before) | rounds | routes | cut (now) | rounds | "

@@ -24,7 +24,6 @@ none. Writes ``runs.csv``, ``summary.md`` and ``time-vs-buildings.png`` (log-log
 from __future__ import annotations
 
 import argparse
-import platform
 import resource
 import time
 from pathlib import Path
@@ -34,6 +33,7 @@ from _runs import (  # benchmarks/ on the path (run as a script)
     bound_polyline,
     buildings_figure,
     finish,
+    heading,
     in_own_process,
     median_text,
 )
@@ -84,8 +84,7 @@ def _run(size: int, seed: int) -> dict[str, object]:
 
 
 def _summary(rows: list[dict[str, object]], sizes: list[int], cmd: str) -> list[str]:
-    lines = [f"# One-shot routes: a corridor against the whole map ({platform.node()}, "
-             f"{time.strftime('%Y-%m-%d')})", "", f"`{cmd}`", "",
+    lines = [*heading("One-shot routes: a corridor against the whole map", cmd),
              "Medians over the seeds (wall clock, one process per city, 2 cores, the default "
              "vehicle; the city's construction counted in); routes: found / exactly "
              "verified; corridor: the half-width the first search took (the most of the "

@@ -18,13 +18,11 @@ the extra inflation over the buildings).
 from __future__ import annotations
 
 import argparse
-import platform
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _runs import bound_polyline, write_runs  # benchmarks/ on the path (run as a script)
+from _runs import bound_polyline, heading, write_runs  # benchmarks/ on the path (a script)
 from tqdm import tqdm
 
 from flypath.city import City
@@ -89,10 +87,9 @@ def main() -> None:
         rows.append(row)
         drawn = drawn or parts
     write_runs(args.out, rows)
-    lines = [f"# A city route's length over the lower bound ({platform.node()}, "
-             f"{time.strftime('%Y-%m-%d')})", "",
-             f"`python benchmarks/length_gap.py --sizes {' '.join(map(str, args.sizes))} "
-             f"--seeds {' '.join(map(str, args.seeds))} --extra {args.extra:g}`", "",
+    lines = [*heading("A city route's length over the lower bound",
+                      f"python benchmarks/length_gap.py --sizes {' '.join(map(str, args.sizes))} "
+                      f"--seeds {' '.join(map(str, args.seeds))} --extra {args.extra:g}"),
              f"Medians (least, largest) over the seeds: the shortest polyline at the margin "
              f"plus {args.extra:g} m over the lower bound, flyable's first route over the lower "
              f"bound and over that polyline.", "",

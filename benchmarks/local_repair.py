@@ -33,7 +33,6 @@ verification of the route (``verify_path`` on the true obstacles). Writes ``runs
 from __future__ import annotations
 
 import argparse
-import platform
 import resource
 import time
 from pathlib import Path
@@ -44,6 +43,7 @@ from _runs import (  # benchmarks/ on the path (run as a script)
     add_replot,
     bound_polyline,
     finish,
+    heading,
     in_own_process,
     median_text,
     replot,
@@ -135,8 +135,7 @@ COLUMNS = (("local", "local, one-shot"), ("local_kept", "local, kept mesh: query
 
 
 def _summary(rows: list[dict[str, object]], sizes: list[int], cmd: str) -> list[str]:
-    lines = [f"# Local repair against whole-route repair ({platform.node()}, "
-             f"{time.strftime('%Y-%m-%d')})", "", f"`{cmd}`", "",
+    lines = [*heading("Local repair against whole-route repair", cmd),
              "Medians over the seeds (wall clock, one process per city, 2 cores, the default "
              "vehicle); routes: found / verified of the seeds run; rounds: the median repair "
              "rounds; length over the lower bound; peak RSS: the city's process (the "

@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import subprocess
 import sys
 import time
@@ -26,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _runs import buildings_figure, finish  # benchmarks/ on the path (run as a script)
+from _runs import buildings_figure, finish, heading  # benchmarks/ on the path (a script)
 from tqdm import tqdm
 
 HERE = Path(__file__).resolve()
@@ -68,8 +67,7 @@ def _in_checkout(src: Path, size: int, seed: int, repeat: int) -> dict[str, Any]
 
 
 def _summary(rows: list[dict[str, Any]], sizes: list[int], cmd: str) -> list[str]:
-    lines = [f"# The mesh's build, side by side ({platform.node()}, "
-             f"{time.strftime('%Y-%m-%d')})", "", f"`{cmd}`", "",
+    lines = [*heading("The mesh's build, side by side", cmd),
              "Least of the repeats per city, then medians over the seeds (s, wall clock, one "
              "process per checkout and city, 2 cores):", "",
              "| city | buildings | triangles (now) | before | now | now / before | same length |",

@@ -21,13 +21,17 @@ The lower bound is the mesh's shortest polyline around the footprints offset by 
 from __future__ import annotations
 
 import argparse
-import platform
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
-from _runs import bound_polyline, finish, median_text  # benchmarks/ on the path (a script)
+from _runs import (  # benchmarks/ on the path (run as a script)
+    bound_polyline,
+    finish,
+    heading,
+    median_text,
+)
 from tqdm import tqdm
 
 from flypath.checking import verify_path
@@ -65,8 +69,7 @@ def _run(size: int, seed: int, folder: Path) -> dict[str, Any]:
 
 
 def _summary(rows: list[dict[str, Any]], sizes: list[int], cmd: str) -> list[str]:
-    lines = [f"# A saved mesh and a new city's first route ({platform.node()}, "
-             f"{time.strftime('%Y-%m-%d')})", "", f"`{cmd}`", "",
+    lines = [*heading("A saved mesh and a new city's first route", cmd),
              "Medians over the seeds (s, wall clock, one process, 2 cores; largest in brackets "
              "for the total): the mesh built and written once, then a new city from the "
              "scenario, the mesh read back, and the first route.", "",

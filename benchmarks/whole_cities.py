@@ -31,7 +31,6 @@ Writes ``runs.csv``, ``summary.md`` and ``time-vs-buildings.png`` (log-log) unde
 from __future__ import annotations
 
 import argparse
-import platform
 import resource
 import time
 from pathlib import Path
@@ -39,6 +38,7 @@ from pathlib import Path
 import numpy as np
 from _runs import (  # benchmarks/ on the path (run as a script)
     add_replot,
+    heading,
     median_text,
     replot,
     write_runs,
@@ -133,8 +133,8 @@ def _ompl(row: dict[str, object], sc: object, bound: float, limit: float) -> Non
 
 
 def _summary(rows: list[dict[str, object]], sizes: list[int], cmd: str) -> list[str]:
-    lines = [f"# Whole cities ({platform.node()}, {time.strftime('%Y-%m-%d')})", "",
-             f"`{cmd}`", "", "Medians over the seeds (s, wall clock, one process, 2 cores):", "",
+    lines = [*heading("Whole cities", cmd),
+             "Medians over the seeds (s, wall clock, one process, 2 cores):", "",
              "| city | buildings | mesh build | mesh query | expanded | landmarks build "
              "| query with landmarks | expanded | bitangent A* | same length | flyable (City) "
              "| flyable / bound | verified | peak RSS MB |",
