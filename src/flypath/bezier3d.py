@@ -93,9 +93,6 @@ jerk limit); ``K tau`` is taken as 0 on such a piece."""
 LIMIT_RTOL = 1e-6
 """A bound within this share over a limit still holds it (the sampled 3-D check's rounding)."""
 
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
-_GL_T, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W
-
 
 @dataclass(frozen=True, eq=False)
 class Curve3D:
@@ -122,24 +119,18 @@ class Curve3D:
                 "fit_error_m": self.fit_error_m, "fit_slope_error": self.fit_slope_error}
 
 
-def _speed(segs: FloatArray, t: FloatArray) -> FloatArray:
-    """``|B'(t)|`` of each cubic ``segs[i]`` at ``t[i, ...]``."""
-    h = 3.0 * np.diff(segs, axis=-2)  # (k, 3, 2)
-    shape = t.shape
-    if not t.size:
-        return np.zeros(shape)
-    t = t.reshape(len(segs), -1)[..., None]
-    d = (1 - t) ** 2 * h[:, None, 0] + 2 * t * (1 - t) * h[:, None, 1] + t**2 * h[:, None, 2]
-    return np.hypot(d[..., 0], d[..., 1]).reshape(shape)
+def _derivative_at(segs: FloatArray, t: FloatArray, order: int) -> FloatArray:
+    """The ``order``-th derivative ``(k, 2)`` of each cubic ``segs[i]`` at its own ``t[i]``."""
+    d = segs
+    for _ in range(order):
+        d = bernstein.hodograph(d)
+    return bernstein.evaluate_each(d, t[:, None])[:, 0]
 
 
 def _arc_to(segs: FloatArray, t: FloatArray) -> FloatArray:
-    """The horizontal distance from each cubic's start to its parameter ``t[i]`` (16-point
-    Gauss-Legendre over 8 equal parts)."""
-    edges = np.linspace(0.0, 1.0, 9)
-    u = (edges[:-1, None] + (1.0 / 8) * _GL_T).ravel()
-    w = np.tile(_GL_W / 8, 8)
-    return np.asarray(t * (_speed(segs, t[:, None] * u[None, :]) @ w))
+    """The horizontal distance from each cubic's start to its parameter ``t[i]``: the arc
+    length of its part up to there."""
+    return np.asarray(bezier.arc_length(bernstein.split_at(segs, np.zeros(len(segs)), t)))
 
 
 def _param_at(segs: FloatArray, lengths: FloatArray, s: FloatArray) -> FloatArray:
@@ -147,7 +138,8 @@ def _param_at(segs: FloatArray, lengths: FloatArray, s: FloatArray) -> FloatArra
     (Newton's method on :func:`_arc_to`)."""
     t = np.clip(s / lengths, 0.0, 1.0)
     for _ in range(30):
-        step = (_arc_to(segs, t) - s) / np.maximum(_speed(segs, t), 1e-300)
+        speed = np.linalg.norm(_derivative_at(segs, t, 1), axis=1)
+        step = (_arc_to(segs, t) - s) / np.maximum(speed, 1e-300)
         t = np.clip(t - step, 0.0, 1.0)
         if np.abs(step).max(initial=0.0) < 1e-14:
             break
@@ -162,12 +154,7 @@ def _hermite(route: Route3D, segs: FloatArray, start: FloatArray, seg: NDArray[n
     derivative may jump at a knot: each piece takes its own side)."""
     c = segs[seg]
     s = start[seg] + _arc_to(c, t)
-    h = 3.0 * np.diff(c, axis=1)
-    g = 2.0 * np.diff(h, axis=1)
-    w = t[:, None]
-    d1 = (1 - w) ** 2 * h[:, 0] + 2 * w * (1 - w) * h[:, 1] + w**2 * h[:, 2]
-    d2 = (1 - w) * g[:, 0] + w * g[:, 1]
-    d3 = g[:, 1] - g[:, 0]
+    d1, d2, d3 = (_derivative_at(c, t, k) for k in (1, 2, 3))
     v = np.hypot(d1[:, 0], d1[:, 1])
     # dv/dt and d2v/dt2; where the cubic stops (a cusp, never in a planned route) its
     # one-sided |B''| and 0
