@@ -58,7 +58,7 @@ from numpy.typing import NDArray
 
 from flypath.certified3d import MAX_LEVELS, _hits, _layer_check, _legs_hit
 from flypath.geometry import bernstein, bezier
-from flypath.route3d import Roofs, Route3D, Route3DError
+from flypath.route3d import Roofs, Route3D, Route3DError, curvature_torsion
 
 __all__ = ["Curve3D", "CurveCertificate3D", "to_curve3d", "certify_curve3d",
            "sample_curve3d", "DEGREE", "FIT_TOL_M", "FIT_SLOPE_TOL", "LIMIT_LEVELS",
@@ -313,13 +313,10 @@ def _exact(ctrl: FloatArray, t: FloatArray) -> FloatArray:
     ``(m,)`` for every piece or ``(k, m)``, each piece its own."""
     at = bernstein.evaluate if np.ndim(t) == 1 else bernstein.evaluate_each
     d1, d2, d3 = (at(d, t) for d in _derivatives(ctrl))
-    c = np.cross(d1, d2)
-    cn = np.linalg.norm(c, axis=-1)
-    n1 = np.linalg.norm(d1, axis=-1)
+    kappa, ktau, _ = curvature_torsion(d1, d2, d3)
+    ktau = np.where(kappa > KTAU_FLAT, np.abs(ktau), 0.0)
     flat = np.hypot(d1[..., 0], d1[..., 1])
     with np.errstate(divide="ignore", invalid="ignore"):
-        kappa = cn / n1**3
-        ktau = np.where(kappa > KTAU_FLAT, np.abs((c * d3).sum(-1)) / (cn * n1**3), 0.0)
         slope = d1[..., 2] / flat
     return np.nan_to_num(np.stack([kappa, ktau, np.maximum(slope, 0), np.maximum(-slope, 0)],
                                   axis=-1), nan=np.inf, posinf=np.inf)

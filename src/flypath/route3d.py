@@ -71,6 +71,7 @@ __all__ = [
     "Samples3D",
     "Verification3D",
     "sample_route",
+    "curvature_torsion",
     "speed_ceiling",
     "verify_route3d",
     "roof_floor",
@@ -435,6 +436,21 @@ def _horizontal(segs: FloatArray, samples: int) -> tuple[FloatArray, ...]:
     return flat(pts), flat(d[0]), flat(d[1]), flat(d[2]), s
 
 
+def curvature_torsion(r1: FloatArray, r2: FloatArray, r3: FloatArray
+                      ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The curvature, ``kappa_tau`` (signed; 0 where the curve is straight) and the torsion
+    (NaN there) of a curve from its first three derivatives ``(..., 3)`` in any parameter."""
+    c = np.cross(r1, r2)
+    cn = np.linalg.norm(c, axis=-1)
+    n1 = np.linalg.norm(r1, axis=-1)
+    triple = (c * r3).sum(axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kappa = cn / n1**3
+        ktau = np.where(cn > 0, triple / (cn * n1**3), 0.0)
+        tau = np.where(cn > 0, triple / cn**2, np.nan)
+    return kappa, ktau, tau
+
+
 def sample_route(route: Route3D, samples: int = 2000) -> Samples3D:
     """The 3-D curve of ``route`` at ``samples`` parameters per horizontal segment, with its
     slope, curvature and torsion from the exact derivatives of the segments and the profile
@@ -452,14 +468,7 @@ def sample_route(route: Route3D, samples: int = 2000) -> Samples3D:
     r1 = np.column_stack([d1, z1])
     r2 = np.column_stack([d2, z2])
     r3 = np.column_stack([d3, z3])
-    c = np.cross(r1, r2)
-    cn = np.linalg.norm(c, axis=1)
-    n1 = np.linalg.norm(r1, axis=1)
-    kappa = cn / n1**3
-    triple = (c * r3).sum(axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ktau = np.where(cn > 0, triple / (cn * n1**3), 0.0)
-        tau = np.where(cn > 0, triple / cn**2, np.nan)
+    kappa, ktau, tau = curvature_torsion(r1, r2, r3)
     pts = np.column_stack([p, zs[0]])
     # chords of the dense samples (each segment has its own parameter speed, so a trapezoid
     # in t across a joint would mix two; a chord strays by ~ kappa^2 h^3 / 24)
