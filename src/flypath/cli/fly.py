@@ -195,7 +195,6 @@ def _run_3d(args: argparse.Namespace, scenario: Any, options: dict[str, Any]) ->
     record, check = flight_record(got.layer, res, planner=args.planner, seed=args.seed,
                                   params=params, timings=args.timings)
     block: dict[str, Any] = {"detected_s": [finite_or_none(x) for x in got.detected_s]}
-    flown = got.flown() if route is not None else None
     curve = got.curve_certificate
     if route is not None and got.verification is not None and got.certificate is not None:
         block.update(route.to_dict(), verification=verification3d_dict(got.verification),
@@ -208,11 +207,11 @@ def _run_3d(args: argparse.Namespace, scenario: Any, options: dict[str, Any]) ->
     with atomic_open(out) as fh:
         json.dump(record, fh, indent=1, allow_nan=False, default=json_default)
     wrote = [out]
-    if not args.no_plot and args.plot and flown is not None:
+    if not args.no_plot and args.plot and route is not None:
         from flypath.plotting.route3d import route3d_figure
 
         plot = args.plot if ok else failed_name(args.plot)
-        atomic_savefig(route3d_figure(flown, title=f"{scenario.name}: flown in 3-D, "
+        atomic_savefig(route3d_figure(got.flown(), title=f"{scenario.name}: flown in 3-D, "
                                       f"{len(res.joins)} re-plans, pop-ups drawn as "
                                       f"obstacles"), plot, dpi=110)
         wrote.append(plot)
