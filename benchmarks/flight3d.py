@@ -55,7 +55,8 @@ CRANE_OFFSET_M = 4.0
 """The crane's centre beside the route (m): its 3 m radius comes 1 m from the route, inside the
 2 m margin, and leaves the street open."""
 KEYS = ["seed", "case", "reached", "verified", "certified", "curve_certified", "collides",
-        "replans", "turns_at_rest",
+        "jerk_across_max", "curve_jerk_bound", "kappa_tau_max", "replans",
+        "turns_at_rest",
         "crane_seen_s", "popup_seen_s", "descent_planned_s", "descent_flown_s", "wall_s",
         "message"]
 
@@ -117,6 +118,10 @@ def fly(seed: int, case: str, events: list[dict[str, Any]]) -> dict[str, Any]:
         row.update(verified=f.verification.ok, certified=f.certificate.ok,
                    curve_certified=f.curve_certificate is not None and f.curve_certificate.ok,
                    collides=f.verification.collides,
+                   jerk_across_max=f.verification.jerk_across_max,
+                   curve_jerk_bound=None if f.curve_certificate is None
+                   else f.curve_certificate.jerk_across_bound,
+                   kappa_tau_max=f.verification.kappa_tau_max,
                    descent_flown_s=float(f.route.profile.s[-2]))
     row["crane_seen_s"] = f.detected_s[0] if f.detected_s else None
     row["popup_seen_s"] = f.detected_s[1] if len(f.detected_s) > 1 else None
@@ -238,13 +243,34 @@ def summary(rows: list[dict[str, Any]], argv: list[str], wall: float) -> str:
                      f"{statistics.median(moved):.1f} | "
                      f"{statistics.median([r.get('wall_s', 0.0) for r in sel]):.1f} |" if moved else
                      f"| {case} | {len(sel)} | – | – | – | – | – | – | – | – |")
+    flown = [r for r in rows if r.get("jerk_across_max") is not None]
+    if flown:
+        worst = max(flown, key=lambda r: r["jerk_across_max"])
+        lines += ["", f"The jerk across the osculating plane (`v^3 K tau`, flown with each "
+                      f"route's speed profile), largest: {worst['jerk_across_max']:.2f} m/s^3 "
+                      f"measured, {max(r.get('curve_jerk_bound') or 0.0 for r in flown):.2f} "
+                      f"proven on the curves (the vehicle's `j_max` "
+                      f"{_vehicle_jerk():g}); `K tau` itself up to "
+                      f"{max(r['kappa_tau_max'] for r in flown):.2f} 1/m^2."]
     lines += ["", "Per flight: `runs.csv`. A **late** pop-up is seen after the descent began: "
               "the descent is re-planned from there (levelled off, down again beyond what is "
               "known by then); *descent moved later* is where the flown descent's last "
               "stretch begins against the planned one's.", "",
               "Not reached:", "", *([f"- seed {r['seed']} ({r['case']}): {r.get('message')}"
-                                     for r in rows if not r.get("reached")] or ["None."]), ""]
+                                     for r in rows if not r.get("reached")] or ["None."]), "",
+              "Reached but not verified and certified:", "",
+              *([f"- seed {r['seed']} ({r['case']}): verified {r.get('verified')}, certified "
+                 f"{r.get('certified')}, curve proven {r.get('curve_certified')}, collides "
+                 f"{r.get('collides')}, jerk across the plane {r.get('jerk_across_max')} m/s^3"
+                 for r in rows if r.get("reached")
+                 and not (r.get("verified") and r.get("certified"))] or ["None."]), ""]
     return "\n".join(lines)
+
+
+def _vehicle_jerk() -> float:
+    from flypath.vehicle import load_vehicle
+
+    return float(load_vehicle(None).j_max)
 
 
 def main(argv: list[str] | None = None) -> int:

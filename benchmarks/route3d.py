@@ -23,12 +23,13 @@ Per problem, default vehicle (``delivery-quad``) and planner (``flyable``, seed 
 
 * **3-D (time)**: ``plan_3d(scene)`` (objective ``"time"``, cruise altitudes 30, 45, 60, 75,
   90 m): found, verified (``verify_route3d``: no collision in the layer nor with a roof, and
-  curvature, kappa*tau, climb and descent slopes within the vehicle's limits; the measured
+  curvature, climb and descent slopes and the jerk across the osculating plane (``v^3 K tau``
+  flown with the route's speed profile) within the vehicle's limits; the measured
   values and the limits are in ``runs.csv``), certified (``certify_route3d``: proven clear of
   walls, zones and roofs, and the curvature and slopes bounded in closed form; the pieces
   left undecided, the curvature bound and the subdivision levels it used are in ``runs.csv``),
   its curve as 3-D Bézier pieces (degree 7) certified (``certify_curve3d``: the pieces' hulls
-  against the prisms, curvature, kappa*tau and slopes bounded over each piece; the bounds, the
+  against the prisms, curvature, slopes and that jerk bounded over each piece; the bounds, the
   fit to the profile, the largest curvature jump at a join and the time to fit and certify
   the curve alone are in ``runs.csv``),
   the chosen cruise altitude, the 3-D length, the
@@ -87,10 +88,12 @@ KINDS = ("city", "helsinki")
 KEYS = ["kind", "problem", "start_x", "start_y", "goal_x", "goal_y", "obstacles", "heights",
         "found", "verified", "certified", "cert_undecided", "cert_kappa_bound",
         "cert_levels", "curve_certified", "curve_pieces", "curve_fit_m",
-        "curve_kappa_bound", "curve_kappa_tau_bound", "curve_climb_bound", "curve_descent_bound",
+        "curve_kappa_bound", "curve_kappa_tau_bound", "curve_jerk_bound", "curve_climb_bound",
+        "curve_descent_bound",
         "curve_joins_kappa_gap", "curve_s", "collides", "within_limits", "roof_hits",
         "min_roof_clearance_m",
-        "kappa_max", "kappa_limit", "kappa_tau_max", "kappa_tau_limit", "tau_turning_max",
+        "kappa_max", "kappa_limit", "kappa_tau_max", "kappa_tau_limit", "jerk_across_max",
+        "jerk_limit", "tau_turning_max",
         "climb_slope_max", "climb_limit", "descent_slope_max", "descent_limit", "altitude_m",
         "takeoff_m", "landing_m", "legs_m", "horizontal_m", "hbound_m", "horizontal_vs_hbound",
         "length_m", "trip_s", "time_s", "wall_s", "first_route_s",
@@ -256,6 +259,7 @@ def _verdict(plan: Any) -> dict[str, Any]:
             "curve_fit_m": None if plan.curve is None else plan.curve.fit_error_m,
             "curve_kappa_bound": None if curve is None else curve.kappa_bound,
             "curve_kappa_tau_bound": None if curve is None else curve.kappa_tau_bound,
+            "curve_jerk_bound": None if curve is None else curve.jerk_across_bound,
             "curve_climb_bound": None if curve is None else curve.climb_slope_bound,
             "curve_descent_bound": None if curve is None else curve.descent_slope_bound,
             "curve_joins_kappa_gap": None if curve is None else curve.join_curvature_gap,
@@ -267,7 +271,8 @@ def _verdict(plan: Any) -> dict[str, Any]:
             "within_limits": ver.within_limits, "roof_hits": ver.roof_hits,
             "min_roof_clearance_m": ver.min_roof_clearance_m, "kappa_max": ver.kappa_max,
             "kappa_limit": lim["kappa_max"], "kappa_tau_max": ver.kappa_tau_max,
-            "kappa_tau_limit": lim["kappa_tau_max"], "tau_turning_max": ver.tau_turning_max,
+            "kappa_tau_limit": lim["kappa_tau_max"], "jerk_across_max": ver.jerk_across_max,
+            "jerk_limit": lim["j_max"], "tau_turning_max": ver.tau_turning_max,
             "climb_slope_max": ver.climb_slope_max, "climb_limit": lim["climb_slope"],
             "descent_slope_max": ver.descent_slope_max, "descent_limit": lim["descent_slope"],
             "altitude_m": route.cruise_m, "takeoff_m": route.takeoff_m,
@@ -428,11 +433,12 @@ def _table(kind: str, sel: list[dict[str, Any]]) -> list[str]:
         ("found (SR)", f"{found}/{n} ({100.0 * found / n:.0f} %)"),
         ("verified in 3-D (no collision, limits held)", f"{ver}/{n}"),
         ("certified in 3-D (proven clear, curvature and slopes bounded)", f"{cert}/{n}"),
-        ("its 3-D Bézier curve certified (clear; curvature, K tau, slopes bounded)",
-         f"{curve}/{n}"),
-        ("the curve's bounds / limit, largest: curvature, K tau, climb, descent",
+        ("its 3-D Bézier curve certified (clear; curvature, jerk across its plane, slopes "
+         "bounded)", f"{curve}/{n}"),
+        ("the curve's bounds / limit, largest: curvature, jerk across its plane, climb, "
+         "descent",
          f"{_margin_used(sel, 'curve_kappa_bound', 'kappa_limit')}, "
-         f"{_margin_used(sel, 'curve_kappa_tau_bound', 'kappa_tau_limit')}, "
+         f"{_margin_used(sel, 'curve_jerk_bound', 'jerk_limit')}, "
          f"{_margin_used(sel, 'curve_climb_bound', 'climb_limit')}, "
          f"{_margin_used(sel, 'curve_descent_bound', 'descent_limit')}"),
         ("the curve: pieces, fit to the profile (m), largest curvature jump at a join "
@@ -440,9 +446,10 @@ def _table(kind: str, sel: list[dict[str, Any]]) -> list[str]:
          f"{_med(sel, 'curve_pieces', '.0f')}, {_med(sel, 'curve_fit_m', '.1e')}, "
          f"{_max(sel, 'curve_joins_kappa_gap', '.1e')} (max), {_med(sel, 'curve_s', '.3f')}"),
         ("colliding / limits held", f"{coll} / {lim}"),
-        ("max kappa / limit, max kappa*tau / limit",
+        ("max kappa / limit, max jerk across the plane / j_max (max kappa*tau / sigma_max)",
          f"{_margin_used(sel, 'kappa_max', 'kappa_limit')}, "
-         f"{_margin_used(sel, 'kappa_tau_max', 'kappa_tau_limit')}"),
+         f"{_margin_used(sel, 'jerk_across_max', 'jerk_limit')} "
+         f"({_margin_used(sel, 'kappa_tau_max', 'kappa_tau_limit')})"),
         ("max climb / limit, max descent / limit",
          f"{_margin_used(sel, 'climb_slope_max', 'climb_limit')}, "
          f"{_margin_used(sel, 'descent_slope_max', 'descent_limit')}"),
@@ -495,7 +502,8 @@ def _odd(rows: list[dict[str, Any]]) -> list[str]:
                        f"near a roof, curvature bound {r.get('cert_kappa_bound')})")
         elif not r.get("curve_certified"):
             out.append(f"- {tag}: the 3-D Bézier curve not certified (bounds: curvature "
-                       f"{r.get('curve_kappa_bound')}, K tau {r.get('curve_kappa_tau_bound')}, "
+                       f"{r.get('curve_kappa_bound')}, jerk across its plane "
+                       f"{r.get('curve_jerk_bound')}, "
                        f"climb {r.get('curve_climb_bound')}, descent "
                        f"{r.get('curve_descent_bound')})")
         for key, obj in (("length_vs_bound", "time"), ("len_length_vs_bound", "length")):

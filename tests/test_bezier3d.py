@@ -24,13 +24,15 @@ from flypath.bezier3d import (
 )
 from flypath.geometry import bernstein, bezier, corners
 from flypath.plan3d import plan_3d, route_record
-from flypath.route3d import Profile, Roofs, Route3D, route_limits
+from flypath.route3d import Profile, Roofs, Route3D, flown_profile, route_limits, verify_route3d
 from flypath.vehicle import get_vehicle
 from flypath.world.generate import generate_city
 from flypath.world.scenario import Scenario, load_scenario
 
 LIMITS = route_limits(get_vehicle())
 NO_LIMITS = {k: math.inf for k in LIMITS}
+GEOMETRIC = {k: x for k, x in LIMITS.items() if k != "j_max"}
+"""The limits without the vehicle's jerk: ``K tau`` held to ``kappa_tau_max`` itself."""
 
 
 def _chain() -> np.ndarray:
@@ -175,10 +177,10 @@ def test_plan_3d_keeps_a_certified_curve_and_writes_it(planned: object) -> None:
     assert cert.ok and cert.limits_undecided == 0 and not cert.limit_broken
     # flyable's corners are curvature-continuous: so are the curve's joins
     assert cert.join_tangent_gap <= 1e-8 and cert.join_curvature_gap <= 1e-8
-    _, values = sample_curve3d(p.curve, 200)
-    lim = np.array([LIMITS[k] for k in ("kappa_max", "kappa_tau_max", "climb_slope",
-                                        "descent_slope")])
-    assert (values.max(axis=0) <= lim * (1 + 1e-6)).all()
+    _, values = sample_curve3d(p.curve, 200, p.route, flown_profile(p.route, LIMITS))
+    lim = np.array([LIMITS[k] for k in ("kappa_max", "climb_slope", "descent_slope",
+                                        "j_max")])
+    assert (values[:, [0, 2, 3, 4]].max(axis=0) <= lim * (1 + 1e-6)).all()
     block = route_record(p, scenario="city", seed=0)["route3d"]["curve"]
     assert block["degree"] == DEGREE and block["certificate"]["ok"] is True
     ctrl = np.array(block["control_points"])
@@ -188,15 +190,34 @@ def test_plan_3d_keeps_a_certified_curve_and_writes_it(planned: object) -> None:
 
 
 @pytest.mark.parametrize("key", ["kappa_max", "kappa_tau_max", "climb_slope",
-                                 "descent_slope"])
+                                 "descent_slope", "j_max"])
 def test_each_limit_broken_is_caught(planned: object, key: str) -> None:
+    """Each limit at half the curve's own largest value: a point found breaking it. The jerk
+    across the plane is flown with the route's own profile (the one for its vehicle's jerk
+    limit, not one slowed for the halved limit); ``K tau`` alone without a jerk limit."""
     p = planned
-    _, values = sample_curve3d(p.curve, 200)
-    k = ["kappa_max", "kappa_tau_max", "climb_slope", "descent_slope"].index(key)
-    tight = {**LIMITS, key: 0.5 * float(values[:, k].max())}
-    cert = certify_curve3d(p.scene, p.curve, p.route, tight)
+    flown = flown_profile(p.route, LIMITS)
+    _, values = sample_curve3d(p.curve, 200, p.route, flown)
+    k = ["kappa_max", "kappa_tau_max", "climb_slope", "descent_slope", "j_max"].index(key)
+    tight = {**(GEOMETRIC if key == "kappa_tau_max" else LIMITS),
+             key: 0.5 * float(values[:, k].max())}
+    cert = certify_curve3d(p.scene, p.curve, p.route, tight, flown=flown)
     assert not cert.within_limits and not cert.ok and cert.limit_broken
     assert cert.clear  # the obstacles' proof does not depend on the limits
+
+
+def test_the_speed_profile_slows_where_k_tau_is_sharp_and_the_jerk_is_proven(
+        planned: object) -> None:
+    """K tau is held through the jerk it makes at the speed flown: at a quarter of the
+    vehicle's jerk limit the profile flies slower where the curve's plane turns, and the
+    curve is proven within the lower limit with that profile."""
+    p = planned
+    soft = {**LIMITS, "j_max": 0.25 * LIMITS["j_max"]}
+    fast, slow = flown_profile(p.route, LIMITS), flown_profile(p.route, soft)
+    assert slow.duration_s > fast.duration_s and (slow.speed <= fast.speed + 1e-9).all()
+    cert = certify_curve3d(p.scene, p.curve, p.route, soft)
+    assert cert.ok and 0.0 < cert.jerk_across_bound <= soft["j_max"] * (1 + 1e-6)
+    assert verify_route3d(p.scene, p.route, soft).ok
 
 
 def test_a_curvature_jump_at_a_join_is_measured() -> None:
@@ -238,13 +259,13 @@ def test_a_climb_into_a_spiral_holds_k_tau_where_the_curve_turns(
     assert bezier.sharpness(c, np.linspace(0.0, 1.0, 1001)).max() > LIMITS["kappa_tau_max"]
     scene = _roofs_scene([], 100.0)
     curve = to_curve3d(route)
-    cert = certify_curve3d(scene, curve, route, LIMITS)
+    cert = certify_curve3d(scene, curve, route, GEOMETRIC)
     assert cert.ok and cert.kappa_tau_bound <= LIMITS["kappa_tau_max"] * (1 + 1e-6)
     _, values = sample_curve3d(curve, 400)  # where it turns, within the bound
     turning = values[:, 0] >= b3.KTAU_FLAT
     assert values[turning, 1].max() <= cert.kappa_tau_bound * (1 + 1e-9)
     monkeypatch.setattr(b3, "KTAU_FLAT", 0.0)
-    assert not certify_curve3d(scene, curve, route, LIMITS).ok
+    assert not certify_curve3d(scene, curve, route, GEOMETRIC).ok
 
 
 def test_a_curve_that_stops_has_no_finite_bound_and_its_file_entry_says_none() -> None:
@@ -277,9 +298,9 @@ def test_a_limit_just_above_the_curves_own_maximum_is_never_reported_broken(k: i
     piece = np.array([[0, 0, 30], [12, 1, 31], [24, 4, 32.5], [36, 9, 34], [47, 16, 35],
                       [58, 25, 35.5]], float) + [800.0, 900.0, 0.0]
     most = _exact(piece[None], np.linspace(0.0, 1.0, 200_001))[0].max(axis=0)
-    limit = np.full(4, np.inf)
+    limit = np.full(5, np.inf)
     limit[k] = most[k] * (1 + 1e-7)
-    bounds, undecided, broken = _limits_proof(piece[None], limit)
+    bounds, undecided, broken = _limits_proof(piece[None], limit, None)
     assert not broken
     assert bounds[k] >= most[k] * (1 - 1e-9)  # still a bound
     if undecided == 0:
@@ -321,7 +342,8 @@ def test_every_plan_3d_curve_is_clear_and_within_the_limits_on_exact_geometry(
     """Verify, don't trust: on random tall cities, a plan_3d route's proven curve is checked
     on dense samples of the curve itself: its horizontal parts against what reaches its top
     (the exact 2-D verification), its points against the lower roofs at their own altitude,
-    its curvature, K tau (where it turns) and slopes against the vehicle's limits."""
+    its curvature and slopes, and the jerk across its plane (where it turns, flown with the
+    route's speed profile), against the vehicle's limits."""
     import flypath.bezier3d as b3
     from flypath.checking import verify_path
     from flypath.route3d import top_layer
@@ -334,13 +356,13 @@ def test_every_plan_3d_curve_is_clear_and_within_the_limits_on_exact_geometry(
     top = float(curve.ctrl[..., 2].max())
     assert not verify_path(top_layer(scene, top).world(),
                            curve.horizontal(p.route.segments), 1000).collides
-    pts, values = sample_curve3d(curve, 400)
+    pts, values = sample_curve3d(curve, 400, p.route, flown_profile(p.route, LIMITS))
     margin = float(scene.safety_margin)
     roofs = Roofs.of_scene(scene, margin, below=top)
     ip, io = roofs.near(pts[:, :2], margin)
     assert not (pts[ip, 2] < roofs.ceilings[io]).any()
-    lim = np.array([LIMITS[k] for k in ("kappa_max", "kappa_tau_max", "climb_slope",
-                                        "descent_slope")]) * (1 + 1e-6)
+    lim = np.array([LIMITS[k] for k in ("kappa_max", "climb_slope", "descent_slope",
+                                        "j_max")]) * (1 + 1e-6)
     turning = values[:, 0] > b3.KTAU_FLAT
-    assert (values[:, [0, 2, 3]].max(axis=0) <= lim[[0, 2, 3]]).all()
-    assert values[turning, 1].max(initial=0.0) <= lim[1]
+    assert (values[:, [0, 2, 3]].max(axis=0) <= lim[:3]).all()
+    assert values[turning, 4].max(initial=0.0) <= lim[3]

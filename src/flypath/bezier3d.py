@@ -34,10 +34,12 @@ misses is halved).
   (|r' \times r''|\,|r'|^3)`: the numerator over :math:`|r' \times r''|` is the component of
   :math:`r'''` across the osculating plane, at most its component across the tangent
   (:math:`|r' \times r'''| / |r'|`) and at most the numerator's bound over the cross product's
-  least projection on its mean direction; over :math:`|r'|^3` as above. It is held to the
-  curvature-rate limit (``kappa_tau_max``) wherever the curvature is at least
-  :data:`KTAU_FLAT` (on a piece whose curvature bound is below it the osculating plane is not
-  defined to the vehicle).
+  least projection on its mean direction; over :math:`|r'|^3` as above. What is held is the
+  jerk it makes across the plane, :math:`v^3 K\tau` at the most 3-D speed of the route's speed
+  profile over each piece (:func:`~flypath.route3d.flight_ceiling`), within ``j_max``
+  (without a jerk limit, :math:`K\tau` itself within ``kappa_tau_max``), wherever the
+  curvature is at least :data:`KTAU_FLAT` (on a piece whose curvature bound is below it the
+  osculating plane is not defined to the vehicle).
 * **Climb and descent** :math:`z'/|(x', y')|`: the altitude's derivative is a polynomial of
   its own, the horizontal speed bounded below as :math:`|r'|` is.
 
@@ -57,8 +59,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flypath.certified3d import MAX_LEVELS, _hits, _layer_check, _legs_hit
+from flypath.errors import FlypathError
 from flypath.geometry import bernstein, bezier
-from flypath.route3d import Roofs, Route3D, Route3DError, curvature_torsion
+from flypath.route3d import Roofs, Route3D, Route3DError, curvature_torsion, flown_profile
 
 __all__ = ["Curve3D", "CurveCertificate3D", "to_curve3d", "certify_curve3d",
            "sample_curve3d", "DEGREE", "FIT_TOL_M", "FIT_SLOPE_TOL", "LIMIT_LEVELS",
@@ -322,16 +325,20 @@ def _exact(ctrl: FloatArray, t: FloatArray) -> FloatArray:
                                   axis=-1), nan=np.inf, posinf=np.inf)
 
 
-def _limits_proof(ctrl: FloatArray, limit: FloatArray) -> tuple[FloatArray, int, bool]:
-    """(the bounds of the four quantities over the curve, pieces left undecided, a limit
-    found broken at a point)."""
+def _limits_proof(ctrl: FloatArray, limit: FloatArray, flown: _Flown | None
+                  ) -> tuple[FloatArray, int, bool]:
+    """(the bounds of the curvature, ``|K tau|``, the slopes and the jerk across the plane
+    over the curve, pieces left undecided, a limit found broken at a point) within the five
+    ``limit``: the jerk is ``v^3 |K tau|`` at the most 3-D speed ``flown`` has over each
+    sub-piece (0 without ``flown``); with it, ``K tau``'s own limit is ``inf``."""
     base = ctrl - ctrl[:, :1]
-    q, worst, cap = base, np.zeros(4), limit * (1.0 + LIMIT_RTOL)
+    q, worst, cap = base, np.zeros(5), limit * (1.0 + LIMIT_RTOL)
     # each sub-piece: the piece it is part of and its parameters there
     owner, lo, hi = np.arange(len(ctrl)), np.zeros(len(ctrl)), np.ones(len(ctrl))
     for _ in range(LIMIT_LEVELS):
         q = q - q[:, :1]  # from its own first point: the derivatives of small pieces keep
         b = _bounds(q, cap)  # their digits
+        b = _with_jerk(b, None if flown is None else flown.cubed_over(owner, lo, hi))
         bad = (b > cap).any(axis=1)
         worst = np.maximum(worst, b[~bad].max(axis=0, initial=0.0))
         if not bad.any():
@@ -340,7 +347,9 @@ def _limits_proof(ctrl: FloatArray, limit: FloatArray) -> tuple[FloatArray, int,
         # a breach is looked for on the piece itself, at the sub-piece's ends and middle (a
         # sub-piece many halvings down has lost digits: its own values are not evidence)
         t = lo[:, None] + (hi - lo)[:, None] * np.array([0.0, 0.5, 1.0])
-        if (_exact(base[owner], t).max(axis=1) > cap).any():
+        at = _with_jerk(_exact(base[owner], t), None if flown is None else
+                        flown.cubed_at(owner, t))
+        if (at.max(axis=1) > cap).any():
             return np.maximum(worst, b[bad].max(axis=0)), int(bad.sum()), True
         if len(q) > LIMIT_PIECES:
             break
@@ -348,7 +357,66 @@ def _limits_proof(ctrl: FloatArray, limit: FloatArray) -> tuple[FloatArray, int,
         mid = 0.5 * (lo + hi)
         q, owner = np.concatenate([left, right]), np.concatenate([owner, owner])
         lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
-    return np.maximum(worst, _bounds(q - q[:, :1], cap).max(axis=0, initial=0.0)), len(q), False
+    b = _with_jerk(_bounds(q - q[:, :1], cap),
+                   None if flown is None else flown.cubed_over(owner, lo, hi))
+    return np.maximum(worst, b.max(axis=0, initial=0.0)), len(q), False
+
+
+def _with_jerk(values: FloatArray, cubed: FloatArray | None) -> FloatArray:
+    """``values`` (``(..., 4)``: curvature, ``|K tau|``, slopes) with the jerk across the plane
+    after them, ``|K tau|`` times ``cubed``, the cube of the speed (0 without it; ``inf``
+    where ``K tau`` has no bound)."""
+    if cubed is None:
+        jerk = np.zeros(values.shape[:-1])
+    else:
+        with np.errstate(invalid="ignore"):
+            jerk = np.nan_to_num(values[..., 1] * cubed, nan=np.inf)
+    return np.concatenate([values, jerk[..., None]], axis=-1)
+
+
+@dataclass(frozen=True)
+class _Flown:
+    """The 3-D speeds a curve is flown at: the route's speed profile at its samples (``s``,
+    horizontal distances; ``v3``, 3-D speeds), and where each piece lies along the route."""
+
+    segs: FloatArray
+    curve: Curve3D
+    start: FloatArray
+    """The horizontal distance at each segment's start."""
+    s: FloatArray
+    v3: FloatArray
+
+    @classmethod
+    def of(cls, route: Route3D, curve: Curve3D, flown: Any) -> _Flown:
+        segs = np.asarray(route.segments, dtype=float)
+        start = np.r_[0.0, np.cumsum(bezier.arc_length(segs))[:-1]]
+        s = np.asarray(flown.s, dtype=float)
+        v3 = np.asarray(flown.speed, dtype=float) * np.sqrt(1.0 + route.profile.at(s, 1) ** 2)
+        return cls(segs, curve, start, s, v3)
+
+    def distance(self, owner: NDArray[np.intp], u: FloatArray) -> FloatArray:
+        """The horizontal distance at parameter ``u`` of each sub-piece's piece ``owner``."""
+        c, k = self.curve, self.curve.segment[owner]
+        t = c.t0[owner] + u * (c.t1[owner] - c.t0[owner])
+        return self.start[k] + _arc_to(self.segs[k], t)
+
+    def cubed_over(self, owner: NDArray[np.intp], lo: FloatArray, hi: FloatArray
+                   ) -> FloatArray:
+        """The cube of the most 3-D speed of the profile's samples from the one before
+        ``[lo, hi]`` of each sub-piece to the one after (the speed flown between two samples
+        is at most the larger of theirs)."""
+        n = len(self.s)
+        a = np.clip(np.searchsorted(self.s, self.distance(owner, lo), side="right") - 1, 0,
+                    n - 1)
+        b = np.maximum(a, np.clip(np.searchsorted(self.s, self.distance(owner, hi)), 0, n - 1))
+        top = np.maximum.reduceat(np.r_[self.v3, 0.0], np.column_stack([a, b + 1]).ravel())
+        return np.asarray(top[::2] ** 3)
+
+    def cubed_at(self, owner: NDArray[np.intp], t: FloatArray) -> FloatArray:
+        """The cube of the profile's 3-D speed at the parameters ``t`` ``(k, m)`` of each
+        sub-piece's piece ``owner``."""
+        s = self.distance(np.repeat(owner, t.shape[1]), t.ravel())
+        return np.asarray(np.interp(s, self.s, self.v3).reshape(t.shape) ** 3)
 
 
 def _join_gaps(ctrl: FloatArray) -> tuple[float, float, float]:
@@ -387,6 +455,9 @@ class CurveCertificate3D:
     kappa_tau_bound: float
     climb_slope_bound: float
     descent_slope_bound: float
+    jerk_across_bound: float
+    """The bound of the jerk across the osculating plane (m/s^3), ``v^3 |K tau|`` with the most
+    3-D speed of the route's speed profile over each piece (0 without ``j_max``)."""
     limits_undecided: int
     """Pieces whose bounds were still over a limit after :data:`LIMIT_LEVELS` halvings."""
     limit_broken: bool
@@ -405,7 +476,8 @@ class CurveCertificate3D:
         lim, tol = self.limits, 1.0 + LIMIT_RTOL
         return (not self.limit_broken and self.limits_undecided == 0
                 and self.kappa_bound <= lim["kappa_max"] * tol
-                and self.kappa_tau_bound <= lim["kappa_tau_max"] * tol
+                and (self.kappa_tau_bound <= lim["kappa_tau_max"] * tol if "j_max" not in lim
+                     else self.jerk_across_bound <= lim["j_max"] * tol)
                 and self.climb_slope_bound <= lim["climb_slope"] * tol
                 and self.descent_slope_bound <= lim["descent_slope"] * tol)
 
@@ -453,12 +525,15 @@ def _roof_proof(ctrl: FloatArray, roofs: Roofs, margin: float, tolerance: float
 
 
 def certify_curve3d(scene: Any, curve: Curve3D, route: Route3D, limits: dict[str, float],
-                    tolerance: float = 1e-3) -> CurveCertificate3D:
+                    tolerance: float = 1e-3, flown: Any = None) -> CurveCertificate3D:
     """Prove ``curve`` (of ``route``, whose vertical legs it joins) on ``scene`` (its margin
     settled) free of every obstacle, roof and zone, and within ``limits``
-    (:func:`~flypath.route3d.route_limits`: curvature, ``K tau``, climb and descent), or say
-    where the proof fails (module docstring). ``tolerance`` (m): pieces whose control points
-    span less than that horizontally are not split further against a roof."""
+    (:func:`~flypath.route3d.route_limits`: curvature, climb and descent, and with ``j_max``
+    the jerk across the osculating plane flown with ``flown``, the route's speed profile,
+    :func:`~flypath.route3d.flown_profile`, computed where not given; without ``j_max``,
+    ``K tau`` within ``kappa_tau_max``), or say where the proof fails (module docstring).
+    ``tolerance`` (m): pieces whose control points span less than that horizontally are not
+    split further against a roof."""
     if not (math.isfinite(tolerance) and tolerance > 0):
         raise ValueError(f"tolerance must be a finite number > 0 (m), got {tolerance!r}")
     ctrl = np.asarray(curve.ctrl, dtype=float)
@@ -470,23 +545,44 @@ def certify_curve3d(scene: Any, curve: Curve3D, route: Route3D, limits: dict[str
     collides, undecided = first is not None, 0
     if first is None:
         collides, undecided, first = _roof_proof(ctrl, roofs, margin, tolerance)
-    lim = np.array([limits["kappa_max"], limits["kappa_tau_max"], limits["climb_slope"],
-                    limits["descent_slope"]], dtype=float)
-    bounds, open_, broken = _limits_proof(ctrl, lim)
+    j_max = limits.get("j_max")
+    lim = np.array([limits["kappa_max"], limits["kappa_tau_max"] if j_max is None else math.inf,
+                    limits["climb_slope"], limits["descent_slope"],
+                    math.inf if j_max is None else j_max], dtype=float)
+    speeds = None
+    if j_max is not None and math.isfinite(j_max):
+        if flown is None:
+            try:
+                flown = flown_profile(route, limits)
+            except FlypathError:
+                lim[4] = -1.0  # no speed profile for it: the limit cannot hold
+        if flown is not None:
+            speeds = _Flown.of(route, curve, flown)
+    bounds, open_, broken = _limits_proof(ctrl, lim, speeds)
     gaps = _join_gaps(ctrl)
     return CurveCertificate3D(
         clear=not reasons and not collides and undecided == 0, collides=collides,
         layer_failing=len(reasons), layer_reasons=reasons, roof_undecided=undecided,
         first_hit_point=first, kappa_bound=float(bounds[0]), kappa_tau_bound=float(bounds[1]),
         climb_slope_bound=float(bounds[2]), descent_slope_bound=float(bounds[3]),
+        jerk_across_bound=math.inf if lim[4] < 0 else float(bounds[4]),
         limits_undecided=open_, limit_broken=broken, join_position_gap_m=gaps[0],
         join_tangent_gap=gaps[1], join_curvature_gap=gaps[2], pieces=len(ctrl),
         limits=dict(limits), tolerance_m=tolerance)
 
 
-def sample_curve3d(curve: Curve3D, samples: int = 64) -> tuple[FloatArray, FloatArray]:
+def sample_curve3d(curve: Curve3D, samples: int = 64, route: Route3D | None = None,
+                   flown: Any = None) -> tuple[FloatArray, FloatArray]:
     """Points ``(k * samples, 3)`` of the curve and, per point, its curvature, ``|K tau|``,
-    climb and descent slope ``(k * samples, 4)``, from the pieces' exact derivatives."""
+    climb and descent slope ``(k * samples, 4)``, from the pieces' exact derivatives; with
+    ``route`` (the curve's) and ``flown`` (its speed profile), a fifth column: the jerk across
+    the osculating plane, ``v^3 |K tau|`` (m/s^3)."""
     t = np.linspace(0.0, 1.0, samples)
-    pts = bernstein.evaluate(curve.ctrl, t).reshape(-1, 3)
-    return pts, _exact(np.asarray(curve.ctrl, dtype=float), t).reshape(-1, 4)
+    ctrl = np.asarray(curve.ctrl, dtype=float)
+    pts = bernstein.evaluate(ctrl, t).reshape(-1, 3)
+    values = _exact(ctrl, t)
+    if route is not None and flown is not None:
+        owner = np.arange(len(ctrl))
+        cubed = _Flown.of(route, curve, flown).cubed_at(owner, np.tile(t, (len(ctrl), 1)))
+        values = _with_jerk(values, cubed)
+    return pts, values.reshape(-1, values.shape[-1])

@@ -190,7 +190,7 @@ def leg_speeds(segments: ArrayLike, points: ArrayLike, limits: SpeedLimits,
     take-off and the braking for the landing are the autopilot's) over the leg, rounded down
     to a multiple of :data:`SPEED_STEP` (at least one step). A leg's place along the route is
     its cumulative chord length scaled to the route's length. ``ceiling``: a 3-D route's
-    (:func:`flypath.route3d.speed_ceiling`; the speeds are then horizontal)."""
+    (:func:`flypath.route3d.flight_ceiling`; the speeds are then horizontal)."""
     p = np.asarray(points, dtype=float)
     cruise = SpeedLimits(v_max=limits.v_max, a_lat_max=limits.a_lat_max,
                          a_long_max=limits.a_long_max, v_start=limits.v_max, v_end=limits.v_max)
@@ -254,11 +254,11 @@ def build_mission(segments: ArrayLike, origin: LocalFrame, *, alt: float, tolera
         alts = np.full(pts.shape[0], float(alt))
         takeoff = float(alt)
     else:
-        from flypath.route3d import VERTICAL_MIN_M, speed_ceiling
+        from flypath.route3d import VERTICAL_MIN_M, flight_ceiling
 
         pts, alts = profile_waypoints(segments, route3d, tolerance)
         takeoff = float(alts[0]) if alts[0] > 0 else min(VERTICAL_MIN_M, float(alts.max()))
-        ceiling = speed_ceiling(route3d.profile, limits.v_max, limits.a_lat_max)
+        ceiling = flight_ceiling(route3d, limits)
         goal_alt = route3d.goal_z - route3d.start_z
         if abs(goal_alt - alts[-1]) > 1e-9 and not (end == "land" and route3d.goal_z == 0):
             pts, alts = np.vstack([pts, pts[-1:]]), np.r_[alts, goal_alt]
@@ -382,9 +382,9 @@ def offboard_setpoints(segments: ArrayLike, rate: float, *, alt: float = 30.0,
     limits = limits or SpeedLimits()
     ceiling = None
     if route3d is not None:
-        from flypath.route3d import speed_ceiling
+        from flypath.route3d import flight_ceiling
 
-        ceiling = speed_ceiling(route3d.profile, limits.v_max, limits.a_lat_max)
+        ceiling = flight_ceiling(route3d, limits)
     prof = speed_profile(segs, limits, ceiling=ceiling)
     n = int(math.floor(prof.duration_s * rate + 1e-9)) + 1
     t = np.arange(n) / rate

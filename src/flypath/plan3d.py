@@ -40,10 +40,10 @@ from flypath.route3d import (
     Route3DError,
     Verification3D,
     build_profile,
+    flight_ceiling,
     length_3d,
     route_limits,
     spaced_points,
-    speed_ceiling,
     verify_route3d,
     vertical_leg_m,
 )
@@ -125,15 +125,16 @@ class Plan3D:
             and self.curve_certificate is not None and self.curve_certificate.ok
 
 
-def curve_of(scene: Scenario, route: Route3D, limits: dict[str, float]
+def curve_of(scene: Scenario, route: Route3D, limits: dict[str, float], flown: Any = None
              ) -> tuple[Curve3D | None, CurveCertificate3D | None]:
     """``route``'s 3-D Bézier curve and its certified check on ``scene`` (its margin
-    settled), or ``None`` for both where the curve cannot be fitted to the profile."""
+    settled; ``flown``: its speed profile, :func:`~flypath.route3d.flown_profile`), or
+    ``None`` for both where the curve cannot be fitted to the profile."""
     try:
         curve = to_curve3d(route)
     except Route3DError:
         return None, None
-    return curve, certify_curve3d(scene, curve, route, limits)
+    return curve, certify_curve3d(scene, curve, route, limits, flown=flown)
 
 
 def candidates(scene: Scenario, step: float = ALTITUDE_STEP_M) -> list[float]:
@@ -150,8 +151,9 @@ def candidates(scene: Scenario, step: float = ALTITUDE_STEP_M) -> list[float]:
 def trip_time(route: Route3D, vehicle: Vehicle) -> float:
     """The whole trip's time (s): the vertical take-off at ``climb_mps`` and landing at
     ``descent_mps``, and the speed profile of the route within the vehicle's limits, its
-    climbs included (:func:`~flypath.route3d.speed_ceiling`: the 3-D speed within ``v_max``,
-    the curve's acceleration within ``a_lat_max``)."""
+    climbs included (:func:`~flypath.route3d.flight_ceiling`: the 3-D speed within ``v_max``,
+    the curve's acceleration within ``a_lat_max``, the jerk across its plane within
+    ``j_max``)."""
     return flight_profile(route, vehicle).duration_s + _vertical_s(route, vehicle)
 
 
@@ -178,8 +180,8 @@ def _speed_limits(route: Route3D, vehicle: Vehicle) -> tuple[Any, Any]:
     speed profile and that profile's bound are both held to."""
     from flypath.trajectory import SpeedLimits
 
-    return SpeedLimits.for_vehicle(vehicle), speed_ceiling(route.profile, vehicle.v_max,
-                                                           vehicle.a_lat_max)
+    limits = SpeedLimits.for_vehicle(vehicle)
+    return limits, flight_ceiling(route, limits)
 
 
 def _vertical_s(route: Route3D, vehicle: Vehicle) -> float:
@@ -383,14 +385,17 @@ def _choose(scene: Scenario, routes: list[tuple[Candidate, Route3D, PlanResult]]
     times computed (by the candidate's ``id``). By time, a branch and
     bound: the trip times of the candidates in the order of their bounds, up to the first
     bound above the fastest trip known; the fastest of those is checked, and if it fails, the
-    next. By length, only the chosen one's."""
+    next. By length, those of the candidates checked (the checks fly each with its speed
+    profile)."""
     limits = route_limits(vehicle)
     trips: dict[int, float] = {}
+    profiles: dict[int, Trajectory] = {}
 
     def trip(i: int) -> float:
         c = routes[i][0]
         if id(c) not in trips:
-            trips[id(c)] = trip_time(routes[i][1], vehicle)
+            profiles[id(c)] = flight_profile(routes[i][1], vehicle)
+            trips[id(c)] = profiles[id(c)].duration_s + _vertical_s(routes[i][1], vehicle)
         return trips[id(c)]
 
     key = "trip_bound_s" if objective == "time" else "length_m"
@@ -410,17 +415,18 @@ def _choose(scene: Scenario, routes: list[tuple[Candidate, Route3D, PlanResult]]
             pick = min((i for i in left if id(routes[i][0]) in trips),
                        key=lambda i: (trips[id(routes[i][0])], left.index(i)))
         left.remove(pick)
-        check, proof = verify_route3d(scene, routes[pick][1], limits), \
+        trip(pick)
+        flown = profiles[id(routes[pick][0])]
+        check, proof = verify_route3d(scene, routes[pick][1], limits, flown=flown), \
             certify_route3d(scene, routes[pick][1], limits)
         checked = check.ok and proof.ok
-        curve = curve_of(scene, routes[pick][1], limits) if checked else (None, None)
+        curve = curve_of(scene, routes[pick][1], limits, flown) if checked else (None, None)
         rank = 2 if curve[1] is not None and curve[1].ok else int(checked)
         if chosen is None or rank > best_rank:  # else the first that passed the most
             chosen, best_rank = (pick, check, proof, curve), rank
         if rank == 2:
             break
     assert chosen is not None
-    trip(chosen[0])
     return (*chosen, trips)
 
 
@@ -460,6 +466,7 @@ def verification3d_dict(ver: Verification3D) -> dict[str, Any]:
             "roof_hits": ver.roof_hits,
             "min_roof_clearance_m": finite_or_none(ver.min_roof_clearance_m),
             "kappa_max": ver.kappa_max, "kappa_tau_max": ver.kappa_tau_max,
+            "jerk_across_max": finite_or_none(ver.jerk_across_max),
             "tau_turning_max": ver.tau_turning_max, "climb_slope_max": ver.climb_slope_max,
             "descent_slope_max": ver.descent_slope_max,
             "vertical_rate_max": ver.vertical_rate_max, "limits": dict(ver.limits),

@@ -42,9 +42,13 @@ hold:
   climb meets a turn, the osculating plane turns. Torsion itself is unbounded where the
   curvature vanishes (the plane is undefined there), so what is bounded is what the vehicle
   feels: :math:`K\tau`, the rate at which the curvature vector leaves its plane (the jerk
-  :math:`v^3 K \tau` across it). :func:`verify_route3d` measures it and the torsion where the
-  route turns (:math:`K \ge` :data:`TURNING` ``kappa_max``); the limit is the vehicle's
-  curvature-rate limit ``sigma_max``, as for the horizontal jerk.
+  :math:`v^3 K \tau` across it). That jerk is what is held, to the vehicle's ``j_max``, at the
+  speed the route is flown with: the speed profile slows where the plane turns fast
+  (:func:`flight_ceiling`), as it slows for the horizontal jerk, and :func:`verify_route3d`
+  measures :math:`v^3 K \tau` along it (and reports the torsion where the route turns,
+  :math:`K \ge` :data:`TURNING` ``kappa_max``). Held as a fixed limit on :math:`K\tau`
+  (``sigma_max``, the tightest turn's), it would be loose at cruise speed, where a climb into a
+  turn pulls a jerk above ``j_max``, and too tight in the slow corners re-planning fits.
 """
 
 from __future__ import annotations
@@ -73,6 +77,11 @@ __all__ = [
     "sample_route",
     "curvature_torsion",
     "speed_ceiling",
+    "flight_ceiling",
+    "flown_profile",
+    "speed_limits",
+    "jerk_across",
+    "ACROSS_SHARE",
     "verify_route3d",
     "roof_floor",
     "route_floor",
@@ -406,7 +415,8 @@ class Samples3D:
     """A 3-D route sampled densely (:func:`sample_route`); per sample: ``points`` ``(n, 3)``,
     the horizontal distance ``s``, the distance flown in 3-D ``s3`` (the curve alone, without
     the vertical legs), the slope ``dz/ds``, the curvature ``kappa``, ``kappa_tau`` (curvature
-    times torsion) and the torsion ``tau`` (NaN where the route is straight)."""
+    times torsion), the torsion ``tau`` (NaN where the route is straight) and
+    ``across_rate``."""
 
     points: FloatArray
     s: FloatArray
@@ -415,6 +425,10 @@ class Samples3D:
     kappa: FloatArray
     kappa_tau: FloatArray
     tau: FloatArray = field(repr=False)
+    across_rate: FloatArray = field(repr=False, default_factory=lambda: np.zeros(0))
+    """A bound of ``|kappa_tau|`` that sampling cannot miss: where the profile bends
+    (``z'' != 0``), :func:`curvature_rate`; elsewhere ``|kappa_tau|`` itself, which has no
+    sharp peak there (the curve climbs at a constant slope: a helix where it turns)."""
 
 
 def _horizontal(segs: FloatArray, samples: int) -> tuple[FloatArray, ...]:
@@ -451,6 +465,24 @@ def curvature_torsion(r1: FloatArray, r2: FloatArray, r3: FloatArray
     return kappa, ktau, tau
 
 
+def curvature_rate(r1: FloatArray, r2: FloatArray, r3: FloatArray) -> FloatArray:
+    r"""How fast the curvature vector :math:`K = \kappa N` turns and grows across the tangent,
+    :math:`|dK/ds - (dK/ds \cdot T) T| = \sqrt{\kappa'^2 + (\kappa\tau)^2}` (1/m^2), from the
+    first three derivatives ``(..., 3)`` in any parameter. It bounds ``|K tau|`` and, unlike it,
+    is continuous where the curvature passes 0: there the osculating plane flips, and a curve
+    that also bends vertically has ``K tau`` as sharp as its horizontal curvature rate over a
+    stretch as short as the vertical curvature is small."""
+    c = np.cross(r1, r2)
+    n2 = (r1 * r1).sum(axis=-1)[..., None]
+    a12 = (r1 * r2).sum(axis=-1)[..., None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.cross(c, r1) / n2**2  # the curvature vector
+        dk = (np.cross(np.cross(r1, r3), r1) + np.cross(c, r2)) / n2**2 - 4.0 * a12 / n2 * k
+        t = r1 / np.sqrt(n2)
+        across = dk - (dk * t).sum(axis=-1)[..., None] * t
+        return np.asarray(np.linalg.norm(across, axis=-1) / np.sqrt(n2[..., 0]))
+
+
 def sample_route(route: Route3D, samples: int = 2000) -> Samples3D:
     """The 3-D curve of ``route`` at ``samples`` parameters per horizontal segment, with its
     slope, curvature and torsion from the exact derivatives of the segments and the profile
@@ -469,12 +501,13 @@ def sample_route(route: Route3D, samples: int = 2000) -> Samples3D:
     r2 = np.column_stack([d2, z2])
     r3 = np.column_stack([d3, z3])
     kappa, ktau, tau = curvature_torsion(r1, r2, r3)
+    rate = np.where(zs[2] != 0.0, curvature_rate(r1, r2, r3), np.abs(ktau))
     pts = np.column_stack([p, zs[0]])
     # chords of the dense samples (each segment has its own parameter speed, so a trapezoid
     # in t across a joint would mix two; a chord strays by ~ kappa^2 h^3 / 24)
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
     return Samples3D(points=pts, s=s, s3=arc, slope=zs[1], kappa=kappa, kappa_tau=ktau,
-                     tau=tau)
+                     tau=tau, across_rate=rate)
 
 
 def speed_ceiling(profile: Profile, v_max: float, a_max: float
@@ -490,6 +523,76 @@ def speed_ceiling(profile: Profile, v_max: float, a_max: float
         return np.minimum(v_max / np.sqrt(1.0 + profile.at(s, 1) ** 2), by_accel)
 
     return ceiling
+
+
+ACROSS_SHARE = 0.95
+"""The share of the vehicle's jerk limit the speed profile holds the jerk across the osculating
+plane to (:func:`flight_ceiling`); the rest is room for the 3-D Bézier curve's certified bounds
+(:func:`flypath.bezier3d.certify_curve3d`), which hold over pieces, not at samples."""
+ACROSS_SAMPLES = 2000
+"""Samples per horizontal segment :func:`flight_ceiling` measures ``K tau`` on (those of
+:func:`verify_route3d`)."""
+
+
+def flight_ceiling(route: Route3D, limits: Any) -> Callable[[FloatArray, FloatArray],
+                                                            FloatArray]:
+    r"""The speed ceiling of ``route`` for a speed profile within ``limits`` (a
+    :class:`~flypath.trajectory.SpeedLimits`): its climbs' (:func:`speed_ceiling`) and, with a
+    jerk limit, the jerk across the osculating plane. Flown at the 3-D speed :math:`v`, the
+    curve's jerk has the component :math:`v^3 K \tau` along the binormal, whatever the
+    acceleration along it; that is held to :data:`ACROSS_SHARE` of ``j_max``: at each of the
+    profile's samples, the horizontal speed is at most the least
+    :math:`(share\, j_{max} / R)^{1/3} / \sqrt{1 + z'^2}` over the route's dense samples
+    from the sample before it to the one after (between two samples the speed flown is at
+    most the larger of theirs), never below ``v_min`` (a vehicle that cannot fly slower then
+    breaks the limit, and its check says so). :math:`R` is
+    :attr:`Samples3D.across_rate`, a bound of :math:`|K\tau|` with no peak narrower than the
+    samples (where the profile bends, ``K tau`` peaks as sharply as the horizontal curvature
+    rate at an S-bend's inflection, over millimetres)."""
+    climbs = speed_ceiling(route.profile, limits.v_max, limits.a_lat_max)
+    if limits.j_max is None:
+        return climbs
+    smp = sample_route(route, ACROSS_SAMPLES)
+    with np.errstate(divide="ignore"):
+        most = np.cbrt(ACROSS_SHARE * limits.j_max / smp.across_rate) \
+            / np.sqrt(1.0 + smp.slope**2)
+
+    def ceiling(s: FloatArray, kappa: FloatArray) -> FloatArray:
+        n = len(s)
+        bins = np.clip(np.searchsorted(s, smp.s, side="right") - 1, 0, n - 1)
+        cap = np.full(n, np.inf)
+        np.minimum.at(cap, bins, most)
+        np.minimum.at(cap, np.clip(bins + 1, 0, n - 1), most)
+        return np.minimum(climbs(s, kappa), np.maximum(cap, limits.v_min))
+
+    return ceiling
+
+
+def speed_limits(limits: dict[str, float]) -> Any:
+    """The :class:`~flypath.trajectory.SpeedLimits` of the vehicle of ``limits``
+    (:func:`route_limits`): its jerk included, from and to its slowest speed."""
+    from flypath.trajectory import SpeedLimits
+
+    return SpeedLimits(v_max=limits["v_max"], a_lat_max=limits["a_lat_max"],
+                       a_long_max=limits["a_long_max"], v_start=limits["v_min"],
+                       v_end=limits["v_min"], j_max=limits["j_max"], v_min=limits["v_min"])
+
+
+def flown_profile(route: Route3D, limits: dict[str, float]) -> Any:
+    """The speed profile (a :class:`~flypath.trajectory.Trajectory`: horizontal speeds and
+    distances) the vehicle of ``limits`` (:func:`route_limits`) flies ``route`` with: the
+    fastest within its limits and :func:`flight_ceiling`."""
+    from flypath.trajectory import speed_profile
+
+    sl = speed_limits(limits)
+    return speed_profile(route.segments, sl, ceiling=flight_ceiling(route, sl))
+
+
+def jerk_across(smp: Samples3D, flown: Any) -> FloatArray:
+    """Per sample of ``smp``, the jerk across the osculating plane (m/s^3), ``v^3 |K tau|`` at
+    the 3-D speed of the profile ``flown`` (interpolated between its samples)."""
+    v = np.interp(smp.s, flown.s, flown.speed) * np.sqrt(1.0 + smp.slope**2)
+    return np.asarray(v**3 * np.abs(smp.kappa_tau))
 
 
 def length_3d(route: Route3D, samples: int = 400) -> float:
@@ -918,8 +1021,8 @@ class Verification3D:
     """:func:`verify_route3d`'s verdict. ``collides``: the horizontal route meets the margin of
     what reaches its highest altitude (``layer``, the 2-D exact check), or a sample of the
     3-D curve or of a vertical leg lies within the margin of a footprint (horizontally) and
-    lower than its top plus the margin. ``within_limits``: curvature, ``kappa_tau``, climb and
-    descent slopes within ``limits``."""
+    lower than its top plus the margin. ``within_limits``: curvature, climb and descent slopes
+    and the jerk across the osculating plane within ``limits``."""
 
     collides: bool
     layer: Any
@@ -947,6 +1050,11 @@ class Verification3D:
     """The route holds the band's floor but on its climb-out and approach (:func:`holds_floor`:
     no further from the take-off than the steepest ramp from its top to the route's top, nor
     from the landing or from where a flight's descent began, ``approach``)."""
+    jerk_across_max: float = 0.0
+    """The largest jerk across the osculating plane, ``v^3 |K tau|`` (m/s^3), flown with the
+    route's speed profile (:func:`jerk_across`), held to ``j_max``; 0 where ``limits`` has no
+    ``j_max`` (``K tau`` is then held to ``kappa_tau_max``, as at the speed of the tightest
+    turn)."""
     vertical_rate_max: float = 0.0
     """The profile's largest ``|d3z/ds3|`` (1/m^2, exact per piece:
     :meth:`Profile.piece_rate`), the rate of the vertical curvature, held to
@@ -957,7 +1065,8 @@ class Verification3D:
     def within_limits(self) -> bool:
         lim, tol = self.limits, 1.0 + 1e-6
         return (self.kappa_max <= lim["kappa_max"] * tol
-                and self.kappa_tau_max <= lim["kappa_tau_max"] * tol
+                and (self.kappa_tau_max <= lim["kappa_tau_max"] * tol if "j_max" not in lim
+                     else self.jerk_across_max <= lim["j_max"] * tol)
                 and self.vertical_rate_max <= VERTICAL_SHARE * lim["kappa_tau_max"] * tol
                 and self.climb_slope_max <= lim["climb_slope"] * tol
                 and self.descent_slope_max <= lim["descent_slope"] * tol)
@@ -967,12 +1076,28 @@ class Verification3D:
         return not self.collides and self.within_limits and self.in_band
 
 
+def _jerk_across_max(route: Route3D, smp: Samples3D, limits: dict[str, float], flown: Any
+                     ) -> float:
+    """:attr:`Verification3D.jerk_across_max`: ``inf`` where the vehicle of ``limits`` has no
+    speed profile along ``route`` (one that cannot fly as slowly as a corner needs)."""
+    if not math.isfinite(limits.get("j_max", math.inf)):
+        return 0.0  # no vehicle speeds: K tau is held as it is
+    if flown is None:
+        try:
+            flown = flown_profile(route, limits)
+        except FlypathError:
+            return math.inf
+    return float(jerk_across(smp, flown).max(initial=0.0))
+
+
 def route_limits(vehicle: Any, kappa_max: float | None = None) -> dict[str, float]:
     """The limits a 3-D route of ``vehicle`` is held to (its curvature limit, or
     ``kappa_max``; ``kappa_tau_max`` its curvature-rate limit)."""
     v = vehicle if kappa_max is None else vehicle.with_kappa_max(kappa_max)
     return {"kappa_max": v.kappa_max, "kappa_tau_max": v.sigma_max,
-            "climb_slope": v.slope_max(True), "descent_slope": v.slope_max(False)}
+            "climb_slope": v.slope_max(True), "descent_slope": v.slope_max(False),
+            "j_max": v.j_max, "v_max": v.v_max, "a_lat_max": v.a_lat_max,
+            "a_long_max": v.a_long_max, "v_min": v.v_min}
 
 
 def _legs(route: Route3D, xy0: ArrayLike, xy1: ArrayLike, step: float) -> FloatArray:
@@ -996,14 +1121,17 @@ def top_layer(scene: Any, top: float) -> Any:
 
 
 def verify_route3d(scene: Any, route: Route3D, limits: dict[str, float],
-                   samples: int = 2000, approach: float = math.inf) -> Verification3D:
+                   samples: int = 2000, approach: float = math.inf,
+                   flown: Any = None) -> Verification3D:
     """Check ``route`` on ``scene`` (its margin settled: the one the route was planned with)
     on exact geometry: the horizontal route in the layer at its highest altitude
     (:func:`~flypath.checking.verify_path`), then every sample of the 3-D curve and of the
     vertical legs against the true footprints of the roofs lower than that, at its own
     altitude (module docstring); the curvature, torsion and slopes against ``limits``
     (:func:`route_limits`); and the band (its floor held but on the climb-out and the
-    approach, from ``approach`` m on where that is sooner: :func:`holds_floor`)."""
+    approach, from ``approach`` m on where that is sooner: :func:`holds_floor`). With ``j_max``
+    in ``limits``, the jerk across the osculating plane along ``flown``, the route's speed
+    profile (:func:`flown_profile`, computed where not given)."""
     from flypath.checking import verify_path
     from flypath.world.scenario import DEFAULT_ALTITUDE_BAND
 
@@ -1034,5 +1162,6 @@ def verify_route3d(scene: Any, route: Route3D, limits: dict[str, float],
         climb_slope_max=float(max(0.0, smp.slope.max())),
         descent_slope_max=float(max(0.0, -smp.slope.min())),
         vertical_rate_max=float(route.profile.piece_rate().max(initial=0.0)),
+        jerk_across_max=_jerk_across_max(route, smp, limits, flown),
         limits=dict(limits), samples_per_segment=samples,
         in_band=bool(lo <= route.cruise_m <= hi and top <= hi and held), floor_held=held)

@@ -177,7 +177,8 @@ def speed_profile(segments: ArrayLike, limits: SpeedLimits | None = None, *,
     """The fastest speed profile along a route within ``limits`` (see the module docstring),
     sampled every ``ds`` metres of arc length (and at the end). ``ceiling(s, kappa)``, where
     given, is one more speed ceiling at the arc lengths ``s`` (the largest curvature near each
-    in ``kappa``): a 3-D route's climbs (:func:`flypath.route3d.speed_ceiling`)."""
+    in ``kappa``): a 3-D route's climbs and the jerk across its plane
+    (:func:`flypath.route3d.flight_ceiling`)."""
     limits = limits or SpeedLimits()
     s, pos, heading, kap, v_lim = _sampled(segments, limits, ds, ceiling)
     v = _accel_profile(s, v_lim, limits)

@@ -93,8 +93,9 @@ def _curve_proof(plan: Any) -> str:
                                            else "not written (the route failed its checks)")
     head = f"its 3-D Bezier curve ({c.pieces} pieces of degree {DEGREE}): "
     if c.ok:
-        return head + (f"proven clear, kappa <= {c.kappa_bound:.3g}, kappa*tau <= "
-                       f"{c.kappa_tau_bound:.3g}, climb <= {c.climb_slope_bound:.3f}, descent "
+        return head + (f"proven clear, kappa <= {c.kappa_bound:.3g}, jerk across its plane <= "
+                       f"{c.jerk_across_bound:.3g} m/s^3 (kappa*tau <= "
+                       f"{c.kappa_tau_bound:.3g}), climb <= {c.climb_slope_bound:.3f}, descent "
                        f"<= {c.descent_slope_bound:.3f}")
     return head + f"NOT PROVEN ({_why(c, 'piece')})"
 
@@ -124,8 +125,9 @@ def _line(plan: Any, scene: str, wrote: list[str]) -> str:
             f"{r.cruise_m:g} m (of {tried}; by {plan.objective}), take-off {r.takeoff_m:.1f} m, "
             f"landing {r.landing_m:.1f} m, {plan.length_m:.1f} m in 3-D, trip "
             f"{plan.trip_s:.1f} s; 3-D check: {check}; {within} limits: kappa "
-            f"{v.kappa_max:.3f} <= {lim['kappa_max']:.3g} 1/m, kappa*tau {v.kappa_tau_max:.3g} "
-            f"<= {lim['kappa_tau_max']:.3g} 1/m^2, climb slope {v.climb_slope_max:.3f} <= "
+            f"{v.kappa_max:.3f} <= {lim['kappa_max']:.3g} 1/m, jerk across its plane "
+            f"{v.jerk_across_max:.3g} <= {lim['j_max']:.3g} m/s^3 (kappa*tau "
+            f"{v.kappa_tau_max:.3g} 1/m^2), climb slope {v.climb_slope_max:.3f} <= "
             f"{lim['climb_slope']:.3f}, descent {v.descent_slope_max:.3f} <= "
             f"{lim['descent_slope']:.3f}; certified: {proof}; {_curve_proof(plan)}; "
             f"{plan.time_s:.1f} s; "

@@ -43,6 +43,7 @@ import shapely
 
 from flypath.bezier3d import Curve3D, CurveCertificate3D
 from flypath.certified3d import Certificate3D, certify_route3d
+from flypath.errors import FlypathError
 from flypath.geometry import bezier
 from flypath.plan3d import Plan3D, curve_of, plan_3d, trip_time
 from flypath.replanning.flight import DETECT_AT_RADIUS_M, FlightResult, simulate_flight
@@ -60,6 +61,7 @@ from flypath.route3d import (
     _taut,
     build_profile,
     floor_stretch,
+    flown_profile,
     footprint_geometry,
     length_3d,
     ramp_length,
@@ -530,6 +532,11 @@ def fly_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None, seed: int =
     route = Route3D(segs, prof, plan.scene.start_altitude, plan.scene.goal_altitude, z)
     met = with_popups(plan.scene)
     limits = route_limits(v)
-    curve, proof = curve_of(met, route, limits)
-    return Flight3D(plan, res, route, verify_route3d(met, route, limits, approach=begins),
+    try:
+        flown = flown_profile(route, limits)
+    except FlypathError:
+        flown = None  # no speed profile for it: its checks say so
+    curve, proof = curve_of(met, route, limits, flown)
+    return Flight3D(plan, res, route,
+                    verify_route3d(met, route, limits, approach=begins, flown=flown),
                     certify_route3d(met, route, limits), tuple(seen), layer, curve, proof)

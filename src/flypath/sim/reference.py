@@ -403,8 +403,9 @@ def flight_reference(segments: ArrayLike, limits: SpeedLimits | None = None, *,
 
     ``route3d`` (a :class:`flypath.route3d.Route3D` over ``segments``): the altitude follows
     its profile (``altitude`` is then its cruise altitude) and the speed profile keeps its
-    climbs' ceiling (:func:`flypath.route3d.speed_ceiling`); from and to a hover at the
-    profile's ends (its vertical take-off and landing are not flown).
+    climbs' ceiling and the jerk across its plane (:func:`flypath.route3d.flight_ceiling`);
+    from and to a hover at the profile's ends (its vertical take-off and landing are not
+    flown).
     """
     limits = limits or SpeedLimits()
     if not math.isfinite(altitude):
@@ -416,9 +417,9 @@ def flight_reference(segments: ArrayLike, limits: SpeedLimits | None = None, *,
                               "the simulated flight starts and ends in a hover (speed 0)")
         ceiling = None
         if route3d is not None:
-            from flypath.route3d import speed_ceiling
+            from flypath.route3d import flight_ceiling
 
-            ceiling = speed_ceiling(route3d.profile, limits.v_max, limits.a_lat_max)
+            ceiling = flight_ceiling(route3d, limits)
         tr = speed_profile(curve.segments, limits, ceiling=ceiling)
         scale = curve.length / float(tr.s[-1])
         law = TimeLaw(tr.t, tr.s * scale, tr.speed * scale, stops=curve.corners_s(),
