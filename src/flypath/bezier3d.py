@@ -338,7 +338,7 @@ def _limits_proof(ctrl: FloatArray, limit: FloatArray, flown: _Flown | None
     for _ in range(LIMIT_LEVELS):
         q = q - q[:, :1]  # from its own first point: the derivatives of small pieces keep
         b = _bounds(q, cap)  # their digits
-        b = _with_jerk(b, None if flown is None else flown.cubed_over(owner, lo, hi))
+        b = _with_jerk(b, flown, owner, lo, hi)
         bad = (b > cap).any(axis=1)
         worst = np.maximum(worst, b[~bad].max(axis=0, initial=0.0))
         if not bad.any():
@@ -347,8 +347,7 @@ def _limits_proof(ctrl: FloatArray, limit: FloatArray, flown: _Flown | None
         # a breach is looked for on the piece itself, at the sub-piece's ends and middle (a
         # sub-piece many halvings down has lost digits: its own values are not evidence)
         t = lo[:, None] + (hi - lo)[:, None] * np.array([0.0, 0.5, 1.0])
-        at = _with_jerk(_exact(base[owner], t), None if flown is None else
-                        flown.cubed_at(owner, t))
+        at = _with_jerk(_exact(base[owner], t), flown, owner, t)
         if (at.max(axis=1) > cap).any():
             return np.maximum(worst, b[bad].max(axis=0)), int(bad.sum()), True
         if len(q) > LIMIT_PIECES:
@@ -357,20 +356,25 @@ def _limits_proof(ctrl: FloatArray, limit: FloatArray, flown: _Flown | None
         mid = 0.5 * (lo + hi)
         q, owner = np.concatenate([left, right]), np.concatenate([owner, owner])
         lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
-    b = _with_jerk(_bounds(q - q[:, :1], cap),
-                   None if flown is None else flown.cubed_over(owner, lo, hi))
+    b = _with_jerk(_bounds(q - q[:, :1], cap), flown, owner, lo, hi)
     return np.maximum(worst, b.max(axis=0, initial=0.0)), len(q), False
 
 
-def _with_jerk(values: FloatArray, cubed: FloatArray | None) -> FloatArray:
-    """``values`` (``(..., 4)``: curvature, ``|K tau|``, slopes) with the jerk across the plane
-    after them, ``|K tau|`` times ``cubed``, the cube of the speed (0 without it; ``inf``
-    where ``K tau`` has no bound)."""
-    if cubed is None:
-        jerk = np.zeros(values.shape[:-1])
-    else:
+def _with_jerk(values: FloatArray, flown: _Flown | None, owner: NDArray[np.intp],
+               lo: FloatArray, hi: FloatArray | None = None) -> FloatArray:
+    """``values`` (``(k, ..., 4)``: curvature, ``|K tau|``, slopes, per sub-piece of the
+    pieces ``owner``) with the jerk across the plane after them: ``|K tau|`` times the cube
+    of the speed, the most over each sub-piece's ``[lo, hi]`` or, without ``hi``, at its
+    points' parameters ``lo`` ``(k, m)`` (0 without ``flown``, and where ``K tau`` is 0;
+    ``inf`` where ``K tau`` has no bound)."""
+    ktau = values[..., 1]
+    jerk = np.zeros(ktau.shape)
+    rows = np.flatnonzero((ktau != 0).reshape(len(ktau), -1).any(axis=1))
+    if flown is not None and rows.size:
+        cubed = flown.cubed_at(owner[rows], lo[rows]) if hi is None else \
+            flown.cubed_over(owner[rows], lo[rows], hi[rows])
         with np.errstate(invalid="ignore"):
-            jerk = np.nan_to_num(values[..., 1] * cubed, nan=np.inf)
+            jerk[rows] = np.nan_to_num(ktau[rows] * cubed, nan=np.inf)
     return np.concatenate([values, jerk[..., None]], axis=-1)
 
 
@@ -582,7 +586,6 @@ def sample_curve3d(curve: Curve3D, samples: int = 64, route: Route3D | None = No
     pts = bernstein.evaluate(ctrl, t).reshape(-1, 3)
     values = _exact(ctrl, t)
     if route is not None and flown is not None:
-        owner = np.arange(len(ctrl))
-        cubed = _Flown.of(route, curve, flown).cubed_at(owner, np.tile(t, (len(ctrl), 1)))
-        values = _with_jerk(values, cubed)
+        values = _with_jerk(values, _Flown.of(route, curve, flown), np.arange(len(ctrl)),
+                            np.tile(t, (len(ctrl), 1)))
     return pts, values.reshape(-1, values.shape[-1])

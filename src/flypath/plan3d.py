@@ -44,6 +44,7 @@ from flypath.route3d import (
     length_3d,
     route_limits,
     spaced_points,
+    speed_ceiling,
     verify_route3d,
     vertical_leg_m,
 )
@@ -159,10 +160,13 @@ def trip_time(route: Route3D, vehicle: Vehicle) -> float:
 
 def trip_bound(route: Route3D, vehicle: Vehicle) -> float:
     """A lower bound (s) of :func:`trip_time`, a tenth of its cost: the speed profile's time
-    without its jerk limit (:func:`~flypath.trajectory.duration_bound`)."""
-    from flypath.trajectory import duration_bound
+    without its jerk limit (:func:`~flypath.trajectory.duration_bound`), and so without the
+    ceiling of the jerk across the curve's plane (the climbs' alone: a higher ceiling, so
+    still a bound)."""
+    from flypath.trajectory import SpeedLimits, duration_bound
 
-    limits, ceiling = _speed_limits(route, vehicle)
+    limits = SpeedLimits.for_vehicle(vehicle)
+    ceiling = speed_ceiling(route.profile, limits.v_max, limits.a_lat_max)
     return duration_bound(route.segments, limits, ceiling=ceiling) + _vertical_s(route, vehicle)
 
 

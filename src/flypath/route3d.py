@@ -483,12 +483,19 @@ def curvature_rate(r1: FloatArray, r2: FloatArray, r3: FloatArray) -> FloatArray
         return np.asarray(np.linalg.norm(across, axis=-1) / np.sqrt(n2[..., 0]))
 
 
-def sample_route(route: Route3D, samples: int = 2000) -> Samples3D:
+def sample_route(route: Route3D, samples: int = 2000, segments: slice | None = None
+                 ) -> Samples3D:
     """The 3-D curve of ``route`` at ``samples`` parameters per horizontal segment, with its
     slope, curvature and torsion from the exact derivatives of the segments and the profile
-    (chain rule through the horizontal distance)."""
+    (chain rule through the horizontal distance); ``segments``: those only (a run of them, at
+    their own distances along the route)."""
     segs = np.asarray(route.segments, dtype=float)
+    at = 0.0
+    if segments is not None:
+        at = float(bezier.arc_length(segs[: segments.start]).sum()) if segments.start else 0.0
+        segs = segs[segments]
     p, d1, d2, d3, s = _horizontal(segs, samples)
+    s = s + at
     sp = np.hypot(d1[:, 0], d1[:, 1])
     dot12 = (d1 * d2).sum(axis=1)
     s1, s2 = sp, dot12 / sp
@@ -552,20 +559,42 @@ def flight_ceiling(route: Route3D, limits: Any) -> Callable[[FloatArray, FloatAr
     climbs = speed_ceiling(route.profile, limits.v_max, limits.a_lat_max)
     if limits.j_max is None:
         return climbs
-    smp = sample_route(route, ACROSS_SAMPLES)
-    with np.errstate(divide="ignore"):
-        most = np.cbrt(ACROSS_SHARE * limits.j_max / smp.across_rate) \
-            / np.sqrt(1.0 + smp.slope**2)
+    at, most = [], []
+    for run in _unlevel_runs(route):  # on a level stretch the curve is flat: K tau is 0
+        smp = sample_route(route, ACROSS_SAMPLES, run)
+        with np.errstate(divide="ignore"):
+            most.append(np.cbrt(ACROSS_SHARE * limits.j_max / smp.across_rate)
+                        / np.sqrt(1.0 + smp.slope**2))
+        at.append(smp.s)
+    where, cut = np.concatenate([[], *at]), np.concatenate([[], *most])
 
     def ceiling(s: FloatArray, kappa: FloatArray) -> FloatArray:
         n = len(s)
-        bins = np.clip(np.searchsorted(s, smp.s, side="right") - 1, 0, n - 1)
+        bins = np.clip(np.searchsorted(s, where, side="right") - 1, 0, n - 1)
         cap = np.full(n, np.inf)
-        np.minimum.at(cap, bins, most)
-        np.minimum.at(cap, np.clip(bins + 1, 0, n - 1), most)
+        np.minimum.at(cap, bins, cut)
+        np.minimum.at(cap, np.clip(bins + 1, 0, n - 1), cut)
         return np.minimum(climbs(s, kappa), np.maximum(cap, limits.v_min))
 
     return ceiling
+
+
+def _unlevel_runs(route: Route3D) -> list[slice]:
+    """The runs of the horizontal segments of ``route`` along which its profile is not level
+    (a piece between two knots of the same altitude, slope 0 and second derivative 0 at both
+    is level)."""
+    prof = route.profile
+    dz = np.zeros_like(prof.z) if prof.dz is None else prof.dz
+    ddz = np.zeros_like(prof.z) if prof.ddz is None else prof.ddz
+    level = (np.diff(prof.z) == 0) & (dz[:-1] == 0) & (dz[1:] == 0) & (ddz[:-1] == 0) \
+        & (ddz[1:] == 0)
+    lo, hi = prof.s[:-1][~level], prof.s[1:][~level]
+    start = np.r_[0.0, np.cumsum(bezier.arc_length(np.asarray(route.segments, dtype=float)))]
+    # a segment meets a piece that is not level where their spans overlap (by a hair more)
+    a, b = start[:-1, None], start[1:, None]
+    bends = ((a <= hi + 1e-6) & (b >= lo - 1e-6)).any(axis=1)
+    edges = np.flatnonzero(np.diff(np.r_[0, bends.astype(int), 0]))
+    return [slice(int(i), int(j)) for i, j in zip(edges[::2], edges[1::2], strict=True)]
 
 
 def speed_limits(limits: dict[str, float]) -> Any:
