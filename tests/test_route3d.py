@@ -20,7 +20,7 @@ from flypath.cli import main
 from flypath.errors import FlypathError
 from flypath.geometry import bezier
 from flypath.path import read_path
-from flypath.plan3d import lower_bound_3d, plan_3d, route_of, route_record
+from flypath.plan3d import TRIP_TIE, lower_bound_3d, plan_3d, route_of, route_record
 from flypath.route3d import (
     Q_CURV,
     Q_RATE,
@@ -366,18 +366,21 @@ def test_plan_3d_finds_a_verified_route_within_every_limit(city, city_plan) -> N
     v = p.verification
     assert v.ok and v.within_limits and not v.collides and v.floor_held
     lim = route_limits(get_vehicle())
-    assert v.kappa_max <= lim["kappa_max"] and v.kappa_tau_max <= lim["kappa_tau_max"]
+    assert v.kappa_max <= lim["kappa_max"] and 0.0 < v.jerk_across_max <= lim["j_max"]
     assert v.climb_slope_max <= lim["climb_slope"] * (1 + 1e-6)
     # the horizontal route was planned with the split's share of the curvature limit
     assert bezier.curvature(p.route.segments, np.linspace(0, 1, 200)).max() \
         <= SPLIT * lim["kappa_max"] * (1 + 1e-6)
-    # the fastest: the least trip computed, and no candidate's bound below it (the others'
-    # trips were not needed); the bound is below every trip computed
+    # the fastest: of the trips computed, the shortest route within TRIP_TIE of the least, and
+    # no other candidate's bound below that (their trips were not needed); the bound is below
+    # every trip computed
     found = [c for c in p.candidates if c.found]
     timed = [c for c in found if not math.isnan(c.trip_s)]
-    best = min(timed, key=lambda c: c.trip_s)
+    least = min(c.trip_s for c in timed)
+    best = min((c for c in timed if c.trip_s <= least * (1 + TRIP_TIE)),
+               key=lambda c: (c.length_m, c.trip_s))
     assert p.route.cruise_m == best.altitude_m and p.trip_s == best.trip_s
-    assert all(c.trip_bound_s >= p.trip_s for c in found if math.isnan(c.trip_s))
+    assert all(c.trip_bound_s >= least * (1 + TRIP_TIE) for c in found if math.isnan(c.trip_s))
     assert all(c.trip_bound_s <= c.trip_s for c in timed) and len(timed) < len(found)
     assert p.length_m >= lower_bound_3d(city, step=15.0) - 1e-6
 

@@ -52,8 +52,8 @@ from flypath.trajectory import Trajectory
 from flypath.vehicle import Vehicle, load_vehicle
 from flypath.world.scenario import DEFAULT_ALTITUDE_BAND, Scenario
 
-__all__ = ["ALTITUDE_STEP_M", "AROUND_ROUNDS", "Candidate", "Plan3D", "plan_3d", "trip_time",
-           "trip_bound", "candidates", "lower_bound_3d", "OBJECTIVES", "route_record",
+__all__ = ["ALTITUDE_STEP_M", "AROUND_ROUNDS", "TRIP_TIE", "Candidate", "Plan3D", "plan_3d",
+           "trip_time", "trip_bound", "candidates", "lower_bound_3d", "OBJECTIVES", "route_record",
            "route_of", "flight_profile", "verification3d_dict", "curve_of"]
 
 ALTITUDE_STEP_M = 15.0
@@ -379,6 +379,12 @@ def plan_3d(scene: Scenario, *, vehicle: Vehicle | str | None = None,
                   curve=curve[0], curve_certificate=curve[1])
 
 
+TRIP_TIE = 0.005
+"""By time, trips within this share of the fastest count as equally fast, and the shortest
+route of them is taken: a few tenths of a second on a four-minute trip buy no route that is
+metres longer (and the speed profile's trip is a model of the flight, not a measurement)."""
+
+
 def _choose(scene: Scenario, routes: list[tuple[Candidate, Route3D, PlanResult]],
             objective: str, vehicle: Vehicle
             ) -> tuple[int, Verification3D, Certificate3D,
@@ -388,9 +394,9 @@ def _choose(scene: Scenario, routes: list[tuple[Candidate, Route3D, PlanResult]]
     one, its curve and the curve's), and the trip
     times computed (by the candidate's ``id``). By time, a branch and
     bound: the trip times of the candidates in the order of their bounds, up to the first
-    bound above the fastest trip known; the fastest of those is checked, and if it fails, the
-    next. By length, those of the candidates checked (the checks fly each with its speed
-    profile)."""
+    bound above the fastest trip known (by :data:`TRIP_TIE`); the shortest of those within
+    :data:`TRIP_TIE` of the fastest is checked, and if it fails, the next. By length, those of
+    the candidates checked (the checks fly each with its speed profile)."""
     limits = route_limits(vehicle)
     trips: dict[int, float] = {}
     profiles: dict[int, Trajectory] = {}
@@ -413,11 +419,13 @@ def _choose(scene: Scenario, routes: list[tuple[Candidate, Route3D, PlanResult]]
             fastest = min((trips[id(routes[i][0])] for i in left if id(routes[i][0]) in trips),
                           default=math.inf)
             for i in left:  # by bound
-                if routes[i][0].trip_bound_s > fastest * (1 + 1e-9):
+                if routes[i][0].trip_bound_s > fastest * (1 + TRIP_TIE):
                     break
                 fastest = min(fastest, trip(i))
-            pick = min((i for i in left if id(routes[i][0]) in trips),
-                       key=lambda i: (trips[id(routes[i][0])], left.index(i)))
+            pick = min((i for i in left if trips.get(id(routes[i][0]), math.inf)
+                        <= fastest * (1 + TRIP_TIE)),
+                       key=lambda i: (routes[i][0].length_m, trips[id(routes[i][0])],
+                                      left.index(i)))
         left.remove(pick)
         trip(pick)
         flown = profiles[id(routes[pick][0])]
