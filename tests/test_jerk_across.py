@@ -135,3 +135,20 @@ def test_the_curve_is_proven_within_the_jerk_flown_slowly_and_caught_flown_fast(
                          ceiling=speed_ceiling(route.profile, sl.v_max, sl.a_lat_max))
     broken = certify_curve3d(scene, curve, route, LIMITS, flown=fast)
     assert not broken.ok and broken.limit_broken and cert.clear
+
+
+def test_a_run_of_segments_is_sampled_as_in_the_whole_route(
+        bend: tuple[object, Route3D]) -> None:
+    """``sample_route(..., segments=run)``: the run's samples of the whole route, at their own
+    distances along it (the speed ceiling samples only where the profile is not level)."""
+    _, route = bend
+    whole, part = sample_route(route, 50), sample_route(route, 50, slice(2, 4))
+    # the whole chain's samples of segments 2 and 3: from segment 2's first (shared with
+    # segment 1's last) to segment 3's last
+    lo = 2 * 50
+    sel = slice(lo, lo + 101)
+    # the whole route's distances add up its samples' chords (trapezoids): within 1e-4 m of
+    # the run's, which starts from the exact length before it
+    assert part.s == pytest.approx(whole.s[sel], abs=1e-4)
+    assert part.kappa_tau == pytest.approx(whole.kappa_tau[sel], rel=1e-4, abs=1e-9)
+    assert part.across_rate == pytest.approx(whole.across_rate[sel], rel=1e-4, abs=1e-9)

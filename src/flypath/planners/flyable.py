@@ -1433,9 +1433,9 @@ class _Search:
         """The rounds once more with every corner's legs for the slowest speed from the first
         round (:data:`LAST_RESORT`; local repair): a narrow way whose corners fit only so,
         before the full-speed rounds' growth took its room (on a real street map's top edge,
-        a street 0.2 m wider than its margins). Such corners are flown slowly, and a 3-D
-        profile climbing through them may exceed its torsion limit: ``flyable`` tries them
-        only after its fallback found nothing."""
+        a street 0.2 m wider than its margins). Such corners are flown slowly, a 3-D profile
+        climbing through them slower still (the jerk across the curve's plane): ``flyable``
+        tries them only after its fallback found nothing."""
         self.slowest, self.whole, self.last, self.localised = True, False, None, False
         self._reset_shapes()
         return self.rounds_from_default()
