@@ -85,7 +85,7 @@ def test_start_hugging_an_obstacle():
 @pytest.mark.parametrize("option, value", [("inflation", -1.0), ("sides", 4), ("max_repairs", -1),
                                            ("tolerance", 0.0), ("backend", "x"),
                                            ("repair", "some"), ("tighten", "yes"),
-                                           ("corridor", -1.0)])
+                                           ("corridor", -1.0), ("corners", "round")])
 def test_bad_options(option, value):
     with pytest.raises(OptionError) as err:
         make_planner("flyable", **{option: value})
@@ -684,3 +684,35 @@ def test_a_route_is_one_chain_where_two_corners_meet_with_no_straight_between():
     assert (segs[1:, 0] == segs[:-1, 3]).all()
     assert (segs[0, 0] == problem.start).all() and (segs[-1, 3] == problem.goal).all()
     assert verify_path(world, segs).ok
+
+
+def test_short_corners_thread_the_passages_a_fast_corner_has_no_room_in():
+    """``corners="short"`` on a generated city: no obstacle is grown for a faster corner, the
+    default inflation is 0.1 m, and the route goes between buildings the fast corners go
+    around: shorter than the default's, within 1.01 of the shortest polyline (a lower bound),
+    exactly verified, and slower to fly (its corners are sharper)."""
+    from flypath.city import City
+    from flypath.planners import flyable as fl
+    from flypath.spatial.navmesh import MESH_POLYGONS, NavMesh
+    from flypath.trajectory import SpeedLimits, speed_profile
+    from flypath.vehicle import load_vehicle
+    from flypath.world.generate import generate_city
+    from flypath.world.shortest import avoided_polygons
+
+    short = fl.FlyableOptions(corners="short")
+    assert short.inflation_for(MESH_POLYGONS) == fl.SHORT_INFLATION_M == 0.1
+    assert short.shares() == (0, fl.SHORT_CORNERS)
+    sc = generate_city(size=1000, seed=0)
+    fast_res = City(sc).route(sc.start, sc.goal)
+    short_res = City(sc, options=short).route(sc.start, sc.goal)
+    assert fast_res.success and short_res.success
+    assert short_res.stats["base_inflation_m"] == 0.1
+    world = sc.world()
+    assert verify_path(world, short_res.segments).ok
+    polys = avoided_polygons(world.obstacles, margin=sc.safety_margin, sides=16)
+    bound = NavMesh.build(polys, world.lo, world.hi).polyline(sc.start, sc.goal).length
+    fast, tight = (path_metrics(r.segments).length_m for r in (fast_res, short_res))
+    assert bound <= tight <= 1.01 * bound < fast
+    limits = SpeedLimits.for_vehicle(load_vehicle(None))
+    assert speed_profile(short_res.segments, limits).duration_s \
+        > speed_profile(fast_res.segments, limits).duration_s

@@ -200,6 +200,17 @@ class FlyableOptions:
         (:meth:`_Search.corridor_polyline`: twice as wide where the polyline comes close to
         its walls; the whole map where the corridor would cover much of it); 0: the whole
         map's mesh from the start.
+    corners : {"fast", "short"}
+        What the repair rounds give room for. ``"fast"`` (the default): full-speed corners
+        first (:data:`FULL_SPEED_ROUNDS` rounds growing the obstacles they collide with,
+        then shorter spirals, :data:`CORNER_SHARES`): the fastest flight. ``"short"``: the
+        shortest route; every corner whose full-speed spirals collide shortens them from the
+        first round on, down to the shortest legs the curvature limit allows
+        (:data:`SHORT_CORNERS`, flown slowly), an obstacle grows only where even those
+        collide, and the default inflation is :data:`SHORT_INFLATION_M`, so that the route
+        may thread the passages between buildings that a faster corner has no room in (on
+        generated 1 km cities the routes are 1.010 x the shortest polyline instead of 1.034,
+        their trips 15 % slower: docs/city-scale.md).
     """
 
     inflation: float | None = None
@@ -210,6 +221,7 @@ class FlyableOptions:
     repair: Literal["local", "global"] = "local"
     tighten: bool = True
     corridor: float = _corridor.CORRIDOR_HALF_M
+    corners: Literal["fast", "short"] = "fast"
 
     def __post_init__(self) -> None:
         if self.inflation is not None:
@@ -222,12 +234,22 @@ class FlyableOptions:
         if not isinstance(self.tighten, bool):
             raise OptionError("tighten", self.tighten, "must be true or false")
         check_positive("corridor", self.corridor, "m", allow_zero=True)
+        check_choice("corners", self.corners, ("fast", "short"))
 
     def inflation_for(self, n: int) -> float:
         """The extra inflation (m) of a map of ``n`` obstacles: ``inflation`` where given."""
         if self.inflation is not None:
             return float(self.inflation)
+        if self.corners == "short":
+            return SHORT_INFLATION_M
         return SCENE_INFLATION_M if n < MESH_POLYGONS else CITY_INFLATION_M
+
+    def shares(self) -> tuple[int, tuple[tuple[float, str], ...]]:
+        """The rounds that keep full-speed corners, and the (share, fit) of those after
+        (:data:`FULL_SPEED_ROUNDS` and :data:`CORNER_SHARES`, or for ``corners="short"``
+        none and :data:`SHORT_CORNERS`)."""
+        return (0, SHORT_CORNERS) if self.corners == "short" else \
+            (FULL_SPEED_ROUNDS, CORNER_SHARES)
 
 
 MITRE_LIMIT = 1.0
@@ -723,6 +745,14 @@ corner down to keep the jerk bounded, and the route reports its ``|dkappa/ds|``)
 :data:`LAST_RESORT`, the last repair round only."""
 LAST_RESORT = (0.0, "slowest")
 """The last repair round's (share, fit), where ``max_repairs >= FULL_SPEED_ROUNDS``."""
+SHORT_CORNERS: tuple[tuple[float, str], ...] = (LAST_RESORT,)
+"""``corners="short"``: every round's (share, fit), the shortest legs the curvature limit
+allows (the last resort's, from the first round on)."""
+SHORT_INFLATION_M = 0.1
+"""``corners="short"``'s default extra inflation (m): passages between buildings 0.2 m wider
+than their margins stay open (on generated 1 km cities, seeds 0-9, the routes at 0.1 m are
+1.010 x the shortest polyline, at 0.3 m 1.013 on seeds 0-3, where the default corners give
+1.034)."""
 
 
 def _mixed(pts: list[np.ndarray], full: list[float], base: list[float], share: list[float]
@@ -1013,7 +1043,8 @@ class _Search:
         # the shortest (then flown slower), the others keeping theirs; at last all the shortest
         share = [1.0] * len(full)
         grow: list[Stuck] = []
-        for _ in range(len({f for f, _ in CORNER_SHARES}) + 2):
+        steps = self.opts.shares()[1]
+        for _ in range(len({f for f, _ in steps}) + 2):
             legs = _mixed(vertices, full, base, share) if any(share) else None
             segs, owner = _smooth(vertices, base if legs is None else legs,
                                   self.memo["spirals"])
@@ -1025,7 +1056,7 @@ class _Search:
                     or all(share[k] <= min_share for k in corners):
                 break
             for k in corners:
-                share[k] = max(min_share, next((f for f, _ in CORNER_SHARES if f < share[k]), 0.0))
+                share[k] = max(min_share, next((f for f, _ in steps if f < share[k]), 0.0))
         return None, grow
 
     def collisions_apart(self, pts: list[np.ndarray], owners: list[int],
@@ -1457,7 +1488,7 @@ class _Search:
         opts = self.opts
         infl = np.minimum(np.full(self.caps.shape[0], self.base), self.caps)
         segs: np.ndarray | None = None
-        shorten_from = FULL_SPEED_ROUNDS  # the first round that may shorten spirals
+        shorten_from, steps = opts.shares()  # the first round that may shorten spirals
         held: dict[int, float] = {}  # obstacles whose growth closed the way: their inflation
         undo: tuple[list[int], np.ndarray, Any] | None = None  # the last growth, to take back
         final = self.slowest  # the last resort's rounds, at once
@@ -1468,7 +1499,7 @@ class _Search:
             # a step further each round
             late = r - shorten_from
             share, fit = LAST_RESORT if final or r == opts.max_repairs else (1.0, "turn") \
-                if late < 0 else CORNER_SHARES[min(late, len(CORNER_SHARES) - 1)]
+                if late < 0 else steps[min(late, len(steps) - 1)]
             closed = self.rej["no_path"]
             segs, stuck = self.attempt(infl, min_share=share, fit=fit)
             if segs is None and undo is not None and self.rej["no_path"] > closed:
