@@ -10,7 +10,7 @@ answers it (a fresh :class:`flypath.city.City`, the city's own construction coun
 ``FlyableOptions(corners="fast")`` (the default: full-speed corners first, the obstacles they
 collide with grown for them) and ``corners="short"`` (every colliding corner shortened down to
 the shortest legs the curvature limit allows from the first round on, an obstacle grown only
-where even those collide, 0.1 m of default inflation), the peak memory after each. For each:
+where even those collide, no default inflation), the peak memory after each. For each:
 the wall time, the repair rounds, the status, the exact verification (``verify_path`` on the
 true obstacles), the length over the lower bound (the mesh's shortest polyline around the
 true footprints offset by the margin, circles as 16-gons; searched last) and the trip's time

@@ -687,8 +687,8 @@ def test_a_route_is_one_chain_where_two_corners_meet_with_no_straight_between():
 
 
 def test_short_corners_thread_the_passages_a_fast_corner_has_no_room_in():
-    """``corners="short"`` on a generated city: no obstacle is grown for a faster corner, the
-    default inflation is 0.1 m, and the route goes between buildings the fast corners go
+    """``corners="short"`` on a generated city: no obstacle is grown for a faster corner, no
+    default inflation, and the route goes between buildings the fast corners go
     around: shorter than the default's, within 1.01 of the shortest polyline (a lower bound),
     exactly verified, and slower to fly (its corners are sharper)."""
     from flypath.city import City
@@ -700,13 +700,13 @@ def test_short_corners_thread_the_passages_a_fast_corner_has_no_room_in():
     from flypath.world.shortest import avoided_polygons
 
     short = fl.FlyableOptions(corners="short")
-    assert short.inflation_for(MESH_POLYGONS) == fl.SHORT_INFLATION_M == 0.1
+    assert short.inflation_for(MESH_POLYGONS) == fl.SHORT_INFLATION_M == 0.0
     assert short.shares() == (0, fl.SHORT_CORNERS)
     sc = generate_city(size=1000, seed=0)
     fast_res = City(sc).route(sc.start, sc.goal)
     short_res = City(sc, options=short).route(sc.start, sc.goal)
     assert fast_res.success and short_res.success
-    assert short_res.stats["base_inflation_m"] == 0.1
+    assert short_res.stats["base_inflation_m"] == 0.0
     world = sc.world()
     assert verify_path(world, short_res.segments).ok
     polys = avoided_polygons(world.obstacles, margin=sc.safety_margin, sides=16)

@@ -209,7 +209,7 @@ class FlyableOptions:
         (:data:`SHORT_CORNERS`, flown slowly), an obstacle grows only where even those
         collide, and the default inflation is :data:`SHORT_INFLATION_M`, so that the route
         may thread the passages between buildings that a faster corner has no room in (on
-        generated 1 km cities the routes are 1.010 x the shortest polyline instead of 1.034,
+        generated 1 km cities the routes are 1.008 x the shortest polyline instead of 1.034,
         their trips 15 % slower: docs/city-scale.md).
     """
 
@@ -748,11 +748,11 @@ LAST_RESORT = (0.0, "slowest")
 SHORT_CORNERS: tuple[tuple[float, str], ...] = (LAST_RESORT,)
 """``corners="short"``: every round's (share, fit), the shortest legs the curvature limit
 allows (the last resort's, from the first round on)."""
-SHORT_INFLATION_M = 0.1
-"""``corners="short"``'s default extra inflation (m): passages between buildings 0.2 m wider
-than their margins stay open (on generated 1 km cities, seeds 0-9, the routes at 0.1 m are
-1.010 x the shortest polyline, at 0.3 m 1.013 on seeds 0-3, where the default corners give
-1.034)."""
+SHORT_INFLATION_M = 0.0
+"""``corners="short"``'s default extra inflation (m): none, every passage between buildings
+wider than its margins open to the first search (on generated 1 km cities, seeds 0-9, the
+routes are 1.008 x the shortest polyline, 1.010 from 0.1 m; 1.013 from 0.3 m on seeds 0-3;
+1.034 with the default corners)."""
 
 
 def _mixed(pts: list[np.ndarray], full: list[float], base: list[float], share: list[float]
