@@ -8,9 +8,11 @@ start and goal. Each city runs in a process of its own (its peak memory its own)
 warm-up city (the kernels' first load not timed): the one-shot query, as ``flypath plan``
 answers it (a fresh :class:`flypath.city.City`, the city's own construction counted in), with
 ``FlyableOptions(corners="fast")`` (the default: full-speed corners first, the obstacles they
-collide with grown for them) and ``corners="short"`` (every colliding corner shortened down to
+collide with grown for them), ``corners="short"`` (every colliding corner shortened down to
 the shortest legs the curvature limit allows from the first round on, an obstacle grown only
-where even those collide, no default inflation), the peak memory after each. For each:
+where even those collide, no default inflation) and ``corners="short", repair="global"``
+(*short-global*: each repair round searches the whole route again instead of the blocked
+stretches), the peak memory after each. For each:
 the wall time, the repair rounds, the status, the exact verification (``verify_path`` on the
 true obstacles), the length over the lower bound (the mesh's shortest polyline around the
 true footprints offset by the margin, circles as 16-gons; searched last) and the trip's time
@@ -32,7 +34,9 @@ from typing import Literal
 from _runs import bound_polyline, finish, heading, in_own_process, median_text
 from tqdm import tqdm
 
-VARIANTS: tuple[Literal["fast", "short"], ...] = ("fast", "short")
+VARIANTS: tuple[tuple[str, Literal["fast", "short"], Literal["local", "global"]], ...] = (
+    ("fast", "fast", "local"), ("short", "short", "local"), ("short-global", "short", "global"))
+"""(name, corners, repair) of each query."""
 
 
 def _rss_mb() -> float:
@@ -50,15 +54,17 @@ def _run(size: int, seed: int) -> dict[str, object]:
     from flypath.world.generate import generate_city
 
     warm = generate_city(size=800, seed=99)
-    for corners in VARIANTS:
-        City(warm, options=FlyableOptions(corners=corners)).route(warm.start, warm.goal)
+    for _, corners, repair in VARIANTS:
+        City(warm, options=FlyableOptions(corners=corners, repair=repair)).route(warm.start,
+                                                                                 warm.goal)
     sc = generate_city(size=size, seed=seed)
     row: dict[str, object] = {"size_m": size, "seed": seed, "buildings": len(sc.obstacles)}
     world, limits = sc.world(), SpeedLimits.for_vehicle(load_vehicle(None))
-    for key in VARIANTS:
+    for key, corners, repair in VARIANTS:
         forget_unit_sharpness()
         t = time.perf_counter()
-        res = City(sc, options=FlyableOptions(corners=key)).route(sc.start, sc.goal)
+        res = City(sc, options=FlyableOptions(corners=corners, repair=repair)).route(sc.start,
+                                                                                     sc.goal)
         row[f"{key}_s"] = time.perf_counter() - t
         row[f"{key}_ok"] = bool(res.success)
         row[f"{key}_rss_mb"] = _rss_mb()
@@ -69,7 +75,7 @@ def _run(size: int, seed: int) -> dict[str, object]:
             row[f"{key}_trip_s"] = float(speed_profile(res.segments, limits).duration_s)
     bound = bound_polyline(sc).length
     row["bound_m"] = bound
-    for key in VARIANTS:
+    for key, _, _ in VARIANTS:
         if f"{key}_length_m" in row:
             row[f"{key}_over_bound"] = float(row[f"{key}_length_m"]) / bound  # type: ignore[arg-type]
             row[f"{key}_trip_vs_fast"] = float(row[f"{key}_trip_s"]) / float(  # type: ignore[arg-type]
@@ -91,7 +97,7 @@ def _summary(rows: list[dict[str, object]], sizes: list[int], cmd: str) -> list[
     for size in sizes:
         rs = [r for r in rows if r["size_m"] == size]
         head = f"| {size / 1000:g} km | {med(rs, 'buildings', '.0f')} | {len(rs)} |"
-        for key in VARIANTS:
+        for key, _, _ in VARIANTS:
             ok = sum(bool(r.get(f"{key}_ok")) for r in rs)
             ver = sum(bool(r.get(f"{key}_verified")) for r in rs)
             worst = max(float(r[f"{key}_s"]) for r in rs)  # type: ignore[arg-type]
@@ -115,11 +121,11 @@ def _figure(rows: list[dict[str, object]], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.5, 4.2), layout="constrained")
-    for key, mark in zip(VARIANTS, ("o", "x"), strict=True):
+    for (key, corners, repair), mark in zip(VARIANTS, ("o", "x", "+"), strict=True):
         have = [r for r in rows if f"{key}_over_bound" in r]
         ax.plot([float(r[f"{key}_over_bound"]) for r in have],  # type: ignore[arg-type]
                 [float(r[f"{key}_trip_vs_fast"]) for r in have], mark,  # type: ignore[arg-type]
-                label=f'corners="{key}"')
+                label=f'corners="{corners}", repair="{repair}"')
     ax.axvline(1.01, color="grey", linestyle=":", label="1.01 x the bound")
     ax.set_xlabel("route length / lower bound")
     ax.set_ylabel("trip time / the fast route's")
