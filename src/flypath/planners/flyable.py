@@ -210,7 +210,8 @@ class FlyableOptions:
         collide, and the default inflation is :data:`SHORT_INFLATION_M`, so that the route
         may thread the passages between buildings that a faster corner has no room in (on
         generated 1 km cities the routes are 1.008 x the shortest polyline instead of 1.034,
-        their trips 15 % slower: docs/city-scale.md).
+        their trips 15 % slower; with ``repair="global"`` 1.007-1.011 on 1-8 km cities, at
+        most 1.016: docs/city-scale.md).
     """
 
     inflation: float | None = None
