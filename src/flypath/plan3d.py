@@ -40,7 +40,7 @@ from flypath.route3d import (
     Route3DError,
     Verification3D,
     build_profile,
-    flight_ceiling,
+    flown_profile,
     length_3d,
     route_limits,
     spaced_points,
@@ -172,20 +172,9 @@ def trip_bound(route: Route3D, vehicle: Vehicle) -> float:
 
 def flight_profile(route: Route3D, vehicle: Vehicle) -> Trajectory:
     """The speed profile along ``route`` (horizontal speeds and distances; the altitude is
-    ``route.profile.at(s)``) within the vehicle's limits and its climbs' ceiling."""
-    from flypath.trajectory import speed_profile
-
-    limits, ceiling = _speed_limits(route, vehicle)
-    return speed_profile(route.segments, limits, ceiling=ceiling)
-
-
-def _speed_limits(route: Route3D, vehicle: Vehicle) -> tuple[Any, Any]:
-    """The vehicle's speed limits and the climbs' speed ceiling along ``route``: what its
-    speed profile and that profile's bound are both held to."""
-    from flypath.trajectory import SpeedLimits
-
-    limits = SpeedLimits.for_vehicle(vehicle)
-    return limits, flight_ceiling(route, limits)
+    ``route.profile.at(s)``) within the vehicle's limits and its climbs' and the jerk's
+    ceiling: :func:`~flypath.route3d.flown_profile`, the one the 3-D checks fly."""
+    return flown_profile(route, route_limits(vehicle))
 
 
 def _vertical_s(route: Route3D, vehicle: Vehicle) -> float:
