@@ -7,6 +7,7 @@ import argparse
 import csv
 import multiprocessing as mp
 import platform
+import resource
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
@@ -86,6 +87,35 @@ def bound_polyline(sc: Any, margin: float | None = None) -> Any:
     polys = avoided_polygons(world.obstacles, margin=sc.safety_margin if margin is None
                              else margin, sides=16)
     return NavMesh.build(polys, world.lo, world.hi).polyline(sc.start, sc.goal)
+
+
+def rss_mb() -> float:
+    """The process's peak resident memory so far (MB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def one_shot(row: dict[str, object], key: str, sc: Any, world: Any, options: Any) -> Any:
+    """A city's one-shot ``flyable`` query, as ``flypath plan`` answers it: a fresh
+    :class:`flypath.city.City` of the scenario ``sc`` with ``options`` (its construction timed
+    in), the corner angles measured before it forgotten, as a process's first query knows
+    none. Writes into ``row`` under ``key``: ``_s`` (wall time), ``_ok``, ``_rss_mb`` (the peak
+    memory after it) and, for a route, ``_length_m`` and ``_verified`` (``verify_path`` on
+    ``world``, the true obstacles); returns the result."""
+    from flypath.checking import verify_path  # noqa: PLC0415 - after the process starts
+    from flypath.city import City  # noqa: PLC0415
+    from flypath.geometry.corners import forget_unit_sharpness  # noqa: PLC0415
+    from flypath.metrics import path_metrics  # noqa: PLC0415
+
+    forget_unit_sharpness()
+    t = time.perf_counter()
+    res = City(sc, options=options).route(sc.start, sc.goal)
+    row[f"{key}_s"] = time.perf_counter() - t
+    row[f"{key}_ok"] = bool(res.success)
+    row[f"{key}_rss_mb"] = rss_mb()
+    if res.success:
+        row[f"{key}_length_m"] = float(path_metrics(res.segments).length_m)
+        row[f"{key}_verified"] = bool(verify_path(world, res.segments).ok)
+    return res
 
 
 def heading(title: str, cmd: str) -> list[str]:

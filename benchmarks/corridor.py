@@ -24,8 +24,6 @@ none. Writes ``runs.csv``, ``summary.md`` and ``time-vs-buildings.png`` (log-log
 from __future__ import annotations
 
 import argparse
-import resource
-import time
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +34,7 @@ from _runs import (  # benchmarks/ on the path (run as a script)
     heading,
     in_own_process,
     median_text,
+    one_shot,
 )
 from tqdm import tqdm
 
@@ -43,15 +42,8 @@ VARIANTS = (("corridor", "first search in a corridor (default)", 200.0),
             ("whole", "first search on the whole map's mesh", 0.0))
 
 
-def _rss_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-
-
 def _run(size: int, seed: int) -> dict[str, object]:
-    from flypath.checking import verify_path
     from flypath.city import City
-    from flypath.geometry.corners import forget_unit_sharpness
-    from flypath.metrics import path_metrics
     from flypath.planners.flyable import FlyableOptions
     from flypath.world.generate import generate_city
 
@@ -62,16 +54,9 @@ def _run(size: int, seed: int) -> dict[str, object]:
     row: dict[str, object] = {"size_m": size, "seed": seed, "buildings": len(sc.obstacles)}
     world = sc.world()
     for key, _, half in VARIANTS:
-        forget_unit_sharpness()
-        t = time.perf_counter()
-        res = City(sc, options=FlyableOptions(corridor=half)).route(sc.start, sc.goal)
-        row[f"{key}_s"] = time.perf_counter() - t
-        row[f"{key}_ok"] = bool(res.success)
-        row[f"{key}_rss_mb"] = _rss_mb()
+        res = one_shot(row, key, sc, world, FlyableOptions(corridor=half))
         if res.success:
             row[f"{key}_corridor_m"] = float(res.stats.get("corridor_m", 0.0))  # type: ignore[arg-type]
-            row[f"{key}_length_m"] = float(path_metrics(res.segments).length_m)
-            row[f"{key}_verified"] = bool(verify_path(world, res.segments).ok)
     bound = bound_polyline(sc).length
     row["bound_m"] = bound
     for key, _, _ in VARIANTS:

@@ -33,7 +33,6 @@ verification of the route (``verify_path`` on the true obstacles). Writes ``runs
 from __future__ import annotations
 
 import argparse
-import resource
 import time
 from pathlib import Path
 from typing import Any
@@ -47,12 +46,9 @@ from _runs import (  # benchmarks/ on the path (run as a script)
     in_own_process,
     median_text,
     replot,
+    rss_mb,
 )
 from tqdm import tqdm
-
-
-def _rss_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def _timed(city: Any, sc: Any, fresh: bool = True) -> tuple[Any, float]:
@@ -95,10 +91,10 @@ def _run(size: int, seed: int, with_global: bool) -> dict[str, object]:
     sc = generate_city(size=size, seed=seed)
     row: dict[str, object] = {"size_m": size, "seed": seed, "buildings": len(sc.obstacles)}
     true_world = sc.world()
-    row["rss_start_mb"] = _rss_mb()
+    row["rss_start_mb"] = rss_mb()
     res, dt = _timed(City(sc), sc)
     _record(row, "local", res, dt, true_world)
-    row["local_rss_mb"] = _rss_mb()
+    row["local_rss_mb"] = rss_mb()
     city = City(sc)
     t = time.perf_counter()
     city.keep_mesh()
@@ -107,7 +103,7 @@ def _run(size: int, seed: int, with_global: bool) -> dict[str, object]:
     _record(row, "local_kept", res, dt, true_world)
     res, dt = _timed(city, sc, fresh=False)
     _record(row, "local_warm", res, dt, true_world)
-    row["kept_rss_mb"] = _rss_mb()
+    row["kept_rss_mb"] = rss_mb()
     del city
     if with_global:
         opts = FlyableOptions(repair="global")
@@ -125,7 +121,7 @@ def _run(size: int, seed: int, with_global: bool) -> dict[str, object]:
     for key, _ in COLUMNS:
         if f"{key}_length_m" in row:
             row[f"{key}_over_bound"] = float(row[f"{key}_length_m"]) / bound  # type: ignore[arg-type]
-    row["bound_rss_mb"] = _rss_mb()
+    row["bound_rss_mb"] = rss_mb()
     return row
 
 

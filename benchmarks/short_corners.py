@@ -26,12 +26,10 @@ route's) under ``--out``.
 from __future__ import annotations
 
 import argparse
-import resource
-import time
 from pathlib import Path
 from typing import Literal
 
-from _runs import bound_polyline, finish, heading, in_own_process, median_text
+from _runs import bound_polyline, finish, heading, in_own_process, median_text, one_shot
 from tqdm import tqdm
 
 VARIANTS: tuple[tuple[str, Literal["fast", "short"], Literal["local", "global"]], ...] = (
@@ -39,15 +37,8 @@ VARIANTS: tuple[tuple[str, Literal["fast", "short"], Literal["local", "global"]]
 """(name, corners, repair) of each query."""
 
 
-def _rss_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-
-
 def _run(size: int, seed: int) -> dict[str, object]:
-    from flypath.checking import verify_path
     from flypath.city import City
-    from flypath.geometry.corners import forget_unit_sharpness
-    from flypath.metrics import path_metrics
     from flypath.planners.flyable import FlyableOptions
     from flypath.trajectory import SpeedLimits, speed_profile
     from flypath.vehicle import load_vehicle
@@ -61,17 +52,9 @@ def _run(size: int, seed: int) -> dict[str, object]:
     row: dict[str, object] = {"size_m": size, "seed": seed, "buildings": len(sc.obstacles)}
     world, limits = sc.world(), SpeedLimits.for_vehicle(load_vehicle(None))
     for key, corners, repair in VARIANTS:
-        forget_unit_sharpness()
-        t = time.perf_counter()
-        res = City(sc, options=FlyableOptions(corners=corners, repair=repair)).route(sc.start,
-                                                                                     sc.goal)
-        row[f"{key}_s"] = time.perf_counter() - t
-        row[f"{key}_ok"] = bool(res.success)
-        row[f"{key}_rss_mb"] = _rss_mb()
+        res = one_shot(row, key, sc, world, FlyableOptions(corners=corners, repair=repair))
         row[f"{key}_rounds"] = res.stats.get("rounds")
         if res.success:
-            row[f"{key}_length_m"] = float(path_metrics(res.segments).length_m)
-            row[f"{key}_verified"] = bool(verify_path(world, res.segments).ok)
             row[f"{key}_trip_s"] = float(speed_profile(res.segments, limits).duration_s)
     bound = bound_polyline(sc).length
     row["bound_m"] = bound
